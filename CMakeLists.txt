@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.25)
+project(underfoot VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(UNDERFOOT_WERROR "Treat warnings as errors" OFF)
+option(UNDERFOOT_HOST "Build the host layers (io, eval, pipelines, CLI, tests)" ON)
+option(UNDERFOOT_FIRMWARE "Build the microcontroller firmware example (cross builds)" OFF)
+option(UNDERFOOT_BENCH "Build the Google Benchmark suite" ON)
+
+include(cmake/warnings.cmake)
+
+# ---- Heap-free layers: core, features, models (inference). Header-only; built for host and MCU.
+add_library(underfoot_core INTERFACE)
+target_include_directories(underfoot_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(underfoot_core INTERFACE cxx_std_20)
+
+add_library(underfoot_features INTERFACE)
+target_link_libraries(underfoot_features INTERFACE underfoot_core)
+
+add_library(underfoot_models INTERFACE)
+target_link_libraries(underfoot_models INTERFACE underfoot_core)
+
+# Proves the heap-free headers compile without exceptions and RTTI (also done by the MCU build).
+add_library(underfoot_embedded_check STATIC src/embedded_check.cpp)
+target_link_libraries(underfoot_embedded_check PRIVATE underfoot_features underfoot_models underfoot_warnings)
+target_compile_options(underfoot_embedded_check PRIVATE -fno-exceptions -fno-rtti)
+
+if(UNDERFOOT_FIRMWARE)
+  add_subdirectory(firmware)
+endif()
+
+if(NOT UNDERFOOT_HOST)
+  return()
+endif()
+
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# ---- Host layers
+add_library(underfoot_models_train STATIC src/models/knn_train.cpp)
+target_link_libraries(underfoot_models_train PUBLIC underfoot_models PRIVATE underfoot_warnings)
+
+add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp)
+target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)
+
+add_library(underfoot_io STATIC
+  src/io/crc32.cpp
+  src/io/foot_force_csv.cpp
+  src/io/model_file.cpp)
+target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE underfoot_warnings)
+
+add_library(underfoot_eval STATIC
+  src/eval/metrics.cpp
+  src/eval/foot_force_eval.cpp
+  src/eval/html_report.cpp)
+target_link_libraries(underfoot_eval PUBLIC underfoot_models_train underfoot_io fmt::fmt PRIVATE underfoot_warnings)
+
+add_library(underfoot_pipelines STATIC src/pipelines/foot_force.cpp)
+target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features
+  PRIVATE underfoot_warnings)
+
+add_executable(underfoot src/cli/main.cpp)
+target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(UNDERFOOT_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,20 @@
+# Benchmarks: the Google Benchmark suite (underfoot_bench) and the peer timed side by side with
+# numpy / scikit-learn by bench/compare_foot_force.py (underfoot_bench_peer).
+find_package(benchmark REQUIRED)
+
+# Timings are meaningless without optimisation: make sure of at least -O2 in every configuration
+# other than the optimised ones (Release uses -O3, RelWithDebInfo -O2).
+set(_underfoot_bench_opt $<$<NOT:$<CONFIG:Release,RelWithDebInfo>>:-O2>)
+if(NOT CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$")
+  message(STATUS "underfoot bench: CMAKE_BUILD_TYPE='${CMAKE_BUILD_TYPE}', adding -O2 to the benchmarks")
+endif()
+
+add_executable(underfoot_bench foot_force_bench.cpp)
+target_link_libraries(underfoot_bench PRIVATE
+  underfoot_features underfoot_models underfoot_warnings benchmark::benchmark)
+target_compile_options(underfoot_bench PRIVATE ${_underfoot_bench_opt})
+
+add_executable(underfoot_bench_peer foot_force_peer.cpp)
+target_link_libraries(underfoot_bench_peer PRIVATE
+  underfoot_features underfoot_models underfoot_warnings nlohmann_json::nlohmann_json)
+target_compile_options(underfoot_bench_peer PRIVATE ${_underfoot_bench_opt})

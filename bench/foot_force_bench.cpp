@@ -1,0 +1,179 @@
+// underfoot_bench: Google Benchmark suite for the foot-force hot paths.
+//   * Per-sample cost of each published descriptor (Step + one ComputeDescriptor) and of all four
+//     together, on a long stream of 10-bit ADC-like values, N = 38. Reported as ns/sample.
+//   * kNN single-query time: k = 3 over 750 rows x 40 dims, and k = 1 over 5 reference rows.
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/features/foot_force_descriptors.hpp"
+#include "underfoot/models/knn.hpp"
+
+namespace {
+
+using underfoot::features::ComputeDescriptor;
+using underfoot::features::Descriptor;
+
+constexpr std::size_t kWindow = 38;
+constexpr std::size_t kStreamLength = std::size_t{1} << 20;
+constexpr double kAdcMax = 1023.0;
+constexpr std::size_t kDim = 40;
+constexpr std::size_t kTrainRows = 750;
+constexpr std::size_t kClasses = 5;
+constexpr std::size_t kQueries = 1000;
+using Stats = underfoot::core::SlidingWindowStats<64>;
+
+// The fixed-seed standard engine (its output sequence is specified by the standard). The project's
+// SplitMix64 is not used here: core/random.hpp does not compile under -Wpedantic -Werror (__int128).
+using Engine = std::mt19937_64;
+
+double Uniform(Engine& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+std::size_t UniformIndex(Engine& rng, std::size_t n) { return static_cast<std::size_t>(rng() % n); }
+
+/// Approximately normal noise: the sum of 4 uniforms, centred and scaled to unit variance.
+double Noise(Engine& rng) {
+  double s = 0.0;
+  for (int i = 0; i < 4; ++i) s += Uniform(rng);
+  return (s - 2.0) * std::sqrt(3.0);
+}
+
+/// Stance/swing cycles plus noise, rounded and clipped to 0..1023 like a 10-bit ADC.
+const std::vector<double>& AdcStream() {
+  static const std::vector<double> stream = [] {
+    Engine rng(38);
+    std::vector<double> v(kStreamLength);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double phase = 2.0 * std::numbers::pi * static_cast<double>(i) / 95.0;
+      const double stance = std::pow(std::fmax(std::sin(phase), 0.0), 1.5);
+      const double x = std::round(40.0 + 600.0 * stance + 25.0 * Noise(rng));
+      v[i] = std::fmin(std::fmax(x, 0.0), kAdcMax);
+    }
+    return v;
+  }();
+  return stream;
+}
+
+void SetPerSampleCounter(benchmark::State& state) {
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(kStreamLength));
+  // An inverted rate: seconds per sample, printed with its unit (e.g. "13.5ns").
+  state.counters["per_sample"] = benchmark::Counter(
+      static_cast<double>(kStreamLength),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+template <Descriptor kD>
+void BmDescriptor(benchmark::State& state) {
+  const std::vector<double>& stream = AdcStream();
+  for (auto _ : state) {
+    Stats stats = Stats::Make({.window_length = kWindow}).value();
+    for (const double x : stream) {
+      stats.Step(x);
+      double v = ComputeDescriptor(stats, kD);
+      benchmark::DoNotOptimize(v);
+    }
+  }
+  SetPerSampleCounter(state);
+}
+
+void BmAllFourDescriptors(benchmark::State& state) {
+  const std::vector<double>& stream = AdcStream();
+  for (auto _ : state) {
+    Stats stats = Stats::Make({.window_length = kWindow}).value();
+    for (const double x : stream) {
+      stats.Step(x);
+      std::array<double, 4> v = {ComputeDescriptor(stats, Descriptor::kRms), ComputeDescriptor(stats, Descriptor::kMav),
+                                 ComputeDescriptor(stats, Descriptor::kVar),
+                                 ComputeDescriptor(stats, Descriptor::kWaveformLength)};
+      benchmark::DoNotOptimize(v);
+    }
+  }
+  SetPerSampleCounter(state);
+}
+
+BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kRms)->Name("Descriptor/rms")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kMav)->Name("Descriptor/mav")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kVar)->Name("Descriptor/var")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kWaveformLength)->Name("Descriptor/wl")->Unit(benchmark::kMillisecond);
+BENCHMARK(BmAllFourDescriptors)->Name("Descriptor/all_four")->Unit(benchmark::kMillisecond);
+
+struct KnnData {
+  std::vector<double> train;
+  std::vector<std::int32_t> labels;
+  std::vector<double> reference;
+  std::vector<std::int32_t> reference_labels;
+  std::vector<double> queries;
+};
+
+/// Overlapping gaussian-like clusters around kClasses random centres; one mean row per class.
+const KnnData& MakeKnnData() {
+  static const KnnData data = [] {
+    Engine rng(750);
+    std::vector<double> centres(kClasses * kDim);
+    for (double& c : centres) c = Noise(rng);
+    KnnData d;
+    d.train.resize(kTrainRows * kDim);
+    d.labels.resize(kTrainRows);
+    std::vector<double> sums(kClasses * kDim, 0.0);
+    std::vector<double> counts(kClasses, 0.0);
+    for (std::size_t r = 0; r < kTrainRows; ++r) {
+      const std::size_t c = UniformIndex(rng, kClasses);
+      d.labels[r] = static_cast<std::int32_t>(c);
+      counts[c] += 1.0;
+      for (std::size_t j = 0; j < kDim; ++j) {
+        d.train[r * kDim + j] = centres[c * kDim + j] + 1.5 * Noise(rng);
+        sums[c * kDim + j] += d.train[r * kDim + j];
+      }
+    }
+    d.reference.resize(kClasses * kDim);
+    for (std::size_t c = 0; c < kClasses; ++c) {
+      d.reference_labels.push_back(static_cast<std::int32_t>(c));
+      for (std::size_t j = 0; j < kDim; ++j) d.reference[c * kDim + j] = sums[c * kDim + j] / std::fmax(counts[c], 1.0);
+    }
+    d.queries.resize(kQueries * kDim);
+    for (std::size_t q = 0; q < kQueries; ++q) {
+      const std::size_t c = UniformIndex(rng, kClasses);
+      for (std::size_t j = 0; j < kDim; ++j) d.queries[q * kDim + j] = centres[c * kDim + j] + 1.5 * Noise(rng);
+    }
+    return d;
+  }();
+  return data;
+}
+
+void RunKnnQueries(benchmark::State& state, const underfoot::models::KnnModelView& view, std::size_t k) {
+  const KnnData& d = MakeKnnData();
+  std::array<double, underfoot::models::kMaxClasses> proba{};
+  std::size_t q = 0;
+  for (auto _ : state) {
+    const std::span<const double> x(d.queries.data() + q * kDim, kDim);
+    std::int32_t label = underfoot::models::KnnPredictProba(view, k, x, proba);
+    benchmark::DoNotOptimize(label);
+    benchmark::ClobberMemory();
+    q = (q + 1 == kQueries) ? 0 : q + 1;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+void BmKnnK3Train(benchmark::State& state) {
+  const KnnData& d = MakeKnnData();
+  RunKnnQueries(state, {d.train, d.labels, kDim, kClasses}, 3);
+}
+
+void BmKnnK1Reference(benchmark::State& state) {
+  const KnnData& d = MakeKnnData();
+  RunKnnQueries(state, {d.reference, d.reference_labels, kDim, kClasses}, 1);
+}
+
+BENCHMARK(BmKnnK3Train)->Name("Knn/k3_750x40")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BmKnnK1Reference)->Name("Knn/k1_5ref_x40")->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,269 @@
+// underfoot_bench_peer: times the foot-force descriptors and kNN queries on data written by
+// bench/compare_foot_force.py, with std::chrono over many repetitions (best and median), and
+// prints JSON to stdout: timings plus output values for the script to check against numpy and
+// scikit-learn.
+//
+// Usage: underfoot_bench_peer <data file>
+// Data file (little-endian, written by compare_foot_force.py):
+//   char[8] "UFBENCH1"
+//   uint64  num_samples, window_length, train_rows, dim, num_classes, num_queries, ref_rows,
+//           repetitions, num_check_indices
+//   float64 samples[num_samples]
+//   float64 train_features[train_rows * dim];  int32 train_labels[train_rows]
+//   float64 queries[num_queries * dim]
+//   float64 ref_features[ref_rows * dim];      int32 ref_labels[ref_rows]
+//   uint64  check_indices[num_check_indices]
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "underfoot/core/compensated_sum.hpp"
+#include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/features/foot_force_descriptors.hpp"
+#include "underfoot/models/knn.hpp"
+
+namespace {
+
+using underfoot::core::CompensatedSum;
+using underfoot::features::ComputeDescriptor;
+using underfoot::features::Descriptor;
+using underfoot::features::DescriptorName;
+using underfoot::features::kPublishedDescriptors;
+using underfoot::models::KnnModelView;
+using underfoot::models::KnnPredictProba;
+using underfoot::models::kMaxClasses;
+
+constexpr std::size_t kMaxWindow = 256;
+using Stats = underfoot::core::SlidingWindowStats<kMaxWindow>;
+using Clock = std::chrono::steady_clock;
+
+struct BenchData {
+  std::uint64_t window_length = 0;
+  std::uint64_t dim = 0;
+  std::uint64_t num_classes = 0;
+  std::uint64_t repetitions = 0;
+  std::vector<double> samples;
+  std::vector<double> train_features;
+  std::vector<std::int32_t> train_labels;
+  std::vector<double> queries;
+  std::vector<double> ref_features;
+  std::vector<std::int32_t> ref_labels;
+  std::vector<std::uint64_t> check_indices;
+};
+
+template <class T>
+bool ReadArray(std::ifstream& in, std::vector<T>& out, std::uint64_t count) {
+  out.resize(count);
+  const auto bytes = static_cast<std::streamsize>(count * sizeof(T));
+  // Byte-wise reading into trivially copyable storage.
+  in.read(static_cast<char*>(static_cast<void*>(out.data())), bytes);
+  return in.good() || (bytes == 0 && !in.bad());
+}
+
+bool ReadU64(std::ifstream& in, std::uint64_t& v) {
+  std::array<char, sizeof(std::uint64_t)> buf{};
+  if (!in.read(buf.data(), buf.size())) return false;
+  std::memcpy(&v, buf.data(), sizeof v);
+  return true;
+}
+
+bool LoadData(const std::string& path, BenchData& d, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot open " + path;
+    return false;
+  }
+  std::array<char, 8> magic{};
+  in.read(magic.data(), magic.size());
+  if (!in || std::memcmp(magic.data(), "UFBENCH1", 8) != 0) {
+    error = "not a UFBENCH1 file";
+    return false;
+  }
+  std::uint64_t num_samples = 0, train_rows = 0, num_queries = 0, ref_rows = 0, num_checks = 0;
+  const bool header_ok = ReadU64(in, num_samples) && ReadU64(in, d.window_length) && ReadU64(in, train_rows) &&
+                         ReadU64(in, d.dim) && ReadU64(in, d.num_classes) && ReadU64(in, num_queries) &&
+                         ReadU64(in, ref_rows) && ReadU64(in, d.repetitions) && ReadU64(in, num_checks);
+  if (!header_ok) {
+    error = "truncated header";
+    return false;
+  }
+  const bool body_ok = ReadArray(in, d.samples, num_samples) && ReadArray(in, d.train_features, train_rows * d.dim) &&
+                       ReadArray(in, d.train_labels, train_rows) && ReadArray(in, d.queries, num_queries * d.dim) &&
+                       ReadArray(in, d.ref_features, ref_rows * d.dim) && ReadArray(in, d.ref_labels, ref_rows) &&
+                       ReadArray(in, d.check_indices, num_checks);
+  if (!body_ok) {
+    error = "truncated body";
+    return false;
+  }
+  if (d.window_length < 1 || d.window_length > kMaxWindow) {
+    error = "window_length out of range";
+    return false;
+  }
+  for (const std::uint64_t i : d.check_indices) {
+    if (i >= num_samples) {
+      error = "check index out of range";
+      return false;
+    }
+  }
+  if (d.repetitions == 0) d.repetitions = 1;
+  return true;
+}
+
+struct Timing {
+  double best_seconds = 0.0;
+  double median_seconds = 0.0;
+};
+
+/// Runs `body` `reps` times and returns the best and median wall time.
+template <class Body>
+Timing TimeRepetitions(std::uint64_t reps, Body&& body) {
+  std::vector<double> seconds;
+  seconds.reserve(reps);
+  for (std::uint64_t r = 0; r < reps; ++r) {
+    const auto start = Clock::now();
+    body();
+    const auto stop = Clock::now();
+    seconds.push_back(std::chrono::duration<double>(stop - start).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  return Timing{seconds.front(), seconds[seconds.size() / 2]};
+}
+
+/// One streaming pass: each sample is pushed and the four descriptors are read into `out`.
+void StreamAllFour(const std::vector<double>& samples, std::size_t window_length,
+                   std::array<std::vector<double>, 4>& out) {
+  Stats stats = Stats::Make({.window_length = window_length}).value();
+  double* rms = out[0].data();
+  double* mav = out[1].data();
+  double* var = out[2].data();
+  double* wl = out[3].data();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    stats.Step(samples[i]);
+    rms[i] = ComputeDescriptor(stats, Descriptor::kRms);
+    mav[i] = ComputeDescriptor(stats, Descriptor::kMav);
+    var[i] = ComputeDescriptor(stats, Descriptor::kVar);
+    wl[i] = ComputeDescriptor(stats, Descriptor::kWaveformLength);
+  }
+}
+
+/// One streaming pass computing a single descriptor per sample.
+void StreamOne(const std::vector<double>& samples, std::size_t window_length, Descriptor d,
+               std::vector<double>& out) {
+  Stats stats = Stats::Make({.window_length = window_length}).value();
+  double* o = out.data();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    stats.Step(samples[i]);
+    o[i] = ComputeDescriptor(stats, d);
+  }
+}
+
+double CompensatedTotal(const std::vector<double>& v) {
+  CompensatedSum s;
+  for (const double x : v) s.Add(x);
+  return s.Value();
+}
+
+nlohmann::json TimingJson(const Timing& t, double per, double unit_scale, const char* unit) {
+  return {{std::string(unit), t.best_seconds / per * unit_scale},
+          {std::string("median_") + unit, t.median_seconds / per * unit_scale}};
+}
+
+nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features,
+                      const std::vector<std::int32_t>& labels, std::size_t k) {
+  const KnnModelView view{features, labels, d.dim, d.num_classes};
+  const auto valid = underfoot::models::ValidateKnnModel(view);
+  if (!valid.has_value()) return {{"error", valid.error().message}};
+  const std::size_t num_queries = d.queries.size() / d.dim;
+  std::vector<std::int32_t> predictions(num_queries, -1);
+  const Timing t = TimeRepetitions(d.repetitions, [&] {
+    std::array<double, kMaxClasses> proba{};
+    for (std::size_t q = 0; q < num_queries; ++q) {
+      const std::span<const double> x(d.queries.data() + q * d.dim, d.dim);
+      predictions[q] = KnnPredictProba(view, k, x, proba);
+    }
+  });
+  return {{"k", k},
+          {"train_rows", labels.size()},
+          {"dim", d.dim},
+          {"num_queries", num_queries},
+          {"timing", TimingJson(t, static_cast<double>(num_queries), 1e6, "us_per_query")},
+          {"predictions", predictions}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: underfoot_bench_peer <data file written by bench/compare_foot_force.py>\n";
+    return 2;
+  }
+  BenchData d;
+  std::string error;
+  if (!LoadData(argv[1], d, error)) {
+    std::cerr << "underfoot_bench_peer: " << error << "\n";
+    return 2;
+  }
+  const std::size_t n = d.samples.size();
+  const std::size_t window = d.window_length;
+  const auto per_sample = static_cast<double>(n);
+
+  nlohmann::json result;
+  result["num_samples"] = n;
+  result["window_length"] = window;
+  result["repetitions"] = d.repetitions;
+  result["compiler"] = __VERSION__;
+#ifdef NDEBUG
+  result["assertions"] = false;
+#else
+  result["assertions"] = true;
+#endif
+
+  // All four descriptors per sample in one streaming loop.
+  std::array<std::vector<double>, 4> all_out;
+  for (auto& v : all_out) v.assign(n, 0.0);
+  StreamAllFour(d.samples, window, all_out);  // warm-up, also the checked output
+  const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(d.samples, window, all_out); });
+  nlohmann::json desc;
+  desc["all_four"] = TimingJson(all_t, per_sample, 1e9, "ns_per_sample");
+
+  // Each descriptor alone (Step plus that one descriptor); its output must equal the joint loop's.
+  std::vector<double> one_out(n, 0.0);
+  bool alone_matches_joint = true;
+  for (std::size_t j = 0; j < kPublishedDescriptors.size(); ++j) {
+    const Descriptor dd = kPublishedDescriptors[j];
+    StreamOne(d.samples, window, dd, one_out);
+    alone_matches_joint = alone_matches_joint && one_out == all_out[j];
+    const Timing t = TimeRepetitions(d.repetitions, [&] { StreamOne(d.samples, window, dd, one_out); });
+    desc[std::string(DescriptorName(dd))] = TimingJson(t, per_sample, 1e9, "ns_per_sample");
+  }
+  result["descriptors"] = desc;
+
+  nlohmann::json checks;
+  checks["indices"] = d.check_indices;
+  checks["alone_matches_joint"] = alone_matches_joint;
+  for (std::size_t j = 0; j < kPublishedDescriptors.size(); ++j) {
+    const std::string name(DescriptorName(kPublishedDescriptors[j]));
+    std::vector<double> values;
+    values.reserve(d.check_indices.size());
+    for (const std::uint64_t i : d.check_indices) values.push_back(all_out[j][i]);
+    checks["values"][name] = values;
+    checks["totals"][name] = CompensatedTotal(all_out[j]);
+  }
+  result["checks"] = checks;
+
+  result["knn"]["k3_train"] = RunKnn(d, d.train_features, d.train_labels, 3);
+  result["knn"]["k1_reference"] = RunKnn(d, d.ref_features, d.ref_labels, 1);
+
+  std::cout << result.dump(1) << "\n";
+  return 0;
+}

@@ -1,0 +1,93 @@
+#pragma once
+/// The foot-force descriptors over an N-sample sliding window, exactly as Table 1 of the foot-force
+/// method writes them:
+///   RMS = sqrt(1/N sum_{k=1}^{N} x_k^2)
+///   MAV = 1/N sum_{k=1}^{N} |x_k|
+///   VAR = 1/(N-1) sum_{k=1}^{N} x_k^2            (no mean subtraction, as published)
+///   MA  = sum_{k=1}^{N-1} |x_{k+1} - x_k|        (waveform length)
+/// plus the usual mean-centred sample variance 1/(N-1) sum (x_k - mean)^2 under its own name.
+/// While the window is still filling (the first N-1 samples of a stream) N is the number of samples
+/// seen so far; VAR and the centred variance are 0 until two samples are in.
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "underfoot/core/sliding_window_stats.hpp"
+
+namespace underfoot::features {
+
+enum class Descriptor : std::uint8_t { kRms = 0, kMav = 1, kVar = 2, kWaveformLength = 3, kCentredVariance = 4 };
+
+inline constexpr std::size_t kNumDescriptors = 5;
+/// The four descriptors of the published method, in its order.
+inline constexpr std::array<Descriptor, 4> kPublishedDescriptors = {
+    Descriptor::kRms, Descriptor::kMav, Descriptor::kVar, Descriptor::kWaveformLength};
+
+/// Short names used in files, tables and the CLI: rms, mav, var, wl, var_centred.
+constexpr std::string_view DescriptorName(Descriptor d) {
+  switch (d) {
+    case Descriptor::kRms: return "rms";
+    case Descriptor::kMav: return "mav";
+    case Descriptor::kVar: return "var";
+    case Descriptor::kWaveformLength: return "wl";
+    case Descriptor::kCentredVariance: return "var_centred";
+  }
+  return "?";
+}
+
+constexpr std::optional<Descriptor> DescriptorFromName(std::string_view name) {
+  for (std::size_t i = 0; i < kNumDescriptors; ++i) {
+    const auto d = static_cast<Descriptor>(i);
+    if (DescriptorName(d) == name) return d;
+  }
+  return std::nullopt;
+}
+
+/// The descriptor of the current window. O(1).
+template <std::size_t kMaxWindow>
+double ComputeDescriptor(const core::SlidingWindowStats<kMaxWindow>& s, Descriptor d) {
+  const auto n = static_cast<double>(s.count());
+  if (s.count() == 0) return 0.0;
+  switch (d) {
+    case Descriptor::kRms: return std::sqrt(std::fmax(s.SumSquares(), 0.0) / n);
+    case Descriptor::kMav: return s.SumAbs() / n;
+    case Descriptor::kVar: return s.count() < 2 ? 0.0 : s.SumSquares() / (n - 1.0);
+    case Descriptor::kWaveformLength: return s.SumAbsDiff();
+    case Descriptor::kCentredVariance: {
+      if (s.count() < 2) return 0.0;
+      const double centred = s.SumSquares() - s.Sum() * s.Sum() / n;
+      return std::fmax(centred, 0.0) / (n - 1.0);
+    }
+  }
+  return 0.0;
+}
+
+/// Full scale of a descriptor for inputs in [0, adc_max] and window length N: the largest value it
+/// can take (RMS, MAV: adc_max; VAR: adc_max^2 N/(N-1); centred variance: adc_max^2 N/(4(N-1));
+/// waveform length: adc_max (N-1)).
+constexpr double DescriptorFullScale(Descriptor d, std::size_t window_length, double adc_max) {
+  const auto n = static_cast<double>(window_length);
+  const double nm1 = n > 1.0 ? n - 1.0 : 1.0;
+  switch (d) {
+    case Descriptor::kRms:
+    case Descriptor::kMav: return adc_max;
+    case Descriptor::kVar: return adc_max * adc_max * n / nm1;
+    case Descriptor::kCentredVariance: return adc_max * adc_max * n / (4.0 * nm1);
+    case Descriptor::kWaveformLength: return adc_max * nm1;
+  }
+  return adc_max;
+}
+
+/// 8-bit output as on the microcontroller: round(255 * value / full scale), saturated to 0..255.
+constexpr std::uint8_t QuantiseDescriptor8(double value, Descriptor d, std::size_t window_length,
+                                           double adc_max) {
+  const double q = 255.0 * value / DescriptorFullScale(d, window_length, adc_max);
+  if (!(q > 0.0)) return 0;  // also maps NaN to 0
+  if (q >= 255.0) return 255;
+  return static_cast<std::uint8_t>(q + 0.5);
+}
+
+}  // namespace underfoot::features

@@ -1,0 +1,62 @@
+#pragma once
+/// The foot-force recording CSV (docs/formats.md):
+///   time_s,left,right,label,trial
+///   0.000,3,512,hard_smooth_wood,0
+/// time_s: seconds (finite, strictly increasing within a trial, steps of 1/sample_rate with no gaps);
+/// left, right: integer ADC counts 0..1023; label: surface name ([A-Za-z0-9_-]+); trial: integer walk
+/// id >= 0 (a walk's rows are contiguous). Lines starting with '#' and blank lines are skipped.
+/// Every problem is reported as "file:line: column 'name': what was expected, what was found".
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace underfoot::io {
+
+class CsvError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct FootForceRow {
+  double time_s;
+  std::uint16_t left;
+  std::uint16_t right;
+};
+
+/// One walk: contiguous rows of one trial on one surface.
+struct FootForceTrial {
+  std::string label;
+  int trial = 0;
+  std::vector<FootForceRow> rows;
+  /// 1-based line in the file of the trial's first row (for messages).
+  std::size_t first_line = 0;
+};
+
+struct FootForceRecording {
+  std::vector<FootForceTrial> trials;
+  /// Class names in order of first appearance.
+  std::vector<std::string> classes;
+};
+
+struct FootForceCsvOptions {
+  double sample_rate_hz = 20.0;
+  /// A time step may differ from 1/sample_rate_hz by this fraction before it counts as a gap.
+  double time_step_tolerance = 0.25;
+  double adc_max = 1023.0;
+};
+
+FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const FootForceCsvOptions& options = {});
+/// Parses CSV text; `name` is the file name used in messages.
+FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options = {});
+void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording, double sample_rate_hz = 20.0);
+
+/// One "left,right" line of ADC counts as an Arduino prints it (optional spaces, optional '\r').
+/// Returns nullopt and sets `error` to what was wrong when the line is not two integers in 0..adc_max.
+std::optional<std::pair<std::uint16_t, std::uint16_t>> ParseAdcPairLine(std::string_view line, double adc_max,
+                                                                        std::string& error);
+
+}  // namespace underfoot::io

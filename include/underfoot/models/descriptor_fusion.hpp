@@ -1,0 +1,60 @@
+#pragma once
+/// The fused-descriptor decision of the foot-force method: one kNN per descriptor (k = 3 in the
+/// method), combined per sample as the method states: "the class that any classifier confirms as
+/// positive, else the majority class, else a random choice among the tied classes".
+///
+/// Made precise (docs/foot_force.md): classifier j *confirms* class c when all of its k neighbours
+/// are of class c (vote share 1, a sure positive in its one-vs-all view). (1) If some class is
+/// confirmed, the answer is the class confirmed by the most classifiers; (2) otherwise, or if that
+/// is tied, the class predicted by the most classifiers among the candidates; (3) a remaining tie is
+/// broken by a seeded uniform choice among the tied classes. Heap-free.
+#include <array>
+#include <cassert>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "underfoot/core/random.hpp"
+#include "underfoot/models/knn.hpp"
+
+namespace underfoot::models {
+
+/// vote_shares: `classifiers` rows of num_classes vote shares (each row sums to 1).
+/// fused_proba (num_classes values) receives the mean vote share over the classifiers.
+inline std::int32_t FuseDescriptorVotes(std::span<const double> vote_shares, std::size_t num_classes,
+                                        core::SplitMix64& rng, std::span<double> fused_proba) {
+  assert(num_classes >= 1 && num_classes <= kMaxClasses && vote_shares.size() % num_classes == 0);
+  const std::size_t classifiers = vote_shares.size() / num_classes;
+  std::array<std::uint32_t, kMaxClasses> confirmed{};
+  std::array<std::uint32_t, kMaxClasses> predicted{};
+  for (std::size_t c = 0; c < num_classes; ++c) fused_proba[c] = 0.0;
+  for (std::size_t j = 0; j < classifiers; ++j) {
+    const double* row = vote_shares.data() + j * num_classes;
+    std::size_t arg = 0;
+    for (std::size_t c = 0; c < num_classes; ++c) {
+      fused_proba[c] += row[c] / static_cast<double>(classifiers);
+      if (row[c] > row[arg]) arg = c;
+      if (row[c] >= 1.0) ++confirmed[c];
+    }
+    ++predicted[arg];
+  }
+  // Candidates: classes with the most confirmations (all classes if none is confirmed).
+  std::uint32_t best_confirmed = 0;
+  for (std::size_t c = 0; c < num_classes; ++c) best_confirmed = confirmed[c] > best_confirmed ? confirmed[c] : best_confirmed;
+  std::array<bool, kMaxClasses> candidate{};
+  for (std::size_t c = 0; c < num_classes; ++c) candidate[c] = confirmed[c] == best_confirmed;
+  // Among the candidates, the most predicted.
+  std::uint32_t best_predicted = 0;
+  for (std::size_t c = 0; c < num_classes; ++c) {
+    if (candidate[c] && predicted[c] > best_predicted) best_predicted = predicted[c];
+  }
+  std::size_t tied = 0;
+  std::array<std::size_t, kMaxClasses> tied_classes{};
+  for (std::size_t c = 0; c < num_classes; ++c) {
+    if (candidate[c] && predicted[c] == best_predicted) tied_classes[tied++] = c;
+  }
+  if (tied == 1) return static_cast<std::int32_t>(tied_classes[0]);
+  return static_cast<std::int32_t>(tied_classes[rng.UniformIndex(tied)]);
+}
+
+}  // namespace underfoot::models

@@ -1,0 +1,345 @@
+// underfoot: the command-line tool. Subcommands: simulate, train, evaluate, stream, demo.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+
+#include "underfoot/eval/html_report.hpp"
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/pipelines/foot_force.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace underfoot;  // NOLINT(google-build-using-namespace)
+
+/// Progress on stderr: a rewritten line on a terminal, one line per stage elsewhere.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), tty_(isatty(fileno(stderr)) != 0) {}
+  void operator()(const std::string& stage, std::size_t done, std::size_t total) {
+    if (quiet_) return;
+    if (tty_) {
+      std::fprintf(stderr, "\r[%s] %zu/%zu%s", stage.c_str(), done, total, done == total ? "\n" : "");
+    } else if (done == total) {
+      std::fprintf(stderr, "[%s] %zu/%zu done\n", stage.c_str(), done, total);
+    }
+    std::fflush(stderr);
+  }
+  eval::ProgressFn Fn() {
+    return [this](const std::string& s, std::size_t d, std::size_t t) { (*this)(s, d, t); };
+  }
+
+ private:
+  bool quiet_;
+  bool tty_;
+};
+
+struct FeatureOptions {
+  std::size_t stride_samples = 76;
+  std::size_t window = 0;  // 0 = M/2
+  std::size_t points = 20;
+  std::string feet = "both";
+  std::string segmentation = "onset";
+  bool quantise = false;
+  std::size_t warmup = 2;
+
+  void Add(CLI::App* app) {
+    app->add_option("--stride-samples", stride_samples, "Stride length M in samples (190 frames x 20 ms at 20 Hz = 76)")
+        ->check(CLI::Range(4, 1024));
+    app->add_option("--window", window, "Sliding window N in samples (default M/2)")->check(CLI::Range(0, 512));
+    app->add_option("--points", points, "Points d sampled per descriptor curve and foot")->check(CLI::Range(2, 64));
+    app->add_option("--feet", feet, "Feet in the feature vector")->check(CLI::IsMember({"left", "right", "both"}));
+    app->add_option("--segmentation", segmentation, "Stride segmentation: onset (foot-contact onset) or fixed (every M samples)")
+        ->check(CLI::IsMember({"onset", "fixed"}));
+    app->add_flag("--quantise-8bit", quantise, "Quantise descriptor outputs to 8 bits as on the microcontroller");
+    app->add_option("--warmup-strides", warmup, "Strides skipped at the start of each walk");
+  }
+  [[nodiscard]] features::StrideFeatureConfig Config() const {
+    auto c = pipelines::DefaultFootForceFeatures(stride_samples);
+    if (window != 0) c.window_length = window;
+    if (window > stride_samples) throw std::invalid_argument(fmt::format("--window {} exceeds the stride length M = {}", window, stride_samples));
+    c.points = points;
+    c.feet = feet == "left" ? features::FeetMode::kLeft : (feet == "right" ? features::FeetMode::kRight : features::FeetMode::kBoth);
+    c.segmenter.mode = segmentation == "onset" ? core::SegmentationMode::kContactOnset : core::SegmentationMode::kFixedCount;
+    c.quantise_8bit = quantise;
+    c.segmenter.warmup_strides = warmup;
+    return c;
+  }
+  [[nodiscard]] std::vector<std::pair<std::string, std::string>> Describe(const features::StrideFeatureConfig& c) const {
+    return {{"stride M", fmt::format("{} samples", stride_samples)},
+            {"window N", fmt::format("{} samples", c.window_length)},
+            {"points d", fmt::format("{}", c.points)},
+            {"feet", feet},
+            {"segmentation", segmentation},
+            {"8-bit", quantise ? "yes" : "no"}};
+  }
+};
+
+struct SimOptions {
+  std::uint64_t seed = 1;
+  int train_strides = 160;
+  int test_strides = 110;
+  void Add(CLI::App* app) {
+    app->add_option("--seed", seed, "Simulator seed");
+    app->add_option("--train-strides", train_strides, "Steady strides of each surface's training walk (trial 0)")->check(CLI::Range(1, 100000));
+    app->add_option("--test-strides", test_strides, "Steady strides of each surface's test walk (trial 1)")->check(CLI::Range(1, 100000));
+  }
+  [[nodiscard]] pipelines::SimulatedWalkPlan Plan() const {
+    pipelines::SimulatedWalkPlan p;
+    p.sim.seed = seed;
+    p.train_strides = train_strides;
+    p.test_strides = test_strides;
+    return p;
+  }
+};
+
+io::FootForceRecording LoadOrSimulate(const std::string& input, const SimOptions& sim, Progress& progress, std::string& source) {
+  if (!input.empty()) {
+    source = input;
+    return io::ReadFootForceCsv(input);
+  }
+  source = fmt::format("simulated walk (seed {}, {} + {} strides per surface)", sim.seed, sim.train_strides, sim.test_strides);
+  return pipelines::SimulateFootForceRecording(sim.Plan(), progress.Fn());
+}
+
+void EnsureParent(const fs::path& p) {
+  if (p.has_parent_path()) fs::create_directories(p.parent_path());
+}
+
+struct EvaluateOutputs {
+  std::string json_path;
+  std::string html_path;
+};
+
+eval::FootForceEvaluation RunEvaluate(const io::FootForceRecording& rec, const features::StrideFeatureConfig& config,
+                                      const FeatureOptions& fo, const std::string& source, const EvaluateOutputs& out,
+                                      std::uint64_t seed, Progress& progress) {
+  const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
+  eval::FootForceProtocol protocol;
+  protocol.seed = seed;
+  const auto e = eval::EvaluateFootForce(strides, protocol, progress.Fn());
+  std::cout << eval::FormatFootForceTables(e) << std::flush;
+  if (!out.json_path.empty()) {
+    EnsureParent(out.json_path);
+    auto j = eval::FootForceEvaluationToJson(e);
+    j["source"] = source;
+    j["strides_extracted"] = strides.rows();
+    std::ofstream f(out.json_path);
+    f << j.dump(1) << "\n";
+    if (!f) throw std::runtime_error(out.json_path + ": cannot write the JSON result");
+    std::cout << "JSON result: " << out.json_path << "\n";
+  }
+  if (!out.html_path.empty()) {
+    EnsureParent(out.html_path);
+    eval::ReportContext ctx;
+    ctx.source = source;
+    ctx.settings = fo.Describe(config);
+    eval::WriteFootForceReport(out.html_path, e, ctx);
+    std::cout << "HTML report: " << fs::absolute(out.html_path).string() << "\n";
+  }
+  return e;
+}
+
+struct StreamStats {
+  std::size_t strides = 0;
+  std::size_t correct = 0;
+  double latency_us_sum = 0.0;
+  double latency_us_max = 0.0;
+};
+
+/// Writes one JSON line for a recognition.
+void EmitRecognition(std::ostream& out, const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r,
+                     std::size_t stride_no, std::size_t line_no, double latency_us) {
+  std::string s = fmt::format("{{\"stride\":{},\"line\":{},\"label\":\"{}\",\"probabilities\":{{", stride_no, line_no,
+                              model.classes[static_cast<std::size_t>(r.label)]);
+  for (std::size_t c = 0; c < model.classes.size(); ++c) {
+    s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", model.classes[c], r.probabilities[c]);
+  }
+  s += fmt::format("}},\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
+  out << s << std::flush;
+}
+
+int RunStream(const std::string& model_path, const std::string& input, std::size_t max_strides, bool quiet) {
+  const auto model = pipelines::LoadFootForceModel(model_path);
+  pipelines::FootForceRecognizer recognizer(model);
+  std::ifstream file;
+  std::istream* in = &std::cin;
+  if (input != "-") {
+    file.open(input);
+    if (!file) throw std::runtime_error(input + ": cannot open the input stream");
+    in = &file;
+  }
+  const std::string name = input == "-" ? "<stdin>" : input;
+  std::string line, error;
+  std::size_t line_no = 0, bad = 0, strides = 0;
+  while (std::getline(*in, line)) {
+    ++line_no;
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto pair = io::ParseAdcPairLine(line, model.features.adc_max, error);
+    if (!pair) {
+      ++bad;
+      if (!quiet) std::fprintf(stderr, "%s:%zu: %s; line skipped\n", name.c_str(), line_no, error.c_str());
+      continue;
+    }
+    const auto r = recognizer.Step(pair->first, pair->second);
+    if (!r) continue;
+    const double latency = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    EmitRecognition(std::cout, model, *r, ++strides, line_no, latency);
+    if (max_strides != 0 && strides >= max_strides) break;
+  }
+  if (!quiet) std::fprintf(stderr, "stream: %zu lines, %zu strides recognised, %zu bad lines skipped\n", line_no, strides, bad);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"underfoot: surface recognition from a robot's own body signals"};
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
+
+  // simulate
+  auto* simulate = app.add_subcommand("simulate", "Simulate a recording of one sensing setup");
+  std::string sim_setup = "foot_force", sim_out;
+  SimOptions sim_opts;
+  simulate->add_option("setup", sim_setup, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
+  simulate->add_option("-o,--out", sim_out, "Output CSV")->required();
+  sim_opts.Add(simulate);
+
+  // train
+  auto* train = app.add_subcommand("train", "Train the online recognizer (one reference pattern per surface)");
+  std::string train_setup = "foot_force", train_in, train_out, train_desc = "fused";
+  FeatureOptions train_fo;
+  std::size_t train_max = 150;
+  train->add_option("--setup", train_setup, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
+  train->add_option("-i,--input", train_in, "Recording CSV (each surface's first trial is used for training)")->required();
+  train->add_option("-o,--out", train_out, "Model file to write")->required();
+  train->add_option("--descriptor", train_desc, "rms, mav, var, wl, var_centred, or fused (the four published)");
+  train->add_option("--max-strides", train_max, "Training strides per surface (0 = all of the first trial)");
+  train_fo.Add(train);
+
+  // evaluate
+  auto* evaluate = app.add_subcommand("evaluate", "Evaluate in the method's shapes (a)-(d); simulated walk by default");
+  std::string eval_setup = "foot_force", eval_in;
+  EvaluateOutputs eval_out{"out/evaluation.json", "out/report.html"};
+  FeatureOptions eval_fo;
+  SimOptions eval_sim;
+  evaluate->add_option("--setup", eval_setup, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
+  evaluate->add_option("-i,--input", eval_in, "Recording CSV (default: simulate)");
+  evaluate->add_option("--json", eval_out.json_path, "JSON result path ('' for none)");
+  evaluate->add_option("--html", eval_out.html_path, "HTML report path ('' for none)");
+  eval_fo.Add(evaluate);
+  eval_sim.Add(evaluate);
+
+  // stream
+  auto* stream = app.add_subcommand("stream", "Recognise strides live from 'left,right' lines (file, '-' or a TTY)");
+  std::string stream_model, stream_in = "-";
+  std::size_t stream_max = 0;
+  stream->add_option("-m,--model", stream_model, "Model file")->required();
+  stream->add_option("-i,--input", stream_in, "Input: a file, '-' for stdin, or a serial/pseudo-terminal device");
+  stream->add_option("--max-strides", stream_max, "Stop after this many recognised strides (0 = until end of input)");
+
+  // demo
+  auto* demo = app.add_subcommand("demo", "Main job: simulate, train, evaluate, stream, report");
+  std::string demo_dir = "out";
+  SimOptions demo_sim;
+  FeatureOptions demo_fo;
+  demo->add_option("--out-dir", demo_dir, "Output directory");
+  demo_sim.Add(demo);
+  demo_fo.Add(demo);
+
+  CLI11_PARSE(app, argc, argv);
+  Progress progress(quiet);
+  try {
+    if (*simulate) {
+      EnsureParent(sim_out);
+      const auto rec = pipelines::SimulateFootForceRecording(sim_opts.Plan(), progress.Fn());
+      io::WriteFootForceCsv(sim_out, rec);
+      std::size_t rows = 0;
+      for (const auto& t : rec.trials) rows += t.rows.size();
+      std::cout << fmt::format("wrote {} ({} walks, {} samples)\n", sim_out, rec.trials.size(), rows);
+    } else if (*train) {
+      const auto config = train_fo.Config();
+      const auto rec = io::ReadFootForceCsv(train_in);
+      const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
+      std::vector<features::Descriptor> descs;
+      if (train_desc == "fused") {
+        descs.assign(features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end());
+      } else if (const auto d = features::DescriptorFromName(train_desc)) {
+        descs.push_back(*d);
+      } else {
+        throw std::invalid_argument("--descriptor: unknown '" + train_desc + "' (rms, mav, var, wl, var_centred, fused)");
+      }
+      auto model = pipelines::TrainFootForceModel(strides, config, descs, train_max);
+      model.training_source = train_in;
+      EnsureParent(train_out);
+      pipelines::SaveFootForceModel(train_out, model);
+      std::cout << fmt::format("wrote {}: {} surfaces, {} descriptor(s), {} training strides, {} values per pattern\n",
+                               train_out, model.classes.size(), model.descriptors.size(), model.training_strides, model.dim());
+    } else if (*evaluate) {
+      std::string source;
+      const auto rec = LoadOrSimulate(eval_in, eval_sim, progress, source);
+      RunEvaluate(rec, eval_fo.Config(), eval_fo, source, eval_out, eval_sim.seed, progress);
+    } else if (*stream) {
+      return RunStream(stream_model, stream_in, stream_max, quiet);
+    } else if (*demo) {
+      const fs::path dir(demo_dir);
+      fs::create_directories(dir);
+      const auto config = demo_fo.Config();
+      std::cout << "== 1. simulate: two walks per surface on five surfaces ==\n";
+      const auto rec = pipelines::SimulateFootForceRecording(demo_sim.Plan(), progress.Fn());
+      io::WriteFootForceCsv(dir / "walk.csv", rec);
+      std::cout << "recording: " << (dir / "walk.csv").string() << "\n\n== 2. evaluate ==\n";
+      std::string source = fmt::format("simulated walk (seed {}), {}", demo_sim.seed, (dir / "walk.csv").string());
+      const auto e = RunEvaluate(rec, config, demo_fo, source,
+                                 {(dir / "evaluation.json").string(), (dir / "report.html").string()}, demo_sim.seed, progress);
+      std::cout << "\n== 3. train the online recognizer ==\n";
+      const auto strides = pipelines::ExtractFootForceStrides(rec, config);
+      auto model = pipelines::TrainFootForceModel(strides, config,
+                                                  {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}, 150);
+      model.training_source = (dir / "walk.csv").string();
+      pipelines::SaveFootForceModel(dir / "foot_force.model", model);
+      const auto loaded = pipelines::LoadFootForceModel(dir / "foot_force.model");
+      std::cout << "model: " << (dir / "foot_force.model").string() << "\n\n== 4. stream the test walks through the recognizer ==\n";
+      pipelines::FootForceRecognizer recognizer(loaded);
+      StreamStats stats;
+      std::ofstream jsonl(dir / "stream.jsonl");
+      for (const auto& trial : rec.trials) {
+        if (trial.trial == 0) continue;
+        recognizer.Reset();
+        std::size_t line = 0;
+        for (const auto& row : trial.rows) {
+          ++line;
+          const auto t0 = std::chrono::steady_clock::now();
+          const auto r = recognizer.Step(row.left, row.right);
+          if (!r) continue;
+          const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+          ++stats.strides;
+          stats.correct += loaded.classes[static_cast<std::size_t>(r->label)] == trial.label;
+          stats.latency_us_sum += us;
+          stats.latency_us_max = std::max(stats.latency_us_max, us);
+          EmitRecognition(jsonl, loaded, *r, stats.strides, line, us);
+        }
+      }
+      std::cout << fmt::format("{} strides recognised on the test walks, {:.1f} % correct; latency mean {:.2f} us, max {:.2f} us\n",
+                               stats.strides, 100.0 * static_cast<double>(stats.correct) / static_cast<double>(std::max<std::size_t>(1, stats.strides)),
+                               stats.latency_us_sum / static_cast<double>(std::max<std::size_t>(1, stats.strides)), stats.latency_us_max);
+      std::cout << "stream output (one JSON line per stride): " << (dir / "stream.jsonl").string() << "\n";
+      std::cout << "\nReport: " << fs::absolute(dir / "report.html").string() << "\n";
+      (void)e;
+    }
+  } catch (const std::exception& ex) {
+    std::fprintf(stderr, "underfoot: error: %s\n", ex.what());
+    return 1;
+  }
+  return 0;
+}

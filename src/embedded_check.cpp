@@ -1,0 +1,12 @@
+// Instantiates the heap-free templates with -fno-exceptions -fno-rtti so that a host build already
+// catches anything that would not build for the microcontroller.
+#include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/core/stride_segmenter.hpp"
+#include "underfoot/features/stride_features.hpp"
+#include "underfoot/models/descriptor_fusion.hpp"
+#include "underfoot/models/knn.hpp"
+
+namespace underfoot {
+template class core::SlidingWindowStats<64>;
+template class features::StrideFeatureExtractor<64, 160, 32>;
+}  // namespace underfoot

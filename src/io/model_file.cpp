@@ -1,0 +1,98 @@
+#include "underfoot/io/model_file.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "underfoot/io/crc32.hpp"
+
+namespace underfoot::io {
+namespace {
+
+constexpr std::string_view kMagic = "UNDERFOOT-MODEL";
+
+std::vector<std::string> SplitSpaces(const std::string& line) {
+  std::vector<std::string> parts;
+  std::istringstream in(line);
+  std::string p;
+  while (in >> p) parts.push_back(p);
+  return parts;
+}
+
+template <class T>
+bool ParseNumber(const std::string& s, T& out, int base = 10) {
+  const auto* end = s.data() + s.size();
+  auto [ptr, ec] = std::from_chars(s.data(), end, out, base);
+  return ec == std::errc() && ptr == end;
+}
+
+}  // namespace
+
+void WriteModelFile(const std::filesystem::path& path, const std::string& kind, const nlohmann::json& payload) {
+  const std::string body = payload.dump(1);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw ModelFileError(fmt::format("{}: cannot open for writing", path.string()));
+  out << fmt::format("{} {} {} {} {:08x}\n", kMagic, kModelFormatVersion, kind, body.size(), Crc32(body)) << body;
+  out.flush();
+  if (!out) throw ModelFileError(fmt::format("{}: write failed (disk full?)", path.string()));
+}
+
+nlohmann::json ReadModelFile(const std::filesystem::path& path, const std::string& expected_kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelFileError(fmt::format("{}: cannot open model file", path.string()));
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return ParseModelFile(buffer.str(), expected_kind, path.string());
+}
+
+nlohmann::json ParseModelFile(const std::string& image, const std::string& expected_kind, const std::string& name) {
+  const auto newline = image.find('\n');
+  if (newline == std::string::npos || image.compare(0, kMagic.size(), kMagic) != 0) {
+    throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", name, kMagic));
+  }
+  const auto parts = SplitSpaces(image.substr(0, newline));
+  if (parts.size() != 5) {
+    throw ModelFileError(fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'", name, kMagic));
+  }
+  int version = 0;
+  if (!ParseNumber(parts[1], version) || version < 1) {
+    throw ModelFileError(fmt::format("{}: line 1: format version '{}' is not a positive integer", name, parts[1]));
+  }
+  if (version > kModelFormatVersion) {
+    throw ModelFileError(fmt::format(
+        "{}: model format version {} is newer than this build of underfoot understands (up to {}); "
+        "upgrade underfoot to read it", name, version, kModelFormatVersion));
+  }
+  if (parts[2] != expected_kind) {
+    throw ModelFileError(fmt::format("{}: this is a '{}' model, expected a '{}' model", name, parts[2], expected_kind));
+  }
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  if (!ParseNumber(parts[3], bytes)) throw ModelFileError(fmt::format("{}: line 1: payload size '{}' is not a number", name, parts[3]));
+  if (parts[4].size() != 8 || !ParseNumber(parts[4], crc, 16)) {
+    throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 hex digits", name, parts[4]));
+  }
+  const std::string body = image.substr(newline + 1);
+  if (body.size() < bytes) {
+    throw ModelFileError(fmt::format("{}: truncated: the header promises {} payload bytes, the file has {}", name, bytes, body.size()));
+  }
+  if (body.size() > bytes) {
+    throw ModelFileError(fmt::format("{}: {} unexpected bytes after the {}-byte payload (damaged or edited file)", name,
+                                     body.size() - bytes, bytes));
+  }
+  const std::uint32_t actual = Crc32(body);
+  if (actual != crc) {
+    throw ModelFileError(fmt::format("{}: checksum mismatch (header {:08x}, payload {:08x}): the file is damaged or was edited",
+                                     name, crc, actual));
+  }
+  try {
+    return nlohmann::json::parse(body);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ModelFileError(fmt::format("{}: payload is not valid JSON: {}", name, e.what()));
+  }
+}
+
+}  // namespace underfoot::io

@@ -1,0 +1,34 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit and integration tests of every layer, one binary; the zero-allocation guard is its own
+# binary because it replaces the global operator new.
+add_executable(underfoot_tests
+  core/sliding_window_stats_test.cpp
+  core/stride_segmenter_test.cpp
+  features/foot_force_descriptors_test.cpp
+  features/stride_features_test.cpp
+  models/knn_sklearn_parity_test.cpp
+  models/descriptor_fusion_test.cpp
+  sim/foot_force_sim_test.cpp
+  io/model_file_test.cpp
+  io/foot_force_csv_test.cpp
+  eval/metrics_test.cpp
+  eval/foot_force_eval_test.cpp
+  pipelines/foot_force_test.cpp)
+target_link_libraries(underfoot_tests PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
+target_compile_definitions(underfoot_tests PRIVATE UNDERFOOT_FIXTURE_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+gtest_discover_tests(underfoot_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_executable(underfoot_zero_alloc_test pipelines/zero_alloc_test.cpp)
+target_link_libraries(underfoot_zero_alloc_test PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
+gtest_discover_tests(underfoot_zero_alloc_test DISCOVERY_TIMEOUT 60)
+
+# CLI tests: the real binary, driven as a user would (tests/cli/*.sh), a pseudo-terminal stream
+# through socat, and the HTML report in headless Chromium.
+find_program(UNDERFOOT_PYTHON /usr/bin/python3 NO_DEFAULT_PATH)
+add_test(NAME cli.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:underfoot>)
+add_test(NAME cli.stream_pty COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_pty_test.sh $<TARGET_FILE:underfoot>)
+add_test(NAME cli.report_chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium_test.sh
+  $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR}/tools/check_report.py)
+set_tests_properties(cli.commands cli.stream_pty cli.report_chromium PROPERTIES TIMEOUT 300)

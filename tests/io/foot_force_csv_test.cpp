@@ -1,0 +1,86 @@
+#include "underfoot/io/foot_force_csv.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace underfoot::io {
+namespace {
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseFootForceCsv(text, "walk.csv");
+  } catch (const CsvError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+constexpr const char* kHeader = "time_s,left,right,label,trial\n";
+
+TEST(FootForceCsv, ParsesTrialsAndClasses) {
+  const std::string text = std::string(kHeader) +
+                           "# comment\n0.00,1,500,wood,0\n0.05,2,501,wood,0\n\n0.00,3,10,foam,0\n0.05,4,11,foam,0\n"
+                           "0.00,5,12,wood,1\n";
+  const auto rec = ParseFootForceCsv(text, "walk.csv");
+  ASSERT_EQ(rec.trials.size(), 3U);
+  EXPECT_EQ(rec.classes, (std::vector<std::string>{"wood", "foam"}));
+  EXPECT_EQ(rec.trials[0].rows.size(), 2U);
+  EXPECT_EQ(rec.trials[0].rows[1].right, 501);
+  EXPECT_EQ(rec.trials[1].label, "foam");
+  EXPECT_EQ(rec.trials[2].trial, 1);
+  EXPECT_EQ(rec.trials[1].first_line, 6U);
+}
+
+TEST(FootForceCsv, ErrorsNameFileLineAndColumn) {
+  const std::string h(kHeader);
+  EXPECT_EQ(ErrorOf("time,left,right\n0,1,2\n"),
+            "walk.csv:1: expected the header 'time_s,left,right,label,trial', found 'time,left,right'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood\n"), "walk.csv:2: expected 5 columns (time_s,left,right,label,trial), found 4");
+  EXPECT_EQ(ErrorOf(h + "0.00,abc,2,wood,0\n"), "walk.csv:2: column 'left': expected an integer ADC count 0..1023, found 'abc'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,1024,wood,0\n"), "walk.csv:2: column 'right': expected an integer ADC count 0..1023, found '1024'");
+  EXPECT_EQ(ErrorOf(h + "nan,1,2,wood,0\n"), "walk.csv:2: column 'time_s': expected a finite time in seconds, found 'nan'");
+  EXPECT_EQ(ErrorOf(h + "inf,1,2,wood,0\n"), "walk.csv:2: column 'time_s': expected a finite time in seconds, found 'inf'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,2,wo od,0\n"),
+            "walk.csv:2: column 'label': expected a surface name of letters, digits, '_' or '-', found 'wo od'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood,-1\n"), "walk.csv:2: column 'trial': expected a trial id >= 0, found '-1'");
+  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.50,1,2,wood,0\n").find("walk.csv:3: column 'time_s': gap in the recording"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(h + "0.05,1,2,wood,0\n0.00,1,2,wood,0\n").find("walk.csv:3: column 'time_s': time must increase"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.00,1,2,foam,0\n0.05,1,2,wood,0\n").find("must be contiguous"), std::string::npos);
+  EXPECT_EQ(ErrorOf(""), "walk.csv: empty file, expected the header 'time_s,left,right,label,trial'");
+  EXPECT_EQ(ErrorOf(h), "walk.csv: no data rows after the header");
+}
+
+TEST(FootForceCsv, WriteThenReadIsIdentical) {
+  FootForceRecording rec;
+  rec.classes = {"wood"};
+  rec.trials.push_back({"wood", 3, {{0.0, 1, 2}, {0.05, 1023, 0}, {0.1, 7, 8}}, 0});
+  const auto path = std::filesystem::temp_directory_path() / "underfoot_csv_test.csv";
+  WriteFootForceCsv(path, rec);
+  const auto back = ReadFootForceCsv(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(back.trials.size(), 1U);
+  EXPECT_EQ(back.trials[0].trial, 3);
+  ASSERT_EQ(back.trials[0].rows.size(), 3U);
+  EXPECT_EQ(back.trials[0].rows[1].left, 1023);
+  EXPECT_DOUBLE_EQ(back.trials[0].rows[2].time_s, 0.1);
+}
+
+TEST(AdcPairLine, ParsesAndRejects) {
+  std::string err;
+  const auto ok = ParseAdcPairLine(" 12, 1023\r", 1023, err);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->first, 12);
+  EXPECT_EQ(ok->second, 1023);
+  EXPECT_FALSE(ParseAdcPairLine("12", 1023, err));
+  EXPECT_EQ(err, "expected 'left,right' (2 integers), found 1 field(s) in '12'");
+  EXPECT_FALSE(ParseAdcPairLine("12,x7", 1023, err));
+  EXPECT_EQ(err, "right value 'x7' is not an ADC count 0..1023");
+  EXPECT_FALSE(ParseAdcPairLine("-1,5", 1023, err));
+  EXPECT_FALSE(ParseAdcPairLine("\x01\xff,5", 1023, err));
+}
+
+}  // namespace
+}  // namespace underfoot::io

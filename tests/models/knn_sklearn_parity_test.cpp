@@ -1,0 +1,175 @@
+// Parity of models::KnnPredictProba with scikit-learn's KNeighborsClassifier (brute force,
+// Euclidean, uniform weights), plus a hand-computed case and the documented tie-breaking rules.
+// The reference outputs come from tools/make_knn_fixture.py (tests/fixtures/knn_sklearn.json).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "underfoot/models/knn.hpp"
+
+#ifndef UNDERFOOT_FIXTURE_DIR
+#define UNDERFOOT_FIXTURE_DIR "tests/fixtures"
+#endif
+
+namespace underfoot::models {
+namespace {
+
+constexpr double kProbaTolerance = 1e-12;
+
+struct SklearnFixture {
+  std::size_t dim = 0;
+  std::size_t num_classes = 0;
+  std::vector<double> train_features;
+  std::vector<std::int32_t> train_labels;
+  std::vector<std::vector<double>> queries;
+  nlohmann::json cases;
+};
+
+SklearnFixture LoadFixture() {
+  const std::string path = std::string(UNDERFOOT_FIXTURE_DIR) + "/knn_sklearn.json";
+  std::ifstream in(path);
+  if (!in) {
+    ADD_FAILURE() << "cannot open fixture " << path;
+    return {};
+  }
+  const nlohmann::json j = nlohmann::json::parse(in);
+  SklearnFixture f;
+  f.dim = j.at("dim").get<std::size_t>();
+  f.num_classes = j.at("num_classes").get<std::size_t>();
+  for (const auto& row : j.at("train_features")) {
+    EXPECT_EQ(row.size(), f.dim);
+    for (const auto& v : row) f.train_features.push_back(v.get<double>());
+  }
+  for (const auto& y : j.at("train_labels")) f.train_labels.push_back(y.get<std::int32_t>());
+  for (const auto& row : j.at("query_features")) f.queries.push_back(row.get<std::vector<double>>());
+  f.cases = j.at("cases");
+  return f;
+}
+
+TEST(KnnSklearnParity, FixtureIsNonTrivial) {
+  const SklearnFixture f = LoadFixture();
+  ASSERT_EQ(f.dim, 8U);
+  ASSERT_EQ(f.num_classes, 5U);
+  EXPECT_EQ(f.train_labels.size(), 120U);
+  EXPECT_EQ(f.queries.size(), 60U);
+  ASSERT_EQ(f.cases.size(), 6U);
+}
+
+TEST(KnnSklearnParity, PredictAndProbaMatchSklearnForEveryK) {
+  const SklearnFixture f = LoadFixture();
+  ASSERT_FALSE(f.train_labels.empty());
+  const KnnModelView view{f.train_features, f.train_labels, f.dim, f.num_classes};
+  ASSERT_TRUE(ValidateKnnModel(view).has_value());
+
+  std::size_t compared = 0;
+  for (const auto& c : f.cases) {
+    const auto k = c.at("k").get<std::size_t>();
+    const auto& predict = c.at("predict");
+    const auto& proba_ref = c.at("predict_proba");
+    ASSERT_EQ(predict.size(), f.queries.size());
+    ASSERT_EQ(proba_ref.size(), f.queries.size());
+    for (std::size_t q = 0; q < f.queries.size(); ++q) {
+      std::array<double, kMaxClasses> proba{};
+      const std::int32_t label = KnnPredictProba(view, k, f.queries[q], proba);
+      EXPECT_EQ(label, predict[q].get<std::int32_t>()) << "k=" << k << " query=" << q;
+      ASSERT_EQ(proba_ref[q].size(), f.num_classes);
+      for (std::size_t cls = 0; cls < f.num_classes; ++cls) {
+        EXPECT_NEAR(proba[cls], proba_ref[q][cls].get<double>(), kProbaTolerance)
+            << "k=" << k << " query=" << q << " class=" << cls;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 6U * 60U);
+}
+
+// Training set in 2-D (row: point -> class):
+//   0: (0, 0) -> 0      1: (3, 0) -> 1      2: (0, 4) -> 1      3: (1, 1) -> 0
+// Query x = (1, 0). Squared distances:
+//   row 0: 1^2 + 0^2 = 1      row 1: 2^2 + 0^2 = 4
+//   row 2: 1^2 + 4^2 = 17     row 3: 0^2 + 1^2 = 1
+// Neighbour order by (distance, row): 0 (1), 3 (1), 1 (4), 2 (17).
+//   k = 1: {0}        votes 0:1 1:0 -> class 0, proba (1, 0)
+//   k = 3: {0, 3, 1}  votes 0:2 1:1 -> class 0, proba (2/3, 1/3)
+//   k = 4: all        votes 0:2 1:2 -> tie, smallest index -> class 0, proba (1/2, 1/2)
+// Query x = (3, 3). Squared distances: row 0: 18, row 1: 9, row 2: 10, row 3: 8.
+//   k = 3: {3, 1, 2}  votes 0:1 1:2 -> class 1, proba (1/3, 2/3)
+TEST(KnnHandComputed, FourPointsInTwoDimensions) {
+  const std::vector<double> features = {0, 0, 3, 0, 0, 4, 1, 1};
+  const std::vector<std::int32_t> labels = {0, 1, 1, 0};
+  const KnnModelView view{features, labels, 2, 2};
+  ASSERT_TRUE(ValidateKnnModel(view).has_value());
+
+  std::array<Neighbour, 4> nn{};
+  const std::array<double, 2> x1 = {1, 0};
+  KNearest(view, 4, x1, nn);
+  EXPECT_EQ(nn[0].row, 0U);
+  EXPECT_EQ(nn[1].row, 3U);
+  EXPECT_EQ(nn[2].row, 1U);
+  EXPECT_EQ(nn[3].row, 2U);
+  EXPECT_DOUBLE_EQ(nn[0].squared_distance, 1.0);
+  EXPECT_DOUBLE_EQ(nn[1].squared_distance, 1.0);
+  EXPECT_DOUBLE_EQ(nn[2].squared_distance, 4.0);
+  EXPECT_DOUBLE_EQ(nn[3].squared_distance, 17.0);
+
+  std::array<double, 2> proba{};
+  EXPECT_EQ(KnnPredictProba(view, 1, x1, proba), 0);
+  EXPECT_DOUBLE_EQ(proba[0], 1.0);
+  EXPECT_DOUBLE_EQ(proba[1], 0.0);
+  EXPECT_EQ(KnnPredictProba(view, 3, x1, proba), 0);
+  EXPECT_DOUBLE_EQ(proba[0], 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(proba[1], 1.0 / 3.0);
+  EXPECT_EQ(KnnPredictProba(view, 4, x1, proba), 0);
+  EXPECT_DOUBLE_EQ(proba[0], 0.5);
+  EXPECT_DOUBLE_EQ(proba[1], 0.5);
+
+  const std::array<double, 2> x2 = {3, 3};
+  EXPECT_EQ(KnnPredictProba(view, 3, x2, proba), 1);
+  EXPECT_DOUBLE_EQ(proba[0], 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(proba[1], 2.0 / 3.0);
+}
+
+// Equal distances: the earlier training row is the nearer neighbour. Class-vote ties: the
+// smallest class index wins, whatever the order of the rows.
+TEST(KnnTieBreaking, EqualDistancesGoToEarlierRowAndVoteTiesToSmallestClass) {
+  // 1-D, query at 0. Rows 0..3 at -1, +1, -1, +1 (all at distance 1), row 4 at 5.
+  const std::vector<double> features = {-1, 1, -1, 1, 5};
+  const std::vector<std::int32_t> labels = {2, 1, 0, 1, 0};
+  const KnnModelView view{features, labels, 1, 3};
+  const std::array<double, 1> x = {0};
+
+  std::array<Neighbour, 4> nn{};
+  KNearest(view, 4, x, nn);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(nn[i].row, i) << "position " << i;
+
+  std::array<double, 3> proba{};
+  // k = 1: of the four equally near rows, row 0 (class 2) is taken.
+  EXPECT_EQ(KnnPredictProba(view, 1, x, proba), 2);
+  EXPECT_DOUBLE_EQ(proba[2], 1.0);
+  // k = 2: rows 0 and 1 -> one vote each for classes 2 and 1 -> smallest index, class 1.
+  EXPECT_EQ(KnnPredictProba(view, 2, x, proba), 1);
+  EXPECT_DOUBLE_EQ(proba[0], 0.0);
+  EXPECT_DOUBLE_EQ(proba[1], 0.5);
+  EXPECT_DOUBLE_EQ(proba[2], 0.5);
+  // k = 3: rows 0, 1, 2 -> classes 2, 1, 0, a three-way tie -> class 0.
+  EXPECT_EQ(KnnPredictProba(view, 3, x, proba), 0);
+  for (std::size_t c = 0; c < 3; ++c) EXPECT_DOUBLE_EQ(proba[c], 1.0 / 3.0);
+
+  // The same tie with the rows reversed: the later rows are now first, the vote tie still goes
+  // to the smallest class index, not to the first row's class.
+  const std::vector<double> reversed_features = {1, -1, 1, -1, 5};
+  const std::vector<std::int32_t> reversed_labels = {1, 2, 1, 0, 0};
+  const KnnModelView reversed{reversed_features, reversed_labels, 1, 3};
+  EXPECT_EQ(KnnPredictProba(reversed, 2, x, proba), 1);  // rows 0, 1: classes 1, 2
+  EXPECT_EQ(KnnPredictProba(reversed, 1, x, proba), 1);  // row 0
+}
+
+}  // namespace
+}  // namespace underfoot::models

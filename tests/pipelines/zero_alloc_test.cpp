@@ -1,0 +1,66 @@
+// Proves that the streaming steps allocate nothing: this binary replaces the global operator new
+// and counts every allocation while the hot loops run.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/pipelines/foot_force.hpp"
+
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace underfoot::pipelines {
+namespace {
+
+TEST(ZeroAllocation, CounterSeesAllocations) {
+  const std::size_t before = g_allocations.load();
+  auto* v = new std::vector<int>(100);
+  delete v;
+  EXPECT_GE(g_allocations.load() - before, 2U);  // the guard itself works
+}
+
+TEST(ZeroAllocation, RecognizerStepAllocatesNothing) {
+  SimulatedWalkPlan plan;
+  plan.train_strides = 20;
+  plan.test_strides = 12;
+  const auto rec = SimulateFootForceRecording(plan);
+  const auto config = DefaultFootForceFeatures();
+  const auto strides = ExtractFootForceStrides(rec, config);
+  const auto model = TrainFootForceModel(strides, config,
+                                         {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()});
+  auto recognizer = std::make_unique<FootForceRecognizer>(model);
+  std::size_t recognised = 0;
+  const std::size_t before = g_allocations.load();
+  for (const auto& trial : rec.trials) {
+    recognizer->Reset();
+    for (const auto& row : trial.rows) recognised += recognizer->Step(row.left, row.right).has_value();
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0U);
+  EXPECT_GT(recognised, 100U);
+}
+
+TEST(ZeroAllocation, SlidingWindowStepAllocatesNothing) {
+  auto s = core::SlidingWindowStats<64>::Make({.window_length = 38}).value();
+  const std::size_t before = g_allocations.load();
+  for (int i = 0; i < 100000; ++i) s.Step(i % 1024);
+  EXPECT_EQ(g_allocations.load() - before, 0U);
+  EXPECT_GT(s.Sum(), 0.0);
+}
+
+}  // namespace
+}  // namespace underfoot::pipelines
