@@ -28,10 +28,9 @@ constexpr std::size_t kDim = 40;
 constexpr std::size_t kTrainRows = 750;
 constexpr std::size_t kClasses = 5;
 constexpr std::size_t kQueries = 1000;
-using Stats = underfoot::core::SlidingWindowStats<64>;
+using Stats = underfoot::core::SlidingWindowStats<64, std::int32_t>;  // the ADC-count path
 
-// The fixed-seed standard engine (its output sequence is specified by the standard). The project's
-// SplitMix64 is not used here: core/random.hpp does not compile under -Wpedantic -Werror (__int128).
+// The fixed-seed standard engine (its output sequence is specified by the standard).
 using Engine = std::mt19937_64;
 
 double Uniform(Engine& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
@@ -46,15 +45,15 @@ double Noise(Engine& rng) {
 }
 
 /// Stance/swing cycles plus noise, rounded and clipped to 0..1023 like a 10-bit ADC.
-const std::vector<double>& AdcStream() {
-  static const std::vector<double> stream = [] {
+const std::vector<std::int32_t>& AdcStream() {
+  static const std::vector<std::int32_t> stream = [] {
     Engine rng(38);
-    std::vector<double> v(kStreamLength);
+    std::vector<std::int32_t> v(kStreamLength);
     for (std::size_t i = 0; i < v.size(); ++i) {
       const double phase = 2.0 * std::numbers::pi * static_cast<double>(i) / 95.0;
       const double stance = std::pow(std::fmax(std::sin(phase), 0.0), 1.5);
       const double x = std::round(40.0 + 600.0 * stance + 25.0 * Noise(rng));
-      v[i] = std::fmin(std::fmax(x, 0.0), kAdcMax);
+      v[i] = static_cast<std::int32_t>(std::fmin(std::fmax(x, 0.0), kAdcMax));
     }
     return v;
   }();
@@ -71,10 +70,10 @@ void SetPerSampleCounter(benchmark::State& state) {
 
 template <Descriptor kD>
 void BmDescriptor(benchmark::State& state) {
-  const std::vector<double>& stream = AdcStream();
+  const std::vector<std::int32_t>& stream = AdcStream();
   for (auto _ : state) {
     Stats stats = Stats::Make({.window_length = kWindow}).value();
-    for (const double x : stream) {
+    for (const std::int32_t x : stream) {
       stats.Step(x);
       double v = ComputeDescriptor(stats, kD);
       benchmark::DoNotOptimize(v);
@@ -84,10 +83,10 @@ void BmDescriptor(benchmark::State& state) {
 }
 
 void BmAllFourDescriptors(benchmark::State& state) {
-  const std::vector<double>& stream = AdcStream();
+  const std::vector<std::int32_t>& stream = AdcStream();
   for (auto _ : state) {
     Stats stats = Stats::Make({.window_length = kWindow}).value();
-    for (const double x : stream) {
+    for (const std::int32_t x : stream) {
       stats.Step(x);
       std::array<double, 4> v = {ComputeDescriptor(stats, Descriptor::kRms), ComputeDescriptor(stats, Descriptor::kMav),
                                  ComputeDescriptor(stats, Descriptor::kVar),

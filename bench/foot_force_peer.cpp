@@ -44,7 +44,8 @@ using underfoot::models::KnnPredictProba;
 using underfoot::models::kMaxClasses;
 
 constexpr std::size_t kMaxWindow = 256;
-using Stats = underfoot::core::SlidingWindowStats<kMaxWindow>;
+// The production path of the foot-force setup: integer ADC counts, exact integer window sums.
+using Stats = underfoot::core::SlidingWindowStats<kMaxWindow, std::int32_t>;
 using Clock = std::chrono::steady_clock;
 
 struct BenchData {
@@ -140,7 +141,7 @@ Timing TimeRepetitions(std::uint64_t reps, Body&& body) {
 }
 
 /// One streaming pass: each sample is pushed and the four descriptors are read into `out`.
-void StreamAllFour(const std::vector<double>& samples, std::size_t window_length,
+void StreamAllFour(const std::vector<std::int32_t>& samples, std::size_t window_length,
                    std::array<std::vector<double>, 4>& out) {
   Stats stats = Stats::Make({.window_length = window_length}).value();
   double* rms = out[0].data();
@@ -157,7 +158,7 @@ void StreamAllFour(const std::vector<double>& samples, std::size_t window_length
 }
 
 /// One streaming pass computing a single descriptor per sample.
-void StreamOne(const std::vector<double>& samples, std::size_t window_length, Descriptor d,
+void StreamOne(const std::vector<std::int32_t>& samples, std::size_t window_length, Descriptor d,
                std::vector<double>& out) {
   Stats stats = Stats::Make({.window_length = window_length}).value();
   double* o = out.data();
@@ -231,8 +232,17 @@ int main(int argc, char** argv) {
   // All four descriptors per sample in one streaming loop.
   std::array<std::vector<double>, 4> all_out;
   for (auto& v : all_out) v.assign(n, 0.0);
-  StreamAllFour(d.samples, window, all_out);  // warm-up, also the checked output
-  const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(d.samples, window, all_out); });
+  // The samples are ADC counts stored as float64 by the script; the device path takes integers.
+  std::vector<std::int32_t> counts(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    counts[i] = static_cast<std::int32_t>(d.samples[i]);
+    if (static_cast<double>(counts[i]) != d.samples[i] || counts[i] < 0 || counts[i] > 1023) {
+      std::cerr << "underfoot_bench_peer: sample " << i << " = " << d.samples[i] << " is not an ADC count 0..1023\n";
+      return 1;
+    }
+  }
+  StreamAllFour(counts, window, all_out);  // warm-up, also the checked output
+  const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(counts, window, all_out); });
   nlohmann::json desc;
   desc["all_four"] = TimingJson(all_t, per_sample, 1e9, "ns_per_sample");
 
@@ -241,9 +251,9 @@ int main(int argc, char** argv) {
   bool alone_matches_joint = true;
   for (std::size_t j = 0; j < kPublishedDescriptors.size(); ++j) {
     const Descriptor dd = kPublishedDescriptors[j];
-    StreamOne(d.samples, window, dd, one_out);
+    StreamOne(counts, window, dd, one_out);
     alone_matches_joint = alone_matches_joint && one_out == all_out[j];
-    const Timing t = TimeRepetitions(d.repetitions, [&] { StreamOne(d.samples, window, dd, one_out); });
+    const Timing t = TimeRepetitions(d.repetitions, [&] { StreamOne(counts, window, dd, one_out); });
     desc[std::string(DescriptorName(dd))] = TimingJson(t, per_sample, 1e9, "ns_per_sample");
   }
   result["descriptors"] = desc;

@@ -8,5 +8,6 @@
 
 namespace underfoot {
 template class core::SlidingWindowStats<64>;
+template class core::SlidingWindowStats<64, std::int32_t>;
 template class features::StrideFeatureExtractor<64, 160, 32>;
 }  // namespace underfoot

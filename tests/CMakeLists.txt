@@ -32,3 +32,5 @@ add_test(NAME cli.stream_pty COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream
 add_test(NAME cli.report_chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium_test.sh
   $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR}/tools/check_report.py)
 set_tests_properties(cli.commands cli.stream_pty cli.report_chromium PROPERTIES TIMEOUT 300)
+# Exit code 77: a tool the test needs (socat, Chromium) is missing; the script prints why.
+set_tests_properties(cli.stream_pty cli.report_chromium PROPERTIES SKIP_RETURN_CODE 77)

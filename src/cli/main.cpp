@@ -204,6 +204,7 @@ int RunStream(const std::string& model_path, const std::string& input, std::size
 int main(int argc, char** argv) {
   CLI::App app{"underfoot: surface recognition from a robot's own body signals"};
   app.require_subcommand(1);
+  app.fallthrough(true);  // global options (-q) also after the subcommand
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "No progress output on stderr");
 
@@ -269,8 +270,6 @@ int main(int argc, char** argv) {
       std::cout << fmt::format("wrote {} ({} walks, {} samples)\n", sim_out, rec.trials.size(), rows);
     } else if (*train) {
       const auto config = train_fo.Config();
-      const auto rec = io::ReadFootForceCsv(train_in);
-      const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
       std::vector<features::Descriptor> descs;
       if (train_desc == "fused") {
         descs.assign(features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end());
@@ -279,6 +278,8 @@ int main(int argc, char** argv) {
       } else {
         throw std::invalid_argument("--descriptor: unknown '" + train_desc + "' (rms, mav, var, wl, var_centred, fused)");
       }
+      const auto rec = io::ReadFootForceCsv(train_in);
+      const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
       auto model = pipelines::TrainFootForceModel(strides, config, descs, train_max);
       model.training_source = train_in;
       EnsureParent(train_out);

@@ -38,12 +38,12 @@ std::string HeatColour(double v) {
 
 // Distinct line colours for up to 8 surfaces.
 constexpr std::array<const char*, 8> kLineColours = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
-                                                      "#66a61e", "#e6ab02", "#a6761d", "#666666"};
+                                                      "#e6ab02", "#1f78b4", "#a6761d", "#666666"};
 
 std::string Heatmap(const MultiClassResult& m, const std::vector<std::string>& classes, const std::string& title) {
   const std::size_t n = classes.size();
   const int cell = 54, left = 190, top = 40;
-  const int width = left + cell * static_cast<int>(n) + 20;
+  const int width = left + cell * static_cast<int>(n) + 150;  // room for the rotated labels and the title
   const int height = top + cell * static_cast<int>(n) + 120;
   std::string s;
   auto it = std::back_inserter(s);
@@ -136,7 +136,7 @@ body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24
 h1{{font-size:22px}} h2{{font-size:18px;margin-top:28px;border-bottom:1px solid #ddd}}
 .grid{{display:flex;flex-wrap:wrap;gap:12px}} figure{{margin:0}} figcaption{{font-size:12px;color:#666}}
 table{{border-collapse:collapse;font-size:13px}} td,th{{border:1px solid #ddd;padding:3px 7px;text-align:right}}
-th{{background:#f4f4f4}} td.n{{text-align:left}} .t{{font-size:14px;font-weight:600}} .l{{font-size:11px;fill:#333}}
+th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-weight:600}} .l{{font-size:11px;fill:#333}}
 .v{{font-size:12px}} .legend span{{display:inline-block;margin-right:14px;font-size:13px}}
 .legend i{{display:inline-block;width:14px;height:4px;margin-right:5px;vertical-align:middle}}
 .kpi{{font-size:15px}} .kpi b{{font-size:20px}}

@@ -53,7 +53,20 @@ bool ValidLabel(std::string_view s) {
   return true;
 }
 
-std::string Shown(std::string_view s) { return s.size() > 40 ? std::string(s.substr(0, 40)) + "..." : std::string(s); }
+// The offending text for a message: at most 40 bytes, non-printable bytes escaped as \xNN (so a
+// noisy serial line cannot send control sequences to the terminal).
+std::string Shown(std::string_view s) {
+  std::string out;
+  for (const char c : s.substr(0, 40)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) {
+      out += c;
+    } else {
+      out += fmt::format("\\x{:02x}", u);
+    }
+  }
+  return s.size() > 40 ? out + "..." : out;
+}
 
 }  // namespace
 

@@ -255,7 +255,7 @@ FootForceRecognizer::FootForceRecognizer(const FootForceModel& model)
   }
 }
 
-std::optional<StrideRecognition> FootForceRecognizer::Step(double left, double right) {
+std::optional<StrideRecognition> FootForceRecognizer::Step(std::int32_t left, std::int32_t right) {
   if (extractor_.Step(left, right) != core::StrideEvent::kStrideAccepted) return std::nullopt;
   const std::size_t nc = model_.classes.size();
   for (std::size_t i = 0; i < model_.descriptors.size(); ++i) {

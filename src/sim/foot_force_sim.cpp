@@ -52,7 +52,9 @@ struct SurfaceParams {
 // egg-crate foam is slightly softer at the tips). Carpets: differ mainly by pile thickness
 // (stiffness) and loop texture. Wood: hard, smooth, slippery.
 constexpr std::array<SurfaceParams, 5> kSurfaces = {{
-    //  k      n     c       thick_cv mu    rough  lambda_mm area_cv      (c/k ~ restitution e)
+    //  k      n     c       thick_cv mu    rough  lambda_mm area_cv   e = restitution set by c/k
+    // Static indentation under the body weight: foams ~6-7 mm, thick carpet ~3 mm, thin ~0.7 mm,
+    // wood (sole pads) ~0.4 mm; the pad's load share follows from it (see SimulateStance).
     {8.0e3, 1.20, 8.0e4, 0.10, 0.75, 0.015, 20.0, 0.03},  // 0 soft_smooth_foam (~20 mm sheet), e~0.2
     {6.5e3, 1.20, 6.5e4, 0.12, 0.80, 0.080, 25.0, 0.08},  // 1 soft_rough_foam (egg-crate), e~0.2
     {2.0e6, 1.50, 2.5e7, 0.02, 0.38, 0.008, 10.0, 0.02},  // 2 hard_smooth_wood (varnished), e~0.2

@@ -64,8 +64,8 @@ TEST(SlidingWindowStats, WindowOfOneHasNoDifferences) {
 struct Exact {
   long double sum = 0, sq = 0, abs = 0, diff = 0;
 };
-template <std::size_t K>
-Exact Recompute(const SlidingWindowStats<K>& s) {
+template <std::size_t K, class T>
+Exact Recompute(const SlidingWindowStats<K, T>& s) {
   Exact e;
   for (std::size_t i = 0; i < s.count(); ++i) {
     const long double x = s.Sample(i);
@@ -109,6 +109,33 @@ TEST(SlidingWindowStats, NoDriftAfterTenMillionSamples) {
   // The window at the end holds small values only: the naive sum is far off, proving the test bites.
   const Exact e = Recompute(s);
   EXPECT_GT(std::fabs(static_cast<long double>(naive_sum) - e.sum) / std::fabs(e.sum), 1e-6L);
+}
+
+// ADC counts: the integer sums are exact, so after 10^7 samples streaming equals a recompute bit for bit.
+TEST(SlidingWindowStats, IntegerSamplesAreExactAfterTenMillionSamples) {
+  auto s = SlidingWindowStats<64, std::int32_t>::Make({.window_length = 38}).value();
+  SplitMix64 rng(9);
+  for (std::size_t i = 0; i < 10'000'000; ++i) s.Step(static_cast<std::int32_t>(rng.UniformIndex(1024)));
+  const Exact e = Recompute(s);
+  EXPECT_EQ(s.Sum(), static_cast<double>(e.sum));
+  EXPECT_EQ(s.SumSquares(), static_cast<double>(e.sq));
+  EXPECT_EQ(s.SumAbs(), static_cast<double>(e.abs));
+  EXPECT_EQ(s.SumAbsDiff(), static_cast<double>(e.diff));
+  EXPECT_DOUBLE_EQ(s.InverseCount(), 1.0 / 38.0);
+  EXPECT_DOUBLE_EQ(s.InverseCountMinusOne(), 1.0 / 37.0);
+}
+
+TEST(SlidingWindowStats, IntegerAndFloatingPathsAgree) {
+  auto si = SlidingWindowStats<8, std::int32_t>::Make({.window_length = 3}).value();
+  auto sd = SlidingWindowStats<8>::Make({.window_length = 3}).value();
+  for (const int x : {2, -1, 4, 3, 1000, -7}) {
+    si.Step(x);
+    sd.Step(x);
+    EXPECT_EQ(si.Sum(), sd.Sum());
+    EXPECT_EQ(si.SumSquares(), sd.SumSquares());
+    EXPECT_EQ(si.SumAbs(), sd.SumAbs());
+    EXPECT_EQ(si.SumAbsDiff(), sd.SumAbsDiff());
+  }
 }
 
 }  // namespace

@@ -88,7 +88,7 @@ TEST(StrideFeatureExtractor, StreamingEqualsBatch) {
   auto ex = std::make_unique<Extractor>(Extractor::Make(config).value());
   std::size_t stride_start = 0, accepted = 0;
   for (std::size_t t = 0; t < tr.left.size(); ++t) {
-    const auto ev = ex->Step(tr.left[t], tr.right[t]);
+    const auto ev = ex->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t]));
     if (ev == core::StrideEvent::kNone) continue;
     if (ev == core::StrideEvent::kStrideAccepted) {
       ++accepted;
@@ -131,9 +131,9 @@ TEST(StrideFeatureExtractor, FeetModesSelectTheFoot) {
   auto right = std::make_unique<Extractor>(Extractor::Make(right_cfg).value());
   std::size_t checked = 0;
   for (std::size_t t = 0; t < tr.left.size(); ++t) {
-    const auto e1 = both->Step(tr.left[t], tr.right[t]);
-    left->Step(tr.left[t], tr.right[t]);
-    right->Step(tr.left[t], tr.right[t]);
+    const auto e1 = both->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t]));
+    left->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t]));
+    right->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t]));
     if (e1 != core::StrideEvent::kStrideAccepted) continue;
     ASSERT_EQ(left->dim(), 20U);
     for (std::size_t i = 0; i < 20; ++i) {
@@ -152,7 +152,7 @@ TEST(StrideFeatureExtractor, QuantisedOutputIsEightBit) {
   auto ex = std::make_unique<Extractor>(Extractor::Make(cfg).value());
   std::size_t checked = 0;
   for (std::size_t t = 0; t < tr.left.size(); ++t) {
-    if (ex->Step(tr.left[t], tr.right[t]) != core::StrideEvent::kStrideAccepted) continue;
+    if (ex->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t])) != core::StrideEvent::kStrideAccepted) continue;
     for (std::size_t di = 0; di < kNumDescriptors; ++di) {
       for (const double v : ex->Features(static_cast<Descriptor>(di))) {
         EXPECT_GE(v, 0.0);

@@ -32,8 +32,9 @@ class RingBuffer {
   /// Element i counted from the oldest (0) to the newest (size()-1).
   [[nodiscard]] constexpr const T& FromOldest(std::size_t i) const {
     assert(i < size_);
-    std::size_t start = (head_ + length_ - size_) % length_;
-    std::size_t idx = start + i;
+    // No integer division on the hot path: head_ - size_ + i wraps at most once either way.
+    std::size_t idx = head_ + i;
+    idx = idx >= size_ ? idx - size_ : idx + length_ - size_;
     if (idx >= length_) idx -= length_;
     return data_[idx];
   }

@@ -2,14 +2,22 @@
 /// Running statistics over the last N samples of a stream, updated in O(1) per sample, heap-free:
 /// sum x, sum x^2, sum |x| over the N samples and sum |x_{k+1} - x_k| over their N-1 differences.
 /// These are the sums behind the foot-force descriptors (Table 1 of the foot-force method) and many
-/// others. Sums are drift-free (see DriftFreeWindowSum): streaming equals an exact recompute over the
-/// window to 1e-9 relative after 10^7 samples.
+/// others.
+///
+/// No drift over long streams, by sample type:
+/// - integer samples (ADC counts: T = std::int32_t): the sums are exact 64-bit integers, so
+///   streaming equals a recompute bit for bit, for ever (|x| < 2^31, N * x^2 < 2^63);
+/// - floating-point samples (T = double): drift-free compensated sums (DriftFreeWindowSum); the
+///   error never carries over more than 2N additions, so streaming equals an exact recompute to
+///   1e-9 relative after 10^7 samples (a test).
+#include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <type_traits>
 
 #include "underfoot/core/compensated_sum.hpp"
 #include "underfoot/core/expected.hpp"
-#include "underfoot/core/ring_buffer.hpp"
 
 namespace underfoot::core {
 
@@ -18,10 +26,35 @@ struct SlidingWindowConfig {
   std::size_t window_length = 38;
 };
 
-template <std::size_t kMaxWindow>
+namespace detail {
+
+/// Exact window sum of integers.
+class IntegerWindowSum {
+ public:
+  explicit constexpr IntegerWindowSum(unsigned /*span*/ = 1) {}
+  constexpr void Update(std::int64_t incoming, std::int64_t outgoing, bool has_outgoing) {
+    sum_ += incoming - (has_outgoing ? outgoing : 0);
+  }
+  [[nodiscard]] constexpr double Value() const { return static_cast<double>(sum_); }
+  constexpr void Reset() { sum_ = 0; }
+
+ private:
+  std::int64_t sum_ = 0;
+};
+
+}  // namespace detail
+
+template <std::size_t kMaxWindow, class T = double>
 class SlidingWindowStats {
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int32_t>,
+                "SlidingWindowStats samples are double or std::int32_t (ADC counts)");
+  static constexpr bool kExact = std::is_integral_v<T>;
+  using Acc = std::conditional_t<kExact, std::int64_t, double>;
+  using WindowSum = std::conditional_t<kExact, detail::IntegerWindowSum, DriftFreeWindowSum>;
+
  public:
   static constexpr std::size_t kCapacity = kMaxWindow;
+  using SampleType = T;
 
   /// Validates the configuration once; Step() then runs unchecked.
   static Expected<SlidingWindowStats> Make(const SlidingWindowConfig& config) {
@@ -33,57 +66,85 @@ class SlidingWindowStats {
 
   SlidingWindowStats() : SlidingWindowStats(1) {}
 
-  /// Pushes one sample. O(1), no allocation.
-  void Step(double x) {
-    const bool full = window_.full();
-    const double old = full ? window_.Oldest() : 0.0;
-    // The difference leaving the window joins its oldest two samples.
-    const double old_diff =
-        (full && window_.length() >= 2) ? std::fabs(window_.FromOldest(1) - old) : 0.0;
-    if (!window_.empty() && window_.length() >= 2) {
-      const double new_diff = std::fabs(x - window_.Newest());
-      // Window holds min(size, N) samples, hence min(size, N) - 1 differences; one leaves when full.
-      sum_abs_diff_.Update(new_diff, old_diff, full);
+  /// Pushes one sample. O(1), no allocation, no division once the window is full.
+  void Step(T x) {
+    const bool full = size_ == length_;
+    const Acc xa = static_cast<Acc>(x);
+    const std::size_t next = head_ + 1 == length_ ? 0 : head_ + 1;
+    // When full, head_ holds the oldest sample and next the second oldest.
+    const Acc old = full ? static_cast<Acc>(buf_[head_]) : Acc{0};
+    if (size_ != 0 && length_ >= 2) {
+      // The difference leaving the window joins its oldest two samples.
+      const Acc old_diff = full ? Abs(static_cast<Acc>(buf_[next]) - old) : Acc{0};
+      sum_abs_diff_.Update(Abs(xa - last_), old_diff, full);
     }
-    sum_.Update(x, old, full);
-    sum_sq_.Update(x * x, old * old, full);
-    sum_abs_.Update(std::fabs(x), std::fabs(old), full);
-    window_.Push(x);
+    sum_.Update(xa, old, full);
+    sum_sq_.Update(xa * xa, old * old, full);
+    sum_abs_.Update(Abs(xa), Abs(old), full);
+    buf_[head_] = x;
+    head_ = next;
+    last_ = xa;
+    if (!full) {
+      ++size_;
+      const auto n = static_cast<double>(size_);
+      inv_count_ = 1.0 / n;
+      inv_count_minus_one_ = size_ >= 2 ? 1.0 / (n - 1.0) : 0.0;
+    }
   }
 
   void Reset() {
-    window_.Clear();
+    head_ = 0;
+    size_ = 0;
     sum_.Reset();
     sum_sq_.Reset();
     sum_abs_.Reset();
     sum_abs_diff_.Reset();
+    last_ = 0;
+    inv_count_ = 0.0;
+    inv_count_minus_one_ = 0.0;
   }
 
   /// Samples currently in the window: min(samples pushed, N).
-  [[nodiscard]] std::size_t count() const { return window_.size(); }
-  [[nodiscard]] std::size_t window_length() const { return window_.length(); }
-  [[nodiscard]] bool full() const { return window_.full(); }
+  [[nodiscard]] std::size_t count() const { return size_; }
+  [[nodiscard]] std::size_t window_length() const { return length_; }
+  [[nodiscard]] bool full() const { return size_ == length_; }
   [[nodiscard]] double Sum() const { return sum_.Value(); }
   [[nodiscard]] double SumSquares() const { return sum_sq_.Value(); }
   [[nodiscard]] double SumAbs() const { return sum_abs_.Value(); }
   /// Sum of |x_{k+1} - x_k| over consecutive samples in the window (count()-1 terms).
   [[nodiscard]] double SumAbsDiff() const { return sum_abs_diff_.Value(); }
+  /// 1 / count() (0 when empty) and 1 / (count() - 1) (0 below two samples), kept up to date.
+  [[nodiscard]] double InverseCount() const { return inv_count_; }
+  [[nodiscard]] double InverseCountMinusOne() const { return inv_count_minus_one_; }
   /// Sample i of the window, 0 = oldest.
-  [[nodiscard]] double Sample(std::size_t i) const { return window_.FromOldest(i); }
+  [[nodiscard]] double Sample(std::size_t i) const {
+    std::size_t idx = head_ + length_ - size_ + i;  // oldest is size_ slots behind head_
+    while (idx >= length_) idx -= length_;
+    return static_cast<double>(buf_[idx]);
+  }
 
  private:
+  static constexpr Acc Abs(Acc v) { return v < 0 ? -v : v; }
+
   explicit SlidingWindowStats(std::size_t n)
-      : window_(n),
+      : length_(n),
         sum_(static_cast<unsigned>(n)),
         sum_sq_(static_cast<unsigned>(n)),
         sum_abs_(static_cast<unsigned>(n)),
         sum_abs_diff_(static_cast<unsigned>(n > 1 ? n - 1 : 1)) {}
 
-  RingBuffer<double, kMaxWindow> window_;
-  DriftFreeWindowSum sum_;
-  DriftFreeWindowSum sum_sq_;
-  DriftFreeWindowSum sum_abs_;
-  DriftFreeWindowSum sum_abs_diff_;
+  // The window as a circular array (a RingBuffer specialised for this hot path).
+  std::array<T, kMaxWindow> buf_{};
+  std::size_t length_;
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
+  WindowSum sum_;
+  WindowSum sum_sq_;
+  WindowSum sum_abs_;
+  WindowSum sum_abs_diff_;
+  Acc last_ = 0;
+  double inv_count_ = 0.0;
+  double inv_count_minus_one_ = 0.0;
 };
 
 }  // namespace underfoot::core

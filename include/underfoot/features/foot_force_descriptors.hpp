@@ -46,20 +46,21 @@ constexpr std::optional<Descriptor> DescriptorFromName(std::string_view name) {
   return std::nullopt;
 }
 
-/// The descriptor of the current window. O(1).
-template <std::size_t kMaxWindow>
-double ComputeDescriptor(const core::SlidingWindowStats<kMaxWindow>& s, Descriptor d) {
-  const auto n = static_cast<double>(s.count());
-  if (s.count() == 0) return 0.0;
+/// The descriptor of the current window. O(1): multiplications by the kept reciprocals 1/N and
+/// 1/(N-1), one square root for RMS.
+template <std::size_t kMaxWindow, class T>
+double ComputeDescriptor(const core::SlidingWindowStats<kMaxWindow, T>& s, Descriptor d) {
   switch (d) {
-    case Descriptor::kRms: return std::sqrt(std::fmax(s.SumSquares(), 0.0) / n);
-    case Descriptor::kMav: return s.SumAbs() / n;
-    case Descriptor::kVar: return s.count() < 2 ? 0.0 : s.SumSquares() / (n - 1.0);
+    case Descriptor::kRms: {
+      const double mean_sq = s.SumSquares() * s.InverseCount();
+      return std::sqrt(mean_sq > 0.0 ? mean_sq : 0.0);
+    }
+    case Descriptor::kMav: return s.SumAbs() * s.InverseCount();
+    case Descriptor::kVar: return s.SumSquares() * s.InverseCountMinusOne();
     case Descriptor::kWaveformLength: return s.SumAbsDiff();
     case Descriptor::kCentredVariance: {
-      if (s.count() < 2) return 0.0;
-      const double centred = s.SumSquares() - s.Sum() * s.Sum() / n;
-      return std::fmax(centred, 0.0) / (n - 1.0);
+      const double centred = s.SumSquares() - s.Sum() * s.Sum() * s.InverseCount();
+      return (centred > 0.0 ? centred : 0.0) * s.InverseCountMinusOne();
     }
   }
   return 0.0;

@@ -64,7 +64,7 @@ class StrideFeatureExtractor {
     if (!(c.adc_max > 0.0)) return core::Error{"StrideFeatureConfig.adc_max must be > 0"};
     auto seg = core::StrideSegmenter::Make(c.segmenter);
     if (!seg) return seg.error();
-    auto win = core::SlidingWindowStats<kMaxWindow>::Make({.window_length = c.window_length});
+    auto win = core::SlidingWindowStats<kMaxWindow, std::int32_t>::Make({.window_length = c.window_length});
     if (!win) return win.error();
     StrideFeatureExtractor e;
     e.config_ = c;
@@ -76,10 +76,10 @@ class StrideFeatureExtractor {
 
   StrideFeatureExtractor() = default;
 
-  /// Feeds one sample of both feet (ADC counts). Returns the segmenter's event; after
-  /// kStrideAccepted, Features(d) holds the feature vector of the stride that just ended.
-  /// O(kNumDescriptors) per sample, plus O(kNumDescriptors * dim) at the end of a stride.
-  core::StrideEvent Step(double left, double right) {
+  /// Feeds one sample of both feet (integer ADC counts, so the window sums are exact). Returns the
+  /// segmenter's event; after kStrideAccepted, Features(d) holds the feature vector of the stride
+  /// that just ended. O(kNumDescriptors) per sample, plus O(kNumDescriptors * dim) at a stride's end.
+  core::StrideEvent Step(std::int32_t left, std::int32_t right) {
     window_[0].Step(left);
     window_[1].Step(right);
     const core::StrideEvent ev = segmenter_.Step(left);
@@ -146,7 +146,7 @@ class StrideFeatureExtractor {
 
   StrideFeatureConfig config_{};
   core::StrideSegmenter segmenter_{};
-  std::array<core::SlidingWindowStats<kMaxWindow>, 2> window_{};
+  std::array<core::SlidingWindowStats<kMaxWindow, std::int32_t>, 2> window_{};
   std::array<std::array<std::array<double, kMaxStride>, kNumDescriptors>, 2> curves_{};
   std::size_t curve_length_ = 0;
   std::array<std::array<double, kMaxDim>, kNumDescriptors> features_{};

@@ -11,9 +11,19 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 
 #include "underfoot/core/expected.hpp"
+
+/// On x86-64 Linux hosts the neighbour search (with its distance kernels inlined) is compiled twice, for AVX2+FMA (x86-64-v3) and for
+/// the baseline, and the loader picks the one the CPU supports (GCC function multi-versioning).
+/// Elsewhere (the microcontroller) they are compiled once for the target.
+#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(__clang__)
+#define UNDERFOOT_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define UNDERFOOT_SIMD_CLONES
+#endif
 
 namespace underfoot::models {
 
@@ -44,14 +54,67 @@ inline core::Expected<KnnModelView> ValidateKnnModel(const KnnModelView& m) {
   return m;
 }
 
-/// Squared Euclidean distance between two dim-vectors.
-inline double SquaredDistance(const double* a, const double* b, std::size_t dim) {
-  double s = 0.0;
-  for (std::size_t j = 0; j < dim; ++j) {
-    const double diff = a[j] - b[j];
-    s += diff * diff;
+namespace detail {
+
+/// Eight interleaved partial sums of squared differences as two 4-lane vectors (GCC/Clang vector
+/// extensions: AVX2 lanes where available, plain scalar code on a microcontroller). Lane l of acc0
+/// sums elements j = 8i + l, of acc1 elements j = 8i + 4 + l.
+using Lanes = double __attribute__((vector_size(32)));
+
+// Vectors travel by reference only: passing them by value would depend on the -m flags (psabi).
+inline void AccumulateSquaredDiff(Lanes& acc0, Lanes& acc1, const double* a, const double* b) {
+  Lanes a0, a1, b0, b1;
+  std::memcpy(&a0, a, sizeof a0);
+  std::memcpy(&a1, a + 4, sizeof a1);
+  std::memcpy(&b0, b, sizeof b0);
+  std::memcpy(&b1, b + 4, sizeof b1);
+  const Lanes d0 = a0 - b0, d1 = a1 - b1;
+  acc0 += d0 * d0;
+  acc1 += d1 * d1;
+}
+
+inline double SumLanes(const Lanes& acc0, const Lanes& acc1, const double* a, const double* b, std::size_t j,
+                       std::size_t dim) {
+  const Lanes acc = acc0 + acc1;
+  double s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+  for (; j < dim; ++j) {
+    const double d = a[j] - b[j];
+    s += d * d;
   }
   return s;
+}
+
+}  // namespace detail
+
+/// Squared Euclidean distance between two dim-vectors.
+inline double SquaredDistance(const double* a, const double* b, std::size_t dim) {
+  detail::Lanes acc0 = {0, 0, 0, 0}, acc1 = {0, 0, 0, 0};
+  std::size_t j = 0;
+  for (; j + 8 <= dim; j += 8) {
+    detail::AccumulateSquaredDiff(acc0, acc1, a + j, b + j);
+  }
+  return detail::SumLanes(acc0, acc1, a, b, j, dim);
+}
+
+/// SquaredDistance of four rows at once (rows a, a + stride, ...) against b, each summed exactly as
+/// SquaredDistance sums it; four independent chains keep the floating-point units busy.
+inline void SquaredDistance4(const double* a, std::size_t stride, const double* b, std::size_t dim, double* out) {
+  detail::Lanes p0 = {0, 0, 0, 0}, q0 = {0, 0, 0, 0}, p1 = {0, 0, 0, 0}, q1 = {0, 0, 0, 0};
+  detail::Lanes p2 = {0, 0, 0, 0}, q2 = {0, 0, 0, 0}, p3 = {0, 0, 0, 0}, q3 = {0, 0, 0, 0};
+  const double* a1 = a + stride;
+  const double* a2 = a1 + stride;
+  const double* a3 = a2 + stride;
+  std::size_t j = 0;
+  for (; j + 8 <= dim; j += 8) {
+    detail::AccumulateSquaredDiff(p0, q0, a + j, b + j);
+    detail::AccumulateSquaredDiff(p1, q1, a1 + j, b + j);
+    detail::AccumulateSquaredDiff(p2, q2, a2 + j, b + j);
+    detail::AccumulateSquaredDiff(p3, q3, a3 + j, b + j);
+  }
+  out[0] = detail::SumLanes(p0, q0, a, b, j, dim);
+  out[1] = detail::SumLanes(p1, q1, a1, b, j, dim);
+  out[2] = detail::SumLanes(p2, q2, a2, b, j, dim);
+  out[3] = detail::SumLanes(p3, q3, a3, b, j, dim);
 }
 
 struct Neighbour {
@@ -60,20 +123,28 @@ struct Neighbour {
 };
 
 /// The k nearest rows to x, nearest first, written into out[0..k). Requires 1 <= k <= min(kMaxK, rows).
-inline void KNearest(const KnnModelView& m, std::size_t k, std::span<const double> x, std::span<Neighbour> out) {
+/// (Early abandoning of far rows was measured slower here: its branch is unpredictable.)
+UNDERFOOT_SIMD_CLONES inline void KNearest(const KnnModelView& m, std::size_t k, std::span<const double> x,
+                                           std::span<Neighbour> out) {
   assert(k >= 1 && k <= kMaxK && k <= m.rows() && out.size() >= k && x.size() == m.dim);
   std::size_t filled = 0;
-  const double* row_ptr = m.features.data();
-  for (std::size_t r = 0; r < m.rows(); ++r, row_ptr += m.dim) {
-    const double d2 = SquaredDistance(row_ptr, x.data(), m.dim);
-    if (filled == k && !(d2 < out[k - 1].squared_distance)) continue;  // ties keep the earlier row
+  const auto offer = [&](double d2, std::size_t r) {
+    if (filled == k && !(d2 < out[k - 1].squared_distance)) return;  // ties keep the earlier row
     std::size_t pos = filled < k ? filled++ : k - 1;
     while (pos > 0 && d2 < out[pos - 1].squared_distance) {
       out[pos] = out[pos - 1];
       --pos;
     }
     out[pos] = Neighbour{d2, r};
+  };
+  const std::size_t rows = m.rows();
+  std::size_t r = 0;
+  double d4[4];
+  for (; r + 4 <= rows; r += 4) {
+    SquaredDistance4(m.features.data() + r * m.dim, m.dim, x.data(), m.dim, d4);
+    for (std::size_t q = 0; q < 4; ++q) offer(d4[q], r + q);
   }
+  for (; r < rows; ++r) offer(SquaredDistance(m.features.data() + r * m.dim, x.data(), m.dim), r);
 }
 
 /// Predicts the class of x and writes the vote shares (num_classes values) into proba.

@@ -82,7 +82,7 @@ class FootForceRecognizer {
  public:
   explicit FootForceRecognizer(const FootForceModel& model);
   /// One sample of both feet (ADC counts); returns a recognition when a steady stride ends.
-  std::optional<StrideRecognition> Step(double left, double right);
+  std::optional<StrideRecognition> Step(std::int32_t left, std::int32_t right);
   void Reset();
   [[nodiscard]] const FootForceModel& model() const { return model_; }
 
