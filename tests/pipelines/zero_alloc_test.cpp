@@ -13,6 +13,10 @@ namespace {
 std::atomic<std::size_t> g_allocations{0};
 }  // namespace
 
+// GCC 12 flags free() in a replaced operator delete as mismatched with operator new, although this
+// very file's operator new allocates with malloc: a known false positive of the replacement idiom.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;

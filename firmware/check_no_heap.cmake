@@ -1,0 +1,11 @@
+# Fails the build when the firmware image links a heap allocator.
+execute_process(COMMAND ${NM} ${ELF} OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "arm-none-eabi-nm failed on ${ELF}")
+endif()
+foreach(sym malloc _malloc_r calloc realloc _Znwj _Znaj)
+  if(symbols MATCHES "[ \t][TtWw] ${sym}\n")
+    message(FATAL_ERROR "${ELF} links '${sym}': the core must stay heap-free")
+  endif()
+endforeach()
+message(STATUS "firmware: no heap allocator linked")

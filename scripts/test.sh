@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Every test: warning-free build (-Werror) with the whole suite, the suite again under ASan+UBSan,
+# the Cortex-M4 cross build of the heap-free core (size printed, heap use refused), and a quick
+# side-by-side benchmark run whose outputs must match numpy/scikit-learn.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install_deps.sh
+jobs=$(nproc)
+
+echo "== dev build + tests =="
+cmake --preset dev >/dev/null
+cmake --build --preset dev -j"$jobs"
+ctest --preset dev -j"$jobs"
+
+echo "== ASan + UBSan build + tests =="
+cmake --preset asan >/dev/null
+cmake --build --preset asan -j"$jobs"
+ctest --preset asan -j"$jobs"
+
+echo "== Cortex-M4 cross build =="
+cmake --preset cortex-m4 >/dev/null
+cmake --build --preset cortex-m4
+
+echo "== release build + benchmark smoke run (outputs checked against numpy / scikit-learn) =="
+cmake --preset release >/dev/null
+cmake --build --preset release -j"$jobs"
+/usr/bin/python3 bench/compare_foot_force.py --build-dir build/release --quick --out build/release/foot_force_quick.json
