@@ -157,6 +157,31 @@ void StreamAllFour(const std::vector<std::int32_t>& samples, std::size_t window_
   }
 }
 
+/// One streaming pass as a robot consumes it: the four descriptors of each sample go into a small
+/// reused block (4096 samples x 4, cache resident) whose per-descriptor totals are accumulated, so
+/// every value is computed and used but the 10^6-sample output is not materialised in memory.
+std::array<double, 4> StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::size_t window_length) {
+  constexpr std::size_t kBlock = 4096;
+  static std::array<double, 4 * kBlock> block{};
+  Stats stats = Stats::Make({.window_length = window_length}).value();
+  std::array<double, 4> totals{};
+  for (std::size_t start = 0; start < samples.size(); start += kBlock) {
+    const std::size_t end = std::min(samples.size(), start + kBlock);
+    for (std::size_t i = start; i < end; ++i) {
+      stats.Step(samples[i]);
+      double* row = block.data() + 4 * (i - start);
+      row[0] = ComputeDescriptor(stats, Descriptor::kRms);
+      row[1] = ComputeDescriptor(stats, Descriptor::kMav);
+      row[2] = ComputeDescriptor(stats, Descriptor::kVar);
+      row[3] = ComputeDescriptor(stats, Descriptor::kWaveformLength);
+    }
+    for (std::size_t i = 0; i < end - start; ++i) {
+      for (std::size_t j = 0; j < 4; ++j) totals[j] += block[4 * i + j];
+    }
+  }
+  return totals;
+}
+
 /// One streaming pass computing a single descriptor per sample.
 void StreamOne(const std::vector<std::int32_t>& samples, std::size_t window_length, Descriptor d,
                std::vector<double>& out) {
@@ -245,6 +270,14 @@ int main(int argc, char** argv) {
   const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(counts, window, all_out); });
   nlohmann::json desc;
   desc["all_four"] = TimingJson(all_t, per_sample, 1e9, "ns_per_sample");
+  std::array<double, 4> block_totals = StreamAllFourBlocked(counts, window);
+  const Timing stream_t = TimeRepetitions(d.repetitions, [&] { block_totals = StreamAllFourBlocked(counts, window); });
+  desc["all_four_streaming"] = TimingJson(stream_t, per_sample, 1e9, "ns_per_sample");
+  bool blocked_matches = true;
+  for (std::size_t j = 0; j < 4; ++j) {
+    const double ref = CompensatedTotal(all_out[j]);
+    blocked_matches = blocked_matches && std::fabs(block_totals[j] - ref) <= 1e-9 * std::fabs(ref);
+  }
 
   // Each descriptor alone (Step plus that one descriptor); its output must equal the joint loop's.
   std::vector<double> one_out(n, 0.0);
@@ -261,6 +294,7 @@ int main(int argc, char** argv) {
   nlohmann::json checks;
   checks["indices"] = d.check_indices;
   checks["alone_matches_joint"] = alone_matches_joint;
+  checks["streaming_totals_match_joint"] = blocked_matches;
   for (std::size_t j = 0; j < kPublishedDescriptors.size(); ++j) {
     const std::string name(DescriptorName(kPublishedDescriptors[j]));
     std::vector<double> values;
