@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
       io::WriteFootForceCsv(dir / "walk.csv", rec);
       std::cout << "recording: " << (dir / "walk.csv").string() << "\n\n== 2. evaluate ==\n";
       std::string source = fmt::format("simulated walk (seed {}), {}", demo_sim.seed, (dir / "walk.csv").string());
-      const auto e = RunEvaluate(rec, config, demo_fo, source,
+      RunEvaluate(rec, config, demo_fo, source,
                                  {(dir / "evaluation.json").string(), (dir / "report.html").string()}, demo_sim.seed, progress);
       std::cout << "\n== 3. train the online recognizer ==\n";
       const auto strides = pipelines::ExtractFootForceStrides(rec, config);
@@ -336,7 +336,6 @@ int main(int argc, char** argv) {
                                stats.latency_us_sum / static_cast<double>(std::max<std::size_t>(1, stats.strides)), stats.latency_us_max);
       std::cout << "stream output (one JSON line per stride): " << (dir / "stream.jsonl").string() << "\n";
       std::cout << "\nReport: " << fs::absolute(dir / "report.html").string() << "\n";
-      (void)e;
     }
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "underfoot: error: %s\n", ex.what());

@@ -43,13 +43,13 @@ constexpr std::array<const char*, 8> kLineColours = {"#1b9e77", "#d95f02", "#757
 std::string Heatmap(const MultiClassResult& m, const std::vector<std::string>& classes, const std::string& title) {
   const std::size_t n = classes.size();
   const int cell = 54, left = 190, top = 40;
-  const int width = left + cell * static_cast<int>(n) + 150;  // room for the rotated labels and the title
-  const int height = top + cell * static_cast<int>(n) + 120;
+  const int width = left + cell * static_cast<int>(n) + 110;  // room for the rotated labels and the title
+  const int height = top + cell * static_cast<int>(n) + 100;
   std::string s;
   auto it = std::back_inserter(s);
   fmt::format_to(it, "<figure><svg class=\"heatmap\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
                      "aria-label=\"{}\">\n", width, height, width, height, Escape(title));
-  fmt::format_to(it, "<text x=\"{}\" y=\"22\" class=\"t\">{} — accuracy {:.1f} %, AP {:.1f} %</text>\n", left, Escape(title),
+  fmt::format_to(it, "<text x=\"8\" y=\"22\" class=\"t\">{} — accuracy {:.1f} %, AP {:.1f} %</text>\n", Escape(title),
                  100 * m.confusion.MeanDiagonalAccuracy(), 100 * m.confusion.AveragePrecision());
   for (std::size_t r = 0; r < n; ++r) {
     fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
@@ -132,7 +132,7 @@ std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportCont
 <meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; img-src data:">
 <title>{}</title>
 <style>
-body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px;color:#222;max-width:1200px}}
+body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px;color:#222;max-width:1240px}}
 h1{{font-size:22px}} h2{{font-size:18px;margin-top:28px;border-bottom:1px solid #ddd}}
 .grid{{display:flex;flex-wrap:wrap;gap:12px}} figure{{margin:0}} figcaption{{font-size:12px;color:#666}}
 table{{border-collapse:collapse;font-size:13px}} td,th{{border:1px solid #ddd;padding:3px 7px;text-align:right}}
@@ -169,8 +169,8 @@ th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-we
     s += Heatmap(e.Find(name), e.classes, name);
   }
   fmt::format_to(it, "</div>\n<h2>(c) Fused descriptor and (d) online recognizer</h2>\n<div class=\"grid\">\n");
-  s += Heatmap(fused, e.classes, "fused (four kNN, k = 3)");
-  s += Heatmap(e.Find("online_fused"), e.classes, "online: k = 1, one reference per surface");
+  s += Heatmap(fused, e.classes, "fused, four kNN (k = 3)");
+  s += Heatmap(e.Find("online_fused"), e.classes, "online, k = 1 vs references");
   fmt::format_to(it, "</div>\n<table><tr><th class=\"n\">surface</th><th>fused precision %</th><th>fused recall %</th></tr>\n");
   for (std::size_t c = 0; c < e.classes.size(); ++c) {
     fmt::format_to(it, "<tr><td class=\"n\">{}</td><td>{:.1f}</td><td>{:.1f}</td></tr>\n", Escape(e.classes[c]),

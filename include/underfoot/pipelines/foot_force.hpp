@@ -77,7 +77,8 @@ struct StrideRecognition {
   std::size_t stride_samples = 0;
 };
 
-/// Streaming recognizer over a loaded model. Step() never allocates (a test proves it).
+/// Streaming recognizer over a loaded model (which must outlive it). Step() never allocates (a test
+/// proves it).
 class FootForceRecognizer {
  public:
   explicit FootForceRecognizer(const FootForceModel& model);
