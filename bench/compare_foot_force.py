@@ -62,7 +62,10 @@ def MakeKnnData(rng, num_queries):
     # One reference pattern per class (the class mean), as in online recognition with k = 1.
     ref_x = np.vstack([train_x[train_y == c].mean(axis=0) for c in range(NUM_CLASSES)])
     ref_y = np.arange(NUM_CLASSES, dtype=np.int32)
-    return train_x, train_y, queries, ref_x, ref_y
+    # Values exactly representable in float32, so the float64 and float32 model paths and
+    # scikit-learn all see the same numbers; only the arithmetic precision differs.
+    as32 = lambda a: a.astype(np.float32).astype(np.float64)  # noqa: E731
+    return as32(train_x), train_y, as32(queries), as32(ref_x), ref_y
 
 
 def MinBoundaryGap(train_x, queries, k):
@@ -290,7 +293,8 @@ def Main():
     print("timing scikit-learn ...", file=sys.stderr)
     sk_k3_pred, sk_k3 = TimeSklearn(train_x, train_y, queries, 3, sklearn_reps)
     sk_k1_pred, sk_k1 = TimeSklearn(ref_x, ref_y, queries, 1, sklearn_reps)
-    for key, ref_pred in (("k3_train", sk_k3_pred), ("k1_reference", sk_k1_pred)):
+    for key, ref_pred in (("k3_train", sk_k3_pred), ("k1_reference", sk_k1_pred),
+                          ("k3_train_f32", sk_k3_pred), ("k1_reference_f32", sk_k1_pred)):
         got = np.array(ours["knn"][key]["predictions"])
         bad = np.flatnonzero(got != ref_pred)
         if bad.size:
@@ -303,6 +307,8 @@ def Main():
     ours_ns = ours["descriptors"]["all_four_streaming"]["ns_per_sample"]
     ours_materialised_ns = ours["descriptors"]["all_four"]["ns_per_sample"]
     ours_k3 = ours["knn"]["k3_train"]["timing"]["us_per_query"]
+    ours_k3_f32 = ours["knn"]["k3_train_f32"]["timing"]["us_per_query"]
+    ours_k1_f32 = ours["knn"]["k1_reference_f32"]["timing"]["us_per_query"]
     ours_k1 = ours["knn"]["k1_reference"]["timing"]["us_per_query"]
     ratios = {
         "descriptors_speedup_vs_numpy": Ratio(
@@ -315,6 +321,12 @@ def Main():
         "knn_speedup_vs_sklearn": Ratio(
             sk_k3["us_per_query"], ours_k3, KNN_TARGET,
             f"sklearn us/query / Underfoot us/query, k=3 over {TRAIN_ROWS}x{DIM}"),
+        "knn_f32_speedup_vs_sklearn": Ratio(
+            sk_k3["us_per_query"], ours_k3_f32, KNN_TARGET,
+            f"sklearn us/query / Underfoot us/query, k=3 over {TRAIN_ROWS}x{DIM}, float32 model (same predictions)"),
+        "knn_reference_f32_speedup_vs_sklearn": Ratio(
+            sk_k1["us_per_query"], ours_k1_f32, KNN_TARGET,
+            f"sklearn us/query / Underfoot us/query, k=1 over {NUM_CLASSES} reference rows, float32 model"),
         "knn_reference_speedup_vs_sklearn": Ratio(
             sk_k1["us_per_query"], ours_k1, KNN_TARGET,
             f"sklearn us/query / Underfoot us/query, k=1 over {NUM_CLASSES} reference rows"),
@@ -376,6 +388,7 @@ def Main():
           f"{numpy_ns:.2f} ns/sample")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}: Underfoot {ours_k3:.3f} us/query, sklearn {sk_k3['us_per_query']:.1f} us/query")
     print(f"kNN k=1 {NUM_CLASSES} refs: Underfoot {ours_k1:.3f} us/query, sklearn {sk_k1['us_per_query']:.1f} us/query")
+    print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, float32 model: Underfoot {ours_k3_f32:.3f} us/query")
     for name, r in ratios.items():
         flag = "" if r["meets_target"] else "   WARNING: below target"
         print(f"{name}: {r['value']:.1f}x (target {r['target']:g}x){flag}")

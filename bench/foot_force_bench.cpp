@@ -146,12 +146,13 @@ const KnnData& MakeKnnData() {
   return data;
 }
 
-void RunKnnQueries(benchmark::State& state, const underfoot::models::KnnModelView& view, std::size_t k) {
-  const KnnData& d = MakeKnnData();
+template <class T>
+void RunKnnQueries(benchmark::State& state, const underfoot::models::BasicKnnModelView<T>& view,
+                   const std::vector<T>& queries, std::size_t k) {
   std::array<double, underfoot::models::kMaxClasses> proba{};
   std::size_t q = 0;
   for (auto _ : state) {
-    const std::span<const double> x(d.queries.data() + q * kDim, kDim);
+    const std::span<const T> x(queries.data() + q * kDim, kDim);
     std::int32_t label = underfoot::models::KnnPredictProba(view, k, x, proba);
     benchmark::DoNotOptimize(label);
     benchmark::ClobberMemory();
@@ -162,16 +163,23 @@ void RunKnnQueries(benchmark::State& state, const underfoot::models::KnnModelVie
 
 void BmKnnK3Train(benchmark::State& state) {
   const KnnData& d = MakeKnnData();
-  RunKnnQueries(state, {d.train, d.labels, kDim, kClasses}, 3);
+  RunKnnQueries<double>(state, {d.train, d.labels, kDim, kClasses}, d.queries, 3);
 }
 
 void BmKnnK1Reference(benchmark::State& state) {
   const KnnData& d = MakeKnnData();
-  RunKnnQueries(state, {d.reference, d.reference_labels, kDim, kClasses}, 1);
+  RunKnnQueries<double>(state, {d.reference, d.reference_labels, kDim, kClasses}, d.queries, 1);
+}
+
+void BmKnnK3TrainF32(benchmark::State& state) {
+  const KnnData& d = MakeKnnData();
+  const std::vector<float> train(d.train.begin(), d.train.end()), queries(d.queries.begin(), d.queries.end());
+  RunKnnQueries<float>(state, {train, d.labels, kDim, kClasses}, queries, 3);
 }
 
 BENCHMARK(BmKnnK3Train)->Name("Knn/k3_750x40")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BmKnnK1Reference)->Name("Knn/k1_5ref_x40")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BmKnnK3TrainF32)->Name("Knn/k3_750x40_f32")->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

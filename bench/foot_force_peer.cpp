@@ -39,7 +39,6 @@ using underfoot::features::ComputeDescriptor;
 using underfoot::features::Descriptor;
 using underfoot::features::DescriptorName;
 using underfoot::features::kPublishedDescriptors;
-using underfoot::models::KnnModelView;
 using underfoot::models::KnnPredictProba;
 using underfoot::models::kMaxClasses;
 
@@ -158,28 +157,24 @@ void StreamAllFour(const std::vector<std::int32_t>& samples, std::size_t window_
 }
 
 /// One streaming pass as a robot consumes it: the four descriptors of each sample go into a small
-/// reused block (4096 samples x 4, cache resident) whose per-descriptor totals are accumulated, so
-/// every value is computed and used but the 10^6-sample output is not materialised in memory.
-std::array<double, 4> StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::size_t window_length) {
-  constexpr std::size_t kBlock = 4096;
-  static std::array<double, 4 * kBlock> block{};
+/// reused block (4096 samples x 4, cache resident, visible outside the function, so nothing can be
+/// optimised away) instead of four whole-stream arrays. Returns the number of samples in the last block.
+constexpr std::size_t kBlock = 4096;
+std::array<double, 4 * kBlock> g_block{};
+
+std::size_t StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::size_t window_length) {
   Stats stats = Stats::Make({.window_length = window_length}).value();
-  std::array<double, 4> totals{};
-  for (std::size_t start = 0; start < samples.size(); start += kBlock) {
-    const std::size_t end = std::min(samples.size(), start + kBlock);
-    for (std::size_t i = start; i < end; ++i) {
-      stats.Step(samples[i]);
-      double* row = block.data() + 4 * (i - start);
-      row[0] = ComputeDescriptor(stats, Descriptor::kRms);
-      row[1] = ComputeDescriptor(stats, Descriptor::kMav);
-      row[2] = ComputeDescriptor(stats, Descriptor::kVar);
-      row[3] = ComputeDescriptor(stats, Descriptor::kWaveformLength);
-    }
-    for (std::size_t i = 0; i < end - start; ++i) {
-      for (std::size_t j = 0; j < 4; ++j) totals[j] += block[4 * i + j];
-    }
+  std::size_t in_block = 0;
+  for (const std::int32_t x : samples) {
+    stats.Step(x);
+    double* row = g_block.data() + 4 * in_block;
+    row[0] = ComputeDescriptor(stats, Descriptor::kRms);
+    row[1] = ComputeDescriptor(stats, Descriptor::kMav);
+    row[2] = ComputeDescriptor(stats, Descriptor::kVar);
+    row[3] = ComputeDescriptor(stats, Descriptor::kWaveformLength);
+    in_block = in_block + 1 == kBlock ? 0 : in_block + 1;
   }
-  return totals;
+  return in_block == 0 ? kBlock : in_block;
 }
 
 /// One streaming pass computing a single descriptor per sample.
@@ -204,21 +199,27 @@ nlohmann::json TimingJson(const Timing& t, double per, double unit_scale, const 
           {std::string("median_") + unit, t.median_seconds / per * unit_scale}};
 }
 
-nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features,
+/// Times single kNN queries with features and queries held as T (double, or float: the compact
+/// model path); the float64 inputs are converted once, outside the timing.
+template <class T>
+nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features_f64,
                       const std::vector<std::int32_t>& labels, std::size_t k) {
-  const KnnModelView view{features, labels, d.dim, d.num_classes};
+  const std::vector<T> features(features_f64.begin(), features_f64.end());
+  const std::vector<T> queries(d.queries.begin(), d.queries.end());
+  const underfoot::models::BasicKnnModelView<T> view{features, labels, d.dim, d.num_classes};
   const auto valid = underfoot::models::ValidateKnnModel(view);
   if (!valid.has_value()) return {{"error", valid.error().message}};
-  const std::size_t num_queries = d.queries.size() / d.dim;
+  const std::size_t num_queries = queries.size() / d.dim;
   std::vector<std::int32_t> predictions(num_queries, -1);
   const Timing t = TimeRepetitions(d.repetitions, [&] {
     std::array<double, kMaxClasses> proba{};
     for (std::size_t q = 0; q < num_queries; ++q) {
-      const std::span<const double> x(d.queries.data() + q * d.dim, d.dim);
+      const std::span<const T> x(queries.data() + q * d.dim, d.dim);
       predictions[q] = KnnPredictProba(view, k, x, proba);
     }
   });
   return {{"k", k},
+          {"scalar", sizeof(T) == 4 ? "float32" : "float64"},
           {"train_rows", labels.size()},
           {"dim", d.dim},
           {"num_queries", num_queries},
@@ -270,13 +271,15 @@ int main(int argc, char** argv) {
   const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(counts, window, all_out); });
   nlohmann::json desc;
   desc["all_four"] = TimingJson(all_t, per_sample, 1e9, "ns_per_sample");
-  std::array<double, 4> block_totals = StreamAllFourBlocked(counts, window);
-  const Timing stream_t = TimeRepetitions(d.repetitions, [&] { block_totals = StreamAllFourBlocked(counts, window); });
+  StreamAllFourBlocked(counts, window);
+  const Timing stream_t = TimeRepetitions(d.repetitions, [&] { StreamAllFourBlocked(counts, window); });
   desc["all_four_streaming"] = TimingJson(stream_t, per_sample, 1e9, "ns_per_sample");
-  bool blocked_matches = true;
-  for (std::size_t j = 0; j < 4; ++j) {
-    const double ref = CompensatedTotal(all_out[j]);
-    blocked_matches = blocked_matches && std::fabs(block_totals[j] - ref) <= 1e-9 * std::fabs(ref);
+  // The last block written by the streaming pass must equal the tail of the materialised pass.
+  bool blocked_matches = n >= kBlock;
+  for (std::size_t i = 0; blocked_matches && i < kBlock; ++i) {
+    const std::size_t sample = n - kBlock + i;
+    const std::size_t slot = sample % kBlock;
+    for (std::size_t j = 0; j < 4; ++j) blocked_matches = blocked_matches && g_block[4 * slot + j] == all_out[j][sample];
   }
 
   // Each descriptor alone (Step plus that one descriptor); its output must equal the joint loop's.
@@ -305,8 +308,10 @@ int main(int argc, char** argv) {
   }
   result["checks"] = checks;
 
-  result["knn"]["k3_train"] = RunKnn(d, d.train_features, d.train_labels, 3);
-  result["knn"]["k1_reference"] = RunKnn(d, d.ref_features, d.ref_labels, 1);
+  result["knn"]["k3_train"] = RunKnn<double>(d, d.train_features, d.train_labels, 3);
+  result["knn"]["k1_reference"] = RunKnn<double>(d, d.ref_features, d.ref_labels, 1);
+  result["knn"]["k3_train_f32"] = RunKnn<float>(d, d.train_features, d.train_labels, 3);
+  result["knn"]["k1_reference_f32"] = RunKnn<float>(d, d.ref_features, d.ref_labels, 1);
 
   std::cout << result.dump(1) << "\n";
   return 0;

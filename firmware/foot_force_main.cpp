@@ -1,6 +1,6 @@
 // Bare-metal Cortex-M4F example of the foot-force recognizer: the same heap-free code as the host
 // (sliding windows, stride segmentation, descriptor curves, k = 1 against one reference pattern per
-// surface, fused vote). Samples come from read_adc(); on a board these are the two ADC channels
+// surface, fused vote). The kNN runs in float32, the Cortex-M4F's hardware precision. Samples come from read_adc(); on a board these are the two ADC channels
 // read every 50 ms. Reference patterns would come from a trained model exported as a header
 // (issue 7); here they are placeholders so the image links and its size can be measured.
 #include <array>
@@ -18,7 +18,7 @@ constexpr std::size_t kClasses = 5;
 constexpr std::size_t kDim = 40;  // 20 points x 2 feet
 
 // Placeholder references (all zero) in static memory; a real build includes the exported model.
-constexpr std::array<double, kClasses * kDim> kReferences{};
+constexpr std::array<float, kClasses * kDim> kReferences{};
 constexpr std::array<std::int32_t, kClasses> kLabels = {0, 1, 2, 3, 4};
 
 using Extractor = features::StrideFeatureExtractor<64, 160, 32>;
@@ -41,15 +41,17 @@ int main() {
   auto made = Extractor::Make(config);
   if (!made) return 1;
   g_extractor = made.value();
-  const models::KnnModelView view{kReferences, kLabels, kDim, kClasses};
+  const models::KnnModelViewF32 view{kReferences, kLabels, kDim, kClasses};
+  std::array<float, kDim> x{};
   core::SplitMix64 rng(1);
   std::array<double, 4 * kClasses> votes{};
   std::array<double, kClasses> proba{};
   for (;;) {
     if (g_extractor.Step(ReadAdc(g_adc_left), ReadAdc(g_adc_right)) != core::StrideEvent::kStrideAccepted) continue;
     for (std::size_t i = 0; i < features::kPublishedDescriptors.size(); ++i) {
-      models::KnnPredictProba(view, 1, g_extractor.Features(features::kPublishedDescriptors[i]),
-                              std::span<double>(votes.data() + i * kClasses, kClasses));
+      const auto f = g_extractor.Features(features::kPublishedDescriptors[i]);
+      for (std::size_t j = 0; j < kDim; ++j) x[j] = static_cast<float>(f[j]);
+      models::KnnPredictProba(view, 1, x, std::span<double>(votes.data() + i * kClasses, kClasses));
     }
     g_label = models::FuseDescriptorVotes(votes, kClasses, rng, proba);
   }

@@ -10,4 +10,8 @@ namespace underfoot {
 template class core::SlidingWindowStats<64>;
 template class core::SlidingWindowStats<64, std::int32_t>;
 template class features::StrideFeatureExtractor<64, 160, 32>;
+template std::int32_t models::KnnPredictProba<float>(const models::KnnModelViewF32&, std::size_t,
+                                                   std::span<const float>, std::span<double>);
+template std::int32_t models::KnnPredictProba<double>(const models::KnnModelView&, std::size_t,
+                                                    std::span<const double>, std::span<double>);
 }  // namespace underfoot

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "underfoot/core/random.hpp"
 #include "underfoot/models/knn.hpp"
 
 #ifndef UNDERFOOT_FIXTURE_DIR
@@ -169,6 +170,83 @@ TEST(KnnTieBreaking, EqualDistancesGoToEarlierRowAndVoteTiesToSmallestClass) {
   const KnnModelView reversed{reversed_features, reversed_labels, 1, 3};
   EXPECT_EQ(KnnPredictProba(reversed, 2, x, proba), 1);  // rows 0, 1: classes 1, 2
   EXPECT_EQ(KnnPredictProba(reversed, 1, x, proba), 1);  // row 0
+}
+
+}  // namespace
+}  // namespace underfoot::models
+
+namespace underfoot::models {
+namespace {
+
+// The float32 model path (the Cortex-M4F's, and half the memory traffic on a host) gives
+// scikit-learn's float64 predictions on the fixture too: its neighbour-boundary gaps (>= 4.6e-5)
+// are far above float32 rounding of these distances.
+TEST(KnnSklearnParity, Float32ModelGivesTheSamePredictions) {
+  const SklearnFixture f = LoadFixture();
+  ASSERT_FALSE(f.train_labels.empty());
+  const std::vector<float> features(f.train_features.begin(), f.train_features.end());
+  const KnnModelViewF32 view{features, f.train_labels, f.dim, f.num_classes};
+  ASSERT_TRUE(ValidateKnnModel(view).has_value());
+  std::size_t compared = 0;
+  for (const auto& c : f.cases) {
+    const auto k = c.at("k").get<std::size_t>();
+    for (std::size_t q = 0; q < f.queries.size(); ++q) {
+      const std::vector<float> x(f.queries[q].begin(), f.queries[q].end());
+      std::array<double, kMaxClasses> proba{};
+      EXPECT_EQ(KnnPredictProba(view, k, x, proba), c.at("predict")[q].get<std::int32_t>()) << "k=" << k << " query=" << q;
+      for (std::size_t cls = 0; cls < f.num_classes; ++cls) {
+        EXPECT_NEAR(proba[cls], c.at("predict_proba")[q][cls].get<double>(), kProbaTolerance);
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 6U * 60U);
+}
+
+// The blocked kernel (four rows at a time, shuffled reduction) sums in exactly the order of the
+// single-row kernel: bit-identical distances for every dim, including scalar tails.
+template <class T>
+void ExpectBlockedEqualsSingle() {
+  core::SplitMix64 rng(11);
+  for (std::size_t dim = 1; dim <= 41; ++dim) {
+    std::vector<T> rows(4 * dim), x(dim);
+    for (auto& v : rows) v = static_cast<T>(1000.0 * rng.Uniform() - 300.0);
+    for (auto& v : x) v = static_cast<T>(1000.0 * rng.Uniform() - 300.0);
+    T blocked[4];
+    SquaredDistance4<T>(rows.data(), dim, x.data(), dim, blocked);
+    for (std::size_t r = 0; r < 4; ++r) {
+      const T single = SquaredDistance<T>(rows.data() + r * dim, x.data(), dim);
+      EXPECT_EQ(blocked[r], single) << "dim " << dim << " row " << r;
+      long double exact = 0;
+      for (std::size_t j = 0; j < dim; ++j) {
+        const long double d = static_cast<long double>(rows[r * dim + j]) - x[j];
+        exact += d * d;
+      }
+      EXPECT_NEAR(static_cast<double>(single), static_cast<double>(exact), 1e-5 * static_cast<double>(exact) + 1e-9);
+    }
+  }
+}
+
+TEST(KnnKernels, BlockedDistanceEqualsSingleRowBitForBitDouble) { ExpectBlockedEqualsSingle<double>(); }
+TEST(KnnKernels, BlockedDistanceEqualsSingleRowBitForBitFloat) { ExpectBlockedEqualsSingle<float>(); }
+
+// The hand-computed case above, through the float32 path (all values exact in float).
+TEST(KnnHandComputed, FourPointsInTwoDimensionsFloat) {
+  const std::vector<float> features = {0, 0, 3, 0, 0, 4, 1, 1};
+  const std::vector<std::int32_t> labels = {0, 1, 1, 0};
+  const KnnModelViewF32 view{features, labels, 2, 2};
+  std::array<BasicNeighbour<float>, 4> nn{};
+  const std::array<float, 2> x1 = {1, 0};
+  KNearest(view, 4, x1, nn);
+  EXPECT_EQ(nn[0].row, 0U);
+  EXPECT_EQ(nn[1].row, 3U);
+  EXPECT_EQ(nn[2].row, 1U);
+  EXPECT_EQ(nn[3].row, 2U);
+  EXPECT_EQ(nn[3].squared_distance, 17.0F);
+  std::array<double, 2> proba{};
+  const std::array<float, 2> x2 = {3, 3};
+  EXPECT_EQ(KnnPredictProba(view, 3, x2, proba), 1);
+  EXPECT_DOUBLE_EQ(proba[1], 2.0 / 3.0);
 }
 
 }  // namespace

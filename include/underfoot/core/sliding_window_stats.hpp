@@ -68,27 +68,10 @@ class SlidingWindowStats {
 
   /// Pushes one sample. O(1), no allocation, no division once the window is full.
   void Step(T x) {
-    const bool full = size_ == length_;
-    const Acc xa = static_cast<Acc>(x);
-    const std::size_t next = head_ + 1 == length_ ? 0 : head_ + 1;
-    // When full, head_ holds the oldest sample and next the second oldest.
-    const Acc old = full ? static_cast<Acc>(buf_[head_]) : Acc{0};
-    if (size_ != 0 && length_ >= 2) {
-      // The difference leaving the window joins its oldest two samples.
-      const Acc old_diff = full ? Abs(static_cast<Acc>(buf_[next]) - old) : Acc{0};
-      sum_abs_diff_.Update(Abs(xa - last_), old_diff, full);
-    }
-    sum_.Update(xa, old, full);
-    sum_sq_.Update(xa * xa, old * old, full);
-    sum_abs_.Update(Abs(xa), Abs(old), full);
-    buf_[head_] = x;
-    head_ = next;
-    last_ = xa;
-    if (!full) {
-      ++size_;
-      const auto n = static_cast<double>(size_);
-      inv_count_ = 1.0 / n;
-      inv_count_minus_one_ = size_ >= 2 ? 1.0 / (n - 1.0) : 0.0;
+    if (size_ == length_) {
+      SteadyStep(x);
+    } else {
+      FillStep(x);
     }
   }
 
@@ -125,6 +108,36 @@ class SlidingWindowStats {
 
  private:
   static constexpr Acc Abs(Acc v) { return v < 0 ? -v : v; }
+
+  // Window full (the steady state): one sample leaves, head_ holds it and next the second oldest.
+  void SteadyStep(T x) {
+    const Acc xa = static_cast<Acc>(x);
+    const std::size_t next = head_ + 1 == length_ ? 0 : head_ + 1;
+    const Acc old = static_cast<Acc>(buf_[head_]);
+    if (length_ >= 2) sum_abs_diff_.Update(Abs(xa - last_), Abs(static_cast<Acc>(buf_[next]) - old), true);
+    sum_.Update(xa, old, true);
+    sum_sq_.Update(xa * xa, old * old, true);
+    sum_abs_.Update(Abs(xa), Abs(old), true);
+    buf_[head_] = x;
+    head_ = next;
+    last_ = xa;
+  }
+
+  // Window still filling: nothing leaves; the kept reciprocals follow the count.
+  void FillStep(T x) {
+    const Acc xa = static_cast<Acc>(x);
+    if (size_ != 0) sum_abs_diff_.Update(Abs(xa - last_), Acc{0}, false);
+    sum_.Update(xa, Acc{0}, false);
+    sum_sq_.Update(xa * xa, Acc{0}, false);
+    sum_abs_.Update(Abs(xa), Acc{0}, false);
+    buf_[head_] = x;
+    head_ = head_ + 1 == length_ ? 0 : head_ + 1;
+    last_ = xa;
+    ++size_;
+    const auto n = static_cast<double>(size_);
+    inv_count_ = 1.0 / n;
+    inv_count_minus_one_ = size_ >= 2 ? 1.0 / (n - 1.0) : 0.0;
+  }
 
   explicit SlidingWindowStats(std::size_t n)
       : length_(n),

@@ -7,12 +7,17 @@
 /// vote shares) does. Probabilities are the vote shares votes_c / k (scikit-learn predict_proba).
 /// Online recognition in the foot-force method is this same function with k = 1 over one
 /// reference pattern per class.
+///
+/// The scalar type T of features and queries is double (bit-for-bit scikit-learn parity, the host
+/// default) or float (half the memory traffic and twice the SIMD lanes; the only precision with a
+/// hardware FPU on a Cortex-M4F). Distances are accumulated in T.
 #include <array>
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <span>
+#include <type_traits>
 
 #include "underfoot/core/expected.hpp"
 
@@ -20,9 +25,17 @@
 /// the baseline, and the loader picks the one the CPU supports (GCC function multi-versioning).
 /// Elsewhere (the microcontroller) they are compiled once for the target.
 #if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(__clang__)
-#define UNDERFOOT_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define UNDERFOOT_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define UNDERFOOT_SIMD_CLONES
+#endif
+
+/// The distance kernels are forced inline so that they are compiled inside each KNearest clone
+/// (a kernel left out of line would run the baseline instruction set).
+#if defined(__GNUC__)
+#define UNDERFOOT_ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define UNDERFOOT_ALWAYS_INLINE
 #endif
 
 namespace underfoot::models {
@@ -33,17 +46,22 @@ inline constexpr std::size_t kMaxK = 64;
 inline constexpr std::size_t kMaxClasses = 32;
 
 /// A kNN model as plain numbers: `rows` training vectors of `dim` values (row-major) and labels.
-struct KnnModelView {
-  std::span<const double> features;
+template <class T>
+struct BasicKnnModelView {
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, float>, "kNN features are double or float");
+  std::span<const T> features;
   std::span<const std::int32_t> labels;
   std::size_t dim = 0;
   std::size_t num_classes = 0;
 
   [[nodiscard]] std::size_t rows() const { return labels.size(); }
 };
+using KnnModelView = BasicKnnModelView<double>;
+using KnnModelViewF32 = BasicKnnModelView<float>;
 
 /// Checks a model view once, so that prediction can run unchecked.
-inline core::Expected<KnnModelView> ValidateKnnModel(const KnnModelView& m) {
+template <class T>
+core::Expected<BasicKnnModelView<T>> ValidateKnnModel(const BasicKnnModelView<T>& m) {
   if (m.dim == 0) return core::Error{"kNN model: dim must be > 0"};
   if (m.num_classes == 0 || m.num_classes > kMaxClasses) return core::Error{"kNN model: num_classes must be in 1..kMaxClasses"};
   if (m.labels.empty()) return core::Error{"kNN model: no training rows"};
@@ -56,103 +74,193 @@ inline core::Expected<KnnModelView> ValidateKnnModel(const KnnModelView& m) {
 
 namespace detail {
 
-/// Eight interleaved partial sums of squared differences as two 4-lane vectors (GCC/Clang vector
-/// extensions: AVX2 lanes where available, plain scalar code on a microcontroller). Lane l of acc0
-/// sums elements j = 8i + l, of acc1 elements j = 8i + 4 + l.
-using Lanes = double __attribute__((vector_size(32)));
+/// 32-byte vectors of T (GCC/Clang vector extensions: AVX2 lanes where available, plain scalar code
+/// on a microcontroller): 4 doubles or 8 floats.
+template <class T>
+struct LanesOf;
+template <>
+struct LanesOf<double> {
+  typedef double type __attribute__((vector_size(32)));  // NOLINT(modernize-use-using): attribute placement
+  static constexpr std::size_t kCount = 4;
+};
+template <>
+struct LanesOf<float> {
+  typedef float type __attribute__((vector_size(32)));  // NOLINT(modernize-use-using): attribute placement
+  static constexpr std::size_t kCount = 8;
+};
+template <class T>
+using Lanes = typename LanesOf<T>::type;
 
 // Vectors travel by reference only: passing them by value would depend on the -m flags (psabi).
-inline void AccumulateSquaredDiff(Lanes& acc0, Lanes& acc1, const double* a, const double* b) {
-  Lanes a0, a1, b0, b1;
-  std::memcpy(&a0, a, sizeof a0);
-  std::memcpy(&a1, a + 4, sizeof a1);
-  std::memcpy(&b0, b, sizeof b0);
-  std::memcpy(&b1, b + 4, sizeof b1);
-  const Lanes d0 = a0 - b0, d1 = a1 - b1;
-  acc0 += d0 * d0;
-  acc1 += d1 * d1;
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline void AccumulateOne(Lanes<T>& acc, const T* a, const T* b) {
+  Lanes<T> va, vb;
+  std::memcpy(&va, a, sizeof va);
+  std::memcpy(&vb, b, sizeof vb);
+  const Lanes<T> d = va - vb;
+  acc += d * d;
 }
 
-inline double SumLanes(const Lanes& acc0, const Lanes& acc1, const double* a, const double* b, std::size_t j,
-                       std::size_t dim) {
-  const Lanes acc = acc0 + acc1;
-  double s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+// The same update with the query's vector already loaded (shared by the rows of a block).
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline void AccumulateLoaded(Lanes<T>& acc, const T* a, const Lanes<T>& vb) {
+  Lanes<T> va;
+  std::memcpy(&va, a, sizeof va);
+  const Lanes<T> d = va - vb;
+  acc += d * d;
+}
+
+/// The one summation order of every distance: elements 2L i + l go to lane l of acc0, 2L i + L + l
+/// to lane l of acc1 (L lanes), one more vector into acc0 if it fits, the scalar rest last; then a
+/// fixed pairwise reduction of the lanes.
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline T FinishDistance(Lanes<T>& acc0, const Lanes<T>& acc1, const T* a, const T* b, std::size_t j, std::size_t dim) {
+  constexpr std::size_t kL = LanesOf<T>::kCount;
+  if (j + kL <= dim) {
+    AccumulateOne<T>(acc0, a + j, b + j);
+    j += kL;
+  }
+  const Lanes<T> acc = acc0 + acc1;
+  T lane[kL];
+  std::memcpy(lane, &acc, sizeof lane);
+  for (std::size_t width = kL / 2; width >= 1; width /= 2) {
+    for (std::size_t i = 0; i < width; ++i) lane[i] = lane[2 * i] + lane[2 * i + 1];
+  }
+  T s = lane[0];
   for (; j < dim; ++j) {
-    const double d = a[j] - b[j];
+    const T d = a[j] - b[j];
     s += d * d;
   }
   return s;
 }
 
+/// The lane reduction of FinishDistance for four rows at once, as a transposition by shuffles:
+/// out[r] = ((l0 + l1) + (l2 + l3)) of row r (doubles), or the same pairwise tree over 8 lanes
+/// (floats) - bit for bit the single-row result, without a store and reload per row.
+UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<double>& a, const Lanes<double>& b, const Lanes<double>& c,
+                           const Lanes<double>& d, Lanes<double>& out) {
+  const Lanes<double> ab = __builtin_shufflevector(a, b, 0, 4, 2, 6) + __builtin_shufflevector(a, b, 1, 5, 3, 7);
+  const Lanes<double> cd = __builtin_shufflevector(c, d, 0, 4, 2, 6) + __builtin_shufflevector(c, d, 1, 5, 3, 7);
+  out = __builtin_shufflevector(ab, cd, 0, 1, 4, 5) + __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
+}
+UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<float>& a, const Lanes<float>& b, const Lanes<float>& c, const Lanes<float>& d,
+                           Lanes<float>& out) {
+  const Lanes<float> ab = __builtin_shufflevector(a, b, 0, 2, 4, 6, 8, 10, 12, 14) +
+                          __builtin_shufflevector(a, b, 1, 3, 5, 7, 9, 11, 13, 15);  // a01 a23 a45 a67 b01 ..
+  const Lanes<float> cd = __builtin_shufflevector(c, d, 0, 2, 4, 6, 8, 10, 12, 14) +
+                          __builtin_shufflevector(c, d, 1, 3, 5, 7, 9, 11, 13, 15);
+  const Lanes<float> u = __builtin_shufflevector(ab, cd, 0, 2, 4, 6, 8, 10, 12, 14) +
+                         __builtin_shufflevector(ab, cd, 1, 3, 5, 7, 9, 11, 13, 15);  // a0-3 a4-7 b0-3 ..
+  out = __builtin_shufflevector(u, u, 0, 2, 4, 6, 0, 2, 4, 6) + __builtin_shufflevector(u, u, 1, 3, 5, 7, 1, 3, 5, 7);
+}
+
 }  // namespace detail
 
 /// Squared Euclidean distance between two dim-vectors.
-inline double SquaredDistance(const double* a, const double* b, std::size_t dim) {
-  detail::Lanes acc0 = {0, 0, 0, 0}, acc1 = {0, 0, 0, 0};
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline T SquaredDistance(const T* a, const T* b, std::size_t dim) {
+  constexpr std::size_t kL = detail::LanesOf<T>::kCount;
+  detail::Lanes<T> acc0 = {}, acc1 = {};
   std::size_t j = 0;
-  for (; j + 8 <= dim; j += 8) {
-    detail::AccumulateSquaredDiff(acc0, acc1, a + j, b + j);
+  for (; j + 2 * kL <= dim; j += 2 * kL) {
+    detail::AccumulateOne<T>(acc0, a + j, b + j);
+    detail::AccumulateOne<T>(acc1, a + j + kL, b + j + kL);
   }
-  return detail::SumLanes(acc0, acc1, a, b, j, dim);
+  return detail::FinishDistance<T>(acc0, acc1, a, b, j, dim);
 }
 
 /// SquaredDistance of four rows at once (rows a, a + stride, ...) against b, each summed exactly as
 /// SquaredDistance sums it; four independent chains keep the floating-point units busy.
-inline void SquaredDistance4(const double* a, std::size_t stride, const double* b, std::size_t dim, double* out) {
-  detail::Lanes p0 = {0, 0, 0, 0}, q0 = {0, 0, 0, 0}, p1 = {0, 0, 0, 0}, q1 = {0, 0, 0, 0};
-  detail::Lanes p2 = {0, 0, 0, 0}, q2 = {0, 0, 0, 0}, p3 = {0, 0, 0, 0}, q3 = {0, 0, 0, 0};
-  const double* a1 = a + stride;
-  const double* a2 = a1 + stride;
-  const double* a3 = a2 + stride;
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline void SquaredDistance4(const T* a, std::size_t stride, const T* b, std::size_t dim, T* out) {
+  constexpr std::size_t kL = detail::LanesOf<T>::kCount;
+  detail::Lanes<T> p0 = {}, q0 = {}, p1 = {}, q1 = {}, p2 = {}, q2 = {}, p3 = {}, q3 = {};
+  const T* a1 = a + stride;
+  const T* a2 = a1 + stride;
+  const T* a3 = a2 + stride;
   std::size_t j = 0;
-  for (; j + 8 <= dim; j += 8) {
-    detail::AccumulateSquaredDiff(p0, q0, a + j, b + j);
-    detail::AccumulateSquaredDiff(p1, q1, a1 + j, b + j);
-    detail::AccumulateSquaredDiff(p2, q2, a2 + j, b + j);
-    detail::AccumulateSquaredDiff(p3, q3, a3 + j, b + j);
+  for (; j + 2 * kL <= dim; j += 2 * kL) {
+    detail::Lanes<T> b0, b1;
+    std::memcpy(&b0, b + j, sizeof b0);
+    std::memcpy(&b1, b + j + kL, sizeof b1);
+    detail::AccumulateLoaded<T>(p0, a + j, b0);
+    detail::AccumulateLoaded<T>(q0, a + j + kL, b1);
+    detail::AccumulateLoaded<T>(p1, a1 + j, b0);
+    detail::AccumulateLoaded<T>(q1, a1 + j + kL, b1);
+    detail::AccumulateLoaded<T>(p2, a2 + j, b0);
+    detail::AccumulateLoaded<T>(q2, a2 + j + kL, b1);
+    detail::AccumulateLoaded<T>(p3, a3 + j, b0);
+    detail::AccumulateLoaded<T>(q3, a3 + j + kL, b1);
   }
-  out[0] = detail::SumLanes(p0, q0, a, b, j, dim);
-  out[1] = detail::SumLanes(p1, q1, a1, b, j, dim);
-  out[2] = detail::SumLanes(p2, q2, a2, b, j, dim);
-  out[3] = detail::SumLanes(p3, q3, a3, b, j, dim);
+  // The rest exactly as FinishDistance does it: one more vector if it fits, reduce, scalar tail.
+  if (j + kL <= dim) {
+    detail::AccumulateOne<T>(p0, a + j, b + j);
+    detail::AccumulateOne<T>(p1, a1 + j, b + j);
+    detail::AccumulateOne<T>(p2, a2 + j, b + j);
+    detail::AccumulateOne<T>(p3, a3 + j, b + j);
+    j += kL;
+  }
+  detail::Lanes<T> sums;
+  detail::ReduceFourRows(p0 + q0, p1 + q1, p2 + q2, p3 + q3, sums);
+  const T* rows[4] = {a, a1, a2, a3};
+  for (std::size_t r = 0; r < 4; ++r) {
+    T s = sums[r];
+    for (std::size_t t = j; t < dim; ++t) {
+      const T diff = rows[r][t] - b[t];
+      s += diff * diff;
+    }
+    out[r] = s;
+  }
 }
 
-struct Neighbour {
-  double squared_distance;
+template <class T>
+struct BasicNeighbour {
+  T squared_distance;
   std::size_t row;
 };
+using Neighbour = BasicNeighbour<double>;
 
 /// The k nearest rows to x, nearest first, written into out[0..k). Requires 1 <= k <= min(kMaxK, rows).
-/// (Early abandoning of far rows was measured slower here: its branch is unpredictable.)
-UNDERFOOT_SIMD_CLONES inline void KNearest(const KnnModelView& m, std::size_t k, std::span<const double> x,
-                                           std::span<Neighbour> out) {
+/// (Abandoning far rows early, per row or per block of four, was measured slower on the benchmark
+/// data: the branch is unpredictable.)
+template <class T>
+UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::size_t k,
+                                           std::type_identity_t<std::span<const T>> x,
+                                           std::type_identity_t<std::span<BasicNeighbour<T>>> out) {
   assert(k >= 1 && k <= kMaxK && k <= m.rows() && out.size() >= k && x.size() == m.dim);
   std::size_t filled = 0;
-  const auto offer = [&](double d2, std::size_t r) {
+  const auto offer = [&](T d2, std::size_t r) {
     if (filled == k && !(d2 < out[k - 1].squared_distance)) return;  // ties keep the earlier row
     std::size_t pos = filled < k ? filled++ : k - 1;
     while (pos > 0 && d2 < out[pos - 1].squared_distance) {
       out[pos] = out[pos - 1];
       --pos;
     }
-    out[pos] = Neighbour{d2, r};
+    out[pos] = BasicNeighbour<T>{d2, r};
   };
   const std::size_t rows = m.rows();
   std::size_t r = 0;
-  double d4[4];
+  T d4[4];
   for (; r + 4 <= rows; r += 4) {
-    SquaredDistance4(m.features.data() + r * m.dim, m.dim, x.data(), m.dim, d4);
+    SquaredDistance4<T>(m.features.data() + r * m.dim, m.dim, x.data(), m.dim, d4);
+    if (filled == k) {
+      // Most blocks hold no new neighbour: one well-predicted test for all four (bitwise, no branches).
+      const T worst = out[k - 1].squared_distance;
+      const bool any = (d4[0] < worst) | (d4[1] < worst) | (d4[2] < worst) | (d4[3] < worst);
+      if (!any) continue;
+    }
     for (std::size_t q = 0; q < 4; ++q) offer(d4[q], r + q);
   }
-  for (; r < rows; ++r) offer(SquaredDistance(m.features.data() + r * m.dim, x.data(), m.dim), r);
+  for (; r < rows; ++r) offer(SquaredDistance<T>(m.features.data() + r * m.dim, x.data(), m.dim), r);
 }
 
 /// Predicts the class of x and writes the vote shares (num_classes values) into proba.
-inline std::int32_t KnnPredictProba(const KnnModelView& m, std::size_t k, std::span<const double> x,
-                                    std::span<double> proba) {
+template <class T>
+std::int32_t KnnPredictProba(const BasicKnnModelView<T>& m, std::size_t k, std::type_identity_t<std::span<const T>> x,
+                             std::span<double> proba) {
   assert(proba.size() >= m.num_classes);
-  std::array<Neighbour, kMaxK> nn{};
-  KNearest(m, k, x, nn);
+  std::array<BasicNeighbour<T>, kMaxK> nn{};
+  KNearest<T>(m, k, x, nn);
   std::array<std::uint32_t, kMaxClasses> votes{};
   for (std::size_t i = 0; i < k; ++i) ++votes[static_cast<std::size_t>(m.labels[nn[i].row])];
   std::int32_t best = 0;
