@@ -13,6 +13,11 @@ option(UNDERFOOT_BENCH "Build the Google Benchmark suite" ON)
 
 include(cmake/warnings.cmake)
 
+# Numeric code never reads errno after a maths call: let sqrt be one instruction (no errno branch).
+# No contraction of a*b + c into FMA: the SIMD clones (AVX2 has FMA, the baseline has not) and the
+# microcontroller must round alike, so a model gives the same numbers on every machine.
+add_compile_options(-fno-math-errno -ffp-contract=off)
+
 # ---- Heap-free layers: core, features, models (inference). Header-only; built for host and MCU.
 add_library(underfoot_core INTERFACE)
 target_include_directories(underfoot_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -97,11 +97,36 @@ void BmAllFourDescriptors(benchmark::State& state) {
   SetPerSampleCounter(state);
 }
 
+// The same four descriptors through StepBlock, blocks of 4096 samples (an ADC DMA buffer).
+void BmAllFourDescriptorsBlock(benchmark::State& state) {
+  const std::vector<std::int32_t>& stream = AdcStream();
+  constexpr std::size_t kBlock = 4096;
+  std::vector<double> out(4 * kBlock);
+  for (auto _ : state) {
+    Stats stats = Stats::Make({.window_length = kWindow}).value();
+    for (std::size_t start = 0; start < stream.size(); start += kBlock) {
+      const std::size_t len = std::min(kBlock, stream.size() - start);
+      double* o = out.data();
+      stats.StepBlock(std::span<const std::int32_t>(stream.data() + start, len), [&o](const Stats::Sums& s) {
+        o[0] = ComputeDescriptor(s, Descriptor::kRms);
+        o[1] = ComputeDescriptor(s, Descriptor::kMav);
+        o[2] = ComputeDescriptor(s, Descriptor::kVar);
+        o[3] = ComputeDescriptor(s, Descriptor::kWaveformLength);
+        o += 4;
+      });
+      benchmark::DoNotOptimize(out.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  SetPerSampleCounter(state);
+}
+
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kRms)->Name("Descriptor/rms")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kMav)->Name("Descriptor/mav")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kVar)->Name("Descriptor/var")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kWaveformLength)->Name("Descriptor/wl")->Unit(benchmark::kMillisecond);
 BENCHMARK(BmAllFourDescriptors)->Name("Descriptor/all_four")->Unit(benchmark::kMillisecond);
+BENCHMARK(BmAllFourDescriptorsBlock)->Name("Descriptor/all_four_block")->Unit(benchmark::kMillisecond);
 
 struct KnnData {
   std::vector<double> train;

@@ -156,25 +156,30 @@ void StreamAllFour(const std::vector<std::int32_t>& samples, std::size_t window_
   }
 }
 
-/// One streaming pass as a robot consumes it: the four descriptors of each sample go into a small
-/// reused block (4096 samples x 4, cache resident, visible outside the function, so nothing can be
-/// optimised away) instead of four whole-stream arrays. Returns the number of samples in the last block.
+/// One streaming pass as a robot consumes an ADC DMA buffer: blocks of 4096 samples through
+/// StepBlock, the four descriptors of each sample written into a reused block (cache resident,
+/// visible outside the function, so nothing can be optimised away) instead of four whole-stream
+/// arrays. Returns the number of samples in the last block.
 constexpr std::size_t kBlock = 4096;
 std::array<double, 4 * kBlock> g_block{};
 
 std::size_t StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::size_t window_length) {
   Stats stats = Stats::Make({.window_length = window_length}).value();
-  std::size_t in_block = 0;
-  for (const std::int32_t x : samples) {
-    stats.Step(x);
-    double* row = g_block.data() + 4 * in_block;
-    row[0] = ComputeDescriptor(stats, Descriptor::kRms);
-    row[1] = ComputeDescriptor(stats, Descriptor::kMav);
-    row[2] = ComputeDescriptor(stats, Descriptor::kVar);
-    row[3] = ComputeDescriptor(stats, Descriptor::kWaveformLength);
-    in_block = in_block + 1 == kBlock ? 0 : in_block + 1;
+  std::size_t done = 0;
+  while (done < samples.size()) {
+    const std::size_t len = std::min(kBlock, samples.size() - done);
+    double* row = g_block.data();
+    // StepBlock: Step per sample, with the running state kept in registers over the block.
+    stats.StepBlock(std::span<const std::int32_t>(samples.data() + done, len), [&row](const Stats::Sums& s) {
+      row[0] = ComputeDescriptor(s, Descriptor::kRms);
+      row[1] = ComputeDescriptor(s, Descriptor::kMav);
+      row[2] = ComputeDescriptor(s, Descriptor::kVar);
+      row[3] = ComputeDescriptor(s, Descriptor::kWaveformLength);
+      row += 4;
+    });
+    done += len;
   }
-  return in_block == 0 ? kBlock : in_block;
+  return samples.size() % kBlock == 0 ? kBlock : samples.size() % kBlock;
 }
 
 /// One streaming pass computing a single descriptor per sample.

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <span>
 #include <vector>
 
 #include "underfoot/core/random.hpp"
@@ -137,6 +140,38 @@ TEST(SlidingWindowStats, IntegerAndFloatingPathsAgree) {
     EXPECT_EQ(si.SumAbsDiff(), sd.SumAbsDiff());
   }
 }
+
+// StepBlock is Step per sample: the same sums after every sample, for both sample types, across
+// block boundaries and while the window fills.
+template <class T>
+void ExpectBlockEqualsStep() {
+  using Stats = SlidingWindowStats<64, T>;
+  SplitMix64 rng(21);
+  std::vector<T> xs(5000);
+  for (auto& x : xs) x = static_cast<T>(rng.UniformIndex(1024)) - static_cast<T>(100);
+  auto per_sample = Stats::Make({.window_length = 38}).value();
+  auto blocked = Stats::Make({.window_length = 38}).value();
+  std::vector<std::array<double, 6>> seen;
+  for (std::size_t start = 0; start < xs.size(); start += 777) {
+    const std::size_t len = std::min<std::size_t>(777, xs.size() - start);
+    blocked.StepBlock(std::span<const T>(xs.data() + start, len), [&seen](const typename Stats::Sums& s) {
+      seen.push_back({s.Sum(), s.SumSquares(), s.SumAbs(), s.SumAbsDiff(), s.InverseCount(), s.InverseCountMinusOne()});
+    });
+  }
+  ASSERT_EQ(seen.size(), xs.size());
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    per_sample.Step(xs[i]);
+    const std::array<double, 6> want = {per_sample.Sum(), per_sample.SumSquares(), per_sample.SumAbs(),
+                                        per_sample.SumAbsDiff(), per_sample.InverseCount(),
+                                        per_sample.InverseCountMinusOne()};
+    ASSERT_EQ(seen[i], want) << "sample " << i;
+  }
+  EXPECT_EQ(blocked.Sum(), per_sample.Sum());
+  EXPECT_EQ(blocked.SumAbsDiff(), per_sample.SumAbsDiff());
+}
+
+TEST(SlidingWindowStats, StepBlockEqualsStepIntegers) { ExpectBlockEqualsStep<std::int32_t>(); }
+TEST(SlidingWindowStats, StepBlockEqualsStepDoubles) { ExpectBlockEqualsStep<double>(); }
 
 }  // namespace
 }  // namespace underfoot::core

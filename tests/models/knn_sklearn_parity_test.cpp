@@ -3,6 +3,7 @@
 // The reference outputs come from tools/make_knn_fixture.py (tests/fixtures/knn_sklearn.json).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -247,6 +248,58 @@ TEST(KnnHandComputed, FourPointsInTwoDimensionsFloat) {
   const std::array<float, 2> x2 = {3, 3};
   EXPECT_EQ(KnnPredictProba(view, 3, x2, proba), 1);
   EXPECT_DOUBLE_EQ(proba[1], 2.0 / 3.0);
+}
+
+}  // namespace
+}  // namespace underfoot::models
+
+namespace underfoot::models {
+namespace {
+
+// KNearest (blocked, with its dim-specialised paths for 20 and 40) against a plain reference:
+// every distance by the single-row kernel, then a stable sort by (distance, row).
+template <class T>
+void ExpectKNearestMatchesReference(std::size_t dim, std::size_t rows, std::size_t k) {
+  core::SplitMix64 rng(dim * 131 + rows);
+  std::vector<T> features(rows * dim), x(dim);
+  std::vector<std::int32_t> labels(rows);
+  for (auto& v : features) v = static_cast<T>(600.0 * rng.Uniform());
+  for (auto& v : x) v = static_cast<T>(600.0 * rng.Uniform());
+  for (auto& y : labels) y = static_cast<std::int32_t>(rng.UniformIndex(5));
+  // A duplicated row makes an exact tie: the earlier row must come first.
+  std::copy(features.begin(), features.begin() + static_cast<std::ptrdiff_t>(dim),
+            features.begin() + static_cast<std::ptrdiff_t>((rows - 1) * dim));
+  const BasicKnnModelView<T> view{features, labels, dim, 5};
+  std::vector<BasicNeighbour<T>> want(rows);
+  for (std::size_t r = 0; r < rows; ++r) want[r] = {SquaredDistance<T>(features.data() + r * dim, x.data(), dim), r};
+  std::stable_sort(want.begin(), want.end(), [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
+  std::vector<BasicNeighbour<T>> got(k);
+  KNearest(view, k, x, got);
+  for (std::size_t i = 0; i < k; ++i) {
+    EXPECT_EQ(got[i].row, want[i].row) << "dim " << dim << " rank " << i;
+    EXPECT_EQ(got[i].squared_distance, want[i].squared_distance) << "dim " << dim << " rank " << i;
+  }
+}
+
+TEST(KnnKernels, KNearestMatchesPlainReferenceForSpecialisedAndGenericDims) {
+  for (const std::size_t dim : {20U, 40U, 7U, 33U}) {
+    for (const std::size_t rows : {5U, 750U, 1001U}) {
+      ExpectKNearestMatchesReference<double>(dim, rows, 5);
+      ExpectKNearestMatchesReference<float>(dim, rows, 5);
+    }
+  }
+}
+
+TEST(KnnKernels, DuplicateRowTieKeepsTheEarlierRow) {
+  // Row 0 and the last row are identical: with the query equal to them, row 0 ranks first.
+  const std::vector<double> features = {1, 2, 9, 9, 5, 5, 1, 2};
+  const std::vector<std::int32_t> labels = {1, 0, 0, 0};
+  const KnnModelView view{features, labels, 2, 2};
+  std::array<Neighbour, 2> nn{};
+  const std::array<double, 2> x = {1, 2};
+  KNearest(view, 2, x, nn);
+  EXPECT_EQ(nn[0].row, 0U);
+  EXPECT_EQ(nn[1].row, 3U);
 }
 
 }  // namespace

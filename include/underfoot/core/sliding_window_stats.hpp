@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <type_traits>
 
 #include "underfoot/core/compensated_sum.hpp"
@@ -44,6 +45,26 @@ class IntegerWindowSum {
 
 }  // namespace detail
 
+/// The running part of a SlidingWindowStats: the four window sums, the reciprocals and the ring
+/// position. Small enough for the compiler to keep in registers over a block of samples.
+template <class WindowSum, class Acc>
+struct WindowSums {
+  WindowSum sum, sum_sq, sum_abs, sum_abs_diff;
+  Acc last = 0;
+  std::size_t head = 0;
+  std::size_t size = 0;
+  double inv_count = 0.0;
+  double inv_count_minus_one = 0.0;
+
+  [[nodiscard]] std::size_t count() const { return size; }
+  [[nodiscard]] double Sum() const { return sum.Value(); }
+  [[nodiscard]] double SumSquares() const { return sum_sq.Value(); }
+  [[nodiscard]] double SumAbs() const { return sum_abs.Value(); }
+  [[nodiscard]] double SumAbsDiff() const { return sum_abs_diff.Value(); }
+  [[nodiscard]] double InverseCount() const { return inv_count; }
+  [[nodiscard]] double InverseCountMinusOne() const { return inv_count_minus_one; }
+};
+
 template <std::size_t kMaxWindow, class T = double>
 class SlidingWindowStats {
   static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int32_t>,
@@ -55,6 +76,8 @@ class SlidingWindowStats {
  public:
   static constexpr std::size_t kCapacity = kMaxWindow;
   using SampleType = T;
+  /// What StepBlock hands to its callback after each sample (same accessors as this class).
+  using Sums = WindowSums<WindowSum, Acc>;
 
   /// Validates the configuration once; Step() then runs unchecked.
   static Expected<SlidingWindowStats> Make(const SlidingWindowConfig& config) {
@@ -67,41 +90,38 @@ class SlidingWindowStats {
   SlidingWindowStats() : SlidingWindowStats(1) {}
 
   /// Pushes one sample. O(1), no allocation, no division once the window is full.
-  void Step(T x) {
-    if (size_ == length_) {
-      SteadyStep(x);
-    } else {
-      FillStep(x);
+  void Step(T x) { Advance(s_, x); }
+
+  /// Pushes a block of samples in order (e.g. an ADC DMA buffer), calling on_sample(sums) after
+  /// each one. Exactly Step() per sample - the same code on the same numbers - but the running
+  /// state stays in registers for the whole block instead of a round trip through memory per sample.
+  template <class OnSample>
+  void StepBlock(std::span<const T> xs, OnSample&& on_sample) {
+    Sums local = s_;
+    for (const T x : xs) {
+      Advance(local, x);
+      on_sample(static_cast<const Sums&>(local));
     }
+    s_ = local;
   }
 
-  void Reset() {
-    head_ = 0;
-    size_ = 0;
-    sum_.Reset();
-    sum_sq_.Reset();
-    sum_abs_.Reset();
-    sum_abs_diff_.Reset();
-    last_ = 0;
-    inv_count_ = 0.0;
-    inv_count_minus_one_ = 0.0;
-  }
+  void Reset() { s_ = MakeSums(length_); }
 
   /// Samples currently in the window: min(samples pushed, N).
-  [[nodiscard]] std::size_t count() const { return size_; }
+  [[nodiscard]] std::size_t count() const { return s_.size; }
   [[nodiscard]] std::size_t window_length() const { return length_; }
-  [[nodiscard]] bool full() const { return size_ == length_; }
-  [[nodiscard]] double Sum() const { return sum_.Value(); }
-  [[nodiscard]] double SumSquares() const { return sum_sq_.Value(); }
-  [[nodiscard]] double SumAbs() const { return sum_abs_.Value(); }
+  [[nodiscard]] bool full() const { return s_.size == length_; }
+  [[nodiscard]] double Sum() const { return s_.Sum(); }
+  [[nodiscard]] double SumSquares() const { return s_.SumSquares(); }
+  [[nodiscard]] double SumAbs() const { return s_.SumAbs(); }
   /// Sum of |x_{k+1} - x_k| over consecutive samples in the window (count()-1 terms).
-  [[nodiscard]] double SumAbsDiff() const { return sum_abs_diff_.Value(); }
+  [[nodiscard]] double SumAbsDiff() const { return s_.SumAbsDiff(); }
   /// 1 / count() (0 when empty) and 1 / (count() - 1) (0 below two samples), kept up to date.
-  [[nodiscard]] double InverseCount() const { return inv_count_; }
-  [[nodiscard]] double InverseCountMinusOne() const { return inv_count_minus_one_; }
+  [[nodiscard]] double InverseCount() const { return s_.inv_count; }
+  [[nodiscard]] double InverseCountMinusOne() const { return s_.inv_count_minus_one; }
   /// Sample i of the window, 0 = oldest.
   [[nodiscard]] double Sample(std::size_t i) const {
-    std::size_t idx = head_ + length_ - size_ + i;  // oldest is size_ slots behind head_
+    std::size_t idx = s_.head + length_ - s_.size + i;  // oldest is size slots behind head
     while (idx >= length_) idx -= length_;
     return static_cast<double>(buf_[idx]);
   }
@@ -109,55 +129,47 @@ class SlidingWindowStats {
  private:
   static constexpr Acc Abs(Acc v) { return v < 0 ? -v : v; }
 
-  // Window full (the steady state): one sample leaves, head_ holds it and next the second oldest.
-  void SteadyStep(T x) {
-    const Acc xa = static_cast<Acc>(x);
-    const std::size_t next = head_ + 1 == length_ ? 0 : head_ + 1;
-    const Acc old = static_cast<Acc>(buf_[head_]);
-    if (length_ >= 2) sum_abs_diff_.Update(Abs(xa - last_), Abs(static_cast<Acc>(buf_[next]) - old), true);
-    sum_.Update(xa, old, true);
-    sum_sq_.Update(xa * xa, old * old, true);
-    sum_abs_.Update(Abs(xa), Abs(old), true);
-    buf_[head_] = x;
-    head_ = next;
-    last_ = xa;
+  static Sums MakeSums(std::size_t n) {
+    Sums z;
+    z.sum = WindowSum(static_cast<unsigned>(n));
+    z.sum_sq = WindowSum(static_cast<unsigned>(n));
+    z.sum_abs = WindowSum(static_cast<unsigned>(n));
+    z.sum_abs_diff = WindowSum(static_cast<unsigned>(n > 1 ? n - 1 : 1));
+    return z;
   }
 
-  // Window still filling: nothing leaves; the kept reciprocals follow the count.
-  void FillStep(T x) {
+  // One sample. Window full (the steady state): one sample leaves; s.head holds it and the next
+  // slot the second oldest. Still filling: nothing leaves, the kept reciprocals follow the count.
+  void Advance(Sums& s, T x) {
     const Acc xa = static_cast<Acc>(x);
-    if (size_ != 0) sum_abs_diff_.Update(Abs(xa - last_), Acc{0}, false);
-    sum_.Update(xa, Acc{0}, false);
-    sum_sq_.Update(xa * xa, Acc{0}, false);
-    sum_abs_.Update(Abs(xa), Acc{0}, false);
-    buf_[head_] = x;
-    head_ = head_ + 1 == length_ ? 0 : head_ + 1;
-    last_ = xa;
-    ++size_;
-    const auto n = static_cast<double>(size_);
-    inv_count_ = 1.0 / n;
-    inv_count_minus_one_ = size_ >= 2 ? 1.0 / (n - 1.0) : 0.0;
+    const std::size_t next = s.head + 1 == length_ ? 0 : s.head + 1;
+    if (s.size == length_) {
+      const Acc old = static_cast<Acc>(buf_[s.head]);
+      if (length_ >= 2) s.sum_abs_diff.Update(Abs(xa - s.last), Abs(static_cast<Acc>(buf_[next]) - old), true);
+      s.sum.Update(xa, old, true);
+      s.sum_sq.Update(xa * xa, old * old, true);
+      s.sum_abs.Update(Abs(xa), Abs(old), true);
+    } else {
+      if (s.size != 0) s.sum_abs_diff.Update(Abs(xa - s.last), Acc{0}, false);
+      s.sum.Update(xa, Acc{0}, false);
+      s.sum_sq.Update(xa * xa, Acc{0}, false);
+      s.sum_abs.Update(Abs(xa), Acc{0}, false);
+      ++s.size;
+      const auto n = static_cast<double>(s.size);
+      s.inv_count = 1.0 / n;
+      s.inv_count_minus_one = s.size >= 2 ? 1.0 / (n - 1.0) : 0.0;
+    }
+    buf_[s.head] = x;
+    s.head = next;
+    s.last = xa;
   }
 
-  explicit SlidingWindowStats(std::size_t n)
-      : length_(n),
-        sum_(static_cast<unsigned>(n)),
-        sum_sq_(static_cast<unsigned>(n)),
-        sum_abs_(static_cast<unsigned>(n)),
-        sum_abs_diff_(static_cast<unsigned>(n > 1 ? n - 1 : 1)) {}
+  explicit SlidingWindowStats(std::size_t n) : length_(n), s_(MakeSums(n)) {}
 
   // The window as a circular array (a RingBuffer specialised for this hot path).
   std::array<T, kMaxWindow> buf_{};
   std::size_t length_;
-  std::size_t head_ = 0;
-  std::size_t size_ = 0;
-  WindowSum sum_;
-  WindowSum sum_sq_;
-  WindowSum sum_abs_;
-  WindowSum sum_abs_diff_;
-  Acc last_ = 0;
-  double inv_count_ = 0.0;
-  double inv_count_minus_one_ = 0.0;
+  Sums s_;
 };
 
 }  // namespace underfoot::core

@@ -8,6 +8,7 @@
 /// plus the usual mean-centred sample variance 1/(N-1) sum (x_k - mean)^2 under its own name.
 /// While the window is still filling (the first N-1 samples of a stream) N is the number of samples
 /// seen so far; VAR and the centred variance are 0 until two samples are in.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -47,20 +48,20 @@ constexpr std::optional<Descriptor> DescriptorFromName(std::string_view name) {
 }
 
 /// The descriptor of the current window. O(1): multiplications by the kept reciprocals 1/N and
-/// 1/(N-1), one square root for RMS.
-template <std::size_t kMaxWindow, class T>
-double ComputeDescriptor(const core::SlidingWindowStats<kMaxWindow, T>& s, Descriptor d) {
+/// 1/(N-1), one square root for RMS. `s` is a SlidingWindowStats or the sums StepBlock hands out.
+template <class WindowSumsLike>
+double ComputeDescriptor(const WindowSumsLike& s, Descriptor d) {
   switch (d) {
     case Descriptor::kRms: {
-      const double mean_sq = s.SumSquares() * s.InverseCount();
-      return std::sqrt(mean_sq > 0.0 ? mean_sq : 0.0);
+      // max, not a branch: a compensated floating-point sum may sit a rounding below zero.
+      return std::sqrt(std::max(s.SumSquares() * s.InverseCount(), 0.0));
     }
     case Descriptor::kMav: return s.SumAbs() * s.InverseCount();
     case Descriptor::kVar: return s.SumSquares() * s.InverseCountMinusOne();
     case Descriptor::kWaveformLength: return s.SumAbsDiff();
     case Descriptor::kCentredVariance: {
       const double centred = s.SumSquares() - s.Sum() * s.Sum() * s.InverseCount();
-      return (centred > 0.0 ? centred : 0.0) * s.InverseCountMinusOne();
+      return std::max(centred, 0.0) * s.InverseCountMinusOne();
     }
   }
   return 0.0;

@@ -220,14 +220,12 @@ struct BasicNeighbour {
 };
 using Neighbour = BasicNeighbour<double>;
 
-/// The k nearest rows to x, nearest first, written into out[0..k). Requires 1 <= k <= min(kMaxK, rows).
-/// (Abandoning far rows early, per row or per block of four, was measured slower on the benchmark
-/// data: the branch is unpredictable.)
+namespace detail {
+
+// The neighbour search for a given dim; forced inline so that a constant dim specialises it.
 template <class T>
-UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::size_t k,
-                                           std::type_identity_t<std::span<const T>> x,
-                                           std::type_identity_t<std::span<BasicNeighbour<T>>> out) {
-  assert(k >= 1 && k <= kMaxK && k <= m.rows() && out.size() >= k && x.size() == m.dim);
+UNDERFOOT_ALWAYS_INLINE inline void KNearestDim(const BasicKnnModelView<T>& m, std::size_t k, const T* x,
+                                                std::span<BasicNeighbour<T>> out, std::size_t dim) {
   std::size_t filled = 0;
   const auto offer = [&](T d2, std::size_t r) {
     if (filled == k && !(d2 < out[k - 1].squared_distance)) return;  // ties keep the earlier row
@@ -239,10 +237,11 @@ UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::s
     out[pos] = BasicNeighbour<T>{d2, r};
   };
   const std::size_t rows = m.rows();
+  const T* features = m.features.data();
   std::size_t r = 0;
   T d4[4];
   for (; r + 4 <= rows; r += 4) {
-    SquaredDistance4<T>(m.features.data() + r * m.dim, m.dim, x.data(), m.dim, d4);
+    SquaredDistance4<T>(features + r * dim, dim, x, dim, d4);
     if (filled == k) {
       // Most blocks hold no new neighbour: one well-predicted test for all four (bitwise, no branches).
       const T worst = out[k - 1].squared_distance;
@@ -251,7 +250,27 @@ UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::s
     }
     for (std::size_t q = 0; q < 4; ++q) offer(d4[q], r + q);
   }
-  for (; r < rows; ++r) offer(SquaredDistance<T>(m.features.data() + r * m.dim, x.data(), m.dim), r);
+  for (; r < rows; ++r) offer(SquaredDistance<T>(features + r * dim, x, dim), r);
+}
+
+}  // namespace detail
+
+/// The k nearest rows to x, nearest first, written into out[0..k). Requires 1 <= k <= min(kMaxK, rows).
+/// The feature sizes of the foot-force setup (20 and 40: d = 20 points, one or both feet) get code
+/// specialised for their constant dim (unrolled, the query in registers); any other dim runs the
+/// same code with a run-time dim, summing in the same order.
+/// (Abandoning far rows early, per row or per block of four, was measured slower on the benchmark
+/// data: the branch is unpredictable.)
+template <class T>
+UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::size_t k,
+                                           std::type_identity_t<std::span<const T>> x,
+                                           std::type_identity_t<std::span<BasicNeighbour<T>>> out) {
+  assert(k >= 1 && k <= kMaxK && k <= m.rows() && out.size() >= k && x.size() == m.dim);
+  switch (m.dim) {
+    case 40: detail::KNearestDim<T>(m, k, x.data(), out, 40); break;
+    case 20: detail::KNearestDim<T>(m, k, x.data(), out, 20); break;
+    default: detail::KNearestDim<T>(m, k, x.data(), out, m.dim); break;
+  }
 }
 
 /// Predicts the class of x and writes the vote shares (num_classes values) into proba.
