@@ -46,9 +46,17 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 
+find_package(Threads REQUIRED)
+
 # ---- Host layers
-add_library(underfoot_models_train STATIC src/models/knn_train.cpp)
-target_link_libraries(underfoot_models_train PUBLIC underfoot_models PRIVATE underfoot_warnings)
+add_library(underfoot_models_train STATIC
+  src/models/knn_train.cpp
+  src/models/fit_input.cpp
+  src/models/random_forest_train.cpp
+  src/models/gaussian_nb_train.cpp
+  src/models/classifier.cpp)
+target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
+  PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_warnings)
 
 add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)

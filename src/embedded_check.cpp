@@ -3,15 +3,51 @@
 #include "underfoot/core/sliding_window_stats.hpp"
 #include "underfoot/core/stride_segmenter.hpp"
 #include "underfoot/features/stride_features.hpp"
+#include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/descriptor_fusion.hpp"
+#include "underfoot/models/gaussian_nb.hpp"
 #include "underfoot/models/knn.hpp"
+#include "underfoot/models/random_forest.hpp"
 
 namespace underfoot {
 template class core::SlidingWindowStats<64>;
 template class core::SlidingWindowStats<64, std::int32_t>;
 template class features::StrideFeatureExtractor<64, 160, 32>;
+template class features::WindowStream<float, 256>;
+template class features::MultiWindowStream<float, 6, 256>;
+template core::Expected<std::size_t> features::ComputeWindowStats<float>(std::span<const float>,
+                                                                       std::span<const features::WindowStat>,
+                                                                       std::span<float>);
+template core::Expected<std::size_t> features::ComputeWindowStats<float>(
+    std::span<const float>, std::span<const features::WindowStat>, std::span<float>, const features::SpectralConfig&,
+    std::span<features::Complex<float>>);
+template core::Expected<std::size_t> features::BandEnergies<float>(std::span<const float>,
+                                                                 const features::SpectralConfig&,
+                                                                 std::span<const features::FrequencyBand>,
+                                                                 std::span<float>, std::span<features::Complex<float>>);
+template core::Expected<std::size_t> features::PowerSpectrum<float>(std::span<const float>,
+                                                                  const features::SpectralConfig&, std::span<float>,
+                                                                  std::span<features::Complex<float>>);
+template core::Expected<float> features::SpectralCentroid<float>(std::span<const float>,
+                                                               const features::SpectralConfig&,
+                                                               std::span<features::Complex<float>>);
+template core::Expected<std::size_t> features::ComplexFft<float>(std::span<features::Complex<float>>,
+                                                               std::span<features::Complex<float>>);
+template core::Expected<float> features::PearsonCorrelation<float>(std::span<const float>, std::span<const float>);
+template core::Expected<float> features::Skewness<float>(std::span<const float>);
+template core::Expected<float> features::HjorthComplexity<float>(std::span<const float>);
 template std::int32_t models::KnnPredictProba<float>(const models::KnnModelViewF32&, std::size_t,
                                                    std::span<const float>, std::span<double>);
 template std::int32_t models::KnnPredictProba<double>(const models::KnnModelView&, std::size_t,
                                                     std::span<const double>, std::span<double>);
+template std::int32_t models::ForestPredictProba<float>(const models::ForestViewF32&, std::span<const float>, std::span<double>);
+template std::int32_t models::ForestPredictProba<double>(const models::ForestView&, std::span<const double>, std::span<double>);
+template core::Expected<models::ForestViewF32> models::ValidateForest<float>(const models::ForestViewF32&);
+template core::Expected<models::ForestView> models::ValidateForest<double>(const models::ForestView&);
+template std::int32_t models::GaussianNbPredictProba<float>(const models::GaussianNbViewF32&, std::span<const float>,
+                                                            std::span<double>);
+template std::int32_t models::GaussianNbPredictProba<double>(const models::GaussianNbView&, std::span<const double>,
+                                                             std::span<double>);
+template core::Expected<models::GaussianNbViewF32> models::ValidateGaussianNb<float>(const models::GaussianNbViewF32&);
+template core::Expected<models::GaussianNbView> models::ValidateGaussianNb<double>(const models::GaussianNbView&);
 }  // namespace underfoot

@@ -8,8 +8,12 @@ add_executable(underfoot_tests
   core/stride_segmenter_test.cpp
   features/foot_force_descriptors_test.cpp
   features/stride_features_test.cpp
+  features/window_descriptors_test.cpp
   models/knn_sklearn_parity_test.cpp
   models/descriptor_fusion_test.cpp
+  models/random_forest_test.cpp
+  models/gaussian_nb_test.cpp
+  models/classifier_contract_test.cpp
   sim/foot_force_sim_test.cpp
   io/model_file_test.cpp
   io/foot_force_csv_test.cpp

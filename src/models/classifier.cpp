@@ -1,0 +1,441 @@
+#include "underfoot/models/train/classifier.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/models/train/fit_input.hpp"
+
+namespace underfoot::models::train {
+namespace {
+
+using nlohmann::json;
+
+// ---- Typed access to payload fields; every failure names the model type and the field.
+
+[[noreturn]] void Bad(std::string_view type, const std::string& message) {
+  throw std::invalid_argument(fmt::format("{} payload: {}", type, message));
+}
+
+const json& Field(const json& j, std::string_view type, const char* name) {
+  if (!j.is_object()) Bad(type, fmt::format("expected a JSON object holding '{}'", name));
+  const auto it = j.find(name);
+  if (it == j.end()) Bad(type, fmt::format("field '{}' is missing", name));
+  return *it;
+}
+
+std::uint64_t GetUnsigned(const json& j, std::string_view type, const char* name) {
+  const json& v = Field(j, type, name);
+  if (!v.is_number_integer() || (v.is_number_integer() && !v.is_number_unsigned() && v.get<std::int64_t>() < 0)) {
+    Bad(type, fmt::format("field '{}' must be a non-negative integer, found {}", name, v.dump()));
+  }
+  return v.get<std::uint64_t>();
+}
+
+std::size_t GetSize(const json& j, std::string_view type, const char* name) {
+  return static_cast<std::size_t>(GetUnsigned(j, type, name));
+}
+
+double GetDouble(const json& j, std::string_view type, const char* name) {
+  const json& v = Field(j, type, name);
+  if (!v.is_number()) Bad(type, fmt::format("field '{}' must be a number, found {}", name, v.dump()));
+  return v.get<double>();
+}
+
+bool GetBool(const json& j, std::string_view type, const char* name) {
+  const json& v = Field(j, type, name);
+  if (!v.is_boolean()) Bad(type, fmt::format("field '{}' must be true or false, found {}", name, v.dump()));
+  return v.get<bool>();
+}
+
+constexpr std::size_t kAnySize = std::numeric_limits<std::size_t>::max();
+
+const json& GetArray(const json& j, std::string_view type, const char* name, std::size_t expected) {
+  const json& v = Field(j, type, name);
+  if (!v.is_array()) Bad(type, fmt::format("field '{}' must be an array", name));
+  if (expected != kAnySize && v.size() != expected) {
+    Bad(type, fmt::format("field '{}' has {} elements, expected {}", name, v.size(), expected));
+  }
+  return v;
+}
+
+std::vector<double> GetDoubles(const json& j, std::string_view type, const char* name, std::size_t expected) {
+  const json& a = GetArray(j, type, name, expected);
+  std::vector<double> out;
+  out.reserve(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!a[i].is_number()) Bad(type, fmt::format("{}[{}] must be a number, found {}", name, i, a[i].dump()));
+    const double v = a[i].get<double>();
+    if (!std::isfinite(v)) Bad(type, fmt::format("{}[{}] is not finite", name, i));
+    out.push_back(v);
+  }
+  return out;
+}
+
+template <class Int>
+std::vector<Int> GetInts(const json& j, std::string_view type, const char* name, std::size_t expected) {
+  const json& a = GetArray(j, type, name, expected);
+  std::vector<Int> out;
+  out.reserve(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const json& v = a[i];
+    bool ok = v.is_number_integer();
+    if (ok) {
+      if (v.is_number_unsigned()) {
+        ok = v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<Int>::max());
+      } else {
+        const auto s = v.get<std::int64_t>();
+        ok = s >= static_cast<std::int64_t>(std::numeric_limits<Int>::min()) &&
+             s <= static_cast<std::int64_t>(std::numeric_limits<Int>::max());
+      }
+    }
+    if (!ok) Bad(type, fmt::format("{}[{}] must be an integer in {}..{}, found {}", name, i, std::numeric_limits<Int>::min(),
+                                   std::numeric_limits<Int>::max(), v.dump()));
+    out.push_back(v.get<Int>());
+  }
+  return out;
+}
+
+void CheckType(const json& j, std::string_view type) {
+  const json& t = Field(j, type, "type");
+  if (!t.is_string() || t.get<std::string>() != type) Bad(type, fmt::format("field 'type' is {}, expected \"{}\"", t.dump(), type));
+}
+
+}  // namespace
+
+// ---- Classifier
+
+std::int32_t Classifier::Predict(std::span<const double> x) const {
+  const std::size_t k = NumClasses();
+  if (k <= 64) {
+    std::array<double, 64> out{};
+    return PredictProba(x, std::span<double>(out.data(), k));
+  }
+  std::vector<double> out(k);
+  return PredictProba(x, out);
+}
+
+void Classifier::CheckQuery(std::string_view where, std::span<const double> x, std::span<double> out) const {
+  if (Dim() == 0) throw std::logic_error(fmt::format("{}: the model is not fitted", where));
+  if (x.size() != Dim()) throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", where, x.size(), Dim()));
+  if (out.size() < NumClasses()) {
+    throw std::invalid_argument(fmt::format("{}: out has room for {} probabilities, the model has {} classes", where, out.size(), NumClasses()));
+  }
+}
+
+// ---- Random forest
+
+void RandomForestClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                                 std::span<const std::int32_t> y, std::size_t num_classes) {
+  model_ = TrainRandomForest(X_row_major, rows, dim, y, num_classes, params_, progress_);
+}
+
+std::int32_t RandomForestClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("RandomForestClassifier::PredictProba", x, out);
+  return ForestPredictProba(model_.View(), x, out);
+}
+
+json RandomForestClassifier::ToJson() const {
+  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(), value = json::array();
+  for (const ForestNode& n : model_.nodes) {
+    feature.push_back(n.feature);
+    threshold.push_back(n.threshold);
+    left.push_back(n.left);
+    right.push_back(n.right);
+    value.push_back(n.value);
+  }
+  return json{{"type", "random_forest"},
+              {"dim", model_.dim},
+              {"num_classes", model_.num_classes},
+              {"params",
+               {{"num_trees", params_.num_trees},
+                {"max_depth", params_.max_depth},
+                {"min_samples_split", params_.min_samples_split},
+                {"min_samples_leaf", params_.min_samples_leaf},
+                {"max_features", params_.max_features},
+                {"bootstrap", params_.bootstrap},
+                {"seed", params_.seed},
+                {"threads", params_.threads},
+                {"max_bins", params_.max_bins}}},
+              {"tree_roots", model_.tree_roots},
+              {"feature", std::move(feature)},
+              {"threshold", std::move(threshold)},
+              {"left", std::move(left)},
+              {"right", std::move(right)},
+              {"value", std::move(value)},
+              {"feature_importances", model_.feature_importances}};
+}
+
+std::unique_ptr<RandomForestClassifier> RandomForestClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "random_forest";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  RandomForestParams params;
+  params.num_trees = GetSize(p, kType, "num_trees");
+  params.max_depth = GetSize(p, kType, "max_depth");
+  params.min_samples_split = GetSize(p, kType, "min_samples_split");
+  params.min_samples_leaf = GetSize(p, kType, "min_samples_leaf");
+  params.max_features = GetSize(p, kType, "max_features");
+  params.bootstrap = GetBool(p, kType, "bootstrap");
+  params.seed = GetUnsigned(p, kType, "seed");
+  params.threads = GetSize(p, kType, "threads");
+  params.max_bins = GetSize(p, kType, "max_bins");
+
+  RandomForestModel m;
+  m.dim = GetSize(j, kType, "dim");
+  m.num_classes = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.tree_roots = GetInts<std::uint32_t>(j, kType, "tree_roots", kAnySize);
+  const auto feature = GetInts<std::int32_t>(j, kType, "feature", kAnySize);
+  const std::size_t n = feature.size();
+  const auto threshold = GetDoubles(j, kType, "threshold", n);
+  const auto left = GetInts<std::int32_t>(j, kType, "left", n);
+  const auto right = GetInts<std::int32_t>(j, kType, "right", n);
+  const auto value = GetInts<std::int32_t>(j, kType, "value", n);
+  m.feature_importances = GetDoubles(j, kType, "feature_importances", m.dim);
+  if (m.tree_roots.empty()) Bad(kType, "field 'tree_roots' is empty (no trees)");
+  if (m.tree_roots.size() != params.num_trees) {
+    Bad(kType, fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), params.num_trees));
+  }
+  if (m.tree_roots[0] != 0) Bad(kType, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
+  m.nodes.resize(n);
+  for (std::size_t t = 0; t < m.tree_roots.size(); ++t) {
+    const std::size_t begin = m.tree_roots[t];
+    const std::size_t end = t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : n;
+    if (end <= begin || end > n) {
+      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes", t + 1 < m.tree_roots.size() ? t + 1 : t,
+                             t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
+    }
+    for (std::size_t i = begin; i < end; ++i) {
+      if (value[i] < 0 || static_cast<std::size_t>(value[i]) >= m.num_classes) {
+        Bad(kType, fmt::format("value[{}] = {} is not a class in 0..{}", i, value[i], m.num_classes - 1));
+      }
+      if (feature[i] < 0) {
+        if (feature[i] != kForestLeaf || left[i] != -1 || right[i] != -1) {
+          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i, feature[i], left[i], right[i]));
+        }
+      } else {
+        if (static_cast<std::size_t>(feature[i]) >= m.dim) {
+          Bad(kType, fmt::format("feature[{}] = {} is not a feature in 0..{}", i, feature[i], m.dim - 1));
+        }
+        for (const auto& [name, child] : {std::pair{"left", left[i]}, std::pair{"right", right[i]}}) {
+          if (child <= static_cast<std::int64_t>(i) || static_cast<std::size_t>(child) >= end) {
+            Bad(kType, fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})", name, i,
+                                   child, t, begin, end - 1));
+          }
+        }
+      }
+      m.nodes[i] = ForestNode{threshold[i], feature[i], left[i], right[i], value[i]};
+    }
+  }
+  if (!ValidateForest(m.View()).has_value()) Bad(kType, ValidateForest(m.View()).error().message);
+  auto c = std::make_unique<RandomForestClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
+// ---- Gaussian naive Bayes
+
+void GaussianNbClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                               std::span<const std::int32_t> y, std::size_t num_classes) {
+  model_ = TrainGaussianNb(X_row_major, rows, dim, y, num_classes, params_);
+  if (progress_) progress_(1, 1);
+}
+
+std::int32_t GaussianNbClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("GaussianNbClassifier::PredictProba", x, out);
+  return GaussianNbPredictProba(model_.View(), x, out);
+}
+
+json GaussianNbClassifier::ToJson() const {
+  return json{{"type", "gaussian_nb"},  {"dim", model_.dim},    {"num_classes", model_.num_classes()},
+              {"params", {{"var_smoothing", params_.var_smoothing}}},
+              {"prior", model_.prior}, {"mean", model_.mean}, {"var", model_.var}};
+}
+
+std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "gaussian_nb";
+  CheckType(j, kType);
+  GaussianNbParams params;
+  params.var_smoothing = GetDouble(Field(j, kType, "params"), kType, "var_smoothing");
+  GaussianNbModel m;
+  m.dim = GetSize(j, kType, "dim");
+  const std::size_t k = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (k == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.prior = GetDoubles(j, kType, "prior", k);
+  m.mean = GetDoubles(j, kType, "mean", k * m.dim);
+  m.var = GetDoubles(j, kType, "var", k * m.dim);
+  double total = 0.0;
+  for (std::size_t c = 0; c < k; ++c) {
+    if (!(m.prior[c] >= 0.0 && m.prior[c] <= 1.0)) Bad(kType, fmt::format("prior[{}] = {} is not in [0, 1]", c, m.prior[c]));
+    total += m.prior[c];
+  }
+  if (!(std::abs(total - 1.0) <= 1e-9)) Bad(kType, fmt::format("the priors sum to {}, not 1", total));
+  for (std::size_t i = 0; i < m.var.size(); ++i) {
+    if (!(m.var[i] > 0.0)) Bad(kType, fmt::format("var[{}] = {} must be > 0", i, m.var[i]));
+  }
+  auto c = std::make_unique<GaussianNbClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
+// ---- kNN
+
+void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+                        std::size_t num_classes) {
+  constexpr std::string_view kWhere = "KnnClassifier::Fit";
+  ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
+  if (params_.k < 1 || params_.k > kMaxK || params_.k > rows) {
+    throw std::invalid_argument(fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
+  }
+  if (num_classes > kMaxClasses) {
+    throw std::invalid_argument(fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
+  }
+  std::vector<double> mean, scale;
+  if (params_.standardize) {
+    mean.assign(dim, 0.0);
+    scale.assign(dim, 0.0);
+    for (std::size_t i = 0; i < rows; ++i) {
+      for (std::size_t j = 0; j < dim; ++j) mean[j] += X_row_major[i * dim + j];
+    }
+    for (double& m : mean) m /= static_cast<double>(rows);
+    for (std::size_t i = 0; i < rows; ++i) {
+      for (std::size_t j = 0; j < dim; ++j) {
+        const double d = X_row_major[i * dim + j] - mean[j];
+        scale[j] += d * d;
+      }
+    }
+    for (double& s : scale) {
+      s = std::sqrt(s / static_cast<double>(rows));
+      if (!(s > 0.0) || !std::isfinite(s)) s = 1.0;  // a constant feature is left unscaled (sklearn)
+    }
+  }
+  LabelledSet set(dim, num_classes);
+  std::vector<double> z(dim);
+  for (std::size_t i = 0; i < rows; ++i) {
+    for (std::size_t j = 0; j < dim; ++j) {
+      const double v = X_row_major[i * dim + j];
+      z[j] = params_.standardize ? (v - mean[j]) / scale[j] : v;
+    }
+    set.Add(z, y[i]);
+  }
+  set_ = std::move(set);
+  mean_ = std::move(mean);
+  scale_ = std::move(scale);
+  if (progress_) progress_(1, 1);
+}
+
+std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("KnnClassifier::PredictProba", x, out);
+  if (!params_.standardize) return KnnPredictProba(set_.View(), params_.k, x, out);
+  const std::size_t dim = set_.dim();
+  std::array<double, 256> small{};
+  std::vector<double> large;
+  double* z = small.data();
+  if (dim > small.size()) {
+    large.resize(dim);
+    z = large.data();
+  }
+  for (std::size_t j = 0; j < dim; ++j) z[j] = (x[j] - mean_[j]) / scale_[j];
+  return KnnPredictProba(set_.View(), params_.k, std::span<const double>(z, dim), out);
+}
+
+json KnnClassifier::ToJson() const {
+  return json{{"type", "knn"},
+              {"dim", set_.dim()},
+              {"num_classes", set_.num_classes()},
+              {"params", {{"k", params_.k}, {"standardize", params_.standardize}}},
+              {"mean", mean_},
+              {"scale", scale_},
+              {"features", set_.features()},
+              {"labels", set_.labels()}};
+}
+
+std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "knn";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  KnnParams params;
+  params.k = GetSize(p, kType, "k");
+  params.standardize = GetBool(p, kType, "standardize");
+  const std::size_t dim = GetSize(j, kType, "dim");
+  const std::size_t k = GetSize(j, kType, "num_classes");
+  if (dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (k == 0 || k > kMaxClasses) Bad(kType, fmt::format("field 'num_classes' = {} must be in 1..{}", k, kMaxClasses));
+  const auto labels = GetInts<std::int32_t>(j, kType, "labels", kAnySize);
+  const std::size_t rows = labels.size();
+  if (rows == 0) Bad(kType, "field 'labels' is empty (no training rows)");
+  if (params.k < 1 || params.k > kMaxK || params.k > rows) {
+    Bad(kType, fmt::format("params.k = {} must be in 1..min({}, rows = {})", params.k, kMaxK, rows));
+  }
+  const auto features = GetDoubles(j, kType, "features", rows * dim);
+  auto c = std::make_unique<KnnClassifier>(params);
+  c->mean_ = GetDoubles(j, kType, "mean", params.standardize ? dim : 0);
+  c->scale_ = GetDoubles(j, kType, "scale", params.standardize ? dim : 0);
+  for (std::size_t i = 0; i < c->scale_.size(); ++i) {
+    if (!(c->scale_[i] > 0.0)) Bad(kType, fmt::format("scale[{}] = {} must be > 0", i, c->scale_[i]));
+  }
+  LabelledSet set(dim, k);
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (labels[r] < 0 || static_cast<std::size_t>(labels[r]) >= k) {
+      Bad(kType, fmt::format("labels[{}] = {} is not a class in 0..{}", r, labels[r], k - 1));
+    }
+    set.Add(std::span<const double>(features.data() + r * dim, dim), labels[r]);
+  }
+  c->set_ = std::move(set);
+  return c;
+}
+
+// ---- Factory, serialisation
+
+std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
+  return std::visit(
+      [](const auto& params) -> std::unique_ptr<Classifier> {
+        using P = std::decay_t<decltype(params)>;
+        if constexpr (std::is_same_v<P, RandomForestParams>) {
+          return std::make_unique<RandomForestClassifier>(params);
+        } else if constexpr (std::is_same_v<P, GaussianNbParams>) {
+          return std::make_unique<GaussianNbClassifier>(params);
+        } else {
+          return std::make_unique<KnnClassifier>(params);
+        }
+      },
+      spec);
+}
+
+std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
+  const json& type = Field(payload, "classifier", "type");
+  if (!type.is_string()) Bad("classifier", fmt::format("field 'type' must be a string, found {}", type.dump()));
+  const auto t = type.get<std::string>();
+  if (t == "random_forest") return RandomForestClassifier::FromJson(payload);
+  if (t == "gaussian_nb") return GaussianNbClassifier::FromJson(payload);
+  if (t == "knn") return KnnClassifier::FromJson(payload);
+  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of random_forest, gaussian_nb, knn", t));
+}
+
+void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier) {
+  if (classifier.Dim() == 0) {
+    throw std::logic_error(fmt::format("SaveClassifier({}): the {} model is not fitted", path.string(), classifier.Kind()));
+  }
+  io::WriteModelFile(path, "classifier", classifier.ToJson());
+}
+
+std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path) {
+  const json payload = io::ReadModelFile(path, "classifier");
+  try {
+    return ClassifierFromJson(payload);
+  } catch (const std::invalid_argument& e) {
+    throw io::ModelFileError(fmt::format("{}: {}", path.string(), e.what()));
+  } catch (const json::exception& e) {
+    throw io::ModelFileError(fmt::format("{}: malformed payload: {}", path.string(), e.what()));
+  }
+}
+
+}  // namespace underfoot::models::train
