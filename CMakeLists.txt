@@ -47,6 +47,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 find_package(Threads REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
 
 # ---- Host layers
 add_library(underfoot_models_train STATIC
@@ -71,12 +72,21 @@ target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_featu
 add_library(underfoot_eval STATIC
   src/eval/metrics.cpp
   src/eval/foot_force_eval.cpp
+  src/eval/folds.cpp
+  src/eval/svg.cpp
   src/eval/html_report.cpp)
 target_link_libraries(underfoot_eval PUBLIC underfoot_models_train underfoot_io fmt::fmt PRIVATE underfoot_warnings)
 
-add_library(underfoot_pipelines STATIC src/pipelines/foot_force.cpp)
+add_library(underfoot_pipelines STATIC
+  src/pipelines/foot_force.cpp
+  src/pipelines/expression.cpp
+  src/pipelines/recipe.cpp
+  src/pipelines/recipe_data.cpp
+  src/pipelines/recipe_features.cpp
+  src/pipelines/recipe_eval.cpp
+  src/pipelines/recipe_report.cpp)
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features
-  PRIVATE underfoot_warnings)
+  underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Threads::Threads underfoot_warnings)
 
 add_executable(underfoot src/cli/main.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)

@@ -8,6 +8,7 @@
 #include "underfoot/models/gaussian_nb.hpp"
 #include "underfoot/models/knn.hpp"
 #include "underfoot/models/random_forest.hpp"
+#include "underfoot/models/temporal_smoothing.hpp"
 
 namespace underfoot {
 template class core::SlidingWindowStats<64>;
@@ -50,4 +51,6 @@ template std::int32_t models::GaussianNbPredictProba<double>(const models::Gauss
                                                              std::span<double>);
 template core::Expected<models::GaussianNbViewF32> models::ValidateGaussianNb<float>(const models::GaussianNbViewF32&);
 template core::Expected<models::GaussianNbView> models::ValidateGaussianNb<double>(const models::GaussianNbView&);
+template class models::EmaSmoother<16>;
+template class models::HmmForwardFilter<16>;
 }  // namespace underfoot

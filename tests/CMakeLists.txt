@@ -19,7 +19,11 @@ add_executable(underfoot_tests
   io/foot_force_csv_test.cpp
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
-  pipelines/foot_force_test.cpp)
+  pipelines/foot_force_test.cpp
+  pipelines/recipe_test.cpp
+  pipelines/recipe_data_test.cpp
+  eval/folds_test.cpp
+  models/temporal_smoothing_test.cpp)
 target_link_libraries(underfoot_tests PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
 target_compile_definitions(underfoot_tests PRIVATE UNDERFOOT_FIXTURE_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
 gtest_discover_tests(underfoot_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -14,6 +14,7 @@
 #include "underfoot/eval/html_report.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
+#include "underfoot/pipelines/recipe_eval.hpp"
 
 namespace {
 
@@ -27,7 +28,11 @@ class Progress {
   void operator()(const std::string& stage, std::size_t done, std::size_t total) {
     if (quiet_) return;
     if (tty_) {
-      std::fprintf(stderr, "\r[%s] %zu/%zu%s", stage.c_str(), done, total, done == total ? "\n" : "");
+      // A bar redrawn in place: [#########...........] 12/50 stage
+      constexpr std::size_t kWidth = 30;
+      const std::size_t filled = total == 0 ? kWidth : done * kWidth / total;
+      std::fprintf(stderr, "\r[%s%s] %zu/%zu %s\x1b[K%s", std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(),
+                   done, total, stage.c_str(), done == total ? "\n" : "");
     } else if (done == total) {
       std::fprintf(stderr, "[%s] %zu/%zu done\n", stage.c_str(), done, total);
     }
@@ -236,6 +241,16 @@ int main(int argc, char** argv) {
   SimOptions eval_sim;
   evaluate->add_option("--setup", eval_setup, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
   evaluate->add_option("-i,--input", eval_in, "Recording CSV (default: simulate)");
+  std::string eval_recipe, eval_data, eval_export, eval_model;
+  bool eval_quick = false;
+  std::size_t eval_threads = 2;
+  evaluate->add_option("--recipe", eval_recipe, "Recipe file (docs/recipes.md): evaluate a dataset it describes");
+  evaluate->add_option("--data", eval_data, "Dataset folder for --recipe");
+  evaluate->add_option("--export-windows", eval_export, "With --recipe: write every window, its folds and features (CSV)");
+  evaluate->add_option("--model", eval_model, "With --recipe: replace the recipe's model (random_forest, gaussian_nb, knn)")
+      ->check(CLI::IsMember({"random_forest", "gaussian_nb", "knn"}));
+  evaluate->add_flag("--quick", eval_quick, "With --recipe: CI mode, at most 20 trees and one repetition");
+  evaluate->add_option("--threads", eval_threads, "With --recipe: threads for reading, features and training")->check(CLI::Range(1, 256));
   evaluate->add_option("--json", eval_out.json_path, "JSON result path ('' for none)");
   evaluate->add_option("--html", eval_out.html_path, "HTML report path ('' for none)");
   eval_fo.Add(evaluate);
@@ -286,6 +301,33 @@ int main(int argc, char** argv) {
       pipelines::SaveFootForceModel(train_out, model);
       std::cout << fmt::format("wrote {}: {} surfaces, {} descriptor(s), {} training strides, {} values per pattern\n",
                                train_out, model.classes.size(), model.descriptors.size(), model.training_strides, model.dim());
+    } else if (*evaluate && !eval_recipe.empty()) {
+      if (eval_data.empty()) throw std::invalid_argument("--recipe needs --data (the dataset folder)");
+      const auto recipe = pipelines::LoadRecipe(eval_recipe);
+      pipelines::RecipeEvalOptions options;
+      options.quick = eval_quick;
+      options.threads = eval_threads;
+      if (!eval_model.empty()) options.model_type = eval_model;
+      if (!eval_export.empty()) {
+        EnsureParent(eval_export);
+        options.export_windows = eval_export;
+      }
+      options.progress = progress.Fn();
+      const auto e = pipelines::EvaluateRecipe(recipe, eval_data, options);
+      std::cout << pipelines::FormatRecipeTables(e);
+      if (evaluate->count("--json") == 0) eval_out.json_path = "out/" + recipe.name + ".json";
+      if (evaluate->count("--html") == 0) eval_out.html_path = "out/" + recipe.name + ".html";
+      if (!eval_out.json_path.empty()) {
+        EnsureParent(eval_out.json_path);
+        std::ofstream(eval_out.json_path) << pipelines::ToJson(e).dump(2) << "\n";
+        std::cout << "JSON: " << eval_out.json_path << "\n";
+      }
+      if (!eval_out.html_path.empty()) {
+        EnsureParent(eval_out.html_path);
+        pipelines::WriteRecipeReport(eval_out.html_path, e);
+        std::cout << "Report: " << fs::absolute(eval_out.html_path).string() << "\n";
+      }
+      if (!eval_export.empty()) std::cout << "Windows: " << eval_export << "\n";
     } else if (*evaluate) {
       std::string source;
       const auto rec = LoadOrSimulate(eval_in, eval_sim, progress, source);

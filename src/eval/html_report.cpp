@@ -1,5 +1,7 @@
 #include "underfoot/eval/html_report.hpp"
 
+#include "underfoot/eval/svg.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -14,63 +16,13 @@ namespace {
 using features::Descriptor;
 using features::DescriptorName;
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// Sequential white-to-navy scale for shares in [0, 1].
-std::string HeatColour(double v) {
-  v = std::clamp(v, 0.0, 1.0);
-  const std::array<double, 3> lo = {247, 251, 255}, hi = {8, 48, 107};
-  const auto ch = [&](std::size_t i) { return static_cast<int>(std::lround(lo[i] + (hi[i] - lo[i]) * v)); };
-  return fmt::format("rgb({},{},{})", ch(0), ch(1), ch(2));
-}
-
-// Distinct line colours for up to 8 surfaces.
-constexpr std::array<const char*, 8> kLineColours = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
-                                                      "#e6ab02", "#1f78b4", "#a6761d", "#666666"};
+std::string Escape(const std::string& s) { return HtmlEscape(s); }
 
 std::string Heatmap(const MultiClassResult& m, const std::vector<std::string>& classes, const std::string& title) {
-  const std::size_t n = classes.size();
-  const int cell = 54, left = 190, top = 40;
-  const int width = left + cell * static_cast<int>(n) + 110;  // room for the rotated labels and the title
-  const int height = top + cell * static_cast<int>(n) + 100;
-  std::string s;
-  auto it = std::back_inserter(s);
-  fmt::format_to(it, "<figure><svg class=\"heatmap\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
-                     "aria-label=\"{}\">\n", width, height, width, height, Escape(title));
-  fmt::format_to(it, "<text x=\"8\" y=\"22\" class=\"t\">{} — accuracy {:.1f} %, AP {:.1f} %</text>\n", Escape(title),
-                 100 * m.confusion.MeanDiagonalAccuracy(), 100 * m.confusion.AveragePrecision());
-  for (std::size_t r = 0; r < n; ++r) {
-    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
-                   top + cell * static_cast<int>(r) + cell / 2 + 4, Escape(classes[r]));
-    for (std::size_t c = 0; c < n; ++c) {
-      const double v = m.confusion.RowNormalised(r, c);
-      const int x = left + cell * static_cast<int>(c), y = top + cell * static_cast<int>(r);
-      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" stroke=\"#fff\"><title>true {} → "
-                         "predicted {}: {:.1f} % ({} strides)</title></rect>\n",
-                     x, y, cell, cell, HeatColour(v), Escape(classes[r]), Escape(classes[c]), 100 * v, m.confusion.Count(r, c));
-      fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"v\" fill=\"{}\">{:.0f}</text>\n", x + cell / 2,
-                     y + cell / 2 + 4, v > 0.5 ? "#fff" : "#222", 100 * v);
-    }
-  }
-  for (std::size_t c = 0; c < n; ++c) {
-    const int x = left + cell * static_cast<int>(c) + cell / 2, y = top + cell * static_cast<int>(n) + 8;
-    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" transform=\"rotate(40 {} {})\" class=\"l\">{}</text>\n", x, y, x, y,
-                   Escape(classes[c]));
-  }
-  fmt::format_to(it, "</svg><figcaption>rows: true surface, columns: predicted; cells: % of the row</figcaption></figure>\n");
-  return s;
+  return ConfusionHeatmap(m.confusion, classes, title,
+                          fmt::format("accuracy {:.1f} %, AP {:.1f} %", 100 * m.confusion.MeanDiagonalAccuracy(),
+                                      100 * m.confusion.AveragePrecision()),
+                          "strides");
 }
 
 std::string CurvePlot(const FootForceEvaluation& e, std::size_t d) {
@@ -110,7 +62,7 @@ std::string CurvePlot(const FootForceEvaluation& e, std::size_t d) {
                    (x + px(dim - 1)) / 2, height - 12);
   }
   for (std::size_t c = 0; c < means.size(); ++c) {
-    const char* colour = kLineColours[c % kLineColours.size()];
+    const char* colour = CategoryColour(c);
     std::string band, line;
     for (std::size_t j = 0; j < dim; ++j) band += fmt::format("{:.1f},{:.1f} ", px(j), py(means[c][j] + sds[c][j]));
     for (std::size_t j = dim; j-- > 0;) band += fmt::format("{:.1f},{:.1f} ", px(j), py(std::max(0.0, means[c][j] - sds[c][j])));
@@ -127,22 +79,7 @@ std::string CurvePlot(const FootForceEvaluation& e, std::size_t d) {
 std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportContext& ctx) {
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, R"(<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; img-src data:">
-<title>{}</title>
-<style>
-body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px;color:#222;max-width:1240px}}
-h1{{font-size:22px}} h2{{font-size:18px;margin-top:28px;border-bottom:1px solid #ddd}}
-.grid{{display:flex;flex-wrap:wrap;gap:12px}} figure{{margin:0}} figcaption{{font-size:12px;color:#666}}
-table{{border-collapse:collapse;font-size:13px}} td,th{{border:1px solid #ddd;padding:3px 7px;text-align:right}}
-th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-weight:600}} .l{{font-size:11px;fill:#333}}
-.v{{font-size:12px}} .legend span{{display:inline-block;margin-right:14px;font-size:13px}}
-.legend i{{display:inline-block;width:14px;height:4px;margin-right:5px;vertical-align:middle}}
-.kpi{{font-size:15px}} .kpi b{{font-size:20px}}
-</style></head><body>
-<h1>{}</h1>
-)", Escape(ctx.title), Escape(ctx.title));
+  s += ReportHead(ctx.title);
   fmt::format_to(it, "<p>Source: {}</p>\n<p>", Escape(ctx.source));
   for (const auto& [k, v] : ctx.settings) fmt::format_to(it, "{}: <b>{}</b> &nbsp; ", Escape(k), Escape(v));
   fmt::format_to(it, "</p>\n");
@@ -186,7 +123,7 @@ th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-we
   }
   fmt::format_to(it, "</table>\n<h2>Descriptor curves per surface</h2>\n<p class=\"legend\">");
   for (std::size_t c = 0; c < e.classes.size(); ++c) {
-    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", kLineColours[c % kLineColours.size()], Escape(e.classes[c]));
+    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(c), Escape(e.classes[c]));
   }
   fmt::format_to(it, "</p>\n<div class=\"grid\">\n");
   for (std::size_t d = 0; d < features::kNumDescriptors; ++d) s += CurvePlot(e, d);
@@ -210,10 +147,7 @@ th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-we
 }
 
 void WriteFootForceReport(const std::filesystem::path& path, const FootForceEvaluation& e, const ReportContext& context) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open the report for writing");
-  out << RenderFootForceReport(e, context);
-  if (!out) throw std::runtime_error(path.string() + ": writing the report failed");
+  WriteTextFile(path, RenderFootForceReport(e, context));
 }
 
 }  // namespace underfoot::eval

@@ -1,0 +1,39 @@
+#pragma once
+/// Building blocks of the static HTML reports (inline CSS and SVG, no script, CSP default-src
+/// 'none'): escaping, the page head, the confusion-matrix heatmap, horizontal bar charts.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "underfoot/eval/metrics.hpp"
+
+namespace underfoot::eval {
+
+std::string HtmlEscape(const std::string& s);
+/// Sequential white-to-navy colour for a share in [0, 1].
+std::string HeatColour(double v);
+/// Distinct categorical colour i (cycles after 8).
+const char* CategoryColour(std::size_t i);
+
+/// `<!DOCTYPE html>` to `<body><h1>title</h1>` with the shared style sheet.
+std::string ReportHead(const std::string& title);
+
+/// A row-normalised confusion heatmap (<svg class="heatmap">); `headline` follows the title;
+/// `unit` names the counted things in the cell tooltips ("strides", "windows").
+std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes, const std::string& title,
+                             const std::string& headline, const std::string& unit);
+
+/// Horizontal bars (<svg class="bars">): one row per label, one bar per series, values in [0, max].
+struct BarSeries {
+  std::string name;
+  std::vector<double> values;
+};
+std::string BarChart(const std::string& title, const std::vector<std::string>& labels, const std::vector<BarSeries>& series,
+                     double max_value, const std::string& value_format);
+
+/// Writes `content` to `path`; throws std::runtime_error naming the file.
+void WriteTextFile(const std::filesystem::path& path, const std::string& content);
+
+}  // namespace underfoot::eval

@@ -1,0 +1,97 @@
+#pragma once
+/// Temporal smoothing of class probabilities over consecutive windows, streaming and heap-free.
+///
+/// EmaSmoother: the exponential moving average s_t = (1 - alpha) s_{t-1} + alpha p_t, s_0 = p_0
+/// (the memory of the wheel-energy method's classifier, here over any model's probabilities).
+///
+/// HmmForwardFilter: the forward algorithm (Rabiner 1989, eq. 19-20) of a hidden Markov chain over
+/// the C classes whose transition matrix keeps the class with probability 1 - q and moves to each
+/// other class with q / (C - 1):
+///   predicted_j = sum_i b_{t-1}(i) A_ij = (1 - q) b_{t-1}(j) + q / (C - 1) (1 - b_{t-1}(j))
+///   b_t(j) proportional to predicted_j * e_t(j),   e_t(j) = p_t(j) + eps
+/// with b_{-1} = prior (the training class shares). The emission is the classifier's posterior
+/// itself, floored by eps = 1e-3 so that a class no tree voted for can still be recovered. (The
+/// "scaled likelihood" p / prior of hybrid HMM/classifier systems, Bourlard & Morgan 1994, was
+/// tried: on BorealTC it pulls windows towards the rare classes and costs 2-4 accuracy points.)
+#include <array>
+#include <cstddef>
+#include <span>
+
+#include "underfoot/core/expected.hpp"
+
+namespace underfoot::models {
+
+template <std::size_t kMaxClasses>
+class EmaSmoother {
+ public:
+  static core::Expected<EmaSmoother> Make(std::size_t num_classes, double alpha) {
+    if (num_classes < 1 || num_classes > kMaxClasses) return core::Error{"num_classes must be in 1..kMaxClasses"};
+    if (!(alpha > 0.0 && alpha <= 1.0)) return core::Error{"alpha must be in (0, 1]"};
+    EmaSmoother s;
+    s.n_ = num_classes;
+    s.alpha_ = alpha;
+    return s;
+  }
+  void Reset() { started_ = false; }
+  /// Feeds the probabilities of the next window (num_classes values) and writes the smoothed ones.
+  void Update(std::span<const double> p, std::span<double> out) {
+    for (std::size_t j = 0; j < n_; ++j) s_[j] = started_ ? (1.0 - alpha_) * s_[j] + alpha_ * p[j] : p[j];
+    started_ = true;
+    for (std::size_t j = 0; j < n_; ++j) out[j] = s_[j];
+  }
+
+ private:
+  std::array<double, kMaxClasses> s_{};
+  std::size_t n_ = 0;
+  double alpha_ = 0.1;
+  bool started_ = false;
+};
+
+template <std::size_t kMaxClasses>
+class HmmForwardFilter {
+ public:
+  static constexpr double kEmissionFloor = 1e-3;
+
+  /// `priors` are the class shares of the training set (num_classes values, each > 0, summing to ~1).
+  static core::Expected<HmmForwardFilter> Make(std::span<const double> priors, double switch_probability) {
+    const std::size_t n = priors.size();
+    if (n < 2 || n > kMaxClasses) return core::Error{"priors: the number of classes must be in 2..kMaxClasses"};
+    if (!(switch_probability >= 0.0 && switch_probability < 1.0)) return core::Error{"switch_probability must be in [0, 1)"};
+    HmmForwardFilter f;
+    f.n_ = n;
+    f.q_ = switch_probability;
+    double sum = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!(priors[j] > 0.0)) return core::Error{"priors: every class prior must be > 0"};
+      f.prior_[j] = priors[j];
+      sum += priors[j];
+    }
+    for (std::size_t j = 0; j < n; ++j) f.prior_[j] /= sum;
+    f.Reset();
+    return f;
+  }
+  void Reset() {
+    for (std::size_t j = 0; j < n_; ++j) b_[j] = prior_[j];
+  }
+  void Update(std::span<const double> p, std::span<double> out) {
+    const double off = q_ / static_cast<double>(n_ - 1);
+    double total = 0.0;
+    for (std::size_t j = 0; j < n_; ++j) {
+      const double predicted = (1.0 - q_) * b_[j] + off * (1.0 - b_[j]);
+      b_[j] = predicted * (p[j] + kEmissionFloor);
+      total += b_[j];
+    }
+    for (std::size_t j = 0; j < n_; ++j) {
+      b_[j] /= total;
+      out[j] = b_[j];
+    }
+  }
+
+ private:
+  std::array<double, kMaxClasses> prior_{};
+  std::array<double, kMaxClasses> b_{};
+  std::size_t n_ = 0;
+  double q_ = 0.01;
+};
+
+}  // namespace underfoot::models

@@ -1,0 +1,113 @@
+#pragma once
+/// A recipe (docs/recipes.md): the TOML description of a dataset and of the whole pipeline run on
+/// it. Parsing checks every key; errors name the file, the line and the key path.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "underfoot/features/window_descriptors.hpp"
+#include "underfoot/models/train/classifier.hpp"
+#include "underfoot/pipelines/expression.hpp"
+
+namespace underfoot::pipelines {
+
+/// Thrown for every recipe problem; what() is "file:line: key: problem".
+class RecipeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr int kRecipeVersion = 1;
+
+struct StreamSpec {
+  std::string name;
+  std::string file_pattern;  ///< contains "{run}"
+  std::string time_column;
+  std::vector<std::string> channels;
+  std::optional<double> rate_hz;  ///< nullopt = measure from the time column
+  bool required = true;
+  int line = 0;
+};
+
+enum class ClockMethod { kLinear, kHold };
+
+struct DerivedSpec {
+  std::string name;
+  std::string text;
+  Expression expression;  ///< over the recipe's channel indices (Recipe::channel_names)
+  int line = 0;
+};
+
+struct FeatureBlock {
+  enum class Kind { kStats, kBands, kCorrelations };
+  Kind kind = Kind::kStats;
+  std::vector<std::size_t> channels;  ///< channel indices (stats, bands)
+  std::vector<features::WindowStat> stats;
+  std::vector<std::pair<double, double>> bands_hz;
+  std::size_t nfft = 0;
+  bool log = false;
+  bool hann = false;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;  ///< correlations
+  int line = 0;
+};
+
+struct SmoothingSpec {
+  enum class Type { kNone, kEma, kHmm };
+  Type type = Type::kNone;
+  double alpha = 0.1;
+  double switch_probability = 0.01;
+};
+
+enum class MissingStreams { kFallback, kSkip };
+
+struct MixedSpec {
+  bool enabled = false;
+  std::string folder, run, label_column;
+};
+
+struct EvaluationSpec {
+  std::size_t folds = 5;
+  double partition_s = 5.0;
+  std::size_t repetitions = 1;
+  std::uint64_t seed = 1;
+  MissingStreams missing = MissingStreams::kFallback;
+  MixedSpec mixed;
+};
+
+struct Recipe {
+  std::filesystem::path source;
+  std::string name;
+  std::vector<std::string> classes;
+  std::vector<StreamSpec> streams;
+  /// Every channel: the streams' channels in stream order, then the derived channels.
+  std::vector<std::string> channel_names;
+  /// For each channel, the bit set of the streams it needs (bit s = streams[s]).
+  std::vector<std::uint32_t> channel_streams;
+  std::size_t num_stream_channels = 0;
+  double clock_rate_hz = 100.0;
+  ClockMethod clock_method = ClockMethod::kLinear;
+  std::vector<DerivedSpec> derived;
+  double window_s = 1.0, hop_s = 0.5;
+  std::size_t window_samples = 0, hop_samples = 0, partition_samples = 0;
+  std::vector<FeatureBlock> features;
+  models::train::ModelSpec model;
+  SmoothingSpec smoothing;
+  EvaluationSpec evaluation;
+
+  [[nodiscard]] std::optional<std::size_t> FindChannel(std::string_view channel) const;
+  /// The streams every required stream together needs (bit set).
+  [[nodiscard]] std::uint32_t RequiredStreams() const;
+  [[nodiscard]] std::uint32_t AllStreams() const { return (1U << streams.size()) - 1U; }
+};
+
+/// Reads and validates a recipe file.
+Recipe LoadRecipe(const std::filesystem::path& path);
+/// The same on text; `name` is used in messages.
+Recipe ParseRecipe(const std::string& text, const std::string& name);
+
+}  // namespace underfoot::pipelines

@@ -1,0 +1,72 @@
+#pragma once
+/// The data side of a recipe (docs/recipes.md): finding the runs of a dataset, reading each run's
+/// stream files by header name, measuring their rates, resampling every channel onto the common
+/// clock, marking gaps, and computing the derived channels.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "underfoot/pipelines/recipe.hpp"
+
+namespace underfoot::pipelines {
+
+/// Thrown for every data problem; what() names the file (and line and column where there is one).
+class DataError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RunInfo {
+  std::string name;    ///< "CLASS/id"
+  std::string folder;  ///< the class folder
+  std::string id;
+  std::int32_t label = -1;  ///< class index; -1 for a run with per-sample labels
+  /// One entry per recipe stream: its file, or nullopt when the run lacks that stream.
+  std::vector<std::optional<std::filesystem::path>> files;
+  [[nodiscard]] std::uint32_t StreamsPresent() const;
+};
+
+/// Every run of the recipe's class folders under `data_dir`, sorted by class then id. Throws
+/// DataError when `data_dir` or a class folder is missing or a class has no run.
+std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const std::filesystem::path& data_dir);
+
+/// One named run in any folder (the mixed run of protocol (c)).
+RunInfo FindRun(const Recipe& recipe, const std::filesystem::path& data_dir, const std::string& folder, const std::string& id);
+
+struct StreamStats {
+  double measured_rate_hz = 0.0;
+  std::size_t samples = 0;
+  std::size_t gaps = 0;  ///< sample intervals longer than 3 nominal periods
+};
+
+/// A run on the common clock.
+struct RunSignals {
+  RunInfo info;
+  std::uint32_t streams_present = 0;
+  double t0 = 0.0;  ///< time of clock sample 0, in the run's own time
+  double rate_hz = 0.0;
+  std::size_t length = 0;  ///< clock samples
+  /// One array per recipe channel (Recipe::channel_names); empty when its streams are missing.
+  std::vector<std::vector<double>> channels;
+  /// Per clock sample: 1 when every present stream has data there (no gap) and every derived value is finite.
+  std::vector<std::uint8_t> valid;
+  /// Per clock sample class index from a label column, -1 where unlabelled (only when asked for).
+  std::vector<std::int32_t> labels;
+  std::vector<StreamStats> streams;  ///< per recipe stream (zeros when missing)
+  [[nodiscard]] double Time(std::size_t k) const { return t0 + static_cast<double>(k) / rate_hz; }
+};
+
+/// Reads one run. `label_column`, when given, is read from the first stream that has it and held
+/// onto the clock as class indices (an empty cell = -1; a name not in the recipe's classes is an
+/// error naming the file and line).
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column = nullptr);
+
+/// Reads many runs on `threads` threads, in order; `progress(done, total)` after each.
+std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
+                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace underfoot::pipelines

@@ -1,0 +1,99 @@
+#pragma once
+/// The evaluation a recipe describes (docs/recipes.md, [evaluation]): runs loaded and windowed, a
+/// model cross-validated under (a) the published partition-stratified protocol and (b) folds
+/// grouped by run, for the view of runs with every stream and (fallback) the view of all runs on
+/// the required streams only; (c) a run with per-sample labels streamed through features, model
+/// and smoothing.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "underfoot/eval/metrics.hpp"
+#include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/pipelines/recipe_features.hpp"
+
+namespace underfoot::pipelines {
+
+struct RecipeEvalOptions {
+  /// CI mode: 20 trees (random forest) and one repetition.
+  bool quick = false;
+  std::size_t threads = 2;
+  /// Replace the recipe's model (e.g. gaussian_nb for the parity check), with default parameters.
+  std::optional<std::string> model_type;
+  /// Write every window with folds and features (docs/recipes.md, exported windows).
+  std::optional<std::filesystem::path> export_windows;
+  std::function<void(const std::string&, std::size_t, std::size_t)> progress;
+};
+
+struct ProtocolResult {
+  std::string id;     ///< "a" or "b"
+  std::string title;  ///< "(a) partitions, stratified" ...
+  std::vector<double> accuracy_per_rep, smoothed_per_rep;
+  double accuracy = 0, accuracy_sd = 0, smoothed_accuracy = 0, smoothed_sd = 0;
+  eval::ConfusionMatrix confusion, smoothed_confusion;  ///< summed over repetitions
+  /// Runs with windows in both the training and the test set of some fold (0 by construction in (b)).
+  std::size_t runs_in_train_and_test = 0;
+  double fit_seconds = 0;  ///< total model fitting time
+};
+
+struct ViewResult {
+  std::string name;  ///< "full" or "required"
+  std::vector<std::string> streams;
+  std::vector<std::size_t> runs;  ///< indices into RecipeEvaluation::runs
+  std::size_t windows = 0;
+  std::vector<std::string> feature_names;
+  ProtocolResult a, b;
+  std::vector<double> importances;  ///< random forest, protocol (b), mean over folds; else empty
+};
+
+struct MixedResult {
+  bool done = false;
+  std::string note;  ///< why not done, or which view it used
+  std::string run, view;
+  std::vector<double> time_s;  ///< window end times
+  std::vector<std::int32_t> truth, raw, smoothed;
+  std::size_t labelled = 0;
+  double accuracy_raw = 0, accuracy_smoothed = 0;
+  std::vector<double> change_time_s, delay_s;  ///< per terrain change; delay < 0 = never recognised
+  double median_delay_s = 0;
+  std::size_t undetected = 0;
+};
+
+struct RunSummary {
+  std::string name;
+  std::int32_t label = -1;
+  std::uint32_t streams_present = 0;
+  double duration_s = 0;
+  std::vector<double> measured_rate_hz;
+  std::size_t windows = 0;
+};
+
+struct RecipeEvaluation {
+  std::string recipe_name, recipe_path, data_dir, model, smoothing;
+  std::vector<std::string> classes, stream_names;
+  std::vector<RunSummary> runs;
+  std::vector<ViewResult> views;
+  MixedResult mixed;
+  std::size_t dropped_invalid = 0, gaps = 0;
+  std::size_t folds = 0, repetitions = 0;
+  bool quick = false;
+  struct {
+    double read_s = 0, features_s = 0, cv_s = 0, mixed_s = 0, total_s = 0;
+  } timing;
+};
+
+RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const std::filesystem::path& data_dir, const RecipeEvalOptions& options);
+
+nlohmann::json ToJson(const RecipeEvaluation& e);
+/// The printed tables: accuracy per view and protocol, per-class precision / recall / F1, (c).
+std::string FormatRecipeTables(const RecipeEvaluation& e);
+/// The HTML report: confusion heatmaps, per-class bars, feature importances, the (c) timeline.
+void WriteRecipeReport(const std::filesystem::path& path, const RecipeEvaluation& e);
+
+}  // namespace underfoot::pipelines

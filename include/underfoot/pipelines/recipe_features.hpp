@@ -1,0 +1,92 @@
+#pragma once
+/// Features of recipe windows (docs/recipes.md, [[features]]): one plan compiled from the recipe,
+/// used by batch extraction over whole runs and by the streaming windower alike, so both give the
+/// same numbers by construction (the same function on the same window samples; a test checks it).
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "underfoot/features/window_descriptors.hpp"
+#include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/pipelines/recipe_data.hpp"
+
+namespace underfoot::pipelines {
+
+class FeaturePlan {
+ public:
+  explicit FeaturePlan(const Recipe& recipe);
+
+  [[nodiscard]] std::size_t size() const { return names_.size(); }
+  [[nodiscard]] const std::vector<std::string>& names() const { return names_; }
+  /// For each feature, the streams it needs (bit set over Recipe::streams).
+  [[nodiscard]] const std::vector<std::uint32_t>& streams() const { return streams_; }
+  /// The features computable from the streams in `present`, in plan order.
+  [[nodiscard]] std::vector<std::size_t> Columns(std::uint32_t present) const;
+
+  /// Reusable buffers of one thread.
+  struct Scratch {
+    std::vector<features::Complex<double>> fft;
+    std::vector<double> values;
+  };
+  [[nodiscard]] Scratch MakeScratch() const;
+
+  /// The features of one window. `window[c]` is recipe channel c's window (window_samples values) or
+  /// empty when its streams are missing; those features are written as NaN. Throws
+  /// std::runtime_error naming the feature if a descriptor refuses the window.
+  void Compute(std::span<const std::span<const double>> window, std::span<double> out, Scratch& scratch) const;
+
+ private:
+  const Recipe* recipe_;
+  std::vector<std::string> names_;
+  std::vector<std::uint32_t> streams_;
+  std::vector<std::vector<features::FrequencyBand>> bands_;  // per block
+  std::size_t max_nfft_ = 0;
+};
+
+/// The windows of protocols (a)/(b): per run, inside partitions, with their features.
+struct WindowSet {
+  std::size_t num_features = 0;
+  std::vector<double> features;  ///< rows x num_features, NaN where a stream is missing
+  std::vector<std::int32_t> label;
+  std::vector<std::uint32_t> run;        ///< index into the runs
+  std::vector<std::uint32_t> partition;  ///< global partition id
+  std::vector<std::size_t> start;        ///< first clock sample
+  std::vector<std::int32_t> partition_label;
+  std::vector<std::uint32_t> partition_run;
+  std::size_t dropped_invalid = 0;  ///< windows over a gap or an invalid derived value
+  [[nodiscard]] std::size_t rows() const { return label.size(); }
+  [[nodiscard]] std::span<const double> Row(std::size_t r) const { return {features.data() + r * num_features, num_features}; }
+};
+
+/// Cuts every run into partitions and windows and computes the features, on `threads` threads.
+WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs,
+                         std::size_t threads, const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/// Streaming windower: fed one clock sample of every recipe channel at a time; every hop samples
+/// once a window is full it yields the window's features. Windows containing an invalid sample are
+/// skipped (counted).
+class WindowStreamer {
+ public:
+  WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, std::uint32_t streams_present);
+  /// `sample[c]` is channel c's value (ignored for channels whose streams are missing). Returns true
+  /// when `features_out` (plan.size() values) holds the features of the window ending at this sample.
+  bool Push(std::span<const double> sample, bool valid, std::span<double> features_out);
+  [[nodiscard]] std::size_t skipped_invalid() const { return skipped_; }
+
+ private:
+  const Recipe& recipe_;
+  const FeaturePlan& plan_;
+  std::vector<bool> present_;  // per channel
+  std::size_t length_, hop_;
+  std::vector<std::vector<double>> ring_;  // per channel, capacity length_
+  std::vector<std::vector<double>> linear_;
+  std::size_t head_ = 0, filled_ = 0, since_ = 0, last_invalid_age_;
+  std::size_t skipped_ = 0;
+  FeaturePlan::Scratch scratch_;
+};
+
+}  // namespace underfoot::pipelines

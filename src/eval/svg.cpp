@@ -1,0 +1,140 @@
+#include "underfoot/eval/svg.hpp"
+
+#include <fmt/args.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+namespace underfoot::eval {
+
+std::string HtmlEscape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string HeatColour(double v) {
+  v = std::clamp(v, 0.0, 1.0);
+  const std::array<double, 3> lo = {247, 251, 255}, hi = {8, 48, 107};
+  const auto ch = [&](std::size_t i) { return static_cast<int>(std::lround(lo[i] + (hi[i] - lo[i]) * v)); };
+  return fmt::format("rgb({},{},{})", ch(0), ch(1), ch(2));
+}
+
+const char* CategoryColour(std::size_t i) {
+  static constexpr std::array<const char*, 8> kColours = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                                          "#e6ab02", "#1f78b4", "#a6761d", "#666666"};
+  return kColours[i % kColours.size()];
+}
+
+std::string ReportHead(const std::string& title) {
+  return fmt::format(R"(<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta http-equiv="Content-Security-Policy" content="default-src 'none'; style-src 'unsafe-inline'; img-src data:">
+<title>{0}</title>
+<style>
+body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px;color:#222;max-width:1240px}}
+h1{{font-size:22px}} h2{{font-size:18px;margin-top:28px;border-bottom:1px solid #ddd}}
+.grid{{display:flex;flex-wrap:wrap;gap:12px}} figure{{margin:0}} figcaption{{font-size:12px;color:#666}}
+table{{border-collapse:collapse;font-size:13px}} td,th{{border:1px solid #ddd;padding:3px 7px;text-align:right}}
+th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-weight:600}} .l{{font-size:11px;fill:#333}}
+.v{{font-size:12px}} .legend span{{display:inline-block;margin-right:14px;font-size:13px}}
+.legend i{{display:inline-block;width:14px;height:4px;margin-right:5px;vertical-align:middle}}
+.kpi{{font-size:15px}} .kpi b{{font-size:20px}}
+</style></head><body>
+<h1>{0}</h1>
+)", HtmlEscape(title));
+}
+
+std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes, const std::string& title,
+                             const std::string& headline, const std::string& unit) {
+  const std::size_t n = classes.size();
+  const int cell = 54, left = 190, top = 40;
+  const int width = left + cell * static_cast<int>(n) + 110;  // room for the rotated labels and the title
+  const int height = top + cell * static_cast<int>(n) + 100;
+  std::string s;
+  auto it = std::back_inserter(s);
+  fmt::format_to(it, "<figure><svg class=\"heatmap\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
+                     "aria-label=\"{}\">\n", width, height, width, height, HtmlEscape(title));
+  fmt::format_to(it, "<text x=\"8\" y=\"22\" class=\"t\">{}{}</text>\n", HtmlEscape(title),
+                 headline.empty() ? "" : " — " + HtmlEscape(headline));
+  for (std::size_t r = 0; r < n; ++r) {
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
+                   top + cell * static_cast<int>(r) + cell / 2 + 4, HtmlEscape(classes[r]));
+    for (std::size_t c = 0; c < n; ++c) {
+      const double v = m.RowNormalised(r, c);
+      const int x = left + cell * static_cast<int>(c), y = top + cell * static_cast<int>(r);
+      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" stroke=\"#fff\"><title>true {} → "
+                         "predicted {}: {:.1f} % ({} {})</title></rect>\n",
+                     x, y, cell, cell, HeatColour(v), HtmlEscape(classes[r]), HtmlEscape(classes[c]), 100 * v, m.Count(r, c),
+                     HtmlEscape(unit));
+      fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"v\" fill=\"{}\">{:.0f}</text>\n", x + cell / 2,
+                     y + cell / 2 + 4, v > 0.5 ? "#fff" : "#222", 100 * v);
+    }
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    const int x = left + cell * static_cast<int>(c) + cell / 2, y = top + cell * static_cast<int>(n) + 8;
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" transform=\"rotate(40 {} {})\" class=\"l\">{}</text>\n", x, y, x, y,
+                   HtmlEscape(classes[c]));
+  }
+  fmt::format_to(it, "</svg><figcaption>rows: true class, columns: predicted; cells: % of the row</figcaption></figure>\n");
+  return s;
+}
+
+std::string BarChart(const std::string& title, const std::vector<std::string>& labels, const std::vector<BarSeries>& series,
+                     double max_value, const std::string& value_format) {
+  const int left = 200, bar = 12, gap = 8, plot = 380, top = 34;
+  const int row = bar * static_cast<int>(std::max<std::size_t>(series.size(), 1)) + gap;
+  const int width = left + plot + 80, height = top + row * static_cast<int>(labels.size()) + 30;
+  std::string s;
+  auto it = std::back_inserter(s);
+  fmt::format_to(it, "<figure><svg class=\"bars\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" aria-label=\"{}\">\n",
+                 width, height, width, height, HtmlEscape(title));
+  fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}</text>\n", HtmlEscape(title));
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const int y0 = top + row * static_cast<int>(i);
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
+                   y0 + row / 2, HtmlEscape(labels[i]));
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      const double v = i < series[k].values.size() ? series[k].values[i] : 0.0;
+      const int w = static_cast<int>(std::lround(plot * std::clamp(v / max_value, 0.0, 1.0)));
+      const int y = y0 + bar * static_cast<int>(k);
+      fmt::dynamic_format_arg_store<fmt::format_context> args;
+      args.push_back(v);
+      const std::string shown = fmt::vformat(value_format, args);
+      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"><title>{} {}: {}</title></rect>\n", left, y,
+                     w, bar - 1, CategoryColour(k), HtmlEscape(labels[i]), HtmlEscape(series[k].name), shown);
+      fmt::format_to(it, "<text x=\"{}\" y=\"{}\" class=\"l\">{}</text>\n", left + w + 4, y + bar - 2, shown);
+    }
+  }
+  fmt::format_to(it, "</svg>");
+  if (series.size() > 1) {
+    fmt::format_to(it, "<figcaption class=\"legend\">");
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(k), HtmlEscape(series[k].name));
+    }
+    fmt::format_to(it, "</figcaption>");
+  }
+  fmt::format_to(it, "</figure>\n");
+  return s;
+}
+
+void WriteTextFile(const std::filesystem::path& path, const std::string& content) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+  out << content;
+  if (!out) throw std::runtime_error(path.string() + ": writing failed");
+}
+
+}  // namespace underfoot::eval

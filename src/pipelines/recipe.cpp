@@ -1,0 +1,474 @@
+#include "underfoot/pipelines/recipe.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace underfoot::pipelines {
+namespace {
+
+/// Parsing context: the file name for messages and helpers that read typed values with checks.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const {
+    throw RecipeError(fmt::format("{}:{}: {}: {}", file_, line, key, what));
+  }
+  [[noreturn]] void Fail(const toml::node& node, const std::string& key, const std::string& what) const {
+    Fail(static_cast<int>(node.source().begin.line), key, what);
+  }
+
+  /// Every key of `t` must be one of `known`.
+  void CheckKeys(const toml::table& t, const std::string& path, std::initializer_list<std::string_view> known) const {
+    for (const auto& [k, v] : t) {
+      if (std::find(known.begin(), known.end(), k.str()) == known.end()) {
+        Fail(static_cast<int>(k.source().begin.line), Join(path, std::string(k.str())),
+             fmt::format("unknown key (known here: {})", fmt::join(known, ", ")));
+      }
+    }
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+
+  const toml::node* Find(const toml::table& t, std::string_view key) const { return t.get(key); }
+
+  const toml::table& Table(const toml::table& t, std::string_view key, const std::string& path) const {
+    const toml::node* n = t.get(key);
+    const std::string full = Join(path, std::string(key));
+    if (n == nullptr) Fail(static_cast<int>(t.source().begin.line), full, "missing table");
+    if (!n->is_table()) Fail(*n, full, "must be a table");
+    return *n->as_table();
+  }
+
+  std::string String(const toml::table& t, std::string_view key, const std::string& path,
+                     std::optional<std::string> fallback = std::nullopt) const {
+    const toml::node* n = t.get(key);
+    const std::string full = Join(path, std::string(key));
+    if (n == nullptr) {
+      if (fallback) return *fallback;
+      Fail(static_cast<int>(t.source().begin.line), full, "missing (a string)");
+    }
+    if (!n->is_string()) Fail(*n, full, "must be a string");
+    return *n->value<std::string>();
+  }
+
+  std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
+                     std::initializer_list<std::string_view> choices, std::optional<std::string> fallback = std::nullopt) const {
+    const std::string v = String(t, key, path, std::move(fallback));
+    if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
+      const toml::node* n = t.get(key);
+      Fail(n != nullptr ? static_cast<int>(n->source().begin.line) : static_cast<int>(t.source().begin.line),
+           Join(path, std::string(key)), fmt::format("\"{}\" is not one of: {}", v, fmt::join(choices, ", ")));
+    }
+    return v;
+  }
+
+  double Number(const toml::table& t, std::string_view key, const std::string& path, std::optional<double> fallback,
+                double lo, double hi, bool lo_open = false) const {
+    const toml::node* n = t.get(key);
+    const std::string full = Join(path, std::string(key));
+    if (n == nullptr) {
+      if (fallback) return *fallback;
+      Fail(static_cast<int>(t.source().begin.line), full, "missing (a number)");
+    }
+    return NumberNode(*n, full, lo, hi, lo_open);
+  }
+
+  double NumberNode(const toml::node& n, const std::string& full, double lo, double hi, bool lo_open = false) const {
+    double v = 0.0;
+    if (n.is_integer()) {
+      v = static_cast<double>(*n.value<std::int64_t>());
+    } else if (n.is_floating_point()) {
+      v = *n.value<double>();
+    } else {
+      Fail(n, full, "must be a number");
+    }
+    if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
+      Fail(n, full, fmt::format("{} is out of range {}{}, {}]", v, lo_open ? "(" : "[", lo, hi));
+    }
+    return v;
+  }
+
+  std::int64_t Integer(const toml::table& t, std::string_view key, const std::string& path, std::optional<std::int64_t> fallback,
+                       std::int64_t lo, std::int64_t hi) const {
+    const toml::node* n = t.get(key);
+    const std::string full = Join(path, std::string(key));
+    if (n == nullptr) {
+      if (fallback) return *fallback;
+      Fail(static_cast<int>(t.source().begin.line), full, "missing (an integer)");
+    }
+    if (!n->is_integer()) Fail(*n, full, "must be an integer");
+    const auto v = *n->value<std::int64_t>();
+    if (v < lo || v > hi) Fail(*n, full, fmt::format("{} is out of range [{}, {}]", v, lo, hi));
+    return v;
+  }
+
+  bool Bool(const toml::table& t, std::string_view key, const std::string& path, bool fallback) const {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) return fallback;
+    if (!n->is_boolean()) Fail(*n, Join(path, std::string(key)), "must be true or false");
+    return *n->value<bool>();
+  }
+
+  const toml::array& Array(const toml::table& t, std::string_view key, const std::string& path) const {
+    const toml::node* n = t.get(key);
+    const std::string full = Join(path, std::string(key));
+    if (n == nullptr) Fail(static_cast<int>(t.source().begin.line), full, "missing (an array)");
+    if (!n->is_array()) Fail(*n, full, "must be an array");
+    if (n->as_array()->empty()) Fail(*n, full, "must not be empty");
+    return *n->as_array();
+  }
+
+  std::vector<std::string> Strings(const toml::table& t, std::string_view key, const std::string& path) const {
+    const toml::array& a = Array(t, key, path);
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string full = fmt::format("{}[{}]", Join(path, std::string(key)), i);
+      if (!a[i].is_string()) Fail(a[i], full, "must be a string");
+      out.push_back(*a[i].value<std::string>());
+      if (out.back().empty()) Fail(a[i], full, "must not be empty");
+      if (std::count(out.begin(), out.end(), out.back()) > 1) Fail(a[i], full, fmt::format("\"{}\" appears twice", out.back()));
+    }
+    return out;
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+/// A table's entries in file order (toml++ iterates keys sorted by name).
+std::vector<std::pair<const toml::key*, const toml::node*>> InFileOrder(const toml::table& t) {
+  std::vector<std::pair<const toml::key*, const toml::node*>> out;
+  for (const auto& [k, v] : t) out.emplace_back(&k, &v);
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    const auto& sa = a.first->source().begin;
+    const auto& sb = b.first->source().begin;
+    return sa.line != sb.line ? sa.line < sb.line : sa.column < sb.column;
+  });
+  return out;
+}
+
+bool ValidName(std::string_view s) {
+  if (s.empty() || (std::isalpha(static_cast<unsigned char>(s[0])) == 0 && s[0] != '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
+}
+
+/// A duration as a whole number of clock samples.
+std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key, const std::string& path, double seconds,
+                    double rate, std::size_t minimum) {
+  const double exact = seconds * rate;
+  const double rounded = std::round(exact);
+  const toml::node* n = t.get(key);
+  const int line = n != nullptr ? static_cast<int>(n->source().begin.line) : static_cast<int>(t.source().begin.line);
+  if (std::fabs(exact - rounded) > 1e-6 * std::max(1.0, exact)) {
+    r.Fail(line, Reader::Join(path, std::string(key)),
+           fmt::format("{} s is not a whole number of clock samples at {} Hz ({} samples)", seconds, rate, exact));
+  }
+  if (rounded < static_cast<double>(minimum)) {
+    r.Fail(line, Reader::Join(path, std::string(key)),
+           fmt::format("{} s is {} clock samples at {} Hz; at least {} are needed", seconds, rounded, rate, minimum));
+  }
+  return static_cast<std::size_t>(rounded);
+}
+
+models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
+  const std::string p = "model";
+  const std::string type = r.Choice(t, "type", p, {"random_forest", "gaussian_nb", "knn"});
+  if (type == "random_forest") {
+    r.CheckKeys(t, p, {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
+                       "seed", "threads"});
+    models::train::RandomForestParams f;
+    f.num_trees = static_cast<std::size_t>(r.Integer(t, "num_trees", p, static_cast<std::int64_t>(f.num_trees), 1, 100000));
+    f.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(f.max_depth), 0, 1000));
+    f.min_samples_split =
+        static_cast<std::size_t>(r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(f.min_samples_split), 2, 1000000));
+    f.min_samples_leaf =
+        static_cast<std::size_t>(r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(f.min_samples_leaf), 1, 1000000));
+    f.max_features = static_cast<std::size_t>(r.Integer(t, "max_features", p, static_cast<std::int64_t>(f.max_features), 0, 100000));
+    f.bootstrap = r.Bool(t, "bootstrap", p, f.bootstrap);
+    f.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(f.seed), 0, INT64_MAX));
+    f.threads = static_cast<std::size_t>(r.Integer(t, "threads", p, static_cast<std::int64_t>(f.threads), 1, 256));
+    return f;
+  }
+  if (type == "gaussian_nb") {
+    r.CheckKeys(t, p, {"type", "var_smoothing"});
+    models::train::GaussianNbParams g;
+    g.var_smoothing = r.Number(t, "var_smoothing", p, g.var_smoothing, 0.0, 1.0);
+    return g;
+  }
+  r.CheckKeys(t, p, {"type", "k", "standardize"});
+  models::train::KnnParams k;
+  k.k = static_cast<std::size_t>(r.Integer(t, "k", p, static_cast<std::int64_t>(k.k), 1, 1000));
+  k.standardize = r.Bool(t, "standardize", p, k.standardize);
+  return k;
+}
+
+}  // namespace
+
+std::optional<std::size_t> Recipe::FindChannel(std::string_view channel) const {
+  const auto it = std::find(channel_names.begin(), channel_names.end(), channel);
+  if (it == channel_names.end()) return std::nullopt;
+  return static_cast<std::size_t>(it - channel_names.begin());
+}
+
+std::uint32_t Recipe::RequiredStreams() const {
+  std::uint32_t bits = 0;
+  for (std::size_t s = 0; s < streams.size(); ++s) {
+    if (streams[s].required) bits |= 1U << s;
+  }
+  return bits;
+}
+
+Recipe ParseRecipe(const std::string& text, const std::string& name) {
+  const Reader r(name);
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
+  }
+  Recipe rec;
+  rec.source = name;
+  r.CheckKeys(root, "", {"recipe_version", "name", "dataset", "streams", "clock", "derived", "windows", "features", "model",
+                         "smoothing", "evaluation"});
+  const auto version = r.Integer(root, "recipe_version", "", std::nullopt, 1, INT32_MAX);
+  if (version > kRecipeVersion) {
+    r.Fail(*root.get("recipe_version"), "recipe_version",
+           fmt::format("version {} is newer than this build understands ({})", version, kRecipeVersion));
+  }
+  rec.name = r.String(root, "name", "");
+
+  // [dataset]
+  const auto& ds = r.Table(root, "dataset", "");
+  r.CheckKeys(ds, "dataset", {"label", "classes"});
+  r.Choice(ds, "label", "dataset", {"folder"});
+  rec.classes = r.Strings(ds, "classes", "dataset");
+  if (rec.classes.size() < 2) r.Fail(*ds.get("classes"), "dataset.classes", "at least 2 classes are needed");
+  if (rec.classes.size() > 64) r.Fail(*ds.get("classes"), "dataset.classes", "at most 64 classes");
+
+  // [streams.*]
+  const auto& st = r.Table(root, "streams", "");
+  for (const auto& [key_ptr, node_ptr] : InFileOrder(st)) {
+    const toml::key& key = *key_ptr;
+    const toml::node& node = *node_ptr;
+    const std::string path = "streams." + std::string(key.str());
+    if (!node.is_table()) r.Fail(node, path, "must be a table");
+    const auto& t = *node.as_table();
+    r.CheckKeys(t, path, {"file", "time_column", "channels", "rate_hz", "required"});
+    StreamSpec s;
+    s.name = std::string(key.str());
+    s.line = static_cast<int>(key.source().begin.line);
+    s.file_pattern = r.String(t, "file", path);
+    if (s.file_pattern.find("{run}") == std::string::npos || s.file_pattern.find('/') != std::string::npos) {
+      r.Fail(*t.get("file"), path + ".file", "must be a file name containing {run}");
+    }
+    s.time_column = r.String(t, "time_column", path);
+    s.channels = r.Strings(t, "channels", path);
+    const toml::node* rate = t.get("rate_hz");
+    if (rate != nullptr && rate->is_string()) {
+      r.Choice(t, "rate_hz", path, {"measure"});
+    } else if (rate != nullptr) {
+      s.rate_hz = r.NumberNode(*rate, path + ".rate_hz", 0.0, 1e7, true);
+    }
+    s.required = r.Bool(t, "required", path, true);
+    rec.streams.push_back(std::move(s));
+  }
+  if (rec.streams.empty()) r.Fail(st, "streams", "at least one stream is needed");
+  if (rec.streams.size() > 16) r.Fail(st, "streams", "at most 16 streams");
+  if (std::none_of(rec.streams.begin(), rec.streams.end(), [](const StreamSpec& s) { return s.required; })) {
+    r.Fail(st, "streams", "at least one stream must be required (it defines the runs)");
+  }
+  for (std::size_t s = 0; s < rec.streams.size(); ++s) {
+    for (const auto& c : rec.streams[s].channels) {
+      if (!ValidName(c)) r.Fail(rec.streams[s].line, "streams." + rec.streams[s].name + ".channels",
+                                fmt::format("\"{}\" is not usable as a channel name (letters, digits, _)", c));
+      if (rec.FindChannel(c)) {
+        r.Fail(rec.streams[s].line, "streams." + rec.streams[s].name + ".channels",
+               fmt::format("channel \"{}\" is already a channel of another stream", c));
+      }
+      rec.channel_names.push_back(c);
+      rec.channel_streams.push_back(1U << s);
+    }
+  }
+  rec.num_stream_channels = rec.channel_names.size();
+
+  // [clock]
+  const auto& ck = r.Table(root, "clock", "");
+  r.CheckKeys(ck, "clock", {"rate_hz", "method"});
+  rec.clock_rate_hz = r.Number(ck, "rate_hz", "clock", std::nullopt, 0.0, 1e7, true);
+  rec.clock_method = r.Choice(ck, "method", "clock", {"linear", "hold"}, "linear") == "hold" ? ClockMethod::kHold : ClockMethod::kLinear;
+
+  // [derived]
+  if (const toml::node* dn = root.get("derived")) {
+    if (!dn->is_table()) r.Fail(*dn, "derived", "must be a table");
+    for (const auto& [key_ptr, node_ptr] : InFileOrder(*dn->as_table())) {
+      const toml::node& node = *node_ptr;
+      const std::string k(key_ptr->str());
+      const std::string path = "derived." + k;
+      if (!node.is_string()) r.Fail(node, path, "must be an expression string");
+      if (!ValidName(k)) r.Fail(node, path, "is not usable as a channel name (letters, digits, _)");
+      if (rec.FindChannel(k)) r.Fail(node, path, "a channel of that name already exists");
+      DerivedSpec d;
+      d.name = k;
+      d.text = *node.value<std::string>();
+      d.line = static_cast<int>(node.source().begin.line);
+      try {
+        d.expression = Expression::Compile(d.text, [&](std::string_view n) { return rec.FindChannel(n); });
+      } catch (const ExpressionError& e) {
+        r.Fail(node, path, fmt::format("column {} of \"{}\": {}", e.column(), d.text, e.what()));
+      }
+      std::uint32_t needs = 0;
+      for (const std::size_t c : d.expression.inputs()) needs |= rec.channel_streams[c];
+      rec.channel_names.push_back(k);
+      rec.channel_streams.push_back(needs);
+      rec.derived.push_back(std::move(d));
+    }
+  }
+
+  // [windows]
+  const auto& wt = r.Table(root, "windows", "");
+  r.CheckKeys(wt, "windows", {"length_s", "hop_s"});
+  rec.window_s = r.Number(wt, "length_s", "windows", std::nullopt, 0.0, 1e6, true);
+  rec.hop_s = r.Number(wt, "hop_s", "windows", std::nullopt, 0.0, 1e6, true);
+  rec.window_samples = Samples(r, wt, "length_s", "windows", rec.window_s, rec.clock_rate_hz, 2);
+  rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rec.clock_rate_hz, 1);
+  for (const auto& s : rec.streams) {
+    if (s.rate_hz && *s.rate_hz * rec.window_s < 2.0) {
+      r.Fail(*wt.get("length_s"), "windows.length_s",
+             fmt::format("{} s holds fewer than 2 samples of stream {} ({} Hz)", rec.window_s, s.name, *s.rate_hz));
+    }
+  }
+
+  // [[features]]
+  const toml::node* fn = root.get("features");
+  if (fn == nullptr) r.Fail(static_cast<int>(root.source().begin.line), "features", "missing (an array of [[features]] tables)");
+  if (!fn->is_array_of_tables()) r.Fail(*fn, "features", "must be an array of tables ([[features]])");
+  const auto& fa = *fn->as_array();
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    const std::string path = fmt::format("features[{}]", i);
+    const auto& t = *fa[i].as_table();
+    FeatureBlock b;
+    b.line = static_cast<int>(t.source().begin.line);
+    const auto channels_of = [&](const std::vector<std::string>& names, const toml::node& where, const std::string& key) {
+      std::vector<std::size_t> out;
+      for (const auto& n : names) {
+        const auto c = rec.FindChannel(n);
+        if (!c) r.Fail(where, key, fmt::format("unknown channel \"{}\" (channels: {})", n, fmt::join(rec.channel_names, ", ")));
+        out.push_back(*c);
+      }
+      return out;
+    };
+    if (t.contains("correlations")) {
+      r.CheckKeys(t, path, {"correlations"});
+      b.kind = FeatureBlock::Kind::kCorrelations;
+      const auto& pa = r.Array(t, "correlations", path);
+      for (std::size_t j = 0; j < pa.size(); ++j) {
+        const std::string key = fmt::format("{}.correlations[{}]", path, j);
+        const toml::array* pair = pa[j].as_array();
+        if (pair == nullptr || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_string()) {
+          r.Fail(pa[j], key, "must be a pair of channel names [\"a\", \"b\"]");
+        }
+        const auto cs = channels_of({*(*pair)[0].value<std::string>(), *(*pair)[1].value<std::string>()}, pa[j], key);
+        if (cs[0] == cs[1]) r.Fail(pa[j], key, "a channel's correlation with itself is always 1");
+        b.pairs.emplace_back(cs[0], cs[1]);
+      }
+    } else if (t.contains("bands_hz")) {
+      r.CheckKeys(t, path, {"channels", "bands_hz", "nfft", "log", "window"});
+      b.kind = FeatureBlock::Kind::kBands;
+      b.channels = channels_of(r.Strings(t, "channels", path), *t.get("channels"), path + ".channels");
+      const auto& ba = r.Array(t, "bands_hz", path);
+      const double nyquist = rec.clock_rate_hz / 2;
+      for (std::size_t j = 0; j < ba.size(); ++j) {
+        const std::string key = fmt::format("{}.bands_hz[{}]", path, j);
+        const toml::array* pair = ba[j].as_array();
+        if (pair == nullptr || pair->size() != 2) r.Fail(ba[j], key, "must be a pair [lo_hz, hi_hz]");
+        const double lo = r.NumberNode((*pair)[0], key, 0.0, nyquist);
+        const double hi = r.NumberNode((*pair)[1], key, 0.0, nyquist);
+        if (!(hi > lo)) r.Fail(ba[j], key, fmt::format("hi {} must be above lo {}", hi, lo));
+        b.bands_hz.emplace_back(lo, hi);
+      }
+      const auto nfft = r.Integer(t, "nfft", path, std::nullopt, 2, 1 << 20);
+      b.nfft = static_cast<std::size_t>(nfft);
+      if ((b.nfft & (b.nfft - 1)) != 0 || b.nfft < rec.window_samples) {
+        r.Fail(*t.get("nfft"), path + ".nfft",
+               fmt::format("{} must be a power of two >= the window length ({} samples)", nfft, rec.window_samples));
+      }
+      b.log = r.Bool(t, "log", path, false);
+      b.hann = r.Choice(t, "window", path, {"none", "hann"}, "none") == "hann";
+    } else {
+      r.CheckKeys(t, path, {"channels", "stats"});
+      b.kind = FeatureBlock::Kind::kStats;
+      b.channels = channels_of(r.Strings(t, "channels", path), *t.get("channels"), path + ".channels");
+      const auto names = r.Strings(t, "stats", path);
+      const auto& sa = *t.get("stats")->as_array();
+      for (std::size_t j = 0; j < names.size(); ++j) {
+        const auto s = features::ParseWindowStat(names[j]);
+        if (!s) {
+          std::vector<std::string> known;
+          for (std::size_t k = 0; k < features::kNumWindowStats; ++k) {
+            known.emplace_back(features::WindowStatName(static_cast<features::WindowStat>(k)));
+          }
+          r.Fail(sa[j], fmt::format("{}.stats[{}]", path, j),
+                 fmt::format("unknown descriptor \"{}\" (known: {})", names[j], fmt::join(known, ", ")));
+        }
+        b.stats.push_back(*s);
+      }
+    }
+    rec.features.push_back(std::move(b));
+  }
+
+  // [model]
+  rec.model = ParseModel(r, r.Table(root, "model", ""));
+
+  // [smoothing]
+  if (const toml::node* sn = root.get("smoothing")) {
+    if (!sn->is_table()) r.Fail(*sn, "smoothing", "must be a table");
+    const auto& t = *sn->as_table();
+    r.CheckKeys(t, "smoothing", {"type", "alpha", "switch_probability"});
+    const std::string type = r.Choice(t, "type", "smoothing", {"none", "ema", "hmm"});
+    rec.smoothing.type = type == "ema" ? SmoothingSpec::Type::kEma : type == "hmm" ? SmoothingSpec::Type::kHmm : SmoothingSpec::Type::kNone;
+    rec.smoothing.alpha = r.Number(t, "alpha", "smoothing", rec.smoothing.alpha, 0.0, 1.0, true);
+    rec.smoothing.switch_probability = r.Number(t, "switch_probability", "smoothing", rec.smoothing.switch_probability, 0.0, 1.0);
+  }
+
+  // [evaluation]
+  const auto& ev = r.Table(root, "evaluation", "");
+  r.CheckKeys(ev, "evaluation", {"folds", "partition_s", "repetitions", "seed", "missing_streams", "mixed"});
+  auto& e = rec.evaluation;
+  e.folds = static_cast<std::size_t>(r.Integer(ev, "folds", "evaluation", 5, 2, 100));
+  e.partition_s = r.Number(ev, "partition_s", "evaluation", 5.0, 0.0, 1e7, true);
+  rec.partition_samples = Samples(r, ev, "partition_s", "evaluation", e.partition_s, rec.clock_rate_hz, rec.window_samples);
+  e.repetitions = static_cast<std::size_t>(r.Integer(ev, "repetitions", "evaluation", 1, 1, 1000));
+  e.seed = static_cast<std::uint64_t>(r.Integer(ev, "seed", "evaluation", 1, 0, INT64_MAX));
+  e.missing = r.Choice(ev, "missing_streams", "evaluation", {"fallback", "skip"}, "fallback") == "skip" ? MissingStreams::kSkip
+                                                                                                     : MissingStreams::kFallback;
+  if (const toml::node* mn = ev.get("mixed")) {
+    if (!mn->is_table()) r.Fail(*mn, "evaluation.mixed", "must be a table");
+    const auto& t = *mn->as_table();
+    r.CheckKeys(t, "evaluation.mixed", {"folder", "run", "label_column"});
+    e.mixed.enabled = true;
+    e.mixed.folder = r.String(t, "folder", "evaluation.mixed");
+    e.mixed.run = r.String(t, "run", "evaluation.mixed");
+    e.mixed.label_column = r.String(t, "label_column", "evaluation.mixed");
+  }
+  return rec;
+}
+
+Recipe LoadRecipe(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RecipeError(fmt::format("{}: cannot open the recipe file", path.string()));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ParseRecipe(ss.str(), path.string());
+}
+
+}  // namespace underfoot::pipelines

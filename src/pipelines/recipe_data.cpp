@@ -1,0 +1,406 @@
+#include "underfoot/pipelines/recipe_data.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+namespace underfoot::pipelines {
+namespace fs = std::filesystem;
+
+std::uint32_t RunInfo::StreamsPresent() const {
+  std::uint32_t bits = 0;
+  for (std::size_t s = 0; s < files.size(); ++s) {
+    if (files[s]) bits |= 1U << s;
+  }
+  return bits;
+}
+
+namespace {
+
+std::string FileFor(const StreamSpec& s, const std::string& id) {
+  std::string f = s.file_pattern;
+  const auto at = f.find("{run}");
+  f.replace(at, 5, id);
+  return f;
+}
+
+/// The run ids in `dir` whose file names match `pattern` ({run} = [A-Za-z0-9_-]+).
+std::vector<std::string> RunIds(const fs::path& dir, const std::string& pattern) {
+  const auto at = pattern.find("{run}");
+  const std::string prefix = pattern.substr(0, at), suffix = pattern.substr(at + 5);
+  std::vector<std::string> ids;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    if (std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; })) {
+      ids.push_back(id);
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+std::size_t FirstRequired(const Recipe& r) {
+  for (std::size_t s = 0; s < r.streams.size(); ++s) {
+    if (r.streams[s].required) return s;
+  }
+  return 0;
+}
+
+RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& folder, const std::string& id, std::int32_t label) {
+  RunInfo run;
+  run.name = folder + "/" + id;
+  run.folder = folder;
+  run.id = id;
+  run.label = label;
+  for (const auto& s : recipe.streams) {
+    const fs::path p = dir / FileFor(s, id);
+    if (fs::is_regular_file(p)) {
+      run.files.emplace_back(p);
+    } else {
+      run.files.emplace_back(std::nullopt);
+    }
+  }
+  return run;
+}
+
+/// One stream file read by header name.
+struct Table {
+  std::vector<double> time;
+  std::vector<std::vector<double>> columns;
+  std::vector<std::string> labels;
+  std::vector<std::size_t> lines;  ///< the file line of each row
+};
+
+std::string_view NextField(std::string_view line, std::size_t& pos) {
+  const std::size_t end = line.find(',', pos);
+  std::string_view f;
+  if (end == std::string_view::npos) {
+    f = line.substr(pos);
+    pos = line.size() + 1;
+  } else {
+    f = line.substr(pos, end - pos);
+    pos = end + 1;
+  }
+  return f;
+}
+
+std::string Shown(std::string_view s) {
+  std::string out;
+  for (const char c : s.substr(0, 40)) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) {
+      out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
+    } else {
+      out += c;
+    }
+  }
+  if (s.size() > 40) out += "...";
+  return out;
+}
+
+Table ReadTable(const fs::path& path, const std::string& time_column, const std::vector<std::string>& channels,
+                const std::string* label_column, bool& has_label) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(fmt::format("{}: cannot open", path.string()));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  std::string_view rest(text);
+  const auto next_line = [&](std::string_view& line) {
+    if (rest.empty()) return false;
+    const std::size_t nl = rest.find('\n');
+    line = rest.substr(0, nl);
+    rest = nl == std::string_view::npos ? std::string_view{} : rest.substr(nl + 1);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return true;
+  };
+  std::string_view header;
+  if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path.string()));
+  std::vector<std::string> names;
+  for (std::size_t pos = 0; pos <= header.size();) names.emplace_back(NextField(header, pos));
+  const auto find = [&](const std::string& n) -> std::optional<std::size_t> {
+    const auto it = std::find(names.begin(), names.end(), n);
+    if (it == names.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - names.begin());
+  };
+  const auto need = [&](const std::string& n) {
+    const auto c = find(n);
+    if (!c) {
+      std::string all;
+      for (const auto& h : names) all += (all.empty() ? "" : ", ") + Shown(h);
+      throw DataError(fmt::format("{}:1: no column \"{}\" in the header (columns: {})", path.string(), n, all));
+    }
+    return *c;
+  };
+  // Field index -> role: -2 ignored, -1 time, >= 0 channel, kLabel label.
+  constexpr int kLabel = 1 << 20;
+  std::vector<int> role(names.size(), -2);
+  role[need(time_column)] = -1;
+  for (std::size_t c = 0; c < channels.size(); ++c) role[need(channels[c])] = static_cast<int>(c);
+  has_label = false;
+  if (label_column != nullptr) {
+    if (const auto c = find(*label_column)) {
+      role[*c] = kLabel;
+      has_label = true;
+    }
+  }
+  Table t;
+  t.columns.resize(channels.size());
+  std::string_view line;
+  std::size_t line_no = 1;
+  while (next_line(line)) {
+    ++line_no;
+    if (line.empty()) continue;  // a trailing newline; an empty line carries no sample
+    std::size_t field = 0;
+    for (std::size_t pos = 0; pos <= line.size(); ++field) {
+      const std::string_view f = NextField(line, pos);
+      if (field >= names.size()) {
+        throw DataError(fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no,
+                                    std::count(line.begin(), line.end(), ',') + 1, names.size()));
+      }
+      const int r = role[field];
+      if (r == -2) continue;
+      if (r == kLabel) {
+        t.labels.emplace_back(f);
+        continue;
+      }
+      double v = 0.0;
+      const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (ec != std::errc() || ptr != f.data() + f.size() || f.empty()) {
+        throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not a number", path.string(), line_no, names[field], Shown(f)));
+      }
+      if (!std::isfinite(v)) {
+        throw DataError(fmt::format("{}:{}: column {}: {} is not a finite value", path.string(), line_no, names[field], Shown(f)));
+      }
+      if (r == -1) {
+        if (!t.time.empty() && !(v > t.time.back())) {
+          throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(), line_no,
+                                      names[field], v, t.time.back()));
+        }
+        t.time.push_back(v);
+      } else {
+        t.columns[static_cast<std::size_t>(r)].push_back(v);
+      }
+    }
+    if (field != names.size()) {
+      throw DataError(fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no, field, names.size()));
+    }
+    t.lines.push_back(line_no);
+  }
+  if (t.time.size() < 2) throw DataError(fmt::format("{}: fewer than 2 samples", path.string()));
+  return t;
+}
+
+double MedianInterval(const std::vector<double>& time) {
+  std::vector<double> dt(time.size() - 1);
+  for (std::size_t i = 1; i < time.size(); ++i) dt[i - 1] = time[i] - time[i - 1];
+  const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  if (dt.size() % 2 == 1) return *mid;
+  const double hi = *mid;
+  return (*std::max_element(dt.begin(), mid) + hi) / 2;
+}
+
+}  // namespace
+
+std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir) {
+  if (!fs::is_directory(data_dir)) throw DataError(fmt::format("{}: not a directory (--data)", data_dir.string()));
+  const auto& lead = recipe.streams[FirstRequired(recipe)];
+  std::vector<RunInfo> runs;
+  for (std::size_t c = 0; c < recipe.classes.size(); ++c) {
+    const fs::path dir = data_dir / recipe.classes[c];
+    if (!fs::is_directory(dir)) {
+      throw DataError(fmt::format("{}: no folder for class {} (dataset.classes in {})", dir.string(), recipe.classes[c],
+                                  recipe.source.string()));
+    }
+    std::size_t found = 0;
+    for (const auto& id : RunIds(dir, lead.file_pattern)) {
+      RunInfo run = MakeRun(recipe, dir, recipe.classes[c], id, static_cast<std::int32_t>(c));
+      bool complete = true;
+      for (std::size_t s = 0; s < recipe.streams.size(); ++s) complete = complete && (run.files[s] || !recipe.streams[s].required);
+      if (!complete) continue;  // a run lacks a required stream: not a run
+      runs.push_back(std::move(run));
+      ++found;
+    }
+    if (found == 0) {
+      throw DataError(fmt::format("{}: no run of class {} (no file matches {})", dir.string(), recipe.classes[c], lead.file_pattern));
+    }
+  }
+  return runs;
+}
+
+RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::string& folder, const std::string& id) {
+  const fs::path dir = data_dir / folder;
+  RunInfo run = MakeRun(recipe, dir, folder, id, -1);
+  for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+    if (recipe.streams[s].required && !run.files[s]) {
+      throw DataError(fmt::format("{}: missing (run {} needs its {} stream)", (dir / FileFor(recipe.streams[s], id)).string(),
+                                  run.name, recipe.streams[s].name));
+    }
+  }
+  return run;
+}
+
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+  RunSignals out;
+  out.info = run;
+  out.streams_present = run.StreamsPresent();
+  out.rate_hz = recipe.clock_rate_hz;
+  out.streams.resize(recipe.streams.size());
+  struct Loaded {
+    Table table;
+    double period = 0.0;
+    bool has_label = false;
+  };
+  std::vector<std::optional<Loaded>> loaded(recipe.streams.size());
+  double t0 = -INFINITY, t1 = INFINITY;
+  for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+    if (!run.files[s]) continue;
+    const auto& spec = recipe.streams[s];
+    Loaded l;
+    l.table = ReadTable(*run.files[s], spec.time_column, spec.channels, label_column, l.has_label);
+    const double measured = 1.0 / MedianInterval(l.table.time);
+    if (spec.rate_hz && std::fabs(measured - *spec.rate_hz) > 0.05 * *spec.rate_hz) {
+      throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({})",
+                                  run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string()));
+    }
+    const double rate = spec.rate_hz ? *spec.rate_hz : measured;
+    if (rate * recipe.window_s < 2.0) {
+      throw DataError(fmt::format("{}: stream {} at {:.4g} Hz has fewer than 2 samples in a {} s window (windows.length_s in {})",
+                                  run.files[s]->string(), spec.name, rate, recipe.window_s, recipe.source.string()));
+    }
+    l.period = 1.0 / rate;
+    out.streams[s].measured_rate_hz = measured;
+    out.streams[s].samples = l.table.time.size();
+    t0 = std::max(t0, l.table.time.front());
+    t1 = std::min(t1, l.table.time.back());
+    loaded[s] = std::move(l);
+  }
+  if (!(t1 > t0)) throw DataError(fmt::format("run {}: its streams do not overlap in time", run.name));
+  out.t0 = t0;
+  out.length = static_cast<std::size_t>(std::floor((t1 - t0) * out.rate_hz + 1e-9)) + 1;
+  const std::size_t n = out.length;
+  out.valid.assign(n, 1);
+  out.channels.resize(recipe.channel_names.size());
+  if (label_column != nullptr) out.labels.assign(n, -1);
+  bool labels_found = false;
+
+  std::size_t channel_base = 0;
+  for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+    const auto& spec = recipe.streams[s];
+    if (loaded[s]) {
+      const Table& t = loaded[s]->table;
+      const double gap = 3.0 * loaded[s]->period;
+      // Clock sample k lies in [t_i, t_{i+1}); i advances monotonically.
+      std::vector<std::size_t> seg(n);
+      std::size_t i = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double tk = out.Time(k);
+        while (i + 1 < t.time.size() && t.time[i + 1] <= tk) ++i;
+        seg[k] = i;
+        if (i + 1 < t.time.size() && t.time[i + 1] - t.time[i] > gap && tk > t.time[i]) out.valid[k] = 0;
+      }
+      for (std::size_t i2 = 1; i2 < t.time.size(); ++i2) {
+        if (t.time[i2] - t.time[i2 - 1] > gap) ++out.streams[s].gaps;
+      }
+      for (std::size_t c = 0; c < spec.channels.size(); ++c) {
+        const auto& x = t.columns[c];
+        auto& y = out.channels[channel_base + c];
+        y.resize(n);
+        for (std::size_t k = 0; k < n; ++k) {
+          const std::size_t j = seg[k];
+          if (recipe.clock_method == ClockMethod::kHold || j + 1 >= t.time.size()) {
+            y[k] = x[j];
+          } else {
+            // np.interp: slope (fp[j+1]-fp[j])/(xp[j+1]-xp[j]) times (x - xp[j]) plus fp[j].
+            const double slope = (x[j + 1] - x[j]) / (t.time[j + 1] - t.time[j]);
+            y[k] = slope * (out.Time(k) - t.time[j]) + x[j];
+          }
+        }
+      }
+      if (label_column != nullptr && loaded[s]->has_label && !labels_found) {
+        labels_found = true;
+        std::vector<std::int32_t> row_label(t.labels.size(), -1);
+        for (std::size_t r = 0; r < t.labels.size(); ++r) {
+          if (t.labels[r].empty()) continue;
+          const auto it = std::find(recipe.classes.begin(), recipe.classes.end(), t.labels[r]);
+          if (it == recipe.classes.end()) {
+            throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not one of the recipe's classes", run.files[s]->string(),
+                                        t.lines[r], *label_column, Shown(t.labels[r])));
+          }
+          row_label[r] = static_cast<std::int32_t>(it - recipe.classes.begin());
+        }
+        for (std::size_t k = 0; k < n; ++k) out.labels[k] = row_label[seg[k]];
+      }
+    }
+    channel_base += spec.channels.size();
+  }
+  if (label_column != nullptr && !labels_found) {
+    throw DataError(fmt::format("run {}: no stream file has the label column \"{}\"", run.name, *label_column));
+  }
+  // Derived channels, in recipe order (each may use the ones above it).
+  for (std::size_t d = 0; d < recipe.derived.size(); ++d) {
+    const std::size_t ch = recipe.num_stream_channels + d;
+    if ((recipe.channel_streams[ch] & out.streams_present) != recipe.channel_streams[ch]) continue;
+    std::vector<std::span<const double>> views;
+    for (const auto& c : out.channels) views.emplace_back(c);
+    auto& y = out.channels[ch];
+    y.resize(n);
+    recipe.derived[d].expression.Evaluate(views, y);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!std::isfinite(y[k])) {
+        out.valid[k] = 0;
+        y[k] = 0.0;  // never read: windows over invalid samples are dropped
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
+                                 const std::function<void(std::size_t, std::size_t)>& progress) {
+  std::vector<RunSignals> out(runs.size());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex mu;
+  std::exception_ptr error;
+  const auto work = [&] {
+    for (;;) {
+      const std::size_t i = next++;
+      if (i >= runs.size()) return;
+      try {
+        out[i] = LoadRun(recipe, runs[i]);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        next = runs.size();
+        return;
+      }
+      const std::size_t d = ++done;
+      if (progress) {
+        const std::lock_guard<std::mutex> lock(mu);
+        progress(d, runs.size());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < std::max<std::size_t>(threads, 1); ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+}  // namespace underfoot::pipelines

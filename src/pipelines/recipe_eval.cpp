@@ -1,0 +1,629 @@
+#include "underfoot/pipelines/recipe_eval.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <set>
+
+#include "underfoot/eval/folds.hpp"
+#include "underfoot/models/temporal_smoothing.hpp"
+#include "underfoot/models/train/classifier.hpp"
+
+namespace underfoot::pipelines {
+namespace fs = std::filesystem;
+using models::train::Classifier;
+
+namespace {
+
+constexpr std::size_t kMaxClasses = 64;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+/// The recipe's model, with the --quick and --model overrides, and a per-fit seed.
+models::train::ModelSpec ModelFor(const Recipe& recipe, const RecipeEvalOptions& o, std::uint64_t seed_offset) {
+  models::train::ModelSpec spec = recipe.model;
+  if (o.model_type) {
+    if (*o.model_type == "random_forest") {
+      spec = models::train::RandomForestParams{};
+    } else if (*o.model_type == "gaussian_nb") {
+      spec = models::train::GaussianNbParams{};
+    } else if (*o.model_type == "knn") {
+      spec = models::train::KnnParams{};
+    } else {
+      throw std::invalid_argument(fmt::format("--model {}: not one of random_forest, gaussian_nb, knn", *o.model_type));
+    }
+  }
+  if (auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
+    if (o.quick) rf->num_trees = std::min<std::size_t>(rf->num_trees, 20);
+    rf->seed += seed_offset;
+    rf->threads = std::max<std::size_t>(o.threads, 1);
+  }
+  return spec;
+}
+
+std::string ModelName(const models::train::ModelSpec& spec) {
+  if (const auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
+    return fmt::format("random forest, {} trees, max_features {}, min_samples_leaf {}", rf->num_trees,
+                       rf->max_features == 0 ? std::string("sqrt") : std::to_string(rf->max_features), rf->min_samples_leaf);
+  }
+  if (const auto* nb = std::get_if<models::train::GaussianNbParams>(&spec)) {
+    return fmt::format("Gaussian naive Bayes, var_smoothing {:g}", nb->var_smoothing);
+  }
+  const auto& k = std::get<models::train::KnnParams>(spec);
+  return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");
+}
+
+std::string SmoothingName(const SmoothingSpec& s) {
+  switch (s.type) {
+    case SmoothingSpec::Type::kNone: return "none";
+    case SmoothingSpec::Type::kEma: return fmt::format("exponential moving average, alpha {:g}", s.alpha);
+    case SmoothingSpec::Type::kHmm: return fmt::format("HMM forward filter, switch probability {:g} per window", s.switch_probability);
+  }
+  return "";
+}
+
+/// The streaming smoother of the recipe, over training priors.
+class Smoother {
+ public:
+  Smoother(const SmoothingSpec& spec, std::span<const double> priors) : type_(spec.type), n_(priors.size()) {
+    if (type_ == SmoothingSpec::Type::kEma) {
+      ema_ = *models::EmaSmoother<kMaxClasses>::Make(n_, spec.alpha);
+    } else if (type_ == SmoothingSpec::Type::kHmm) {
+      std::vector<double> p(priors.begin(), priors.end());
+      for (double& v : p) v = std::max(v, 1e-6);  // a class absent from training keeps a tiny prior
+      auto f = models::HmmForwardFilter<kMaxClasses>::Make(p, spec.switch_probability);
+      if (!f) throw std::invalid_argument(fmt::format("smoothing: {}", f.error().message));
+      hmm_ = *f;
+    }
+  }
+  void Reset() {
+    ema_.Reset();
+    hmm_.Reset();
+  }
+  void Update(std::span<const double> p, std::span<double> out) {
+    switch (type_) {
+      case SmoothingSpec::Type::kNone: std::copy(p.begin(), p.end(), out.begin()); break;
+      case SmoothingSpec::Type::kEma: ema_.Update(p, out); break;
+      case SmoothingSpec::Type::kHmm: hmm_.Update(p, out); break;
+    }
+  }
+
+ private:
+  SmoothingSpec::Type type_;
+  std::size_t n_;
+  models::EmaSmoother<kMaxClasses> ema_;
+  models::HmmForwardFilter<kMaxClasses> hmm_;
+};
+
+std::int32_t Argmax(std::span<const double> p) {
+  return static_cast<std::int32_t>(std::max_element(p.begin(), p.end()) - p.begin());
+}
+
+struct ViewData {
+  std::vector<std::size_t> rows;     // window rows of the view
+  std::vector<std::size_t> columns;  // feature columns of the view
+  std::vector<std::uint32_t> runs;   // runs of the view
+};
+
+/// Row-major copy of rows x columns.
+std::vector<double> Gather(const WindowSet& ws, const std::vector<std::size_t>& rows, const std::vector<std::size_t>& cols) {
+  std::vector<double> x(rows.size() * cols.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const double* src = ws.features.data() + rows[i] * ws.num_features;
+    double* dst = x.data() + i * cols.size();
+    for (std::size_t j = 0; j < cols.size(); ++j) dst[j] = src[cols[j]];
+  }
+  return x;
+}
+
+double Mean(const std::vector<double>& v) { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size()); }
+double SampleSd(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = Mean(v);
+  double s = 0;
+  for (const double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+/// Cross-validates one protocol of one view; fills `r` and the per-row folds of repetition 0.
+void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const WindowSet& ws, const ViewData& v, bool by_run,
+                   ProtocolResult& r, std::vector<std::size_t>& folds_rep0, std::vector<double>* importances,
+                   const std::string& stage) {
+  const std::size_t C = recipe.classes.size(), K = recipe.evaluation.folds;
+  const std::size_t reps = o.quick ? 1 : recipe.evaluation.repetitions;
+  r.confusion = eval::ConfusionMatrix(C);
+  r.smoothed_confusion = eval::ConfusionMatrix(C);
+  const std::size_t D = v.columns.size();
+  const std::size_t total_fits = reps * K;
+  std::size_t fits_done = 0;
+  std::vector<std::size_t> run_windows(ws.partition_run.empty() ? 0 : *std::max_element(ws.run.begin(), ws.run.end()) + 1, 0);
+  for (const std::size_t row : v.rows) ++run_windows[ws.run[row]];
+  std::set<std::uint32_t> leaked;
+  for (std::size_t rep = 0; rep < reps; ++rep) {
+    const std::uint64_t seed = recipe.evaluation.seed + rep;
+    // Fold of each view row, through its group (partition or run).
+    std::vector<std::size_t> row_fold(v.rows.size());
+    // Index of a row's run within the view (v.runs is sorted).
+    const auto run_index = [&](std::size_t row) {
+      return static_cast<std::size_t>(std::lower_bound(v.runs.begin(), v.runs.end(), ws.run[row]) - v.runs.begin());
+    };
+    if (by_run) {
+      std::vector<std::int32_t> labels(v.runs.size(), 0);  // a run without windows: any class, no rows
+      std::vector<std::size_t> sizes;
+      for (const auto run : v.runs) sizes.push_back(run_windows[run]);
+      for (const std::size_t row : v.rows) labels[run_index(row)] = ws.label[row];
+      const auto run_fold = eval::BalancedGroupFolds(labels, sizes, K, seed);
+      for (std::size_t i = 0; i < v.rows.size(); ++i) row_fold[i] = run_fold[run_index(v.rows[i])];
+    } else {
+      // Partitions of the view's runs, in id order.
+      std::vector<std::uint32_t> parts;
+      for (const std::size_t row : v.rows) {
+        if (parts.empty() || parts.back() != ws.partition[row]) parts.push_back(ws.partition[row]);
+      }
+      std::vector<std::int32_t> labels;
+      for (const auto p : parts) labels.push_back(ws.partition_label[p]);
+      const auto part_fold = eval::StratifiedGroupFolds(labels, K, seed);
+      for (std::size_t i = 0; i < v.rows.size(); ++i) {
+        const auto it = std::lower_bound(parts.begin(), parts.end(), ws.partition[v.rows[i]]);
+        row_fold[i] = part_fold[static_cast<std::size_t>(it - parts.begin())];
+      }
+    }
+    if (rep == 0) folds_rep0 = row_fold;
+
+    std::vector<double> proba(v.rows.size() * C, 0.0);
+    std::size_t correct = 0, correct_s = 0, scored = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      std::vector<std::size_t> train_rows, test_idx;
+      std::set<std::uint32_t> train_runs;
+      for (std::size_t i = 0; i < v.rows.size(); ++i) {
+        if (row_fold[i] == k) {
+          test_idx.push_back(i);
+        } else {
+          train_rows.push_back(v.rows[i]);
+          train_runs.insert(ws.run[v.rows[i]]);
+        }
+      }
+      for (const std::size_t i : test_idx) {
+        if (train_runs.count(ws.run[v.rows[i]]) != 0) leaked.insert(ws.run[v.rows[i]]);
+      }
+      if (test_idx.empty()) continue;
+      const auto x = Gather(ws, train_rows, v.columns);
+      std::vector<std::int32_t> y;
+      for (const auto row : train_rows) y.push_back(ws.label[row]);
+      auto model = models::train::MakeClassifier(ModelFor(recipe, o, rep * 1000 + k));
+      const auto t0 = std::chrono::steady_clock::now();
+      model->Fit(x, train_rows.size(), D, y, C);
+      r.fit_seconds += Seconds(t0);
+      if (importances != nullptr && rep == 0) {
+        const auto imp = model->FeatureImportances();
+        if (!imp.empty()) {
+          importances->resize(D, 0.0);
+          for (std::size_t j = 0; j < D; ++j) (*importances)[j] += imp[j] / static_cast<double>(K);
+        }
+      }
+      std::vector<double> q(D);
+      for (const std::size_t i : test_idx) {
+        const double* src = ws.features.data() + v.rows[i] * ws.num_features;
+        for (std::size_t j = 0; j < D; ++j) q[j] = src[v.columns[j]];
+        model->PredictProba(q, std::span<double>(proba.data() + i * C, C));
+      }
+      // Smoothing over consecutive test windows of one run (reset when they are further apart
+      // than one partition: a jump over training data in (a)). Priors from the training labels.
+      std::vector<double> priors(C, 0.0);
+      for (const auto l : y) priors[static_cast<std::size_t>(l)] += 1.0 / static_cast<double>(y.size());
+      Smoother smoother(recipe.smoothing, priors);
+      std::vector<double> s(C);
+      std::size_t prev = SIZE_MAX;
+      for (const std::size_t i : test_idx) {
+        const std::size_t row = v.rows[i];
+        if (prev == SIZE_MAX || ws.run[prev] != ws.run[row] || ws.start[row] > ws.start[prev] + recipe.partition_samples) {
+          smoother.Reset();
+        }
+        prev = row;
+        const std::span<const double> p(proba.data() + i * C, C);
+        smoother.Update(p, s);
+        const std::int32_t truth = ws.label[row];
+        const std::int32_t raw = Argmax(p), sm = Argmax(s);
+        r.confusion.Add(truth, raw);
+        r.smoothed_confusion.Add(truth, sm);
+        correct += raw == truth ? 1 : 0;
+        correct_s += sm == truth ? 1 : 0;
+        ++scored;
+      }
+      ++fits_done;
+      if (o.progress) o.progress(stage, fits_done, total_fits);
+    }
+    r.accuracy_per_rep.push_back(scored == 0 ? 0.0 : static_cast<double>(correct) / static_cast<double>(scored));
+    r.smoothed_per_rep.push_back(scored == 0 ? 0.0 : static_cast<double>(correct_s) / static_cast<double>(scored));
+  }
+  r.accuracy = Mean(r.accuracy_per_rep);
+  r.accuracy_sd = SampleSd(r.accuracy_per_rep);
+  r.smoothed_accuracy = Mean(r.smoothed_per_rep);
+  r.smoothed_sd = SampleSd(r.smoothed_per_rep);
+  r.runs_in_train_and_test = leaked.size();
+}
+
+}  // namespace
+
+namespace {
+
+void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeaturePlan& plan, const WindowSet& ws,
+                      const std::vector<RunSignals>& runs, const std::vector<ViewData>& views,
+                      const std::vector<std::vector<std::size_t>>& folds_a, const std::vector<std::vector<std::size_t>>& folds_b) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error(fmt::format("{}: cannot write the exported windows", path.string()));
+  // Per view, the fold of each window row (-1 outside the view).
+  std::vector<std::vector<long>> fa(2, std::vector<long>(ws.rows(), -1)), fb(2, std::vector<long>(ws.rows(), -1));
+  for (std::size_t v = 0; v < views.size() && v < 2; ++v) {
+    for (std::size_t i = 0; i < views[v].rows.size(); ++i) {
+      fa[v][views[v].rows[i]] = static_cast<long>(folds_a[v][i]);
+      fb[v][views[v].rows[i]] = static_cast<long>(folds_b[v][i]);
+    }
+  }
+  std::string line = "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required";
+  for (const auto& n : plan.names()) line += "," + n;
+  out << line << '\n';
+  const std::uint32_t all = recipe.AllStreams();
+  for (std::size_t w = 0; w < ws.rows(); ++w) {
+    const auto& run = runs[ws.run[w]];
+    line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", run.info.name, recipe.classes[static_cast<std::size_t>(ws.label[w])],
+                       ws.partition[w], run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
+                       run.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
+    for (const double v : ws.Row(w)) {
+      line += ',';
+      if (!std::isnan(v)) line += fmt::format("{:.17g}", v);
+    }
+    out << line << '\n';
+  }
+  if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
+}
+
+/// Protocol (c): the model trained on every window of the view, streamed over the mixed run.
+MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o, const FeaturePlan& plan,
+                     const WindowSet& ws, const std::vector<ViewData>& views, const std::vector<ViewResult>& results) {
+  MixedResult m;
+  const auto& spec = recipe.evaluation.mixed;
+  const RunInfo info = FindRun(recipe, data_dir, spec.folder, spec.run);
+  const RunSignals run = LoadRun(recipe, info, &spec.label_column);
+  m.run = info.name;
+  // The view whose features this run has: full if it has every stream, else the required view.
+  std::size_t view = SIZE_MAX;
+  for (std::size_t v = 0; v < results.size(); ++v) {
+    const std::uint32_t need = results[v].name == "full" ? recipe.AllStreams() : recipe.RequiredStreams();
+    if ((run.streams_present & need) == need) {
+      view = v;
+      break;
+    }
+  }
+  if (view == SIZE_MAX) {
+    m.note = fmt::format("run {} lacks an optional stream and missing_streams = \"skip\": not evaluated", info.name);
+    return m;
+  }
+  m.view = results[view].name;
+  const ViewData& vd = views[view];
+  const std::size_t C = recipe.classes.size(), D = vd.columns.size();
+  const auto x = Gather(ws, vd.rows, vd.columns);
+  std::vector<std::int32_t> y;
+  for (const auto row : vd.rows) y.push_back(ws.label[row]);
+  auto model = models::train::MakeClassifier(ModelFor(recipe, o, 777));
+  if (o.progress) o.progress("(c) train on all runs", 0, 1);
+  model->Fit(x, vd.rows.size(), D, y, C);
+  if (o.progress) o.progress("(c) train on all runs", 1, 1);
+  std::vector<double> priors(C, 0.0);
+  for (const auto l : y) priors[static_cast<std::size_t>(l)] += 1.0 / static_cast<double>(y.size());
+  Smoother smoother(recipe.smoothing, priors);
+
+  WindowStreamer streamer(recipe, plan, run.streams_present);
+  std::vector<double> sample(recipe.channel_names.size(), 0.0), feats(plan.size()), q(D), p(C), s(C);
+  for (std::size_t k = 0; k < run.length; ++k) {
+    for (std::size_t c = 0; c < sample.size(); ++c) sample[c] = run.channels[c].empty() ? 0.0 : run.channels[c][k];
+    if (!streamer.Push(sample, run.valid[k] != 0, feats)) continue;
+    for (std::size_t j = 0; j < D; ++j) q[j] = feats[vd.columns[j]];
+    model->PredictProba(q, p);
+    smoother.Update(p, s);
+    m.time_s.push_back(run.Time(k));
+    m.truth.push_back(run.labels[k]);
+    m.raw.push_back(Argmax(p));
+    m.smoothed.push_back(Argmax(s));
+  }
+  std::size_t cr = 0, cs = 0;
+  for (std::size_t i = 0; i < m.truth.size(); ++i) {
+    if (m.truth[i] < 0) continue;
+    ++m.labelled;
+    cr += m.raw[i] == m.truth[i] ? 1 : 0;
+    cs += m.smoothed[i] == m.truth[i] ? 1 : 0;
+  }
+  m.accuracy_raw = m.labelled == 0 ? 0.0 : static_cast<double>(cr) / static_cast<double>(m.labelled);
+  m.accuracy_smoothed = m.labelled == 0 ? 0.0 : static_cast<double>(cs) / static_cast<double>(m.labelled);
+  // Terrain changes: the first labelled clock sample whose label differs from the previous label.
+  std::int32_t last = -1;
+  std::vector<std::pair<std::size_t, std::int32_t>> changes;
+  for (std::size_t k = 0; k < run.length; ++k) {
+    const std::int32_t l = run.labels[k];
+    if (l < 0) continue;
+    if (last >= 0 && l != last) changes.emplace_back(k, l);
+    last = l;
+  }
+  std::vector<double> found;
+  for (std::size_t c = 0; c < changes.size(); ++c) {
+    const double t = run.Time(changes[c].first);
+    const double until = c + 1 < changes.size() ? run.Time(changes[c + 1].first) : INFINITY;
+    double delay = -1.0;
+    for (std::size_t i = 0; i < m.time_s.size(); ++i) {
+      if (m.time_s[i] < t) continue;
+      if (m.time_s[i] >= until) break;
+      if (m.smoothed[i] == changes[c].second) {
+        delay = m.time_s[i] - t;
+        break;
+      }
+    }
+    m.change_time_s.push_back(t);
+    m.delay_s.push_back(delay);
+    if (delay >= 0) {
+      found.push_back(delay);
+    } else {
+      ++m.undetected;
+    }
+  }
+  if (!found.empty()) {
+    std::sort(found.begin(), found.end());
+    const std::size_t h = found.size() / 2;
+    m.median_delay_s = found.size() % 2 == 1 ? found[h] : (found[h - 1] + found[h]) / 2;
+  }
+  m.done = true;
+  m.note = fmt::format("model trained on every window of the {} view ({} windows); {} windows streamed", m.view, vd.rows.size(),
+                       m.time_s.size());
+  return m;
+}
+
+}  // namespace
+
+RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  RecipeEvaluation e;
+  e.recipe_name = recipe.name;
+  e.recipe_path = recipe.source.string();
+  e.data_dir = data_dir.string();
+  e.classes = recipe.classes;
+  for (const auto& s : recipe.streams) e.stream_names.push_back(s.name);
+  e.model = ModelName(ModelFor(recipe, o, 0));
+  e.smoothing = SmoothingName(recipe.smoothing);
+  e.folds = recipe.evaluation.folds;
+  e.repetitions = o.quick ? 1 : recipe.evaluation.repetitions;
+  e.quick = o.quick;
+  const auto progress_of = [&](const std::string& stage) {
+    return [&o, stage](std::size_t d, std::size_t t) {
+      if (o.progress) o.progress(stage, d, t);
+    };
+  };
+
+  auto t0 = std::chrono::steady_clock::now();
+  const auto infos = DiscoverRuns(recipe, data_dir);
+  const auto runs = LoadRuns(recipe, infos, o.threads, progress_of("read runs"));
+  e.timing.read_s = Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const FeaturePlan plan(recipe);
+  const WindowSet ws = ExtractWindows(recipe, plan, runs, o.threads, progress_of("features"));
+  e.timing.features_s = Seconds(t0);
+  e.dropped_invalid = ws.dropped_invalid;
+  for (const auto& r : runs) {
+    RunSummary s;
+    s.name = r.info.name;
+    s.label = r.info.label;
+    s.streams_present = r.streams_present;
+    s.duration_s = static_cast<double>(r.length - 1) / r.rate_hz;
+    for (const auto& st : r.streams) {
+      s.measured_rate_hz.push_back(st.measured_rate_hz);
+      e.gaps += st.gaps;
+    }
+    e.runs.push_back(std::move(s));
+  }
+  for (const auto r : ws.run) ++e.runs[r].windows;
+
+  // Views: runs with every stream on all features; with fallback, all runs on the required ones.
+  std::vector<ViewData> views;
+  const std::uint32_t all = recipe.AllStreams(), required = recipe.RequiredStreams();
+  const auto add_view = [&](const std::string& name, std::uint32_t need) {
+    ViewData v;
+    v.columns = plan.Columns(need);
+    for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+      if ((runs[ri].streams_present & need) == need) v.runs.push_back(static_cast<std::uint32_t>(ri));
+    }
+    for (std::size_t w = 0; w < ws.rows(); ++w) {
+      if ((runs[ws.run[w]].streams_present & need) == need) v.rows.push_back(w);
+    }
+    if (v.rows.empty()) throw DataError(fmt::format("view {}: no run has the streams it needs", name));
+    ViewResult res;
+    res.name = name;
+    for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+      if ((need >> s) & 1U) res.streams.push_back(recipe.streams[s].name);
+    }
+    res.runs.assign(v.runs.begin(), v.runs.end());
+    res.windows = v.rows.size();
+    for (const auto c : v.columns) res.feature_names.push_back(plan.names()[c]);
+    e.views.push_back(std::move(res));
+    views.push_back(std::move(v));
+  };
+  add_view("full", all);
+  if (recipe.evaluation.missing == MissingStreams::kFallback && required != all) add_view("required", required);
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<std::size_t>> folds_a(views.size()), folds_b(views.size());
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    auto& res = e.views[v];
+    res.a.id = "a";
+    res.a.title = "(a) 5 s partitions, stratified (published)";
+    res.b.id = "b";
+    res.b.title = "(b) grouped by run (honest)";
+    CrossValidate(recipe, o, ws, views[v], false, res.a, folds_a[v], nullptr, fmt::format("CV {} (a)", res.name));
+    CrossValidate(recipe, o, ws, views[v], true, res.b, folds_b[v], &res.importances, fmt::format("CV {} (b)", res.name));
+  }
+  e.timing.cv_s = Seconds(t0);
+  if (o.export_windows) ExportWindowsCsv(*o.export_windows, recipe, plan, ws, runs, views, folds_a, folds_b);
+
+  if (recipe.evaluation.mixed.enabled) {
+    t0 = std::chrono::steady_clock::now();
+    e.mixed = RunMixed(recipe, data_dir, o, plan, ws, views, e.views);
+    e.timing.mixed_s = Seconds(t0);
+  }
+  e.timing.total_s = Seconds(t_start);
+  return e;
+}
+
+namespace {
+
+nlohmann::json PerClass(const eval::ConfusionMatrix& m, const std::vector<std::string>& classes) {
+  nlohmann::json out = nlohmann::json::array();
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    std::size_t row = 0, col = 0;
+    for (std::size_t j = 0; j < classes.size(); ++j) {
+      row += m.Count(c, j);
+      col += m.Count(j, c);
+    }
+    const double tp = static_cast<double>(m.Count(c, c));
+    const double precision = col == 0 ? 0.0 : tp / static_cast<double>(col);
+    const double recall = row == 0 ? 0.0 : tp / static_cast<double>(row);
+    const double f1 = precision + recall == 0 ? 0.0 : 2 * precision * recall / (precision + recall);
+    out.push_back({{"class", classes[c]}, {"precision", precision}, {"recall", recall}, {"f1", f1}, {"support", row}});
+  }
+  return out;
+}
+
+nlohmann::json Confusion(const eval::ConfusionMatrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t t = 0; t < m.num_classes(); ++t) {
+    nlohmann::json r = nlohmann::json::array();
+    for (std::size_t p = 0; p < m.num_classes(); ++p) r.push_back(m.Count(t, p));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+nlohmann::json ProtocolJson(const ProtocolResult& p, const std::vector<std::string>& classes) {
+  return {{"title", p.title},
+          {"accuracy", p.accuracy},
+          {"accuracy_sd", p.accuracy_sd},
+          {"accuracy_per_repetition", p.accuracy_per_rep},
+          {"smoothed_accuracy", p.smoothed_accuracy},
+          {"smoothed_accuracy_sd", p.smoothed_sd},
+          {"smoothed_accuracy_per_repetition", p.smoothed_per_rep},
+          {"macro_f1", [&] {
+             double s = 0;
+             for (const auto& c : PerClass(p.confusion, classes)) s += c["f1"].get<double>();
+             return s / static_cast<double>(classes.size());
+           }()},
+          {"per_class", PerClass(p.confusion, classes)},
+          {"per_class_smoothed", PerClass(p.smoothed_confusion, classes)},
+          {"confusion", Confusion(p.confusion)},
+          {"confusion_smoothed", Confusion(p.smoothed_confusion)},
+          {"runs_in_train_and_test", p.runs_in_train_and_test},
+          {"fit_seconds", p.fit_seconds}};
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const RecipeEvaluation& e) {
+  nlohmann::json j;
+  j["recipe"] = {{"name", e.recipe_name}, {"path", e.recipe_path}};
+  j["data"] = e.data_dir;
+  j["classes"] = e.classes;
+  j["model"] = e.model;
+  j["smoothing"] = e.smoothing;
+  j["folds"] = e.folds;
+  j["repetitions"] = e.repetitions;
+  j["quick"] = e.quick;
+  j["windows_dropped_invalid"] = e.dropped_invalid;
+  j["stream_gaps"] = e.gaps;
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& r : e.runs) {
+    nlohmann::json streams = nlohmann::json::array();
+    for (std::size_t s = 0; s < e.stream_names.size(); ++s) {
+      if ((r.streams_present >> s) & 1U) streams.push_back(e.stream_names[s]);
+    }
+    runs.push_back({{"name", r.name}, {"class", e.classes[static_cast<std::size_t>(r.label)]}, {"streams", streams},
+                    {"duration_s", r.duration_s}, {"measured_rate_hz", r.measured_rate_hz}, {"windows", r.windows}});
+  }
+  j["runs"] = runs;
+  nlohmann::json views = nlohmann::json::object();
+  for (const auto& v : e.views) {
+    nlohmann::json names = nlohmann::json::array();
+    for (const auto r : v.runs) names.push_back(e.runs[r].name);
+    nlohmann::json imp = nlohmann::json::array();
+    for (std::size_t f = 0; f < v.importances.size(); ++f) imp.push_back({{"feature", v.feature_names[f]}, {"importance", v.importances[f]}});
+    views[v.name] = {{"streams", v.streams},
+                     {"runs", names},
+                     {"windows", v.windows},
+                     {"features", v.feature_names.size()},
+                     {"protocols", {{"a", ProtocolJson(v.a, e.classes)}, {"b", ProtocolJson(v.b, e.classes)}}},
+                     {"feature_importances", imp}};
+  }
+  j["views"] = views;
+  const auto& m = e.mixed;
+  j["mixed"] = {{"done", m.done},
+                {"note", m.note},
+                {"run", m.run},
+                {"view", m.view},
+                {"windows", m.time_s.size()},
+                {"labelled_windows", m.labelled},
+                {"accuracy_raw", m.accuracy_raw},
+                {"accuracy_smoothed", m.accuracy_smoothed},
+                {"terrain_changes", m.change_time_s.size()},
+                {"change_time_s", m.change_time_s},
+                {"delay_s", m.delay_s},
+                {"median_delay_s", m.median_delay_s},
+                {"undetected_changes", m.undetected}};
+  j["timing"] = {{"read_s", e.timing.read_s},
+                 {"features_s", e.timing.features_s},
+                 {"cv_s", e.timing.cv_s},
+                 {"mixed_s", e.timing.mixed_s},
+                 {"total_s", e.timing.total_s}};
+  return j;
+}
+
+std::string FormatRecipeTables(const RecipeEvaluation& e) {
+  std::string s;
+  auto it = std::back_inserter(s);
+  fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name, e.data_dir, e.model,
+                 e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
+  fmt::format_to(it, "windows dropped over gaps or invalid values: {}\n\n", e.dropped_invalid);
+  fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features", "protocol",
+                 "accuracy", "smoothed", "leaky runs");
+  for (const auto& v : e.views) {
+    for (const ProtocolResult* p : {&v.a, &v.b}) {
+      fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>8.2f}% {:>8.2f}% {:>10}\n", v.name, v.runs.size(), v.windows,
+                     v.feature_names.size(), p->title, 100 * p->accuracy, 100 * p->smoothed_accuracy, p->runs_in_train_and_test);
+    }
+  }
+  for (const auto& v : e.views) {
+    for (const ProtocolResult* p : {&v.a, &v.b}) {
+      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name, p->title,
+                     "class", "precision", "recall", "F1", "support");
+      for (const auto& c : PerClass(p->confusion, e.classes)) {
+        fmt::format_to(it, "{:<12} {:>8.1f}% {:>8.1f}% {:>8.1f}% {:>8}\n", c["class"].get<std::string>(),
+                       100 * c["precision"].get<double>(), 100 * c["recall"].get<double>(), 100 * c["f1"].get<double>(),
+                       c["support"].get<std::size_t>());
+      }
+    }
+  }
+  const auto& m = e.mixed;
+  if (m.done) {
+    fmt::format_to(it, "\n(c) streamed run {} ({} view): accuracy on {} labelled windows {:.1f}% raw, {:.1f}% smoothed; "
+                       "{} terrain changes, median delay {:.2f} s, {} never recognised\n",
+                   m.run, m.view, m.labelled, 100 * m.accuracy_raw, 100 * m.accuracy_smoothed, m.change_time_s.size(),
+                   m.median_delay_s, m.undetected);
+  } else if (!m.note.empty()) {
+    fmt::format_to(it, "\n(c) {}\n", m.note);
+  }
+  fmt::format_to(it, "\ntime: read {:.1f} s, features {:.1f} s, cross-validation {:.1f} s, (c) {:.1f} s, total {:.1f} s\n",
+                 e.timing.read_s, e.timing.features_s, e.timing.cv_s, e.timing.mixed_s, e.timing.total_s);
+  return s;
+}
+
+}  // namespace underfoot::pipelines

@@ -1,0 +1,261 @@
+#include "underfoot/pipelines/recipe_features.hpp"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+namespace underfoot::pipelines {
+
+namespace {
+std::string BandName(double v) { return fmt::format("{:g}", v); }
+}  // namespace
+
+FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
+  for (const auto& b : recipe.features) {
+    std::vector<features::FrequencyBand> bands;
+    switch (b.kind) {
+      case FeatureBlock::Kind::kStats:
+        for (const std::size_t c : b.channels) {
+          for (const auto s : b.stats) {
+            names_.push_back(fmt::format("{}.{}", recipe.channel_names[c], features::WindowStatName(s)));
+            streams_.push_back(recipe.channel_streams[c]);
+          }
+          if (std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end()) {
+            max_nfft_ = std::max(max_nfft_, features::ResolveNfft(0, recipe.window_samples));
+          }
+        }
+        break;
+      case FeatureBlock::Kind::kBands:
+        for (const auto& [lo, hi] : b.bands_hz) bands.push_back({lo, hi});
+        for (const std::size_t c : b.channels) {
+          for (const auto& [lo, hi] : b.bands_hz) {
+            names_.push_back(fmt::format("{}.band_{}_{}", recipe.channel_names[c], BandName(lo), BandName(hi)));
+            streams_.push_back(recipe.channel_streams[c]);
+          }
+        }
+        max_nfft_ = std::max(max_nfft_, b.nfft);
+        break;
+      case FeatureBlock::Kind::kCorrelations:
+        for (const auto& [a, c] : b.pairs) {
+          names_.push_back(fmt::format("corr.{}.{}", recipe.channel_names[a], recipe.channel_names[c]));
+          streams_.push_back(recipe.channel_streams[a] | recipe.channel_streams[c]);
+        }
+        break;
+    }
+    bands_.push_back(std::move(bands));
+  }
+}
+
+std::vector<std::size_t> FeaturePlan::Columns(std::uint32_t present) const {
+  std::vector<std::size_t> out;
+  for (std::size_t f = 0; f < streams_.size(); ++f) {
+    if ((streams_[f] & present) == streams_[f]) out.push_back(f);
+  }
+  return out;
+}
+
+FeaturePlan::Scratch FeaturePlan::MakeScratch() const {
+  Scratch s;
+  s.fft.resize(features::SpectralScratchSize(std::max<std::size_t>(max_nfft_, 2)));
+  std::size_t most = 0;
+  for (const auto& b : recipe_->features) most = std::max({most, b.stats.size(), b.bands_hz.size()});
+  s.values.resize(most);
+  return s;
+}
+
+void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::span<double> out, Scratch& scratch) const {
+  const Recipe& r = *recipe_;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::size_t f = 0;
+  const auto fail = [&](std::size_t feature, const core::Error& e) {
+    throw std::runtime_error(fmt::format("feature {}: {}", names_[feature], e.message));
+  };
+  for (std::size_t bi = 0; bi < r.features.size(); ++bi) {
+    const FeatureBlock& b = r.features[bi];
+    switch (b.kind) {
+      case FeatureBlock::Kind::kStats: {
+        const features::SpectralConfig sc{r.clock_rate_hz, 0, features::SpectralWindow::kRectangular};
+        for (const std::size_t c : b.channels) {
+          const auto x = window[c];
+          const std::span<double> vals(scratch.values.data(), b.stats.size());
+          if (x.empty()) {
+            std::fill(out.begin() + static_cast<std::ptrdiff_t>(f), out.begin() + static_cast<std::ptrdiff_t>(f + b.stats.size()), kNaN);
+          } else {
+            const auto res = features::ComputeWindowStats<double>(x, b.stats, vals, sc, scratch.fft);
+            if (!res) fail(f, res.error());
+            std::copy(vals.begin(), vals.end(), out.begin() + static_cast<std::ptrdiff_t>(f));
+          }
+          f += b.stats.size();
+        }
+        break;
+      }
+      case FeatureBlock::Kind::kBands: {
+        const features::SpectralConfig sc{r.clock_rate_hz, b.nfft,
+                                          b.hann ? features::SpectralWindow::kHann : features::SpectralWindow::kRectangular};
+        const auto& bands = bands_[bi];
+        for (const std::size_t c : b.channels) {
+          const auto x = window[c];
+          auto dst = out.subspan(f, bands.size());
+          if (x.empty()) {
+            std::fill(dst.begin(), dst.end(), kNaN);
+          } else {
+            const auto res = features::BandEnergies<double>(x, sc, bands, dst, scratch.fft);
+            if (!res) fail(f, res.error());
+            if (b.log) {
+              for (double& v : dst) v = std::log(v + 1e-12);
+            }
+          }
+          f += bands.size();
+        }
+        break;
+      }
+      case FeatureBlock::Kind::kCorrelations:
+        for (const auto& [a, c] : b.pairs) {
+          if (window[a].empty() || window[c].empty()) {
+            out[f] = kNaN;
+          } else {
+            const auto res = features::PearsonCorrelation<double>(window[a], window[c]);
+            if (!res) fail(f, res.error());
+            out[f] = *res;
+          }
+          ++f;
+        }
+        break;
+    }
+  }
+}
+
+WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs, std::size_t threads,
+                         const std::function<void(std::size_t, std::size_t)>& progress) {
+  const std::size_t L = recipe.window_samples, H = recipe.hop_samples, P = recipe.partition_samples;
+  // Lay out every window first (cheap), then compute features in parallel over runs.
+  WindowSet ws;
+  ws.num_features = plan.size();
+  std::vector<std::size_t> run_first(runs.size() + 1, 0);
+  std::uint32_t partition_id = 0;
+  for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+    const auto& run = runs[ri];
+    run_first[ri] = ws.rows();
+    // Prefix count of invalid samples: a window is valid when it holds none.
+    std::vector<std::size_t> bad(run.length + 1, 0);
+    for (std::size_t k = 0; k < run.length; ++k) bad[k + 1] = bad[k] + (run.valid[k] == 0 ? 1 : 0);
+    for (std::size_t p0 = 0; p0 < run.length; p0 += P, ++partition_id) {
+      const std::size_t p1 = std::min(p0 + P, run.length);
+      ws.partition_label.push_back(run.info.label);
+      ws.partition_run.push_back(static_cast<std::uint32_t>(ri));
+      for (std::size_t s = p0; s + L <= p1; s += H) {
+        if (bad[s + L] != bad[s]) {
+          ++ws.dropped_invalid;
+          continue;
+        }
+        ws.label.push_back(run.info.label);
+        ws.run.push_back(static_cast<std::uint32_t>(ri));
+        ws.partition.push_back(partition_id);
+        ws.start.push_back(s);
+      }
+    }
+  }
+  run_first[runs.size()] = ws.rows();
+  ws.features.assign(ws.rows() * ws.num_features, 0.0);
+
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex mu;
+  std::exception_ptr error;
+  const auto work = [&] {
+    auto scratch = plan.MakeScratch();
+    std::vector<std::span<const double>> win(recipe.channel_names.size());
+    for (;;) {
+      const std::size_t ri = next++;
+      if (ri >= runs.size()) return;
+      const auto& run = runs[ri];
+      try {
+        for (std::size_t w = run_first[ri]; w < run_first[ri + 1]; ++w) {
+          for (std::size_t c = 0; c < win.size(); ++c) {
+            win[c] = run.channels[c].empty() ? std::span<const double>{}
+                                             : std::span<const double>(run.channels[c].data() + ws.start[w], L);
+          }
+          try {
+            plan.Compute(win, std::span<double>(ws.features.data() + w * ws.num_features, ws.num_features), scratch);
+          } catch (const std::runtime_error& e) {
+            throw DataError(fmt::format("run {}: window at {:.3f} s: {}", run.info.name, run.Time(ws.start[w]), e.what()));
+          }
+        }
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        next = runs.size();
+        return;
+      }
+      const std::size_t d = ++done;
+      if (progress) {
+        const std::lock_guard<std::mutex> lock(mu);
+        progress(d, runs.size());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < std::max<std::size_t>(threads, 1); ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return ws;
+}
+
+WindowStreamer::WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, std::uint32_t streams_present)
+    : recipe_(recipe),
+      plan_(plan),
+      length_(recipe.window_samples),
+      hop_(recipe.hop_samples),
+      last_invalid_age_(recipe.window_samples),
+      scratch_(plan.MakeScratch()) {
+  const std::size_t nc = recipe.channel_names.size();
+  present_.resize(nc);
+  ring_.resize(nc);
+  linear_.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    present_[c] = (recipe.channel_streams[c] & streams_present) == recipe.channel_streams[c];
+    if (present_[c]) {
+      ring_[c].assign(length_, 0.0);
+      linear_[c].assign(length_, 0.0);
+    }
+  }
+}
+
+bool WindowStreamer::Push(std::span<const double> sample, bool valid, std::span<double> features_out) {
+  for (std::size_t c = 0; c < ring_.size(); ++c) {
+    if (present_[c]) ring_[c][head_] = sample[c];
+  }
+  head_ = (head_ + 1) % length_;
+  filled_ = std::min(filled_ + 1, length_);
+  last_invalid_age_ = valid ? last_invalid_age_ + 1 : 0;  // samples since the last invalid one
+  if (filled_ < length_) return false;
+  // The first window ends at sample L-1; then one every hop samples (the batch layout).
+  if (since_ != 0) {
+    since_ = (since_ + 1) % hop_;
+    return false;
+  }
+  since_ = hop_ == 1 ? 0 : 1;
+  if (last_invalid_age_ < length_) {
+    ++skipped_;
+    return false;
+  }
+  std::vector<std::span<const double>> win(ring_.size());
+  for (std::size_t c = 0; c < ring_.size(); ++c) {
+    if (!present_[c]) continue;
+    // Oldest sample first: head_ is where the next sample goes, i.e. the oldest one.
+    const auto& ring = ring_[c];
+    auto& lin = linear_[c];
+    std::copy(ring.begin() + static_cast<std::ptrdiff_t>(head_), ring.end(), lin.begin());
+    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(head_), lin.begin() + static_cast<std::ptrdiff_t>(length_ - head_));
+    win[c] = lin;
+  }
+  plan_.Compute(win, features_out, scratch_);
+  return true;
+}
+
+}  // namespace underfoot::pipelines

@@ -1,0 +1,65 @@
+// Temporal smoothing against hand-computed values.
+#include <gtest/gtest.h>
+
+#include <array>
+
+#include "underfoot/models/temporal_smoothing.hpp"
+
+namespace underfoot::models {
+namespace {
+
+TEST(EmaSmoother, FollowsTheRecursion) {
+  auto s = *EmaSmoother<4>::Make(2, 0.25);
+  std::array<double, 2> out{};
+  s.Update(std::array<double, 2>{1.0, 0.0}, out);
+  EXPECT_DOUBLE_EQ(out[0], 1.0);  // s_0 = p_0
+  s.Update(std::array<double, 2>{0.0, 1.0}, out);
+  EXPECT_DOUBLE_EQ(out[0], 0.75);
+  EXPECT_DOUBLE_EQ(out[1], 0.25);
+  s.Update(std::array<double, 2>{0.0, 1.0}, out);
+  EXPECT_DOUBLE_EQ(out[0], 0.5625);
+  s.Reset();
+  s.Update(std::array<double, 2>{0.2, 0.8}, out);
+  EXPECT_DOUBLE_EQ(out[0], 0.2);
+  EXPECT_FALSE(EmaSmoother<4>::Make(2, 0.0).has_value());
+  EXPECT_FALSE(EmaSmoother<4>::Make(5, 0.5).has_value());
+}
+
+TEST(HmmForwardFilter, MatchesAHandComputedStep) {
+  const std::array<double, 2> prior = {0.75, 0.25};
+  auto f = *HmmForwardFilter<4>::Make(prior, 0.1);
+  std::array<double, 2> out{};
+  // Step 1 from b_{-1} = prior:
+  // predicted_0 = 0.9 * 0.75 + 0.1 * 0.25 = 0.7, predicted_1 = 0.9 * 0.25 + 0.1 * 0.75 = 0.3.
+  // e = p + 1e-3 = (0.201, 0.801); b = (0.1407, 0.2403) / 0.381.
+  f.Update(std::array<double, 2>{0.2, 0.8}, out);
+  EXPECT_NEAR(out[0], 0.1407 / 0.381, 1e-12);
+  EXPECT_NEAR(out[1], 0.2403 / 0.381, 1e-12);
+  // Step 2: predicted_0 = 0.9 b0 + 0.1 b1, e = (0.901, 0.101).
+  const double b0 = 0.1407 / 0.381, b1 = 0.2403 / 0.381;
+  const double u0 = (0.9 * b0 + 0.1 * b1) * 0.901, u1 = (0.9 * b1 + 0.1 * b0) * 0.101;
+  f.Update(std::array<double, 2>{0.9, 0.1}, out);
+  EXPECT_NEAR(out[0], u0 / (u0 + u1), 1e-12);
+  EXPECT_NEAR(out[0] + out[1], 1.0, 1e-15);
+}
+
+TEST(HmmForwardFilter, HoldsThroughAGlitchAndSwitchesOnEvidence) {
+  const std::array<double, 3> prior = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  auto f = *HmmForwardFilter<4>::Make(prior, 0.01);
+  std::array<double, 3> out{};
+  for (int i = 0; i < 20; ++i) f.Update(std::array<double, 3>{0.8, 0.1, 0.1}, out);
+  f.Update(std::array<double, 3>{0.1, 0.8, 0.1}, out);  // one contrary window
+  EXPECT_GT(out[0], out[1]);
+  int steps = 0;
+  while (out[1] <= out[0] && steps < 50) {
+    f.Update(std::array<double, 3>{0.1, 0.8, 0.1}, out);
+    ++steps;
+  }
+  EXPECT_GE(steps, 1);
+  EXPECT_LT(steps, 10);  // sustained evidence wins within a few windows
+  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.0}, 0.1).has_value());
+  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.5}, 1.0).has_value());
+}
+
+}  // namespace
+}  // namespace underfoot::models

@@ -1,0 +1,162 @@
+// Recipe parsing: every key checked, errors naming file, line and key; expressions.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "underfoot/pipelines/recipe.hpp"
+
+namespace underfoot::pipelines {
+namespace {
+
+// A small valid recipe; tests replace one line at a time.
+const char* const kBase = R"toml(recipe_version = 1
+name = "t"
+[dataset]
+label = "folder"
+classes = ["A", "B"]
+[streams.w]
+file = "w_{run}.csv"
+time_column = "time"
+channels = ["c", "v"]
+rate_hz = "measure"
+[streams.i]
+file = "i_{run}.csv"
+time_column = "t"
+channels = ["ax"]
+required = false
+[clock]
+rate_hz = 10
+[derived]
+p = "c * v"
+q = "p / max(abs(v), 0.5)"
+[windows]
+length_s = 1.0
+hop_s = 0.5
+[[features]]
+channels = ["c", "p"]
+stats = ["mean", "std"]
+[[features]]
+channels = ["ax"]
+bands_hz = [[0, 2], [2, 5]]
+nfft = 16
+[[features]]
+correlations = [["c", "ax"]]
+[model]
+type = "random_forest"
+num_trees = 7
+[evaluation]
+partition_s = 2.0
+)toml";
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  return text;
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseRecipe(text, "r.toml");
+  } catch (const RecipeError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Recipe, ParsesTheBaseRecipe) {
+  const Recipe r = ParseRecipe(kBase, "r.toml");
+  EXPECT_EQ(r.classes, (std::vector<std::string>{"A", "B"}));
+  ASSERT_EQ(r.streams.size(), 2U);
+  EXPECT_FALSE(r.streams[0].rate_hz.has_value());
+  EXPECT_TRUE(r.streams[0].required);
+  EXPECT_FALSE(r.streams[1].required);
+  EXPECT_EQ(r.channel_names, (std::vector<std::string>{"c", "v", "ax", "p", "q"}));
+  EXPECT_EQ(r.channel_streams, (std::vector<std::uint32_t>{1, 1, 2, 1, 1}));
+  EXPECT_EQ(r.window_samples, 10U);
+  EXPECT_EQ(r.hop_samples, 5U);
+  EXPECT_EQ(r.partition_samples, 20U);
+  EXPECT_EQ(r.RequiredStreams(), 1U);
+  EXPECT_EQ(r.AllStreams(), 3U);
+  ASSERT_EQ(r.features.size(), 3U);
+  EXPECT_EQ(r.features[1].kind, FeatureBlock::Kind::kBands);
+  EXPECT_EQ(r.features[2].pairs.front(), std::make_pair(std::size_t{0}, std::size_t{2}));
+  EXPECT_EQ(std::get<models::train::RandomForestParams>(r.model).num_trees, 7U);
+  EXPECT_EQ(r.evaluation.folds, 5U);
+}
+
+TEST(Recipe, UnknownKeyNamesLineAndKey) {
+  const auto e = ErrorOf(Replace(kBase, "hop_s = 0.5", "hop_s = 0.5\nhopp_s = 1"));
+  EXPECT_NE(e.find("r.toml:24: windows.hopp_s: unknown key"), std::string::npos) << e;
+}
+
+TEST(Recipe, UnknownDescriptorNamesTheKnownOnes) {
+  const auto e = ErrorOf(Replace(kBase, "stats = [\"mean\", \"std\"]", "stats = [\"mean\", \"medain\"]"));
+  EXPECT_NE(e.find("r.toml:26: features[0].stats[1]: unknown descriptor \"medain\""), std::string::npos) << e;
+  EXPECT_NE(e.find("hjorth_mobility"), std::string::npos) << e;
+}
+
+TEST(Recipe, ImpossibleRatesAndWindowsAreRefused) {
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = -3")).find("r.toml:17: clock.rate_hz: -3 is out of range"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 0")).find("streams.w.rate_hz"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = \"guess\"")).find("\"guess\" is not one of: measure"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1.05")).find("windows.length_s: 1.05 s is not a whole number"),
+            std::string::npos);
+  // A stated stream rate that leaves fewer than 2 samples in a window.
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 1.5")).find("fewer than 2 samples of stream w"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 12")).find("features[1].nfft: 12 must be a power of two"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "[[0, 2], [2, 5]]", "[[0, 2], [2, 6]]")).find("features[1].bands_hz[1]: 6 is out of range"),
+            std::string::npos);
+}
+
+TEST(Recipe, ExpressionErrorsNameTheColumn) {
+  auto e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"p / mux(v, 1)\""));
+  EXPECT_NE(e.find("r.toml:20: derived.q: column 5 of \"p / mux(v, 1)\": unknown function 'mux'"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"p * zz\""));
+  EXPECT_NE(e.find("unknown channel 'zz'"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"(p + 1\""));
+  EXPECT_NE(e.find("expected ')'"), std::string::npos) << e;
+}
+
+TEST(Recipe, UnknownChannelInFeaturesAndDuplicates) {
+  EXPECT_NE(ErrorOf(Replace(kBase, "channels = [\"c\", \"p\"]", "channels = [\"c\", \"pp\"]")).find("unknown channel \"pp\""),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [\"c\"]\nrequired")).find("already a channel"),
+            std::string::npos);
+}
+
+TEST(Recipe, NewerVersionAndSyntaxErrors) {
+  EXPECT_NE(ErrorOf(Replace(kBase, "recipe_version = 1", "recipe_version = 2")).find("newer than this build understands"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"t")).find("r.toml:2: TOML syntax"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "type = \"random_forest\"", "type = \"svm\"")).find("model.type: \"svm\" is not one of"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\nmax_depht = 3")).find("model.max_depht: unknown key"),
+            std::string::npos);
+}
+
+TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {
+  const auto resolve = [](std::string_view n) -> std::optional<std::size_t> {
+    if (n == "a") return 0;
+    if (n == "b") return 1;
+    return std::nullopt;
+  };
+  const auto e = Expression::Compile("-a + b * 2 - max(abs(a), 3) / sqrt(4)", resolve);
+  const std::vector<double> v = {-5.0, 1.5};
+  // 5 + 3 - 5 / 2 = 5.5
+  EXPECT_DOUBLE_EQ(e.EvaluateOne(v), 5.5);
+  EXPECT_EQ(e.inputs(), (std::vector<std::size_t>{0, 1}));
+  const std::vector<double> a = {1, 2, 3}, b = {4, 5, 6};
+  const std::vector<std::span<const double>> ch = {a, b};
+  std::vector<double> out(3);
+  Expression::Compile("(a - b) * min(a, 2)", resolve).Evaluate(ch, out);
+  EXPECT_EQ(out, (std::vector<double>{-3, -6, -6}));
+  EXPECT_THROW(Expression::Compile("a +", resolve), ExpressionError);
+  EXPECT_THROW(Expression::Compile("max(a)", resolve), ExpressionError);
+  EXPECT_THROW(Expression::Compile("abs(a, b)", resolve), ExpressionError);
+  EXPECT_THROW(Expression::Compile("", resolve), ExpressionError);
+}
+
+}  // namespace
+}  // namespace underfoot::pipelines
