@@ -1,6 +1,7 @@
 #include "underfoot/io/foot_force_csv.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -57,7 +58,7 @@ TEST(FootForceCsv, WriteThenReadIsIdentical) {
   FootForceRecording rec;
   rec.classes = {"wood"};
   rec.trials.push_back({"wood", 3, {{0.0, 1, 2}, {0.05, 1023, 0}, {0.1, 7, 8}}, 0});
-  const auto path = std::filesystem::temp_directory_path() / "underfoot_csv_test.csv";
+  const auto path = std::filesystem::temp_directory_path() / ("underfoot_csv_test_" + std::to_string(::getpid()) + ".csv");
   WriteFootForceCsv(path, rec);
   const auto back = ReadFootForceCsv(path);
   std::filesystem::remove(path);

@@ -1,6 +1,7 @@
 #include "underfoot/io/model_file.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -12,7 +13,7 @@ namespace underfoot::io {
 namespace {
 
 std::string Image(const nlohmann::json& payload, const std::string& kind = "foot_force") {
-  const auto path = std::filesystem::temp_directory_path() / "underfoot_model_file_test.model";
+  const auto path = std::filesystem::temp_directory_path() / ("underfoot_model_file_test_" + std::to_string(::getpid()) + ".model");
   WriteModelFile(path, kind, payload);
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;

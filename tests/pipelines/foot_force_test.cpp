@@ -1,6 +1,7 @@
 #include "underfoot/pipelines/foot_force.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -62,7 +63,7 @@ TEST_F(FootForcePipeline, ModelRoundTripGivesIdenticalRecognitions) {
   const auto model = TrainFootForceModel(*strides_, DefaultFootForceFeatures(),
                                          {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}, 150);
   EXPECT_EQ(model.training_strides, 750U);
-  const auto path = std::filesystem::temp_directory_path() / "underfoot_pipeline_test.model";
+  const auto path = std::filesystem::temp_directory_path() / ("underfoot_pipeline_test_" + std::to_string(::getpid()) + ".model");
   SaveFootForceModel(path, model);
   const auto loaded = LoadFootForceModel(path);
   std::filesystem::remove(path);
@@ -89,7 +90,7 @@ TEST_F(FootForcePipeline, ModelRoundTripGivesIdenticalRecognitions) {
 }
 
 std::string ModelImage(const FootForceModel& m) {
-  const auto path = std::filesystem::temp_directory_path() / "underfoot_pipeline_img.model";
+  const auto path = std::filesystem::temp_directory_path() / ("underfoot_pipeline_img_" + std::to_string(::getpid()) + ".model");
   SaveFootForceModel(path, m);
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
