@@ -68,6 +68,17 @@ double ConfusionMatrix::Precision(std::size_t c) const {
   return column == 0 ? 0.0 : static_cast<double>(Count(c, c)) / static_cast<double>(column);
 }
 
+double ConfusionMatrix::F1(std::size_t c) const {
+  const double p = Precision(c), r = Recall(c);
+  return p + r == 0.0 ? 0.0 : 2.0 * p * r / (p + r);
+}
+
+std::size_t ConfusionMatrix::Support(std::size_t c) const {
+  std::size_t row = 0;
+  for (std::size_t j = 0; j < n_; ++j) row += Count(c, j);
+  return row;
+}
+
 double ConfusionMatrix::AveragePrecision() const {
   if (n_ == 0) return 0.0;
   double s = 0.0;

@@ -250,7 +250,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   // [dataset]
   const auto& ds = r.Table(root, "dataset", "");
   r.CheckKeys(ds, "dataset", {"label", "classes"});
-  r.Choice(ds, "label", "dataset", {"folder"});
+  rec.label = r.Choice(ds, "label", "dataset", {"folder", "file_name"}) == "file_name" ? LabelSource::kFileName
+                                                                                       : LabelSource::kFolder;
   rec.classes = r.Strings(ds, "classes", "dataset");
   if (rec.classes.size() < 2) r.Fail(*ds.get("classes"), "dataset.classes", "at least 2 classes are needed");
   if (rec.classes.size() > 64) r.Fail(*ds.get("classes"), "dataset.classes", "at most 64 classes");
@@ -270,6 +271,12 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     s.file_pattern = r.String(t, "file", path);
     if (s.file_pattern.find("{run}") == std::string::npos || s.file_pattern.find('/') != std::string::npos) {
       r.Fail(*t.get("file"), path + ".file", "must be a file name containing {run}");
+    }
+    const bool has_class = s.file_pattern.find("{class}") != std::string::npos;
+    if (has_class != (rec.label == LabelSource::kFileName)) {
+      r.Fail(*t.get("file"), path + ".file",
+             has_class ? "contains {class}, which needs dataset.label = \"file_name\""
+                       : "needs {class} where the class name stands (dataset.label = \"file_name\")");
     }
     s.time_column = r.String(t, "time_column", path);
     s.channels = r.Strings(t, "channels", path);
@@ -442,8 +449,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
 
   // [evaluation]
   const auto& ev = r.Table(root, "evaluation", "");
-  r.CheckKeys(ev, "evaluation", {"folds", "partition_s", "repetitions", "seed", "missing_streams", "mixed"});
+  r.CheckKeys(ev, "evaluation", {"folds", "partition_s", "repetitions", "seed", "missing_streams", "protocols", "reference", "mixed"});
   auto& e = rec.evaluation;
+  e.reference = r.String(ev, "reference", "evaluation", std::string());
   e.folds = static_cast<std::size_t>(r.Integer(ev, "folds", "evaluation", 5, 2, 100));
   e.partition_s = r.Number(ev, "partition_s", "evaluation", 5.0, 0.0, 1e7, true);
   rec.partition_samples = Samples(r, ev, "partition_s", "evaluation", e.partition_s, rec.clock_rate_hz, rec.window_samples);
@@ -451,6 +459,20 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   e.seed = static_cast<std::uint64_t>(r.Integer(ev, "seed", "evaluation", 1, 0, INT64_MAX));
   e.missing = r.Choice(ev, "missing_streams", "evaluation", {"fallback", "skip"}, "fallback") == "skip" ? MissingStreams::kSkip
                                                                                                      : MissingStreams::kFallback;
+  if (ev.contains("protocols")) {
+    const auto ps = r.Strings(ev, "protocols", "evaluation");
+    e.protocol_a = e.protocol_b = false;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      if (ps[i] == "a") {
+        e.protocol_a = true;
+      } else if (ps[i] == "b") {
+        e.protocol_b = true;
+      } else {
+        r.Fail((*ev.get("protocols")->as_array())[i], fmt::format("evaluation.protocols[{}]", i),
+               fmt::format("\"{}\" is not a protocol (a: partitions, stratified; b: grouped by run)", ps[i]));
+      }
+    }
+  }
   if (const toml::node* mn = ev.get("mixed")) {
     if (!mn->is_table()) r.Fail(*mn, "evaluation.mixed", "must be a table");
     const auto& t = *mn->as_table();

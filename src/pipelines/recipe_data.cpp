@@ -1,16 +1,15 @@
 #include "underfoot/pipelines/recipe_data.hpp"
 
+#include "underfoot/pipelines/parallel.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <functional>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 namespace underfoot::pipelines {
 namespace fs = std::filesystem;
@@ -25,8 +24,16 @@ std::uint32_t RunInfo::StreamsPresent() const {
 
 namespace {
 
-std::string FileFor(const StreamSpec& s, const std::string& id) {
-  std::string f = s.file_pattern;
+/// The pattern with {class} filled in (label = "file_name"; no-op otherwise).
+std::string WithClass(const std::string& pattern, const std::string& folder) {
+  std::string f = pattern;
+  const auto at = f.find("{class}");
+  if (at != std::string::npos) f.replace(at, 7, folder);
+  return f;
+}
+
+std::string FileFor(const StreamSpec& s, const std::string& folder, const std::string& id) {
+  std::string f = WithClass(s.file_pattern, folder);
   const auto at = f.find("{run}");
   f.replace(at, 5, id);
   return f;
@@ -60,6 +67,11 @@ std::size_t FirstRequired(const Recipe& r) {
   return 0;
 }
 
+/// Where a class's files are: its folder, or the data folder itself with label = "file_name".
+fs::path ClassDir(const Recipe& recipe, const fs::path& data_dir, const std::string& folder) {
+  return recipe.label == LabelSource::kFileName ? data_dir : data_dir / folder;
+}
+
 RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& folder, const std::string& id, std::int32_t label) {
   RunInfo run;
   run.name = folder + "/" + id;
@@ -67,7 +79,7 @@ RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& fo
   run.id = id;
   run.label = label;
   for (const auto& s : recipe.streams) {
-    const fs::path p = dir / FileFor(s, id);
+    const fs::path p = dir / FileFor(s, folder, id);
     if (fs::is_regular_file(p)) {
       run.files.emplace_back(p);
     } else {
@@ -221,13 +233,14 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
   const auto& lead = recipe.streams[FirstRequired(recipe)];
   std::vector<RunInfo> runs;
   for (std::size_t c = 0; c < recipe.classes.size(); ++c) {
-    const fs::path dir = data_dir / recipe.classes[c];
+    const fs::path dir = ClassDir(recipe, data_dir, recipe.classes[c]);
     if (!fs::is_directory(dir)) {
       throw DataError(fmt::format("{}: no folder for class {} (dataset.classes in {})", dir.string(), recipe.classes[c],
                                   recipe.source.string()));
     }
     std::size_t found = 0;
-    for (const auto& id : RunIds(dir, lead.file_pattern)) {
+    const std::string lead_pattern = WithClass(lead.file_pattern, recipe.classes[c]);
+    for (const auto& id : RunIds(dir, lead_pattern)) {
       RunInfo run = MakeRun(recipe, dir, recipe.classes[c], id, static_cast<std::int32_t>(c));
       bool complete = true;
       for (std::size_t s = 0; s < recipe.streams.size(); ++s) complete = complete && (run.files[s] || !recipe.streams[s].required);
@@ -236,18 +249,18 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
       ++found;
     }
     if (found == 0) {
-      throw DataError(fmt::format("{}: no run of class {} (no file matches {})", dir.string(), recipe.classes[c], lead.file_pattern));
+      throw DataError(fmt::format("{}: no run of class {} (no file matches {})", dir.string(), recipe.classes[c], lead_pattern));
     }
   }
   return runs;
 }
 
 RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::string& folder, const std::string& id) {
-  const fs::path dir = data_dir / folder;
+  const fs::path dir = ClassDir(recipe, data_dir, folder);
   RunInfo run = MakeRun(recipe, dir, folder, id, -1);
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     if (recipe.streams[s].required && !run.files[s]) {
-      throw DataError(fmt::format("{}: missing (run {} needs its {} stream)", (dir / FileFor(recipe.streams[s], id)).string(),
+      throw DataError(fmt::format("{}: missing (run {} needs its {} stream)", (dir / FileFor(recipe.streams[s], folder, id)).string(),
                                   run.name, recipe.streams[s].name));
     }
   }
@@ -373,33 +386,7 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
 std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
                                  const std::function<void(std::size_t, std::size_t)>& progress) {
   std::vector<RunSignals> out(runs.size());
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex mu;
-  std::exception_ptr error;
-  const auto work = [&] {
-    for (;;) {
-      const std::size_t i = next++;
-      if (i >= runs.size()) return;
-      try {
-        out[i] = LoadRun(recipe, runs[i]);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = runs.size();
-        return;
-      }
-      const std::size_t d = ++done;
-      if (progress) {
-        const std::lock_guard<std::mutex> lock(mu);
-        progress(d, runs.size());
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < std::max<std::size_t>(threads, 1); ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i]); }, progress);
   return out;
 }
 

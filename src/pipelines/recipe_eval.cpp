@@ -122,7 +122,9 @@ std::vector<double> Gather(const WindowSet& ws, const std::vector<std::size_t>& 
   return x;
 }
 
-double Mean(const std::vector<double>& v) { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size()); }
+double Mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
 double SampleSd(const std::vector<double>& v) {
   if (v.size() < 2) return 0.0;
   const double m = Mean(v);
@@ -142,9 +144,12 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
   const std::size_t D = v.columns.size();
   const std::size_t total_fits = reps * K;
   std::size_t fits_done = 0;
-  std::vector<std::size_t> run_windows(ws.partition_run.empty() ? 0 : *std::max_element(ws.run.begin(), ws.run.end()) + 1, 0);
+  std::vector<std::size_t> run_windows(v.runs.empty() ? 0 : v.runs.back() + 1, 0);  // v.runs is sorted
   for (const std::size_t row : v.rows) ++run_windows[ws.run[row]];
   std::set<std::uint32_t> leaked;
+  r.run_windows.assign(v.runs.size(), 0);
+  r.run_correct.assign(v.runs.size(), 0);
+  r.run_correct_smoothed.assign(v.runs.size(), 0);
   for (std::size_t rep = 0; rep < reps; ++rep) {
     const std::uint64_t seed = recipe.evaluation.seed + rep;
     // Fold of each view row, through its group (partition or run).
@@ -158,6 +163,13 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       std::vector<std::size_t> sizes;
       for (const auto run : v.runs) sizes.push_back(run_windows[run]);
       for (const std::size_t row : v.rows) labels[run_index(row)] = ws.label[row];
+      for (std::size_t c = 0; c < C; ++c) {
+        const auto n = std::count(labels.begin(), labels.end(), static_cast<std::int32_t>(c));
+        if (n < 2) {
+          throw DataError(fmt::format("{}: protocol (b) needs at least 2 runs of every class, {} has {}; remove \"b\" from "
+                                      "evaluation.protocols in {}", stage, recipe.classes[c], n, recipe.source.string()));
+        }
+      }
       const auto run_fold = eval::BalancedGroupFolds(labels, sizes, K, seed);
       for (std::size_t i = 0; i < v.rows.size(); ++i) row_fold[i] = run_fold[run_index(v.rows[i])];
     } else {
@@ -235,6 +247,10 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
         correct += raw == truth ? 1 : 0;
         correct_s += sm == truth ? 1 : 0;
         ++scored;
+        const std::size_t ri = run_index(row);
+        ++r.run_windows[ri];
+        r.run_correct[ri] += raw == truth ? 1 : 0;
+        r.run_correct_smoothed[ri] += sm == truth ? 1 : 0;
       }
       ++fits_done;
       if (o.progress) o.progress(stage, fits_done, total_fits);
@@ -262,8 +278,8 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
   std::vector<std::vector<long>> fa(2, std::vector<long>(ws.rows(), -1)), fb(2, std::vector<long>(ws.rows(), -1));
   for (std::size_t v = 0; v < views.size() && v < 2; ++v) {
     for (std::size_t i = 0; i < views[v].rows.size(); ++i) {
-      fa[v][views[v].rows[i]] = static_cast<long>(folds_a[v][i]);
-      fb[v][views[v].rows[i]] = static_cast<long>(folds_b[v][i]);
+      if (!folds_a[v].empty()) fa[v][views[v].rows[i]] = static_cast<long>(folds_a[v][i]);
+      if (!folds_b[v].empty()) fb[v][views[v].rows[i]] = static_cast<long>(folds_b[v][i]);
     }
   }
   std::string line = "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required";
@@ -397,6 +413,7 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   e.folds = recipe.evaluation.folds;
   e.repetitions = o.quick ? 1 : recipe.evaluation.repetitions;
   e.quick = o.quick;
+  e.reference = recipe.evaluation.reference;
   const auto progress_of = [&](const std::string& stage) {
     return [&o, stage](std::size_t d, std::size_t t) {
       if (o.progress) o.progress(stage, d, t);
@@ -458,12 +475,21 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   std::vector<std::vector<std::size_t>> folds_a(views.size()), folds_b(views.size());
   for (std::size_t v = 0; v < views.size(); ++v) {
     auto& res = e.views[v];
-    res.a.id = "a";
-    res.a.title = "(a) 5 s partitions, stratified (published)";
-    res.b.id = "b";
-    res.b.title = "(b) grouped by run (honest)";
-    CrossValidate(recipe, o, ws, views[v], false, res.a, folds_a[v], nullptr, fmt::format("CV {} (a)", res.name));
-    CrossValidate(recipe, o, ws, views[v], true, res.b, folds_b[v], &res.importances, fmt::format("CV {} (b)", res.name));
+    if (recipe.evaluation.protocol_a) {
+      ProtocolResult p;
+      p.id.assign(1, 'a');  // not = "a": GCC 12 -Wrestrict false positive (PR 105329)
+      p.title = "(a) partitions, stratified";
+      CrossValidate(recipe, o, ws, views[v], false, p, folds_a[v], recipe.evaluation.protocol_b ? nullptr : &res.importances,
+                    fmt::format("CV {} (a)", res.name));
+      res.protocols.push_back(std::move(p));
+    }
+    if (recipe.evaluation.protocol_b) {
+      ProtocolResult p;
+      p.id.assign(1, 'b');
+      p.title = "(b) grouped by run";
+      CrossValidate(recipe, o, ws, views[v], true, p, folds_b[v], &res.importances, fmt::format("CV {} (b)", res.name));
+      res.protocols.push_back(std::move(p));
+    }
   }
   e.timing.cv_s = Seconds(t0);
   if (o.export_windows) ExportWindowsCsv(*o.export_windows, recipe, plan, ws, runs, views, folds_a, folds_b);
@@ -482,16 +508,8 @@ namespace {
 nlohmann::json PerClass(const eval::ConfusionMatrix& m, const std::vector<std::string>& classes) {
   nlohmann::json out = nlohmann::json::array();
   for (std::size_t c = 0; c < classes.size(); ++c) {
-    std::size_t row = 0, col = 0;
-    for (std::size_t j = 0; j < classes.size(); ++j) {
-      row += m.Count(c, j);
-      col += m.Count(j, c);
-    }
-    const double tp = static_cast<double>(m.Count(c, c));
-    const double precision = col == 0 ? 0.0 : tp / static_cast<double>(col);
-    const double recall = row == 0 ? 0.0 : tp / static_cast<double>(row);
-    const double f1 = precision + recall == 0 ? 0.0 : 2 * precision * recall / (precision + recall);
-    out.push_back({{"class", classes[c]}, {"precision", precision}, {"recall", recall}, {"f1", f1}, {"support", row}});
+    out.push_back({{"class", classes[c]}, {"precision", m.Precision(c)}, {"recall", m.Recall(c)}, {"f1", m.F1(c)},
+                   {"support", m.Support(c)}});
   }
   return out;
 }
@@ -524,6 +542,9 @@ nlohmann::json ProtocolJson(const ProtocolResult& p, const std::vector<std::stri
           {"confusion", Confusion(p.confusion)},
           {"confusion_smoothed", Confusion(p.smoothed_confusion)},
           {"runs_in_train_and_test", p.runs_in_train_and_test},
+          {"run_windows", p.run_windows},
+          {"run_correct", p.run_correct},
+          {"run_correct_smoothed", p.run_correct_smoothed},
           {"fit_seconds", p.fit_seconds}};
 }
 
@@ -536,6 +557,7 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
   j["classes"] = e.classes;
   j["model"] = e.model;
   j["smoothing"] = e.smoothing;
+  j["reference"] = e.reference;
   j["folds"] = e.folds;
   j["repetitions"] = e.repetitions;
   j["quick"] = e.quick;
@@ -555,13 +577,15 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
   for (const auto& v : e.views) {
     nlohmann::json names = nlohmann::json::array();
     for (const auto r : v.runs) names.push_back(e.runs[r].name);
+    nlohmann::json protocols = nlohmann::json::object();
+    for (const auto& p : v.protocols) protocols[p.id] = ProtocolJson(p, e.classes);
     nlohmann::json imp = nlohmann::json::array();
     for (std::size_t f = 0; f < v.importances.size(); ++f) imp.push_back({{"feature", v.feature_names[f]}, {"importance", v.importances[f]}});
     views[v.name] = {{"streams", v.streams},
                      {"runs", names},
                      {"windows", v.windows},
                      {"features", v.feature_names.size()},
-                     {"protocols", {{"a", ProtocolJson(v.a, e.classes)}, {"b", ProtocolJson(v.b, e.classes)}}},
+                     {"protocols", protocols},
                      {"feature_importances", imp}};
   }
   j["views"] = views;
@@ -592,20 +616,21 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
   auto it = std::back_inserter(s);
   fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name, e.data_dir, e.model,
                  e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
+  if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
   fmt::format_to(it, "windows dropped over gaps or invalid values: {}\n\n", e.dropped_invalid);
   fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features", "protocol",
                  "accuracy", "smoothed", "leaky runs");
   for (const auto& v : e.views) {
-    for (const ProtocolResult* p : {&v.a, &v.b}) {
+    for (const auto& p : v.protocols) {
       fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>8.2f}% {:>8.2f}% {:>10}\n", v.name, v.runs.size(), v.windows,
-                     v.feature_names.size(), p->title, 100 * p->accuracy, 100 * p->smoothed_accuracy, p->runs_in_train_and_test);
+                     v.feature_names.size(), p.title, 100 * p.accuracy, 100 * p.smoothed_accuracy, p.runs_in_train_and_test);
     }
   }
   for (const auto& v : e.views) {
-    for (const ProtocolResult* p : {&v.a, &v.b}) {
-      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name, p->title,
+    for (const auto& p : v.protocols) {
+      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name, p.title,
                      "class", "precision", "recall", "F1", "support");
-      for (const auto& c : PerClass(p->confusion, e.classes)) {
+      for (const auto& c : PerClass(p.confusion, e.classes)) {
         fmt::format_to(it, "{:<12} {:>8.1f}% {:>8.1f}% {:>8.1f}% {:>8}\n", c["class"].get<std::string>(),
                        100 * c["precision"].get<double>(), 100 * c["recall"].get<double>(), 100 * c["f1"].get<double>(),
                        c["support"].get<std::size_t>());

@@ -1,13 +1,12 @@
 #include "underfoot/pipelines/recipe_features.hpp"
 
+#include "underfoot/pipelines/parallel.hpp"
+
 #include <fmt/format.h>
 
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <stdexcept>
-#include <thread>
 
 namespace underfoot::pipelines {
 
@@ -163,46 +162,29 @@ WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const st
   run_first[runs.size()] = ws.rows();
   ws.features.assign(ws.rows() * ws.num_features, 0.0);
 
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex mu;
-  std::exception_ptr error;
-  const auto work = [&] {
-    auto scratch = plan.MakeScratch();
-    std::vector<std::span<const double>> win(recipe.channel_names.size());
-    for (;;) {
-      const std::size_t ri = next++;
-      if (ri >= runs.size()) return;
-      const auto& run = runs[ri];
-      try {
-        for (std::size_t w = run_first[ri]; w < run_first[ri + 1]; ++w) {
-          for (std::size_t c = 0; c < win.size(); ++c) {
-            win[c] = run.channels[c].empty() ? std::span<const double>{}
-                                             : std::span<const double>(run.channels[c].data() + ws.start[w], L);
+  struct Worker {
+    FeaturePlan::Scratch scratch;
+    std::vector<std::span<const double>> win;
+  };
+  // One scratch per run keeps the work function free of shared state.
+  ParallelFor(
+      runs.size(), threads,
+      [&](std::size_t ri) {
+        Worker w{plan.MakeScratch(), std::vector<std::span<const double>>(recipe.channel_names.size())};
+        const auto& run = runs[ri];
+        for (std::size_t row = run_first[ri]; row < run_first[ri + 1]; ++row) {
+          for (std::size_t c = 0; c < w.win.size(); ++c) {
+            w.win[c] = run.channels[c].empty() ? std::span<const double>{}
+                                               : std::span<const double>(run.channels[c].data() + ws.start[row], L);
           }
           try {
-            plan.Compute(win, std::span<double>(ws.features.data() + w * ws.num_features, ws.num_features), scratch);
+            plan.Compute(w.win, std::span<double>(ws.features.data() + row * ws.num_features, ws.num_features), w.scratch);
           } catch (const std::runtime_error& e) {
-            throw DataError(fmt::format("run {}: window at {:.3f} s: {}", run.info.name, run.Time(ws.start[w]), e.what()));
+            throw DataError(fmt::format("run {}: window at {:.3f} s: {}", run.info.name, run.Time(ws.start[row]), e.what()));
           }
         }
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = runs.size();
-        return;
-      }
-      const std::size_t d = ++done;
-      if (progress) {
-        const std::lock_guard<std::mutex> lock(mu);
-        progress(d, runs.size());
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < std::max<std::size_t>(threads, 1); ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+      },
+      progress);
   return ws;
 }
 

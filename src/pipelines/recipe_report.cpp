@@ -13,16 +13,7 @@ using eval::HtmlEscape;
 
 std::vector<double> F1(const eval::ConfusionMatrix& m) {
   std::vector<double> out;
-  for (std::size_t c = 0; c < m.num_classes(); ++c) {
-    std::size_t row = 0, col = 0;
-    for (std::size_t j = 0; j < m.num_classes(); ++j) {
-      row += m.Count(c, j);
-      col += m.Count(j, c);
-    }
-    const double tp = static_cast<double>(m.Count(c, c));
-    const double p = col == 0 ? 0.0 : tp / static_cast<double>(col), r = row == 0 ? 0.0 : tp / static_cast<double>(row);
-    out.push_back(p + r == 0 ? 0.0 : 2 * p * r / (p + r));
-  }
+  for (std::size_t c = 0; c < m.num_classes(); ++c) out.push_back(m.F1(c));
   return out;
 }
 
@@ -85,43 +76,56 @@ void WriteRecipeReport(const std::filesystem::path& path, const RecipeEvaluation
                  HtmlEscape(e.recipe_path), HtmlEscape(e.data_dir), HtmlEscape(e.model), HtmlEscape(e.smoothing), e.folds,
                  e.repetitions, e.repetitions == 1 ? "" : "s", e.quick ? " (quick mode)" : "");
   const ViewResult& full = e.views.front();
-  fmt::format_to(it, "<p class=\"kpi\">Protocol (a), the published one, on the {} runs with every stream: <b>{:.2f} %</b> "
-                     "(published on BorealTC: CNN 93.96 %, Mamba 93.68 %, SVM 78.04 %). Protocol (b), no run in both training "
-                     "and test: <b>{:.2f} %</b> window by window, <b>{:.2f} %</b> with temporal smoothing.</p>\n",
-                 full.runs.size(), 100 * full.a.accuracy, 100 * full.b.accuracy, 100 * full.b.smoothed_accuracy);
+  const ProtocolResult* fa = full.Find("a");
+  const ProtocolResult* fb = full.Find("b");
+  fmt::format_to(it, "<p class=\"kpi\">");
+  if (fa != nullptr) {
+    fmt::format_to(it, "Protocol (a), partitions stratified by class, on the {} runs with every stream: <b>{:.2f} %</b>{}. ",
+                   full.runs.size(), 100 * fa->accuracy, e.reference.empty() ? "" : " (" + HtmlEscape(e.reference) + ")");
+  }
+  if (fb != nullptr) {
+    fmt::format_to(it, "Protocol (b), no run in both training and test: <b>{:.2f} %</b> window by window, <b>{:.2f} %</b> with "
+                       "temporal smoothing.", 100 * fb->accuracy, 100 * fb->smoothed_accuracy);
+  }
+  fmt::format_to(it, "</p>\n");
   fmt::format_to(it, "<h2>Accuracy</h2>\n<table><tr><th class=\"n\">view</th><th class=\"n\">streams</th><th>runs</th><th>windows</th>"
                      "<th>features</th><th class=\"n\">protocol</th><th>accuracy %</th><th>sd</th><th>smoothed %</th>"
                      "<th>runs in train and test</th></tr>\n");
   for (const auto& v : e.views) {
     std::string streams;
     for (const auto& st : v.streams) streams += (streams.empty() ? "" : " + ") + st;
-    for (const ProtocolResult* p : {&v.a, &v.b}) {
+    for (const auto& p : v.protocols) {
       fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td>"
                          "<td>{:.2f}</td><td>{:.2f}</td><td>{:.2f}</td><td>{}</td></tr>\n",
-                     v.name, HtmlEscape(streams), v.runs.size(), v.windows, v.feature_names.size(), HtmlEscape(p->title),
-                     100 * p->accuracy, 100 * p->accuracy_sd, 100 * p->smoothed_accuracy, p->runs_in_train_and_test);
+                     v.name, HtmlEscape(streams), v.runs.size(), v.windows, v.feature_names.size(), HtmlEscape(p.title),
+                     100 * p.accuracy, 100 * p.accuracy_sd, 100 * p.smoothed_accuracy, p.runs_in_train_and_test);
     }
   }
-  fmt::format_to(it, "</table>\n<h2>Why (a) and (b) differ</h2>\n<p>In (a) a run is cut into 5 s partitions and the partitions "
-                     "are dealt to folds, so every run (in (a): {} of {} runs) has windows in training and in test. Windows "
-                     "of one run share its speed profile, its patch of ground, the weather and the sensor offsets of that "
-                     "day; a model can recognise the <i>run</i>, which gives away its terrain. (b) tests every run with a "
-                     "model that never saw any of it, which is what a robot on new ground faces. The windows overlap by "
-                     "1.6 s in both protocols; in (a) neighbouring partitions of one run sit on both sides of the split.</p>\n",
-                 full.a.runs_in_train_and_test, full.runs.size());
-
+  fmt::format_to(it, "</table>\n");
+  if (fa != nullptr && fb != nullptr) {
+    fmt::format_to(it, "<h2>Why (a) and (b) differ</h2>\n<p>In (a) a run is cut into partitions and the partitions are dealt to "
+                       "folds, so a run (in (a): {} of {} runs) has windows in training and in test. Windows of one run share its "
+                       "speed profile, its patch of ground, the weather and the sensor offsets of that day; a model can recognise "
+                       "the <i>run</i>, which gives away its terrain. (b) tests every run with a model that never saw any of it, "
+                       "which is what a robot on new ground faces; in (a) neighbouring partitions of one run sit on both sides of "
+                       "the split.</p>\n",
+                   fa->runs_in_train_and_test, full.runs.size());
+  }
   fmt::format_to(it, "<h2>Confusion matrices (window by window)</h2>\n<div class=\"grid\">\n");
   for (const auto& v : e.views) {
-    for (const ProtocolResult* p : {&v.a, &v.b}) {
-      s += eval::ConfusionHeatmap(p->confusion, e.classes, fmt::format("{} view, {}", v.name, p->title.substr(0, 3)),
-                                  fmt::format("accuracy {:.1f} %", 100 * p->accuracy), "windows");
+    for (const auto& p : v.protocols) {
+      s += eval::ConfusionHeatmap(p.confusion, e.classes, fmt::format("{} view, {}", v.name, p.title.substr(0, 3)),
+                                  fmt::format("accuracy {:.1f} %", 100 * p.accuracy), "windows");
     }
   }
   fmt::format_to(it, "</div>\n<h2>Per-class F1</h2>\n<div class=\"grid\">\n");
   for (const auto& v : e.views) {
-    s += eval::BarChart(fmt::format("F1 per class, {} view", v.name), e.classes,
-                        {{"(a) window", F1(v.a.confusion)}, {"(b) window", F1(v.b.confusion)}, {"(b) smoothed", F1(v.b.smoothed_confusion)}},
-                        1.0, "{:.2f}");
+    std::vector<eval::BarSeries> series;
+    for (const auto& p : v.protocols) {
+      series.push_back({fmt::format("({}) window", p.id), F1(p.confusion)});
+      series.push_back({fmt::format("({}) smoothed", p.id), F1(p.smoothed_confusion)});
+    }
+    s += eval::BarChart(fmt::format("F1 per class, {} view", v.name), e.classes, series, 1.0, "{:.2f}");
   }
   fmt::format_to(it, "</div>\n");
   for (const auto& v : e.views) {
@@ -136,7 +140,8 @@ void WriteRecipeReport(const std::filesystem::path& path, const RecipeEvaluation
       names.push_back(v.feature_names[f]);
       vals.push_back(v.importances[f]);
     }
-    fmt::format_to(it, "<h2>Feature importance, {} view (mean decrease in impurity, protocol (b) folds)</h2>\n", v.name);
+    fmt::format_to(it, "<h2>Feature importance, {} view (mean decrease in impurity, protocol ({}) folds)</h2>\n", v.name,
+                   v.protocols.back().id);
     s += eval::BarChart(fmt::format("top {} of {} features", names.size(), v.feature_names.size()), names,
                         {{"importance", vals}}, vals.empty() ? 1.0 : vals.front(), "{:.3f}");
   }
@@ -152,17 +157,34 @@ void WriteRecipeReport(const std::filesystem::path& path, const RecipeEvaluation
   } else {
     fmt::format_to(it, "<p>{}</p>\n", HtmlEscape(m.note.empty() ? std::string("not configured in the recipe") : m.note));
   }
-  fmt::format_to(it, "<h2>Runs used</h2>\n<table><tr><th class=\"n\">run</th><th class=\"n\">streams</th><th>duration s</th>"
-                     "<th>windows</th><th class=\"n\">measured rates Hz</th></tr>\n");
-  for (const auto& r : e.runs) {
+  fmt::format_to(it, "<h2>Runs used</h2>\n<p>Per run: accuracy of its test windows under the last protocol (window by window / "
+                     "smoothed), in each view.</p>\n<table><tr><th class=\"n\">run</th>"
+                     "<th class=\"n\">streams</th><th>duration s</th><th>windows</th><th class=\"n\">measured rates Hz</th>");
+  for (const auto& v : e.views) fmt::format_to(it, "<th>({}) {} %</th>", v.protocols.back().id, HtmlEscape(v.name));
+  fmt::format_to(it, "</tr>\n");
+  for (std::size_t ri = 0; ri < e.runs.size(); ++ri) {
+    const auto& r = e.runs[ri];
     std::string streams, rates;
     for (std::size_t st = 0; st < e.stream_names.size(); ++st) {
       if (((r.streams_present >> st) & 1U) == 0) continue;
       streams += (streams.empty() ? "" : " + ") + e.stream_names[st];
       rates += fmt::format("{}{}: {:.2f}", rates.empty() ? "" : ", ", e.stream_names[st], r.measured_rate_hz[st]);
     }
-    fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f}</td><td>{}</td><td class=\"n\">{}</td></tr>\n",
+    fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f}</td><td>{}</td><td class=\"n\">{}</td>",
                    HtmlEscape(r.name), HtmlEscape(streams), r.duration_s, r.windows, HtmlEscape(rates));
+    for (const auto& v : e.views) {
+      const auto at = std::find(v.runs.begin(), v.runs.end(), ri);
+      const auto k = static_cast<std::size_t>(at - v.runs.begin());
+      const ProtocolResult& last = v.protocols.back();
+      if (at == v.runs.end() || last.run_windows[k] == 0) {
+        fmt::format_to(it, "<td>–</td>");
+      } else {
+        const auto n = static_cast<double>(last.run_windows[k]);
+        fmt::format_to(it, "<td>{:.0f} / {:.0f}</td>", 100 * static_cast<double>(last.run_correct[k]) / n,
+                       100 * static_cast<double>(last.run_correct_smoothed[k]) / n);
+      }
+    }
+    fmt::format_to(it, "</tr>\n");
   }
   fmt::format_to(it, "</table>\n<p>Windows dropped over gaps or invalid values: {}. Time: read {:.1f} s, features {:.1f} s, "
                      "cross-validation {:.1f} s, (c) {:.1f} s.</p>\n</body></html>\n",

@@ -37,3 +37,24 @@ TEST(ConfusionMatrix, RowNormalisedMeanDiagonalAndPrecision) {
 
 }  // namespace
 }  // namespace underfoot::eval
+
+namespace underfoot::eval {
+namespace {
+TEST(ConfusionMatrixPerClass, RecallF1AndSupportByHand) {
+  ConfusionMatrix m(2);
+  // truth 0: 3 right, 1 as class 1; truth 1: 2 as class 0, 4 right.
+  for (int i = 0; i < 3; ++i) m.Add(0, 0);
+  m.Add(0, 1);
+  for (int i = 0; i < 2; ++i) m.Add(1, 0);
+  for (int i = 0; i < 4; ++i) m.Add(1, 1);
+  EXPECT_DOUBLE_EQ(m.Precision(0), 3.0 / 5.0);
+  EXPECT_DOUBLE_EQ(m.Recall(0), 3.0 / 4.0);
+  EXPECT_DOUBLE_EQ(m.F1(0), 2 * 0.6 * 0.75 / 1.35);
+  EXPECT_DOUBLE_EQ(m.Recall(1), 4.0 / 6.0);
+  EXPECT_EQ(m.Support(0), 4U);
+  EXPECT_EQ(m.Support(1), 6U);
+  ConfusionMatrix empty(2);
+  EXPECT_EQ(empty.F1(0), 0.0);
+}
+}  // namespace
+}  // namespace underfoot::eval

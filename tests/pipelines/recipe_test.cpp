@@ -136,6 +136,26 @@ TEST(Recipe, NewerVersionAndSyntaxErrors) {
             std::string::npos);
 }
 
+TEST(Recipe, FileNameLabelsProtocolsAndReference) {
+  // label = "file_name" needs {class} in every stream pattern, and only then.
+  auto e = ErrorOf(Replace(kBase, "label = \"folder\"", "label = \"file_name\""));
+  EXPECT_NE(e.find("r.toml:7: streams.w.file: needs {class}"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "file = \"w_{run}.csv\"", "file = \"{class}_w_{run}.csv\""));
+  EXPECT_NE(e.find("contains {class}, which needs dataset.label = \"file_name\""), std::string::npos) << e;
+  const std::string by_name = Replace(Replace(Replace(kBase, "label = \"folder\"", "label = \"file_name\""), "file = \"w_{run}.csv\"",
+                                              "file = \"{class}_w_{run}.csv\""),
+                                      "file = \"i_{run}.csv\"", "file = \"{class}_i_{run}.csv\"");
+  const Recipe r = ParseRecipe(by_name, "r.toml");
+  EXPECT_EQ(r.label, LabelSource::kFileName);
+  EXPECT_TRUE(r.evaluation.protocol_a && r.evaluation.protocol_b);
+  const Recipe only_a = ParseRecipe(Replace(kBase, "partition_s = 2.0", "partition_s = 2.0\nprotocols = [\"a\"]\nreference = \"x\""), "r.toml");
+  EXPECT_TRUE(only_a.evaluation.protocol_a);
+  EXPECT_FALSE(only_a.evaluation.protocol_b);
+  EXPECT_EQ(only_a.evaluation.reference, "x");
+  e = ErrorOf(Replace(kBase, "partition_s = 2.0", "partition_s = 2.0\nprotocols = [\"a\", \"c\"]"));
+  EXPECT_NE(e.find("evaluation.protocols[1]: \"c\" is not a protocol"), std::string::npos) << e;
+}
+
 TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {
   const auto resolve = [](std::string_view n) -> std::optional<std::size_t> {
     if (n == "a") return 0;

@@ -37,6 +37,12 @@ class ConfusionMatrix {
   [[nodiscard]] double Accuracy() const;
   /// Per-class precision TP_c / (column sum c); 0 for a class never predicted.
   [[nodiscard]] double Precision(std::size_t c) const;
+  /// Per-class recall TP_c / (row sum c); 0 for a class without samples.
+  [[nodiscard]] double Recall(std::size_t c) const { return RowNormalised(c, c); }
+  /// Per-class F1 = 2 P R / (P + R); 0 when both are 0.
+  [[nodiscard]] double F1(std::size_t c) const;
+  /// Samples of true class c (row sum).
+  [[nodiscard]] std::size_t Support(std::size_t c) const;
   /// Mean of the per-class precisions.
   [[nodiscard]] double AveragePrecision() const;
 

@@ -26,7 +26,7 @@ inline constexpr int kRecipeVersion = 1;
 
 struct StreamSpec {
   std::string name;
-  std::string file_pattern;  ///< contains "{run}"
+  std::string file_pattern;  ///< contains "{run}" (and "{class}" with label = "file_name")
   std::string time_column;
   std::vector<std::string> channels;
   std::optional<double> rate_hz;  ///< nullopt = measure from the time column
@@ -76,12 +76,20 @@ struct EvaluationSpec {
   std::size_t repetitions = 1;
   std::uint64_t seed = 1;
   MissingStreams missing = MissingStreams::kFallback;
+  /// Protocols to run: 'a' (partitions, stratified) and/or 'b' (grouped by run), in this order.
+  bool protocol_a = true, protocol_b = true;
+  /// Free text naming published results on the same data, shown next to ours.
+  std::string reference;
   MixedSpec mixed;
 };
+
+enum class LabelSource { kFolder, kFileName };
 
 struct Recipe {
   std::filesystem::path source;
   std::string name;
+  /// kFolder: one folder per class; kFileName: files in the data folder, "{class}" in each pattern.
+  LabelSource label = LabelSource::kFolder;
   std::vector<std::string> classes;
   std::vector<StreamSpec> streams;
   /// Every channel: the streams' channels in stream order, then the derived channels.

@@ -40,6 +40,8 @@ struct ProtocolResult {
   /// Runs with windows in both the training and the test set of some fold (0 by construction in (b)).
   std::size_t runs_in_train_and_test = 0;
   double fit_seconds = 0;  ///< total model fitting time
+  /// Per run of the view (ViewResult::runs order), over all repetitions: windows and correct ones.
+  std::vector<std::size_t> run_windows, run_correct, run_correct_smoothed;
 };
 
 struct ViewResult {
@@ -48,8 +50,15 @@ struct ViewResult {
   std::vector<std::size_t> runs;  ///< indices into RecipeEvaluation::runs
   std::size_t windows = 0;
   std::vector<std::string> feature_names;
-  ProtocolResult a, b;
-  std::vector<double> importances;  ///< random forest, protocol (b), mean over folds; else empty
+  std::vector<ProtocolResult> protocols;  ///< those the recipe asks for, (a) before (b)
+  std::vector<double> importances;  ///< random forest, mean over the folds of the last protocol; else empty
+  /// The protocol with this id ("a", "b"), or nullptr when it was not run.
+  [[nodiscard]] const ProtocolResult* Find(const std::string& id) const {
+    for (const auto& p : protocols) {
+      if (p.id == id) return &p;
+    }
+    return nullptr;
+  }
 };
 
 struct MixedResult {
@@ -76,6 +85,7 @@ struct RunSummary {
 
 struct RecipeEvaluation {
   std::string recipe_name, recipe_path, data_dir, model, smoothing;
+  std::string reference;  ///< published results to compare with (recipe evaluation.reference)
   std::vector<std::string> classes, stream_names;
   std::vector<RunSummary> runs;
   std::vector<ViewResult> views;
