@@ -25,3 +25,11 @@ echo "== release build + benchmark smoke run (outputs checked against numpy / sc
 cmake --preset release >/dev/null
 cmake --build --preset release -j"$jobs"
 /usr/bin/python3 bench/compare_foot_force.py --build-dir build/release --quick --out build/release/foot_force_quick.json
+if [[ -d ../shared/data/borealtc_husky ]]; then
+  # The recipe pipeline against the equivalent numpy/scikit-learn pipeline on the same windows:
+  # features must agree to 1e-6 relative (the script fails otherwise); timings side by side.
+  /usr/bin/python3 bench/compare_borealtc.py --build-dir build/release --data ../shared/data/borealtc_husky \
+    --recipe recipes/borealtc.toml --quick --out build/release/borealtc_quick.json
+else
+  echo "(../shared/data/borealtc_husky is missing: BorealTC benchmark skipped)"
+fi

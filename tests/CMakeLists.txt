@@ -39,6 +39,10 @@ add_test(NAME cli.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test
 add_test(NAME cli.stream_pty COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_pty_test.sh $<TARGET_FILE:underfoot>)
 add_test(NAME cli.report_chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium_test.sh
   $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR}/tools/check_report.py)
-set_tests_properties(cli.commands cli.stream_pty cli.report_chromium PROPERTIES TIMEOUT 300)
+add_test(NAME cli.borealtc COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/borealtc_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.borealtc_sklearn_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/parity_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.commands cli.stream_pty cli.report_chromium cli.borealtc cli.borealtc_sklearn_parity PROPERTIES TIMEOUT 600)
+# Exit code 77 from the BorealTC tests: ../shared/data is not beside the clone.
+set_tests_properties(cli.borealtc cli.borealtc_sklearn_parity PROPERTIES SKIP_RETURN_CODE 77)
 # Exit code 77: a tool the test needs (socat, Chromium) is missing; the script prints why.
 set_tests_properties(cli.stream_pty cli.report_chromium PROPERTIES SKIP_RETURN_CODE 77)
