@@ -281,6 +281,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     s.time_column = r.String(t, "time_column", path);
     s.channels = r.Strings(t, "channels", path);
     const toml::node* rate = t.get("rate_hz");
+    s.rate_line = rate != nullptr ? static_cast<int>(rate->source().begin.line) : s.line;
     if (rate != nullptr && rate->is_string()) {
       r.Choice(t, "rate_hz", path, {"measure"});
     } else if (rate != nullptr) {

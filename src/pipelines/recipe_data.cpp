@@ -287,8 +287,9 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
     l.table = ReadTable(*run.files[s], spec.time_column, spec.channels, label_column, l.has_label);
     const double measured = 1.0 / MedianInterval(l.table.time);
     if (spec.rate_hz && std::fabs(measured - *spec.rate_hz) > 0.05 * *spec.rate_hz) {
-      throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({})",
-                                  run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string()));
+      throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({}:{})",
+                                  run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string(),
+                                  spec.rate_line));
     }
     const double rate = spec.rate_hz ? *spec.rate_hz : measured;
     if (rate * recipe.window_s < 2.0) {

@@ -52,6 +52,14 @@ grep -q "grouped by run" tables.txt || fail "tables lack protocol (b)"
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 4 ]] || fail "report: expected 4 confusion heatmaps"
 grep -q '<svg class="timeline"' report.html || fail "report: no mixed-run timeline"
 grep -q '<svg class="bars"' report.html || fail "report: no bar charts"
+if [[ -x /usr/bin/chromium ]] && "$PY" -c 'import websocket, PIL' 2>/dev/null; then
+  # The report as people see it: no console errors, no network, a non-blank page, every figure.
+  "$PY" "$ROOT/tools/check_report.py" report.html --screenshot report.png \
+    --expect-selector 'svg.heatmap rect' --min-count 100 --expect-selector 'svg.timeline rect' --min-count 20 \
+    --expect-selector 'svg.bars rect' --min-count 40
+else
+  echo "  (Chromium check skipped: chromium or python3-websocket/python3-pil missing)"
+fi
 [[ $(wc -l < windows.csv) -eq 48267 ]] || fail "exported windows: expected 48266 rows + header"
 head -1 windows.csv | grep -q '^run,label,partition,start_s,end_s,all_streams,fold_a_full' || fail "export header"
 

@@ -171,7 +171,7 @@ TEST_F(RecipeData, BadFilesGetErrorsNamingFileLineAndColumn) {
     LoadRun(recipe, DiscoverRuns(recipe, dir_)[0]);
     ADD_FAILURE() << "a 4 Hz file passed as 8 Hz";
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("measured rate 4 Hz differs from streams.w.rate_hz = 8"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("measured rate 4 Hz differs from streams.w.rate_hz = 8 by more than 5 % (t.toml:10)"), std::string::npos) << e.what();
   }
   fs::remove(dir_ / "B" / "w_01.csv");
   EXPECT_THROW(DiscoverRuns(recipe_, dir_), DataError);  // class B has no run

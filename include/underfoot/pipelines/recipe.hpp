@@ -31,7 +31,8 @@ struct StreamSpec {
   std::vector<std::string> channels;
   std::optional<double> rate_hz;  ///< nullopt = measure from the time column
   bool required = true;
-  int line = 0;
+  int line = 0;       ///< of the [streams.<name>] table
+  int rate_line = 0;  ///< of its rate_hz key (the table's line when absent)
 };
 
 enum class ClockMethod { kLinear, kHold };
