@@ -249,9 +249,14 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
 
   // [dataset]
   const auto& ds = r.Table(root, "dataset", "");
-  r.CheckKeys(ds, "dataset", {"label", "classes"});
-  rec.label = r.Choice(ds, "label", "dataset", {"folder", "file_name"}) == "file_name" ? LabelSource::kFileName
-                                                                                       : LabelSource::kFolder;
+  r.CheckKeys(ds, "dataset", {"label", "label_column", "classes"});
+  const std::string label = r.Choice(ds, "label", "dataset", {"folder", "file_name", "column"});
+  rec.label = label == "file_name" ? LabelSource::kFileName : label == "column" ? LabelSource::kColumn : LabelSource::kFolder;
+  if (rec.label == LabelSource::kColumn) {
+    rec.label_column = r.String(ds, "label_column", "dataset");
+  } else if (const toml::node* lc = ds.get("label_column")) {
+    r.Fail(*lc, "dataset.label_column", "only with label = \"column\"");
+  }
   rec.classes = r.Strings(ds, "classes", "dataset");
   if (rec.classes.size() < 2) r.Fail(*ds.get("classes"), "dataset.classes", "at least 2 classes are needed");
   if (rec.classes.size() > 64) r.Fail(*ds.get("classes"), "dataset.classes", "at most 64 classes");

@@ -69,7 +69,7 @@ std::size_t FirstRequired(const Recipe& r) {
 
 /// Where a class's files are: its folder, or the data folder itself with label = "file_name".
 fs::path ClassDir(const Recipe& recipe, const fs::path& data_dir, const std::string& folder) {
-  return recipe.label == LabelSource::kFileName ? data_dir : data_dir / folder;
+  return recipe.label == LabelSource::kFolder ? data_dir / folder : data_dir;
 }
 
 RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& folder, const std::string& id, std::int32_t label) {
@@ -232,6 +232,22 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
   if (!fs::is_directory(data_dir)) throw DataError(fmt::format("{}: not a directory (--data)", data_dir.string()));
   const auto& lead = recipe.streams[FirstRequired(recipe)];
   std::vector<RunInfo> runs;
+  const auto complete = [&](const RunInfo& run) {
+    for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+      if (!run.files[s] && recipe.streams[s].required) return false;  // lacks a required stream: not a run
+    }
+    return true;
+  };
+  if (recipe.label == LabelSource::kColumn) {
+    // Labels come per sample: every matching file in the data folder is a run of no single class.
+    for (const auto& id : RunIds(data_dir, lead.file_pattern)) {
+      RunInfo run = MakeRun(recipe, data_dir, ".", id, -1);
+      run.name = id;
+      if (complete(run)) runs.push_back(std::move(run));
+    }
+    if (runs.empty()) throw DataError(fmt::format("{}: no run (no file matches {})", data_dir.string(), lead.file_pattern));
+    return runs;
+  }
   for (std::size_t c = 0; c < recipe.classes.size(); ++c) {
     const fs::path dir = ClassDir(recipe, data_dir, recipe.classes[c]);
     if (!fs::is_directory(dir)) {
@@ -242,9 +258,7 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
     const std::string lead_pattern = WithClass(lead.file_pattern, recipe.classes[c]);
     for (const auto& id : RunIds(dir, lead_pattern)) {
       RunInfo run = MakeRun(recipe, dir, recipe.classes[c], id, static_cast<std::int32_t>(c));
-      bool complete = true;
-      for (std::size_t s = 0; s < recipe.streams.size(); ++s) complete = complete && (run.files[s] || !recipe.streams[s].required);
-      if (!complete) continue;  // a run lacks a required stream: not a run
+      if (!complete(run)) continue;
       runs.push_back(std::move(run));
       ++found;
     }
@@ -387,7 +401,8 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
 std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
                                  const std::function<void(std::size_t, std::size_t)>& progress) {
   std::vector<RunSignals> out(runs.size());
-  ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i]); }, progress);
+  const std::string* label_column = recipe.label == LabelSource::kColumn ? &recipe.label_column : nullptr;
+  ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
   return out;
 }
 

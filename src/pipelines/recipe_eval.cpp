@@ -162,7 +162,13 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       std::vector<std::int32_t> labels(v.runs.size(), 0);  // a run without windows: any class, no rows
       std::vector<std::size_t> sizes;
       for (const auto run : v.runs) sizes.push_back(run_windows[run]);
-      for (const std::size_t row : v.rows) labels[run_index(row)] = ws.label[row];
+      // A run's class: that of most of its windows (all of them, unless labels are per sample).
+      std::vector<std::size_t> votes(v.runs.size() * C, 0);
+      for (const std::size_t row : v.rows) ++votes[run_index(row) * C + static_cast<std::size_t>(ws.label[row])];
+      for (std::size_t i = 0; i < v.runs.size(); ++i) {
+        const auto first = votes.begin() + static_cast<std::ptrdiff_t>(i * C);
+        labels[i] = static_cast<std::int32_t>(std::max_element(first, first + static_cast<std::ptrdiff_t>(C)) - first);
+      }
       for (std::size_t c = 0; c < C; ++c) {
         const auto n = std::count(labels.begin(), labels.end(), static_cast<std::int32_t>(c));
         if (n < 2) {
@@ -430,6 +436,7 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   const WindowSet ws = ExtractWindows(recipe, plan, runs, o.threads, progress_of("features"));
   e.timing.features_s = Seconds(t0);
   e.dropped_invalid = ws.dropped_invalid;
+  e.dropped_unlabelled = ws.dropped_unlabelled;
   for (const auto& r : runs) {
     RunSummary s;
     s.name = r.info.name;
@@ -562,6 +569,7 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
   j["repetitions"] = e.repetitions;
   j["quick"] = e.quick;
   j["windows_dropped_invalid"] = e.dropped_invalid;
+  j["windows_dropped_unlabelled"] = e.dropped_unlabelled;
   j["stream_gaps"] = e.gaps;
   nlohmann::json runs = nlohmann::json::array();
   for (const auto& r : e.runs) {
@@ -569,7 +577,8 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
     for (std::size_t s = 0; s < e.stream_names.size(); ++s) {
       if ((r.streams_present >> s) & 1U) streams.push_back(e.stream_names[s]);
     }
-    runs.push_back({{"name", r.name}, {"class", e.classes[static_cast<std::size_t>(r.label)]}, {"streams", streams},
+    runs.push_back({{"name", r.name}, {"class", r.label < 0 ? std::string("(per sample)") : e.classes[static_cast<std::size_t>(r.label)]},
+                    {"streams", streams},
                     {"duration_s", r.duration_s}, {"measured_rate_hz", r.measured_rate_hz}, {"windows", r.windows}});
   }
   j["runs"] = runs;
@@ -617,7 +626,8 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
   fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name, e.data_dir, e.model,
                  e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
   if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
-  fmt::format_to(it, "windows dropped over gaps or invalid values: {}\n\n", e.dropped_invalid);
+  fmt::format_to(it, "windows dropped over gaps or invalid values: {}{}\n\n", e.dropped_invalid,
+                 e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled));
   fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features", "protocol",
                  "accuracy", "smoothed", "leaky runs");
   for (const auto& v : e.views) {

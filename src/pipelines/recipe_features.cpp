@@ -145,18 +145,28 @@ WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const st
     for (std::size_t k = 0; k < run.length; ++k) bad[k + 1] = bad[k] + (run.valid[k] == 0 ? 1 : 0);
     for (std::size_t p0 = 0; p0 < run.length; p0 += P, ++partition_id) {
       const std::size_t p1 = std::min(p0 + P, run.length);
-      ws.partition_label.push_back(run.info.label);
-      ws.partition_run.push_back(static_cast<std::uint32_t>(ri));
+      // A window's class: the run's, or (per-sample labels) the label at its last sample.
+      std::vector<std::size_t> votes(recipe.classes.size(), 0);
       for (std::size_t s = p0; s + L <= p1; s += H) {
         if (bad[s + L] != bad[s]) {
           ++ws.dropped_invalid;
           continue;
         }
-        ws.label.push_back(run.info.label);
+        const std::int32_t label = run.info.label >= 0 ? run.info.label : run.labels[s + L - 1];
+        if (label < 0) {
+          ++ws.dropped_unlabelled;
+          continue;
+        }
+        ++votes[static_cast<std::size_t>(label)];
+        ws.label.push_back(label);
         ws.run.push_back(static_cast<std::uint32_t>(ri));
         ws.partition.push_back(partition_id);
         ws.start.push_back(s);
       }
+      // The partition's class (stratification): the class of most of its windows.
+      ws.partition_label.push_back(
+          static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
+      ws.partition_run.push_back(static_cast<std::uint32_t>(ri));
     }
   }
   run_first[runs.size()] = ws.rows();

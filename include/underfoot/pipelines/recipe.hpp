@@ -84,13 +84,15 @@ struct EvaluationSpec {
   MixedSpec mixed;
 };
 
-enum class LabelSource { kFolder, kFileName };
+enum class LabelSource { kFolder, kFileName, kColumn };
 
 struct Recipe {
   std::filesystem::path source;
   std::string name;
-  /// kFolder: one folder per class; kFileName: files in the data folder, "{class}" in each pattern.
+  /// kFolder: one folder per class; kFileName: files in the data folder, "{class}" in each pattern;
+  /// kColumn: files in the data folder, a per-sample label column (label_column) in one stream.
   LabelSource label = LabelSource::kFolder;
+  std::string label_column;  ///< kColumn only
   std::vector<std::string> classes;
   std::vector<StreamSpec> streams;
   /// Every channel: the streams' channels in stream order, then the derived channels.

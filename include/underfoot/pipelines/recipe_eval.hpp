@@ -90,7 +90,7 @@ struct RecipeEvaluation {
   std::vector<RunSummary> runs;
   std::vector<ViewResult> views;
   MixedResult mixed;
-  std::size_t dropped_invalid = 0, gaps = 0;
+  std::size_t dropped_invalid = 0, dropped_unlabelled = 0, gaps = 0;
   std::size_t folds = 0, repetitions = 0;
   bool quick = false;
   struct {
