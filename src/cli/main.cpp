@@ -12,6 +12,7 @@
 #include <string>
 
 #include "underfoot/eval/html_report.hpp"
+#include "underfoot/eval/svg.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
@@ -303,6 +304,7 @@ int main(int argc, char** argv) {
                                train_out, model.classes.size(), model.descriptors.size(), model.training_strides, model.dim());
     } else if (*evaluate && !eval_recipe.empty()) {
       if (eval_data.empty()) throw std::invalid_argument("--recipe needs --data (the dataset folder)");
+      if (!eval_in.empty()) throw std::invalid_argument("--recipe reads its runs from --data; -i is for the foot-force setup");
       const auto recipe = pipelines::LoadRecipe(eval_recipe);
       pipelines::RecipeEvalOptions options;
       options.quick = eval_quick;
@@ -319,7 +321,7 @@ int main(int argc, char** argv) {
       if (evaluate->count("--html") == 0) eval_out.html_path = "out/" + recipe.name + ".html";
       if (!eval_out.json_path.empty()) {
         EnsureParent(eval_out.json_path);
-        std::ofstream(eval_out.json_path) << pipelines::ToJson(e).dump(2) << "\n";
+        eval::WriteTextFile(eval_out.json_path, pipelines::ToJson(e).dump(2) + "\n");
         std::cout << "JSON: " << eval_out.json_path << "\n";
       }
       if (!eval_out.html_path.empty()) {

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -246,6 +247,11 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
            fmt::format("version {} is newer than this build understands ({})", version, kRecipeVersion));
   }
   rec.name = r.String(root, "name", "");
+  if (rec.name.empty() || !std::all_of(rec.name.begin(), rec.name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-';
+      })) {
+    r.Fail(*root.get("name"), "name", "must be letters, digits, _ or - (it names the output files)");
+  }
 
   // [dataset]
   const auto& ds = r.Table(root, "dataset", "");

@@ -130,6 +130,7 @@ TEST(Recipe, NewerVersionAndSyntaxErrors) {
   EXPECT_NE(ErrorOf(Replace(kBase, "recipe_version = 1", "recipe_version = 2")).find("newer than this build understands"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"t")).find("r.toml:2: TOML syntax"), std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"../x\"")).find("r.toml:2: name: must be letters"), std::string::npos);
   EXPECT_NE(ErrorOf(Replace(kBase, "type = \"random_forest\"", "type = \"svm\"")).find("model.type: \"svm\" is not one of"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\nmax_depht = 3")).find("model.max_depht: unknown key"),
