@@ -210,7 +210,11 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       for (const std::size_t i : test_idx) {
         if (train_runs.count(ws.run[v.rows[i]]) != 0) leaked.insert(ws.run[v.rows[i]]);
       }
-      if (test_idx.empty()) continue;
+      if (test_idx.empty()) {  // more folds than groups of some class: nothing to test in this one
+        ++fits_done;
+        if (o.progress) o.progress(stage, fits_done, total_fits);
+        continue;
+      }
       const auto x = Gather(ws, train_rows, v.columns);
       std::vector<std::int32_t> y;
       for (const auto row : train_rows) y.push_back(ws.label[row]);
