@@ -87,8 +87,10 @@ ok "stream (pid $STREAM_PID) has $host_pts open"
   burst=400          # lines per burst (20 s of samples at 20 Hz), one burst every 0.1 s
   sent=0
   while ((sent < nlines)) && kill -0 "$STREAM_PID" 2>/dev/null; do
-    # tail/head keep the \r bytes untouched; a write error (nobody reading any more) ends the feed
-    tail -n +$((sent + 1)) arduino.txt | head -n "$burst" >&3 || break
+    # One process per burst: sed keeps the \r bytes untouched, and only a write error (nobody
+    # reading any more) ends the feed. (tail | head raced under pipefail: tail got SIGPIPE when
+    # head had its lines first, which looked like a write error and stopped the feed.)
+    sed -n "$((sent + 1)),$((sent + burst))p" arduino.txt >&3 || break
     sent=$((sent + burst))
     sleep 0.1
   done
