@@ -10,7 +10,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <typeinfo>
 
+#include "underfoot/core/random.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_features.hpp"
@@ -175,6 +177,44 @@ TEST_F(RecipeData, BadFilesGetErrorsNamingFileLineAndColumn) {
   }
   fs::remove(dir_ / "B" / "w_01.csv");
   EXPECT_THROW(DiscoverRuns(recipe_, dir_), DataError);  // class B has no run
+}
+
+TEST_F(RecipeData, DamagedFilesGiveADataErrorNeverAnotherFailure) {
+  // 400 seeded mutations of a valid stream file: each loads (then every window's features are
+  // finite) or is refused with a DataError naming the file; nothing else escapes.
+  Write("B/w_01.csv", Wheel(5, 0));
+  const std::string good = Wheel(12, 0.3);
+  core::SplitMix64 rng(21);
+  const std::string alphabet = ",.-+eE0123456789\n\r xnaif\x00\xff";
+  std::size_t refused = 0;
+  const FeaturePlan plan(recipe_);
+  for (int trial = 0; trial < 400; ++trial) {
+    std::string t = good;
+    for (std::size_t e = 0, n = 1 + rng.UniformIndex(5); e < n; ++e) {
+      const std::size_t at = rng.UniformIndex(t.size());
+      if (rng.UniformIndex(2) == 0) {
+        t[at] = alphabet[rng.UniformIndex(alphabet.size())];
+      } else {
+        t.erase(at, 1 + rng.UniformIndex(30));
+      }
+    }
+    Write("A/w_01.csv", t);
+    try {
+      const auto run = LoadRun(recipe_, DiscoverRuns(recipe_, dir_)[0]);
+      const auto ws = ExtractWindows(recipe_, plan, {run}, 1);
+      for (const double v : ws.features) {
+        if (!std::isnan(v)) {
+          ASSERT_TRUE(std::isfinite(v));  // NaN only for the missing IMU stream
+        }
+      }
+    } catch (const DataError& e) {
+      ++refused;
+      ASSERT_NE(std::string(e.what()).find("w_01"), std::string::npos) << e.what();
+    } catch (const std::exception& e) {
+      FAIL() << "mutation " << trial << " escaped as " << typeid(e).name() << ": " << e.what();
+    }
+  }
+  EXPECT_GT(refused, 200U);
 }
 
 TEST_F(RecipeData, StreamingWindowerEqualsBatchFeaturesBitForBit) {

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <typeinfo>
 
+#include "underfoot/core/random.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 
 namespace underfoot::pipelines {
@@ -155,6 +157,36 @@ TEST(Recipe, FileNameLabelsProtocolsAndReference) {
   EXPECT_EQ(only_a.evaluation.reference, "x");
   e = ErrorOf(Replace(kBase, "partition_s = 2.0", "partition_s = 2.0\nprotocols = [\"a\", \"c\"]"));
   EXPECT_NE(e.find("evaluation.protocols[1]: \"c\" is not a protocol"), std::string::npos) << e;
+}
+
+TEST(Recipe, DamagedRecipesGiveARecipeErrorNeverAnotherFailure) {
+  // 3000 seeded mutations of a valid recipe (bytes replaced, deleted, duplicated): each parses or
+  // is refused with a RecipeError naming a place; nothing else may escape (no crash under ASan).
+  core::SplitMix64 rng(77);
+  const std::string base = kBase;
+  const std::string alphabet = "=[]\"{},.#-+0123456789abcxyz_\n \t\x01\xff";
+  std::size_t refused = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::string t = base;
+    const std::size_t edits = 1 + rng.UniformIndex(4);
+    for (std::size_t e = 0; e < edits && !t.empty(); ++e) {
+      const std::size_t at = rng.UniformIndex(t.size());
+      switch (rng.UniformIndex(3)) {
+        case 0: t[at] = alphabet[rng.UniformIndex(alphabet.size())]; break;
+        case 1: t.erase(at, 1 + rng.UniformIndex(8)); break;
+        default: t.insert(at, t.substr(rng.UniformIndex(t.size()), 1 + rng.UniformIndex(12))); break;
+      }
+    }
+    try {
+      ParseRecipe(t, "m.toml");
+    } catch (const RecipeError& e) {
+      ++refused;
+      ASSERT_EQ(std::string(e.what()).rfind("m.toml:", 0), 0U) << e.what();
+    } catch (const std::exception& e) {
+      FAIL() << "mutation " << trial << " escaped as " << typeid(e).name() << ": " << e.what() << "\n" << t;
+    }
+  }
+  EXPECT_GT(refused, 1500U);  // most damage is caught; some mutations only touch comments or values
 }
 
 TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {
