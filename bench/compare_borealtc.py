@@ -637,6 +637,7 @@ def CrossValidate(recipe, X, y, folds, W, trees, seed, threads):
     m = folds >= 0
     pred = np.full(len(y), -1)
     spred = np.full(len(y), -1)
+    fit_s = 0.0
     for f in range(recipe.folds):
         tr = np.flatnonzero(m & (folds != f))
         te = np.flatnonzero(m & (folds == f))
@@ -649,7 +650,9 @@ def CrossValidate(recipe, X, y, folds, W, trees, seed, threads):
             min_samples_leaf=recipe.model["min_samples_leaf"],
             max_features=("sqrt" if recipe.model["max_features"] == 0
                           else int(recipe.model["max_features"])))
+        t_fit = time.perf_counter()
         rf.fit(X[tr], y[tr])
+        fit_s += time.perf_counter() - t_fit
         pr = np.zeros((len(te), len(recipe.classes)))
         pr[:, rf.classes_] = rf.predict_proba(X[te])
         pred[te] = pr.argmax(axis=1)
@@ -661,7 +664,7 @@ def CrossValidate(recipe, X, y, folds, W, trees, seed, threads):
         spred[te_sorted] = sp.argmax(axis=1)
     acc = float(np.mean(pred[m] == y[m]))
     sacc = float(np.mean(spred[m] == y[m]))
-    return acc, sacc
+    return acc, sacc, fit_s
 
 
 # ---------------------------------------------------------------- exported windows CSV
@@ -908,6 +911,7 @@ def main():
 
     y = W["label"]
     acc = {}
+    t_fit_total = 0.0
     t = time.perf_counter()
     for v in recipe.views:
         X = W["X"][:, recipe.view_features[v]]
@@ -921,8 +925,9 @@ def main():
                     fa, fb = AssignFolds(recipe, W, v, recipe.seed + r)
                     fcol = fa if p == "a" else fb
                 fcol = np.where(W["in_view"][v], fcol, -1)
-                a, s = CrossValidate(recipe, np.nan_to_num(X), y, fcol, W, trees,
-                                     recipe.model["seed"] + r, threads)
+                a, s, fit_s = CrossValidate(recipe, np.nan_to_num(X), y, fcol, W, trees,
+                                            recipe.model["seed"] + r, threads)
+                t_fit_total += fit_s
                 raws.append(a)
                 smooths.append(s)
             acc[(v, p)] = {"accuracy": float(np.mean(raws)), "smoothed_accuracy":
@@ -931,7 +936,8 @@ def main():
             Log(f"sklearn: view {v} protocol ({p}): accuracy {acc[(v, p)]['accuracy']:.4f}, "
                 f"smoothed {acc[(v, p)]['smoothed_accuracy']:.4f}")
     t_cv = time.perf_counter() - t
-    numpy_timing = {"read_s": t_read, "features_s": t_feat, "cv_s": t_cv,
+    # fit_s: the random-forest fits alone (inside cv_s), summed over views, protocols and folds.
+    numpy_timing = {"read_s": t_read, "features_s": t_feat, "fit_s": t_fit_total, "cv_s": t_cv,
                     "total_s": t_read + t_feat + t_cv}
 
     und = {}
@@ -939,14 +945,17 @@ def main():
         und["timing"] = cli.get("timing", {})
         if cli_wall is not None:
             und["timing"]["wall_s"] = cli_wall
+        fits = [Num(cli, "views", v, "protocols", p, "fit_seconds") for v in recipe.views for p in PROTOCOLS]
+        if fits and all(isinstance(f, (int, float)) for f in fits):
+            und["timing"]["fit_s"] = float(sum(fits))
     ratios = {}
-    for k in ("read_s", "features_s", "cv_s", "total_s"):
+    for k in ("read_s", "features_s", "fit_s", "cv_s", "total_s"):
         u = Num(und, "timing", k)
         if isinstance(u, (int, float)) and u > 0:
             ratios[k] = numpy_timing[k] / u
 
     print(f"\n{'':<18}{'numpy/sklearn':>14}{'Underfoot':>11}{'ratio':>8}")
-    for k in ("read_s", "features_s", "cv_s", "total_s"):
+    for k in ("read_s", "features_s", "fit_s", "cv_s", "total_s"):
         u = Num(und, "timing", k)
         print(f"{k:<18}{numpy_timing[k]:>14.3f}"
               f"{(f'{u:.3f}' if isinstance(u, (int, float)) else '-'):>11}"
