@@ -59,7 +59,7 @@ add_library(underfoot_models_train STATIC
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
   PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_warnings)
 
-add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp)
+add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)
 
 add_library(underfoot_io STATIC

@@ -15,6 +15,7 @@ add_executable(underfoot_tests
   models/gaussian_nb_test.cpp
   models/classifier_contract_test.cpp
   sim/foot_force_sim_test.cpp
+  sim/impact_pad_sim_test.cpp
   io/model_file_test.cpp
   io/foot_force_csv_test.cpp
   eval/metrics_test.cpp
