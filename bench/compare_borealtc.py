@@ -47,6 +47,9 @@ import sklearn
 from numpy.lib.stride_tricks import sliding_window_view
 from sklearn.ensemble import RandomForestClassifier
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent / "tools"))
+from windows_csv import META_COLUMNS, ReadWindowsCsv  # noqa: E402  (shared with the baseline tool)
+
 REL_TOL = 1e-6
 # |a - b| is divided by max(|a|, |b|, FLOOR_FRACTION * max |column|): a value that is zero up to
 # rounding (the skewness of a symmetric window, a correlation of 1e-15) is compared on the scale
@@ -54,8 +57,6 @@ REL_TOL = 1e-6
 FLOOR_FRACTION = 1e-6
 QUICK_TREES = 20
 QUICK_REPETITIONS = 1
-META_COLUMNS = ("run", "label", "partition", "start_s", "end_s", "all_streams",
-                "fold_a_full", "fold_b_full", "fold_a_required", "fold_b_required")
 VIEWS = ("full", "required")
 PROTOCOLS = ("a", "b")
 
@@ -680,30 +681,6 @@ def WriteWindowsCsv(path, recipe, W, folds):
                 row.append(int(folds[key][i]) if key in folds else -1)
             row += ["" if math.isnan(v) else repr(float(v)) for v in W["X"][i]]
             w.writerow(row)
-
-
-def ReadWindowsCsv(path):
-    with open(path, newline="") as f:
-        r = csv.reader(f)
-        header = next(r)
-        rows = list(r)
-    missing = [c for c in META_COLUMNS if c not in header]
-    if missing:
-        raise ValueError(f"{path}: missing columns {missing}")
-    ix = {c: header.index(c) for c in header}
-    feat = [c for c in header if c not in META_COLUMNS]
-    fi = [ix[c] for c in feat]
-    X = np.array([[float(row[j]) if row[j] != "" else np.nan for j in fi] for row in rows],
-                 dtype=np.float64).reshape(len(rows), len(feat))
-    out = {"header": header, "features": feat, "X": X,
-           "run": np.array([row[ix["run"]] for row in rows], dtype=object),
-           "label": np.array([row[ix["label"]] for row in rows], dtype=object),
-           "partition": np.array([int(row[ix["partition"]]) for row in rows]),
-           "start_s": np.array([float(row[ix["start_s"]]) for row in rows]),
-           "end_s": np.array([float(row[ix["end_s"]]) for row in rows])}
-    for c in META_COLUMNS[6:]:
-        out[c] = np.array([int(row[ix[c]]) for row in rows])
-    return out
 
 
 # ---------------------------------------------------------------- comparison

@@ -48,9 +48,9 @@ import sklearn
 from sklearn.ensemble import RandomForestClassifier
 from sklearn.naive_bayes import GaussianNB
 
+from windows_csv import META_COLUMNS, ReadWindowsCsv  # tools/windows_csv.py, next to this script
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-META_COLUMNS = ("run", "label", "partition", "start_s", "end_s", "all_streams",
-                "fold_a_full", "fold_b_full", "fold_a_required", "fold_b_required")
 PLAIN_STATS = ("mean", "std", "min", "max", "skewness", "kurtosis", "wl")
 VIEWS = ("full", "required")
 PROTOCOLS = ("a", "b")
@@ -62,27 +62,10 @@ def Log(msg):
 
 
 def ReadWindows(path):
-    with open(path, newline="") as f:
-        r = csv.reader(f)
-        header = next(r)
-        rows = list(r)
-    missing = [c for c in META_COLUMNS if c not in header]
-    if missing:
-        raise SystemExit(f"error: {path}: missing columns {missing} (docs/recipes.md, exported "
-                         f"windows)")
-    ix = {c: i for i, c in enumerate(header)}
-    feats = [c for c in header if c not in META_COLUMNS]
-    W = {"features": feats,
-         "run": [row[ix["run"]] for row in rows],
-         "label": np.array([row[ix["label"]] for row in rows], dtype=object),
-         "start_s": np.array([float(row[ix["start_s"]]) for row in rows]),
-         "end_s": np.array([float(row[ix["end_s"]]) for row in rows])}
-    for c in META_COLUMNS[6:]:
-        W[c] = np.array([int(row[ix[c]]) for row in rows], dtype=np.int64)
-    fi = [ix[c] for c in feats]
-    W["X"] = np.array([[float(row[j]) if row[j] != "" else np.nan for j in fi] for row in rows],
-                      dtype=np.float64).reshape(len(rows), len(feats))
-    return W
+    try:
+        return ReadWindowsCsv(path)
+    except ValueError as e:
+        raise SystemExit(f"error: {e}")
 
 
 def Streams(recipe_path):
