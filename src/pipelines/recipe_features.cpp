@@ -166,7 +166,6 @@ WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const st
       // The partition's class (stratification): the class of most of its windows.
       ws.partition_label.push_back(
           static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
-      ws.partition_run.push_back(static_cast<std::uint32_t>(ri));
     }
   }
   run_first[runs.size()] = ws.rows();
@@ -207,6 +206,7 @@ WindowStreamer::WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, st
       scratch_(plan.MakeScratch()) {
   const std::size_t nc = recipe.channel_names.size();
   present_.resize(nc);
+  window_.resize(nc);  // spans stay empty for missing channels
   ring_.resize(nc);
   linear_.resize(nc);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -236,7 +236,6 @@ bool WindowStreamer::Push(std::span<const double> sample, bool valid, std::span<
     ++skipped_;
     return false;
   }
-  std::vector<std::span<const double>> win(ring_.size());
   for (std::size_t c = 0; c < ring_.size(); ++c) {
     if (!present_[c]) continue;
     // Oldest sample first: head_ is where the next sample goes, i.e. the oldest one.
@@ -244,9 +243,9 @@ bool WindowStreamer::Push(std::span<const double> sample, bool valid, std::span<
     auto& lin = linear_[c];
     std::copy(ring.begin() + static_cast<std::ptrdiff_t>(head_), ring.end(), lin.begin());
     std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(head_), lin.begin() + static_cast<std::ptrdiff_t>(length_ - head_));
-    win[c] = lin;
+    window_[c] = lin;
   }
-  plan_.Compute(win, features_out, scratch_);
+  plan_.Compute(window_, features_out, scratch_);
   return true;
 }
 

@@ -56,7 +56,6 @@ struct WindowSet {
   std::vector<std::uint32_t> partition;  ///< global partition id
   std::vector<std::size_t> start;        ///< first clock sample
   std::vector<std::int32_t> partition_label;
-  std::vector<std::uint32_t> partition_run;
   std::size_t dropped_invalid = 0;  ///< windows over a gap or an invalid derived value
   std::size_t dropped_unlabelled = 0;  ///< per-sample labels: windows whose last sample is unlabelled
   [[nodiscard]] std::size_t rows() const { return label.size(); }
@@ -85,6 +84,7 @@ class WindowStreamer {
   std::size_t length_, hop_;
   std::vector<std::vector<double>> ring_;  // per channel, capacity length_
   std::vector<std::vector<double>> linear_;
+  std::vector<std::span<const double>> window_;  // per channel, into linear_
   std::size_t head_ = 0, filled_ = 0, since_ = 0, last_invalid_age_;
   std::size_t skipped_ = 0;
   FeaturePlan::Scratch scratch_;
