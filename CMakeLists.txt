@@ -58,6 +58,13 @@ add_library(underfoot_libsvm UNKNOWN IMPORTED)
 set_target_properties(underfoot_libsvm PROPERTIES IMPORTED_LOCATION "${LIBSVM_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${LIBSVM_INCLUDE_DIR}")
 
+# libxgboost (Debian libxgboost-dev 1.7) likewise: its C API header and library.
+find_path(XGBOOST_INCLUDE_DIR NAMES xgboost/c_api.h REQUIRED)
+find_library(XGBOOST_LIBRARY NAMES xgboost REQUIRED)
+add_library(underfoot_xgboost UNKNOWN IMPORTED)
+set_target_properties(underfoot_xgboost PROPERTIES IMPORTED_LOCATION "${XGBOOST_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${XGBOOST_INCLUDE_DIR}")
+
 # ---- Host layers
 add_library(underfoot_models_train STATIC
   src/models/knn_train.cpp
@@ -65,9 +72,13 @@ add_library(underfoot_models_train STATIC
   src/models/random_forest_train.cpp
   src/models/gaussian_nb_train.cpp
   src/models/svm_train.cpp
+  src/models/mlp_train.cpp
+  src/models/logistic_regression_train.cpp
+  src/models/decision_tree_train.cpp
+  src/models/xgboost_train.cpp
   src/models/classifier.cpp)
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
-  PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_libsvm underfoot_warnings)
+  PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)
 
 add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp src/sim/omni_wheel_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)

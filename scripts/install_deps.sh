@@ -4,8 +4,8 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev
-  libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libkissfft-dev libeigen3-dev libsvm-dev
-  python3 python3-numpy python3-scipy python3-sklearn python3-websocket python3-pil
+  libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libkissfft-dev libeigen3-dev libsvm-dev libxgboost-dev
+  python3 python3-numpy python3-scipy python3-sklearn python3-xgboost python3-websocket python3-pil
   socat chromium
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
 )

@@ -23,6 +23,10 @@ add_executable(underfoot_tests
   models/gaussian_nb_test.cpp
   models/classifier_contract_test.cpp
   models/svm_test.cpp
+  models/mlp_test.cpp
+  models/logistic_regression_test.cpp
+  models/decision_tree_test.cpp
+  models/xgboost_test.cpp
   sim/foot_force_sim_test.cpp
   sim/impact_pad_sim_test.cpp
   sim/omni_wheel_sim_test.cpp
@@ -34,6 +38,7 @@ add_executable(underfoot_tests
   pipelines/foot_force_test.cpp
   pipelines/impact_pad_stream_test.cpp
   pipelines/recipe_test.cpp
+  pipelines/recipe_detector_models_test.cpp
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
   pipelines/impact_pad_test.cpp

@@ -465,8 +465,10 @@ int main(int argc, char** argv) {
                        "With --recipe impact_pad: rerun the studies on an exported feature matrix instead of simulating (no corruption study)");
   evaluate->add_option("--data", eval_data, "Dataset folder for --recipe");
   evaluate->add_option("--export-windows", eval_export, "With --recipe: write every window, its folds and features (CSV)");
-  evaluate->add_option("--model", eval_model, "With --recipe: replace the recipe's model (random_forest, gaussian_nb, knn, svm)")
-      ->check(CLI::IsMember({"random_forest", "gaussian_nb", "knn", "svm"}));
+  evaluate->add_option("--model", eval_model,
+                       "With --recipe: replace the recipe's model (random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, "
+                       "decision_tree, xgboost)")
+      ->check(CLI::IsMember({"random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"}));
   evaluate->add_flag("--quick", eval_quick, "With --recipe: CI mode, at most 20 trees and one repetition");
   evaluate->add_option("--threads", eval_threads, "With --recipe: threads for reading, features and training")->check(CLI::Range(1, 256));
   evaluate->add_option("--json", eval_out.json_path, "JSON result path ('' for none)");

@@ -106,6 +106,60 @@ void CheckType(const json& j, std::string_view type) {
   if (!t.is_string() || t.get<std::string>() != type) Bad(type, fmt::format("field 'type' is {}, expected \"{}\"", t.dump(), type));
 }
 
+// The node arrays of a forest payload (random_forest, decision_tree), every index checked.
+RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::size_t num_trees) {
+  RandomForestModel m;
+  m.dim = GetSize(j, kType, "dim");
+  m.num_classes = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.tree_roots = GetInts<std::uint32_t>(j, kType, "tree_roots", kAnySize);
+  const auto feature = GetInts<std::int32_t>(j, kType, "feature", kAnySize);
+  const std::size_t n = feature.size();
+  const auto threshold = GetDoubles(j, kType, "threshold", n);
+  const auto left = GetInts<std::int32_t>(j, kType, "left", n);
+  const auto right = GetInts<std::int32_t>(j, kType, "right", n);
+  const auto value = GetInts<std::int32_t>(j, kType, "value", n);
+  m.feature_importances = GetDoubles(j, kType, "feature_importances", m.dim);
+  if (m.tree_roots.empty()) Bad(kType, "field 'tree_roots' is empty (no trees)");
+  if (m.tree_roots.size() != num_trees) {
+    Bad(kType, fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), num_trees));
+  }
+  if (m.tree_roots[0] != 0) Bad(kType, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
+  m.nodes.resize(n);
+  for (std::size_t t = 0; t < m.tree_roots.size(); ++t) {
+    const std::size_t begin = m.tree_roots[t];
+    const std::size_t end = t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : n;
+    if (end <= begin || end > n) {
+      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes", t + 1 < m.tree_roots.size() ? t + 1 : t,
+                             t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
+    }
+    for (std::size_t i = begin; i < end; ++i) {
+      if (value[i] < 0 || static_cast<std::size_t>(value[i]) >= m.num_classes) {
+        Bad(kType, fmt::format("value[{}] = {} is not a class in 0..{}", i, value[i], m.num_classes - 1));
+      }
+      if (feature[i] < 0) {
+        if (feature[i] != kForestLeaf || left[i] != -1 || right[i] != -1) {
+          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i, feature[i], left[i], right[i]));
+        }
+      } else {
+        if (static_cast<std::size_t>(feature[i]) >= m.dim) {
+          Bad(kType, fmt::format("feature[{}] = {} is not a feature in 0..{}", i, feature[i], m.dim - 1));
+        }
+        for (const auto& [name, child] : {std::pair{"left", left[i]}, std::pair{"right", right[i]}}) {
+          if (child <= static_cast<std::int64_t>(i) || static_cast<std::size_t>(child) >= end) {
+            Bad(kType, fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})", name, i,
+                                   child, t, begin, end - 1));
+          }
+        }
+      }
+      m.nodes[i] = ForestNode{threshold[i], feature[i], left[i], right[i], value[i]};
+    }
+  }
+  if (!ValidateForest(m.View()).has_value()) Bad(kType, ValidateForest(m.View()).error().message);
+  return m;
+}
+
 }  // namespace
 
 // ---- Classifier
@@ -186,55 +240,7 @@ std::unique_ptr<RandomForestClassifier> RandomForestClassifier::FromJson(const j
   params.threads = GetSize(p, kType, "threads");
   params.max_bins = GetSize(p, kType, "max_bins");
 
-  RandomForestModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
-  m.tree_roots = GetInts<std::uint32_t>(j, kType, "tree_roots", kAnySize);
-  const auto feature = GetInts<std::int32_t>(j, kType, "feature", kAnySize);
-  const std::size_t n = feature.size();
-  const auto threshold = GetDoubles(j, kType, "threshold", n);
-  const auto left = GetInts<std::int32_t>(j, kType, "left", n);
-  const auto right = GetInts<std::int32_t>(j, kType, "right", n);
-  const auto value = GetInts<std::int32_t>(j, kType, "value", n);
-  m.feature_importances = GetDoubles(j, kType, "feature_importances", m.dim);
-  if (m.tree_roots.empty()) Bad(kType, "field 'tree_roots' is empty (no trees)");
-  if (m.tree_roots.size() != params.num_trees) {
-    Bad(kType, fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), params.num_trees));
-  }
-  if (m.tree_roots[0] != 0) Bad(kType, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
-  m.nodes.resize(n);
-  for (std::size_t t = 0; t < m.tree_roots.size(); ++t) {
-    const std::size_t begin = m.tree_roots[t];
-    const std::size_t end = t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : n;
-    if (end <= begin || end > n) {
-      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes", t + 1 < m.tree_roots.size() ? t + 1 : t,
-                             t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
-    }
-    for (std::size_t i = begin; i < end; ++i) {
-      if (value[i] < 0 || static_cast<std::size_t>(value[i]) >= m.num_classes) {
-        Bad(kType, fmt::format("value[{}] = {} is not a class in 0..{}", i, value[i], m.num_classes - 1));
-      }
-      if (feature[i] < 0) {
-        if (feature[i] != kForestLeaf || left[i] != -1 || right[i] != -1) {
-          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i, feature[i], left[i], right[i]));
-        }
-      } else {
-        if (static_cast<std::size_t>(feature[i]) >= m.dim) {
-          Bad(kType, fmt::format("feature[{}] = {} is not a feature in 0..{}", i, feature[i], m.dim - 1));
-        }
-        for (const auto& [name, child] : {std::pair{"left", left[i]}, std::pair{"right", right[i]}}) {
-          if (child <= static_cast<std::int64_t>(i) || static_cast<std::size_t>(child) >= end) {
-            Bad(kType, fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})", name, i,
-                                   child, t, begin, end - 1));
-          }
-        }
-      }
-      m.nodes[i] = ForestNode{threshold[i], feature[i], left[i], right[i], value[i]};
-    }
-  }
-  if (!ValidateForest(m.View()).has_value()) Bad(kType, ValidateForest(m.View()).error().message);
+  RandomForestModel m = ParseForestNodes(j, kType, params.num_trees);
   auto c = std::make_unique<RandomForestClassifier>(params);
   c->model_ = std::move(m);
   return c;
@@ -509,6 +515,353 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
   return c;
 }
 
+// ---- Shared by the models that keep only the classes with training rows
+
+namespace {
+
+// "classes": ascending class indices in 0..num_classes-1, at least one.
+std::vector<std::int32_t> GetTrainedClasses(const json& j, std::string_view type, std::size_t num_classes) {
+  auto classes = GetInts<std::int32_t>(j, type, "classes", kAnySize);
+  if (classes.empty() || classes.size() > num_classes) {
+    Bad(type, fmt::format("field 'classes' has {} classes, expected 1..num_classes = {}", classes.size(), num_classes));
+  }
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    if (classes[c] < 0 || static_cast<std::size_t>(classes[c]) >= num_classes) {
+      Bad(type, fmt::format("classes[{}] = {} is not a class in 0..{}", c, classes[c], num_classes - 1));
+    }
+    if (c > 0 && classes[c] <= classes[c - 1]) {
+      Bad(type, fmt::format("classes[{}] = {}: the trained classes must increase (classes[{}] = {})", c, classes[c], c - 1, classes[c - 1]));
+    }
+  }
+  return classes;
+}
+
+void GetStandardisation(const json& j, std::string_view type, bool standardize, std::size_t dim, std::vector<double>& mean,
+                        std::vector<double>& scale) {
+  mean = GetDoubles(j, type, "mean", standardize ? dim : 0);
+  scale = GetDoubles(j, type, "scale", standardize ? dim : 0);
+  for (std::size_t i = 0; i < scale.size(); ++i) {
+    if (!(scale[i] > 0.0)) Bad(type, fmt::format("scale[{}] = {} must be > 0", i, scale[i]));
+  }
+}
+
+std::string GetString(const json& j, std::string_view type, const char* name) {
+  const json& v = Field(j, type, name);
+  if (!v.is_string()) Bad(type, fmt::format("field '{}' must be a string", name));
+  return v.get<std::string>();
+}
+
+template <class F>
+void ParamsCheck(std::string_view type, F&& validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    Bad(type, e.what());
+  }
+}
+
+}  // namespace
+
+// ---- MLP
+
+void MlpClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+                        std::size_t num_classes) {
+  model_ = TrainMlp(X_row_major, rows, dim, y, num_classes, params_, progress_);
+}
+
+std::int32_t MlpClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("MlpClassifier::PredictProba", x, out);
+  return MlpPredictProba(model_, x, out);
+}
+
+json MlpClassifier::ToJson() const {
+  json weights = json::array(), biases = json::array();
+  for (std::size_t l = 0; l < model_.net.NumLayers(); ++l) {
+    weights.push_back(model_.net.weights[l]);
+    biases.push_back(model_.net.biases[l]);
+  }
+  return json{{"type", "mlp"},
+              {"dim", model_.dim},
+              {"num_classes", model_.num_classes},
+              {"params",
+               {{"hidden", params_.hidden},
+                {"dropout", params_.dropout},
+                {"learning_rate", params_.learning_rate},
+                {"beta1", params_.beta1},
+                {"beta2", params_.beta2},
+                {"epsilon", params_.epsilon},
+                {"alpha", params_.alpha},
+                {"batch_size", params_.batch_size},
+                {"epochs", params_.epochs},
+                {"standardize", params_.standardize},
+                {"seed", params_.seed}}},
+              {"mean", model_.mean},
+              {"scale", model_.scale},
+              {"classes", model_.classes},
+              {"sizes", model_.net.sizes},
+              {"weights", std::move(weights)},
+              {"biases", std::move(biases)},
+              {"final_loss", model_.final_loss}};
+}
+
+std::unique_ptr<MlpClassifier> MlpClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "mlp";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  MlpParams params;
+  const auto hidden = GetInts<std::uint32_t>(p, kType, "hidden", kAnySize);
+  params.hidden.assign(hidden.begin(), hidden.end());
+  params.dropout = GetDouble(p, kType, "dropout");
+  params.learning_rate = GetDouble(p, kType, "learning_rate");
+  params.beta1 = GetDouble(p, kType, "beta1");
+  params.beta2 = GetDouble(p, kType, "beta2");
+  params.epsilon = GetDouble(p, kType, "epsilon");
+  params.alpha = GetDouble(p, kType, "alpha");
+  params.batch_size = GetSize(p, kType, "batch_size");
+  params.epochs = GetSize(p, kType, "epochs");
+  params.standardize = GetBool(p, kType, "standardize");
+  params.seed = GetUnsigned(p, kType, "seed");
+  ParamsCheck(kType, [&] { ValidateMlpParams("field 'params'", params); });
+  MlpModel m;
+  m.dim = GetSize(j, kType, "dim");
+  m.num_classes = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
+  m.classes = GetTrainedClasses(j, kType, m.num_classes);
+  m.final_loss = GetDouble(j, kType, "final_loss");
+  const auto sizes = GetInts<std::uint32_t>(j, kType, "sizes", m.classes.size() == 1 ? 0 : params.hidden.size() + 2);
+  if (m.classes.size() > 1) {
+    std::vector<std::size_t> expected{m.dim};
+    expected.insert(expected.end(), params.hidden.begin(), params.hidden.end());
+    expected.push_back(m.classes.size());
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      if (sizes[l] != expected[l]) Bad(kType, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
+    }
+    m.net = MlpNetwork::Zeros(expected);
+  }
+  const std::size_t layers = m.net.NumLayers();
+  const json& weights = GetArray(j, kType, "weights", layers);
+  const json& biases = GetArray(j, kType, "biases", layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    const std::string wname = fmt::format("weights[{}]", l), bname = fmt::format("biases[{}]", l);
+    const json wrap{{wname, weights[l]}, {bname, biases[l]}};
+    m.net.weights[l] = GetDoubles(wrap, kType, wname.c_str(), m.net.sizes[l] * m.net.sizes[l + 1]);
+    m.net.biases[l] = GetDoubles(wrap, kType, bname.c_str(), m.net.sizes[l + 1]);
+  }
+  auto c = std::make_unique<MlpClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
+// ---- Logistic regression
+
+void LogisticRegressionClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                                       std::span<const std::int32_t> y, std::size_t num_classes) {
+  model_ = TrainLogisticRegression(X_row_major, rows, dim, y, num_classes, params_);
+  if (progress_) progress_(1, 1);
+}
+
+std::int32_t LogisticRegressionClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("LogisticRegressionClassifier::PredictProba", x, out);
+  return LogisticRegressionPredictProba(model_, x, out);
+}
+
+json LogisticRegressionClassifier::ToJson() const {
+  return json{{"type", "logistic_regression"},
+              {"dim", model_.dim},
+              {"num_classes", model_.num_classes},
+              {"params",
+               {{"C", params_.C}, {"tolerance", params_.tolerance}, {"max_iter", params_.max_iter}, {"standardize", params_.standardize}}},
+              {"mean", model_.mean},
+              {"scale", model_.scale},
+              {"classes", model_.classes},
+              {"coef", model_.coef},
+              {"intercept", model_.intercept},
+              {"iterations", model_.iterations},
+              {"gradient_max", model_.gradient_max}};
+}
+
+std::unique_ptr<LogisticRegressionClassifier> LogisticRegressionClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "logistic_regression";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  LogisticRegressionParams params;
+  params.C = GetDouble(p, kType, "C");
+  params.tolerance = GetDouble(p, kType, "tolerance");
+  params.max_iter = GetSize(p, kType, "max_iter");
+  params.standardize = GetBool(p, kType, "standardize");
+  ParamsCheck(kType, [&] { ValidateLogisticRegressionParams("field 'params'", params); });
+  LogisticRegressionModel m;
+  m.dim = GetSize(j, kType, "dim");
+  m.num_classes = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
+  m.classes = GetTrainedClasses(j, kType, m.num_classes);
+  const std::size_t k = m.classes.size() == 1 ? 0 : m.classes.size();
+  m.coef = GetDoubles(j, kType, "coef", k * m.dim);
+  m.intercept = GetDoubles(j, kType, "intercept", k);
+  m.iterations = GetSize(j, kType, "iterations");
+  m.gradient_max = GetDouble(j, kType, "gradient_max");
+  auto c = std::make_unique<LogisticRegressionClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
+// ---- Decision tree
+
+void DecisionTreeClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                                 std::span<const std::int32_t> y, std::size_t num_classes) {
+  model_ = TrainDecisionTree(X_row_major, rows, dim, y, num_classes, params_);
+  if (progress_) progress_(1, 1);
+}
+
+std::int32_t DecisionTreeClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("DecisionTreeClassifier::PredictProba", x, out);
+  return DecisionTreePredictProba(model_, x, out);
+}
+
+json DecisionTreeClassifier::ToJson() const {
+  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(), value = json::array();
+  for (const ForestNode& n : model_.tree.nodes) {
+    feature.push_back(n.feature);
+    threshold.push_back(n.threshold);
+    left.push_back(n.left);
+    right.push_back(n.right);
+    value.push_back(n.value);
+  }
+  return json{{"type", "decision_tree"},
+              {"dim", model_.tree.dim},
+              {"num_classes", model_.tree.num_classes},
+              {"params",
+               {{"max_depth", params_.max_depth},
+                {"min_samples_split", params_.min_samples_split},
+                {"min_samples_leaf", params_.min_samples_leaf},
+                {"max_bins", params_.max_bins},
+                {"seed", params_.seed}}},
+              {"tree_roots", model_.tree.tree_roots},
+              {"feature", std::move(feature)},
+              {"threshold", std::move(threshold)},
+              {"left", std::move(left)},
+              {"right", std::move(right)},
+              {"value", std::move(value)},
+              {"feature_importances", model_.tree.feature_importances},
+              {"leaf_proba", model_.leaf_proba}};
+}
+
+std::unique_ptr<DecisionTreeClassifier> DecisionTreeClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "decision_tree";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  DecisionTreeParams params;
+  params.max_depth = GetSize(p, kType, "max_depth");
+  params.min_samples_split = GetSize(p, kType, "min_samples_split");
+  params.min_samples_leaf = GetSize(p, kType, "min_samples_leaf");
+  params.max_bins = GetSize(p, kType, "max_bins");
+  params.seed = GetUnsigned(p, kType, "seed");
+  DecisionTreeModel m;
+  m.tree = ParseForestNodes(j, kType, 1);
+  const std::size_t k = m.tree.num_classes;
+  m.leaf_proba = GetDoubles(j, kType, "leaf_proba", m.tree.nodes.size() * k);
+  for (std::size_t i = 0; i < m.tree.nodes.size(); ++i) {
+    if (!m.tree.nodes[i].IsLeaf()) continue;
+    double sum = 0.0;
+    std::size_t best = 0;
+    for (std::size_t c = 0; c < k; ++c) {
+      const double v = m.leaf_proba[i * k + c];
+      if (!(v >= 0.0 && v <= 1.0)) Bad(kType, fmt::format("leaf_proba[{}] = {} is not in [0, 1]", i * k + c, v));
+      sum += v;
+      if (v > m.leaf_proba[i * k + best]) best = c;
+    }
+    if (!(std::abs(sum - 1.0) <= 1e-9)) Bad(kType, fmt::format("leaf_proba of node {} sums to {}, not 1", i, sum));
+    if (static_cast<std::int32_t>(best) != m.tree.nodes[i].value) {
+      Bad(kType, fmt::format("leaf_proba of node {}: its largest class {} is not the leaf's value[{}] = {}", i, best, i, m.tree.nodes[i].value));
+    }
+  }
+  auto c = std::make_unique<DecisionTreeClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
+// ---- XGBoost
+
+void XgboostClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+                            std::size_t num_classes) {
+  model_ = TrainXgboost(X_row_major, rows, dim, y, num_classes, params_, progress_);
+}
+
+std::int32_t XgboostClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("XgboostClassifier::PredictProba", x, out);
+  return XgboostPredictProba(model_, x, out);
+}
+
+json XgboostClassifier::ToJson() const {
+  return json{{"type", "xgboost"},
+              {"dim", model_.dim},
+              {"num_classes", model_.num_classes},
+              {"params",
+               {{"num_rounds", params_.num_rounds},
+                {"max_depth", params_.max_depth},
+                {"eta", params_.eta},
+                {"subsample", params_.subsample},
+                {"colsample", params_.colsample},
+                {"min_child_weight", params_.min_child_weight},
+                {"lambda", params_.lambda},
+                {"seed", params_.seed},
+                {"nthread", params_.nthread},
+                {"tree_method", params_.tree_method}}},
+              {"classes", model_.classes},
+              {"booster_format", "ubj"},
+              {"booster", Base64Encode(model_.ubj)}};
+}
+
+std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
+  constexpr std::string_view kType = "xgboost";
+  CheckType(j, kType);
+  const json& p = Field(j, kType, "params");
+  XgboostParams params;
+  params.num_rounds = GetSize(p, kType, "num_rounds");
+  params.max_depth = GetSize(p, kType, "max_depth");
+  params.eta = GetDouble(p, kType, "eta");
+  params.subsample = GetDouble(p, kType, "subsample");
+  params.colsample = GetDouble(p, kType, "colsample");
+  params.min_child_weight = GetDouble(p, kType, "min_child_weight");
+  params.lambda = GetDouble(p, kType, "lambda");
+  params.seed = GetUnsigned(p, kType, "seed");
+  params.nthread = GetSize(p, kType, "nthread");
+  params.tree_method = GetString(p, kType, "tree_method");
+  ParamsCheck(kType, [&] { ValidateXgboostParams("field 'params'", params); });
+  XgboostModel m;
+  m.dim = GetSize(j, kType, "dim");
+  m.num_classes = GetSize(j, kType, "num_classes");
+  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
+  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.classes = GetTrainedClasses(j, kType, m.num_classes);
+  const std::string format = GetString(j, kType, "booster_format");
+  if (format != "ubj") Bad(kType, fmt::format("field 'booster_format' = \"{}\", expected \"ubj\"", format));
+  const std::string text = GetString(j, kType, "booster");
+  if (m.classes.size() == 1) {
+    if (!text.empty()) Bad(kType, "field 'booster' must be empty for a model of one trained class");
+  } else {
+    try {
+      m.ubj = Base64Decode(text);
+      m.booster = XgboostBooster::Load(m.ubj, m.classes.size());
+    } catch (const std::exception& e) {
+      Bad(kType, fmt::format("field 'booster' is not a valid xgboost model: {}", e.what()));
+    }
+    if (m.booster.NumFeatures() != m.dim) {
+      Bad(kType, fmt::format("field 'booster' has {} features, field 'dim' says {}", m.booster.NumFeatures(), m.dim));
+    }
+    if (m.booster.BoostedRounds() != params.num_rounds) {
+      Bad(kType, fmt::format("field 'booster' has {} rounds, params.num_rounds says {}", m.booster.BoostedRounds(), params.num_rounds));
+    }
+  }
+  auto c = std::make_unique<XgboostClassifier>(params);
+  c->model_ = std::move(m);
+  return c;
+}
+
 // ---- Factory, serialisation
 
 std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
@@ -521,9 +874,17 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
           return std::make_unique<GaussianNbClassifier>(params);
         } else if constexpr (std::is_same_v<P, KnnParams>) {
           return std::make_unique<KnnClassifier>(params);
-        } else {
-          static_assert(std::is_same_v<P, SvmParams>, "a ModelSpec alternative without a classifier");
+        } else if constexpr (std::is_same_v<P, SvmParams>) {
           return std::make_unique<SvmClassifier>(params);
+        } else if constexpr (std::is_same_v<P, MlpParams>) {
+          return std::make_unique<MlpClassifier>(params);
+        } else if constexpr (std::is_same_v<P, LogisticRegressionParams>) {
+          return std::make_unique<LogisticRegressionClassifier>(params);
+        } else if constexpr (std::is_same_v<P, DecisionTreeParams>) {
+          return std::make_unique<DecisionTreeClassifier>(params);
+        } else {
+          static_assert(std::is_same_v<P, XgboostParams>, "a ModelSpec alternative without a classifier");
+          return std::make_unique<XgboostClassifier>(params);
         }
       },
       spec);
@@ -537,7 +898,13 @@ std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
   if (t == "gaussian_nb") return GaussianNbClassifier::FromJson(payload);
   if (t == "knn") return KnnClassifier::FromJson(payload);
   if (t == "svm") return SvmClassifier::FromJson(payload);
-  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of random_forest, gaussian_nb, knn, svm", t));
+  if (t == "mlp") return MlpClassifier::FromJson(payload);
+  if (t == "logistic_regression") return LogisticRegressionClassifier::FromJson(payload);
+  if (t == "decision_tree") return DecisionTreeClassifier::FromJson(payload);
+  if (t == "xgboost") return XgboostClassifier::FromJson(payload);
+  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, "
+                                "decision_tree, xgboost",
+                                t));
 }
 
 void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier) {

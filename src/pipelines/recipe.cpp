@@ -183,7 +183,8 @@ std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key,
 
 models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
   const std::string p = "model";
-  const std::string type = r.Choice(t, "type", p, {"random_forest", "gaussian_nb", "knn", "svm"});
+  const std::string type =
+      r.Choice(t, "type", p, {"random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"});
   if (type == "random_forest") {
     r.CheckKeys(t, p, {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
                        "seed", "threads"});
@@ -213,6 +214,65 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     v.gamma = r.Number(t, "gamma", p, v.gamma, 0.0, 1e12);
     v.standardize = r.Bool(t, "standardize", p, v.standardize);
     return v;
+  }
+  if (type == "mlp") {
+    r.CheckKeys(t, p, {"type", "hidden", "dropout", "learning_rate", "alpha", "batch_size", "epochs", "standardize", "seed"});
+    models::train::MlpParams m;
+    if (r.Find(t, "hidden") != nullptr) {
+      const toml::array& a = r.Array(t, "hidden", p);
+      m.hidden.clear();
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string full = fmt::format("{}[{}]", Reader::Join(p, "hidden"), i);
+        if (!a[i].is_integer()) r.Fail(a[i], full, "must be an integer");
+        const auto v = *a[i].value<std::int64_t>();
+        if (v < 1 || v > 4096) r.Fail(a[i], full, fmt::format("{} is out of range [1, 4096]", v));
+        m.hidden.push_back(static_cast<std::size_t>(v));
+      }
+    }
+    m.dropout = r.Number(t, "dropout", p, m.dropout, 0.0, 0.95);
+    m.learning_rate = r.Number(t, "learning_rate", p, m.learning_rate, 0.0, 10.0, true);
+    m.alpha = r.Number(t, "alpha", p, m.alpha, 0.0, 1e6);
+    m.batch_size = static_cast<std::size_t>(r.Integer(t, "batch_size", p, static_cast<std::int64_t>(m.batch_size), 1, 1000000));
+    m.epochs = static_cast<std::size_t>(r.Integer(t, "epochs", p, static_cast<std::int64_t>(m.epochs), 1, 100000));
+    m.standardize = r.Bool(t, "standardize", p, m.standardize);
+    m.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(m.seed), 0, INT64_MAX));
+    return m;
+  }
+  if (type == "logistic_regression") {
+    r.CheckKeys(t, p, {"type", "C", "max_iter", "standardize"});
+    models::train::LogisticRegressionParams l;
+    l.C = r.Number(t, "C", p, l.C, 0.0, 1e12, true);
+    l.max_iter = static_cast<std::size_t>(r.Integer(t, "max_iter", p, static_cast<std::int64_t>(l.max_iter), 1, 10000000));
+    l.standardize = r.Bool(t, "standardize", p, l.standardize);
+    return l;
+  }
+  if (type == "decision_tree") {
+    r.CheckKeys(t, p, {"type", "max_depth", "min_samples_split", "min_samples_leaf", "max_bins", "seed"});
+    models::train::DecisionTreeParams d;
+    d.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(d.max_depth), 0, 1000));
+    d.min_samples_split =
+        static_cast<std::size_t>(r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(d.min_samples_split), 2, 1000000));
+    d.min_samples_leaf =
+        static_cast<std::size_t>(r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(d.min_samples_leaf), 1, 1000000));
+    d.max_bins = static_cast<std::size_t>(r.Integer(t, "max_bins", p, static_cast<std::int64_t>(d.max_bins), 0, 65536));
+    d.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(d.seed), 0, INT64_MAX));
+    return d;
+  }
+  if (type == "xgboost") {
+    r.CheckKeys(t, p, {"type", "num_rounds", "max_depth", "eta", "subsample", "colsample", "min_child_weight", "lambda", "seed",
+                       "nthread", "tree_method"});
+    models::train::XgboostParams x;
+    x.num_rounds = static_cast<std::size_t>(r.Integer(t, "num_rounds", p, static_cast<std::int64_t>(x.num_rounds), 1, 100000));
+    x.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(x.max_depth), 1, 64));
+    x.eta = r.Number(t, "eta", p, x.eta, 0.0, 1.0, true);
+    x.subsample = r.Number(t, "subsample", p, x.subsample, 0.0, 1.0, true);
+    x.colsample = r.Number(t, "colsample", p, x.colsample, 0.0, 1.0, true);
+    x.min_child_weight = r.Number(t, "min_child_weight", p, x.min_child_weight, 0.0, 1e12);
+    x.lambda = r.Number(t, "lambda", p, x.lambda, 0.0, 1e12);
+    x.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(x.seed), 0, INT64_MAX));
+    x.nthread = static_cast<std::size_t>(r.Integer(t, "nthread", p, static_cast<std::int64_t>(x.nthread), 1, 256));
+    x.tree_method = r.Choice(t, "tree_method", p, {"hist", "approx", "exact"}, x.tree_method);
+    return x;
   }
   r.CheckKeys(t, p, {"type", "k", "standardize"});
   models::train::KnnParams k;

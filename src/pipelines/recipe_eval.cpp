@@ -37,8 +37,17 @@ models::train::ModelSpec ModelFor(const Recipe& recipe, const RecipeEvalOptions&
       spec = models::train::KnnParams{};
     } else if (*o.model_type == "svm") {
       spec = models::train::SvmParams{};
+    } else if (*o.model_type == "mlp") {
+      spec = models::train::MlpParams{};
+    } else if (*o.model_type == "logistic_regression") {
+      spec = models::train::LogisticRegressionParams{};
+    } else if (*o.model_type == "decision_tree") {
+      spec = models::train::DecisionTreeParams{};
+    } else if (*o.model_type == "xgboost") {
+      spec = models::train::XgboostParams{};
     } else {
-      throw std::invalid_argument(fmt::format("--model {}: not one of random_forest, gaussian_nb, knn, svm", *o.model_type));
+      throw std::invalid_argument(fmt::format(
+          "--model {}: not one of random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, decision_tree, xgboost", *o.model_type));
     }
   }
   if (auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
@@ -47,6 +56,15 @@ models::train::ModelSpec ModelFor(const Recipe& recipe, const RecipeEvalOptions&
     rf->threads = std::max<std::size_t>(o.threads, 1);
   }
   if (auto* svm = std::get_if<models::train::SvmParams>(&spec)) svm->seed += seed_offset;
+  if (auto* mlp = std::get_if<models::train::MlpParams>(&spec)) {
+    if (o.quick) mlp->epochs = std::min<std::size_t>(mlp->epochs, 50);
+    mlp->seed += seed_offset;
+  }
+  if (auto* tree = std::get_if<models::train::DecisionTreeParams>(&spec)) tree->seed += seed_offset;
+  if (auto* xgb = std::get_if<models::train::XgboostParams>(&spec)) {
+    if (o.quick) xgb->num_rounds = std::min<std::size_t>(xgb->num_rounds, 20);
+    xgb->seed += seed_offset;
+  }
   return spec;
 }
 
@@ -62,6 +80,21 @@ std::string ModelName(const models::train::ModelSpec& spec) {
     return fmt::format("RBF SVM (libsvm), C {:g}, gamma {}{}{}", svm->C,
                        svm->gamma > 0.0 ? fmt::format("{:g}", svm->gamma) : std::string("scale"),
                        svm->standardize ? ", standardised" : "", svm->probability ? ", Platt probabilities" : "");
+  }
+  if (const auto* mlp = std::get_if<models::train::MlpParams>(&spec)) {
+    return fmt::format("MLP, hidden [{}], ReLU, dropout {:g}, Adam lr {:g}, alpha {:g}, batch {}, {} epochs{}", fmt::join(mlp->hidden, ", "),
+                       mlp->dropout, mlp->learning_rate, mlp->alpha, mlp->batch_size, mlp->epochs, mlp->standardize ? ", standardised" : "");
+  }
+  if (const auto* lr = std::get_if<models::train::LogisticRegressionParams>(&spec)) {
+    return fmt::format("multinomial logistic regression (L-BFGS), C {:g}{}", lr->C, lr->standardize ? ", standardised" : "");
+  }
+  if (const auto* dt = std::get_if<models::train::DecisionTreeParams>(&spec)) {
+    return fmt::format("decision tree (CART), max_depth {}, min_samples_leaf {}", dt->max_depth == 0 ? std::string("unlimited") : std::to_string(dt->max_depth),
+                       dt->min_samples_leaf);
+  }
+  if (const auto* xgb = std::get_if<models::train::XgboostParams>(&spec)) {
+    return fmt::format("xgboost (libxgboost), {} rounds, max_depth {}, eta {:g}, subsample {:g}, colsample {:g}", xgb->num_rounds, xgb->max_depth,
+                       xgb->eta, xgb->subsample, xgb->colsample);
   }
   const auto& k = std::get<models::train::KnnParams>(spec);
   return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");

@@ -80,6 +80,39 @@ struct Traits<SvmClassifier> {
   static void Tamper(nlohmann::json& j) { j["label"][1] = 7; }
   static constexpr const char* kTamperedField = "label[1] = 7";
 };
+template <>
+struct Traits<MlpClassifier> {
+  static ModelSpec Spec() { return MlpParams{.hidden = {16, 16}, .epochs = 60, .seed = 5}; }
+  static constexpr std::string_view kKind = "mlp";
+  static constexpr bool kHasImportances = false;
+  static void Tamper(nlohmann::json& j) { j["classes"][1] = 7; }
+  static constexpr const char* kTamperedField = "classes[1] = 7";
+};
+template <>
+struct Traits<LogisticRegressionClassifier> {
+  static ModelSpec Spec() { return LogisticRegressionParams{.C = 0.5}; }
+  static constexpr std::string_view kKind = "logistic_regression";
+  static constexpr bool kHasImportances = false;
+  static void Tamper(nlohmann::json& j) { j["coef"][2] = "x"; }
+  static constexpr const char* kTamperedField = "coef[2] must be a number";
+};
+template <>
+struct Traits<DecisionTreeClassifier> {
+  static ModelSpec Spec() { return DecisionTreeParams{.max_depth = 8, .seed = 4}; }
+  static constexpr std::string_view kKind = "decision_tree";
+  static constexpr bool kHasImportances = true;
+  static void Tamper(nlohmann::json& j) { j["left"][0] = 0; }
+  static constexpr const char* kTamperedField = "left[0] = 0";
+};
+template <>
+struct Traits<XgboostClassifier> {
+  static ModelSpec Spec() { return XgboostParams{.num_rounds = 15, .max_depth = 4, .seed = 3}; }
+  static constexpr std::string_view kKind = "xgboost";
+  static constexpr bool kHasImportances = false;
+  // Valid base64, but not a booster.
+  static void Tamper(nlohmann::json& j) { j["booster"] = "e30AAAAAAAAA"; }
+  static constexpr const char* kTamperedField = "field 'booster' is not a valid xgboost model";
+};
 
 template <class C>
 class ClassifierContract : public ::testing::Test {
@@ -126,7 +159,8 @@ class ClassifierContract : public ::testing::Test {
   Problem problem_;
 };
 
-using AllClassifiers = ::testing::Types<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier>;
+using AllClassifiers = ::testing::Types<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier, MlpClassifier,
+                                        LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
 TYPED_TEST_SUITE(ClassifierContract, AllClassifiers);
 
 TYPED_TEST(ClassifierContract, FitsAndPredictsConsistently) {

@@ -1,6 +1,6 @@
 #pragma once
 /// One interface over the host-side classifiers (random forest, Gaussian naive Bayes, kNN, RBF
-/// SVM), for the pipeline/CLI edge where a recipe chooses the model (docs/models.md). Inference on
+/// SVM, MLP, multinomial logistic regression, decision tree, xgboost), for the pipeline/CLI edge where a recipe chooses the model (docs/models.md). Inference on
 /// the microcontroller uses the plain-data views directly (models/random_forest.hpp,
 /// models/gaussian_nb.hpp, models/knn.hpp; the SVM is host-only, through libsvm); this layer owns
 /// the arrays, fits them, and saves and loads them as the model file kind "classifier"
@@ -15,15 +15,20 @@
 #include <memory>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "underfoot/models/train/decision_tree_train.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
 #include "underfoot/models/train/knn_train.hpp"
+#include "underfoot/models/train/logistic_regression_train.hpp"
+#include "underfoot/models/train/mlp_train.hpp"
 #include "underfoot/models/train/random_forest_train.hpp"
 #include "underfoot/models/train/svm_train.hpp"
+#include "underfoot/models/train/xgboost_train.hpp"
 
 namespace underfoot::models::train {
 
@@ -39,7 +44,8 @@ struct KnnParams {
 };
 
 /// The model a recipe asks for, with its parameters.
-using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams>;
+using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams, MlpParams, LogisticRegressionParams,
+                               DecisionTreeParams, XgboostParams>;
 
 class Classifier {
  public:
@@ -61,7 +67,8 @@ class Classifier {
   [[nodiscard]] virtual std::size_t NumClasses() const = 0;
   /// Features per row; 0 until fitted.
   [[nodiscard]] virtual std::size_t Dim() const = 0;
-  /// "random_forest", "gaussian_nb", "knn" or "svm" (the payload's "type").
+  /// "random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree" or
+  /// "xgboost" (the payload's "type").
   [[nodiscard]] virtual std::string_view Kind() const = 0;
   /// The whole fitted model (and its parameters) as the model-file payload.
   [[nodiscard]] virtual nlohmann::json ToJson() const = 0;
@@ -191,6 +198,94 @@ class SvmClassifier final : public Classifier {
   SvmParams params_;
   SvmModel model_;
   SvmPredictor predictor_;
+};
+
+/// Fully connected ReLU network with softmax output trained by Adam with inverted dropout
+/// (mlp_train.hpp has the formulas and references), on z-scored inputs when params.standardize.
+/// Output units exist for the classes with training rows only (the others get probability 0).
+class MlpClassifier final : public Classifier {
+ public:
+  explicit MlpClassifier(MlpParams params = {}) : params_(std::move(params)) {}
+  void Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+           std::size_t num_classes) override;
+  std::int32_t PredictProba(std::span<const double> x, std::span<double> out) const override;
+  [[nodiscard]] std::size_t NumClasses() const override { return model_.num_classes; }
+  [[nodiscard]] std::size_t Dim() const override { return model_.dim; }
+  [[nodiscard]] std::string_view Kind() const override { return "mlp"; }
+  [[nodiscard]] nlohmann::json ToJson() const override;
+  [[nodiscard]] ModelSpec Spec() const override { return params_; }
+  [[nodiscard]] const MlpModel& model() const { return model_; }
+  static std::unique_ptr<MlpClassifier> FromJson(const nlohmann::json& payload);
+
+ private:
+  MlpParams params_;
+  MlpModel model_;
+};
+
+/// Multinomial L2 logistic regression fitted by L-BFGS (logistic_regression_train.hpp), sklearn's
+/// objective; classes without rows get probability 0.
+class LogisticRegressionClassifier final : public Classifier {
+ public:
+  explicit LogisticRegressionClassifier(const LogisticRegressionParams& params = {}) : params_(params) {}
+  void Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+           std::size_t num_classes) override;
+  std::int32_t PredictProba(std::span<const double> x, std::span<double> out) const override;
+  [[nodiscard]] std::size_t NumClasses() const override { return model_.num_classes; }
+  [[nodiscard]] std::size_t Dim() const override { return model_.dim; }
+  [[nodiscard]] std::string_view Kind() const override { return "logistic_regression"; }
+  [[nodiscard]] nlohmann::json ToJson() const override;
+  [[nodiscard]] ModelSpec Spec() const override { return params_; }
+  [[nodiscard]] const LogisticRegressionModel& model() const { return model_; }
+  static std::unique_ptr<LogisticRegressionClassifier> FromJson(const nlohmann::json& payload);
+
+ private:
+  LogisticRegressionParams params_;
+  LogisticRegressionModel model_;
+};
+
+/// One CART tree grown by the random-forest trainer (decision_tree_train.hpp); probabilities are
+/// the leaf's training class fractions (sklearn's DecisionTreeClassifier.predict_proba).
+class DecisionTreeClassifier final : public Classifier {
+ public:
+  explicit DecisionTreeClassifier(const DecisionTreeParams& params = {}) : params_(params) {}
+  void Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+           std::size_t num_classes) override;
+  std::int32_t PredictProba(std::span<const double> x, std::span<double> out) const override;
+  [[nodiscard]] std::size_t NumClasses() const override { return model_.tree.num_classes; }
+  [[nodiscard]] std::size_t Dim() const override { return model_.tree.dim; }
+  [[nodiscard]] std::string_view Kind() const override { return "decision_tree"; }
+  [[nodiscard]] nlohmann::json ToJson() const override;
+  [[nodiscard]] std::vector<double> FeatureImportances() const override { return model_.tree.feature_importances; }
+  [[nodiscard]] ModelSpec Spec() const override { return params_; }
+  [[nodiscard]] const DecisionTreeModel& model() const { return model_; }
+  static std::unique_ptr<DecisionTreeClassifier> FromJson(const nlohmann::json& payload);
+
+ private:
+  DecisionTreeParams params_;
+  DecisionTreeModel model_;
+};
+
+/// Gradient-boosted trees by libxgboost 1.7 (xgboost_train.hpp), multi:softprob over the classes
+/// with training rows. The payload embeds the booster's UBJSON bytes in base64; the fitted model
+/// predicts through a booster loaded from those bytes, so save -> load is bit-identical.
+class XgboostClassifier final : public Classifier {
+ public:
+  explicit XgboostClassifier(XgboostParams params = {}) : params_(std::move(params)) {}
+  void Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+           std::size_t num_classes) override;
+  std::int32_t PredictProba(std::span<const double> x, std::span<double> out) const override;
+  [[nodiscard]] std::size_t NumClasses() const override { return model_.num_classes; }
+  [[nodiscard]] std::size_t Dim() const override { return model_.dim; }
+  [[nodiscard]] std::string_view Kind() const override { return "xgboost"; }
+  [[nodiscard]] nlohmann::json ToJson() const override;
+  [[nodiscard]] ModelSpec Spec() const override { return params_; }
+  [[nodiscard]] const XgboostModel& model() const { return model_; }
+  /// Rebuilds the booster from the payload; a damaged "booster" field is refused naming it.
+  static std::unique_ptr<XgboostClassifier> FromJson(const nlohmann::json& payload);
+
+ private:
+  XgboostParams params_;
+  XgboostModel model_;
 };
 
 /// An unfitted classifier for the spec.
