@@ -57,7 +57,6 @@ find_library(LIBSVM_LIBRARY NAMES svm REQUIRED)
 add_library(underfoot_libsvm UNKNOWN IMPORTED)
 set_target_properties(underfoot_libsvm PROPERTIES IMPORTED_LOCATION "${LIBSVM_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${LIBSVM_INCLUDE_DIR}")
-
 # libxgboost (Debian libxgboost-dev 1.7) likewise: its C API header and library.
 find_path(XGBOOST_INCLUDE_DIR NAMES xgboost/c_api.h REQUIRED)
 find_library(XGBOOST_LIBRARY NAMES xgboost REQUIRED)
@@ -94,6 +93,7 @@ add_library(underfoot_io STATIC
   src/io/crc32.cpp
   src/io/foot_force_csv.cpp
   src/io/impact_pad_csv.cpp
+  src/io/wheel_energy_csv.cpp
   src/io/model_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
@@ -116,11 +116,16 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/recipe_report.cpp
   src/pipelines/impact_pad.cpp
   src/pipelines/impact_pad_model.cpp
-  src/pipelines/impact_pad_report.cpp)
+  src/pipelines/impact_pad_report.cpp
+  src/pipelines/wheel_energy_core.cpp
+  src/pipelines/wheel_energy.cpp
+  src/pipelines/wheel_energy_model.cpp
+  src/pipelines/wheel_energy_report.cpp
+  src/pipelines/wheel_energy_borealtc.cpp)
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features underfoot_impact_pad
   underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen Threads::Threads underfoot_warnings)
 
-add_executable(underfoot src/cli/main.cpp)
+add_executable(underfoot src/cli/main.cpp src/cli/wheel_energy_cli.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 
 include(CTest)

@@ -33,14 +33,18 @@ add_executable(underfoot_tests
   io/model_file_test.cpp
   io/foot_force_csv_test.cpp
   io/impact_pad_csv_test.cpp
+  io/wheel_energy_csv_test.cpp
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
   pipelines/foot_force_test.cpp
   pipelines/impact_pad_stream_test.cpp
+  pipelines/wheel_energy_model_test.cpp
+  pipelines/wheel_energy_test.cpp
   pipelines/recipe_test.cpp
   pipelines/recipe_detector_models_test.cpp
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
+  pipelines/wheel_energy_borealtc_test.cpp
   pipelines/impact_pad_test.cpp
   eval/folds_test.cpp
   models/temporal_smoothing_test.cpp)
@@ -76,3 +80,10 @@ set_tests_properties(cli.impact_pad PROPERTIES TIMEOUT 900 LABELS heavy)
 # build), simulate, stream, garbage lines, damaged models. Heavy for the same reason.
 add_test(NAME cli.impact_pad_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/impact_pad_stream_test.sh $<TARGET_FILE:underfoot>)
 set_tests_properties(cli.impact_pad_stream PROPERTIES TIMEOUT 600 LABELS heavy)
+# The wheel-energy live path: simulate a session, train --quick (8 simulated sweeps, ~30 s in a
+# Debug build), stream with identification and a persisted surface database. Heavy.
+add_test(NAME cli.wheel_energy_stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wheel_energy_stream_test.sh $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.wheel_energy_stream PROPERTIES TIMEOUT 600 LABELS heavy)
+# The wheel-energy quick protocol (every study of docs/wheel_energy.md on fewer sessions).
+add_test(NAME cli.wheel_energy COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wheel_energy_test.sh $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.wheel_energy PROPERTIES TIMEOUT 900 LABELS heavy)

@@ -21,7 +21,11 @@
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/wheel_energy.hpp"
+#include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
+#include "underfoot/pipelines/wheel_energy_model.hpp"
+#include "wheel_energy_cli.hpp"
 
 namespace {
 
@@ -315,8 +319,12 @@ void EmitRecognition(std::ostream& out, const pipelines::FootForceModel& model, 
   out << s << std::flush;
 }
 
-int RunStream(const std::string& model_path, const std::string& input, std::size_t max_strides, bool quiet) {
-  if (io::ReadModelFileKind(model_path) == pipelines::kImpactPadModelKind) return RunImpactPadStream(model_path, input, max_strides, quiet);
+int RunStream(const std::string& model_path, const std::string& input, std::size_t max_strides, bool quiet,
+              const std::string& surface_db = {}) {
+  const std::string kind = io::ReadModelFileKind(model_path);
+  if (kind == pipelines::kImpactPadModelKind) return RunImpactPadStream(model_path, input, max_strides, quiet);
+  if (kind == pipelines::kWheelEnergyModelKind) return cli::RunWheelEnergyStream(model_path, input, surface_db, quiet);
+  if (!surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
   const auto model = pipelines::LoadFootForceModel(model_path);
   pipelines::FootForceRecognizer recognizer(model);
   std::ifstream file;
@@ -345,6 +353,47 @@ int RunStream(const std::string& model_path, const std::string& input, std::size
     if (max_strides != 0 && strides >= max_strides) break;
   }
   if (!quiet) std::fprintf(stderr, "stream: %zu lines, %zu strides recognised, %zu bad lines skipped\n", line_no, strides, bad);
+  return 0;
+}
+
+/// `evaluate --recipe wheel_energy --data <BorealTC folder>`: the energy classifier adapted to a
+/// skid-steer robot (docs/wheel_energy_borealtc.md).
+int RunBorealEnergyEvaluate(const std::string& data, const std::string& json_path, const std::string& html_path, Progress& progress) {
+  const auto fn = progress.Fn();
+  const auto r = pipelines::RunBorealEnergyStudy(data, {}, [&](std::string_view step) {
+    if (fn) fn(std::string(step), 1, 1);
+  });
+  std::cout << pipelines::FormatBorealEnergyTables(r);
+  if (!json_path.empty()) {
+    EnsureParent(json_path);
+    eval::WriteTextFile(json_path, r.ToJson().dump(1) + "\n");
+    std::cout << "JSON: " << json_path << "\n";
+  }
+  if (!html_path.empty()) {
+    EnsureParent(html_path);
+    pipelines::WriteBorealEnergyHtml(r, html_path);
+    std::cout << "Report: " << fs::absolute(html_path).string() << "\n";
+  }
+  return 0;
+}
+
+int RunWheelEnergyEvaluate(bool quick, std::size_t threads, const std::string& json_path, const std::string& html_path,
+                           Progress& progress) {
+  auto options = pipelines::WheelEnergyProtocol(quick);
+  options.threads = threads;
+  options.progress = progress.Fn();
+  const auto results = pipelines::RunWheelEnergyStudies(options);
+  std::cout << pipelines::FormatWheelEnergyTables(results);
+  if (!json_path.empty()) {
+    EnsureParent(json_path);
+    eval::WriteTextFile(json_path, pipelines::ToJson(results).dump(1) + "\n");
+    std::cout << "JSON: " << json_path << "\n";
+  }
+  if (!html_path.empty()) {
+    EnsureParent(html_path);
+    pipelines::WriteWheelEnergyHtml(results, html_path);
+    std::cout << "Report: " << fs::absolute(html_path).string() << "\n";
+  }
   return 0;
 }
 
@@ -418,13 +467,15 @@ int main(int argc, char** argv) {
   auto* simulate = app.add_subcommand("simulate", "Simulate a recording of one sensing setup");
   std::string sim_setup = "foot_force", sim_out;
   SimOptions sim_opts;
-  simulate->add_option("setup", sim_setup, "Sensing setup")->check(CLI::IsMember({"foot_force", "impact_pad"}));
+  simulate->add_option("setup", sim_setup, "Sensing setup")->check(CLI::IsMember({"foot_force", "impact_pad", "wheel_energy"}));
   simulate->add_option("-o,--out", sim_out, "Output CSV")->required();
   sim_opts.Add(simulate);
   std::string sim_terrains = "wood_board,foam_mat,gravel,rug,metal_plate,concrete_block,dry_mulch,wet_mulch,dry_poppy_seeds,wet_poppy_seeds";
   int sim_impacts = 25;
   simulate->add_option("--terrains", sim_terrains, "impact_pad: comma list of terrains, one run each, in this order (default all ten)");
   simulate->add_option("--impacts", sim_impacts, "impact_pad: impacts per run (default 25, the protocol's)")->check(CLI::Range(1, 1000));
+  int sim_trial = 8;
+  simulate->add_option("--trial", sim_trial, "wheel_energy: sim trial of the session (default 8; training uses 0..4)")->check(CLI::Range(0, 1000000));
 
   // train
   auto* train = app.add_subcommand("train", "Train the online recognizer: foot_force (one reference pattern per surface, from -i) "
@@ -432,10 +483,15 @@ int main(int argc, char** argv) {
   std::string train_setup = "foot_force", train_in, train_out, train_desc = "fused";
   FeatureOptions train_fo;
   std::size_t train_max = 150;
-  train->add_option("--setup", train_setup, "Sensing setup")->check(CLI::IsMember({"foot_force", "impact_pad"}));
+  train->add_option("--setup", train_setup, "Sensing setup")->check(CLI::IsMember({"foot_force", "impact_pad", "wheel_energy"}));
   train->add_option("-i,--input", train_in, "foot_force: recording CSV (each surface's first trial is used for training)");
   bool train_quick = false;
-  train->add_flag("--quick", train_quick, "impact_pad: CI mode, 10 impacts per run and 20 trees");
+  train->add_flag("--quick", train_quick, "impact_pad: CI mode, 10 impacts per run and 20 trees; wheel_energy: 1 + 1 sessions, 150 windows per class");
+  double train_memory_a = 0.0;
+  std::uint64_t train_seed = 1;
+  train->add_option("--memory-a", train_memory_a, "wheel_energy: membership memory coefficient a in (0, 1] (default 0.5, chosen by the evaluation)")
+      ->check(CLI::Range(1e-9, 1.0));
+  train->add_option("--seed", train_seed, "wheel_energy: simulator seed (default 1)");
   train->add_option("-o,--out", train_out, "Model file to write")->required();
   train->add_option("--descriptor", train_desc, "rms, mav, var, wl, var_centred, or fused (the four published)");
   train->add_option("--max-strides", train_max, "Training strides per surface (0 = all of the first trial)");
@@ -482,7 +538,10 @@ int main(int argc, char** argv) {
   std::string stream_model, stream_in = "-";
   std::size_t stream_max = 0;
   stream->add_option("-m,--model", stream_model, "Model file")->required();
-  stream->add_option("-i,--input", stream_in, "Input: a file, '-' for stdin, or a serial/pseudo-terminal device");
+  stream->add_option("-i,--input,--in", stream_in, "Input: a file, '-' for stdin, or a serial/pseudo-terminal device");
+  std::string stream_db;
+  stream->add_option("--surface-db", stream_db,
+                     "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after every identification");
   stream->add_option("--max-strides,--max-impacts", stream_max,
                      "Stop after this many recognised strides / impacts (0 = until end of input)");
 
@@ -498,7 +557,12 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   Progress progress(quiet);
   try {
-    if (*simulate && sim_setup == "impact_pad") {
+    if (*simulate && sim_setup == "wheel_energy") {
+      return cli::RunWheelEnergySimulate(sim_out, sim_trial, sim_opts.seed);
+    } else if (*train && train_setup == "wheel_energy") {
+      if (!train_in.empty()) throw std::invalid_argument("train --setup wheel_energy simulates its sweeps; it takes no -i");
+      return cli::RunWheelEnergyTrain(train_out, train_quick, train_memory_a, train_seed, progress.Fn());
+    } else if (*simulate && sim_setup == "impact_pad") {
       return RunImpactPadSimulate(sim_out, sim_terrains, sim_impacts, sim_opts.seed, progress);
     } else if (*simulate) {
       EnsureParent(sim_out);
@@ -529,6 +593,15 @@ int main(int argc, char** argv) {
       pipelines::SaveFootForceModel(train_out, model);
       std::cout << fmt::format("wrote {}: {} surfaces, {} descriptor(s), {} training strides, {} values per pattern\n",
                                train_out, model.classes.size(), model.descriptors.size(), model.training_strides, model.dim());
+    } else if (*evaluate && eval_recipe == "wheel_energy" && !fs::exists(eval_recipe)) {
+      if (!eval_model.empty() || !eval_export.empty() || !eval_studies.empty() || !eval_features_csv.empty() || !eval_features_in.empty())
+        throw std::invalid_argument("--recipe wheel_energy runs the method's studies itself; --model, --export-windows, --study, "
+                                    "--export-features and --features are for other recipes");
+      if (!eval_data.empty())
+        return RunBorealEnergyEvaluate(eval_data, evaluate->count("--json") ? eval_out.json_path : "out/wheel_energy_borealtc.json",
+                                       evaluate->count("--html") ? eval_out.html_path : "out/wheel_energy_borealtc.html", progress);
+      return RunWheelEnergyEvaluate(eval_quick, eval_threads, evaluate->count("--json") ? eval_out.json_path : "out/wheel_energy.json",
+                                    evaluate->count("--html") ? eval_out.html_path : "out/wheel_energy.html", progress);
     } else if (*evaluate && eval_recipe == "impact_pad" && !fs::exists(eval_recipe)) {
       if (!eval_data.empty()) throw std::invalid_argument("--recipe impact_pad simulates its protocol; it takes no --data");
       if (!eval_model.empty() || !eval_export.empty())
@@ -570,7 +643,7 @@ int main(int argc, char** argv) {
       const auto rec = LoadOrSimulate(eval_in, eval_sim, progress, source);
       RunEvaluate(rec, eval_fo.Config(), eval_fo, source, eval_out, eval_sim.seed, progress);
     } else if (*stream) {
-      return RunStream(stream_model, stream_in, stream_max, quiet);
+      return RunStream(stream_model, stream_in, stream_max, quiet, stream_db);
     } else if (*demo) {
       const fs::path dir(demo_dir);
       fs::create_directories(dir);

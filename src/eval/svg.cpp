@@ -155,6 +155,7 @@ std::vector<double> NiceTicks(double lo, double hi) {
 std::string LineChart(const std::string& title, const std::string& x_label, const std::string& y_label,
                       const std::vector<LineSeries>& series, double y_min, double y_max, double marker_x,
                       const std::string& marker_label) {
+  const auto colour = [&](std::size_t k) { return series[k].colour >= 0 ? static_cast<std::size_t>(series[k].colour) : k; };
   const int left = 56, top = 34, plot_w = 520, plot_h = 240, width = left + plot_w + 24, height = top + plot_h + 48;
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
   for (const auto& l : series)
@@ -188,14 +189,16 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
       std::string band;
       for (std::size_t i = 0; i < n; ++i) band += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i] + l.sd[i]));
       for (std::size_t i = n; i-- > 0;) band += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i] - l.sd[i]));
-      fmt::format_to(it, "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"0.15\" stroke=\"none\"/>\n", band, CategoryColour(k));
+      fmt::format_to(it, "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"0.15\" stroke=\"none\"/>\n", band, CategoryColour(colour(k)));
     }
     std::string pts;
     for (std::size_t i = 0; i < n; ++i) pts += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i]));
-    fmt::format_to(it, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>\n", pts, CategoryColour(k));
+    fmt::format_to(it, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{}/>\n", pts, CategoryColour(colour(k)),
+                   l.dashed ? " stroke-dasharray=\"6 4\"" : "");
+    if (l.dashed) continue;
     for (std::size_t i = 0; i < n; ++i)
       fmt::format_to(it, "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"><title>{}: x = {:.4g}, y = {:.4g}</title></circle>\n",
-                     px(l.x[i]), py(l.y[i]), CategoryColour(k), HtmlEscape(l.name), l.x[i], l.y[i]);
+                     px(l.x[i]), py(l.y[i]), CategoryColour(colour(k)), HtmlEscape(l.name), l.x[i], l.y[i]);
   }
   if (std::isfinite(marker_x) && marker_x >= x_min && marker_x <= x_max) {
     fmt::format_to(it, "<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1}\" y2=\"{2}\" stroke=\"#555\" stroke-dasharray=\"4 3\"/>"
@@ -204,7 +207,7 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
   }
   fmt::format_to(it, "</svg><figcaption class=\"legend\">");
   for (std::size_t k = 0; k < series.size(); ++k)
-    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(k), HtmlEscape(series[k].name));
+    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(colour(k)), HtmlEscape(series[k].name));
   fmt::format_to(it, "</figcaption></figure>\n");
   return s;
 }

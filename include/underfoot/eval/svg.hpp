@@ -37,10 +37,15 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& l
 
 /// A line chart (<svg class="lines">): one polyline with point markers per series over shared
 /// x values; an optional band of +- `sd` around each line; `marker_x` (if finite) draws a dashed
-/// vertical line labelled `marker_label` (e.g. a crossover).
+/// vertical line labelled `marker_label` (e.g. a crossover). The title should fit in about 75
+/// characters.
 struct LineSeries {
   std::string name;
   std::vector<double> x, y, sd;  // sd empty or one per point
+  /// Colour index (CategoryColour); -1: the series' position.
+  int colour = -1;
+  /// A dashed line without point markers (e.g. a fitted model over measured points).
+  bool dashed = false;
 };
 std::string LineChart(const std::string& title, const std::string& x_label, const std::string& y_label,
                       const std::vector<LineSeries>& series, double y_min, double y_max, double marker_x = std::nan(""),

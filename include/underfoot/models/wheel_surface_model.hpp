@@ -65,11 +65,15 @@ struct HarmonicBasis {
   double phase1_degrees = 5.0;
   double order2 = 6.0;
   double phase2_degrees = 15.0;
+
+  bool operator==(const HarmonicBasis&) const = default;
 };
 
 struct HarmonicSurfaceModel {
   std::array<double, 3> amplitude{};  ///< A0, A1, A2 (K_e units)
   HarmonicBasis basis{};
+
+  bool operator==(const HarmonicSurfaceModel&) const = default;
 
   /// The regressors [1, cos(pi/180 (n1 a + phi1)), cos(pi/180 (n2 a + phi2))] at a = wrap(alpha).
   [[nodiscard]] std::array<double, 3> Regressors(double alpha) const {

@@ -1,0 +1,203 @@
+// The wheel-energy setup's CLI: simulate a session, train the live model, stream (docs/wheel_energy_live.md).
+#include "wheel_energy_cli.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/io/wheel_energy_csv.hpp"
+#include "underfoot/pipelines/wheel_energy_model.hpp"
+
+namespace underfoot::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+void EnsureParent(const fs::path& p) {
+  if (p.has_parent_path()) fs::create_directories(p.parent_path());
+}
+
+double Round(double x, double scale) { return std::round(x * scale) / scale; }
+
+Json PerSurface(const pipelines::SurfaceDatabase& db, const std::vector<double>& v) {
+  Json j = Json::object();
+  for (std::size_t k = 0; k < v.size() && k < db.surfaces.size(); ++k) j[db.surfaces[k].name] = Round(v[k], 1e4);
+  return j;
+}
+
+}  // namespace
+
+int RunWheelEnergySimulate(const std::string& out, int trial, std::uint64_t seed) {
+  pipelines::WheelEnergySessionPlan plan;
+  plan.trial = trial;
+  plan.sim.seed = seed;
+  const auto s = pipelines::SimulateWheelEnergySession(plan);
+  std::vector<std::string> comments = {
+      fmt::format("underfoot simulate wheel_energy: seed {}, trial {}, {} m/s, runs from rest of {} s; the surface column is the ground "
+                  "truth (never a feature)",
+                  seed, trial, plan.speed_m_s, plan.run_s),
+      fmt::format("{} frames at {} Hz; unknown surface from {:.3f} s; '!identify {}' at {:.3f} s", s.recording.frames.size(),
+                  plan.sim.sample_rate_hz, s.unknown_start_s, plan.new_surface_name, s.identify_start_s),
+      "segments: phase surface direction_deg start_s end_s"};
+  for (const auto& g : s.segments)
+    comments.push_back(fmt::format("segment {} {} {} {:.4f} {:.4f}", g.phase, sim::kOmniWheelSurfaces[static_cast<std::size_t>(g.surface)],
+                                   g.direction_deg, g.start_s, g.end_s));
+  EnsureParent(out);
+  io::WriteWheelEnergyCsv(out, s.recording, comments);
+  std::cout << fmt::format("wrote {}: {} frames ({:.1f} s), {} runs; unknown surface from {:.3f} s, identification from {:.3f} s\n", out,
+                           s.recording.frames.size(), s.recording.frames.back().time_s, s.segments.size(), s.unknown_start_s,
+                           s.identify_start_s);
+  return 0;
+}
+
+int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std::uint64_t seed, const ProgressFn& progress) {
+  auto o = quick ? pipelines::QuickWheelEnergyTrainOptions() : pipelines::WheelEnergyTrainOptions{};
+  if (memory_a > 0.0) o.memory_coefficient = memory_a;
+  o.data.sim.seed = seed;
+  o.data.progress = progress;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto model = pipelines::TrainWheelEnergyModel(o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EnsureParent(out);
+  pipelines::SaveWheelEnergyModel(out, model);
+  std::cout << fmt::format("wrote {}: {} known surfaces, detector {} on {} windows, memory a = {}, identification plan {} directions x {} s "
+                           "({:.1f} s)\n",
+                           out, model.database.surfaces.size(), model.detector->Kind(), model.detector_rows, model.memory_coefficient,
+                           model.identification.directions_deg.size(), model.identification.seconds_per_direction, s);
+  return 0;
+}
+
+int RunWheelEnergyStream(const std::string& model_path, const std::string& input, const std::string& surface_db, bool quiet) {
+  constexpr std::size_t kShownBadLines = 10;
+  auto model = pipelines::LoadWheelEnergyModel(model_path);
+  std::string db_note;
+  if (!surface_db.empty()) {
+    if (fs::exists(surface_db)) {
+      auto db = pipelines::LoadSurfaceDatabase(surface_db);
+      if (db.surfaces.empty() || db.surfaces.size() > pipelines::kMaxWheelEnergySurfaces)
+        throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, expected 1..{}", surface_db, db.surfaces.size(),
+                                             pipelines::kMaxWheelEnergySurfaces));
+      model.database = std::move(db);
+      db_note = fmt::format("surface database {}: {} surfaces loaded", surface_db, model.database.surfaces.size());
+    } else {
+      db_note = fmt::format("surface database {}: not found, starting from the model's {} surfaces", surface_db,
+                            model.database.surfaces.size());
+    }
+  }
+  pipelines::WheelEnergyRecognizer recognizer(model);
+  if (!quiet && !db_note.empty()) std::fprintf(stderr, "stream: %s\n", db_note.c_str());
+  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(input == "-" ? nullptr : std::fopen(input.c_str(), "rb"), &std::fclose);
+  if (input != "-" && !file) throw std::runtime_error(input + ": cannot open the input stream");
+  std::FILE* in = input == "-" ? stdin : file.get();
+  const std::string name = input == "-" ? "<stdin>" : input;
+  char* raw = nullptr;
+  std::size_t capacity = 0;
+  const struct FreeLine {
+    char*& p;
+    ~FreeLine() { std::free(p); }
+  } free_line{raw};
+  std::size_t bad = 0;
+  const auto t_start = std::chrono::steady_clock::now();
+  while (true) {
+    const ssize_t length = ::getline(&raw, &capacity, in);
+    if (length < 0) break;
+    std::string_view line(raw, static_cast<std::size_t>(length));
+    if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
+    const auto outcome = recognizer.Step(line);
+    if (outcome == pipelines::WheelEnergyLineOutcome::kBad) {
+      ++bad;
+      if (!quiet && bad <= kShownBadLines) std::fprintf(stderr, "%s:%s; line skipped\n", name.c_str(), recognizer.error().Describe().c_str());
+      if (!quiet && bad == kShownBadLines + 1) std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name.c_str());
+      continue;
+    }
+    for (const auto& e : recognizer.events()) {
+      const auto& db = recognizer.database();
+      Json j;
+      switch (e.kind) {
+        case pipelines::WheelEnergyEvent::Kind::kRecognition: {
+          const std::string label = db.surfaces[static_cast<std::size_t>(e.label)].name;
+          j["type"] = "recognition";
+          j["recognition"] = e.recognition;
+          j["line"] = e.line;
+          j["time_s"] = Round(e.time_s, 1e6);
+          j["label"] = label;
+          j["decision"] = e.unknown ? std::string("unknown") : label;
+          j["unknown"] = e.unknown;
+          j["memberships"] = PerSurface(db, e.memberships);
+          j["p_different"] = PerSurface(db, e.p_different);
+          j["identifying"] = e.identifying;
+          j["truth"] = e.truth.empty() ? Json(nullptr) : Json(e.truth);
+          j["window_truth"] = e.window_truth.empty() ? Json(nullptr) : Json(e.window_truth);
+          j["latency_us"] = Round(e.latency_us, 10);
+          break;
+        }
+        case pipelines::WheelEnergyEvent::Kind::kIdentifyStarted: {
+          const auto& p = recognizer.model().identification;
+          j = {{"type", "identify_started"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface},
+               {"replaces", e.replaced},
+               {"plan", {{"directions_deg", p.directions_deg}, {"seconds_per_direction", p.seconds_per_direction}, {"speed_m_s", p.speed_m_s},
+                         {"settle_s", recognizer.model().settle_s}}}};
+          break;
+        }
+        case pipelines::WheelEnergyEvent::Kind::kIdentified: {
+          Json saved = nullptr;
+          if (!surface_db.empty()) {
+            pipelines::SaveSurfaceDatabaseAtomic(surface_db, db);
+            saved = surface_db;
+          }
+          j = {{"type", "identified"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"replaced", e.replaced},
+               {"duration_s", Round(e.duration_s, 1e6)}, {"samples_per_direction", e.samples_per_direction},
+               {"directions_deg", e.entry.directions_deg}, {"amplitude", e.entry.model.amplitude}, {"sigma", e.entry.sigma},
+               {"surfaces", db.Names()}, {"saved", saved}};
+          break;
+        }
+        case pipelines::WheelEnergyEvent::Kind::kIdentifyCancelled:
+          j = {{"type", "identify_cancelled"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface},
+               {"samples_per_direction", e.samples_per_direction}};
+          break;
+        case pipelines::WheelEnergyEvent::Kind::kError:
+          j = {{"type", "error"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"message", e.message}};
+          if (!quiet) std::fprintf(stderr, "%s:%zu: %s\n", name.c_str(), e.line, e.message.c_str());
+          break;
+      }
+      std::cout << j.dump() << '\n';
+    }
+    if (!recognizer.events().empty()) std::cout << std::flush;
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const auto& c = recognizer.counters();
+  if (!quiet) {
+    std::fprintf(stderr,
+                 "stream: %zu lines (%zu frames, %zu commands, %zu comment lines), %zu bad lines skipped, %zu session(s); %zu K_e samples "
+                 "used; %zu recognitions, %zu unknown flags, %zu identification(s), %zu error event(s)\n",
+                 c.lines, c.frames, c.commands, c.comment_lines, c.bad_lines, c.sessions, c.used_samples, c.recognitions, c.unknown_flags,
+                 c.identifications, c.errors);
+    if (c.truth_scored > 0)
+      std::fprintf(stderr,
+                   "stream: agreement with the truth column: %zu/%zu recognitions (%.1f %%); surfaces in the database %zu/%zu labelled "
+                   "right and not flagged, surfaces not in it %zu/%zu flagged unknown\n",
+                   c.truth_agree, c.truth_scored, 100.0 * static_cast<double>(c.truth_agree) / static_cast<double>(c.truth_scored),
+                   c.known_agree, c.known_scored, c.novel_flagged, c.novel_scored);
+    if (c.pure_scored > 0)
+      std::fprintf(stderr, "stream: agreement over the recognitions whose window lies on one surface: %zu/%zu (%.1f %%)\n", c.pure_agree,
+                   c.pure_scored, 100.0 * static_cast<double>(c.pure_agree) / static_cast<double>(c.pure_scored));
+    std::fprintf(stderr, "stream: %.0f frames/s (%.3f s wall); per frame %.1f us mean, %.1f us max; recognition frames %.1f us mean\n",
+                 wall > 0 ? static_cast<double>(c.frames) / wall : 0.0, wall,
+                 c.frames ? c.frame_us_sum / static_cast<double>(c.frames) : 0.0, c.frame_us_max,
+                 c.recognitions ? c.latency_us_sum / static_cast<double>(c.recognitions) : 0.0);
+  }
+  return 0;
+}
+
+}  // namespace underfoot::cli
