@@ -25,3 +25,10 @@ target_compile_options(underfoot_bench_peer PRIVATE ${_underfoot_bench_opt})
 add_executable(underfoot_forest_bench_driver forest_bench_driver.cpp)
 target_link_libraries(underfoot_forest_bench_driver PRIVATE underfoot_models_train underfoot_warnings nlohmann_json::nlohmann_json)
 target_compile_options(underfoot_forest_bench_driver PRIVATE ${_underfoot_bench_opt})
+
+# The wheel-energy setup (issue 5) against numpy / scikit-learn / xgboost's Python package: front
+# end per frame, membership classifier step, detector fits and single-window predict latency
+# (bench/compare_wheel_energy.py).
+add_executable(underfoot_wheel_energy_bench_driver wheel_energy_bench_driver.cpp)
+target_link_libraries(underfoot_wheel_energy_bench_driver PRIVATE underfoot_pipelines underfoot_warnings nlohmann_json::nlohmann_json)
+target_compile_options(underfoot_wheel_energy_bench_driver PRIVATE ${_underfoot_bench_opt})
