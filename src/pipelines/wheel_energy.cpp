@@ -580,6 +580,10 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
         std::vector<EnergyLeg> legs;
         for (const auto& l : test_legs[static_cast<std::size_t>(s)])
           if (models::DirectionBin(l.direction_deg) == b) legs.push_back(l);
+        if (legs.empty()) {
+          by[b] = std::nan("");
+          continue;
+        }
         std::size_t ok = 0;
         std::vector<double> a, k;
         for (std::size_t w = 0; w < kPerBin; ++w) {

@@ -3,13 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <numeric>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -514,13 +514,19 @@ BorealSurfaceCurve MakeCurve(const std::string& terrain, const SpeedPolynomialMo
 }
 
 std::vector<std::string> ListRunFiles(const fs::path& dir) {
-  static const std::regex kName("pro_([A-Za-z0-9_-]+)\\.csv");
+  // Names pro_<id>.csv with <id> of [A-Za-z0-9_-]+ (no std::regex: GCC 12 reports a false
+  // maybe-uninitialized inside <regex> under the sanitizer build's -O2).
+  constexpr std::string_view kPrefix = "pro_", kSuffix = ".csv";
   std::vector<std::string> ids;
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (!entry.is_regular_file()) continue;
-    std::smatch m;
     const std::string name = entry.path().filename().string();
-    if (std::regex_match(name, m, kName)) ids.push_back(m[1].str());
+    if (name.size() <= kPrefix.size() + kSuffix.size() || !name.starts_with(kPrefix) || !name.ends_with(kSuffix)) continue;
+    const std::string id = name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+    if (std::all_of(id.begin(), id.end(), [](char ch) {
+          return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_' || ch == '-';
+        }))
+      ids.push_back(id);
   }
   std::sort(ids.begin(), ids.end());
   return ids;

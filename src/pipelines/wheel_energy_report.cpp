@@ -277,7 +277,7 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
   // Detectors.
   {
     fmt::format_to(it, "<h2>Unknown-surface detectors</h2><p>Windows of {} frames (2 s) from {}..{} directions; features against "
-                       "each known model: mean deviation, mean direction, the model's std, deviation in stds. A window is unknown "
+                       "each known model: |mean deviation| / A0, mean direction, the model's std / A0, |mean deviation| in stds. A window is unknown "
                        "only if the detector says \"different\" against every known model. Trained on windows of the known "
                        "surfaces of the detector sessions (each against itself and against the others, balanced); tested on the "
                        "test sessions, {} windows per surface.</p>\n",
