@@ -124,8 +124,8 @@ TEST(XgboostClassifier, DamagedBoosterIsRefusedNamingTheField) {
 
 TEST(XgboostClassifier, Base64RoundTrips) {
   for (std::size_t n = 0; n < 10; ++n) {
-    std::vector<std::uint8_t> bytes(n);
-    for (std::size_t i = 0; i < n; ++i) bytes[i] = static_cast<std::uint8_t>(251 * i + 7);
+    std::vector<std::uint8_t> bytes;  // push_back: GCC 12 -O3 misreads an indexed fill of size 0
+    for (std::size_t i = 0; i < n; ++i) bytes.push_back(static_cast<std::uint8_t>(251 * i + 7));
     EXPECT_EQ(Base64Decode(Base64Encode(bytes)), bytes) << n;
   }
   EXPECT_EQ(Base64Encode(std::vector<std::uint8_t>{'M', 'a'}), "TWE=");

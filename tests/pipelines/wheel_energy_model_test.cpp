@@ -81,7 +81,9 @@ const WheelEnergyModel& SmallModel() {
 }
 
 const WheelEnergySession& Session() {
-  static const WheelEnergySession s = SimulateWheelEnergySession(WheelEnergySessionPlan{});
+  // A named plan: GCC 12 -O3 reports a false maybe-uninitialized for a temporary one.
+  static const WheelEnergySessionPlan plan;
+  static const WheelEnergySession s = SimulateWheelEnergySession(plan);
   return s;
 }
 
