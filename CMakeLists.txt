@@ -103,7 +103,8 @@ add_library(underfoot_eval STATIC
   src/eval/foot_force_eval.cpp
   src/eval/folds.cpp
   src/eval/svg.cpp
-  src/eval/html_report.cpp)
+  src/eval/html_report.cpp
+  src/eval/svm_grid_search.cpp)
 target_link_libraries(underfoot_eval PUBLIC underfoot_models_train underfoot_io fmt::fmt PRIVATE underfoot_warnings)
 
 add_library(underfoot_pipelines STATIC

@@ -22,8 +22,8 @@ static void UnderfootSilentLibsvmPrint(const char* /*message*/) {}
 namespace underfoot::models::train {
 namespace {
 
-// One lock for every svm_train of the process: svm_train's probability cross-validation draws from
-// the C library's rand(), and the print function is a libsvm global.
+// One lock for every svm_train with probabilities: their cross-validation draws from the C
+// library's rand(). The print function, a libsvm global, is set once.
 std::mutex& LibsvmTrainMutex() {
   static std::mutex m;
   return m;
@@ -142,10 +142,15 @@ SvmModel TrainSvm(std::span<const double> X_row_major, std::size_t rows, std::si
   }
 
   std::unique_ptr<svm_model, ModelDeleter> trained;
-  {
+  static std::once_flag silence_once;
+  std::call_once(silence_once, [] { svm_set_print_string_function(&UnderfootSilentLibsvmPrint); });
+  if (params.probability) {
     const std::lock_guard lock(LibsvmTrainMutex());
-    svm_set_print_string_function(&UnderfootSilentLibsvmPrint);
     std::srand(SeedForSrand(params.seed));
+    trained.reset(svm_train(&problem, &param));
+  } else {
+    // Without probabilities svm_train draws no random numbers (its C-SVC solver is deterministic),
+    // so fits run in parallel; the CV grid search depends on it.
     trained.reset(svm_train(&problem, &param));
   }
   if (trained == nullptr) throw std::runtime_error(fmt::format("{}: svm_train returned no model", kWhere));

@@ -85,11 +85,12 @@ struct SvmModel {
 /// The rows are handed to libsvm grouped by class (stable), so libsvm's label order is ascending,
 /// as scikit-learn's. One trained class: no libsvm model (it cannot train one class).
 ///
-/// Determinism: libsvm's probability cross-validation shuffles with the C library's rand(). TrainSvm
-/// holds one process-wide mutex around svm_train and calls srand(seed) inside it, so the same data
-/// and params give the same model whatever other fits run in parallel (fits therefore run one at
-/// a time; other code of the process calling rand() at the same moment would still disturb it).
-/// libsvm's console output is silenced (svm_set_print_string_function) inside the same lock.
+/// Determinism: libsvm's probability cross-validation shuffles with the C library's rand(). With
+/// params.probability, TrainSvm holds one process-wide mutex around svm_train and calls srand(seed)
+/// inside it, so the same data and params give the same model whatever other fits run in parallel
+/// (such fits run one at a time; other code of the process calling rand() at the same moment would
+/// still disturb it). Without probabilities libsvm draws no random numbers and fits run
+/// concurrently. libsvm's console output is silenced once (svm_set_print_string_function).
 SvmModel TrainSvm(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                   std::span<const std::int32_t> y, std::size_t num_classes, const SvmParams& params = {});
 
