@@ -27,6 +27,7 @@ add_executable(underfoot_tests
   models/logistic_regression_test.cpp
   models/decision_tree_test.cpp
   models/xgboost_test.cpp
+  models/gaussian_mixture_test.cpp
   sim/foot_force_sim_test.cpp
   sim/impact_pad_sim_test.cpp
   sim/omni_wheel_sim_test.cpp
