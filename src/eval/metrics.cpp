@@ -1,4 +1,5 @@
 #include "underfoot/eval/metrics.hpp"
+#include "underfoot/eval/metrics_json.hpp"
 
 #include <stdexcept>
 #include <string>
@@ -84,6 +85,20 @@ double ConfusionMatrix::AveragePrecision() const {
   double s = 0.0;
   for (std::size_t c = 0; c < n_; ++c) s += Precision(c);
   return s / static_cast<double>(n_);
+}
+
+}  // namespace underfoot::eval
+
+namespace underfoot::eval {
+
+nlohmann::json ConfusionJson(const ConfusionMatrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t t = 0; t < m.num_classes(); ++t) {
+    nlohmann::json row = nlohmann::json::array();
+    for (std::size_t p = 0; p < m.num_classes(); ++p) row.push_back(m.Count(t, p));
+    rows.push_back(row);
+  }
+  return rows;
 }
 
 }  // namespace underfoot::eval

@@ -1,4 +1,5 @@
 #include "underfoot/io/foot_force_csv.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -53,21 +54,6 @@ bool ValidLabel(std::string_view s) {
   return true;
 }
 
-// The offending text for a message: at most 40 bytes, non-printable bytes escaped as \xNN (so a
-// noisy serial line cannot send control sequences to the terminal).
-std::string Shown(std::string_view s) {
-  std::string out;
-  for (const char c : s.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f) {
-      out += c;
-    } else {
-      out += fmt::format("\\x{:02x}", u);
-    }
-  }
-  return s.size() > 40 ? out + "..." : out;
-}
-
 }  // namespace
 
 FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const FootForceCsvOptions& options) {
@@ -99,7 +85,7 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
       bool ok = fields.size() == kColumns.size();
       for (std::size_t i = 0; ok && i < kColumns.size(); ++i) ok = fields[i] == kColumns[i];
       if (!ok) {
-        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(""), Shown(line)));
+        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(""), ShownText(line)));
       }
       header_seen = true;
       continue;
@@ -110,24 +96,24 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
     }
     double t = 0.0;
     if (!ParseDouble(fields[0], t) || !std::isfinite(t)) {
-      throw CsvError(fmt::format("{}: expected a finite time in seconds, found '{}'", where("time_s"), Shown(fields[0])));
+      throw CsvError(fmt::format("{}: expected a finite time in seconds, found '{}'", where("time_s"), ShownText(fields[0])));
     }
     std::uint16_t adc[2] = {0, 0};
     for (int c = 0; c < 2; ++c) {
       long long v = 0;
       if (!ParseInt(fields[1 + c], v) || v < 0 || static_cast<double>(v) > options.adc_max) {
         throw CsvError(fmt::format("{}: expected an integer ADC count 0..{}, found '{}'", where(kColumns[1 + c]),
-                                   options.adc_max, Shown(fields[1 + c])));
+                                   options.adc_max, ShownText(fields[1 + c])));
       }
       adc[c] = static_cast<std::uint16_t>(v);
     }
     if (!ValidLabel(fields[3])) {
       throw CsvError(fmt::format("{}: expected a surface name of letters, digits, '_' or '-', found '{}'", where("label"),
-                                 Shown(fields[3])));
+                                 ShownText(fields[3])));
     }
     long long trial = 0;
     if (!ParseInt(fields[4], trial) || trial < 0 || trial > 1000000000) {
-      throw CsvError(fmt::format("{}: expected a trial id >= 0, found '{}'", where("trial"), Shown(fields[4])));
+      throw CsvError(fmt::format("{}: expected a trial id >= 0, found '{}'", where("trial"), ShownText(fields[4])));
     }
     const std::string label(fields[3]);
     if (rec.trials.empty() || rec.trials.back().trial != trial || rec.trials.back().label != label) {
@@ -181,14 +167,14 @@ std::optional<std::pair<std::uint16_t, std::uint16_t>> ParseAdcPairLine(std::str
   line = Trim(line);
   const auto fields = SplitCommas(line);
   if (fields.size() != 2) {
-    error = fmt::format("expected 'left,right' (2 integers), found {} field(s) in '{}'", fields.size(), Shown(line));
+    error = fmt::format("expected 'left,right' (2 integers), found {} field(s) in '{}'", fields.size(), ShownText(line));
     return std::nullopt;
   }
   std::uint16_t v[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
     long long x = 0;
     if (!ParseInt(fields[i], x) || x < 0 || static_cast<double>(x) > adc_max) {
-      error = fmt::format("{} value '{}' is not an ADC count 0..{}", i == 0 ? "left" : "right", Shown(fields[i]), adc_max);
+      error = fmt::format("{} value '{}' is not an ADC count 0..{}", i == 0 ? "left" : "right", ShownText(fields[i]), adc_max);
       return std::nullopt;
     }
     v[i] = static_cast<std::uint16_t>(x);

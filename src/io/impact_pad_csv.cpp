@@ -1,4 +1,5 @@
 #include "underfoot/io/impact_pad_csv.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -20,21 +21,6 @@ constexpr std::array<std::string_view, kImpactPadSlowFields> kSlowNames = {
 constexpr std::array<std::string_view, kImpactPadFastFields> kFastNames = {"clock", "time_s", "acoustic", "capacitive"};
 
 constexpr bool IsSpace(char c) { return c == ' ' || c == '\t'; }
-
-// The offending text for a message: at most 40 bytes, non-printable bytes as \xNN (a noisy serial
-// line must not send control sequences to the terminal).
-std::string Shown(std::string_view s) {
-  std::string out;
-  for (const char c : s.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f) {
-      out += c;
-    } else {
-      out += fmt::format("\\x{:02x}", u);
-    }
-  }
-  return s.size() > 40 ? out + "..." : out;
-}
 
 enum class NumberStatus { kOk, kNotANumber, kNonFinite };
 
@@ -118,7 +104,7 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
   if (clock_ != 's' && clock_ != 'f') {
     clock_ = '?';
     return Fail(ImpactPadLineProblem::kUnknownClock, 1, columns[0],
-                fmt::format("expected the clock 's' (slow frame) or 'f' (fast frame), found '{}'", Shown(fields[0])));
+                fmt::format("expected the clock 's' (slow frame) or 'f' (fast frame), found '{}'", ShownText(fields[0])));
   }
   const bool is_slow = clock_ == 's';
   const std::size_t expected = is_slow ? kImpactPadSlowFields : kImpactPadFastFields;
@@ -133,7 +119,7 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
   const auto number_error = [&](NumberStatus status, std::size_t k, const char* what) {
     return Fail(
         status == NumberStatus::kNonFinite ? ImpactPadLineProblem::kNonFinite : ImpactPadLineProblem::kNotANumber,
-        k + 1, columns[k], fmt::format("expected {}, found '{}'", what, Shown(fields[k])));
+        k + 1, columns[k], fmt::format("expected {}, found '{}'", what, ShownText(fields[k])));
   };
   double t = 0;
   if (const auto st = ParseNumber(fields[1], t); st != NumberStatus::kOk)

@@ -1,5 +1,6 @@
 // Wheel-energy frame lines (include/underfoot/io/wheel_energy_csv.hpp, docs/formats.md).
 #include "underfoot/io/wheel_energy_csv.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -31,19 +32,6 @@ bool IsName(std::string_view s) {
   for (const char c : s)
     if (!IsNameChar(c)) return false;
   return true;
-}
-
-// The offending text for a message: at most 40 bytes, non-printable bytes as \xNN.
-std::string Shown(std::string_view s) {
-  std::string out;
-  for (const char c : s.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f)
-      out += c;
-    else
-      out += fmt::format("\\x{:02x}", u);
-  }
-  return s.size() > 40 ? out + "..." : out;
 }
 
 enum class NumberStatus { kOk, kNotANumber, kNonFinite };
@@ -128,18 +116,18 @@ WheelEnergyLineKind WheelEnergyLineParser::ParseCommand(std::string_view text, s
     if (rest.empty()) return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, "'!identify' needs the new surface's name");
     if (!IsName(rest))
       return Fail(WheelEnergyLineProblem::kBadCommand, 0, rest_column,
-                  fmt::format("expected a surface name of 1..{} characters [A-Za-z0-9_-], found '{}'", kMaxNameLength, Shown(rest)));
+                  fmt::format("expected a surface name of 1..{} characters [A-Za-z0-9_-], found '{}'", kMaxNameLength, ShownText(rest)));
     command_ = {WheelEnergyCommandKind::kIdentify, std::string(rest)};
     return WheelEnergyLineKind::kCommand;
   }
   if (word == "identify-end" || word == "identify-cancel") {
     if (!rest.empty())
       return Fail(WheelEnergyLineProblem::kBadCommand, 0, rest_column,
-                  fmt::format("'!{}' takes no argument, found '{}'", word, Shown(rest)));
+                  fmt::format("'!{}' takes no argument, found '{}'", word, ShownText(rest)));
     command_ = {word == "identify-end" ? WheelEnergyCommandKind::kIdentifyEnd : WheelEnergyCommandKind::kIdentifyCancel, {}};
     return WheelEnergyLineKind::kCommand;
   }
-  return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, fmt::format("unknown command '!{}', {}", Shown(word), kKnown));
+  return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, fmt::format("unknown command '!{}', {}", ShownText(word), kKnown));
 }
 
 WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
@@ -204,7 +192,7 @@ WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
     const auto st = ParseNumber(fields[k], v[k]);
     if (st != NumberStatus::kOk)
       return Fail(st == NumberStatus::kNonFinite ? WheelEnergyLineProblem::kNonFinite : WheelEnergyLineProblem::kNotANumber, k + 1,
-                  columns[k], fmt::format("expected {}, found '{}'", Unit(k + 1), Shown(fields[k])));
+                  columns[k], fmt::format("expected {}, found '{}'", Unit(k + 1), ShownText(fields[k])));
   }
   std::string_view surface;
   if (count == kWheelEnergyFieldsWithTruth) {
@@ -212,7 +200,7 @@ WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
     if (s != "-1" && s != "undefined") {
       if (!IsName(s))
         return Fail(WheelEnergyLineProblem::kBadSurface, kWheelEnergyFieldsWithTruth, columns[kWheelEnergyFields],
-                    fmt::format("expected a surface name [A-Za-z0-9_-], -1 or undefined, found '{}'", Shown(s)));
+                    fmt::format("expected a surface name [A-Za-z0-9_-], -1 or undefined, found '{}'", ShownText(s)));
       surface = s;
     }
   }

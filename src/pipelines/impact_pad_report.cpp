@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/pipelines/impact_pad.hpp"
 
@@ -12,16 +13,6 @@ namespace underfoot::pipelines {
 namespace {
 
 nlohmann::json Ms(const MeanSd& m) { return {{"mean", m.mean}, {"sd", m.sd}}; }
-
-nlohmann::json Confusion(const eval::ConfusionMatrix& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (std::size_t a = 0; a < m.num_classes(); ++a) {
-    nlohmann::json row = nlohmann::json::array();
-    for (std::size_t b = 0; b < m.num_classes(); ++b) row.push_back(m.Count(a, b));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 const char* kCorruptionNames[3] = {"white noise", "zeros", "both"};
 
@@ -51,8 +42,8 @@ nlohmann::json ToJson(const ImpactPadResults& r) {
   nlohmann::json cmp = nlohmann::json::array();
   for (const auto& m : r.comparison) cmp.push_back({{"model", m.name}, {"accuracy", Ms(m.accuracy)}, {"published", m.published}});
   j["comparison"] = cmp;
-  j["confusion_random_forest"] = Confusion(r.rf_confusion);
-  j["confusion_memory"] = Confusion(r.memory_confusion);
+  j["confusion_random_forest"] = eval::ConfusionJson(r.rf_confusion);
+  j["confusion_memory"] = eval::ConfusionJson(r.memory_confusion);
   nlohmann::json imp = nlohmann::json::object();
   for (std::size_t k = 0; k < r.importances.size() && k < r.feature_names.size(); ++k) imp[r.feature_names[k]] = r.importances[k];
   j["feature_importances"] = imp;

@@ -9,6 +9,7 @@
 #include <numeric>
 #include <set>
 
+#include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
@@ -566,16 +567,6 @@ nlohmann::json PerClass(const eval::ConfusionMatrix& m, const std::vector<std::s
   return out;
 }
 
-nlohmann::json Confusion(const eval::ConfusionMatrix& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (std::size_t t = 0; t < m.num_classes(); ++t) {
-    nlohmann::json r = nlohmann::json::array();
-    for (std::size_t p = 0; p < m.num_classes(); ++p) r.push_back(m.Count(t, p));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
 nlohmann::json ProtocolJson(const ProtocolResult& p, const std::vector<std::string>& classes) {
   return {{"title", p.title},
           {"accuracy", p.accuracy},
@@ -591,8 +582,8 @@ nlohmann::json ProtocolJson(const ProtocolResult& p, const std::vector<std::stri
            }()},
           {"per_class", PerClass(p.confusion, classes)},
           {"per_class_smoothed", PerClass(p.smoothed_confusion, classes)},
-          {"confusion", Confusion(p.confusion)},
-          {"confusion_smoothed", Confusion(p.smoothed_confusion)},
+          {"confusion", eval::ConfusionJson(p.confusion)},
+          {"confusion_smoothed", eval::ConfusionJson(p.smoothed_confusion)},
           {"runs_in_train_and_test", p.runs_in_train_and_test},
           {"run_windows", p.run_windows},
           {"run_correct", p.run_correct},

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/pipelines/wheel_energy.hpp"
 
@@ -12,16 +13,6 @@ namespace underfoot::pipelines {
 namespace {
 
 using nlohmann::json;
-
-json Confusion(const eval::ConfusionMatrix& m) {
-  json rows = json::array();
-  for (std::size_t a = 0; a < m.num_classes(); ++a) {
-    json row = json::array();
-    for (std::size_t b = 0; b < m.num_classes(); ++b) row.push_back(m.Count(a, b));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 // NaN is not JSON: null.
 json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -83,7 +74,7 @@ json ToJson(const WheelEnergyResults& r) {
   j["classifier"] = {{"memory_coefficient", r.memory_coefficient},
                      {"memory_validation", val},
                      {"experiments", cls},
-                     {"linear_confusion_memory", Confusion(r.linear_confusion_memory)},
+                     {"linear_confusion_memory", eval::ConfusionJson(r.linear_confusion_memory)},
                      {"classes", KnownNames(r)}};
   json det = json::array();
   for (const auto& d : r.detectors)

@@ -165,19 +165,7 @@ class Rng {
   double Uniform() { return gen_.Uniform(); }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * gen_.Uniform(); }
   double LogUniform(double lo, double hi) { return lo * std::exp(std::log(hi / lo) * gen_.Uniform()); }
-  double Gaussian() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    const double u1 = 1.0 - gen_.Uniform();
-    const double u2 = gen_.Uniform();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * std::numbers::pi * u2;
-    spare_ = r * std::sin(a);
-    has_spare_ = true;
-    return r * std::cos(a);
-  }
+  double Gaussian() { return normal_.Next(gen_); }
   double Clipped() { return std::clamp(Gaussian(), -3.0, 3.0); }
   // Log-normal factor with median 1.
   double Factor(double sigma) { return std::exp(sigma * Clipped()); }
@@ -185,8 +173,7 @@ class Rng {
 
  private:
   core::SplitMix64 gen_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  core::BoxMuller normal_;
 };
 
 // Two-pole resonator y[n] = 2 r cos(w) y[n-1] - r^2 y[n-2] + x[n]: one damped mode.

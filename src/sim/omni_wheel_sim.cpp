@@ -96,26 +96,13 @@ class Rng {
   explicit Rng(std::uint64_t seed) : gen_(seed) {}
   double Uniform() { return gen_.Uniform(); }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * gen_.Uniform(); }
-  double Gaussian() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    const double u1 = 1.0 - gen_.Uniform();
-    const double u2 = gen_.Uniform();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * std::numbers::pi * u2;
-    spare_ = r * std::sin(a);
-    has_spare_ = true;
-    return r * std::cos(a);
-  }
+  double Gaussian() { return normal_.Next(gen_); }
   double Clipped() { return std::clamp(Gaussian(), -3.0, 3.0); }
   double Factor(double sigma) { return std::exp(sigma * Clipped()); }
 
  private:
   core::SplitMix64 gen_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  core::BoxMuller normal_;
 };
 
 using Vec3 = std::array<double, 3>;

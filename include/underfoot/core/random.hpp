@@ -1,8 +1,10 @@
 #pragma once
 /// SplitMix64 (Steele, Lea, Flood 2014, "Fast splittable pseudorandom number generators"): a tiny
 /// seeded generator, identical on every platform and standard library.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 
 namespace underfoot::core {
 
@@ -25,6 +27,32 @@ class SplitMix64 {
 
  private:
   std::uint64_t state_;
+};
+
+/// Standard normal draws by the Box-Muller transform (G. E. P. Box and M. E. Muller, "A note on the
+/// generation of random normal deviates", Ann. Math. Statist. 29, 1958, eq. 1): from two uniforms,
+/// u1 = 1 - U in (0, 1] and u2 = U, r = sqrt(-2 ln u1) and a = 2 pi u2 give the independent normals
+/// r cos a (returned) and r sin a (kept for the next call). Draws from the caller's generator, so
+/// a simulator can interleave uniform and normal draws on one seeded stream.
+class BoxMuller {
+ public:
+  double Next(SplitMix64& gen) {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - gen.Uniform();
+    const double u2 = gen.Uniform();
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    const double a = 2.0 * std::numbers::pi * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  double spare_ = 0.0;
+  bool has_spare_ = false;
 };
 
 }  // namespace underfoot::core
