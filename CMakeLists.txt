@@ -80,7 +80,7 @@ add_library(underfoot_models_train STATIC
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
   PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)
 
-add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp src/sim/omni_wheel_sim.cpp)
+add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp src/sim/omni_wheel_sim.cpp src/sim/skin_slide_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)
 
 # Impact-pad pre-processing, segmentation and features (host side; spectra through Debian's

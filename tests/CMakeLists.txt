@@ -31,6 +31,7 @@ add_executable(underfoot_tests
   sim/foot_force_sim_test.cpp
   sim/impact_pad_sim_test.cpp
   sim/omni_wheel_sim_test.cpp
+  sim/skin_slide_sim_test.cpp
   io/model_file_test.cpp
   io/foot_force_csv_test.cpp
   io/impact_pad_csv_test.cpp
