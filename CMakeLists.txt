@@ -95,6 +95,7 @@ add_library(underfoot_io STATIC
   src/io/foot_force_csv.cpp
   src/io/impact_pad_csv.cpp
   src/io/wheel_energy_csv.cpp
+  src/io/numeric_csv.cpp
   src/io/shown_text.cpp
   src/io/model_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt

@@ -36,6 +36,7 @@ add_executable(underfoot_tests
   io/foot_force_csv_test.cpp
   io/impact_pad_csv_test.cpp
   io/wheel_energy_csv_test.cpp
+  io/numeric_csv_test.cpp
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
   pipelines/foot_force_test.cpp

@@ -1,0 +1,99 @@
+// Plain numeric CSV tables (include/underfoot/io/numeric_csv.hpp).
+#include "underfoot/io/numeric_csv.hpp"
+#include "underfoot/io/shown_text.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace underfoot::io {
+namespace {
+
+constexpr std::size_t kMaxLine = 64 * 1024;
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+[[noreturn]] void Fail(const std::filesystem::path& path, std::size_t line, std::size_t column, const std::string& what) {
+  throw std::runtime_error(fmt::format("{}:{}:{}: {}", path.string(), line, column, what));
+}
+
+}  // namespace
+
+std::size_t NumericTable::Column(std::string_view name) const {
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (columns[c] == name) return c;
+  }
+  throw std::runtime_error(fmt::format("{}: no column '{}' (the header has: {})", path.string(), name, fmt::join(columns, ", ")));
+}
+
+NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const std::string_view> required) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the file", path.string()));
+  NumericTable t;
+  t.path = path;
+  std::string raw;
+  std::size_t line_no = 0;
+  bool have_header = false;
+  while (std::getline(in, raw)) {
+    ++line_no;
+    if (raw.size() > kMaxLine) Fail(path, line_no, 1, fmt::format("line of {} bytes, expected at most {}", raw.size(), kMaxLine));
+    std::string_view line(raw);
+    if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
+    if (Trim(line).empty()) continue;
+    std::size_t start = 0, field = 0;
+    const std::size_t width = t.columns.size();
+    if (have_header) t.line.push_back(line_no);
+    for (;;) {
+      const std::size_t comma = line.find(',', start);
+      const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
+      const std::string_view text = Trim(line.substr(start, end - start));
+      if (!have_header) {
+        if (text.empty()) Fail(path, line_no, start + 1, fmt::format("header field {} is empty, expected a column name", field + 1));
+        for (const auto& c : t.columns) {
+          if (c == text) Fail(path, line_no, start + 1, fmt::format("column '{}' appears twice in the header", ShownText(text)));
+        }
+        t.columns.emplace_back(text);
+      } else {
+        if (field >= width) {
+          Fail(path, line_no, start + 1, fmt::format("more than {} fields, expected one per header column", width));
+        }
+        double v = 0.0;
+        std::string_view num = text;
+        if (num.size() > 1 && num.front() == '+') num.remove_prefix(1);
+        const auto [ptr, ec] = std::from_chars(num.data(), num.data() + num.size(), v);
+        if (num.empty() || ptr != num.data() + num.size() || (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+          Fail(path, line_no, start + 1, fmt::format("'{}' in column '{}' is not a number", ShownText(text), t.columns[field]));
+        }
+        if (ec == std::errc::result_out_of_range || !std::isfinite(v)) {
+          Fail(path, line_no, start + 1, fmt::format("'{}' in column '{}' is not finite, expected a finite number", ShownText(text), t.columns[field]));
+        }
+        t.values.push_back(v);
+      }
+      ++field;
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    if (!have_header) {
+      have_header = true;
+    } else {
+      if (field < width) {
+        Fail(path, line_no, line.size() + 1, fmt::format("{} fields, expected {} ({})", field, width, fmt::join(t.columns, ",")));
+      }
+      ++t.rows;
+    }
+  }
+  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error after line {}", path.string(), line_no));
+  if (!have_header) throw std::runtime_error(fmt::format("{}: empty file, expected a header line", path.string()));
+  for (const auto name : required) (void)t.Column(name);
+  return t;
+}
+
+}  // namespace underfoot::io
