@@ -37,6 +37,7 @@ add_executable(underfoot_tests
   io/impact_pad_csv_test.cpp
   io/wheel_energy_csv_test.cpp
   io/numeric_csv_test.cpp
+  pipelines/skin_vibration_test.cpp
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
   pipelines/foot_force_test.cpp
@@ -92,3 +93,7 @@ set_tests_properties(cli.wheel_energy_stream PROPERTIES TIMEOUT 600 LABELS heavy
 # The wheel-energy quick protocol (every study of docs/wheel_energy.md on fewer sessions).
 add_test(NAME cli.wheel_energy COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/wheel_energy_test.sh $<TARGET_FILE:underfoot>)
 set_tests_properties(cli.wheel_energy PROPERTIES TIMEOUT 900 LABELS heavy)
+# The skin-vibration quick protocol (every study of docs/skin_vibration.md with fewer repeats) and
+# the HapMat study when ../shared/data is beside the clone.
+add_test(NAME cli.skin_vibration COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/skin_vibration_test.sh $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.skin_vibration PROPERTIES TIMEOUT 900 LABELS heavy)

@@ -21,6 +21,7 @@
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/skin_vibration.hpp"
 #include "underfoot/pipelines/wheel_energy.hpp"
 #include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
@@ -397,6 +398,42 @@ int RunWheelEnergyEvaluate(bool quick, std::size_t threads, const std::string& j
   return 0;
 }
 
+/// `evaluate --recipe skin_vibration [--data <HapMat folder>]` (docs/skin_vibration.md).
+int RunSkinVibrationEvaluate(bool quick, std::size_t threads, const std::string& data, const std::string& json_path,
+                             const std::string& html_path, Progress& progress) {
+  std::string json_text;
+  if (!data.empty()) {
+    pipelines::HapMatOptions options;
+    options.threads = threads;
+    options.progress = progress.Fn();
+    const auto r = pipelines::RunHapMatStudy(data, options);
+    std::cout << pipelines::FormatHapMatTables(r);
+    json_text = pipelines::ToJson(r).dump(1);
+    if (!html_path.empty()) {
+      EnsureParent(html_path);
+      pipelines::WriteHapMatHtml(r, html_path);
+    }
+  } else {
+    auto options = pipelines::SkinVibrationProtocol(quick);
+    options.threads = threads;
+    options.progress = progress.Fn();
+    const auto r = pipelines::RunSkinVibrationStudies(options);
+    std::cout << pipelines::FormatSkinVibrationTables(r);
+    json_text = pipelines::ToJson(r).dump(1);
+    if (!html_path.empty()) {
+      EnsureParent(html_path);
+      pipelines::WriteSkinVibrationHtml(r, html_path);
+    }
+  }
+  if (!json_path.empty()) {
+    EnsureParent(json_path);
+    eval::WriteTextFile(json_path, json_text + "\n");
+    std::cout << "JSON: " << json_path << "\n";
+  }
+  if (!html_path.empty()) std::cout << "Report: " << fs::absolute(html_path).string() << "\n";
+  return 0;
+}
+
 int RunImpactPadEvaluate(bool quick, std::size_t threads, std::size_t repetitions, const std::string& studies,
                          const std::string& features_csv, const std::string& features_in, const std::string& json_path,
                          const std::string& html_path, Progress& progress) {
@@ -509,8 +546,8 @@ int main(int argc, char** argv) {
   bool eval_quick = false;
   std::size_t eval_threads = 2;
   evaluate->add_option("--recipe", eval_recipe,
-                       "Recipe file (docs/recipes.md): evaluate a dataset it describes; or the built-in 'impact_pad' (the simulated "
-                       "impact-pad protocol and its studies, docs/impact_pad.md)");
+                       "Recipe file (docs/recipes.md): evaluate a dataset it describes; or a built-in method: 'impact_pad', "
+                       "'wheel_energy', 'skin_vibration' (docs/<name>.md)");
   std::string eval_studies, eval_features_csv;
   std::size_t eval_repetitions = 0;
   evaluate->add_option("--study", eval_studies, "With --recipe impact_pad: comma list of compare,changes,sensors,corruption,pca,trials (default all)");
@@ -602,6 +639,15 @@ int main(int argc, char** argv) {
                                        evaluate->count("--html") ? eval_out.html_path : "out/wheel_energy_borealtc.html", progress);
       return RunWheelEnergyEvaluate(eval_quick, eval_threads, evaluate->count("--json") ? eval_out.json_path : "out/wheel_energy.json",
                                     evaluate->count("--html") ? eval_out.html_path : "out/wheel_energy.html", progress);
+    } else if (*evaluate && eval_recipe == "skin_vibration" && !fs::exists(eval_recipe)) {
+      if (!eval_model.empty() || !eval_export.empty() || !eval_studies.empty() || !eval_features_csv.empty() || !eval_features_in.empty())
+        throw std::invalid_argument("--recipe skin_vibration runs the method's studies itself; --model, --export-windows, --study, "
+                                    "--export-features and --features are for other recipes");
+      const bool real = !eval_data.empty();
+      return RunSkinVibrationEvaluate(eval_quick, eval_threads, eval_data,
+                                      evaluate->count("--json") ? eval_out.json_path : real ? "out/skin_vibration_hapmat.json" : "out/skin_vibration.json",
+                                      evaluate->count("--html") ? eval_out.html_path : real ? "out/skin_vibration_hapmat.html" : "out/skin_vibration.html",
+                                      progress);
     } else if (*evaluate && eval_recipe == "impact_pad" && !fs::exists(eval_recipe)) {
       if (!eval_data.empty()) throw std::invalid_argument("--recipe impact_pad simulates its protocol; it takes no --data");
       if (!eval_model.empty() || !eval_export.empty())

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# The skin-vibration protocol end to end in CI's reduced mode (--quick: 2 split repeats, 5-fold x 2
+# CV, hardness 5-fold x 4): every study's table, the JSON, the HTML report (rendered in headless
+# Chromium when available), floors well below the measured figures (docs/skin_vibration.md), the
+# HapMat study on the real recordings when ../shared/data is beside the clone, and the errors a
+# user can cause. Run against the optimised build (CTest label "heavy").
+# Usage: bash tests/cli/skin_vibration_test.sh <path-to-underfoot> [<repo-root>]
+set -euo pipefail
+[[ $# -ge 1 ]] || { echo "usage: $0 <path-to-underfoot> [<repo-root>]" >&2; exit 2; }
+U=$(realpath "$1")
+ROOT=$(realpath "${2:-$(dirname "$0")/../..}")
+PY=/usr/bin/python3
+W=$(mktemp -d)
+trap 'rm -rf "$W"' EXIT
+cd "$W"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+echo "== evaluate --recipe skin_vibration --quick"
+"$U" -q evaluate --recipe skin_vibration --quick --json result.json --html report.html > tables.txt
+head -16 tables.txt
+"$PY" - result.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["textures"] == ["sand_paper", "glass", "sponge", "paper", "bubble_plastic"], j["textures"]
+t = {r["descriptor"]: r for r in j["texture"]}
+assert len(t) == 11, list(t)
+for name, r in t.items():
+    conf = r["confusion"]
+    # 2 repeats x 45 test records, every one in the confusion matrix.
+    assert len(conf) == 5 and sum(map(sum, conf)) == 90, (name, conf)
+    assert 0.2 <= r["mean_confidence"] <= 1.0, r
+best = max(t.values(), key=lambda r: r["accuracy_mean"])
+print(f"  texture: best {best['descriptor']} {best['accuracy_mean']:.1f} %, mobility {t['mobility']['accuracy_mean']:.1f} %")
+assert best["accuracy_mean"] > 75 and t["mobility"]["accuracy_mean"] > 55, best
+w = {r["descriptor"]: r for r in j["weight"]}
+print(f"  weight, mobility+correlation: {w['mobility+correlation']['mean']:.1f} %")
+assert w["mobility+correlation"]["mean"] > 75 and len(w["mobility+correlation"]["accuracy_per_texture"]) == 5
+cats = [c for c in j["weight_categories"] if c["covariance"] == "diagonal" and c["texture"] != "all textures"]
+assert len(cats) == 5
+mean_cat = sum(c["accuracy"] for c in cats) / 5
+print(f"  weight categories (diagonal): mean class-to-cluster {mean_cat:.1f} %")
+assert mean_cat > 70, cats
+kg = j["protocol"]["unseen_weights_kg"]
+light, heavy = kg.index(0.3), kg.index(1.8)
+# Fresh trials: the lightest weight lands mostly in the light category, the heaviest in the heavy one.
+assert sum(c["heavy_share_of_unseen"][light] < 25 for c in cats) >= 4, cats
+assert sum(c["heavy_share_of_unseen"][heavy] > 60 for c in cats) >= 3, cats
+h = j["hardness"]
+print(f"  hardness: {h['accuracy_mean']:.1f} % (published 70)")
+assert 45 < h["accuracy_mean"] < 90 and sum(map(sum, h["confusion"])) == 150 * h["repeats"], h
+assert h["confusion"][2][2] > 0.75 * sum(h["confusion"][2]), "sponge (the softest) must be recognised by force"
+p = {(x["a"], x["b"]): x for x in j["pairwise_clustering"]}
+assert len(p) == 10 and p[("glass", "sponge")]["accuracy"] > 75, p[("glass", "sponge")]
+PY
+grep -q "hardness: SVM on the grip's total normal force" tables.txt || fail "tables lack the hardness study"
+grep -q "pairwise clustering" tables.txt || fail "tables lack the pairwise clustering"
+[[ $(grep -c '<svg class="heatmap"' report.html) -eq 4 ]] || fail "report: expected 4 confusion heatmaps (3 texture, hardness)"
+grep -q '<svg class="lines"' report.html || fail "report: no fresh-trial weight curve"
+if [[ -x /usr/bin/chromium ]] && "$PY" -c 'import websocket, PIL' 2>/dev/null; then
+  "$PY" "$ROOT/tools/check_report.py" report.html --screenshot report.png \
+    --expect-selector 'svg.heatmap rect' --min-count 100 --expect-selector 'svg.lines polyline' --min-count 5 \
+    --expect-selector 'svg.bars rect' --min-count 11
+else
+  echo "(chromium or python3-websocket/python3-pil missing: rendering check skipped)"
+fi
+
+DATA="$ROOT/../shared/data/hapmat_imu_texture"
+if [[ -d "$DATA" ]]; then
+  echo "== evaluate --recipe skin_vibration --data hapmat_imu_texture (real swipes, contiguous time blocks)"
+  "$U" -q evaluate --recipe skin_vibration --data "$DATA" --json hapmat.json --html hapmat.html > hapmat.txt
+  tail -9 hapmat.txt
+  "$PY" - hapmat.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["materials"] == ["Fabric", "Leather", "Metal", "Paper", "Wood"] and j["windows_per_material"] == 60, j
+assert abs(j["rate_hz"] - 100) < 1e-6 and len(j["rows"]) == 22
+r = {(x["sensors"], x["descriptor"]): x for x in j["rows"]}
+# docs/skin_vibration.md: 94.0 % with accel+gyro activity+mobility, 78.0 % accel mobility.
+assert r[("accel+gyro", "activity+mobility")]["block_accuracy"] > 85, r[("accel+gyro", "activity+mobility")]
+assert r[("accel", "mobility")]["block_accuracy"] > 65, r[("accel", "mobility")]
+assert sum(map(sum, j["best_confusion"])) == 300
+PY
+  grep -q '<svg class="heatmap"' hapmat.html || fail "HapMat report: no confusion heatmap"
+  echo "== a damaged HapMat copy is refused naming file:line:column"
+  mkdir bad && cp "$DATA"/*.csv bad/ && chmod u+w bad/*.csv
+  sed -i '101s/^\([^,]*\),[^,]*,/\1,nan,/' bad/Metal_1.csv
+  if "$U" -q evaluate --recipe skin_vibration --data bad > /dev/null 2> err.txt; then fail "a NaN was accepted"; fi
+  grep -q "Metal_1.csv:101:" err.txt && grep -q "not finite" err.txt || { cat err.txt; fail "NaN: message"; }
+  cp "$DATA"/Metal_1.csv bad/ && chmod u+w bad/Metal_1.csv && sed -i '3000d' bad/Metal_1.csv
+  if "$U" -q evaluate --recipe skin_vibration --data bad > /dev/null 2> err.txt; then fail "a gap was accepted"; fi
+  grep -q "Metal_1.csv:3000:1: a gap" err.txt || { cat err.txt; fail "gap: message"; }
+else
+  echo "SKIP HapMat part: $DATA is missing (CI puts ../shared beside the clone)"
+fi
+
+echo "== errors name the problem"
+if "$U" -q evaluate --recipe skin_vibration --model svm > /dev/null 2> err.txt; then fail "--model was accepted"; fi
+grep -q "runs the method's studies itself" err.txt || { cat err.txt; fail "--model: message"; }
+if "$U" -q evaluate --recipe skin_vibration --data /nonexistent > /dev/null 2> err.txt; then fail "a missing --data folder was accepted"; fi
+grep -q "/nonexistent: not a directory" err.txt || { cat err.txt; fail "--data: message"; }
+echo "skin_vibration_test: OK"
