@@ -32,3 +32,10 @@ target_compile_options(underfoot_forest_bench_driver PRIVATE ${_underfoot_bench_
 add_executable(underfoot_wheel_energy_bench_driver wheel_energy_bench_driver.cpp)
 target_link_libraries(underfoot_wheel_energy_bench_driver PRIVATE underfoot_pipelines underfoot_warnings nlohmann_json::nlohmann_json)
 target_compile_options(underfoot_wheel_energy_bench_driver PRIVATE ${_underfoot_bench_opt})
+
+# The skin-vibration method (issue 6) against scikit-learn / numpy: the SVM grid search with
+# repeated CV, single-record SVM predict, EM Gaussian-mixture fits and the tactile descriptors
+# (bench/compare_skin_vibration.py).
+add_executable(underfoot_skin_vibration_bench_driver skin_vibration_bench_driver.cpp)
+target_link_libraries(underfoot_skin_vibration_bench_driver PRIVATE underfoot_pipelines underfoot_warnings nlohmann_json::nlohmann_json)
+target_compile_options(underfoot_skin_vibration_bench_driver PRIVATE ${_underfoot_bench_opt})

@@ -31,6 +31,8 @@ ctest --preset release -j"$jobs"
 # The impact-pad forest against scikit-learn on one split (plumbing check on a small synthetic matrix).
 /usr/bin/python3 bench/compare_impact_pad.py --smoke --build-dir build/release --out build/release/impact_pad_smoke.json
 /usr/bin/python3 bench/compare_wheel_energy.py --smoke --build-dir build/release --out build/release/wheel_energy_smoke.json
+# The skin-vibration SVM grid search, predict, EM and descriptors against scikit-learn / numpy.
+/usr/bin/python3 bench/compare_skin_vibration.py --smoke --build-dir build/release --out build/release/skin_vibration_smoke.json
 if [[ -d ../shared/data/borealtc_husky ]]; then
   # The recipe pipeline against the equivalent numpy/scikit-learn pipeline on the same windows:
   # features must agree to 1e-6 relative (the script fails otherwise); timings side by side.
