@@ -39,7 +39,6 @@ import json
 import math
 import os
 import pathlib
-import platform
 import subprocess
 import sys
 import tempfile
@@ -50,6 +49,7 @@ import sklearn
 from sklearn.datasets import make_classification
 from sklearn.ensemble import RandomForestClassifier
 
+from bench_common import InputError, LatencyStats, Log, Machine  # bench/bench_common.py
 from ufds import WriteUfds  # bench/ufds.py, shared with forest_vs_sklearn.py
 
 META_COLUMNS = ("run", "terrain", "trial", "set", "impact", "group", "label")
@@ -67,14 +67,6 @@ FULL = {"rows": 5000, "trees": 100, "repeats": 3, "test_groups_per_label": 4, "l
         "sklearn_latency_calls": 200}
 SMOKE = {"rows": 1000, "trees": 20, "repeats": 1, "test_groups_per_label": 1, "latency_calls": 5000,
          "sklearn_latency_calls": 20}
-
-
-class InputError(Exception):
-    pass
-
-
-def Log(msg):
-    print(msg, file=sys.stderr, flush=True)
 
 
 # ---------------------------------------------------------------- data
@@ -177,12 +169,6 @@ def Sha256(path):
 
 
 # ---------------------------------------------------------------- timing
-def LatencyStats(ns):
-    ns = np.sort(np.asarray(ns, dtype=np.float64))
-    return {"median_us": float(np.median(ns)) * 1e-3, "p99_us": float(ns[math.ceil(0.99 * ns.size) - 1]) * 1e-3,
-            "mean_us": float(ns.mean()) * 1e-3, "min_us": float(ns[0]) * 1e-3, "calls": int(ns.size)}
-
-
 def TimeSklearn(xtr, ytr, xte, yte, trees, seeds, latency_calls):
     out = {}
     latency_model = None
@@ -238,16 +224,6 @@ def RunDriver(driver, data, train_rows, trees, threads, max_bins, seed, repeats,
 def Ratio(slow, fast, target, what):
     value = slow / fast if fast > 0 else math.inf
     return {"value": value, "target": target, "meets_target": bool(value >= target), "what": what}
-
-
-def Machine():
-    cpu = ""
-    try:
-        cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"nproc": len(os.sched_getaffinity(0)), "cpu_model": cpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "sklearn": sklearn.__version__}
 
 
 def ReadExtraction(path):
@@ -412,7 +388,7 @@ def Main():
         "params": {"trees": args.trees, "repeats": args.repeats, "seeds": seeds, "max_features": "sqrt",
                    "underfoot_max_bins": args.max_bins, "latency_calls": args.latency_calls,
                    "sklearn_latency_calls": args.sklearn_latency_calls},
-        "machine": dict(Machine(), compiler=u1.get("compiler"), loadavg_start=list(load_start),
+        "machine": dict(Machine(sklearn=sklearn.__version__), compiler=u1.get("compiler"), loadavg_start=list(load_start),
                         loadavg_end=list(load_end)),
         "sklearn": sk,
         "underfoot": underfoot,

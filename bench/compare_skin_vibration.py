@@ -39,12 +39,9 @@ fails.
 """
 import argparse
 import datetime
-import json
 import math
 import os
 import pathlib
-import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -59,6 +56,8 @@ from sklearn.model_selection import GridSearchCV
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+
+from bench_common import FinishRun, InputError, LatencyStats, Log, Machine, Ratio, RunDriver  # bench/bench_common.py
 
 try:
     from threadpoolctl import threadpool_limits
@@ -80,26 +79,6 @@ SMOKE = {"folds": 5, "cv_repeats": 1, "grid_step": 3, "grid_repeats": 1, "peer_g
          "descriptor_repeats": 20, "peer_descriptor_repeats": 5}
 
 
-class InputError(Exception):
-    pass
-
-
-def Log(msg):
-    print(msg, file=sys.stderr, flush=True)
-
-
-def RunDriver(driver, args):
-    cmd = [str(driver)] + [str(a) for a in args]
-    Log("  " + " ".join(cmd))
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise InputError(f"{driver} failed ({p.returncode}): {p.stderr.strip()[-2000:]}")
-    try:
-        return json.loads(p.stdout)
-    except json.JSONDecodeError as e:
-        raise InputError(f"{driver} {args[0]}: output is not JSON ({e})")
-
-
 def Csv(path, min_cols=1):
     """A numeric CSV with a header: (column names, rows x columns float64)."""
     path = pathlib.Path(path)
@@ -118,12 +97,6 @@ def ReadLabelled(path):
     if header[:2] != ["record", "label"]:
         raise InputError(f"{path}: expected columns record,label,f0,...")
     return d[:, 0].astype(int), d[:, 1].astype(int), np.ascontiguousarray(d[:, 2:])
-
-
-def LatencyStats(ns):
-    ns = np.sort(np.asarray(ns, dtype=np.float64))
-    return {"median_us": float(np.median(ns)) * 1e-3, "p99_us": float(ns[math.ceil(0.99 * ns.size) - 1]) * 1e-3,
-            "mean_us": float(ns.mean()) * 1e-3, "min_us": float(ns[0]) * 1e-3, "calls": int(ns.size)}
 
 
 def TimeCalls(fn, rows, calls):
@@ -289,21 +262,6 @@ def SkinDescriptorsNumpy(acc, arms=2, cells_per_arm=7):
 
 
 # ---------------------------------------------------------------- report
-def Machine():
-    cpu = ""
-    try:
-        cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"nproc": len(os.sched_getaffinity(0)), "cpu_model": cpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "sklearn": sklearn.__version__}
-
-
-def Ratio(peer, ours, what):
-    return {"value": peer / ours if ours > 0 else math.inf, "what": what}
-
-
 def PrintTable(res):
     d, r = res["data"], res["ratios"]
     g, p, m, ds = res["grid_search"], res["predict"], res["em"], res["descriptors"]
@@ -646,7 +604,7 @@ def Main():
         "command": [pathlib.Path(sys.argv[0]).name] + sys.argv[1:],
         "smoke": args.smoke,
         "params": {k: getattr(args, k) for k in FULL} | {"set": args.set, "seed": args.seed, "threads": args.threads},
-        "machine": dict(Machine(), compiler=ddata.get("compiler"), loadavg_start=list(load_start), loadavg_end=list(load_end),
+        "machine": dict(Machine(scipy=scipy.__version__, sklearn=sklearn.__version__), compiler=ddata.get("compiler"), loadavg_start=list(load_start), loadavg_end=list(load_end),
                         peer_blas_threads="1 (threadpoolctl)" if threadpool_limits else "default"),
         "data": {k: v for k, v in ddata.items() if k not in ("standardiser",)},
         "grid_search": grid, "predict": predict, "em": em, "descriptors": descriptors, "ratios": ratios,
@@ -654,21 +612,7 @@ def Main():
                    "descriptor_rtol": DESCRIPTOR_RTOL},
         "notes": notes, "problems": problems, "wall_s": time.perf_counter() - t_start,
     }
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    PrintTable(result)
-    print(f"wrote {out} ({result['wall_s']:.1f} s)")
-    nproc = result["machine"]["nproc"]
-    if max(load_start[0], load_end[0]) > nproc:
-        print(f"WARNING: load average {load_start[0]:.1f} at the start, {load_end[0]:.1f} at the end on {nproc} CPUs: "
-              "the machine was busy, timings are not representative")
-    if problems:
-        for msg in problems:
-            Log("check failed: " + msg)
-        return 1
-    return 0
-
+    return FinishRun(result, args.out, PrintTable, load_start, load_end)
 
 if __name__ == "__main__":
     sys.exit(Main())

@@ -38,8 +38,6 @@ import json
 import math
 import os
 import pathlib
-import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -57,6 +55,8 @@ from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.tree import DecisionTreeClassifier
+
+from bench_common import FinishRun, InputError, LatencyStats, Log, Machine, Ratio, RunDriver  # bench/bench_common.py
 
 try:
     import xgboost
@@ -79,29 +79,6 @@ SMOKE = {"model_trials": "0", "detector_trials": "1", "test_trials": "2", "windo
          "test_windows_per_class": 30, "unknown_windows_per_model": 15, "frames_legs": 6, "repeats": 1,
          "cpp_repeats": 3, "mlp_epochs": 10, "trees": 10, "xgb_rounds": 10, "latency_calls": 1000,
          "peer_latency_calls": 20}
-
-
-class InputError(Exception):
-    pass
-
-
-def Log(msg):
-    print(msg, file=sys.stderr, flush=True)
-
-
-def RunDriver(driver, args):
-    cmd = [str(driver)] + [str(a) for a in args]
-    Log("  " + " ".join(cmd))
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise InputError(f"{driver} failed ({p.returncode}): {p.stderr.strip()[-2000:]}")
-    return json.loads(p.stdout)
-
-
-def LatencyStats(ns):
-    ns = np.sort(np.asarray(ns, dtype=np.float64))
-    return {"median_us": float(np.median(ns)) * 1e-3, "p99_us": float(ns[math.ceil(0.99 * ns.size) - 1]) * 1e-3,
-            "mean_us": float(ns.mean()) * 1e-3, "min_us": float(ns[0]) * 1e-3, "calls": int(ns.size)}
 
 
 def BestOf(fn, repeats):
@@ -419,21 +396,6 @@ def TimePeer(name, ours, data, threads, repeats, latency_calls):
 
 
 # ---------------------------------------------------------------- report
-def Machine():
-    cpu = ""
-    try:
-        cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"nproc": len(os.sched_getaffinity(0)), "cpu_model": cpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "sklearn": sklearn.__version__, "xgboost": xgboost.__version__ if xgboost else None}
-
-
-def Ratio(slow, fast, what):
-    return {"value": slow / fast if fast > 0 else math.inf, "what": what}
-
-
 def PrintTable(res):
     fe, mb, dt = res["frontend"], res["membership"], res["detectors"]
     d = res["data"]
@@ -702,27 +664,14 @@ def Main():
         "command": [pathlib.Path(sys.argv[0]).name] + sys.argv[1:],
         "smoke": args.smoke,
         "params": {k: getattr(args, k) for k in FULL} | {"memory": args.memory, "threads": args.threads, "seed": args.seed},
-        "machine": dict(Machine(), compiler=ddata.get("compiler"), loadavg_start=list(load_start), loadavg_end=list(load_end),
+        "machine": dict(Machine(scipy=scipy.__version__, sklearn=sklearn.__version__,
+                                xgboost=xgboost.__version__ if xgboost else None), compiler=ddata.get("compiler"), loadavg_start=list(load_start), loadavg_end=list(load_end),
                         peer_blas_threads="1 (threadpoolctl) except the random forest" if threadpool_limits else "default"),
         "data": {k: v for k, v in ddata.items() if k not in ("frontend_ns_per_frame", "membership_ns_per_step")},
         "frontend": frontend, "membership": membership, "detectors": detectors, "ratios": ratios,
         "notes": notes, "problems": problems, "wall_s": time.perf_counter() - t_start,
     }
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    PrintTable(result)
-    print(f"wrote {out} ({result['wall_s']:.1f} s)")
-    nproc = result["machine"]["nproc"]
-    if max(load_start[0], load_end[0]) > nproc:
-        print(f"WARNING: load average {load_start[0]:.1f} at the start, {load_end[0]:.1f} at the end on {nproc} CPUs: "
-              "the machine was busy, timings are not representative")
-    if problems:
-        for msg in problems:
-            Log("check failed: " + msg)
-        return 1
-    return 0
-
+    return FinishRun(result, args.out, PrintTable, load_start, load_end)
 
 if __name__ == "__main__":
     sys.exit(Main())

@@ -12,7 +12,7 @@ PY=/usr/bin/python3
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cd "$W"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 
 echo "== evaluate --recipe impact_pad --quick"
 "$U" -q evaluate --recipe impact_pad --quick --json result.json --html report.html --export-features features.csv > tables.txt
@@ -55,13 +55,9 @@ grep -q "whole trials held out" tables.txt || fail "tables lack the held-out tri
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 2 ]] || fail "report: expected 2 confusion heatmaps"
 [[ $(grep -c '<svg class="lines"' report.html) -eq 3 ]] || fail "report: expected the change-frequency, gain and corruption curves"
 [[ $(grep -c '<svg class="bars"' report.html) -eq 3 ]] || fail "report: expected 3 bar charts (models, importances, sensors)"
-if [[ -x /usr/bin/chromium ]] && "$PY" -c 'import websocket, PIL' 2>/dev/null; then
-  "$PY" "$ROOT/tools/check_report.py" report.html --screenshot report.png \
+check_rendered report.html \
     --expect-selector 'svg.heatmap rect' --min-count 200 --expect-selector 'svg.lines polyline' --min-count 6 \
     --expect-selector 'svg.bars rect' --min-count 30
-else
-  echo "(chromium or python3-websocket/python3-pil missing: rendering check skipped)"
-fi
 
 echo "== errors name the problem"
 if "$U" -q evaluate --recipe impact_pad --quick --study compare,bogus > /dev/null 2> err.txt; then fail "an unknown study was accepted"; fi

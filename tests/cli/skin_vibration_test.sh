@@ -13,7 +13,7 @@ PY=/usr/bin/python3
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cd "$W"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 
 echo "== evaluate --recipe skin_vibration --quick"
 "$U" -q evaluate --recipe skin_vibration --quick --json result.json --html report.html > tables.txt
@@ -56,13 +56,9 @@ grep -q "hardness: SVM on the grip's total normal force" tables.txt || fail "tab
 grep -q "pairwise clustering" tables.txt || fail "tables lack the pairwise clustering"
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 4 ]] || fail "report: expected 4 confusion heatmaps (3 texture, hardness)"
 grep -q '<svg class="lines"' report.html || fail "report: no fresh-trial weight curve"
-if [[ -x /usr/bin/chromium ]] && "$PY" -c 'import websocket, PIL' 2>/dev/null; then
-  "$PY" "$ROOT/tools/check_report.py" report.html --screenshot report.png \
+check_rendered report.html \
     --expect-selector 'svg.heatmap rect' --min-count 100 --expect-selector 'svg.lines polyline' --min-count 5 \
     --expect-selector 'svg.bars rect' --min-count 11
-else
-  echo "(chromium or python3-websocket/python3-pil missing: rendering check skipped)"
-fi
 
 DATA="$ROOT/../shared/data/hapmat_imu_texture"
 if [[ -d "$DATA" ]]; then

@@ -12,7 +12,7 @@ PY=/usr/bin/python3
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cd "$W"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 
 echo "== evaluate --recipe wheel_energy --quick"
 "$U" -q evaluate --recipe wheel_energy --quick --json result.json --html report.html > tables.txt
@@ -63,13 +63,9 @@ grep -q "unknown-surface detectors" tables.txt || fail "tables lack the detector
 grep -q "published: 9 directions x 0.5 s" tables.txt || fail "tables lack the identification study"
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 1 ]] || fail "report: expected 1 confusion heatmap"
 [[ $(grep -c '<svg class="lines"' report.html) -eq 4 ]] || fail "report: expected K_e by direction, memory, detection by direction, MAPE curves"
-if [[ -x /usr/bin/chromium ]] && "$PY" -c 'import websocket, PIL' 2>/dev/null; then
-  "$PY" "$ROOT/tools/check_report.py" report.html --screenshot report.png \
+check_rendered report.html \
     --expect-selector 'svg.heatmap rect' --min-count 16 --expect-selector 'svg.lines polyline' --min-count 14 \
     --expect-selector 'svg.bars rect' --min-count 6
-else
-  echo "(chromium or python3-websocket/python3-pil missing: rendering check skipped)"
-fi
 
 DATA="$ROOT/../shared/data/borealtc_husky"
 if [[ -d "$DATA" ]]; then
