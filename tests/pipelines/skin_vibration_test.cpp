@@ -163,10 +163,22 @@ TEST(SkinVibration, ReducedProtocolRunsEveryStudy) {
   ASSERT_EQ(r.weight.size(), features::kSkinDescriptorSets.size());
   for (const auto& w : r.weight) EXPECT_EQ(w.accuracy.size(), 5U);
   ASSERT_EQ(r.categories.size(), 12U);  // (5 textures + pooled) x (full, diagonal)
+  double diagonal_sum = 0.0;
+  const SkinCategoryRow* bubble = nullptr;
   for (const auto& c : r.categories) {
-    EXPECT_GE(c.accuracy, 50.0);  // class-to-cluster with 2 balanced classes is >= 50 % by construction
     ASSERT_EQ(c.heavy_share.size(), 1U);
+    EXPECT_GE(c.heavy_share[0], 0.0);
+    EXPECT_LE(c.heavy_share[0], 100.0);
+    if (c.covariance == "diagonal" && c.texture != "all textures") diagonal_sum += c.accuracy;
+    if (c.covariance == "diagonal" && c.texture == "bubble_plastic") bubble = &c;
   }
+  // 6 trials per object (measured: mean 68 %, bubble plastic 100 %). Bubble plastic's spectrum
+  // moves with the sliding speed, so its clusters are the weights, and fresh 0.7 kg trials must
+  // land mostly in the light one (a swapped cluster-to-class mapping would put them in the heavy).
+  EXPECT_GT(diagonal_sum / 5.0, 60.0);
+  ASSERT_NE(bubble, nullptr);
+  EXPECT_GE(bubble->accuracy, 90.0);
+  EXPECT_LT(bubble->heavy_share[0], 50.0);
   EXPECT_EQ(r.hardness.confusion.Total(), 60U);
   EXPECT_EQ(r.pairs.size(), 10U);
   const auto j = ToJson(r);
