@@ -11,6 +11,7 @@ import pathlib
 import platform
 import subprocess
 import sys
+import tempfile
 
 import numpy as np
 
@@ -74,3 +75,37 @@ def FinishRun(result, out, print_table, load_start, load_end):
     for msg in result["problems"]:
         Log("check failed: " + msg)
     return 1 if result["problems"] else 0
+
+
+def AddSizeArgs(parser, full, smoke):
+    """--smoke and one option per size of the run (--name-with-dashes), defaulting to full or smoke."""
+    parser.add_argument("--smoke", action="store_true", help="small run for CI (< 30 s): "
+                        + ", ".join(f"{k}={v}" for k, v in smoke.items()))
+    for k, v in full.items():
+        parser.add_argument("--" + k.replace("_", "-"), type=type(v), help=f"default {v} (smoke {smoke[k]})")
+
+
+def ResolveRun(args, full, smoke, name, root):
+    """Fills the sizes not given (smoke or full), the output path (bench/results/<name>.json, or a
+    temporary file for --smoke) and returns the path of build/bench/underfoot_<name>_bench_driver,
+    or None (logged) if it is not built."""
+    for k, v in (smoke if args.smoke else full).items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    if args.out is None:
+        args.out = (str(pathlib.Path(tempfile.gettempdir()) / f"{name}_smoke.json") if args.smoke else
+                    str(pathlib.Path(root) / "bench" / "results" / f"{name}.json"))
+    driver = pathlib.Path(args.build_dir) / "bench" / f"underfoot_{name}_bench_driver"
+    if not driver.is_file():
+        Log(f"error: {driver} not found (cmake --build <build-dir> --target underfoot_{name}_bench_driver)")
+        return None
+    return driver
+
+
+def WorkDir(keep_data, name):
+    """The folder of the driver's files: keep_data if given (kept), else a temporary one. Returns
+    (context to clean up, path)."""
+    ctx = tempfile.TemporaryDirectory(prefix=f"{name}_bench_")
+    work = pathlib.Path(keep_data) if keep_data else pathlib.Path(ctx.name)
+    work.mkdir(parents=True, exist_ok=True)
+    return ctx, work

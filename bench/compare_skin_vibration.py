@@ -43,7 +43,6 @@ import math
 import os
 import pathlib
 import sys
-import tempfile
 import time
 import warnings
 
@@ -57,7 +56,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from bench_common import FinishRun, InputError, LatencyStats, Log, Machine, Ratio, RunDriver  # bench/bench_common.py
+from bench_common import AddSizeArgs, FinishRun, InputError, LatencyStats, Log, Machine, Ratio, ResolveRun, RunDriver, WorkDir  # bench/bench_common.py
 
 try:
     from threadpoolctl import threadpool_limits
@@ -315,32 +314,20 @@ def Main():
     root = pathlib.Path(__file__).resolve().parent.parent
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--build-dir", default=str(root / "build" / "release"))
-    p.add_argument("--smoke", action="store_true", help="small run for CI (< 30 s): "
-                   + ", ".join(f"{k}={v}" for k, v in SMOKE.items()))
-    for k, v in FULL.items():
-        p.add_argument("--" + k.replace("_", "-"), type=type(v), help=f"default {v} (smoke {SMOKE[k]})")
+    AddSizeArgs(p, FULL, SMOKE)
     p.add_argument("--set", default="mobility+correlation", help="descriptor set of the SVM and the mixtures")
     p.add_argument("--seed", type=int, default=1, help="split, folds, SVM Platt CV and mixture seeds (both sides)")
     p.add_argument("--threads", type=int, default=2, help="dataset simulation threads")
     p.add_argument("--keep-data", help="write the driver's files to this directory (kept) instead of a temporary one")
     p.add_argument("--out", help="default bench/results/skin_vibration.json (--smoke: a temporary file)")
     args = p.parse_args()
-    for k, v in (SMOKE if args.smoke else FULL).items():
-        if getattr(args, k) is None:
-            setattr(args, k, v)
-    if args.out is None:
-        args.out = (str(pathlib.Path(tempfile.gettempdir()) / "skin_vibration_smoke.json") if args.smoke else
-                    str(root / "bench" / "results" / "skin_vibration.json"))
-    driver = pathlib.Path(args.build_dir) / "bench" / "underfoot_skin_vibration_bench_driver"
-    if not driver.is_file():
-        Log(f"error: {driver} not found (cmake --build <build-dir> --target underfoot_skin_vibration_bench_driver)")
+    driver = ResolveRun(args, FULL, SMOKE, "skin_vibration", root)
+    if driver is None:
         return 2
     t_start = time.perf_counter()
     load_start = os.getloadavg()
     problems, notes = [], []
-    tmp_ctx = tempfile.TemporaryDirectory(prefix="skin_vibration_bench_")
-    work = pathlib.Path(args.keep_data) if args.keep_data else pathlib.Path(tmp_ctx.name)
-    work.mkdir(parents=True, exist_ok=True)
+    tmp_ctx, work = WorkDir(args.keep_data, "skin_vibration")
     blas = threadpool_limits(1) if threadpool_limits else None  # the peer's BLAS on one thread (ours: none)
     try:
         Log("Underfoot: data")

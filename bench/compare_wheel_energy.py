@@ -39,7 +39,6 @@ import math
 import os
 import pathlib
 import sys
-import tempfile
 import time
 import warnings
 
@@ -56,7 +55,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.tree import DecisionTreeClassifier
 
-from bench_common import FinishRun, InputError, LatencyStats, Log, Machine, Ratio, RunDriver  # bench/bench_common.py
+from bench_common import AddSizeArgs, FinishRun, InputError, LatencyStats, Log, Machine, Ratio, ResolveRun, RunDriver, WorkDir  # bench/bench_common.py
 
 try:
     import xgboost
@@ -433,10 +432,7 @@ def Main():
     root = pathlib.Path(__file__).resolve().parent.parent
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--build-dir", default=str(root / "build" / "release"))
-    p.add_argument("--smoke", action="store_true", help="small run for CI (< 30 s): "
-                   + ", ".join(f"{k}={v}" for k, v in SMOKE.items()))
-    for k, v in FULL.items():
-        p.add_argument("--" + k.replace("_", "-"), type=type(v), help=f"default {v} (smoke {SMOKE[k]})")
+    AddSizeArgs(p, FULL, SMOKE)
     p.add_argument("--memory", type=float, default=0.1, help="membership memory coefficient a")
     p.add_argument("--threads", type=int, default=2, help="simulation and random-forest threads (both sides)")
     p.add_argument("--seed", type=int, default=1)
@@ -444,22 +440,13 @@ def Main():
     p.add_argument("--keep-data", help="write the driver's files to this directory (kept) instead of a temporary one")
     p.add_argument("--out", help="default bench/results/wheel_energy.json (--smoke: a temporary file)")
     args = p.parse_args()
-    for k, v in (SMOKE if args.smoke else FULL).items():
-        if getattr(args, k) is None:
-            setattr(args, k, v)
-    if args.out is None:
-        args.out = (str(pathlib.Path(tempfile.gettempdir()) / "wheel_energy_smoke.json") if args.smoke else
-                    str(root / "bench" / "results" / "wheel_energy.json"))
-    driver = pathlib.Path(args.build_dir) / "bench" / "underfoot_wheel_energy_bench_driver"
-    if not driver.is_file():
-        Log(f"error: {driver} not found (cmake --build <build-dir> --target underfoot_wheel_energy_bench_driver)")
+    driver = ResolveRun(args, FULL, SMOKE, "wheel_energy", root)
+    if driver is None:
         return 2
     t_start = time.perf_counter()
     load_start = os.getloadavg()
     problems, notes = [], []
-    tmp_ctx = tempfile.TemporaryDirectory(prefix="wheel_energy_bench_")
-    work = pathlib.Path(args.keep_data) if args.keep_data else pathlib.Path(tmp_ctx.name)
-    work.mkdir(parents=True, exist_ok=True)
+    tmp_ctx, work = WorkDir(args.keep_data, "wheel_energy")
     try:
         available = RunDriver(driver, ["models"])["models"]
         wanted = [m for m in args.models.split(",") if m]
