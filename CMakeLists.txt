@@ -99,7 +99,9 @@ add_library(underfoot_io STATIC
   src/io/wheel_energy_csv.cpp
   src/io/numeric_csv.cpp
   src/io/shown_text.cpp
-  src/io/model_file.cpp)
+  src/io/model_file.cpp
+  src/io/byte_source.cpp
+  src/io/line_outlet.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
 
@@ -135,7 +137,7 @@ add_library(underfoot_pipelines STATIC
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features underfoot_impact_pad
   underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen Threads::Threads underfoot_warnings)
 
-add_executable(underfoot src/cli/main.cpp src/cli/wheel_energy_cli.cpp)
+add_executable(underfoot src/cli/main.cpp src/cli/stream_service.cpp src/cli/wheel_energy_cli.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 
 include(CTest)

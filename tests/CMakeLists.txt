@@ -8,6 +8,7 @@ add_executable(underfoot_tests
   core/stride_segmenter_test.cpp
   core/small_matrix_test.cpp
   core/motor_kalman_test.cpp
+  core/sample_frames_test.cpp
   features/energy_coefficient_test.cpp
   models/wheel_surface_model_test.cpp
   models/surface_membership_test.cpp

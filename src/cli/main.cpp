@@ -27,6 +27,7 @@
 #include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
+#include "stream_service.hpp"
 #include "wheel_energy_cli.hpp"
 
 namespace {
@@ -237,126 +238,12 @@ int RunImpactPadTrain(const std::string& out, bool quick, Progress& progress) {
   return 0;
 }
 
-/// Appends `"name":{"class":p,...}` for the model's classes.
-void AppendProbabilities(std::string& s, const char* name, const std::vector<std::string>& classes, std::span<const double> p) {
-  s += fmt::format("\"{}\":{{", name);
-  for (std::size_t c = 0; c < classes.size(); ++c) s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", classes[c], p[c]);
-  s += "}";
-}
-
-/// `underfoot stream` with an impact_pad model: one JSON line per impact on stdout, bad lines
-/// skipped and counted (the first kShownBadLines reported on stderr), counters on stderr at the end.
-int RunImpactPadStream(const std::string& model_path, const std::string& input, std::size_t max_impacts, bool quiet) {
-  constexpr std::size_t kShownBadLines = 10;
-  const auto model = pipelines::LoadImpactPadModel(model_path);
-  pipelines::ImpactPadRecognizer recognizer(model);
-  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(input == "-" ? nullptr : std::fopen(input.c_str(), "rb"), &std::fclose);
-  if (input != "-" && !file) throw std::runtime_error(input + ": cannot open the input stream");
-  std::FILE* in = input == "-" ? stdin : file.get();
-  const std::string name = input == "-" ? "<stdin>" : input;
-  // POSIX getline: fast on files and pipes, and returns each line of a serial device or pty as
-  // soon as its '\n' has arrived.
-  char* raw = nullptr;
-  std::size_t capacity = 0;
-  const struct FreeLine {
-    char*& p;
-    ~FreeLine() { std::free(p); }
-  } free_line{raw};
-  std::size_t bad = 0;
-  std::string json;
-  const auto& classes = model.classes;
-  const std::size_t n = classes.size();
-  while (true) {
-    const ssize_t length = ::getline(&raw, &capacity, in);
-    if (length < 0) break;
-    std::string_view line(raw, static_cast<std::size_t>(length));
-    if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
-    const auto outcome = recognizer.Step(line);
-    if (outcome == pipelines::ImpactPadLineOutcome::kBad) {
-      ++bad;
-      if (!quiet && bad <= kShownBadLines) std::fprintf(stderr, "%s:%s; line skipped\n", name.c_str(), recognizer.error().Describe().c_str());
-      if (!quiet && bad == kShownBadLines + 1) std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name.c_str());
-      continue;
-    }
-    if (outcome != pipelines::ImpactPadLineOutcome::kImpact) continue;
-    const auto& r = recognizer.recognition();
-    json = fmt::format("{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":\"{}\",", r.impact,
-                       r.line, r.session, r.data.onset_s, r.data.offset_s, classes[static_cast<std::size_t>(r.label)]);
-    AppendProbabilities(json, "probabilities", classes, std::span<const double>(r.probabilities.data(), n));
-    json += fmt::format(",\"memory_label\":\"{}\",", classes[static_cast<std::size_t>(r.memory_label)]);
-    AppendProbabilities(json, "memory_probabilities", classes, std::span<const double>(r.memory_probabilities.data(), n));
-    json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
-    std::cout << json << std::flush;
-    if (max_impacts != 0 && r.impact >= max_impacts) break;
-  }
-  recognizer.Finish();
-  const auto c = recognizer.counters();
-  const auto& s = c.segmentation;
-  if (!quiet) {
-    std::fprintf(stderr,
-                 "stream: %zu lines (%zu slow frames, %zu fast frames, %zu comment lines), %zu impacts recognised, %zu bad lines "
-                 "skipped, %zu session(s); segmentation: %zu contacts, %zu too short, %zu too long, %zu truncated\n",
-                 c.lines, c.slow_frames, c.fast_frames, c.comment_lines, c.impacts, c.bad_lines, c.sessions, s.contacts, s.too_short,
-                 s.too_long, s.truncated);
-  }
-  return 0;
-}
-
 struct StreamStats {
   std::size_t strides = 0;
   std::size_t correct = 0;
   double latency_us_sum = 0.0;
   double latency_us_max = 0.0;
 };
-
-/// Writes one JSON line for a recognition.
-void EmitRecognition(std::ostream& out, const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r,
-                     std::size_t stride_no, std::size_t line_no, double latency_us) {
-  std::string s = fmt::format("{{\"stride\":{},\"line\":{},\"label\":\"{}\",\"probabilities\":{{", stride_no, line_no,
-                              model.classes[static_cast<std::size_t>(r.label)]);
-  for (std::size_t c = 0; c < model.classes.size(); ++c) {
-    s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", model.classes[c], r.probabilities[c]);
-  }
-  s += fmt::format("}},\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
-  out << s << std::flush;
-}
-
-int RunStream(const std::string& model_path, const std::string& input, std::size_t max_strides, bool quiet,
-              const std::string& surface_db = {}) {
-  const std::string kind = io::ReadModelFileKind(model_path);
-  if (kind == pipelines::kImpactPadModelKind) return RunImpactPadStream(model_path, input, max_strides, quiet);
-  if (kind == pipelines::kWheelEnergyModelKind) return cli::RunWheelEnergyStream(model_path, input, surface_db, quiet);
-  if (!surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
-  const auto model = pipelines::LoadFootForceModel(model_path);
-  pipelines::FootForceRecognizer recognizer(model);
-  std::ifstream file;
-  std::istream* in = &std::cin;
-  if (input != "-") {
-    file.open(input);
-    if (!file) throw std::runtime_error(input + ": cannot open the input stream");
-    in = &file;
-  }
-  const std::string name = input == "-" ? "<stdin>" : input;
-  std::string line, error;
-  std::size_t line_no = 0, bad = 0, strides = 0;
-  while (std::getline(*in, line)) {
-    ++line_no;
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto pair = io::ParseAdcPairLine(line, model.features.adc_max, error);
-    if (!pair) {
-      ++bad;
-      if (!quiet) std::fprintf(stderr, "%s:%zu: %s; line skipped\n", name.c_str(), line_no, error.c_str());
-      continue;
-    }
-    const auto r = recognizer.Step(pair->first, pair->second);
-    if (!r) continue;
-    const double latency = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    EmitRecognition(std::cout, model, *r, ++strides, line_no, latency);
-    if (max_strides != 0 && strides >= max_strides) break;
-  }
-  if (!quiet) std::fprintf(stderr, "stream: %zu lines, %zu strides recognised, %zu bad lines skipped\n", line_no, strides, bad);
-  return 0;
-}
 
 /// `evaluate --recipe wheel_energy --data <BorealTC folder>`: the energy classifier adapted to a
 /// skid-steer robot (docs/wheel_energy_borealtc.md).
@@ -600,17 +487,29 @@ int main(int argc, char** argv) {
   eval_sim.Add(evaluate);
 
   // stream
-  auto* stream = app.add_subcommand("stream", "Recognise live (file, '-' or a TTY): strides from 'left,right' lines (foot_force "
-                                              "model) or impacts from impact-pad frame lines (impact_pad model)");
-  std::string stream_model, stream_in = "-";
-  std::size_t stream_max = 0;
-  stream->add_option("-m,--model", stream_model, "Model file")->required();
-  stream->add_option("-i,--input,--in", stream_in, "Input: a file, '-' for stdin, or a serial/pseudo-terminal device");
-  std::string stream_db;
-  stream->add_option("--surface-db", stream_db,
+  auto* stream = app.add_subcommand("stream", "Recognise live, as a service (docs/stream.md): strides (foot_force model), impacts "
+                                              "(impact_pad) or surfaces (wheel_energy) from a file, stdin, a serial device or a UDP port");
+  cli::StreamServiceOptions so;
+  stream->add_option("-m,--model", so.model, "Model file")->required();
+  stream->add_option("-i,--input,--in", so.input,
+                     "Input: '-' for stdin, a file, a serial/pseudo-terminal device (reopened when it comes back), or udp:PORT / "
+                     "udp:ADDRESS:PORT");
+  stream->add_option("--framing", so.framing, "text (lines) or binary (checksummed frames with sequence numbers; foot_force)")
+      ->check(CLI::IsMember({"text", "binary"}));
+  stream->add_option("--baud", so.baud, "Serial line speed for a terminal device (default 115200)");
+  stream->add_option("--reconnect-ms", so.reconnect_ms, "Interval between attempts to reopen a device that went away (default 200)")
+      ->check(CLI::Range(1, 600000));
+  stream->add_option("--unix-socket", so.unix_socket, "Also write the JSON lines to every client of a Unix socket at this path");
+  bool stream_no_stdout = false;
+  stream->add_flag("--no-stdout", stream_no_stdout, "Do not write the JSON lines to stdout (with --unix-socket)");
+  stream->add_option("--max-fill", so.max_fill,
+                     "foot_force: bridge at most this many missing samples by interpolation; a longer gap restarts the stride (default 8)")
+      ->check(CLI::Range(0, 1000));
+  stream->add_option("--health", so.health_path, "Write the health counters (JSON) here at exit; SIGUSR1 prints them on stderr any time");
+  stream->add_option("--surface-db", so.surface_db,
                      "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after every identification");
-  stream->add_option("--max-strides,--max-impacts", stream_max,
-                     "Stop after this many recognised strides / impacts (0 = until end of input)");
+  stream->add_option("--max-strides,--max-impacts,--max-recognitions", so.max_events,
+                     "Stop after this many recognitions (0 = until end of input, or SIGINT/SIGTERM)");
 
   // export
   auto* exp = app.add_subcommand("export", "A trained model as a constexpr C++ header for the microcontroller (docs/mcu.md), with "
@@ -736,7 +635,10 @@ int main(int argc, char** argv) {
     } else if (*exp) {
       return RunExport(exp_model, exp_target, exp_out, exp_fixed, exp_input, exp_input_out, exp_host_out, exp_max);
     } else if (*stream) {
-      return RunStream(stream_model, stream_in, stream_max, quiet, stream_db);
+      so.quiet = quiet;
+      so.to_stdout = !stream_no_stdout;
+      if (!so.to_stdout && so.unix_socket.empty()) throw std::invalid_argument("--no-stdout needs --unix-socket (else nothing is written)");
+      return cli::RunStreamService(so);
     } else if (*demo) {
       const fs::path dir(demo_dir);
       fs::create_directories(dir);
@@ -773,7 +675,7 @@ int main(int argc, char** argv) {
           stats.correct += loaded.classes[static_cast<std::size_t>(r->label)] == trial.label;
           stats.latency_us_sum += us;
           stats.latency_us_max = std::max(stats.latency_us_max, us);
-          EmitRecognition(jsonl, loaded, *r, stats.strides, line, us);
+          jsonl << cli::FormatStrideRecognition(loaded, *r, stats.strides, line, "line", line, 0, us) << std::flush;
         }
       }
       std::cout << fmt::format("{} strides recognised on the test walks, {:.1f} % correct; latency mean {:.2f} us, max {:.2f} us\n",

@@ -1,6 +1,8 @@
 // The wheel-energy setup's CLI: simulate a session, train the live model, stream (docs/wheel_energy_live.md).
 #include "wheel_energy_cli.hpp"
 
+#include "stream_service.hpp"
+
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -78,48 +80,40 @@ int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std
   return 0;
 }
 
-int RunWheelEnergyStream(const std::string& model_path, const std::string& input, const std::string& surface_db, bool quiet) {
-  constexpr std::size_t kShownBadLines = 10;
-  auto model = pipelines::LoadWheelEnergyModel(model_path);
-  std::string db_note;
-  if (!surface_db.empty()) {
-    if (fs::exists(surface_db)) {
-      auto db = pipelines::LoadSurfaceDatabase(surface_db);
-      if (db.surfaces.empty() || db.surfaces.size() > pipelines::kMaxWheelEnergySurfaces)
-        throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, expected 1..{}", surface_db, db.surfaces.size(),
-                                             pipelines::kMaxWheelEnergySurfaces));
-      model.database = std::move(db);
-      db_note = fmt::format("surface database {}: {} surfaces loaded", surface_db, model.database.surfaces.size());
-    } else {
-      db_note = fmt::format("surface database {}: not found, starting from the model's {} surfaces", surface_db,
-                            model.database.surfaces.size());
+namespace {
+
+/// The wheel-energy stream: frame and command lines (docs/wheel_energy_live.md); one JSON line per
+/// event of the recognizer.
+class WheelEnergyStreamHandler final : public StreamHandler {
+ public:
+  WheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db, const std::string& source_name, bool quiet)
+      : model_(pipelines::LoadWheelEnergyModel(model_path)), surface_db_(surface_db), name_(source_name), quiet_(quiet) {
+    std::string db_note;
+    if (!surface_db.empty()) {
+      if (fs::exists(surface_db)) {
+        auto db = pipelines::LoadSurfaceDatabase(surface_db);
+        if (db.surfaces.empty() || db.surfaces.size() > pipelines::kMaxWheelEnergySurfaces)
+          throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, expected 1..{}", surface_db, db.surfaces.size(),
+                                               pipelines::kMaxWheelEnergySurfaces));
+        model_.database = std::move(db);
+        db_note = fmt::format("surface database {}: {} surfaces loaded", surface_db, model_.database.surfaces.size());
+      } else {
+        db_note = fmt::format("surface database {}: not found, starting from the model's {} surfaces", surface_db,
+                              model_.database.surfaces.size());
+      }
     }
+    recognizer_ = std::make_unique<pipelines::WheelEnergyRecognizer>(model_);
+    if (!quiet && !db_note.empty()) std::fprintf(stderr, "stream: %s\n", db_note.c_str());
   }
-  pipelines::WheelEnergyRecognizer recognizer(model);
-  if (!quiet && !db_note.empty()) std::fprintf(stderr, "stream: %s\n", db_note.c_str());
-  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(input == "-" ? nullptr : std::fopen(input.c_str(), "rb"), &std::fclose);
-  if (input != "-" && !file) throw std::runtime_error(input + ": cannot open the input stream");
-  std::FILE* in = input == "-" ? stdin : file.get();
-  const std::string name = input == "-" ? "<stdin>" : input;
-  char* raw = nullptr;
-  std::size_t capacity = 0;
-  const struct FreeLine {
-    char*& p;
-    ~FreeLine() { std::free(p); }
-  } free_line{raw};
-  std::size_t bad = 0;
-  const auto t_start = std::chrono::steady_clock::now();
-  while (true) {
-    const ssize_t length = ::getline(&raw, &capacity, in);
-    if (length < 0) break;
-    std::string_view line(raw, static_cast<std::size_t>(length));
-    if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
+
+  void OnLine(std::string_view line, std::uint64_t /*line_no*/, const EmitLine& emit) override {
+    auto& recognizer = *recognizer_;
     const auto outcome = recognizer.Step(line);
     if (outcome == pipelines::WheelEnergyLineOutcome::kBad) {
-      ++bad;
-      if (!quiet && bad <= kShownBadLines) std::fprintf(stderr, "%s:%s; line skipped\n", name.c_str(), recognizer.error().Describe().c_str());
-      if (!quiet && bad == kShownBadLines + 1) std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name.c_str());
-      continue;
+      ++bad_;
+      if (!quiet_ && bad_ <= kShownBadLines) std::fprintf(stderr, "%s:%s; line skipped\n", name_.c_str(), recognizer.error().Describe().c_str());
+      if (!quiet_ && bad_ == kShownBadLines + 1) std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name_.c_str());
+      return;
     }
     for (const auto& e : recognizer.events()) {
       const auto& db = recognizer.database();
@@ -152,9 +146,9 @@ int RunWheelEnergyStream(const std::string& model_path, const std::string& input
         }
         case pipelines::WheelEnergyEvent::Kind::kIdentified: {
           Json saved = nullptr;
-          if (!surface_db.empty()) {
-            pipelines::SaveSurfaceDatabaseAtomic(surface_db, db);
-            saved = surface_db;
+          if (!surface_db_.empty()) {
+            pipelines::SaveSurfaceDatabaseAtomic(surface_db_, db);
+            saved = surface_db_;
           }
           j = {{"type", "identified"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"replaced", e.replaced},
                {"duration_s", Round(e.duration_s, 1e6)}, {"samples_per_direction", e.samples_per_direction},
@@ -168,36 +162,64 @@ int RunWheelEnergyStream(const std::string& model_path, const std::string& input
           break;
         case pipelines::WheelEnergyEvent::Kind::kError:
           j = {{"type", "error"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"message", e.message}};
-          if (!quiet) std::fprintf(stderr, "%s:%zu: %s\n", name.c_str(), e.line, e.message.c_str());
+          if (!quiet_) std::fprintf(stderr, "%s:%zu: %s\n", name_.c_str(), e.line, e.message.c_str());
           break;
       }
-      std::cout << j.dump() << '\n';
+      emit(j.dump() + '\n');
     }
-    if (!recognizer.events().empty()) std::cout << std::flush;
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  const auto& c = recognizer.counters();
-  if (!quiet) {
-    std::fprintf(stderr,
-                 "stream: %zu lines (%zu frames, %zu commands, %zu comment lines), %zu bad lines skipped, %zu session(s); %zu K_e samples "
-                 "used; %zu recognitions, %zu unknown flags, %zu identification(s), %zu error event(s)\n",
-                 c.lines, c.frames, c.commands, c.comment_lines, c.bad_lines, c.sessions, c.used_samples, c.recognitions, c.unknown_flags,
-                 c.identifications, c.errors);
+
+  void AppendHealth(Json& h) const override {
+    const auto& c = recognizer_->counters();
+    auto& in = h["input"];
+    in["malformed"] = c.bad_lines;
+    in["frames"] = c.frames;
+    in["commands"] = c.commands;
+    in["comment_lines"] = c.comment_lines;
+    h["recognizer"] = Json{{"kind", "wheel_energy"}, {"recognitions", c.recognitions}, {"sessions", c.sessions},
+                           {"used_samples", c.used_samples}, {"unknown_flags", c.unknown_flags}, {"identifications", c.identifications},
+                           {"errors", c.errors}};
+  }
+
+  [[nodiscard]] std::string Summary(double wall) const override {
+    const auto& c = recognizer_->counters();
+    std::string s = fmt::format(
+        "stream: {} lines ({} frames, {} commands, {} comment lines), {} bad lines skipped, {} session(s); {} K_e samples used; {} "
+        "recognitions, {} unknown flags, {} identification(s), {} error event(s)\n",
+        c.lines, c.frames, c.commands, c.comment_lines, c.bad_lines, c.sessions, c.used_samples, c.recognitions, c.unknown_flags,
+        c.identifications, c.errors);
     if (c.truth_scored > 0)
-      std::fprintf(stderr,
-                   "stream: agreement with the truth column: %zu/%zu recognitions (%.1f %%); surfaces in the database %zu/%zu labelled "
-                   "right and not flagged, surfaces not in it %zu/%zu flagged unknown\n",
-                   c.truth_agree, c.truth_scored, 100.0 * static_cast<double>(c.truth_agree) / static_cast<double>(c.truth_scored),
-                   c.known_agree, c.known_scored, c.novel_flagged, c.novel_scored);
+      s += fmt::format(
+          "stream: agreement with the truth column: {}/{} recognitions ({:.1f} %); surfaces in the database {}/{} labelled right and not "
+          "flagged, surfaces not in it {}/{} flagged unknown\n",
+          c.truth_agree, c.truth_scored, 100.0 * static_cast<double>(c.truth_agree) / static_cast<double>(c.truth_scored), c.known_agree,
+          c.known_scored, c.novel_flagged, c.novel_scored);
     if (c.pure_scored > 0)
-      std::fprintf(stderr, "stream: agreement over the recognitions whose window lies on one surface: %zu/%zu (%.1f %%)\n", c.pure_agree,
-                   c.pure_scored, 100.0 * static_cast<double>(c.pure_agree) / static_cast<double>(c.pure_scored));
-    std::fprintf(stderr, "stream: %.0f frames/s (%.3f s wall); per frame %.1f us mean, %.1f us max; recognition frames %.1f us mean\n",
-                 wall > 0 ? static_cast<double>(c.frames) / wall : 0.0, wall,
-                 c.frames ? c.frame_us_sum / static_cast<double>(c.frames) : 0.0, c.frame_us_max,
-                 c.recognitions ? c.latency_us_sum / static_cast<double>(c.recognitions) : 0.0);
+      s += fmt::format("stream: agreement over the recognitions whose window lies on one surface: {}/{} ({:.1f} %)\n", c.pure_agree,
+                       c.pure_scored, 100.0 * static_cast<double>(c.pure_agree) / static_cast<double>(c.pure_scored));
+    s += fmt::format("stream: {:.0f} frames/s ({:.3f} s wall); per frame {:.1f} us mean, {:.1f} us max; recognition frames {:.1f} us mean\n",
+                     wall > 0 ? static_cast<double>(c.frames) / wall : 0.0, wall,
+                     c.frames ? c.frame_us_sum / static_cast<double>(c.frames) : 0.0, c.frame_us_max,
+                     c.recognitions ? c.latency_us_sum / static_cast<double>(c.recognitions) : 0.0);
+    return s;
   }
-  return 0;
+
+  [[nodiscard]] std::uint64_t Recognitions() const override { return recognizer_->counters().recognitions; }
+
+ private:
+  static constexpr std::size_t kShownBadLines = 10;
+  pipelines::WheelEnergyModel model_;
+  std::unique_ptr<pipelines::WheelEnergyRecognizer> recognizer_;
+  std::string surface_db_, name_;
+  bool quiet_;
+  std::size_t bad_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db,
+                                                            const std::string& source_name, bool quiet) {
+  return std::make_unique<WheelEnergyStreamHandler>(model_path, surface_db, source_name, quiet);
 }
 
 }  // namespace underfoot::cli

@@ -162,24 +162,64 @@ void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecordi
   if (!out) throw CsvError(fmt::format("{}: write failed", path.string()));
 }
 
-std::optional<std::pair<std::uint16_t, std::uint16_t>> ParseAdcPairLine(std::string_view line, double adc_max,
-                                                                        std::string& error) {
-  line = Trim(line);
-  const auto fields = SplitCommas(line);
-  if (fields.size() != 2) {
-    error = fmt::format("expected 'left,right' (2 integers), found {} field(s) in '{}'", fields.size(), ShownText(line));
-    return std::nullopt;
-  }
-  std::uint16_t v[2] = {0, 0};
-  for (int i = 0; i < 2; ++i) {
-    long long x = 0;
-    if (!ParseInt(fields[i], x) || x < 0 || static_cast<double>(x) > adc_max) {
-      error = fmt::format("{} value '{}' is not an ADC count 0..{}", i == 0 ? "left" : "right", ShownText(fields[i]), adc_max);
-      return std::nullopt;
+FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_max) {
+  using Status = FootForceStreamLine::Status;
+  FootForceStreamLine r;
+  // Up to 3 fields, each with its 1-based start column (spaces and tabs around a field ignored).
+  std::array<std::string_view, 3> field{};
+  std::array<std::size_t, 3> column{};
+  std::size_t fields = 0, start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    const auto end = comma == std::string_view::npos ? line.size() : comma;
+    if (fields == 3) {
+      r.status = Status::kMalformed;
+      r.column = start + 1;
+      r.error = fmt::format("expected 'left,right' or 'seq,left,right', found more than 3 fields in '{}'", ShownText(line));
+      return r;
     }
-    v[i] = static_cast<std::uint16_t>(x);
+    std::size_t b = start, e = end;
+    while (b < e && (line[b] == ' ' || line[b] == '\t')) ++b;
+    while (e > b && (line[e - 1] == ' ' || line[e - 1] == '\t' || line[e - 1] == '\r')) --e;
+    field[fields] = line.substr(b, e - b);
+    column[fields] = b + 1;
+    ++fields;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
   }
-  return std::make_pair(v[0], v[1]);
+  if (fields < 2) {
+    r.status = Status::kMalformed;
+    r.column = 1;
+    r.error = fmt::format("expected 'left,right' or 'seq,left,right' (integers), found {} field(s) in '{}'", fields, ShownText(line));
+    return r;
+  }
+  r.has_sequence = fields == 3;
+  static constexpr std::array<std::string_view, 3> kNames2 = {"left", "right", ""};
+  static constexpr std::array<std::string_view, 3> kNames3 = {"seq", "left", "right"};
+  const auto& names = r.has_sequence ? kNames3 : kNames2;
+  std::array<long long, 3> v{};
+  for (std::size_t i = 0; i < fields; ++i) {
+    if (!ParseInt(field[i], v[i])) {
+      r.status = Status::kMalformed;
+      r.column = column[i];
+      r.error = fmt::format("{} value '{}' is not an integer", names[i], ShownText(field[i]));
+      return r;
+    }
+    const bool is_seq = r.has_sequence && i == 0;
+    const double max = is_seq ? 4294967295.0 : adc_max;
+    if (v[i] < 0 || static_cast<double>(v[i]) > max) {
+      r.status = Status::kOutOfRange;
+      r.column = column[i];
+      r.error = is_seq ? fmt::format("seq value '{}' is not a sequence number 0..4294967295", ShownText(field[i]))
+                       : fmt::format("{} value '{}' is not an ADC count 0..{}", names[i], ShownText(field[i]), adc_max);
+      return r;
+    }
+  }
+  const std::size_t o = r.has_sequence ? 1 : 0;
+  if (r.has_sequence) r.sequence = static_cast<std::uint32_t>(v[0]);
+  r.left = static_cast<std::uint16_t>(v[o]);
+  r.right = static_cast<std::uint16_t>(v[o + 1]);
+  return r;
 }
 
 }  // namespace underfoot::io

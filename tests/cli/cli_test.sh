@@ -198,7 +198,7 @@ check_stream() {
 import json, sys, math
 path, expected, min_frac = sys.argv[1], sys.argv[2], float(sys.argv[3])
 lo, hi = (int(sys.argv[4]), int(sys.argv[5])) if len(sys.argv) > 5 else (1, 10**9)
-keys = {"stride", "line", "label", "probabilities", "stride_samples", "latency_us"}
+keys = {"stride", "sample", "line", "filled_samples", "label", "probabilities", "stride_samples", "latency_us"}
 recs = []
 for n, text in enumerate(open(path, encoding="utf-8"), start=1):
     r = json.loads(text)
@@ -235,21 +235,21 @@ check_garbage() { # ERR-FILE NAME
   local err=$1 name=$2
   FAIL_SHOW=("$err")
   for ln in 100 201 302 403 504; do
-    grep -qa "^$name:$ln: .*; line skipped\$" "$err" || fail "stderr does not report bad line $ln as '$name:$ln: ...; line skipped'"
+    grep -qa "^$name:$ln:[0-9]*: .*; line skipped\$" "$err" || fail "stderr does not report bad line $ln as '$name:$ln:COLUMN: ...; line skipped'"
   done
-  grep -qaF "$name:100: expected 'left,right' (2 integers), found 1 field(s) in 'abc'" "$err" || fail "message for 'abc' (line 100)"
-  grep -qaF "$name:302: right value '99999' is not an ADC count 0..1023" "$err" || fail "message for '5,99999' (line 302)"
+  grep -qaF "$name:100:1: expected 'left,right' or 'seq,left,right' (integers), found 1 field(s) in 'abc'" "$err" || fail "message for 'abc' (line 100)"
+  grep -qaF "$name:302:3: right value '99999' is not an ADC count 0..1023" "$err" || fail "message for '5,99999' (line 302)"
   local nbad
   nbad=$(grep -ac '; line skipped$' "$err")
   [[ $nbad -eq 5 ]] || fail "$nbad lines reported as skipped, expected 5"
-  grep -qaF "stream: $((nlines + 5)) lines, $n strides recognised, 5 bad lines skipped" "$err" || fail "stream summary with 5 bad lines"
+  grep -qaF "stream: $((nlines + 5)) lines, $nlines samples, $n strides recognised, 5 bad lines skipped" "$err" || fail "stream summary with 5 bad lines"
   FAIL_SHOW=()
 }
 check_garbage garbage.err garbage.txt
 ok "stderr names lines 100, 201, 302, 403, 504 and the summary counts 5 bad lines"
 check_stream garbage.jsonl "$SURF" 0.8 "$n" "$n" >/dev/null || { FAIL_SHOW=(garbage.jsonl); fail "stream output check (garbage input)"; }
-cmp -s <(cut -d, -f1,3- clean.jsonl | sed 's/"latency_us":[0-9.]*//') \
-       <(cut -d, -f1,3- garbage.jsonl | sed 's/"latency_us":[0-9.]*//') ||
+cmp -s <(cut -d, -f1,2,4- clean.jsonl | sed 's/"latency_us":[0-9.]*//') \
+       <(cut -d, -f1,2,4- garbage.jsonl | sed 's/"latency_us":[0-9.]*//') ||
   fail "labels/probabilities with garbage lines differ from the clean stream (bad lines must be skipped without effect)"
 ok "the same $n recognitions (labels, probabilities) as without the garbage"
 

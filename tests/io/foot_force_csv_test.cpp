@@ -69,18 +69,50 @@ TEST(FootForceCsv, WriteThenReadIsIdentical) {
   EXPECT_DOUBLE_EQ(back.trials[0].rows[2].time_s, 0.1);
 }
 
-TEST(AdcPairLine, ParsesAndRejects) {
-  std::string err;
-  const auto ok = ParseAdcPairLine(" 12, 1023\r", 1023, err);
-  ASSERT_TRUE(ok);
-  EXPECT_EQ(ok->first, 12);
-  EXPECT_EQ(ok->second, 1023);
-  EXPECT_FALSE(ParseAdcPairLine("12", 1023, err));
-  EXPECT_EQ(err, "expected 'left,right' (2 integers), found 1 field(s) in '12'");
-  EXPECT_FALSE(ParseAdcPairLine("12,x7", 1023, err));
-  EXPECT_EQ(err, "right value 'x7' is not an ADC count 0..1023");
-  EXPECT_FALSE(ParseAdcPairLine("-1,5", 1023, err));
-  EXPECT_FALSE(ParseAdcPairLine("\x01\xff,5", 1023, err));
+TEST(FootForceStreamLine, ParsesBothForms) {
+  const auto two = ParseFootForceStreamLine(" 12, 1023\r", 1023);
+  ASSERT_EQ(two.status, FootForceStreamLine::Status::kOk);
+  EXPECT_FALSE(two.has_sequence);
+  EXPECT_EQ(two.left, 12);
+  EXPECT_EQ(two.right, 1023);
+  const auto three = ParseFootForceStreamLine("4294967295,0,7", 1023);
+  ASSERT_EQ(three.status, FootForceStreamLine::Status::kOk);
+  EXPECT_TRUE(three.has_sequence);
+  EXPECT_EQ(three.sequence, 4294967295U);
+  EXPECT_EQ(three.left, 0);
+  EXPECT_EQ(three.right, 7);
+}
+
+// One row per bad-input kind of docs/stream.md's policy table (text protocol): status, the 1-based
+// column of the problem and the message.
+TEST(FootForceStreamLine, NamesTheColumnOfEachProblem) {
+  struct Case {
+    const char* line;
+    FootForceStreamLine::Status status;
+    std::size_t column;
+    const char* error;
+  };
+  using S = FootForceStreamLine::Status;
+  const Case cases[] = {
+      {"12", S::kMalformed, 1, "expected 'left,right' or 'seq,left,right' (integers), found 1 field(s) in '12'"},
+      {"", S::kMalformed, 1, "expected 'left,right' or 'seq,left,right' (integers), found 1 field(s) in ''"},
+      {"1,2,3,4", S::kMalformed, 7, "expected 'left,right' or 'seq,left,right', found more than 3 fields in '1,2,3,4'"},
+      {"12,x7", S::kMalformed, 4, "right value 'x7' is not an integer"},
+      {"nan,5", S::kMalformed, 1, "left value 'nan' is not an integer"},
+      {"5, inf", S::kMalformed, 4, "right value 'inf' is not an integer"},
+      {"5,2.5", S::kMalformed, 3, "right value '2.5' is not an integer"},
+      {"\x01\xff,5", S::kMalformed, 1, "left value '\\x01\\xff' is not an integer"},
+      {"-1,5", S::kOutOfRange, 1, "left value '-1' is not an ADC count 0..1023"},
+      {"5,1024", S::kOutOfRange, 3, "right value '1024' is not an ADC count 0..1023"},
+      {"4294967296,1,2", S::kOutOfRange, 1, "seq value '4294967296' is not a sequence number 0..4294967295"},
+      {"7,1,99999999999999999999", S::kMalformed, 5, "right value '99999999999999999999' is not an integer"},
+  };
+  for (const auto& c : cases) {
+    const auto r = ParseFootForceStreamLine(c.line, 1023);
+    EXPECT_EQ(r.status, c.status) << c.line;
+    EXPECT_EQ(r.column, c.column) << c.line;
+    EXPECT_EQ(r.error, c.error) << c.line;
+  }
 }
 
 }  // namespace

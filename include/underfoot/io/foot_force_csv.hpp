@@ -54,9 +54,26 @@ FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const Foo
 FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options = {});
 void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording, double sample_rate_hz = 20.0);
 
-/// One "left,right" line of ADC counts as an Arduino prints it (optional spaces, optional '\r').
-/// Returns nullopt and sets `error` to what was wrong when the line is not two integers in 0..adc_max.
-std::optional<std::pair<std::uint16_t, std::uint16_t>> ParseAdcPairLine(std::string_view line, double adc_max,
-                                                                        std::string& error);
+/// One line of the foot-force stream's text protocol (docs/stream.md): "left,right" or
+/// "seq,left,right" (seq: the sample's sequence number, 0..2^32-1, wrapping), integers, optional
+/// spaces and '\r'.
+struct FootForceStreamLine {
+  enum class Status : std::uint8_t {
+    kOk,
+    kMalformed,   ///< not 2 or 3 comma-separated integers (text, NaN, Inf, garbage bytes, empty)
+    kOutOfRange,  ///< integers, but a count outside 0..adc_max or a sequence number beyond uint32
+  };
+  Status status = Status::kOk;
+  bool has_sequence = false;
+  std::uint32_t sequence = 0;
+  std::uint16_t left = 0;
+  std::uint16_t right = 0;
+  /// For a problem: its 1-based byte column in the line, and what was wrong (without the place).
+  std::size_t column = 0;
+  std::string error;
+};
+
+/// Parses one stream line; allocates only to describe a problem.
+FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_max);
 
 }  // namespace underfoot::io

@@ -1,0 +1,538 @@
+// `underfoot stream` as a service (docs/stream.md): inputs, framing, handlers per model kind,
+// health counters, signals.
+#include "stream_service.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <vector>
+
+#include "underfoot/io/byte_source.hpp"
+#include "underfoot/io/foot_force_csv.hpp"
+#include "underfoot/io/line_outlet.hpp"
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/pipelines/foot_force.hpp"
+#include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/wheel_energy_model.hpp"
+
+namespace underfoot::cli {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+/// Bad lines shown on stderr before the rest are only counted.
+constexpr std::uint64_t kShownBadLines = 10;
+/// The longest text line accepted; the impact pad's slow frames are about 200 bytes.
+constexpr std::size_t kMaxStreamLine = 4096;
+
+std::atomic<bool> g_stop{false};
+std::atomic<bool> g_health{false};
+
+extern "C" void OnStopSignal(int /*signal*/) { g_stop.store(true); }
+extern "C" void OnHealthSignal(int /*signal*/) { g_health.store(true); }
+
+/// Installs the handlers without SA_RESTART, so a blocking poll returns at once; restores the
+/// previous ones on destruction.
+class SignalScope {
+ public:
+  SignalScope() {
+    g_stop.store(false);
+    g_health.store(false);
+    Install(SIGINT, &OnStopSignal, 0);
+    Install(SIGTERM, &OnStopSignal, 1);
+    Install(SIGUSR1, &OnHealthSignal, 2);
+    struct sigaction ignore {};
+    ignore.sa_handler = SIG_IGN;
+    ::sigaction(SIGPIPE, &ignore, &old_[3]);
+  }
+  ~SignalScope() {
+    ::sigaction(SIGINT, &old_[0], nullptr);
+    ::sigaction(SIGTERM, &old_[1], nullptr);
+    ::sigaction(SIGUSR1, &old_[2], nullptr);
+    ::sigaction(SIGPIPE, &old_[3], nullptr);
+  }
+  SignalScope(const SignalScope&) = delete;
+  SignalScope& operator=(const SignalScope&) = delete;
+
+ private:
+  void Install(int signal, void (*handler)(int), int slot) {
+    struct sigaction a {};
+    a.sa_handler = handler;
+    sigemptyset(&a.sa_mask);
+    a.sa_flags = 0;
+    ::sigaction(signal, &a, &old_[slot]);
+  }
+  std::array<struct sigaction, 4> old_{};
+};
+
+/// Resident and peak resident memory of this process, KiB (/proc/self/status; 0 where absent).
+std::pair<std::uint64_t, std::uint64_t> ResidentKib() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  std::uint64_t rss = 0, hwm = 0;
+  while (in >> key) {
+    if (key == "VmRSS:") in >> rss;
+    else if (key == "VmHWM:") in >> hwm;
+    in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  return {rss, hwm};
+}
+
+/// Running count, mean, population variance, minimum and maximum of one channel: Welford's update
+/// (Welford 1962; Knuth TAOCP vol. 2, 4.2.2 eq. 15-16): mean_k = mean_{k-1} + (x - mean_{k-1}) / k,
+/// M2_k = M2_{k-1} + (x - mean_{k-1}) (x - mean_k), variance = M2 / n.
+class RunningStats {
+ public:
+  void Add(double x) {
+    ++n_;
+    const double d = x - mean_;
+    mean_ += d / static_cast<double>(n_);
+    m2_ += d * (x - mean_);
+    if (n_ == 1 || x < min_) min_ = x;
+    if (n_ == 1 || x > max_) max_ = x;
+  }
+  [[nodiscard]] Json ToJson(const char* name) const {
+    return Json{{"name", name},
+                {"count", n_},
+                {"mean", mean_},
+                {"variance", n_ ? m2_ / static_cast<double>(n_) : 0.0},
+                {"min", min_},
+                {"max", max_}};
+  }
+
+ private:
+  std::uint64_t n_ = 0;
+  double mean_ = 0.0, m2_ = 0.0, min_ = 0.0, max_ = 0.0;
+};
+
+/// Reports the first kShownBadLines problems on stderr, then only counts them.
+class BadLineReporter {
+ public:
+  BadLineReporter(std::string source, bool quiet, const char* unit = "lines") : source_(std::move(source)), quiet_(quiet), unit_(unit) {}
+  void Report(const std::string& where_and_what) {
+    ++shown_;
+    if (quiet_ || shown_ > kShownBadLines + 1) return;
+    if (shown_ == kShownBadLines + 1) {
+      std::fprintf(stderr, "%s: further bad %s are skipped and counted, not shown\n", source_.c_str(), unit_);
+      return;
+    }
+    std::fprintf(stderr, "%s:%s\n", source_.c_str(), where_and_what.c_str());
+  }
+
+ private:
+  std::string source_;
+  bool quiet_;
+  const char* unit_;
+  std::uint64_t shown_ = 0;
+};
+
+/// The foot-force stream: text lines ("left,right" or "seq,left,right") or binary frames of 2
+/// channels, sequence-checked; samples go to the FootForceRecognizer.
+class FootForceHandler final : public StreamHandler {
+ public:
+  FootForceHandler(const std::string& model_path, std::uint32_t max_fill, bool binary, const std::string& source, bool quiet)
+      : model_(pipelines::LoadFootForceModel(model_path)),
+        recognizer_(model_),
+        bad_(source, quiet, binary ? "frames" : "lines"),
+        max_fill_(max_fill),
+        binary_(binary) {}
+
+  void OnLine(std::string_view line, std::uint64_t line_no, const EmitLine& emit) override {
+    lines_ = line_no;
+    const auto r = io::ParseFootForceStreamLine(line, model_.features.adc_max);
+    using Status = io::FootForceStreamLine::Status;
+    if (r.status != Status::kOk) {
+      ++(r.status == Status::kMalformed ? malformed_ : out_of_range_);
+      bad_.Report(fmt::format("{}:{}: {}; line skipped", line_no, r.column, r.error));
+      // With a sequence number the missing sample shows as a gap at the next good line; without
+      // one the line may be noise rather than a sample, so the stride goes on (docs/stream.md).
+      return;
+    }
+    at_key_ = "line";
+    at_ = line_no;
+    if (r.has_sequence && !Sequence(r.sequence, 1)) return;
+    Sample(r.left, r.right, emit);
+  }
+
+  [[nodiscard]] bool AcceptsFrames() const override { return true; }
+
+  void OnFrame(const core::SampleFrame& f, std::uint64_t frame_no, const EmitLine& emit) override {
+    frames_ = frame_no;
+    frame_rows_ += f.rows;
+    if (f.channels != 2) {
+      ++wrong_channels_;
+      dropped_rows_ += f.rows;
+      bad_.Report(fmt::format("frame {}: {} channels, a foot_force stream has 2 (left, right); frame dropped", frame_no, f.channels));
+      return;
+    }
+    if (!Sequence(f.sequence, f.rows)) {
+      dropped_rows_ += f.rows;
+      return;
+    }
+    const auto adc_max = static_cast<std::int32_t>(model_.features.adc_max);
+    for (std::size_t row = 0; row < f.rows; ++row) {
+      const std::int32_t left = f.Sample(row, 0), right = f.Sample(row, 1);
+      if (left < 0 || right < 0 || left > adc_max || right > adc_max) {
+        ++out_of_range_;
+        bad_.Report(fmt::format("frame {} (seq {}), row {}: left {} right {} outside the ADC range 0..{}; treated as a missing sample",
+                                frame_no, f.sequence, row, left, right, adc_max));
+        ++hole_;
+        continue;
+      }
+      at_key_ = "frame";
+      at_ = frame_no;
+      Sample(left, right, emit);
+    }
+  }
+
+  void OnDisconnect() override {
+    // How many samples the outage took is known only with sequence numbers, and only later.
+    if (!sequence_.counters().accepted_rows) Invalidate();
+    else disconnected_ = true;
+  }
+
+  void AppendHealth(Json& h) const override {
+    const auto& s = sequence_.counters();
+    auto& in = h["input"];
+    in["samples"] = samples_;
+    in["malformed"] = malformed_;
+    in["out_of_range"] = out_of_range_;
+    in["frame_rows"] = frame_rows_;
+    in["wrong_channels"] = wrong_channels_;
+    in["dropped_rows"] = dropped_rows_;
+    in["gaps"] = s.gaps;
+    in["missed_samples"] = s.missed_rows;
+    in["repeated"] = s.repeated;
+    in["late"] = s.late;
+    in["sequenced_rows"] = s.accepted_rows;
+    in["filled_samples"] = filled_;
+    h["recognizer"] = Json{{"kind", "foot_force"}, {"strides", strides_}, {"resets", resets_}, {"max_fill", max_fill_}};
+    h["channels"] = Json::array({left_.ToJson("left"), right_.ToJson("right")});
+  }
+
+  [[nodiscard]] std::string Summary(double wall_s) const override {
+    const auto& s = sequence_.counters();
+    return fmt::format(
+        "stream: {} {}, {} samples, {} strides recognised, {} bad {} skipped ({} malformed, {} out of range); sequence: {} gaps ({} "
+        "samples missed, {} filled by interpolation), {} repeated, {} late; {} stride(s) dropped by resets; {:.0f} samples/s\n",
+        binary_ ? frames_ : lines_, binary_ ? "frames" : "lines", samples_, strides_,
+        binary_ ? wrong_channels_ + s.repeated + s.late : malformed_ + out_of_range_, binary_ ? "frames" : "lines", malformed_,
+        out_of_range_, s.gaps, s.missed_rows, filled_, s.repeated, s.late, resets_,
+        wall_s > 0 ? static_cast<double>(samples_) / wall_s : 0.0);
+  }
+  [[nodiscard]] std::uint64_t Recognitions() const override { return strides_; }
+
+ private:
+  // Applies the sequence rule; false: the rows are dropped (repeated or late).
+  bool Sequence(std::uint32_t sequence, std::uint32_t rows) {
+    switch (sequence_.Offer(sequence, rows)) {
+      case core::SequenceVerdict::kInOrder: return true;
+      case core::SequenceVerdict::kGap:
+        bad_.Report(fmt::format("seq {}: {} sample(s) missing before it", sequence, sequence_.Missed()));
+        hole_ += sequence_.Missed();
+        return true;
+      case core::SequenceVerdict::kRepeated:
+        bad_.Report(fmt::format("seq {}: repeated; dropped", sequence));
+        return false;
+      case core::SequenceVerdict::kLate:
+        bad_.Report(fmt::format("seq {}: older than the expected {} (out of order); dropped", sequence, sequence_.Expected()));
+        return false;
+    }
+    return false;
+  }
+
+  // The samples around a long hole no longer form a stride on a uniform clock: start over.
+  void Invalidate() {
+    recognizer_.Reset();
+    ++resets_;
+    has_last_ = false;
+  }
+
+  // A received sample. A hole of at most max_fill samples before it (sequence gap or out-of-range
+  // rows) is bridged by linear interpolation between the samples on either side, so one damaged
+  // frame does not cost the stride; a longer hole, or a disconnect without sequence numbers,
+  // starts the recognizer over.
+  void Sample(std::int32_t left, std::int32_t right, const EmitLine& emit) {
+    if (hole_ > 0 || disconnected_) {
+      if (hole_ > 0 && hole_ <= max_fill_ && has_last_) {
+        const double n = static_cast<double>(hole_) + 1.0;
+        for (std::uint64_t k = 1; k <= hole_; ++k) {
+          const double t = static_cast<double>(k) / n;
+          const auto l = static_cast<std::int32_t>(std::lround(last_left_ + t * (left - last_left_)));
+          const auto r = static_cast<std::int32_t>(std::lround(last_right_ + t * (right - last_right_)));
+          ++filled_;
+          ++filled_since_;
+          Step(l, r, emit);
+        }
+      } else if (hole_ > 0 || !sequence_.counters().accepted_rows) {
+        Invalidate();
+      }
+      hole_ = 0;
+      disconnected_ = false;
+    }
+    ++samples_;
+    left_.Add(left);
+    right_.Add(right);
+    last_left_ = left;
+    last_right_ = right;
+    has_last_ = true;
+    Step(left, right, emit);
+  }
+
+  void Step(std::int32_t left, std::int32_t right, const EmitLine& emit) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = recognizer_.Step(left, right);
+    if (!r) return;
+    const double latency = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    ++strides_;
+    emit(FormatStrideRecognition(model_, *r, strides_, samples_, at_key_, at_, filled_since_, latency));
+    filled_since_ = 0;
+  }
+
+  pipelines::FootForceModel model_;
+  pipelines::FootForceRecognizer recognizer_;
+  core::SequenceTracker sequence_;
+  BadLineReporter bad_;
+  RunningStats left_, right_;
+  const char* at_key_ = "line";  // the recognition names the line or frame that closed the stride
+  std::uint64_t at_ = 0;
+  std::uint64_t samples_ = 0, malformed_ = 0, out_of_range_ = 0, frame_rows_ = 0, wrong_channels_ = 0, dropped_rows_ = 0;
+  std::uint64_t strides_ = 0, resets_ = 0, filled_ = 0, filled_since_ = 0;
+  std::uint32_t max_fill_;
+  bool binary_;
+  std::uint64_t lines_ = 0, frames_ = 0;
+  std::uint64_t hole_ = 0;     // samples missing since the last received one
+  bool disconnected_ = false;  // the link went away since the last received sample
+  bool has_last_ = false;
+  std::int32_t last_left_ = 0, last_right_ = 0;
+};
+
+/// Appends `"name":{"class":p,...}` for the model's classes.
+void AppendProbabilities(std::string& s, const char* name, const std::vector<std::string>& classes, std::span<const double> p) {
+  s += fmt::format("\"{}\":{{", name);
+  for (std::size_t c = 0; c < classes.size(); ++c) s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", classes[c], p[c]);
+  s += "}";
+}
+
+/// The impact-pad stream: multi-rate frame lines (docs/formats.md, "Impact-pad frames").
+class ImpactPadHandler final : public StreamHandler {
+ public:
+  ImpactPadHandler(const std::string& model_path, const std::string& source, bool quiet)
+      : model_(pipelines::LoadImpactPadModel(model_path)), recognizer_(model_), bad_(source, quiet) {}
+
+  void OnLine(std::string_view line, std::uint64_t /*line_no*/, const EmitLine& emit) override {
+    const auto outcome = recognizer_.Step(line);
+    if (outcome == pipelines::ImpactPadLineOutcome::kBad) {
+      bad_.Report(fmt::format("{}; line skipped", recognizer_.error().Describe()));
+      return;
+    }
+    if (outcome != pipelines::ImpactPadLineOutcome::kImpact) return;
+    const auto& r = recognizer_.recognition();
+    const auto& classes = model_.classes;
+    const std::size_t n = classes.size();
+    std::string json = fmt::format("{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":\"{}\",",
+                                   r.impact, r.line, r.session, r.data.onset_s, r.data.offset_s, classes[static_cast<std::size_t>(r.label)]);
+    AppendProbabilities(json, "probabilities", classes, std::span<const double>(r.probabilities.data(), n));
+    json += fmt::format(",\"memory_label\":\"{}\",", classes[static_cast<std::size_t>(r.memory_label)]);
+    AppendProbabilities(json, "memory_probabilities", classes, std::span<const double>(r.memory_probabilities.data(), n));
+    json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
+    emit(json);
+  }
+
+  void Finish(const EmitLine& /*emit*/) override { recognizer_.Finish(); }
+
+  void AppendHealth(Json& h) const override {
+    const auto c = recognizer_.counters();
+    const auto& s = c.segmentation;
+    auto& in = h["input"];
+    in["malformed"] = c.bad_lines;
+    in["slow_frames"] = c.slow_frames;
+    in["fast_frames"] = c.fast_frames;
+    in["comment_lines"] = c.comment_lines;
+    h["recognizer"] = Json{{"kind", "impact_pad"}, {"impacts", c.impacts}, {"sessions", c.sessions}, {"contacts", s.contacts},
+                           {"too_short", s.too_short}, {"too_long", s.too_long}, {"truncated", s.truncated}};
+  }
+
+  [[nodiscard]] std::string Summary(double /*wall_s*/) const override {
+    const auto c = recognizer_.counters();
+    const auto& s = c.segmentation;
+    return fmt::format("stream: {} lines ({} slow frames, {} fast frames, {} comment lines), {} impacts recognised, {} bad lines skipped, "
+                       "{} session(s); segmentation: {} contacts, {} too short, {} too long, {} truncated\n",
+                       c.lines, c.slow_frames, c.fast_frames, c.comment_lines, c.impacts, c.bad_lines, c.sessions, s.contacts, s.too_short,
+                       s.too_long, s.truncated);
+  }
+  [[nodiscard]] std::uint64_t Recognitions() const override { return recognizer_.counters().impacts; }
+
+ private:
+  pipelines::ImpactPadModel model_;
+  pipelines::ImpactPadRecognizer recognizer_;
+  BadLineReporter bad_;
+};
+
+std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const std::string& source_name) {
+  const std::string kind = io::ReadModelFileKind(o.model);
+  if (kind != pipelines::kWheelEnergyModelKind && !o.surface_db.empty()) {
+    throw std::invalid_argument("--surface-db is for wheel_energy models");
+  }
+  if (kind == pipelines::kImpactPadModelKind) return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet);
+  if (kind == pipelines::kWheelEnergyModelKind) return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
+  return std::make_unique<FootForceHandler>(o.model, o.max_fill, o.framing == "binary", source_name, o.quiet);
+}
+
+const char* KindName(io::ByteSourceKind k) {
+  switch (k) {
+    case io::ByteSourceKind::kStandardInput: return "stdin";
+    case io::ByteSourceKind::kFile: return "file";
+    case io::ByteSourceKind::kDevice: return "device";
+    case io::ByteSourceKind::kUdp: return "udp";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r, std::uint64_t stride,
+                                    std::uint64_t sample, const char* at_key, std::uint64_t at, std::uint64_t filled, double latency_us) {
+  std::string s = fmt::format("{{\"stride\":{},\"sample\":{},\"{}\":{},\"filled_samples\":{},\"label\":\"{}\",\"probabilities\":{{", stride, sample, at_key, at, filled,
+                              model.classes[static_cast<std::size_t>(r.label)]);
+  for (std::size_t c = 0; c < model.classes.size(); ++c) s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", model.classes[c], r.probabilities[c]);
+  s += fmt::format("}},\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
+  return s;
+}
+
+int RunStreamService(const StreamServiceOptions& o) {
+  if (o.framing != "text" && o.framing != "binary") throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
+  const bool binary = o.framing == "binary";
+  io::ByteSource source({.spec = o.input, .baud = o.baud, .reconnect_ms = o.reconnect_ms});
+  auto handler = MakeHandler(o, source.name());
+  if (binary && !handler->AcceptsFrames()) {
+    throw std::invalid_argument(fmt::format("{}: --framing binary carries int16 sample rows, which only foot_force models read; "
+                                            "use --framing text for this model", o.model));
+  }
+  io::LineOutlet outlet({.to_stdout = o.to_stdout, .unix_socket = o.unix_socket});
+  const SignalScope signals;
+  const auto t_start = std::chrono::steady_clock::now();
+
+  bool output_open = true;
+  // --max-recognitions stops at exactly that many, even within one read of many lines.
+  bool enough = false;
+  const EmitLine emit = [&](std::string_view line) {
+    if (!outlet.Publish(line)) output_open = false;
+    if (o.max_events != 0 && handler->Recognitions() >= o.max_events) enough = true;
+  };
+  core::LineAssembler<kMaxStreamLine> lines;
+  core::SampleFrameDecoder frames;
+  const auto on_line = [&](std::string_view line) {
+    if (!enough) handler->OnLine(line, lines.counters().lines, emit);
+  };
+  const auto on_frame = [&](const core::SampleFrame& f) {
+    if (!enough) handler->OnFrame(f, frames.counters().frames, emit);
+  };
+
+  const auto health = [&]() {
+    Json h;
+    h["type"] = "health";
+    h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const auto& sc = source.counters();
+    Json in;
+    in["source"] = source.name();
+    in["source_kind"] = KindName(source.kind());
+    in["framing"] = o.framing;
+    in["connected"] = source.connected();
+    in["connects"] = sc.connects;
+    in["disconnects"] = sc.disconnects;
+    in["reopen_attempts"] = sc.reopen_attempts;
+    in["bytes"] = sc.bytes;
+    if (source.kind() == io::ByteSourceKind::kUdp) in["datagrams"] = sc.datagrams;
+    if (binary) {
+      const auto& f = frames.counters();
+      in["frames"] = f.frames;
+      in["frame_bytes"] = f.frame_bytes;
+      in["discarded_bytes"] = f.discarded_bytes;
+      in["pending_bytes"] = frames.Pending();
+      in["bad_headers"] = f.bad_headers;
+      in["bad_checksums"] = f.bad_checksums;
+      in["cut"] = f.cut_frames;
+    } else {
+      const auto& l = lines.counters();
+      in["lines"] = l.lines;
+      in["overlong_lines"] = l.overlong_lines;
+      in["overlong_bytes"] = l.overlong_bytes;
+      in["pending_bytes"] = lines.Pending();
+      in["cut"] = l.cut_lines;
+    }
+    h["input"] = std::move(in);
+    handler->AppendHealth(h);
+    const auto& oc = outlet.counters();
+    h["output"] = Json{{"lines", oc.lines}, {"stdout", o.to_stdout}, {"socket", o.unix_socket.empty() ? Json(nullptr) : Json(o.unix_socket)},
+                       {"clients", outlet.clients()}, {"clients_accepted", oc.clients_accepted}, {"clients_lost", oc.clients_lost},
+                       {"client_lines_dropped", oc.client_lines_dropped}};
+    const auto [rss, hwm] = ResidentKib();
+    h["memory"] = Json{{"rss_kib", rss}, {"peak_rss_kib", hwm}};
+    return h;
+  };
+
+  std::vector<std::uint8_t> buffer(1 << 16);
+  while (!g_stop.load() && output_open) {
+    outlet.Poll();
+    const auto r = source.Read(buffer, std::chrono::milliseconds(100));
+    if (r.event == io::ReadEvent::kData) {
+      const std::span<const std::uint8_t> bytes(buffer.data(), r.bytes);
+      if (binary) frames.Push(bytes, on_frame);
+      else lines.Push(bytes, on_line);
+    } else if (r.event == io::ReadEvent::kDisconnected) {
+      lines.Reset();
+      frames.Reset();
+      handler->OnDisconnect();
+      if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", source.name().c_str(), o.reconnect_ms);
+    } else if (r.event == io::ReadEvent::kReconnected) {
+      if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", source.name().c_str());
+    } else if (r.event == io::ReadEvent::kEnd) {
+      if (!binary) lines.Flush(on_line);
+      break;
+    }
+    if (g_health.exchange(false)) std::fprintf(stderr, "%s\n", health().dump().c_str());
+    if (enough) break;
+  }
+  handler->Finish(emit);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const Json final_health = health();
+  if (!o.health_path.empty()) {
+    std::ofstream out(o.health_path, std::ios::trunc);
+    out << final_health.dump(1) << '\n';
+    if (!out) throw std::runtime_error(o.health_path + ": cannot write the health report");
+  }
+  if (!o.quiet) {
+    std::fputs(handler->Summary(wall).c_str(), stderr);
+    const auto& in = final_health["input"];
+    if (binary) {
+      std::fprintf(stderr, "stream: %s: %llu bytes, %llu frames, %llu bytes discarded (%llu bad checksums, %llu bad headers), %llu cut\n",
+                   source.name().c_str(), static_cast<unsigned long long>(in["bytes"].get<std::uint64_t>()),
+                   static_cast<unsigned long long>(in["frames"].get<std::uint64_t>()),
+                   static_cast<unsigned long long>(in["discarded_bytes"].get<std::uint64_t>()),
+                   static_cast<unsigned long long>(in["bad_checksums"].get<std::uint64_t>()),
+                   static_cast<unsigned long long>(in["bad_headers"].get<std::uint64_t>()),
+                   static_cast<unsigned long long>(in["cut"].get<std::uint64_t>()));
+    } else if (lines.counters().overlong_lines > 0) {
+      std::fprintf(stderr, "stream: %llu overlong line(s) (over %zu bytes) discarded\n",
+                   static_cast<unsigned long long>(lines.counters().overlong_lines), kMaxStreamLine);
+    }
+    if (source.counters().disconnects > 0) {
+      std::fprintf(stderr, "stream: %llu disconnect(s), %llu connect(s)\n", static_cast<unsigned long long>(source.counters().disconnects),
+                   static_cast<unsigned long long>(source.counters().connects));
+    }
+  }
+  return 0;
+}
+
+}  // namespace underfoot::cli
