@@ -72,6 +72,10 @@ gtest_discover_tests(underfoot_zero_alloc_test DISCOVERY_TIMEOUT 60)
 # through socat, and the HTML report in headless Chromium.
 find_program(UNDERFOOT_PYTHON /usr/bin/python3 NO_DEFAULT_PATH)
 add_test(NAME cli.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:underfoot>)
+# One check per row of the bad-input policy table (docs/stream.md): text, sequenced text, binary
+# frames, UDP input, Unix socket output, signals, start-up refusals.
+add_test(NAME cli.stream_policy COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_policy_test.py $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.stream_policy PROPERTIES TIMEOUT 300)
 add_test(NAME cli.stream_pty COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_pty_test.sh $<TARGET_FILE:underfoot>)
 add_test(NAME cli.report_chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium_test.sh
   $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR}/tools/check_report.py)
@@ -82,6 +86,10 @@ set_tests_properties(cli.commands cli.stream_pty cli.report_chromium cli.borealt
 set_tests_properties(cli.borealtc cli.borealtc_sklearn_parity PROPERTIES SKIP_RETURN_CODE 77)
 # Exit code 77: a tool the test needs (socat, Chromium) is missing; the script prints why.
 set_tests_properties(cli.stream_pty cli.report_chromium PROPERTIES SKIP_RETURN_CODE 77)
+# The stream as a long-running service through a socat pty: 10^6 samples in binary frames with bursts,
+# 1 % damaged bytes and an unplug/replug, checked against exact health counters (~30 s). Heavy.
+add_test(NAME cli.stream_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_fault_test.sh $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.stream_faults PROPERTIES TIMEOUT 600 LABELS heavy SKIP_RETURN_CODE 77)
 
 # Heavy end-to-end runs (the simulated impact-pad protocol): label "heavy", run by the release
 # test preset only (CMakePresets.json), since Debug and ASan builds would take many minutes.

@@ -103,7 +103,11 @@ ByteSource::ByteSource(ByteSourceConfig config) : config_(std::move(config)) {
   if (::stat(spec.c_str(), &st) != 0) throw ByteSourceError(fmt::format("{}: cannot open the input: {}", spec, Errno()));
   if (S_ISCHR(st.st_mode)) {
     kind_ = ByteSourceKind::kDevice;
-    (void)BaudConstant(config_.baud);  // a bad rate is refused before anything is opened
+    try {
+      (void)BaudConstant(config_.baud);  // a bad rate is refused before anything is opened
+    } catch (const ByteSourceError& e) {
+      throw ByteSourceError(fmt::format("{}: {}", spec, e.what()));
+    }
     OpenDevice();
     if (fd_ < 0) throw ByteSourceError(fmt::format("{}: cannot open the device: {}", spec, Errno()));
     return;

@@ -73,54 +73,59 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
   while (pos < text.size()) {
     const auto nl = text.find('\n', pos);
     std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+    const char* const line_start = line.data();
     pos = nl == std::string_view::npos ? text.size() : nl + 1;
     ++line_no;
     line = Trim(line);
     if (line.empty() || line.front() == '#') continue;
-    const auto where = [&](std::string_view column) {
-      return column.empty() ? fmt::format("{}:{}", name, line_no) : fmt::format("{}:{}: column '{}'", name, line_no, column);
-    };
     const auto fields = SplitCommas(line);
+    // "file:line" for a whole-line problem; "file:line:column: column 'name'" (1-based byte column
+    // of the field) for a field's.
+    const auto where = [&](int field) {
+      if (field < 0) return fmt::format("{}:{}", name, line_no);
+      const auto column = static_cast<std::size_t>(fields[static_cast<std::size_t>(field)].data() - line_start) + 1;
+      return fmt::format("{}:{}:{}: column '{}'", name, line_no, column, kColumns[static_cast<std::size_t>(field)]);
+    };
     if (!header_seen) {
       bool ok = fields.size() == kColumns.size();
       for (std::size_t i = 0; ok && i < kColumns.size(); ++i) ok = fields[i] == kColumns[i];
       if (!ok) {
-        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(""), ShownText(line)));
+        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(-1), ShownText(line)));
       }
       header_seen = true;
       continue;
     }
     if (fields.size() != kColumns.size()) {
-      throw CsvError(fmt::format("{}: expected {} columns (time_s,left,right,label,trial), found {}", where(""),
+      throw CsvError(fmt::format("{}: expected {} columns (time_s,left,right,label,trial), found {}", where(-1),
                                  kColumns.size(), fields.size()));
     }
     double t = 0.0;
     if (!ParseDouble(fields[0], t) || !std::isfinite(t)) {
-      throw CsvError(fmt::format("{}: expected a finite time in seconds, found '{}'", where("time_s"), ShownText(fields[0])));
+      throw CsvError(fmt::format("{}: expected a finite time in seconds, found '{}'", where(0), ShownText(fields[0])));
     }
     std::uint16_t adc[2] = {0, 0};
     for (int c = 0; c < 2; ++c) {
       long long v = 0;
       if (!ParseInt(fields[1 + c], v) || v < 0 || static_cast<double>(v) > options.adc_max) {
-        throw CsvError(fmt::format("{}: expected an integer ADC count 0..{}, found '{}'", where(kColumns[1 + c]),
+        throw CsvError(fmt::format("{}: expected an integer ADC count 0..{}, found '{}'", where(static_cast<int>(1 + c)),
                                    options.adc_max, ShownText(fields[1 + c])));
       }
       adc[c] = static_cast<std::uint16_t>(v);
     }
     if (!ValidLabel(fields[3])) {
-      throw CsvError(fmt::format("{}: expected a surface name of letters, digits, '_' or '-', found '{}'", where("label"),
+      throw CsvError(fmt::format("{}: expected a surface name of letters, digits, '_' or '-', found '{}'", where(3),
                                  ShownText(fields[3])));
     }
     long long trial = 0;
     if (!ParseInt(fields[4], trial) || trial < 0 || trial > 1000000000) {
-      throw CsvError(fmt::format("{}: expected a trial id >= 0, found '{}'", where("trial"), ShownText(fields[4])));
+      throw CsvError(fmt::format("{}: expected a trial id >= 0, found '{}'", where(4), ShownText(fields[4])));
     }
     const std::string label(fields[3]);
     if (rec.trials.empty() || rec.trials.back().trial != trial || rec.trials.back().label != label) {
       for (const auto& tr : rec.trials) {
         if (tr.trial == trial && tr.label == label) {
           throw CsvError(fmt::format("{}: trial {} on '{}' started at line {} and resumes here; a trial's rows must be contiguous",
-                                     where("trial"), trial, label, tr.first_line));
+                                     where(4), trial, label, tr.first_line));
         }
       }
       rec.trials.push_back({label, static_cast<int>(trial), {}, line_no});
@@ -130,12 +135,12 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
     } else {
       const double dt = t - rec.trials.back().rows.back().time_s;
       if (!(dt > 0.0)) {
-        throw CsvError(fmt::format("{}: time must increase within a trial, found {} after {}", where("time_s"), t,
+        throw CsvError(fmt::format("{}: time must increase within a trial, found {} after {}", where(0), t,
                                    rec.trials.back().rows.back().time_s));
       }
       if (std::fabs(dt - step) > options.time_step_tolerance * step) {
         throw CsvError(fmt::format("{}: gap in the recording: time step {:.4f} s, expected {:.4f} s ({} Hz); split the trial "
-                                   "at the gap or resample", where("time_s"), dt, step, options.sample_rate_hz));
+                                   "at the gap or resample", where(0), dt, step, options.sample_rate_hz));
       }
     }
     rec.trials.back().rows.push_back({t, adc[0], adc[1]});

@@ -8,25 +8,45 @@
 #include <vector>
 
 #include "underfoot/io/crc32.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::io {
 namespace {
 
 constexpr std::string_view kMagic = "UNDERFOOT-MODEL";
 
+// The header's fields, split at single spaces: the writer puts exactly one between fields, so any
+// other spacing is damage (a tab or a doubled space from a flipped byte would otherwise read back
+// as the same header).
 std::vector<std::string> SplitSpaces(const std::string& line) {
   std::vector<std::string> parts;
-  std::istringstream in(line);
-  std::string p;
-  while (in >> p) parts.push_back(p);
+  std::size_t start = 0;
+  while (true) {
+    const auto space = line.find(' ', start);
+    parts.push_back(line.substr(start, space == std::string::npos ? std::string::npos : space - start));
+    if (space == std::string::npos) break;
+    start = space + 1;
+  }
   return parts;
 }
 
+// A decimal number as the writer prints it: digits only, no sign, no leading zero.
 template <class T>
-bool ParseNumber(const std::string& s, T& out, int base = 10) {
-  const auto* end = s.data() + s.size();
-  auto [ptr, ec] = std::from_chars(s.data(), end, out, base);
-  return ec == std::errc() && ptr == end;
+bool ParseDecimal(const std::string& s, T& out) {
+  if (s.empty() || (s.size() > 1 && s[0] == '0')) return false;
+  for (const char c : s)
+    if (c < '0' || c > '9') return false;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+  return ec == std::errc() && ptr == s.data() + s.size();
+}
+
+// The CRC as the writer prints it: 8 lowercase hex digits.
+bool ParseCrc(const std::string& s, std::uint32_t& out) {
+  if (s.size() != 8) return false;
+  for (const char c : s)
+    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out, 16);
+  return ec == std::errc() && ptr == s.data() + s.size();
 }
 
 }  // namespace
@@ -73,8 +93,11 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
     throw ModelFileError(fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'", name, kMagic));
   }
   int version = 0;
-  if (!ParseNumber(parts[1], version) || version < 1) {
-    throw ModelFileError(fmt::format("{}: line 1: format version '{}' is not a positive integer", name, parts[1]));
+  if (parts[0] != kMagic) {
+    throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{} ')", name, kMagic));
+  }
+  if (!ParseDecimal(parts[1], version) || version < 1) {
+    throw ModelFileError(fmt::format("{}: line 1: format version '{}' is not a positive integer", name, ShownText(parts[1])));
   }
   if (version > kModelFormatVersion) {
     throw ModelFileError(fmt::format(
@@ -82,13 +105,15 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
         "upgrade underfoot to read it", name, version, kModelFormatVersion));
   }
   if (parts[2] != expected_kind) {
-    throw ModelFileError(fmt::format("{}: this is a '{}' model, expected a '{}' model", name, parts[2], expected_kind));
+    throw ModelFileError(fmt::format("{}: this is a '{}' model, expected a '{}' model", name, ShownText(parts[2]), expected_kind));
   }
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  if (!ParseNumber(parts[3], bytes)) throw ModelFileError(fmt::format("{}: line 1: payload size '{}' is not a number", name, parts[3]));
-  if (parts[4].size() != 8 || !ParseNumber(parts[4], crc, 16)) {
-    throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 hex digits", name, parts[4]));
+  if (!ParseDecimal(parts[3], bytes)) {
+    throw ModelFileError(fmt::format("{}: line 1: payload size '{}' is not a decimal number", name, ShownText(parts[3])));
+  }
+  if (!ParseCrc(parts[4], crc)) {
+    throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 lowercase hex digits", name, ShownText(parts[4])));
   }
   const std::string body = image.substr(newline + 1);
   if (body.size() < bytes) {
@@ -105,7 +130,7 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
   }
   try {
     return nlohmann::json::parse(body);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e400
     throw ModelFileError(fmt::format("{}: payload is not valid JSON: {}", name, e.what()));
   }
 }

@@ -279,11 +279,13 @@ expect_error "stream, missing model file" "$W/missing.model: cannot open model f
 head -n 60 walk.csv >bad.csv
 sed -i '37s/^\([^,]*\),[^,]*,/\1,12x,/' bad.csv
 [[ $(sed -n 37p bad.csv) == *",12x,"* ]] || fail "test setup: could not corrupt line 37 of bad.csv"
-expect_error "CSV with a bad 'left' value at line 37 (train)" "bad.csv:37: column 'left': expected an integer ADC count 0..1023, found '12x'" \
+col=$(awk -F, 'NR == 37 {print length($1) + 2}' bad.csv)  # 1-based column of the second field
+expect_error "CSV with a bad 'left' value at line 37 (train)" "bad.csv:37:$col: column 'left': expected an integer ADC count 0..1023, found '12x'" \
   "$U" train -q -i bad.csv -o "$W/x.model"
-expect_error "CSV with a bad 'left' value at line 37 (evaluate)" "bad.csv:37: column 'left': " "$U" evaluate -q -i bad.csv --json '' --html ''
+expect_error "CSV with a bad 'left' value at line 37 (evaluate)" "bad.csv:37:$col: column 'left': " "$U" evaluate -q -i bad.csv --json '' --html ''
 head -n 60 walk.csv | sed '45s/^\([^,]*,[^,]*\),[^,]*,/\1,1024,/' >bad_right.csv
-expect_error "CSV with right = 1024 at line 45" "bad_right.csv:45: column 'right': expected an integer ADC count 0..1023, found '1024'" \
+col=$(awk -F, 'NR == 45 {print length($1) + length($2) + 3}' bad_right.csv)
+expect_error "CSV with right = 1024 at line 45" "bad_right.csv:45:$col: column 'right': expected an integer ADC count 0..1023, found '1024'" \
   "$U" train -q -i bad_right.csv -o "$W/x.model"
 [[ ! -e x.model ]] || fail "a model file was written although train failed"
 

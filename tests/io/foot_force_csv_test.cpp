@@ -38,16 +38,16 @@ TEST(FootForceCsv, ErrorsNameFileLineAndColumn) {
   EXPECT_EQ(ErrorOf("time,left,right\n0,1,2\n"),
             "walk.csv:1: expected the header 'time_s,left,right,label,trial', found 'time,left,right'");
   EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood\n"), "walk.csv:2: expected 5 columns (time_s,left,right,label,trial), found 4");
-  EXPECT_EQ(ErrorOf(h + "0.00,abc,2,wood,0\n"), "walk.csv:2: column 'left': expected an integer ADC count 0..1023, found 'abc'");
-  EXPECT_EQ(ErrorOf(h + "0.00,1,1024,wood,0\n"), "walk.csv:2: column 'right': expected an integer ADC count 0..1023, found '1024'");
-  EXPECT_EQ(ErrorOf(h + "nan,1,2,wood,0\n"), "walk.csv:2: column 'time_s': expected a finite time in seconds, found 'nan'");
-  EXPECT_EQ(ErrorOf(h + "inf,1,2,wood,0\n"), "walk.csv:2: column 'time_s': expected a finite time in seconds, found 'inf'");
+  EXPECT_EQ(ErrorOf(h + "0.00,abc,2,wood,0\n"), "walk.csv:2:6: column 'left': expected an integer ADC count 0..1023, found 'abc'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,1024,wood,0\n"), "walk.csv:2:8: column 'right': expected an integer ADC count 0..1023, found '1024'");
+  EXPECT_EQ(ErrorOf(h + "nan,1,2,wood,0\n"), "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'nan'");
+  EXPECT_EQ(ErrorOf(h + "inf,1,2,wood,0\n"), "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'inf'");
   EXPECT_EQ(ErrorOf(h + "0.00,1,2,wo od,0\n"),
-            "walk.csv:2: column 'label': expected a surface name of letters, digits, '_' or '-', found 'wo od'");
-  EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood,-1\n"), "walk.csv:2: column 'trial': expected a trial id >= 0, found '-1'");
-  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.50,1,2,wood,0\n").find("walk.csv:3: column 'time_s': gap in the recording"),
+            "walk.csv:2:10: column 'label': expected a surface name of letters, digits, '_' or '-', found 'wo od'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood,-1\n"), "walk.csv:2:15: column 'trial': expected a trial id >= 0, found '-1'");
+  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.50,1,2,wood,0\n").find("walk.csv:3:1: column 'time_s': gap in the recording"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(h + "0.05,1,2,wood,0\n0.00,1,2,wood,0\n").find("walk.csv:3: column 'time_s': time must increase"),
+  EXPECT_NE(ErrorOf(h + "0.05,1,2,wood,0\n0.00,1,2,wood,0\n").find("walk.csv:3:1: column 'time_s': time must increase"),
             std::string::npos);
   EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.00,1,2,foam,0\n0.05,1,2,wood,0\n").find("must be contiguous"), std::string::npos);
   EXPECT_EQ(ErrorOf(""), "walk.csv: empty file, expected the header 'time_s,left,right,label,trial'");

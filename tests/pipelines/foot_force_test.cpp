@@ -127,5 +127,40 @@ TEST_F(FootForcePipeline, InconsistentModelContentIsRefusedNamingTheField) {
   EXPECT_NO_THROW(io::ParseModelFile(ModelImage(model), "foot_force", "x"));
 }
 
+// Every byte of a small real model file, replaced by its complement and by each single-bit flip
+// (9 damaged files per byte), and every truncation: each one is refused by the loader with a
+// ModelFileError naming the file; none loads as a model (docs/stream.md, bad-input policy).
+TEST_F(FootForcePipeline, EveryDamagedByteOfAModelFileIsRefused) {
+  const auto model = TrainFootForceModel(*strides_, DefaultFootForceFeatures(), {Descriptor::kRms}, 150);
+  const std::string image = ModelImage(model);
+  ASSERT_LT(image.size(), 8000U) << "the test wants a small model file";
+  const auto refused = [](const std::string& damaged, std::string& why) {
+    try {
+      (void)FootForceModelFromJson(io::ParseModelFile(damaged, "foot_force", "x.model"), "x.model");
+    } catch (const io::ModelFileError& e) {
+      why = e.what();
+      return why.rfind("x.model: ", 0) == 0;
+    }
+    return false;
+  };
+  std::string why;
+  std::size_t checked = 0, in_header = 0;
+  const std::size_t header_end = image.find('\n');
+  for (std::size_t i = 0; i < image.size(); ++i) {
+    for (const unsigned flip : {0xFFU, 0x01U, 0x02U, 0x04U, 0x08U, 0x10U, 0x20U, 0x40U, 0x80U}) {
+      std::string damaged = image;
+      damaged[i] = static_cast<char>(static_cast<unsigned char>(damaged[i]) ^ flip);
+      ASSERT_TRUE(refused(damaged, why)) << "byte " << i << " xor " << flip << " was not refused: " << why;
+      ++checked;
+      in_header += i <= header_end;
+    }
+  }
+  for (std::size_t n = 0; n < image.size(); ++n) ASSERT_TRUE(refused(image.substr(0, n), why)) << "truncated to " << n << " bytes";
+  EXPECT_EQ(checked, 9 * image.size());
+  EXPECT_GT(in_header, 9U * 30U);  // the header's bytes were among them
+  // And the undamaged image loads.
+  EXPECT_NO_THROW((void)FootForceModelFromJson(io::ParseModelFile(image, "foot_force", "x.model"), "x.model"));
+}
+
 }  // namespace
 }  // namespace underfoot::pipelines
