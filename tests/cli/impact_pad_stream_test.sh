@@ -190,7 +190,7 @@ cmp -s m.model flipped.model && fail "test setup: flipped.model is identical to 
 expect_error "impact_pad model with one payload byte changed" "flipped.model: checksum mismatch" "$U" stream -m flipped.model -i rec.csv
 head -c 5000 m.model >trunc.model
 expect_error "truncated impact_pad model" "trunc.model: truncated: the header promises" "$U" stream -m trunc.model -i rec.csv
-expect_error "stream, missing input" "$W/missing.csv: cannot open the input stream" "$U" stream -m m.model -i "$W/missing.csv"
+expect_error "stream, missing input" "$W/missing.csv: cannot open the input: No such file or directory" "$U" stream -m m.model -i "$W/missing.csv"
 expect_error "simulate, unknown terrain" "--terrains: unknown terrain 'lava' (known: wood_board, foam_mat," \
   "$U" simulate impact_pad -o "$W/x.csv" --terrains gravel,lava
 expect_error "train impact_pad with -i" "train --setup impact_pad simulates its protocol; it takes no -i" \
