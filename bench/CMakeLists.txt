@@ -47,3 +47,9 @@ target_link_libraries(underfoot_mcu_forest_reference PRIVATE underfoot_pipelines
 # The skin-vibration texture SVM, saved as a classifier file for `underfoot export` (issue 7).
 add_executable(underfoot_mcu_svm_reference mcu_svm_reference.cpp)
 target_link_libraries(underfoot_mcu_svm_reference PRIVATE underfoot_pipelines fmt::fmt underfoot_warnings)
+
+# The live-stream soak test (bench/stream_soak.py): an endless simulated foot-force walk as text
+# lines or binary sample frames, with the exact integer sums of what was written.
+add_executable(underfoot_stream_feed stream_feed.cpp)
+target_link_libraries(underfoot_stream_feed PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
+target_compile_options(underfoot_stream_feed PRIVATE ${_underfoot_bench_opt})
