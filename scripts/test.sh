@@ -2,8 +2,8 @@
 # Every test: warning-free build (-Werror) with the whole suite, the suite again under ASan+UBSan,
 # the microcontroller check (models exported, firmware cross-built for Cortex-M4F and Cortex-M0+
 # with heap use refused, run under qemu and compared with the host, size budgets enforced:
-# scripts/mcu_check.sh, docs/mcu.md), and a quick side-by-side benchmark run whose outputs must
-# match numpy/scikit-learn.
+# scripts/mcu_check.sh, docs/mcu.md), a quick side-by-side benchmark run whose outputs must
+# match numpy/scikit-learn, the stream soak, and each libFuzzer target for 60 s.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -41,3 +41,9 @@ if [[ -d ../shared/data/borealtc_husky ]]; then
 else
   echo "(../shared/data/borealtc_husky is missing: BorealTC benchmark skipped)"
 fi
+# The stream soak: 10^8 samples through `underfoot stream` at full speed; the running statistics
+# must equal the feeder's exact sums within 1e-9 relative and memory must stay flat (docs/stream.md).
+echo "== stream soak: 10^8 samples =="
+/usr/bin/python3 bench/stream_soak.py --build-dir build/release --out build/release/stream_soak.json
+echo "== fuzzing: each target 60 s (docs/fuzzing.md) =="
+bash scripts/fuzz.sh 60

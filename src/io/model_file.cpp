@@ -128,8 +128,23 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
     throw ModelFileError(fmt::format("{}: checksum mismatch (header {:08x}, payload {:08x}): the file is damaged or was edited",
                                      name, crc, actual));
   }
+  // nlohmann's parser stops at a NUL byte as at the end of the input: what followed it would be
+  // ignored, so the payload would not be exactly the JSON it holds.
+  if (const auto nul = body.find('\0'); nul != std::string::npos) {
+    throw ModelFileError(fmt::format("{}: payload is not valid JSON: a NUL byte at payload offset {}", name, nul));
+  }
+  // Payloads nest a few levels. A much deeper one is refused here, before a loader's recursive
+  // dump() (in its error messages) or copy of it can exhaust the stack.
+  constexpr int kMaxDepth = 64;
+  const auto limit_depth = [&](int depth, nlohmann::json::parse_event_t event, const nlohmann::json&) {
+    using Event = nlohmann::json::parse_event_t;
+    if ((event == Event::object_start || event == Event::array_start) && depth >= kMaxDepth) {
+      throw ModelFileError(fmt::format("{}: payload nested more than {} levels deep", name, kMaxDepth));
+    }
+    return true;
+  };
   try {
-    return nlohmann::json::parse(body);
+    return nlohmann::json::parse(body, limit_depth);
   } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e400
     throw ModelFileError(fmt::format("{}: payload is not valid JSON: {}", name, e.what()));
   }

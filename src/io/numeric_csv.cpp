@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -37,12 +38,24 @@ std::size_t NumericTable::Column(std::string_view name) const {
 NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const std::string_view> required) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open the file", path.string()));
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error", path.string()));
+  return ParseNumericCsv(buffer.str(), path, required);
+}
+
+NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::path& path,
+                             std::span<const std::string_view> required) {
   NumericTable t;
   t.path = path;
-  std::string raw;
   std::size_t line_no = 0;
   bool have_header = false;
-  while (std::getline(in, raw)) {
+  std::size_t pos = 0;
+  while (pos < content.size()) {
+    // The lines std::getline would give: split at '\n', no empty line after a final '\n'.
+    const std::size_t nl = content.find('\n', pos);
+    const std::string_view raw = content.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+    pos = nl == std::string_view::npos ? content.size() : nl + 1;
     ++line_no;
     if (raw.size() > kMaxLine) Fail(path, line_no, 1, fmt::format("line of {} bytes, expected at most {}", raw.size(), kMaxLine));
     std::string_view line(raw);
@@ -90,7 +103,6 @@ NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const s
       ++t.rows;
     }
   }
-  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error after line {}", path.string(), line_no));
   if (!have_header) throw std::runtime_error(fmt::format("{}: empty file, expected a header line", path.string()));
   for (const auto name : required) (void)t.Column(name);
   return t;

@@ -78,13 +78,17 @@ class ExpressionParser {
       }
     }
   }
+  // Every level of nesting (parentheses, a function's arguments, a unary minus) passes here: the
+  // limit keeps the recursion far from the end of the stack on any input.
   void ParseUnary() {
+    if (++nesting_ > kMaxNesting) Fail(fmt::format("nested more than {} levels deep", kMaxNesting));
     if (Accept('-')) {
       ParseUnary();
       Emit(Op::kNeg, 0);
-      return;
+    } else {
+      ParsePrimary();
     }
-    ParsePrimary();
+    --nesting_;
   }
   void ParsePrimary() {
     SkipSpace();
@@ -154,8 +158,10 @@ class ExpressionParser {
 
   std::string_view text_;
   const Expression::Resolver& resolve_;
+  static constexpr int kMaxNesting = 64;
   std::size_t pos_ = 0;
   int depth_ = 0;
+  int nesting_ = 0;
   Expression out_;
 };
 

@@ -3,7 +3,11 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/models/descriptor_fusion.hpp"
@@ -34,6 +38,18 @@ template <class T>
 T Get(const json& j, const char* key, const std::string& name, const std::string& path) {
   const std::string field = path.empty() ? key : path + "." + key;
   if (!j.is_object() || !j.contains(key)) Bad(name, field, "missing");
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    // get<T>() would cast a float (or an out-of-range integer) to T: undefined or wrapped.
+    const json& v = j.at(key);
+    const bool in_range = v.is_number_unsigned()  ? std::in_range<T>(v.get<std::uint64_t>())
+                          : v.is_number_integer() ? std::in_range<T>(v.get<std::int64_t>())
+                                                  : false;
+    if (!in_range) {
+      Bad(name, field,
+          fmt::format("expected an integer in {}..{}, found {}", std::numeric_limits<T>::min(),
+                      std::numeric_limits<T>::max(), v.dump()));
+    }
+  }
   try {
     return j.at(key).get<T>();
   } catch (const json::exception&) {
@@ -175,6 +191,7 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   if (Get<std::string>(j, "setup", name, "") != "foot_force") Bad(name, "setup", "expected 'foot_force'");
   m.classes = Get<std::vector<std::string>>(j, "classes", name, "");
   if (m.classes.size() < 2 || m.classes.size() > models::kMaxClasses) Bad(name, "classes", "needs 2..32 surfaces");
+  if (!j.contains("features")) Bad(name, "features", "missing");
   const json& f = j.at("features");
   auto& c = m.features;
   c.window_length = Get<std::size_t>(f, "window_length", name, "features");
@@ -228,8 +245,10 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
     m.references.push_back(std::move(set));
   }
   if (j.contains("training")) {
-    m.training_strides = j["training"].value("strides", std::size_t{0});
-    m.training_source = j["training"].value("source", std::string());
+    const json& t = j.at("training");
+    if (!t.is_object()) Bad(name, "training", "has the wrong type");
+    if (t.contains("strides")) m.training_strides = Get<std::size_t>(t, "strides", name, "training");
+    if (t.contains("source")) m.training_source = Get<std::string>(t, "source", name, "training");
   }
   return m;
 }

@@ -1,5 +1,6 @@
 #include "underfoot/io/model_file.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -66,6 +67,22 @@ TEST(ModelFile, RefusesOtherKindsAndGarbage) {
   EXPECT_NE(ErrorOf("UNDERFOOT-MODEL 1 foot_force\n{}").find("damaged header"), std::string::npos);
   std::string extra = Image({{"a", 1}}) + "junk";
   EXPECT_NE(ErrorOf(extra).find("unexpected bytes"), std::string::npos);
+}
+
+// An image with a correct envelope around `body` (the CRC made to match), for payload checks.
+std::string Enveloped(const std::string& body) {
+  return fmt::format("UNDERFOOT-MODEL 1 foot_force {} {:08x}\n", body.size(), Crc32(body)) + body;
+}
+
+// Found by fuzz_model_file: each of these passed the checksum and then crashed a loader or slipped
+// through; each is now refused with a ModelFileError naming the file.
+TEST(ModelFile, RefusesPayloadsThatPassTheChecksumButAreUnsafe) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  EXPECT_NE(ErrorOf(Enveloped(deep)).find("m.model: payload nested more than 64 levels deep"), std::string::npos);
+  EXPECT_EQ(ErrorOf(Enveloped(std::string(63, '[') + std::string(63, ']'))), "");
+  const std::string nul = std::string("{\"a\":1}") + '\0' + "garbage";
+  EXPECT_NE(ErrorOf(Enveloped(nul)).find("m.model: payload is not valid JSON: a NUL byte at payload offset 7"), std::string::npos);
+  EXPECT_NE(ErrorOf(Enveloped("{\"a\":1e400}")).find("m.model: payload is not valid JSON"), std::string::npos);
 }
 
 TEST(ModelFile, MissingFileNamesThePath) {

@@ -123,6 +123,26 @@ TEST_F(FootForcePipeline, InconsistentModelContentIsRefusedNamingTheField) {
   } catch (const io::ModelFileError& e) {
     EXPECT_STREQ(e.what(), "x.model: field 'classes': missing");
   }
+  // Found by fuzz_model_file: a float or huge number in an integer field was cast (undefined
+  // behaviour); a missing 'features' or a non-object 'training' escaped as a JSON exception.
+  j = FootForceModelToJson(model);
+  j["features"]["window_length"] = 1e30;
+  try {
+    FootForceModelFromJson(j, "x.model");
+    FAIL() << "no error";
+  } catch (const io::ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.model: field 'features.window_length': expected an integer in 0.."), std::string::npos)
+        << e.what();
+  }
+  j = FootForceModelToJson(model);
+  j["features"]["window_length"] = 38.0;
+  EXPECT_THROW(FootForceModelFromJson(j, "x.model"), io::ModelFileError);
+  j = FootForceModelToJson(model);
+  j.erase("features");
+  EXPECT_THROW(FootForceModelFromJson(j, "x.model"), io::ModelFileError);
+  j = FootForceModelToJson(model);
+  j["training"] = 3;
+  EXPECT_THROW(FootForceModelFromJson(j, "x.model"), io::ModelFileError);
   // The saved image itself round-trips through the envelope.
   EXPECT_NO_THROW(io::ParseModelFile(ModelImage(model), "foot_force", "x"));
 }

@@ -230,5 +230,25 @@ TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {
   EXPECT_THROW(Expression::Compile("", resolve), ExpressionError);
 }
 
+// Found by fuzz_recipe: 40 000 nested parentheses overflowed the stack of the recursive parser.
+// 64 levels compile; one more is refused with a message, and 40 000 are refused as well.
+TEST(Expression, DeepNestingIsRefusedNotACrash) {
+  const auto resolve = [](std::string_view n) -> std::optional<std::size_t> {
+    if (n == "a") return 0;
+    return std::nullopt;
+  };
+  const auto nested = [](std::size_t depth) { return std::string(depth, '(') + "a" + std::string(depth, ')'); };
+  EXPECT_DOUBLE_EQ(Expression::Compile(nested(63), resolve).EvaluateOne(std::vector<double>{2.5}), 2.5);
+  for (const std::size_t depth : {std::size_t{64}, std::size_t{40000}}) {
+    try {
+      (void)Expression::Compile(nested(depth), resolve);
+      FAIL() << depth << " levels compiled";
+    } catch (const ExpressionError& e) {
+      EXPECT_NE(std::string(e.what()).find("nested more than 64 levels deep"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW((void)Expression::Compile(std::string(40000, '-') + "a", resolve), ExpressionError);
+}
+
 }  // namespace
 }  // namespace underfoot::pipelines

@@ -5,7 +5,7 @@
 /// and the payload (UTF-8 JSON, exactly payload_bytes bytes) follows. Reading refuses, with a
 /// message naming the file: a missing or wrong magic, a format version newer than this build
 /// understands, a different model kind, a truncated or extended payload, a checksum mismatch
-/// (a damaged or hand-edited file) and JSON that does not parse.
+/// (a damaged or hand-edited file), JSON that does not parse and JSON nested more than 64 levels.
 #include <filesystem>
 #include <stdexcept>
 #include <string>

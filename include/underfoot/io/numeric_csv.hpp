@@ -32,5 +32,8 @@ struct NumericTable {
 
 /// Reads the table; every name in `required` must be a column.
 NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const std::string_view> required = {});
+/// The same on text in memory; `path` is only used in messages and stored in the table.
+NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::path& path,
+                             std::span<const std::string_view> required = {});
 
 }  // namespace underfoot::io
