@@ -21,6 +21,7 @@
 #include "underfoot/io/foot_force_csv.hpp"
 #include "underfoot/io/line_outlet.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
@@ -386,6 +387,10 @@ std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const 
   }
   if (kind == pipelines::kImpactPadModelKind) return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet);
   if (kind == pipelines::kWheelEnergyModelKind) return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
+  if (kind != pipelines::kFootForceModelKind) {
+    throw io::ModelFileError(fmt::format("{}: a '{}' model; stream takes foot_force, impact_pad or wheel_energy models", o.model,
+                                         io::ShownText(kind)));
+  }
   return std::make_unique<FootForceHandler>(o.model, o.max_fill, o.framing == "binary", source_name, o.quiet);
 }
 

@@ -252,5 +252,17 @@ for row, cmd, message in [
     rc, _, err = run([U, 'stream', '-m', 'm.model', *cmd])
     check(f'refused: {row}', rc != 0 and message in err, err.strip()[:160])
 
+with open(os.path.join(W, 'm.model'), 'rb') as f:
+    image = f.read()
+with open(os.path.join(W, 'other.model'), 'wb') as f:
+    f.write(image.replace(b' foot_force ', b' classifier ', 1))
+rc, _, err = run([U, 'stream', '-m', 'other.model', '-i', os.path.join(W, 'clean.txt')])
+check('refused: a model kind stream does not take', rc != 0 and "other.model: a 'classifier' model; stream takes foot_force, "
+      "impact_pad or wheel_energy models" in err, err.strip()[:160])
+with open(os.path.join(W, 'flipped.model'), 'wb') as f:
+    f.write(image[:200] + bytes([image[200] ^ 0x04]) + image[201:])
+rc, _, err = run([U, 'stream', '-m', 'flipped.model', '-i', os.path.join(W, 'clean.txt')])
+check('refused: a bit-flipped model file', rc != 0 and 'flipped.model: checksum mismatch' in err, err.strip()[:160])
+
 print(f'PASS: stream_policy_test.py ({len(CHECKS)} checks)')
 subprocess.run(['rm', '-rf', W])
