@@ -197,9 +197,9 @@ class FootForceHandler final : public StreamHandler {
   }
 
   void OnDisconnect() override {
-    // How many samples the outage took is known only with sequence numbers, and only later.
+    // With sequence numbers the next row's gap tells how much the outage took (a hole like any
+    // other); without them it is unknown, so the stride starts over now.
     if (!sequence_.counters().accepted_rows) Invalidate();
-    else disconnected_ = true;
   }
 
   void AppendHealth(Json& h) const override {
@@ -264,8 +264,8 @@ class FootForceHandler final : public StreamHandler {
   // frame does not cost the stride; a longer hole, or a disconnect without sequence numbers,
   // starts the recognizer over.
   void Sample(std::int32_t left, std::int32_t right, const EmitLine& emit) {
-    if (hole_ > 0 || disconnected_) {
-      if (hole_ > 0 && hole_ <= max_fill_ && has_last_) {
+    if (hole_ > 0) {
+      if (hole_ <= max_fill_ && has_last_) {
         const double n = static_cast<double>(hole_) + 1.0;
         for (std::uint64_t k = 1; k <= hole_; ++k) {
           const double t = static_cast<double>(k) / n;
@@ -275,11 +275,10 @@ class FootForceHandler final : public StreamHandler {
           ++filled_since_;
           Step(l, r, emit);
         }
-      } else if (hole_ > 0 || !sequence_.counters().accepted_rows) {
+      } else {
         Invalidate();
       }
       hole_ = 0;
-      disconnected_ = false;
     }
     ++samples_;
     left_.Add(left);
@@ -313,7 +312,6 @@ class FootForceHandler final : public StreamHandler {
   bool binary_;
   std::uint64_t lines_ = 0, frames_ = 0;
   std::uint64_t hole_ = 0;     // samples missing since the last received one
-  bool disconnected_ = false;  // the link went away since the last received sample
   bool has_last_ = false;
   std::int32_t last_left_ = 0, last_right_ = 0;
 };
