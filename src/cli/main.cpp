@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +26,7 @@
 #include "underfoot/pipelines/skin_vibration.hpp"
 #include "underfoot/pipelines/wheel_energy.hpp"
 #include "underfoot/pipelines/wheel_energy_borealtc.hpp"
+#include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 #include "stream_service.hpp"
@@ -511,6 +513,12 @@ int main(int argc, char** argv) {
   stream->add_option("--max-strides,--max-impacts,--max-recognitions", so.max_events,
                      "Stop after this many recognitions (0 = until end of input, or SIGINT/SIGTERM)");
 
+  // seal
+  auto* seal = app.add_subcommand("seal", "Seal a recipe file: a first line with its CRC-32 and size, so that a damaged, truncated or "
+                                          "edited copy is refused (docs/recipes.md, Sealing)");
+  std::string seal_path;
+  seal->add_option("recipe", seal_path, "Recipe file, rewritten in place")->required();
+
   // export
   auto* exp = app.add_subcommand("export", "A trained model as a constexpr C++ header for the microcontroller (docs/mcu.md), with "
                                             "the exact RAM its state needs; optionally a test input and the host's outputs on it");
@@ -634,6 +642,22 @@ int main(int argc, char** argv) {
       RunEvaluate(rec, eval_fo.Config(), eval_fo, source, eval_out, eval_sim.seed, progress);
     } else if (*exp) {
       return RunExport(exp_model, exp_target, exp_out, exp_fixed, exp_input, exp_input_out, exp_host_out, exp_max);
+    } else if (*seal) {
+      std::ifstream in(seal_path, std::ios::binary);
+      if (!in) throw std::runtime_error(seal_path + ": cannot open the recipe file");
+      std::ostringstream text;
+      text << in.rdbuf();
+      const std::string sealed = pipelines::SealRecipe(text.str());
+      (void)pipelines::ParseRecipe(sealed, seal_path);  // a recipe that does not load is not sealed
+      const std::string tmp = seal_path + ".tmp";
+      {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << sealed;
+        if (!out.flush()) throw std::runtime_error(tmp + ": write failed");
+      }
+      fs::rename(tmp, seal_path);
+      if (!quiet) std::cout << fmt::format("sealed {}: {}\n", seal_path, sealed.substr(0, sealed.find('\n')));
+      return 0;
     } else if (*stream) {
       so.quiet = quiet;
       so.to_stdout = !stream_no_stdout;

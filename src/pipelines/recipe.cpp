@@ -1,6 +1,10 @@
 #include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/io/shown_text.hpp"
+#include "underfoot/io/crc32.hpp"
 
 #include <fmt/format.h>
+
+#include <charconv>
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -297,7 +301,72 @@ std::uint32_t Recipe::RequiredStreams() const {
   return bits;
 }
 
+namespace {
+
+constexpr std::string_view kSealPrefix = "# underfoot-checksum: crc32=";
+
+bool IsLowerHex(std::string_view s) {
+  for (const char c : s)
+    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  return !s.empty();
+}
+
+// Verifies the seal line, if the text starts with one; returns whether it does.
+bool CheckSeal(const std::string& text, const std::string& name) {
+  if (text.rfind("# underfoot-checksum", 0) != 0) return false;
+  const auto nl = text.find('\n');
+  const std::string_view line(text.data(), nl == std::string::npos ? text.size() : nl);
+  const auto bad = [&] {
+    return RecipeError(fmt::format("{}:1: damaged seal line, expected '{}<8 lowercase hex> bytes=<n>', found '{}'", name, kSealPrefix,
+                                   io::ShownText(line)));
+  };
+  if (nl == std::string::npos || line.rfind(kSealPrefix, 0) != 0) throw bad();
+  const std::string_view rest = line.substr(kSealPrefix.size());
+  if (rest.size() < 8 + 7 || !IsLowerHex(rest.substr(0, 8)) || rest.substr(8, 7) != " bytes=") throw bad();
+  const std::string_view digits = rest.substr(15);
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  const auto [p1, e1] = std::from_chars(digits.data(), digits.data() + digits.size(), bytes);
+  const auto [p2, e2] = std::from_chars(rest.data(), rest.data() + 8, crc, 16);
+  if (digits.empty() || (digits.size() > 1 && digits[0] == '0') || e1 != std::errc() || p1 != digits.data() + digits.size() ||
+      digits.find_first_not_of("0123456789") != std::string_view::npos || e2 != std::errc() || p2 != rest.data() + 8) {
+    throw bad();
+  }
+  const std::string_view body(text.data() + nl + 1, text.size() - nl - 1);
+  if (body.size() != bytes) {
+    throw RecipeError(fmt::format("{}: the seal covers {} bytes, {} follow it: the recipe was {} since it was sealed; after a "
+                                  "deliberate edit, seal it again with `underfoot seal {}`",
+                                  name, bytes, body.size(), body.size() < bytes ? "truncated or edited" : "extended or edited", name));
+  }
+  const std::uint32_t actual = io::Crc32(body);
+  if (actual != crc) {
+    throw RecipeError(fmt::format("{}: checksum mismatch (seal {:08x}, content {:08x}): the recipe was damaged or edited since it was "
+                                  "sealed; after a deliberate edit, seal it again with `underfoot seal {}`",
+                                  name, crc, actual, name));
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string SealRecipe(const std::string& text) {
+  std::string body = text;
+  if (body.rfind("# underfoot-checksum", 0) == 0) {
+    const auto nl = body.find('\n');
+    body = nl == std::string::npos ? std::string() : body.substr(nl + 1);
+  }
+  toml::table root;
+  try {
+    root = toml::parse(body);
+  } catch (const toml::parse_error& e) {
+    throw RecipeError(fmt::format("line {}: TOML syntax: {}", e.source().begin.line, e.description()));
+  }
+  if (!root.contains("sealed")) body = "sealed = true  # refuse this file if the seal line above is damaged or removed\n" + body;
+  return fmt::format("{}{:08x} bytes={}\n", kSealPrefix, io::Crc32(body), body.size()) + body;
+}
+
 Recipe ParseRecipe(const std::string& text, const std::string& name) {
+  const bool sealed = CheckSeal(text, name);
   const Reader r(name);
   toml::table root;
   try {
@@ -307,8 +376,15 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   }
   Recipe rec;
   rec.source = name;
-  r.CheckKeys(root, "", {"recipe_version", "name", "dataset", "streams", "clock", "derived", "windows", "features", "model",
+  r.CheckKeys(root, "", {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features", "model",
                          "smoothing", "evaluation"});
+  if (const auto* key = root.get("sealed")) {
+    if (!key->is_boolean()) r.Fail(*key, "sealed", "expected true or false");
+    if (key->as_boolean()->get() && !sealed) {
+      r.Fail(*key, "sealed", "the recipe says it is sealed, but its first line is not a seal line (removed or damaged); seal it again "
+                             "with `underfoot seal` after checking its content");
+    }
+  }
   const auto version = r.Integer(root, "recipe_version", "", std::nullopt, 1, INT32_MAX);
   if (version > kRecipeVersion) {
     r.Fail(*root.get("recipe_version"), "recipe_version",

@@ -78,6 +78,9 @@ print(f"  hapmat (a): {100*acc:.2f} % over 3 repetitions (floor 90 %; chance 20 
 assert acc >= 0.90, acc
 PY
   sed 's/^protocols = \["a"\].*/protocols = ["a", "b"]/' "$ROOT/recipes/hapmat.toml" > hapmat_b.toml
+  if "$U" -q evaluate --recipe hapmat_b.toml --data "$DATA2" --json '' --html '' > out.txt 2> err.txt; then fail "an edited sealed recipe was accepted"; fi
+  grep -q "hapmat_b.toml: .* since it was sealed" err.txt || { cat err.txt; fail "edited sealed recipe message"; }
+  "$U" -q seal hapmat_b.toml
   if "$U" -q evaluate --recipe hapmat_b.toml --data "$DATA2" --json '' --html '' > out.txt 2> err.txt; then fail "protocol (b) with one run per class was accepted"; fi
   grep -q "protocol (b) needs at least 2 runs of every class, Fabric has 1" err.txt || { cat err.txt; fail "protocol (b) message"; }
 else
@@ -85,7 +88,8 @@ else
 fi
 
 echo "== errors name the place"
-sed 's/^hop_s = 0.1/hop_s = 0.1\nhopp_s = 2/' "$ROOT/recipes/borealtc.toml" > bad.toml
+# an unsealed hand-edited copy: without the seal line and the sealed key
+sed '1d; /^sealed = true/d; s/^hop_s = 0.1/hop_s = 0.1\nhopp_s = 2/' "$ROOT/recipes/borealtc.toml" > bad.toml
 if "$U" -q evaluate --recipe bad.toml --data "$DATA" > out.txt 2> err.txt; then fail "a recipe with an unknown key was accepted"; fi
 grep -q "bad.toml:[0-9]*: windows.hopp_s: unknown key" err.txt || { cat err.txt; fail "unknown key message"; }
 mkdir -p data/ASPHALT data/FLOORING data/ICE data/SANDY_LOAM data/SNOW

@@ -15,7 +15,8 @@
 namespace underfoot::pipelines {
 namespace {
 
-// recipes/hapmat.toml with its [model] table replaced.
+// recipes/hapmat.toml with its [model] table replaced, sealed again (the shipped recipe is sealed, so an
+// edited copy without a new seal would be refused for that reason alone).
 std::string WithModel(const std::string& model) {
   std::ifstream in(std::string(UNDERFOOT_SOURCE_DIR) + "/recipes/hapmat.toml");
   std::ostringstream s;
@@ -27,7 +28,7 @@ std::string WithModel(const std::string& model) {
     ADD_FAILURE() << "recipes/hapmat.toml has no [model] table as expected";
     return text;
   }
-  return text.replace(pos, old.size(), "[model]\n" + model + "\n");
+  return SealRecipe(text.replace(pos, old.size(), "[model]\n" + model + "\n"));
 }
 
 std::string ErrorOf(const std::string& text) {

@@ -1,6 +1,8 @@
 // Recipe parsing: every key checked, errors naming file, line and key; expressions.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <typeinfo>
 
@@ -206,6 +208,50 @@ TEST(Recipe, DamagedRecipesGiveARecipeErrorNeverAnotherFailure) {
     }
   }
   EXPECT_GT(refused, 1500U);  // most damage is caught; some mutations only touch comments or values
+}
+
+// A sealed real recipe loads; every byte complemented or bit-flipped (9 damaged copies per byte)
+// and every truncation is refused with a RecipeError naming the file.
+TEST(Recipe, EveryDamagedByteOfASealedRecipeIsRefused) {
+  const std::string sealed = SealRecipe(kBase);
+  EXPECT_EQ(sealed.rfind("# underfoot-checksum: crc32=", 0), 0U);
+  EXPECT_NO_THROW((void)ParseRecipe(sealed, "r.toml"));
+  EXPECT_EQ(SealRecipe(sealed), sealed);  // sealing again changes nothing
+  const auto refused = [](const std::string& t, std::string& why) {
+    try {
+      (void)ParseRecipe(t, "r.toml");
+    } catch (const RecipeError& e) {
+      why = e.what();
+      return why.rfind("r.toml", 0) == 0;
+    }
+    return false;
+  };
+  std::string why;
+  for (std::size_t i = 0; i < sealed.size(); ++i) {
+    for (const unsigned flip : {0xFFU, 0x01U, 0x02U, 0x04U, 0x08U, 0x10U, 0x20U, 0x40U, 0x80U}) {
+      std::string d = sealed;
+      d[i] = static_cast<char>(static_cast<unsigned char>(d[i]) ^ flip);
+      ASSERT_TRUE(refused(d, why)) << "byte " << i << " xor " << flip << " was accepted";
+    }
+  }
+  for (std::size_t n = 0; n < sealed.size(); ++n) ASSERT_TRUE(refused(sealed.substr(0, n), why)) << "truncated to " << n;
+  // An unsealed recipe still loads (hand-written recipes need no seal).
+  EXPECT_NO_THROW((void)ParseRecipe(kBase, "r.toml"));
+}
+
+// The recipes shipped in recipes/ are sealed, and their seals hold (after editing one, run
+// `underfoot seal` on it).
+TEST(Recipe, ShippedRecipesAreSealed) {
+  for (const char* file : {"borealtc.toml", "hapmat.toml"}) {
+    const std::string path = std::string(UNDERFOOT_FIXTURE_DIR "/../../recipes/") + file;
+    std::ifstream in(path, std::ios::binary);
+    ASSERT_TRUE(in) << path;
+    std::ostringstream s;
+    s << in.rdbuf();
+    EXPECT_EQ(s.str().rfind("# underfoot-checksum: crc32=", 0), 0U) << file << " is not sealed";
+    EXPECT_EQ(SealRecipe(s.str()), s.str()) << file << ": its seal does not match its content";
+    EXPECT_NO_THROW((void)LoadRecipe(path)) << file;
+  }
 }
 
 TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {

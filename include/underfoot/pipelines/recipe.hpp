@@ -121,4 +121,12 @@ Recipe LoadRecipe(const std::filesystem::path& path);
 /// The same on text; `name` is used in messages.
 Recipe ParseRecipe(const std::string& text, const std::string& name);
 
+/// A sealed copy of recipe text (docs/recipes.md, "Sealing"): the first line becomes
+///   # underfoot-checksum: crc32=<8 lowercase hex> bytes=<n>
+/// covering the n bytes after it (CRC-32 as zlib's), replacing an earlier seal line, and the body
+/// gets `sealed = true` if it has no `sealed` key, so that a sealed recipe whose seal line is later
+/// damaged or removed is refused rather than read as unsealed. ParseRecipe verifies the seal and
+/// refuses a sealed recipe that was truncated, damaged or edited since, naming the file.
+std::string SealRecipe(const std::string& text);
+
 }  // namespace underfoot::pipelines
