@@ -77,6 +77,7 @@ add_library(underfoot_models_train STATIC
   src/models/logistic_regression_train.cpp
   src/models/decision_tree_train.cpp
   src/models/xgboost_train.cpp
+  src/models/xgboost_model_check.cpp
   src/models/gaussian_mixture.cpp
   src/models/compact_forest_build.cpp
   src/models/classifier.cpp)

@@ -11,8 +11,8 @@
 // problems: io::ModelFileError; ClassifierFromJson: std::invalid_argument or a JSON error, which
 // LoadClassifier turns into ModelFileError); a valid envelope around valid JSON is never refused;
 // JSON nested more than 64 levels is refused; a model a loader accepts is usable (the recognizer or the classifier runs
-// on it, its label is a class), and it saves and loads back to the same payload. Payloads holding an xgboost classifier
-// are skipped after the envelope (see ContainsXgboost).
+// on it, its label is a class), and it saves and loads back to the same payload. An xgboost classifier's booster
+// reaches libxgboost only through the bounded check of xgboost_model_check.hpp.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -77,25 +77,6 @@ bool ParsesAsJson(const std::string& text) {
   } catch (const json::exception&) {
     return false;
   }
-}
-
-// Whether the payload holds an xgboost classifier anywhere. Its "booster" field is handed to
-// libxgboost's own UBJ parser (XGBoosterLoadModelFromBuffer), which allocates whatever a length
-// field inside it says (2 GB and more: the out-of-memory kill of regression-xgboost-ubj-oom in the
-// corpus). That is a third-party parser and is not fuzzed here; such payloads are skipped. The
-// loaders look for a classifier at most 2 levels down ("detector"."classifier"); the search stops
-// at 4, so deeply nested input cannot exhaust the stack here.
-bool ContainsXgboost(const json& j, int depth = 0) {
-  if (j.is_object()) {
-    const auto t = j.find("type");
-    if (t != j.end() && t->is_string() && t->get_ref<const std::string&>() == "xgboost") return true;
-  }
-  if (j.is_structured() && depth < 4) {
-    for (const auto& v : j) {
-      if (ContainsXgboost(v, depth + 1)) return true;
-    }
-  }
-  return false;
 }
 
 // What a model's payload becomes after SaveX -> LoadX: the text WriteModelFile writes, parsed back.
@@ -251,7 +232,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   if (wrap) UNDERFOOT_FUZZ_CHECK(NestingDepth(rest) <= 64);
-  if (ContainsXgboost(payload)) return 0;
   Load(kind, payload);
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "underfoot/models/train/fit_input.hpp"
+#include "underfoot/models/train/xgboost_model_check.hpp"
 
 namespace underfoot::models::train {
 namespace {
@@ -127,6 +128,13 @@ XgboostBooster XgboostBooster::Train(std::span<const double> X, std::size_t rows
 }
 
 XgboostBooster XgboostBooster::Load(std::span<const std::uint8_t> bytes, std::size_t num_outputs) {
+  // libxgboost trusts the bytes (its reader allocates what a length field says; its predictor follows
+  // child indices unchecked): they must first read as bounded UBJSON holding the kind of model Train makes.
+  try {
+    CheckXgboostModel(ReadUbjson(bytes), num_outputs);
+  } catch (const std::exception& e) {  // std::invalid_argument naming the byte or field
+    throw std::runtime_error(fmt::format("xgboost booster: {}", e.what()));
+  }
   BoosterHandle h = nullptr;
   Check(XGBoosterCreate(nullptr, 0, &h), "XGBoosterCreate");
   XgboostBooster b(h, num_outputs);
@@ -159,6 +167,13 @@ std::vector<std::uint8_t> XgboostBooster::Save() const {
   Check(XGBoosterSaveModelToBuffer(handle_, R"({"format": "ubj"})", &len, &data), "XGBoosterSaveModelToBuffer");
   const auto* p = reinterpret_cast<const std::uint8_t*>(data);
   return {p, p + len};
+}
+
+std::string XgboostBooster::SaveJson() const {
+  bst_ulong len = 0;
+  const char* data = nullptr;
+  Check(XGBoosterSaveModelToBuffer(handle_, R"({"format": "json"})", &len, &data), "XGBoosterSaveModelToBuffer");
+  return {data, static_cast<std::size_t>(len)};
 }
 
 std::size_t XgboostBooster::NumFeatures() const {

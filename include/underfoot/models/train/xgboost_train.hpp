@@ -69,12 +69,17 @@ class XgboostBooster {
   static XgboostBooster Train(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                               std::span<const float> labels, std::size_t num_outputs, const XgboostParams& params,
                               const FitProgress& progress);
-  /// Loads a booster from XGBoosterSaveModelToBuffer bytes (UBJ or JSON) that must predict
-  /// num_outputs margins per row, for prediction on one thread (nthread 1); throws std::runtime_error with xgboost's message if it refuses
-  /// them, or naming the mismatch.
+  /// Loads a booster from XGBoosterSaveModelToBuffer UBJ bytes that must predict num_outputs (>= 2)
+  /// margins per row, for prediction on one thread (nthread 1). The bytes are checked first
+  /// (ReadUbjson, CheckXgboostModel: xgboost_model_check.hpp), since libxgboost would crash on some
+  /// damaged ones; throws std::runtime_error naming the field or byte, with xgboost's message if it
+  /// refuses them, or naming the mismatch.
   static XgboostBooster Load(std::span<const std::uint8_t> bytes, std::size_t num_outputs);
   /// The model as UBJSON bytes (XGBoosterSaveModelToBuffer, {"format": "ubj"}).
   [[nodiscard]] std::vector<std::uint8_t> Save() const;
+  /// The model as xgboost's own JSON text ({"format": "json"}), for inspection and as the
+  /// reference the UBJSON reader (xgboost_model_check.hpp) is tested against.
+  [[nodiscard]] std::string SaveJson() const;
 
   [[nodiscard]] bool Empty() const { return handle_ == nullptr; }
   [[nodiscard]] std::size_t NumFeatures() const;
