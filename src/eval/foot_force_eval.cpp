@@ -81,6 +81,9 @@ const MultiClassResult& FootForceEvaluation::Find(const std::string& name) const
 
 FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForceProtocol& p, const ProgressFn& progress) {
   if (s.classes.size() < 2) throw std::invalid_argument("evaluate: need strides of at least two surfaces");
+  if (s.classes.size() > models::kMaxClasses) {
+    throw std::invalid_argument(fmt::format("evaluate: {} surfaces, the kNN takes at most {}", s.classes.size(), models::kMaxClasses));
+  }
   if (p.multi_k == 0 || p.multi_k > models::kMaxK) throw std::invalid_argument("evaluate: multi_k out of range");
   for (const auto k : p.ks) {
     if (k == 0 || k > models::kMaxK) throw std::invalid_argument(fmt::format("evaluate: k = {} out of 1..{}", k, models::kMaxK));
@@ -114,6 +117,10 @@ FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForce
       for (const auto r : neg_split.train) train.Add(RowSpan(s, d, r), 0);
       const auto view = train.View();
       for (const auto k : p.ks) {
+        if (k > train.rows()) {
+          throw std::invalid_argument(fmt::format("evaluate: k = {} exceeds the {} training strides of the one-vs-one pair {} / {}", k,
+                                                  train.rows(), s.classes[pos], s.classes[neg]));
+        }
         BinaryCounts counts;
         std::array<double, 2> proba{};
         for (const auto* test : {&pos_split.test, &neg_split.test}) {
@@ -148,6 +155,14 @@ FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForce
       for (const auto r : splits[c].train) train.Add(RowSpan(s, d, r), static_cast<std::int32_t>(c));
     }
     const auto view = train.View();
+    std::vector<std::size_t> used_ks = p.ks;
+    used_ks.push_back(p.multi_k);
+    for (const auto k : used_ks) {
+      if (k > train.rows()) {
+        throw std::invalid_argument(fmt::format("evaluate: k = {} exceeds the {} training strides of the one-vs-all protocol", k,
+                                                train.rows()));
+      }
+    }
     std::vector<double> acc_by_k;
     for (const auto k : p.ks) {
       ConfusionMatrix cm(nc);

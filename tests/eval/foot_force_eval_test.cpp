@@ -88,6 +88,32 @@ TEST(FootForceEval, NotEnoughStridesIsAClearError) {
   }
 }
 
+// A k larger than the training set (the kNN asserts k <= rows only in debug builds) and more
+// surfaces than the kNN's vote arrays hold are refused, not evaluated into garbage.
+TEST(FootForceEval, KAboveTheTrainingRowsOrTooManySurfacesAreClearErrors) {
+  const auto error_of = [](const FootForceStrides& s, const FootForceProtocol& p) -> std::string {
+    try {
+      (void)EvaluateFootForce(s, p);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  auto p = SmallProtocol();
+  p.ks = {3, 50};  // one-vs-one pairs train on 2 x 20 strides
+  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 50 exceeds the 40 training strides of the one-vs-one pair"), std::string::npos)
+      << error_of(MakeStrides(30), p);
+  p = SmallProtocol();
+  p.binary_train_per_class = 25;
+  p.multi_train_per_class = 15;  // one-vs-all trains on 3 x 15 strides
+  p.multi_k = 46;
+  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 46 exceeds the 45 training strides of the one-vs-all protocol"), std::string::npos)
+      << error_of(MakeStrides(30), p);
+  FootForceStrides many = MakeStrides(30);
+  for (int c = 3; c < 33; ++c) many.classes.push_back("surface" + std::to_string(c));
+  EXPECT_EQ(error_of(many, SmallProtocol()), "evaluate: 33 surfaces, the kNN takes at most 32");
+}
+
 TEST(FootForceEval, MissingPositiveSurfaceIsAClearError) {
   auto p = SmallProtocol();
   p.positive = "ice";
