@@ -160,6 +160,59 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
   return m;
 }
 
+// The parameters of each model as its payload's "params" object (and ModelSpecParams).
+json ParamsJson(const RandomForestParams& p) {
+  return json{{"num_trees", p.num_trees},
+              {"max_depth", p.max_depth},
+              {"min_samples_split", p.min_samples_split},
+              {"min_samples_leaf", p.min_samples_leaf},
+              {"max_features", p.max_features},
+              {"bootstrap", p.bootstrap},
+              {"seed", p.seed},
+              {"threads", p.threads},
+              {"max_bins", p.max_bins}};
+}
+json ParamsJson(const GaussianNbParams& p) { return json{{"var_smoothing", p.var_smoothing}}; }
+json ParamsJson(const KnnParams& p) { return json{{"k", p.k}, {"standardize", p.standardize}}; }
+json ParamsJson(const SvmParams& p) {
+  return json{{"C", p.C},
+              {"gamma", p.gamma},
+              {"standardize", p.standardize},
+              {"probability", p.probability},
+              {"cache_mb", p.cache_mb},
+              {"tolerance", p.tolerance},
+              {"seed", p.seed}};
+}
+json ParamsJson(const MlpParams& p) {
+  return json{{"hidden", p.hidden},
+              {"dropout", p.dropout},
+              {"learning_rate", p.learning_rate},
+              {"beta1", p.beta1},
+              {"beta2", p.beta2},
+              {"epsilon", p.epsilon},
+              {"alpha", p.alpha},
+              {"batch_size", p.batch_size},
+              {"epochs", p.epochs},
+              {"standardize", p.standardize},
+              {"seed", p.seed}};
+}
+json ParamsJson(const LogisticRegressionParams& p) {
+  return json{{"C", p.C}, {"tolerance", p.tolerance}, {"max_iter", p.max_iter}, {"standardize", p.standardize}};
+}
+json ParamsJson(const DecisionTreeParams& p) {
+  return json{{"max_depth", p.max_depth},
+              {"min_samples_split", p.min_samples_split},
+              {"min_samples_leaf", p.min_samples_leaf},
+              {"max_bins", p.max_bins},
+              {"seed", p.seed}};
+}
+json ParamsJson(const XgboostParams& p) {
+  return json{{"num_rounds", p.num_rounds},  {"max_depth", p.max_depth}, {"eta", p.eta},
+              {"subsample", p.subsample},    {"colsample", p.colsample}, {"min_child_weight", p.min_child_weight},
+              {"lambda", p.lambda},          {"seed", p.seed},           {"nthread", p.nthread},
+              {"tree_method", p.tree_method}};
+}
+
 }  // namespace
 
 // ---- Classifier
@@ -206,16 +259,7 @@ json RandomForestClassifier::ToJson() const {
   return json{{"type", "random_forest"},
               {"dim", model_.dim},
               {"num_classes", model_.num_classes},
-              {"params",
-               {{"num_trees", params_.num_trees},
-                {"max_depth", params_.max_depth},
-                {"min_samples_split", params_.min_samples_split},
-                {"min_samples_leaf", params_.min_samples_leaf},
-                {"max_features", params_.max_features},
-                {"bootstrap", params_.bootstrap},
-                {"seed", params_.seed},
-                {"threads", params_.threads},
-                {"max_bins", params_.max_bins}}},
+              {"params", ParamsJson(params_)},
               {"tree_roots", model_.tree_roots},
               {"feature", std::move(feature)},
               {"threshold", std::move(threshold)},
@@ -261,7 +305,7 @@ std::int32_t GaussianNbClassifier::PredictProba(std::span<const double> x, std::
 
 json GaussianNbClassifier::ToJson() const {
   return json{{"type", "gaussian_nb"},  {"dim", model_.dim},    {"num_classes", model_.num_classes()},
-              {"params", {{"var_smoothing", params_.var_smoothing}}},
+              {"params", ParamsJson(params_)},
               {"prior", model_.prior}, {"mean", model_.mean}, {"var", model_.var}};
 }
 
@@ -344,7 +388,7 @@ json KnnClassifier::ToJson() const {
   return json{{"type", "knn"},
               {"dim", set_.dim()},
               {"num_classes", set_.num_classes()},
-              {"params", {{"k", params_.k}, {"standardize", params_.standardize}}},
+              {"params", ParamsJson(params_)},
               {"mean", mean_},
               {"scale", scale_},
               {"features", set_.features()},
@@ -423,14 +467,7 @@ json SvmClassifier::ToJson() const {
   return json{{"type", "svm"},
               {"dim", model_.dim},
               {"num_classes", model_.num_classes},
-              {"params",
-               {{"C", params_.C},
-                {"gamma", params_.gamma},
-                {"standardize", params_.standardize},
-                {"probability", params_.probability},
-                {"cache_mb", params_.cache_mb},
-                {"tolerance", params_.tolerance},
-                {"seed", params_.seed}}},
+              {"params", ParamsJson(params_)},
               {"kernel_gamma", model_.kernel_gamma},
               {"mean", model_.mean},
               {"scale", model_.scale},
@@ -583,18 +620,7 @@ json MlpClassifier::ToJson() const {
   return json{{"type", "mlp"},
               {"dim", model_.dim},
               {"num_classes", model_.num_classes},
-              {"params",
-               {{"hidden", params_.hidden},
-                {"dropout", params_.dropout},
-                {"learning_rate", params_.learning_rate},
-                {"beta1", params_.beta1},
-                {"beta2", params_.beta2},
-                {"epsilon", params_.epsilon},
-                {"alpha", params_.alpha},
-                {"batch_size", params_.batch_size},
-                {"epochs", params_.epochs},
-                {"standardize", params_.standardize},
-                {"seed", params_.seed}}},
+              {"params", ParamsJson(params_)},
               {"mean", model_.mean},
               {"scale", model_.scale},
               {"classes", model_.classes},
@@ -671,8 +697,7 @@ json LogisticRegressionClassifier::ToJson() const {
   return json{{"type", "logistic_regression"},
               {"dim", model_.dim},
               {"num_classes", model_.num_classes},
-              {"params",
-               {{"C", params_.C}, {"tolerance", params_.tolerance}, {"max_iter", params_.max_iter}, {"standardize", params_.standardize}}},
+              {"params", ParamsJson(params_)},
               {"mean", model_.mean},
               {"scale", model_.scale},
               {"classes", model_.classes},
@@ -734,12 +759,7 @@ json DecisionTreeClassifier::ToJson() const {
   return json{{"type", "decision_tree"},
               {"dim", model_.tree.dim},
               {"num_classes", model_.tree.num_classes},
-              {"params",
-               {{"max_depth", params_.max_depth},
-                {"min_samples_split", params_.min_samples_split},
-                {"min_samples_leaf", params_.min_samples_leaf},
-                {"max_bins", params_.max_bins},
-                {"seed", params_.seed}}},
+              {"params", ParamsJson(params_)},
               {"tree_roots", model_.tree.tree_roots},
               {"feature", std::move(feature)},
               {"threshold", std::move(threshold)},
@@ -800,17 +820,7 @@ json XgboostClassifier::ToJson() const {
   return json{{"type", "xgboost"},
               {"dim", model_.dim},
               {"num_classes", model_.num_classes},
-              {"params",
-               {{"num_rounds", params_.num_rounds},
-                {"max_depth", params_.max_depth},
-                {"eta", params_.eta},
-                {"subsample", params_.subsample},
-                {"colsample", params_.colsample},
-                {"min_child_weight", params_.min_child_weight},
-                {"lambda", params_.lambda},
-                {"seed", params_.seed},
-                {"nthread", params_.nthread},
-                {"tree_method", params_.tree_method}}},
+              {"params", ParamsJson(params_)},
               {"classes", model_.classes},
               {"booster_format", "ubj"},
               {"booster", Base64Encode(model_.ubj)}};
@@ -863,6 +873,10 @@ std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
 }
 
 // ---- Factory, serialisation
+
+nlohmann::json ModelSpecParams(const ModelSpec& spec) {
+  return std::visit([](const auto& p) { return ParamsJson(p); }, spec);
+}
 
 std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
   return std::visit(

@@ -212,11 +212,12 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     return g;
   }
   if (type == "svm") {
-    r.CheckKeys(t, p, {"type", "C", "gamma", "standardize"});
+    r.CheckKeys(t, p, {"type", "C", "gamma", "standardize", "seed"});
     models::train::SvmParams v;
     v.C = r.Number(t, "C", p, v.C, 0.0, 1e12, true);
     v.gamma = r.Number(t, "gamma", p, v.gamma, 0.0, 1e12);
     v.standardize = r.Bool(t, "standardize", p, v.standardize);
+    v.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(v.seed), 0, INT64_MAX));
     return v;
   }
   if (type == "mlp") {
@@ -639,6 +640,17 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     e.mixed.label_column = r.String(t, "label_column", "evaluation.mixed");
   }
   return rec;
+}
+
+models::train::ModelSpec ParseModelTable(const std::string& text, const std::string& name) {
+  const Reader r(name);
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
+  }
+  return ParseModel(r, root);
 }
 
 Recipe LoadRecipe(const std::filesystem::path& path) {

@@ -121,6 +121,11 @@ Recipe LoadRecipe(const std::filesystem::path& path);
 /// The same on text; `name` is used in messages.
 Recipe ParseRecipe(const std::string& text, const std::string& name);
 
+/// A model spec from the text of a recipe's [model] table without its header (`type = "knn"\nk = 5`):
+/// the same keys, defaults, ranges and messages as in a recipe (`name:2: model.k: 0 is out of range
+/// [1, 1000]`). The Python estimators build their models through it.
+models::train::ModelSpec ParseModelTable(const std::string& text, const std::string& name);
+
 /// A sealed copy of recipe text (docs/recipes.md, "Sealing"): the first line becomes
 ///   # underfoot-checksum: crc32=<8 lowercase hex> bytes=<n>
 /// covering the n bytes after it (CRC-32 as zlib's), replacing an earlier seal line, and the body

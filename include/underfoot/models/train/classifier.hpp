@@ -288,6 +288,9 @@ class XgboostClassifier final : public Classifier {
   XgboostModel model_;
 };
 
+/// The spec's parameters as a fitted model's payload stores them under "params".
+nlohmann::json ModelSpecParams(const ModelSpec& spec);
+
 /// An unfitted classifier for the spec.
 std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec);
 
