@@ -11,8 +11,10 @@
 
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/folds.hpp"
+#include "underfoot/io/crc32.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/pipelines/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace fs = std::filesystem;
@@ -322,7 +324,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
 namespace {
 
 void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeaturePlan& plan, const WindowSet& ws,
-                      const std::vector<RunSignals>& runs, const std::vector<ViewData>& views,
+                      const std::vector<ExtractedRun>& runs, const std::vector<ViewData>& views,
                       const std::vector<std::vector<std::size_t>>& folds_a, const std::vector<std::vector<std::size_t>>& folds_b) {
   std::ofstream out(path, std::ios::binary);
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write the exported windows", path.string()));
@@ -342,7 +344,7 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
     const auto& run = runs[ws.run[w]];
     line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", run.info.name, recipe.classes[static_cast<std::size_t>(ws.label[w])],
                        ws.partition[w], run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
-                       run.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
+                       run.summary.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
     for (const double v : ws.Row(w)) {
       line += ',';
       if (!std::isnan(v)) line += fmt::format("{:.17g}", v);
@@ -452,7 +454,118 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
 
 }  // namespace
 
-RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o) {
+namespace {
+
+/// The key DiscoverRuns sorts by: class index, then run id.
+bool RunBefore(const RunInfo& a, const RunInfo& b) { return a.label != b.label ? a.label < b.label : a.id < b.id; }
+
+/// Refuses parts that cannot be merged into EvaluateRecipe's numbers (see EvaluateExtracted).
+void CheckExtracted(const Recipe& recipe, const FeaturePlan& plan, const std::vector<ExtractedRun>& runs) {
+  if (runs.empty()) throw std::invalid_argument(fmt::format("{}: no extracted runs to evaluate", recipe.source.string()));
+  const std::uint32_t fingerprint = ExtractionFingerprint(recipe);
+  const auto C = static_cast<std::int32_t>(recipe.classes.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const ExtractedRun& r = runs[i];
+    const WindowSet& w = r.windows;
+    const auto bad = [&](const std::string& what) {
+      return std::invalid_argument(fmt::format("extracted run {} (#{} of {}): {}", r.info.name, i, runs.size(), what));
+    };
+    if (r.fingerprint != fingerprint) {
+      throw bad(fmt::format("extracted with other extraction settings than {} (fingerprint {:08x}, the recipe gives {:08x}); "
+                            "extract it again with this recipe", recipe.source.string(), r.fingerprint, fingerprint));
+    }
+    if (i > 0 && !RunBefore(runs[i - 1].info, r.info)) {
+      throw bad(RunBefore(r.info, runs[i - 1].info)
+                    ? fmt::format("comes after {}; give the runs in the order of DiscoverRuns (class, then id)", runs[i - 1].info.name)
+                    : fmt::format("repeats {}", runs[i - 1].info.name));
+    }
+    if (r.info.files.size() != recipe.streams.size() || r.summary.measured_rate_hz.size() != recipe.streams.size() ||
+        r.summary.streams_present != r.info.StreamsPresent() || r.summary.name != r.info.name || r.summary.label != r.info.label ||
+        r.info.label < -1 || r.info.label >= C || !(r.rate_hz > 0.0)) {
+      throw bad(fmt::format("its run description does not fit the recipe's {} streams and {} classes", recipe.streams.size(), C));
+    }
+    if (w.num_features != plan.size() || w.features.size() != w.rows() * w.num_features || w.run.size() != w.rows() ||
+        w.partition.size() != w.rows() || w.start.size() != w.rows() || r.summary.windows != w.rows()) {
+      throw bad(fmt::format("inconsistent windows ({} rows of {} features; the recipe has {} features)", w.rows(), w.num_features,
+                            plan.size()));
+    }
+    for (std::size_t row = 0; row < w.rows(); ++row) {
+      if (w.run[row] != 0 || w.partition[row] >= w.partition_label.size() || w.label[row] < 0 || w.label[row] >= C ||
+          w.start[row] + recipe.window_samples > r.length) {
+        throw bad(fmt::format("window {} is out of range (run, partition, class or start)", row));
+      }
+    }
+    for (const auto l : w.partition_label) {
+      if (l < 0 || l >= C) throw bad(fmt::format("a partition's class {} is out of range", l));
+    }
+  }
+}
+
+}  // namespace
+
+std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
+  std::string s;
+  auto it = std::back_inserter(s);
+  fmt::format_to(it, "label {} {}\nclasses {}\n", static_cast<int>(recipe.label), recipe.label_column, fmt::join(recipe.classes, "|"));
+  for (const auto& st : recipe.streams) {
+    fmt::format_to(it, "stream {} {} {} [{}] {} {}\n", st.name, st.file_pattern, st.time_column, fmt::join(st.channels, "|"),
+                   st.rate_hz ? fmt::format("{:.17g}", *st.rate_hz) : std::string("measure"), st.required ? 1 : 0);
+  }
+  fmt::format_to(it, "clock {:.17g} {}\n", recipe.clock_rate_hz, static_cast<int>(recipe.clock_method));
+  for (const auto& d : recipe.derived) fmt::format_to(it, "derived {} = {}\n", d.name, d.text);
+  fmt::format_to(it, "windows {:.17g} {} {} {}\n", recipe.window_s, recipe.window_samples, recipe.hop_samples, recipe.partition_samples);
+  for (const auto& b : recipe.features) {
+    fmt::format_to(it, "features {} [{}] [", static_cast<int>(b.kind), fmt::join(b.channels, ","));
+    for (const auto st : b.stats) fmt::format_to(it, "{},", static_cast<int>(st));
+    fmt::format_to(it, "] [");
+    for (const auto& [lo, hi] : b.bands_hz) fmt::format_to(it, "{:.17g}:{:.17g},", lo, hi);
+    fmt::format_to(it, "] {} {} {} [", b.nfft, b.log ? 1 : 0, b.hann ? 1 : 0);
+    for (const auto& [a, c] : b.pairs) fmt::format_to(it, "{}:{},", a, c);
+    fmt::format_to(it, "]\n");
+  }
+  return io::Crc32(s);
+}
+
+ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run) { return ExtractRun(recipe, FeaturePlan(recipe), run); }
+
+ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const RunInfo& run) {
+  ExtractedRun out;
+  auto t0 = std::chrono::steady_clock::now();
+  const std::string* label_column = recipe.label == LabelSource::kColumn ? &recipe.label_column : nullptr;
+  const RunSignals signals = LoadRun(recipe, run, label_column);
+  out.read_s = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  out.windows = ExtractRunWindows(recipe, plan, signals);
+  out.features_s = Seconds(t0);
+  out.info = signals.info;
+  out.t0 = signals.t0;
+  out.rate_hz = signals.rate_hz;
+  out.length = signals.length;
+  out.fingerprint = ExtractionFingerprint(recipe);
+  RunSummary& s = out.summary;
+  s.name = signals.info.name;
+  s.label = signals.info.label;
+  s.streams_present = signals.streams_present;
+  s.duration_s = static_cast<double>(signals.length - 1) / signals.rate_hz;
+  for (const auto& st : signals.streams) {
+    s.measured_rate_hz.push_back(st.measured_rate_hz);
+    out.gaps += st.gaps;
+  }
+  s.windows = out.windows.rows();
+  return out;
+}
+
+WindowSet MergeExtracted(const Recipe& recipe, const std::vector<ExtractedRun>& runs) {
+  const FeaturePlan plan(recipe);
+  CheckExtracted(recipe, plan, runs);
+  WindowSet ws;
+  ws.num_features = plan.size();
+  for (std::size_t ri = 0; ri < runs.size(); ++ri) AppendWindows(ws, runs[ri].windows, static_cast<std::uint32_t>(ri));
+  return ws;
+}
+
+RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_dir, std::vector<ExtractedRun> runs,
+                                   const RecipeEvalOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   RecipeEvaluation e;
   e.recipe_name = recipe.name;
@@ -466,36 +579,18 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   e.repetitions = o.quick ? 1 : recipe.evaluation.repetitions;
   e.quick = o.quick;
   e.reference = recipe.evaluation.reference;
-  const auto progress_of = [&](const std::string& stage) {
-    return [&o, stage](std::size_t d, std::size_t t) {
-      if (o.progress) o.progress(stage, d, t);
-    };
-  };
 
-  auto t0 = std::chrono::steady_clock::now();
-  const auto infos = DiscoverRuns(recipe, data_dir);
-  const auto runs = LoadRuns(recipe, infos, o.threads, progress_of("read runs"));
-  e.timing.read_s = Seconds(t0);
-
-  t0 = std::chrono::steady_clock::now();
   const FeaturePlan plan(recipe);
-  const WindowSet ws = ExtractWindows(recipe, plan, runs, o.threads, progress_of("features"));
-  e.timing.features_s = Seconds(t0);
+  const WindowSet ws = MergeExtracted(recipe, runs);
   e.dropped_invalid = ws.dropped_invalid;
   e.dropped_unlabelled = ws.dropped_unlabelled;
-  for (const auto& r : runs) {
-    RunSummary s;
-    s.name = r.info.name;
-    s.label = r.info.label;
-    s.streams_present = r.streams_present;
-    s.duration_s = static_cast<double>(r.length - 1) / r.rate_hz;
-    for (const auto& st : r.streams) {
-      s.measured_rate_hz.push_back(st.measured_rate_hz);
-      e.gaps += st.gaps;
-    }
-    e.runs.push_back(std::move(s));
+  for (auto& r : runs) {
+    r.windows = WindowSet{};  // merged into ws
+    e.runs.push_back(r.summary);
+    e.gaps += r.gaps;
+    e.timing.read_s += r.read_s;
+    e.timing.features_s += r.features_s;
   }
-  for (const auto r : ws.run) ++e.runs[r].windows;
 
   // Views: runs with every stream on all features; with fallback, all runs on the required ones.
   std::vector<ViewData> views;
@@ -504,10 +599,10 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
     ViewData v;
     v.columns = plan.Columns(need);
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
-      if ((runs[ri].streams_present & need) == need) v.runs.push_back(static_cast<std::uint32_t>(ri));
+      if ((runs[ri].summary.streams_present & need) == need) v.runs.push_back(static_cast<std::uint32_t>(ri));
     }
     for (std::size_t w = 0; w < ws.rows(); ++w) {
-      if ((runs[ws.run[w]].streams_present & need) == need) v.rows.push_back(w);
+      if ((runs[ws.run[w]].summary.streams_present & need) == need) v.rows.push_back(w);
     }
     if (v.rows.empty()) throw DataError(fmt::format("view {}: no run has the streams it needs", name));
     ViewResult res;
@@ -524,7 +619,7 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   add_view("full", all);
   if (recipe.evaluation.missing == MissingStreams::kFallback && required != all) add_view("required", required);
 
-  t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   std::vector<std::vector<std::size_t>> folds_a(views.size()), folds_b(views.size());
   for (std::size_t v = 0; v < views.size(); ++v) {
     auto& res = e.views[v];
@@ -552,6 +647,29 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
     e.mixed = RunMixed(recipe, data_dir, o, plan, ws, views, e.views);
     e.timing.mixed_s = Seconds(t0);
   }
+  e.timing.total_s = Seconds(t_start) + e.timing.read_s + e.timing.features_s;
+  return e;
+}
+
+RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const auto infos = DiscoverRuns(recipe, data_dir);
+  const FeaturePlan plan(recipe);
+  std::vector<ExtractedRun> runs(infos.size());
+  ParallelFor(
+      infos.size(), o.threads, [&](std::size_t i) { runs[i] = ExtractRun(recipe, plan, infos[i]); },
+      [&o](std::size_t done, std::size_t total) {
+        if (o.progress) o.progress("read runs and features", done, total);
+      });
+  const double extract_s = Seconds(t_start);
+  double read_s = 0, features_s = 0;
+  for (const auto& r : runs) {
+    read_s += r.read_s;
+    features_s += r.features_s;
+  }
+  RecipeEvaluation e = EvaluateExtracted(recipe, data_dir, std::move(runs), o);
+  e.timing.read_s = read_s + features_s > 0 ? extract_s * read_s / (read_s + features_s) : 0.0;
+  e.timing.features_s = extract_s - e.timing.read_s;
   e.timing.total_s = Seconds(t_start);
   return e;
 }

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -129,71 +130,84 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
   }
 }
 
-WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs, std::size_t threads,
-                         const std::function<void(std::size_t, std::size_t)>& progress) {
+WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const RunSignals& run) {
   const std::size_t L = recipe.window_samples, H = recipe.hop_samples, P = recipe.partition_samples;
-  // Lay out every window first (cheap), then compute features in parallel over runs.
+  // Lay out the windows first, then compute their features.
   WindowSet ws;
   ws.num_features = plan.size();
-  std::vector<std::size_t> run_first(runs.size() + 1, 0);
+  // Prefix count of invalid samples: a window is valid when it holds none.
+  std::vector<std::size_t> bad(run.length + 1, 0);
+  for (std::size_t k = 0; k < run.length; ++k) bad[k + 1] = bad[k] + (run.valid[k] == 0 ? 1 : 0);
   std::uint32_t partition_id = 0;
-  for (std::size_t ri = 0; ri < runs.size(); ++ri) {
-    const auto& run = runs[ri];
-    run_first[ri] = ws.rows();
-    // Prefix count of invalid samples: a window is valid when it holds none.
-    std::vector<std::size_t> bad(run.length + 1, 0);
-    for (std::size_t k = 0; k < run.length; ++k) bad[k + 1] = bad[k] + (run.valid[k] == 0 ? 1 : 0);
-    for (std::size_t p0 = 0; p0 < run.length; p0 += P, ++partition_id) {
-      const std::size_t p1 = std::min(p0 + P, run.length);
-      // A window's class: the run's, or (per-sample labels) the label at its last sample.
-      std::vector<std::size_t> votes(recipe.classes.size(), 0);
-      for (std::size_t s = p0; s + L <= p1; s += H) {
-        if (bad[s + L] != bad[s]) {
-          ++ws.dropped_invalid;
-          continue;
-        }
-        const std::int32_t label = run.info.label >= 0 ? run.info.label : run.labels[s + L - 1];
-        if (label < 0) {
-          ++ws.dropped_unlabelled;
-          continue;
-        }
-        ++votes[static_cast<std::size_t>(label)];
-        ws.label.push_back(label);
-        ws.run.push_back(static_cast<std::uint32_t>(ri));
-        ws.partition.push_back(partition_id);
-        ws.start.push_back(s);
+  for (std::size_t p0 = 0; p0 < run.length; p0 += P, ++partition_id) {
+    const std::size_t p1 = std::min(p0 + P, run.length);
+    // A window's class: the run's, or (per-sample labels) the label at its last sample.
+    std::vector<std::size_t> votes(recipe.classes.size(), 0);
+    for (std::size_t s = p0; s + L <= p1; s += H) {
+      if (bad[s + L] != bad[s]) {
+        ++ws.dropped_invalid;
+        continue;
       }
-      // The partition's class (stratification): the class of most of its windows.
-      ws.partition_label.push_back(
-          static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
+      const std::int32_t label = run.info.label >= 0 ? run.info.label : run.labels[s + L - 1];
+      if (label < 0) {
+        ++ws.dropped_unlabelled;
+        continue;
+      }
+      ++votes[static_cast<std::size_t>(label)];
+      ws.label.push_back(label);
+      ws.run.push_back(0);
+      ws.partition.push_back(partition_id);
+      ws.start.push_back(s);
     }
+    // The partition's class (stratification): the class of most of its windows.
+    ws.partition_label.push_back(static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
   }
-  run_first[runs.size()] = ws.rows();
   ws.features.assign(ws.rows() * ws.num_features, 0.0);
 
-  struct Worker {
-    FeaturePlan::Scratch scratch;
-    std::vector<std::span<const double>> win;
-  };
-  // One scratch per run keeps the work function free of shared state.
-  ParallelFor(
-      runs.size(), threads,
-      [&](std::size_t ri) {
-        Worker w{plan.MakeScratch(), std::vector<std::span<const double>>(recipe.channel_names.size())};
-        const auto& run = runs[ri];
-        for (std::size_t row = run_first[ri]; row < run_first[ri + 1]; ++row) {
-          for (std::size_t c = 0; c < w.win.size(); ++c) {
-            w.win[c] = run.channels[c].empty() ? std::span<const double>{}
-                                               : std::span<const double>(run.channels[c].data() + ws.start[row], L);
-          }
-          try {
-            plan.Compute(w.win, std::span<double>(ws.features.data() + row * ws.num_features, ws.num_features), w.scratch);
-          } catch (const std::runtime_error& e) {
-            throw DataError(fmt::format("run {}: window at {:.3f} s: {}", run.info.name, run.Time(ws.start[row]), e.what()));
-          }
-        }
-      },
-      progress);
+  FeaturePlan::Scratch scratch = plan.MakeScratch();
+  std::vector<std::span<const double>> win(recipe.channel_names.size());
+  for (std::size_t row = 0; row < ws.rows(); ++row) {
+    for (std::size_t c = 0; c < win.size(); ++c) {
+      win[c] = run.channels[c].empty() ? std::span<const double>{} : std::span<const double>(run.channels[c].data() + ws.start[row], L);
+    }
+    try {
+      plan.Compute(win, std::span<double>(ws.features.data() + row * ws.num_features, ws.num_features), scratch);
+    } catch (const std::runtime_error& e) {
+      throw DataError(fmt::format("run {}: window at {:.3f} s: {}", run.info.name, run.Time(ws.start[row]), e.what()));
+    }
+  }
+  return ws;
+}
+
+void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_offset) {
+  if (into.rows() == 0 && into.partition_label.empty()) {
+    into.num_features = part.num_features;
+  } else if (into.num_features != part.num_features) {
+    throw std::invalid_argument(fmt::format("AppendWindows: windows with {} features cannot follow windows with {}", part.num_features,
+                                            into.num_features));
+  }
+  const auto partition_offset = static_cast<std::uint32_t>(into.partition_label.size());
+  into.features.insert(into.features.end(), part.features.begin(), part.features.end());
+  into.label.insert(into.label.end(), part.label.begin(), part.label.end());
+  for (const auto r : part.run) into.run.push_back(r + run_offset);
+  for (const auto p : part.partition) into.partition.push_back(p + partition_offset);
+  into.start.insert(into.start.end(), part.start.begin(), part.start.end());
+  into.partition_label.insert(into.partition_label.end(), part.partition_label.begin(), part.partition_label.end());
+  into.dropped_invalid += part.dropped_invalid;
+  into.dropped_unlabelled += part.dropped_unlabelled;
+}
+
+WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs, std::size_t threads,
+                         const std::function<void(std::size_t, std::size_t)>& progress) {
+  // Each run on its own (one scratch per run keeps the work free of shared state), then in run order.
+  std::vector<WindowSet> parts(runs.size());
+  ParallelFor(runs.size(), threads, [&](std::size_t ri) { parts[ri] = ExtractRunWindows(recipe, plan, runs[ri]); }, progress);
+  WindowSet ws;
+  ws.num_features = plan.size();
+  for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+    AppendWindows(ws, parts[ri], static_cast<std::uint32_t>(ri));
+    parts[ri] = WindowSet{};  // free the part's copy
+  }
   return ws;
 }
 

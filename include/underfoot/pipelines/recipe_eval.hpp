@@ -98,6 +98,55 @@ struct RecipeEvaluation {
   } timing;
 };
 
+/// One run's part of an evaluation (phase 1, ExtractRun): everything the views, the cross-validation,
+/// the exported windows and the run table need from that run, without its signals. It depends on
+/// no other run, so the parts can be made anywhere (threads, processes, a Dask cluster) and merged
+/// in run order by EvaluateExtracted.
+struct ExtractedRun {
+  RunInfo info;
+  RunSummary summary;  ///< its row of RecipeEvaluation::runs (windows = windows.rows())
+  std::size_t gaps = 0;  ///< stream gaps (StreamStats::gaps), summed over its streams
+  /// Its clock (RunSignals::t0, rate_hz, length): clock sample k is at Time(k), run time, seconds.
+  double t0 = 0.0, rate_hz = 0.0;
+  std::size_t length = 0;
+  /// Its windows and features, numbered as the run's own: run index 0, partition ids from 0.
+  WindowSet windows;
+  /// ExtractionFingerprint of the recipe it was extracted with (EvaluateExtracted refuses others).
+  std::uint32_t fingerprint = 0;
+  double read_s = 0.0, features_s = 0.0;  ///< seconds spent reading the run and computing its windows
+  [[nodiscard]] double Time(std::size_t k) const { return t0 + static_cast<double>(k) / rate_hz; }
+};
+
+/// CRC-32 (io::Crc32) of everything in the recipe that shapes extracted windows: dataset labelling
+/// and classes, streams, clock, derived channels, window, hop and partition lengths, and the feature
+/// blocks. The model, smoothing and other evaluation keys do not enter it: a part serves any of them.
+std::uint32_t ExtractionFingerprint(const Recipe& recipe);
+
+/// Phase 1 for one run: reads it (LoadRun, with the recipe's label column when labels are per
+/// sample), cuts its windows and computes their features (ExtractRunWindows), and summarises it.
+/// Throws DataError naming the file or run, as EvaluateRecipe does.
+ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run);
+/// The same with the recipe's feature plan already built (FeaturePlan(recipe)).
+ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const RunInfo& run);
+
+/// Phase 2: views, cross-validation (a) and (b), the exported windows and (c), over parts made by
+/// ExtractRun with this recipe. `runs` must be in the order DiscoverRuns gives (class, then id; a
+/// subset is allowed): their position is their run index, and their partitions are numbered in this
+/// order, so that the parts of every discovered run give exactly EvaluateRecipe's numbers. `data_dir`
+/// is where (c) finds its run. Throws std::invalid_argument naming the run for parts out of order,
+/// repeated, extracted with another recipe (fingerprint) or inconsistent (damaged on the way).
+/// Timing: read_s and features_s are the parts' own seconds summed over runs (one thread's worth);
+/// total_s adds this call's time to them.
+RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const std::filesystem::path& data_dir, std::vector<ExtractedRun> runs,
+                                   const RecipeEvalOptions& options);
+
+/// The merged windows of the parts, as EvaluateExtracted uses them: part i's windows get run index
+/// i, partitions are numbered in part order. The parts are checked as by EvaluateExtracted.
+WindowSet MergeExtracted(const Recipe& recipe, const std::vector<ExtractedRun>& runs);
+
+/// DiscoverRuns, then ExtractRun of every run on `options.threads` threads (progress stage "read runs
+/// and features", one step per run), then EvaluateExtracted. Timing: read_s and features_s share the
+/// wall-clock time of the extraction in proportion to the runs' own seconds; total_s is the whole call.
 RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const std::filesystem::path& data_dir, const RecipeEvalOptions& options);
 
 nlohmann::json ToJson(const RecipeEvaluation& e);

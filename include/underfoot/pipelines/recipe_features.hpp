@@ -63,8 +63,20 @@ struct WindowSet {
 };
 
 /// Cuts every run into partitions and windows and computes the features, on `threads` threads.
+/// The same as ExtractRunWindows of each run appended in run order (AppendWindows): run indices are
+/// positions in `runs`, partition ids count the partitions of all runs in run order.
 WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs,
                          std::size_t threads, const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/// The windows of one run alone, with their features: run index 0 and partition ids 0, 1, ... of its
+/// own partitions. Throws DataError naming the run and the window's time if a descriptor refuses a window.
+WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const RunSignals& run);
+
+/// Appends `part` (windows numbered as by ExtractRunWindows or ExtractWindows: runs and partitions
+/// from 0) after the windows of `into`: its run indices are shifted by `run_offset`, its partition ids
+/// by the number of partitions `into` has, and the dropped-window counts are added. `into` takes
+/// part's num_features when it has no windows yet; otherwise they must agree (std::invalid_argument).
+void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_offset);
 
 /// Streaming windower: fed one clock sample of every recipe channel at a time; every hop samples
 /// once a window is full it yields the window's features. Windows containing an invalid sample are
