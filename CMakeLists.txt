@@ -11,6 +11,7 @@ option(UNDERFOOT_HOST "Build the host layers (io, eval, pipelines, CLI, tests)" 
 option(UNDERFOOT_FIRMWARE "Build the microcontroller firmware example (cross builds)" OFF)
 option(UNDERFOOT_BENCH "Build the Google Benchmark suite" ON)
 option(UNDERFOOT_FUZZ "Build the libFuzzer targets in fuzz/ (clang; preset fuzz, scripts/fuzz.sh)" OFF)
+option(UNDERFOOT_PYTHON "Build the Python package (bindings/python: pybind11, /usr/bin/python3)" ON)
 
 include(cmake/warnings.cmake)
 
@@ -41,6 +42,11 @@ endif()
 
 if(NOT UNDERFOOT_HOST)
   return()
+endif()
+
+# The host libraries are linked into the Python extension too: position-independent code.
+if(UNDERFOOT_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
 find_package(fmt REQUIRED)
@@ -151,4 +157,7 @@ if(UNDERFOOT_BENCH)
 endif()
 if(UNDERFOOT_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(UNDERFOOT_PYTHON)
+  add_subdirectory(bindings/python)
 endif()

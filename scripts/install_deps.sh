@@ -7,6 +7,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libkissfft-dev libeigen3-dev libsvm-dev libxgboost-dev
   python3 python3-numpy python3-scipy python3-sklearn python3-xgboost python3-websocket python3-pil
+  python3-dev pybind11-dev python3-pytest python3-matplotlib python3-dask python3-distributed
   socat chromium
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
   qemu-system-arm valgrind

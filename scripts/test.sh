@@ -3,7 +3,8 @@
 # the microcontroller check (models exported, firmware cross-built for Cortex-M4F and Cortex-M0+
 # with heap use refused, run under qemu and compared with the host, size budgets enforced:
 # scripts/mcu_check.sh, docs/mcu.md), a quick side-by-side benchmark run whose outputs must
-# match numpy/scikit-learn, the stream soak, and each libFuzzer target for 60 s.
+# match numpy/scikit-learn, the stream soak, and each libFuzzer target for 60 s. The Python
+# package's tests run in the dev (quick ones) and release (heavy ones: CLI parity, Dask) suites.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -25,6 +26,14 @@ cmake --build --preset release -j"$jobs"
 # The heavy end-to-end tests (CTest label "heavy": the simulated impact-pad protocol) run here,
 # on the optimised build; the dev and ASan presets leave them out.
 ctest --preset release -j"$jobs"
+echo "== Python package: installed copy imports and works; binding overhead and descriptor throughput against numpy =="
+py_prefix=$(mktemp -d)
+cmake --install build/release --component python --prefix "$py_prefix" >/dev/null
+(cd "$py_prefix" && PYTHONPATH=$(echo "$py_prefix"/lib/python3*/dist-packages) /usr/bin/python3 -c \
+  'import numpy as np, underfoot; X = np.random.default_rng(0).normal(size=(60, 3)); y = (X[:, 0] > 0).astype(int);
+assert underfoot.KNNClassifier().fit(X, y).score(X, y) > 0.8; print("installed package OK:", underfoot.__file__)')
+rm -rf "$py_prefix"
+PYTHONPATH=build/release/python /usr/bin/python3 bench/python_bench.py --quick --out build/release/python_quick.json
 echo "== microcontroller: export, firmware for Cortex-M4F / M0+, qemu vs host, size budgets =="
 bash scripts/mcu_check.sh build/release build/mcu
 /usr/bin/python3 bench/compare_foot_force.py --build-dir build/release --quick --out build/release/foot_force_quick.json

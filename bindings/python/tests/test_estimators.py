@@ -1,0 +1,227 @@
+"""The scikit-learn estimators over the C++ classifiers (bindings/python/underfoot/_estimators.py).
+
+Checked: defaults equal the C++ defaults; sklearn's clone, cross_val_score, Pipeline and
+GridSearchCV accept every estimator; predictions agree with scikit-learn's own models where the
+method is the same (Gaussian naive Bayes, kNN, logistic regression); labels of any type round
+trip; model files round trip and are the CLI's format; errors carry the C++ messages.
+"""
+
+import pickle
+import re
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.datasets import load_iris, make_classification
+from sklearn.exceptions import NotFittedError
+from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_score
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+
+import underfoot
+
+ESTIMATORS = [
+    underfoot.RandomForestClassifier(num_trees=30),
+    underfoot.GaussianNBClassifier(),
+    underfoot.KNNClassifier(k=5),
+    underfoot.SVMClassifier(C=10.0),
+    underfoot.MLPClassifier(hidden=(16,), epochs=300),
+    underfoot.LogisticRegressionClassifier(),
+    underfoot.DecisionTreeClassifier(max_depth=5),
+    underfoot.XGBoostClassifier(num_rounds=20, max_depth=3),
+]
+IDS = [type(e).__name__ for e in ESTIMATORS]
+
+
+@pytest.fixture(scope="module")
+def iris():
+    X, y = load_iris(return_X_y=True)
+    return np.ascontiguousarray(X), y
+
+
+@pytest.mark.parametrize("est", ESTIMATORS, ids=IDS)
+def test_defaults_are_the_cpp_defaults(est):
+    """An estimator made without arguments has the C++ struct's defaults for every parameter."""
+    cls = type(est)
+    default = cls()
+    cpp = underfoot.model_params(underfoot.model_table(cls._type, {}))
+    for name, value in default.get_params().items():
+        key = cls._rename.get(name, name)
+        assert key in cpp, f"{name} is not a parameter of the C++ {cls._type}"
+        want = cpp[key]
+        assert (list(value) if isinstance(value, tuple) else value) == want, f"{cls.__name__}.{name}: {value!r} != C++ {want!r}"
+
+
+@pytest.mark.parametrize("est", ESTIMATORS, ids=IDS)
+def test_cross_val_score_pipeline_and_clone(est, iris):
+    X, y = iris
+    cv = StratifiedKFold(5, shuffle=True, random_state=0)
+    scores = cross_val_score(clone(est), X, y, cv=cv)
+    assert scores.shape == (5,)
+    assert scores.mean() > 0.85, f"{type(est).__name__}: {scores}"  # iris: every method here gets > 0.9
+    pipe = Pipeline([("scale", StandardScaler()), ("model", clone(est))])
+    piped = cross_val_score(pipe, X, y, cv=cv)
+    assert piped.mean() > 0.85
+    # clone copies the parameters, not the fit
+    fitted = clone(est).fit(X, y)
+    assert not hasattr(clone(fitted), "model_")
+    assert clone(fitted).get_params() == est.get_params()
+
+
+@pytest.mark.parametrize("est", ESTIMATORS, ids=IDS)
+def test_fit_predict_proba_and_pickle(est, iris):
+    X, y = iris
+    m = clone(est).fit(X, y)
+    p = m.predict_proba(X)
+    assert p.shape == (len(X), 3) and p.dtype == np.float64
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, atol=1e-9)
+    pred = m.predict(X)
+    np.testing.assert_array_equal(pred, m.classes_[np.argmax(p, axis=1)])
+    assert m.score(X, y) > 0.9
+    again = pickle.loads(pickle.dumps(m))
+    np.testing.assert_array_equal(again.predict_proba(X), p)
+
+
+def test_grid_search_sets_params():
+    X, y = make_classification(n_samples=300, n_features=8, n_informative=5, n_classes=3, random_state=1)
+    gs = GridSearchCV(underfoot.KNNClassifier(), {"k": [1, 5, 15]}, cv=3).fit(X, y)
+    assert gs.best_params_["k"] in (1, 5, 15)
+    assert gs.best_estimator_.k == gs.best_params_["k"]
+    assert len(gs.cv_results_["mean_test_score"]) == 3
+
+
+def test_gaussian_nb_equals_sklearn(iris):
+    from sklearn.naive_bayes import GaussianNB
+
+    X, y = iris
+    ours = underfoot.GaussianNBClassifier().fit(X, y)
+    ref = GaussianNB().fit(X, y)
+    np.testing.assert_allclose(ours.predict_proba(X), ref.predict_proba(X), rtol=1e-9, atol=1e-12)
+
+
+def test_knn_equals_sklearn_without_standardisation():
+    from sklearn.neighbors import KNeighborsClassifier
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(400, 6))
+    y = (X[:, 0] + 0.5 * X[:, 1] + rng.normal(scale=0.5, size=400) > 0).astype(int) + (X[:, 2] > 1)
+    Xq = rng.normal(size=(200, 6))
+    for k in (1, 4, 7):
+        ours = underfoot.KNNClassifier(k=k, standardize=False).fit(X, y)
+        ref = KNeighborsClassifier(n_neighbors=k).fit(X, y)
+        np.testing.assert_allclose(ours.predict_proba(Xq), ref.predict_proba(Xq), atol=1e-12)
+        assert (ours.predict(Xq) == ref.predict(Xq)).mean() > 0.97  # ties of the vote may break differently
+
+
+def test_logistic_regression_close_to_sklearn(iris):
+    from sklearn.linear_model import LogisticRegression
+
+    X, y = iris
+    ours = underfoot.LogisticRegressionClassifier(C=1.0, standardize=False).fit(X, y)
+    ref = LogisticRegression(C=1.0, tol=1e-10, max_iter=10000).fit(X, y)
+    np.testing.assert_allclose(ours.predict_proba(X), ref.predict_proba(X), atol=1e-4)
+
+
+def test_any_labels_round_trip(iris):
+    X, y = iris
+    names = np.array(["asphalt", "grass", "ice"])[y]
+    m = underfoot.RandomForestClassifier(num_trees=10).fit(X, names)
+    assert list(m.classes_) == ["asphalt", "grass", "ice"]
+    assert set(m.predict(X)) <= set(names)
+    assert m.feature_importances_.shape == (4,)
+    np.testing.assert_allclose(m.feature_importances_.sum(), 1.0)
+
+
+def test_model_file_round_trip(tmp_path, iris):
+    X, y = iris
+    m = underfoot.XGBoostClassifier(num_rounds=5).fit(X, y)
+    path = tmp_path / "m.model"
+    m.save(path)
+    assert path.read_bytes().startswith(b"UNDERFOOT-MODEL")
+    back = underfoot.XGBoostClassifier.load(path)
+    np.testing.assert_array_equal(back.predict_proba(X), m.predict_proba(X))
+    assert back.get_params()["num_rounds"] == 5
+    with pytest.raises(ValueError, match="holds a 'xgboost' model, not a 'knn' one"):
+        underfoot.KNNClassifier.load(path)
+    data = bytearray(path.read_bytes())
+    data[-10] ^= 0x01
+    path.write_bytes(bytes(data))
+    with pytest.raises(underfoot.ModelFileError, match="checksum mismatch"):
+        underfoot.XGBoostClassifier.load(path)
+
+
+def test_errors_carry_the_cpp_messages(iris):
+    X, y = iris
+    with pytest.raises(underfoot.RecipeError, match=r"model\.k: 0 is out of range \[1, 1000\]"):
+        underfoot.KNNClassifier(k=0).fit(X, y)
+    with pytest.raises(underfoot.RecipeError, match=r"model\.num_trees"):
+        underfoot.RandomForestClassifier(num_trees=-3).fit(X, y)
+    bad = X.copy()
+    bad[7, 2] = np.nan
+    with pytest.raises(ValueError, match=r"row 7.*col(umn)? 2|column 2.*row 7"):
+        underfoot.GaussianNBClassifier().fit(bad, y)
+    with pytest.raises(NotFittedError):
+        underfoot.KNNClassifier().predict(X)
+    m = underfoot.KNNClassifier().fit(X, y)
+    with pytest.raises(ValueError, match="X has 3 features, but KNNClassifier is expecting 4 features"):
+        m.predict(X[:, :3])  # sklearn's check, as for its own estimators
+    with pytest.raises(ValueError, match="X has 3 features, but the classifier was fitted with 4"):
+        m.model_.predict(np.ascontiguousarray(X[:, :3]))  # the binding's own check underneath
+    with pytest.raises(ValueError, match="Expected 2D array, got 1D array"):
+        m.predict(X[0])
+    with pytest.raises(ValueError, match="X: expected a 2-D array"):
+        m.model_.predict(X[0])
+    with pytest.raises(TypeError, match="cannot be a model parameter"):
+        underfoot.KNNClassifier(k={"a": 1}).fit(X, y)
+
+
+def test_no_copy_of_a_contiguous_float64_input(iris):
+    """A C-contiguous float64 X reaches C++ as is (numpy shares the buffer, nothing is converted)."""
+    X, y = iris
+    est = underfoot.GaussianNBClassifier()
+    assert est._check_X(X) is X
+    Xf = X.astype(np.float32)
+    assert est._check_X(Xf).dtype == np.float64
+
+
+
+# scikit-learn's own estimator checks (sklearn.utils.estimator_checks, 1.2), every one of them.
+# One deviation: fitting one sample is refused by the C++ trainers with their own messages, which do
+# not contain the phrases the check looks for ("1 sample", ...); those messages are asserted below.
+CHECKED = [
+    underfoot.GaussianNBClassifier(),
+    underfoot.KNNClassifier(),
+    underfoot.RandomForestClassifier(num_trees=10),
+    underfoot.DecisionTreeClassifier(),
+    underfoot.LogisticRegressionClassifier(),
+    underfoot.SVMClassifier(),
+    underfoot.XGBoostClassifier(num_rounds=10),
+    underfoot.MLPClassifier(hidden=(16,), epochs=100),
+]
+ONE_SAMPLE_MESSAGE = {
+    "GaussianNBClassifier": "variance of feature 0 in class 0 is 0 even after smoothing",
+    "KNNClassifier": "k = 3 must be in 1..min(kMaxK = 64, rows = 1)",
+}
+
+
+@pytest.mark.parametrize("est", CHECKED, ids=[type(e).__name__ for e in CHECKED])
+def test_sklearn_estimator_checks(est):
+    import warnings
+
+    from sklearn.utils.estimator_checks import check_estimator
+
+    name = type(est).__name__
+    failed = []
+    for e, check in check_estimator(est, generate_only=True):
+        check_name = getattr(check, "func", check).__name__
+        if check_name == "check_fit2d_1sample" and name in ONE_SAMPLE_MESSAGE:
+            with pytest.raises(ValueError, match=re.escape(ONE_SAMPLE_MESSAGE[name])):
+                clone(e).fit(np.random.default_rng(0).random((1, 10)), np.array([1]))
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                check(e)
+        except Exception as ex:  # noqa: BLE001 - collect every failing check, then report them all
+            failed.append(f"{check_name}: {str(ex).splitlines()[0] if str(ex) else type(ex).__name__}")
+    assert not failed, "\n".join(failed)
