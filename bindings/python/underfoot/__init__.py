@@ -19,9 +19,11 @@ from ._estimators import (
 )
 from ._underfoot import Classifier, ModelFileError, RecipeError, model_params
 from ._underfoot import descriptors, evaluation, filters, recipes, sim
+from ._underfoot.recipes import DataError
 
 __all__ = [
     "Classifier",
+    "DataError",
     "DecisionTreeClassifier",
     "GaussianNBClassifier",
     "KNNClassifier",
