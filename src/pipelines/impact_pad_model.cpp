@@ -116,18 +116,6 @@ features::ImpactPadFeatureConfig FeaturesFromJson(const json& j, const std::stri
   return c;
 }
 
-std::string_view MemoryFormName(models::MemoryForm f) {
-  switch (f) {
-    case models::MemoryForm::kLinear:
-      return "linear";
-    case models::MemoryForm::kPolynomial:
-      return "polynomial";
-    case models::MemoryForm::kExponential:
-      return "exponential";
-  }
-  return "exponential";
-}
-
 models::MemoryFunction<models::kMaxClasses> MakeMemory(std::size_t classes, const models::MemoryFunctionConfig& c) {
   auto m = models::MemoryFunction<models::kMaxClasses>::Make(classes, c);
   if (!m) throw std::invalid_argument(std::string("impact-pad model: memory: ") + m.error().message);
@@ -178,7 +166,7 @@ json ImpactPadModelToJson(const ImpactPadModel& m) {
           {"classes", m.classes},
           {"features", FeaturesToJson(m.features)},
           {"feature_names", std::move(names)},
-          {"memory", {{"form", std::string(MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
+          {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
           {"classifier", m.classifier->ToJson()},
           {"training", {{"rows", m.training_rows}, {"source", m.training_source}}}};
 }

@@ -348,6 +348,14 @@ bool CheckSeal(const std::string& text, const std::string& name) {
   return true;
 }
 
+toml::table ParseToml(const std::string& text, const std::string& name) {
+  try {
+    return toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
+  }
+}
+
 }  // namespace
 
 std::string SealRecipe(const std::string& text) {
@@ -369,12 +377,7 @@ std::string SealRecipe(const std::string& text) {
 Recipe ParseRecipe(const std::string& text, const std::string& name) {
   const bool sealed = CheckSeal(text, name);
   const Reader r(name);
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
-  }
+  const toml::table root = ParseToml(text, name);
   Recipe rec;
   rec.source = name;
   r.CheckKeys(root, "", {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features", "model",
@@ -643,14 +646,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
 }
 
 models::train::ModelSpec ParseModelTable(const std::string& text, const std::string& name) {
-  const Reader r(name);
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
-  }
-  return ParseModel(r, root);
+  return ParseModel(Reader(name), ParseToml(text, name));
 }
 
 Recipe LoadRecipe(const std::filesystem::path& path) {

@@ -149,18 +149,6 @@ class PyMemory : public PySmoother<Memory> {
   models::MemoryFunctionConfig config_;
 };
 
-const char* FormName(models::MemoryForm f) {
-  switch (f) {
-    case models::MemoryForm::kLinear:
-      return "linear";
-    case models::MemoryForm::kPolynomial:
-      return "polynomial";
-    case models::MemoryForm::kExponential:
-      return "exponential";
-  }
-  return "?";
-}
-
 models::MemoryForm ParseForm(const std::variant<models::MemoryForm, std::string>& form) {
   if (const auto* f = std::get_if<models::MemoryForm>(&form)) return *f;
   const std::string& s = std::get<std::string>(form);
@@ -325,7 +313,7 @@ void RegisterSmoothers(py::module_& f) {
       .def_readwrite("a", &models::MemoryFunctionConfig::a)
       .def_readwrite("b", &models::MemoryFunctionConfig::b)
       .def("__repr__", [](const models::MemoryFunctionConfig& c) {
-        return fmt::format("MemoryFunctionConfig(form='{}', a={}, b={})", FormName(c.form), c.a, c.b);
+        return fmt::format("MemoryFunctionConfig(form='{}', a={}, b={})", models::MemoryFormName(c.form), c.a, c.b);
       });
 
   py::class_<PyMemory> memory(f, "MemoryFunction",

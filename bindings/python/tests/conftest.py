@@ -40,3 +40,15 @@ def shared_data():
     if not SHARED_DATA.is_dir():
         pytest.skip(f"{SHARED_DATA} is missing")
     return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def boreal(shared_data, source_dir):
+    """(recipe, data folder) of BorealTC."""
+    return str(source_dir / "recipes" / "borealtc.toml"), str(shared_data / "borealtc_husky")
+
+
+@pytest.fixture(scope="session")
+def hapmat(shared_data, source_dir):
+    """(recipe, data folder) of HapMat."""
+    return str(source_dir / "recipes" / "hapmat.toml"), str(shared_data / "hapmat_imu_texture")

@@ -31,16 +31,6 @@ def client():
             yield c
 
 
-@pytest.fixture(scope="module")
-def boreal(shared_data, source_dir):
-    return str(source_dir / "recipes" / "borealtc.toml"), str(shared_data / "borealtc_husky")
-
-
-@pytest.fixture(scope="module")
-def hapmat(shared_data, source_dir):
-    return str(source_dir / "recipes" / "hapmat.toml"), str(shared_data / "hapmat_imu_texture")
-
-
 def test_dask_equals_single_process_borealtc(client, boreal):
     runs = recipes.discover_runs(*boreal)
     seen = []

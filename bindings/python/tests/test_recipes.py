@@ -71,16 +71,6 @@ def cli_evaluate(cli, tmp_path_factory, recipe, data, *extra):
 
 
 @pytest.fixture(scope="module")
-def boreal(shared_data, source_dir):
-    return str(source_dir / "recipes" / "borealtc.toml"), str(shared_data / "borealtc_husky")
-
-
-@pytest.fixture(scope="module")
-def hapmat(shared_data, source_dir):
-    return str(source_dir / "recipes" / "hapmat.toml"), str(shared_data / "hapmat_imu_texture")
-
-
-@pytest.fixture(scope="module")
 def boreal_cli(cli, tmp_path_factory, boreal):
     return cli_evaluate(cli, tmp_path_factory, *boreal)
 

@@ -106,6 +106,16 @@ class HmmForwardFilter {
 /// average) and polynomial (a = 2, b = 3) defaults are ours (the study compares the three).
 enum class MemoryForm { kLinear, kPolynomial, kExponential };
 
+/// The form's name as model files and recipes spell it ("linear", "polynomial", "exponential").
+constexpr const char* MemoryFormName(MemoryForm f) {
+  switch (f) {
+    case MemoryForm::kLinear: return "linear";
+    case MemoryForm::kPolynomial: return "polynomial";
+    case MemoryForm::kExponential: return "exponential";
+  }
+  return "unknown";
+}
+
 struct MemoryFunctionConfig {
   MemoryForm form = MemoryForm::kExponential;
   double a = 3.0;  ///< f1's constant
