@@ -30,25 +30,6 @@ std::vector<std::string> SplitSpaces(const std::string& line) {
   return parts;
 }
 
-// A decimal number as the writer prints it: digits only, no sign, no leading zero.
-template <class T>
-bool ParseDecimal(const std::string& s, T& out) {
-  if (s.empty() || (s.size() > 1 && s[0] == '0')) return false;
-  for (const char c : s)
-    if (c < '0' || c > '9') return false;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
-  return ec == std::errc() && ptr == s.data() + s.size();
-}
-
-// The CRC as the writer prints it: 8 lowercase hex digits.
-bool ParseCrc(const std::string& s, std::uint32_t& out) {
-  if (s.size() != 8) return false;
-  for (const char c : s)
-    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out, 16);
-  return ec == std::errc() && ptr == s.data() + s.size();
-}
-
 }  // namespace
 
 void WriteModelFile(const std::filesystem::path& path, const std::string& kind, const nlohmann::json& payload) {
@@ -96,7 +77,7 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
   if (parts[0] != kMagic) {
     throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{} ')", name, kMagic));
   }
-  if (!ParseDecimal(parts[1], version) || version < 1) {
+  if (!ParseDecimalText(parts[1], version) || version < 1) {
     throw ModelFileError(fmt::format("{}: line 1: format version '{}' is not a positive integer", name, ShownText(parts[1])));
   }
   if (version > kModelFormatVersion) {
@@ -109,10 +90,10 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
   }
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  if (!ParseDecimal(parts[3], bytes)) {
+  if (!ParseDecimalText(parts[3], bytes)) {
     throw ModelFileError(fmt::format("{}: line 1: payload size '{}' is not a decimal number", name, ShownText(parts[3])));
   }
-  if (!ParseCrc(parts[4], crc)) {
+  if (!ParseCrcText(parts[4], crc)) {
     throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 lowercase hex digits", name, ShownText(parts[4])));
   }
   const std::string body = image.substr(newline + 1);

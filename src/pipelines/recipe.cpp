@@ -4,7 +4,6 @@
 
 #include <fmt/format.h>
 
-#include <charconv>
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -306,12 +305,6 @@ namespace {
 
 constexpr std::string_view kSealPrefix = "# underfoot-checksum: crc32=";
 
-bool IsLowerHex(std::string_view s) {
-  for (const char c : s)
-    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
-  return !s.empty();
-}
-
 // Verifies the seal line, if the text starts with one; returns whether it does.
 bool CheckSeal(const std::string& text, const std::string& name) {
   if (text.rfind("# underfoot-checksum", 0) != 0) return false;
@@ -323,14 +316,10 @@ bool CheckSeal(const std::string& text, const std::string& name) {
   };
   if (nl == std::string::npos || line.rfind(kSealPrefix, 0) != 0) throw bad();
   const std::string_view rest = line.substr(kSealPrefix.size());
-  if (rest.size() < 8 + 7 || !IsLowerHex(rest.substr(0, 8)) || rest.substr(8, 7) != " bytes=") throw bad();
-  const std::string_view digits = rest.substr(15);
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  const auto [p1, e1] = std::from_chars(digits.data(), digits.data() + digits.size(), bytes);
-  const auto [p2, e2] = std::from_chars(rest.data(), rest.data() + 8, crc, 16);
-  if (digits.empty() || (digits.size() > 1 && digits[0] == '0') || e1 != std::errc() || p1 != digits.data() + digits.size() ||
-      digits.find_first_not_of("0123456789") != std::string_view::npos || e2 != std::errc() || p2 != rest.data() + 8) {
+  if (rest.size() < 8 + 7 || !io::ParseCrcText(rest.substr(0, 8), crc) || rest.substr(8, 7) != " bytes=" ||
+      !io::ParseDecimalText(rest.substr(15), bytes)) {
     throw bad();
   }
   const std::string_view body(text.data() + nl + 1, text.size() - nl - 1);
