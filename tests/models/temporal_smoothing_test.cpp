@@ -93,6 +93,10 @@ TEST(MemoryFunction, LinearAndPolynomialForms) {
   EXPECT_NEAR(t[0], a / (a + b), 1e-15);
   EXPECT_FALSE(MemoryFunction<4>::Make(5, {}).has_value());
   EXPECT_FALSE(MemoryFunction<4>::Make(2, {MemoryForm::kExponential, 0.0, 8.0}).has_value());
+  // A form that is none of the three (an integer cast into the enum) is refused, not run as "return s".
+  const auto bad = MemoryFunction<4>::Make(2, {static_cast<MemoryForm>(7), 1.0, 1.0});
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_STREQ(bad.error().message, "memory function form must be linear, polynomial or exponential");
 }
 
 }  // namespace

@@ -304,7 +304,9 @@ class MotorKalmanFilter {
 
   /// One sample of the motor: the measured current (A) and speed (rad/s) and the speed set-point
   /// (rad/s) in force over the period that ends with this sample. Applies the reset rule, else
-  /// predicts and updates. No allocation.
+  /// predicts and updates. No allocation. Unchecked hot path: the three values must be finite (a
+  /// NaN would stay in the state until Reset); the readers and the stream service refuse
+  /// non-finite samples before they get here, and the Python bindings check them.
   MotorEstimate<T> Step(State& s, T current, T speed, T setpoint) const {
     if (!s.started || std::fabs(setpoint - s.setpoint) > threshold_) {
       Initialise(s, current, speed, setpoint);

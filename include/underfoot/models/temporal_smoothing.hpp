@@ -36,6 +36,9 @@ class EmaSmoother {
   }
   void Reset() { started_ = false; }
   /// Feeds the probabilities of the next window (num_classes values) and writes the smoothed ones.
+  /// Unchecked hot path: p and out hold num_classes values, p finite in [0, 1]; a classifier's
+  /// output is, and the boundaries (model files, the stream service, the Python bindings) check
+  /// what comes from outside.
   void Update(std::span<const double> p, std::span<double> out) {
     for (std::size_t j = 0; j < n_; ++j) s_[j] = started_ ? (1.0 - alpha_) * s_[j] + alpha_ * p[j] : p[j];
     started_ = true;
@@ -75,6 +78,7 @@ class HmmForwardFilter {
   void Reset() {
     for (std::size_t j = 0; j < n_; ++j) b_[j] = prior_[j];
   }
+  /// One forward step (eq. 19-20 above); the same unchecked contract as EmaSmoother::Update.
   void Update(std::span<const double> p, std::span<double> out) {
     const double off = q_ / static_cast<double>(n_ - 1);
     double total = 0.0;
@@ -127,6 +131,8 @@ class MemoryFunction {
  public:
   static core::Expected<MemoryFunction> Make(std::size_t num_classes, const MemoryFunctionConfig& config) {
     if (num_classes < 1 || num_classes > kMaxClasses) return core::Error{"num_classes must be in 1..kMaxClasses"};
+    if (config.form != MemoryForm::kLinear && config.form != MemoryForm::kPolynomial && config.form != MemoryForm::kExponential)
+      return core::Error{"memory function form must be linear, polynomial or exponential"};
     if (!(config.a > 0.0 && config.a < 50.0) || !(config.b > 0.0 && config.b < 50.0))
       return core::Error{"memory function constants a and b must be in (0, 50)"};
     MemoryFunction m;
@@ -135,7 +141,8 @@ class MemoryFunction {
     return m;
   }
   void Reset() { started_ = false; }
-  /// Feeds the probabilities of the next step (num_classes values in [0, 1]) and writes s.
+  /// Feeds the probabilities of the next step (num_classes values in [0, 1]) and writes s; the same
+  /// unchecked contract as EmaSmoother::Update.
   void Update(std::span<const double> p, std::span<double> out) {
     double total = 0.0;
     for (std::size_t j = 0; j < n_; ++j) {
