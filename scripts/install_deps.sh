@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages Underfoot needs to build, test and run (nothing else is fetched).
 set -euo pipefail
 packages=(
-  cmake ninja-build g++ pkg-config
+  cmake ninja-build g++ pkg-config ccache
   clang clang-14 libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libkissfft-dev libeigen3-dev libsvm-dev libxgboost-dev

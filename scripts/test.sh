@@ -9,6 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 jobs=$(nproc)
+# ccache (in the presets) keys on paths relative to the checkout, so a fresh clone elsewhere on the
+# same machine reuses the objects of an earlier build.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 
 echo "== dev build + tests =="
 cmake --preset dev >/dev/null
