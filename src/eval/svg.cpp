@@ -10,6 +10,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "underfoot/io/output_file.hpp"
+
 namespace underfoot::eval {
 
 std::string HtmlEscape(const std::string& s) {
@@ -20,6 +22,7 @@ std::string HtmlEscape(const std::string& s) {
       case '<': out += "&lt;"; break;
       case '>': out += "&gt;"; break;
       case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
       default: out += c;
     }
   }
@@ -212,11 +215,6 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
   return s;
 }
 
-void WriteTextFile(const std::filesystem::path& path, const std::string& content) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out << content;
-  if (!out) throw std::runtime_error(path.string() + ": writing failed");
-}
+void WriteTextFile(const std::filesystem::path& path, const std::string& content) { io::WriteFileAtomically(path, content); }
 
 }  // namespace underfoot::eval

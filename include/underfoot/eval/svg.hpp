@@ -51,7 +51,7 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
                       const std::vector<LineSeries>& series, double y_min, double y_max, double marker_x = std::nan(""),
                       const std::string& marker_label = "");
 
-/// Writes `content` to `path`; throws std::runtime_error naming the file.
+/// Writes `content` to `path` atomically (io/output_file.hpp); throws io::OutputFileError naming the file.
 void WriteTextFile(const std::filesystem::path& path, const std::string& content);
 
 }  // namespace underfoot::eval
