@@ -109,7 +109,10 @@ add_library(underfoot_io STATIC
   src/io/shown_text.cpp
   src/io/model_file.cpp
   src/io/byte_source.cpp
-  src/io/line_outlet.cpp)
+  src/io/line_outlet.cpp
+  src/io/output_file.cpp
+  src/io/names.cpp
+  src/io/input_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
 

@@ -200,6 +200,21 @@ void ImpactPadCsv(std::string_view text) {
   for (std::size_t i = 0; i < frames.fast.size(); ++i) UNDERFOOT_FUZZ_CHECK(SameFast(again.fast[i], frames.fast[i]));
 }
 
+// The header's names, split and trimmed as the line parsers do: each non-empty name once.
+bool NamesUnique(std::string_view line) {
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.remove_suffix(1);
+  std::set<std::string_view> seen;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = line.find(',', start);
+    std::string_view name = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.remove_prefix(1);
+    while (!name.empty() && (name.back() == ' ' || name.back() == '\t')) name.remove_suffix(1);
+    if (!name.empty() && !seen.insert(name).second) return false;
+    if (comma == std::string_view::npos) return true;
+    start = comma + 1;
+  }
+}
+
 void ImpactPadLines(std::string_view text) {
   io::ImpactPadLineParser parser;
   std::optional<double> last_slow, last_fast;
@@ -247,6 +262,9 @@ void ImpactPadLines(std::string_view text) {
         break;
       }
       case io::ImpactPadLineKind::kComment:
+        // A header (not a '#' line) is accepted only with names that differ.
+        if (line.find_first_not_of(" \t") != std::string_view::npos && line[line.find_first_not_of(" \t")] != '#')
+          UNDERFOOT_FUZZ_CHECK(NamesUnique(line));
         if (line == "#reset") {  // a new recording follows (as after a reconnect)
           parser.ResetTimes();
           last_slow.reset();

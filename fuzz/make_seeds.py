@@ -231,6 +231,14 @@ def csv_seeds(ff_csv, ip_csv, we_csv):
     write_seed(t, "wheel-energy-no-truth", ff_byte("wheel_energy_csv") + no_truth.encode())
     we_bad = we_text + "!identify\n!identify two words\n!identify-end now\n!jump\ntime_s,current_0\n1,2,3\n0,0,0,0,0,0,0,0,0,0,0,0,-1\n"
     write_seed(t, "wheel-energy-lines", ff_byte("wheel_energy_lines") + we_bad.encode())
+    # Headers that name a column twice (refused, naming the column: docs/formats.md "Bounds").
+    write_seed(t, "foot-force-duplicate-header", ff_byte("foot_force_csv") + b"time_s,left,left,label,trial\n0,1,2,a,0\n")
+    write_seed(t, "impact-pad-duplicate-header", ff_byte("impact_pad_lines") + b"# c\nclock,time_s, time_s\nclock,time_s,values\nf,0,0,0\n")
+    write_seed(t, "wheel-energy-duplicate-header", ff_byte("wheel_energy_lines") +
+               (WE_HEADER.replace("speed_1", "speed_0") + "\n" + WE_HEADER + "\n").encode())
+
+
+WE_HEADER = "time_s,current_0,current_1,current_2,speed_0,speed_1,speed_2,setpoint_0,setpoint_1,setpoint_2,set_vx,set_vy"
 
 
 def csv_dictionary():

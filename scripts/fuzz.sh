@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets (preset fuzz: clang, ASan + UBSan) and runs each for the given
 # seconds (default 60) on a copy of its committed seed corpus fuzz/corpus/<target>/, so the
 # repository is not modified (docs/fuzzing.md). Fails, naming the target and the saved input, if
-# any target finds a crash, a violated invariant, a leak, an out-of-memory or a timeout; the input
+# any target finds a crash, a violated invariant, a leak, an out-of-memory (more than 512 MB resident,
+# or one allocation over 512 MB) or a timeout; the input
 # is kept in build/fuzz/artifacts/<target>/. Prints the executions and the final corpus per target.
 #   scripts/fuzz.sh [seconds]
 set -euo pipefail
@@ -29,6 +30,12 @@ targets=(
   "fuzz_sample_frames 4096"
 )
 
+# Memory: every input is at most max_len bytes, so a parser that needs more than this for one is a
+# regression (an allocation sized by a count read from the input, docs/formats.md "Bounds"):
+# -rss_limit_mb stops the run when the process grows past it, -malloc_limit_mb at the first single
+# allocation larger than it. Both are findings, saved like a crash.
+rss_mb=512
+
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 failed=()
 summary=()
@@ -45,7 +52,7 @@ for entry in "${targets[@]}"; do
   log="$work/$target/log"
   echo "== $target: ${seconds} s from $seeds seeds (-max_len=$max_len)"
   status=0
-  "$bin/$target" -max_total_time="$seconds" -rss_limit_mb=2048 -max_len="$max_len" -timeout=25 \
+  "$bin/$target" -max_total_time="$seconds" -rss_limit_mb="$rss_mb" -malloc_limit_mb="$rss_mb" -max_len="$max_len" -timeout=25 \
     -print_final_stats=1 -artifact_prefix="$found/" "${dict[@]}" "$corpus" >"$log" 2>&1 || status=$?
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   files=$(find "$corpus" -type f | wc -l)

@@ -1,4 +1,7 @@
 #include "underfoot/io/foot_force_csv.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
@@ -7,9 +10,8 @@
 #include <cctype>
 #include <charconv>
 #include <iterator>
+#include <unordered_map>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 namespace underfoot::io {
 namespace {
@@ -57,11 +59,7 @@ bool ValidLabel(std::string_view s) {
 }  // namespace
 
 FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const FootForceCsvOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(fmt::format("{}: cannot open for reading", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return ParseFootForceCsv(buffer.str(), path.string(), options);
+  return ParseFootForceCsv(ReadInputFileAs<CsvError>(path, kRecordingCsvLimits), path.string(), options);
 }
 
 FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options) {
@@ -87,6 +85,15 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
       return fmt::format("{}:{}:{}: column '{}'", name, line_no, column, kColumns[static_cast<std::size_t>(field)]);
     };
     if (!header_seen) {
+      std::unordered_map<std::string_view, std::size_t> first;  // header name -> its field
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        const auto [it, added] = first.emplace(fields[i], i);
+        if (!added && !fields[i].empty()) {
+          throw CsvError(fmt::format("{}:{}:{}: column '{}' appears twice in the header (first at column {})", name, line_no,
+                                     fields[i].data() - line_start + 1, ShownText(fields[i]),
+                                     fields[it->second].data() - line_start + 1));
+        }
+      }
       bool ok = fields.size() == kColumns.size();
       for (std::size_t i = 0; ok && i < kColumns.size(); ++i) ok = fields[i] == kColumns[i];
       if (!ok) {
@@ -151,20 +158,21 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
 }
 
 void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording, double sample_rate_hz) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw CsvError(fmt::format("{}: cannot open for writing", path.string()));
+  // Atomic (output_file.hpp): a failed write leaves the old file, never a part of the new one.
+  AtomicOutputFile file(path);
+  std::ostream& out = file.stream();
   out << "time_s,left,right,label,trial\n";
   const int decimals = sample_rate_hz <= 1000.0 ? 3 : 6;
   std::string buf;
   for (const auto& tr : recording.trials) {
+    const std::string label = CsvField(tr.label);
     for (const auto& r : tr.rows) {
       buf.clear();
-      fmt::format_to(std::back_inserter(buf), "{:.{}f},{},{},{},{}\n", r.time_s, decimals, r.left, r.right, tr.label, tr.trial);
+      fmt::format_to(std::back_inserter(buf), "{:.{}f},{},{},{},{}\n", r.time_s, decimals, r.left, r.right, label, tr.trial);
       out << buf;
     }
   }
-  out.flush();
-  if (!out) throw CsvError(fmt::format("{}: write failed", path.string()));
+  file.Commit();
 }
 
 FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_max) {

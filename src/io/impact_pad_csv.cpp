@@ -1,4 +1,6 @@
 #include "underfoot/io/impact_pad_csv.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
@@ -6,10 +8,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <iterator>
-#include <sstream>
 #include <system_error>
+#include <unordered_map>
 
 namespace underfoot::io {
 namespace {
@@ -98,7 +99,26 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
 
   const bool first_content = !seen_content_;
   seen_content_ = true;
-  if (first_content && fields[0] == "clock") return ImpactPadLineKind::kComment;  // the optional header
+  if (first_content && fields[0] == "clock") {  // the optional header: its names must differ
+    std::unordered_map<std::string_view, std::size_t> first;  // name -> its 1-based column
+    for (std::size_t a = i;;) {
+      const void* hit = std::memchr(line.data() + a, ',', n - a);
+      const std::size_t end = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - line.data());
+      std::size_t b = end;
+      while (a < b && IsSpace(line[a])) ++a;
+      while (b > a && IsSpace(line[b - 1])) --b;
+      const std::string_view name = line.substr(a, b - a);
+      const auto [it, added] = first.emplace(name, a + 1);
+      if (!added && !name.empty()) {
+        seen_content_ = false;  // a refused line changes no state
+        return Fail(ImpactPadLineProblem::kBadHeader, 0, a + 1,
+                    fmt::format("column '{}' appears twice in the header (first at column {})", ShownText(name), it->second));
+      }
+      if (hit == nullptr) break;
+      a = end + 1;
+    }
+    return ImpactPadLineKind::kComment;
+  }
 
   clock_ = fields[0].size() == 1 ? fields[0][0] : '?';
   if (clock_ != 's' && clock_ != 'f') {
@@ -197,11 +217,7 @@ ImpactPadFrames ParseImpactPadCsv(std::string_view text, const std::string& name
 }
 
 ImpactPadFrames ReadImpactPadCsv(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ImpactPadCsvError(fmt::format("{}: cannot open for reading", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return ParseImpactPadCsv(buffer.str(), path.string());
+  return ParseImpactPadCsv(ReadInputFileAs<ImpactPadCsvError>(path, kImpactPadCsvLimits), path.string());
 }
 
 void AppendImpactPadLine(std::string& out, const core::ImpactPadSlowFrame& f) {
@@ -217,8 +233,8 @@ void AppendImpactPadLine(std::string& out, const core::ImpactPadFastFrame& f) {
 
 void WriteImpactPadCsv(const std::filesystem::path& path, std::span<const core::ImpactPadSlowFrame> slow,
                        std::span<const core::ImpactPadFastFrame> fast, std::span<const std::string> comments) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ImpactPadCsvError(fmt::format("{}: cannot open for writing", path.string()));
+  // Atomic (output_file.hpp): a failed write leaves the old file, never a part of the new one.
+  AtomicOutputFile out(path);
   std::string buf;
   for (const auto& c : comments) buf += fmt::format("# {}\n", c);
   buf += "clock,time_s,values\n";
@@ -226,7 +242,7 @@ void WriteImpactPadCsv(const std::filesystem::path& path, std::span<const core::
   std::size_t m = 0;
   const auto flush = [&](bool always) {
     if (!always && buf.size() < kFlushBytes) return;
-    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+    out.Write(buf);
     buf.clear();
   };
   for (const auto& s : slow) {
@@ -242,8 +258,7 @@ void WriteImpactPadCsv(const std::filesystem::path& path, std::span<const core::
     flush(false);
   }
   flush(true);
-  out.flush();
-  if (!out) throw ImpactPadCsvError(fmt::format("{}: write failed (disk full?)", path.string()));
+  out.Commit();
 }
 
 }  // namespace underfoot::io

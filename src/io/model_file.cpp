@@ -3,11 +3,12 @@
 #include <fmt/format.h>
 
 #include <charconv>
-#include <fstream>
-#include <sstream>
+#include <string_view>
 #include <vector>
 
 #include "underfoot/io/crc32.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::io {
@@ -34,27 +35,26 @@ std::vector<std::string> SplitSpaces(const std::string& line) {
 
 void WriteModelFile(const std::filesystem::path& path, const std::string& kind, const nlohmann::json& payload) {
   const std::string body = payload.dump(1);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ModelFileError(fmt::format("{}: cannot open for writing", path.string()));
-  out << fmt::format("{} {} {} {} {:08x}\n", kMagic, kModelFormatVersion, kind, body.size(), Crc32(body)) << body;
-  out.flush();
-  if (!out) throw ModelFileError(fmt::format("{}: write failed (disk full?)", path.string()));
+  // Atomic: the old model stays until the new one is complete and on disk (output_file.hpp).
+  WriteFileAtomically(path, fmt::format("{} {} {} {} {:08x}\n", kMagic, kModelFormatVersion, kind, body.size(), Crc32(body)) + body);
 }
 
 nlohmann::json ReadModelFile(const std::filesystem::path& path, const std::string& expected_kind) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError(fmt::format("{}: cannot open model file", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return ParseModelFile(buffer.str(), expected_kind, path.string());
+  return ParseModelFile(ReadInputFileAs<ModelFileError>(path, kModelFileLimits), expected_kind, path.string());
 }
 
 std::string ReadModelFileKind(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError(fmt::format("{}: cannot open model file", path.string()));
+  // Only the header line, and at most kMaxHeaderBytes of it: `-m /dev/zero` reads 256 bytes.
+  constexpr std::size_t kMaxHeaderBytes = 256;
   std::string line;
-  std::getline(in, line);
-  if (!in || line.compare(0, kMagic.size(), kMagic) != 0) {
+  try {
+    line = ReadInputHead(path, kMaxHeaderBytes);
+  } catch (const InputFileError& e) {
+    throw ModelFileError(e.what());
+  }
+  const bool complete = !line.empty() && line.back() == '\n';
+  if (complete) line.pop_back();
+  if (!complete || line.compare(0, kMagic.size(), kMagic) != 0) {
     throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", path.string(), kMagic));
   }
   const auto parts = SplitSpaces(line);
@@ -96,7 +96,7 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
   if (!ParseCrcText(parts[4], crc)) {
     throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 lowercase hex digits", name, ShownText(parts[4])));
   }
-  const std::string body = image.substr(newline + 1);
+  const std::string_view body = std::string_view(image).substr(newline + 1);  // not copied: a model may be large
   if (body.size() < bytes) {
     throw ModelFileError(fmt::format("{}: truncated: the header promises {} payload bytes, the file has {}", name, bytes, body.size()));
   }
@@ -125,7 +125,7 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
     return true;
   };
   try {
-    return nlohmann::json::parse(body, limit_depth);
+    return nlohmann::json::parse(body.begin(), body.end(), limit_depth);
   } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e400
     throw ModelFileError(fmt::format("{}: payload is not valid JSON: {}", name, e.what()));
   }

@@ -1,20 +1,20 @@
 // Plain numeric CSV tables (include/underfoot/io/numeric_csv.hpp).
 #include "underfoot/io/numeric_csv.hpp"
+#include "underfoot/io/input_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <unordered_map>
 
 namespace underfoot::io {
 namespace {
 
-constexpr std::size_t kMaxLine = 64 * 1024;
+constexpr std::size_t kMaxLine = kRecordingCsvLimits.max_line_bytes;
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
@@ -36,12 +36,7 @@ std::size_t NumericTable::Column(std::string_view name) const {
 }
 
 NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const std::string_view> required) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the file", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error", path.string()));
-  return ParseNumericCsv(buffer.str(), path, required);
+  return ParseNumericCsv(ReadInputFile(path, kRecordingCsvLimits), path, required);
 }
 
 NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::path& path,
@@ -50,6 +45,7 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
   t.path = path;
   std::size_t line_no = 0;
   bool have_header = false;
+  std::unordered_map<std::string_view, std::size_t> header_column;  // name -> its 1-based column
   std::size_t pos = 0;
   while (pos < content.size()) {
     // The lines std::getline would give: split at '\n', no empty line after a final '\n'.
@@ -70,8 +66,11 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
       const std::string_view text = Trim(line.substr(start, end - start));
       if (!have_header) {
         if (text.empty()) Fail(path, line_no, start + 1, fmt::format("header field {} is empty, expected a column name", field + 1));
-        for (const auto& c : t.columns) {
-          if (c == text) Fail(path, line_no, start + 1, fmt::format("column '{}' appears twice in the header", ShownText(text)));
+        const std::size_t name_column = static_cast<std::size_t>(text.data() - line.data()) + 1;  // of the name itself
+        const auto [it, added] = header_column.emplace(text, name_column);
+        if (!added) {
+          Fail(path, line_no, name_column, fmt::format("column '{}' appears twice in the header (first at column {})",
+                                                       ShownText(text), it->second));
         }
         t.columns.emplace_back(text);
       } else {

@@ -1,5 +1,8 @@
 // Wheel-energy frame lines (include/underfoot/io/wheel_energy_csv.hpp, docs/formats.md).
 #include "underfoot/io/wheel_energy_csv.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
@@ -7,10 +10,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <iterator>
-#include <sstream>
 #include <system_error>
+#include <unordered_map>
 
 namespace underfoot::io {
 namespace {
@@ -160,6 +162,22 @@ WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
   }
 
   if (fields[0] == "time_s") {
+    // A name given twice is named (with its column) before the header is compared.
+    std::unordered_map<std::string_view, std::size_t> first;  // name -> its 1-based column
+    for (std::size_t a = i;;) {
+      const void* hit = std::memchr(line.data() + a, ',', n - a);
+      const std::size_t end = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - line.data());
+      std::size_t b = end;
+      while (a < b && IsSpace(line[a])) ++a;
+      while (b > a && IsSpace(line[b - 1])) --b;
+      const std::string_view name = line.substr(a, b - a);
+      const auto [it, added] = first.emplace(name, a + 1);
+      if (!added && !name.empty())
+        return Fail(WheelEnergyLineProblem::kBadHeader, 0, a + 1,
+                    fmt::format("column '{}' appears twice in the header (first at column {})", ShownText(name), it->second));
+      if (hit == nullptr) break;
+      a = end + 1;
+    }
     const bool ok_count = count == kWheelEnergyFields || count == kWheelEnergyFieldsWithTruth;
     bool ok = ok_count;
     for (std::size_t k = 0; ok && k < count; ++k) ok = fields[k] == kNames[k];
@@ -253,11 +271,7 @@ WheelEnergyRecording ParseWheelEnergyCsv(std::string_view text, const std::strin
 }
 
 WheelEnergyRecording ReadWheelEnergyCsv(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw WheelEnergyCsvError(fmt::format("{}: cannot open for reading", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return ParseWheelEnergyCsv(buffer.str(), path.string());
+  return ParseWheelEnergyCsv(ReadInputFileAs<WheelEnergyCsvError>(path, kRecordingCsvLimits), path.string());
 }
 
 void AppendWheelEnergyLine(std::string& out, const WheelEnergyCsvFrame& f, bool with_truth) {
@@ -267,13 +281,13 @@ void AppendWheelEnergyLine(std::string& out, const WheelEnergyCsvFrame& f, bool 
   for (const double x : f.speed_rad_s) it = fmt::format_to(it, ",{}", x);
   for (const double x : f.setpoint_rad_s) it = fmt::format_to(it, ",{}", x);
   it = fmt::format_to(it, ",{},{}", f.set_vx_m_s, f.set_vy_m_s);
-  if (with_truth) it = fmt::format_to(it, ",{}", f.surface.empty() ? std::string_view("-1") : std::string_view(f.surface));
+  if (with_truth) it = fmt::format_to(it, ",{}", f.surface.empty() ? std::string("-1") : CsvField(f.surface));
   out += '\n';
 }
 
 void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRecording& r, std::span<const std::string> comments) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw WheelEnergyCsvError(fmt::format("{}: cannot open for writing", path.string()));
+  // Atomic (output_file.hpp): a failed write leaves the old file, never a part of the new one.
+  AtomicOutputFile out(path);
   std::string buf;
   for (const auto& c : comments) buf += fmt::format("# {}\n", c);
   buf += WheelEnergyHeader(r.has_truth) + "\n";
@@ -282,13 +296,12 @@ void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRec
     while (c < r.commands.size() && r.commands[c].first <= i) buf += FormatWheelEnergyCommand(r.commands[c++].second) + "\n";
     if (i < r.frames.size()) AppendWheelEnergyLine(buf, r.frames[i], r.has_truth);
     if (buf.size() > (1u << 20)) {
-      out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      out.Write(buf);
       buf.clear();
     }
   }
-  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-  out.flush();
-  if (!out) throw WheelEnergyCsvError(fmt::format("{}: write failed (disk full?)", path.string()));
+  out.Write(buf);
+  out.Commit();
 }
 
 }  // namespace underfoot::io

@@ -14,6 +14,9 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/parallel.hpp"
 
@@ -296,25 +299,25 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
 }
 
 void WriteImpactPadFeaturesCsv(const std::filesystem::path& path, const ImpactPadDataset& d) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
+  io::AtomicOutputFile file(path);  // atomic: the old file stays until the new one is complete
+  std::ostream& f = file.stream();
   f << "run,terrain,trial,set,impact,group,label";
   for (const auto& n : d.feature_names) f << ',' << n;
   f << '\n';
   std::string line;
   for (std::size_t i = 0; i < d.rows(); ++i) {
     const auto& p = d.points[i];
-    line = fmt::format("{}_{}_{},{},{},{},{},{},{}", d.classes[static_cast<std::size_t>(p.terrain)], p.trial, p.set, p.terrain, p.trial,
-                       p.set, p.impact, p.group, d.classes[static_cast<std::size_t>(p.terrain)]);
+    const std::string& terrain = d.classes[static_cast<std::size_t>(p.terrain)];
+    line = fmt::format("{},{},{},{},{},{},{}", io::CsvField(fmt::format("{}_{}_{}", terrain, p.trial, p.set)), p.terrain, p.trial,
+                       p.set, p.impact, p.group, io::CsvField(terrain));
     for (const double v : d.Row(i)) line += fmt::format(",{:.17g}", v);
     f << line << '\n';
   }
-  if (!f) throw std::runtime_error(path.string() + ": writing failed");
+  file.Commit();
 }
 
 ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::invalid_argument(path.string() + ": cannot open");
+  io::InputLineReader f(path, io::kRecordingCsvLimits);  // bounded lines (docs/formats.md "Bounds")
   ImpactPadDataset d;
   d.classes.assign(sim::kImpactPadTerrains.begin(), sim::kImpactPadTerrains.end());
   d.feature_names.assign(features::ImpactPadFeatureNames().begin(), features::ImpactPadFeatureNames().end());
@@ -329,7 +332,7 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
     }
   };
   std::string line;
-  if (!std::getline(f, line)) throw std::invalid_argument(path.string() + ":1: empty file");
+  if (!f.Next(line)) throw std::invalid_argument(path.string() + ":1: empty file");
   const auto header = split(line);
   const std::vector<std::string> meta = {"run", "terrain", "trial", "set", "impact", "group", "label"};
   if (header.size() != meta.size() + kDim)
@@ -341,7 +344,7 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
   }
   std::size_t line_no = 1;
   int max_group = -1;
-  while (std::getline(f, line)) {
+  while (f.Next(line)) {
     ++line_no;
     if (line.empty()) continue;
     const auto cells = split(line);

@@ -18,6 +18,7 @@
 #include "underfoot/features/compact_stride_features.hpp"
 #include "underfoot/features/wheel_energy_front_end.hpp"
 #include "underfoot/io/foot_force_csv.hpp"
+#include "underfoot/io/input_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/wheel_energy_csv.hpp"
 #include "underfoot/models/surface_membership.hpp"
@@ -45,12 +46,15 @@ namespace {
 
 // ---- C++ literals: every number exact (hexadecimal floating point).
 
+// A value beyond the float range is a target limit (the model's own validation takes any finite
+// double where the host computes in double); the message is completed with the file by
+// ExportModelForMcu.
 std::string F(float v) {
-  if (!std::isfinite(v)) throw std::invalid_argument("export: a model value is not finite as a float");
+  if (!std::isfinite(v)) throw std::invalid_argument("a value does not fit the microcontroller's 32-bit float (beyond +-3.4e38)");
   return fmt::format("{:a}f", v);
 }
 std::string D(double v) {
-  if (!std::isfinite(v)) throw std::invalid_argument("export: a model value is not finite");
+  if (!std::isfinite(v)) throw std::invalid_argument("a value is not finite");
   return fmt::format("{:a}", v);
 }
 std::string Bool(bool b) { return b ? "true" : "false"; }
@@ -129,16 +133,14 @@ std::string StrideConfigLiteral(const features::StrideFeatureConfig& c) {
 }
 
 McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
+  // The loader validates the whole model (ValidateFootForceModel): its extractor capacities are the
+  // host's, which the microcontroller's extractor takes too, and every value is a finite float.
   const FootForceModel m = LoadFootForceModel(path);
   const auto& c = m.features;
   // The capacities are the model's own values: the smallest state that holds its strides.
   const std::size_t max_stride = c.segmenter.max_stride_samples, window = c.window_length, points = c.points;
-  if (auto ok = features::CompactStrideFeatureExtractor<float, 4096, 1024, 256>::Make(c); !ok)
-    throw std::invalid_argument(fmt::format("{}: the stride configuration does not fit the microcontroller's extractor: {}",
-                                            path.string(), ok.error().message));
-  if (max_stride > 4096 || window > 1024 || points > 256)
-    throw std::invalid_argument(fmt::format("{}: strides of up to {} samples, windows of {}: too large for a microcontroller", path.string(),
-                                            max_stride, window));
+  static_assert(kFootForceMaxStride <= 4096 && kFootForceMaxWindow <= 1024 && kFootForceMaxPoints <= 256,
+                "a foot-force model the host takes must fit the microcontroller's extractor");
   const std::size_t nc = m.classes.size(), nd = m.descriptors.size(), dim = m.dim();
   McuExport e;
   e.kind = kFootForceModelKind;
@@ -149,7 +151,6 @@ McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
       for (const double v : set.Row(r)) refs.push_back(static_cast<float>(v));
       labels.push_back(set.Label(r));
     }
-    if (set.rows() != nc) throw std::invalid_argument(path.string() + ": every descriptor needs one reference pattern per surface");
   }
   e.state_ram_bytes = features::CompactStrideFeatureExtractor<float>::StateBytes(max_stride, window) + sizeof(core::SplitMix64);
   e.model_data_bytes = refs.size() * sizeof(float) + labels.size() * sizeof(std::int32_t);
@@ -276,8 +277,7 @@ McuExport ExportImpactPad(const fs::path& path, const McuExportOptions& o) {
                                  forest.source_leaves, forest.num_classes, o.fixed_point ? "int16" : "float"));
 
   if (!o.input.empty()) {
-    std::ifstream in(o.input);
-    if (!in) throw std::invalid_argument(o.input.string() + ": cannot open the input");
+    io::InputLineReader in(o.input, io::kImpactPadCsvLimits);  // bounded lines (docs/formats.md "Bounds")
     ImpactPadRecognizer rec(m);
     std::string line, out;
     std::vector<std::vector<float>> rows;
@@ -299,7 +299,7 @@ McuExport ExportImpactPad(const fs::path& path, const McuExportOptions& o) {
       f16_same += l16 == l32 ? 1 : 0;
       rows.push_back(std::move(x));
     };
-    while (std::getline(in, line)) {
+    while (in.Next(line)) {
       ++line_no;
       if (o.max_input != 0 && rows.size() >= o.max_input) break;
       const auto outcome = rec.Step(line);
@@ -563,14 +563,29 @@ McuExport ExportModelForMcu(const fs::path& model_path, const McuExportOptions& 
     throw std::invalid_argument(fmt::format("--fixed-point: int16 thresholds are for random forests (impact_pad models); {} model", model_path.string() +
                                 " is a " + kind));
   McuExport e;
+  // The loaders validate each model with its kind's one validation function; what remains here is
+  // the target's own limits (float range, the compact forest's int16 indices). Their messages
+  // gain the model file's name when they lack a file.
+  const auto with_file = [&](auto&& run) {
+    try {
+      return run();
+    } catch (const io::ModelFileError&) {
+      throw;
+    } catch (const std::invalid_argument& err) {
+      const std::string msg = err.what();
+      const std::string model = model_path.string(), input = options.input.string();
+      if (msg.rfind(model, 0) == 0 || (!input.empty() && msg.rfind(input, 0) == 0)) throw;
+      throw std::invalid_argument(fmt::format("{}: cannot export for {}: {}", model, McuTargetName(options.target), msg));
+    }
+  };
   if (kind == kFootForceModelKind) {
-    e = ExportFootForce(model_path, options);
+    e = with_file([&] { return ExportFootForce(model_path, options); });
   } else if (kind == kImpactPadModelKind) {
-    e = ExportImpactPad(model_path, options);
+    e = with_file([&] { return ExportImpactPad(model_path, options); });
   } else if (kind == kWheelEnergyModelKind) {
-    e = ExportWheelEnergy(model_path, options);
+    e = with_file([&] { return ExportWheelEnergy(model_path, options); });
   } else if (kind == "classifier") {
-    e = ExportSvm(model_path, options);
+    e = with_file([&] { return ExportSvm(model_path, options); });
   } else {
     throw std::invalid_argument(fmt::format("{}: a '{}' model has no microcontroller export (foot_force, impact_pad, wheel_energy, "
                                             "classifier with an SVM)",

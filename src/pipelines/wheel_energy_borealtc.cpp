@@ -17,6 +17,7 @@
 #include "underfoot/core/least_squares.hpp"
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/eval/svg.hpp"
+#include "underfoot/io/input_file.hpp"
 #include "underfoot/features/energy_coefficient.hpp"
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
@@ -124,11 +125,7 @@ double SpeedBinnedResidualStd(const SpeedPolynomialModel& model, std::span<const
 }
 
 BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& classes) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw DataError(fmt::format("{}: cannot open", file.string()));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = io::ReadInputFileAs<DataError>(file, io::kRecordingCsvLimits);
   std::string_view rest(text);
   const auto next_line = [&](std::string_view& line) {
     if (rest.empty()) return false;
@@ -142,6 +139,14 @@ BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& cl
   std::string_view header;
   if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path));
   const auto names = SplitFields(header);
+  // A repeated column name would silently read the first of them.
+  for (std::size_t c = 0, column = 1; c < names.size(); column += names[c].size() + 1, ++c) {
+    const auto first = std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(c), names[c]);
+    if (first != names.begin() + static_cast<std::ptrdiff_t>(c)) {
+      throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first as field {})", path, column, Shown(names[c]),
+                                  first - names.begin() + 1));
+    }
+  }
   const auto find = [&](std::string_view n) -> std::optional<std::size_t> {
     const auto it = std::find(names.begin(), names.end(), n);
     if (it == names.end()) return std::nullopt;

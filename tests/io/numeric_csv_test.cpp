@@ -69,7 +69,17 @@ TEST(NumericCsv, RefusalsNameFileLineColumnAndExpectation) {
   const std::string missing = ErrorOf(Write("cols.csv", "time,accel_x\n0,1\n"), kNeed);
   EXPECT_NE(missing.find("no column 'gyro_x' (the header has: time, accel_x)"), std::string::npos) << missing;
   const std::string longline = ErrorOf(Write("long.csv", "a\n" + std::string(70000, '1') + "\n"));
-  EXPECT_NE(longline.find(":2:1: line of 70000 bytes"), std::string::npos) << longline;
+  EXPECT_NE(longline.find(":2: a line longer than 64 KiB"), std::string::npos) << longline;
+  // In memory, the parser keeps the same line bound.
+  const std::string inmemory = [] {
+    try {
+      (void)ParseNumericCsv("a\n" + std::string(70000, '1') + "\n", "mem.csv");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(inmemory.find("mem.csv:2:1: line of 70000 bytes"), std::string::npos) << inmemory;
 }
 
 }  // namespace

@@ -336,6 +336,11 @@ TEST(WheelEnergyBorealtc, BadInputNamesFileAndLine) {
   const auto missing = d.Write("missing.csv", "time,curL,curR,velL\n0.0,1,1,0.1\n0.15,1,1,0.1\n");
   EXPECT_NE(ErrorOf(missing).find(missing.string() + ":1: no column \"velR\""), std::string::npos) << ErrorOf(missing);
 
+  const auto twice = d.Write("twice.csv", "time,curL,curR,velL,curL,velR\n0.0,1,1,0.1,2,0.1\n0.15,1,1,0.1,2,0.1\n");
+  EXPECT_NE(ErrorOf(twice).find(twice.string() + ":1:21: column 'curL' appears twice in the header (first as field 2)"),
+            std::string::npos)
+      << ErrorOf(twice);
+
   const auto nan = d.Write("nan.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,nan,1,0.1,0.1\n");
   EXPECT_NE(ErrorOf(nan).find(nan.string() + ":3: column curL"), std::string::npos) << ErrorOf(nan);
 

@@ -5,7 +5,9 @@
 /// time_s: seconds (finite, strictly increasing within a trial, steps of 1/sample_rate with no gaps);
 /// left, right: integer ADC counts 0..1023; label: surface name ([A-Za-z0-9_-]+); trial: integer walk
 /// id >= 0 (a walk's rows are contiguous). Lines starting with '#' and blank lines are skipped.
-/// Every problem is reported as "file:line: column 'name': what was expected, what was found".
+/// Every problem is reported as "file:line: column 'name': what was expected, what was found"; a
+/// header naming a column twice as "file:line:column: column 'name' appears twice in the header".
+/// The file reader keeps the bounds of a recording CSV (io/input_file.hpp, docs/formats.md "Bounds").
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -52,6 +54,8 @@ struct FootForceCsvOptions {
 FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const FootForceCsvOptions& options = {});
 /// Parses CSV text; `name` is the file name used in messages.
 FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options = {});
+/// Writes atomically (io/output_file.hpp: the old file stays until the new one is complete), the
+/// labels as CSV fields (io::CsvField). Throws io::OutputFileError naming the file on failure.
 void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording, double sample_rate_hz = 20.0);
 
 /// One line of the foot-force stream's text protocol (docs/stream.md): "left,right" or

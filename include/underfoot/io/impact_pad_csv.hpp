@@ -4,7 +4,8 @@
 ///   s,<time_s>,<12 tactile kPa>,<ax_g>,<ay_g>,<az_g>,<temperature_c>   (18 fields, slow frame)
 ///   f,<time_s>,<acoustic>,<capacitive>                                   (4 fields, fast frame)
 /// Lines starting with '#' are comments; the first line that is not a comment may be a header
-/// whose first field is "clock". '\r' line endings and spaces around fields are accepted.
+/// whose first field is "clock" (its names must differ: a name given twice is refused, naming it
+/// and its column). '\r' line endings and spaces around fields are accepted.
 /// Times: finite seconds, strictly increasing per clock, never before the previous frame of the
 /// other clock (so the two clocks arrive merged by time, as features::ImpactPadStream needs).
 ///
@@ -46,6 +47,7 @@ enum class ImpactPadLineProblem : std::uint8_t {
   kNotANumber,         ///< a field is not a decimal number
   kNonFinite,          ///< NaN or Inf (or a value outside the float range)
   kTimeNotIncreasing,  ///< not after the previous frame of its clock, or before the other clock's
+  kBadHeader,          ///< the header names a column twice
 };
 
 struct ImpactPadLineError {
@@ -62,7 +64,8 @@ struct ImpactPadLineError {
 };
 
 /// Parses one line at a time and keeps what the ordering rule needs (the last time per clock).
-/// A refused line changes no state. No allocation except for an error's message.
+/// A refused line changes no state. No allocation except for an error's message (and the header's
+/// duplicate check).
 class ImpactPadLineParser {
  public:
   /// `line` without its '\n' (a trailing '\r' is ignored).
@@ -105,8 +108,9 @@ struct ImpactPadFrames {
   std::vector<core::ImpactPadFastFrame> fast;
 };
 
-/// Reads a whole file; throws ImpactPadCsvError "file:line:column: field N 'name': ..." on the
-/// first bad line (blank lines are skipped).
+/// Reads a whole file within the bounds of an impact-pad frame file (io/input_file.hpp,
+/// docs/formats.md "Bounds"); throws ImpactPadCsvError "file:line:column: field N 'name': ..." on
+/// the first bad line (blank lines are skipped), or naming the file and the bound.
 ImpactPadFrames ReadImpactPadCsv(const std::filesystem::path& path);
 /// The same on text in memory; `name` is used in messages.
 ImpactPadFrames ParseImpactPadCsv(std::string_view text, const std::string& name);
@@ -114,8 +118,8 @@ ImpactPadFrames ParseImpactPadCsv(std::string_view text, const std::string& name
 /// Writes the frames merged by time (a fast frame before a slow frame of a later time, a slow
 /// frame first on equal times: the order features::ExtractImpacts feeds them), each number as
 /// the shortest decimal that reads back to the same double / float, so write -> read is
-/// lossless. `comments` (without '#') go first, then the header "clock,time_s,values". Throws
-/// ImpactPadCsvError on I/O failure.
+/// lossless. `comments` (without '#') go first, then the header "clock,time_s,values". Written
+/// atomically (io/output_file.hpp); throws io::OutputFileError naming the file on I/O failure.
 void WriteImpactPadCsv(const std::filesystem::path& path, std::span<const core::ImpactPadSlowFrame> slow,
                        std::span<const core::ImpactPadFastFrame> fast, std::span<const std::string> comments = {});
 

@@ -6,6 +6,8 @@
 /// message naming the file: a missing or wrong magic, a format version newer than this build
 /// understands, a different model kind, a truncated or extended payload, a checksum mismatch
 /// (a damaged or hand-edited file), JSON that does not parse and JSON nested more than 64 levels.
+/// A model file is read within the bounds of io::kModelFileLimits (io/input_file.hpp, 256 MiB;
+/// docs/formats.md "Bounds"), refused before it is read if larger.
 #include <filesystem>
 #include <stdexcept>
 #include <string>

@@ -8,7 +8,8 @@
 /// around fields, blank lines anywhere (skipped: the HapMat files end with one). Refused with a
 /// std::runtime_error "file:line:column: what, expected ...": an unreadable file, an empty or
 /// duplicate header name, a line with too few or too many fields, a field that is not a number, a
-/// NaN or infinite value, a line longer than 64 KiB, a missing required column.
+/// NaN or infinite value, a line longer than 64 KiB, a missing required column. The file reader
+/// keeps the bounds of a recording CSV (io/input_file.hpp, docs/formats.md "Bounds").
 #include <cstddef>
 #include <filesystem>
 #include <span>

@@ -18,7 +18,8 @@
 /// Rules: every value a finite decimal number (`std::from_chars` syntax, a leading '+' accepted,
 /// spaces around fields and a '\r' before the '\n' accepted); time_s strictly increasing from frame
 /// to frame. The header, if any, is the first line that is not a comment or a command and fixes the
-/// column count (12 or 13); without a header a frame may have either. Every refused line names the
+/// column count (12 or 13); a header naming a column twice is refused naming it and its column;
+/// without a header a frame may have either. Every refused line names the
 /// line, the byte column and the field and says what was expected. The same line parser serves the
 /// file reader (which throws on the first bad line) and the stream (which skips and counts).
 #include <array>
@@ -151,8 +152,9 @@ struct WheelEnergyRecording {
   bool operator==(const WheelEnergyRecording&) const = default;
 };
 
-/// Reads a whole file; throws WheelEnergyCsvError "file:line:column: field N 'name': ..." on the
-/// first bad line (blank lines are skipped) or when there is no frame.
+/// Reads a whole file within the bounds of a recording CSV (io/input_file.hpp, docs/formats.md
+/// "Bounds"); throws WheelEnergyCsvError "file:line:column: field N 'name': ..." on the first bad
+/// line (blank lines are skipped), when there is no frame, or naming the file and the bound.
 WheelEnergyRecording ReadWheelEnergyCsv(const std::filesystem::path& path);
 /// The same on text in memory; `name` is used in messages.
 WheelEnergyRecording ParseWheelEnergyCsv(std::string_view text, const std::string& name);
@@ -161,8 +163,8 @@ WheelEnergyRecording ParseWheelEnergyCsv(std::string_view text, const std::strin
 /// the same double (write -> read is lossless); with_truth adds the surface column ("-1" for "").
 void AppendWheelEnergyLine(std::string& out, const WheelEnergyCsvFrame& frame, bool with_truth);
 
-/// Writes `comments` (without '#'), the header, then the frames with the commands at their places.
-/// Throws WheelEnergyCsvError on I/O failure.
+/// Writes `comments` (without '#'), the header, then the frames with the commands at their places,
+/// atomically (io/output_file.hpp); throws io::OutputFileError naming the file on I/O failure.
 void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRecording& recording,
                          std::span<const std::string> comments = {});
 
