@@ -15,12 +15,14 @@
 #include <limits>
 #include <span>
 #include <stdexcept>
+#include <system_error>
 #include <vector>
 
 #include "underfoot/io/byte_source.hpp"
 #include "underfoot/io/foot_force_csv.hpp"
 #include "underfoot/io/line_outlet.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
@@ -37,17 +39,23 @@ constexpr std::uint64_t kShownBadLines = 10;
 constexpr std::size_t kMaxStreamLine = 4096;
 
 std::atomic<bool> g_stop{false};
+std::atomic<int> g_stop_signal{0};  // the signal that asked to stop
 std::atomic<bool> g_health{false};
 
-extern "C" void OnStopSignal(int /*signal*/) { g_stop.store(true); }
+extern "C" void OnStopSignal(int signal) {
+  g_stop_signal.store(signal);
+  g_stop.store(true);
+}
 extern "C" void OnHealthSignal(int /*signal*/) { g_health.store(true); }
 
 /// Installs the handlers without SA_RESTART, so a blocking poll returns at once; restores the
-/// previous ones on destruction.
+/// previous ones on destruction. SIGHUP (the terminal or the supervisor went away) stops the
+/// service like SIGTERM; SIGPIPE is ignored, so a reader that went away is an EPIPE write error.
 class SignalScope {
  public:
   SignalScope() {
     g_stop.store(false);
+    g_stop_signal.store(0);
     g_health.store(false);
     Install(SIGINT, &OnStopSignal, 0);
     Install(SIGTERM, &OnStopSignal, 1);
@@ -55,12 +63,14 @@ class SignalScope {
     struct sigaction ignore {};
     ignore.sa_handler = SIG_IGN;
     ::sigaction(SIGPIPE, &ignore, &old_[3]);
+    Install(SIGHUP, &OnStopSignal, 4);
   }
   ~SignalScope() {
     ::sigaction(SIGINT, &old_[0], nullptr);
     ::sigaction(SIGTERM, &old_[1], nullptr);
     ::sigaction(SIGUSR1, &old_[2], nullptr);
     ::sigaction(SIGPIPE, &old_[3], nullptr);
+    ::sigaction(SIGHUP, &old_[4], nullptr);
   }
   SignalScope(const SignalScope&) = delete;
   SignalScope& operator=(const SignalScope&) = delete;
@@ -73,7 +83,7 @@ class SignalScope {
     a.sa_flags = 0;
     ::sigaction(signal, &a, &old_[slot]);
   }
-  std::array<struct sigaction, 4> old_{};
+  std::array<struct sigaction, 5> old_{};
 };
 
 /// Resident and peak resident memory of this process, KiB (/proc/self/status; 0 where absent).
@@ -392,6 +402,17 @@ std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const 
   return std::make_unique<FootForceHandler>(o.model, o.max_fill, o.framing == "binary", source_name, o.quiet);
 }
 
+const char* SignalName(int signal) {
+  switch (signal) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    case SIGHUP: return "SIGHUP";
+    default: return "a signal";
+  }
+}
+
+std::string ErrnoText(int error) { return std::error_code(error, std::generic_category()).message(); }
+
 const char* KindName(io::ByteSourceKind k) {
   switch (k) {
     case io::ByteSourceKind::kStandardInput: return "stdin";
@@ -422,8 +443,14 @@ int RunStreamService(const StreamServiceOptions& o) {
     throw std::invalid_argument(fmt::format("{}: --framing binary carries int16 sample rows, which only foot_force models read; "
                                             "use --framing text for this model", o.model));
   }
-  io::LineOutlet outlet({.to_stdout = o.to_stdout, .unix_socket = o.unix_socket});
+  if (!o.health_path.empty()) {
+    // The health report is written at exit; a folder it cannot be written in is refused now, not
+    // after hours of streaming (a temporary file is created there and removed).
+    const io::AtomicOutputFile probe(o.health_path);
+  }
+  // SIGPIPE is ignored from here on (SignalScope), before the first write.
   const SignalScope signals;
+  io::LineOutlet outlet({.to_stdout = o.to_stdout, .unix_socket = o.unix_socket, .stop = &g_stop});
   const auto t_start = std::chrono::steady_clock::now();
 
   bool output_open = true;
@@ -435,17 +462,22 @@ int RunStreamService(const StreamServiceOptions& o) {
   };
   core::LineAssembler<kMaxStreamLine> lines;
   core::SampleFrameDecoder frames;
+  // Once standard output failed, the rest of the bytes read are not handled (their recognitions
+  // could not be delivered).
   const auto on_line = [&](std::string_view line) {
-    if (!enough) handler->OnLine(line, lines.counters().lines, emit);
+    if (!enough && output_open) handler->OnLine(line, lines.counters().lines, emit);
   };
   const auto on_frame = [&](const core::SampleFrame& f) {
-    if (!enough) handler->OnFrame(f, frames.counters().frames, emit);
+    if (!enough && output_open) handler->OnFrame(f, frames.counters().frames, emit);
   };
+  std::string stop_reason;    // "" while running
+  std::string write_failure;  // a failed write (other than standard output) that ended the service
 
   const auto health = [&]() {
     Json h;
     h["type"] = "health";
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    h["stop"] = stop_reason.empty() ? Json(nullptr) : Json(stop_reason);
     const auto& sc = source.counters();
     Json in;
     in["source"] = source.name();
@@ -456,7 +488,13 @@ int RunStreamService(const StreamServiceOptions& o) {
     in["disconnects"] = sc.disconnects;
     in["reopen_attempts"] = sc.reopen_attempts;
     in["bytes"] = sc.bytes;
-    if (source.kind() == io::ByteSourceKind::kUdp) in["datagrams"] = sc.datagrams;
+    if (source.kind() == io::ByteSourceKind::kUdp) {
+      in["datagrams"] = sc.datagrams;
+      in["empty_datagrams"] = sc.empty_datagrams;
+      in["oversize_datagrams"] = sc.oversize_datagrams;
+      in["oversize_bytes"] = sc.oversize_bytes;
+      in["max_datagram_bytes"] = io::kMaxDatagramBytes;
+    }
     if (binary) {
       const auto& f = frames.counters();
       in["frames"] = f.frames;
@@ -477,43 +515,91 @@ int RunStreamService(const StreamServiceOptions& o) {
     h["input"] = std::move(in);
     handler->AppendHealth(h);
     const auto& oc = outlet.counters();
-    h["output"] = Json{{"lines", oc.lines}, {"stdout", o.to_stdout}, {"socket", o.unix_socket.empty() ? Json(nullptr) : Json(o.unix_socket)},
-                       {"clients", outlet.clients()}, {"clients_accepted", oc.clients_accepted}, {"clients_lost", oc.clients_lost},
+    h["output"] = Json{{"lines", oc.lines},
+                       {"stdout", o.to_stdout},
+                       {"stdout_lines_written", oc.stdout_lines_written},
+                       {"stdout_lines_undelivered", oc.stdout_lines_undelivered},
+                       {"stdout_error", outlet.stdout_error() ? Json(ErrnoText(outlet.stdout_error())) : Json(nullptr)},
+                       {"socket", o.unix_socket.empty() ? Json(nullptr) : Json(o.unix_socket)},
+                       {"clients", outlet.clients()},
+                       {"clients_accepted", oc.clients_accepted},
+                       {"clients_refused", oc.clients_refused},
+                       {"clients_lost", oc.clients_lost},
                        {"client_lines_dropped", oc.client_lines_dropped}};
+    if (!write_failure.empty()) h["output"]["write_failure"] = write_failure;
     const auto [rss, hwm] = ResidentKib();
     h["memory"] = Json{{"rss_kib", rss}, {"peak_rss_kib", hwm}};
     return h;
   };
 
   std::vector<std::uint8_t> buffer(1 << 16);
-  while (!g_stop.load() && output_open) {
-    outlet.Poll();
-    const auto r = source.Read(buffer, std::chrono::milliseconds(100));
-    if (r.event == io::ReadEvent::kData) {
-      const std::span<const std::uint8_t> bytes(buffer.data(), r.bytes);
-      if (binary) frames.Push(bytes, on_frame);
-      else lines.Push(bytes, on_line);
-    } else if (r.event == io::ReadEvent::kDisconnected) {
-      lines.Reset();
-      frames.Reset();
-      handler->OnDisconnect();
-      if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", source.name().c_str(), o.reconnect_ms);
-    } else if (r.event == io::ReadEvent::kReconnected) {
-      if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", source.name().c_str());
-    } else if (r.event == io::ReadEvent::kEnd) {
-      if (!binary) lines.Flush(on_line);
-      break;
+  bool at_end = false;
+  try {
+    while (!g_stop.load() && output_open) {
+      outlet.Poll();
+      const auto r = source.Read(buffer, std::chrono::milliseconds(100));
+      if (r.event == io::ReadEvent::kData) {
+        const std::span<const std::uint8_t> bytes(buffer.data(), r.bytes);
+        if (binary) frames.Push(bytes, on_frame);
+        else lines.Push(bytes, on_line);
+      } else if (r.event == io::ReadEvent::kDisconnected) {
+        lines.Reset();
+        frames.Reset();
+        handler->OnDisconnect();
+        if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", source.name().c_str(), o.reconnect_ms);
+      } else if (r.event == io::ReadEvent::kReconnected) {
+        if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", source.name().c_str());
+      } else if (r.event == io::ReadEvent::kEnd) {
+        if (!binary) lines.Flush(on_line);
+        at_end = true;
+        break;
+      }
+      if (g_health.exchange(false)) std::fprintf(stderr, "%s\n", health().dump().c_str());
+      if (enough) break;
     }
-    if (g_health.exchange(false)) std::fprintf(stderr, "%s\n", health().dump().c_str());
-    if (enough) break;
+    handler->Finish(emit);
+  } catch (const StreamWriteError& e) {
+    write_failure = e.what();
   }
-  handler->Finish(emit);
+  // Why the service stopped, for the health report and the exit status.
+  const int stdout_error = outlet.stdout_error();
+  const auto& oc = outlet.counters();
+  if (!write_failure.empty()) stop_reason = "write failed";
+  else if (stdout_error == EPIPE) stop_reason = "stdout closed";
+  else if (stdout_error != 0 && stdout_error != EINTR) stop_reason = "stdout write failed";
+  else if (g_stop.load()) stop_reason = SignalName(g_stop_signal.load());
+  else if (enough) stop_reason = "max recognitions";
+  else if (at_end) stop_reason = "end of input";
+  else stop_reason = "stopped";
+  int rc = 0;
+  if (!write_failure.empty()) {
+    std::fprintf(stderr, "underfoot: error: %s; the service stopped\n", write_failure.c_str());
+    rc = 1;
+  } else if (stdout_error == EPIPE) {
+    // The reader (e.g. `head`) went away: the documented way to stop a stream early, not an error.
+    if (!o.quiet) {
+      std::fprintf(stderr, "stream: standard output was closed by its reader; stopping (%llu line(s) written, %llu not "
+                   "delivered)\n",
+                   static_cast<unsigned long long>(oc.stdout_lines_written),
+                   static_cast<unsigned long long>(oc.stdout_lines_undelivered));
+    }
+  } else if (stdout_error != 0 && stdout_error != EINTR) {
+    std::fprintf(stderr,
+                 "underfoot: error: standard output: cannot write: %s; the service stopped (%llu line(s) written, %llu "
+                 "not delivered)\n",
+                 ErrnoText(stdout_error).c_str(), static_cast<unsigned long long>(oc.stdout_lines_written),
+                 static_cast<unsigned long long>(oc.stdout_lines_undelivered));
+    rc = 1;
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const Json final_health = health();
   if (!o.health_path.empty()) {
-    std::ofstream out(o.health_path, std::ios::trunc);
-    out << final_health.dump(1) << '\n';
-    if (!out) throw std::runtime_error(o.health_path + ": cannot write the health report");
+    try {
+      io::WriteFileAtomically(o.health_path, final_health.dump(1) + '\n');
+    } catch (const io::OutputFileError& e) {
+      std::fprintf(stderr, "underfoot: error: the health report was not written: %s\n", e.what());
+      rc = 1;
+    }
   }
   if (!o.quiet) {
     std::fputs(handler->Summary(wall).c_str(), stderr);
@@ -534,8 +620,14 @@ int RunStreamService(const StreamServiceOptions& o) {
       std::fprintf(stderr, "stream: %llu disconnect(s), %llu connect(s)\n", static_cast<unsigned long long>(source.counters().disconnects),
                    static_cast<unsigned long long>(source.counters().connects));
     }
+    const auto& sc = source.counters();
+    if (sc.empty_datagrams > 0 || sc.oversize_datagrams > 0) {
+      std::fprintf(stderr, "stream: %s: %llu empty and %llu oversize datagram(s) (over %zu bytes) ignored\n",
+                   source.name().c_str(), static_cast<unsigned long long>(sc.empty_datagrams),
+                   static_cast<unsigned long long>(sc.oversize_datagrams), io::kMaxDatagramBytes);
+    }
   }
-  return 0;
+  return rc;
 }
 
 }  // namespace underfoot::cli

@@ -2,11 +2,14 @@
 /// `underfoot stream` as a long-running service (docs/stream.md): bytes from a file, standard
 /// input, a serial device (reconnecting) or a UDP port, cut into text lines or binary frames,
 /// handed to the model kind's handler; JSON lines out to standard output and/or a Unix socket;
-/// health counters on SIGUSR1 and at exit; clean shutdown on SIGINT/SIGTERM.
+/// health counters on SIGUSR1 and at exit; clean shutdown on SIGINT, SIGTERM and SIGHUP. Every
+/// write is checked: a failed write to standard output or to a file ends the service with a
+/// message and a non-zero exit (docs/stream.md, "Outputs").
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -30,6 +33,13 @@ struct StreamServiceOptions {
   /// foot_force: the longest run of missing samples bridged by interpolation (docs/stream.md).
   std::uint32_t max_fill = 8;
   bool quiet = false;
+};
+
+/// Thrown by a handler when a write it does (the surface database) failed: the service stops,
+/// writes its health report and exits non-zero with this message.
+class StreamWriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// Writes one output line (ending in '\n').

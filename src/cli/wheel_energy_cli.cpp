@@ -147,7 +147,16 @@ class WheelEnergyStreamHandler final : public StreamHandler {
         case pipelines::WheelEnergyEvent::Kind::kIdentified: {
           Json saved = nullptr;
           if (!surface_db_.empty()) {
-            pipelines::SaveSurfaceDatabaseAtomic(surface_db_, db);
+            // A failed save ends the service (docs/stream.md, "Outputs"): the identification would
+            // otherwise be lost at the next restart without anyone knowing.
+            try {
+              pipelines::SaveSurfaceDatabaseAtomic(surface_db_, db);
+            } catch (const std::exception& ex) {
+              ++db_save_failures_;
+              throw StreamWriteError(fmt::format("surface database {}: the identification of '{}' (line {}) was not saved: {}",
+                                                 surface_db_, e.surface, e.line, ex.what()));
+            }
+            ++db_saves_;
             saved = surface_db_;
           }
           j = {{"type", "identified"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"replaced", e.replaced},
@@ -179,6 +188,10 @@ class WheelEnergyStreamHandler final : public StreamHandler {
     h["recognizer"] = Json{{"kind", "wheel_energy"}, {"recognitions", c.recognitions}, {"sessions", c.sessions},
                            {"used_samples", c.used_samples}, {"unknown_flags", c.unknown_flags}, {"identifications", c.identifications},
                            {"errors", c.errors}};
+    if (!surface_db_.empty()) {
+      h["recognizer"]["surface_db_saves"] = db_saves_;
+      h["recognizer"]["surface_db_save_failures"] = db_save_failures_;
+    }
   }
 
   [[nodiscard]] std::string Summary(double wall) const override {
@@ -213,6 +226,7 @@ class WheelEnergyStreamHandler final : public StreamHandler {
   std::string surface_db_, name_;
   bool quiet_;
   std::size_t bad_ = 0;
+  std::uint64_t db_saves_ = 0, db_save_failures_ = 0;
 };
 
 }  // namespace

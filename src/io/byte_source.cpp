@@ -10,6 +10,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -58,6 +59,9 @@ unsigned BaudConstant(int baud) {
 
 ByteSource::ByteSource(ByteSourceConfig config) : config_(std::move(config)) {
   const std::string& spec = config_.spec;
+  if (config_.max_datagram_bytes < 1) {
+    throw ByteSourceError(fmt::format("{}: the datagram limit must be at least 1 byte", spec));
+  }
   if (config_.reconnect_ms < 1) throw ByteSourceError(fmt::format("{}: reconnect interval {} ms must be at least 1", spec, config_.reconnect_ms));
   if (spec == "-") {
     kind_ = ByteSourceKind::kStandardInput;
@@ -171,9 +175,22 @@ ReadResult ByteSource::Read(std::span<std::uint8_t> buffer, std::chrono::millise
   if (ready == 0) return {};
   ssize_t n = 0;
   if (kind_ == ByteSourceKind::kUdp) {
-    n = ::recv(fd_, buffer.data(), buffer.size(), 0);
-    if (n > 0) ++counters_.datagrams;
-    if (n < 0) return {};
+    // One datagram. UDP never ends by itself: anyone who reaches the port can send an empty or a
+    // huge datagram, and neither may end or confuse the input. MSG_TRUNC makes recv return the
+    // datagram's real size, so one larger than the limit is seen as such and dropped whole.
+    const std::size_t limit = std::min(buffer.size(), config_.max_datagram_bytes);
+    n = ::recv(fd_, buffer.data(), limit, MSG_TRUNC | MSG_DONTWAIT);
+    if (n < 0) return {};  // EAGAIN, EINTR, or a pending socket error (cleared by the read)
+    if (n == 0) {
+      ++counters_.empty_datagrams;
+      return {};
+    }
+    if (static_cast<std::size_t>(n) > limit) {
+      ++counters_.oversize_datagrams;
+      counters_.oversize_bytes += static_cast<std::uint64_t>(n);
+      return {};
+    }
+    ++counters_.datagrams;
   } else {
     n = ::read(fd_, buffer.data(), buffer.size());
   }

@@ -3,7 +3,9 @@
 /// serial device (termios raw mode at a chosen baud rate; a pseudo-terminal works the same), or a
 /// UDP port. A device that disappears (unplugged, EOF, EIO, hang-up) is closed and reopened by
 /// path every `reconnect_ms` until it is back; a file or standard input ends at its end; a UDP
-/// port never ends. All waits are bounded, so the caller can react to signals in between.
+/// port never ends: an empty datagram or one larger than `max_datagram_bytes` is counted and
+/// ignored, so nothing a remote peer sends can end the input. All waits are bounded, so the caller
+/// can react to signals in between.
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -19,6 +21,10 @@ class ByteSourceError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The default UDP datagram limit, 16 KiB: four of the longest text lines (4096 bytes), 64 of the
+/// largest binary frames (253 bytes); a sender on Ethernet keeps datagrams under 1472 bytes anyway.
+inline constexpr std::size_t kMaxDatagramBytes = 16384;
+
 struct ByteSourceConfig {
   /// "-" (standard input), "udp:PORT" (127.0.0.1), "udp:ADDRESS:PORT" (an IPv4 address), or a path:
   /// a character device (serial port, pty) is a device, anything else is read as a file.
@@ -27,6 +33,9 @@ struct ByteSourceConfig {
   int baud = 115200;
   /// Delay between attempts to reopen a device that went away.
   int reconnect_ms = 200;
+  /// UDP: the largest datagram accepted (bytes). A larger one is dropped whole and counted
+  /// (`oversize_datagrams`): its real size is known from MSG_TRUNC, so it is never read cut.
+  std::size_t max_datagram_bytes = kMaxDatagramBytes;
 };
 
 enum class ByteSourceKind : std::uint8_t { kStandardInput, kFile, kDevice, kUdp };
@@ -47,7 +56,10 @@ struct ReadResult {
 
 struct ByteSourceCounters {
   std::uint64_t bytes = 0;
-  std::uint64_t datagrams = 0;  ///< UDP only
+  std::uint64_t datagrams = 0;  ///< UDP only: datagrams whose bytes were read
+  std::uint64_t empty_datagrams = 0;     ///< UDP only: zero-length datagrams (ignored)
+  std::uint64_t oversize_datagrams = 0;  ///< UDP only: datagrams over max_datagram_bytes (dropped whole)
+  std::uint64_t oversize_bytes = 0;      ///< UDP only: the bytes of those datagrams (not in `bytes`)
   std::uint64_t connects = 0;   ///< successful opens (1 for a file or stdin)
   std::uint64_t disconnects = 0;
   std::uint64_t reopen_attempts = 0;  ///< failed attempts while the device was away
@@ -63,7 +75,8 @@ class ByteSource {
   ByteSource(const ByteSource&) = delete;
   ByteSource& operator=(const ByteSource&) = delete;
 
-  /// Waits at most `timeout` for bytes and reads what is there into `buffer`.
+  /// Waits at most `timeout` for bytes and reads what is there into `buffer`. A UDP source reads
+  /// one datagram per call (at most min(buffer size, max_datagram_bytes) bytes) and never ends.
   ReadResult Read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout);
 
   [[nodiscard]] ByteSourceKind kind() const { return kind_; }
