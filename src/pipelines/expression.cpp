@@ -185,32 +185,37 @@ inline double Apply(Op op, double a, double b) {
 }  // namespace
 
 void Expression::Evaluate(std::span<const std::span<const double>> channels, std::span<double> out) const {
-  const std::size_t n = out.size();
-  // One stack of whole arrays: each instruction is a tight loop over the samples.
-  std::vector<std::vector<double>> stack(max_depth_, std::vector<double>(n));
-  std::size_t top = 0;
-  for (const Instr& in : program_) {
-    switch (in.op) {
-      case Op::kConst: std::fill(stack[top].begin(), stack[top].end(), in.value), ++top; break;
-      case Op::kChannel: std::copy_n(channels[in.channel].begin(), n, stack[top].begin()), ++top; break;
-      case Op::kNeg:
-        for (double& v : stack[top - 1]) v = -v;
-        break;
-      case Op::kAbs:
-        for (double& v : stack[top - 1]) v = std::fabs(v);
-        break;
-      case Op::kSqrt:
-        for (double& v : stack[top - 1]) v = std::sqrt(v);
-        break;
-      default: {
-        auto& a = stack[top - 2];
-        const auto& b = stack[top - 1];
-        for (std::size_t i = 0; i < n; ++i) a[i] = Apply(in.op, a[i], b[i]);
-        --top;
+  // One stack of arrays, block by block: each instruction is a tight loop over a block's samples,
+  // and the stack holds max_depth_ x kBlock values whatever the run's length (docs/recipes.md, Bounds).
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t total = out.size();
+  std::vector<std::vector<double>> stack(max_depth_, std::vector<double>(std::min(total, kBlock)));
+  for (std::size_t from = 0; from < total; from += kBlock) {
+    const std::size_t n = std::min(kBlock, total - from);
+    std::size_t top = 0;
+    for (const Instr& in : program_) {
+      switch (in.op) {
+        case Op::kConst: std::fill_n(stack[top].begin(), n, in.value), ++top; break;
+        case Op::kChannel: std::copy_n(channels[in.channel].begin() + static_cast<std::ptrdiff_t>(from), n, stack[top].begin()), ++top; break;
+        case Op::kNeg:
+          for (std::size_t i = 0; i < n; ++i) stack[top - 1][i] = -stack[top - 1][i];
+          break;
+        case Op::kAbs:
+          for (std::size_t i = 0; i < n; ++i) stack[top - 1][i] = std::fabs(stack[top - 1][i]);
+          break;
+        case Op::kSqrt:
+          for (std::size_t i = 0; i < n; ++i) stack[top - 1][i] = std::sqrt(stack[top - 1][i]);
+          break;
+        default: {
+          auto& a = stack[top - 2];
+          const auto& b = stack[top - 1];
+          for (std::size_t i = 0; i < n; ++i) a[i] = Apply(in.op, a[i], b[i]);
+          --top;
+        }
       }
     }
+    std::copy_n(stack[0].begin(), n, out.begin() + static_cast<std::ptrdiff_t>(from));
   }
-  std::copy_n(stack[0].begin(), n, out.begin());
 }
 
 double Expression::EvaluateOne(std::span<const double> values) const {

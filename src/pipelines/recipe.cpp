@@ -1,6 +1,8 @@
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/io/crc32.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
 
 #include <fmt/format.h>
 
@@ -143,6 +145,23 @@ class Reader {
     return out;
   }
 
+  /// The one name rule (io::CheckName) for a name the recipe declares, named "file:line: key".
+  void Name(int line, const std::string& key, std::string_view name, std::string_view what) const {
+    try {
+      io::CheckName(name, what, fmt::format("{}:{}: {}", file_, line, key));
+    } catch (const io::NameError& e) {
+      throw RecipeError(e.what());
+    }
+  }
+  void Name(const toml::node& node, const std::string& key, std::string_view name, std::string_view what) const {
+    Name(static_cast<int>(node.source().begin.line), key, name, what);
+  }
+
+  /// A count the recipe sizes (entries of an array, channels, features) against its bound.
+  void Bound(int line, const std::string& key, std::size_t count, std::size_t bound, std::string_view what) const {
+    if (count > bound) Fail(line, key, fmt::format("{} {}, at most {} are allowed (docs/recipes.md, Bounds)", count, what, bound));
+  }
+
   const std::string& file() const { return file_; }
 
  private:
@@ -168,11 +187,16 @@ bool ValidName(std::string_view s) {
 
 /// A duration as a whole number of clock samples.
 std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key, const std::string& path, double seconds,
-                    double rate, std::size_t minimum) {
+                    double rate, std::size_t minimum, std::size_t maximum) {
   const double exact = seconds * rate;
   const double rounded = std::round(exact);
   const toml::node* n = t.get(key);
   const int line = n != nullptr ? static_cast<int>(n->source().begin.line) : static_cast<int>(t.source().begin.line);
+  if (rounded > static_cast<double>(maximum)) {
+    r.Fail(line, Reader::Join(path, std::string(key)),
+           fmt::format("{} s is {:.0f} clock samples at {} Hz; at most {} are allowed (docs/recipes.md, Bounds)", seconds, rounded,
+                       rate, maximum));
+  }
   if (std::fabs(exact - rounded) > 1e-6 * std::max(1.0, exact)) {
     r.Fail(line, Reader::Join(path, std::string(key)),
            fmt::format("{} s is not a whole number of clock samples at {} Hz ({} samples)", seconds, rate, exact));
@@ -224,6 +248,7 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     models::train::MlpParams m;
     if (r.Find(t, "hidden") != nullptr) {
       const toml::array& a = r.Array(t, "hidden", p);
+      r.Bound(static_cast<int>(a.source().begin.line), Reader::Join(p, "hidden"), a.size(), kMaxMlpLayers, "hidden layers");
       m.hidden.clear();
       for (std::size_t i = 0; i < a.size(); ++i) {
         const std::string full = fmt::format("{}[{}]", Reader::Join(p, "hidden"), i);
@@ -402,7 +427,13 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   }
   rec.classes = r.Strings(ds, "classes", "dataset");
   if (rec.classes.size() < 2) r.Fail(*ds.get("classes"), "dataset.classes", "at least 2 classes are needed");
-  if (rec.classes.size() > 64) r.Fail(*ds.get("classes"), "dataset.classes", "at most 64 classes");
+  if (rec.classes.size() > kMaxRecipeClasses) {
+    r.Fail(*ds.get("classes"), "dataset.classes", fmt::format("at most {} classes", kMaxRecipeClasses));
+  }
+  // A class name becomes a folder name ({class}/...) or part of a file name: the one name rule.
+  for (std::size_t i = 0; i < rec.classes.size(); ++i) {
+    r.Name((*ds.get("classes")->as_array())[i], fmt::format("dataset.classes[{}]", i), rec.classes[i], "class name");
+  }
 
   // [streams.*]
   const auto& st = r.Table(root, "streams", "");
@@ -416,6 +447,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     StreamSpec s;
     s.name = std::string(key.str());
     s.line = static_cast<int>(key.source().begin.line);
+    r.Name(s.line, path, s.name, "stream name");
     s.file_pattern = r.String(t, "file", path);
     if (s.file_pattern.find("{run}") == std::string::npos || s.file_pattern.find('/') != std::string::npos) {
       r.Fail(*t.get("file"), path + ".file", "must be a file name containing {run}");
@@ -428,6 +460,15 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     }
     s.time_column = r.String(t, "time_column", path);
     s.channels = r.Strings(t, "channels", path);
+    for (std::size_t i = 0; i < s.channels.size(); ++i) {
+      const toml::node& at = (*t.get("channels")->as_array())[i];
+      const std::string key_i = fmt::format("{}.channels[{}]", path, i);
+      r.Name(at, key_i, s.channels[i], "channel name");
+      if (!ValidName(s.channels[i])) {
+        r.Fail(at, key_i, fmt::format("\"{}\" is not usable as a channel name (letters, digits, _)", s.channels[i]));
+      }
+    }
+    r.Bound(s.line, path + ".channels", s.channels.size(), kMaxRecipeChannels, "channels");
     const toml::node* rate = t.get("rate_hz");
     s.rate_line = rate != nullptr ? static_cast<int>(rate->source().begin.line) : s.line;
     if (rate != nullptr && rate->is_string()) {
@@ -439,14 +480,12 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     rec.streams.push_back(std::move(s));
   }
   if (rec.streams.empty()) r.Fail(st, "streams", "at least one stream is needed");
-  if (rec.streams.size() > 16) r.Fail(st, "streams", "at most 16 streams");
+  if (rec.streams.size() > kMaxRecipeStreams) r.Fail(st, "streams", fmt::format("at most {} streams", kMaxRecipeStreams));
   if (std::none_of(rec.streams.begin(), rec.streams.end(), [](const StreamSpec& s) { return s.required; })) {
     r.Fail(st, "streams", "at least one stream must be required (it defines the runs)");
   }
   for (std::size_t s = 0; s < rec.streams.size(); ++s) {
     for (const auto& c : rec.streams[s].channels) {
-      if (!ValidName(c)) r.Fail(rec.streams[s].line, "streams." + rec.streams[s].name + ".channels",
-                                fmt::format("\"{}\" is not usable as a channel name (letters, digits, _)", c));
       if (rec.FindChannel(c)) {
         r.Fail(rec.streams[s].line, "streams." + rec.streams[s].name + ".channels",
                fmt::format("channel \"{}\" is already a channel of another stream", c));
@@ -456,11 +495,14 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     }
   }
   rec.num_stream_channels = rec.channel_names.size();
+  r.Bound(static_cast<int>(st.source().begin.line), "streams", rec.num_stream_channels, kMaxRecipeChannels,
+          "channels over all streams");
 
   // [clock]
   const auto& ck = r.Table(root, "clock", "");
   r.CheckKeys(ck, "clock", {"rate_hz", "method"});
   rec.clock_rate_hz = r.Number(ck, "rate_hz", "clock", std::nullopt, 0.0, 1e7, true);
+  rec.clock_rate_line = ck.get("rate_hz") != nullptr ? static_cast<int>(ck.get("rate_hz")->source().begin.line) : 0;
   rec.clock_method = r.Choice(ck, "method", "clock", {"linear", "hold"}, "linear") == "hold" ? ClockMethod::kHold : ClockMethod::kLinear;
 
   // [derived]
@@ -471,7 +513,12 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       const std::string k(key_ptr->str());
       const std::string path = "derived." + k;
       if (!node.is_string()) r.Fail(node, path, "must be an expression string");
+      r.Name(node, path, k, "derived channel name");
       if (!ValidName(k)) r.Fail(node, path, "is not usable as a channel name (letters, digits, _)");
+      if (rec.channel_names.size() >= kMaxRecipeChannels) {
+        r.Fail(node, path, fmt::format("more than {} channels (streams' and derived together; docs/recipes.md, Bounds)",
+                                       kMaxRecipeChannels));
+      }
       if (rec.FindChannel(k)) r.Fail(node, path, "a channel of that name already exists");
       DerivedSpec d;
       d.name = k;
@@ -495,8 +542,14 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   r.CheckKeys(wt, "windows", {"length_s", "hop_s"});
   rec.window_s = r.Number(wt, "length_s", "windows", std::nullopt, 0.0, 1e6, true);
   rec.hop_s = r.Number(wt, "hop_s", "windows", std::nullopt, 0.0, 1e6, true);
-  rec.window_samples = Samples(r, wt, "length_s", "windows", rec.window_s, rec.clock_rate_hz, 2);
-  rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rec.clock_rate_hz, 1);
+  rec.window_samples = Samples(r, wt, "length_s", "windows", rec.window_s, rec.clock_rate_hz, 2, kMaxWindowSamples);
+  rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rec.clock_rate_hz, 1, kMaxHopSamples);
+  if (rec.window_samples * rec.channel_names.size() > kMaxWindowValues) {
+    r.Fail(*wt.get("length_s"), "windows.length_s",
+           fmt::format("{} clock samples x {} channels = {} window values, at most {} are allowed (docs/recipes.md, Bounds)",
+                       rec.window_samples, rec.channel_names.size(), rec.window_samples * rec.channel_names.size(),
+                       kMaxWindowValues));
+  }
   for (const auto& s : rec.streams) {
     if (s.rate_hz && *s.rate_hz * rec.window_s < 2.0) {
       r.Fail(*wt.get("length_s"), "windows.length_s",
@@ -509,6 +562,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   if (fn == nullptr) r.Fail(static_cast<int>(root.source().begin.line), "features", "missing (an array of [[features]] tables)");
   if (!fn->is_array_of_tables()) r.Fail(*fn, "features", "must be an array of tables ([[features]])");
   const auto& fa = *fn->as_array();
+  r.Bound(static_cast<int>(fn->source().begin.line), "features", fa.size(), kMaxFeatureBlocks, "[[features]] blocks");
+  std::size_t num_features = 0;
   for (std::size_t i = 0; i < fa.size(); ++i) {
     const std::string path = fmt::format("features[{}]", i);
     const auto& t = *fa[i].as_table();
@@ -552,7 +607,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
         if (!(hi > lo)) r.Fail(ba[j], key, fmt::format("hi {} must be above lo {}", hi, lo));
         b.bands_hz.emplace_back(lo, hi);
       }
-      const auto nfft = r.Integer(t, "nfft", path, std::nullopt, 2, 1 << 20);
+      const auto nfft = r.Integer(t, "nfft", path, std::nullopt, 2, static_cast<std::int64_t>(kMaxRecipeNfft));
       b.nfft = static_cast<std::size_t>(nfft);
       if ((b.nfft & (b.nfft - 1)) != 0 || b.nfft < rec.window_samples) {
         r.Fail(*t.get("nfft"), path + ".nfft",
@@ -579,6 +634,11 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
         b.stats.push_back(*s);
       }
     }
+    const std::size_t block_features = b.kind == FeatureBlock::Kind::kCorrelations ? b.pairs.size()
+                                       : b.kind == FeatureBlock::Kind::kBands        ? b.channels.size() * b.bands_hz.size()
+                                                                                     : b.channels.size() * b.stats.size();
+    num_features += block_features;
+    r.Bound(b.line, path, num_features, kMaxRecipeFeatures, "features in this and the blocks above");
     rec.features.push_back(std::move(b));
   }
 
@@ -603,7 +663,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   e.reference = r.String(ev, "reference", "evaluation", std::string());
   e.folds = static_cast<std::size_t>(r.Integer(ev, "folds", "evaluation", 5, 2, 100));
   e.partition_s = r.Number(ev, "partition_s", "evaluation", 5.0, 0.0, 1e7, true);
-  rec.partition_samples = Samples(r, ev, "partition_s", "evaluation", e.partition_s, rec.clock_rate_hz, rec.window_samples);
+  rec.partition_samples =
+      Samples(r, ev, "partition_s", "evaluation", e.partition_s, rec.clock_rate_hz, rec.window_samples, kMaxHopSamples);
   e.repetitions = static_cast<std::size_t>(r.Integer(ev, "repetitions", "evaluation", 1, 1, 1000));
   e.seed = static_cast<std::uint64_t>(r.Integer(ev, "seed", "evaluation", 1, 0, INT64_MAX));
   e.missing = r.Choice(ev, "missing_streams", "evaluation", {"fallback", "skip"}, "fallback") == "skip" ? MissingStreams::kSkip
@@ -629,6 +690,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     e.mixed.enabled = true;
     e.mixed.folder = r.String(t, "folder", "evaluation.mixed");
     e.mixed.run = r.String(t, "run", "evaluation.mixed");
+    // Both become parts of a path under --data: the one name rule.
+    r.Name(*t.get("folder"), "evaluation.mixed.folder", e.mixed.folder, "folder name");
+    r.Name(*t.get("run"), "evaluation.mixed.run", e.mixed.run, "run name");
     e.mixed.label_column = r.String(t, "label_column", "evaluation.mixed");
   }
   return rec;
@@ -639,11 +703,7 @@ models::train::ModelSpec ParseModelTable(const std::string& text, const std::str
 }
 
 Recipe LoadRecipe(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RecipeError(fmt::format("{}: cannot open the recipe file", path.string()));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ParseRecipe(ss.str(), path.string());
+  return ParseRecipe(io::ReadInputFileAs<RecipeError>(path, io::kRecipeLimits), path.string());
 }
 
 }  // namespace underfoot::pipelines

@@ -1,5 +1,8 @@
 #include "underfoot/pipelines/recipe_data.hpp"
 
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/parallel.hpp"
 
 #include <fmt/format.h>
@@ -9,7 +12,10 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <new>
 #include <sstream>
+#include <system_error>
+#include <unordered_map>
 
 namespace underfoot::pipelines {
 namespace fs = std::filesystem;
@@ -53,6 +59,12 @@ std::vector<std::string> RunIds(const fs::path& dir, const std::string& pattern)
     }
     const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
     if (std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; })) {
+      // A run name from a file name: the one name rule, once, here (it is part of paths and outputs).
+      try {
+        io::CheckName(id, "run name", entry.path().string());
+      } catch (const io::NameError& e) {
+        throw DataError(e.what());
+      }
       ids.push_back(id);
     }
   }
@@ -67,12 +79,31 @@ std::size_t FirstRequired(const Recipe& r) {
   return 0;
 }
 
-/// Where a class's files are: its folder, or the data folder itself with label = "file_name".
-fs::path ClassDir(const Recipe& recipe, const fs::path& data_dir, const std::string& folder) {
-  return recipe.label == LabelSource::kFolder ? data_dir / folder : data_dir;
+/// Refuses a path built from the recipe's names ({class}, {run}, evaluation.mixed) that leaves the
+/// data folder lexically (after normalisation). Symbolic links inside the data folder are the
+/// dataset owner's own layout (class folders linked from another disk) and are followed: names
+/// cannot hold a separator or "..", so only the owner's links lead elsewhere. `what` says where
+/// the path came from.
+void CheckInside(const fs::path& data_dir, const fs::path& path, const Recipe& recipe, const std::string& what) {
+  const auto escapes = [](const fs::path& rel) { return rel.empty() || *rel.begin() == ".."; };
+  const fs::path base = fs::absolute(data_dir).lexically_normal();
+  const fs::path full = fs::absolute(path).lexically_normal();
+  if (escapes(full.lexically_relative(base))) {
+    throw DataError(fmt::format("{}: outside the data folder {} (--data): {} in {} may not lead out of it", io::ShownText(path.string()),
+                                data_dir.string(), what, recipe.source.string()));
+  }
 }
 
-RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& folder, const std::string& id, std::int32_t label) {
+/// Where a class's files are: its folder, or the data folder itself with label = "file_name".
+fs::path ClassDir(const Recipe& recipe, const fs::path& data_dir, const std::string& folder) {
+  if (recipe.label != LabelSource::kFolder) return data_dir;
+  const fs::path dir = data_dir / folder;
+  CheckInside(data_dir, dir, recipe, fmt::format("the folder name \"{}\"", io::ShownText(folder)));
+  return dir;
+}
+
+RunInfo MakeRun(const Recipe& recipe, const fs::path& data_dir, const fs::path& dir, const std::string& folder, const std::string& id,
+                std::int32_t label) {
   RunInfo run;
   run.name = folder + "/" + id;
   run.folder = folder;
@@ -80,6 +111,7 @@ RunInfo MakeRun(const Recipe& recipe, const fs::path& dir, const std::string& fo
   run.label = label;
   for (const auto& s : recipe.streams) {
     const fs::path p = dir / FileFor(s, folder, id);
+    CheckInside(data_dir, p, recipe, fmt::format("streams.{}.file with run \"{}\"", s.name, io::ShownText(id)));
     if (fs::is_regular_file(p)) {
       run.files.emplace_back(p);
     } else {
@@ -125,11 +157,7 @@ std::string Shown(std::string_view s) {
 
 Table ReadTable(const fs::path& path, const std::string& time_column, const std::vector<std::string>& channels,
                 const std::string* label_column, bool& has_label) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(fmt::format("{}: cannot open", path.string()));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = io::ReadInputFileAs<DataError>(path, io::kRecordingCsvLimits);
   std::string_view rest(text);
   const auto next_line = [&](std::string_view& line) {
     if (rest.empty()) return false;
@@ -143,6 +171,19 @@ Table ReadTable(const fs::path& path, const std::string& time_column, const std:
   if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path.string()));
   std::vector<std::string> names;
   for (std::size_t pos = 0; pos <= header.size();) names.emplace_back(NextField(header, pos));
+  {
+    // A column is found by its name: a name twice in the header is ambiguous, refused.
+    std::unordered_map<std::string_view, std::size_t> seen;  // name -> column of its first character
+    std::size_t column = 1;  // of the field's first character in the header line
+    for (const auto& name : names) {
+      const auto [at, fresh] = seen.emplace(name, column);
+      if (!fresh) {
+        throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first at column {})", path.string(), column,
+                                    Shown(name), at->second));
+      }
+      column += name.size() + 1;
+    }
+  }
   const auto find = [&](const std::string& n) -> std::optional<std::size_t> {
     const auto it = std::find(names.begin(), names.end(), n);
     if (it == names.end()) return std::nullopt;
@@ -241,7 +282,7 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
   if (recipe.label == LabelSource::kColumn) {
     // Labels come per sample: every matching file in the data folder is a run of no single class.
     for (const auto& id : RunIds(data_dir, lead.file_pattern)) {
-      RunInfo run = MakeRun(recipe, data_dir, ".", id, -1);
+      RunInfo run = MakeRun(recipe, data_dir, data_dir, ".", id, -1);
       run.name = id;
       if (complete(run)) runs.push_back(std::move(run));
     }
@@ -257,7 +298,7 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
     std::size_t found = 0;
     const std::string lead_pattern = WithClass(lead.file_pattern, recipe.classes[c]);
     for (const auto& id : RunIds(dir, lead_pattern)) {
-      RunInfo run = MakeRun(recipe, dir, recipe.classes[c], id, static_cast<std::int32_t>(c));
+      RunInfo run = MakeRun(recipe, data_dir, dir, recipe.classes[c], id, static_cast<std::int32_t>(c));
       if (!complete(run)) continue;
       runs.push_back(std::move(run));
       ++found;
@@ -271,7 +312,7 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
 
 RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::string& folder, const std::string& id) {
   const fs::path dir = ClassDir(recipe, data_dir, folder);
-  RunInfo run = MakeRun(recipe, dir, folder, id, -1);
+  RunInfo run = MakeRun(recipe, data_dir, dir, folder, id, -1);
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     if (recipe.streams[s].required && !run.files[s]) {
       throw DataError(fmt::format("{}: missing (run {} needs its {} stream)", (dir / FileFor(recipe.streams[s], folder, id)).string(),
@@ -281,7 +322,9 @@ RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::strin
   return run;
 }
 
-RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+namespace {
+
+RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
   RunSignals out;
   out.info = run;
   out.streams_present = run.StreamsPresent();
@@ -319,7 +362,24 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
   }
   if (!(t1 > t0)) throw DataError(fmt::format("run {}: its streams do not overlap in time", run.name));
   out.t0 = t0;
-  out.length = static_cast<std::size_t>(std::floor((t1 - t0) * out.rate_hz + 1e-9)) + 1;
+  // The clock's size, bounded by the run's input before anything is allocated (docs/recipes.md, Bounds).
+  std::size_t input_samples = 0;
+  for (const auto& l : loaded) input_samples += l ? l->table.time.size() : 0;
+  const std::size_t channels = std::max<std::size_t>(recipe.channel_names.size(), 1);
+  const std::size_t by_input = std::max(kClockSamplesFloor, kClockSamplesPerInputSample * input_samples);
+  const std::size_t bound = std::min(by_input, kMaxRunValues / channels);
+  const double clock_samples = std::floor((t1 - t0) * out.rate_hz + 1e-9) + 1;
+  if (!(clock_samples <= static_cast<double>(bound))) {
+    throw DataError(fmt::format(
+        "run {}: its streams overlap for {:.6g} s, which at clock.rate_hz = {} Hz is {:.6g} clock samples; at most {} are allowed "
+        "({}) ({}:{}: clock.rate_hz; docs/recipes.md, Bounds)",
+        run.name, t1 - t0, recipe.clock_rate_hz, clock_samples, bound,
+        bound == by_input ? fmt::format("max({}, {} x the run's {} input samples)", kClockSamplesFloor, kClockSamplesPerInputSample,
+                                        input_samples)
+                          : fmt::format("{} values / {} channels", kMaxRunValues, channels),
+        recipe.source.string(), recipe.clock_rate_line));
+  }
+  out.length = static_cast<std::size_t>(clock_samples);
   const std::size_t n = out.length;
   out.valid.assign(n, 1);
   out.channels.resize(recipe.channel_names.size());
@@ -396,6 +456,17 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
     }
   }
   return out;
+}
+
+}  // namespace
+
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+  try {
+    return LoadRunUnguarded(recipe, run, label_column);
+  } catch (const std::bad_alloc&) {
+    throw DataError(fmt::format("run {}: out of memory while reading and resampling it onto the clock ({} Hz, {} channels)", run.name,
+                                recipe.clock_rate_hz, recipe.channel_names.size()));
+  }
 }
 
 std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,

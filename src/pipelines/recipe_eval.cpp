@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -12,6 +13,8 @@
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/io/crc32.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/parallel.hpp"
@@ -326,8 +329,9 @@ namespace {
 void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeaturePlan& plan, const WindowSet& ws,
                       const std::vector<ExtractedRun>& runs, const std::vector<ViewData>& views,
                       const std::vector<std::vector<std::size_t>>& folds_a, const std::vector<std::vector<std::size_t>>& folds_b) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write the exported windows", path.string()));
+  // Atomic (a failed or interrupted export leaves the old file or none), every write checked.
+  io::AtomicOutputFile file(path);
+  std::ostream& out = file.stream();
   // Per view, the fold of each window row (-1 outside the view).
   std::vector<std::vector<long>> fa(2, std::vector<long>(ws.rows(), -1)), fb(2, std::vector<long>(ws.rows(), -1));
   for (std::size_t v = 0; v < views.size() && v < 2; ++v) {
@@ -337,12 +341,13 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
     }
   }
   std::string line = "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required";
-  for (const auto& n : plan.names()) line += "," + n;
+  for (const auto& n : plan.names()) line += "," + io::CsvField(n);
   out << line << '\n';
   const std::uint32_t all = recipe.AllStreams();
   for (std::size_t w = 0; w < ws.rows(); ++w) {
     const auto& run = runs[ws.run[w]];
-    line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", run.info.name, recipe.classes[static_cast<std::size_t>(ws.label[w])],
+    line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", io::CsvField(run.info.name),
+                       io::CsvField(recipe.classes[static_cast<std::size_t>(ws.label[w])]),
                        ws.partition[w], run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
                        run.summary.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
     for (const double v : ws.Row(w)) {
@@ -351,7 +356,7 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
     }
     out << line << '\n';
   }
-  if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
+  file.Commit();
 }
 
 /// Protocol (c): the model trained on every window of the view, streamed over the mixed run.
@@ -528,6 +533,17 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
 
 ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run) { return ExtractRun(recipe, FeaturePlan(recipe), run); }
 
+namespace {
+
+/// The windows of an evaluation, all runs together, hold at most kMaxWindowFeatureValues features.
+[[noreturn]] void TooManyWindowValues(const Recipe& recipe, const std::string& run, std::size_t values) {
+  throw DataError(fmt::format("run {}: the windows of the runs up to this one hold {} feature values, more than the {} an evaluation "
+                              "may hold (windows.hop_s = {} s and the [[features]] of {}; docs/recipes.md, Bounds)",
+                              run, values, kMaxWindowFeatureValues, recipe.hop_s, recipe.source.string()));
+}
+
+}  // namespace
+
 ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const RunInfo& run) {
   ExtractedRun out;
   auto t0 = std::chrono::steady_clock::now();
@@ -560,6 +576,12 @@ WindowSet MergeExtracted(const Recipe& recipe, const std::vector<ExtractedRun>& 
   CheckExtracted(recipe, plan, runs);
   WindowSet ws;
   ws.num_features = plan.size();
+  std::size_t values = 0;
+  for (const auto& r : runs) {
+    values += r.windows.features.size();
+    if (values > kMaxWindowFeatureValues) TooManyWindowValues(recipe, r.info.name, values);
+  }
+  ws.features.reserve(values);
   for (std::size_t ri = 0; ri < runs.size(); ++ri) AppendWindows(ws, runs[ri].windows, static_cast<std::uint32_t>(ri));
   return ws;
 }
@@ -656,8 +678,17 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   const auto infos = DiscoverRuns(recipe, data_dir);
   const FeaturePlan plan(recipe);
   std::vector<ExtractedRun> runs(infos.size());
+  std::atomic<std::size_t> values{0};  // feature values of the runs extracted so far (kMaxWindowFeatureValues)
   ParallelFor(
-      infos.size(), o.threads, [&](std::size_t i) { runs[i] = ExtractRun(recipe, plan, infos[i]); },
+      infos.size(), o.threads,
+      [&](std::size_t i) {
+        runs[i] = ExtractRun(recipe, plan, infos[i]);
+        const std::size_t so_far = values += runs[i].windows.features.size();
+        if (so_far > kMaxWindowFeatureValues) {
+          runs[i] = ExtractedRun{};
+          TooManyWindowValues(recipe, infos[i].name, so_far);
+        }
+      },
       [&o](std::size_t done, std::size_t total) {
         if (o.progress) o.progress("read runs and features", done, total);
       });

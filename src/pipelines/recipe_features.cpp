@@ -162,6 +162,12 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
     // The partition's class (stratification): the class of most of its windows.
     ws.partition_label.push_back(static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
   }
+  if (ws.num_features != 0 && ws.rows() > kMaxWindowFeatureValues / ws.num_features) {
+    throw DataError(fmt::format("run {}: {} windows x {} features is more than {} feature values (windows.hop_s = {} s and the "
+                                "[[features]] of {}; docs/recipes.md, Bounds)",
+                                run.info.name, ws.rows(), ws.num_features, kMaxWindowFeatureValues, recipe.hop_s,
+                                recipe.source.string()));
+  }
   ws.features.assign(ws.rows() * ws.num_features, 0.0);
 
   FeaturePlan::Scratch scratch = plan.MakeScratch();

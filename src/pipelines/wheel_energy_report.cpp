@@ -242,7 +242,7 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
     for (const auto& c : r.classifier)
       fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:g}</td><td>{:.1f} %</td><td>{:.1f} %</td><td>{:.1f} %</td>"
                          "<td>{:.1f} %</td><td>{}</td><td>{}</td></tr>\n",
-                     HtmlEscape(c.front_end), c.experiment, c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory,
+                     HtmlEscape(c.front_end), HtmlEscape(c.experiment), c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory,
                      c.published_no_memory, c.published_memory, c.scored, c.undefined);
     h += "</table>\n";
     std::vector<std::string> labels;

@@ -179,6 +179,72 @@ TEST_F(RecipeData, BadFilesGetErrorsNamingFileLineAndColumn) {
   EXPECT_THROW(DiscoverRuns(recipe_, dir_), DataError);  // class B has no run
 }
 
+// Issue 20: a column named twice is ambiguous; refused with file:line:column and the name.
+TEST_F(RecipeData, DuplicateHeaderColumnsAreRefused) {
+  Write("B/w_01.csv", Wheel(5, 0));
+  Write("A/w_01.csv", "time,c,v,c\n0,1,1,1\n0.25,2,1,1\n");
+  const std::string e = ErrorOf(DiscoverRuns(recipe_, dir_)[0]);
+  EXPECT_NE(e.find("w_01.csv:1:10: column 'c' appears twice in the header (first at column 6)"), std::string::npos) << e;
+  // An ignored column named twice is refused too (the file is ambiguous whatever the recipe reads).
+  Write("A/w_01.csv", "time,c,v,x,x\n0,1,1,1,1\n0.25,2,1,1,1\n");
+  EXPECT_NE(ErrorOf(DiscoverRuns(recipe_, dir_)[0]).find("w_01.csv:1:12: column 'x' appears twice in the header (first at column 10)"), std::string::npos);
+}
+
+// Issue 20: the clock of a run is bounded by the run's input (docs/recipes.md, Bounds), so a time
+// column that jumps, or a huge clock rate, is refused naming the run and clock.rate_hz, not allocated.
+TEST_F(RecipeData, ClockSamplesPerRunAreBoundedByTheInput) {
+  Write("A/w_01.csv", "v,extra,time,c\n1,7,0,0\n1,7,0.25,0\n1,7,0.5,0\n1,7,0.75,0\n1,7,1,0\n1,7,200000,0\n");
+  Write("B/w_01.csv", Wheel(5, 0));
+  const std::string e = ErrorOf(DiscoverRuns(recipe_, dir_)[0]);
+  EXPECT_NE(e.find("run A/01: its streams overlap for 200000 s, which at clock.rate_hz = 10 Hz is 2e+06 clock samples; at most "
+                   "1000000 are allowed (max(1000000, 64 x the run's 6 input samples)) (t.toml:17: clock.rate_hz"),
+            std::string::npos)
+      << e;
+  // Just inside the bound loads (an hour of one 4 Hz file, 36001 clock samples, is far inside).
+  Write("A/w_01.csv", Wheel(3600, 0));
+  EXPECT_EQ(LoadRun(recipe_, DiscoverRuns(recipe_, dir_)[0]).length, 36001U);
+}
+
+// Issue 20: names found from files pass the one name rule; paths built from the data folder and
+// names stay inside the data folder.
+TEST_F(RecipeData, DiscoveredNamesAndPathsStayInsideTheDataFolder) {
+  Write("A/w_01.csv", Wheel(5, 0));
+  Write("B/w_01.csv", Wheel(5, 0));
+  ASSERT_EQ(DiscoverRuns(recipe_, dir_).size(), 2U);
+  // A run id longer than a name may be.
+  const std::string long_id(200, 'r');
+  Write("A/w_" + long_id + ".csv", Wheel(5, 0));
+  try {
+    (void)DiscoverRuns(recipe_, dir_);
+    ADD_FAILURE() << "a 200-byte run name was accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("run name '"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is 200 bytes long"), std::string::npos) << e.what();
+  }
+  fs::remove(dir_ / "A" / ("w_" + long_id + ".csv"));
+  // A folder name that leads out (only reachable through the API: recipes refuse it when read).
+  try {
+    (void)FindRun(recipe_, dir_ / "A", "..", "01");
+    ADD_FAILURE() << "a run outside the data folder was found";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("outside the data folder"), std::string::npos) << e.what();
+  }
+  // A symbolic link inside --data is the dataset owner's layout (a class folder on another disk):
+  // followed, to a folder or a file outside it.
+  const fs::path outside = dir_.string() + "_outside";
+  fs::remove_all(outside);
+  fs::create_directories(outside);
+  std::ofstream(outside / "w_01.csv") << Wheel(5, 0);
+  fs::remove_all(dir_ / "B");
+  fs::create_directory_symlink(outside, dir_ / "B");
+  EXPECT_EQ(DiscoverRuns(recipe_, dir_).size(), 2U);
+  fs::remove(dir_ / "B");
+  fs::create_directories(dir_ / "B");
+  fs::create_symlink(outside / "w_01.csv", dir_ / "B" / "w_01.csv");
+  EXPECT_EQ(DiscoverRuns(recipe_, dir_).size(), 2U);
+  fs::remove_all(outside);
+}
+
 TEST_F(RecipeData, DamagedFilesGiveADataErrorNeverAnotherFailure) {
   // 400 seeded mutations of a valid stream file: each loads (then every window's features are
   // finite) or is refused with a DataError naming the file; nothing else escapes.

@@ -1,6 +1,8 @@
 // Recipe parsing: every key checked, errors naming file, line and key; expressions.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -252,6 +254,100 @@ TEST(Recipe, ShippedRecipesAreSealed) {
     EXPECT_EQ(SealRecipe(s.str()), s.str()) << file << ": its seal does not match its content";
     EXPECT_NO_THROW((void)LoadRecipe(path)) << file;
   }
+}
+
+// Issue 20: a class named "../evil" read and scored files outside --data. Every name a recipe
+// declares passes the one name rule when read, refused naming file, line and key.
+TEST(Recipe, NamesThatCouldLeaveTheDataFolderAreRefusedNamingTheLine) {
+  auto e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"../evil\"]"));
+  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name '../evil' contains a path separator"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"..\", \"B\"]"));
+  EXPECT_NE(e.find("r.toml:5: dataset.classes[0]: class name '..' contains '..'"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"B\\tC\"]"));
+  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name 'B\\x09C' contains a control character (byte 0x09)"), std::string::npos)
+      << e;
+  e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"" + std::string(200, 'x') + "\"]"));
+  EXPECT_NE(e.find("is 200 bytes long (at most 128)"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "[streams.i]", "[streams.\"a\\\\b\"]"));
+  EXPECT_NE(e.find("r.toml:11: streams.a\\b: stream name 'a\\b' contains a path separator"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "channels = [\"c\", \"v\"]", "channels = [\"c\", \"v/2\"]"));
+  EXPECT_NE(e.find("r.toml:9: streams.w.channels[1]: channel name 'v/2' contains a path separator"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "channels = [\"c\", \"v\"]", "channels = [\"c\", \"v-2\"]"));
+  EXPECT_NE(e.find("r.toml:9: streams.w.channels[1]: \"v-2\" is not usable as a channel name"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "p = \"c * v\"", "\"../p\" = \"c * v\""));
+  EXPECT_NE(e.find("r.toml:19: derived.../p: derived channel name '../p' contains a path separator"), std::string::npos) << e;
+  const std::string mixed = "partition_s = 2.0\n[evaluation.mixed]\nfolder = \"MIXED\"\nrun = \"00\"\nlabel_column = \"terrain\"";
+  EXPECT_NO_THROW(ParseRecipe(Replace(kBase, "partition_s = 2.0", mixed), "r.toml"));
+  e = ErrorOf(Replace(kBase, "partition_s = 2.0", Replace(mixed, "\"MIXED\"", "\"../MIXED\"")));
+  EXPECT_NE(e.find("r.toml:39: evaluation.mixed.folder: folder name '../MIXED' contains a path separator"), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "partition_s = 2.0", Replace(mixed, "\"00\"", "\"../../00\"")));
+  EXPECT_NE(e.find("r.toml:40: evaluation.mixed.run: run name '../../00' contains a path separator"), std::string::npos) << e;
+}
+
+// Issue 20: every number a recipe sizes has a bound, refused before any allocation with the key and
+// the bound (docs/recipes.md, Bounds); hostile values are out of range, never a std::bad_alloc.
+TEST(Recipe, HostileSizesAreRefusedNamingTheKeyAndTheBound) {
+  const auto has = [](const std::string& e, const std::string& what) {
+    EXPECT_NE(e.find(what), std::string::npos) << e;
+  };
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1e300")), "r.toml:22: windows.length_s: 1e+300 is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = nan")), "r.toml:22: windows.length_s: nan is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = -inf")), "r.toml:22: windows.length_s: -inf is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = -1")), "r.toml:22: windows.length_s: -1 is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 200000")),
+      "r.toml:22: windows.length_s: 200000 s is 2000000 clock samples at 10 Hz; at most 1048576 are allowed");
+  has(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = 1e300")), "r.toml:17: clock.rate_hz: 1e+300 is out of range");
+  has(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = inf")), "r.toml:17: clock.rate_hz: inf is out of range");
+  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e7"), "length_s = 1.0", "length_s = 0.1"), "hop_s = 0.5",
+                      "hop_s = 200")),
+      "r.toml:23: windows.hop_s: 200 s is 2000000000 clock samples at 10000000 Hz; at most 1073741824 are allowed");
+  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e3"), "nfft = 16", "nfft = 1024"), "partition_s = 2.0",
+                      "partition_s = 2e6")),
+      "r.toml:37: evaluation.partition_s: 2000000 s is 2000000000 clock samples at 1000 Hz; at most 1073741824 are allowed");
+  has(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 2097152")), "r.toml:30: features[1].nfft: 2097152 is out of range [2, 1048576]");
+  // Channels: 257 in one stream.
+  std::string many = "\"ax\"";
+  for (int i = 0; i < 256; ++i) many += fmt::format(", \"x{}\"", i);
+  has(ErrorOf(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [" + many + "]\nrequired")),
+      "r.toml:11: streams.i.channels: 257 channels, at most 256 are allowed");
+  // Window x channels: 1e6 clock samples x 70 channels.
+  many = "\"ax\"";
+  for (int i = 0; i < 69; ++i) many += fmt::format(", \"x{}\"", i);
+  has(ErrorOf(Replace(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [" + many + "]\nrequired"), "rate_hz = 10",
+                      "rate_hz = 1e6")),
+      "r.toml:22: windows.length_s: 1000000 clock samples x 74 channels = 74000000 window values, at most 67108864");
+  // Features: 10001 bands of one channel, after the 4 statistics of block 0.
+  std::string bands = "[0, 2]";
+  for (int i = 0; i < 10000; ++i) bands += ", [0, 2]";
+  has(ErrorOf(Replace(kBase, "[[0, 2], [2, 5]]", "[" + bands + "]")),
+      "features[1]: 10005 features in this and the blocks above, at most 10000 are allowed");
+  std::string blocks;
+  for (int i = 0; i < 257; ++i) blocks += "[[features]]\ncorrelations = [[\"c\", \"ax\"]]\n";
+  has(ErrorOf(Replace(kBase, "[model]", blocks + "[model]")), "features: 260 [[features]] blocks, at most 256 are allowed");
+  std::string layers = "8";
+  for (int i = 0; i < 16; ++i) layers += ", 8";
+  has(ErrorOf(Replace(kBase, "type = \"random_forest\"\nnum_trees = 7", "type = \"mlp\"\nhidden = [" + layers + "]")),
+      "model.hidden: 17 hidden layers, at most 16 are allowed");
+}
+
+// Derived channels are evaluated in blocks (bounded memory): the same numbers as sample by sample,
+// across block boundaries.
+TEST(Expression, BlockwiseEvaluationEqualsSampleBySample) {
+  const auto resolve = [](std::string_view n) -> std::optional<std::size_t> {
+    if (n == "a") return 0;
+    if (n == "b") return 1;
+    return std::nullopt;
+  };
+  const auto e = Expression::Compile("-(a * b) + sqrt(abs(a)) / max(b, 0.5) - min(a, 2)", resolve);
+  const std::size_t n = 4096 * 2 + 17;
+  std::vector<double> a(n), b(n), out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = std::sin(0.01 * static_cast<double>(i)) * 3;
+    b[i] = std::cos(0.003 * static_cast<double>(i));
+  }
+  const std::vector<std::span<const double>> ch = {a, b};
+  e.Evaluate(ch, out);
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(out[i], e.EvaluateOne(std::vector<double>{a[i], b[i]})) << i;
 }
 
 TEST(Expression, EvaluatesWithPrecedenceAndFunctions) {

@@ -24,6 +24,30 @@ class RecipeError : public std::runtime_error {
 
 inline constexpr int kRecipeVersion = 1;
 
+/// Bounds on what a recipe may ask for (docs/recipes.md, "Bounds"), checked before anything is
+/// allocated; going past one is an error naming the file, the line, the key and the bound.
+inline constexpr std::size_t kMaxRecipeClasses = 64;
+inline constexpr std::size_t kMaxRecipeStreams = 16;  ///< stream sets are 32-bit masks
+/// Every channel: the streams' channels plus the derived channels.
+inline constexpr std::size_t kMaxRecipeChannels = 256;
+/// Window length L in clock samples (also the largest FFT, nfft <= kMaxRecipeNfft).
+inline constexpr std::size_t kMaxWindowSamples = std::size_t{1} << 20;
+inline constexpr std::size_t kMaxRecipeNfft = std::size_t{1} << 20;
+/// L x channels: the streaming windower keeps two windows of every channel.
+inline constexpr std::size_t kMaxWindowValues = std::size_t{1} << 26;
+inline constexpr std::size_t kMaxFeatureBlocks = 256;
+inline constexpr std::size_t kMaxRecipeFeatures = 10000;
+/// Hop and partition length in clock samples.
+inline constexpr std::size_t kMaxHopSamples = std::size_t{1} << 30;
+inline constexpr std::size_t kMaxMlpLayers = 16;
+/// Clock samples of one run: at most max(kClockSamplesFloor, kClockSamplesPerInputSample x the
+/// rows of the run's stream files), and channels x clock samples at most kMaxRunValues.
+inline constexpr std::size_t kClockSamplesFloor = 1000000;
+inline constexpr std::size_t kClockSamplesPerInputSample = 64;
+inline constexpr std::size_t kMaxRunValues = std::size_t{1} << 28;
+/// Windows x features of one evaluation (every run's window rows together).
+inline constexpr std::size_t kMaxWindowFeatureValues = std::size_t{1} << 28;
+
 struct StreamSpec {
   std::string name;
   std::string file_pattern;  ///< contains "{run}" (and "{class}" with label = "file_name")
@@ -101,6 +125,7 @@ struct Recipe {
   std::vector<std::uint32_t> channel_streams;
   std::size_t num_stream_channels = 0;
   double clock_rate_hz = 100.0;
+  int clock_rate_line = 0;  ///< of clock.rate_hz (for messages about the clock's size)
   ClockMethod clock_method = ClockMethod::kLinear;
   std::vector<DerivedSpec> derived;
   double window_s = 1.0, hop_s = 0.5;
