@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -41,10 +42,32 @@ std::size_t GetSize(const json& j, std::string_view type, const char* name) {
   return static_cast<std::size_t>(GetUnsigned(j, type, name));
 }
 
+// The bounds of every count a classifier payload gives that sizes an allocation not backed by an
+// array of the payload itself (classifier.hpp: kMaxClassifierDim, kMaxClassifierClasses,
+// kMaxMlpLayerUnits). Counts that are array lengths are backed by the payload (already in memory);
+// with these bounds no product of counts overflows.
+std::size_t GetDim(const json& j, std::string_view type) {
+  const std::size_t dim = GetSize(j, type, "dim");
+  if (dim == 0 || dim > kMaxClassifierDim) Bad(type, fmt::format("field 'dim' = {} must be in 1..{}", dim, kMaxClassifierDim));
+  return dim;
+}
+
+std::size_t GetNumClasses(const json& j, std::string_view type) {
+  const std::size_t k = GetSize(j, type, "num_classes");
+  if (k == 0 || k > kMaxClassifierClasses) {
+    Bad(type, fmt::format("field 'num_classes' = {} must be in 1..{}", k, kMaxClassifierClasses));
+  }
+  return k;
+}
+
 double GetDouble(const json& j, std::string_view type, const char* name) {
   const json& v = Field(j, type, name);
   if (!v.is_number()) Bad(type, fmt::format("field '{}' must be a number, found {}", name, v.dump()));
-  return v.get<double>();
+  // A file cannot hold a non-finite number (JSON writes it as null): refused here too, so that what
+  // SaveClassifier checks in memory is what the loader reads back.
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) Bad(type, fmt::format("field '{}' = {} is not a finite number", name, x));
+  return x;
 }
 
 bool GetBool(const json& j, std::string_view type, const char* name) {
@@ -109,10 +132,8 @@ void CheckType(const json& j, std::string_view type) {
 // The node arrays of a forest payload (random_forest, decision_tree), every index checked.
 RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::size_t num_trees) {
   RandomForestModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.dim = GetDim(j, kType);
+  m.num_classes = GetNumClasses(j, kType);
   m.tree_roots = GetInts<std::uint32_t>(j, kType, "tree_roots", kAnySize);
   const auto feature = GetInts<std::int32_t>(j, kType, "feature", kAnySize);
   const std::size_t n = feature.size();
@@ -315,10 +336,8 @@ std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json&
   GaussianNbParams params;
   params.var_smoothing = GetDouble(Field(j, kType, "params"), kType, "var_smoothing");
   GaussianNbModel m;
-  m.dim = GetSize(j, kType, "dim");
-  const std::size_t k = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (k == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.dim = GetDim(j, kType);
+  const std::size_t k = GetNumClasses(j, kType);
   m.prior = GetDoubles(j, kType, "prior", k);
   m.mean = GetDoubles(j, kType, "mean", k * m.dim);
   m.var = GetDoubles(j, kType, "var", k * m.dim);
@@ -402,9 +421,8 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
   KnnParams params;
   params.k = GetSize(p, kType, "k");
   params.standardize = GetBool(p, kType, "standardize");
-  const std::size_t dim = GetSize(j, kType, "dim");
+  const std::size_t dim = GetDim(j, kType);
   const std::size_t k = GetSize(j, kType, "num_classes");
-  if (dim == 0) Bad(kType, "field 'dim' must be > 0");
   if (k == 0 || k > kMaxClasses) Bad(kType, fmt::format("field 'num_classes' = {} must be in 1..{}", k, kMaxClasses));
   const auto labels = GetInts<std::int32_t>(j, kType, "labels", kAnySize);
   const std::size_t rows = labels.size();
@@ -500,10 +518,8 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
 
   constexpr auto kIntMax = static_cast<std::size_t>(std::numeric_limits<int>::max());
   SvmModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0 || m.dim >= kIntMax) Bad(kType, fmt::format("field 'dim' = {} must be in 1..{}", m.dim, kIntMax - 1));
-  if (m.num_classes == 0 || m.num_classes > kIntMax) Bad(kType, fmt::format("field 'num_classes' = {} must be in 1..{}", m.num_classes, kIntMax));
+  m.dim = GetDim(j, kType);
+  m.num_classes = GetNumClasses(j, kType);
   m.kernel_gamma = GetDouble(j, kType, "kernel_gamma");
   if (!(m.kernel_gamma > 0.0) || !std::isfinite(m.kernel_gamma)) Bad(kType, fmt::format("field 'kernel_gamma' = {} must be > 0", m.kernel_gamma));
   if (params.gamma > 0.0 && m.kernel_gamma != params.gamma) {
@@ -649,10 +665,8 @@ std::unique_ptr<MlpClassifier> MlpClassifier::FromJson(const json& j) {
   params.seed = GetUnsigned(p, kType, "seed");
   ParamsCheck(kType, [&] { ValidateMlpParams("field 'params'", params); });
   MlpModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.dim = GetDim(j, kType);
+  m.num_classes = GetNumClasses(j, kType);
   GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
   m.classes = GetTrainedClasses(j, kType, m.num_classes);
   m.final_loss = GetDouble(j, kType, "final_loss");
@@ -664,16 +678,18 @@ std::unique_ptr<MlpClassifier> MlpClassifier::FromJson(const json& j) {
     for (std::size_t l = 0; l < sizes.size(); ++l) {
       if (sizes[l] != expected[l]) Bad(kType, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
     }
-    m.net = MlpNetwork::Zeros(expected);
+    m.net.sizes = expected;
   }
-  const std::size_t layers = m.net.NumLayers();
+  // Each layer's arrays are checked against its sizes before they are copied (GetDoubles compares
+  // the array's length first), so a size the payload does not back is refused, never allocated.
+  const std::size_t layers = m.net.sizes.empty() ? 0 : m.net.sizes.size() - 1;
   const json& weights = GetArray(j, kType, "weights", layers);
   const json& biases = GetArray(j, kType, "biases", layers);
   for (std::size_t l = 0; l < layers; ++l) {
     const std::string wname = fmt::format("weights[{}]", l), bname = fmt::format("biases[{}]", l);
     const json wrap{{wname, weights[l]}, {bname, biases[l]}};
-    m.net.weights[l] = GetDoubles(wrap, kType, wname.c_str(), m.net.sizes[l] * m.net.sizes[l + 1]);
-    m.net.biases[l] = GetDoubles(wrap, kType, bname.c_str(), m.net.sizes[l + 1]);
+    m.net.weights.push_back(GetDoubles(wrap, kType, wname.c_str(), m.net.sizes[l] * m.net.sizes[l + 1]));
+    m.net.biases.push_back(GetDoubles(wrap, kType, bname.c_str(), m.net.sizes[l + 1]));
   }
   auto c = std::make_unique<MlpClassifier>(params);
   c->model_ = std::move(m);
@@ -718,10 +734,8 @@ std::unique_ptr<LogisticRegressionClassifier> LogisticRegressionClassifier::From
   params.standardize = GetBool(p, kType, "standardize");
   ParamsCheck(kType, [&] { ValidateLogisticRegressionParams("field 'params'", params); });
   LogisticRegressionModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.dim = GetDim(j, kType);
+  m.num_classes = GetNumClasses(j, kType);
   GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
   m.classes = GetTrainedClasses(j, kType, m.num_classes);
   const std::size_t k = m.classes.size() == 1 ? 0 : m.classes.size();
@@ -843,10 +857,8 @@ std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
   params.tree_method = GetString(p, kType, "tree_method");
   ParamsCheck(kType, [&] { ValidateXgboostParams("field 'params'", params); });
   XgboostModel m;
-  m.dim = GetSize(j, kType, "dim");
-  m.num_classes = GetSize(j, kType, "num_classes");
-  if (m.dim == 0) Bad(kType, "field 'dim' must be > 0");
-  if (m.num_classes == 0) Bad(kType, "field 'num_classes' must be > 0");
+  m.dim = GetDim(j, kType);
+  m.num_classes = GetNumClasses(j, kType);
   m.classes = GetTrainedClasses(j, kType, m.num_classes);
   const std::string format = GetString(j, kType, "booster_format");
   if (format != "ubj") Bad(kType, fmt::format("field 'booster_format' = \"{}\", expected \"ubj\"", format));
@@ -921,22 +933,37 @@ std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
                                 t));
 }
 
+std::unique_ptr<Classifier> ClassifierFromJson(const json& payload, const std::string& name) {
+  try {
+    return ClassifierFromJson(payload);
+  } catch (const std::invalid_argument& e) {
+    throw io::ModelFileError(fmt::format("{}: {}", name, e.what()));
+  } catch (const json::exception& e) {
+    throw io::ModelFileError(fmt::format("{}: malformed payload: {}", name, e.what()));
+  } catch (const std::bad_alloc&) {
+    // The bounds above keep a model file's counts from asking for memory it does not hold; this
+    // is the last net (e.g. a booster whose own format asks for more than the machine has).
+    throw io::ModelFileError(fmt::format("{}: the model needs more memory than is available", name));
+  }
+}
+
+std::unique_ptr<Classifier> ValidateClassifier(const Classifier& classifier, const std::string& name) {
+  if (classifier.Dim() == 0) throw std::logic_error(fmt::format("{}: the {} model is not fitted", name, classifier.Kind()));
+  return ClassifierFromJson(classifier.ToJson(), name);
+}
+
 void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier) {
   if (classifier.Dim() == 0) {
     throw std::logic_error(fmt::format("SaveClassifier({}): the {} model is not fitted", path.string(), classifier.Kind()));
   }
-  io::WriteModelFile(path, "classifier", classifier.ToJson());
+  const json payload = classifier.ToJson();
+  // What the loader would refuse is not written: the payload passes the loader's own checks first.
+  ClassifierFromJson(payload, path.string());
+  io::WriteModelFile(path, "classifier", payload);
 }
 
 std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path) {
-  const json payload = io::ReadModelFile(path, "classifier");
-  try {
-    return ClassifierFromJson(payload);
-  } catch (const std::invalid_argument& e) {
-    throw io::ModelFileError(fmt::format("{}: {}", path.string(), e.what()));
-  } catch (const json::exception& e) {
-    throw io::ModelFileError(fmt::format("{}: malformed payload: {}", path.string(), e.what()));
-  }
+  return ClassifierFromJson(io::ReadModelFile(path, "classifier"), path.string());
 }
 
 }  // namespace underfoot::models::train

@@ -61,7 +61,9 @@ void ValidateMlpParams(const char* where, const MlpParams& p) {
     throw std::invalid_argument(fmt::format("{}: params.{} = {} must be {}", where, name, v, rule));
   };
   for (std::size_t l = 0; l < p.hidden.size(); ++l) {
-    if (p.hidden[l] == 0) throw std::invalid_argument(fmt::format("{}: params.hidden[{}] = 0 must be >= 1", where, l));
+    if (p.hidden[l] == 0 || p.hidden[l] > kMaxMlpLayerUnits) {
+      throw std::invalid_argument(fmt::format("{}: params.hidden[{}] = {} must be in 1..{}", where, l, p.hidden[l], kMaxMlpLayerUnits));
+    }
   }
   if (!(p.dropout >= 0.0 && p.dropout < 1.0)) fail("dropout", p.dropout, "in [0, 1)");
   if (!(p.learning_rate > 0.0) || !std::isfinite(p.learning_rate)) fail("learning_rate", p.learning_rate, "a finite number > 0");

@@ -2,15 +2,20 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <set>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
 
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/models/descriptor_fusion.hpp"
+#include "underfoot/pipelines/model_names.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -125,6 +130,18 @@ std::size_t FootForceModel::dim() const { return references.empty() ? 0 : refere
 FootForceModel TrainFootForceModel(const eval::FootForceStrides& strides, const features::StrideFeatureConfig& config,
                                    const std::vector<Descriptor>& descriptors, std::size_t max_per_class) {
   if (descriptors.empty()) throw std::invalid_argument("train: no descriptors chosen");
+  // The model's rule (ValidateFootForceModel): a recogniser chooses among 2..32 surfaces. Refused
+  // here, in the recording's terms, before anything is trained or written.
+  if (strides.classes.size() < 2) {
+    std::string names;
+    for (const auto& c : strides.classes) names += (names.empty() ? "'" : ", '") + c + "'";
+    throw std::invalid_argument(fmt::format("train: a foot-force model needs at least 2 surfaces, the recording has {}{}{}",
+                                            strides.classes.size(), names.empty() ? "" : ": ", names));
+  }
+  if (strides.classes.size() > models::kMaxClasses) {
+    throw std::invalid_argument(fmt::format("train: a foot-force model takes at most {} surfaces, the recording has {}",
+                                            models::kMaxClasses, strides.classes.size()));
+  }
   FootForceModel m;
   m.classes = strides.classes;
   m.features = config;
@@ -147,7 +164,55 @@ FootForceModel TrainFootForceModel(const eval::FootForceStrides& strides, const 
     m.references.push_back(models::train::ReferencePatterns(set, strides.classes));
   }
   m.training_strides = rows.size();
+  ValidateFootForceModel(m, "train");
   return m;
+}
+
+void ValidateFootForceModel(const FootForceModel& m, const std::string& name) {
+  const std::size_t nc = m.classes.size();
+  if (nc < 2 || nc > models::kMaxClasses) {
+    Bad(name, "classes", fmt::format("has {} surfaces, a foot-force model needs 2..{}", nc, models::kMaxClasses));
+  }
+  std::set<std::string> seen;
+  for (std::size_t k = 0; k < nc; ++k) {
+    const std::string field = fmt::format("classes[{}]", k);
+    CheckModelName(m.classes[k], "surface name", fmt::format("{}: field '{}'", name, field));
+    if (!seen.insert(m.classes[k]).second) Bad(name, field, fmt::format("the surface '{}' appears twice", m.classes[k]));
+  }
+  const auto& c = m.features;
+  // The reader of the recordings holds ADC counts as 16-bit values.
+  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0)) Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
+  // The host extractor's capacities (N <= 512, strides <= 1024 samples, d <= 64) bound every
+  // allocation the model causes; the microcontroller's extractor takes at least as much.
+  auto probe = FootForceExtractor::Make(c);
+  if (!probe) Bad(name, "features", fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
+                                                "1024 samples)", probe.error().message));
+  const std::size_t dim = probe->dim();
+  if (m.descriptors.empty()) Bad(name, "recognizer.descriptors", "is empty");
+  if (m.descriptors.size() != m.references.size()) {
+    Bad(name, "references", fmt::format("holds {} descriptors, 'recognizer.descriptors' names {}", m.references.size(), m.descriptors.size()));
+  }
+  std::set<Descriptor> descs;
+  for (std::size_t i = 0; i < m.descriptors.size(); ++i) {
+    const std::string dn(features::DescriptorName(m.descriptors[i]));
+    if (!descs.insert(m.descriptors[i]).second) Bad(name, "recognizer.descriptors", fmt::format("the descriptor '{}' appears twice", dn));
+    const auto& set = m.references[i];
+    if (set.rows() != nc || set.num_classes() != nc) {
+      Bad(name, "references." + dn, fmt::format("has {} rows, expected one per surface ({})", set.rows(), nc));
+    }
+    if (set.dim() != dim) Bad(name, "references." + dn, fmt::format("has {} values per row, the features give {}", set.dim(), dim));
+    for (std::size_t k = 0; k < set.rows(); ++k) {
+      if (set.Label(static_cast<std::size_t>(k)) != static_cast<std::int32_t>(k)) {
+        Bad(name, fmt::format("references.{}[{}]", dn, k), "is not the pattern of surface " + std::to_string(k));
+      }
+      for (const double v : set.Row(k)) {
+        // Finite, and a float on the microcontroller.
+        if (!std::isfinite(v) || std::abs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
+          Bad(name, fmt::format("references.{}[{}]", dn, k), fmt::format("holds {}, not a finite 32-bit float", v));
+        }
+      }
+    }
+  }
 }
 
 json FootForceModelToJson(const FootForceModel& m) {
@@ -183,14 +248,16 @@ json FootForceModelToJson(const FootForceModel& m) {
               {"steady_tolerance", s.steady_tolerance}}}}},
           {"recognizer", {{"k", 1}, {"fusion", "confirm_majority_random"}, {"seed", m.seed}, {"descriptors", descs}}},
           {"references", refs},
-          {"training", {{"strides", m.training_strides}, {"source", m.training_source}}}};
+          {"training", {{"strides", m.training_strides}, {"source", ValidUtf8Text(m.training_source)}}}};
 }
 
 FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   FootForceModel m;
   if (Get<std::string>(j, "setup", name, "") != "foot_force") Bad(name, "setup", "expected 'foot_force'");
   m.classes = Get<std::vector<std::string>>(j, "classes", name, "");
-  if (m.classes.size() < 2 || m.classes.size() > models::kMaxClasses) Bad(name, "classes", "needs 2..32 surfaces");
+  if (m.classes.size() < 2 || m.classes.size() > models::kMaxClasses) {
+    Bad(name, "classes", fmt::format("has {} surfaces, a foot-force model needs 2..{}", m.classes.size(), models::kMaxClasses));
+  }
   if (!j.contains("features")) Bad(name, "features", "missing");
   const json& f = j.at("features");
   auto& c = m.features;
@@ -214,10 +281,12 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   c.segmenter.min_stride_samples = Get<std::size_t>(s, "min_stride_samples", name, "features.segmenter");
   c.segmenter.max_stride_samples = Get<std::size_t>(s, "max_stride_samples", name, "features.segmenter");
   c.segmenter.fixed_stride_samples = Get<std::size_t>(s, "fixed_stride_samples", name, "features.segmenter");
-  c.segmenter.warmup_strides = Get<std::size_t>(s, "warmup_strides", name, "features.segmenter");
+  c.segmenter.warmup_strides = Get<std::uint32_t>(s, "warmup_strides", name, "features.segmenter");
   c.segmenter.steady_tolerance = Get<double>(s, "steady_tolerance", name, "features.segmenter");
+  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0)) Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
   auto probe = FootForceExtractor::Make(c);
-  if (!probe) Bad(name, "features", probe.error().message);
+  if (!probe) Bad(name, "features", fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
+                                                "1024 samples)", probe.error().message));
   const std::size_t dim = probe->dim();
   if (!j.contains("recognizer")) Bad(name, "recognizer", "missing");
   const json& r = j.at("recognizer");
@@ -225,10 +294,23 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   m.seed = Get<std::uint64_t>(r, "seed", name, "recognizer");
   const auto descs = Get<std::vector<std::string>>(r, "descriptors", name, "recognizer");
   if (descs.empty()) Bad(name, "recognizer.descriptors", "empty");
+  if (descs.size() > features::kNumDescriptors) {
+    Bad(name, "recognizer.descriptors", fmt::format("names {} descriptors, there are {}", descs.size(), features::kNumDescriptors));
+  }
   if (!j.contains("references")) Bad(name, "references", "missing");
+  const json& refs = j.at("references");
+  if (!refs.is_object()) Bad(name, "references", "expected an object of one list of patterns per descriptor");
+  for (const auto& [key, value] : refs.items()) {
+    if (std::find(descs.begin(), descs.end(), key) == descs.end()) {
+      Bad(name, "references", fmt::format("holds patterns for '{}', which 'recognizer.descriptors' does not name", io::ShownText(key)));
+    }
+  }
   for (const auto& dn : descs) {
     const auto d = features::DescriptorFromName(dn);
-    if (!d) Bad(name, "recognizer.descriptors", "unknown descriptor '" + dn + "'");
+    if (!d) Bad(name, "recognizer.descriptors", "unknown descriptor '" + io::ShownText(dn) + "'");
+    if (std::find(m.descriptors.begin(), m.descriptors.end(), *d) != m.descriptors.end()) {
+      Bad(name, "recognizer.descriptors", fmt::format("the descriptor '{}' appears twice", dn));
+    }
     m.descriptors.push_back(*d);
     const auto rows = Get<std::vector<std::vector<double>>>(j.at("references"), dn.c_str(), name, "references");
     if (rows.size() != m.classes.size()) {
@@ -250,10 +332,13 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
     if (t.contains("strides")) m.training_strides = Get<std::size_t>(t, "strides", name, "training");
     if (t.contains("source")) m.training_source = Get<std::string>(t, "source", name, "training");
   }
+  ValidateFootForceModel(m, name);
   return m;
 }
 
 void SaveFootForceModel(const std::filesystem::path& path, const FootForceModel& m) {
+  // What the loader would refuse is not written (the same validation, with the file's name).
+  ValidateFootForceModel(m, path.string());
   io::WriteModelFile(path, kModelKind, FootForceModelToJson(m));
 }
 

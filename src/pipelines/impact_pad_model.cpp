@@ -7,12 +7,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <iterator>
 #include <limits>
+#include <set>
 #include <stdexcept>
 
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/output_file.hpp"
+#include "underfoot/pipelines/model_names.hpp"
 #include "underfoot/pipelines/parallel.hpp"
 
 namespace underfoot::pipelines {
@@ -142,6 +144,8 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
     throw std::invalid_argument(
         fmt::format("impact-pad training: {} classes, expected 2..{}", data.classes.size(), models::kMaxClasses));
   MakeMemory(data.classes.size(), options.memory);  // validates
+  for (std::size_t i = 0; i < data.classes.size(); ++i)
+    CheckModelName(data.classes[i], "terrain name", fmt::format("impact-pad training: class {}", i));
   auto classifier = models::train::MakeClassifier(options.model);
   if (options.progress) {
     classifier->SetFitProgress(
@@ -154,6 +158,7 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
   m.memory = options.memory;
   m.classifier = std::move(classifier);
   m.training_rows = data.rows();
+  ValidateImpactPadModel(m, "impact-pad training");
   return m;
 }
 
@@ -168,7 +173,7 @@ json ImpactPadModelToJson(const ImpactPadModel& m) {
           {"feature_names", std::move(names)},
           {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
           {"classifier", m.classifier->ToJson()},
-          {"training", {{"rows", m.training_rows}, {"source", m.training_source}}}};
+          {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}}};
 }
 
 ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
@@ -180,13 +185,12 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
 
   const json& classes = Member(j, "classes", name, "");
   if (!classes.is_array()) Bad(name, "classes", "expected an array of terrain names");
+  if (classes.size() < 2 || classes.size() > models::kMaxClasses)
+    Bad(name, "classes", fmt::format("has {} names, expected 2..{}", classes.size(), models::kMaxClasses));
   for (std::size_t i = 0; i < classes.size(); ++i) {
-    if (!classes[i].is_string() || classes[i].get<std::string>().empty())
-      Bad(name, fmt::format("classes[{}]", i), "expected a non-empty name");
+    if (!classes[i].is_string()) Bad(name, fmt::format("classes[{}]", i), "expected a terrain name");
     m.classes.push_back(classes[i].get<std::string>());
   }
-  if (m.classes.size() < 2 || m.classes.size() > models::kMaxClasses)
-    Bad(name, "classes", fmt::format("has {} names, expected 2..{}", m.classes.size(), models::kMaxClasses));
 
   m.features = FeaturesFromJson(Member(j, "features", name, ""), name);
 
@@ -219,31 +223,46 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
   if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(m.classes.size(), m.memory); !probe)
     Bad(name, "memory", probe.error().message);
 
-  try {
-    m.classifier = models::train::ClassifierFromJson(Member(j, "classifier", name, ""));
-  } catch (const std::invalid_argument& e) {
-    Bad(name, "classifier", e.what());
-  } catch (const json::exception& e) {
-    Bad(name, "classifier", std::string("malformed: ") + e.what());
-  }
-  if (m.classifier->Dim() != features::kImpactPadFeatureCount)
-    Bad(name, "classifier",
-        fmt::format("has dim {}, expected the {} impact features", m.classifier->Dim(),
-                    features::kImpactPadFeatureCount));
-  if (m.classifier->NumClasses() != m.classes.size())
-    Bad(name, "classifier",
-        fmt::format("has {} classes, 'classes' names {}", m.classifier->NumClasses(), m.classes.size()));
+  m.classifier = models::train::ClassifierFromJson(Member(j, "classifier", name, ""), fmt::format("{}: field 'classifier'", name));
 
   if (j.contains("training") && j["training"].is_object()) {
     const json& t = j["training"];
     if (t.contains("rows") && t["rows"].is_number_unsigned()) m.training_rows = t["rows"].get<std::size_t>();
     if (t.contains("source") && t["source"].is_string()) m.training_source = t["source"].get<std::string>();
   }
+  ValidateImpactPadModel(m, name);
   return m;
 }
 
+void ValidateImpactPadModel(const ImpactPadModel& m, const std::string& name) {
+  const std::size_t nc = m.classes.size();
+  if (nc < 2 || nc > models::kMaxClasses) Bad(name, "classes", fmt::format("has {} names, expected 2..{}", nc, models::kMaxClasses));
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < nc; ++i) {
+    const std::string field = fmt::format("classes[{}]", i);
+    CheckModelName(m.classes[i], "terrain name", fmt::format("{}: field '{}'", name, field));
+    if (!seen.insert(m.classes[i]).second) Bad(name, field, fmt::format("the terrain '{}' appears twice", m.classes[i]));
+  }
+  try {
+    features::ValidateImpactPadFeatureConfig(m.features);
+  } catch (const std::invalid_argument& e) {
+    Bad(name, "features", e.what());
+  }
+  if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(nc, m.memory); !probe) Bad(name, "memory", probe.error().message);
+  if (!m.classifier || m.classifier->Dim() == 0) Bad(name, "classifier", "missing (the model is not fitted)");
+  if (m.classifier->Dim() != features::kImpactPadFeatureCount)
+    Bad(name, "classifier",
+        fmt::format("has dim {}, expected the {} impact features", m.classifier->Dim(), features::kImpactPadFeatureCount));
+  if (m.classifier->NumClasses() != nc)
+    Bad(name, "classifier", fmt::format("has {} classes, 'classes' names {}", m.classifier->NumClasses(), nc));
+}
+
 void SaveImpactPadModel(const std::filesystem::path& path, const ImpactPadModel& model) {
-  io::WriteModelFile(path, kImpactPadModelKind, ImpactPadModelToJson(model));
+  const json payload = ImpactPadModelToJson(model);
+  // What the loader would refuse is not written: the payload passes the loader itself (which ends
+  // with ValidateImpactPadModel and checks the classifier as its own loader does).
+  ImpactPadModelFromJson(payload, path.string());
+  io::WriteModelFile(path, kImpactPadModelKind, payload);
 }
 
 ImpactPadModel LoadImpactPadModel(const std::filesystem::path& path) {
@@ -301,11 +320,7 @@ void WriteImpactPadTruthCsv(const std::filesystem::path& path, const ImpactPadSe
                    sim::kImpactPadTerrains[static_cast<std::size_t>(t.terrain)], t.trial, t.set, t.impact, t.start_s,
                    t.end_s, t.peak_force_n);
   }
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot open for writing", path.string()));
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
+  io::WriteFileAtomically(path, text);  // a fresh temporary file, checked writes, fsync, rename
 }
 
 // ---- Live recognition

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/pipelines/model_names.hpp"
 
 namespace underfoot::pipelines {
 
@@ -206,6 +207,8 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
     return io::ModelFileError(fmt::format("{}: field '{}': {}", name, field, problem));
   };
   if (!j.is_object() || !j.contains("surfaces") || !j["surfaces"].is_array()) throw fail("surfaces", "missing or not an array");
+  if (j["surfaces"].size() > kMaxSurfaceDatabaseSurfaces)
+    throw fail("surfaces", fmt::format("has {} surfaces, at most {}", j["surfaces"].size(), kMaxSurfaceDatabaseSurfaces));
   SurfaceDatabase db;
   std::set<std::string> names;
   for (std::size_t i = 0; i < j["surfaces"].size(); ++i) {
@@ -231,6 +234,9 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
       e.samples = n.get<std::size_t>();
       const json& d = Field(s, "directions_deg", "");
       if (!d.is_array()) throw std::invalid_argument("field 'directions_deg' must be an array");
+      if (d.size() > models::kDirectionBins)
+        throw std::invalid_argument(fmt::format("field 'directions_deg' has {} directions, at most {} (one per 5-degree bin)", d.size(),
+                                                models::kDirectionBins));
       for (std::size_t k = 0; k < d.size(); ++k) {
         if (!d[k].is_number() || !std::isfinite(d[k].get<double>()))
           throw std::invalid_argument(fmt::format("field 'directions_deg[{}]' must be a finite number", k));
@@ -241,10 +247,39 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
       throw io::ModelFileError(fmt::format("{}: {}: {}", name, at, err.what()));
     }
   }
+  ValidateSurfaceDatabase(db, name);
   return db;
 }
 
+void ValidateSurfaceDatabase(const SurfaceDatabase& db, const std::string& name) {
+  if (db.surfaces.size() > kMaxSurfaceDatabaseSurfaces)
+    throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, at most {}", name, db.surfaces.size(), kMaxSurfaceDatabaseSurfaces));
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < db.surfaces.size(); ++i) {
+    const SurfaceEntry& e = db.surfaces[i];
+    const std::string at = fmt::format("{}: field 'surfaces[{}]", name, i);
+    const auto bad = [&](const std::string& field, const std::string& problem) {
+      return io::ModelFileError(fmt::format("{}.{}': {}", at, field, problem));
+    };
+    CheckModelName(e.name, "surface name", at + ".name'");
+    if (!names.insert(e.name).second) throw bad("name", fmt::format("the surface '{}' appears twice", e.name));
+    for (std::size_t k = 0; k < 3; ++k)
+      if (!std::isfinite(e.model.amplitude[k])) throw bad(fmt::format("amplitude[{}]", k), "must be a finite number");
+    const auto& b = e.model.basis;
+    for (const double v : {b.order1, b.phase1_degrees, b.order2, b.phase2_degrees})
+      if (!std::isfinite(v)) throw bad("basis", "must hold finite numbers");
+    if (!(std::isfinite(e.sigma) && e.sigma > 0.0)) throw bad("sigma", "must be a finite number > 0");
+    if (e.source != "measured" && e.source != "identified") throw bad("source", "must be \"measured\" or \"identified\"");
+    if (e.directions_deg.size() > models::kDirectionBins)
+      throw bad("directions_deg", fmt::format("has {} directions, at most {}", e.directions_deg.size(), models::kDirectionBins));
+    for (std::size_t k = 0; k < e.directions_deg.size(); ++k)
+      if (!(std::isfinite(e.directions_deg[k]) && e.directions_deg[k] >= 0.0 && e.directions_deg[k] < 360.0))
+        throw bad(fmt::format("directions_deg[{}]", k), "must be in [0, 360)");
+  }
+}
+
 void SaveSurfaceDatabase(const std::filesystem::path& path, const SurfaceDatabase& db) {
+  ValidateSurfaceDatabase(db, path.string());  // nothing the loader would refuse is written
   io::WriteModelFile(path, kSurfaceDatabaseKind, ToJson(db));
 }
 

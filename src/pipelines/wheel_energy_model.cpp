@@ -3,7 +3,6 @@
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +13,9 @@
 #include <system_error>
 
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/model_names.hpp"
 #include "underfoot/pipelines/parallel.hpp"
 
 namespace underfoot::pipelines {
@@ -74,10 +76,16 @@ void ValidatePlan(const WheelEnergyIdentificationPlan& p, const std::string& nam
   if (!(p.timeout_s > 0.0)) Bad(name, path + ".timeout_s", "must be > 0");
 }
 
-// Model-level consistency (also for a model built in code, where `name` is "wheel-energy model").
-void ValidateModel(const WheelEnergyModel& m, const std::string& name) {
+}  // namespace
+
+// The one check of a wheel-energy model (wheel_energy_model.hpp states the rule and its bounds).
+void ValidateWheelEnergyModel(const WheelEnergyModel& m, const std::string& name) {
   if (m.database.surfaces.empty() || m.database.surfaces.size() > kMaxWheelEnergySurfaces)
     Bad(name, "database.surfaces", fmt::format("has {} surfaces, expected 1..{}", m.database.surfaces.size(), kMaxWheelEnergySurfaces));
+  ValidateSurfaceDatabase(m.database, fmt::format("{}: field 'database'", name));
+  const double period = m.front_end.kalman.sample_period;
+  if (!(period >= 1e-4 && period <= 10.0))
+    Bad(name, "front_end.kalman.sample_period", fmt::format("{} s is not in [0.0001, 10] s (frame rates of 0.1 Hz to 10 kHz)", period));
   if (!(m.memory_coefficient > 0.0 && m.memory_coefficient <= 1.0)) Bad(name, "memory.a", "must be in (0, 1]");
   if (m.window < 2 || m.window > 100000) Bad(name, "detector.window", "must be in 2..100000 samples");
   if (m.hop < 1 || m.hop > m.window) Bad(name, "detector.hop", "must be in 1..window");
@@ -85,8 +93,23 @@ void ValidateModel(const WheelEnergyModel& m, const std::string& name) {
   if (!m.detector || m.detector->Dim() != kDetectorFeatureCount || m.detector->NumClasses() != 2)
     Bad(name, "detector.classifier", fmt::format("must be a fitted 2-class model of the {} detector features", kDetectorFeatureCount));
   ValidatePlan(m.identification, name, "identification");
+  // What `stream` and `export` build from the model: refused here, not there.
+  if (auto ok = features::WheelEnergyLiveSampler<double>::Make(m.front_end, m.LiveOptions(WheelEnergyStreamOptions{})); !ok)
+    Bad(name, "front_end", ok.error().message);
+  std::vector<models::HarmonicSurfaceModel> surfaces;
+  std::vector<double> sigmas;
+  for (const auto& e : m.database.surfaces) {
+    surfaces.push_back(e.model);
+    sigmas.push_back(e.sigma);
+  }
+  if (auto ok = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(surfaces, sigmas,
+                                                                                                                m.memory_coefficient);
+      !ok)
+    Bad(name, "database", ok.error().message);
 }
 
+namespace {
+void ValidateModel(const WheelEnergyModel& m, const std::string& name) { ValidateWheelEnergyModel(m, name); }
 }  // namespace
 
 std::size_t WheelEnergyModel::SettleFrames() const { return static_cast<std::size_t>(std::llround(settle_s * FrameRate())); }
@@ -204,18 +227,15 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
           fmt::format("the model was trained on {}, this build computes \"{}\" there", fnames[k].dump(), expected[k]));
   m.window = GetUnsigned(det, "window", name, "detector");
   m.hop = GetUnsigned(det, "hop", name, "detector");
-  try {
-    m.detector = models::train::ClassifierFromJson(Member(det, "classifier", name, "detector"));
-  } catch (const std::invalid_argument& e) {
-    Bad(name, "detector.classifier", e.what());
-  } catch (const json::exception& e) {
-    Bad(name, "detector.classifier", std::string("malformed: ") + e.what());
-  }
+  m.detector = models::train::ClassifierFromJson(Member(det, "classifier", name, "detector"), fmt::format("{}: field 'detector.classifier'", name));
 
   const json& id = Member(j, "identification", name, "");
   const json& dirs = Member(id, "directions_deg", name, "identification");
   if (!dirs.is_array()) Bad(name, "identification.directions_deg", "expected an array of degrees");
   m.identification.directions_deg.clear();
+  // Each direction has its own 5-degree bin (ValidatePlan): at most 72.
+  if (dirs.size() > models::kDirectionBins)
+    Bad(name, "identification.directions_deg", fmt::format("has {} directions, at most {} (one per 5-degree bin)", dirs.size(), models::kDirectionBins));
   for (std::size_t k = 0; k < dirs.size(); ++k) {
     if (!dirs[k].is_number()) Bad(name, fmt::format("identification.directions_deg[{}]", k), "expected a number");
     m.identification.directions_deg.push_back(dirs[k].get<double>());
@@ -236,7 +256,10 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
 }
 
 void SaveWheelEnergyModel(const std::filesystem::path& path, const WheelEnergyModel& model) {
-  io::WriteModelFile(path, kWheelEnergyModelKind, WheelEnergyModelToJson(model));
+  const json payload = WheelEnergyModelToJson(model);
+  // What the loader would refuse is not written: the payload passes the loader itself first.
+  WheelEnergyModelFromJson(payload, path.string());
+  io::WriteModelFile(path, kWheelEnergyModelKind, payload);
 }
 
 WheelEnergyModel LoadWheelEnergyModel(const std::filesystem::path& path) {
@@ -244,23 +267,9 @@ WheelEnergyModel LoadWheelEnergyModel(const std::filesystem::path& path) {
 }
 
 void SaveSurfaceDatabaseAtomic(const std::filesystem::path& path, const SurfaceDatabase& db) {
-  std::filesystem::path tmp = path;
-  tmp += fmt::format(".tmp.{}", ::getpid());
-  try {
-    SaveSurfaceDatabase(tmp, db);
-    // The envelope is written by an ofstream that is closed on return; check what landed.
-    LoadSurfaceDatabase(tmp);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw io::ModelFileError(fmt::format("{}: cannot replace the surface database: {}", path.string(), ec.message()));
-  }
+  // SaveSurfaceDatabase validates (ValidateSurfaceDatabase) and writes through io::WriteModelFile:
+  // an exclusive temporary file beside the target, checked writes, fsync, rename.
+  SaveSurfaceDatabase(path, db);
 }
 
 // ---- Simulated sessions
@@ -418,6 +427,10 @@ void WheelEnergyRecognizer::DoCommand(const io::WheelEnergyCommand& c, std::size
   ++counters_.commands;
   switch (c.kind) {
     case io::WheelEnergyCommandKind::kIdentify: {
+      // The name goes into the database file (and its JSON): the one rule for names from data.
+      if (const auto problem = io::NameProblem(c.surface))
+        return Error(c.surface, fmt::format("surface name '{}' {}", io::ShownText(c.surface), *problem), line);
+      if (!IsValidUtf8(c.surface)) return Error(c.surface, "surface name is not valid UTF-8", line);
       if (identifying_)
         return Error(c.surface, fmt::format("an identification of '{}' is running; send !identify-end or !identify-cancel first", id_name_), line);
       const int k = db_.Find(c.surface);

@@ -274,7 +274,7 @@ step "8. error cases"
 expect_error "evaluate, missing input file" "$W/missing.csv: cannot open" "$U" evaluate -q -i "$W/missing.csv" --json '' --html ''
 expect_error "train, missing input file" "$W/missing.csv: cannot open" "$U" train -q -i "$W/missing.csv" -o "$W/x.model"
 expect_error "stream, missing input file" "$W/missing.txt: cannot open" "$U" stream -m models/m.model -i "$W/missing.txt"
-expect_error "stream, missing model file" "$W/missing.model: cannot open model file" "$U" stream -m "$W/missing.model" -i wood.txt
+expect_error "stream, missing model file" "$W/missing.model: cannot open: No such file or directory" "$U" stream -m "$W/missing.model" -i wood.txt
 
 head -n 60 walk.csv >bad.csv
 sed -i '37s/^\([^,]*\),[^,]*,/\1,12x,/' bad.csv
@@ -335,6 +335,20 @@ expect_error "export --input without --input-out" "--input needs --input-out" "$
 expect_error "export of a damaged model" "notamodel.model: not an Underfoot model file" "$U" export -m notamodel.model -o "$W/mcu/x.h"
 expect_error "export for an unknown target" "--target: cortex-m7 not in" "$U" export -m models/m.model --target cortex-m7 -o "$W/mcu/x.h"
 [[ ! -e mcu/x.h ]] || fail "a header was written although export failed"
+
+# ---------------------------------------------------------------------------------------------
+step "train and load agree (issue 20): a one-surface recording is refused at train, nothing is written"
+first=$(awk -F, 'NR == 2 { print $4; exit }' walk.csv)
+awk -F, -v s="$first" 'NR == 1 || $4 == s' walk.csv >one_surface.csv
+expect_error "train on one surface" "needs at least 2 surfaces, the recording has 1: '$first'" \
+  "$U" train -i one_surface.csv -o "$W/one.model"
+[[ ! -e one.model ]] || fail "train wrote a model of one surface"
+ok "train refuses a one-surface recording with the recording's terms, and writes nothing"
+"$U" train -i walk.csv -o "$W/edge.model" --points 64 --window 2 --warmup-strides 0 >edge.out 2>edge.err \
+  || { FAIL_SHOW=(edge.out edge.err); fail "train at the edges of --points / --window exited non-zero"; }
+"$U" export -m edge.model -o "$W/mcu/edge.h" >edge_export.out 2>edge_export.err \
+  || { FAIL_SHOW=(edge_export.out edge_export.err); fail "export refused a model that train wrote at the edges of its options"; }
+ok "a model trained at --points 64 --window 2 is exported"
 
 echo
 echo "PASS: cli_test.sh ($CHECKS checks)"

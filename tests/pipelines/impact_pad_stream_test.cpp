@@ -319,7 +319,7 @@ TEST_F(ImpactPadStreamTest, DamagedPayloadFieldsAreNamed) {
   ExpectRefused(j, "classifier", "has 10 classes, 'classes' names 9");
   j = good;
   j["classes"][2] = 7;
-  ExpectRefused(j, "classes[2]", "expected a non-empty name");
+  ExpectRefused(j, "classes[2]", "expected a terrain name");
   j = good;
   j["memory"]["form"] = "cubic";
   ExpectRefused(j, "memory.form", "expected linear, polynomial or exponential, found 'cubic'");

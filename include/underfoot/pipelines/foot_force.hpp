@@ -22,7 +22,8 @@
 namespace underfoot::pipelines {
 
 /// Host capacities of the streaming extractor: N <= 512, strides <= 1024 samples, d <= 64.
-using FootForceExtractor = features::StrideFeatureExtractor<512, 1024, 64>;
+inline constexpr std::size_t kFootForceMaxWindow = 512, kFootForceMaxStride = 1024, kFootForceMaxPoints = 64;
+using FootForceExtractor = features::StrideFeatureExtractor<kFootForceMaxWindow, kFootForceMaxStride, kFootForceMaxPoints>;
 
 /// Defaults of the method for a stride of M samples: N = M/2, fixed-count length M, plausible
 /// onset-stride range [M/2, 2M].
@@ -61,12 +62,26 @@ struct FootForceModel {
 };
 
 /// One reference pattern (class mean) per surface and descriptor from the training strides
-/// (each surface's first trial, at most `max_per_class` strides of it; 0 = all).
+/// (each surface's first trial, at most `max_per_class` strides of it; 0 = all). Throws
+/// std::invalid_argument for fewer than 2 or more than 32 surfaces ("needs at least 2 surfaces,
+/// the recording has 1: 'foam'"), and io::ModelFileError for a model ValidateFootForceModel refuses.
 FootForceModel TrainFootForceModel(const eval::FootForceStrides& strides, const features::StrideFeatureConfig& config,
                                    const std::vector<features::Descriptor>& descriptors, std::size_t max_per_class = 0);
 
+/// The one check of a foot-force model, used by training, SaveFootForceModel (nothing the loader
+/// would refuse is written), the loader (hence `stream`) and `export`. Throws io::ModelFileError
+/// "name: field 'F': problem". The rule and its bounds (docs/formats.md, "foot_force model"):
+/// - classes: 2..32 (models::kMaxClasses) surface names, each passing io::CheckName, no duplicates;
+/// - features: what the host extractor takes (window 2..512, points 2..64, strides of up to 1024
+///   samples, min_stride_samples >= points / 2, the segmenter's own rules), adc_max in (0, 65535];
+/// - recognizer.descriptors: 1..5 known descriptors, no duplicates, one pattern list each;
+/// - references: exactly one row per surface and descriptor, dim = 2 x points (one foot: points),
+///   every value finite and within the 32-bit float range.
+/// So a model holds at most 5 x 32 x 128 values (160 KB), and its extractor is the host's fixed one.
+void ValidateFootForceModel(const FootForceModel& m, const std::string& name);
+
 nlohmann::json FootForceModelToJson(const FootForceModel& m);
-/// Validates everything (sizes, names, finiteness); throws io::ModelFileError naming `name` and the field.
+/// Parses and validates (ValidateFootForceModel); throws io::ModelFileError naming `name` and the field.
 FootForceModel FootForceModelFromJson(const nlohmann::json& j, const std::string& name);
 void SaveFootForceModel(const std::filesystem::path& path, const FootForceModel& m);
 FootForceModel LoadFootForceModel(const std::filesystem::path& path);

@@ -54,6 +54,14 @@ struct ImpactPadTrainOptions {
 ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features::ImpactPadFeatureConfig& features,
                                    const ImpactPadTrainOptions& options);
 
+/// The one check of an impact-pad model, used by training, SaveImpactPadModel, the loader (hence
+/// `stream`) and `export`. Throws io::ModelFileError "name: field 'F': problem". The rule: 2..32
+/// terrain names (io::CheckName, valid UTF-8, no duplicates); the feature config as
+/// features::ValidateImpactPadFeatureConfig takes it; a memory function for that many classes; a
+/// fitted classifier over the 81 features and the classes. The classifier itself is checked by
+/// its loader (models::train::ClassifierFromJson, with its bounds) when read or saved.
+void ValidateImpactPadModel(const ImpactPadModel& model, const std::string& name);
+
 /// The payload (docs/formats.md, "impact_pad model").
 nlohmann::json ImpactPadModelToJson(const ImpactPadModel& model);
 /// Rebuilds and validates a model; throws io::ModelFileError "name: field 'path': problem".

@@ -128,6 +128,16 @@ struct SurfaceDatabase {
   bool operator==(const SurfaceDatabase&) const = default;
 };
 
+/// Surfaces a database may hold (the live membership classifier's capacity).
+inline constexpr std::size_t kMaxSurfaceDatabaseSurfaces = 16;
+
+/// The one check of a surface database, used by SaveSurfaceDatabase, its loader and the wheel-energy
+/// model's validation: at most 16 surfaces; names under io::CheckName, valid UTF-8, no duplicates;
+/// finite amplitudes and basis; sigma finite and > 0; source "measured" or "identified"; at most 72
+/// directions (one per 5-degree bin), each in [0, 360). Throws io::ModelFileError
+/// "name: field 'surfaces[i].F': problem".
+void ValidateSurfaceDatabase(const SurfaceDatabase& db, const std::string& name);
+
 nlohmann::json ToJson(const SurfaceDatabase& db);
 /// Throws io::ModelFileError "name: field 'surfaces[i].sigma': ..." on a missing, mistyped or
 /// invalid field (sigma <= 0, non-finite amplitudes, duplicate or empty names).

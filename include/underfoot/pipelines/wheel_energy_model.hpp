@@ -49,7 +49,7 @@ namespace underfoot::pipelines {
 
 inline constexpr const char* kWheelEnergyModelKind = "wheel_energy";
 /// Surfaces the live database may hold (the membership classifier's capacity).
-inline constexpr std::size_t kMaxWheelEnergySurfaces = 16;
+inline constexpr std::size_t kMaxWheelEnergySurfaces = kMaxSurfaceDatabaseSurfaces;
 
 /// How a new surface is identified: the robot drives each direction from rest for
 /// settle_s + seconds_per_direction (+ a margin) at speed_m_s.
@@ -120,6 +120,16 @@ WheelEnergyTrainOptions QuickWheelEnergyTrainOptions();
 /// the model trials and the detector on windows of the detector trials (BuildDetectorDataset).
 WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& options);
 
+/// The one check of a wheel-energy model, used by training, SaveWheelEnergyModel (through the
+/// loader), the loader (hence `stream`) and `export`. Throws io::ModelFileError "name: field 'F':
+/// problem". The rule and its bounds: 1..16 surfaces (kMaxWheelEnergySurfaces) passing
+/// ValidateSurfaceDatabase; a frame period in [0.0001, 10] s; memory a in (0, 1]; detector window
+/// 2..100000 samples, hop 1..window; settle_s in [0, 60] s; a fitted 2-class detector over the 4
+/// detector features (its own loader's bounds); an identification plan of 3..72 directions in
+/// distinct 5-degree bins, 0 < seconds_per_direction <= 60, 0 < speed <= 1 m/s, timeout > 0; and the
+/// live sampler and membership classifier that stream and export build must accept it.
+void ValidateWheelEnergyModel(const WheelEnergyModel& model, const std::string& name);
+
 /// The payload (docs/formats.md, "wheel_energy model").
 nlohmann::json WheelEnergyModelToJson(const WheelEnergyModel& model);
 /// Rebuilds and validates; throws io::ModelFileError "name: field 'path': problem".
@@ -127,8 +137,9 @@ WheelEnergyModel WheelEnergyModelFromJson(const nlohmann::json& payload, const s
 void SaveWheelEnergyModel(const std::filesystem::path& path, const WheelEnergyModel& model);
 WheelEnergyModel LoadWheelEnergyModel(const std::filesystem::path& path);
 
-/// Writes the database to `path` atomically (a temporary file beside it, then rename), so that a
-/// crash never leaves a half-written database. Throws io::ModelFileError.
+/// Writes the database to `path` atomically (SaveSurfaceDatabase: validated, then io::WriteModelFile),
+/// so that a crash never leaves a half-written database. Throws io::ModelFileError for a database
+/// the loader would refuse, io::OutputFileError for a failed write.
 void SaveSurfaceDatabaseAtomic(const std::filesystem::path& path, const SurfaceDatabase& db);
 
 // ---- Simulated sessions (`underfoot simulate wheel_energy`)

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <variant>
@@ -31,6 +32,16 @@
 #include "underfoot/models/train/xgboost_train.hpp"
 
 namespace underfoot::models::train {
+
+/// Bounds of a classifier model file (docs/formats.md, "classifier"), checked by the loader
+/// (ClassifierFromJson) before anything is allocated, and by SaveClassifier before a file is
+/// written: features per row, classes (kNN: models::kMaxClasses = 32), units of an MLP layer
+/// (MlpParams::hidden, ValidateMlpParams). Every other count (trees, nodes, support vectors,
+/// training rows, layers, booster bytes) is the length of an array the payload holds, and is
+/// checked against the sizes above before its values are copied, so a model file never asks for
+/// more memory than about 3 times its own size beyond dim x classes doubles.
+inline constexpr std::size_t kMaxClassifierDim = std::size_t{1} << 20;
+inline constexpr std::size_t kMaxClassifierClasses = 1024;
 
 struct KnnParams {
   /// Neighbours voting, 1..kMaxK and at most the number of training rows.
@@ -299,8 +310,18 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec);
 /// class < num_classes) and throws std::invalid_argument naming the field.
 std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload);
 
-/// Writes a fitted classifier as a model file of kind "classifier". Throws std::logic_error if it
-/// is not fitted, io::ModelFileError on I/O failure.
+/// The same, for a payload read from `name` (a model file, or a field of one): every refusal is an
+/// io::ModelFileError "name: <type> payload: field ...", a std::bad_alloc included.
+std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload, const std::string& name);
+
+/// The one validation of a fitted classifier, as the loader sees it: ToJson() through
+/// ClassifierFromJson(payload, name); returns the reloaded copy. Throws std::logic_error if it is
+/// not fitted, io::ModelFileError naming `name` for what a loader would refuse.
+std::unique_ptr<Classifier> ValidateClassifier(const Classifier& classifier, const std::string& name);
+
+/// Writes a fitted classifier as a model file of kind "classifier", after the loader's checks on
+/// its payload (nothing the loader would refuse is written). Throws std::logic_error if it is not
+/// fitted, io::ModelFileError naming the file for a refused payload, io::OutputFileError on I/O failure.
 void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier);
 
 /// Reads a model file written by SaveClassifier. Throws io::ModelFileError naming the file and

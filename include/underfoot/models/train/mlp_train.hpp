@@ -54,6 +54,8 @@ struct MlpParams {
 /// Throws std::invalid_argument naming the first parameter out of range
 /// ("TrainMlp: params.dropout = 1 must be in [0, 1)"); `where` starts the message.
 void ValidateMlpParams(const char* where, const MlpParams& params);
+/// Units of one hidden layer, at most (ValidateMlpParams; a model file's layer is sized by it).
+inline constexpr std::size_t kMaxMlpLayerUnits = 65536;
 
 /// The network's parameters: layer l maps sizes[l] inputs to sizes[l + 1] outputs with
 /// weights[l] (row-major sizes[l] x sizes[l + 1], sklearn's coefs_[l]) and biases[l]
