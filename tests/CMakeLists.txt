@@ -39,6 +39,9 @@ add_executable(underfoot_tests
   io/impact_pad_csv_test.cpp
   io/wheel_energy_csv_test.cpp
   io/numeric_csv_test.cpp
+  io/output_file_test.cpp
+  io/names_test.cpp
+  io/input_file_test.cpp
   pipelines/skin_vibration_test.cpp
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
@@ -59,7 +62,8 @@ add_executable(underfoot_tests
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
   features/compact_stride_features_test.cpp
-  pipelines/mcu_export_test.cpp)
+  pipelines/mcu_export_test.cpp
+  pipelines/model_validation_test.cpp)
 target_link_libraries(underfoot_tests PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
 target_compile_definitions(underfoot_tests PRIVATE UNDERFOOT_FIXTURE_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
 target_include_directories(underfoot_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/fixture.hpp
@@ -75,11 +79,24 @@ find_program(UNDERFOOT_PYTHON /usr/bin/python3 NO_DEFAULT_PATH)
 add_test(NAME cli.commands COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:underfoot>)
 # One check per row of the bad-input policy table (docs/stream.md): text, sequenced text, binary
 # frames, UDP input, Unix socket output, signals, start-up refusals.
+# Outputs written atomically (the writer killed at every step), file-size limits, outputs that are
+# inputs, planted temporary-file symlinks, a full standard output (docs/formats.md, "Outputs").
+add_test(NAME cli.output_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/output_safety_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+# Endless, oversize and missing inputs refused quickly in bounded memory (docs/formats.md, "Bounds").
+add_test(NAME cli.input_bounds COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/input_bounds_test.sh $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.input_bounds PROPERTIES TIMEOUT 120)
 add_test(NAME cli.stream_policy COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_policy_test.py $<TARGET_FILE:underfoot>)
 set_tests_properties(cli.stream_policy PROPERTIES TIMEOUT 300)
+# The stream against hostile peers and failing outputs (docs/stream.md, rows tested by `hostile`): empty
+# and oversize UDP datagrams, a live Unix socket not taken over, SIGHUP, stdout on /dev/full, EPIPE,
+# a health file that cannot be written.
+add_test(NAME cli.stream_hostile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_hostile_test.py $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.stream_hostile PROPERTIES TIMEOUT 300)
 add_test(NAME cli.stream_pty COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_pty_test.sh $<TARGET_FILE:underfoot>)
 add_test(NAME cli.report_chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium_test.sh
   $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR}/tools/check_report.py)
+# Issue 20: recipe names ("../evil"), symlinks out of --data, duplicate columns, clock bounds, CSV/HTML escaping.
+add_test(NAME cli.recipe_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_names_test.sh $<TARGET_FILE:underfoot>)
 add_test(NAME cli.borealtc COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/borealtc_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.borealtc_sklearn_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/parity_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.commands cli.stream_pty cli.report_chromium cli.borealtc cli.borealtc_sklearn_parity PROPERTIES TIMEOUT 600)

@@ -4,9 +4,12 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -18,7 +21,9 @@
 #include "underfoot/eval/html_report.hpp"
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/io/impact_pad_csv.hpp"
+#include "underfoot/io/input_file.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/output_file.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/mcu_export.hpp"
 #include "underfoot/pipelines/impact_pad.hpp"
@@ -73,15 +78,16 @@ struct FeatureOptions {
   std::size_t warmup = 2;
 
   void Add(CLI::App* app) {
-    app->add_option("--stride-samples", stride_samples, "Stride length M in samples (190 frames x 20 ms at 20 Hz = 76)")
-        ->check(CLI::Range(4, 1024));
+    app->add_option("--stride-samples", stride_samples,
+                    "Stride length M in samples (190 frames x 20 ms at 20 Hz = 76; at least --points / 2, as a stride holds d points)")
+        ->check(CLI::Range(4, 512));
     app->add_option("--window", window, "Sliding window N in samples (default M/2)")->check(CLI::Range(0, 512));
     app->add_option("--points", points, "Points d sampled per descriptor curve and foot")->check(CLI::Range(2, 64));
     app->add_option("--feet", feet, "Feet in the feature vector")->check(CLI::IsMember({"left", "right", "both"}));
     app->add_option("--segmentation", segmentation, "Stride segmentation: onset (foot-contact onset) or fixed (every M samples)")
         ->check(CLI::IsMember({"onset", "fixed"}));
     app->add_flag("--quantise-8bit", quantise, "Quantise descriptor outputs to 8 bits as on the microcontroller");
-    app->add_option("--warmup-strides", warmup, "Strides skipped at the start of each walk");
+    app->add_option("--warmup-strides", warmup, "Strides skipped at the start of each walk")->check(CLI::Range(0, 100000));
   }
   [[nodiscard]] features::StrideFeatureConfig Config() const {
     auto c = pipelines::DefaultFootForceFeatures(stride_samples);
@@ -132,7 +138,10 @@ io::FootForceRecording LoadOrSimulate(const std::string& input, const SimOptions
 }
 
 void EnsureParent(const fs::path& p) {
-  if (p.has_parent_path()) fs::create_directories(p.parent_path());
+  if (!p.has_parent_path()) return;
+  std::error_code ec;
+  fs::create_directories(p.parent_path(), ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create its folder {}: {}", p.string(), p.parent_path().string(), ec.message()));
 }
 
 struct EvaluateOutputs {
@@ -153,9 +162,7 @@ eval::FootForceEvaluation RunEvaluate(const io::FootForceRecording& rec, const f
     auto j = eval::FootForceEvaluationToJson(e);
     j["source"] = source;
     j["strides_extracted"] = strides.rows();
-    std::ofstream f(out.json_path);
-    f << j.dump(1) << "\n";
-    if (!f) throw std::runtime_error(out.json_path + ": cannot write the JSON result");
+    eval::WriteTextFile(out.json_path, j.dump(1) + "\n");
     std::cout << "JSON result: " << out.json_path << "\n";
   }
   if (!out.html_path.empty()) {
@@ -545,7 +552,51 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   Progress progress(quiet);
+  // A write past a file-size limit (ulimit -f) fails with EFBIG and is reported, instead of
+  // killing the process with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
+  int rc = 0;
   try {
+   rc = [&]() -> int {
+    // Every output that names the same file as an input (or as another output) is refused here,
+    // before anything is read or written: `train -i same.csv -o same.csv` must not replace the
+    // recording with the model. Defaults that depend on what is read are checked again there.
+    std::vector<io::NamedPath> inputs;
+    std::vector<io::NamedPath> outputs;
+    const auto in = [&](const char* option, const std::string& path) {
+      if (!path.empty()) inputs.push_back({option, path});
+    };
+    const auto out = [&](const char* option, const std::string& path) {
+      if (!path.empty()) outputs.push_back({option, path});
+    };
+    if (*simulate) {
+      out("-o", sim_out);
+      if (sim_setup == "impact_pad" && !sim_out.empty()) out("(ground truth beside -o)", ImpactPadTruthPath(sim_out).string());
+    } else if (*train) {
+      in("-i", train_in);
+      out("-o", train_out);
+    } else if (*evaluate) {
+      in("-i", eval_in);
+      if (fs::exists(eval_recipe)) in("--recipe", eval_recipe);
+      in("--data", eval_data);
+      in("--features", eval_features_in);
+      out("--json", eval_out.json_path);
+      out("--html", eval_out.html_path);
+      out("--export-windows", eval_export);
+      out("--export-features", eval_features_csv);
+    } else if (*stream) {
+      in("-m", so.model);
+      if (so.input != "-" && so.input.rfind("udp:", 0) != 0) in("-i", so.input);
+      out("--health", so.health_path);
+      out("--surface-db", so.surface_db);  // written after identifications: never the model or the input
+    } else if (*exp) {
+      in("-m", exp_model);
+      in("--input", exp_input);
+      out("-o", exp_out);
+      out("--input-out", exp_input_out);
+      out("--host-out", exp_host_out);
+    }
+    io::RefuseOutputsThatAreInputs(inputs, outputs);
     if (*simulate && sim_setup == "wheel_energy") {
       return cli::RunWheelEnergySimulate(sim_out, sim_trial, sim_opts.seed);
     } else if (*train && train_setup == "wheel_energy") {
@@ -625,6 +676,9 @@ int main(int argc, char** argv) {
       std::cout << pipelines::FormatRecipeTables(e);
       if (evaluate->count("--json") == 0) eval_out.json_path = "out/" + recipe.name + ".json";
       if (evaluate->count("--html") == 0) eval_out.html_path = "out/" + recipe.name + ".html";
+      outputs = {{"--json", eval_out.json_path}, {"--html", eval_out.html_path}, {"--export-windows", eval_export}};
+      std::erase_if(outputs, [](const io::NamedPath& p) { return p.path.empty(); });
+      io::RefuseOutputsThatAreInputs(inputs, outputs);
       if (!eval_out.json_path.empty()) {
         EnsureParent(eval_out.json_path);
         eval::WriteTextFile(eval_out.json_path, pipelines::ToJson(e).dump(2) + "\n");
@@ -643,19 +697,10 @@ int main(int argc, char** argv) {
     } else if (*exp) {
       return RunExport(exp_model, exp_target, exp_out, exp_fixed, exp_input, exp_input_out, exp_host_out, exp_max);
     } else if (*seal) {
-      std::ifstream in(seal_path, std::ios::binary);
-      if (!in) throw std::runtime_error(seal_path + ": cannot open the recipe file");
-      std::ostringstream text;
-      text << in.rdbuf();
-      const std::string sealed = pipelines::SealRecipe(text.str());
+      const std::string sealed = pipelines::SealRecipe(io::ReadInputFile(seal_path, io::kRecipeLimits));
       (void)pipelines::ParseRecipe(sealed, seal_path);  // a recipe that does not load is not sealed
-      const std::string tmp = seal_path + ".tmp";
-      {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out << sealed;
-        if (!out.flush()) throw std::runtime_error(tmp + ": write failed");
-      }
-      fs::rename(tmp, seal_path);
+      // A fresh exclusive temporary file, fsynced and renamed (a planted RECIPE.tmp is never written through).
+      io::WriteFileAtomically(seal_path, sealed);
       if (!quiet) std::cout << fmt::format("sealed {}: {}\n", seal_path, sealed.substr(0, sealed.find('\n')));
       return 0;
     } else if (*stream) {
@@ -665,7 +710,7 @@ int main(int argc, char** argv) {
       return cli::RunStreamService(so);
     } else if (*demo) {
       const fs::path dir(demo_dir);
-      fs::create_directories(dir);
+      EnsureParent(dir / "walk.csv");
       const auto config = demo_fo.Config();
       std::cout << "== 1. simulate: two walks per surface on five surfaces ==\n";
       const auto rec = pipelines::SimulateFootForceRecording(demo_sim.Plan(), progress.Fn());
@@ -684,7 +729,7 @@ int main(int argc, char** argv) {
       std::cout << "model: " << (dir / "foot_force.model").string() << "\n\n== 4. stream the test walks through the recognizer ==\n";
       pipelines::FootForceRecognizer recognizer(loaded);
       StreamStats stats;
-      std::ofstream jsonl(dir / "stream.jsonl");
+      std::string jsonl;
       for (const auto& trial : rec.trials) {
         if (trial.trial == 0) continue;
         recognizer.Reset();
@@ -699,17 +744,33 @@ int main(int argc, char** argv) {
           stats.correct += loaded.classes[static_cast<std::size_t>(r->label)] == trial.label;
           stats.latency_us_sum += us;
           stats.latency_us_max = std::max(stats.latency_us_max, us);
-          jsonl << cli::FormatStrideRecognition(loaded, *r, stats.strides, line, "line", line, 0, us) << std::flush;
+          jsonl += cli::FormatStrideRecognition(loaded, *r, stats.strides, line, "line", line, 0, us);
         }
       }
+      io::WriteFileAtomically(dir / "stream.jsonl", jsonl);
       std::cout << fmt::format("{} strides recognised on the test walks, {:.1f} % correct; latency mean {:.2f} us, max {:.2f} us\n",
                                stats.strides, 100.0 * static_cast<double>(stats.correct) / static_cast<double>(std::max<std::size_t>(1, stats.strides)),
                                stats.latency_us_sum / static_cast<double>(std::max<std::size_t>(1, stats.strides)), stats.latency_us_max);
       std::cout << "stream output (one JSON line per stride): " << (dir / "stream.jsonl").string() << "\n";
       std::cout << "\nReport: " << fs::absolute(dir / "report.html").string() << "\n";
     }
+    return 0;
+   }();
+  } catch (const std::bad_alloc&) {
+    // Every size an input can ask for is bounded before it is allocated (docs/formats.md, "Bounds");
+    // this is the last resort when the machine itself runs out.
+    std::fprintf(stderr, "underfoot: error: out of memory: the machine has not enough memory for this input "
+                         "(the bounds of docs/formats.md were not reached); nothing more was written\n");
+    return 1;
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "underfoot: error: %s\n", ex.what());
+    return 1;
+  }
+  // What was printed must have reached standard output (`underfoot evaluate > /dev/full`).
+  if (rc != 0) return rc;
+  std::cout.flush();
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    std::fprintf(stderr, "underfoot: error: writing to standard output failed: %s\n", std::strerror(errno != 0 ? errno : EIO));
     return 1;
   }
   return 0;

@@ -77,7 +77,7 @@ def test_task_errors_reach_the_caller(client, hapmat, tmp_path):
 
 
 def test_bad_recipe_is_refused_before_any_task(client, tmp_path, hapmat):
-    with pytest.raises(underfoot.RecipeError, match="cannot open the recipe file"):
+    with pytest.raises(underfoot.RecipeError, match="cannot open: No such file or directory"):
         underfoot.dask.evaluate_recipe(str(tmp_path / "nope.toml"), hapmat[1], client)
 
 

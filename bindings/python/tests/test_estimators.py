@@ -8,6 +8,7 @@ trip; model files round trip and are the CLI's format; errors carry the C++ mess
 
 import pickle
 import re
+import unittest
 
 import numpy as np
 import pytest
@@ -222,6 +223,10 @@ def test_sklearn_estimator_checks(est):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 check(e)
+        except unittest.SkipTest:
+            # scikit-learn skips a check whose optional dependency is missing (pandas: not among
+            # the Debian packages scripts/install_deps.sh installs).
+            continue
         except Exception as ex:  # noqa: BLE001 - collect every failing check, then report them all
             failed.append(f"{check_name}: {str(ex).splitlines()[0] if str(ex) else type(ex).__name__}")
     assert not failed, "\n".join(failed)

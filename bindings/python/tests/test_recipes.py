@@ -177,9 +177,9 @@ def test_windows_full_view_of_borealtc(boreal, boreal_cli):
 
 def test_missing_recipe_is_a_recipe_error(tmp_path):
     missing = tmp_path / "nope.toml"
-    with pytest.raises(underfoot.RecipeError, match="nope.toml: cannot open the recipe file"):
+    with pytest.raises(underfoot.RecipeError, match="nope.toml: cannot open: No such file or directory"):
         recipes.load_recipe(missing)
-    with pytest.raises(underfoot.RecipeError, match="cannot open the recipe file"):
+    with pytest.raises(underfoot.RecipeError, match="cannot open: No such file or directory"):
         recipes.evaluate(missing, tmp_path)
 
 
