@@ -32,6 +32,7 @@
 #include "underfoot/pipelines/wheel_energy.hpp"
 #include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 #include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 #include "stream_service.hpp"
@@ -676,6 +677,21 @@ int main(int argc, char** argv) {
       std::cout << pipelines::FormatRecipeTables(e);
       if (evaluate->count("--json") == 0) eval_out.json_path = "out/" + recipe.name + ".json";
       if (evaluate->count("--html") == 0) eval_out.html_path = "out/" + recipe.name + ".html";
+      // The run files the recipe finds in --data are inputs too (a listing, nothing read yet).
+      for (const auto& run : pipelines::DiscoverRuns(recipe, eval_data)) {
+        for (const auto& file : run.files) {
+          if (file) inputs.push_back({"--data (run " + run.name + ")", *file});
+        }
+      }
+      if (recipe.evaluation.mixed.enabled) {
+        try {
+          for (const auto& file : pipelines::FindRun(recipe, eval_data, recipe.evaluation.mixed.folder, recipe.evaluation.mixed.run).files) {
+            if (file) inputs.push_back({"--data (the mixed run)", *file});
+          }
+        } catch (const std::exception&) {
+          // A missing mixed run is reported by the evaluation itself, in its own words.
+        }
+      }
       outputs = {{"--json", eval_out.json_path}, {"--html", eval_out.html_path}, {"--export-windows", eval_export}};
       std::erase_if(outputs, [](const io::NamedPath& p) { return p.path.empty(); });
       io::RefuseOutputsThatAreInputs(inputs, outputs);

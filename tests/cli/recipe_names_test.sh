@@ -72,6 +72,13 @@ recipe '["A", "B"]' > ab.toml
 "$U" -q evaluate --recipe ab.toml --data linked --json linked.json --html '' >/dev/null 2>err.txt || fail "symlinked class folder refused: $(cat err.txt)"
 [[ -s linked.json ]] || fail "symlink: no result written"
 
+echo "== an output onto one of the run files in --data is refused before anything is read"
+cp data/B/w_01.csv keep.csv
+recipe '["A", "B"]' > ab2.toml
+expect_refusal "output onto a run file" "--json 'data/B/w_01.csv' is the same file as the input --data (run B/01)" \
+  "$U" -q evaluate --recipe ab2.toml --data data --json data/B/w_01.csv --html ''
+cmp -s keep.csv data/B/w_01.csv || fail "the run file was changed"
+
 echo "== a duplicate header column is refused with file:line:column"
 mkdir -p dup/A dup/B && cp data/A/* dup/A && cp data/B/* dup/B
 sed -i '1s/.*/time,x,x/; 2,$s/$/,0/' dup/A/w_01.csv
