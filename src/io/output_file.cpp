@@ -101,9 +101,23 @@ AtomicOutputFile::AtomicOutputFile(fs::path target) : target_(std::move(target))
   mode_t mode = 0666;
   struct stat existing {};
   const bool had_target = ::stat(target_.c_str(), &existing) == 0;
+  if (had_target && (S_ISCHR(existing.st_mode) || S_ISFIFO(existing.st_mode))) {
+    // A device or a pipe (/dev/stdout, /dev/null, a FIFO): there is no file to replace, so the bytes
+    // go straight to it, every write still checked (`--json /dev/full` fails with a message).
+    fd_ = ::open(target_.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd_ < 0) {
+      const int error = errno;
+      throw OutputFileError(fmt::format("{}: cannot open for writing: {}", target_.string(), ErrnoText(error)));
+    }
+    direct_ = true;
+    buffer_ = std::make_unique<Buffer>(fd_);
+    stream_ = std::make_unique<std::ostream>(buffer_.get());
+    return;
+  }
   if (had_target) {
     if (!S_ISREG(existing.st_mode))
-      throw OutputFileError(fmt::format("{}: exists and is not a regular file; refusing to replace it", target_.string()));
+      throw OutputFileError(fmt::format("{}: exists and is neither a regular file nor a device or pipe; refusing to replace it",
+                                        target_.string()));
     mode = existing.st_mode & 07777;
   }
   for (int attempt = 0; attempt < 16 && fd_ < 0; ++attempt) {
@@ -131,13 +145,15 @@ AtomicOutputFile::~AtomicOutputFile() {
 void AtomicOutputFile::Fail(const std::string& what, int error) {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
-  ::unlink(temp_.c_str());
+  if (!temp_.empty()) ::unlink(temp_.c_str());
   temp_.clear();
   const std::string why = error == ENOSPC  ? "no space left on the device"
                           : error == EFBIG ? "file too large (a file-size limit, ulimit -f?)"
                                            : ErrnoText(error);
+  if (direct_) throw OutputFileError(fmt::format("{}: {} failed: {}", target_.string(), what, why));
+  std::error_code ec;
   throw OutputFileError(fmt::format("{}: {} failed: {}; the file was not written{}", target_.string(), what, why,
-                                    fs::exists(target_) ? " (its previous content is kept)" : ""));
+                                    fs::exists(target_, ec) ? " (its previous content is kept)" : ""));
 }
 
 void AtomicOutputFile::Write(std::string_view bytes) {
@@ -152,6 +168,13 @@ void AtomicOutputFile::Commit() {
   if (committed_ || fd_ < 0) throw OutputFileError(fmt::format("{}: committed twice", target_.string()));
   stream_->flush();
   if (!*stream_ || !buffer_->FlushAll()) Fail("writing", buffer_->error() != 0 ? buffer_->error() : EIO);
+  if (direct_) {
+    const int result = ::close(fd_);
+    fd_ = -1;
+    committed_ = true;
+    if (result != 0 && errno != EINTR) Fail("closing", errno);
+    return;
+  }
   MaybeKillAtStep();  // all bytes written
   if (::fsync(fd_) != 0) Fail("fsync", errno);
   MaybeKillAtStep();
@@ -190,6 +213,7 @@ namespace {
 struct Identity {
   bool exists = false;
   bool folder = false;
+  bool stream = false;  // a device, pipe or socket (/dev/stdout, a terminal): not a file to protect
   dev_t dev = 0;
   ino_t ino = 0;
   fs::path normal;  // absolute, lexically normal, symlinks of existing parents resolved
@@ -201,6 +225,7 @@ Identity Identify(const fs::path& p) {
   if (::stat(p.c_str(), &st) == 0) {
     id.exists = true;
     id.folder = S_ISDIR(st.st_mode);
+    id.stream = S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode);
     id.dev = st.st_dev;
     id.ino = st.st_ino;
   }
@@ -215,6 +240,8 @@ std::string Shown(const NamedPath& n) {
 }
 
 bool Same(const Identity& a, const Identity& b) {
+  // `-i /dev/stdin --json /dev/stdout` on a terminal names one device twice, and that is fine.
+  if (a.stream || b.stream) return false;
   if (a.exists && b.exists) return a.dev == b.dev && a.ino == b.ino;
   return a.normal == b.normal;
 }

@@ -84,6 +84,35 @@ TEST_F(OutputFileTest, APlantedSymlinkOrTemporaryNameIsNeverWrittenThrough) {
   EXPECT_EQ(Read(victim), "precious");
 }
 
+TEST_F(OutputFileTest, ADeviceOrAPipeIsWrittenInPlaceAndChecked) {
+  EXPECT_NO_THROW(WriteFileAtomically("/dev/null", "discarded\n"));
+  try {
+    WriteFileAtomically("/dev/full", std::string(100, 'x'));
+    FAIL() << "a write to /dev/full succeeded";
+  } catch (const OutputFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/full: writing failed: no space left on the device"), std::string::npos) << e.what();
+  }
+  const auto fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const pid_t reader = ::fork();
+  ASSERT_GE(reader, 0);
+  if (reader == 0) {
+    std::ifstream in(fifo, std::ios::binary);
+    std::ostringstream got;
+    got << in.rdbuf();
+    ::_exit(got.str() == "through a pipe\n" ? 0 : 1);
+  }
+  WriteFileAtomically(fifo, "through a pipe\n");
+  int status = 0;
+  ASSERT_EQ(::waitpid(reader, &status, 0), reader);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_EQ(Entries(), 1U) << "no temporary file beside a pipe";
+  // One device named as input and output (a terminal as stdin and stdout) is not a file to protect.
+  const std::vector<NamedPath> in = {{"-i", "/dev/null"}};
+  const std::vector<NamedPath> out = {{"--json", "/dev/null"}};
+  EXPECT_NO_THROW(RefuseOutputsThatAreInputs(in, out));
+}
+
 TEST_F(OutputFileTest, KeepsTheTargetsPermissionBits) {
   const auto target = dir_ / "health.json";
   Put(target, "{}");

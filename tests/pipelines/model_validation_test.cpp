@@ -367,7 +367,7 @@ TEST(ModelValidation, SurfaceDatabaseSavesWhatLoads) {
   }
   SurfaceDatabase many;
   for (std::size_t i = 0; i <= kMaxSurfaceDatabaseSurfaces; ++i) {
-    e.name = "s" + std::to_string(i);
+    e.name = fmt::format("s{}", i);  // (not "s" + std::to_string: a GCC 12 -O3 -Wrestrict false positive)
     many.surfaces.push_back(e);
   }
   EXPECT_THROW(SaveSurfaceDatabase(Temp("many_db.model"), many), io::ModelFileError);

@@ -9,7 +9,9 @@
 /// A failure at any step removes the temporary file and leaves the old target untouched, so a
 /// reader finds either the old file or the new one, never a part of one. A process killed between
 /// steps may leave a `.<name>.tmp-*` file beside the target; it is never the target itself.
-/// An existing target keeps its permission bits; a new one gets 0666 less the umask.
+/// An existing target keeps its permission bits; a new one gets 0666 less the umask. A target that
+/// is a character device or a pipe (/dev/stdout, /dev/null, a FIFO) has no file to replace: the
+/// bytes go straight to it, every write still checked.
 #include <cstddef>
 #include <filesystem>
 #include <memory>
@@ -55,6 +57,7 @@ class AtomicOutputFile {
   std::filesystem::path temp_;
   int fd_ = -1;
   bool committed_ = false;
+  bool direct_ = false;  // a device or a pipe, written in place
   std::unique_ptr<Buffer> buffer_;
   std::unique_ptr<std::ostream> stream_;
 };
