@@ -193,8 +193,11 @@ head -c 3000 m.model >trunc.model
 expect_error "truncated model" "trunc.model: truncated" "$U" stream -m trunc.model -i rec.csv
 head -c 500 db.sdb >bad.sdb
 expect_error "truncated surface database" "bad.sdb: truncated" "$U" stream -m m.model -i rec.csv --surface-db bad.sdb
-expect_error "a model file as the surface database" "this is a 'wheel_energy' model, expected a 'surface_db' model" \
+expect_error "the model itself as the surface database" "--surface-db 'm.model' is the same file as the input -m 'm.model'" \
   "$U" stream -m m.model -i rec.csv --surface-db m.model
+cp m.model other.model
+expect_error "a model file as the surface database" "this is a 'wheel_energy' model, expected a 'surface_db' model" \
+  "$U" stream -m m.model -i rec.csv --surface-db other.model
 expect_error "train wheel_energy with -i" "train --setup wheel_energy simulates its sweeps; it takes no -i" \
   "$U" train --setup wheel_energy -i rec.csv -o "$W/x.model"
 
