@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -41,6 +42,32 @@ constexpr std::size_t kMaxStreamLine = 4096;
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_stop_signal{0};  // the signal that asked to stop
 std::atomic<bool> g_health{false};
+
+/// Appends a class name as a JSON string. Names hold no control characters (io::CheckName, run by
+/// every model loader), so a name without a quote or a backslash is written as it is; any other
+/// goes through nlohmann::json, the one JSON writer, which escapes it.
+void AppendJsonName(std::string& s, const std::string& name) {
+  const bool plain = name.find_first_of("\"\\") == std::string::npos &&
+                     std::none_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; });
+  if (plain) {
+    s += '"';
+    s += name;
+    s += '"';
+  } else {
+    s += nlohmann::json(name).dump();
+  }
+}
+
+/// `"name":{"class":p,...}` for the model's classes, appended.
+void AppendClassProbabilities(std::string& s, const std::vector<std::string>& classes, std::span<const double> p) {
+  s += '{';
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    if (c != 0) s += ',';
+    AppendJsonName(s, classes[c]);
+    fmt::format_to(std::back_inserter(s), ":{:.4f}", p[c]);
+  }
+  s += '}';
+}
 
 extern "C" void OnStopSignal(int signal) {
   g_stop_signal.store(signal);
@@ -328,9 +355,8 @@ class FootForceHandler final : public StreamHandler {
 
 /// Appends `"name":{"class":p,...}` for the model's classes.
 void AppendProbabilities(std::string& s, const char* name, const std::vector<std::string>& classes, std::span<const double> p) {
-  s += fmt::format("\"{}\":{{", name);
-  for (std::size_t c = 0; c < classes.size(); ++c) s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", classes[c], p[c]);
-  s += "}";
+  fmt::format_to(std::back_inserter(s), "\"{}\":", name);
+  AppendClassProbabilities(s, classes, p);
 }
 
 /// The impact-pad stream: multi-rate frame lines (docs/formats.md, "Impact-pad frames").
@@ -349,10 +375,14 @@ class ImpactPadHandler final : public StreamHandler {
     const auto& r = recognizer_.recognition();
     const auto& classes = model_.classes;
     const std::size_t n = classes.size();
-    std::string json = fmt::format("{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":\"{}\",",
-                                   r.impact, r.line, r.session, r.data.onset_s, r.data.offset_s, classes[static_cast<std::size_t>(r.label)]);
+    std::string json = fmt::format("{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":",
+                                   r.impact, r.line, r.session, r.data.onset_s, r.data.offset_s);
+    AppendJsonName(json, classes[static_cast<std::size_t>(r.label)]);
+    json += ',';
     AppendProbabilities(json, "probabilities", classes, std::span<const double>(r.probabilities.data(), n));
-    json += fmt::format(",\"memory_label\":\"{}\",", classes[static_cast<std::size_t>(r.memory_label)]);
+    json += ",\"memory_label\":";
+    AppendJsonName(json, classes[static_cast<std::size_t>(r.memory_label)]);
+    json += ',';
     AppendProbabilities(json, "memory_probabilities", classes, std::span<const double>(r.memory_probabilities.data(), n));
     json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
     emit(json);
@@ -427,10 +457,11 @@ const char* KindName(io::ByteSourceKind k) {
 
 std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r, std::uint64_t stride,
                                     std::uint64_t sample, const char* at_key, std::uint64_t at, std::uint64_t filled, double latency_us) {
-  std::string s = fmt::format("{{\"stride\":{},\"sample\":{},\"{}\":{},\"filled_samples\":{},\"label\":\"{}\",\"probabilities\":{{", stride, sample, at_key, at, filled,
-                              model.classes[static_cast<std::size_t>(r.label)]);
-  for (std::size_t c = 0; c < model.classes.size(); ++c) s += fmt::format("{}\"{}\":{:.4f}", c ? "," : "", model.classes[c], r.probabilities[c]);
-  s += fmt::format("}},\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
+  std::string s = fmt::format("{{\"stride\":{},\"sample\":{},\"{}\":{},\"filled_samples\":{},\"label\":", stride, sample, at_key, at, filled);
+  AppendJsonName(s, model.classes[static_cast<std::size_t>(r.label)]);
+  s += ",\"probabilities\":";
+  AppendClassProbabilities(s, model.classes, r.probabilities);
+  fmt::format_to(std::back_inserter(s), ",\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
   return s;
 }
 

@@ -366,5 +366,28 @@ rc, out, err = run([U, 'stream', '-m', 'm.model', '-i', 'clean.txt', '--health',
 check('health file in a folder that does not exist: refused at start-up', rc != 0 and 'h.json' in err and out == '',
       err.strip()[-200:])
 
+print('== names in the JSON lines are escaped by the JSON writer')
+# A model whose surface name holds quotes (allowed by the name rule): edited, and
+# resealed with the header's size and CRC-32 (docs/formats.md, "Model file").
+import zlib
+with open(os.path.join(W, 'm.model'), 'rb') as f:
+    header, payload = f.read().split(b'\n', 1)
+doc = json.loads(payload)
+odd = 'oak "white", old'
+doc['classes'][doc['classes'].index('hard_smooth_wood')] = odd
+body = json.dumps(doc, indent=1).encode()
+magic, version, kind = header.split(b' ')[:3]
+with open(os.path.join(W, 'odd.model'), 'wb') as f:
+    f.write(b' '.join([magic, version, kind, str(len(body)).encode(), f'{zlib.crc32(body):08x}'.encode()]) + b'\n' + body)
+rc, out, err = run([U, 'stream', '-m', 'odd.model', '-i', 'clean.txt'])
+try:
+    recs = [json.loads(x) for x in out.splitlines() if x.strip()]
+except json.JSONDecodeError as e:
+    recs = None
+    err += f' (not JSON: {e})'
+check('a surface named with quotes: every line is JSON, the name intact',
+      rc == 0 and recs is not None and len(recs) == len(clean) and any(r['label'] == odd for r in recs)
+      and all(odd in r['probabilities'] for r in recs), f'rc {rc}: {err.strip()[-200:]}')
+
 print(f'PASS: stream_hostile_test.py ({len(CHECKS)} checks)')
 subprocess.run(['rm', '-rf', W])
