@@ -1,6 +1,7 @@
 #include "underfoot/io/impact_pad_csv.hpp"
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/output_file.hpp"
+#include "csv_header.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
@@ -100,22 +101,9 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
   const bool first_content = !seen_content_;
   seen_content_ = true;
   if (first_content && fields[0] == "clock") {  // the optional header: its names must differ
-    std::unordered_map<std::string_view, std::size_t> first;  // name -> its 1-based column
-    for (std::size_t a = i;;) {
-      const void* hit = std::memchr(line.data() + a, ',', n - a);
-      const std::size_t end = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - line.data());
-      std::size_t b = end;
-      while (a < b && IsSpace(line[a])) ++a;
-      while (b > a && IsSpace(line[b - 1])) --b;
-      const std::string_view name = line.substr(a, b - a);
-      const auto [it, added] = first.emplace(name, a + 1);
-      if (!added && !name.empty()) {
-        seen_content_ = false;  // a refused line changes no state
-        return Fail(ImpactPadLineProblem::kBadHeader, 0, a + 1,
-                    fmt::format("column '{}' appears twice in the header (first at column {})", ShownText(name), it->second));
-      }
-      if (hit == nullptr) break;
-      a = end + 1;
+    if (const auto repeated = detail::FindRepeatedColumn(line, i, n)) {
+      seen_content_ = false;  // a refused line changes no state
+      return Fail(ImpactPadLineProblem::kBadHeader, 0, repeated->column, repeated->message);
     }
     return ImpactPadLineKind::kComment;
   }
