@@ -443,14 +443,31 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     const std::string path = "streams." + std::string(key.str());
     if (!node.is_table()) r.Fail(node, path, "must be a table");
     const auto& t = *node.as_table();
-    r.CheckKeys(t, path, {"file", "time_column", "channels", "rate_hz", "required"});
+    r.CheckKeys(t, path, {"file", "time_column", "time_unit", "channels", "rate_hz", "required", "trailing_delimiter"});
     StreamSpec s;
     s.name = std::string(key.str());
     s.line = static_cast<int>(key.source().begin.line);
     r.Name(s.line, path, s.name, "stream name");
     s.file_pattern = r.String(t, "file", path);
-    if (s.file_pattern.find("{run}") == std::string::npos || s.file_pattern.find('/') != std::string::npos) {
-      r.Fail(*t.get("file"), path + ".file", "must be a file name containing {run}");
+    {
+      // A file name, or "<folder>/<file>" (one folder per run): {run} once, in one part; no empty,
+      // "." or ".." part (CheckInside also keeps every path inside --data).
+      const auto slash = s.file_pattern.find('/');
+      const auto count = [](const std::string& in, const std::string& what) {
+        std::size_t n = 0;
+        for (auto at = in.find(what); at != std::string::npos; at = in.find(what, at + 1)) ++n;
+        return n;
+      };
+      const bool one_slash = slash == std::string::npos || s.file_pattern.find('/', slash + 1) == std::string::npos;
+      const std::string folder = slash == std::string::npos ? std::string() : s.file_pattern.substr(0, slash);
+      const std::string file = slash == std::string::npos ? s.file_pattern : s.file_pattern.substr(slash + 1);
+      const auto bad_part = [](const std::string& part) { return part.empty() || part == "." || part == ".."; };
+      if (count(s.file_pattern, "{run}") != 1 || !one_slash || bad_part(file) || (slash != std::string::npos && bad_part(folder)) ||
+          s.file_pattern.find('\\') != std::string::npos) {
+        r.Fail(*t.get("file"), path + ".file",
+               "must be a file name containing {run} once (\"pro_{run}.csv\"), or a folder and a file name with {run} in one of them "
+               "(\"{run}/wheels.csv\", one folder per run)");
+      }
     }
     const bool has_class = s.file_pattern.find("{class}") != std::string::npos;
     if (has_class != (rec.label == LabelSource::kFileName)) {
@@ -459,6 +476,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
                        : "needs {class} where the class name stands (dataset.label = \"file_name\")");
     }
     s.time_column = r.String(t, "time_column", path);
+    s.time_unit = r.Choice(t, "time_unit", path, {"s", "ms", "us", "ns"}, "s");
+    s.time_scale = s.time_unit == "ms" ? 1e-3 : s.time_unit == "us" ? 1e-6 : s.time_unit == "ns" ? 1e-9 : 1.0;
+    s.trailing_delimiter = r.Bool(t, "trailing_delimiter", path, false);
     s.channels = r.Strings(t, "channels", path);
     for (std::size_t i = 0; i < s.channels.size(); ++i) {
       const toml::node& at = (*t.get("channels")->as_array())[i];

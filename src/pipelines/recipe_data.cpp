@@ -45,28 +45,41 @@ std::string FileFor(const StreamSpec& s, const std::string& folder, const std::s
   return f;
 }
 
-/// The run ids in `dir` whose file names match `pattern` ({run} = [A-Za-z0-9_-]+).
+/// Whether `name` is prefix + id + suffix with a valid run id; the id is stored in `id`.
+bool MatchRunName(const std::string& name, const std::string& prefix, const std::string& suffix, std::string& id) {
+  if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return false;
+  }
+  id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  return std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; });
+}
+
+/// The run ids in `dir` whose files match `pattern` ({run} = [A-Za-z0-9_-]+): file names, or with
+/// "<folder>/<file>" (one folder per run) the folders holding that file.
 std::vector<std::string> RunIds(const fs::path& dir, const std::string& pattern) {
-  const auto at = pattern.find("{run}");
-  const std::string prefix = pattern.substr(0, at), suffix = pattern.substr(at + 5);
+  const auto slash = pattern.find('/');
+  const std::string folder = slash == std::string::npos ? std::string() : pattern.substr(0, slash);
+  const std::string file = slash == std::string::npos ? pattern : pattern.substr(slash + 1);
+  const bool run_is_folder = folder.find("{run}") != std::string::npos;
+  const std::string& part = run_is_folder ? folder : file;
+  const auto at = part.find("{run}");
+  const std::string prefix = part.substr(0, at), suffix = part.substr(at + 5);
+  const fs::path listed = run_is_folder || folder.empty() ? dir : dir / folder;
   std::vector<std::string> ids;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    const std::string name = entry.path().filename().string();
-    if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
-      continue;
+  if (!fs::is_directory(listed)) return ids;
+  for (const auto& entry : fs::directory_iterator(listed)) {
+    if (run_is_folder ? !entry.is_directory() : !entry.is_regular_file()) continue;
+    std::string id;
+    if (!MatchRunName(entry.path().filename().string(), prefix, suffix, id)) continue;
+    if (run_is_folder && !fs::is_regular_file(entry.path() / file)) continue;
+    // A run name from a file or folder name: the one name rule, once, here (it is part of paths and outputs).
+    try {
+      io::CheckName(id, "run name", entry.path().string());
+    } catch (const io::NameError& e) {
+      throw DataError(e.what());
     }
-    const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-    if (std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; })) {
-      // A run name from a file name: the one name rule, once, here (it is part of paths and outputs).
-      try {
-        io::CheckName(id, "run name", entry.path().string());
-      } catch (const io::NameError& e) {
-        throw DataError(e.what());
-      }
-      ids.push_back(id);
-    }
+    ids.push_back(id);
   }
   std::sort(ids.begin(), ids.end());
   return ids;
@@ -155,8 +168,15 @@ std::string Shown(std::string_view s) {
   return out;
 }
 
-Table ReadTable(const fs::path& path, const std::string& time_column, const std::vector<std::string>& channels,
-                const std::string* label_column, bool& has_label) {
+/// A line without the trailing delimiter the recipe allows (streams.*.trailing_delimiter).
+std::string_view WithoutTrailingDelimiter(std::string_view line, bool allowed) {
+  if (allowed && !line.empty() && line.back() == ',') line.remove_suffix(1);
+  return line;
+}
+
+Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string* label_column, bool& has_label) {
+  const std::string& time_column = spec.time_column;
+  const std::vector<std::string>& channels = spec.channels;
   const std::string text = io::ReadInputFileAs<DataError>(path, io::kRecordingCsvLimits);
   std::string_view rest(text);
   const auto next_line = [&](std::string_view& line) {
@@ -169,6 +189,7 @@ Table ReadTable(const fs::path& path, const std::string& time_column, const std:
   };
   std::string_view header;
   if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path.string()));
+  header = WithoutTrailingDelimiter(header, spec.trailing_delimiter);
   std::vector<std::string> names;
   for (std::size_t pos = 0; pos <= header.size();) names.emplace_back(NextField(header, pos));
   {
@@ -217,12 +238,18 @@ Table ReadTable(const fs::path& path, const std::string& time_column, const std:
   while (next_line(line)) {
     ++line_no;
     if (line.empty()) continue;  // a trailing newline; an empty line carries no sample
+    line = WithoutTrailingDelimiter(line, spec.trailing_delimiter);
     std::size_t field = 0;
     for (std::size_t pos = 0; pos <= line.size(); ++field) {
       const std::string_view f = NextField(line, pos);
       if (field >= names.size()) {
-        throw DataError(fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no,
-                                    std::count(line.begin(), line.end(), ',') + 1, names.size()));
+        throw DataError(fmt::format("{}:{}: {} fields where the header has {}{}", path.string(), line_no,
+                                    std::count(line.begin(), line.end(), ',') + 1, names.size(),
+                                    !spec.trailing_delimiter && !line.empty() && line.back() == ','
+                                        ? fmt::format(" (the row ends in a delimiter: if the logger writes one after every row, set "
+                                                      "streams.{}.trailing_delimiter = true)",
+                                                      spec.name)
+                                        : std::string()));
       }
       const int r = role[field];
       if (r == -2) continue;
@@ -239,6 +266,7 @@ Table ReadTable(const fs::path& path, const std::string& time_column, const std:
         throw DataError(fmt::format("{}:{}: column {}: {} is not a finite value", path.string(), line_no, names[field], Shown(f)));
       }
       if (r == -1) {
+        v *= spec.time_scale;  // seconds (streams.*.time_unit)
         if (!t.time.empty() && !(v > t.time.back())) {
           throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(), line_no,
                                       names[field], v, t.time.back()));
@@ -322,9 +350,91 @@ RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::strin
   return run;
 }
 
+std::vector<RunInfo> FindRunsIn(const Recipe& recipe, const fs::path& folder) {
+  if (!fs::is_directory(folder)) throw DataError(fmt::format("{}: not a directory", folder.string()));
+  const auto& lead = recipe.streams[FirstRequired(recipe)];
+  const std::string folder_name = fs::absolute(folder).lexically_normal().filename().string();
+  std::int32_t folder_class = -1;
+  if (recipe.label == LabelSource::kFolder) {
+    const auto it = std::find(recipe.classes.begin(), recipe.classes.end(), folder_name);
+    if (it != recipe.classes.end()) folder_class = static_cast<std::int32_t>(it - recipe.classes.begin());
+  }
+  std::vector<RunInfo> runs;
+  const auto add = [&](const fs::path& dir, const std::string& class_name, const std::string& id, std::int32_t label) {
+    RunInfo run = MakeRun(recipe, dir, dir, class_name, id, label);
+    run.folder = folder_name;
+    run.name = label >= 0 ? recipe.classes[static_cast<std::size_t>(label)] + "/" + id : folder_name + "/" + id;
+    for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+      if (recipe.streams[s].required && !run.files[s]) return;
+    }
+    runs.push_back(std::move(run));
+  };
+  const auto slash = lead.file_pattern.find('/');
+  if (slash != std::string::npos && lead.file_pattern.substr(0, slash).find("{run}") != std::string::npos) {
+    // Folder per run: `folder` may be the run's own folder.
+    const std::string file = lead.file_pattern.substr(slash + 1);
+    if (fs::is_regular_file(folder / WithClass(file, ""))) {
+      const fs::path parent = fs::absolute(folder).lexically_normal().parent_path();
+      std::int32_t parent_class = -1;
+      if (recipe.label == LabelSource::kFolder) {
+        const auto it = std::find(recipe.classes.begin(), recipe.classes.end(), parent.filename().string());
+        if (it != recipe.classes.end()) parent_class = static_cast<std::int32_t>(it - recipe.classes.begin());
+      }
+      try {
+        io::CheckName(folder_name, "run name", folder.string());
+      } catch (const io::NameError& e) {
+        throw DataError(e.what());
+      }
+      RunInfo run;
+      run.id = folder_name;
+      run.label = parent_class;
+      run.folder = parent.filename().string();
+      run.name = (parent_class >= 0 ? recipe.classes[static_cast<std::size_t>(parent_class)] : run.folder) + "/" + folder_name;
+      bool complete = true;
+      for (const auto& st : recipe.streams) {
+        const std::string f = st.file_pattern.substr(st.file_pattern.find('/') + 1);
+        const fs::path p = folder / f;
+        if (fs::is_regular_file(p)) {
+          run.files.emplace_back(p);
+        } else {
+          run.files.emplace_back(std::nullopt);
+          complete = complete && !st.required;
+        }
+      }
+      if (complete) return {run};
+    }
+  }
+  if (recipe.label == LabelSource::kFileName) {
+    for (std::size_t c = 0; c < recipe.classes.size(); ++c) {
+      for (const auto& id : RunIds(folder, WithClass(lead.file_pattern, recipe.classes[c]))) {
+        add(folder, recipe.classes[c], id, static_cast<std::int32_t>(c));
+      }
+    }
+  } else {
+    for (const auto& id : RunIds(folder, lead.file_pattern)) add(folder, folder_name, id, folder_class);
+  }
+  std::sort(runs.begin(), runs.end(), [](const RunInfo& a, const RunInfo& b) { return a.id < b.id; });
+  return runs;
+}
+
+double CheckedStreamRate(const Recipe& recipe, std::size_t stream, const fs::path& file, double rate_hz) {
+  const auto& spec = recipe.streams[stream];
+  if (rate_hz * recipe.window_s < 2.0) {
+    throw DataError(fmt::format(
+        "{}: stream {} at {:.4g} Hz has fewer than 2 samples in a {} s window (windows.length_s in {}); its time column was read in {} "
+        "(streams.{}.time_unit = \"{}\"{}): if it counts {}, set time_unit to match",
+        file.string(), spec.name, rate_hz, recipe.window_s, recipe.source.string(),
+        spec.time_unit == "s" ? "seconds" : spec.time_unit == "ms" ? "milliseconds" : spec.time_unit == "us" ? "microseconds" : "nanoseconds",
+        spec.name, spec.time_unit, spec.time_unit == "s" ? ", the default" : "",
+        spec.time_unit == "s" ? "milliseconds, microseconds or nanoseconds (\"ms\", \"us\", \"ns\")" : "another unit (\"s\", \"ms\", \"us\", \"ns\")"));
+  }
+  return rate_hz;
+}
+
 namespace {
 
-RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const LoadOptions& options) {
+  const std::string* label_column = options.label_column;
   RunSignals out;
   out.info = run;
   out.streams_present = run.StreamsPresent();
@@ -341,26 +451,31 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
     if (!run.files[s]) continue;
     const auto& spec = recipe.streams[s];
     Loaded l;
-    l.table = ReadTable(*run.files[s], spec.time_column, spec.channels, label_column, l.has_label);
+    l.table = ReadTable(*run.files[s], spec, label_column, l.has_label);
     const double measured = 1.0 / MedianInterval(l.table.time);
-    if (spec.rate_hz && std::fabs(measured - *spec.rate_hz) > 0.05 * *spec.rate_hz) {
+    const double expected = !options.rate_hz.empty() ? options.rate_hz[s] : spec.rate_hz ? *spec.rate_hz : measured;
+    if ((spec.rate_hz || !options.rate_hz.empty()) && std::fabs(measured - expected) > 0.05 * expected) {
+      if (!options.rate_hz.empty()) {
+        throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from the model's {:.4g} Hz for stream {} by more than 5 % (the "
+                                    "model was trained on {} at that rate; time_unit \"{}\")",
+                                    run.files[s]->string(), measured, expected, spec.name, spec.name, spec.time_unit));
+      }
       throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({}:{})",
                                   run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string(),
                                   spec.rate_line));
     }
-    const double rate = spec.rate_hz ? *spec.rate_hz : measured;
-    if (rate * recipe.window_s < 2.0) {
-      throw DataError(fmt::format("{}: stream {} at {:.4g} Hz has fewer than 2 samples in a {} s window (windows.length_s in {})",
-                                  run.files[s]->string(), spec.name, rate, recipe.window_s, recipe.source.string()));
-    }
-    l.period = 1.0 / rate;
+    l.period = 1.0 / CheckedStreamRate(recipe, s, *run.files[s], expected);
     out.streams[s].measured_rate_hz = measured;
     out.streams[s].samples = l.table.time.size();
-    t0 = std::max(t0, l.table.time.front());
-    t1 = std::min(t1, l.table.time.back());
+    if (!options.required_clock || spec.required) {
+      t0 = std::max(t0, l.table.time.front());
+      t1 = std::min(t1, l.table.time.back());
+    }
     loaded[s] = std::move(l);
   }
-  if (!(t1 > t0)) throw DataError(fmt::format("run {}: its streams do not overlap in time", run.name));
+  if (!(t1 > t0)) {
+    throw DataError(fmt::format("run {}: its {}streams do not overlap in time", run.name, options.required_clock ? "required " : ""));
+  }
   out.t0 = t0;
   // The clock's size, bounded by the run's input before anything is allocated (docs/recipes.md, Bounds).
   std::size_t input_samples = 0;
@@ -382,6 +497,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
   out.length = static_cast<std::size_t>(clock_samples);
   const std::size_t n = out.length;
   out.valid.assign(n, 1);
+  out.valid_required.assign(n, 1);
   out.channels.resize(recipe.channel_names.size());
   if (label_column != nullptr) out.labels.assign(n, -1);
   bool labels_found = false;
@@ -392,14 +508,25 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
     if (loaded[s]) {
       const Table& t = loaded[s]->table;
       const double gap = 3.0 * loaded[s]->period;
-      // Clock sample k lies in [t_i, t_{i+1}); i advances monotonically.
+      // Clock sample k lies in [t_i, t_{i+1}); i advances monotonically. With the prediction clock an
+      // optional stream may begin after the clock and end before it: outside its samples it is invalid.
       std::vector<std::size_t> seg(n);
+      std::vector<std::uint8_t> outside(n, 0);
+      const bool clip = options.required_clock && !spec.required;
       std::size_t i = 0;
       for (std::size_t k = 0; k < n; ++k) {
         const double tk = out.Time(k);
         while (i + 1 < t.time.size() && t.time[i + 1] <= tk) ++i;
         seg[k] = i;
-        if (i + 1 < t.time.size() && t.time[i + 1] - t.time[i] > gap && tk > t.time[i]) out.valid[k] = 0;
+        bool bad = i + 1 < t.time.size() && t.time[i + 1] - t.time[i] > gap && tk > t.time[i];
+        if (clip && (tk < t.time.front() || tk > t.time.back())) {
+          outside[k] = 1;
+          bad = true;
+        }
+        if (bad) {
+          out.valid[k] = 0;
+          if (spec.required) out.valid_required[k] = 0;
+        }
       }
       for (std::size_t i2 = 1; i2 < t.time.size(); ++i2) {
         if (t.time[i2] - t.time[i2 - 1] > gap) ++out.streams[s].gaps;
@@ -410,7 +537,9 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
         y.resize(n);
         for (std::size_t k = 0; k < n; ++k) {
           const std::size_t j = seg[k];
-          if (recipe.clock_method == ClockMethod::kHold || j + 1 >= t.time.size()) {
+          if (outside[k] != 0) {
+            y[k] = 0.0;  // never read: no window of the view that needs this stream holds it
+          } else if (recipe.clock_method == ClockMethod::kHold || j + 1 >= t.time.size()) {
             y[k] = x[j];
           } else {
             // np.interp: slope (fp[j+1]-fp[j])/(xp[j+1]-xp[j]) times (x - xp[j]) plus fp[j].
@@ -431,18 +560,24 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
           }
           row_label[r] = static_cast<std::int32_t>(it - recipe.classes.begin());
         }
-        for (std::size_t k = 0; k < n; ++k) out.labels[k] = row_label[seg[k]];
+        for (std::size_t k = 0; k < n; ++k) out.labels[k] = outside[k] != 0 ? -1 : row_label[seg[k]];
       }
+    } else if (spec.required) {
+      throw DataError(fmt::format("run {}: its {} stream (required) is missing", run.name, spec.name));
+    } else if (options.required_clock) {
+      std::fill(out.valid.begin(), out.valid.end(), 0);  // the full view cannot use this run
     }
     channel_base += spec.channels.size();
   }
-  if (label_column != nullptr && !labels_found) {
+  if (label_column != nullptr && !labels_found && !options.label_optional) {
     throw DataError(fmt::format("run {}: no stream file has the label column \"{}\"", run.name, *label_column));
   }
   // Derived channels, in recipe order (each may use the ones above it).
+  const std::uint32_t required = recipe.RequiredStreams();
   for (std::size_t d = 0; d < recipe.derived.size(); ++d) {
     const std::size_t ch = recipe.num_stream_channels + d;
     if ((recipe.channel_streams[ch] & out.streams_present) != recipe.channel_streams[ch]) continue;
+    const bool needs_only_required = (recipe.channel_streams[ch] & ~required) == 0;
     std::vector<std::span<const double>> views;
     for (const auto& c : out.channels) views.emplace_back(c);
     auto& y = out.channels[ch];
@@ -451,6 +586,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
     for (std::size_t k = 0; k < n; ++k) {
       if (!std::isfinite(y[k])) {
         out.valid[k] = 0;
+        if (needs_only_required) out.valid_required[k] = 0;
         y[k] = 0.0;  // never read: windows over invalid samples are dropped
       }
     }
@@ -460,13 +596,19 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const std:
 
 }  // namespace
 
-RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const LoadOptions& options) {
   try {
-    return LoadRunUnguarded(recipe, run, label_column);
+    return LoadRunUnguarded(recipe, run, options);
   } catch (const std::bad_alloc&) {
     throw DataError(fmt::format("run {}: out of memory while reading and resampling it onto the clock ({} Hz, {} channels)", run.name,
                                 recipe.clock_rate_hz, recipe.channel_names.size()));
   }
+}
+
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column) {
+  LoadOptions options;
+  options.label_column = label_column;
+  return LoadRun(recipe, run, options);
 }
 
 std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,

@@ -50,8 +50,18 @@ inline constexpr std::size_t kMaxWindowFeatureValues = std::size_t{1} << 28;
 
 struct StreamSpec {
   std::string name;
-  std::string file_pattern;  ///< contains "{run}" (and "{class}" with label = "file_name")
+  /// Contains "{run}" (and "{class}" with label = "file_name"); either a file name, or
+  /// "<folder>/<file>" with "{run}" in exactly one of the two (the folder-per-run layout,
+  /// `{run}/wheels.csv`).
+  std::string file_pattern;
   std::string time_column;
+  /// The unit of the time column: "s" (default), "ms", "us" or "ns"; times are read as value x
+  /// time_scale seconds.
+  std::string time_unit = "s";
+  double time_scale = 1.0;
+  /// Rows (and the header) may end in one extra delimiter, as some loggers write them: an empty
+  /// last field is then not a column.
+  bool trailing_delimiter = false;
   std::vector<std::string> channels;
   std::optional<double> rate_hz;  ///< nullopt = measure from the time column
   bool required = true;

@@ -37,6 +37,13 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const std::filesystem::p
 /// One named run in any folder (the mixed run of protocol (c)).
 RunInfo FindRun(const Recipe& recipe, const std::filesystem::path& data_dir, const std::string& folder, const std::string& id);
 
+/// The runs of the recipe's streams inside one folder of any name (a recording to predict on): every
+/// file matching the first required stream's pattern (with "{class}", each class's), or, with a
+/// folder-per-run pattern, `folder` itself when it holds the run's files. A run's label is its class
+/// when the folder (label = "folder") or the file name (label = "file_name") names one, else -1.
+/// Sorted by id; empty when there is none.
+std::vector<RunInfo> FindRunsIn(const Recipe& recipe, const std::filesystem::path& folder);
+
 struct StreamStats {
   double measured_rate_hz = 0.0;
   std::size_t samples = 0;
@@ -54,16 +61,42 @@ struct RunSignals {
   std::vector<std::vector<double>> channels;
   /// Per clock sample: 1 when every present stream has data there (no gap) and every derived value is finite.
   std::vector<std::uint8_t> valid;
+  /// Per clock sample: the same over the required streams only (and the derived channels that need
+  /// only those): where the required-stream view may use the sample.
+  std::vector<std::uint8_t> valid_required;
   /// Per clock sample class index from a label column, -1 where unlabelled (only when asked for).
   std::vector<std::int32_t> labels;
   std::vector<StreamStats> streams;  ///< per recipe stream (zeros when missing)
   [[nodiscard]] double Time(std::size_t k) const { return t0 + static_cast<double>(k) / rate_hz; }
 };
 
-/// Reads one run. `label_column`, when given, is read from the first stream that has it and held
-/// onto the clock as class indices (an empty cell = -1; a name not in the recipe's classes is an
-/// error naming the file and line).
+/// How LoadRun lays a run onto the clock.
+struct LoadOptions {
+  /// Read from the first stream that has it and held onto the clock as class indices (an empty
+  /// cell = -1; a name not in the recipe's classes is an error naming the file and line).
+  const std::string* label_column = nullptr;
+  /// With label_column: a run whose files lack it is not an error (its labels stay -1).
+  bool label_optional = false;
+  /// The prediction clock (docs/recipes.md, "The clock"): it starts at the latest first sample of
+  /// the required streams and ends at their earliest last sample; an optional stream is valid only
+  /// where it has samples (elsewhere `valid` is 0, `valid_required` is not affected). Without it
+  /// (the evaluation), the clock is the overlap of every present stream.
+  bool required_clock = false;
+  /// Per recipe stream, when not empty: the rate (Hz) for the gap rule and the window check, in
+  /// place of the stream's measured or stated rate (a trained model's rates, so that batch and
+  /// live prediction mark the same gaps). A measured rate more than 5 % away is still an error.
+  std::vector<double> rate_hz;
+};
+
+/// Reads one run.
+RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const LoadOptions& options);
+/// The evaluation's reading: LoadRun with only `label_column` set.
 RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* label_column = nullptr);
+
+/// The rate a stream's samples are checked against (gap rule, window check): the stated rate, else
+/// the measured one. Throws DataError naming the file (and the unit the time column was read in)
+/// when a window holds fewer than 2 samples at that rate.
+double CheckedStreamRate(const Recipe& recipe, std::size_t stream, const std::filesystem::path& file, double rate_hz);
 
 /// Reads many runs on `threads` threads, in order; `progress(done, total)` after each.
 std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
