@@ -133,6 +133,9 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/recipe_features.cpp
   src/pipelines/recipe_eval.cpp
   src/pipelines/recipe_report.cpp
+  src/pipelines/recipe_model.cpp
+  src/pipelines/recipe_predict_report.cpp
+  src/pipelines/recipe_live.cpp
   src/pipelines/impact_pad.cpp
   src/pipelines/impact_pad_model.cpp
   src/pipelines/impact_pad_report.cpp
@@ -150,6 +153,7 @@ target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io und
 
 add_executable(underfoot src/cli/main.cpp src/cli/stream_service.cpp src/cli/wheel_energy_cli.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
+target_compile_definitions(underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")
 
 include(CTest)
 if(BUILD_TESTING)

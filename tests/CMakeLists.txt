@@ -53,6 +53,7 @@ add_executable(underfoot_tests
   pipelines/recipe_detector_models_test.cpp
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
+  pipelines/recipe_runtime_test.cpp
   pipelines/parallel_test.cpp
   pipelines/wheel_energy_borealtc_test.cpp
   pipelines/impact_pad_test.cpp

@@ -22,6 +22,7 @@
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/io/impact_pad_csv.hpp"
 #include "underfoot/io/input_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
@@ -34,6 +35,7 @@
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 #include "stream_service.hpp"
 #include "wheel_energy_cli.hpp"
@@ -418,10 +420,105 @@ int RunExport(const std::string& model, const std::string& target, const std::st
   return 0;
 }
 
+/// `train --recipe R --data D -o M`: a recipe model on every window of the dataset (docs/recipes.md).
+int RunRecipeTrain(const std::string& recipe_path, const std::string& data, const std::string& out, const std::string& view,
+                   const std::string& model_type, bool quick, std::size_t threads, const CLI::App* train, Progress& progress) {
+  if (data.empty()) throw std::invalid_argument("train --recipe needs --data (the dataset folder)");
+  for (const char* option : {"-i", "--descriptor", "--max-strides", "--memory-a", "--seed"}) {
+    if (train->count(option) != 0) throw std::invalid_argument(fmt::format("train --recipe: {} is for the built-in setups", option));
+  }
+  const std::string text = io::ReadInputFileAs<pipelines::RecipeError>(recipe_path, io::kRecipeLimits);
+  pipelines::RecipeTrainOptions o;
+  o.view = view;
+  if (!model_type.empty()) o.model_type = model_type;
+  o.quick = quick;
+  o.threads = threads;
+  o.progress = progress.Fn();
+  // The run files are inputs too: the model must not replace one of them.
+  {
+    const auto recipe = pipelines::ParseRecipe(text, recipe_path);
+    std::vector<io::NamedPath> inputs{{"--recipe", recipe_path}};
+    for (const auto& run : pipelines::DiscoverRuns(recipe, data)) {
+      for (const auto& file : run.files) {
+        if (file) inputs.push_back({"--data (run " + run.name + ")", *file});
+      }
+    }
+    const std::vector<io::NamedPath> outputs{{"-o", out}};
+    io::RefuseOutputsThatAreInputs(inputs, outputs);
+  }
+  const auto model = pipelines::TrainRecipeModel(text, recipe_path, data, o);
+  EnsureParent(out);
+  pipelines::SaveRecipeModel(out, model);
+  std::cout << fmt::format("wrote {}: recipe {}, {} classes, {}; {} runs\n", out, model.recipe().name, model.classes().size(),
+                           model.model_description, model.runs);
+  for (const auto& v : model.views) {
+    std::string streams;
+    for (std::size_t s = 0; s < model.recipe().streams.size(); ++s) {
+      if ((v.streams & (1U << s)) != 0) streams += (streams.empty() ? "" : " + ") + model.recipe().streams[s].name;
+    }
+    std::cout << fmt::format("  {} view ({}): {} features, {} training windows from {} runs\n", v.name, streams, v.columns.size(),
+                             v.training_windows, v.training_runs);
+  }
+  return 0;
+}
+
+/// `predict -m M -i RUN`: a recipe model on a new recording.
+int RunPredict(const std::string& model_path, std::vector<std::string> inputs, const std::string& run_id, const std::string& json,
+               const std::string& csv, const std::string& html) {
+  const std::string kind = io::ReadModelFileKind(model_path);
+  if (kind != pipelines::kRecipeModelKind) {
+    throw io::ModelFileError(fmt::format("{}: a '{}' model; predict takes recipe models (train --recipe); the built-in setups have "
+                                         "evaluate and stream", model_path, io::ShownText(kind)));
+  }
+  const auto model = pipelines::LoadRecipeModel(model_path);
+  pipelines::RunInfo run;
+  if (!run_id.empty()) {
+    if (inputs.size() != 1 || inputs[0].find('=') != std::string::npos) throw std::invalid_argument("--run goes with one run folder (-i FOLDER)");
+    bool found = false;
+    for (const auto& r : pipelines::FindRunsIn(model.recipe(), inputs[0])) {
+      if (r.id == run_id) {
+        run = r;
+        found = true;
+      }
+    }
+    if (!found) throw pipelines::DataError(fmt::format("{}: no run {} of the recipe's streams here", inputs[0], io::ShownText(run_id)));
+  } else {
+    run = pipelines::FindRecording(model, inputs);
+  }
+  std::vector<io::NamedPath> in_files{{"-m", model_path}};
+  for (const auto& f : run.files) {
+    if (f) in_files.push_back({"-i", *f});
+  }
+  std::vector<io::NamedPath> outs;
+  for (const auto& [o, p] : {std::pair<const char*, std::string>{"--json", json}, {"--csv", csv}, {"--html", html}}) {
+    if (!p.empty()) outs.push_back({o, p});
+  }
+  io::RefuseOutputsThatAreInputs(in_files, outs);
+  const auto p = pipelines::PredictRecording(model, run);
+  std::cout << pipelines::FormatPrediction(model, p);
+  if (!json.empty()) {
+    EnsureParent(json);
+    eval::WriteTextFile(json, pipelines::ToJson(model, p).dump(1) + "\n");
+    std::cout << "JSON: " << json << "\n";
+  }
+  if (!csv.empty()) {
+    EnsureParent(csv);
+    eval::WriteTextFile(csv, pipelines::PredictionCsv(model, p));
+    std::cout << "CSV: " << csv << "\n";
+  }
+  if (!html.empty()) {
+    EnsureParent(html);
+    pipelines::WritePredictionReport(html, model, p);
+    std::cout << "Report: " << fs::absolute(html).string() << "\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"underfoot: surface recognition from a robot's own body signals"};
+  app.set_version_flag("--version", std::string("underfoot ") + UNDERFOOT_VERSION);
   app.require_subcommand(1);
   app.fallthrough(true);  // global options (-q) also after the subcommand
   bool quiet = false;
@@ -457,6 +554,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1e-9, 1.0));
   train->add_option("--seed", train_seed, "wheel_energy: simulator seed (default 1)");
   train->add_option("-o,--out", train_out, "Model file to write")->required();
+  std::string train_recipe, train_data, train_view, train_model;
+  std::size_t train_threads = 2;
+  train->add_option("--recipe", train_recipe, "Recipe file (docs/recipes.md): train a recipe model on every window of --data");
+  train->add_option("--data", train_data, "With --recipe: the dataset folder");
+  train->add_option("--view", train_view, "With --recipe: full, required or both (default: both when the recipe has an optional stream)")
+      ->check(CLI::IsMember({"full", "required", "both"}));
+  train->add_option("--model", train_model,
+                    "With --recipe: replace the recipe's model (random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, decision_tree, "
+                    "xgboost)")
+      ->check(CLI::IsMember({"random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"}));
+  train->add_option("--threads", train_threads, "With --recipe: threads for reading, features and training")->check(CLI::Range(1, 256));
   train->add_option("--descriptor", train_desc, "rms, mav, var, wl, var_centred, or fused (the four published)");
   train->add_option("--max-strides", train_max, "Training strides per surface (0 = all of the first trial)");
   train_fo.Add(train);
@@ -496,14 +604,34 @@ int main(int argc, char** argv) {
   eval_fo.Add(evaluate);
   eval_sim.Add(evaluate);
 
+  // predict
+  auto* predict = app.add_subcommand("predict", "Classify a new recording with a recipe model (docs/recipes.md, Predict): per window its "
+                                                "time, label, probabilities and smoothed probabilities; an accuracy when labels are known");
+  std::string pred_model, pred_run, pred_json, pred_csv, pred_html;
+  std::vector<std::string> pred_inputs;
+  predict->add_option("-m,--model", pred_model, "Recipe model file (train --recipe)")->required();
+  predict->add_option("-i,--input", pred_inputs, "A run folder, or STREAM=FILE for each stream (repeat -i)")->required();
+  predict->add_option("--run", pred_run, "With a folder of several runs: the run id to classify");
+  predict->add_option("--json", pred_json, "Write every window as JSON here");
+  predict->add_option("--csv", pred_csv, "Write every window as CSV here");
+  predict->add_option("--html", pred_html, "Write the timeline report (HTML) here");
+
   // stream
   auto* stream = app.add_subcommand("stream", "Recognise live, as a service (docs/stream.md): strides (foot_force model), impacts "
                                               "(impact_pad) or surfaces (wheel_energy) from a file, stdin, a serial device or a UDP port");
   cli::StreamServiceOptions so;
   stream->add_option("-m,--model", so.model, "Model file")->required();
-  stream->add_option("-i,--input,--in", so.input,
+  stream->add_option("-i,--input,--in", so.inputs,
                      "Input: '-' for stdin, a file, a serial/pseudo-terminal device (reopened when it comes back), or udp:PORT / "
-                     "udp:ADDRESS:PORT");
+                     "udp:ADDRESS:PORT. Recipe models: STREAM=SPEC once per stream (repeat --input), or one SPEC whose lines "
+                     "start with the stream name");
+  stream->add_option("--optional-timeout", so.optional_timeout_s,
+                     "Recipe models: seconds (on the required streams' clock) after which a silent optional stream is not waited "
+                     "for and windows use the required-stream model (default max(1 s, 3 sample periods))")
+      ->check(CLI::Range(0.0, 3600.0));
+  stream->add_option("--clock-jump", so.clock_jump_s,
+                     "Recipe models: a time jump (s) that restarts the clock (default max(10 s, 10 windows))")
+      ->check(CLI::Range(0.0, 1e9));
   stream->add_option("--framing", so.framing, "text (lines) or binary (checksummed frames with sequence numbers; foot_force)")
       ->check(CLI::IsMember({"text", "binary"}));
   stream->add_option("--baud", so.baud, "Serial line speed for a terminal device (default 115200)");
@@ -575,7 +703,15 @@ int main(int argc, char** argv) {
       if (sim_setup == "impact_pad" && !sim_out.empty()) out("(ground truth beside -o)", ImpactPadTruthPath(sim_out).string());
     } else if (*train) {
       in("-i", train_in);
+      in("--recipe", train_recipe);
+      in("--data", train_data);
       out("-o", train_out);
+    } else if (*predict) {
+      in("-m", pred_model);
+      for (const auto& p : pred_inputs) in("-i", p.find('=') != std::string::npos && !fs::exists(p) ? p.substr(p.find('=') + 1) : p);
+      out("--json", pred_json);
+      out("--csv", pred_csv);
+      out("--html", pred_html);
     } else if (*evaluate) {
       in("-i", eval_in);
       if (fs::exists(eval_recipe)) in("--recipe", eval_recipe);
@@ -587,7 +723,11 @@ int main(int argc, char** argv) {
       out("--export-features", eval_features_csv);
     } else if (*stream) {
       in("-m", so.model);
-      if (so.input != "-" && so.input.rfind("udp:", 0) != 0) in("-i", so.input);
+      for (const auto& spec : so.inputs) {
+        const auto eq = spec.find('=');
+        const std::string path = eq != std::string::npos && !fs::exists(spec) ? spec.substr(eq + 1) : spec;
+        if (path != "-" && path.rfind("udp:", 0) != 0) in("-i", path);
+      }
       out("--health", so.health_path);
       out("--surface-db", so.surface_db);  // written after identifications: never the model or the input
     } else if (*exp) {
@@ -598,6 +738,11 @@ int main(int argc, char** argv) {
       out("--host-out", exp_host_out);
     }
     io::RefuseOutputsThatAreInputs(inputs, outputs);
+    if (*train && !train_recipe.empty()) {
+      return RunRecipeTrain(train_recipe, train_data, train_out, train_view, train_model, train_quick, train_threads, train, progress);
+    } else if (*predict) {
+      return RunPredict(pred_model, pred_inputs, pred_run, pred_json, pred_csv, pred_html);
+    }
     if (*simulate && sim_setup == "wheel_energy") {
       return cli::RunWheelEnergySimulate(sim_out, sim_trial, sim_opts.seed);
     } else if (*train && train_setup == "wheel_energy") {
@@ -720,6 +865,8 @@ int main(int argc, char** argv) {
       if (!quiet) std::cout << fmt::format("sealed {}: {}\n", seal_path, sealed.substr(0, sealed.find('\n')));
       return 0;
     } else if (*stream) {
+      if (so.inputs.empty()) so.inputs.push_back("-");
+      so.input = so.inputs.front();
       so.quiet = quiet;
       so.to_stdout = !stream_no_stdout;
       if (!so.to_stdout && so.unix_socket.empty()) throw std::invalid_argument("--no-stdout needs --unix-socket (else nothing is written)");

@@ -12,7 +12,10 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <deque>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <limits>
 #include <span>
 #include <stdexcept>
@@ -27,6 +30,8 @@
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/recipe_live.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 
 namespace underfoot::cli {
@@ -426,7 +431,7 @@ std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const 
   if (kind == pipelines::kImpactPadModelKind) return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet);
   if (kind == pipelines::kWheelEnergyModelKind) return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
   if (kind != pipelines::kFootForceModelKind) {
-    throw io::ModelFileError(fmt::format("{}: a '{}' model; stream takes foot_force, impact_pad or wheel_energy models", o.model,
+    throw io::ModelFileError(fmt::format("{}: a '{}' model; stream takes foot_force, impact_pad, wheel_energy or recipe_model models", o.model,
                                          io::ShownText(kind)));
   }
   return std::make_unique<FootForceHandler>(o.model, o.max_fill, o.framing == "binary", source_name, o.quiet);
@@ -465,7 +470,390 @@ std::string FormatStrideRecognition(const pipelines::FootForceModel& model, cons
   return s;
 }
 
+namespace {
+
+/// Appends `"key":{"class":p,...}` with every digit of p (recipe models: the numbers equal the
+/// batch path's, bit for bit once parsed).
+void AppendExactProbabilities(std::string& s, const char* key, const std::vector<std::string>& classes, std::span<const double> p) {
+  fmt::format_to(std::back_inserter(s), "\"{}\":{{", key);
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    if (c != 0) s += ',';
+    AppendJsonName(s, classes[c]);
+    fmt::format_to(std::back_inserter(s), ":{:.17g}", p[c]);
+  }
+  s += '}';
+}
+
+}  // namespace
+
+std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipelines::LiveRecord& r) {
+  const auto& recipe = model.recipe();
+  std::string s;
+  using Kind = pipelines::LiveRecord::Kind;
+  if (r.kind == Kind::kWindow) {
+    const auto& w = r.window;
+    const auto& classes = model.classes();
+    fmt::format_to(std::back_inserter(s), "{{\"window\":{},\"time_s\":{:.17g},\"start_s\":{:.17g},\"view\":\"{}\",\"label\":", w.window,
+                   w.end_s, w.start_s, model.views[w.view].name);
+    AppendJsonName(s, classes[static_cast<std::size_t>(w.label)]);
+    s += ',';
+    AppendExactProbabilities(s, "probabilities", classes, w.probabilities);
+    s += ",\"smoothed_label\":";
+    AppendJsonName(s, classes[static_cast<std::size_t>(w.smoothed_label)]);
+    s += ',';
+    AppendExactProbabilities(s, "smoothed", classes, w.smoothed);
+    fmt::format_to(std::back_inserter(s), ",\"latency_us\":{:.2f}}}\n", w.latency_us);
+    return s;
+  }
+  const std::string& stream = recipe.streams[r.stream].name;
+  if (r.kind == Kind::kStreamSilent) {
+    fmt::format_to(std::back_inserter(s),
+                   "{{\"event\":\"stream_silent\",\"stream\":\"{}\",\"time_s\":{:.17g},\"last_sample_s\":{:.17g},\"view\":\"{}\"}}\n", stream,
+                   r.time_s, r.since_s, model.FindView("required") ? "required" : "none");
+  } else if (r.kind == Kind::kStreamBack) {
+    fmt::format_to(std::back_inserter(s), "{{\"event\":\"stream_back\",\"stream\":\"{}\",\"time_s\":{:.17g}}}\n", stream, r.time_s);
+  } else {
+    fmt::format_to(std::back_inserter(s), "{{\"event\":\"clock_reset\",\"stream\":\"{}\",\"time_s\":{:.17g},\"previous_s\":{:.17g}}}\n", stream,
+                   r.time_s, r.since_s);
+  }
+  return s;
+}
+
+namespace {
+
+/// One input of a recipe model's stream: a byte source, its lines, and the samples parsed from it
+/// that wait for the merge (replayed inputs: in time order across inputs).
+struct RecipeInput {
+  std::string spec;
+  std::optional<std::size_t> stream;  // nullopt: shared by every stream
+  std::unique_ptr<io::ByteSource> source;
+  std::unique_ptr<core::LineAssembler<kMaxStreamLine>> lines;
+  std::unique_ptr<pipelines::RecipeLineParser> parser;
+  std::unique_ptr<BadLineReporter> bad;
+  struct Sample {
+    std::size_t stream;
+    double time_s;
+    std::vector<double> values;
+  };
+  std::deque<Sample> pending;
+  bool ended = false;
+  std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0, bad_headers = 0;
+  [[nodiscard]] bool replay() const {
+    return source->kind() == io::ByteSourceKind::kFile || source->kind() == io::ByteSourceKind::kStandardInput;
+  }
+  [[nodiscard]] std::uint64_t bad_lines() const { return wrong_fields + not_numbers + non_finite + unknown_streams + bad_headers; }
+};
+
+int RunRecipeStreamService(const StreamServiceOptions& o) {
+  const pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
+  const auto& recipe = model.recipe();
+  if (o.framing != "text") throw std::invalid_argument(fmt::format("{}: a recipe model reads text lines (--framing text)", o.model));
+  if (!o.surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
+  pipelines::LiveOptions lo;
+  lo.optional_timeout_s = o.optional_timeout_s;
+  lo.clock_jump_s = o.clock_jump_s;
+  pipelines::RecipeLiveRecognizer recognizer(model, lo);
+  // The inputs: stream=SPEC each, or one shared SPEC.
+  std::vector<RecipeInput> inputs;
+  const std::vector<std::string> specs = o.inputs.empty() ? std::vector<std::string>{o.input} : o.inputs;
+  std::vector<bool> covered(recipe.streams.size(), false);
+  for (const auto& spec : specs) {
+    RecipeInput in;
+    const auto eq = spec.find('=');
+    if (eq != std::string::npos) {
+      const std::string name = spec.substr(0, eq);
+      for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
+        if (recipe.streams[st].name == name) in.stream = st;
+      }
+      if (in.stream) in.spec = spec.substr(eq + 1);
+    }
+    if (!in.stream) {
+      if (eq != std::string::npos && spec.find('/') > eq) {
+        std::vector<std::string> names;
+        for (const auto& st : recipe.streams) names.push_back(st.name);
+        throw std::invalid_argument(fmt::format("--input {}: \"{}\" is not a stream of the model's recipe (streams: {})", io::ShownText(spec),
+                                                io::ShownText(spec.substr(0, eq)), fmt::join(names, ", ")));
+      }
+      in.spec = spec;
+      if (specs.size() != 1) {
+        throw std::invalid_argument(
+            fmt::format("--input {}: with several inputs each one is STREAM=SPEC (--input wheel=... --input imu=...)", io::ShownText(spec)));
+      }
+    }
+    if (in.stream) {
+      if (covered[*in.stream]) throw std::invalid_argument(fmt::format("--input: stream {} given twice", recipe.streams[*in.stream].name));
+      covered[*in.stream] = true;
+    }
+    in.source = std::make_unique<io::ByteSource>(io::ByteSourceConfig{.spec = in.spec, .baud = o.baud, .reconnect_ms = o.reconnect_ms});
+    in.lines = std::make_unique<core::LineAssembler<kMaxStreamLine>>();
+    in.parser = std::make_unique<pipelines::RecipeLineParser>(recipe, in.stream);
+    in.bad = std::make_unique<BadLineReporter>(in.source->name(), o.quiet);
+    inputs.push_back(std::move(in));
+  }
+  if (inputs.front().stream) {
+    for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
+      if (recipe.streams[st].required && !covered[st]) {
+        throw std::invalid_argument(fmt::format("--input: no input for the required stream {} (--input {}=SPEC)", recipe.streams[st].name,
+                                                recipe.streams[st].name));
+      }
+    }
+  }
+  std::vector<pipelines::LiveRecord> records;
+  if (inputs.front().stream) {
+    // An optional stream without an input never comes: windows do not wait for it.
+    for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
+      if (!covered[st]) recognizer.EndStream(st, records);
+    }
+  }
+  if (!o.health_path.empty()) {
+    const io::AtomicOutputFile probe(o.health_path);
+  }
+  const SignalScope signals;
+  io::LineOutlet outlet({.to_stdout = o.to_stdout, .unix_socket = o.unix_socket, .stop = &g_stop});
+  const auto t_start = std::chrono::steady_clock::now();
+  bool output_open = true, enough = false;
+  std::uint64_t windows_out = 0;
+  const auto deliver = [&]() {
+    for (const auto& r : records) {
+      if (!output_open || enough) break;
+      if (!outlet.Publish(FormatRecipeRecord(model, r))) output_open = false;
+      if (r.kind == pipelines::LiveRecord::Kind::kWindow) {
+        ++windows_out;
+        if (o.max_events != 0 && windows_out >= o.max_events) enough = true;
+      }
+    }
+    records.clear();
+  };
+  const auto push = [&](std::size_t stream, double t, std::span<const double> v) {
+    recognizer.Push(stream, t, v, records);
+    deliver();
+  };
+  // Replayed inputs (files, stdin) are merged in time order, sample by sample, as the robot would
+  // have sent them; live inputs (devices, UDP) are handled as they arrive.
+  const bool merging = inputs.size() > 1;
+  const auto merge = [&]() {
+    for (;;) {
+      RecipeInput* next = nullptr;
+      for (auto& in : inputs) {
+        if (!in.replay()) continue;
+        if (in.pending.empty()) {
+          if (!in.ended) return;  // its next sample may be the earliest
+          continue;
+        }
+        if (next == nullptr || in.pending.front().time_s < next->pending.front().time_s) next = &in;
+      }
+      if (next == nullptr || !output_open || enough) return;
+      const auto sample = std::move(next->pending.front());
+      next->pending.pop_front();
+      push(sample.stream, sample.time_s, sample.values);
+    }
+  };
+  const auto on_line = [&](RecipeInput& in, std::string_view line) {
+    const auto r = in.parser->Parse(line);
+    using Problem = pipelines::RecipeLineParser::Result::Problem;
+    switch (r.status) {
+      case pipelines::RecipeLineParser::Status::kSkipped: return;
+      case pipelines::RecipeLineParser::Status::kHeader: ++in.headers; return;
+      case pipelines::RecipeLineParser::Status::kBad:
+        switch (r.problem) {
+          case Problem::kFieldCount: ++in.wrong_fields; break;
+          case Problem::kNotANumber: ++in.not_numbers; break;
+          case Problem::kNonFinite: ++in.non_finite; break;
+          case Problem::kUnknownStream: ++in.unknown_streams; break;
+          default: ++in.bad_headers; break;
+        }
+        in.bad->Report(fmt::format("{}: {}; line skipped", in.lines->counters().lines, r.error));
+        return;
+      case pipelines::RecipeLineParser::Status::kSample: break;
+    }
+    ++in.samples;
+    if (in.replay() && merging) {
+      in.pending.push_back({r.stream, r.time_s, std::vector<double>(r.values.begin(), r.values.end())});
+    } else {
+      push(r.stream, r.time_s, r.values);
+    }
+  };
+  std::string stop_reason;
+  const auto health = [&]() {
+    Json h;
+    h["type"] = "health";
+    h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    h["stop"] = stop_reason.empty() ? Json(nullptr) : Json(stop_reason);
+    Json ins = Json::array();
+    for (const auto& in : inputs) {
+      const auto& sc = in.source->counters();
+      const auto& lc = in.lines->counters();
+      Json j{{"source", in.source->name()},
+             {"source_kind", KindName(in.source->kind())},
+             {"stream", in.stream ? Json(recipe.streams[*in.stream].name) : Json("shared")},
+             {"connected", in.source->connected()},
+             {"connects", sc.connects},
+             {"disconnects", sc.disconnects},
+             {"reopen_attempts", sc.reopen_attempts},
+             {"bytes", sc.bytes},
+             {"lines", lc.lines},
+             {"overlong_lines", lc.overlong_lines},
+             {"cut", lc.cut_lines},
+             {"pending_bytes", in.lines->Pending()},
+             {"samples", in.samples},
+             {"header_lines", in.headers},
+             {"bad_lines", in.bad_lines()},
+             {"wrong_field_count", in.wrong_fields},
+             {"not_a_number", in.not_numbers},
+             {"non_finite", in.non_finite},
+             {"unknown_stream", in.unknown_streams},
+             {"bad_header", in.bad_headers}};
+      if (in.source->kind() == io::ByteSourceKind::kUdp) {
+        j["datagrams"] = sc.datagrams;
+        j["empty_datagrams"] = sc.empty_datagrams;
+        j["oversize_datagrams"] = sc.oversize_datagrams;
+      }
+      ins.push_back(std::move(j));
+    }
+    h["inputs"] = std::move(ins);
+    Json streams = Json::array();
+    for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
+      const auto& c = recognizer.stream_counters()[st];
+      streams.push_back(Json{{"name", recipe.streams[st].name},
+                             {"required", recipe.streams[st].required},
+                             {"samples", c.samples},
+                             {"non_finite", c.non_finite},
+                             {"not_increasing", c.not_increasing},
+                             {"duplicate", c.duplicate},
+                             {"overflow_dropped", c.overflow_dropped},
+                             {"after_end", c.after_end},
+                             {"silences", c.silences},
+                             {"silent", c.silent},
+                             {"started", c.started},
+                             {"optional_timeout_s", recipe.streams[st].required ? Json(nullptr) : Json(recognizer.optional_timeout_s(st))}});
+    }
+    const auto& rc = recognizer.counters();
+    Json views = Json::object();
+    for (std::size_t v = 0; v < model.views.size(); ++v) views[model.views[v].name] = rc.view_windows[v];
+    h["recognizer"] = Json{{"kind", "recipe_model"},
+                           {"recipe", recipe.name},
+                           {"clock_samples", rc.clock_samples},
+                           {"windows", rc.windows},
+                           {"view_windows", views},
+                           {"skipped_invalid", rc.skipped_invalid},
+                           {"clock_resets", rc.clock_resets},
+                           {"clock_jump_s", recognizer.clock_jump_s()},
+                           {"streams", streams}};
+    const auto& oc = outlet.counters();
+    h["output"] = Json{{"lines", oc.lines},
+                       {"stdout", o.to_stdout},
+                       {"stdout_lines_written", oc.stdout_lines_written},
+                       {"stdout_lines_undelivered", oc.stdout_lines_undelivered},
+                       {"stdout_error", outlet.stdout_error() ? Json(ErrnoText(outlet.stdout_error())) : Json(nullptr)},
+                       {"socket", o.unix_socket.empty() ? Json(nullptr) : Json(o.unix_socket)},
+                       {"clients", outlet.clients()},
+                       {"clients_accepted", oc.clients_accepted},
+                       {"clients_lost", oc.clients_lost},
+                       {"client_lines_dropped", oc.client_lines_dropped}};
+    const auto [rss, hwm] = ResidentKib();
+    h["memory"] = Json{{"rss_kib", rss}, {"peak_rss_kib", hwm}};
+    return h;
+  };
+
+  std::vector<std::uint8_t> buffer(1 << 16);
+  std::size_t live = 0;
+  for (const auto& in : inputs) live += in.replay() ? 0 : 1;
+  const auto wait = std::chrono::milliseconds(live > 1 ? 20 : 100);
+  bool at_end = false;
+  while (!g_stop.load() && output_open && !enough) {
+    outlet.Poll();
+    bool all_ended = true;
+    for (auto& in : inputs) {
+      if (in.ended) continue;
+      all_ended = false;
+      // A replayed input is read only while the merge needs its samples.
+      if (in.replay() && merging && !in.pending.empty()) continue;
+      const auto r = in.source->Read(buffer, in.replay() && live > 0 ? std::chrono::milliseconds(0) : wait);
+      if (r.event == io::ReadEvent::kData) {
+        in.lines->Push(std::span<const std::uint8_t>(buffer.data(), r.bytes), [&](std::string_view line) { on_line(in, line); });
+      } else if (r.event == io::ReadEvent::kDisconnected) {
+        in.lines->Reset();
+        if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", in.source->name().c_str(), o.reconnect_ms);
+      } else if (r.event == io::ReadEvent::kReconnected) {
+        if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", in.source->name().c_str());
+      } else if (r.event == io::ReadEvent::kEnd) {
+        in.lines->Flush([&](std::string_view line) { on_line(in, line); });
+        in.ended = true;
+      }
+      if (!output_open || enough || g_stop.load()) break;
+    }
+    merge();
+    for (auto& in : inputs) {
+      // A replayed stream whose samples are all in has no more.
+      if (in.ended && in.pending.empty() && in.stream && !recognizer.stream_counters()[*in.stream].ended) {
+        recognizer.EndStream(*in.stream, records);
+        deliver();
+      }
+    }
+    if (g_health.exchange(false)) std::fprintf(stderr, "%s\n", health().dump().c_str());
+    if (all_ended) {
+      at_end = true;
+      break;
+    }
+  }
+  if (output_open && !enough && at_end) {
+    merge();
+    recognizer.Finish(records);
+    deliver();
+  }
+  const int stdout_error = outlet.stdout_error();
+  if (stdout_error == EPIPE) stop_reason = "stdout closed";
+  else if (stdout_error != 0 && stdout_error != EINTR) stop_reason = "stdout write failed";
+  else if (g_stop.load()) stop_reason = SignalName(g_stop_signal.load());
+  else if (enough) stop_reason = "max recognitions";
+  else if (at_end) stop_reason = "end of input";
+  else stop_reason = "stopped";
+  int rc = 0;
+  const auto& oc = outlet.counters();
+  if (stdout_error != 0 && stdout_error != EINTR && stdout_error != EPIPE) {
+    std::fprintf(stderr, "underfoot: error: standard output: cannot write: %s; the service stopped (%llu line(s) written, %llu not delivered)\n",
+                 ErrnoText(stdout_error).c_str(), static_cast<unsigned long long>(oc.stdout_lines_written),
+                 static_cast<unsigned long long>(oc.stdout_lines_undelivered));
+    rc = 1;
+  }
+  const Json final_health = health();
+  if (!o.health_path.empty()) {
+    try {
+      io::WriteFileAtomically(o.health_path, final_health.dump(1) + '\n');
+    } catch (const io::OutputFileError& e) {
+      std::fprintf(stderr, "underfoot: error: the health report was not written: %s\n", e.what());
+      rc = 1;
+    }
+  }
+  if (!o.quiet) {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const auto& c = recognizer.counters();
+    std::string per_stream;
+    for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
+      const auto& sc = recognizer.stream_counters()[st];
+      per_stream += fmt::format("{}{}: {} samples ({} dropped: {} not increasing, {} duplicate, {} non-finite, {} overflow), {} silence(s)",
+                                st == 0 ? "" : "; ", recipe.streams[st].name, sc.samples,
+                                sc.not_increasing + sc.duplicate + sc.non_finite + sc.overflow_dropped + sc.after_end, sc.not_increasing,
+                                sc.duplicate, sc.non_finite, sc.overflow_dropped, sc.silences);
+    }
+    std::uint64_t bad = 0;
+    for (const auto& in : inputs) bad += in.bad_lines();
+    std::string views;
+    for (std::size_t v = 0; v < model.views.size(); ++v) views += fmt::format("{}{} {}", v == 0 ? "" : ", ", c.view_windows[v], model.views[v].name);
+    std::fprintf(stderr, "stream: %s; %llu clock samples, %llu windows (%s), %llu skipped over gaps, %llu clock reset(s), %llu bad line(s) "
+                 "skipped; %.0f windows/s\n",
+                 per_stream.c_str(), static_cast<unsigned long long>(c.clock_samples), static_cast<unsigned long long>(c.windows), views.c_str(),
+                 static_cast<unsigned long long>(c.skipped_invalid), static_cast<unsigned long long>(c.clock_resets),
+                 static_cast<unsigned long long>(bad), wall > 0 ? static_cast<double>(c.windows) / wall : 0.0);
+  }
+  return rc;
+}
+
+}  // namespace
+
 int RunStreamService(const StreamServiceOptions& o) {
+  if (io::ReadModelFileKind(o.model) == pipelines::kRecipeModelKind) return RunRecipeStreamService(o);
+  if (o.inputs.size() > 1) throw std::invalid_argument(fmt::format("{}: one --input for this model kind (several are for recipe models)", o.model));
   if (o.framing != "text" && o.framing != "binary") throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
   const bool binary = o.framing == "binary";
   io::ByteSource source({.spec = o.input, .baud = o.baud, .reconnect_ms = o.reconnect_ms});

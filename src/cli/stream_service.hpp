@@ -13,15 +13,24 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "underfoot/core/sample_frames.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
+#include "underfoot/pipelines/recipe_live.hpp"
 
 namespace underfoot::cli {
 
 struct StreamServiceOptions {
   std::string model;
   std::string input = "-";
+  /// Recipe models: every -i/--input given ("stream=SPEC" for a stream's own input, or one SPEC
+  /// shared by every stream, its lines starting with the stream name).
+  std::vector<std::string> inputs;
+  /// Recipe models: the silence after which an optional stream is not waited for (0 = default).
+  double optional_timeout_s = 0.0;
+  /// Recipe models: a time jump that restarts the clock (0 = default).
+  double clock_jump_s = 0.0;
   std::string framing = "text";  ///< "text" or "binary"
   int baud = 115200;
   int reconnect_ms = 200;
@@ -71,6 +80,9 @@ std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& m
                                                             const std::string& source_name, bool quiet);
 
 int RunStreamService(const StreamServiceOptions& options);
+
+/// The JSON line of a recipe model's window or notice (docs/stream.md, "Recipe models").
+std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipelines::LiveRecord& record);
 
 /// The JSON line of a recognised stride (docs/formats.md, "Stream output"): its number, the number
 /// of samples so far, where it closed (at_key "line" or "frame", and its number), the label, the

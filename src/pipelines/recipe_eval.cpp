@@ -18,6 +18,7 @@
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
 
 namespace underfoot::pipelines {
 namespace fs = std::filesystem;
@@ -25,14 +26,14 @@ using models::train::Classifier;
 
 namespace {
 
-constexpr std::size_t kMaxClasses = 64;
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-/// The recipe's model, with the --quick and --model overrides, and a per-fit seed.
-models::train::ModelSpec ModelFor(const Recipe& recipe, const RecipeEvalOptions& o, std::uint64_t seed_offset) {
+}  // namespace
+
+models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalOptions& o, std::uint64_t seed_offset) {
   models::train::ModelSpec spec = recipe.model;
   if (o.model_type) {
     if (*o.model_type == "random_forest") {
@@ -74,7 +75,7 @@ models::train::ModelSpec ModelFor(const Recipe& recipe, const RecipeEvalOptions&
   return spec;
 }
 
-std::string ModelName(const models::train::ModelSpec& spec) {
+std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
   if (const auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
     return fmt::format("random forest, {} trees, max_features {}, min_samples_leaf {}", rf->num_trees,
                        rf->max_features == 0 ? std::string("sqrt") : std::to_string(rf->max_features), rf->min_samples_leaf);
@@ -106,7 +107,7 @@ std::string ModelName(const models::train::ModelSpec& spec) {
   return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");
 }
 
-std::string SmoothingName(const SmoothingSpec& s) {
+std::string DescribeSmoothing(const SmoothingSpec& s) {
   switch (s.type) {
     case SmoothingSpec::Type::kNone: return "none";
     case SmoothingSpec::Type::kEma: return fmt::format("exponential moving average, alpha {:g}", s.alpha);
@@ -115,38 +116,7 @@ std::string SmoothingName(const SmoothingSpec& s) {
   return "";
 }
 
-/// The streaming smoother of the recipe, over training priors.
-class Smoother {
- public:
-  Smoother(const SmoothingSpec& spec, std::span<const double> priors) : type_(spec.type), n_(priors.size()) {
-    if (type_ == SmoothingSpec::Type::kEma) {
-      ema_ = *models::EmaSmoother<kMaxClasses>::Make(n_, spec.alpha);
-    } else if (type_ == SmoothingSpec::Type::kHmm) {
-      std::vector<double> p(priors.begin(), priors.end());
-      for (double& v : p) v = std::max(v, 1e-6);  // a class absent from training keeps a tiny prior
-      auto f = models::HmmForwardFilter<kMaxClasses>::Make(p, spec.switch_probability);
-      if (!f) throw std::invalid_argument(fmt::format("smoothing: {}", f.error().message));
-      hmm_ = *f;
-    }
-  }
-  void Reset() {
-    ema_.Reset();
-    hmm_.Reset();
-  }
-  void Update(std::span<const double> p, std::span<double> out) {
-    switch (type_) {
-      case SmoothingSpec::Type::kNone: std::copy(p.begin(), p.end(), out.begin()); break;
-      case SmoothingSpec::Type::kEma: ema_.Update(p, out); break;
-      case SmoothingSpec::Type::kHmm: hmm_.Update(p, out); break;
-    }
-  }
-
- private:
-  SmoothingSpec::Type type_;
-  std::size_t n_;
-  models::EmaSmoother<kMaxClasses> ema_;
-  models::HmmForwardFilter<kMaxClasses> hmm_;
-};
+namespace {
 
 std::int32_t Argmax(std::span<const double> p) {
   return static_cast<std::int32_t>(std::max_element(p.begin(), p.end()) - p.begin());
@@ -265,7 +235,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       const auto x = Gather(ws, train_rows, v.columns);
       std::vector<std::int32_t> y;
       for (const auto row : train_rows) y.push_back(ws.label[row]);
-      auto model = models::train::MakeClassifier(ModelFor(recipe, o, rep * 1000 + k));
+      auto model = models::train::MakeClassifier(RecipeModelSpec(recipe, o, rep * 1000 + k));
       const auto t0 = std::chrono::steady_clock::now();
       model->Fit(x, train_rows.size(), D, y, C);
       r.fit_seconds += Seconds(t0);
@@ -286,7 +256,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       // than one partition: a jump over training data in (a)). Priors from the training labels.
       std::vector<double> priors(C, 0.0);
       for (const auto l : y) priors[static_cast<std::size_t>(l)] += 1.0 / static_cast<double>(y.size());
-      Smoother smoother(recipe.smoothing, priors);
+      RecipeSmoother smoother(recipe.smoothing, priors);
       std::vector<double> s(C);
       std::size_t prev = SIZE_MAX;
       for (const std::size_t i : test_idx) {
@@ -386,13 +356,13 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
   const auto x = Gather(ws, vd.rows, vd.columns);
   std::vector<std::int32_t> y;
   for (const auto row : vd.rows) y.push_back(ws.label[row]);
-  auto model = models::train::MakeClassifier(ModelFor(recipe, o, 777));
+  auto model = models::train::MakeClassifier(RecipeModelSpec(recipe, o, 777));
   if (o.progress) o.progress("(c) train on all runs", 0, 1);
   model->Fit(x, vd.rows.size(), D, y, C);
   if (o.progress) o.progress("(c) train on all runs", 1, 1);
   std::vector<double> priors(C, 0.0);
   for (const auto l : y) priors[static_cast<std::size_t>(l)] += 1.0 / static_cast<double>(y.size());
-  Smoother smoother(recipe.smoothing, priors);
+  RecipeSmoother smoother(recipe.smoothing, priors);
 
   WindowStreamer streamer(recipe, plan, run.streams_present);
   std::vector<double> sample(recipe.channel_names.size(), 0.0), feats(plan.size()), q(D), p(C), s(C);
@@ -515,6 +485,9 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
   for (const auto& st : recipe.streams) {
     fmt::format_to(it, "stream {} {} {} [{}] {} {}\n", st.name, st.file_pattern, st.time_column, fmt::join(st.channels, "|"),
                    st.rate_hz ? fmt::format("{:.17g}", *st.rate_hz) : std::string("measure"), st.required ? 1 : 0);
+    // Added only when not the default, so that recipes written before these keys keep their fingerprint.
+    if (st.time_unit != "s") fmt::format_to(it, "time_unit {}\n", st.time_unit);
+    if (st.trailing_delimiter) fmt::format_to(it, "trailing_delimiter\n");
   }
   fmt::format_to(it, "clock {:.17g} {}\n", recipe.clock_rate_hz, static_cast<int>(recipe.clock_method));
   for (const auto& d : recipe.derived) fmt::format_to(it, "derived {} = {}\n", d.name, d.text);
@@ -595,8 +568,8 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
   e.data_dir = data_dir.string();
   e.classes = recipe.classes;
   for (const auto& s : recipe.streams) e.stream_names.push_back(s.name);
-  e.model = ModelName(ModelFor(recipe, o, 0));
-  e.smoothing = SmoothingName(recipe.smoothing);
+  e.model = DescribeModelSpec(RecipeModelSpec(recipe, o, 0));
+  e.smoothing = DescribeSmoothing(recipe.smoothing);
   e.folds = recipe.evaluation.folds;
   e.repetitions = o.quick ? 1 : recipe.evaluation.repetitions;
   e.quick = o.quick;

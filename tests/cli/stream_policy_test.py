@@ -258,7 +258,7 @@ with open(os.path.join(W, 'other.model'), 'wb') as f:
     f.write(image.replace(b' foot_force ', b' classifier ', 1))
 rc, _, err = run([U, 'stream', '-m', 'other.model', '-i', os.path.join(W, 'clean.txt')])
 check('refused: a model kind stream does not take', rc != 0 and "other.model: a 'classifier' model; stream takes foot_force, "
-      "impact_pad or wheel_energy models" in err, err.strip()[:160])
+      "impact_pad, wheel_energy or recipe_model models" in err, err.strip()[:160])
 with open(os.path.join(W, 'flipped.model'), 'wb') as f:
     f.write(image[:200] + bytes([image[200] ^ 0x04]) + image[201:])
 rc, _, err = run([U, 'stream', '-m', 'flipped.model', '-i', os.path.join(W, 'clean.txt')])

@@ -149,6 +149,13 @@ WindowSet MergeExtracted(const Recipe& recipe, const std::vector<ExtractedRun>& 
 /// wall-clock time of the extraction in proportion to the runs' own seconds; total_s is the whole call.
 RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const std::filesystem::path& data_dir, const RecipeEvalOptions& options);
 
+/// The recipe's model with the options' overrides (model_type, quick) and `seed_offset` added to
+/// its seed: the model every fit of the evaluation, and `train --recipe`, makes.
+models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalOptions& options, std::uint64_t seed_offset);
+/// "random forest, 100 trees, max_features sqrt, min_samples_leaf 1" and the like.
+std::string DescribeModelSpec(const models::train::ModelSpec& spec);
+std::string DescribeSmoothing(const SmoothingSpec& smoothing);
+
 nlohmann::json ToJson(const RecipeEvaluation& e);
 /// The printed tables: accuracy per view and protocol, per-class precision / recall / F1, (c).
 std::string FormatRecipeTables(const RecipeEvaluation& e);

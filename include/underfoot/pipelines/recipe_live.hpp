@@ -1,0 +1,163 @@
+#pragma once
+/// The live recipe runtime (docs/stream.md, "Recipe models"): samples of several streams, each at
+/// its own rate and arriving in any interleaving, put onto the recipe's clock incrementally, with
+/// the derived channels, windows, features, classifier and smoothing of the model. Replaying a
+/// recording's files gives bit for bit PredictRecording's windows (a test on BorealTC runs): the
+/// clock, the interpolation, the gap rule and the per-window view are the batch path's, sample by
+/// sample, and both classify through RecipeWindowClassifier.
+#include <cstddef>
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "underfoot/pipelines/recipe_model.hpp"
+
+namespace underfoot::pipelines {
+
+/// Samples buffered per stream while the clock waits for a slower stream; beyond it the oldest
+/// sample is dropped and counted (`overflow_dropped`).
+inline constexpr std::size_t kMaxBufferedSamples = std::size_t{1} << 16;
+
+struct LiveOptions {
+  /// An optional stream whose newest sample is this much older (on the required streams' clock)
+  /// than the required streams' newest is silent: windows fall back to the required view until it
+  /// returns. 0 = the default, max(1 s, 3 sample periods of the stream).
+  double optional_timeout_s = 0.0;
+  /// A time that jumps forward or back by more than this restarts the clock (a device rebooted, a
+  /// clock reset). 0 = the default, max(10 s, 10 window lengths).
+  double clock_jump_s = 0.0;
+  bool keep_features = false;  ///< WindowPrediction::features (the parity test)
+};
+
+/// One line out of the live runtime: a classified window or a notice.
+struct LiveRecord {
+  enum class Kind { kWindow, kStreamSilent, kStreamBack, kClockReset };
+  Kind kind = Kind::kWindow;
+  WindowPrediction window;  ///< kWindow
+  std::size_t stream = 0;   ///< notices about a stream
+  double time_s = 0.0;      ///< notices: the clock time (required streams) at which it was noticed
+  double since_s = 0.0;     ///< kStreamSilent: the stream's newest sample time; kClockReset: the old time
+};
+
+struct LiveStreamCounters {
+  std::uint64_t samples = 0;         ///< accepted
+  std::uint64_t non_finite = 0;      ///< dropped: NaN or Inf in the time or a value
+  std::uint64_t not_increasing = 0;  ///< dropped: a time before the stream's previous one (within the jump limit)
+  std::uint64_t duplicate = 0;       ///< dropped: the previous time again
+  std::uint64_t overflow_dropped = 0;
+  std::uint64_t after_end = 0;       ///< dropped: arrived after the stream was ended
+  std::uint64_t silences = 0;        ///< times it went silent (optional streams)
+  bool started = false, ended = false, silent = false;
+  double first_s = 0.0, last_s = 0.0;
+};
+
+struct LiveCounters {
+  std::uint64_t clock_samples = 0;
+  std::uint64_t windows = 0;
+  std::uint64_t skipped_invalid = 0;  ///< window positions no view could classify
+  std::uint64_t clock_resets = 0;
+  std::vector<std::uint64_t> view_windows;  ///< per model view
+};
+
+class RecipeLiveRecognizer {
+ public:
+  RecipeLiveRecognizer(const RecipeModel& model, const LiveOptions& options = {});
+
+  enum class Verdict { kAccepted, kNonFinite, kNotIncreasing, kDuplicate, kAfterEnd };
+  /// One sample of stream `stream` (time in seconds, the stream's channels in recipe order); the
+  /// records it completes are appended to `out`.
+  Verdict Push(std::size_t stream, double time_s, std::span<const double> values, std::vector<LiveRecord>& out);
+  /// The stream's input ended (end of file): it has no more samples.
+  void EndStream(std::size_t stream, std::vector<LiveRecord>& out);
+  /// Every input ended: completes what can be completed.
+  void Finish(std::vector<LiveRecord>& out);
+
+  [[nodiscard]] const LiveCounters& counters() const { return counters_; }
+  [[nodiscard]] const std::vector<LiveStreamCounters>& stream_counters() const { return streams_; }
+  [[nodiscard]] double optional_timeout_s(std::size_t stream) const { return timeout_[stream]; }
+  [[nodiscard]] double clock_jump_s() const { return jump_; }
+  [[nodiscard]] const RecipeModel& model() const { return model_; }
+
+ private:
+  struct Buffer {
+    std::vector<double> t, v;  // times and channel values (width per sample), from `head`
+    std::size_t head = 0;
+    void Clear() {
+      t.clear();
+      v.clear();
+      head = 0;
+    }
+    [[nodiscard]] std::size_t size() const { return t.size() - head; }
+  };
+  void ResetClock();
+  void Advance(std::vector<LiveRecord>& out);
+  double RequiredNewest() const;
+  void EmitClockSample(std::vector<LiveRecord>& out);
+
+  const RecipeModel& model_;
+  const Recipe& recipe_;
+  LiveOptions options_;
+  std::vector<double> timeout_;
+  double jump_ = 0.0;
+  std::vector<Buffer> buffers_;
+  std::vector<LiveStreamCounters> streams_;
+  std::vector<std::size_t> channel_base_;
+  std::vector<double> gap_;  // per stream, 3 periods
+  bool clock_started_ = false;
+  double t0_ = 0.0;
+  std::uint64_t k_ = 0;
+  // Per clock sample being made.
+  std::vector<double> values_;
+  std::vector<std::uint8_t> stream_valid_;
+  // Windows.
+  std::size_t length_, hop_;
+  std::vector<std::vector<double>> ring_, linear_;
+  std::vector<std::span<const double>> window_;
+  std::size_t ring_head_ = 0;
+  std::uint64_t age_full_ = 0, age_required_ = 0;  // clock samples since the last invalid one
+  RecipeWindowClassifier classifier_;
+  LiveCounters counters_;
+  std::chrono::steady_clock::time_point push_start_{};
+};
+
+/// Reads the text lines of a live recipe input (docs/stream.md, "Recipe lines"): `time,v1,...,vn` in
+/// the recipe's column order for one stream's own input, or `stream,time,v1,...` on a shared input;
+/// a header line first (names, as in the stream's files) maps the columns by name instead. Empty
+/// lines and lines starting with '#' are skipped.
+class RecipeLineParser {
+ public:
+  /// `stream` = the stream of an input of its own; nullopt = a shared input.
+  RecipeLineParser(const Recipe& recipe, std::optional<std::size_t> stream);
+
+  enum class Status { kSample, kHeader, kSkipped, kBad };
+  struct Result {
+    Status status = Status::kSkipped;
+    std::size_t stream = 0;
+    double time_s = 0.0;
+    std::span<const double> values;  ///< into the parser's buffer, valid until the next Parse
+    std::size_t column = 0;          ///< kBad: 1-based field of the problem
+    std::string error;               ///< kBad
+    enum class Problem { kNone, kFieldCount, kNotANumber, kNonFinite, kUnknownStream, kHeader } problem = Problem::kNone;
+  };
+  Result Parse(std::string_view line);
+
+ private:
+  struct Layout {
+    bool header = false;               // columns by name (a header line was seen)
+    std::size_t fields = 0;            // fields per line (without the stream name)
+    std::size_t time_field = 0;
+    std::vector<std::size_t> channel_field;  // per channel of the stream
+  };
+  const Recipe& recipe_;
+  std::optional<std::size_t> stream_;
+  std::vector<Layout> layouts_;  // per stream
+  std::vector<bool> first_line_seen_;
+  std::vector<double> values_;
+  std::vector<std::string_view> fields_;
+};
+
+}  // namespace underfoot::pipelines

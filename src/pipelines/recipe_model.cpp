@@ -1,0 +1,551 @@
+#include "underfoot/pipelines/recipe_model.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/pipelines/recipe_eval.hpp"
+
+namespace underfoot::pipelines {
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+// ---- Smoothing
+
+RecipeSmoother::RecipeSmoother(const SmoothingSpec& spec, std::span<const double> priors) : type_(spec.type) {
+  if (type_ == SmoothingSpec::Type::kEma) {
+    auto e = models::EmaSmoother<kRecipeSmootherClasses>::Make(priors.size(), spec.alpha);
+    if (!e) throw std::invalid_argument(fmt::format("smoothing: {}", e.error().message));
+    ema_ = *e;
+  } else if (type_ == SmoothingSpec::Type::kHmm) {
+    std::vector<double> p(priors.begin(), priors.end());
+    for (double& v : p) v = std::max(v, 1e-6);  // a class absent from training keeps a tiny prior
+    auto f = models::HmmForwardFilter<kRecipeSmootherClasses>::Make(p, spec.switch_probability);
+    if (!f) throw std::invalid_argument(fmt::format("smoothing: {}", f.error().message));
+    hmm_ = *f;
+  }
+}
+
+void RecipeSmoother::Reset() {
+  ema_.Reset();
+  hmm_.Reset();
+}
+
+void RecipeSmoother::Update(std::span<const double> p, std::span<double> out) {
+  switch (type_) {
+    case SmoothingSpec::Type::kNone: std::copy(p.begin(), p.end(), out.begin()); break;
+    case SmoothingSpec::Type::kEma: ema_.Update(p, out); break;
+    case SmoothingSpec::Type::kHmm: hmm_.Update(p, out); break;
+  }
+}
+
+// ---- The model
+
+RecipeModel::RecipeModel(const std::string& recipe_text, const std::string& name)
+    : recipe_text_(recipe_text),
+      recipe_(std::make_unique<Recipe>(ParseRecipe(recipe_text, name))),
+      plan_(std::make_unique<FeaturePlan>(*recipe_)) {}
+
+const RecipeModelView* RecipeModel::ViewFor(std::uint32_t valid) const {
+  for (const auto& v : views) {
+    if ((valid & v.streams) == v.streams) return &v;
+  }
+  return nullptr;
+}
+
+std::optional<std::size_t> RecipeModel::FindView(const std::string& view_name) const {
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    if (views[v].name == view_name) return v;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 == 1 ? v[h] : (v[h - 1] + v[h]) / 2;
+}
+
+std::vector<std::string> StreamNames(const Recipe& r, std::uint32_t bits) {
+  std::vector<std::string> out;
+  for (std::size_t s = 0; s < r.streams.size(); ++s) {
+    if ((bits & (1U << s)) != 0) out.push_back(r.streams[s].name);
+  }
+  return out;
+}
+
+}  // namespace
+
+RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& recipe_file, const fs::path& data_dir,
+                             const RecipeTrainOptions& o) {
+  RecipeModel model(recipe_text, recipe_file);
+  const Recipe& recipe = model.recipe();
+  const FeaturePlan& plan = model.plan();
+  const bool has_optional = recipe.RequiredStreams() != recipe.AllStreams();
+  std::string view = o.view;
+  if (view.empty()) view = has_optional && recipe.evaluation.missing == MissingStreams::kFallback ? "both" : "full";
+  if (view != "full" && view != "required" && view != "both") {
+    throw std::invalid_argument(fmt::format("--view {}: not one of full, required, both", view));
+  }
+  if (!has_optional && view != "full") {
+    // One view only: every stream is required, so "required" is "full".
+    view = "full";
+  }
+  const auto runs = DiscoverRuns(recipe, data_dir);
+  std::vector<ExtractedRun> parts(runs.size());
+  ParallelFor(
+      runs.size(), std::max<std::size_t>(o.threads, 1), [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
+      [&](std::size_t done, std::size_t total) {
+        if (o.progress) o.progress("read runs and features", done, total);
+      });
+  const WindowSet ws = MergeExtracted(recipe, parts);
+  // Per stream: the stated rate, or the median of the rates measured over the runs that have it.
+  for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
+    if (recipe.streams[s].rate_hz) {
+      model.stream_rate_hz.push_back(*recipe.streams[s].rate_hz);
+      continue;
+    }
+    std::vector<double> measured;
+    for (const auto& p : parts) {
+      if ((p.summary.streams_present & (1U << s)) != 0) measured.push_back(p.summary.measured_rate_hz[s]);
+    }
+    if (measured.empty()) {
+      throw DataError(fmt::format("{}: no run has a file of stream {}: its rate cannot be measured (give streams.{}.rate_hz)",
+                                  data_dir.string(), recipe.streams[s].name, recipe.streams[s].name));
+    }
+    model.stream_rate_hz.push_back(Median(std::move(measured)));
+  }
+  RecipeEvalOptions eo;
+  eo.quick = o.quick;
+  eo.threads = o.threads;
+  eo.model_type = o.model_type;
+  const auto spec = RecipeModelSpec(recipe, eo, 0);
+  model.model_description = DescribeModelSpec(spec);
+  model.recipe_file = recipe_file;
+  model.data_dir = data_dir.string();
+  model.runs = runs.size();
+  std::vector<std::pair<std::string, std::uint32_t>> wanted;
+  if (view == "full" || view == "both") wanted.emplace_back("full", recipe.AllStreams());
+  if (view == "required" || view == "both") wanted.emplace_back("required", recipe.RequiredStreams());
+  const std::size_t C = recipe.classes.size();
+  for (const auto& [name, streams] : wanted) {
+    RecipeModelView v;
+    v.name = name;
+    v.streams = streams;
+    v.columns = plan.Columns(streams);
+    std::vector<char> in_view(parts.size(), 0);
+    for (std::size_t r = 0; r < parts.size(); ++r) {
+      if ((parts[r].summary.streams_present & streams) == streams) {
+        in_view[r] = 1;
+        ++v.training_runs;
+      }
+    }
+    std::vector<double> x;
+    std::vector<std::int32_t> y;
+    const std::size_t D = v.columns.size();
+    v.feature_min.assign(D, std::numeric_limits<double>::infinity());
+    v.feature_max.assign(D, -std::numeric_limits<double>::infinity());
+    for (std::size_t row = 0; row < ws.rows(); ++row) {
+      if (in_view[ws.run[row]] == 0) continue;
+      const auto r = ws.Row(row);
+      for (std::size_t j = 0; j < D; ++j) {
+        const double value = r[v.columns[j]];
+        x.push_back(value);
+        v.feature_min[j] = std::min(v.feature_min[j], value);
+        v.feature_max[j] = std::max(v.feature_max[j], value);
+      }
+      y.push_back(ws.label[row]);
+    }
+    v.training_windows = y.size();
+    if (v.training_windows == 0) {
+      throw DataError(fmt::format("{}: the {} view ({} streams) has no training window", data_dir.string(), name,
+                                  fmt::join(StreamNames(recipe, streams), " + ")));
+    }
+    v.priors.assign(C, 0.0);
+    for (const auto l : y) v.priors[static_cast<std::size_t>(l)] += 1.0;
+    for (double& p : v.priors) p /= static_cast<double>(y.size());
+    v.classifier = models::train::MakeClassifier(spec);
+    v.classifier->SetFitProgress([&o, label = fmt::format("fit the {} view", name)](std::size_t done, std::size_t total) {
+      if (o.progress) o.progress(label, done, total);
+    });
+    v.classifier->Fit(x, y.size(), D, y, C);
+    v.classifier->SetFitProgress({});
+    model.views.push_back(std::move(v));
+  }
+  return model;
+}
+
+// ---- The file
+
+namespace {
+
+Json SmoothingJson(const SmoothingSpec& s) {
+  switch (s.type) {
+    case SmoothingSpec::Type::kNone: return Json{{"type", "none"}};
+    case SmoothingSpec::Type::kEma: return Json{{"type", "ema"}, {"alpha", s.alpha}};
+    case SmoothingSpec::Type::kHmm: return Json{{"type", "hmm"}, {"switch_probability", s.switch_probability}};
+  }
+  return Json{};
+}
+
+/// The recipe as parsed, for a reader of the model file (and checked against the text on loading).
+Json DescribeRecipe(const Recipe& r, const FeaturePlan& plan) {
+  Json streams = Json::array();
+  for (const auto& s : r.streams) {
+    streams.push_back(Json{{"name", s.name},
+                           {"file", s.file_pattern},
+                           {"time_column", s.time_column},
+                           {"time_unit", s.time_unit},
+                           {"channels", s.channels},
+                           {"rate_hz", s.rate_hz ? Json(*s.rate_hz) : Json("measure")},
+                           {"required", s.required},
+                           {"trailing_delimiter", s.trailing_delimiter}});
+  }
+  Json derived = Json::array();
+  for (const auto& d : r.derived) derived.push_back(Json{{"name", d.name}, {"expression", d.text}});
+  return Json{{"name", r.name},
+              {"classes", r.classes},
+              {"streams", streams},
+              {"clock", {{"rate_hz", r.clock_rate_hz}, {"method", r.clock_method == ClockMethod::kHold ? "hold" : "linear"}}},
+              {"derived", derived},
+              {"windows",
+               {{"length_s", r.window_s}, {"hop_s", r.hop_s}, {"length_samples", r.window_samples}, {"hop_samples", r.hop_samples}}},
+              {"features", plan.names()},
+              {"smoothing", SmoothingJson(r.smoothing)}};
+}
+
+[[noreturn]] void Refuse(const std::string& name, const std::string& what) {
+  throw io::ModelFileError(fmt::format("{}: recipe_model payload: {}", name, what));
+}
+
+const Json& Field(const Json& j, const char* key, const std::string& name, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) Refuse(name, fmt::format("{}: missing field \"{}\"", where, key));
+  return j.at(key);
+}
+
+std::vector<double> Doubles(const Json& j, const char* key, const std::string& name, const std::string& where, std::size_t n,
+                            bool finite = true) {
+  const Json& a = Field(j, key, name, where);
+  if (!a.is_array() || a.size() != n) Refuse(name, fmt::format("{}.{}: must be an array of {} numbers", where, key, n));
+  std::vector<double> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!a[i].is_number()) Refuse(name, fmt::format("{}.{}[{}]: not a number", where, key, i));
+    const double v = a[i].get<double>();
+    if (finite && !std::isfinite(v)) Refuse(name, fmt::format("{}.{}[{}]: not finite", where, key, i));
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::size_t Count(const Json& j, const char* key, const std::string& name, const std::string& where) {
+  const Json& v = Field(j, key, name, where);
+  if (!v.is_number_unsigned()) Refuse(name, fmt::format("{}.{}: must be a non-negative integer", where, key));
+  return v.get<std::size_t>();
+}
+
+std::string Text(const Json& j, const char* key, const std::string& name, const std::string& where) {
+  const Json& v = Field(j, key, name, where);
+  if (!v.is_string()) Refuse(name, fmt::format("{}.{}: must be a string", where, key));
+  return v.get<std::string>();
+}
+
+}  // namespace
+
+Json RecipeModelToJson(const RecipeModel& m) {
+  Json views = Json::array();
+  for (const auto& v : m.views) {
+    Json feature_names = Json::array();
+    for (const auto c : v.columns) feature_names.push_back(m.plan().names()[c]);
+    views.push_back(Json{{"name", v.name},
+                         {"streams", StreamNames(m.recipe(), v.streams)},
+                         {"columns", v.columns},
+                         {"feature_names", feature_names},
+                         {"training_windows", v.training_windows},
+                         {"training_runs", v.training_runs},
+                         {"priors", v.priors},
+                         {"feature_min", v.feature_min},
+                         {"feature_max", v.feature_max},
+                         {"classifier", v.classifier->ToJson()}});
+  }
+  return Json{{"recipe_model_version", kRecipeModelVersion},
+              {"recipe_text", m.recipe_text()},
+              {"recipe", DescribeRecipe(m.recipe(), m.plan())},
+              {"stream_rate_hz", m.stream_rate_hz},
+              {"trained_on", {{"recipe_file", m.recipe_file}, {"data", m.data_dir}, {"runs", m.runs}, {"model", m.model_description}}},
+              {"views", views}};
+}
+
+RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
+  try {
+    if (!j.is_object()) Refuse(name, "not a JSON object");
+    const Json& version = Field(j, "recipe_model_version", name, "payload");
+    if (!version.is_number_integer() || version.get<std::int64_t>() != kRecipeModelVersion) {
+      Refuse(name, fmt::format("recipe_model_version {} is not {} (this build reads version {})", version.dump(), kRecipeModelVersion,
+                               kRecipeModelVersion));
+    }
+    const std::string text = Text(j, "recipe_text", name, "payload");
+    std::optional<RecipeModel> built;
+    try {
+      built.emplace(text, name + ": recipe_text");
+    } catch (const RecipeError& e) {
+      Refuse(name, fmt::format("the recipe it holds does not load: {}", e.what()));
+    }
+    RecipeModel m = std::move(*built);
+    const Recipe& r = m.recipe();
+    if (Field(j, "recipe", name, "payload") != DescribeRecipe(r, m.plan())) {
+      Refuse(name, "recipe: the description does not match the recipe text it was written from");
+    }
+    const std::size_t S = r.streams.size(), C = r.classes.size();
+    m.stream_rate_hz = Doubles(j, "stream_rate_hz", name, "payload", S);
+    for (std::size_t s = 0; s < S; ++s) {
+      if (!(m.stream_rate_hz[s] > 0.0 && m.stream_rate_hz[s] <= 1e7)) {
+        Refuse(name, fmt::format("stream_rate_hz[{}]: {} is out of range (0, 1e7] Hz", s, m.stream_rate_hz[s]));
+      }
+      if (m.stream_rate_hz[s] * r.window_s < 2.0) {
+        Refuse(name, fmt::format("stream_rate_hz[{}]: {} Hz gives fewer than 2 samples in a {} s window", s, m.stream_rate_hz[s],
+                                 r.window_s));
+      }
+    }
+    const Json& trained = Field(j, "trained_on", name, "payload");
+    m.recipe_file = Text(trained, "recipe_file", name, "trained_on");
+    m.data_dir = Text(trained, "data", name, "trained_on");
+    m.model_description = Text(trained, "model", name, "trained_on");
+    m.runs = Count(trained, "runs", name, "trained_on");
+    const Json& views = Field(j, "views", name, "payload");
+    if (!views.is_array() || views.empty() || views.size() > 2) Refuse(name, "views: must be an array of 1 or 2 views");
+    for (std::size_t vi = 0; vi < views.size(); ++vi) {
+      const Json& vj = views[vi];
+      const std::string where = fmt::format("views[{}]", vi);
+      RecipeModelView v;
+      v.name = Text(vj, "name", name, where);
+      if (v.name != "full" && v.name != "required") Refuse(name, fmt::format("{}.name: \"{}\" is not full or required", where, io::ShownText(v.name)));
+      v.streams = v.name == "full" ? r.AllStreams() : r.RequiredStreams();
+      if (vi > 0 && (v.name == m.views[0].name || v.name == "full")) Refuse(name, fmt::format("{}.name: the views must be full, then required", where));
+      if (Field(vj, "streams", name, where) != Json(StreamNames(r, v.streams))) {
+        Refuse(name, fmt::format("{}.streams: not the recipe's {} streams", where, v.name));
+      }
+      const auto expected_columns = m.plan().Columns(v.streams);
+      const Json& cols = Field(vj, "columns", name, where);
+      if (cols != Json(expected_columns)) Refuse(name, fmt::format("{}.columns: not the features of its streams", where));
+      v.columns = expected_columns;
+      const std::size_t D = v.columns.size();
+      Json feature_names = Json::array();
+      for (const auto c : v.columns) feature_names.push_back(m.plan().names()[c]);
+      if (Field(vj, "feature_names", name, where) != feature_names) Refuse(name, fmt::format("{}.feature_names: not the recipe's", where));
+      v.training_windows = Count(vj, "training_windows", name, where);
+      v.training_runs = Count(vj, "training_runs", name, where);
+      v.priors = Doubles(vj, "priors", name, where, C);
+      double sum = 0.0;
+      for (const double p : v.priors) {
+        if (p < 0.0 || p > 1.0) Refuse(name, fmt::format("{}.priors: {} is not in [0, 1]", where, p));
+        sum += p;
+      }
+      if (std::fabs(sum - 1.0) > 1e-9) Refuse(name, fmt::format("{}.priors: they sum to {}, not 1", where, sum));
+      v.feature_min = Doubles(vj, "feature_min", name, where, D);
+      v.feature_max = Doubles(vj, "feature_max", name, where, D);
+      for (std::size_t d = 0; d < D; ++d) {
+        if (v.feature_min[d] > v.feature_max[d]) Refuse(name, fmt::format("{}.feature_min[{}]: above feature_max", where, d));
+      }
+      v.classifier = models::train::ClassifierFromJson(Field(vj, "classifier", name, where), name + ": " + where + ".classifier");
+      if (v.classifier->Dim() != D || v.classifier->NumClasses() != C) {
+        Refuse(name, fmt::format("{}.classifier: {} features and {} classes where the view has {} and the recipe {}", where,
+                                 v.classifier->Dim(), v.classifier->NumClasses(), D, C));
+      }
+      m.views.push_back(std::move(v));
+    }
+    return m;
+  } catch (const io::ModelFileError&) {
+    throw;
+  } catch (const std::exception& e) {
+    Refuse(name, e.what());
+  }
+}
+
+void ValidateRecipeModel(const RecipeModel& model, const std::string& name) {
+  (void)RecipeModelFromJson(RecipeModelToJson(model), name);
+}
+
+void SaveRecipeModel(const fs::path& path, const RecipeModel& model) {
+  const Json payload = RecipeModelToJson(model);
+  (void)RecipeModelFromJson(payload, path.string());  // nothing the loader refuses is written
+  io::WriteModelFile(path, kRecipeModelKind, payload);
+}
+
+RecipeModel LoadRecipeModel(const fs::path& path) { return RecipeModelFromJson(io::ReadModelFile(path, kRecipeModelKind), path.string()); }
+
+// ---- One window
+
+RecipeWindowClassifier::RecipeWindowClassifier(const RecipeModel& model)
+    : model_(model),
+      scratch_(model.plan().MakeScratch()),
+      features_(model.plan().size()),
+      query_(model.plan().size()),
+      p_(model.classes().size()),
+      s_(model.classes().size()),
+      smoother_(model.recipe().smoothing, model.views.front().priors) {}
+
+void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> window, std::size_t view, WindowPrediction& out,
+                                      bool keep_features) {
+  const auto& v = model_.views[view];
+  model_.plan().Compute(window, features_, scratch_);
+  const std::size_t D = v.columns.size();
+  for (std::size_t j = 0; j < D; ++j) query_[j] = features_[v.columns[j]];
+  out.view = view;
+  out.label = v.classifier->PredictProba(std::span<const double>(query_.data(), D), p_);
+  smoother_.Update(p_, s_);
+  out.smoothed_label = static_cast<std::int32_t>(std::max_element(s_.begin(), s_.end()) - s_.begin());
+  out.probabilities.assign(p_.begin(), p_.end());
+  out.smoothed.assign(s_.begin(), s_.end());
+  if (keep_features) out.features.assign(features_.begin(), features_.end());
+}
+
+// ---- Batch prediction
+
+RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& inputs) {
+  const Recipe& r = model.recipe();
+  if (inputs.empty()) throw DataError("predict: no input (-i a run folder, or -i stream=file for each stream)");
+  const bool pairs = std::all_of(inputs.begin(), inputs.end(), [](const std::string& s) { return s.find('=') != std::string::npos; });
+  if (!pairs) {
+    if (inputs.size() != 1) throw DataError("predict: give one run folder, or stream=file for each stream (not a mix)");
+    const auto runs = FindRunsIn(r, inputs[0]);
+    if (runs.empty()) {
+      std::vector<std::string> patterns;
+      for (const auto& s : r.streams) patterns.push_back(s.file_pattern);
+      throw DataError(fmt::format("{}: no run of the recipe's streams here (files {})", inputs[0], fmt::join(patterns, ", ")));
+    }
+    if (runs.size() > 1) {
+      std::vector<std::string> ids;
+      for (const auto& run : runs) ids.push_back(run.id);
+      throw DataError(fmt::format("{}: {} runs here ({}): give one with --run ID", inputs[0], runs.size(), fmt::join(ids, ", ")));
+    }
+    return runs[0];
+  }
+  RunInfo run;
+  run.files.assign(r.streams.size(), std::nullopt);
+  for (const auto& in : inputs) {
+    const auto eq = in.find('=');
+    const std::string stream = in.substr(0, eq), file = in.substr(eq + 1);
+    std::size_t s = 0;
+    while (s < r.streams.size() && r.streams[s].name != stream) ++s;
+    if (s == r.streams.size()) {
+      std::vector<std::string> names;
+      for (const auto& st : r.streams) names.push_back(st.name);
+      throw DataError(fmt::format("-i {}: no stream \"{}\" in the model's recipe (streams: {})", io::ShownText(in), io::ShownText(stream),
+                                  fmt::join(names, ", ")));
+    }
+    if (run.files[s]) throw DataError(fmt::format("-i {}: stream {} given twice", io::ShownText(in), stream));
+    if (!fs::is_regular_file(file)) throw DataError(fmt::format("{}: not a file (-i {}=...)", io::ShownText(file), stream));
+    run.files[s] = fs::path(file);
+  }
+  for (std::size_t s = 0; s < r.streams.size(); ++s) {
+    if (r.streams[s].required && !run.files[s]) {
+      throw DataError(fmt::format("predict: no file for the required stream {} (-i {}=FILE)", r.streams[s].name, r.streams[s].name));
+    }
+  }
+  const std::size_t lead = static_cast<std::size_t>(
+      std::find_if(r.streams.begin(), r.streams.end(), [](const StreamSpec& s) { return s.required; }) - r.streams.begin());
+  const fs::path lead_file = fs::absolute(*run.files[lead]).lexically_normal();
+  // The run id is the {run} part when the file name fits the stream's pattern, else the file's stem.
+  run.id = lead_file.stem().string();
+  {
+    const std::string pattern = r.streams[lead].file_pattern.substr(r.streams[lead].file_pattern.find('/') + 1);
+    const auto at = pattern.find("{run}");
+    const std::string name = lead_file.filename().string();
+    if (at != std::string::npos && pattern.find("{class}") == std::string::npos) {
+      const std::string prefix = pattern.substr(0, at), suffix = pattern.substr(at + 5);
+      if (name.size() > prefix.size() + suffix.size() && name.compare(0, prefix.size(), prefix) == 0 &&
+          name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        run.id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+      }
+    }
+  }
+  run.folder = lead_file.parent_path().filename().string();
+  if (r.label == LabelSource::kFolder) {
+    const auto it = std::find(r.classes.begin(), r.classes.end(), run.folder);
+    if (it != r.classes.end()) run.label = static_cast<std::int32_t>(it - r.classes.begin());
+  }
+  run.name = run.folder + "/" + run.id;
+  return run;
+}
+
+namespace {
+
+/// The label column a prediction reads for its truth, if the recipe names one.
+const std::string* TruthColumn(const Recipe& r) {
+  if (r.label == LabelSource::kColumn) return &r.label_column;
+  if (r.evaluation.mixed.enabled && !r.evaluation.mixed.label_column.empty()) return &r.evaluation.mixed.label_column;
+  return nullptr;
+}
+
+}  // namespace
+
+RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& run, bool keep_features) {
+  const Recipe& r = model.recipe();
+  LoadOptions lo;
+  lo.label_column = TruthColumn(r);
+  lo.label_optional = true;
+  lo.required_clock = true;
+  lo.rate_hz = model.stream_rate_hz;
+  const RunSignals sig = LoadRun(r, run, lo);
+  RecordingPrediction p;
+  p.run = run.name;
+  p.streams_present = sig.streams_present;
+  p.t0 = sig.t0;
+  p.rate_hz = sig.rate_hz;
+  p.clock_samples = sig.length;
+  p.view_windows.assign(model.views.size(), 0);
+  for (const auto& st : sig.streams) p.measured_rate_hz.push_back(st.measured_rate_hz);
+  const std::size_t L = r.window_samples, H = r.hop_samples, n = sig.length;
+  // Prefix counts of invalid samples per view's validity.
+  std::vector<std::size_t> bad_full(n + 1, 0), bad_required(n + 1, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    bad_full[k + 1] = bad_full[k] + (sig.valid[k] == 0 ? 1 : 0);
+    bad_required[k + 1] = bad_required[k] + (sig.valid_required[k] == 0 ? 1 : 0);
+  }
+  RecipeWindowClassifier classifier(model);
+  std::vector<std::span<const double>> window(r.channel_names.size());
+  const bool all_present = sig.streams_present == r.AllStreams();
+  std::uint64_t index = 0;
+  for (std::size_t s = 0; s + L <= n; s += H, ++index) {
+    std::uint32_t valid = 0;
+    if (all_present && bad_full[s + L] == bad_full[s]) valid = r.AllStreams();
+    else if (bad_required[s + L] == bad_required[s]) valid = r.RequiredStreams();
+    const RecipeModelView* view = model.ViewFor(valid);
+    if (view == nullptr) {
+      ++p.skipped_invalid;
+      continue;
+    }
+    for (std::size_t c = 0; c < window.size(); ++c) {
+      const bool usable = (r.channel_streams[c] & view->streams) == r.channel_streams[c] && !sig.channels[c].empty();
+      window[c] = usable ? std::span<const double>(sig.channels[c].data() + s, L) : std::span<const double>{};
+    }
+    WindowPrediction w;
+    w.window = index;
+    w.end_sample = s + L - 1;
+    w.start_s = sig.Time(s);
+    w.end_s = sig.Time(s + L - 1);
+    classifier.Classify(window, static_cast<std::size_t>(view - model.views.data()), w, keep_features);
+    w.truth = run.label >= 0 ? run.label : sig.labels.empty() ? -1 : sig.labels[s + L - 1];
+    ++p.view_windows[w.view];
+    if (w.truth >= 0) {
+      ++p.labelled;
+      p.correct += w.label == w.truth ? 1 : 0;
+      p.correct_smoothed += w.smoothed_label == w.truth ? 1 : 0;
+    }
+    p.windows.push_back(std::move(w));
+  }
+  return p;
+}
+
+}  // namespace underfoot::pipelines

@@ -1,0 +1,211 @@
+// What `underfoot predict` writes: the JSON record, the per-window CSV, the printed summary and the
+// HTML timeline report (docs/recipes.md, "Predict").
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "underfoot/eval/svg.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
+
+namespace underfoot::pipelines {
+namespace {
+
+using eval::HtmlEscape;
+using Json = nlohmann::ordered_json;
+
+std::string StreamList(const Recipe& r, std::uint32_t bits) {
+  std::string s;
+  for (std::size_t i = 0; i < r.streams.size(); ++i) {
+    if ((bits & (1U << i)) != 0) s += (s.empty() ? "" : " + ") + r.streams[i].name;
+  }
+  return s;
+}
+
+double Share(std::size_t a, std::size_t b) { return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b); }
+
+}  // namespace
+
+nlohmann::ordered_json ToJson(const RecipeModel& model, const RecordingPrediction& p) {
+  const auto& classes = model.classes();
+  Json windows = Json::array();
+  for (const auto& w : p.windows) {
+    Json probs = Json::object(), smoothed = Json::object();
+    for (std::size_t c = 0; c < classes.size(); ++c) {
+      probs[classes[c]] = w.probabilities[c];
+      smoothed[classes[c]] = w.smoothed[c];
+    }
+    Json row = {{"window", w.window},
+                {"start_s", w.start_s},
+                {"end_s", w.end_s},
+                {"view", model.views[w.view].name},
+                {"label", classes[static_cast<std::size_t>(w.label)]},
+                {"probabilities", probs},
+                {"smoothed_label", classes[static_cast<std::size_t>(w.smoothed_label)]},
+                {"smoothed", smoothed},
+                {"truth", w.truth < 0 ? Json(nullptr) : Json(classes[static_cast<std::size_t>(w.truth)])}};
+    windows.push_back(std::move(row));
+  }
+  Json views = Json::object();
+  for (std::size_t v = 0; v < model.views.size(); ++v) views[model.views[v].name] = p.view_windows[v];
+  Json rates = Json::object();
+  for (std::size_t s = 0; s < model.recipe().streams.size(); ++s) {
+    if ((p.streams_present & (1U << s)) != 0) rates[model.recipe().streams[s].name] = p.measured_rate_hz[s];
+  }
+  Json j = {{"type", "recipe_prediction"},
+            {"recipe", model.recipe().name},
+            {"run", p.run},
+            {"streams", StreamList(model.recipe(), p.streams_present)},
+            {"measured_rate_hz", rates},
+            {"clock", {{"t0_s", p.t0}, {"rate_hz", p.rate_hz}, {"samples", p.clock_samples}}},
+            {"windows_classified", p.windows.size()},
+            {"windows_skipped_invalid", p.skipped_invalid},
+            {"view_windows", views},
+            {"labelled_windows", p.labelled},
+            {"accuracy", p.labelled == 0 ? Json(nullptr) : Json(Share(p.correct, p.labelled))},
+            {"smoothed_accuracy", p.labelled == 0 ? Json(nullptr) : Json(Share(p.correct_smoothed, p.labelled))},
+            {"windows", windows}};
+  return j;
+}
+
+std::string PredictionCsv(const RecipeModel& model, const RecordingPrediction& p) {
+  const auto& classes = model.classes();
+  std::string s = "window,start_s,end_s,view,label,smoothed_label,truth";
+  for (const auto& c : classes) s += ",p_" + io::CsvField(c);
+  for (const auto& c : classes) s += ",smoothed_" + io::CsvField(c);
+  s += '\n';
+  auto it = std::back_inserter(s);
+  for (const auto& w : p.windows) {
+    fmt::format_to(it, "{},{:.17g},{:.17g},{},{},{},{}", w.window, w.start_s, w.end_s, model.views[w.view].name,
+                   io::CsvField(classes[static_cast<std::size_t>(w.label)]), io::CsvField(classes[static_cast<std::size_t>(w.smoothed_label)]),
+                   w.truth < 0 ? std::string() : io::CsvField(classes[static_cast<std::size_t>(w.truth)]));
+    for (const double v : w.probabilities) fmt::format_to(it, ",{:.17g}", v);
+    for (const double v : w.smoothed) fmt::format_to(it, ",{:.17g}", v);
+    s += '\n';
+  }
+  return s;
+}
+
+std::string FormatPrediction(const RecipeModel& model, const RecordingPrediction& p) {
+  const auto& classes = model.classes();
+  std::string s;
+  auto it = std::back_inserter(s);
+  const double duration = p.clock_samples == 0 ? 0.0 : static_cast<double>(p.clock_samples - 1) / p.rate_hz;
+  fmt::format_to(it, "run {}: {} (streams {}), {:.1f} s on the clock; {} windows classified", p.run, model.recipe().name,
+                 StreamList(model.recipe(), p.streams_present), duration, p.windows.size());
+  for (std::size_t v = 0; v < model.views.size(); ++v) fmt::format_to(it, "{}{} by the {} view", v == 0 ? " (" : ", ", p.view_windows[v], model.views[v].name);
+  fmt::format_to(it, "), {} skipped (a gap or missing data)\n", p.skipped_invalid);
+  // Time per predicted class (smoothed), largest first.
+  std::vector<std::size_t> count(classes.size(), 0);
+  for (const auto& w : p.windows) ++count[static_cast<std::size_t>(w.smoothed_label)];
+  std::vector<std::size_t> order(classes.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] > count[b]; });
+  fmt::format_to(it, "smoothed label shares:");
+  for (const auto c : order) {
+    if (count[c] == 0) continue;
+    fmt::format_to(it, " {} {:.1f} %", classes[c], 100 * Share(count[c], p.windows.size()));
+  }
+  s += '\n';
+  if (p.labelled > 0) {
+    fmt::format_to(it, "accuracy on {} labelled windows: {:.2f} % window by window, {:.2f} % smoothed\n", p.labelled,
+                   100 * Share(p.correct, p.labelled), 100 * Share(p.correct_smoothed, p.labelled));
+  } else {
+    fmt::format_to(it, "no truth (no class folder, no label column): no accuracy\n");
+  }
+  return s;
+}
+
+void WritePredictionReport(const std::filesystem::path& path, const RecipeModel& model, const RecordingPrediction& p) {
+  const auto& classes = model.classes();
+  std::string s = eval::ReportHead(fmt::format("Underfoot prediction: {}", p.run));
+  auto it = std::back_inserter(s);
+  fmt::format_to(it, "<p>Model: recipe <b>{}</b> ({}), {}; trained on {} runs of {}.</p>\n", HtmlEscape(model.recipe().name),
+                 HtmlEscape(model.recipe_file), HtmlEscape(model.model_description), model.runs, HtmlEscape(model.data_dir));
+  fmt::format_to(it, "<p class=\"kpi\">{} windows classified", p.windows.size());
+  if (p.labelled > 0) {
+    fmt::format_to(it, "; accuracy on {} labelled windows <b>{:.1f} %</b> window by window, <b>{:.1f} %</b> smoothed", p.labelled,
+                   100 * Share(p.correct, p.labelled), 100 * Share(p.correct_smoothed, p.labelled));
+  }
+  fmt::format_to(it, ".</p>\n");
+  if (p.windows.empty()) {
+    fmt::format_to(it, "<p>No window could be classified ({} skipped over gaps or missing data).</p>\n</body></html>\n", p.skipped_invalid);
+    eval::WriteTextFile(path, s);
+    return;
+  }
+  // The timeline: one strip per row, a rectangle per window (its hop), the class's colour with the
+  // opacity of the winner's probability; the truth in full colour.
+  const int left = 130, width = 1100, plot = width - left - 20, band = 26, top = 36;
+  const double t0 = p.windows.front().end_s, t1 = p.windows.back().end_s;
+  const double hop = model.recipe().hop_s;
+  const auto x_of = [&](double t) { return left + static_cast<int>(std::lround(plot * (t - t0) / std::max(t1 - t0 + hop, 1e-9))); };
+  const bool has_truth = p.labelled > 0;
+  const int rows = has_truth ? 4 : 3;
+  const int height = top + rows * (band + 10) + 40;
+  fmt::format_to(it, "<h2>Terrain over time</h2>\n<figure><svg class=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
+                     "role=\"img\" aria-label=\"terrain over time\">\n", width, height, width, height);
+  fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}: predicted terrain per window (opacity: the winner's probability)</text>\n",
+                 HtmlEscape(p.run));
+  int row = 0;
+  const auto strip = [&](const char* title, auto label_of, auto alpha_of, auto name_of) {
+    const int y = top + row * (band + 10);
+    ++row;
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6, y + band / 2 + 4, title);
+    for (std::size_t i = 0; i < p.windows.size(); ++i) {
+      const auto& w = p.windows[i];
+      const int label = label_of(w);
+      const int xa = x_of(w.end_s), xb = std::max(x_of(w.end_s + hop), xa + 1);
+      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" fill-opacity=\"{:.2f}\"><title>{:.1f} s: {}</title></rect>\n",
+                     xa, y, xb - xa, band, label < 0 ? "#dddddd" : eval::CategoryColour(static_cast<std::size_t>(label)), alpha_of(w),
+                     w.end_s, HtmlEscape(name_of(w)));
+    }
+  };
+  const auto class_name = [&](int c) { return c < 0 ? std::string("unlabelled") : classes[static_cast<std::size_t>(c)]; };
+  if (has_truth) {
+    strip("truth", [](const WindowPrediction& w) { return w.truth; }, [](const WindowPrediction&) { return 1.0; },
+          [&](const WindowPrediction& w) { return "truth " + class_name(w.truth); });
+  }
+  strip("window", [](const WindowPrediction& w) { return w.label; },
+        [](const WindowPrediction& w) { return 0.15 + 0.85 * w.probabilities[static_cast<std::size_t>(w.label)]; },
+        [&](const WindowPrediction& w) {
+          return fmt::format("{} ({:.0f} %), {} view", class_name(w.label), 100 * w.probabilities[static_cast<std::size_t>(w.label)],
+                             model.views[w.view].name);
+        });
+  strip("smoothed", [](const WindowPrediction& w) { return w.smoothed_label; },
+        [](const WindowPrediction& w) { return 0.15 + 0.85 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]; },
+        [&](const WindowPrediction& w) {
+          return fmt::format("smoothed {} ({:.0f} %)", class_name(w.smoothed_label), 100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
+        });
+  strip("view", [](const WindowPrediction& w) { return w.view == 0 ? -1 : 7; }, [](const WindowPrediction&) { return 1.0; },
+        [&](const WindowPrediction& w) { return model.views[w.view].name + " view"; });
+  const int axis_y = top + rows * (band + 10) + 4;
+  const double span = t1 - t0;
+  const double step = span > 2000 ? 500 : span > 400 ? 100 : span > 80 ? 20 : span > 20 ? 5 : 1;
+  for (double t = std::ceil(t0 / step) * step; t <= t1; t += step) {
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{:.0f} s</text>\n", x_of(t), axis_y + 10, t);
+  }
+  fmt::format_to(it, "</svg><figcaption class=\"legend\">");
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", eval::CategoryColour(c), HtmlEscape(classes[c]));
+  }
+  fmt::format_to(it, "<span><i style=\"background:#dddddd\"></i>unlabelled / full view</span><span><i style=\"background:{}\"></i>required "
+                     "view</span></figcaption></figure>\n", eval::CategoryColour(7));
+  // Time per class.
+  std::vector<double> share(classes.size(), 0.0), share_smoothed(classes.size(), 0.0), truth_share(classes.size(), 0.0);
+  for (const auto& w : p.windows) {
+    share[static_cast<std::size_t>(w.label)] += 1.0 / static_cast<double>(p.windows.size());
+    share_smoothed[static_cast<std::size_t>(w.smoothed_label)] += 1.0 / static_cast<double>(p.windows.size());
+    if (w.truth >= 0) truth_share[static_cast<std::size_t>(w.truth)] += 1.0 / static_cast<double>(p.windows.size());
+  }
+  std::vector<eval::BarSeries> series = {{"window", share}, {"smoothed", share_smoothed}};
+  if (has_truth) series.push_back({"truth", truth_share});
+  s += "<h2>Share of the recording per class</h2>\n";
+  s += eval::BarChart("share of windows", classes, series, 1.0, "{:.2f}");
+  fmt::format_to(it, "<p>Windows: {} classified, {} skipped over gaps or missing data. Clock: {} Hz from t = {:.3f} s, {} samples.</p>\n"
+                     "</body></html>\n",
+                 p.windows.size(), p.skipped_invalid, p.rate_hz, p.t0, p.clock_samples);
+  eval::WriteTextFile(path, s);
+}
+
+}  // namespace underfoot::pipelines

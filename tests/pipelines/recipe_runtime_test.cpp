@@ -1,0 +1,393 @@
+// The recipe runtime (issue 21): recording layouts (time units, a folder per run, trailing
+// delimiters), the recipe model file (round trip, every damaged byte refused), batch prediction,
+// and the live recognizer giving bit for bit the batch windows: on a synthetic dataset whose
+// optional stream starts late, has a gap and ends early, and on BorealTC runs (MIXED included).
+#include <gtest/gtest.h>
+#include <fmt/format.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/pipelines/recipe_live.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
+
+namespace underfoot::pipelines {
+namespace {
+namespace fs = std::filesystem;
+
+std::string RecipeText(const std::string& wheel_file, const std::string& extra_wheel_keys) {
+  return fmt::format(R"toml(recipe_version = 1
+name = "rt"
+[dataset]
+label = "folder"
+classes = ["A", "B"]
+[streams.w]
+file = "{}"
+time_column = "time"
+channels = ["c", "v"]
+{}
+[streams.i]
+file = "{}"
+time_column = "t"
+channels = ["ax"]
+required = false
+[clock]
+rate_hz = 20
+[derived]
+p = "c * v"
+q = "ax / max(abs(c), 0.1)"
+[windows]
+length_s = 1.0
+hop_s = 0.25
+[[features]]
+channels = ["c", "v", "p"]
+stats = ["mean", "std", "wl"]
+[[features]]
+channels = ["ax", "q"]
+stats = ["mean", "std", "hjorth_mobility"]
+[[features]]
+channels = ["ax"]
+bands_hz = [[0, 2], [2, 5]]
+nfft = 32
+[[features]]
+correlations = [["c", "ax"]]
+[model]
+type = "random_forest"
+num_trees = 8
+[smoothing]
+type = "hmm"
+switch_probability = 0.01
+[evaluation]
+partition_s = 4.0
+)toml",
+                     wheel_file, extra_wheel_keys, wheel_file.find('/') != std::string::npos ? "{run}/imu.csv" : "i_{run}.csv");
+}
+
+class RecipeRuntime : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / fmt::format("underfoot_recipe_runtime_{}", ::getpid());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void Write(const fs::path& rel, const std::string& text) {
+    fs::create_directories((dir_ / rel).parent_path());
+    std::ofstream(dir_ / rel) << text;
+  }
+  /// Wheel at 8 Hz: class B has a larger, faster current.
+  static std::string Wheel(int label, int run, double seconds, double time_scale = 1.0, bool trailing = false) {
+    std::string s = "time,c,v\n";  // loggers that end rows in a delimiter often write the header without one
+    for (int i = 0; i * 0.125 <= seconds + 1e-9; ++i) {
+      const double t = i * 0.125;
+      const double c = (1.0 + label) * std::sin((1.0 + 2.0 * label) * t + run) + 0.05 * ((i * 7 + run) % 5);
+      const double t_out = t / time_scale;
+      s += time_scale == 1.0 ? fmt::format("{},{},{}{}\n", t_out, c, 1.0 + 0.1 * std::cos(t), trailing ? "," : "")
+                             : fmt::format("{:.0f},{},{}{}\n", t_out, c, 1.0 + 0.1 * std::cos(t), trailing ? "," : "");
+    }
+    return s;
+  }
+  /// IMU at 40 Hz from `from` to `to` seconds, with a hole between `gap_from` and `gap_to`.
+  static std::string Imu(int label, double from, double to, double gap_from = -1, double gap_to = -1) {
+    std::string s = "t,ax\n";
+    for (int i = 0; i * 0.025 <= to + 1e-9; ++i) {
+      const double t = i * 0.025;
+      if (t < from - 1e-9 || (t > gap_from && t < gap_to)) continue;
+      s += fmt::format("{},{}\n", t, std::cos((3.0 + 4.0 * label) * t) + 0.02 * (i % 11));
+    }
+    return s;
+  }
+  void WriteDataset() {
+    for (int label = 0; label < 2; ++label) {
+      const std::string cls = label == 0 ? "A" : "B";
+      for (int run = 0; run < 3; ++run) {
+        Write(fmt::format("{}/w_{:02}.csv", cls, run), Wheel(label, run, 20));
+        if (run < 2) Write(fmt::format("{}/i_{:02}.csv", cls, run), Imu(label, 0, 20));
+      }
+    }
+  }
+  fs::path dir_;
+};
+
+/// Replays a run's files through the live recognizer, sample by sample in time order (ties in
+/// stream order), as `stream --input w=... --input i=...` does.
+std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run, RecipeLiveRecognizer* out_recognizer = nullptr) {
+  RecipeLiveRecognizer own(model, LiveOptions{.keep_features = true});
+  RecipeLiveRecognizer& live = out_recognizer != nullptr ? *out_recognizer : own;
+  struct Sample {
+    double t;
+    std::size_t stream;
+    std::vector<double> values;
+  };
+  std::vector<Sample> samples;
+  for (std::size_t s = 0; s < run.files.size(); ++s) {
+    if (!run.files[s]) continue;
+    RecipeLineParser parser(model.recipe(), s);
+    std::ifstream in(*run.files[s]);
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto r = parser.Parse(line);
+      if (r.status == RecipeLineParser::Status::kSample) samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
+      EXPECT_NE(r.status, RecipeLineParser::Status::kBad) << r.error;
+    }
+  }
+  std::stable_sort(samples.begin(), samples.end(), [](const Sample& a, const Sample& b) { return a.t < b.t; });
+  std::vector<LiveRecord> records;
+  for (std::size_t s = 0; s < run.files.size(); ++s) {
+    if (!run.files[s]) live.EndStream(s, records);
+  }
+  for (const auto& s : samples) live.Push(s.stream, s.t, s.values, records);
+  live.Finish(records);
+  std::vector<WindowPrediction> windows;
+  for (auto& r : records) {
+    if (r.kind == LiveRecord::Kind::kWindow) windows.push_back(std::move(r.window));
+  }
+  return windows;
+}
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+/// Every window equal bit for bit: position, time, view, features, probabilities, smoothing.
+void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::vector<WindowPrediction>& live, const std::string& what) {
+  ASSERT_EQ(batch.size(), live.size()) << what;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const auto& a = batch[i];
+    const auto& b = live[i];
+    ASSERT_EQ(a.window, b.window) << what << " window #" << i;
+    ASSERT_EQ(a.view, b.view) << what << " window " << a.window;
+    ASSERT_TRUE(SameBits(a.end_s, b.end_s)) << what << " window " << a.window;
+    ASSERT_EQ(a.features.size(), b.features.size());
+    for (std::size_t f = 0; f < a.features.size(); ++f) {
+      ASSERT_TRUE(SameBits(a.features[f], b.features[f]) || (std::isnan(a.features[f]) && std::isnan(b.features[f])))
+          << what << " window " << a.window << " feature " << f << ": " << a.features[f] << " vs " << b.features[f];
+    }
+    ASSERT_EQ(a.label, b.label);
+    for (std::size_t c = 0; c < a.probabilities.size(); ++c) {
+      ASSERT_TRUE(SameBits(a.probabilities[c], b.probabilities[c])) << what << " window " << a.window;
+      ASSERT_TRUE(SameBits(a.smoothed[c], b.smoothed[c])) << what << " window " << a.window;
+    }
+  }
+}
+
+TEST_F(RecipeRuntime, TrainsSavesLoadsAndPredictsTheSame) {
+  WriteDataset();
+  const std::string text = RecipeText("w_{run}.csv", "");
+  const RecipeModel model = TrainRecipeModel(text, "rt.toml", dir_, {});
+  ASSERT_EQ(model.views.size(), 2U);  // an optional stream: full and required
+  EXPECT_EQ(model.views[0].name, "full");
+  EXPECT_EQ(model.views[0].training_runs, 4U);
+  EXPECT_EQ(model.views[1].training_runs, 6U);
+  EXPECT_NEAR(model.stream_rate_hz[0], 8.0, 1e-9);
+  EXPECT_NEAR(model.stream_rate_hz[1], 40.0, 1e-9);
+  const fs::path path = dir_ / "m.model";
+  SaveRecipeModel(path, model);
+  const RecipeModel loaded = LoadRecipeModel(path);
+  EXPECT_EQ(loaded.classes(), model.classes());
+  EXPECT_EQ(loaded.plan().names(), model.plan().names());
+  EXPECT_EQ(RecipeModelToJson(loaded), RecipeModelToJson(model));
+  // Prediction on a new recording of class B with both streams.
+  Write("new/B/w_09.csv", Wheel(1, 9, 15));
+  Write("new/B/i_09.csv", Imu(1, 0, 15));
+  const RunInfo run = FindRecording(loaded, {(dir_ / "new" / "B").string()});
+  EXPECT_EQ(run.label, 1);  // the folder names the class: truth known
+  const auto a = PredictRecording(model, run, true);
+  const auto b = PredictRecording(loaded, run, true);
+  ExpectSameWindows(a.windows, b.windows, "saved and loaded");
+  EXPECT_GT(a.windows.size(), 40U);
+  EXPECT_EQ(a.view_windows[0], a.windows.size());
+  EXPECT_GT(static_cast<double>(a.correct), 0.8 * static_cast<double>(a.labelled));
+  // By stream=file pairs, a file name that fits the pattern gives the run id.
+  const RunInfo pairs = FindRecording(loaded, {"w=" + (dir_ / "new/B/w_09.csv").string()});
+  EXPECT_EQ(pairs.id, "09");
+  EXPECT_FALSE(pairs.files[1].has_value());
+}
+
+TEST_F(RecipeRuntime, EveryDamagedByteOfTheModelFileIsRefusedNamingIt) {
+  WriteDataset();
+  RecipeTrainOptions o;
+  o.model_type = "gaussian_nb";  // a small file: every byte is flipped
+  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, o);
+  const fs::path path = dir_ / "m.model";
+  SaveRecipeModel(path, model);
+  std::ifstream in(path, std::ios::binary);
+  const std::string image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(image.size(), 1000U);
+  std::size_t refused = 0;
+  for (std::size_t at = 0; at < image.size(); ++at) {
+    std::string damaged = image;
+    damaged[at] = static_cast<char>(damaged[at] ^ 0x20);
+    try {
+      (void)RecipeModelFromJson(io::ParseModelFile(damaged, kRecipeModelKind, "dmg.model"), "dmg.model");
+      ADD_FAILURE() << "byte " << at << " flipped was accepted";
+    } catch (const io::ModelFileError& e) {
+      ASSERT_NE(std::string(e.what()).find("dmg.model"), std::string::npos) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_EQ(refused, image.size());
+  for (const std::size_t keep : {std::size_t{0}, std::size_t{10}, image.size() / 2, image.size() - 1}) {
+    EXPECT_THROW((void)io::ParseModelFile(image.substr(0, keep), kRecipeModelKind, "cut.model"), io::ModelFileError);
+  }
+  // A payload edited consistently (checksum recomputed) is still checked field by field.
+  auto payload = RecipeModelToJson(model);
+  payload["views"][0]["columns"][0] = 999;
+  EXPECT_THROW((void)RecipeModelFromJson(payload, "edited.model"), io::ModelFileError);
+  payload = RecipeModelToJson(model);
+  payload["recipe_text"] = payload["recipe_text"].get<std::string>() + "\n[extra]\n";
+  EXPECT_THROW((void)RecipeModelFromJson(payload, "edited.model"), io::ModelFileError);
+  payload = RecipeModelToJson(model);
+  payload["views"][0]["priors"][0] = 0.9;
+  EXPECT_THROW((void)RecipeModelFromJson(payload, "edited.model"), io::ModelFileError);
+}
+
+TEST_F(RecipeRuntime, LiveEqualsBatchBitForBitWithALateGappyOptionalStream) {
+  WriteDataset();
+  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
+  // The IMU starts 2 s late, has a 3 s hole and ends 4 s early: windows switch views.
+  Write("new/x/w_01.csv", Wheel(0, 5, 30));
+  Write("new/x/i_01.csv", Imu(0, 2.0, 26.0, 10.0, 13.0));
+  const RunInfo run = FindRecording(model, {(dir_ / "new" / "x").string()});
+  EXPECT_EQ(run.label, -1);  // "x" is no class
+  const auto batch = PredictRecording(model, run, true);
+  std::size_t required = 0;
+  for (const auto& w : batch.windows) required += w.view == 1 ? 1 : 0;
+  EXPECT_GT(required, 10U);
+  EXPECT_GT(batch.windows.size() - required, 30U);
+  EXPECT_EQ(batch.labelled, 0U);
+  ExpectSameWindows(batch.windows, Replay(model, run), "late, gappy, short IMU");
+  // Without the optional stream at all: the required view only, the same in both paths.
+  RunInfo wheel_only = run;
+  wheel_only.files[1].reset();
+  const auto b2 = PredictRecording(model, wheel_only, true);
+  EXPECT_EQ(b2.view_windows[0], 0U);
+  ExpectSameWindows(b2.windows, Replay(model, wheel_only), "wheel only");
+}
+
+TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) {
+  // Nanosecond integer times, a folder per run, rows ending in a delimiter.
+  for (int label = 0; label < 2; ++label) {
+    for (int run = 0; run < 2; ++run) {
+      const std::string cls = label == 0 ? "A" : "B";
+      Write(fmt::format("{}/session_{:02}/wheels.csv", cls, run), Wheel(label, run, 12, 1e-9, true));
+      Write(fmt::format("{}/session_{:02}/imu.csv", cls, run), Imu(label, 0, 12));
+    }
+  }
+  const std::string text = RecipeText("{run}/wheels.csv", "time_unit = \"ns\"\ntrailing_delimiter = true");
+  const Recipe recipe = ParseRecipe(text, "layouts.toml");
+  const auto runs = DiscoverRuns(recipe, dir_);
+  ASSERT_EQ(runs.size(), 4U);
+  EXPECT_EQ(runs[0].name, "A/session_00");
+  const RunSignals sig = LoadRun(recipe, runs[0]);
+  EXPECT_NEAR(sig.streams[0].measured_rate_hz, 8.0, 1e-6);
+  const RecipeModel model = TrainRecipeModel(text, "layouts.toml", dir_, {});
+  // The run's own folder is a recording to predict on; its parent names the class.
+  const RunInfo one = FindRecording(model, {(dir_ / "B" / "session_01").string()});
+  EXPECT_EQ(one.label, 1);
+  const auto p = PredictRecording(model, one, true);
+  EXPECT_GT(p.windows.size(), 20U);
+  ExpectSameWindows(p.windows, Replay(model, one), "ns, folder per run, trailing delimiter");
+  // Without the recipe keys the same files are refused with a message that says what to set.
+  const Recipe plain = ParseRecipe(RecipeText("{run}/wheels.csv", "time_unit = \"ns\""), "plain.toml");
+  try {
+    (void)LoadRun(plain, runs[0]);
+    ADD_FAILURE() << "trailing delimiters were accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("trailing_delimiter = true"), std::string::npos) << e.what();
+  }
+  const Recipe seconds = ParseRecipe(RecipeText("{run}/wheels.csv", "trailing_delimiter = true"), "seconds.toml");
+  try {
+    (void)LoadRun(seconds, runs[0]);
+    ADD_FAILURE() << "nanoseconds read as seconds were accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("read in seconds"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("time_unit"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)ParseRecipe(RecipeText("{run}/../w.csv", ""), "bad.toml"), RecipeError);
+  EXPECT_THROW((void)ParseRecipe(RecipeText("a/b/{run}.csv", ""), "bad.toml"), RecipeError);
+  EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "time_unit = \"min\""), "bad.toml"), RecipeError);
+}
+
+TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {
+  WriteDataset();
+  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
+  RecipeLiveRecognizer live(model, LiveOptions{});
+  std::vector<LiveRecord> out;
+  const std::vector<double> wv{1.0, 1.0}, iv{0.5};
+  live.EndStream(1, out);  // no IMU: the required view
+  for (int i = 0; i < 80; ++i) {
+    ASSERT_EQ(live.Push(0, i * 0.125, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
+  }
+  EXPECT_EQ(live.Push(0, 9.875, wv, out), RecipeLiveRecognizer::Verdict::kDuplicate);
+  EXPECT_EQ(live.Push(0, 9.0, wv, out), RecipeLiveRecognizer::Verdict::kNotIncreasing);
+  const double nan = std::nan("");
+  EXPECT_EQ(live.Push(0, 10.0, std::vector<double>{nan, 1.0}, out), RecipeLiveRecognizer::Verdict::kNonFinite);
+  EXPECT_EQ(live.Push(0, INFINITY, wv, out), RecipeLiveRecognizer::Verdict::kNonFinite);
+  EXPECT_EQ(live.Push(1, 10.0, iv, out), RecipeLiveRecognizer::Verdict::kAfterEnd);
+  const std::size_t windows_before = live.counters().windows;
+  EXPECT_GT(windows_before, 20U);
+  // A clock jump (a reboot): the clock restarts, announced.
+  EXPECT_EQ(live.Push(0, 5000.0, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
+  EXPECT_EQ(live.counters().clock_resets, 1U);
+  EXPECT_TRUE(std::any_of(out.begin(), out.end(), [](const LiveRecord& r) { return r.kind == LiveRecord::Kind::kClockReset; }));
+  const auto& sc = live.stream_counters()[0];
+  EXPECT_EQ(sc.samples, 81U);
+  EXPECT_EQ(sc.duplicate, 1U);
+  EXPECT_EQ(sc.not_increasing, 1U);
+  EXPECT_EQ(sc.non_finite, 2U);
+  EXPECT_EQ(live.stream_counters()[1].after_end, 1U);
+  // The line parser: wrong field counts, numbers, unknown streams, header lines.
+  RecipeLineParser shared(model.recipe(), std::nullopt);
+  EXPECT_EQ(shared.Parse("w,0.5,1,2").status, RecipeLineParser::Status::kSample);
+  EXPECT_EQ(shared.Parse("w,0.5,1").problem, RecipeLineParser::Result::Problem::kFieldCount);
+  EXPECT_EQ(shared.Parse("zz,0.5,1,2").problem, RecipeLineParser::Result::Problem::kUnknownStream);
+  EXPECT_EQ(shared.Parse("w,0.5,x,2").problem, RecipeLineParser::Result::Problem::kNotANumber);
+  EXPECT_EQ(shared.Parse("w,0.5,nan,2").problem, RecipeLineParser::Result::Problem::kNonFinite);
+  EXPECT_EQ(shared.Parse("# comment").status, RecipeLineParser::Status::kSkipped);
+  RecipeLineParser own(model.recipe(), 0);
+  EXPECT_EQ(own.Parse("v,junk,time,c").status, RecipeLineParser::Status::kHeader);
+  const auto r = own.Parse("2,9,0.25,3");
+  ASSERT_EQ(r.status, RecipeLineParser::Status::kSample);
+  EXPECT_EQ(r.time_s, 0.25);
+  EXPECT_EQ(r.values[0], 3.0);  // c
+  EXPECT_EQ(r.values[1], 2.0);  // v
+}
+
+fs::path BorealDir() { return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" / "borealtc_husky"; }
+
+TEST(RecipeRuntimeBorealTc, StreamingTheRecordedFilesEqualsBatchBitForBit) {
+  const fs::path data = BorealDir();
+  if (!fs::is_directory(data)) GTEST_SKIP() << data << " is not there (../shared beside the clone)";
+  std::ifstream in(fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / "recipes" / "borealtc.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  RecipeTrainOptions o;
+  o.quick = true;
+  const RecipeModel model = TrainRecipeModel(text.str(), "recipes/borealtc.toml", data, o);
+  ASSERT_EQ(model.views.size(), 2U);
+  std::size_t checked = 0;
+  for (const auto& folder : {"MIXED", "ICE", "SNOW"}) {
+    for (const auto& run : FindRunsIn(model.recipe(), data / folder)) {
+      if (checked >= 4 && std::string(folder) != "MIXED") break;
+      const auto batch = PredictRecording(model, run, true);
+      ASSERT_FALSE(batch.windows.empty());
+      ExpectSameWindows(batch.windows, Replay(model, run), run.name);
+      ++checked;
+      if (std::string(folder) == "MIXED") {
+        EXPECT_GT(batch.labelled, 4000U);  // the per-sample terrain column gives the truth
+        EXPECT_EQ(batch.view_windows[0], 0U);  // no IMU file in the shared copy
+      }
+      if (std::string(folder) != "MIXED" && checked >= 3) break;
+    }
+  }
+  EXPECT_GE(checked, 3U);
+}
+
+}  // namespace
+}  // namespace underfoot::pipelines
