@@ -472,55 +472,6 @@ std::string FormatStrideRecognition(const pipelines::FootForceModel& model, cons
 
 namespace {
 
-/// Appends `"key":{"class":p,...}` with every digit of p (recipe models: the numbers equal the
-/// batch path's, bit for bit once parsed).
-void AppendExactProbabilities(std::string& s, const char* key, const std::vector<std::string>& classes, std::span<const double> p) {
-  fmt::format_to(std::back_inserter(s), "\"{}\":{{", key);
-  for (std::size_t c = 0; c < classes.size(); ++c) {
-    if (c != 0) s += ',';
-    AppendJsonName(s, classes[c]);
-    fmt::format_to(std::back_inserter(s), ":{:.17g}", p[c]);
-  }
-  s += '}';
-}
-
-}  // namespace
-
-std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipelines::LiveRecord& r) {
-  const auto& recipe = model.recipe();
-  std::string s;
-  using Kind = pipelines::LiveRecord::Kind;
-  if (r.kind == Kind::kWindow) {
-    const auto& w = r.window;
-    const auto& classes = model.classes();
-    fmt::format_to(std::back_inserter(s), "{{\"window\":{},\"time_s\":{:.17g},\"start_s\":{:.17g},\"view\":\"{}\",\"label\":", w.window,
-                   w.end_s, w.start_s, model.views[w.view].name);
-    AppendJsonName(s, classes[static_cast<std::size_t>(w.label)]);
-    s += ',';
-    AppendExactProbabilities(s, "probabilities", classes, w.probabilities);
-    s += ",\"smoothed_label\":";
-    AppendJsonName(s, classes[static_cast<std::size_t>(w.smoothed_label)]);
-    s += ',';
-    AppendExactProbabilities(s, "smoothed", classes, w.smoothed);
-    fmt::format_to(std::back_inserter(s), ",\"latency_us\":{:.2f}}}\n", w.latency_us);
-    return s;
-  }
-  const std::string& stream = recipe.streams[r.stream].name;
-  if (r.kind == Kind::kStreamSilent) {
-    fmt::format_to(std::back_inserter(s),
-                   "{{\"event\":\"stream_silent\",\"stream\":\"{}\",\"time_s\":{:.17g},\"last_sample_s\":{:.17g},\"view\":\"{}\"}}\n", stream,
-                   r.time_s, r.since_s, model.FindView("required") ? "required" : "none");
-  } else if (r.kind == Kind::kStreamBack) {
-    fmt::format_to(std::back_inserter(s), "{{\"event\":\"stream_back\",\"stream\":\"{}\",\"time_s\":{:.17g}}}\n", stream, r.time_s);
-  } else {
-    fmt::format_to(std::back_inserter(s), "{{\"event\":\"clock_reset\",\"stream\":\"{}\",\"time_s\":{:.17g},\"previous_s\":{:.17g}}}\n", stream,
-                   r.time_s, r.since_s);
-  }
-  return s;
-}
-
-namespace {
-
 /// One input of a recipe model's stream: a byte source, its lines, and the samples parsed from it
 /// that wait for the merge (replayed inputs: in time order across inputs).
 struct RecipeInput {
@@ -616,7 +567,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   const auto deliver = [&]() {
     for (const auto& r : records) {
       if (!output_open || enough) break;
-      if (!outlet.Publish(FormatRecipeRecord(model, r))) output_open = false;
+      if (!outlet.Publish(pipelines::FormatRecipeRecord(model, r))) output_open = false;
       if (r.kind == pipelines::LiveRecord::Kind::kWindow) {
         ++windows_out;
         if (o.max_events != 0 && windows_out >= o.max_events) enough = true;

@@ -17,7 +17,6 @@
 
 #include "underfoot/core/sample_frames.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
-#include "underfoot/pipelines/recipe_live.hpp"
 
 namespace underfoot::cli {
 
@@ -80,9 +79,6 @@ std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& m
                                                             const std::string& source_name, bool quiet);
 
 int RunStreamService(const StreamServiceOptions& options);
-
-/// The JSON line of a recipe model's window or notice (docs/stream.md, "Recipe models").
-std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipelines::LiveRecord& record);
 
 /// The JSON line of a recognised stride (docs/formats.md, "Stream output"): its number, the number
 /// of samples so far, where it closed (at_key "line" or "frame", and its number), the label, the

@@ -124,6 +124,11 @@ class RecipeLiveRecognizer {
   std::chrono::steady_clock::time_point push_start_{};
 };
 
+/// The JSON line (ending in '\n') of a window or a notice, as `underfoot stream` writes it
+/// (docs/stream.md, "Recipe models"): every number with 17 significant digits, so that a parsed
+/// line equals the batch path's doubles bit for bit.
+std::string FormatRecipeRecord(const RecipeModel& model, const LiveRecord& record);
+
 /// Reads the text lines of a live recipe input (docs/stream.md, "Recipe lines"): `time,v1,...,vn` in
 /// the recipe's column order for one stream's own input, or `stream,time,v1,...` on a shared input;
 /// a header line first (names, as in the stream's files) maps the columns by name instead. Empty
