@@ -101,6 +101,10 @@ add_test(NAME cli.recipe_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/reci
 add_test(NAME cli.borealtc COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/borealtc_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.borealtc_sklearn_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/parity_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.commands cli.stream_pty cli.report_chromium cli.borealtc cli.borealtc_sklearn_parity PROPERTIES TIMEOUT 600)
+# Issue 21: the README's flow (train --recipe, predict on MIXED with its HTML timeline in Chromium,
+# stream = predict number for number) and the refusals of predict and the recipe stream.
+add_test(NAME cli.recipe_flow COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_flow_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.recipe_flow PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 # Exit code 77 from the BorealTC tests: ../shared/data is not beside the clone.
 set_tests_properties(cli.borealtc cli.borealtc_sklearn_parity PROPERTIES SKIP_RETURN_CODE 77)
 # Exit code 77: a tool the test needs (socat, Chromium) is missing; the script prints why.

@@ -168,8 +168,19 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
     }
     v.training_windows = y.size();
     if (v.training_windows == 0) {
-      throw DataError(fmt::format("{}: the {} view ({} streams) has no training window", data_dir.string(), name,
-                                  fmt::join(StreamNames(recipe, streams), " + ")));
+      double longest = 0.0;
+      for (std::size_t r = 0; r < parts.size(); ++r) {
+        if (in_view[r] != 0 && parts[r].length > 0) longest = std::max(longest, static_cast<double>(parts[r].length - 1) / parts[r].rate_hz);
+      }
+      throw DataError(fmt::format("{}: the {} view ({} streams) has no training window: the longest of its {} runs lasts {:.4g} s on the "
+                                  "clock, a window {} s (windows.length_s in {}); if the recordings are longer, check each stream's "
+                                  "time_unit (read as {})",
+                                  data_dir.string(), name, fmt::join(StreamNames(recipe, streams), " + "), v.training_runs, longest,
+                                  recipe.window_s, recipe_file, [&] {
+                                    std::string units;
+                                    for (const auto& st : recipe.streams) units += (units.empty() ? "" : ", ") + st.name + ": " + st.time_unit;
+                                    return units;
+                                  }()));
     }
     v.priors.assign(C, 0.0);
     for (const auto l : y) v.priors[static_cast<std::size_t>(l)] += 1.0;

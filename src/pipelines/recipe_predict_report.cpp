@@ -25,6 +25,15 @@ std::string StreamList(const Recipe& r, std::uint32_t bits) {
 
 double Share(std::size_t a, std::size_t b) { return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b); }
 
+// Strip colours: a class's categorical colour; unlabelled; the two views.
+constexpr int kFullView = -2, kRequiredView = -3;
+std::string ColourOf(int key) {
+  if (key == kFullView) return "#3b5b92";
+  if (key == kRequiredView) return "#9db4d6";
+  if (key < 0) return "#dddddd";
+  return eval::CategoryColour(static_cast<std::size_t>(key));
+}
+
 }  // namespace
 
 nlohmann::ordered_json ToJson(const RecipeModel& model, const RecordingPrediction& p) {
@@ -148,17 +157,27 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}: predicted terrain per window (opacity: the winner's probability)</text>\n",
                  HtmlEscape(p.run));
   int row = 0;
+  // Consecutive windows of one label and one opacity step (a tenth) are one rectangle: a long
+  // recording stays a small page.
   const auto strip = [&](const char* title, auto label_of, auto alpha_of, auto name_of) {
     const int y = top + row * (band + 10);
     ++row;
     fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6, y + band / 2 + 4, title);
-    for (std::size_t i = 0; i < p.windows.size(); ++i) {
+    const auto step_of = [&](const WindowPrediction& w) { return static_cast<int>(std::lround(10.0 * alpha_of(w))); };
+    for (std::size_t i = 0; i < p.windows.size();) {
       const auto& w = p.windows[i];
-      const int label = label_of(w);
-      const int xa = x_of(w.end_s), xb = std::max(x_of(w.end_s + hop), xa + 1);
-      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" fill-opacity=\"{:.2f}\"><title>{:.1f} s: {}</title></rect>\n",
-                     xa, y, xb - xa, band, label < 0 ? "#dddddd" : eval::CategoryColour(static_cast<std::size_t>(label)), alpha_of(w),
-                     w.end_s, HtmlEscape(name_of(w)));
+      const int label = label_of(w), step = step_of(w);
+      std::size_t j = i + 1;
+      while (j < p.windows.size() && label_of(p.windows[j]) == label && step_of(p.windows[j]) == step &&
+             p.windows[j].window == p.windows[j - 1].window + 1) {
+        ++j;
+      }
+      const double a = w.end_s, b = p.windows[j - 1].end_s + hop;
+      const int xa = x_of(a), xb = std::max(x_of(b), xa + 1);
+      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" fill-opacity=\"{:.1f}\"><title>{:.1f} to {:.1f} s: {}</title></rect>\n",
+                     xa, y, xb - xa, band, ColourOf(label), step / 10.0, a, b,
+                     HtmlEscape(name_of(w)));
+      i = j;
     }
   };
   const auto class_name = [&](int c) { return c < 0 ? std::string("unlabelled") : classes[static_cast<std::size_t>(c)]; };
@@ -169,15 +188,15 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   strip("window", [](const WindowPrediction& w) { return w.label; },
         [](const WindowPrediction& w) { return 0.15 + 0.85 * w.probabilities[static_cast<std::size_t>(w.label)]; },
         [&](const WindowPrediction& w) {
-          return fmt::format("{} ({:.0f} %), {} view", class_name(w.label), 100 * w.probabilities[static_cast<std::size_t>(w.label)],
-                             model.views[w.view].name);
+          return fmt::format("{}, probability about {:.0f} %", class_name(w.label), 100 * w.probabilities[static_cast<std::size_t>(w.label)]);
         });
   strip("smoothed", [](const WindowPrediction& w) { return w.smoothed_label; },
         [](const WindowPrediction& w) { return 0.15 + 0.85 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]; },
         [&](const WindowPrediction& w) {
-          return fmt::format("smoothed {} ({:.0f} %)", class_name(w.smoothed_label), 100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
+          return fmt::format("smoothed {}, probability about {:.0f} %", class_name(w.smoothed_label),
+                             100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
         });
-  strip("view", [](const WindowPrediction& w) { return w.view == 0 ? -1 : 7; }, [](const WindowPrediction&) { return 1.0; },
+  strip("view", [](const WindowPrediction& w) { return w.view == 0 ? kFullView : kRequiredView; }, [](const WindowPrediction&) { return 1.0; },
         [&](const WindowPrediction& w) { return model.views[w.view].name + " view"; });
   const int axis_y = top + rows * (band + 10) + 4;
   const double span = t1 - t0;
@@ -189,18 +208,26 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   for (std::size_t c = 0; c < classes.size(); ++c) {
     fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", eval::CategoryColour(c), HtmlEscape(classes[c]));
   }
-  fmt::format_to(it, "<span><i style=\"background:#dddddd\"></i>unlabelled / full view</span><span><i style=\"background:{}\"></i>required "
-                     "view</span></figcaption></figure>\n", eval::CategoryColour(7));
+  fmt::format_to(it, "<span><i style=\"background:{}\"></i>unlabelled</span> view: <span><i style=\"background:{}\"></i>full (every "
+                     "stream)</span><span><i style=\"background:{}\"></i>required streams only</span></figcaption></figure>\n",
+                 ColourOf(-1), ColourOf(kFullView), ColourOf(kRequiredView));
   // Time per class.
   std::vector<double> share(classes.size(), 0.0), share_smoothed(classes.size(), 0.0), truth_share(classes.size(), 0.0);
+  // Over the labelled windows when the truth is known (so that the three compare), else all.
+  std::size_t counted = 0;
   for (const auto& w : p.windows) {
-    share[static_cast<std::size_t>(w.label)] += 1.0 / static_cast<double>(p.windows.size());
-    share_smoothed[static_cast<std::size_t>(w.smoothed_label)] += 1.0 / static_cast<double>(p.windows.size());
-    if (w.truth >= 0) truth_share[static_cast<std::size_t>(w.truth)] += 1.0 / static_cast<double>(p.windows.size());
+    if (has_truth && w.truth < 0) continue;
+    ++counted;
+    share[static_cast<std::size_t>(w.label)] += 1.0;
+    share_smoothed[static_cast<std::size_t>(w.smoothed_label)] += 1.0;
+    if (w.truth >= 0) truth_share[static_cast<std::size_t>(w.truth)] += 1.0;
+  }
+  for (auto* v : {&share, &share_smoothed, &truth_share}) {
+    for (double& x : *v) x /= static_cast<double>(std::max<std::size_t>(counted, 1));
   }
   std::vector<eval::BarSeries> series = {{"window", share}, {"smoothed", share_smoothed}};
   if (has_truth) series.push_back({"truth", truth_share});
-  s += "<h2>Share of the recording per class</h2>\n";
+  fmt::format_to(it, "<h2>Share per class</h2>\n<p>Over the {} {}windows.</p>\n", counted, has_truth ? "labelled " : "");
   s += eval::BarChart("share of windows", classes, series, 1.0, "{:.2f}");
   fmt::format_to(it, "<p>Windows: {} classified, {} skipped over gaps or missing data. Clock: {} Hz from t = {:.3f} s, {} samples.</p>\n"
                      "</body></html>\n",
