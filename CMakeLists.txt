@@ -136,6 +136,7 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/recipe_model.cpp
   src/pipelines/recipe_predict_report.cpp
   src/pipelines/recipe_live.cpp
+  src/pipelines/recipe_front_end_spec.cpp
   src/pipelines/impact_pad.cpp
   src/pipelines/impact_pad_model.cpp
   src/pipelines/impact_pad_report.cpp

@@ -19,6 +19,7 @@
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/wheel_surface_model.hpp"
+#include "underfoot/features/recipe_front_end.hpp"
 
 namespace underfoot {
 template class core::SlidingWindowStats<64>;
@@ -103,4 +104,16 @@ extern const WheelEnergyFunctions kWheelEnergyFunctions;
 const WheelEnergyFunctions kWheelEnergyFunctions = {&models::FitHarmonicSurfaceModel, &models::FitPolynomialSurfaceModel,
                                                     &models::FitDctSurfaceModel, &core::DiscretiseMotorModel,
                                                     &features::MotionDirectionDegrees};
+// The recipe front end (issue 21) at the BorealTC model's capacities, and its member templates.
+using EmbeddedRecipeFrontEnd = features::RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>;
+template class features::RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>;
+std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const double* values);
+std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const double* values) {
+  std::uint32_t windows = 0;
+  const auto count = [&windows](const features::RecipeWindow& w) { windows += w.valid_streams != 0 ? 1U : 0U; };
+  (void)front_end.Push(0, 0.0, values, count);
+  front_end.EndStream(1, count);
+  front_end.Finish(count);
+  return windows;
+}
 }  // namespace underfoot

@@ -15,6 +15,8 @@
 #include <sstream>
 
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/features/recipe_front_end.hpp"
+#include "underfoot/pipelines/recipe_front_end_spec.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
@@ -176,6 +178,59 @@ void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::ve
   }
 }
 
+
+/// The heap-free front end (the firmware's) over the same time-ordered samples as Replay: every
+/// window's features, to compare with the batch path's.
+using TestFrontEnd = features::RecipeFrontEnd<4, 8, 32, 4096, 256, 256, 256, 16, 16>;
+std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const RecipeModel& model, const RunInfo& run) {
+  OwnedRecipeFrontEndSpec spec;
+  MakeRecipeFrontEndSpec(model, LiveOptions{}, spec);
+  EXPECT_TRUE(TestFrontEnd::Check(spec.spec).has_value());
+  auto fe = std::make_unique<TestFrontEnd>();
+  fe->Start(&spec.spec);
+  struct Sample {
+    double t;
+    std::size_t stream;
+    std::vector<double> values;
+  };
+  std::vector<Sample> samples;
+  for (std::size_t s = 0; s < run.files.size(); ++s) {
+    if (!run.files[s]) continue;
+    RecipeLineParser parser(model.recipe(), s);
+    std::ifstream in(*run.files[s]);
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto r = parser.Parse(line);
+      if (r.status == RecipeLineParser::Status::kSample) samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
+    }
+  }
+  std::stable_sort(samples.begin(), samples.end(), [](const Sample& a, const Sample& b) { return a.t < b.t; });
+  std::vector<std::pair<std::uint32_t, std::vector<double>>> out;
+  const auto on_window = [&](const features::RecipeWindow& w) {
+    if (w.valid_streams != 0) out.emplace_back(w.index, std::vector<double>(w.features.begin(), w.features.end()));
+  };
+  for (std::size_t s = 0; s < run.files.size(); ++s) {
+    if (!run.files[s]) fe->EndStream(s, on_window);
+  }
+  for (const auto& s : samples) fe->Push(s.stream, s.t, s.values.data(), on_window);
+  fe->Finish(on_window);
+  return out;
+}
+
+void ExpectSameFeatures(const std::vector<WindowPrediction>& batch, const std::vector<std::pair<std::uint32_t, std::vector<double>>>& fe,
+                        const std::string& what) {
+  ASSERT_EQ(batch.size(), fe.size()) << what;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    ASSERT_EQ(batch[i].window, fe[i].first) << what;
+    ASSERT_EQ(batch[i].features.size(), fe[i].second.size());
+    for (std::size_t f = 0; f < fe[i].second.size(); ++f) {
+      const double a = batch[i].features[f], b = fe[i].second[f];
+      ASSERT_TRUE(SameBits(a, b) || (std::isnan(a) && std::isnan(b))) << what << " window " << batch[i].window << " feature " << f << ": " << a
+                                                                      << " vs " << b;
+    }
+  }
+}
+
 TEST_F(RecipeRuntime, TrainsSavesLoadsAndPredictsTheSame) {
   WriteDataset();
   const std::string text = RecipeText("w_{run}.csv", "");
@@ -262,12 +317,14 @@ TEST_F(RecipeRuntime, LiveEqualsBatchBitForBitWithALateGappyOptionalStream) {
   EXPECT_GT(batch.windows.size() - required, 30U);
   EXPECT_EQ(batch.labelled, 0U);
   ExpectSameWindows(batch.windows, Replay(model, run), "late, gappy, short IMU");
+  ExpectSameFeatures(batch.windows, FrontEndWindows(model, run), "heap-free front end: late, gappy, short IMU");
   // Without the optional stream at all: the required view only, the same in both paths.
   RunInfo wheel_only = run;
   wheel_only.files[1].reset();
   const auto b2 = PredictRecording(model, wheel_only, true);
   EXPECT_EQ(b2.view_windows[0], 0U);
   ExpectSameWindows(b2.windows, Replay(model, wheel_only), "wheel only");
+  ExpectSameFeatures(b2.windows, FrontEndWindows(model, wheel_only), "heap-free front end: wheel only");
 }
 
 TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) {
@@ -378,6 +435,7 @@ TEST(RecipeRuntimeBorealTc, StreamingTheRecordedFilesEqualsBatchBitForBit) {
       const auto batch = PredictRecording(model, run, true);
       ASSERT_FALSE(batch.windows.empty());
       ExpectSameWindows(batch.windows, Replay(model, run), run.name);
+      ExpectSameFeatures(batch.windows, FrontEndWindows(model, run), "heap-free front end: " + run.name);
       ++checked;
       if (std::string(folder) == "MIXED") {
         EXPECT_GT(batch.labelled, 4000U);  // the per-sample terrain column gives the truth

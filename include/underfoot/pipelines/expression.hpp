@@ -43,13 +43,18 @@ class Expression {
   [[nodiscard]] double EvaluateOne(std::span<const double> values) const;
 
   enum class Op : unsigned char { kConst, kChannel, kNeg, kAdd, kSub, kMul, kDiv, kAbs, kSqrt, kMin, kMax };
-
- private:
+  /// One postfix instruction: a constant, a channel, or an operator on the top of the stack.
   struct Instr {
     Op op;
     double value;
     std::size_t channel;
   };
+  /// The compiled program (what `underfoot export` writes for the microcontroller) and the deepest
+  /// stack it needs.
+  [[nodiscard]] const std::vector<Instr>& program() const { return program_; }
+  [[nodiscard]] std::size_t max_depth() const { return max_depth_; }
+
+ private:
   friend class ExpressionParser;
   std::vector<Instr> program_;
   std::vector<std::size_t> inputs_;
