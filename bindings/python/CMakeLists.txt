@@ -19,9 +19,12 @@ pybind11_add_module(_underfoot MODULE NO_EXTRAS
   src/simulators.cpp
   src/filters.cpp
   src/recipes.cpp
+  src/recipe_model.cpp
   src/evaluation.cpp)
 target_link_libraries(_underfoot PRIVATE underfoot_pipelines fmt::fmt nlohmann_json::nlohmann_json underfoot_warnings)
 set_target_properties(_underfoot PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${UNDERFOOT_PYTHON_DIR})
+# underfoot.__version__: the project version, as the CLI gets it (`underfoot --version`).
+target_compile_definitions(_underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")
 
 # The pure-Python part, copied next to the extension on every build.
 file(GLOB UNDERFOOT_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/underfoot/*.py)

@@ -28,4 +28,8 @@ py::object ToPython(const nlohmann::json& j) {
   }
 }
 
+py::object JsonLoads(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+py::object FromJson(const nlohmann::json& j) { return JsonLoads(j.dump()); }
+py::object FromJson(const nlohmann::ordered_json& j) { return JsonLoads(j.dump()); }
+
 }  // namespace underfoot::python

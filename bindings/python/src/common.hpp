@@ -9,11 +9,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <cstddef>
+#include <exception>
+#include <functional>
 #include <span>
 #include <string>
 #include <utility>
 #include <vector>
+
+namespace underfoot::pipelines {
+struct Recipe;
+}  // namespace underfoot::pipelines
 
 namespace underfoot::python {
 
@@ -68,11 +75,64 @@ py::array_t<T> ToNumpy(std::vector<T>&& values) {
 /// CLI writes with --json, so Python sees the same structure.
 py::object ToPython(const nlohmann::json& j);
 
+/// A JSON value as the Python object json.loads gives for its text (NaN and infinities become None,
+/// as in the CLI's --json file), so that the dicts equal the CLI's JSON read back (key order kept).
+py::object FromJson(const nlohmann::json& j);
+py::object FromJson(const nlohmann::ordered_json& j);
+/// json.loads(text).
+py::object JsonLoads(const std::string& text);
+
+/// A recipe's summary as underfoot.recipes.load_recipe returns it (recipes.cpp).
+py::dict RecipeSummary(const pipelines::Recipe& r);
+
+using ProgressFn = std::function<void(const std::string&, std::size_t, std::size_t)>;
+
+/// A Python progress callable for the C++ progress functions: called as progress(stage, done,
+/// total) with the GIL held, from whichever thread reports. An exception it raises must not cross
+/// the C++ worker threads (ParallelFor): it is kept, later reports are skipped, and Raise() raises
+/// it again once the C++ call has returned (the work itself runs to its end).
+class ProgressRelay {
+ public:
+  explicit ProgressRelay(const py::object& progress) {
+    if (progress.is_none()) return;
+    if (!PyCallable_Check(progress.ptr())) throw py::type_error("progress: expected a callable progress(stage, done, total) or None");
+    fn_ = progress.ptr();  // the caller's argument keeps it alive for the call
+  }
+  ProgressRelay(const ProgressRelay&) = delete;
+  ProgressRelay& operator=(const ProgressRelay&) = delete;
+
+  [[nodiscard]] ProgressFn Fn() {
+    if (fn_ == nullptr) return {};
+    return [this](const std::string& stage, std::size_t done, std::size_t total) {
+      if (failed_) return;
+      const py::gil_scoped_acquire gil;
+      if (failed_) return;
+      try {
+        const py::handle callable(fn_);
+        callable(stage, done, total);
+      } catch (const py::error_already_set&) {
+        error_ = std::current_exception();
+        failed_ = true;
+      }
+    };
+  }
+  /// Call with the GIL held, after the C++ work.
+  void Raise() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  PyObject* fn_ = nullptr;
+  std::atomic<bool> failed_{false};
+  std::exception_ptr error_;  // written under the GIL
+};
+
 void RegisterModels(py::module_& m);
 void RegisterDescriptors(py::module_& m);
 void RegisterSimulators(py::module_& m);
 void RegisterFilters(py::module_& m);
 void RegisterRecipes(py::module_& m);
+void RegisterRecipeModels(py::module_& m);
 void RegisterEvaluation(py::module_& m);
 
 }  // namespace underfoot::python

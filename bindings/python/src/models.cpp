@@ -6,11 +6,15 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <stdexcept>
 #include <string>
 
 #include "common.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 
@@ -77,10 +81,30 @@ class PyClassifier {
     }
     return PyClassifier(models::train::ClassifierFromJson(j));
   }
-  void Save(const std::string& path) const { models::train::SaveClassifier(path, *c_); }
-  static PyClassifier Load(const std::string& path) { return PyClassifier(models::train::LoadClassifier(path)); }
+  /// Writes the model file with `class_names` / `feature_names` (None: the names this object
+  /// holds, from load or set; an empty list: none).
+  void Save(const std::string& path, const std::optional<std::vector<std::string>>& class_names,
+            const std::optional<std::vector<std::string>>& feature_names) const {
+    models::train::ClassifierNames names = names_;
+    if (class_names) names.classes = *class_names;
+    if (feature_names) names.features = *feature_names;
+    const py::gil_scoped_release release;
+    models::train::SaveClassifier(path, *c_, names);
+  }
+  static PyClassifier Load(const std::string& path) {
+    models::train::NamedClassifier loaded;
+    {
+      const py::gil_scoped_release release;
+      loaded = models::train::LoadNamedClassifier(path);
+    }
+    PyClassifier c(std::move(loaded.classifier));
+    c.names_ = std::move(loaded.names);
+    return c;
+  }
 
   [[nodiscard]] const Classifier& get() const { return *c_; }
+  /// The names a model file kept (empty when it kept none); checked when saved.
+  models::train::ClassifierNames& names() { return names_; }
 
  private:
   MatrixView CheckedRows(const DoubleArray& X) const {
@@ -93,7 +117,11 @@ class PyClassifier {
   }
 
   std::unique_ptr<Classifier> c_;
+  models::train::ClassifierNames names_;
 };
+
+/// A list of names as Python sees it: None when empty (the file keeps none).
+py::object NamesOrNone(const std::vector<std::string>& names) { return names.empty() ? py::object(py::none()) : py::object(py::cast(names)); }
 
 }  // namespace
 
@@ -117,10 +145,39 @@ void RegisterModels(py::module_& m) {
                              "The fitted model's parameters as the model file stores them.")
       .def("to_json", &PyClassifier::ToJson, "The fitted model as the payload of a 'classifier' model file (JSON text).")
       .def_static("from_json", &PyClassifier::FromJson, py::arg("text"))
-      .def("save", &PyClassifier::Save, py::arg("path"), "Write a model file of kind 'classifier' (the CLI reads it too).")
-      .def_static("load", &PyClassifier::Load, py::arg("path"))
+      .def("save", &PyClassifier::Save, py::arg("path"), py::arg("class_names") = py::none(), py::arg("feature_names") = py::none(),
+           "Write a model file of kind 'classifier' (the CLI reads it too), keeping class_names (one per class, class 0 "
+           "first) and feature_names (one per feature) when given; None keeps the names this object holds (class_names / "
+           "feature_names properties), [] keeps none. Names are checked as the loader checks them (raises "
+           "underfoot.ModelFileError naming the file: wrong count, a name twice, or a name with '/', '..', control "
+           "characters or more than 128 bytes).")
+      .def_static("load", &PyClassifier::Load, py::arg("path"),
+                  "Read a model file of kind 'classifier' (written by save or the CLI); the names it keeps are in "
+                  "class_names / feature_names.")
+      .def_property(
+          "class_names", [](PyClassifier& c) { return NamesOrNone(c.names().classes); },
+          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) { c.names().classes = v.value_or(std::vector<std::string>{}); },
+          "The class names the model file keeps (None: none); written by save.")
+      .def_property(
+          "feature_names", [](PyClassifier& c) { return NamesOrNone(c.names().features); },
+          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) { c.names().features = v.value_or(std::vector<std::string>{}); },
+          "The feature names the model file keeps (None: none); written by save.")
       .def(py::pickle([](const PyClassifier& c) { return c.ToJson(); },
                       [](const std::string& text) { return PyClassifier::FromJson(text); }));
+
+  m.def(
+      "model_file_kind",
+      [](const std::string& path) {
+        std::string kind;
+        {
+          const py::gil_scoped_release release;
+          kind = io::ReadModelFileKind(path);
+        }
+        return io::ShownText(kind);  // the header's bytes, printable (a damaged header may hold anything)
+      },
+      py::arg("path"),
+      "The kind written in an underfoot model file's header ('classifier', 'recipe_model', 'foot_force', ...); raises "
+      "underfoot.ModelFileError when the file is not a model file.");
 
   m.def(
       "model_params",

@@ -43,54 +43,8 @@ using pipelines::ExtractedRun;
 using pipelines::Recipe;
 using pipelines::RunInfo;
 
-using ProgressFn = std::function<void(const std::string&, std::size_t, std::size_t)>;
-
 /// Bumped when the pickled state of Run or ExtractedRun changes shape.
 constexpr int kStateVersion = 1;
-
-/// A JSON value as the Python object json.loads gives for its text (NaN and infinities become None,
-/// as in the CLI's --json file), so that the dicts equal the CLI's JSON read back.
-py::object FromJson(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
-
-/// A Python progress callable for the C++ progress functions: called as progress(stage, done,
-/// total) with the GIL held, from whichever thread reports. An exception it raises must not cross
-/// the C++ worker threads (ParallelFor): it is kept, later reports are skipped, and Raise() raises
-/// it again once the C++ call has returned (the work itself runs to its end).
-class ProgressRelay {
- public:
-  explicit ProgressRelay(const py::object& progress) {
-    if (progress.is_none()) return;
-    if (!PyCallable_Check(progress.ptr())) throw py::type_error("progress: expected a callable progress(stage, done, total) or None");
-    fn_ = progress.ptr();  // the caller's argument keeps it alive for the call
-  }
-  ProgressRelay(const ProgressRelay&) = delete;
-  ProgressRelay& operator=(const ProgressRelay&) = delete;
-
-  [[nodiscard]] ProgressFn Fn() {
-    if (fn_ == nullptr) return {};
-    return [this](const std::string& stage, std::size_t done, std::size_t total) {
-      if (failed_) return;
-      const py::gil_scoped_acquire gil;
-      if (failed_) return;
-      try {
-        const py::handle callable(fn_);
-        callable(stage, done, total);
-      } catch (const py::error_already_set&) {
-        error_ = std::current_exception();
-        failed_ = true;
-      }
-    };
-  }
-  /// Call with the GIL held, after the C++ work.
-  void Raise() const {
-    if (error_) std::rethrow_exception(error_);
-  }
-
- private:
-  PyObject* fn_ = nullptr;
-  std::atomic<bool> failed_{false};
-  std::exception_ptr error_;  // written under the GIL
-};
 
 /// The same for ParallelFor's progress(done, total), under `stage`.
 std::function<void(std::size_t, std::size_t)> StageProgress(const ProgressFn& progress, std::string stage) {
@@ -116,7 +70,9 @@ std::string ModelType(const models::train::ModelSpec& spec) {
       spec);
 }
 
-/// The summary load_recipe returns.
+}  // namespace
+
+/// The summary load_recipe returns (common.hpp: RecipeModel.recipe too).
 py::dict RecipeSummary(const Recipe& r) {
   const pipelines::FeaturePlan plan(r);
   py::dict d;
@@ -202,6 +158,8 @@ py::dict RecipeSummary(const Recipe& r) {
   d["fingerprint"] = fmt::format("{:08x}", pipelines::ExtractionFingerprint(r));
   return d;
 }
+
+namespace {
 
 /// A run descriptor (pipelines::RunInfo) whose files are relative to the data folder, so that it
 /// means the same run wherever that folder is mounted: extract_run joins them to its data_dir.

@@ -3,12 +3,19 @@
 Checked: defaults equal the C++ defaults; sklearn's clone, cross_val_score, Pipeline and
 GridSearchCV accept every estimator; predictions agree with scikit-learn's own models where the
 method is the same (Gaussian naive Bayes, kNN, logistic regression); labels of any type round
-trip; model files round trip and are the CLI's format; errors carry the C++ messages.
+trip; model files round trip and are the CLI's format, keeping class and feature names (and the
+CLI reads them); scikit-learn's parameter names give the same models as ours; errors carry the C++
+messages.
 """
 
+import json
+import os
 import pickle
 import re
+import subprocess
 import unittest
+import warnings
+import zlib
 
 import numpy as np
 import pytest
@@ -46,7 +53,8 @@ def test_defaults_are_the_cpp_defaults(est):
     cls = type(est)
     default = cls()
     cpp = underfoot.model_params(underfoot.model_table(cls._type, {}))
-    for name, value in default.get_params().items():
+    for name in cls._native_param_names():
+        value = default.get_params()[name]
         key = cls._rename.get(name, name)
         assert key in cpp, f"{name} is not a parameter of the C++ {cls._type}"
         want = cpp[key]
@@ -149,6 +157,154 @@ def test_model_file_round_trip(tmp_path, iris):
     path.write_bytes(bytes(data))
     with pytest.raises(underfoot.ModelFileError, match="checksum mismatch"):
         underfoot.XGBoostClassifier.load(path)
+
+
+def test_class_and_feature_names_round_trip(tmp_path, iris):
+    """A model fitted on string labels (and feature names) keeps them in its file: loaded back, by the
+    class or by underfoot.load, it has the same classes_ and feature_names_in_ and predicts strings."""
+    X, y = iris
+    labels = np.array(["asphalt", "grass", "ice"])[y]
+    features = ["sepal length", "sepal width", "petal length", "petal width"]
+    for est in (underfoot.RandomForestClassifier(num_trees=10), underfoot.KNNClassifier(), underfoot.XGBoostClassifier(num_rounds=5)):
+        m = est.fit(X, labels, feature_names=features)
+        assert list(m.feature_names_in_) == features
+        path = tmp_path / f"{m._type}.model"
+        m.save(path)
+        file = json.loads(path.read_text().split("\n", 1)[1])
+        assert file["class_names"] == ["asphalt", "grass", "ice"] and file["feature_names"] == features
+        for back in (type(m).load(path), underfoot.load(path)):
+            assert type(back) is type(m)
+            assert list(back.classes_) == ["asphalt", "grass", "ice"]
+            assert back.classes_.dtype.kind == "U"
+            assert list(back.feature_names_in_) == features
+            np.testing.assert_array_equal(back.predict(X), m.predict(X))
+            np.testing.assert_array_equal(back.predict_proba(X), m.predict_proba(X))
+            assert back.model_.class_names == ["asphalt", "grass", "ice"]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # names given as a list: an array X has none to compare, no warning
+            back.predict(X)
+        assert list(type(m).load(path, classes=["a", "b", "c"]).classes_) == ["a", "b", "c"]
+    # labels 0..k-1 need no names; other non-string labels are kept in order only, with a warning
+    plain = underfoot.GaussianNBClassifier().fit(X, y)
+    plain.save(tmp_path / "plain.model")
+    assert "class_names" not in json.loads((tmp_path / "plain.model").read_text().split("\n", 1)[1])
+    back = underfoot.load(tmp_path / "plain.model")
+    np.testing.assert_array_equal(back.classes_, [0, 1, 2])
+    assert not hasattr(back, "feature_names_in_") and back.model_.class_names is None and back.model_.feature_names is None
+    shifted = underfoot.GaussianNBClassifier().fit(X, y + 10)
+    with pytest.warns(UserWarning, match="are not strings; the model file keeps their order only"):
+        shifted.save(tmp_path / "shifted.model")
+
+
+def test_names_are_checked_as_the_loader_checks_them(tmp_path, iris):
+    X, y = iris
+    with pytest.raises(ValueError, match="feature_names: expected 4 strings"):
+        underfoot.KNNClassifier().fit(X, y, feature_names=["a", "b"])
+    bad = underfoot.KNNClassifier().fit(X, np.array(["a/b", "c", "d"])[y])
+    path = tmp_path / "bad.model"
+    with pytest.raises(underfoot.ModelFileError,
+                       match=r"bad\.model: classifier payload: class_names\[0\]: class name 'a/b' contains a path separator"):
+        bad.save(path)
+    assert not path.exists()
+    m = underfoot.KNNClassifier().fit(X, y)
+    with pytest.raises(underfoot.ModelFileError, match="field 'feature_names' has 2 names, the model has 4 features"):
+        m.model_.save(str(path), feature_names=["a", "b"])
+    with pytest.raises(underfoot.ModelFileError, match="class_names\\[1\\]: class name 'x' is given twice"):
+        m.model_.save(str(path), class_names=["x", "x", "y"])
+
+
+def envelope(kind, payload_dict):
+    """A model file image around a payload, as io::WriteModelFile writes it (size and CRC-32 of the body)."""
+    body = json.dumps(payload_dict, indent=1)
+    data = body.encode()
+    return f"UNDERFOOT-MODEL 1 {kind} {len(data)} {zlib.crc32(data):08x}\n".encode() + data
+
+
+def test_the_cli_reads_files_with_and_without_names(tmp_path, iris, cli):
+    """The CLI (export of an SVM classifier file) reads a file with names and one without (the old
+    format), and refuses one whose names break the rule, naming the file."""
+    X, y = iris
+    m = underfoot.SVMClassifier().fit(X, np.array(["asphalt", "grass", "ice"])[y], feature_names=["a", "b", "c", "d"])
+    named, old, hostile = tmp_path / "named.model", tmp_path / "old.model", tmp_path / "hostile.model"
+    m.save(named)
+    m.model_.save(str(old), class_names=[], feature_names=[])
+    assert "class_names" not in json.loads(old.read_text().split("\n", 1)[1])
+    payload = json.loads(m.model_.to_json())
+    payload["class_names"] = ["asphalt", "..", "ice"]
+    hostile.write_bytes(envelope("classifier", payload))
+    payload["class_names"] = ["asphalt", "grass", "ice"]
+    (tmp_path / "rebuilt.model").write_bytes(envelope("classifier", payload))
+    assert list(underfoot.load(tmp_path / "rebuilt.model").classes_) == ["asphalt", "grass", "ice"]  # the envelope above is right
+    for path in (named, old):
+        header = tmp_path / (path.stem + ".hpp")
+        r = subprocess.run([str(cli), "-q", "export", "-m", str(path), "-o", str(header)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+    # the same header (after its first line, which names the model file)
+    assert (tmp_path / "named.hpp").read_text().split("\n", 1)[1] == (tmp_path / "old.hpp").read_text().split("\n", 1)[1]
+    r = subprocess.run([str(cli), "-q", "export", "-m", str(hostile), "-o", str(tmp_path / "h.hpp")], capture_output=True, text=True)
+    assert r.returncode != 0 and "hostile.model: classifier payload: class_names[1]: class name '..' contains '..'" in r.stderr
+    with pytest.raises(underfoot.ModelFileError, match=r"hostile\.model: classifier payload: class_names\[1\]"):
+        underfoot.load(hostile)
+
+
+# scikit-learn's parameter names: (estimator with sklearn names, the same with ours)
+ALIASES = [
+    (underfoot.RandomForestClassifier(n_estimators=7, random_state=3, n_jobs=1),
+     underfoot.RandomForestClassifier(num_trees=7, seed=3, threads=1)),
+    (underfoot.RandomForestClassifier(num_trees=5, max_depth=None, max_features="sqrt"),
+     underfoot.RandomForestClassifier(num_trees=5, max_depth=0, max_features=0)),
+    (underfoot.RandomForestClassifier(num_trees=5, max_features=None), underfoot.RandomForestClassifier(num_trees=5, max_features=4)),
+    (underfoot.RandomForestClassifier(num_trees=5, max_features=0.5), underfoot.RandomForestClassifier(num_trees=5, max_features=2)),
+    (underfoot.RandomForestClassifier(num_trees=5, max_features="log2"), underfoot.RandomForestClassifier(num_trees=5, max_features=2)),
+    (underfoot.KNNClassifier(n_neighbors=7, n_jobs=-1), underfoot.KNNClassifier(k=7)),
+    (underfoot.DecisionTreeClassifier(max_depth=None, random_state=5), underfoot.DecisionTreeClassifier(max_depth=0, seed=5)),
+    (underfoot.SVMClassifier(random_state=4, gamma="scale"), underfoot.SVMClassifier(seed=4, gamma=0.0)),
+    (underfoot.SVMClassifier(gamma="auto"), underfoot.SVMClassifier(gamma=0.25)),
+    (underfoot.MLPClassifier(hidden_layer_sizes=(8,), learning_rate_init=0.01, max_iter=20, random_state=2, learning_rate="constant"),
+     underfoot.MLPClassifier(hidden=(8,), learning_rate=0.01, epochs=20, seed=2)),
+    (underfoot.MLPClassifier(hidden_layer_sizes=8, epochs=10, batch_size="auto"),
+     underfoot.MLPClassifier(hidden=(8,), epochs=10, batch_size=150)),
+    (underfoot.LogisticRegressionClassifier(n_jobs=2, random_state=0), underfoot.LogisticRegressionClassifier()),
+    (underfoot.XGBoostClassifier(n_estimators=6, learning_rate=0.2, colsample_bytree=0.8, random_state=3, n_jobs=2, max_depth=None),
+     underfoot.XGBoostClassifier(num_rounds=6, eta=0.2, colsample=0.8, seed=3, nthread=2, max_depth=6)),
+]
+
+
+@pytest.mark.parametrize("sk,ours", ALIASES, ids=[f"{type(a).__name__}-{i}" for i, (a, _) in enumerate(ALIASES)])
+def test_sklearn_parameter_names(sk, ours, iris):
+    """An estimator made with scikit-learn's names is the one made with ours: the same [model] table and
+    the same fitted model; get_params, set_params and clone keep the names as given."""
+    X, y = iris
+    assert sk._table(*X.shape) == ours._table(*X.shape)
+    a, b = clone(sk).fit(X, y), clone(ours).fit(X, y)
+    assert a.model_.to_json() == b.model_.to_json()
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+    assert clone(sk).get_params() == sk.get_params()
+    again = type(sk)().set_params(**sk.get_params())
+    assert again.get_params() == sk.get_params()
+    assert again._table(*X.shape) == ours._table(*X.shape)
+
+
+def test_sklearn_names_in_grid_search_and_conflicts(iris):
+    X, y = iris
+    gs = GridSearchCV(underfoot.KNNClassifier(), {"n_neighbors": [1, 9]}, cv=3).fit(X, y)
+    assert gs.best_params_["n_neighbors"] in (1, 9) and gs.best_estimator_.n_neighbors == gs.best_params_["n_neighbors"]
+    with pytest.raises(ValueError, match="num_trees=50 and n_estimators=10 set the same parameter; give one of them"):
+        underfoot.RandomForestClassifier(num_trees=50, n_estimators=10).fit(X, y)
+    underfoot.RandomForestClassifier(num_trees=10, n_estimators=10).fit(X, y)  # the same value twice is fine
+    cores = os.cpu_count() or 1
+    assert "threads = %d" % cores in underfoot.RandomForestClassifier(n_jobs=-1)._table(*X.shape)
+    assert "threads = %d" % max(1, cores - 1) in underfoot.RandomForestClassifier(n_jobs=-2)._table(*X.shape)
+    with pytest.raises(ValueError, match="n_jobs: 0 is not a number of threads"):
+        underfoot.RandomForestClassifier(n_jobs=0).fit(X, y)
+    with pytest.raises(ValueError, match="random_state: the C\\+\\+ trainers take an integer seed"):
+        underfoot.RandomForestClassifier(random_state=np.random.RandomState(0)).fit(X, y)
+    with pytest.raises(ValueError, match="max_features: 'half' is not"):
+        underfoot.RandomForestClassifier(max_features="half").fit(X, y)
+    with pytest.raises(ValueError, match="learning_rate: the schedule 'adaptive' is not available"):
+        underfoot.MLPClassifier(learning_rate="adaptive").fit(X, y)
+    with pytest.raises(underfoot.RecipeError, match="model.max_depth"):
+        underfoot.XGBoostClassifier(max_depth=0).fit(X, y)  # xgboost's depth has no "unlimited": None is its default 6
 
 
 def test_errors_carry_the_cpp_messages(iris):

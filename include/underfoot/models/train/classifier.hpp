@@ -307,7 +307,8 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec);
 
 /// A fitted classifier from its ToJson() payload (dispatching on "type"). Validates every size and
 /// index (forest: child indices after their parent and inside its tree, feature < dim,
-/// class < num_classes) and throws std::invalid_argument naming the field.
+/// class < num_classes), and the optional names of a model file (ClassifierNames), and throws
+/// std::invalid_argument naming the field.
 std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload);
 
 /// The same, for a payload read from `name` (a model file, or a field of one): every refusal is an
@@ -319,13 +320,36 @@ std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload, co
 /// not fitted, io::ModelFileError naming `name` for what a loader would refuse.
 std::unique_ptr<Classifier> ValidateClassifier(const Classifier& classifier, const std::string& name);
 
+/// Names a model file of kind "classifier" may keep beside the model (docs/python.md): the optional
+/// payload fields "class_names" (one per class, class 0 first) and "feature_names" (one per feature
+/// of a row). An empty list means the field is absent: files without them (every file written
+/// before they existed) load as before. When present, a list has exactly NumClasses() / Dim()
+/// names, each passing io::CheckName, none twice; the loader refuses anything else.
+struct ClassifierNames {
+  std::vector<std::string> classes;
+  std::vector<std::string> features;
+
+  bool operator==(const ClassifierNames&) const = default;
+};
+
+/// A classifier with the names its model file keeps.
+struct NamedClassifier {
+  std::unique_ptr<Classifier> classifier;
+  ClassifierNames names;
+};
+
 /// Writes a fitted classifier as a model file of kind "classifier", after the loader's checks on
-/// its payload (nothing the loader would refuse is written). Throws std::logic_error if it is not
-/// fitted, io::ModelFileError naming the file for a refused payload, io::OutputFileError on I/O failure.
-void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier);
+/// its payload (nothing the loader would refuse is written), with `names` (empty lists are not
+/// written). Throws std::logic_error if it is not fitted, io::ModelFileError naming the file for a
+/// refused payload or names, io::OutputFileError on I/O failure.
+void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier, const ClassifierNames& names = {});
 
 /// Reads a model file written by SaveClassifier. Throws io::ModelFileError naming the file and
-/// the problem (envelope damage, or the payload field that is missing or out of range).
+/// the problem (envelope damage, or the payload field that is missing or out of range, names
+/// included).
 std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path);
+
+/// The same, with the names the file keeps (empty lists when it keeps none).
+NamedClassifier LoadNamedClassifier(const std::filesystem::path& path);
 
 }  // namespace underfoot::models::train
