@@ -58,6 +58,13 @@ foreach(kind foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest
   underfoot_firmware(fw_${kind} ${CMAKE_CURRENT_SOURCE_DIR}/${main} ${kind} 0)
   underfoot_firmware(fw_${kind}_empty ${CMAKE_CURRENT_SOURCE_DIR}/${main} ${kind} 1)
 endforeach()
+# A recipe model (issue 21): exported only when the BorealTC recordings are there to train it on.
+foreach(kind recipe recipe_mixed)
+  if(EXISTS "${UNDERFOOT_MCU_GEN_DIR}/${kind}/model.h")
+    underfoot_firmware(fw_${kind} ${CMAKE_CURRENT_SOURCE_DIR}/recipe_main.cpp ${kind} 0)
+    underfoot_firmware(fw_${kind}_empty ${CMAKE_CURRENT_SOURCE_DIR}/recipe_main.cpp ${kind} 1)
+  endif()
+endforeach()
 
 # The platform's self-test (formatting, init_array, libm, stack painting, exit codes): its output
 # must be the same on the host and under qemu, and a non-zero exit code must reach qemu's status

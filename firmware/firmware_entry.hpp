@@ -1,6 +1,7 @@
 #pragma once
 // The firmware images' entry points (extern "C", defined out of line and never inlined, so that
 // callgrind counts the instructions of each call by name; docs/mcu.md).
+#include <cstddef>
 #include <cstdint>
 
 /// Defined in model_info.cpp, a second translation unit that includes the same generated model
@@ -24,3 +25,8 @@ extern "C" std::int32_t underfoot_svm_predict(const float* features, float* prob
 
 /// wheel_energy_main.cpp: one frame; the label of a used sample (memberships written), else -1.
 extern "C" std::int32_t underfoot_wheel_energy_step(const float* frame, double* memberships);
+
+/// recipe_main.cpp: one sample of one stream into the recipe front end, and one window's
+/// classification (features -> the view's classifier -> the smoothing).
+extern "C" void underfoot_recipe_push(std::uint8_t stream, double time_s, const double* values);
+extern "C" void underfoot_recipe_classify(std::size_t view, const double* features, double* x, double* p, double* s);

@@ -54,6 +54,27 @@ for target in cortex-m4 cortex-m0plus; do
     --input-out "$g/svm/input.h" --host-out "$g/svm/host.txt"
   "$ref" "$g" "$target"
 done
+# A recipe model (issue 21), when the BorealTC recordings are beside the clone: the full view
+# (wheel + IMU, 138 features, a 20-tree forest) on a run with both streams, for both targets
+# with the STM32F4-class budget; and the wheel-only view over the whole MIXED run on the M4,
+# whose labels must be predict's.
+D=../shared/data/borealtc_husky
+kinds=(foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest10_int16 svm)
+if [[ -d $D ]]; then
+  "$U" -q train --recipe recipes/borealtc.toml --data "$D" --quick --view full -o "$work/recipe_full.model" >/dev/null
+  "$U" -q train --recipe recipes/borealtc.toml --data "$D" --quick --view required -o "$work/recipe_required.model" >/dev/null
+  for target in cortex-m4 cortex-m0plus; do
+    "$U" export -m "$work/recipe_full.model" --target "$target" -o "$gen/$target/recipe/model.h" \
+      --input "wheel=$D/ICE/pro_02.csv,imu=$D/ICE/imu_02.csv" --max-input 3000 \
+      --input-out "$gen/$target/recipe/input.h" --host-out "$gen/$target/recipe/host.txt"
+  done
+  "$U" export -m "$work/recipe_required.model" --target cortex-m4 -o "$gen/cortex-m4/recipe_mixed/model.h" --input "$D/MIXED" \
+    --input-out "$gen/cortex-m4/recipe_mixed/input.h" --host-out "$gen/cortex-m4/recipe_mixed/host.txt"
+  "$U" -q predict -m "$work/recipe_required.model" -i "$D/MIXED" --json "$work/recipe_mixed_predict.json" >/dev/null
+  kinds+=(recipe)
+else
+  echo "mcu_check: $D is not there: the recipe model's firmware is not checked"
+fi
 
 echo "== 2. build: host, cortex-m4, cortex-m0plus =="
 cmake --preset firmware-host -DUNDERFOOT_MCU_GEN_DIR="$PWD/$gen/cortex-m4" >/dev/null
@@ -76,7 +97,6 @@ for target in cortex-m4 cortex-m0plus; do
   [[ $rc -eq 7 ]] || { echo "mcu_check: a firmware exit code 7 came out of qemu on $target as $rc" >&2; exit 1; }
 done
 echo "platform self-test: identical on host, cortex-m4 and cortex-m0plus; exit codes reach qemu"
-kinds=(foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest10_int16 svm)
 for kind in "${kinds[@]}"; do
   build/firmware-host/firmware/fw_"$kind" >"$out/run/$kind.host.txt"
   scripts/mcu_qemu.sh cortex-m4 build/cortex-m4/firmware/fw_"$kind".elf "$out/run/$kind.cortex-m4.txt"
@@ -95,6 +115,14 @@ for kind in "${kinds[@]}"; do
       --name "$kind: qemu cortex-m4 vs the host library"
   fi
 done
+
+if [[ -f $gen/cortex-m4/recipe_mixed/model.h ]]; then
+  # The whole MIXED run on the M4: the host library's lines, and predict's labels and accuracy.
+  scripts/mcu_qemu.sh cortex-m4 build/cortex-m4/firmware/fw_recipe_mixed.elf "$out/run/recipe_mixed.cortex-m4.txt"
+  /usr/bin/python3 scripts/mcu_compare.py "$out/run/recipe_mixed.cortex-m4.txt" "$gen/cortex-m4/recipe_mixed/host.txt" \
+    --name "recipe_mixed: qemu cortex-m4 vs the host library"
+  /usr/bin/python3 scripts/mcu_recipe_accuracy.py "$out/run/recipe_mixed.cortex-m4.txt" "$work/recipe_mixed_predict.json" "$out/recipe_mixed.json"
+fi
 
 echo "== 4. sizes and budgets; 5. instruction counts =="
 /usr/bin/python3 scripts/mcu_report.py --out "$out" --gen "$gen" --kinds "${kinds[@]}"

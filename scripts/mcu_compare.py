@@ -3,9 +3,9 @@
 
   mcu_compare.py A B [--tol 1e-5] [--min-label-agreement F] [--name NAME]
 
-Event lines ("stride", "impact", "sample", "row") are matched in order by their first two tokens
+Event lines ("stride", "impact", "sample", "row", "window") are matched in order by their first two tokens
 (kind and number). Every other "key value" pair must agree exactly (labels, sample indices), and
-every float field (8 hex digits after "p" or "m") within --tol absolutely. With
+every float field (8 hex digits after "p", "m" or "s") within --tol absolutely. With
 --min-label-agreement F (a fraction), labels may differ on up to 1 - F of the events (a fixed-point
 model against the float host) and probabilities are not compared; the agreement is printed.
 "model", "stack" and "checksum" lines are information, not compared. Exits 1 on any mismatch,
@@ -15,8 +15,8 @@ import argparse
 import struct
 import sys
 
-EVENTS = ("stride", "impact", "sample", "row")
-FLOAT_TAGS = ("p", "m")
+EVENTS = ("stride", "impact", "sample", "row", "window")
+FLOAT_TAGS = ("p", "m", "s")
 
 
 def parse(path):
@@ -37,7 +37,7 @@ def parse(path):
     return events, done
 
 
-KEYS = ("sample", "label", "memory") + FLOAT_TAGS
+KEYS = ("sample", "label", "memory", "view", "smoothed") + FLOAT_TAGS
 
 
 def fields(tokens):

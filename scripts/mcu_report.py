@@ -20,7 +20,9 @@ import subprocess
 import sys
 
 TARGETS = ("cortex-m4", "cortex-m0plus")
-BUDGETS = {("foot_force", "cortex-m4"): (8 * 1024, 1024)}
+BUDGETS = {("foot_force", "cortex-m4"): (8 * 1024, 1024),
+           # The BorealTC full-view recipe model (20 trees) on an STM32F4-class part (issue 21).
+           ("recipe", "cortex-m4"): (256 * 1024, 64 * 1024)}
 # emlearn's published figure for 10 trees of depth 10 on 60 features on a Cortex-M4F (bytes).
 EMLEARN = {"forest10": 4.6 * 1024, "forest10_int16": 2.2 * 1024}
 # Entry points counted per call, and where the number of calls comes from.
@@ -32,6 +34,7 @@ ENTRY = {
     "forest10": [("underfoot_forest_predict", "done", "per prediction")],
     "forest10_int16": [("underfoot_forest_predict", "done", "per prediction")],
     "svm": [("underfoot_svm_predict", "done", "per prediction")],
+    "recipe": [("underfoot_recipe_push", "num_samples", "per sample (windows included)"), ("underfoot_recipe_classify", "done", "per window")],
 }
 MHZ = 168.0
 
@@ -63,7 +66,7 @@ def callgrind(exe, functions, workdir):
     outfile = f"{workdir}/callgrind.{exe.rsplit('/', 1)[-1]}.out"
     subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={outfile}", exe], check=True, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL)
-    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", outfile], check=True, capture_output=True, text=True).stdout
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", outfile], check=True, capture_output=True, text=True).stdout
     counts = {}
     for line in text.splitlines():
         m = re.match(r"\s*([\d,]+)\s+(?:\([^)]*\)\s+)?(?:\S*:)?(\w+)", line)
@@ -115,6 +118,8 @@ def main():
                 n = output_int(host_out, "done")
             elif source == "samples":
                 n = header_int(input_h, "kSamples")
+            elif source == "num_samples":
+                n = header_int(input_h, "kNumSamples")
             else:
                 n = header_int(input_h, "kFrames")
             per = counts[function] / n

@@ -107,13 +107,13 @@ const WheelEnergyFunctions kWheelEnergyFunctions = {&models::FitHarmonicSurfaceM
 // The recipe front end (issue 21) at the BorealTC model's capacities, and its member templates.
 using EmbeddedRecipeFrontEnd = features::RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>;
 template class features::RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>;
-std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const double* values);
-std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const double* values) {
+std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const features::RecipeFrontEndSpec& spec, const double* values);
+std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, const features::RecipeFrontEndSpec& spec, const double* values) {
   std::uint32_t windows = 0;
   const auto count = [&windows](const features::RecipeWindow& w) { windows += w.valid_streams != 0 ? 1U : 0U; };
-  (void)front_end.Push(0, 0.0, values, count);
-  front_end.EndStream(1, count);
-  front_end.Finish(count);
+  (void)front_end.Push(spec, 0, 0.0, values, count);
+  front_end.EndStream(spec, 1, count);
+  front_end.Finish(spec, count);
   return windows;
 }
 }  // namespace underfoot

@@ -28,6 +28,10 @@
 #include "underfoot/models/train/svm_mcu_build.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/recipe_front_end_spec.hpp"
+#include "underfoot/pipelines/recipe_live.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
+#include "underfoot/features/recipe_front_end.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 
 namespace underfoot::pipelines {
@@ -528,6 +532,293 @@ McuExport ExportSvm(const fs::path& path, const McuExportOptions& o) {
   return e;
 }
 
+// ---- recipe_model
+
+/// sizeof(T<k>) for k classes from two instantiations: the smoothers' arrays of k 8-byte values
+/// come first and every other member is 8-byte aligned, so the size is affine in k.
+template <template <std::size_t> class T>
+std::size_t AffineBytes(std::size_t k) {
+  return sizeof(T<1>) + (k - 1) * (sizeof(T<2>) - sizeof(T<1>));
+}
+
+/// One sample of a replayed recording, in time order across its streams.
+struct ReplaySample {
+  std::size_t stream;
+  double t;
+  std::vector<double> values;
+};
+
+McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
+  const RecipeModel m = LoadRecipeModel(path);
+  const Recipe& r = m.recipe();
+  const std::size_t C = m.classes().size();
+  // Which classifier: one kind for every view (the recipe's model). kNN, MLP, logistic regression,
+  // the decision tree and xgboost have no microcontroller form here yet.
+  const std::string kind = std::string(m.views.front().classifier->Kind());
+  if (kind != "random_forest" && kind != "gaussian_nb" && kind != "svm" && kind != "knn") {
+    throw std::invalid_argument(fmt::format("{}: a recipe model with a {} classifier has no microcontroller export (random_forest, "
+                                            "gaussian_nb, knn and svm have one; train with --model to change it)",
+                                            path.string(), kind));
+  }
+  OwnedRecipeFrontEndSpec fe;
+  MakeRecipeFrontEndSpec(m, LiveOptions{}, fe);
+  // Buffered samples per stream: what arrives while the clock waits for another stream, the
+  // slowest required stream's period or an optional stream's silence timeout, twice, plus a few.
+  double slowest_required = 0.0, longest_timeout = 0.0;
+  for (std::size_t s = 0; s < r.streams.size(); ++s) {
+    if (r.streams[s].required) slowest_required = std::max(slowest_required, 1.0 / m.stream_rate_hz[s]);
+    else longest_timeout = std::max(longest_timeout, fe.streams[s].optional_timeout_s);
+  }
+  std::size_t buffered = 8;
+  for (std::size_t s = 0; s < r.streams.size(); ++s) {
+    const double wait = r.streams[s].required ? std::max(slowest_required, longest_timeout) : slowest_required;
+    buffered = std::max(buffered, 2 * static_cast<std::size_t>(std::ceil(m.stream_rate_hz[s] * wait)) + 4);
+  }
+  const std::size_t S = r.streams.size(), W = fe.max_width, CH = r.channel_names.size(), L = r.window_samples, N = fe.max_nfft,
+                    NF = m.plan().size(), K = std::max<std::size_t>(fe.max_stats, 1), stack = fe.spec.max_stack;
+  McuExport e;
+  e.kind = kRecipeModelKind;
+  const std::size_t front_end_bytes = features::RecipeFrontEndBytes(S, W, CH, buffered, L, N, NF);
+  e.state_ram_bytes = front_end_bytes + AffineBytes<models::EmaSmoother>(C) + AffineBytes<models::HmmForwardFilter>(C);
+  std::string h = Preamble(e.kind, path, o.target,
+                           "#include \"underfoot/features/recipe_front_end.hpp\"\n#include \"underfoot/models/compact_forest.hpp\"\n"
+                           "#include \"underfoot/models/gaussian_nb.hpp\"\n#include \"underfoot/models/knn.hpp\"\n#include \"underfoot/models/svm_rbf.hpp\"\n"
+                           "#include \"underfoot/models/temporal_smoothing.hpp\"\n");
+  h += "namespace uf = underfoot;\nnamespace ufe = underfoot::features;\n";
+  h += ClassNames(m.classes());
+  const auto u = [](auto v) { return std::to_string(v); };
+  h += fmt::format("inline constexpr std::size_t kNumStreams = {}, kWidth = {}, kNumChannels = {}, kBuffered = {}, kWindow = {}, kNfft = {},\n"
+                   "    kNumFeatures = {}, kMaxStats = {}, kStack = {};\n",
+                   S, W, CH, buffered, L, N, NF, K, stack);
+  std::vector<std::string> stream_names;
+  for (const auto& st : r.streams) stream_names.push_back(st.name);
+  h += fmt::format("inline constexpr const char* kStreamNames[kNumStreams] = {{{}}};\n", List(stream_names, Quoted));
+  h += fmt::format("inline constexpr ufe::RecipeStreamInfo kStreams[kNumStreams] = {{\n    {}}};\n",
+                   List(fe.streams, [](const features::RecipeStreamInfo& s) {
+                     return fmt::format("{{{}, {}, {}, {}, {}}}", s.first_channel, s.channels, Bool(s.required), D(s.gap_s), D(s.optional_timeout_s));
+                   }, 2));
+  h += fmt::format("inline constexpr std::uint32_t kChannelStreams[kNumChannels] = {{{}}};\n", List(fe.channel_streams, u, 16));
+  // Arrays of size 0 are not C++: an empty part is one placeholder behind an empty span.
+  const auto array = [&](const char* type, const char* name, const auto& v, auto&& fn, const char* placeholder, std::size_t per_line) {
+    h += fmt::format("inline constexpr {} {}[{}] = {{\n    {}}};\n", type, name, std::max<std::size_t>(v.size(), 1),
+                     v.empty() ? std::string(placeholder) : List(v, fn, per_line));
+  };
+  array("ufe::RecipeDerivedInfo", "kDerived", fe.derived,
+        [](const features::RecipeDerivedInfo& d) { return fmt::format("{{{}, {}, {}}}", d.first_instr, d.instrs, d.streams); }, "{}", 4);
+  array("ufe::RecipeInstr", "kProgram", fe.program, [](const features::RecipeInstr& in) {
+    return fmt::format("{{static_cast<ufe::RecipeOp>({}), {}, {}}}", static_cast<int>(in.op), in.channel, D(in.value));
+  }, "{}", 3);
+  array("ufe::RecipeBlockInfo", "kBlocks", fe.blocks, [](const features::RecipeBlockInfo& b) {
+    return fmt::format("{{static_cast<ufe::RecipeBlockKind>({}), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}}}", static_cast<int>(b.kind),
+                       b.first_channel, b.channels, b.first_stat, b.stats, b.first_band, b.bands, b.nfft, Bool(b.log), Bool(b.hann),
+                       b.first_pair, b.pairs);
+  }, "{}", 2);
+  array("std::uint16_t", "kBlockChannels", fe.block_channels, u, "0", 20);
+  array("ufe::WindowStat", "kStats", fe.stats, [](features::WindowStat s) { return fmt::format("static_cast<ufe::WindowStat>({})", static_cast<int>(s)); },
+        "{}", 4);
+  array("ufe::FrequencyBand", "kBands", fe.bands, [](const features::FrequencyBand& b) { return fmt::format("{{{}, {}}}", D(b.lo_hz), D(b.hi_hz)); },
+        "{}", 4);
+  array("std::uint16_t", "kPairs", fe.pairs, u, "0", 20);
+  h += fmt::format("inline constexpr std::uint32_t kFeatureStreams[kNumFeatures] = {{\n    {}}};\n", List(fe.feature_streams, u, 20));
+  const auto& sp = fe.spec;
+  h += fmt::format(
+      "/// The front end (features/recipe_front_end.hpp): clock, interpolation, gaps, derived channels, windows, descriptors.\n"
+      "inline constexpr ufe::RecipeFrontEndSpec kFrontEnd = {{\n"
+      "    .streams = {{kStreams, kNumStreams}}, .num_stream_channels = {}, .num_channels = {}, .channel_streams = {{kChannelStreams, kNumChannels}},\n"
+      "    .derived = {{kDerived, {}}}, .program = {{kProgram, {}}}, .max_stack = {}, .clock_rate_hz = {}, .hold = {}, .window = {}, .hop = {},\n"
+      "    .blocks = {{kBlocks, {}}}, .block_channels = {{kBlockChannels, {}}}, .stats = {{kStats, {}}}, .bands = {{kBands, {}}}, .pairs = {{kPairs, {}}},\n"
+      "    .feature_streams = {{kFeatureStreams, kNumFeatures}}, .required_streams = {}, .all_streams = {}, .clock_jump_s = {}}};\n"
+      "using FrontEnd = ufe::RecipeFrontEnd<kNumStreams, kWidth, kNumChannels, kBuffered, kWindow, kNfft, kNumFeatures, kMaxStats, kStack>;\n"
+      "static_assert(FrontEnd::Check(kFrontEnd).has_value(), \"the front end does not fit its capacities\");\n",
+      sp.num_stream_channels, sp.num_channels, fe.derived.size(), fe.program.size(), sp.max_stack, D(sp.clock_rate_hz), Bool(sp.hold), sp.window,
+      sp.hop, fe.blocks.size(), fe.block_channels.size(), fe.stats.size(), fe.bands.size(), fe.pairs.size(), sp.required_streams, sp.all_streams,
+      D(sp.clock_jump_s));
+  // The views and their classifiers.
+  std::size_t data = 0;
+  h += fmt::format("inline constexpr std::size_t kNumViews = {};\ninline constexpr const char* kViewNames[kNumViews] = {{{}}};\n", m.views.size(),
+                   List(m.views, [](const RecipeModelView& v) { return Quoted(v.name); }));
+  h += fmt::format("inline constexpr std::uint32_t kViewStreams[kNumViews] = {{{}}};\n",
+                   List(m.views, [](const RecipeModelView& v) { return std::to_string(v.streams); }));
+  std::string predict_cases;
+  std::vector<std::string> view_report;
+  for (std::size_t vi = 0; vi < m.views.size(); ++vi) {
+    const auto& v = m.views[vi];
+    const std::size_t D_ = v.columns.size();
+    h += fmt::format("// ---- view {} ({}): {} features\n", vi, v.name, D_);
+    h += fmt::format("inline constexpr std::size_t kDim{} = {};\ninline constexpr std::uint16_t kColumns{}[kDim{}] = {{\n    {}}};\n", vi, D_, vi, vi,
+                     List(v.columns, u, 20));
+    data += D_ * 2;
+    if (kind == "random_forest") {
+      const auto* rf = dynamic_cast<const models::train::RandomForestClassifier*>(v.classifier.get());
+      const auto forest = models::train::BuildCompactForest(rf->model());
+      // Each view's forest in a namespace of its own (ForestBody names its arrays for one forest).
+      h += fmt::format("namespace view{} {{\n{}}}  // namespace view{}\n", vi, ForestBody(forest, false), vi);
+      data += ForestDataBytes(forest, false);
+      predict_cases += fmt::format("    case {}: return uf::models::CompactForestPredictProbaWide<double>(view{}::Forest(), {{x, kDim{}}}, {{proba, kNumClasses}});\n",
+                                   vi, vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, random forest of {} trees, {} internal nodes", v.name, D_, forest.tree_offset.size(),
+                                        forest.nodes_f32.size()));
+    } else if (kind == "gaussian_nb") {
+      const auto* nb = dynamic_cast<const models::train::GaussianNbClassifier*>(v.classifier.get());
+      const auto& g = nb->model();
+      h += fmt::format("inline constexpr double kPrior{}[kNumClasses] = {{{}}};\n", vi, List(g.prior, [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr double kMean{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi, List(g.mean, [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr double kVar{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi, List(g.var, [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr uf::models::GaussianNbView NaiveBayes{}() {{ return {{kPrior{}, kMean{}, kVar{}, kDim{}}}; }}\n", vi, vi, vi, vi, vi);
+      data += 8 * (g.prior.size() + g.mean.size() + g.var.size());
+      predict_cases += fmt::format("    case {}: return uf::models::GaussianNbPredictProba(NaiveBayes{}(), {{x, kDim{}}}, {{proba, kNumClasses}});\n", vi, vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, Gaussian naive Bayes (double)", v.name, D_));
+    } else if (kind == "knn") {
+      const auto* knn = dynamic_cast<const models::train::KnnClassifier*>(v.classifier.get());
+      const auto& set = knn->set();
+      const std::size_t k = std::get<models::train::KnnParams>(knn->Spec()).k;
+      const bool standardize = !knn->mean().empty();
+      h += fmt::format("inline constexpr std::size_t kRows{} = {}, kK{} = {};\n", vi, set.rows(), vi, k);
+      h += fmt::format("/// The training rows{}, row-major.\ninline constexpr double kKnnRows{}[kRows{} * kDim{}] = {{\n    {}}};\n",
+                       standardize ? " (standardised)" : "", vi, vi, vi, List(set.features(), [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr std::int32_t kKnnLabels{}[kRows{}] = {{\n    {}}};\n", vi, vi, List(set.labels(), u, 30));
+      h += fmt::format("inline constexpr double kKnnMean{}[kDim{}] = {{{}}};\ninline constexpr double kKnnScale{}[kDim{}] = {{{}}};\n", vi, vi,
+                       standardize ? List(knn->mean(), [](double x) { return D(x); }, 6) : std::string(), vi, vi,
+                       standardize ? List(knn->scale(), [](double x) { return D(x); }, 6) : std::string());
+      h += fmt::format(
+          "inline std::int32_t Knn{0}(const double* x, double* proba) {{\n"
+          "  double z[kDim{0}];\n"
+          "  for (std::size_t j = 0; j < kDim{0}; ++j) z[j] = {1};\n"
+          "  return uf::models::KnnPredictProba<double, double>({{kKnnRows{0}, kKnnLabels{0}, kDim{0}, kNumClasses}}, kK{0}, {{z, kDim{0}}}, {{proba, kNumClasses}});\n"
+          "}}\n",
+          vi, standardize ? fmt::format("(x[j] - kKnnMean{}[j]) / kKnnScale{}[j]", vi, vi) : std::string("x[j]"));
+      data += 8 * set.features().size() + 4 * set.rows() + (standardize ? 16 * D_ : 0);
+      predict_cases += fmt::format("    case {}: return Knn{}(x, proba);\n", vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, kNN (k = {}) over {} training rows (double)", v.name, D_, k, set.rows()));
+    } else {
+      const auto* svm = dynamic_cast<const models::train::SvmClassifier*>(v.classifier.get());
+      const auto a = models::train::BuildSvmRbfArrays<double>(svm->model());
+      const auto arr = [&](const std::string& name, const std::vector<double>& x) {
+        h += fmt::format("inline constexpr double {}{}[{}] = {{\n    {}}};\n", name, vi, std::max<std::size_t>(x.size(), 1),
+                         x.empty() ? std::string("0.0") : List(x, [](double y) { return D(y); }, 6));
+        data += 8 * x.size();
+      };
+      arr("kSupportVectors", a.sv);
+      arr("kSvCoef", a.coef);
+      arr("kRho", a.rho);
+      arr("kProbA", a.prob_a);
+      arr("kProbB", a.prob_b);
+      arr("kMean", a.mean);
+      arr("kScale", a.scale);
+      h += fmt::format("inline constexpr std::int32_t kLabel{}[{}] = {{{}}};\n", vi, a.label.size(), List(a.label, u, 20));
+      h += fmt::format("inline constexpr std::int32_t kNSv{}[{}] = {{{}}};\n", vi, a.n_sv.size(), List(a.n_sv, u, 20));
+      h += fmt::format(
+          "inline constexpr uf::models::SvmRbfView<double> Svm{0}() {{\n"
+          "  return {{{{kSupportVectors{0}, {1}}}, {{kSvCoef{0}, {2}}}, {{kRho{0}, {3}}}, {{kProbA{0}, {4}}}, {{kProbB{0}, {5}}}, kLabel{0}, kNSv{0},\n"
+          "          {{kMean{0}, {6}}}, {{kScale{0}, {7}}}, {8}, kDim{0}, kNumClasses}};\n}}\n",
+          vi, a.sv.size(), a.coef.size(), a.rho.size(), a.prob_a.size(), a.prob_b.size(), a.mean.size(), a.scale.size(), D(a.gamma));
+      predict_cases += fmt::format("    case {}: return uf::models::SvmRbfPredictProba<double, double>(Svm{}(), {{x, kDim{}}}, {{proba, kNumClasses}});\n",
+                                   vi, vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, RBF SVM, {} support vectors (double)", v.name, D_, a.sv.size() / std::max<std::size_t>(a.dim, 1)));
+    }
+  }
+  h += fmt::format("inline constexpr std::size_t kViewDims[kNumViews] = {{{}}};\n",
+                   List(m.views, [](const RecipeModelView& v) { return std::to_string(v.columns.size()); }));
+  {
+    std::vector<std::string> names;
+    for (std::size_t vi = 0; vi < m.views.size(); ++vi) names.push_back(fmt::format("kColumns{}", vi));
+    h += fmt::format("inline constexpr const std::uint16_t* kViewColumns[kNumViews] = {{{}}};\n", fmt::join(names, ", "));
+  }
+  h += fmt::format(
+      "/// The classifier of view v on its features x (kDim<v> values gathered by kColumns<v>): the label, and kNumClasses\n"
+      "/// probabilities into proba.\n"
+      "inline std::int32_t PredictView(std::size_t v, const double* x, double* proba) {{\n  switch (v) {{\n{}    default: return -1;\n  }}\n}}\n",
+      predict_cases);
+  // Smoothing over consecutive windows (RecipeSmoother): the priors of the first view, floored.
+  std::vector<double> priors = m.views.front().priors;
+  for (double& p : priors) p = std::max(p, 1e-6);
+  h += fmt::format("inline constexpr int kSmoothing = {};  // 0 none, 1 EMA, 2 HMM forward filter\n", static_cast<int>(r.smoothing.type));
+  h += fmt::format("inline constexpr double kAlpha = {}, kSwitchProbability = {};\ninline constexpr double kPriors[kNumClasses] = {{{}}};\n",
+                   D(r.smoothing.alpha), D(r.smoothing.switch_probability), List(priors, [](double x) { return D(x); }, 6));
+  h += "/// What persists: the front end and the smoothing.\nstruct State {\n  FrontEnd front_end;\n"
+       "  uf::models::EmaSmoother<kNumClasses> ema;\n  uf::models::HmmForwardFilter<kNumClasses> hmm;\n};\n";
+  h += StateAssert(e.state_ram_bytes);
+  h += "}  // namespace underfoot_model\n";
+  e.model_data_bytes = data;
+  e.header = std::move(h);
+  e.report.push_back(fmt::format("recipe_model {}: {} streams, {} channels ({} derived), windows of {} clock samples every {}, {} features, {} classes",
+                                 r.name, S, CH, r.derived.size(), L, r.hop_samples, NF, C));
+  for (const auto& line : view_report) e.report.push_back(line);
+  e.report.push_back(fmt::format("front end state: {} bytes ({} samples buffered per stream, a {}-sample window of {} channels, FFT of {})",
+                                 front_end_bytes, buffered, L, CH, N));
+
+  if (!o.input.empty()) {
+    // A run folder, or STREAM=FILE pairs separated by commas.
+    std::vector<std::string> parts;
+    if (fs::is_directory(o.input)) {
+      parts.push_back(o.input.string());
+    } else {
+      std::string rest = o.input.string();
+      for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest = rest.substr(at + 1)) parts.push_back(rest.substr(0, at));
+      parts.push_back(rest);
+    }
+    const RunInfo run = FindRecording(m, parts);
+    std::vector<ReplaySample> samples;
+    for (std::size_t s = 0; s < S; ++s) {
+      if (!run.files[s]) continue;
+      RecipeLineParser parser(r, s);
+      io::InputLineReader in(*run.files[s], io::kRecordingCsvLimits);
+      std::string line;
+      std::size_t line_no = 0;
+      while (in.Next(line)) {
+        ++line_no;
+        const auto p = parser.Parse(line);
+        if (p.status == RecipeLineParser::Status::kBad) {
+          throw std::invalid_argument(fmt::format("{}:{}:{}: {}", run.files[s]->string(), line_no, p.column, p.error));
+        }
+        if (p.status != RecipeLineParser::Status::kSample) continue;
+        ReplaySample x{s, p.time_s, {}};
+        x.values.assign(p.values.begin(), p.values.end());  // exact: the firmware reads the same doubles
+        samples.push_back(std::move(x));
+      }
+    }
+    std::stable_sort(samples.begin(), samples.end(), [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
+    if (o.max_input != 0 && samples.size() > o.max_input) samples.resize(o.max_input);
+    if (samples.empty()) throw std::invalid_argument(fmt::format("{}: no sample in the input", o.input.string()));
+    // The host: the live recognizer on the same values, as `underfoot stream` runs it.
+    RecipeLiveRecognizer live(m, LiveOptions{});
+    std::vector<LiveRecord> records;
+    for (std::size_t s = 0; s < S; ++s) {
+      if (!run.files[s]) live.EndStream(s, records);
+    }
+    for (const auto& x : samples) live.Push(x.stream, x.t, x.values, records);
+    live.Finish(records);
+    std::string out;
+    std::size_t windows = 0;
+    for (const auto& rec : records) {
+      if (rec.kind != LiveRecord::Kind::kWindow) continue;
+      const auto& w = rec.window;
+      ++windows;
+      out += fmt::format("window {} view {} label {} smoothed {} p", w.window, w.view, w.label, w.smoothed_label);
+      for (const double v : w.probabilities) AppendBits(out, v);
+      out += " s";
+      for (const double v : w.smoothed) AppendBits(out, v);
+      out += "\n";
+    }
+    out += fmt::format("done {}\n", windows);
+    e.host_output = std::move(out);
+    std::string ih = InputPreamble(e.kind, o.input);
+    ih += fmt::format("inline constexpr std::size_t kNumSamples = {}, kWidth = {};\n", samples.size(), W);
+    ih += "struct Sample {\n  std::uint8_t stream;\n  double time_s;\n  double values[kWidth];\n};\n";
+    ih += fmt::format("/// Every stream's samples of {}, in time order.\ninline constexpr Sample kSamples[kNumSamples] = {{\n", run.name);
+    for (const auto& x : samples) {
+      ih += fmt::format("    {{{}, {}, {{{}}}}},\n", x.stream, D(x.t), List(x.values, [](double v) { return D(v); }, 16));
+    }
+    ih += "};\n";
+    ih += fmt::format("/// Streams without a file in this input (ended from the start).\ninline constexpr bool kMissing[{}] = {{{}}};\n", S,
+                      List(run.files, [](const auto& f) { return Bool(!f.has_value()); }));
+    ih += "}  // namespace underfoot_input\n";
+    e.input_header = std::move(ih);
+    e.report.push_back(fmt::format("input: run {}, {} samples in time order, {} windows on the host", run.name, samples.size(), windows));
+  }
+  return e;
+}
+
 }  // namespace
 
 std::string McuFloatBits(double v) { return Bits(v); }
@@ -586,9 +877,11 @@ McuExport ExportModelForMcu(const fs::path& model_path, const McuExportOptions& 
     e = with_file([&] { return ExportWheelEnergy(model_path, options); });
   } else if (kind == "classifier") {
     e = with_file([&] { return ExportSvm(model_path, options); });
+  } else if (kind == kRecipeModelKind) {
+    e = with_file([&] { return ExportRecipe(model_path, options); });
   } else {
     throw std::invalid_argument(fmt::format("{}: a '{}' model has no microcontroller export (foot_force, impact_pad, wheel_energy, "
-                                            "classifier with an SVM)",
+                                            "recipe_model, classifier with an SVM)",
                                             model_path.string(), kind));
   }
   e.report.push_back(fmt::format("state RAM on {}: {} bytes (exact: the header static_asserts sizeof(State)); model data: {} bytes of flash",

@@ -16,6 +16,7 @@
 
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/features/recipe_front_end.hpp"
+#include "underfoot/pipelines/mcu_export.hpp"
 #include "underfoot/pipelines/recipe_front_end_spec.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
@@ -187,7 +188,7 @@ std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const
   MakeRecipeFrontEndSpec(model, LiveOptions{}, spec);
   EXPECT_TRUE(TestFrontEnd::Check(spec.spec).has_value());
   auto fe = std::make_unique<TestFrontEnd>();
-  fe->Start(&spec.spec);
+  fe->Start();
   struct Sample {
     double t;
     std::size_t stream;
@@ -210,10 +211,10 @@ std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const
     if (w.valid_streams != 0) out.emplace_back(w.index, std::vector<double>(w.features.begin(), w.features.end()));
   };
   for (std::size_t s = 0; s < run.files.size(); ++s) {
-    if (!run.files[s]) fe->EndStream(s, on_window);
+    if (!run.files[s]) fe->EndStream(spec.spec, s, on_window);
   }
-  for (const auto& s : samples) fe->Push(s.stream, s.t, s.values.data(), on_window);
-  fe->Finish(on_window);
+  for (const auto& s : samples) fe->Push(spec.spec, s.stream, s.t, s.values.data(), on_window);
+  fe->Finish(spec.spec, on_window);
   return out;
 }
 
@@ -414,6 +415,41 @@ TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {
   EXPECT_EQ(r.time_s, 0.25);
   EXPECT_EQ(r.values[0], 3.0);  // c
   EXPECT_EQ(r.values[1], 2.0);  // v
+}
+
+TEST_F(RecipeRuntime, ExportsTheFrontEndAndModelOrRefusesByName) {
+  WriteDataset();
+  Write("new/x/w_01.csv", Wheel(0, 5, 30));
+  Write("new/x/i_01.csv", Imu(0, 2.0, 26.0, 10.0, 13.0));
+  for (const char* kind : {"random_forest", "gaussian_nb", "knn", "svm"}) {
+    RecipeTrainOptions o;
+    o.model_type = kind;
+    const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, o);
+    const fs::path path = dir_ / fmt::format("{}.model", kind);
+    SaveRecipeModel(path, model);
+    McuExportOptions eo;
+    eo.input = dir_ / "new" / "x";
+    const McuExport e = ExportModelForMcu(path, eo);
+    EXPECT_NE(e.header.find("inline constexpr std::size_t kNumViews = 2;"), std::string::npos) << kind;
+    EXPECT_NE(e.header.find("struct State {"), std::string::npos) << kind;
+    EXPECT_NE(e.header.find(fmt::format("kStateRamBytes = {};", e.state_ram_bytes)), std::string::npos) << kind;
+    // The host lines are the live recognizer's windows on the same samples: as many as batch has.
+    const auto batch = PredictRecording(model, FindRecording(model, {eo.input.string()}));
+    const auto windows = static_cast<std::size_t>(std::count(e.host_output.begin(), e.host_output.end(), '\n')) - 1;
+    EXPECT_EQ(windows, batch.windows.size()) << kind;
+    EXPECT_NE(e.host_output.find(fmt::format("done {}", batch.windows.size())), std::string::npos) << kind;
+  }
+  RecipeTrainOptions mlp;
+  mlp.model_type = "logistic_regression";
+  const RecipeModel lr = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, mlp);
+  SaveRecipeModel(dir_ / "lr.model", lr);
+  try {
+    (void)ExportModelForMcu(dir_ / "lr.model", {});
+    ADD_FAILURE() << "a logistic regression was exported";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("logistic_regression classifier has no microcontroller export"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("lr.model"), std::string::npos) << e.what();
+  }
 }
 
 fs::path BorealDir() { return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" / "borealtc_husky"; }

@@ -75,7 +75,7 @@ struct RecipeFrontEndSpec {
   std::span<const std::uint32_t> feature_streams;  ///< per feature: the streams it needs
   std::uint32_t required_streams = 0, all_streams = 0;
   double clock_jump_s = 10.0;
-  [[nodiscard]] std::size_t num_features() const { return feature_streams.size(); }
+  [[nodiscard]] constexpr std::size_t num_features() const { return feature_streams.size(); }
 };
 
 /// Counters of one stream (fixed width: the same layout on the host and the target).
@@ -128,9 +128,10 @@ class RecipeFrontEnd {
     return true;
   }
 
-  /// Starts over on `spec` (which must outlive this object and pass Check).
-  void Start(const RecipeFrontEndSpec* spec) {
-    spec_ = spec;
+  /// Starts over. Every call takes the spec (constexpr data in flash on the target; it must pass
+  /// Check and be the same on every call): the state holds fixed-width members only, so that its
+  /// size is the same on the host that exports it and on the 32-bit target.
+  void Start() {
     for (std::size_t s = 0; s < kStreams; ++s) streams_[s] = StreamState{};
     counters_ = {};
     for (auto& c : stream_counters_) c = {};
@@ -140,11 +141,11 @@ class RecipeFrontEnd {
   /// One sample of `stream` (its channels in recipe order); `on_window(const RecipeWindow&)` is
   /// called for every window it completes.
   template <class OnWindow>
-  RecipeSampleVerdict Push(std::size_t stream, double t, const double* values, OnWindow&& on_window) {
-    if (stream >= spec_->streams.size()) return RecipeSampleVerdict::kNoSuchStream;
+  RecipeSampleVerdict Push(const RecipeFrontEndSpec& sp, std::size_t stream, double t, const double* values, OnWindow&& on_window) {
+    if (stream >= sp.streams.size()) return RecipeSampleVerdict::kNoSuchStream;
     auto& st = streams_[stream];
     auto& sc = stream_counters_[stream];
-    const std::size_t width = spec_->streams[stream].channels;
+    const std::size_t width = sp.streams[stream].channels;
     if (st.ended) {
       ++sc.after_end;
       return RecipeSampleVerdict::kAfterEnd;
@@ -155,7 +156,7 @@ class RecipeFrontEnd {
       ++sc.non_finite;
       return RecipeSampleVerdict::kNonFinite;
     }
-    if (st.started && std::fabs(t - st.last) > spec_->clock_jump_s) {
+    if (st.started && std::fabs(t - st.last) > sp.clock_jump_s) {
       ++counters_.clock_resets;
       ResetClock();
     }
@@ -183,21 +184,21 @@ class RecipeFrontEnd {
     st.silent = false;
     st.last = t;
     ++sc.samples;
-    Advance(on_window);
+    Advance(sp, on_window);
     return RecipeSampleVerdict::kAccepted;
   }
 
   template <class OnWindow>
-  void EndStream(std::size_t stream, OnWindow&& on_window) {
-    if (stream >= spec_->streams.size()) return;
+  void EndStream(const RecipeFrontEndSpec& sp, std::size_t stream, OnWindow&& on_window) {
+    if (stream >= sp.streams.size()) return;
     streams_[stream].ended = true;
-    Advance(on_window);
+    Advance(sp, on_window);
   }
 
   template <class OnWindow>
-  void Finish(OnWindow&& on_window) {
-    for (std::size_t s = 0; s < spec_->streams.size(); ++s) streams_[s].ended = true;
-    Advance(on_window);
+  void Finish(const RecipeFrontEndSpec& sp, OnWindow&& on_window) {
+    for (std::size_t s = 0; s < sp.streams.size(); ++s) streams_[s].ended = true;
+    Advance(sp, on_window);
   }
 
   [[nodiscard]] const RecipeFrontEndCounters& counters() const { return counters_; }
@@ -226,17 +227,16 @@ class RecipeFrontEnd {
     age_full_ = age_required_ = 0;
   }
 
-  [[nodiscard]] double RequiredNewest() const {
+  [[nodiscard]] double RequiredNewest(const RecipeFrontEndSpec& sp) const {
     double newest = std::numeric_limits<double>::infinity();
-    for (std::size_t s = 0; s < spec_->streams.size(); ++s) {
-      if (spec_->streams[s].required && streams_[s].last < newest) newest = streams_[s].last;
+    for (std::size_t s = 0; s < sp.streams.size(); ++s) {
+      if (sp.streams[s].required && streams_[s].last < newest) newest = streams_[s].last;
     }
     return newest;
   }
 
   template <class OnWindow>
-  void Advance(OnWindow& on_window) {
-    const RecipeFrontEndSpec& sp = *spec_;
+  void Advance(const RecipeFrontEndSpec& sp, OnWindow& on_window) {
     const std::size_t S = sp.streams.size();
     if (!clock_started_) {
       double t0 = -std::numeric_limits<double>::infinity();
@@ -250,7 +250,7 @@ class RecipeFrontEnd {
       k_ = 0;
     }
     for (;;) {
-      const double t_end = RequiredNewest();
+      const double t_end = RequiredNewest(sp);
       const double last_k = std::floor((t_end - t0_) * sp.clock_rate_hz + 1e-9);
       if (!(static_cast<double>(k_) <= last_k)) return;
       const double tk = t0_ + static_cast<double>(k_) / sp.clock_rate_hz;
@@ -301,7 +301,7 @@ class RecipeFrontEnd {
       }
       for (std::size_t d = 0; d < sp.derived.size(); ++d) {
         const std::size_t ch = sp.num_stream_channels + d;
-        const double y = Evaluate(sp.derived[d]);
+        const double y = Evaluate(sp, sp.derived[d]);
         if (std::isfinite(y)) {
           values_[ch] = y;
         } else {
@@ -310,16 +310,16 @@ class RecipeFrontEnd {
           if ((sp.derived[d].streams & ~sp.required_streams) == 0) required_ok = false;
         }
       }
-      EmitClockSample(full_ok, required_ok, on_window);
+      EmitClockSample(sp, full_ok, required_ok, on_window);
       ++k_;
     }
   }
 
-  [[nodiscard]] double Evaluate(const RecipeDerivedInfo& d) const {
+  [[nodiscard]] double Evaluate(const RecipeFrontEndSpec& sp, const RecipeDerivedInfo& d) const {
     double stack[kStack];
     std::size_t top = 0;
     for (std::size_t i = d.first_instr; i < static_cast<std::size_t>(d.first_instr) + d.instrs; ++i) {
-      const RecipeInstr& in = spec_->program[i];
+      const RecipeInstr& in = sp.program[i];
       switch (in.op) {
         case RecipeOp::kConst: stack[top++] = in.value; break;
         case RecipeOp::kChannel: stack[top++] = values_[in.channel]; break;
@@ -346,8 +346,7 @@ class RecipeFrontEnd {
   }
 
   template <class OnWindow>
-  void EmitClockSample(bool full_ok, bool required_ok, OnWindow& on_window) {
-    const RecipeFrontEndSpec& sp = *spec_;
+  void EmitClockSample(const RecipeFrontEndSpec& sp, bool full_ok, bool required_ok, OnWindow& on_window) {
     const std::size_t L = sp.window;
     for (std::size_t c = 0; c < sp.num_channels; ++c) ring_[c][ring_head_] = values_[c];
     ring_head_ = (ring_head_ + 1) % L;
@@ -366,12 +365,7 @@ class RecipeFrontEnd {
       on_window(w);
       return;
     }
-    for (std::size_t c = 0; c < sp.num_channels; ++c) {
-      std::size_t n = 0;
-      for (std::size_t i = ring_head_; i < L; ++i) linear_[c][n++] = ring_[c][i];
-      for (std::size_t i = 0; i < ring_head_; ++i) linear_[c][n++] = ring_[c][i];
-    }
-    if (!ComputeFeatures(w.valid_streams)) {
+    if (!ComputeFeatures(sp, w.valid_streams)) {
       ++counters_.descriptor_errors;
       w.valid_streams = 0;
       on_window(w);
@@ -384,12 +378,17 @@ class RecipeFrontEnd {
 
   /// FeaturePlan::Compute over the linearised window; channels whose streams are not all in
   /// `valid` give NaN features.
-  bool ComputeFeatures(std::uint32_t valid) {
-    const RecipeFrontEndSpec& sp = *spec_;
+  bool ComputeFeatures(const RecipeFrontEndSpec& sp, std::uint32_t valid) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
     const std::size_t L = sp.window;
     const auto usable = [&](std::size_t c) { return (sp.channel_streams[c] & valid) == sp.channel_streams[c]; };
-    const auto channel = [&](std::size_t c) { return std::span<const double>(linear_[c], L); };
+    // A channel's window, oldest sample first, in one of two buffers (a correlation needs two at once).
+    const auto channel = [&](std::size_t c, std::size_t slot = 0) {
+      std::size_t n = 0;
+      for (std::size_t i = ring_head_; i < L; ++i) linear_[slot][n++] = ring_[c][i];
+      for (std::size_t i = 0; i < ring_head_; ++i) linear_[slot][n++] = ring_[c][i];
+      return std::span<const double>(linear_[slot], L);
+    };
     std::size_t f = 0;
     for (const RecipeBlockInfo& b : sp.blocks) {
       switch (b.kind) {
@@ -434,7 +433,7 @@ class RecipeFrontEnd {
             if (!usable(a) || !usable(c)) {
               features_[f] = kNaN;
             } else {
-              const auto r = PearsonCorrelation<double>(channel(a), channel(c));
+              const auto r = PearsonCorrelation<double>(channel(a, 0), channel(c, 1));
               if (!r) return false;
               features_[f] = *r;
             }
@@ -446,7 +445,6 @@ class RecipeFrontEnd {
     return true;
   }
 
-  const RecipeFrontEndSpec* spec_ = nullptr;
   StreamState streams_[kStreams]{};
   RecipeFrontEndStreamCounters stream_counters_[kStreams]{};
   RecipeFrontEndCounters counters_{};
@@ -455,11 +453,28 @@ class RecipeFrontEnd {
   std::uint64_t k_ = 0;
   double values_[kChannels]{};
   double ring_[kChannels][kWindow]{};
-  double linear_[kChannels][kWindow]{};
+  double linear_[2][kWindow]{};
   std::uint32_t ring_head_ = 0;
   std::uint64_t age_full_ = 0, age_required_ = 0;
   double features_[kFeatures]{};
   Complex<double> fft_[kNfft]{};
 };
+
+/// sizeof(RecipeFrontEnd<...>) from its capacities (kStats and kStack size nothing): what
+/// `underfoot export` prints as the state's RAM before the target compiles it. The members are
+/// fixed-width and 8-byte aligned on the host and on the Cortex-M (AAPCS), so one formula serves
+/// both; the static_assert below and each exported header check it.
+constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width, std::size_t channels, std::size_t buffered,
+                                          std::size_t window, std::size_t nfft, std::size_t features) {
+  const auto align8 = [](std::size_t n) { return (n + 7) / 8 * 8; };
+  std::size_t n = streams * (8 * buffered * (1 + width) + 32);  // streams_
+  n += streams * sizeof(RecipeFrontEndStreamCounters) + sizeof(RecipeFrontEndCounters) + 1;  // counters, clock_started_
+  n = align8(n) + 16;                                            // t0_, k_
+  n += 8 * channels + 8 * channels * window + 16 * window + 4;  // values_, ring_, linear_, ring_head_
+  n = align8(n) + 16 + 8 * features + 16 * nfft;                 // ages, features_, fft_
+  return align8(n);
+}
+static_assert(sizeof(RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>) == RecipeFrontEndBytes(2, 6, 16, 64, 170, 256, 138));
+static_assert(sizeof(RecipeFrontEnd<3, 1, 5, 7, 9, 16, 11, 2, 3>) == RecipeFrontEndBytes(3, 1, 5, 7, 9, 16, 11));
 
 }  // namespace underfoot::features

@@ -127,6 +127,33 @@ inline std::int32_t CompactForestVote(const CompactForestView<T>& f, std::size_t
   return CompactLeafClass(ref);
 }
 
+/// The vote of tree t on double features against float thresholds: the comparison the host forest
+/// makes (its thresholds are float values, models/train/random_forest_train.hpp), so the votes are
+/// the host's on the host's own features (the recipe front end computes them in double).
+inline std::int32_t CompactForestVoteWide(const CompactForestView<float>& f, std::size_t t, const double* x) {
+  const CompactForestNode<float>* tree = f.nodes.data() + f.tree_offset[t];
+  std::int32_t ref = f.tree_root[t];
+  while (ref >= 0) {
+    const CompactForestNode<float>& n = tree[ref];
+    ref = x[n.feature] <= static_cast<double>(n.threshold) ? n.left : n.right;
+  }
+  return CompactLeafClass(ref);
+}
+
+/// CompactForestPredictProba on double features (CompactForestVoteWide).
+template <class P>
+std::int32_t CompactForestPredictProbaWide(const CompactForestView<float>& f, std::span<const double> x, std::span<P> proba) {
+  assert(x.size() == f.dim && proba.size() >= f.num_classes);
+  for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] = 0;
+  for (std::size_t t = 0; t < f.num_trees(); ++t) proba[static_cast<std::size_t>(CompactForestVoteWide(f, t, x.data()))] += 1;
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < f.num_classes; ++c)
+    if (proba[c] > proba[best]) best = c;
+  const auto n = static_cast<P>(f.num_trees());
+  for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] /= n;
+  return static_cast<std::int32_t>(best);
+}
+
 /// Predicts the class of x (dim values, quantised for int16) and writes the vote shares
 /// (num_classes values) into proba. No allocation: the votes are counted in proba itself.
 template <class T, class P>
