@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -94,6 +95,17 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
       start = comma + 1;
     }
     if (!have_header) {
+      // A first line of numbers is data, not a header: read as one, its row would be lost and its
+      // numbers would name the columns.
+      const bool numbers = std::all_of(t.columns.begin(), t.columns.end(), [](const std::string& c) {
+        double v = 0.0;
+        const auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), v);
+        return !c.empty() && ptr == c.data() + c.size() && ec == std::errc();
+      });
+      if (numbers) {
+        Fail(path, line_no, 1, "the first line holds numbers, not column names: a CSV without a header row is refused (it would lose "
+                               "its first row); add a header line naming the columns");
+      }
       have_header = true;
     } else {
       if (field < width) {

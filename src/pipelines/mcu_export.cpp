@@ -765,9 +765,16 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       io::InputLineReader in(*run.files[s], io::kRecordingCsvLimits);
       std::string line;
       std::size_t line_no = 0;
+      bool header = false;
       while (in.Next(line)) {
         ++line_no;
         const auto p = parser.Parse(line);
+        if (p.status == RecipeLineParser::Status::kHeader) header = true;
+        if (p.status == RecipeLineParser::Status::kSample && !header) {
+          throw std::invalid_argument(fmt::format("{}:{}: a sample before any header line: a recording without a header row is refused "
+                                                  "(the recipe finds its columns by name)",
+                                                  run.files[s]->string(), line_no));
+        }
         if (p.status == RecipeLineParser::Status::kBad) {
           throw std::invalid_argument(fmt::format("{}:{}:{}: {}", run.files[s]->string(), line_no, p.column, p.error));
         }

@@ -193,6 +193,19 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
   std::vector<std::string> names;
   for (std::size_t pos = 0; pos <= header.size();) names.emplace_back(NextField(header, pos));
   {
+    // A first line of numbers is data: read as a header, its row would be lost.
+    const bool numbers = std::all_of(names.begin(), names.end(), [](const std::string& h) {
+      double v = 0.0;
+      const auto [ptr, ec] = std::from_chars(h.data(), h.data() + h.size(), v);
+      return !h.empty() && ptr == h.data() + h.size() && ec == std::errc();
+    });
+    if (numbers) {
+      throw DataError(fmt::format("{}:1: the first line holds numbers, not column names: a file without a header row is refused (it "
+                                  "would lose its first row); the recipe finds columns by name (\"{}\" is stream {}'s time column)",
+                                  path.string(), time_column, spec.name));
+    }
+  }
+  {
     // A column is found by its name: a name twice in the header is ambiguous, refused.
     std::unordered_map<std::string_view, std::size_t> seen;  // name -> column of its first character
     std::size_t column = 1;  // of the field's first character in the header line

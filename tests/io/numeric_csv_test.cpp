@@ -47,7 +47,8 @@ TEST(NumericCsv, RefusalsNameFileLineColumnAndExpectation) {
     const char* text;
     const char* needle;
   };
-  const std::array<Case, 8> cases = {{
+  const std::array<Case, 9> cases = {{
+      {"0.5,1.25\n1,2\n", ":1:1: the first line holds numbers, not column names: a CSV without a header row is refused"},
       {"a,b\n1,2\n3\n", ":3:2: 1 fields, expected 2 (a,b)"},
       {"a,b\n1,2,3\n", ":2:5: more than 2 fields"},
       {"a,b\n1,x2\n", ":2:3: 'x2' in column 'b' is not a number"},

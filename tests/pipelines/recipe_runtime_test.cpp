@@ -367,6 +367,21 @@ TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) 
     EXPECT_NE(std::string(e.what()).find("read in seconds"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("time_unit"), std::string::npos) << e.what();
   }
+  // A file without a header row is refused, not read as if its first row named the columns.
+  {
+    std::string headless = Wheel(0, 0, 12);
+    headless.erase(0, headless.find('\n') + 1);
+    Write("B/session_09/wheels.csv", headless);
+    Write("B/session_09/imu.csv", Imu(1, 0, 12));
+    const Recipe plain_units = ParseRecipe(RecipeText("{run}/wheels.csv", "time_unit = \"ns\"\ntrailing_delimiter = true"), "h.toml");
+    try {
+      (void)LoadRun(plain_units, FindRunsIn(plain_units, dir_ / "B" / "session_09").at(0));
+      ADD_FAILURE() << "a file without a header was read";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("without a header row is refused"), std::string::npos) << e.what();
+    }
+    fs::remove_all(dir_ / "B" / "session_09");
+  }
   EXPECT_THROW((void)ParseRecipe(RecipeText("{run}/../w.csv", ""), "bad.toml"), RecipeError);
   EXPECT_THROW((void)ParseRecipe(RecipeText("a/b/{run}.csv", ""), "bad.toml"), RecipeError);
   EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "time_unit = \"min\""), "bad.toml"), RecipeError);
