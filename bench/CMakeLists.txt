@@ -53,3 +53,22 @@ target_link_libraries(underfoot_mcu_svm_reference PRIVATE underfoot_pipelines fm
 add_executable(underfoot_stream_feed stream_feed.cpp)
 target_link_libraries(underfoot_stream_feed PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 target_compile_options(underfoot_stream_feed PRIVATE ${_underfoot_bench_opt})
+
+# The recipe runtime's live cost (issue 21): RecipeWindowClassifier::Classify per window of the
+# BorealTC model and the replay speed of RecipeLiveRecognizer, on windows that
+# bench/compare_recipe_live.py classifies with numpy + scikit-learn (our forest loaded into sklearn).
+add_executable(underfoot_recipe_live_bench_driver recipe_live_bench_driver.cpp)
+target_link_libraries(underfoot_recipe_live_bench_driver PRIVATE underfoot_pipelines underfoot_warnings nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(underfoot_recipe_live_bench_driver PRIVATE ${_underfoot_bench_opt})
+# Its --quick mode as a test (two short BorealTC runs, a model trained by the script): it checks
+# only that the outputs agree (features, probabilities, smoothing; the speed targets are warnings
+# of the benchmark, never failures). Skipped (77) without ../shared/data/borealtc_husky beside the
+# checkout or without Debian's numpy / scikit-learn; "heavy": the release test preset runs it.
+if(BUILD_TESTING)
+  add_test(NAME bench.recipe_live_quick
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_recipe_live.py --quick --skip-missing
+      --underfoot $<TARGET_FILE:underfoot> --driver $<TARGET_FILE:underfoot_recipe_live_bench_driver>
+      --data ${CMAKE_SOURCE_DIR}/../shared/data/borealtc_husky --recipe ${CMAKE_SOURCE_DIR}/recipes/borealtc.toml
+      --out ${CMAKE_CURRENT_BINARY_DIR}/recipe_live_quick.json)
+  set_tests_properties(bench.recipe_live_quick PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS heavy)
+endif()
