@@ -22,8 +22,12 @@ underfoot_fuzz_target(fuzz_foot_force_csv underfoot_io fmt::fmt)
 underfoot_fuzz_target(fuzz_recipe underfoot_pipelines)
 underfoot_fuzz_target(fuzz_model_file underfoot_pipelines fmt::fmt nlohmann_json::nlohmann_json)
 underfoot_fuzz_target(fuzz_sample_frames underfoot_core)
+# The recipe runtime's live input (RecipeLineParser, RecipeLiveRecognizer) and its model files.
+underfoot_fuzz_target(fuzz_recipe_lines underfoot_pipelines fmt::fmt nlohmann_json::nlohmann_json)
+underfoot_fuzz_target(fuzz_recipe_model underfoot_pipelines fmt::fmt nlohmann_json::nlohmann_json)
 
-add_custom_target(fuzz_all DEPENDS fuzz_foot_force_csv fuzz_recipe fuzz_model_file fuzz_sample_frames)
+add_custom_target(fuzz_all DEPENDS fuzz_foot_force_csv fuzz_recipe fuzz_model_file fuzz_sample_frames fuzz_recipe_lines
+                                   fuzz_recipe_model)
 
 # Seed helper (not a fuzz target): one small fitted classifier of each type as a model file.
 add_executable(fuzz_make_classifier_seeds EXCLUDE_FROM_ALL make_classifier_seeds.cpp)

@@ -3,6 +3,7 @@
 
     /usr/bin/python3 fuzz/make_seeds.py [--underfoot build/dev/underfoot]
         [--classifier-seeds build/fuzz/fuzz/fuzz_make_classifier_seeds] [--impact-pad-model FILE]
+        [--targets fuzz_recipe_lines,fuzz_recipe_model]   (only the seeds of these two)
 
 Every seed file this script writes is named seed-*; regression seeds (crash-*, regression-*) that
 were added by hand are never touched. Seeds are small (each < 64 KiB): recordings are cut to a few
@@ -11,7 +12,9 @@ rows per trial, the impact-pad forest to its first trees.
 The CLI makes the recordings (underfoot simulate ...) and the models (underfoot train ...); the
 classifier files come from fuzz_make_classifier_seeds (no CLI command saves a bare classifier).
 Training the impact-pad model takes about 2 minutes; pass --impact-pad-model to reuse a file.
-The sample-frame streams, the recipe variations and the hand-written CSV lines are made here.
+The sample-frame streams, the recipe variations and the hand-written CSV lines are made here, and
+so are the recipe runtime's line streams; its recipe models are trained by the CLI on a tiny
+synthetic dataset of the recipe that fuzz_recipe_lines.cpp builds its model from.
 """
 import argparse
 import json
@@ -328,6 +331,104 @@ def model_seeds(files):
     return sorted(keys)
 
 
+# ---------------------------------------------------------------- fuzz_recipe_lines, fuzz_recipe_model
+
+def lines_fuzz_recipe():
+    """The recipe the lines target builds its model from (the R"toml(...)toml" literal in its source)."""
+    src = (ROOT / "fuzz" / "fuzz_recipe_lines.cpp").read_text()
+    return re.search(r'R"toml\((.*?)\)toml"', src, re.S).group(1)
+
+
+def recipe_lines_seeds():
+    """Config byte (docs/fuzzing.md) + the bytes of a link: stream w is `time,c,v` in seconds at 10 Hz,
+    stream i `t,ax,ay,` in milliseconds at 40 Hz (a trailing delimiter); with an input per stream a
+    line starting with '|' is stream i's; 0x04 is a disconnect."""
+    t = "fuzz_recipe_lines"
+    clean(t)
+
+    def w(k, c=0.5, v=0.25):
+        return f"{k / 10:g},{c + 0.01 * (k % 7):g},{v:g}"
+
+    def i(k):
+        return f"{25 * k},{0.1 * (k % 5):g},{-0.2 + 0.03 * (k % 3):g},"
+
+    def own(wk, ik):
+        """Lines of both streams in time order, as one input per stream ('|' = stream i)."""
+        items = sorted([(k / 10, 0, w(k)) for k in wk] + [(25 * k / 1000, 1, "|" + i(k)) for k in ik])
+        return "".join(x[2] + "\n" for x in items)
+
+    def shared(wk, ik):
+        items = sorted([(k / 10, 0, "w," + w(k)) for k in wk] + [(25 * k / 1000, 1, "i," + i(k)) for k in ik])
+        return "".join(x[2] + "\n" for x in items)
+
+    clean_own = "time,c,v\n|t,ax,ay,\n" + own(range(40), range(160))
+    write_seed(t, "own-clean", bytes([0x00]) + clean_own.encode())
+    write_seed(t, "shared-clean", bytes([0x01]) + ("w,time,c,v\ni,t,ax,ay,\n" + shared(range(40), range(160))).encode())
+    # No header lines, columns by name in another order, the imu never coming (no input: ended).
+    write_seed(t, "own-no-header", bytes([0x00]) + own(range(30), range(120)).encode())
+    write_seed(t, "own-permuted-header", bytes([0x02]) + ("v,c,time\n|ay,t,ax,\n" + "".join(
+        f"0.25,{0.5 + 0.01 * k:g},{k / 10:g}\n" for k in range(30))).encode())
+    write_seed(t, "own-no-imu-input", bytes([0x20]) + ("time,c,v\n" + own(range(30), []) + "|0,1,2,\n").encode())
+    # The imu silent for 3 s (timeout 0.2 s) and back; bursts of one stream ahead of the other.
+    write_seed(t, "shared-silence", bytes([0x03]) + shared(range(60), [k for k in range(240) if not 40 <= k < 160]).encode())
+    burst = "".join("w," + w(k) + "\n" for k in range(0, 20)) + "".join("i," + i(k) + "\n" for k in range(0, 80)) + \
+        shared(range(20, 40), range(80, 160))
+    write_seed(t, "shared-bursts", bytes([0x01]) + burst.encode())
+    # Bad lines of every kind, times repeated, going back, jumping (a clock reset), a disconnect.
+    bad = ("w,time,c,v\n" + "w,0,1,2\nw,0.1,1,2\nw,0.1,3,4\nw,0.05,1,2\nw,0.2,nan,1\nw,inf,1,2\nw,0.3,1\nw,0.3,1,2,3\n"
+           "w,0.4,x,1\nw,0.4,,1\nw,0.5,1e400,1\ngps,1,2,3\nw\n,\n# comment\n\r\n" + "i,0,1,2,\ni,25,1,2\ni,50,-Infinity,2,\n"
+           + shared(range(6, 30), range(40, 120)) + "w,1000,1,2\n" + "".join(f"w,{1000 + k / 10:g},1,2\n" for k in range(1, 20)))
+    write_seed(t, "shared-bad-lines", bytes([0x01]) + bad.encode() + b"w,2000.1,\x00\xff,1\n" + b"w,2000.2,1,2\x04w,2000.3,1,2\n")
+    write_seed(t, "own-jumps", bytes([0x08 | 0x04]) + ("time,c,v\n" + own(range(20), range(80)) + "".join(
+        f"{5 + k / 10:g},1,2\n" for k in range(20)) + "|0,1,1,\n|100,1,1,\n").encode())
+    write_seed(t, "own-crlf-late-header", bytes([0x18]) + (own(range(10), range(40)).replace("\n", "\r\n") +
+                                                          "time,c,v\n|t,ax,ay,\n" + own(range(10, 30), range(40, 120))).encode())
+
+
+def recipe_lines_dictionary():
+    return ["w,", "i,", "|", "time", "t", "c", "v", "ax", "ay", "time,c,v", "t,ax,ay,", ",", "\r\n", "#", "nan", "inf",
+            "-Infinity", "NaN", "1e308", "1e400", "-0", "4.9e-324", "e-", "0.1", "25", "1000", b"\x04"]
+
+
+def recipe_model_seeds(u, tmp):
+    """Recipe models trained by the CLI on a tiny synthetic dataset of the lines target's recipe."""
+    t = "fuzz_recipe_model"
+    clean(t)
+    recipe = tmp / "tiny.toml"
+    recipe.write_text(lines_fuzz_recipe())
+    data = tmp / "tiny"
+    for ci, cls in enumerate(["flat", "rough", "soft"]):
+        (data / cls).mkdir(parents=True)
+        for run_id in range(3):
+            rows = ["time,c,v"] + [f"{k / 10:.1f},{0.4 * ci + 0.05 * ((k * (run_id + 3)) % 7):.4f},{1 + 0.2 * ci:.2f}" for k in range(60)]
+            (data / cls / f"w_{run_id:02}.csv").write_text("\n".join(rows) + "\n")
+            if run_id < 2:
+                rows = ["t,ax,ay,"] + [f"{25 * k},{0.3 * ci + 0.02 * (k % 5):.3f},{-0.1 * ci + 0.01 * (k % 3):.3f},"
+                                       for k in range(240)]
+                (data / cls / f"i_{run_id:02}.csv").write_text("\n".join(rows) + "\n")
+    keys = set()
+    for name, extra in {"gaussian-nb": ["--model", "gaussian_nb"],
+                        "decision-tree-full": ["--model", "decision_tree", "--view", "full"],
+                        "logistic-required": ["--model", "logistic_regression", "--view", "required"]}.items():
+        path = tmp / f"{name}.model"
+        # Relative paths (the model records them): the seeds do not depend on the temporary folder.
+        subprocess.run([str(pathlib.Path(u).resolve()), "-q", "train", "--recipe", recipe.name, "--data", data.name, "-o",
+                        path.name, *extra], check=True, stdout=subprocess.DEVNULL, cwd=tmp)
+        image = path.read_bytes()
+        kind, body = split_model(image)
+        assert kind == "recipe_model"
+        collect_keys(json.loads(body), keys)
+        write_seed(t, f"{name}.file", bytes([0]) + image)
+        write_seed(t, f"{name}.payload", bytes([1]) + body)
+    image = (tmp / "gaussian-nb.model").read_bytes()
+    _, body = split_model(image)
+    write_seed(t, "bad-crc", bytes([0]) + image[:-3] + b"]}\n")
+    write_seed(t, "truncated", bytes([0]) + image[: len(image) // 2])
+    write_seed(t, "other-kind", bytes([0]) + envelope("classifier", body))
+    write_seed(t, "not-json", bytes([1]) + b'{"recipe_model_version": 1, "recipe_text": "')
+    return sorted(keys)
+
+
 def collect_keys(obj, keys):
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -356,8 +457,24 @@ def main():
     ap.add_argument("--underfoot", default=str(ROOT / "build/dev/underfoot"))
     ap.add_argument("--classifier-seeds", default=str(ROOT / "build/fuzz/fuzz/fuzz_make_classifier_seeds"))
     ap.add_argument("--impact-pad-model", help="an impact_pad model file to reuse (else trained with --quick)")
+    ap.add_argument("--targets", default="all",
+                    help="comma list of targets whose seeds to write (default all); e.g. fuzz_recipe_lines,fuzz_recipe_model")
     args = ap.parse_args()
     u = args.underfoot
+    wanted = set(args.targets.split(","))
+    if wanted != {"all"}:
+        if "fuzz_recipe_lines" in wanted:
+            recipe_lines_seeds()
+            write_dictionary("fuzz_recipe_lines", recipe_lines_dictionary())
+        if "fuzz_recipe_model" in wanted:
+            with tempfile.TemporaryDirectory() as tmp:
+                keys = recipe_model_seeds(u, pathlib.Path(tmp))
+            write_dictionary("fuzz_recipe_model", [f'"{k}"' for k in keys] + ["UNDERFOOT-MODEL 1 recipe_model ", "null",
+                                                                               "true", "false", "1e308", "-1", "[]", "{}"])
+        unknown = wanted - {"fuzz_recipe_lines", "fuzz_recipe_model"}
+        if unknown:
+            ap.error(f"--targets: only the recipe runtime targets can be chosen alone, not {', '.join(sorted(unknown))}")
+        return
     sample_frames_seeds()
     write_dictionary("fuzz_sample_frames", [b"\xa5\x5a\x01", b"\xa5\x5a", b"\xa5", b"\r\n", b"\xff\xff\xff\xff"])
     recipe_seeds()
@@ -393,6 +510,11 @@ def main():
         keys = model_seeds(files)
         write_dictionary("fuzz_model_file", [f'"{k}"' for k in keys] + KINDS + ["UNDERFOOT-MODEL 1 ", "null", "true",
                                                                                  "false", "1e308", "-1", "[]", "{}"])
+        recipe_lines_seeds()
+        write_dictionary("fuzz_recipe_lines", recipe_lines_dictionary())
+        keys = recipe_model_seeds(u, tmp)
+        write_dictionary("fuzz_recipe_model", [f'"{k}"' for k in keys] + ["UNDERFOOT-MODEL 1 recipe_model ", "null", "true",
+                                                                           "false", "1e308", "-1", "[]", "{}"])
     for d in sorted(CORPUS.iterdir()):
         files = list(d.iterdir())
         print(f"{d.name}: {len(files)} seeds, largest {max(f.stat().st_size for f in files)} bytes")

@@ -28,6 +28,8 @@ targets=(
   "fuzz_recipe 20000"
   "fuzz_model_file 40000"
   "fuzz_sample_frames 4096"
+  "fuzz_recipe_lines 8192"
+  "fuzz_recipe_model 20000"
 )
 
 # Memory: every input is at most max_len bytes, so a parser that needs more than this for one is a

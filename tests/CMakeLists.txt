@@ -113,6 +113,17 @@ set_tests_properties(cli.stream_pty cli.report_chromium PROPERTIES SKIP_RETURN_C
 # 1 % damaged bytes and an unplug/replug, checked against exact health counters (~30 s). Heavy.
 add_test(NAME cli.stream_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stream_fault_test.sh $<TARGET_FILE:underfoot>)
 set_tests_properties(cli.stream_faults PROPERTIES TIMEOUT 600 LABELS heavy SKIP_RETURN_CODE 77)
+# Recipe models in the stream (docs/stream.md, "Recipe models"): one check per bad-input row with exact
+# counters, and the windows of predict on BorealTC runs (~30 s in a Debug build); exit 77 (skip)
+# without ../shared/data beside the clone.
+add_test(NAME cli.recipe_stream COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_stream_test.py $<TARGET_FILE:underfoot>
+  ${CMAKE_SOURCE_DIR})
+# The same as a service under faults: two socat ptys (wheel 6.5 Hz, IMU 100 Hz) fed at full speed in bursts,
+# 1 % damaged bytes, the wheel pty unplugged and replugged; exact counters (~30 s in a Debug build);
+# exit 77 without socat or ../shared/data.
+add_test(NAME cli.recipe_stream_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_stream_fault_test.sh $<TARGET_FILE:underfoot>
+  ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.recipe_stream cli.recipe_stream_faults PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # Heavy end-to-end runs (the simulated impact-pad protocol): label "heavy", run by the release
 # test preset only (CMakePresets.json), since Debug and ASan builds would take many minutes.

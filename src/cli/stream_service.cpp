@@ -489,6 +489,7 @@ struct RecipeInput {
   std::deque<Sample> pending;
   bool ended = false;
   std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0, bad_headers = 0;
+  std::uint64_t skipped = 0;  // empty and comment lines: lines == samples + headers + bad_lines() + skipped
   [[nodiscard]] bool replay() const {
     return source->kind() == io::ByteSourceKind::kFile || source->kind() == io::ByteSourceKind::kStandardInput;
   }
@@ -603,7 +604,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     const auto r = in.parser->Parse(line);
     using Problem = pipelines::RecipeLineParser::Result::Problem;
     switch (r.status) {
-      case pipelines::RecipeLineParser::Status::kSkipped: return;
+      case pipelines::RecipeLineParser::Status::kSkipped: ++in.skipped; return;
       case pipelines::RecipeLineParser::Status::kHeader: ++in.headers; return;
       case pipelines::RecipeLineParser::Status::kBad:
         switch (r.problem) {
@@ -648,6 +649,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
              {"pending_bytes", in.lines->Pending()},
              {"samples", in.samples},
              {"header_lines", in.headers},
+             {"skipped_lines", in.skipped},
              {"bad_lines", in.bad_lines()},
              {"wrong_field_count", in.wrong_fields},
              {"not_a_number", in.not_numbers},
@@ -687,6 +689,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
                            {"windows", rc.windows},
                            {"view_windows", views},
                            {"skipped_invalid", rc.skipped_invalid},
+                           {"skipped_non_finite", rc.skipped_non_finite},
                            {"clock_resets", rc.clock_resets},
                            {"clock_jump_s", recognizer.clock_jump_s()},
                            {"streams", streams}};

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "underfoot/io/shown_text.hpp"
 
@@ -45,10 +46,11 @@ RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const LiveO
 
 void RecipeLiveRecognizer::ResetClock() {
   for (auto& b : buffers_) b.Clear();
+  // `ended` stays: a stream whose input ended (or that has no input) has no more samples on any
+  // clock, so the new clock must not wait for it.
   for (auto& s : streams_) {
     s.started = false;
     s.silent = false;
-    s.ended = false;
   }
   clock_started_ = false;
   k_ = 0;
@@ -270,7 +272,15 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
   const double rate = recipe_.clock_rate_hz;
   w.start_s = t0_ + static_cast<double>(k + 1 - length_) / rate;
   w.end_s = t0_ + static_cast<double>(k) / rate;
-  classifier_.Classify(window_, static_cast<std::size_t>(view - model_.views.data()), w, options_.keep_features);
+  try {
+    classifier_.Classify(window_, static_cast<std::size_t>(view - model_.views.data()), w, options_.keep_features);
+  } catch (const std::runtime_error&) {
+    // A feature that is not finite (FeaturePlan::Compute refuses it): finite samples so large that
+    // a sum overflows. Batch prediction refuses such a recording; live, only the windows that hold
+    // them are lost (a peer's line must not stop the service). The smoothing state is untouched.
+    ++counters_.skipped_non_finite;
+    return;
+  }
   w.latency_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - push_start_).count();
   ++counters_.windows;
   ++counters_.view_windows[w.view];
@@ -373,8 +383,9 @@ RecipeLineParser::Result RecipeLineParser::Parse(std::string_view line) {
   if (spec.trailing_delimiter && fields_.size() > first + 1 && fields_.back().empty()) fields_.pop_back();
   auto& layout = layouts_[s];
   const std::size_t n = fields_.size() - first;
-  // A first line whose time field is not a number is a header: columns by name from here on.
-  if (!first_line_seen_[s]) {
+  // A first line whose time field is not a number is a header: columns by name from here on. (A
+  // shared-input line with nothing after the stream name has no time field: a field count error.)
+  if (!first_line_seen_[s] && n > 0) {
     first_line_seen_[s] = true;
     double probe = 0.0;
     const auto f = fields_[first];

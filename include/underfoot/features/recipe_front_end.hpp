@@ -219,7 +219,7 @@ class RecipeFrontEnd {
     for (std::size_t s = 0; s < kStreams; ++s) {
       auto& st = streams_[s];
       st.start = st.count = 0;
-      st.started = st.ended = st.silent = false;
+      st.started = st.silent = false;  // `ended` stays: a stream whose input ended has no more samples on any clock
     }
     clock_started_ = false;
     k_ = 0;

@@ -59,6 +59,9 @@ struct LiveCounters {
   std::uint64_t clock_samples = 0;
   std::uint64_t windows = 0;
   std::uint64_t skipped_invalid = 0;  ///< window positions no view could classify
+  /// Window positions whose features are not finite (a value so large that a sum overflows, e.g.
+  /// 1e200 squared): not classified, and the recognizer goes on.
+  std::uint64_t skipped_non_finite = 0;
   std::uint64_t clock_resets = 0;
   std::vector<std::uint64_t> view_windows;  ///< per model view
 };
