@@ -546,7 +546,16 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
     w.end_sample = s + L - 1;
     w.start_s = sig.Time(s);
     w.end_s = sig.Time(s + L - 1);
-    classifier.Classify(window, static_cast<std::size_t>(view - model.views.data()), w, keep_features);
+    try {
+      classifier.Classify(window, static_cast<std::size_t>(view - model.views.data()), w, keep_features);
+    } catch (const std::runtime_error& e) {
+      // A descriptor refused the window (finite samples so large that a sum overflows): name where.
+      std::string files;
+      for (const auto& f : run.files) {
+        if (f) files += (files.empty() ? "" : ", ") + f->string();
+      }
+      throw DataError(fmt::format("run {} ({}): the window from {:.6g} s to {:.6g} s: {}", run.name, files, w.start_s, w.end_s, e.what()));
+    }
     w.truth = run.label >= 0 ? run.label : sig.labels.empty() ? -1 : sig.labels[s + L - 1];
     ++p.view_windows[w.view];
     if (w.truth >= 0) {
