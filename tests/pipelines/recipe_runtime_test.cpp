@@ -119,17 +119,15 @@ class RecipeRuntime : public ::testing::Test {
   fs::path dir_;
 };
 
-/// Replays a run's files through the live recognizer, sample by sample in time order (ties in
-/// stream order), as `stream --input w=... --input i=...` does.
-std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run, RecipeLiveRecognizer* out_recognizer = nullptr) {
-  RecipeLiveRecognizer own(model, LiveOptions{.keep_features = true});
-  RecipeLiveRecognizer& live = out_recognizer != nullptr ? *out_recognizer : own;
-  struct Sample {
-    double t;
-    std::size_t stream;
-    std::vector<double> values;
-  };
-  std::vector<Sample> samples;
+/// Every sample of a run's files, in time order (ties in stream order), as the stream service
+/// merges replayed inputs; each file read through the live line parser (a header line first).
+struct ReplaySample {
+  double t;
+  std::size_t stream;
+  std::vector<double> values;
+};
+std::vector<ReplaySample> TimeOrderedSamples(const RecipeModel& model, const RunInfo& run) {
+  std::vector<ReplaySample> samples;
   for (std::size_t s = 0; s < run.files.size(); ++s) {
     if (!run.files[s]) continue;
     RecipeLineParser parser(model.recipe(), s);
@@ -141,7 +139,15 @@ std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& ru
       EXPECT_NE(r.status, RecipeLineParser::Status::kBad) << r.error;
     }
   }
-  std::stable_sort(samples.begin(), samples.end(), [](const Sample& a, const Sample& b) { return a.t < b.t; });
+  std::stable_sort(samples.begin(), samples.end(), [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
+  return samples;
+}
+
+/// Replays a run's files through the live recognizer, as `stream --input w=... --input i=...` does.
+std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run, RecipeLiveRecognizer* out_recognizer = nullptr) {
+  RecipeLiveRecognizer own(model, LiveOptions{.keep_features = true});
+  RecipeLiveRecognizer& live = out_recognizer != nullptr ? *out_recognizer : own;
+  const auto samples = TimeOrderedSamples(model, run);
   std::vector<LiveRecord> records;
   for (std::size_t s = 0; s < run.files.size(); ++s) {
     if (!run.files[s]) live.EndStream(s, records);
@@ -189,23 +195,7 @@ std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const
   EXPECT_TRUE(TestFrontEnd::Check(spec.spec).has_value());
   auto fe = std::make_unique<TestFrontEnd>();
   fe->Start();
-  struct Sample {
-    double t;
-    std::size_t stream;
-    std::vector<double> values;
-  };
-  std::vector<Sample> samples;
-  for (std::size_t s = 0; s < run.files.size(); ++s) {
-    if (!run.files[s]) continue;
-    RecipeLineParser parser(model.recipe(), s);
-    std::ifstream in(*run.files[s]);
-    std::string line;
-    while (std::getline(in, line)) {
-      const auto r = parser.Parse(line);
-      if (r.status == RecipeLineParser::Status::kSample) samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
-    }
-  }
-  std::stable_sort(samples.begin(), samples.end(), [](const Sample& a, const Sample& b) { return a.t < b.t; });
+  const auto samples = TimeOrderedSamples(model, run);
   std::vector<std::pair<std::uint32_t, std::vector<double>>> out;
   const auto on_window = [&](const features::RecipeWindow& w) {
     if (w.valid_streams != 0) out.emplace_back(w.index, std::vector<double>(w.features.begin(), w.features.end()));
@@ -259,6 +249,19 @@ TEST_F(RecipeRuntime, TrainsSavesLoadsAndPredictsTheSame) {
   EXPECT_GT(a.windows.size(), 40U);
   EXPECT_EQ(a.view_windows[0], a.windows.size());
   EXPECT_GT(static_cast<double>(a.correct), 0.8 * static_cast<double>(a.labelled));
+  // A finite sample so large that a window's sums overflow: refused naming the run, its files and the window.
+  {
+    std::string huge = Wheel(1, 3, 6);
+    huge.replace(huge.find('\n', huge.find('\n') + 1) + 1, 0, "0.0625,1e200,1\n");
+    Write("new/C/w_11.csv", huge);
+    try {
+      (void)PredictRecording(loaded, FindRecording(loaded, {(dir_ / "new" / "C").string()}));
+      ADD_FAILURE() << "a window with overflowing sums was classified";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("w_11.csv"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("the window from 0 s"), std::string::npos) << e.what();
+    }
+  }
   // By stream=file pairs, a file name that fits the pattern gives the run id.
   const RunInfo pairs = FindRecording(loaded, {"w=" + (dir_ / "new/B/w_09.csv").string()});
   EXPECT_EQ(pairs.id, "09");
