@@ -49,6 +49,13 @@ template core::Expected<std::size_t> features::BandEnergies<float>(std::span<con
                                                                  const features::SpectralConfig&,
                                                                  std::span<const features::FrequencyBand>,
                                                                  std::span<float>, std::span<features::Complex<float>>);
+template core::Expected<std::size_t> features::ComputeWindowStats<float>(
+    std::span<const float>, std::span<const features::WindowStat>, std::span<float>, const features::SpectralConfig&,
+    features::SpectralScratch<float>&);
+template core::Expected<std::size_t> features::BandEnergies<float>(std::span<const float>,
+                                                                 const features::SpectralConfig&,
+                                                                 std::span<const features::FrequencyBand>,
+                                                                 std::span<float>, features::SpectralScratch<float>&);
 template core::Expected<std::size_t> features::PowerSpectrum<float>(std::span<const float>,
                                                                   const features::SpectralConfig&, std::span<float>,
                                                                   std::span<features::Complex<float>>);

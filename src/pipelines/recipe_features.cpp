@@ -16,6 +16,19 @@ std::string BandName(double v) { return fmt::format("{:g}", v); }
 }  // namespace
 
 FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
+  std::vector<std::size_t> spectral_uses(recipe.channel_names.size(), 0);
+  for (const auto& b : recipe.features) {
+    const bool spectral = b.kind == FeatureBlock::Kind::kBands ||
+                          (b.kind == FeatureBlock::Kind::kStats &&
+                           std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end());
+    if (spectral) {
+      for (const std::size_t c : b.channels) ++spectral_uses[c];
+    }
+  }
+  spectral_slot_.assign(recipe.channel_names.size(), 0);
+  for (std::size_t c = 0; c < spectral_uses.size(); ++c) {
+    if (spectral_uses[c] >= 2) spectral_slot_[c] = num_spectral_slots_++;
+  }
   for (const auto& b : recipe.features) {
     std::vector<features::FrequencyBand> bands;
     switch (b.kind) {
@@ -61,7 +74,11 @@ std::vector<std::size_t> FeaturePlan::Columns(std::uint32_t present) const {
 
 FeaturePlan::Scratch FeaturePlan::MakeScratch() const {
   Scratch s;
-  s.fft.resize(features::SpectralScratchSize(std::max<std::size_t>(max_nfft_, 2)));
+  const std::size_t per_slot = features::SpectralScratchSize(std::max<std::size_t>(max_nfft_, 2));
+  s.fft.resize(per_slot * num_spectral_slots_);
+  for (std::size_t i = 0; i < num_spectral_slots_; ++i) {
+    s.spectral.emplace_back(std::span<features::Complex<double>>(s.fft.data() + i * per_slot, per_slot));
+  }
   std::size_t most = 0;
   for (const auto& b : recipe_->features) most = std::max({most, b.stats.size(), b.bands_hz.size()});
   s.values.resize(most);
@@ -75,6 +92,8 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
   const auto fail = [&](std::size_t feature, const core::Error& e) {
     throw std::runtime_error(fmt::format("feature {}: {}", names_[feature], e.message));
   };
+  // A new window at the same addresses: no spectrum kept from the last one may be read.
+  for (auto& s : scratch.spectral) s.ForgetSpectrum();
   for (std::size_t bi = 0; bi < r.features.size(); ++bi) {
     const FeatureBlock& b = r.features[bi];
     switch (b.kind) {
@@ -86,7 +105,7 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
           if (x.empty()) {
             std::fill(out.begin() + static_cast<std::ptrdiff_t>(f), out.begin() + static_cast<std::ptrdiff_t>(f + b.stats.size()), kNaN);
           } else {
-            const auto res = features::ComputeWindowStats<double>(x, b.stats, vals, sc, scratch.fft);
+            const auto res = features::ComputeWindowStats<double>(x, b.stats, vals, sc, scratch.spectral[spectral_slot_[c]]);
             if (!res) fail(f, res.error());
             std::copy(vals.begin(), vals.end(), out.begin() + static_cast<std::ptrdiff_t>(f));
           }
@@ -104,7 +123,7 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
           if (x.empty()) {
             std::fill(dst.begin(), dst.end(), kNaN);
           } else {
-            const auto res = features::BandEnergies<double>(x, sc, bands, dst, scratch.fft);
+            const auto res = features::BandEnergies<double>(x, sc, bands, dst, scratch.spectral[spectral_slot_[c]]);
             if (!res) fail(f, res.error());
             if (b.log) {
               for (double& v : dst) v = std::log(v + 1e-12);

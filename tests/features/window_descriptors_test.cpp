@@ -11,9 +11,11 @@
 #include <cmath>
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -564,6 +566,78 @@ TEST(WindowDescriptorFft, BandBinConvention) {
   double want = 0;
   for (std::size_t k = 8; k <= 16; ++k) want += p[k];
   EXPECT_NEAR(t[2], want, 1e-14 * total);
+}
+
+// SpectralScratch: the spectrum and the twiddles it keeps give the very bits of a fresh
+// computation, across FFT lengths (the twiddles move with nfft), tapers and windows; a spectrum is
+// reused only for the same samples, FFT length and taper, and ForgetSpectrum drops it.
+TEST(WindowDescriptorFft, SpectralScratchReuseIsBitIdenticalToFreshScratch) {
+  core::SplitMix64 rng(23);
+  std::vector<double> a(170), b(170), c(50);
+  for (double& v : a) v = rng.Uniform() - 0.5;
+  for (double& v : b) v = 3.0 * rng.Uniform();
+  for (double& v : c) v = rng.Uniform();
+  const std::array<WindowStat, 3> which = {WindowStat::kMean, WindowStat::kSpectralCentroid, WindowStat::kStd};
+  const std::array<FrequencyBand, 3> bands = {{{0.0, 2.0}, {2.0, 10.0}, {10.0, 50.0}}};
+  std::vector<Complex<double>> kept_storage(SpectralScratchSize(256));
+  SpectralScratch<double> kept(kept_storage);
+  const auto bits = [](std::span<const double> v) {
+    std::vector<std::uint64_t> out(v.size());
+    std::memcpy(out.data(), v.data(), v.size() * sizeof(double));
+    return out;
+  };
+  struct Step {
+    const std::vector<double>* x;
+    std::size_t nfft;  // 0: the stats' own (next power of two)
+    SpectralWindow window;
+    bool bands;
+  };
+  const std::vector<Step> steps = {
+      {&a, 0, SpectralWindow::kRectangular, false},   // fills the twiddles of 256
+      {&a, 256, SpectralWindow::kRectangular, true},  // the same spectrum: reused
+      {&a, 256, SpectralWindow::kHann, true},         // another taper: computed
+      {&c, 0, SpectralWindow::kRectangular, false},   // nfft 64: the twiddles move
+      {&c, 64, SpectralWindow::kRectangular, true},
+      {&b, 256, SpectralWindow::kRectangular, true},  // back to 256: twiddles filled again
+      {&b, 0, SpectralWindow::kRectangular, false},
+      {&a, 512, SpectralWindow::kRectangular, true},  // scratch too small: refused, nothing kept
+  };
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    SCOPED_TRACE(i);
+    const Step& st = steps[i];
+    const SpectralConfig cfg{.sample_rate_hz = 100.0, .nfft = st.nfft, .window = st.window};
+    std::vector<Complex<double>> fresh(SpectralScratchSize(256));
+    std::array<double, 3> got{}, want{};
+    if (st.bands) {
+      const auto g = BandEnergies<double>(*st.x, cfg, bands, got, kept);
+      const auto w = BandEnergies<double>(*st.x, cfg, bands, want, fresh);
+      ASSERT_EQ(g.has_value(), w.has_value());
+      if (!g) {
+        EXPECT_EQ(g.error().message, w.error().message);
+        continue;
+      }
+    } else {
+      ASSERT_TRUE(ComputeWindowStats<double>(*st.x, which, got, cfg, kept));
+      ASSERT_TRUE(ComputeWindowStats<double>(*st.x, which, want, cfg, fresh));
+    }
+    EXPECT_EQ(bits(got), bits(want));
+  }
+  // The key is the samples' address: the same address with other values reuses the old spectrum
+  // (the documented contract) until ForgetSpectrum.
+  const SpectralConfig cfg{.sample_rate_hz = 100.0, .nfft = 256};
+  std::array<double, 3> first{}, stale{}, after{}, want{};
+  std::vector<double> x = a;
+  kept.ForgetSpectrum();
+  ASSERT_TRUE(BandEnergies<double>(x, cfg, bands, first, kept));
+  x = b;
+  ASSERT_TRUE(BandEnergies<double>(x, cfg, bands, stale, kept));
+  EXPECT_EQ(bits(stale), bits(first));
+  kept.ForgetSpectrum();
+  ASSERT_TRUE(BandEnergies<double>(x, cfg, bands, after, kept));
+  std::vector<Complex<double>> fresh(SpectralScratchSize(256));
+  ASSERT_TRUE(BandEnergies<double>(x, cfg, bands, want, fresh));
+  EXPECT_EQ(bits(after), bits(want));
+  EXPECT_NE(bits(after), bits(first));
 }
 
 // Centroid of a tone: its frequency; of two tones of equal power: their midpoint.

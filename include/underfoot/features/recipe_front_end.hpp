@@ -389,6 +389,16 @@ class RecipeFrontEnd {
       for (std::size_t i = 0; i < ring_head_; ++i) linear_[slot][n++] = ring_[c][i];
       return std::span<const double>(linear_[slot], L);
     };
+    // The twiddle factors of the last FFT length stay in fft_ from window to window. No spectrum is
+    // kept: every channel's window is copied to the same linear_ buffer, so before each spectral
+    // call the scratch forgets the spectrum it holds.
+    SpectralScratch<double> spectral(std::span<Complex<double>>(fft_, kNfft));
+    spectral.twiddles_nfft = twiddles_nfft_;
+    const auto fresh_spectral = [&]() -> SpectralScratch<double>& {
+      spectral.ForgetSpectrum();
+      return spectral;
+    };
+    const auto keep_twiddles = [&] { twiddles_nfft_ = static_cast<std::uint32_t>(spectral.twiddles_nfft); };
     std::size_t f = 0;
     for (const RecipeBlockInfo& b : sp.blocks) {
       switch (b.kind) {
@@ -400,8 +410,9 @@ class RecipeFrontEnd {
             if (!usable(c)) {
               for (std::size_t j = 0; j < b.stats; ++j) features_[f + j] = kNaN;
             } else {
-              const auto r = ComputeWindowStats<double>(channel(c), which, std::span<double>(features_ + f, b.stats), sc,
-                                                        std::span<Complex<double>>(fft_, kNfft));
+              const auto r =
+                  ComputeWindowStats<double>(channel(c), which, std::span<double>(features_ + f, b.stats), sc, fresh_spectral());
+              keep_twiddles();
               if (!r) return false;
             }
             f += b.stats;
@@ -417,7 +428,8 @@ class RecipeFrontEnd {
             if (!usable(c)) {
               for (double& v : dst) v = kNaN;
             } else {
-              const auto r = BandEnergies<double>(channel(c), sc, bands, dst, std::span<Complex<double>>(fft_, kNfft));
+              const auto r = BandEnergies<double>(channel(c), sc, bands, dst, fresh_spectral());
+              keep_twiddles();
               if (!r) return false;
               if (b.log) {
                 for (double& v : dst) v = std::log(v + 1e-12);
@@ -455,6 +467,7 @@ class RecipeFrontEnd {
   double ring_[kChannels][kWindow]{};
   double linear_[2][kWindow]{};
   std::uint32_t ring_head_ = 0;
+  std::uint32_t twiddles_nfft_ = 0;  // the FFT length whose twiddles fft_[nfft/2, nfft) holds
   std::uint64_t age_full_ = 0, age_required_ = 0;
   double features_[kFeatures]{};
   Complex<double> fft_[kNfft]{};
@@ -470,7 +483,7 @@ constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width
   std::size_t n = streams * (8 * buffered * (1 + width) + 32);  // streams_
   n += streams * sizeof(RecipeFrontEndStreamCounters) + sizeof(RecipeFrontEndCounters) + 1;  // counters, clock_started_
   n = align8(n) + 16;                                            // t0_, k_
-  n += 8 * channels + 8 * channels * window + 16 * window + 4;  // values_, ring_, linear_, ring_head_
+  n += 8 * channels + 8 * channels * window + 16 * window + 8;  // values_, ring_, linear_, ring_head_, twiddles_nfft_
   n = align8(n) + 16 + 8 * features + 16 * nfft;                 // ages, features_, fft_
   return align8(n);
 }

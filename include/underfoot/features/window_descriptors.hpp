@@ -172,6 +172,28 @@ constexpr std::size_t SpectralScratchSize(std::size_t nfft) { return nfft; }
 /// Bins of the one-sided spectrum: nfft/2 + 1.
 constexpr std::size_t NumSpectrumBins(std::size_t nfft) { return nfft / 2 + 1; }
 
+/// Scratch of the spectral descriptors that remembers what it holds, so that several spectral
+/// descriptors of one window (spectral_centroid and band energies, say) pay for one FFT, and each
+/// FFT length computes its twiddle factors once. Reuse changes no bit: the numbers reused are the
+/// very ones a fresh computation would produce. `data` holds at least SpectralScratchSize(nfft)
+/// complex values and belongs to this object while it is used.
+///
+/// The remembered spectrum is keyed by the samples' address and length, the FFT length and the
+/// taper, not by their values: call ForgetSpectrum() before the samples at that address change
+/// (each new window). The twiddles stay valid for as long as `data` is only written through here.
+template <class T>
+struct SpectralScratch {
+  explicit SpectralScratch(std::span<Complex<T>> storage) : data(storage) {}
+  void ForgetSpectrum() { spectrum_of = nullptr; }
+
+  std::span<Complex<T>> data;
+  std::size_t twiddles_nfft = 0;    // data[nfft/2, nfft) holds exp(-2 pi i k / nfft); 0: nothing
+  const T* spectrum_of = nullptr;   // data[0, nfft/2) holds the power spectrum of these samples
+  std::size_t spectrum_n = 0;
+  std::size_t spectrum_nfft = 0;
+  SpectralWindow spectrum_window = SpectralWindow::kRectangular;
+};
+
 namespace detail {
 
 /// tw[k] = exp(-2 pi i k / nfft) for k in [0, nfft/2). Only the first octant calls cos/sin; the
@@ -268,14 +290,15 @@ core::Expected<ValidSpectral<T>> ValidateSpectral(std::size_t n, const SpectralC
 /// Real-input FFT through one complex FFT of half length M = nfft/2: z_m = x'_{2m} + i x'_{2m+1},
 /// Z = FFT_M(z), then with E_k = (Z_k + conj Z_{M-k}) / 2, O_k = (Z_k - conj Z_{M-k}) / (2i):
 /// X_k = E_k + W^k O_k and X_{M-k} = conj(E_k - W^k O_k), W = exp(-2 pi i / nfft).
+/// The twiddles at scratch + nfft/2 are filled unless `twiddles_ready` says they already hold them.
 template <class T>
 void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow window,
-                              std::size_t nfft, Complex<T>* scratch) {
+                              std::size_t nfft, Complex<T>* scratch, bool twiddles_ready = false) {
   const std::size_t n = x.size();
   const std::size_t m = nfft / 2;
   Complex<T>* z = scratch;
   Complex<T>* tw = scratch + m;
-  FillTwiddles(tw, nfft);
+  if (!twiddles_ready) FillTwiddles(tw, nfft);
 
   // Pack the centred, zero-padded window two real samples per complex value, then taper it.
   const std::size_t pairs = n / 2;
@@ -325,6 +348,24 @@ void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow windo
   }
   z[0].re = x0 * x0 * inv_n;
   z[0].im = xm * xm * inv_n;
+}
+
+/// The power spectrum of x (mean `mean` removed) in s.data, computed unless s already holds it;
+/// returns s.data.data() in PowerSpectrumIntoScratch's layout.
+template <class T>
+const Complex<T>* SpectrumOf(std::span<const T> x, T mean, SpectralWindow window,
+                             std::size_t nfft, SpectralScratch<T>& s) {
+  if (s.spectrum_of == x.data() && s.spectrum_n == x.size() && s.spectrum_nfft == nfft &&
+      s.spectrum_window == window) {
+    return s.data.data();
+  }
+  PowerSpectrumIntoScratch(x, mean, window, nfft, s.data.data(), s.twiddles_nfft == nfft);
+  s.twiddles_nfft = nfft;
+  s.spectrum_of = x.data();
+  s.spectrum_n = x.size();
+  s.spectrum_nfft = nfft;
+  s.spectrum_window = window;
+  return s.data.data();
 }
 
 template <class T>
@@ -492,7 +533,7 @@ core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
                                                    std::span<const WindowStat> which,
                                                    std::span<T> out,
                                                    const SpectralConfig* spectral,
-                                                   std::span<Complex<T>> scratch) {
+                                                   SpectralScratch<T>* scratch) {
   const std::size_t n = x.size();
   if (n == 0) return core::Error{"x must not be empty"};
   if (out.size() < which.size()) return core::Error{"out must hold one value per entry of which"};
@@ -511,7 +552,7 @@ core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
     if (spectral == nullptr) {
       return core::Error{"which: spectral_centroid needs a SpectralConfig and scratch"};
     }
-    auto v = ValidateSpectral<T>(n, *spectral, scratch.size());
+    auto v = ValidateSpectral<T>(n, *spectral, scratch != nullptr ? scratch->data.size() : 0);
     if (!v) return v.error();
     sp = *v;
   }
@@ -526,8 +567,8 @@ core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
   const CentredPass<T> c = centred ? RunCentredPass(x, mean, constant) : CentredPass<T>{};
   T centroid = 0;
   if (wants_centroid && !constant) {
-    PowerSpectrumIntoScratch(x, mean, spectral->window, sp.nfft, scratch.data());
-    centroid = CentroidFromScratch(scratch.data(), sp.nfft, sp.fs);
+    centroid = CentroidFromScratch(SpectrumOf(x, mean, spectral->window, sp.nfft, *scratch),
+                                   sp.nfft, sp.fs);
   }
 
   const T nn = static_cast<T>(n);
@@ -596,7 +637,7 @@ template <class T>
 core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
                                                std::span<const WindowStat> which,
                                                std::span<T> out) {
-  return detail::ComputeWindowStatsImpl<T>(x, which, out, nullptr, {});
+  return detail::ComputeWindowStatsImpl<T>(x, which, out, nullptr, nullptr);
 }
 
 /// As above, and spectral_centroid from `spectral` with the caller's scratch of at least
@@ -607,7 +648,18 @@ core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
                                                std::span<const WindowStat> which,
                                                std::span<T> out, const SpectralConfig& spectral,
                                                std::span<Complex<T>> scratch) {
-  return detail::ComputeWindowStatsImpl<T>(x, which, out, &spectral, scratch);
+  SpectralScratch<T> s(scratch);
+  return detail::ComputeWindowStatsImpl<T>(x, which, out, &spectral, &s);
+}
+
+/// As above with a SpectralScratch: its twiddles and spectrum are reused when they match, and it
+/// keeps this window's spectrum for the next spectral descriptor of the same samples.
+template <class T>
+core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
+                                               std::span<const WindowStat> which,
+                                               std::span<T> out, const SpectralConfig& spectral,
+                                               SpectralScratch<T>& scratch) {
+  return detail::ComputeWindowStatsImpl<T>(x, which, out, &spectral, &scratch);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -741,9 +793,9 @@ core::Expected<std::size_t> PowerSpectrum(std::span<const T> x, const SpectralCo
 template <class T>
 core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralConfig& config,
                                          std::span<const FrequencyBand> bands, std::span<T> out,
-                                         std::span<Complex<T>> scratch) {
+                                         SpectralScratch<T>& scratch) {
   if (x.empty()) return core::Error{"x must not be empty"};
-  auto v = detail::ValidateSpectral<T>(x.size(), config, scratch.size());
+  auto v = detail::ValidateSpectral<T>(x.size(), config, scratch.data.size());
   if (!v) return v.error();
   if (out.size() < bands.size()) return core::Error{"out must hold one value per band"};
   const double nyquist = config.sample_rate_hz / 2.0;
@@ -763,9 +815,8 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
   }
   const std::size_t nfft = v->nfft;
   const T fs = v->fs;
-  const Complex<T>* s = scratch.data();
-  detail::PowerSpectrumIntoScratch(x, detail::MeanOf(p, x.size()), config.window, nfft,
-                                   scratch.data());
+  const Complex<T>* s = detail::SpectrumOf(x, detail::MeanOf(p, x.size()), config.window, nfft,
+                                            scratch);
   const std::size_t last = nfft / 2;
   for (std::size_t b = 0; b < bands.size(); ++b) {
     const T lo = static_cast<T>(bands[b].lo_hz);
@@ -788,6 +839,15 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
   return bands.size();
 }
 
+/// As above with a plain scratch of at least SpectralScratchSize(nfft) complex values.
+template <class T>
+core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralConfig& config,
+                                         std::span<const FrequencyBand> bands, std::span<T> out,
+                                         std::span<Complex<T>> scratch) {
+  SpectralScratch<T> s(scratch);
+  return BandEnergies<T>(x, config, bands, out, s);
+}
+
 /// sum_k f_k P_k / sum_k P_k over k = 0..nfft/2 (0 when there is no power, e.g. a constant
 /// window), for the power spectrum of SpectralConfig; in Hz.
 template <class T>
@@ -795,7 +855,8 @@ core::Expected<T> SpectralCentroid(std::span<const T> x, const SpectralConfig& c
                                    std::span<Complex<T>> scratch) {
   T v = 0;
   const std::array<WindowStat, 1> which = {WindowStat::kSpectralCentroid};
-  auto r = detail::ComputeWindowStatsImpl<T>(x, which, std::span<T>(&v, 1), &config, scratch);
+  SpectralScratch<T> s(scratch);
+  auto r = detail::ComputeWindowStatsImpl<T>(x, which, std::span<T>(&v, 1), &config, &s);
   if (!r) return r.error();
   return v;
 }

@@ -27,9 +27,19 @@ class FeaturePlan {
   /// The features computable from the streams in `present`, in plan order.
   [[nodiscard]] std::vector<std::size_t> Columns(std::uint32_t present) const;
 
-  /// Reusable buffers of one thread.
+  /// Reusable buffers of one thread. Not copyable: `spectral` points into `fft`.
   struct Scratch {
-    std::vector<features::Complex<double>> fft;
+    Scratch() = default;
+    Scratch(Scratch&&) = default;
+    Scratch& operator=(Scratch&&) = default;
+    Scratch(const Scratch&) = delete;
+    Scratch& operator=(const Scratch&) = delete;
+
+    std::vector<features::Complex<double>> fft;  // one FFT scratch per entry of `spectral`
+    /// Entry 0 serves every channel whose spectrum one descriptor reads; each channel whose
+    /// spectrum two or more read (spectral_centroid and band energies) has its own, so that its
+    /// FFT runs once per window.
+    std::vector<features::SpectralScratch<double>> spectral;
     std::vector<double> values;
   };
   [[nodiscard]] Scratch MakeScratch() const;
@@ -45,6 +55,8 @@ class FeaturePlan {
   std::vector<std::uint32_t> streams_;
   std::vector<std::vector<features::FrequencyBand>> bands_;  // per block
   std::size_t max_nfft_ = 0;
+  std::vector<std::size_t> spectral_slot_;  // per channel: its entry of Scratch::spectral
+  std::size_t num_spectral_slots_ = 1;
 };
 
 /// The windows of protocols (a)/(b): per run, inside partitions, with their features.
