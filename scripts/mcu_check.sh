@@ -114,6 +114,10 @@ for kind in "${kinds[@]}"; do
     /usr/bin/python3 scripts/mcu_compare.py "$out/run/$kind.cortex-m4.txt" "$gen/cortex-m4/$kind/host.txt" \
       --name "$kind: qemu cortex-m4 vs the host library"
   fi
+  # Pinned: the firmware's outputs are the golden ones exactly (tests/golden/README.md), but the
+  # measured stack depth.
+  /usr/bin/python3 tests/golden/golden.py text "firmware_${kind}_cortex-m4" "$out/run/$kind.cortex-m4.txt" --drop "stack "
+  /usr/bin/python3 tests/golden/golden.py digest "firmware_${kind}_cortex-m0plus" "$out/run/$kind.cortex-m0plus.txt" --drop "stack "
 done
 
 if [[ -f $gen/cortex-m4/recipe_mixed/model.h ]]; then
@@ -122,6 +126,7 @@ if [[ -f $gen/cortex-m4/recipe_mixed/model.h ]]; then
   /usr/bin/python3 scripts/mcu_compare.py "$out/run/recipe_mixed.cortex-m4.txt" "$gen/cortex-m4/recipe_mixed/host.txt" \
     --name "recipe_mixed: qemu cortex-m4 vs the host library"
   /usr/bin/python3 scripts/mcu_recipe_accuracy.py "$out/run/recipe_mixed.cortex-m4.txt" "$work/recipe_mixed_predict.json" "$out/recipe_mixed.json"
+  /usr/bin/python3 tests/golden/golden.py digest firmware_recipe_mixed_cortex-m4 "$out/run/recipe_mixed.cortex-m4.txt" --drop "stack "
 fi
 
 echo "== 4. sizes and budgets; 5. instruction counts =="

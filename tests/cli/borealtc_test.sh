@@ -16,12 +16,13 @@ fi
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cd "$W"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$ROOT/tests/cli/lib.sh"  # fail, golden
 
 echo "== evaluate --quick on BorealTC"
 "$U" -q evaluate --recipe "$ROOT/recipes/borealtc.toml" --data "$DATA" --quick --json result.json --html report.html \
   --export-windows windows.csv > tables.txt
 cat tables.txt
+golden json borealtc_quick result.json "$DATA=<data>" "$(realpath "$DATA")=<data>"
 # Floors: the quick mode sits ~1 point under the full model; these fail on a real regression, not on noise.
 "$PY" - result.json <<'PY'
 import json, sys
@@ -67,6 +68,7 @@ echo "== a second dataset of another layout (HapMat: class in the file name, oth
 DATA2="$ROOT/../shared/data/hapmat_imu_texture"
 if [[ -d $DATA2 ]]; then
   "$U" -q evaluate --recipe "$ROOT/recipes/hapmat.toml" --data "$DATA2" --json hapmat.json --html hapmat.html > hapmat.txt
+  golden json hapmat_recipe hapmat.json "$DATA2=<data>" "$(realpath "$DATA2")=<data>"
   "$PY" - hapmat.json <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))

@@ -13,9 +13,11 @@ PY=/usr/bin/python3
 export LC_ALL=C  # byte-wise grep/sed/awk: the garbage lines contain invalid UTF-8
 [[ -x $PY ]] || { echo "FAIL: $PY (Debian's python3) is required for the JSON checks" >&2; exit 1; }
 
+ROOT=$(realpath "$(dirname "$0")/../..")
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cd "$W"
+source "$ROOT/tests/cli/lib.sh"  # golden (fail is redefined below)
 
 CHECKS=0
 step() { echo; echo "== $*"; }
@@ -163,6 +165,8 @@ assert b["source"].startswith("simulated walk (seed 1"), f"source: {b['source']!
 print(f"   fused accuracy {fa:.4f} in both; all multiclass and one-vs-one results identical")
 EOF
 ok "same fused accuracy ($fused_i) and identical results"
+golden json foot_force_eval sim_eval.json
+ok "simulated evaluation identical to tests/golden/foot_force_eval.json"
 
 # ---------------------------------------------------------------------------------------------
 step "4. train a model"

@@ -17,6 +17,7 @@ source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 echo "== evaluate --recipe impact_pad --quick"
 "$U" -q evaluate --recipe impact_pad --quick --json result.json --html report.html --export-features features.csv > tables.txt
 cat tables.txt
+golden json impact_pad_quick result.json
 # Floors. With 2000 impacts and 5 repetitions the seed noise of the forest is about 1.5 points
 # (sd over repetitions), so these fail on a real regression only: the full protocol (docs/impact_pad.md)
 # gives about 97 % for the forest.

@@ -18,6 +18,7 @@ source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 echo "== evaluate --recipe skin_vibration --quick"
 "$U" -q evaluate --recipe skin_vibration --quick --json result.json --html report.html > tables.txt
 head -16 tables.txt
+golden json skin_vibration_quick result.json
 "$PY" - result.json <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
@@ -65,6 +66,7 @@ if [[ -d "$DATA" ]]; then
   echo "== evaluate --recipe skin_vibration --data hapmat_imu_texture (real swipes, contiguous time blocks)"
   "$U" -q evaluate --recipe skin_vibration --data "$DATA" --json hapmat.json --html hapmat.html > hapmat.txt
   tail -9 hapmat.txt
+  golden json skin_vibration_hapmat hapmat.json "$DATA=<data>" "$(realpath "$DATA")=<data>"
   "$PY" - hapmat.json <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))

@@ -17,6 +17,7 @@ source "$ROOT/tests/cli/lib.sh"  # fail, check_rendered
 echo "== evaluate --recipe wheel_energy --quick"
 "$U" -q evaluate --recipe wheel_energy --quick --json result.json --html report.html > tables.txt
 cat tables.txt
+golden json wheel_energy_quick result.json
 # Floors, well below what the quick protocol gives (docs/wheel_energy.md has the full protocol's
 # figures), so that they fail on a real regression only.
 "$PY" - result.json <<'PY'
