@@ -88,7 +88,7 @@ add_library(underfoot_models_train STATIC
   src/models/compact_forest_build.cpp
   src/models/classifier.cpp)
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
-  PRIVATE underfoot_io fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)
+  PRIVATE fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)
 
 add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp src/sim/omni_wheel_sim.cpp src/sim/skin_slide_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)
@@ -112,6 +112,7 @@ add_library(underfoot_io STATIC
   src/io/line_outlet.cpp
   src/io/output_file.cpp
   src/io/names.cpp
+  src/io/classifier_file.cpp
   src/io/input_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
@@ -152,7 +153,9 @@ add_library(underfoot_pipelines STATIC
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features underfoot_impact_pad
   underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen Threads::Threads underfoot_warnings)
 
-add_executable(underfoot src/cli/main.cpp src/cli/stream_service.cpp src/cli/wheel_energy_cli.cpp)
+add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
+  src/cli/evaluate.cpp src/cli/predict.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
+  src/cli/wheel_energy_cli.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 target_compile_definitions(underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")
 

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "underfoot/features/skin_descriptors.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/skin_vibration.hpp"
 #include "underfoot/pipelines/skin_vibration_common.hpp"
@@ -38,7 +39,7 @@ int Run(const fs::path& out) {
   mt::SvmClassifier svm(mt::SvmParams{.C = 10.0, .gamma = 0.0, .probability = true});
   svm.Fit(x_train, split.train.size(), dim, y_train, static_cast<std::size_t>(classes));
   fs::create_directories(out);
-  mt::SaveClassifier(out / "svm.model", svm);
+  underfoot::io::SaveClassifier(out / "svm.model", svm);
   const auto x_test = pl::skin::SelectRows(data.sliding, split.test, 2, set.parts);
   std::ofstream csv(out / "svm_rows.csv");
   for (std::size_t j = 0; j < dim; ++j) csv << (j ? "," : "") << "f" << j;

@@ -16,6 +16,9 @@ export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 echo "== dev build + tests =="
 cmake --preset dev >/dev/null
 cmake --build --preset dev -j"$jobs"
+# The layering (docs/architecture.md): no include pointing up, no link pointing up, no cycle.
+cmake --graphviz=build/dev/targets.dot build/dev >/dev/null
+/usr/bin/python3 scripts/check_layers.py --graphviz build/dev/targets.dot
 ctest --preset dev -j"$jobs"
 
 echo "== ASan + UBSan build + tests =="

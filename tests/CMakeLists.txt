@@ -22,7 +22,7 @@ add_executable(underfoot_tests
   models/descriptor_fusion_test.cpp
   models/random_forest_test.cpp
   models/gaussian_nb_test.cpp
-  models/classifier_contract_test.cpp
+  io/classifier_contract_test.cpp
   models/svm_test.cpp
   models/svm_mcu_test.cpp
   models/mlp_test.cpp
@@ -54,7 +54,7 @@ add_executable(underfoot_tests
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
   pipelines/recipe_runtime_test.cpp
-  pipelines/parallel_test.cpp
+  eval/parallel_test.cpp
   pipelines/wheel_energy_borealtc_test.cpp
   pipelines/impact_pad_test.cpp
   eval/folds_test.cpp
@@ -62,7 +62,7 @@ add_executable(underfoot_tests
   features/skin_descriptors_test.cpp
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
-  features/compact_stride_features_test.cpp
+  pipelines/compact_stride_features_test.cpp
   pipelines/mcu_export_test.cpp
   pipelines/model_validation_test.cpp)
 target_link_libraries(underfoot_tests PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)

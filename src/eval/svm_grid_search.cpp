@@ -11,7 +11,7 @@
 #include "underfoot/core/random.hpp"
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/models/train/fit_input.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::eval {
 
@@ -91,7 +91,7 @@ SvmGridSearchResult SvmGridSearch(std::span<const double> X, std::size_t rows, s
   const std::size_t settings = grid.C.size() * grid.gamma.size();
   const std::size_t jobs = settings * splits.size();
   std::vector<double> accuracy(jobs, 0.0);
-  pipelines::ParallelFor(
+  eval::ParallelFor(
       jobs, threads,
       [&](std::size_t job) {
         const std::size_t cell = job / splits.size();

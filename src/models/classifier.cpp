@@ -1,18 +1,14 @@
 #include "underfoot/models/train/classifier.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <array>
 #include <cmath>
 #include <limits>
-#include <new>
 #include <stdexcept>
 #include <string>
-#include <unordered_set>
 
-#include "underfoot/io/model_file.hpp"
-#include "underfoot/io/names.hpp"
-#include "underfoot/io/shown_text.hpp"
 #include "underfoot/models/train/fit_input.hpp"
 
 namespace underfoot::models::train {
@@ -919,42 +915,7 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
       spec);
 }
 
-namespace {
-
-constexpr const char* kClassNamesField = "class_names";
-constexpr const char* kFeatureNamesField = "feature_names";
-
-// One optional name list of a classifier payload (ClassifierNames): absent -> empty; present ->
-// exactly `expected` strings, each a valid name (io::CheckName), none twice.
-std::vector<std::string> GetNames(const json& payload, const char* field, std::size_t expected, std::string_view counted,
-                                  std::string_view what) {
-  const auto it = payload.find(field);
-  if (it == payload.end()) return {};
-  if (!it->is_array()) Bad("classifier", fmt::format("field '{}' must be an array of names, found a {}", field, it->type_name()));
-  if (it->size() != expected) {
-    Bad("classifier", fmt::format("field '{}' has {} names, the model has {} {}", field, it->size(), expected, counted));
-  }
-  std::vector<std::string> names;
-  names.reserve(expected);
-  std::unordered_set<std::string_view> seen;
-  seen.reserve(expected);
-  for (std::size_t i = 0; i < it->size(); ++i) {
-    const json& v = (*it)[i];
-    if (!v.is_string()) Bad("classifier", fmt::format("{}[{}] must be a string, found a {}", field, i, v.type_name()));
-    const auto& name = v.get_ref<const std::string&>();
-    io::CheckName(name, what, fmt::format("classifier payload: {}[{}]", field, i));
-    if (!seen.insert(name).second) Bad("classifier", fmt::format("{}[{}]: {} '{}' is given twice", field, i, what, io::ShownText(name)));
-    names.push_back(name);
-  }
-  return names;
-}
-
-ClassifierNames GetClassifierNames(const json& payload, const Classifier& c) {
-  return {GetNames(payload, kClassNamesField, c.NumClasses(), "classes", "class name"),
-          GetNames(payload, kFeatureNamesField, c.Dim(), "features", "feature name")};
-}
-
-std::unique_ptr<Classifier> ClassifierOfType(const json& payload) {
+std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
   const json& type = Field(payload, "classifier", "type");
   if (!type.is_string()) Bad("classifier", fmt::format("field 'type' must be a string, found {}", type.dump()));
   const auto t = type.get<std::string>();
@@ -966,58 +927,7 @@ std::unique_ptr<Classifier> ClassifierOfType(const json& payload) {
   if (t == "logistic_regression") return LogisticRegressionClassifier::FromJson(payload);
   if (t == "decision_tree") return DecisionTreeClassifier::FromJson(payload);
   if (t == "xgboost") return XgboostClassifier::FromJson(payload);
-  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, "
-                                "decision_tree, xgboost",
-                                t));
-}
-
-}  // namespace
-
-std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
-  auto c = ClassifierOfType(payload);
-  GetClassifierNames(payload, *c);  // the optional names are checked with the model
-  return c;
-}
-
-std::unique_ptr<Classifier> ClassifierFromJson(const json& payload, const std::string& name) {
-  try {
-    return ClassifierFromJson(payload);
-  } catch (const std::invalid_argument& e) {
-    throw io::ModelFileError(fmt::format("{}: {}", name, e.what()));
-  } catch (const json::exception& e) {
-    throw io::ModelFileError(fmt::format("{}: malformed payload: {}", name, e.what()));
-  } catch (const std::bad_alloc&) {
-    // The bounds above keep a model file's counts from asking for memory it does not hold; this
-    // is the last net (e.g. a booster whose own format asks for more than the machine has).
-    throw io::ModelFileError(fmt::format("{}: the model needs more memory than is available", name));
-  }
-}
-
-std::unique_ptr<Classifier> ValidateClassifier(const Classifier& classifier, const std::string& name) {
-  if (classifier.Dim() == 0) throw std::logic_error(fmt::format("{}: the {} model is not fitted", name, classifier.Kind()));
-  return ClassifierFromJson(classifier.ToJson(), name);
-}
-
-void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier, const ClassifierNames& names) {
-  if (classifier.Dim() == 0) {
-    throw std::logic_error(fmt::format("SaveClassifier({}): the {} model is not fitted", path.string(), classifier.Kind()));
-  }
-  json payload = classifier.ToJson();
-  if (!names.classes.empty()) payload[kClassNamesField] = names.classes;
-  if (!names.features.empty()) payload[kFeatureNamesField] = names.features;
-  // What the loader would refuse is not written: the payload passes the loader's own checks first.
-  ClassifierFromJson(payload, path.string());
-  io::WriteModelFile(path, "classifier", payload);
-}
-
-std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path) { return std::move(LoadNamedClassifier(path).classifier); }
-
-NamedClassifier LoadNamedClassifier(const std::filesystem::path& path) {
-  const json payload = io::ReadModelFile(path, "classifier");
-  NamedClassifier out;
-  out.classifier = ClassifierFromJson(payload, path.string());
-  out.names = GetClassifierNames(payload, *out.classifier);  // checked by the loader above
-  return out;
+  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of {}", t, fmt::join(kClassifierKinds, ", ")));
 }
 
 }  // namespace underfoot::models::train

@@ -18,7 +18,7 @@
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -223,7 +223,7 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
   const std::size_t T = sim::kImpactPadTerrains.size();
   const std::size_t runs = T * static_cast<std::size_t>(o.trials) * static_cast<std::size_t>(o.sets);
   std::vector<RunOutput> out(runs);
-  ParallelFor(
+  eval::ParallelFor(
       runs, o.threads,
       [&](std::size_t run) {
         const int set = static_cast<int>(run % static_cast<std::size_t>(o.sets));
@@ -422,7 +422,7 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
   const models::MemoryFunctionConfig linear{models::MemoryForm::kLinear, 1.0, 1.0};
   const models::MemoryFunctionConfig polynomial{models::MemoryForm::kPolynomial, 2.0, 3.0};
   if (compare || changes || corruption) {
-    ParallelFor(
+    eval::ParallelFor(
         R, o.threads,
         [&](std::size_t r) {
           Rep& rep = reps[r];
@@ -531,7 +531,7 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
     for (auto& v : a_rf) v.assign(ratios, {});
     for (auto& v : a_mem) v.assign(ratios, {});
     std::mutex mu;
-    ParallelFor(
+    eval::ParallelFor(
         RS, o.threads,
         [&](std::size_t r) {
           const Rep& rep = reps[r];
@@ -569,7 +569,7 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
   if (Wants(o, "trials")) {
     // Whole trials held out: the test runs' material batch, moisture and room never in training.
     std::vector<double> acc(RS), mem(RS);
-    ParallelFor(
+    eval::ParallelFor(
         RS, o.threads,
         [&](std::size_t r) {
           const Split split = MakeImpactPadSplit(d, o.test_groups_per_class, Mix(o.seed + 5, r), true);
@@ -596,7 +596,7 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
     }
     subsets.push_back({0, 1, 2, 3});
     std::vector<std::vector<double>> acc(subsets.size(), std::vector<double>(RS));
-    ParallelFor(
+    eval::ParallelFor(
         subsets.size() * RS, o.threads,
         [&](std::size_t job) {
           const std::size_t k = job / RS, r = job % RS;
@@ -620,7 +620,7 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
   if (Wants(o, "pca")) {
     if (o.pca_dims < 1 || o.pca_dims > kDim) throw std::invalid_argument(fmt::format("pca_dims {} is outside 1..{}", o.pca_dims, kDim));
     std::vector<double> acc(RS), full(RS), explained(RS);
-    ParallelFor(
+    eval::ParallelFor(
         RS, o.threads,
         [&](std::size_t r) {
           const Split split = MakeImpactPadSplit(d, o.test_groups_per_class, Mix(o.seed, r));

@@ -1,6 +1,7 @@
 // The impact pad's model file, training, simulated sessions and live recognizer
 // (include/underfoot/pipelines/impact_pad_model.hpp, docs/formats.md).
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -15,7 +16,7 @@
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/pipelines/model_names.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -223,7 +224,7 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
   if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(m.classes.size(), m.memory); !probe)
     Bad(name, "memory", probe.error().message);
 
-  m.classifier = models::train::ClassifierFromJson(Member(j, "classifier", name, ""), fmt::format("{}: field 'classifier'", name));
+  m.classifier = io::ClassifierFromPayload(Member(j, "classifier", name, ""), fmt::format("{}: field 'classifier'", name));
 
   if (j.contains("training") && j["training"].is_object()) {
     const json& t = j["training"];
@@ -282,7 +283,7 @@ ImpactPadSession SimulateImpactPadSession(const ImpactPadSessionPlan& plan, cons
     throw std::invalid_argument("impact-pad session: gap_s must be >= 0");
   const sim::ImpactPadSimulator simulator(plan.sim);
   std::vector<sim::ImpactPadRecording> runs(plan.terrains.size());
-  ParallelFor(
+  eval::ParallelFor(
       runs.size(), plan.threads,
       [&](std::size_t r) { runs[r] = simulator.Run(plan.terrains[r], plan.trial, plan.set); },
       [&](std::size_t done, std::size_t total) {

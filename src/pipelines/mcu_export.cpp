@@ -1,4 +1,5 @@
 #include "underfoot/pipelines/mcu_export.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 #include <algorithm>
 #include <array>
@@ -450,7 +451,7 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
 // ---- classifier files holding an RBF SVM
 
 McuExport ExportSvm(const fs::path& path, const McuExportOptions& o) {
-  const auto c = models::train::LoadClassifier(path);
+  const auto c = io::LoadClassifier(path);
   const auto* svm = dynamic_cast<const models::train::SvmClassifier*>(c.get());
   if (svm == nullptr)
     throw std::invalid_argument(fmt::format("{}: a {} classifier has no microcontroller export (the classifier files export RBF SVMs)",

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <span>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -67,6 +68,10 @@ class Reader {
 
   std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
                      std::initializer_list<std::string_view> choices, std::optional<std::string> fallback = std::nullopt) const {
+    return Choice(t, key, path, std::span<const std::string_view>(choices.begin(), choices.size()), std::move(fallback));
+  }
+  std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
+                     std::span<const std::string_view> choices, std::optional<std::string> fallback = std::nullopt) const {
     const std::string v = String(t, key, path, std::move(fallback));
     if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
       const toml::node* n = t.get(key);
@@ -211,7 +216,7 @@ std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key,
 models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
   const std::string p = "model";
   const std::string type =
-      r.Choice(t, "type", p, {"random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"});
+      r.Choice(t, "type", p, models::train::kClassifierKinds);
   if (type == "random_forest") {
     r.CheckKeys(t, p, {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
                        "seed", "threads"});

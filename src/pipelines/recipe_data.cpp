@@ -3,7 +3,7 @@
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 #include <fmt/format.h>
 
@@ -628,7 +628,7 @@ std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo
                                  const std::function<void(std::size_t, std::size_t)>& progress) {
   std::vector<RunSignals> out(runs.size());
   const std::string* label_column = recipe.label == LabelSource::kColumn ? &recipe.label_column : nullptr;
-  ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
+  eval::ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
   return out;
 }
 

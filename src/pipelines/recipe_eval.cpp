@@ -17,7 +17,7 @@
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
 namespace underfoot::pipelines {
@@ -652,7 +652,7 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
   const FeaturePlan plan(recipe);
   std::vector<ExtractedRun> runs(infos.size());
   std::atomic<std::size_t> values{0};  // feature values of the runs extracted so far (kMaxWindowFeatureValues)
-  ParallelFor(
+  eval::ParallelFor(
       infos.size(), o.threads,
       [&](std::size_t i) {
         runs[i] = ExtractRun(recipe, plan, infos[i]);

@@ -1,6 +1,6 @@
 #include "underfoot/pipelines/recipe_features.hpp"
 
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 #include <fmt/format.h>
 
@@ -226,7 +226,7 @@ WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const st
                          const std::function<void(std::size_t, std::size_t)>& progress) {
   // Each run on its own (one scratch per run keeps the work free of shared state), then in run order.
   std::vector<WindowSet> parts(runs.size());
-  ParallelFor(runs.size(), threads, [&](std::size_t ri) { parts[ri] = ExtractRunWindows(recipe, plan, runs[ri]); }, progress);
+  eval::ParallelFor(runs.size(), threads, [&](std::size_t ri) { parts[ri] = ExtractRunWindows(recipe, plan, runs[ri]); }, progress);
   WindowSet ws;
   ws.num_features = plan.size();
   for (std::size_t ri = 0; ri < runs.size(); ++ri) {

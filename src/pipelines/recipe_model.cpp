@@ -1,4 +1,5 @@
 #include "underfoot/pipelines/recipe_model.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -11,7 +12,7 @@
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
 
 namespace underfoot::pipelines {
@@ -103,7 +104,7 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
   }
   const auto runs = DiscoverRuns(recipe, data_dir);
   std::vector<ExtractedRun> parts(runs.size());
-  ParallelFor(
+  eval::ParallelFor(
       runs.size(), std::max<std::size_t>(o.threads, 1), [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
       [&](std::size_t done, std::size_t total) {
         if (o.progress) o.progress("read runs and features", done, total);
@@ -368,7 +369,7 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
       for (std::size_t d = 0; d < D; ++d) {
         if (v.feature_min[d] > v.feature_max[d]) Refuse(name, fmt::format("{}.feature_min[{}]: above feature_max", where, d));
       }
-      v.classifier = models::train::ClassifierFromJson(Field(vj, "classifier", name, where), name + ": " + where + ".classifier");
+      v.classifier = io::ClassifierFromPayload(Field(vj, "classifier", name, where), name + ": " + where + ".classifier");
       if (v.classifier->Dim() != D || v.classifier->NumClasses() != C) {
         Refuse(name, fmt::format("{}.classifier: {} features and {} classes where the view has {} and the recipe {}", where,
                                  v.classifier->Dim(), v.classifier->NumClasses(), D, C));

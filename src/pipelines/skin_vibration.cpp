@@ -15,7 +15,7 @@
 #include "underfoot/features/skin_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/svm_train.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/skin_vibration_common.hpp"
 
 namespace underfoot::pipelines {
@@ -274,7 +274,7 @@ SkinDataset BuildSkinDataset(const SkinVibrationOptions& o) {
   d.sliding_weight.resize(per_behaviour);
   d.grip_texture.resize(per_behaviour);
   d.grip_weight.resize(per_behaviour);
-  ParallelFor(
+  eval::ParallelFor(
       2 * per_behaviour, o.threads,
       [&](std::size_t job) {
         const bool grip = job >= per_behaviour;
@@ -406,7 +406,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
         num_textures, std::vector<std::vector<std::vector<double>>>(o.unseen_weights_kg.size()));
     const std::size_t jobs = num_textures * o.unseen_weights_kg.size() * static_cast<std::size_t>(o.trials);
     std::vector<std::vector<double>> flat(jobs);
-    ParallelFor(
+    eval::ParallelFor(
         jobs, o.threads,
         [&](std::size_t job) {
           const std::size_t trial = job % static_cast<std::size_t>(o.trials);

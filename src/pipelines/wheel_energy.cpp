@@ -12,7 +12,7 @@
 
 #include "underfoot/models/surface_identification.hpp"
 #include "underfoot/models/surface_membership.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 
@@ -65,7 +65,7 @@ std::vector<std::vector<EnergyLeg>> SimulateSweeps(std::span<const int> surfaces
   std::vector<std::vector<EnergyLeg>> legs(static_cast<std::size_t>(max_surface) + 1);
   const std::size_t n = surfaces.size() * trials.size();
   std::vector<std::vector<EnergyLeg>> parts(n);
-  ParallelFor(
+  eval::ParallelFor(
       n, options.threads,
       [&](std::size_t i) { parts[i] = SimulateSweepLegs(sim, surfaces[i / trials.size()], trials[i % trials.size()], options); },
       [&](std::size_t done, std::size_t total) {
@@ -273,7 +273,7 @@ Paths SimulatePaths(std::span<const int> trials, const WheelEnergyStudyOptions& 
   Paths p;
   p.circle.resize(jobs.size());
   p.square.resize(jobs.size());
-  ParallelFor(
+  eval::ParallelFor(
       jobs.size(), o.threads,
       [&](std::size_t i) {
         const auto [a, b, t] = jobs[i];

@@ -1,6 +1,7 @@
 // The wheel-energy live path: model file, training, simulated sessions and the live recognizer
 // (include/underfoot/pipelines/wheel_energy_model.hpp, docs/wheel_energy_live.md).
 #include "underfoot/pipelines/wheel_energy_model.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -16,7 +17,7 @@
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/model_names.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -227,7 +228,7 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
           fmt::format("the model was trained on {}, this build computes \"{}\" there", fnames[k].dump(), expected[k]));
   m.window = GetUnsigned(det, "window", name, "detector");
   m.hop = GetUnsigned(det, "hop", name, "detector");
-  m.detector = models::train::ClassifierFromJson(Member(det, "classifier", name, "detector"), fmt::format("{}: field 'detector.classifier'", name));
+  m.detector = io::ClassifierFromPayload(Member(det, "classifier", name, "detector"), fmt::format("{}: field 'detector.classifier'", name));
 
   const json& id = Member(j, "identification", name, "");
   const json& dirs = Member(id, "directions_deg", name, "identification");
@@ -296,7 +297,7 @@ WheelEnergySession SimulateWheelEnergySession(const WheelEnergySessionPlan& plan
     jobs.push_back({"known_after", plan.known_after[k], plan.known_directions_deg[k % plan.known_directions_deg.size()], plan.run_s});
 
   std::vector<sim::OmniWheelRun> runs(jobs.size());
-  ParallelFor(jobs.size(), plan.threads, [&](std::size_t i) {
+  eval::ParallelFor(jobs.size(), plan.threads, [&](std::size_t i) {
     runs[i] = simulator.Linear(jobs[i].surface, jobs[i].direction, plan.speed_m_s, jobs[i].duration, plan.trial);
   });
 

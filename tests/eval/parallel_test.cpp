@@ -1,7 +1,7 @@
-// ParallelFor (pipelines/parallel.hpp): every item once, progress serialised and counting up, and
+// ParallelFor (eval/parallel.hpp): every item once, progress serialised and counting up, and
 // the first exception - of an item or of the progress callback - rethrown to the caller instead of
 // terminating the process.
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-namespace underfoot::pipelines {
+namespace underfoot::eval {
 namespace {
 
 TEST(ParallelFor, RunsEveryItemOnceAndReportsProgressInOrder) {
@@ -70,4 +70,4 @@ TEST(ParallelFor, AThrowingProgressCallbackIsRethrownNotTerminate) {
 }
 
 }  // namespace
-}  // namespace underfoot::pipelines
+}  // namespace underfoot::eval

@@ -17,6 +17,7 @@
 #include "underfoot/core/random.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 namespace underfoot::models::train {
 namespace {
@@ -149,7 +150,7 @@ class ClassifierContract : public ::testing::Test {
 
   std::string LoadError(const std::filesystem::path& path) const {
     try {
-      LoadClassifier(path);
+      io::LoadClassifier(path);
     } catch (const io::ModelFileError& e) {
       return e.what();
     }
@@ -199,8 +200,8 @@ TYPED_TEST(ClassifierContract, FitsAndPredictsConsistently) {
 TYPED_TEST(ClassifierContract, SaveLoadGivesBitIdenticalOutputs) {
   const auto c = this->Fitted();
   const auto path = this->TempPath();
-  SaveClassifier(path, *c);
-  const auto loaded = LoadClassifier(path);
+  io::SaveClassifier(path, *c);
+  const auto loaded = io::LoadClassifier(path);
   std::filesystem::remove(path);
   ASSERT_NE(loaded, nullptr);
   EXPECT_EQ(loaded->Kind(), c->Kind());
@@ -220,7 +221,7 @@ TYPED_TEST(ClassifierContract, SaveLoadGivesBitIdenticalOutputs) {
 TYPED_TEST(ClassifierContract, DamagedTruncatedAndTamperedFilesAreRefused) {
   const auto c = this->Fitted();
   const auto path = this->TempPath();
-  SaveClassifier(path, *c);
+  io::SaveClassifier(path, *c);
   std::string image;
   {
     std::ifstream in(path, std::ios::binary);
@@ -282,7 +283,7 @@ TYPED_TEST(ClassifierContract, FitRefusesBadInputNamingRowAndColumn) {
   // Not fitted: no prediction, no file.
   std::vector<double> out(4);
   EXPECT_THROW(c->PredictProba(std::vector<double>(5, 0.0), out), std::logic_error);
-  EXPECT_THROW(SaveClassifier(this->TempPath(), *c), std::logic_error);
+  EXPECT_THROW(io::SaveClassifier(this->TempPath(), *c), std::logic_error);
   const auto fitted = this->Fitted();
   EXPECT_THROW(fitted->PredictProba(std::vector<double>(4, 0.0), out), std::invalid_argument);
 }

@@ -2,6 +2,7 @@
 // size, the host output on an input, the affine-size assumption behind the exported RAM of the
 // other kinds, and the refusals (damaged files, kinds without an export, misplaced options).
 #include "underfoot/pipelines/mcu_export.hpp"
+#include "underfoot/io/classifier_file.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -144,7 +145,7 @@ TEST(McuExportSvm, SupportVectorsAndTheHostOutput) {
   }
   models::train::SvmClassifier svm(models::train::SvmParams{.C = 3.0, .gamma = 0.5});
   svm.Fit(x, 90, 2, y, 3);
-  models::train::SaveClassifier(Temp("svm.model"), svm);
+  io::SaveClassifier(Temp("svm.model"), svm);
   {
     std::ofstream csv(Temp("rows.csv"));
     csv << "a,b\n0.1,0.2\n1.2,-0.9\n2.1,-2.0\n";
@@ -162,7 +163,7 @@ TEST(McuExportSvm, SupportVectorsAndTheHostOutput) {
   EXPECT_NE(e.host_output.find("done 3\n"), std::string::npos);
   models::train::RandomForestClassifier rf(models::train::RandomForestParams{.num_trees = 3, .threads = 1});
   rf.Fit(x, 90, 2, y, 3);
-  models::train::SaveClassifier(Temp("rf.model"), rf);
+  io::SaveClassifier(Temp("rf.model"), rf);
   try {
     ExportModelForMcu(Temp("rf.model"), {});
     FAIL() << "a random-forest classifier file was exported as an SVM";

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "underfoot/features/impact_pad_features.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
@@ -258,8 +259,8 @@ TEST(ModelValidation, EveryClassifierKindAtItsEdgesSavesWhatLoads) {
       ++fitted;
       const std::string what = fmt::format("{} {}", c->Kind(), models::train::ModelSpecParams(spec).dump());
       ExpectSaveLoadExportAgree(
-          what, "classifier", [&](const fs::path& p) { models::train::SaveClassifier(p, *c); },
-          [](const fs::path& p) { models::train::LoadClassifier(p); }, [&] { return c->ToJson(); }, c->Kind() == "svm" && !one_class);
+          what, "classifier", [&](const fs::path& p) { io::SaveClassifier(p, *c); },
+          [](const fs::path& p) { io::LoadClassifier(p); }, [&] { return c->ToJson(); }, c->Kind() == "svm" && !one_class);
     }
   }
   EXPECT_GE(fitted, 20);
@@ -268,7 +269,7 @@ TEST(ModelValidation, EveryClassifierKindAtItsEdgesSavesWhatLoads) {
 TEST(ModelValidation, ClassifierCountsAreBoundedBeforeAllocating) {
   const auto refused = [](json j, const std::string& expected) {
     try {
-      models::train::ClassifierFromJson(j, "hostile.model");
+      io::ClassifierFromPayload(j, "hostile.model");
       ADD_FAILURE() << "accepted: " << j.dump();
     } catch (const io::ModelFileError& e) {
       EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
@@ -304,7 +305,7 @@ TEST(ModelValidation, ClassifierCountsAreBoundedBeforeAllocating) {
   // A fit of more classes than a model file takes is refused at save, not at the next load.
   auto nb = models::train::MakeClassifier(models::train::GaussianNbParams{});
   nb->Fit(X, 10, 2, y, models::train::kMaxClassifierClasses + 1);
-  EXPECT_THROW(models::train::SaveClassifier(Temp("many.model"), *nb), io::ModelFileError);
+  EXPECT_THROW(io::SaveClassifier(Temp("many.model"), *nb), io::ModelFileError);
 }
 
 // ---- Impact pad: a model over synthetic rows (the training path without the simulator).

@@ -14,6 +14,7 @@
 
 #include "common.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/recipe.hpp"
@@ -85,17 +86,17 @@ class PyClassifier {
   /// holds, from load or set; an empty list: none).
   void Save(const std::string& path, const std::optional<std::vector<std::string>>& class_names,
             const std::optional<std::vector<std::string>>& feature_names) const {
-    models::train::ClassifierNames names = names_;
+    io::ClassifierNames names = names_;
     if (class_names) names.classes = *class_names;
     if (feature_names) names.features = *feature_names;
     const py::gil_scoped_release release;
-    models::train::SaveClassifier(path, *c_, names);
+    io::SaveClassifier(path, *c_, names);
   }
   static PyClassifier Load(const std::string& path) {
-    models::train::NamedClassifier loaded;
+    io::NamedClassifier loaded;
     {
       const py::gil_scoped_release release;
-      loaded = models::train::LoadNamedClassifier(path);
+      loaded = io::LoadNamedClassifier(path);
     }
     PyClassifier c(std::move(loaded.classifier));
     c.names_ = std::move(loaded.names);
@@ -104,7 +105,7 @@ class PyClassifier {
 
   [[nodiscard]] const Classifier& get() const { return *c_; }
   /// The names a model file kept (empty when it kept none); checked when saved.
-  models::train::ClassifierNames& names() { return names_; }
+  io::ClassifierNames& names() { return names_; }
 
  private:
   MatrixView CheckedRows(const DoubleArray& X) const {
@@ -117,7 +118,7 @@ class PyClassifier {
   }
 
   std::unique_ptr<Classifier> c_;
-  models::train::ClassifierNames names_;
+  io::ClassifierNames names_;
 };
 
 /// A list of names as Python sees it: None when empty (the file keeps none).

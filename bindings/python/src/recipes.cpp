@@ -29,7 +29,7 @@
 
 #include "common.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/pipelines/parallel.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
@@ -330,7 +330,7 @@ std::vector<ExtractedRun> ExtractAll(const Recipe& recipe, const fs::path& data_
   const auto infos = pipelines::DiscoverRuns(recipe, data_dir);
   const pipelines::FeaturePlan plan(recipe);
   std::vector<ExtractedRun> runs(infos.size());
-  pipelines::ParallelFor(
+  eval::ParallelFor(
       infos.size(), threads, [&](std::size_t i) { runs[i] = pipelines::ExtractRun(recipe, plan, infos[i]); },
       StageProgress(progress, "read runs and features"));
   return runs;

@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-namespace underfoot::pipelines {
+namespace underfoot::eval {
 
 /// Runs work(i) for every i < n; progress(done, n) after each item, serialised, done counting up.
 inline void ParallelFor(std::size_t n, std::size_t threads, const std::function<void(std::size_t)>& work,
@@ -55,4 +55,4 @@ inline void ParallelFor(std::size_t n, std::size_t threads, const std::function<
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace underfoot::pipelines
+}  // namespace underfoot::eval

@@ -59,7 +59,7 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
 /// terrain names (io::CheckName, valid UTF-8, no duplicates); the feature config as
 /// features::ValidateImpactPadFeatureConfig takes it; a memory function for that many classes; a
 /// fitted classifier over the 81 features and the classes. The classifier itself is checked by
-/// its loader (models::train::ClassifierFromJson, with its bounds) when read or saved.
+/// its loader (io::ClassifierFromPayload, with its bounds) when read or saved.
 void ValidateImpactPadModel(const ImpactPadModel& model, const std::string& name);
 
 /// The payload (docs/formats.md, "impact_pad model").

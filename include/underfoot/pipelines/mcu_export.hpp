@@ -20,7 +20,7 @@
 ///   wheel-energy frame recording (`underfoot simulate wheel_energy`; commands are ignored: the
 ///   firmware recognises the model's surfaces). Host output: the same sampler and classifier in
 ///   double, per used sample.
-/// - classifier (a file of models::train::SaveClassifier holding an RBF SVM): the support vectors,
+/// - classifier (a file of io::SaveClassifier holding an RBF SVM): the support vectors,
 ///   coefficients, offsets, Platt sigmoids and standardisation, for models::SvmRbfPredictProba.
 ///   Input: a numeric CSV of feature rows. Host output: libsvm's probabilities (SvmClassifier).
 ///

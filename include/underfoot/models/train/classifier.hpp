@@ -9,6 +9,7 @@
 /// Every model maps a row x of Dim() doubles to a label in 0..NumClasses()-1 and to class
 /// probabilities; Predict(x) == PredictProba(x, out) (the returned label). A class without training
 /// rows is allowed: none of the models ever predicts it (probability 0).
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -32,6 +33,11 @@
 #include "underfoot/models/train/xgboost_train.hpp"
 
 namespace underfoot::models::train {
+
+/// Every kind of classifier, by the name a recipe's [model] type, `--model`, a model file's
+/// payload "type" and the bindings use: the one list (Classifier::Kind returns one of these).
+inline constexpr std::array<std::string_view, 8> kClassifierKinds = {
+    "random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"};
 
 /// Bounds of a classifier model file (docs/formats.md, "classifier"), checked by the loader
 /// (ClassifierFromJson) before anything is allocated, and by SaveClassifier before a file is
@@ -307,49 +313,9 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec);
 
 /// A fitted classifier from its ToJson() payload (dispatching on "type"). Validates every size and
 /// index (forest: child indices after their parent and inside its tree, feature < dim,
-/// class < num_classes), and the optional names of a model file (ClassifierNames), and throws
-/// std::invalid_argument naming the field.
+/// class < num_classes) and throws std::invalid_argument naming the field. A model file's payload
+/// goes through io::ClassifierFromPayload (io/classifier_file.hpp), which also checks the names
+/// the file keeps and names the file in every refusal.
 std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload);
-
-/// The same, for a payload read from `name` (a model file, or a field of one): every refusal is an
-/// io::ModelFileError "name: <type> payload: field ...", a std::bad_alloc included.
-std::unique_ptr<Classifier> ClassifierFromJson(const nlohmann::json& payload, const std::string& name);
-
-/// The one validation of a fitted classifier, as the loader sees it: ToJson() through
-/// ClassifierFromJson(payload, name); returns the reloaded copy. Throws std::logic_error if it is
-/// not fitted, io::ModelFileError naming `name` for what a loader would refuse.
-std::unique_ptr<Classifier> ValidateClassifier(const Classifier& classifier, const std::string& name);
-
-/// Names a model file of kind "classifier" may keep beside the model (docs/python.md): the optional
-/// payload fields "class_names" (one per class, class 0 first) and "feature_names" (one per feature
-/// of a row). An empty list means the field is absent: files without them (every file written
-/// before they existed) load as before. When present, a list has exactly NumClasses() / Dim()
-/// names, each passing io::CheckName, none twice; the loader refuses anything else.
-struct ClassifierNames {
-  std::vector<std::string> classes;
-  std::vector<std::string> features;
-
-  bool operator==(const ClassifierNames&) const = default;
-};
-
-/// A classifier with the names its model file keeps.
-struct NamedClassifier {
-  std::unique_ptr<Classifier> classifier;
-  ClassifierNames names;
-};
-
-/// Writes a fitted classifier as a model file of kind "classifier", after the loader's checks on
-/// its payload (nothing the loader would refuse is written), with `names` (empty lists are not
-/// written). Throws std::logic_error if it is not fitted, io::ModelFileError naming the file for a
-/// refused payload or names, io::OutputFileError on I/O failure.
-void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier, const ClassifierNames& names = {});
-
-/// Reads a model file written by SaveClassifier. Throws io::ModelFileError naming the file and
-/// the problem (envelope damage, or the payload field that is missing or out of range, names
-/// included).
-std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path);
-
-/// The same, with the names the file keeps (empty lists when it keeps none).
-NamedClassifier LoadNamedClassifier(const std::filesystem::path& path);
 
 }  // namespace underfoot::models::train
