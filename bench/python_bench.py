@@ -11,7 +11,9 @@
 (b) Throughput of the batch descriptor functions of ``underfoot.descriptors`` against numpy
     written the obvious way (``sliding_window_view`` + reductions) on the same array: input samples
     per second for each, the ratio, and a check that both give the same numbers (the script fails,
-    exit status 1, if they do not).
+    exit status 1, if they do not). The single cheap statistics (mean, std, min, max, rms, mav,
+    waveform length) are also printed as a table of their own, with the CPU named; they take a few
+    milliseconds each, so they get more repeats (CHEAP_REPEATS) than the others.
 
 Writes a JSON file (default bench/results/python.json; a ``--quick`` smoke run of a few seconds
 writes one only with ``--out``, so it never overwrites the full figures) and prints a table;
@@ -231,6 +233,9 @@ NP_STATS = {
     "hjorth_complexity": np_complexity,
 }
 RECIPE = {"waveform_length": "wl", "zero_crossing_rate": "zcr"}
+# One cheap statistic over many windows (issue 22): each against numpy's equivalent, same data.
+CHEAP = ("mean", "std", "min", "max", "rms", "mav", "waveform_length")
+CHEAP_REPEATS = {"quick": 3, "full": 15}
 
 
 def best_times(fns, repeats):
@@ -306,14 +311,16 @@ def bench_throughput(quick):
     cases.append(("foot_force_descriptors (N 38, every sample, int32)",
                   lambda: D.foot_force_descriptors(adc, n38)[n38 - 1:], np_foot_force, 1e-12, 1e-9))
 
+    cheap_repeats = CHEAP_REPEATS["quick" if quick else "full"]
     results = {"samples": n, "window_length": length, "hop": hop, "sample_rate_hz": fs, "repeats": repeats,
+               "cheap_repeats": cheap_repeats, "cheap": list(CHEAP),
                "samples_per_s_means": "input signal samples per second of CPU time (time.process_time) or of wall time, "
                                       "best of repeats; every case runs on one core",
                "cases": []}
     failures = []
     for name, ours, ref, rtol, atol in cases:
         log(f"(b) {name}")
-        (a, b), (t_ours, t_np) = best_times([ours, ref], repeats)
+        (a, b), (t_ours, t_np) = best_times([ours, ref], cheap_repeats if name in CHEAP else repeats)
         ok = a.shape == b.shape and np.allclose(a, b, rtol=rtol, atol=atol)
         err = float(np.max(np.abs(a - b) / (atol + rtol * np.abs(b)))) if a.shape == b.shape else float("inf")
         if not ok:
@@ -358,12 +365,20 @@ def print_table(r):
         v = a[key]
         row(label, v["cpu"]["median_s"], v["cpu"]["mean_s"], v["wall"]["median_s"], v["wall"]["mean_s"])
     b = r["throughput"]
-    print(f"\n(b) descriptors over {b['samples']:,} samples, window {b['window_length']} hop {b['hop']} "
+    cpu = r["machine"].get("cpu") or "unknown CPU"
+    print(f"\n(b) descriptors over {b['samples']:,} samples, window {b['window_length']} hop {b['hop']} on {cpu} "
           "(million input samples per CPU second, best of repeats; ratio = numpy time / ours)")
     print(f"{'descriptor':<52}{'ours':>10}{'numpy':>10}{'ratio':>8}{'wall ratio':>12}  agree")
     for c in b["cases"]:
         print(f"{c['name']:<52}{c['ours_samples_per_cpu_s'] / 1e6:>10.1f}{c['numpy_samples_per_cpu_s'] / 1e6:>10.1f}"
               f"{c['speedup_cpu']:>8.2f}{c['speedup_wall']:>12.2f}  {'yes' if c['agree'] else 'NO'}")
+    print(f"\n(c) one cheap statistic over {b['samples']:,} samples, window {b['window_length']} hop {b['hop']}, on {cpu}: "
+          f"milliseconds per call (CPU time, best of {b['cheap_repeats']}; wall time in brackets), ratio = numpy time / ours")
+    print(f"{'statistic':<20}{'ours':>18}{'numpy':>18}{'ratio':>8}{'wall ratio':>12}")
+    for c in b["cases"]:
+        if c["name"] in CHEAP:
+            print(f"{c['name']:<20}{c['ours_cpu_s'] * 1e3:>9.2f} ({c['ours_wall_s'] * 1e3:6.2f})"
+                  f"{c['numpy_cpu_s'] * 1e3:>9.2f} ({c['numpy_wall_s'] * 1e3:6.2f}){c['speedup_cpu']:>8.2f}{c['speedup_wall']:>12.2f}")
 
 
 def main():

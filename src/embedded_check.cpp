@@ -65,6 +65,10 @@ template core::Expected<float> features::SpectralCentroid<float>(std::span<const
 template core::Expected<std::size_t> features::ComplexFft<float>(std::span<features::Complex<float>>,
                                                                std::span<features::Complex<float>>);
 template core::Expected<float> features::PearsonCorrelation<float>(std::span<const float>, std::span<const float>);
+template core::Expected<std::size_t> features::ComputeWindowStatsOfWindows<float>(std::span<const float>,
+                                                                                const features::WindowGrid&,
+                                                                                std::span<const features::WindowStat>,
+                                                                                std::span<float>, std::size_t*);
 template core::Expected<float> features::Skewness<float>(std::span<const float>);
 template core::Expected<float> features::HjorthComplexity<float>(std::span<const float>);
 template std::int32_t models::KnnPredictProba<float>(const models::KnnModelViewF32&, std::size_t,

@@ -18,6 +18,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -810,6 +811,328 @@ TEST(WindowDescriptorErrors, StreamConfiguration) {
   ExpectError(Multi::Make({.channels = 5, .window_length = 8, .hop = 4}).error(), "channels");
   ExpectError(Multi::Make({.channels = 2, .window_length = 65, .hop = 4}).error(), "window_length");
   ExpectError(Multi::Make({.channels = 2, .window_length = 8, .hop = 0}).error(), "hop");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Descriptor plans: each statistic alone, and any subset, has the bits of the full set
+
+// Windows of `n` samples that exercise the plans: random at several scales and offsets, constant
+// (also +0 / -0 mixed), ties at the extremes, a ramp, signed zeros.
+template <class T>
+std::vector<std::vector<T>> PlanWindows(std::size_t n, std::uint64_t seed) {
+  core::SplitMix64 g(seed);
+  std::vector<std::vector<T>> out;
+  for (const double scale : {1.0, 1e-3, 1e6}) {
+    for (const double offset : {0.0, 9.81, -250.0}) {
+      std::vector<T> w(n);
+      for (T& v : w) v = static_cast<T>(offset + scale * (2.0 * g.Uniform() - 1.0));
+      out.push_back(w);
+    }
+  }
+  out.emplace_back(n, static_cast<T>(3.25));
+  out.emplace_back(n, static_cast<T>(-0.0));
+  std::vector<T> zeros(n, T(0));
+  for (std::size_t i = 1; i < n; i += 2) zeros[i] = static_cast<T>(-0.0);
+  out.push_back(zeros);
+  std::vector<T> ties(n);
+  for (std::size_t i = 0; i < n; ++i) ties[i] = static_cast<T>(static_cast<double>(g.UniformIndex(3)) - 1.0);
+  out.push_back(ties);
+  std::vector<T> ramp(n);
+  for (std::size_t i = 0; i < n; ++i) ramp[i] = static_cast<T>(0.5 * static_cast<double>(i));
+  out.push_back(ramp);
+  return out;
+}
+
+// The stats of kTimeStats a window of n samples can have.
+std::vector<WindowStat> StatsFor(std::size_t n) {
+  std::vector<WindowStat> v;
+  for (const WindowStat s : kTimeStats) {
+    if (n >= WindowStatMinSamples(s)) v.push_back(s);
+  }
+  return v;
+}
+
+template <class T>
+void ExpectSubsetsEqualTheFullSet(std::span<const T> x, const std::vector<WindowStat>& all, core::SplitMix64& g,
+                                  const std::string& what) {
+  std::vector<T> full(all.size());
+  const auto rf = ComputeWindowStats<T>(x, all, full);
+  ASSERT_TRUE(rf) << what << ": " << rf.error().message;
+  const auto full_of = [&](WindowStat s) {
+    return full[static_cast<std::size_t>(std::find(all.begin(), all.end(), s) - all.begin())];
+  };
+  // Each statistic alone.
+  for (const WindowStat s : all) {
+    T v = 0;
+    const std::array<WindowStat, 1> one = {s};
+    const auto r = ComputeWindowStats<T>(x, one, std::span<T>(&v, 1));
+    ASSERT_TRUE(r) << what << " " << WindowStatName(s) << ": " << r.error().message;
+    const T want = full_of(s);
+    EXPECT_EQ(std::memcmp(&v, &want, sizeof(T)), 0) << what << " " << WindowStatName(s) << " alone: " << v << " vs " << want;
+  }
+  // Every pair, and random subsets (random order, repeats allowed).
+  std::vector<std::vector<WindowStat>> subsets;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    for (std::size_t j = i + 1; j < all.size(); ++j) subsets.push_back({all[i], all[j]});
+  }
+  for (int k = 0; k < 40; ++k) {
+    std::vector<WindowStat> sub(1 + g.UniformIndex(all.size()));
+    for (WindowStat& s : sub) s = all[g.UniformIndex(all.size())];
+    subsets.push_back(sub);
+  }
+  for (const auto& sub : subsets) {
+    std::vector<T> got(sub.size());
+    const auto r = ComputeWindowStats<T>(x, sub, got);
+    ASSERT_TRUE(r) << what << ": " << r.error().message;
+    for (std::size_t i = 0; i < sub.size(); ++i) {
+      const T want = full_of(sub[i]);
+      EXPECT_EQ(std::memcmp(&got[i], &want, sizeof(T)), 0) << what << " " << WindowStatName(sub[i]) << " in a subset of "
+                                                           << sub.size();
+    }
+  }
+}
+
+template <class T>
+void ExpectPlansKeepTheBits() {
+  core::SplitMix64 g(22);
+  for (const std::size_t n : {1, 2, 3, 4, 5, 7, 16, 64, 255, 256}) {
+    const std::vector<WindowStat> all = StatsFor(n);
+    for (const auto& w : PlanWindows<T>(n, 100 + n)) {
+      ExpectSubsetsEqualTheFullSet<T>(w, all, g, "n = " + std::to_string(n));
+    }
+  }
+}
+
+TEST(WindowDescriptorPlans, EachStatisticAndEverySubsetHasTheBitsOfTheFullSetDouble) {
+  ExpectPlansKeepTheBits<double>();
+}
+
+TEST(WindowDescriptorPlans, EachStatisticAndEverySubsetHasTheBitsOfTheFullSetFloat) {
+  ExpectPlansKeepTheBits<float>();
+}
+
+TEST(WindowDescriptorPlans, SpectralCentroidWithFewOrManyStatisticsKeepsItsBits) {
+  const SpectralConfig cfg{.sample_rate_hz = 100.0, .window = SpectralWindow::kHann};
+  std::vector<Complex<double>> scratch(SpectralScratchSize(256));
+  for (const std::size_t n : {1, 2, 3, 100, 256}) {
+    for (const auto& w : PlanWindows<double>(n, n)) {
+      std::vector<WindowStat> all = StatsFor(n);
+      all.push_back(WindowStat::kSpectralCentroid);
+      std::vector<double> full(all.size());
+      ASSERT_TRUE(ComputeWindowStats<double>(w, all, full, cfg, scratch));
+      for (const auto& sub : std::vector<std::vector<WindowStat>>{{WindowStat::kSpectralCentroid},
+                                                                  {WindowStat::kMin, WindowStat::kSpectralCentroid},
+                                                                  {WindowStat::kRms, WindowStat::kSpectralCentroid, WindowStat::kStd}}) {
+        std::vector<double> got(sub.size());
+        ASSERT_TRUE(ComputeWindowStats<double>(w, sub, got, cfg, scratch));
+        const std::size_t at = sub.size() == 3 ? 1 : sub.size() - 1;  // where spectral_centroid is
+        EXPECT_EQ(std::memcmp(&got[at], &full.back(), sizeof(double)), 0) << "n = " << n;
+      }
+    }
+  }
+}
+
+// The refusal rule does not depend on what is asked: a NaN or infinite sample anywhere, or a
+// window whose sum or sum of squares overflows, is refused for every statistic and subset with
+// the same message; a window that passes passes for all (whatever else may overflow).
+template <class T>
+void ExpectOneRefusalRule(const std::vector<T>& x, bool refused, const std::string& what) {
+  const std::vector<WindowStat> all = StatsFor(x.size());
+  const auto check = [&](std::span<const WindowStat> which, const std::string& label) {
+    std::vector<T> out(which.size());
+    const auto r = ComputeWindowStats<T>(x, which, out);
+    const bool finite_refusal =
+        !r && std::string_view(r.error().message) == "x must be finite (a sample is NaN or infinite, or the sums overflow)";
+    EXPECT_EQ(finite_refusal, refused) << what << ", " << label << ": " << (r ? "accepted" : r.error().message);
+  };
+  check(all, "the full set");
+  for (const WindowStat s : all) {
+    const std::array<WindowStat, 1> one = {s};
+    check(one, std::string(WindowStatName(s)) + " alone");
+  }
+  const std::array<WindowStat, 2> min_max = {WindowStat::kMin, WindowStat::kMax};
+  check(min_max, "min, max");
+  const std::array<WindowStat, 2> mean_rms = {WindowStat::kMean, WindowStat::kRms};
+  check(mean_rms, "mean, rms");
+  const std::array<WindowStat, 0> none{};
+  check(none, "nothing");
+}
+
+template <class T>
+void ExpectRefusalRuleCases() {
+  const T nan = std::numeric_limits<T>::quiet_NaN();
+  const T inf = std::numeric_limits<T>::infinity();
+  const T max = std::numeric_limits<T>::max();
+  for (const std::size_t n : {1, 2, 3, 16, 256}) {
+    for (std::size_t at : {std::size_t{0}, n / 2, n - 1}) {
+      for (const T bad : {nan, inf, -inf}) {
+        std::vector<T> x(n, T(1.5));
+        x[at] = bad;
+        ExpectOneRefusalRule<T>(x, true, "n = " + std::to_string(n) + ", " + std::to_string(bad) + " at " + std::to_string(at));
+      }
+    }
+  }
+  // Squares that overflow, alone in a window of 1 or among small samples: refused even for min.
+  const T huge = std::sqrt(max) * T(2);
+  ExpectOneRefusalRule<T>(std::vector<T>(1, huge), true, "one huge sample");
+  std::vector<T> one_huge(16, T(1));
+  one_huge[5] = -huge;
+  ExpectOneRefusalRule<T>(one_huge, true, "one huge sample among 16");
+  // A sum that overflows while no square does not exist in T; a sum of two maximal values does.
+  ExpectOneRefusalRule<T>(std::vector<T>(2, max), true, "two maximal samples");
+  // Just below the squares' overflow: the bounds cannot decide, the full pass accepts it.
+  const T near = std::sqrt(max / T(64)) * T(0.9);
+  ExpectOneRefusalRule<T>(std::vector<T>(64, near), false, "64 samples whose squares sum to 0.81 T_max");
+  std::vector<T> alternating(64, near);
+  for (std::size_t i = 1; i < 64; i += 2) alternating[i] = -near;
+  ExpectOneRefusalRule<T>(alternating, false, "alternating, sum of squares 0.81 T_max");
+  // Just above it: refused for every statistic.
+  ExpectOneRefusalRule<T>(std::vector<T>(64, near * T(1.2)), true, "64 samples whose squares sum to 1.17 T_max");
+  // Ordinary large samples pass for all.
+  ExpectOneRefusalRule<T>(std::vector<T>(16, std::sqrt(max) / T(1000)), false, "large but fine");
+}
+
+TEST(WindowDescriptorPlans, OneRefusalRuleWhateverIsAskedDouble) { ExpectRefusalRuleCases<double>(); }
+TEST(WindowDescriptorPlans, OneRefusalRuleWhateverIsAskedFloat) { ExpectRefusalRuleCases<float>(); }
+
+// Many windows at once (side by side in the first pass) give each window's own bits and errors.
+template <class T>
+void ExpectManyWindowsEqualOneByOne(std::size_t length, std::size_t hop, std::size_t count, std::uint64_t seed) {
+  core::SplitMix64 g(seed);
+  std::vector<T> x(count == 0 ? 0 : (count - 1) * hop + length);
+  for (T& v : x) v = static_cast<T>(9.81 + 0.3 * (2.0 * g.Uniform() - 1.0));
+  const std::vector<WindowStat> all = StatsFor(length);
+  std::vector<std::vector<WindowStat>> sets = {all};
+  for (const WindowStat s : all) sets.push_back({s});
+  sets.push_back({WindowStat::kMax, WindowStat::kMin});
+  sets.push_back({WindowStat::kRms, WindowStat::kMean, WindowStat::kStd});
+  for (const auto& which : sets) {
+    std::vector<T> many(count * which.size());
+    const auto r = ComputeWindowStatsOfWindows<T>(x, {.length = length, .hop = hop, .count = count}, which, many);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(*r, count);
+    std::vector<T> one(which.size());
+    for (std::size_t k = 0; k < count; ++k) {
+      ASSERT_TRUE(ComputeWindowStats<T>(std::span<const T>(x.data() + k * hop, length), which, one));
+      EXPECT_EQ(std::memcmp(one.data(), many.data() + k * which.size(), which.size() * sizeof(T)), 0)
+          << "length " << length << " hop " << hop << " window " << k << " of " << count << ", " << which.size()
+          << " stats from " << WindowStatName(which[0]);
+    }
+  }
+}
+
+TEST(WindowDescriptorPlans, ManyWindowsAtOnceEqualOneWindowAtATime) {
+  ExpectManyWindowsEqualOneByOne<double>(256, 128, 37, 1);  // the benchmark's windows; 37 = 4 * 8 + 5
+  ExpectManyWindowsEqualOneByOne<double>(1, 1, 20, 2);
+  ExpectManyWindowsEqualOneByOne<double>(2, 1, 17, 3);
+  ExpectManyWindowsEqualOneByOne<double>(3, 3, 16, 4);      // rows of a matrix
+  ExpectManyWindowsEqualOneByOne<double>(64, 100, 9, 5);    // hop > length: gaps
+  ExpectManyWindowsEqualOneByOne<double>(170, 85, 7, 6);    // fewer windows than a lane group
+  ExpectManyWindowsEqualOneByOne<double>(5, 2, 0, 7);
+  ExpectManyWindowsEqualOneByOne<float>(256, 128, 21, 8);
+  ExpectManyWindowsEqualOneByOne<float>(3, 1, 11, 9);
+}
+
+// Each lane kernel (the portable 2-lane one and, where the CPU has it, AVX2) gives every window
+// the first pass of the serial loop, bit for bit, under every plan.
+template <detail::FirstPassPlan kPlan, class T>
+void ExpectLaneKernelsEqualTheSerialPass(std::size_t length, std::size_t hop) {
+  core::SplitMix64 g(length * 31 + hop);
+  std::vector<T> x((detail::kLaneWindows - 1) * hop + length);
+  for (T& v : x) v = static_cast<T>(-3.0 + 7.0 * g.Uniform());
+  if (x.size() > 5) x[5] = static_cast<T>(-0.0);
+  std::array<detail::FirstPass<T>, detail::kLaneWindows> lanes{};
+  const auto expect_each_window = [&](const char* kernel) {
+    for (std::size_t j = 0; j < detail::kLaneWindows; ++j) {
+      const auto want = detail::RunPlannedFirstPass<kPlan>(std::span<const T>(x.data() + j * hop, length));
+      const auto& got = lanes[j];
+      const std::array<T, 6> a = {want.sum, want.sum_sq, want.sum_abs, want.wl, want.min, want.max};
+      const std::array<T, 6> b = {got.sum, got.sum_sq, got.sum_abs, got.wl, got.min, got.max};
+      EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(a)), 0)
+          << kernel << " plan " << static_cast<int>(kPlan) << " length " << length << " hop " << hop << " window " << j;
+      EXPECT_EQ(want.nan, got.nan);
+    }
+  };
+  detail::RunFirstPassLanes<kPlan>(x.data(), length, hop, lanes.data());
+  expect_each_window("2 lanes");
+#if defined(UNDERFOOT_FIRST_PASS_AVX2)
+  if constexpr (std::is_same_v<T, double>) {
+    if (detail::FirstPassHasAvx2()) {
+      lanes = {};
+      detail::RunFirstPassLanesAvx2<kPlan>(x.data(), length, hop, lanes.data());
+      expect_each_window("AVX2");
+    }
+  }
+#endif
+}
+
+template <class T>
+void ExpectEveryLaneKernel(std::size_t length, std::size_t hop) {
+  using detail::FirstPassPlan;
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kAll, T>(length, hop);
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kMoments, T>(length, hop);
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kMinMax, T>(length, hop);
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kSumSq, T>(length, hop);
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kSumAbs, T>(length, hop);
+  ExpectLaneKernelsEqualTheSerialPass<FirstPassPlan::kWl, T>(length, hop);
+}
+
+TEST(WindowDescriptorPlans, LaneKernelsEqualTheSerialPassBitForBit) {
+  for (const std::size_t length : {1, 2, 3, 4, 5, 6, 7, 8, 9, 255, 256}) {
+    for (const std::size_t hop : {std::size_t{1}, length, length + 3}) {
+      ExpectEveryLaneKernel<double>(length, hop);
+      ExpectEveryLaneKernel<float>(length, hop);
+    }
+  }
+}
+
+TEST(WindowDescriptorPlans, ManyWindowsReportTheFirstBadWindow) {
+  std::vector<double> x(40 * 8 + 16, 2.0);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] += 0.001 * static_cast<double>(i % 7);
+  const WindowGrid grid{.length = 16, .hop = 8, .count = 41};
+  for (const std::size_t bad_at : {std::size_t{0}, std::size_t{77}, std::size_t{300}, x.size() - 1}) {
+    for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e200}) {
+      std::vector<double> y = x;
+      y[bad_at] = bad;
+      const std::size_t first = bad_at < 16 ? 0 : (bad_at - 16) / 8 + 1;  // the first window holding it
+      for (const WindowStat s : kTimeStats) {
+        const std::array<WindowStat, 1> one = {s};
+        std::vector<double> out(grid.count, -1.0);
+        std::size_t failed = 999;
+        const auto r = ComputeWindowStatsOfWindows<double>(y, grid, one, out, &failed);
+        ASSERT_FALSE(r) << WindowStatName(s) << " bad at " << bad_at;
+        EXPECT_EQ(failed, first) << WindowStatName(s) << " bad at " << bad_at;
+        EXPECT_STREQ(r.error().message, "x must be finite (a sample is NaN or infinite, or the sums overflow)");
+        double v = 0;
+        for (std::size_t k = 0; k < first; ++k) {
+          ASSERT_TRUE(ComputeWindowStats<double>(std::span<const double>(y.data() + k * 8, 16), one, std::span<double>(&v, 1)));
+          EXPECT_EQ(std::memcmp(&v, &out[k], sizeof(double)), 0) << "window " << k << " before the bad one";
+        }
+      }
+    }
+  }
+}
+
+TEST(WindowDescriptorPlans, ManyWindowsErrors) {
+  const std::vector<double> x(10, 1.0);
+  std::vector<double> out(20);
+  const std::array<WindowStat, 1> mean = {WindowStat::kMean};
+  const std::array<WindowStat, 1> wl = {WindowStat::kWaveformLength};
+  const std::array<WindowStat, 1> centroid = {WindowStat::kSpectralCentroid};
+  std::size_t failed = 7;
+  EXPECT_EQ(*ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 0}, mean, out), 0U);
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 0, .hop = 1, .count = 2}, mean, out).error(), "x must not be empty");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 0, .count = 2}, mean, out).error(), "grid.hop must be >= 1");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 11, .hop = 1, .count = 1}, mean, out).error(), "x is shorter");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 5}, mean, out).error(), "x is shorter");
+  EXPECT_TRUE(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, mean, out));
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, mean, std::span<double>(out.data(), 3)).error(),
+              "out must hold");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 1, .hop = 1, .count = 10}, wl, out, &failed).error(),
+              "wl needs a window of at least 2");
+  EXPECT_EQ(failed, 0U);
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, centroid, out).error(),
+              "spectral_centroid needs");
 }
 
 // ---------------------------------------------------------------------------------------------

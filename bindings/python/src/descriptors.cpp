@@ -190,11 +190,22 @@ StatsPlan MakeStatsPlan(const Names& stats, std::optional<double> sample_rate_hz
   return plan;
 }
 
-/// Computes plan.which over every window (GIL released): windows x which.size() values.
+/// Computes plan.which over every window (GIL released): windows x which.size() values. Without
+/// spectral_centroid, all windows in one call of the library (ComputeWindowStatsOfWindows, which
+/// computes several windows side by side); with it, window by window with one FFT scratch.
 std::vector<double> ComputeStats(const Windows& w, const char* name, const StatsPlan& plan) {
   const std::size_t s = plan.which.size();
   std::vector<double> out(w.count * s);
-  std::vector<features::Complex<double>> scratch(plan.spectral ? ScratchFor(*plan.spectral, w.length) : 0);
+  if (!plan.spectral) {
+    const std::span<const double> x(w.data, w.count == 0 ? 0 : (w.count - 1) * w.hop + w.length);
+    const features::WindowGrid grid{.length = w.length, .hop = w.hop, .count = w.count};
+    std::size_t failed = 0;
+    py::gil_scoped_release release;
+    const auto r = features::ComputeWindowStatsOfWindows<double>(x, grid, plan.which, out, &failed);
+    if (!r) Fail(w, name, failed, r.error());
+    return out;
+  }
+  std::vector<features::Complex<double>> scratch(ScratchFor(*plan.spectral, w.length));
   py::gil_scoped_release release;
   for (std::size_t k = 0; k < w.count; ++k) {
     const std::span<double> row(out.data() + k * s, s);

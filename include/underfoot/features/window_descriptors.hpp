@@ -21,6 +21,15 @@
 /// statistics; we never emit NaN). Any other zero variance (var(x), var(dx) exactly 0) makes the
 /// ratio that divides by it 0. Every result is finite or the call returns a core::Error.
 ///
+/// Refusal: a window is refused ("x must be finite ...") when a sample is NaN or infinite or when
+/// the serial sum x_i or sum x_i^2 overflows T, whatever is asked: |x| > 1.3e154 in double is
+/// refused even for min alone (detail::PassesFiniteRule proves or decides it for every plan), so a
+/// window has one fate whatever descriptors a recipe names.
+///
+/// Plans: ComputeWindowStats computes only the sums the requested statistics need
+/// (detail::PlanWindowStats), each by the same operations in the same order as the full set, so a
+/// statistic has the same bits alone, in any subset and in the full set.
+///
 /// Numerics: moments are computed in T by the corrected two-pass algorithm (Chan, Golub, LeVeque
 /// 1983, "Algorithms for computing the sample variance", eq. 1.7, extended to m3 and m4): the mean
 /// first, then sums of centred powers, and the residual mean of the centred values removed exactly
@@ -32,6 +41,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <span>
@@ -394,26 +405,117 @@ T CentroidFromScratch(const Complex<T>* scratch, std::size_t nfft, T fs) {
 
 template <class T>
 struct FirstPass {
-  T sum, sum_sq, sum_abs, wl, min, max;
+  T sum = 0, sum_sq = 0, sum_abs = 0, wl = 0, min = 0, max = 0;
+  bool nan = false;  // a NaN or infinite sample was seen (kept by FirstPassPlan::kMinMax only)
 };
 
-/// One pass: sum, sum of squares, sum of |x|, waveform length, min, max. n >= 1.
-template <class T>
-FirstPass<T> RunFirstPass(std::span<const T> x) {
+/// The accumulators a first pass keeps: the plan of a set of statistics (PlanWindowStats). Every
+/// accumulator a plan keeps is computed by the very operations, in the very order, of kAll, so a
+/// statistic has the same bits under every plan that computes it.
+enum class FirstPassPlan : std::uint8_t {
+  kAll = 0,  // sum, sum_sq, sum_abs, wl, min, max
+  kMoments,  // sum, min, max: mean, and the mean the centred statistics and spectra remove
+  kMinMax,   // min, max and a non-finite flag: min, max
+  kSumSq,    // sum_sq: rms
+  kSumAbs,   // sum_abs: mav
+  kWl,       // wl, min, max: waveform length (min and max bound the sum of squares)
+};
+
+template <FirstPassPlan kPlan>
+struct FirstPassParts {
+  static constexpr bool kSum = kPlan == FirstPassPlan::kAll || kPlan == FirstPassPlan::kMoments;
+  static constexpr bool kSumSq = kPlan == FirstPassPlan::kAll || kPlan == FirstPassPlan::kSumSq;
+  static constexpr bool kSumAbs = kPlan == FirstPassPlan::kAll || kPlan == FirstPassPlan::kSumAbs;
+  static constexpr bool kWl = kPlan == FirstPassPlan::kAll || kPlan == FirstPassPlan::kWl;
+  static constexpr bool kExtrema = kPlan != FirstPassPlan::kSumSq && kPlan != FirstPassPlan::kSumAbs;
+  static constexpr bool kNan = kPlan == FirstPassPlan::kMinMax;
+};
+
+/// One pass over x keeping the accumulators of kPlan: sum = sum x_i, sum_sq = sum x_i^2,
+/// sum_abs = sum |x_i|, wl = sum_{i>=1} |x_i - x_{i-1}|, each summed serially from i = 0 in T;
+/// min, max (the first of equal extremes). n >= 1.
+template <FirstPassPlan kPlan, class T>
+FirstPass<T> RunPlannedFirstPass(std::span<const T> x) {
+  using P = FirstPassParts<kPlan>;
   const std::size_t n = x.size();
   T prev = x[0];
   T sum = prev, sum_sq = prev * prev, sum_abs = std::fabs(prev), wl = 0, lo = prev, hi = prev;
+  // sum (x_i - x_i): +0 while every sample is finite, NaN from the first NaN or infinite one.
+  T not_finite = prev - prev;
   for (std::size_t i = 1; i < n; ++i) {
     const T v = x[i];
-    sum += v;
-    sum_sq += v * v;
-    sum_abs += std::fabs(v);
-    wl += std::fabs(v - prev);
-    lo = v < lo ? v : lo;
-    hi = v > hi ? v : hi;
+    if constexpr (P::kSum) sum += v;
+    if constexpr (P::kSumSq) sum_sq += v * v;
+    if constexpr (P::kSumAbs) sum_abs += std::fabs(v);
+    if constexpr (P::kWl) wl += std::fabs(v - prev);
+    if constexpr (P::kExtrema) {
+      lo = v < lo ? v : lo;
+      hi = v > hi ? v : hi;
+    }
+    if constexpr (P::kNan) not_finite += v - v;
     prev = v;
   }
-  return {sum, sum_sq, sum_abs, wl, lo, hi};
+  FirstPass<T> p;
+  if constexpr (P::kSum) p.sum = sum;
+  if constexpr (P::kSumSq) p.sum_sq = sum_sq;
+  if constexpr (P::kSumAbs) p.sum_abs = sum_abs;
+  if constexpr (P::kWl) p.wl = wl;
+  if constexpr (P::kExtrema) {
+    p.min = lo;
+    p.max = hi;
+  }
+  if constexpr (P::kNan) p.nan = not_finite != T(0);
+  return p;
+}
+
+/// The full pass: sum, sum of squares, sum of |x|, waveform length, min, max. n >= 1.
+template <class T>
+FirstPass<T> RunFirstPass(std::span<const T> x) {
+  return RunPlannedFirstPass<FirstPassPlan::kAll>(x);
+}
+
+/// The rule that refuses a window, the same under every plan: a sample is NaN or infinite, or the
+/// serial sum x_i or sum x_i^2 of the full pass is not finite in T (|x| > 1.3e154 in double
+/// overflows the squares, even when only min is asked). A plan without sum_sq proves the squares
+/// finite from what it has, with u = eps/2 the unit roundoff and n eps <= 1 (so (1 + u)^n < 1.65):
+///   min/max (M = max(-min, max)): a serial sum of n terms in [0, M^2] stays below
+///     (1 + u)^n n M^2, finite when n M^2 <= T_max / 8 and n M <= T_max / 8 (the sum x_i too);
+///   sum_abs (S = fl(sum |x_i|)): sum x_i^2 <= (sum |x_i|)^2 < 2.8 S^2, finite when S^2 <= T_max / 8,
+///     and |fl(sum x_i)| <= S (rounding is monotone);
+///   sum_sq finite: |sum x_i| <= sqrt(n sum x_i^2) (Cauchy-Schwarz), far below T_max.
+/// Where the bound cannot decide (a huge window, n eps > 1), the full pass decides, exactly.
+template <FirstPassPlan kPlan, class T>
+bool PassesFiniteRule(const FirstPass<T>& p, std::span<const T> x) {
+  const auto full = [x] {
+    const FirstPass<T> f = RunFirstPass(x);
+    return std::isfinite(f.sum) && std::isfinite(f.sum_sq);
+  };
+  if constexpr (kPlan == FirstPassPlan::kAll) {
+    return std::isfinite(p.sum) && std::isfinite(p.sum_sq);
+  } else {
+    constexpr T kLimit = std::numeric_limits<T>::max() / T(8);
+    const T nn = static_cast<T>(x.size());
+    if (!(nn * std::numeric_limits<T>::epsilon() <= T(1))) return full();
+    if constexpr (kPlan == FirstPassPlan::kSumSq) {
+      return std::isfinite(p.sum_sq);
+    } else if constexpr (kPlan == FirstPassPlan::kSumAbs) {
+      // A NaN or infinite sample, or sum |x_i| > T_max (then sum x_i^2 >= (sum |x_i|)^2 / n overflows too).
+      if (!std::isfinite(p.sum_abs)) return false;
+      return p.sum_abs * p.sum_abs <= kLimit || full();
+    } else {
+      // kMoments: sum is NaN or infinite with any NaN or infinite sample; kWl: so is wl (n >= 2);
+      // kMinMax: the NaN flag, and an infinite sample is min or max.
+      if constexpr (kPlan == FirstPassPlan::kMoments) {
+        if (!std::isfinite(p.sum)) return false;
+      } else if constexpr (kPlan == FirstPassPlan::kWl) {
+        if (!std::isfinite(p.wl)) return false;
+      } else {
+        if (p.nan || !std::isfinite(p.min) || !std::isfinite(p.max)) return false;
+      }
+      const T m = std::max(-p.min, p.max);
+      return (m * m * nn <= kLimit && m * nn <= kLimit) || full();
+    }
+  }
 }
 
 /// The mean of a first pass: sum / n, kept inside [min, max]; exactly x_0 for a constant window.
@@ -421,6 +523,14 @@ template <class T>
 T MeanOf(const FirstPass<T>& p, std::size_t n) {
   if (p.min == p.max) return p.min;
   return std::clamp(p.sum / static_cast<T>(n), p.min, p.max);
+}
+
+/// A first pass with the moments plan (sum, min, max) and the finite rule: what the spectra and
+/// the correlation need. False when the window is refused.
+template <class T>
+bool CheckedMomentsPass(std::span<const T> x, FirstPass<T>& p) {
+  p = RunPlannedFirstPass<FirstPassPlan::kMoments>(x);
+  return PassesFiniteRule<FirstPassPlan::kMoments>(p, x);
 }
 
 template <class T>
@@ -436,6 +546,33 @@ T CorrectedVariance(T s1, T s2, std::size_t k) {
   const T kk = static_cast<T>(k);
   const T v = (s2 - (s1 * s1) / kk) / kk;
   return v > T(0) ? v : T(0);
+}
+
+/// m2 = (s2 - s1^2 / n) / n ... as the moments of the centred pass below, from s1 = sum d_i and
+/// s2 = sum d_i^2, d_i = x_i - mean, summed serially from i = 0 (the same operations and order).
+template <class T>
+T CentralM2(T s1, T s2, std::size_t n) {
+  const T nn = static_cast<T>(n);
+  const T delta = s1 / nn;
+  const T m2 = s2 / nn - delta * delta;
+  return m2 > T(0) ? m2 : T(0);
+}
+
+/// The centred pass reduced to m2 (std and hjorth_activity alone): the m2 of RunCentredPass, bit
+/// for bit. A constant window gives 0 without looking at the samples.
+template <class T>
+CentredPass<T> RunCentredM2Pass(std::span<const T> x, T mean, bool constant) {
+  CentredPass<T> r;
+  if (constant) return r;
+  T d = x[0] - mean;
+  T s1 = d, s2 = d * d;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    d = x[i] - mean;
+    s1 += d;
+    s2 += d * d;
+  }
+  r.m2 = CentralM2(s1, s2, x.size());
+  return r;
 }
 
 /// One centred pass: central moments m2, m3, m4 of x, var(dx), var(ddx) and the sign changes of
@@ -493,8 +630,7 @@ CentredPass<T> RunCentredPass(std::span<const T> x, T mean, bool constant) {
   const T delta = s1 / nn;
   const T a2 = s2 / nn, a3 = s3 / nn, a4 = s4 / nn;
   const T dd = delta * delta;
-  const T m2 = a2 - dd;
-  r.m2 = m2 > T(0) ? m2 : T(0);
+  r.m2 = CentralM2(s1, s2, n);
   r.m3 = a3 - T(3) * delta * a2 + T(2) * dd * delta;
   r.m4 = a4 - T(4) * delta * a3 + T(6) * dd * a2 - T(3) * dd * dd;
   if (r.m4 < T(0)) r.m4 = T(0);
@@ -528,45 +664,106 @@ constexpr const char* TooFewSamplesMessage(WindowStat s) {
   }
 }
 
-template <class T>
-core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
-                                                   std::span<const WindowStat> which,
-                                                   std::span<T> out,
-                                                   const SpectralConfig* spectral,
-                                                   SpectralScratch<T>* scratch) {
-  const std::size_t n = x.size();
+enum class CentredPassPlan : std::uint8_t { kNone = 0, kM2, kAll };
+
+/// What a set of statistics computes: the first-pass accumulators, the centred pass, the FFT.
+struct WindowStatsPlan {
+  FirstPassPlan first = FirstPassPlan::kAll;
+  CentredPassPlan centred = CentredPassPlan::kNone;
+  bool centroid = false;
+};
+
+/// The plan of `which` for n-sample windows, with the checks of ComputeWindowStats (in its order).
+/// Needs: mean, and every centred or spectral statistic (they remove the mean, and skip a constant
+/// window): sum, min, max. min, max: min, max. rms: sum_sq. mav: sum_abs. wl: wl. One of the
+/// single-sum plans when the needs fit it, else every accumulator (one loop); std and
+/// hjorth_activity alone centre for m2 only.
+constexpr core::Expected<WindowStatsPlan> PlanWindowStats(std::size_t n, std::span<const WindowStat> which) {
   if (n == 0) return core::Error{"x must not be empty"};
-  if (out.size() < which.size()) return core::Error{"out must hold one value per entry of which"};
+  bool moments = false, extrema = false, sum_sq = false, sum_abs = false, wl = false;
+  WindowStatsPlan plan;
+  bool m2_only = true;
   bool centred = false;
-  bool wants_centroid = false;
   for (const WindowStat s : which) {
     if (static_cast<std::size_t>(s) >= kNumWindowStats) {
       return core::Error{"which holds a value that is not a WindowStat"};
     }
     if (n < WindowStatMinSamples(s)) return core::Error{TooFewSamplesMessage(s)};
-    centred = centred || NeedsCentredPass(s);
-    wants_centroid = wants_centroid || s == WindowStat::kSpectralCentroid;
-  }
-  ValidSpectral<T> sp{0, T(0)};
-  if (wants_centroid) {
-    if (spectral == nullptr) {
-      return core::Error{"which: spectral_centroid needs a SpectralConfig and scratch"};
+    switch (s) {
+      case WindowStat::kMin:
+      case WindowStat::kMax: extrema = true; break;
+      case WindowStat::kRms: sum_sq = true; break;
+      case WindowStat::kMav: sum_abs = true; break;
+      case WindowStat::kWaveformLength: wl = true; break;
+      default: moments = true; break;
     }
-    auto v = ValidateSpectral<T>(n, *spectral, scratch != nullptr ? scratch->data.size() : 0);
-    if (!v) return v.error();
-    sp = *v;
+    if (NeedsCentredPass(s)) {
+      centred = true;
+      m2_only = m2_only && (s == WindowStat::kStd || s == WindowStat::kHjorthActivity);
+    }
+    plan.centroid = plan.centroid || s == WindowStat::kSpectralCentroid;
   }
+  const int sums = int{moments} + int{sum_sq} + int{sum_abs} + int{wl};
+  if (sums == 0) {
+    plan.first = FirstPassPlan::kMinMax;
+  } else if (sums == 1 && moments) {
+    plan.first = FirstPassPlan::kMoments;
+  } else if (sums == 1 && wl) {
+    plan.first = FirstPassPlan::kWl;
+  } else if (sums == 1 && !extrema) {
+    plan.first = sum_sq ? FirstPassPlan::kSumSq : FirstPassPlan::kSumAbs;
+  } else {
+    plan.first = FirstPassPlan::kAll;
+  }
+  plan.centred = !centred ? CentredPassPlan::kNone : m2_only ? CentredPassPlan::kM2 : CentredPassPlan::kAll;
+  return plan;
+}
 
-  const FirstPass<T> p = RunFirstPass(x);
-  // NaN or infinity anywhere reaches the sums; so does an overflowing window.
-  if (!std::isfinite(p.sum) || !std::isfinite(p.sum_sq)) {
+template <class T>
+FirstPass<T> RunFirstPassOfPlan(FirstPassPlan plan, std::span<const T> x) {
+  switch (plan) {
+    case FirstPassPlan::kMoments: return RunPlannedFirstPass<FirstPassPlan::kMoments>(x);
+    case FirstPassPlan::kMinMax: return RunPlannedFirstPass<FirstPassPlan::kMinMax>(x);
+    case FirstPassPlan::kSumSq: return RunPlannedFirstPass<FirstPassPlan::kSumSq>(x);
+    case FirstPassPlan::kSumAbs: return RunPlannedFirstPass<FirstPassPlan::kSumAbs>(x);
+    case FirstPassPlan::kWl: return RunPlannedFirstPass<FirstPassPlan::kWl>(x);
+    case FirstPassPlan::kAll: break;
+  }
+  return RunFirstPass(x);
+}
+
+template <class T>
+bool PassesFiniteRuleOfPlan(FirstPassPlan plan, const FirstPass<T>& p, std::span<const T> x) {
+  switch (plan) {
+    case FirstPassPlan::kMoments: return PassesFiniteRule<FirstPassPlan::kMoments>(p, x);
+    case FirstPassPlan::kMinMax: return PassesFiniteRule<FirstPassPlan::kMinMax>(p, x);
+    case FirstPassPlan::kSumSq: return PassesFiniteRule<FirstPassPlan::kSumSq>(p, x);
+    case FirstPassPlan::kSumAbs: return PassesFiniteRule<FirstPassPlan::kSumAbs>(p, x);
+    case FirstPassPlan::kWl: return PassesFiniteRule<FirstPassPlan::kWl>(p, x);
+    case FirstPassPlan::kAll: break;
+  }
+  return PassesFiniteRule<FirstPassPlan::kAll>(p, x);
+}
+
+/// Everything after the first pass p of x under `plan`: the finite rule, the centred pass, the
+/// spectrum, and out[i] = which[i]. `sp` is the validated spectral configuration when plan.centroid.
+template <class T>
+core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<const WindowStat> which,
+                                              std::span<T> out, const WindowStatsPlan& plan,
+                                              const FirstPass<T>& p, const SpectralConfig* spectral,
+                                              SpectralScratch<T>* scratch, const ValidSpectral<T>& sp) {
+  const std::size_t n = x.size();
+  // NaN or infinity anywhere, or an overflowing window (PassesFiniteRule).
+  if (!PassesFiniteRuleOfPlan(plan.first, p, x)) {
     return core::Error{"x must be finite (a sample is NaN or infinite, or the sums overflow)"};
   }
   const bool constant = p.min == p.max;
-  const T mean = MeanOf(p, n);
-  const CentredPass<T> c = centred ? RunCentredPass(x, mean, constant) : CentredPass<T>{};
+  const T mean = plan.first == FirstPassPlan::kAll || plan.first == FirstPassPlan::kMoments ? MeanOf(p, n) : T(0);
+  CentredPass<T> c;
+  if (plan.centred == CentredPassPlan::kM2) c = RunCentredM2Pass(x, mean, constant);
+  if (plan.centred == CentredPassPlan::kAll) c = RunCentredPass(x, mean, constant);
   T centroid = 0;
-  if (wants_centroid && !constant) {
+  if (plan.centroid && !constant) {
     centroid = CentroidFromScratch(SpectrumOf(x, mean, spectral->window, sp.nfft, *scratch),
                                    sp.nfft, sp.fs);
   }
@@ -614,6 +811,29 @@ core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
 }
 
 template <class T>
+core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
+                                                   std::span<const WindowStat> which,
+                                                   std::span<T> out,
+                                                   const SpectralConfig* spectral,
+                                                   SpectralScratch<T>* scratch) {
+  const std::size_t n = x.size();
+  if (n == 0) return core::Error{"x must not be empty"};
+  if (out.size() < which.size()) return core::Error{"out must hold one value per entry of which"};
+  const auto plan = PlanWindowStats(n, which);
+  if (!plan) return plan.error();
+  ValidSpectral<T> sp{0, T(0)};
+  if (plan->centroid) {
+    if (spectral == nullptr) {
+      return core::Error{"which: spectral_centroid needs a SpectralConfig and scratch"};
+    }
+    auto v = ValidateSpectral<T>(n, *spectral, scratch != nullptr ? scratch->data.size() : 0);
+    if (!v) return v.error();
+    sp = *v;
+  }
+  return FinishWindowStats(x, which, out, *plan, RunFirstPassOfPlan(plan->first, x), spectral, scratch, sp);
+}
+
+template <class T>
 core::Expected<T> OneStat(std::span<const T> x, WindowStat s) {
   T v = 0;
   const std::array<WindowStat, 1> which = {s};
@@ -622,15 +842,212 @@ core::Expected<T> OneStat(std::span<const T> x, WindowStat s) {
   return v;
 }
 
+// ---- many windows at once
+
+/// Two lanes of T (GCC/Clang vector extensions; scalar code where the target has no vectors).
+template <class T>
+struct Lanes;
+template <>
+struct Lanes<double> {
+  typedef double V __attribute__((vector_size(16)));         // NOLINT(modernize-use-using): attribute placement
+  typedef std::int64_t Mask __attribute__((vector_size(16)));  // NOLINT(modernize-use-using)
+  static constexpr std::int64_t kAbs = INT64_MAX;
+};
+template <>
+struct Lanes<float> {
+  typedef float V __attribute__((vector_size(8)));           // NOLINT(modernize-use-using): attribute placement
+  typedef std::int32_t Mask __attribute__((vector_size(8)));  // NOLINT(modernize-use-using)
+  static constexpr std::int32_t kAbs = INT32_MAX;
+};
+
+/// The accumulators of RunPlannedFirstPass, one window per lane of V.
+template <class V>
+struct LaneSums {
+  V prev, sum, sum_sq, sum_abs, wl, lo, hi, not_finite;
+};
+
+/// The first sample v of each lane's window (the initial values of RunPlannedFirstPass).
+template <class V, class Mask, auto kAbs>
+[[gnu::always_inline]] inline void LaneStart(LaneSums<V>& a, const V& v) {
+  a.prev = a.sum = a.lo = a.hi = v;
+  a.sum_sq = v * v;
+  a.sum_abs = __builtin_bit_cast(V, __builtin_bit_cast(Mask, v) & kAbs);  // |v|: the sign bit cleared
+  a.wl = V{};
+  a.not_finite = v - v;
+}
+
+/// The next sample v of each lane's window: the loop body of RunPlannedFirstPass, per lane.
+template <FirstPassPlan kPlan, class V, class Mask, auto kAbs>
+[[gnu::always_inline]] inline void LaneStep(LaneSums<V>& a, const V& v) {
+  using P = FirstPassParts<kPlan>;
+  if constexpr (P::kSum) a.sum += v;
+  if constexpr (P::kSumSq) a.sum_sq += v * v;
+  if constexpr (P::kSumAbs) a.sum_abs += __builtin_bit_cast(V, __builtin_bit_cast(Mask, v) & kAbs);
+  if constexpr (P::kWl) {
+    const V d = v - a.prev;
+    a.wl += __builtin_bit_cast(V, __builtin_bit_cast(Mask, d) & kAbs);
+  }
+  if constexpr (P::kExtrema) {
+    a.lo = v < a.lo ? v : a.lo;
+    a.hi = v > a.hi ? v : a.hi;
+  }
+  if constexpr (P::kNan) a.not_finite += v - v;
+  a.prev = v;
+}
+
+/// The FirstPass of lane h.
+template <FirstPassPlan kPlan, class T, class V>
+[[gnu::always_inline]] inline void LaneStore(const LaneSums<V>& a, std::size_t h, FirstPass<T>& p) {
+  using P = FirstPassParts<kPlan>;
+  p = FirstPass<T>{};
+  if constexpr (P::kSum) p.sum = a.sum[h];
+  if constexpr (P::kSumSq) p.sum_sq = a.sum_sq[h];
+  if constexpr (P::kSumAbs) p.sum_abs = a.sum_abs[h];
+  if constexpr (P::kWl) p.wl = a.wl[h];
+  if constexpr (P::kExtrema) {
+    p.min = a.lo[h];
+    p.max = a.hi[h];
+  }
+  if constexpr (P::kNan) p.nan = a.not_finite[h] != T(0);
+}
+
+inline constexpr std::size_t kLaneWindows = 8;  // windows per call of a lane kernel
+
+/// RunPlannedFirstPass<kPlan> of the kLaneWindows windows w_j = x + j hop of `length` samples,
+/// computed side by side in 4 groups of 2 lanes: lane j runs exactly the serial loop of window j
+/// (the same operations in the same order, so the same bits), and the independent lanes fill the
+/// floating-point units that one serial sum leaves waiting on its previous addition. Samples i and
+/// i + 1 of the two windows of a group are loaded as two pairs and transposed into (a_i, b_i) and
+/// (a_{i+1}, b_{i+1}), which are then taken in that order.
+template <FirstPassPlan kPlan, class T>
+void RunFirstPassLanes(const T* x, std::size_t length, std::size_t hop, FirstPass<T>* out) {
+  using V = typename Lanes<T>::V;
+  using Mask = typename Lanes<T>::Mask;
+  constexpr auto kAbs = Lanes<T>::kAbs;
+  constexpr std::size_t kGroups = kLaneWindows / 2;
+  const T* a[kGroups];
+  const T* b[kGroups];
+  LaneSums<V> acc[kGroups];
+  for (std::size_t g = 0; g < kGroups; ++g) {
+    a[g] = x + 2 * g * hop;
+    b[g] = a[g] + hop;
+    LaneStart<V, Mask, kAbs>(acc[g], V{a[g][0], b[g][0]});
+  }
+  std::size_t i = 1;
+  for (; i + 2 <= length; i += 2) {
+    for (std::size_t g = 0; g < kGroups; ++g) {
+      V pa;
+      V pb;
+      std::memcpy(&pa, a[g] + i, sizeof(V));
+      std::memcpy(&pb, b[g] + i, sizeof(V));
+      LaneStep<kPlan, V, Mask, kAbs>(acc[g], V{pa[0], pb[0]});
+      LaneStep<kPlan, V, Mask, kAbs>(acc[g], V{pa[1], pb[1]});
+    }
+  }
+  for (; i < length; ++i) {
+    for (std::size_t g = 0; g < kGroups; ++g) LaneStep<kPlan, V, Mask, kAbs>(acc[g], V{a[g][i], b[g][i]});
+  }
+  for (std::size_t g = 0; g < kGroups; ++g) {
+    for (std::size_t h = 0; h < 2; ++h) LaneStore<kPlan>(acc[g], h, out[2 * g + h]);
+  }
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define UNDERFOOT_FIRST_PASS_AVX2
+typedef double LaneV4 __attribute__((vector_size(32)));         // NOLINT(modernize-use-using): attribute placement
+typedef std::int64_t LaneMask4 __attribute__((vector_size(32)));  // NOLINT(modernize-use-using)
+
+/// RunFirstPassLanes for double with AVX2 (chosen at run time where the CPU has it): 2 groups of 4
+/// lanes, samples i..i+3 of the 4 windows of a group loaded as 4 rows and transposed (4x4) into 4
+/// columns taken in order. The same operations on the same values: the same bits as the baseline.
+template <FirstPassPlan kPlan>
+__attribute__((target("avx2"))) void RunFirstPassLanesAvx2(const double* x, std::size_t length, std::size_t hop,
+                                                           FirstPass<double>* out) {
+  using V = LaneV4;
+  constexpr std::int64_t kAbs = INT64_MAX;
+  constexpr std::size_t kGroups = kLaneWindows / 4;
+  const double* w[kGroups][4];
+  LaneSums<V> acc[kGroups];
+  for (std::size_t g = 0; g < kGroups; ++g) {
+    for (std::size_t j = 0; j < 4; ++j) w[g][j] = x + (4 * g + j) * hop;
+    LaneStart<V, LaneMask4, kAbs>(acc[g], V{w[g][0][0], w[g][1][0], w[g][2][0], w[g][3][0]});
+  }
+  std::size_t i = 1;
+  for (; i + 4 <= length; i += 4) {
+    for (std::size_t g = 0; g < kGroups; ++g) {
+      V r0;
+      V r1;
+      V r2;
+      V r3;
+      std::memcpy(&r0, w[g][0] + i, sizeof(V));
+      std::memcpy(&r1, w[g][1] + i, sizeof(V));
+      std::memcpy(&r2, w[g][2] + i, sizeof(V));
+      std::memcpy(&r3, w[g][3] + i, sizeof(V));
+      const V t0 = __builtin_shufflevector(r0, r1, 0, 4, 2, 6);
+      const V t1 = __builtin_shufflevector(r0, r1, 1, 5, 3, 7);
+      const V t2 = __builtin_shufflevector(r2, r3, 0, 4, 2, 6);
+      const V t3 = __builtin_shufflevector(r2, r3, 1, 5, 3, 7);
+      LaneStep<kPlan, V, LaneMask4, kAbs>(acc[g], __builtin_shufflevector(t0, t2, 0, 1, 4, 5));  // samples i
+      LaneStep<kPlan, V, LaneMask4, kAbs>(acc[g], __builtin_shufflevector(t1, t3, 0, 1, 4, 5));  // i + 1
+      LaneStep<kPlan, V, LaneMask4, kAbs>(acc[g], __builtin_shufflevector(t0, t2, 2, 3, 6, 7));  // i + 2
+      LaneStep<kPlan, V, LaneMask4, kAbs>(acc[g], __builtin_shufflevector(t1, t3, 2, 3, 6, 7));  // i + 3
+    }
+  }
+  for (; i < length; ++i) {
+    for (std::size_t g = 0; g < kGroups; ++g) {
+      LaneStep<kPlan, V, LaneMask4, kAbs>(acc[g], V{w[g][0][i], w[g][1][i], w[g][2][i], w[g][3][i]});
+    }
+  }
+  for (std::size_t g = 0; g < kGroups; ++g) {
+    for (std::size_t h = 0; h < 4; ++h) LaneStore<kPlan>(acc[g], h, out[4 * g + h]);
+  }
+}
+
+/// Whether this CPU runs RunFirstPassLanesAvx2.
+inline bool FirstPassHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2") != 0;
+  return has;
+}
+#endif
+
+template <FirstPassPlan kPlan, class T>
+void RunFirstPassLanesBest(const T* x, std::size_t length, std::size_t hop, FirstPass<T>* out) {
+#if defined(UNDERFOOT_FIRST_PASS_AVX2)
+  if constexpr (std::is_same_v<T, double>) {
+    if (FirstPassHasAvx2()) return RunFirstPassLanesAvx2<kPlan>(x, length, hop, out);
+  }
+#endif
+  RunFirstPassLanes<kPlan>(x, length, hop, out);
+}
+
+template <class T>
+void RunFirstPassLanesOfPlan(FirstPassPlan plan, const T* x, std::size_t length, std::size_t hop,
+                             FirstPass<T>* out) {
+  switch (plan) {
+    case FirstPassPlan::kMoments: return RunFirstPassLanesBest<FirstPassPlan::kMoments>(x, length, hop, out);
+    case FirstPassPlan::kMinMax: return RunFirstPassLanesBest<FirstPassPlan::kMinMax>(x, length, hop, out);
+    case FirstPassPlan::kSumSq: return RunFirstPassLanesBest<FirstPassPlan::kSumSq>(x, length, hop, out);
+    case FirstPassPlan::kSumAbs: return RunFirstPassLanesBest<FirstPassPlan::kSumAbs>(x, length, hop, out);
+    case FirstPassPlan::kWl: return RunFirstPassLanesBest<FirstPassPlan::kWl>(x, length, hop, out);
+    case FirstPassPlan::kAll: break;
+  }
+  RunFirstPassLanesBest<FirstPassPlan::kAll>(x, length, hop, out);
+}
+
 }  // namespace detail
 
 // ---------------------------------------------------------------------------------------------
 // Several descriptors at once (the hot path)
 
 /// out[i] = the descriptor which[i] of the window x; returns which.size().
-/// One pass for mean/min/max/rms/mav/wl (and the finiteness check), one centred pass for m2, m3,
-/// m4, var(dx), var(ddx) and zero crossings when any of std, skewness, kurtosis, zcr or Hjorth is
-/// asked for. Every single-descriptor function below returns bit for bit the value this gives.
+/// The passes are planned for `which` (detail::PlanWindowStats): one first pass keeping only the
+/// sums the statistics need (mean and the centred ones: sum, min, max; min/max: min, max; rms:
+/// sum x^2; mav: sum |x|; wl: wl; several of these: all of them in one loop), and one centred pass
+/// (m2 only for std / hjorth_activity alone; m2, m3, m4, var(dx), var(ddx) and zero crossings for
+/// skewness, kurtosis, zcr or Hjorth mobility/complexity). A statistic has the same bits whatever
+/// else is asked, and a window is refused by one rule whatever is asked (detail::PassesFiniteRule:
+/// a NaN or infinite sample, or an overflowing sum x or sum x^2). Every single-descriptor function
+/// below returns bit for bit the value this gives.
 /// Errors: x empty or too short for a stat (WindowStatMinSamples), x not finite, out too small,
 /// spectral_centroid requested (it needs the overload with a SpectralConfig), a result overflowing.
 template <class T>
@@ -660,6 +1077,70 @@ core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
                                                std::span<T> out, const SpectralConfig& spectral,
                                                SpectralScratch<T>& scratch) {
   return detail::ComputeWindowStatsImpl<T>(x, which, out, &spectral, &scratch);
+}
+
+/// Windows of one signal: window k is x[k hop, k hop + length), k < count (rows of a matrix:
+/// hop = length).
+struct WindowGrid {
+  std::size_t length = 0;
+  std::size_t hop = 0;
+  std::size_t count = 0;
+};
+
+/// out[k * which.size() + i] = the descriptor which[i] of window k of `grid`, for every window:
+/// the values ComputeWindowStats gives each window alone, bit for bit (also the errors). The first
+/// pass runs over detail::kLaneWindows windows side by side (detail::RunFirstPassLanes: each window
+/// still sums its samples serially, in order), which is what lets one cheap statistic over many
+/// windows run at the machine's throughput instead of the latency of one serial sum.
+/// Errors: those ComputeWindowStats gives the first window that has one (its index in
+/// *failed_window when given; the windows before it are written), spectral_centroid (use the
+/// spectral overload per window), a grid outside x (length 0, hop 0 with count > 1, x shorter than
+/// the last window), out smaller than count * which.size().
+template <class T>
+core::Expected<std::size_t> ComputeWindowStatsOfWindows(std::span<const T> x, const WindowGrid& grid,
+                                                        std::span<const WindowStat> which,
+                                                        std::span<T> out,
+                                                        std::size_t* failed_window = nullptr) {
+  if (failed_window != nullptr) *failed_window = 0;
+  if (grid.count == 0) return std::size_t{0};
+  if (grid.length == 0) return core::Error{"x must not be empty"};
+  if (grid.count > 1 && grid.hop == 0) return core::Error{"grid.hop must be >= 1 for more than one window"};
+  if (grid.length > x.size() ||
+      (grid.count > 1 && grid.count - 1 > (x.size() - grid.length) / grid.hop)) {
+    return core::Error{"x is shorter than the last window of grid"};
+  }
+  const std::size_t s = which.size();
+  if (s != 0 && out.size() / s < grid.count) {
+    return core::Error{"out must hold grid.count * which.size() values"};
+  }
+  const auto plan = detail::PlanWindowStats(grid.length, which);
+  if (!plan) return plan.error();
+  if (plan->centroid) return core::Error{"which: spectral_centroid needs a SpectralConfig and scratch"};
+  const detail::ValidSpectral<T> no_spectrum{0, T(0)};
+  const auto finish = [&](std::size_t k, const detail::FirstPass<T>& p) {
+    return detail::FinishWindowStats<T>(x.subspan(k * grid.hop, grid.length), which, out.subspan(k * s, s), *plan,
+                                        p, nullptr, nullptr, no_spectrum);
+  };
+  std::array<detail::FirstPass<T>, detail::kLaneWindows> p;
+  std::size_t k = 0;
+  for (; k + detail::kLaneWindows <= grid.count; k += detail::kLaneWindows) {
+    detail::RunFirstPassLanesOfPlan(plan->first, x.data() + k * grid.hop, grid.length, grid.hop, p.data());
+    for (std::size_t j = 0; j < detail::kLaneWindows; ++j) {
+      const auto r = finish(k + j, p[j]);
+      if (!r) {
+        if (failed_window != nullptr) *failed_window = k + j;
+        return r.error();
+      }
+    }
+  }
+  for (; k < grid.count; ++k) {
+    const auto r = finish(k, detail::RunFirstPassOfPlan(plan->first, x.subspan(k * grid.hop, grid.length)));
+    if (!r) {
+      if (failed_window != nullptr) *failed_window = k;
+      return r.error();
+    }
+  }
+  return grid.count;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -769,8 +1250,8 @@ core::Expected<std::size_t> PowerSpectrum(std::span<const T> x, const SpectralCo
   const std::size_t nfft = v->nfft;
   const std::size_t bins = NumSpectrumBins(nfft);
   if (out.size() < bins) return core::Error{"out must hold NumSpectrumBins(nfft) values"};
-  const detail::FirstPass<T> p = detail::RunFirstPass(x);
-  if (!std::isfinite(p.sum) || !std::isfinite(p.sum_sq)) {
+  detail::FirstPass<T> p;
+  if (!detail::CheckedMomentsPass(x, p)) {
     return core::Error{"x must be finite (a sample is NaN or infinite, or the sums overflow)"};
   }
   if (p.min == p.max) {
@@ -805,8 +1286,8 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
       return core::Error{"bands: each band needs 0 <= lo_hz < hi_hz <= sample_rate_hz / 2"};
     }
   }
-  const detail::FirstPass<T> p = detail::RunFirstPass(x);
-  if (!std::isfinite(p.sum) || !std::isfinite(p.sum_sq)) {
+  detail::FirstPass<T> p;
+  if (!detail::CheckedMomentsPass(x, p)) {
     return core::Error{"x must be finite (a sample is NaN or infinite, or the sums overflow)"};
   }
   if (p.min == p.max) {
@@ -872,12 +1353,12 @@ core::Expected<T> PearsonCorrelation(std::span<const T> x, std::span<const T> y)
   const std::size_t n = x.size();
   if (n == 0) return core::Error{"x must not be empty"};
   if (y.size() != n) return core::Error{"y must have the length of x"};
-  const detail::FirstPass<T> px = detail::RunFirstPass(x);
-  const detail::FirstPass<T> py = detail::RunFirstPass(y);
-  if (!std::isfinite(px.sum) || !std::isfinite(px.sum_sq)) {
+  detail::FirstPass<T> px;
+  detail::FirstPass<T> py;
+  if (!detail::CheckedMomentsPass(x, px)) {
     return core::Error{"x must be finite (a sample is NaN or infinite, or the sums overflow)"};
   }
-  if (!std::isfinite(py.sum) || !std::isfinite(py.sum_sq)) {
+  if (!detail::CheckedMomentsPass(y, py)) {
     return core::Error{"y must be finite (a sample is NaN or infinite, or the sums overflow)"};
   }
   if (px.min == px.max || py.min == py.max) return T(0);
