@@ -11,8 +11,9 @@ test data); src/cli, bindings/, firmware/, bench/, tools/ and tests/cli are the 
 level (features and sim) do not include each other.
 
 --graphviz DOT: the file `cmake --graphviz=DOT` wrote (in the build folder). Every link between
-underfoot_* libraries must point to the same layer or down (TARGET_LAYER below), and the graph of
-all targets must have no cycle.
+underfoot_* libraries, and from a layer's test binary underfoot_tests_<layer>, must point to the same
+layer or down (TARGET_LAYER below; a test binary may also link the simulators), and the graph of all
+targets must have no cycle.
 
 Exit status 0 when everything holds, 1 with every violation listed, 2 on misuse.
 """
@@ -108,10 +109,19 @@ def check_graph(dot_path):
     # of its own runs (gtest_discover_tests).
     edges = [(names.get(a, a), names.get(b, b)) for a, b in re.findall(r'"(node\d+)"\s*->\s*"(node\d+)"', text) if a != b]
     problems = []
+
+    def target_layer(t):
+        # A layer's test binary (tests/CMakeLists.txt) is of that layer.
+        if t.startswith("underfoot_tests_") and t[len("underfoot_tests_"):] in LEVEL:
+            return t[len("underfoot_tests_"):]
+        return TARGET_LAYER.get(t)
+
     for a, b in edges:
-        la, lb = TARGET_LAYER.get(a), TARGET_LAYER.get(b)
+        la, lb = target_layer(a), target_layer(b)
         if la is None or lb is None:
             continue
+        if a.startswith("underfoot_tests_") and b == "underfoot_sim":
+            continue  # the simulators are every layer's test data
         if LEVEL[lb] > LEVEL[la] or (LEVEL[lb] == LEVEL[la] and la != lb):
             problems.append(f"CMake: {a} ({la}) links {b} ({lb}): not a lower layer")
     graph = {}

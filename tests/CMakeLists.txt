@@ -1,28 +1,52 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Unit and integration tests of every layer, one binary; the zero-allocation guard is its own
-# binary because it replaces the global operator new.
-add_executable(underfoot_tests
+# Unit and integration tests, one binary per layer, each linking only its layer's library (and so,
+# through it, the layers below): a test of a lower layer cannot reach a higher one, so a header or
+# a symbol that leaks upwards fails to build (docs/architecture.md, Layers; scripts/check_layers.py
+# checks the include lines). The simulators are every layer's test data. The zero-allocation guard
+# is its own binary because it replaces the global operator new.
+function(underfoot_layer_tests layer)
+  cmake_parse_arguments(ARG "" "" "LINK;SOURCES" ${ARGN})
+  set(target underfoot_tests_${layer})
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_LINK} GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt
+    underfoot_warnings)
+  target_compile_definitions(${target} PRIVATE UNDERFOOT_FIXTURE_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/fixture.hpp
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+underfoot_layer_tests(core LINK underfoot_core SOURCES
   core/sliding_window_stats_test.cpp
   core/stride_segmenter_test.cpp
   core/small_matrix_test.cpp
   core/motor_kalman_test.cpp
-  core/sample_frames_test.cpp
+  core/sample_frames_test.cpp)
+
+underfoot_layer_tests(sim LINK underfoot_sim SOURCES
+  sim/foot_force_sim_test.cpp
+  sim/impact_pad_sim_test.cpp
+  sim/omni_wheel_sim_test.cpp
+  sim/skin_slide_sim_test.cpp)
+
+underfoot_layer_tests(features LINK underfoot_features underfoot_impact_pad underfoot_sim SOURCES
   features/energy_coefficient_test.cpp
-  models/wheel_surface_model_test.cpp
-  models/surface_membership_test.cpp
-  models/surface_identification_test.cpp
   features/foot_force_descriptors_test.cpp
   features/stride_features_test.cpp
   features/window_descriptors_test.cpp
   features/impact_pad_features_test.cpp
   features/impact_pad_segmentation_test.cpp
+  features/skin_descriptors_test.cpp)
+
+underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
+  models/wheel_surface_model_test.cpp
+  models/surface_membership_test.cpp
+  models/surface_identification_test.cpp
   models/knn_sklearn_parity_test.cpp
   models/descriptor_fusion_test.cpp
   models/random_forest_test.cpp
   models/gaussian_nb_test.cpp
-  io/classifier_contract_test.cpp
   models/svm_test.cpp
   models/svm_mcu_test.cpp
   models/mlp_test.cpp
@@ -30,10 +54,10 @@ add_executable(underfoot_tests
   models/decision_tree_test.cpp
   models/xgboost_test.cpp
   models/gaussian_mixture_test.cpp
-  sim/foot_force_sim_test.cpp
-  sim/impact_pad_sim_test.cpp
-  sim/omni_wheel_sim_test.cpp
-  sim/skin_slide_sim_test.cpp
+  models/temporal_smoothing_test.cpp
+  models/compact_forest_test.cpp)
+
+underfoot_layer_tests(io LINK underfoot_io underfoot_sim SOURCES
   io/model_file_test.cpp
   io/foot_force_csv_test.cpp
   io/impact_pad_csv_test.cpp
@@ -42,9 +66,17 @@ add_executable(underfoot_tests
   io/output_file_test.cpp
   io/names_test.cpp
   io/input_file_test.cpp
-  pipelines/skin_vibration_test.cpp
+  io/classifier_contract_test.cpp)
+
+underfoot_layer_tests(eval LINK underfoot_eval underfoot_sim SOURCES
   eval/metrics_test.cpp
   eval/foot_force_eval_test.cpp
+  eval/parallel_test.cpp
+  eval/folds_test.cpp
+  eval/svm_grid_search_test.cpp)
+
+underfoot_layer_tests(pipelines LINK underfoot_pipelines SOURCES
+  pipelines/skin_vibration_test.cpp
   pipelines/foot_force_test.cpp
   pipelines/impact_pad_stream_test.cpp
   pipelines/wheel_energy_model_test.cpp
@@ -54,21 +86,11 @@ add_executable(underfoot_tests
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
   pipelines/recipe_runtime_test.cpp
-  eval/parallel_test.cpp
   pipelines/wheel_energy_borealtc_test.cpp
   pipelines/impact_pad_test.cpp
-  eval/folds_test.cpp
-  eval/svm_grid_search_test.cpp
-  features/skin_descriptors_test.cpp
-  models/temporal_smoothing_test.cpp
-  models/compact_forest_test.cpp
   pipelines/compact_stride_features_test.cpp
   pipelines/mcu_export_test.cpp
   pipelines/model_validation_test.cpp)
-target_link_libraries(underfoot_tests PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
-target_compile_definitions(underfoot_tests PRIVATE UNDERFOOT_FIXTURE_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
-target_include_directories(underfoot_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/fixture.hpp
-gtest_discover_tests(underfoot_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_executable(underfoot_zero_alloc_test pipelines/zero_alloc_test.cpp)
 target_link_libraries(underfoot_zero_alloc_test PRIVATE underfoot_pipelines GTest::gtest GTest::gtest_main underfoot_warnings)
