@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "underfoot/models/train/fit_input.hpp"
 
@@ -913,6 +914,24 @@ std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
         }
       },
       spec);
+}
+
+namespace {
+
+template <std::size_t... I>
+ModelSpec DefaultSpecAt(std::size_t i, std::index_sequence<I...> /*alternatives*/) {
+  ModelSpec spec;
+  ((i == I ? static_cast<void>(spec.emplace<I>()) : static_cast<void>(0)), ...);
+  return spec;
+}
+
+}  // namespace
+
+std::optional<ModelSpec> DefaultModelSpec(std::string_view kind) {
+  for (std::size_t i = 0; i < kClassifierKinds.size(); ++i) {
+    if (kClassifierKinds[i] == kind) return DefaultSpecAt(i, std::make_index_sequence<std::variant_size_v<ModelSpec>>{});
+  }
+  return std::nullopt;
 }
 
 std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {

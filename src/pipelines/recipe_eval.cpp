@@ -1,6 +1,7 @@
 #include "underfoot/pipelines/recipe_eval.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <atomic>
@@ -36,26 +37,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalOptions& o, std::uint64_t seed_offset) {
   models::train::ModelSpec spec = recipe.model;
   if (o.model_type) {
-    if (*o.model_type == "random_forest") {
-      spec = models::train::RandomForestParams{};
-    } else if (*o.model_type == "gaussian_nb") {
-      spec = models::train::GaussianNbParams{};
-    } else if (*o.model_type == "knn") {
-      spec = models::train::KnnParams{};
-    } else if (*o.model_type == "svm") {
-      spec = models::train::SvmParams{};
-    } else if (*o.model_type == "mlp") {
-      spec = models::train::MlpParams{};
-    } else if (*o.model_type == "logistic_regression") {
-      spec = models::train::LogisticRegressionParams{};
-    } else if (*o.model_type == "decision_tree") {
-      spec = models::train::DecisionTreeParams{};
-    } else if (*o.model_type == "xgboost") {
-      spec = models::train::XgboostParams{};
-    } else {
-      throw std::invalid_argument(fmt::format(
-          "--model {}: not one of random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, decision_tree, xgboost", *o.model_type));
+    const auto named = models::train::DefaultModelSpec(*o.model_type);
+    if (!named) {
+      throw std::invalid_argument(
+          fmt::format("--model {}: not one of {}", *o.model_type, fmt::join(models::train::kClassifierKinds, ", ")));
     }
+    spec = *named;
   }
   if (auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
     if (o.quick) rf->num_trees = std::min<std::size_t>(rf->num_trees, 20);

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -63,6 +64,11 @@ struct KnnParams {
 /// The model a recipe asks for, with its parameters.
 using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams, MlpParams, LogisticRegressionParams,
                                DecisionTreeParams, XgboostParams>;
+// The alternatives are in the order of kClassifierKinds: spec.index() names its kind.
+static_assert(std::variant_size_v<ModelSpec> == kClassifierKinds.size());
+
+/// The default parameters of the model kind `kind` (one of kClassifierKinds), or nullopt.
+std::optional<ModelSpec> DefaultModelSpec(std::string_view kind);
 
 class Classifier {
  public:
