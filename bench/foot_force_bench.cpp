@@ -64,8 +64,7 @@ void SetPerSampleCounter(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(kStreamLength));
   // An inverted rate: seconds per sample, printed with its unit (e.g. "13.5ns").
   state.counters["per_sample"] = benchmark::Counter(
-      static_cast<double>(kStreamLength),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+      static_cast<double>(kStreamLength), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 template <Descriptor kD>

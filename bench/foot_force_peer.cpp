@@ -22,10 +22,9 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/compensated_sum.hpp"
 #include "underfoot/core/sliding_window_stats.hpp"
@@ -39,8 +38,8 @@ using underfoot::features::ComputeDescriptor;
 using underfoot::features::Descriptor;
 using underfoot::features::DescriptorName;
 using underfoot::features::kPublishedDescriptors;
-using underfoot::models::KnnPredictProba;
 using underfoot::models::kMaxClasses;
+using underfoot::models::KnnPredictProba;
 
 constexpr std::size_t kMaxWindow = 256;
 // The production path of the foot-force setup: integer ADC counts, exact integer window sums.
@@ -284,7 +283,8 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; blocked_matches && i < kBlock; ++i) {
     const std::size_t sample = n - kBlock + i;
     const std::size_t slot = sample % kBlock;
-    for (std::size_t j = 0; j < 4; ++j) blocked_matches = blocked_matches && g_block[4 * slot + j] == all_out[j][sample];
+    for (std::size_t j = 0; j < 4; ++j)
+      blocked_matches = blocked_matches && g_block[4 * slot + j] == all_out[j][sample];
   }
 
   // Each descriptor alone (Step plus that one descriptor); its output must equal the joint loop's.

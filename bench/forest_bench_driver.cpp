@@ -18,8 +18,8 @@
 // fit_s and predict_s are the medians over the repeats, accuracy their mean, nodes those of the
 // first; "repeats" lists each fit (with a hash of the forest, so the script can check that the
 // forest does not depend on the thread count, and the process CPU time of the fit: fit_cpu_s /
-// fit_s well under the thread count means the threads did not all get a core). The top-level fit_s / predict_s are the sums over
-// the folds, accuracy is over every tested row of every repeat.
+// fit_s well under the thread count means the threads did not all get a core). The top-level fit_s / predict_s are the
+// sums over the folds, accuracy is over every tested row of every repeat.
 //
 // --latency-calls C > 0: on the first repeat's forest of the last fold, C calls of the heap-free
 // ForestPredictProba, one test row each (cycling through that fold's test rows), each timed on
@@ -29,18 +29,17 @@
 // (ForestViewF32 over NodesF32(), queries rounded to float).
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/models/random_forest.hpp"
 #include "underfoot/models/train/random_forest_train.hpp"
@@ -76,7 +75,9 @@ Data Read(const std::string& path) {
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
-double Nanoseconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::nano>(b - a).count(); }
+double Nanoseconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::nano>(b - a).count();
+}
 
 /// Keeps v (and everything written to memory before) from being optimised away or moved past
 /// the next clock read.
@@ -149,8 +150,11 @@ nlohmann::json Latency(const BasicForestView<T>& view, const std::vector<T>& que
   const double mean_ns = std::accumulate(ns.begin(), ns.end(), 0.0) / static_cast<double>(calls);
   std::sort(ns.begin(), ns.end());
   const std::size_t p99 = (calls * 99 + 99) / 100 - 1;  // ceil(0.99 calls) - 1
-  return {{"median_us", Median(ns) * 1e-3}, {"p99_us", ns[p99] * 1e-3}, {"mean_us", mean_ns * 1e-3},
-          {"min_us", ns.front() * 1e-3}, {"loop_mean_us", loop_ns / static_cast<double>(calls) * 1e-3}};
+  return {{"median_us", Median(ns) * 1e-3},
+          {"p99_us", ns[p99] * 1e-3},
+          {"mean_us", mean_ns * 1e-3},
+          {"min_us", ns.front() * 1e-3},
+          {"loop_mean_us", loop_ns / static_cast<double>(calls) * 1e-3}};
 }
 
 nlohmann::json LatencyReport(const train::RandomForestModel& model, const Data& d, std::size_t lo, std::size_t hi,
@@ -194,14 +198,22 @@ int main(int argc, char** argv) {
       return 2;
     }
     const auto v = static_cast<std::size_t>(std::stoull(argv[i + 1]));
-    if (flag == "--folds") folds = v;
-    else if (flag == "--train-rows") train_rows = v;
-    else if (flag == "--repeats") repeats = v;
-    else if (flag == "--latency-calls") latency_calls = v;
-    else if (flag == "--trees") params.num_trees = v;
-    else if (flag == "--threads") params.threads = v;
-    else if (flag == "--max-bins") params.max_bins = v;
-    else if (flag == "--seed") params.seed = v;
+    if (flag == "--folds")
+      folds = v;
+    else if (flag == "--train-rows")
+      train_rows = v;
+    else if (flag == "--repeats")
+      repeats = v;
+    else if (flag == "--latency-calls")
+      latency_calls = v;
+    else if (flag == "--trees")
+      params.num_trees = v;
+    else if (flag == "--threads")
+      params.threads = v;
+    else if (flag == "--max-bins")
+      params.max_bins = v;
+    else if (flag == "--seed")
+      params.seed = v;
     else {
       std::fprintf(stderr, "unknown flag %s\n", flag.c_str());
       return 2;
@@ -215,14 +227,23 @@ int main(int argc, char** argv) {
   }
   // Test ranges [lo, hi); a fold trains on every other row.
   std::vector<std::pair<std::size_t, std::size_t>> tests;
-  if (train_rows > 0) tests.emplace_back(train_rows, n);
-  else if (folds == 1) tests.emplace_back(n * 8 / 10, n);
+  if (train_rows > 0)
+    tests.emplace_back(train_rows, n);
+  else if (folds == 1)
+    tests.emplace_back(n * 8 / 10, n);
   else
     for (std::size_t f = 0; f < folds; ++f) tests.emplace_back(f * n / folds, (f + 1) * n / folds);
 
-  nlohmann::json out = {{"rows", d.rows}, {"dim", d.dim}, {"num_classes", d.num_classes}, {"folds", tests.size()},
-                        {"train_rows", train_rows}, {"trees", params.num_trees}, {"threads", params.threads},
-                        {"max_bins", params.max_bins}, {"seed", params.seed}, {"repeats", repeats},
+  nlohmann::json out = {{"rows", d.rows},
+                        {"dim", d.dim},
+                        {"num_classes", d.num_classes},
+                        {"folds", tests.size()},
+                        {"train_rows", train_rows},
+                        {"trees", params.num_trees},
+                        {"threads", params.threads},
+                        {"max_bins", params.max_bins},
+                        {"seed", params.seed},
+                        {"repeats", repeats},
                         {"compiler", __VERSION__}};
   nlohmann::json per_fold = nlohmann::json::array();
   double fit_total = 0, predict_total = 0;
@@ -236,7 +257,8 @@ int main(int argc, char** argv) {
     tx.reserve((n - (hi - lo)) * d.dim);
     for (std::size_t r = 0; r < n; ++r) {
       if (r >= lo && r < hi) continue;
-      tx.insert(tx.end(), d.x.begin() + static_cast<std::ptrdiff_t>(r * d.dim), d.x.begin() + static_cast<std::ptrdiff_t>((r + 1) * d.dim));
+      tx.insert(tx.end(), d.x.begin() + static_cast<std::ptrdiff_t>(r * d.dim),
+                d.x.begin() + static_cast<std::ptrdiff_t>((r + 1) * d.dim));
       ty.push_back(d.y[r]);
     }
     nlohmann::json fits = nlohmann::json::array();
@@ -262,15 +284,23 @@ int main(int argc, char** argv) {
       accuracy_sum += accuracy;
       correct_total += correct;
       tested_total += hi - lo;
-      fits.push_back({{"seed", params.seed}, {"fit_s", fit_s.back()}, {"fit_cpu_s", fit_cpu_s}, {"predict_s", predict_s.back()},
-                      {"accuracy", accuracy}, {"nodes", model.nodes.size()}, {"forest_hash", ForestHash(model)}});
+      fits.push_back({{"seed", params.seed},
+                      {"fit_s", fit_s.back()},
+                      {"fit_cpu_s", fit_cpu_s},
+                      {"predict_s", predict_s.back()},
+                      {"accuracy", accuracy},
+                      {"nodes", model.nodes.size()},
+                      {"forest_hash", ForestHash(model)}});
       if (rep == 0) first = std::move(model);
     }
     const double fit_med = Median(fit_s), predict_med = Median(predict_s);
     fit_total += fit_med;
     predict_total += predict_med;
-    per_fold.push_back({{"fit_s", fit_med}, {"predict_s", predict_med}, {"accuracy", accuracy_sum / static_cast<double>(repeats)},
-                        {"nodes", first.nodes.size()}, {"repeats", fits}});
+    per_fold.push_back({{"fit_s", fit_med},
+                        {"predict_s", predict_med},
+                        {"accuracy", accuracy_sum / static_cast<double>(repeats)},
+                        {"nodes", first.nodes.size()},
+                        {"repeats", fits}});
     if (latency_calls > 0 && f + 1 == tests.size()) out["latency"] = LatencyReport(first, d, lo, hi, latency_calls);
   }
   out["per_fold"] = per_fold;

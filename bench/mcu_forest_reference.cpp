@@ -5,13 +5,13 @@
 //
 //   underfoot_mcu_forest_reference <out dir> <cortex-m4|cortex-m0plus>
 //     -> <out dir>/forest10{,_int16}/{model.h,input.h,host.txt}
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/models/random_forest.hpp"
@@ -53,9 +53,11 @@ int Run(const fs::path& out, pl::McuTarget target) {
   for (const bool fixed : {false, true}) {
     const fs::path dir = out / (fixed ? "forest10_int16" : "forest10");
     fs::create_directories(dir);
-    underfoot::eval::WriteTextFile(dir / "model.h", pl::CompactForestHeader(compact, data.classes, fixed, "forest10 (simulated impact pad, 60 features)",
-                                                                            target));
-    underfoot::eval::WriteTextFile(dir / "input.h", pl::FeatureRowsHeader(test, "forest", "the last 200 simulated impacts"));
+    underfoot::eval::WriteTextFile(
+        dir / "model.h",
+        pl::CompactForestHeader(compact, data.classes, fixed, "forest10 (simulated impact pad, 60 features)", target));
+    underfoot::eval::WriteTextFile(dir / "input.h",
+                                   pl::FeatureRowsHeader(test, "forest", "the last 200 simulated impacts"));
     // The host's votes: the trained forest on the same float rows (identical to the compact float
     // forest, a test); the int16 image is compared with its own host build and this file's labels.
     std::string lines;
@@ -71,8 +73,10 @@ int Run(const fs::path& out, pl::McuTarget target) {
     lines += fmt::format("done {}\n", test.size());
     underfoot::eval::WriteTextFile(dir / "host.txt", lines);
   }
-  std::printf("forest10: %zu trees, %zu internal nodes (%zu nodes trained, %zu leaves), %zu features, trained on %zu impacts\n",
-              compact.tree_offset.size(), compact.nodes_f32.size(), compact.source_nodes, compact.source_leaves, kFeatures, y.size());
+  std::printf(
+      "forest10: %zu trees, %zu internal nodes (%zu nodes trained, %zu leaves), %zu features, trained on %zu impacts\n",
+      compact.tree_offset.size(), compact.nodes_f32.size(), compact.source_nodes, compact.source_leaves, kFeatures,
+      y.size());
   return 0;
 }
 

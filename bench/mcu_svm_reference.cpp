@@ -5,14 +5,14 @@
 // are written as a CSV for `underfoot export --input`.
 //
 //   underfoot_mcu_svm_reference <out dir>   -> <out dir>/svm.model, <out dir>/svm_rows.csv
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "underfoot/features/skin_descriptors.hpp"
 #include "underfoot/io/classifier_file.hpp"
@@ -49,8 +49,10 @@ int Run(const fs::path& out) {
     csv << "\n";
   }
   if (!csv) throw std::runtime_error((out / "svm_rows.csv").string() + ": cannot write");
-  std::printf("svm: %d textures, %zu descriptors (activity+mobility+complexity), %zu support vectors, trained on %zu records, %zu test rows\n",
-              classes, dim, svm.model().NumSupportVectors(), split.train.size(), split.test.size());
+  std::printf(
+      "svm: %d textures, %zu descriptors (activity+mobility+complexity), %zu support vectors, trained on %zu records, "
+      "%zu test rows\n",
+      classes, dim, svm.model().NumSupportVectors(), split.train.size(), split.test.size());
   return 0;
 }
 

@@ -40,6 +40,8 @@
 //   meta.json     the runs, the windows (run, start sample, view, window number), the layout, the
 //                 timings and the checks.
 // and prints meta.json's "timing" and "checks" objects as JSON on stdout.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -48,6 +50,7 @@
 #include <ctime>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -55,9 +58,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/output_file.hpp"
@@ -73,7 +73,9 @@ namespace uio = underfoot::io;
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-double NsBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::nano>(b - a).count(); }
+double NsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::nano>(b - a).count();
+}
 
 double ThreadCpuSeconds() {
   timespec ts{};
@@ -102,12 +104,8 @@ double Mean(const std::vector<double>& v) {
 }
 
 json Summary(const std::vector<double>& ns) {
-  return json{{"calls", ns.size()},
-              {"median_us", Quantile(ns, 0.5) / 1e3},
-              {"p99_us", Quantile(ns, 0.99) / 1e3},
-              {"mean_us", Mean(ns) / 1e3},
-              {"min_us", Quantile(ns, 0.0) / 1e3},
-              {"max_us", Quantile(ns, 1.0) / 1e3}};
+  return json{{"calls", ns.size()},        {"median_us", Quantile(ns, 0.5) / 1e3}, {"p99_us", Quantile(ns, 0.99) / 1e3},
+              {"mean_us", Mean(ns) / 1e3}, {"min_us", Quantile(ns, 0.0) / 1e3},    {"max_us", Quantile(ns, 1.0) / 1e3}};
 }
 
 bool SameBits(std::span<const double> a, std::span<const double> b) {
@@ -142,7 +140,8 @@ class Options {
     if (v.empty()) return fallback;
     std::size_t used = 0;
     const unsigned long long x = std::stoull(v, &used);
-    if (used != v.size() || x == 0) throw std::invalid_argument("--" + key + ": expected a positive integer, got '" + v + "'");
+    if (used != v.size() || x == 0)
+      throw std::invalid_argument("--" + key + ": expected a positive integer, got '" + v + "'");
     return static_cast<std::size_t>(x);
   }
   void CheckKnown(std::initializer_list<std::string_view> known) const {
@@ -180,8 +179,8 @@ struct Sample {
 struct RunData {
   pl::RunInfo info;
   pl::RunSignals signals;
-  std::vector<Sample> samples;  // every stream's samples, time order, ties in stream order
-  double duration_s = 0.0;      // the samples' time span
+  std::vector<Sample> samples;                // every stream's samples, time order, ties in stream order
+  double duration_s = 0.0;                    // the samples' time span
   std::size_t first_window = 0, windows = 0;  // into the driver's window list
 };
 
@@ -199,7 +198,8 @@ std::vector<Sample> ReadSamples(const pl::RecipeModel& model, const pl::RunInfo&
       if (r.status == pl::RecipeLineParser::Status::kBad) {
         throw std::runtime_error(fmt::format("{}:{}: {}", run.files[s]->string(), in.line_number(), r.error));
       }
-      if (r.status == pl::RecipeLineParser::Status::kSample) samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
+      if (r.status == pl::RecipeLineParser::Status::kSample)
+        samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
     }
   }
   std::stable_sort(samples.begin(), samples.end(), [](const Sample& a, const Sample& b) { return a.t < b.t; });
@@ -207,7 +207,8 @@ std::vector<Sample> ReadSamples(const pl::RecipeModel& model, const pl::RunInfo&
 }
 
 /// The window positions of a run with their views (PredictRecording's enumeration).
-std::vector<WindowRef> EnumerateWindows(const pl::RecipeModel& model, const pl::RunSignals& sig, std::size_t run_index) {
+std::vector<WindowRef> EnumerateWindows(const pl::RecipeModel& model, const pl::RunSignals& sig,
+                                        std::size_t run_index) {
   const pl::Recipe& r = model.recipe();
   const std::size_t L = r.window_samples, H = r.hop_samples, n = sig.length;
   std::vector<std::size_t> bad_full(n + 1, 0), bad_required(n + 1, 0);
@@ -220,8 +221,10 @@ std::vector<WindowRef> EnumerateWindows(const pl::RecipeModel& model, const pl::
   std::uint64_t index = 0;
   for (std::size_t s = 0; s + L <= n; s += H, ++index) {
     std::uint32_t valid = 0;
-    if (all_present && bad_full[s + L] == bad_full[s]) valid = r.AllStreams();
-    else if (bad_required[s + L] == bad_required[s]) valid = r.RequiredStreams();
+    if (all_present && bad_full[s + L] == bad_full[s])
+      valid = r.AllStreams();
+    else if (bad_required[s + L] == bad_required[s])
+      valid = r.RequiredStreams();
     const pl::RecipeModelView* view = model.ViewFor(valid);
     if (view == nullptr) continue;
     out.push_back({run_index, s, static_cast<std::size_t>(view - model.views.data()), index});
@@ -230,12 +233,15 @@ std::vector<WindowRef> EnumerateWindows(const pl::RecipeModel& model, const pl::
 }
 
 /// The spans of one window: channel c's L values, or empty for a channel of a stream the view lacks.
-void WindowSpans(const pl::RecipeModel& model, const RunData& run, const WindowRef& w, std::vector<std::span<const double>>& spans) {
+void WindowSpans(const pl::RecipeModel& model, const RunData& run, const WindowRef& w,
+                 std::vector<std::span<const double>>& spans) {
   const pl::Recipe& r = model.recipe();
   const auto& view = model.views[w.view];
   for (std::size_t c = 0; c < spans.size(); ++c) {
-    const bool usable = (r.channel_streams[c] & view.streams) == r.channel_streams[c] && !run.signals.channels[c].empty();
-    spans[c] = usable ? std::span<const double>(run.signals.channels[c].data() + w.start, r.window_samples) : std::span<const double>{};
+    const bool usable =
+        (r.channel_streams[c] & view.streams) == r.channel_streams[c] && !run.signals.channels[c].empty();
+    spans[c] = usable ? std::span<const double>(run.signals.channels[c].data() + w.start, r.window_samples)
+                      : std::span<const double>{};
   }
 }
 
@@ -289,7 +295,8 @@ int Main(int argc, char** argv) {
       throw std::invalid_argument(fmt::format("--runs: {} is not a run of {} with every stream", name, data.string()));
     }
   }
-  if (chosen.empty()) throw std::invalid_argument(fmt::format("{}: no run with every stream of the recipe", data.string()));
+  if (chosen.empty())
+    throw std::invalid_argument(fmt::format("{}: no run with every stream of the recipe", data.string()));
 
   pl::LoadOptions lo;
   lo.required_clock = true;  // PredictRecording's clock: the live one
@@ -331,7 +338,8 @@ int Main(int argc, char** argv) {
       }
       const pl::RecordingPrediction batch = pl::PredictRecording(model, run.info, true);
       if (batch.windows.size() != run.windows) {
-        failures.Add(fmt::format("{}: PredictRecording has {} windows, the driver {}", run.info.name, batch.windows.size(), run.windows));
+        failures.Add(fmt::format("{}: PredictRecording has {} windows, the driver {}", run.info.name,
+                                 batch.windows.size(), run.windows));
         continue;
       }
       for (std::size_t j = 0; j < run.windows; ++j) {
@@ -339,8 +347,8 @@ int Main(int argc, char** argv) {
         const auto& ref = windows[run.first_window + j];
         const auto& o = reference[run.first_window + j];
         if (b.window != ref.number || b.end_sample != ref.start + L - 1 || b.view != ref.view || b.label != o.label ||
-            b.smoothed_label != o.smoothed_label || !SameBits(b.features, o.features) || !SameBits(b.probabilities, o.probabilities) ||
-            !SameBits(b.smoothed, o.smoothed)) {
+            b.smoothed_label != o.smoothed_label || !SameBits(b.features, o.features) ||
+            !SameBits(b.probabilities, o.probabilities) || !SameBits(b.smoothed, o.smoothed)) {
           failures.Add(fmt::format("{}: window {} differs from PredictRecording's", run.info.name, b.window));
         }
       }
@@ -350,7 +358,8 @@ int Main(int argc, char** argv) {
   // The live path's windows, compared with the reference.
   const auto check_live = [&](const RunData& run, const std::vector<pl::WindowPrediction>& live, const char* what) {
     if (live.size() != run.windows) {
-      failures.Add(fmt::format("{}: {}: the live path gave {} windows, batch {}", run.info.name, what, live.size(), run.windows));
+      failures.Add(fmt::format("{}: {}: the live path gave {} windows, batch {}", run.info.name, what, live.size(),
+                               run.windows));
       return;
     }
     for (std::size_t j = 0; j < run.windows; ++j) {
@@ -358,7 +367,8 @@ int Main(int argc, char** argv) {
       const auto& o = reference[run.first_window + j];
       const auto& w = live[j];
       if (w.window != ref.number || w.end_sample != ref.start + L - 1 || w.view != ref.view || w.label != o.label ||
-          w.smoothed_label != o.smoothed_label || !SameBits(w.probabilities, o.probabilities) || !SameBits(w.smoothed, o.smoothed)) {
+          w.smoothed_label != o.smoothed_label || !SameBits(w.probabilities, o.probabilities) ||
+          !SameBits(w.smoothed, o.smoothed)) {
         failures.Add(fmt::format("{}: {}: live window {} differs from batch", run.info.name, what, w.window));
         return;
       }
@@ -405,7 +415,8 @@ int Main(int argc, char** argv) {
         }
       }
     }
-    if (pass_mismatch != 0) failures.Add(fmt::format("{} timed Classify calls differ from the check pass", pass_mismatch));
+    if (pass_mismatch != 0)
+      failures.Add(fmt::format("{} timed Classify calls differ from the check pass", pass_mismatch));
     // The parts alone: the feature plan, then the view's forest on the (check pass's) features.
     auto scratch = model.plan().MakeScratch();
     std::vector<double> feats(F), query(F), proba(C);
@@ -423,7 +434,8 @@ int Main(int argc, char** argv) {
           const auto& view = model.views[0];
           for (std::size_t j = 0; j < view.columns.size(); ++j) query[j] = reference[i].features[view.columns[j]];
           const auto t2 = Clock::now();
-          const std::int32_t label = view.classifier->PredictProba(std::span<const double>(query.data(), view.columns.size()), proba);
+          const std::int32_t label =
+              view.classifier->PredictProba(std::span<const double>(query.data(), view.columns.size()), proba);
           const auto t3 = Clock::now();
           forest_ns.push_back(NsBetween(t2, t3));
           sink += proba[0];
@@ -541,7 +553,8 @@ int Main(int argc, char** argv) {
     const std::size_t offset = chan_values.size();
     for (std::size_t c = 0; c < channels; ++c) {
       const auto& x = run.signals.channels[c];
-      if (x.size() != run.signals.length) throw std::logic_error(run.info.name + ": a channel is empty although every stream is there");
+      if (x.size() != run.signals.length)
+        throw std::logic_error(run.info.name + ": a channel is empty although every stream is there");
       chan_values.insert(chan_values.end(), x.begin(), x.end());
     }
     runs_json.push_back(json{{"name", run.info.name},
@@ -555,8 +568,8 @@ int Main(int argc, char** argv) {
                              {"first_window", run.first_window},
                              {"windows", run.windows}});
   }
-  json win = {{"run", json::array()}, {"start", json::array()}, {"view", json::array()}, {"number", json::array()},
-              {"label", json::array()}, {"cpp_min_ns", json::array()}};
+  json win = {{"run", json::array()},    {"start", json::array()}, {"view", json::array()},
+              {"number", json::array()}, {"label", json::array()}, {"cpp_min_ns", json::array()}};
   outputs.reserve(N * (F + 2 * C));
   for (std::size_t i = 0; i < N; ++i) {
     win["run"].push_back(windows[i].run);
@@ -574,66 +587,67 @@ int Main(int argc, char** argv) {
   WriteDoubles(out_dir / "outputs.f64", outputs);
 
   json views = json::array();
-  for (const auto& v : model.views) views.push_back(json{{"name", v.name}, {"streams", v.streams}, {"columns", v.columns}});
+  for (const auto& v : model.views)
+    views.push_back(json{{"name", v.name}, {"streams", v.streams}, {"columns", v.columns}});
   const double realtime_best = total_duration / total_best_wall;
-  const json timing = {
-      {"clock_overhead_ns", clock_overhead_ns},
-      {"passes", passes},
-      {"classify", Summary(classify_ns)},
-      {"classify_full_view", Summary(classify_full_ns)},
-      {"classify_required_view", Summary(classify_required_ns)},
-      {"classify_full_view_per_window_min", Summary([&] {
-         std::vector<double> v;
-         for (std::size_t i = 0; i < N; ++i) {
-           if (windows[i].view == 0) v.push_back(window_min_ns[i]);
-         }
-         return v;
-       }())},
-      {"features_only_full_view", Summary(features_ns)},
-      {"forest_only_full_view", Summary(forest_ns)},
-      {"replay",
-       {{"passes", replay_passes},
-        {"runs", replay_runs},
-        {"duration_s", total_duration},
-        {"pushes", total_pushes},
-        {"clock_samples", total_clock_samples},
-        {"windows", total_live_windows},
-        {"best_wall_s", total_best_wall},
-        {"median_wall_s", total_median_wall},
-        {"best_thread_cpu_s", total_best_cpu},
-        {"realtime_multiple", realtime_best},
-        {"realtime_multiple_median_passes", total_duration / total_median_wall},
-        {"realtime_multiple_cpu", total_duration / total_best_cpu},
-        {"ns_per_push", 1e9 * total_best_wall / static_cast<double>(total_pushes)},
-        {"ns_per_clock_sample", 1e9 * total_best_wall / static_cast<double>(total_clock_samples)},
-        {"us_per_window", 1e6 * total_best_wall / static_cast<double>(total_live_windows)},
-        {"push", Summary(push_ns)},
-        {"push_completing_a_window", Summary(push_window_ns)},
-        {"push_other", Summary(push_plain_ns)}}}};
+  const json timing = {{"clock_overhead_ns", clock_overhead_ns},
+                       {"passes", passes},
+                       {"classify", Summary(classify_ns)},
+                       {"classify_full_view", Summary(classify_full_ns)},
+                       {"classify_required_view", Summary(classify_required_ns)},
+                       {"classify_full_view_per_window_min", Summary([&] {
+                          std::vector<double> v;
+                          for (std::size_t i = 0; i < N; ++i) {
+                            if (windows[i].view == 0) v.push_back(window_min_ns[i]);
+                          }
+                          return v;
+                        }())},
+                       {"features_only_full_view", Summary(features_ns)},
+                       {"forest_only_full_view", Summary(forest_ns)},
+                       {"replay",
+                        {{"passes", replay_passes},
+                         {"runs", replay_runs},
+                         {"duration_s", total_duration},
+                         {"pushes", total_pushes},
+                         {"clock_samples", total_clock_samples},
+                         {"windows", total_live_windows},
+                         {"best_wall_s", total_best_wall},
+                         {"median_wall_s", total_median_wall},
+                         {"best_thread_cpu_s", total_best_cpu},
+                         {"realtime_multiple", realtime_best},
+                         {"realtime_multiple_median_passes", total_duration / total_median_wall},
+                         {"realtime_multiple_cpu", total_duration / total_best_cpu},
+                         {"ns_per_push", 1e9 * total_best_wall / static_cast<double>(total_pushes)},
+                         {"ns_per_clock_sample", 1e9 * total_best_wall / static_cast<double>(total_clock_samples)},
+                         {"us_per_window", 1e6 * total_best_wall / static_cast<double>(total_live_windows)},
+                         {"push", Summary(push_ns)},
+                         {"push_completing_a_window", Summary(push_window_ns)},
+                         {"push_other", Summary(push_plain_ns)}}}};
   const json checks = {{"windows", N},
                        {"full_view_windows", classify_full_ns.size() / passes},
                        {"required_view_windows", classify_required_ns.size() / passes},
                        {"batch_equal_predict_recording", failures.count() == 0},
                        {"failures", failures.ToJson()},
                        {"passed", failures.count() == 0}};
-  json meta = {{"generator", "bench/recipe_live_bench_driver.cpp"},
-               {"model", model_path.string()},
-               {"data", data.string()},
-               {"compiler", __VERSION__},
-               {"classes", model.classes()},
-               {"channel_names", recipe.channel_names},
-               {"feature_names", model.plan().names()},
-               {"window_samples", L},
-               {"hop_samples", recipe.hop_samples},
-               {"clock_rate_hz", recipe.clock_rate_hz},
-               {"views", views},
-               {"layout",
-                {{"channels.f64", "per run (runs[].channel_offset, in doubles): channel_names x clock_samples float64"},
-                 {"outputs.f64", "per window: features (feature_names), probabilities (classes), smoothed (classes) float64"}}},
-               {"runs", runs_json},
-               {"windows", win},
-               {"timing", timing},
-               {"checks", checks}};
+  json meta = {
+      {"generator", "bench/recipe_live_bench_driver.cpp"},
+      {"model", model_path.string()},
+      {"data", data.string()},
+      {"compiler", __VERSION__},
+      {"classes", model.classes()},
+      {"channel_names", recipe.channel_names},
+      {"feature_names", model.plan().names()},
+      {"window_samples", L},
+      {"hop_samples", recipe.hop_samples},
+      {"clock_rate_hz", recipe.clock_rate_hz},
+      {"views", views},
+      {"layout",
+       {{"channels.f64", "per run (runs[].channel_offset, in doubles): channel_names x clock_samples float64"},
+        {"outputs.f64", "per window: features (feature_names), probabilities (classes), smoothed (classes) float64"}}},
+      {"runs", runs_json},
+      {"windows", win},
+      {"timing", timing},
+      {"checks", checks}};
   uio::WriteFileAtomically(out_dir / "meta.json", meta.dump(1) + "\n");
   fmt::print("{}\n", json{{"timing", timing}, {"checks", checks}}.dump(1));
   return failures.count() == 0 ? 0 : 1;

@@ -65,6 +65,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -72,8 +73,6 @@
 #include <string_view>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/eval/svm_grid_search.hpp"
@@ -99,7 +98,9 @@ using nlohmann::json;
 constexpr std::size_t kArms = sm::kSkinArms;
 
 double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-double NsBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::nano>(b - a).count(); }
+double NsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::nano>(b - a).count();
+}
 double CpuSeconds(std::clock_t c0) { return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC; }
 
 /// Keeps the optimiser from dropping a computation whose result is otherwise unused.
@@ -192,7 +193,9 @@ struct Labelled {
   std::size_t rows = 0, dim = 0;
   std::vector<double> x;
   std::vector<std::int32_t> y;
-  [[nodiscard]] std::span<const double> Row(std::size_t r) const { return std::span<const double>(x).subspan(r * dim, dim); }
+  [[nodiscard]] std::span<const double> Row(std::size_t r) const {
+    return std::span<const double>(x).subspan(r * dim, dim);
+  }
 };
 
 Labelled ReadLabelled(const fs::path& path) {
@@ -205,7 +208,8 @@ Labelled ReadLabelled(const fs::path& path) {
   m.dim = t.columns.size() - 2;
   for (std::size_t r = 0; r < t.rows; ++r) {
     const double label = t.At(r, 1);
-    if (label < 0 || label != std::floor(label)) throw std::runtime_error(path.string() + ": a label is not a class index");
+    if (label < 0 || label != std::floor(label))
+      throw std::runtime_error(path.string() + ": a label is not a class index");
     m.y.push_back(static_cast<std::int32_t>(label));
     for (std::size_t j = 0; j < m.dim; ++j) m.x.push_back(t.At(r, 2 + j));
   }
@@ -315,14 +319,16 @@ int Data(const Options& o) {
       const int texture = d.sliding_texture[i];
       const int weight = d.sliding_weight[i];
       const auto trial = static_cast<int>(i % trials);
-      const sm::SkinRecording rec =
-          simulator.Run(texture, sm::kSkinWeightsKg[static_cast<std::size_t>(weight)], trial, sm::SkinBehaviour::kSliding);
+      const sm::SkinRecording rec = simulator.Run(texture, sm::kSkinWeightsKg[static_cast<std::size_t>(weight)], trial,
+                                                  sm::SkinBehaviour::kSliding);
       if (k == 0) samples = rec.samples;
-      if (rec.samples != samples || rec.accel.size() != static_cast<std::size_t>(sm::kSkinCells * sm::kSkinAxes) * samples) {
+      if (rec.samples != samples ||
+          rec.accel.size() != static_cast<std::size_t>(sm::kSkinCells * sm::kSkinAxes) * samples) {
         throw std::runtime_error("raw record " + std::to_string(i) + ": unexpected size");
       }
       raw_match = raw_match && pl::SkinAccelDescriptors(rec) == d.sliding[i];
-      bin.write(reinterpret_cast<const char*>(rec.accel.data()), static_cast<std::streamsize>(rec.accel.size() * sizeof(double)));
+      bin.write(reinterpret_cast<const char*>(rec.accel.data()),
+                static_cast<std::streamsize>(rec.accel.size() * sizeof(double)));
       meta << i << ',' << texture << ',' << weight << ',' << trial << '\n';
       raw_list.push_back(i);
     }
@@ -351,12 +357,13 @@ int Data(const Options& o) {
       {"fold_seed", fold_seed},
       {"default_grid", {{"C", grid.C}, {"gamma", grid.gamma}}},
       {"standardiser", {{"mean", scaler.mean}, {"scale", scaler.scale}}},
-      {"raw", {{"records", raw_list},
-               {"samples", samples},
-               {"cells", sm::kSkinCells},
-               {"axes", sm::kSkinAxes},
-               {"layout", {{"arms", kArms}, {"cells_per_arm", sm::kSkinCellsPerArm}}},
-               {"descriptors_equal_dataset", raw_match}}},
+      {"raw",
+       {{"records", raw_list},
+        {"samples", samples},
+        {"cells", sm::kSkinCells},
+        {"axes", sm::kSkinAxes},
+        {"layout", {{"arms", kArms}, {"cells_per_arm", sm::kSkinCellsPerArm}}},
+        {"descriptors_equal_dataset", raw_match}}},
   };
   std::printf("%s\n", out.dump().c_str());
   return 0;
@@ -366,7 +373,9 @@ int Data(const Options& o) {
 int Grid(const Options& o) {
   const Labelled train = ReadLabelled(o.Required("train"));
   const auto folds = underfoot::io::ReadNumericCsv(o.Required("folds"));
-  if (folds.rows != train.rows) throw std::runtime_error("folds.csv has " + std::to_string(folds.rows) + " rows, the training part " + std::to_string(train.rows));
+  if (folds.rows != train.rows)
+    throw std::runtime_error("folds.csv has " + std::to_string(folds.rows) + " rows, the training part " +
+                             std::to_string(train.rows));
   std::vector<std::vector<std::size_t>> assignments(folds.columns.size(), std::vector<std::size_t>(train.rows));
   for (std::size_t r = 0; r < folds.columns.size(); ++r) {
     for (std::size_t i = 0; i < train.rows; ++i) {
@@ -402,22 +411,32 @@ int Grid(const Options& o) {
       }
       bool same = r.best == first.best && r.cells.size() == first.cells.size();
       for (std::size_t c = 0; same && c < r.cells.size(); ++c) {
-        same = r.cells[c].mean_accuracy == first.cells[c].mean_accuracy && r.cells[c].std_accuracy == first.cells[c].std_accuracy;
+        same = r.cells[c].mean_accuracy == first.cells[c].mean_accuracy &&
+               r.cells[c].std_accuracy == first.cells[c].std_accuracy;
       }
       identical = identical && same;
     }
-    timing[std::to_string(t)] = {{"wall_s", wall}, {"cpu_s", cpu}, {"median_s", MedianOf(wall)},
-                                 {"min_s", *std::min_element(wall.begin(), wall.end())}, {"median_cpu_s", MedianOf(cpu)}};
+    timing[std::to_string(t)] = {{"wall_s", wall},
+                                 {"cpu_s", cpu},
+                                 {"median_s", MedianOf(wall)},
+                                 {"min_s", *std::min_element(wall.begin(), wall.end())},
+                                 {"median_cpu_s", MedianOf(cpu)}};
   }
   json cells = json::array();
   for (const auto& c : first.cells) {
     cells.push_back({{"C", c.C}, {"gamma", c.gamma}, {"mean", c.mean_accuracy}, {"std", c.std_accuracy}});
   }
-  const json out = {{"rows", train.rows}, {"dim", train.dim}, {"classes", classes},
-                    {"repeats_of_folds", assignments.size()}, {"splits", splits},
+  const json out = {{"rows", train.rows},
+                    {"dim", train.dim},
+                    {"classes", classes},
+                    {"repeats_of_folds", assignments.size()},
+                    {"splits", splits},
                     {"settings", grid.C.size() * grid.gamma.size()},
-                    {"fits", grid.C.size() * grid.gamma.size() * splits}, {"repeats", repeats},
-                    {"cells", cells}, {"best", first.best}, {"identical_across_runs", identical},
+                    {"fits", grid.C.size() * grid.gamma.size() * splits},
+                    {"repeats", repeats},
+                    {"cells", cells},
+                    {"best", first.best},
+                    {"identical_across_runs", identical},
                     {"timing", timing},
                     {"call", "eval::SvmGridSearch(X, rows, dim, y, classes, grid, assignments, {}, threads)"}};
   std::printf("%s\n", out.dump().c_str());
@@ -452,14 +471,18 @@ json Latency(const Labelled& rows, std::size_t calls, F&& call) {
   std::vector<double> sorted = ns;
   std::sort(sorted.begin(), sorted.end());
   const auto p99 = sorted[static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(calls))) - 1];
-  return {{"median_us", MedianOf(ns) * 1e-3}, {"p99_us", p99 * 1e-3}, {"min_us", sorted.front() * 1e-3},
-          {"loop_mean_us", loop_ns * 1e-3}, {"calls", calls}};
+  return {{"median_us", MedianOf(ns) * 1e-3},
+          {"p99_us", p99 * 1e-3},
+          {"min_us", sorted.front() * 1e-3},
+          {"loop_mean_us", loop_ns * 1e-3},
+          {"calls", calls}};
 }
 
 int Predict(const Options& o) {
   const Labelled train = ReadLabelled(o.Required("train"));
   const Labelled test = ReadLabelled(o.Required("test"));
-  if (test.dim != train.dim || test.rows == 0) throw std::runtime_error("the test part must have the training part's columns");
+  if (test.dim != train.dim || test.rows == 0)
+    throw std::runtime_error("the test part must have the training part's columns");
   mt::SvmParams p;
   if (o.Text("C").empty() || o.Text("gamma").empty()) throw std::invalid_argument("predict needs --C and --gamma");
   p.C = o.Real("C", 0.0);
@@ -503,21 +526,33 @@ int Predict(const Options& o) {
     const std::int32_t l = predictor.Vote(x);
     Sink(l);
   });
-  const json out = {{"train_rows", train.rows}, {"test_rows", test.rows}, {"dim", train.dim}, {"classes", classes},
-                    {"C", p.C}, {"gamma", p.gamma}, {"seed", p.seed},
-                    {"support_vectors", model.NumSupportVectors()}, {"n_sv", model.n_sv},
-                    {"rho", model.rho}, {"prob_a", model.prob_a}, {"prob_b", model.prob_b},
-                    {"fit_s", fit_s}, {"median_fit_s", MedianOf(fit_s)},
+  const json out = {{"train_rows", train.rows},
+                    {"test_rows", test.rows},
+                    {"dim", train.dim},
+                    {"classes", classes},
+                    {"C", p.C},
+                    {"gamma", p.gamma},
+                    {"seed", p.seed},
+                    {"support_vectors", model.NumSupportVectors()},
+                    {"n_sv", model.n_sv},
+                    {"rho", model.rho},
+                    {"prob_a", model.prob_a},
+                    {"prob_b", model.prob_b},
+                    {"fit_s", fit_s},
+                    {"median_fit_s", MedianOf(fit_s)},
                     {"clock_overhead_ns", overhead},
-                    {"predict_proba", proba_latency}, {"vote", vote_latency},
-                    {"calls_made", {{"predict_proba", "SvmPredictor::PredictProba(raw row, out) (standardises inside)"},
-                                    {"vote", "SvmPredictor::Vote(raw row) (standardises inside)"}}}};
+                    {"predict_proba", proba_latency},
+                    {"vote", vote_latency},
+                    {"calls_made",
+                     {{"predict_proba", "SvmPredictor::PredictProba(raw row, out) (standardises inside)"},
+                      {"vote", "SvmPredictor::Vote(raw row) (standardises inside)"}}}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }
 
 // ---------------------------------------------------------------- gmm
-std::vector<std::int32_t> Labels(const mt::GaussianMixtureModel& m, std::span<const double> z, std::size_t rows, std::size_t dim) {
+std::vector<std::int32_t> Labels(const mt::GaussianMixtureModel& m, std::span<const double> z, std::size_t rows,
+                                 std::size_t dim) {
   std::vector<std::int32_t> out(rows);
   for (std::size_t r = 0; r < rows; ++r) out[r] = m.Predict(z.subspan(r * dim, dim));
   return out;
@@ -525,7 +560,8 @@ std::vector<std::int32_t> Labels(const mt::GaussianMixtureModel& m, std::span<co
 
 int Gmm(const Options& o) {
   const auto t = underfoot::io::ReadNumericCsv(o.Required("data"));
-  if (t.columns.size() < 4 || t.columns[0] != "record") throw std::runtime_error("gmm data: expected record,texture,weight,z0,...");
+  if (t.columns.size() < 4 || t.columns[0] != "record")
+    throw std::runtime_error("gmm data: expected record,texture,weight,z0,...");
   const std::size_t rows = t.rows, dim = t.columns.size() - 3;
   std::vector<double> z;
   for (std::size_t r = 0; r < rows; ++r) {
@@ -550,7 +586,8 @@ int Gmm(const Options& o) {
     p.n_init = 1;
     // (a) The explicit start: the seeds, and the start they give (max_iter = 0 returns it).
     // The fit's first start seeds k-means++ with the first output of SplitMix64(params.seed).
-    const auto seeds = mt::KMeansPlusPlusSeeds(z, rows, dim, p.n_components, underfoot::core::SplitMix64(p.seed).Next());
+    const auto seeds =
+        mt::KMeansPlusPlusSeeds(z, rows, dim, p.n_components, underfoot::core::SplitMix64(p.seed).Next());
     mt::GaussianMixtureParams p0 = p;
     p0.max_iter = 0;
     const mt::GaussianMixtureModel start = mt::FitGaussianMixture(z, rows, dim, p0);
@@ -577,35 +614,37 @@ int Gmm(const Options& o) {
       if (rep == 0) own = std::move(m);
     }
     label_columns.emplace_back(name + "_own", Labels(own, z, rows, dim));
-    cases[name] = {
-        {"explicit_start",
-         {{"seeds", seeds},
-          {"seed", p.seed},
-          {"start", {{"weights", start.weights}, {"means", start.means}, {"covariances", start.covariances},
-                     {"mean_log_likelihood", start.lower_bound}}},
-          {"lower_bound", fitted.lower_bound},
-          {"n_iter", fitted.n_iter},
-          {"converged", fitted.converged},
-          {"score", fitted.Score(z, rows)},
-          {"weights", fitted.weights},
-          {"means", fitted.means},
-          {"fit_s", wall},
-          {"median_fit_s", MedianOf(wall)},
-          {"min_fit_s", *std::min_element(wall.begin(), wall.end())},
-          {"repeats", repeats},
-          {"call", "FitGaussianMixture(z, rows, dim, params, &init)"}}},
-        {"own_init",
-         {{"n_init", n_init},
-          {"lower_bound", own.lower_bound},
-          {"n_iter", own.n_iter},
-          {"converged", own.converged},
-          {"score", own.Score(z, rows)},
-          {"weights", own.weights},
-          {"fit_s", wall_n},
-          {"median_fit_s", MedianOf(wall_n)},
-          {"min_fit_s", *std::min_element(wall_n.begin(), wall_n.end())},
-          {"repeats", repeats_ninit},
-          {"call", "FitGaussianMixture(z, rows, dim, params{n_init}) (seeds params.seed + s)"}}}};
+    cases[name] = {{"explicit_start",
+                    {{"seeds", seeds},
+                     {"seed", p.seed},
+                     {"start",
+                      {{"weights", start.weights},
+                       {"means", start.means},
+                       {"covariances", start.covariances},
+                       {"mean_log_likelihood", start.lower_bound}}},
+                     {"lower_bound", fitted.lower_bound},
+                     {"n_iter", fitted.n_iter},
+                     {"converged", fitted.converged},
+                     {"score", fitted.Score(z, rows)},
+                     {"weights", fitted.weights},
+                     {"means", fitted.means},
+                     {"fit_s", wall},
+                     {"median_fit_s", MedianOf(wall)},
+                     {"min_fit_s", *std::min_element(wall.begin(), wall.end())},
+                     {"repeats", repeats},
+                     {"call", "FitGaussianMixture(z, rows, dim, params, &init)"}}},
+                   {"own_init",
+                    {{"n_init", n_init},
+                     {"lower_bound", own.lower_bound},
+                     {"n_iter", own.n_iter},
+                     {"converged", own.converged},
+                     {"score", own.Score(z, rows)},
+                     {"weights", own.weights},
+                     {"fit_s", wall_n},
+                     {"median_fit_s", MedianOf(wall_n)},
+                     {"min_fit_s", *std::min_element(wall_n.begin(), wall_n.end())},
+                     {"repeats", repeats_ninit},
+                     {"call", "FitGaussianMixture(z, rows, dim, params{n_init}) (seeds params.seed + s)"}}}};
   }
   {
     auto out = OpenOut(o.Required("out"));
@@ -616,8 +655,13 @@ int Gmm(const Options& o) {
       out << '\n';
     }
   }
-  const json out = {{"rows", rows}, {"dim", dim}, {"n_components", base.n_components}, {"tol", base.tol},
-                    {"max_iter", base.max_iter}, {"reg_covar", base.reg_covar}, {"cases", cases}};
+  const json out = {{"rows", rows},
+                    {"dim", dim},
+                    {"n_components", base.n_components},
+                    {"tol", base.tol},
+                    {"max_iter", base.max_iter},
+                    {"reg_covar", base.reg_covar},
+                    {"cases", cases}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }
@@ -643,8 +687,8 @@ int Descriptors(const Options& o) {
   const std::size_t len = ft::SkinDescriptorLength(layout.arms);
   std::vector<double> out(records * len);
   const auto compute = [&](std::size_t r) {
-    auto ok = ft::ComputeSkinDescriptors<double>(std::span<const double>(raw).subspan(r * per_record, per_record), samples,
-                                                 layout, std::span<double>(out).subspan(r * len, len));
+    auto ok = ft::ComputeSkinDescriptors<double>(std::span<const double>(raw).subspan(r * per_record, per_record),
+                                                 samples, layout, std::span<double>(out).subspan(r * len, len));
     if (!ok) throw std::runtime_error("record " + std::to_string(r) + ": " + ok.error().message);
   };
   for (std::size_t r = 0; r < records; ++r) compute(r);  // warm-up
@@ -671,7 +715,10 @@ int Descriptors(const Options& o) {
     }
   }
   const double best_us = std::accumulate(best.begin(), best.end(), 0.0) / static_cast<double>(records) * 1e-3;
-  const json j = {{"records", records}, {"samples", samples}, {"channels", layout.Channels()}, {"repeats", repeats},
+  const json j = {{"records", records},
+                  {"samples", samples},
+                  {"channels", layout.Channels()},
+                  {"repeats", repeats},
                   {"best_us_per_record", best_us},
                   {"best_pass_us_per_record", *std::min_element(pass_ns.begin(), pass_ns.end()) * 1e-3},
                   {"median_us_per_record", MedianOf(pass_ns) * 1e-3},
@@ -685,7 +732,8 @@ int Descriptors(const Options& o) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s data|grid|predict|gmm|descriptors --flag value ... (see the file's header)\n", argv[0]);
+    std::fprintf(stderr, "usage: %s data|grid|predict|gmm|descriptors --flag value ... (see the file's header)\n",
+                 argv[0]);
     return 2;
   }
   try {

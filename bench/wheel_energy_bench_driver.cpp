@@ -50,6 +50,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -58,8 +59,6 @@
 #include <utility>
 #include <variant>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/models/train/classifier.hpp"
@@ -76,7 +75,9 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
-double Nanoseconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::nano>(b - a).count(); }
+double Nanoseconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::nano>(b - a).count();
+}
 
 template <class T>
 void KeepAlive(const T& v) {
@@ -118,7 +119,8 @@ Args ParseArgs(int argc, char** argv, int first) {
   Args a;
   for (int i = first; i < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag.rfind("--", 0) != 0 || i + 1 >= argc) throw std::invalid_argument("bad argument " + flag + " (flags take a value)");
+    if (flag.rfind("--", 0) != 0 || i + 1 >= argc)
+      throw std::invalid_argument("bad argument " + flag + " (flags take a value)");
     a.kv.emplace_back(flag.substr(2), argv[i + 1]);
   }
   return a;
@@ -139,7 +141,8 @@ void WriteDetectorCsv(const fs::path& path, const pl::DetectorDataset& d) {
   out << '\n';
   for (std::size_t r = 0; r < d.rows(); ++r) {
     out << d.model_surface[r] << ',' << d.data_surface[r] << ',' << d.directions[r] << ',' << d.y[r];
-    for (std::size_t j = 0; j < pl::kDetectorFeatureCount; ++j) out << ',' << G17(d.X[r * pl::kDetectorFeatureCount + j]);
+    for (std::size_t j = 0; j < pl::kDetectorFeatureCount; ++j)
+      out << ',' << G17(d.X[r * pl::kDetectorFeatureCount + j]);
     out << '\n';
   }
 }
@@ -382,7 +385,8 @@ int Data(const Args& a) {
       seq_start,
       [&](std::size_t b, std::size_t e) {
         clf.Reset();
-        for (std::size_t i = b; i < e; ++i) label[i] = clf.Step(ke[i], alpha[i], std::span<double>(mem.data() + i * ns, ns));
+        for (std::size_t i = b; i < e; ++i)
+          label[i] = clf.Step(ke[i], alpha[i], std::span<double>(mem.data() + i * ns, ns));
         KeepAlive(mem);
       },
       ke.size());
@@ -398,25 +402,26 @@ int Data(const Args& a) {
     }
   }
 
-  json out = {{"compiler", __VERSION__},
-              {"simulate_s", simulate_s},
-              {"threads", threads},
-              {"model_trials", model_trials},
-              {"detector_trials", detector_trials},
-              {"test_trials", test_trials},
-              {"known_surfaces", db.Names()},
-              {"unknown_surface", std::string(underfoot::sim::kOmniWheelSurfaces[static_cast<std::size_t>(unknown)])},
-              {"detector_train_rows", train.rows()},
-              {"detector_test_rows", test.rows()},
-              {"window", wo.window},
-              {"frames", frames.size()},
-              {"frames_legs", std::min(frames_legs, runs.size())},
-              {"frames_surface", std::string(underfoot::sim::kOmniWheelSurfaces[static_cast<std::size_t>(frames_surface)])},
-              {"frames_trial", test_trials.front()},
-              {"moving_frames", ke.size()},
-              {"repeats", repeats},
-              {"frontend_ns_per_frame", fe_timing},
-              {"membership_ns_per_step", mem_timing}};
+  json out = {
+      {"compiler", __VERSION__},
+      {"simulate_s", simulate_s},
+      {"threads", threads},
+      {"model_trials", model_trials},
+      {"detector_trials", detector_trials},
+      {"test_trials", test_trials},
+      {"known_surfaces", db.Names()},
+      {"unknown_surface", std::string(underfoot::sim::kOmniWheelSurfaces[static_cast<std::size_t>(unknown)])},
+      {"detector_train_rows", train.rows()},
+      {"detector_test_rows", test.rows()},
+      {"window", wo.window},
+      {"frames", frames.size()},
+      {"frames_legs", std::min(frames_legs, runs.size())},
+      {"frames_surface", std::string(underfoot::sim::kOmniWheelSurfaces[static_cast<std::size_t>(frames_surface)])},
+      {"frames_trial", test_trials.front()},
+      {"moving_frames", ke.size()},
+      {"repeats", repeats},
+      {"frontend_ns_per_frame", fe_timing},
+      {"membership_ns_per_step", mem_timing}};
   std::printf("%s\n", out.dump().c_str());
   return 0;
 }
@@ -463,17 +468,29 @@ json SpecJson(const mt::ModelSpec& spec) {
       [](const auto& p) -> json {
         using P = std::decay_t<decltype(p)>;
         if constexpr (std::is_same_v<P, mt::MlpParams>)
-          return {{"hidden", p.hidden}, {"dropout", p.dropout}, {"learning_rate", p.learning_rate}, {"beta1", p.beta1},
-                  {"beta2", p.beta2}, {"epsilon", p.epsilon}, {"alpha", p.alpha}, {"batch_size", p.batch_size},
-                  {"epochs", p.epochs}, {"standardize", p.standardize}, {"seed", p.seed}};
+          return {{"hidden", p.hidden},
+                  {"dropout", p.dropout},
+                  {"learning_rate", p.learning_rate},
+                  {"beta1", p.beta1},
+                  {"beta2", p.beta2},
+                  {"epsilon", p.epsilon},
+                  {"alpha", p.alpha},
+                  {"batch_size", p.batch_size},
+                  {"epochs", p.epochs},
+                  {"standardize", p.standardize},
+                  {"seed", p.seed}};
         else if constexpr (std::is_same_v<P, mt::LogisticRegressionParams>)
           return {{"C", p.C}, {"tolerance", p.tolerance}, {"max_iter", p.max_iter}, {"standardize", p.standardize}};
         else if constexpr (std::is_same_v<P, mt::DecisionTreeParams>)
-          return {{"max_depth", p.max_depth}, {"min_samples_split", p.min_samples_split},
-                  {"min_samples_leaf", p.min_samples_leaf}, {"max_bins", p.max_bins}, {"seed", p.seed}};
+          return {{"max_depth", p.max_depth},
+                  {"min_samples_split", p.min_samples_split},
+                  {"min_samples_leaf", p.min_samples_leaf},
+                  {"max_bins", p.max_bins},
+                  {"seed", p.seed}};
         else if constexpr (std::is_same_v<P, mt::RandomForestParams>)
           return {{"num_trees", p.num_trees}, {"max_depth", p.max_depth}, {"max_features", p.max_features},
-                  {"bootstrap", p.bootstrap}, {"seed", p.seed}, {"threads", p.threads}, {"max_bins", p.max_bins}};
+                  {"bootstrap", p.bootstrap}, {"seed", p.seed},           {"threads", p.threads},
+                  {"max_bins", p.max_bins}};
         else if constexpr (std::is_same_v<P, mt::XgboostParams>) {
           json j = json::object();
           for (const auto& [k, v] : mt::XgboostBoosterParams(p, 2)) j[k] = v;
@@ -502,14 +519,15 @@ int Detectors(const Args& a) {
   const std::size_t calls = std::max<std::size_t>(1, a.Size("latency-calls", 20000));
   std::vector<std::string> wanted;
   {
-    std::stringstream ss(a.Get("models", "mlp,logistic_regression,decision_tree,decision_tree_exact,random_forest,xgboost"));
+    std::stringstream ss(
+        a.Get("models", "mlp,logistic_regression,decision_tree,decision_tree_exact,random_forest,xgboost"));
     for (std::string m; std::getline(ss, m, ',');) wanted.push_back(m);
   }
   const auto specs = Specs(a);
   const std::size_t dim = pl::kDetectorFeatureCount;
-  json out = {{"train_rows", train.rows()}, {"test_rows", test.rows()}, {"dim", dim}, {"repeats", repeats},
-              {"latency_calls", calls}, {"clock_overhead_ns", ClockOverheadNs()}, {"compiler", __VERSION__},
-              {"models", json::object()}};
+  json out = {{"train_rows", train.rows()}, {"test_rows", test.rows()}, {"dim", dim},
+              {"repeats", repeats},         {"latency_calls", calls},   {"clock_overhead_ns", ClockOverheadNs()},
+              {"compiler", __VERSION__},    {"models", json::object()}};
   std::vector<std::pair<std::string, std::vector<double>>> predictions;
   for (const auto& name : wanted) {
     const auto it = std::find_if(specs.begin(), specs.end(), [&](const auto& p) { return p.first == name; });
@@ -569,7 +587,8 @@ int Detectors(const Args& a) {
             ++params;
             subnormal += std::fpclassify(w) == FP_SUBNORMAL ? 1 : 0;
           }
-      diagnostics = {{"parameters", params}, {"subnormal_parameters", subnormal}, {"final_loss", mlp->model().final_loss}};
+      diagnostics = {
+          {"parameters", params}, {"subnormal_parameters", subnormal}, {"final_loss", mlp->model().final_loss}};
     }
     out["models"][name] = {{"kind", std::string(clf->Kind())},
                            {"diagnostics", diagnostics},
@@ -604,7 +623,8 @@ int Detectors(const Args& a) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s models | data --out-dir D [...] | detectors --train T.csv --test S.csv [...]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s models | data --out-dir D [...] | detectors --train T.csv --test S.csv [...]\n",
+                 argv[0]);
     return 2;
   }
   try {

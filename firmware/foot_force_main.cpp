@@ -9,10 +9,10 @@
 #include <cstdint>
 #include <span>
 
-#include "input.h"
-#include "model.h"
 #include "firmware_entry.hpp"
 #include "firmware_io.hpp"
+#include "input.h"
+#include "model.h"
 #include "platform.hpp"
 
 namespace fw = underfoot::fw;
@@ -42,12 +42,14 @@ extern "C" __attribute__((noinline)) std::int32_t underfoot_foot_force_recognize
   std::array<float, m::kNumDescriptors * m::kNumClasses> votes{};
   for (std::size_t d = 0; d < m::kNumDescriptors; ++d) {
     g_state->extractor.Features(m::kDescriptors[d], x);
-    const underfoot::models::KnnModelViewF32 view{std::span<const float>(m::kReferences + d * m::kNumClasses * m::kDim, m::kNumClasses * m::kDim),
-                                                  std::span<const std::int32_t>(m::kLabels + d * m::kNumClasses, m::kNumClasses), m::kDim,
-                                                  m::kNumClasses};
-    underfoot::models::KnnPredictProba<float, float>(view, 1, x, std::span<float>(votes.data() + d * m::kNumClasses, m::kNumClasses));
+    const underfoot::models::KnnModelViewF32 view{
+        std::span<const float>(m::kReferences + d * m::kNumClasses * m::kDim, m::kNumClasses * m::kDim),
+        std::span<const std::int32_t>(m::kLabels + d * m::kNumClasses, m::kNumClasses), m::kDim, m::kNumClasses};
+    underfoot::models::KnnPredictProba<float, float>(
+        view, 1, x, std::span<float>(votes.data() + d * m::kNumClasses, m::kNumClasses));
   }
-  return underfoot::models::FuseDescriptorVotes<float>(votes, m::kNumClasses, g_state->rng, std::span<float>(proba, m::kNumClasses));
+  return underfoot::models::FuseDescriptorVotes<float>(votes, m::kNumClasses, g_state->rng,
+                                                       std::span<float>(proba, m::kNumClasses));
 }
 
 int main() {
@@ -76,7 +78,8 @@ int main() {
 int main() {
   // Reads the same buffer (so the baseline holds it too) and prints a checksum.
   std::uint32_t sum = 0;
-  for (std::size_t i = 0; i < underfoot_input::kSamples; ++i) sum = sum * 31U + underfoot_input::kAdc[i][0] + 7U * underfoot_input::kAdc[i][1];
+  for (std::size_t i = 0; i < underfoot_input::kSamples; ++i)
+    sum = sum * 31U + underfoot_input::kAdc[i][0] + 7U * underfoot_input::kAdc[i][1];
   fw::Write("done 0\nchecksum ");
   fw::WriteUint(sum);
   fw::Write("\n");

@@ -8,10 +8,10 @@
 #include <span>
 #include <type_traits>
 
-#include "input.h"
-#include "model.h"
 #include "firmware_entry.hpp"
 #include "firmware_io.hpp"
+#include "input.h"
+#include "model.h"
 #include "platform.hpp"
 
 namespace fw = underfoot::fw;
@@ -33,10 +33,12 @@ std::int32_t Predict(const float* features, double* proba) {
   const std::span<double> out(proba, m::kNumClasses);
   if constexpr (std::is_same_v<Scalar, std::int16_t>) {
     std::array<std::int16_t, m::kDim> q{};
-    for (std::size_t j = 0; j < m::kDim; ++j) q[j] = underfoot::models::QuantiseForestFeature(features[j], m::kQuantOffset[j], m::kQuantScale[j]);
+    for (std::size_t j = 0; j < m::kDim; ++j)
+      q[j] = underfoot::models::QuantiseForestFeature(features[j], m::kQuantOffset[j], m::kQuantScale[j]);
     return underfoot::models::CompactForestPredictProba<Scalar, double>(kForest, q, out);
   } else {
-    return underfoot::models::CompactForestPredictProba<Scalar, double>(kForest, std::span<const float>(features, m::kDim), out);
+    return underfoot::models::CompactForestPredictProba<Scalar, double>(kForest,
+                                                                        std::span<const float>(features, m::kDim), out);
   }
 }
 }  // namespace

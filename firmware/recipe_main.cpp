@@ -61,7 +61,8 @@ void OnWindow(const underfoot::features::RecipeWindow& w) {
 
 /// One window's classification: the view's features gathered from every feature (x is scratch of
 /// kNumFeatures values), its probabilities into p, and the smoothed ones into s.
-extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t view, const double* features, double* x, double* p, double* s) {
+extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t view, const double* features, double* x,
+                                                                    double* p, double* s) {
   const std::uint16_t* columns = m::kViewColumns[view];
   for (std::size_t j = 0; j < m::kViewDims[view]; ++j) x[j] = features[columns[j]];
   const std::int32_t label = m::PredictView(view, x, p);
@@ -76,7 +77,8 @@ extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t 
 }
 
 /// One sample of one stream into the front end (windows it completes are classified and printed).
-extern "C" __attribute__((noinline)) void underfoot_recipe_push(std::uint8_t stream, double time_s, const double* values) {
+extern "C" __attribute__((noinline)) void underfoot_recipe_push(std::uint8_t stream, double time_s,
+                                                                const double* values) {
   (void)g_state->front_end.Push(m::kFrontEnd, stream, time_s, values, OnWindow);
 }
 

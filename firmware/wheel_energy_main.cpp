@@ -8,10 +8,10 @@
 #include <cstdint>
 #include <span>
 
-#include "input.h"
-#include "model.h"
 #include "firmware_entry.hpp"
 #include "firmware_io.hpp"
+#include "input.h"
+#include "model.h"
 #include "platform.hpp"
 
 namespace fw = underfoot::fw;

@@ -206,7 +206,8 @@ bool NamesUnique(std::string_view line) {
   std::set<std::string_view> seen;
   for (std::size_t start = 0;;) {
     const std::size_t comma = line.find(',', start);
-    std::string_view name = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    std::string_view name =
+        line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
     while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.remove_prefix(1);
     while (!name.empty() && (name.back() == ' ' || name.back() == '\t')) name.remove_suffix(1);
     if (!name.empty() && !seen.insert(name).second) return false;

@@ -103,7 +103,8 @@ pipelines::RecipeModel BuildModel() {
   m.model_description = "gaussian naive Bayes";
   m.runs = 6;
   core::SplitMix64 rng(11);
-  for (const auto& [name, streams] : {std::pair<const char*, std::uint32_t>{"full", r.AllStreams()}, {"required", r.RequiredStreams()}}) {
+  for (const auto& [name, streams] :
+       {std::pair<const char*, std::uint32_t>{"full", r.AllStreams()}, {"required", r.RequiredStreams()}}) {
     pipelines::RecipeModelView v;
     v.name = name;
     v.streams = streams;
@@ -141,7 +142,9 @@ const pipelines::RecipeModel& Model() {
 
 bool Same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
-std::size_t FieldCount(std::string_view line) { return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1; }
+std::size_t FieldCount(std::string_view line) {
+  return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+}
 
 class Harness {
  public:
@@ -198,7 +201,8 @@ class Harness {
     const bool first_line = named && !had_line_[slot];
     if (named && FieldCount(body) > first) had_line_[slot] = true;
     switch (r.status) {
-      case RecipeLineParser::Status::kSkipped: break;
+      case RecipeLineParser::Status::kSkipped:
+        break;
       case RecipeLineParser::Status::kHeader:
         UNDERFOOT_FUZZ_CHECK(first_line && r.stream == *named);
         break;
@@ -207,7 +211,9 @@ class Harness {
         UNDERFOOT_FUZZ_CHECK(r.column >= 1 && r.column <= FieldCount(body));
         if (r.problem == RecipeLineParser::Result::Problem::kHeader) UNDERFOOT_FUZZ_CHECK(first_line);
         break;
-      case RecipeLineParser::Status::kSample: Sample(r, *named); break;
+      case RecipeLineParser::Status::kSample:
+        Sample(r, *named);
+        break;
     }
   }
 
@@ -256,11 +262,21 @@ class Harness {
     if (spec.time_scale == 1.0) UNDERFOOT_FUZZ_CHECK(Same(back.time_s, r.time_s));
     const std::vector<double> values(r.values.begin(), r.values.end());  // the parser's buffer is reused below
     switch (live_.Push(r.stream, r.time_s, values, records_)) {
-      case RecipeLiveRecognizer::Verdict::kAccepted: ++accepted_[r.stream]; break;
-      case RecipeLiveRecognizer::Verdict::kDuplicate: ++duplicate_[r.stream]; break;
-      case RecipeLiveRecognizer::Verdict::kNotIncreasing: ++not_increasing_[r.stream]; break;
-      case RecipeLiveRecognizer::Verdict::kAfterEnd: ++after_end_[r.stream]; break;
-      case RecipeLiveRecognizer::Verdict::kNonFinite: UNDERFOOT_FUZZ_CHECK(false); break;
+      case RecipeLiveRecognizer::Verdict::kAccepted:
+        ++accepted_[r.stream];
+        break;
+      case RecipeLiveRecognizer::Verdict::kDuplicate:
+        ++duplicate_[r.stream];
+        break;
+      case RecipeLiveRecognizer::Verdict::kNotIncreasing:
+        ++not_increasing_[r.stream];
+        break;
+      case RecipeLiveRecognizer::Verdict::kAfterEnd:
+        ++after_end_[r.stream];
+        break;
+      case RecipeLiveRecognizer::Verdict::kNonFinite:
+        UNDERFOOT_FUZZ_CHECK(false);
+        break;
     }
     Drain();
   }
@@ -304,7 +320,8 @@ class Harness {
           if (parse) {
             UNDERFOOT_FUZZ_CHECK(j["label"] == model_.classes()[static_cast<std::size_t>(w.label)]);
             UNDERFOOT_FUZZ_CHECK(j["view"] == model_.views[w.view].name);
-            UNDERFOOT_FUZZ_CHECK(Same(j["time_s"].get<double>(), w.end_s) && Same(j["start_s"].get<double>(), w.start_s));
+            UNDERFOOT_FUZZ_CHECK(Same(j["time_s"].get<double>(), w.end_s) &&
+                                 Same(j["start_s"].get<double>(), w.start_s));
             UNDERFOOT_FUZZ_CHECK(j["window"].get<std::uint64_t>() == w.window);
           }
           UNDERFOOT_FUZZ_CHECK(w.end_s >= w.start_s && w.latency_us >= 0.0);
@@ -316,8 +333,10 @@ class Harness {
           break;
         }
         case LiveRecord::Kind::kStreamSilent:
-          UNDERFOOT_FUZZ_CHECK(rec.stream < silent_.size() && !recipe_.streams[rec.stream].required && !silent_[rec.stream]);
-          if (parse) UNDERFOOT_FUZZ_CHECK(j["event"] == "stream_silent" && j["stream"] == recipe_.streams[rec.stream].name);
+          UNDERFOOT_FUZZ_CHECK(rec.stream < silent_.size() && !recipe_.streams[rec.stream].required &&
+                               !silent_[rec.stream]);
+          if (parse)
+            UNDERFOOT_FUZZ_CHECK(j["event"] == "stream_silent" && j["stream"] == recipe_.streams[rec.stream].name);
           silent_[rec.stream] = true;
           ++silences_[rec.stream];
           break;
@@ -328,10 +347,11 @@ class Harness {
           break;
         case LiveRecord::Kind::kClockReset:
           UNDERFOOT_FUZZ_CHECK(rec.stream < silent_.size());
-          if (parse) UNDERFOOT_FUZZ_CHECK(j["event"] == "clock_reset" && Same(j["previous_s"].get<double>(), rec.since_s));
+          if (parse)
+            UNDERFOOT_FUZZ_CHECK(j["event"] == "clock_reset" && Same(j["previous_s"].get<double>(), rec.since_s));
           ++resets_;
-          last_window_.reset();                                  // a new clock: numbering starts over
-          std::fill(silent_.begin(), silent_.end(), false);      // and no stream is silent on it yet
+          last_window_.reset();                              // a new clock: numbering starts over
+          std::fill(silent_.begin(), silent_.end(), false);  // and no stream is silent on it yet
           break;
       }
     }

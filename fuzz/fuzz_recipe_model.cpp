@@ -111,7 +111,8 @@ void Run(const pipelines::RecipeModel& m) {
     }
     if (best == r.streams.size()) break;
     std::vector<double> v(r.streams[best].channels.size());
-    for (std::size_t c = 0; c < v.size(); ++c) v[c] = std::sin(0.7 * t_best + static_cast<double>(c)) + 0.1 * static_cast<double>(best);
+    for (std::size_t c = 0; c < v.size(); ++c)
+      v[c] = std::sin(0.7 * t_best + static_cast<double>(c)) + 0.1 * static_cast<double>(best);
     const auto verdict = live.Push(best, t_best, v, out);
     UNDERFOOT_FUZZ_CHECK(verdict == pipelines::RecipeLiveRecognizer::Verdict::kAccepted);
     ++next[best];
@@ -137,8 +138,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string rest(reinterpret_cast<const char*>(data + 1), size - 1);
   std::string image;
   if (wrap) {
-    image = fmt::format("UNDERFOOT-MODEL {} {} {} {:08x}\n", io::kModelFormatVersion, pipelines::kRecipeModelKind, rest.size(),
-                        io::Crc32(rest));
+    image = fmt::format("UNDERFOOT-MODEL {} {} {} {:08x}\n", io::kModelFormatVersion, pipelines::kRecipeModelKind,
+                        rest.size(), io::Crc32(rest));
     image += rest;
   }
   json payload;

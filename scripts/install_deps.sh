@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config ccache
-  clang clang-14 libclang-rt-14-dev
+  clang clang-14 libclang-rt-14-dev clang-format-14
   libgtest-dev libgmock-dev libbenchmark-dev
   libfmt-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libkissfft-dev libeigen3-dev libsvm-dev libxgboost-dev
   python3 python3-numpy python3-scipy python3-sklearn python3-xgboost python3-websocket python3-pil

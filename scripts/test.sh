@@ -8,6 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
+# Every C/C++ file as .clang-format says (clang-format 14).
+bash scripts/check_format.sh
 jobs=$(nproc)
 # ccache (in the presets) keys on paths relative to the checkout, so a fresh clone elsewhere on the
 # same machine reuses the objects of an earlier build.

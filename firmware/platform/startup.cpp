@@ -93,9 +93,7 @@ extern "C" void SysTick_Handler() UNDERFOOT_WEAK_HANDLER;
 
 // Static objects' destructors are never run on the target: register nothing. Without this,
 // libsupc++'s __aeabi_atexit links newlib's atexit table for every static object with a destructor.
-extern "C" int __aeabi_atexit(void* /*object*/, void (*/*destructor*/)(void*), void* /*dso_handle*/) {
-  return 0;
-}
+extern "C" int __aeabi_atexit(void* /*object*/, void (* /*destructor*/)(void*), void* /*dso_handle*/) { return 0; }
 extern "C" {
 void* __dso_handle = nullptr;  // NOLINT(bugprone-reserved-identifier): normally from crtbegin.o
 }
@@ -140,9 +138,8 @@ extern "C" {
 extern const VectorTable g_underfoot_vectors;
 __attribute__((section(".isr_vector"), used)) constinit const VectorTable g_underfoot_vectors = {
     __stack_top,
-    {Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler,
-     UsageFault_Handler, nullptr, nullptr, nullptr, nullptr, SVC_Handler, DebugMon_Handler, nullptr,
-     PendSV_Handler, SysTick_Handler},
+    {Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler, UsageFault_Handler, nullptr,
+     nullptr, nullptr, nullptr, SVC_Handler, DebugMon_Handler, nullptr, PendSV_Handler, SysTick_Handler},
     {Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
      Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
      Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,

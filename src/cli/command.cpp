@@ -21,8 +21,8 @@ void Progress::operator()(const std::string& stage, std::size_t done, std::size_
     // A bar redrawn in place: [#########...........] 12/50 stage
     constexpr std::size_t kWidth = 30;
     const std::size_t filled = total == 0 ? kWidth : done * kWidth / total;
-    std::fprintf(stderr, "\r[%s%s] %zu/%zu %s\x1b[K%s", std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done,
-                 total, stage.c_str(), done == total ? "\n" : "");
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu %s\x1b[K%s", std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, '.').c_str(), done, total, stage.c_str(), done == total ? "\n" : "");
   } else if (done == total) {
     std::fprintf(stderr, "[%s] %zu/%zu done\n", stage.c_str(), done, total);
   }
@@ -45,8 +45,8 @@ void CommandPaths::Refuse() const { io::RefuseOutputsThatAreInputs(inputs, outpu
 
 std::vector<std::unique_ptr<Command>> MakeCommands(CLI::App& app) {
   std::vector<std::unique_ptr<Command>> c;
-  for (const auto make : {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand, MakeStreamCommand,
-                          MakeSealCommand, MakeExportCommand, MakeDemoCommand}) {
+  for (const auto make : {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand,
+                          MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand}) {
     c.push_back(make(app));
   }
   return c;
@@ -56,7 +56,9 @@ void EnsureParent(const fs::path& p) {
   if (!p.has_parent_path()) return;
   std::error_code ec;
   fs::create_directories(p.parent_path(), ec);
-  if (ec) throw std::runtime_error(fmt::format("{}: cannot create its folder {}: {}", p.string(), p.parent_path().string(), ec.message()));
+  if (ec)
+    throw std::runtime_error(
+        fmt::format("{}: cannot create its folder {}: {}", p.string(), p.parent_path().string(), ec.message()));
 }
 
 void ResultFiles::WriteJson(const std::string& text, std::string_view label) const {
@@ -74,7 +76,8 @@ void ResultFiles::WriteHtml(const std::function<void(const std::string&)>& write
 }
 
 const std::vector<std::string>& ModelNames() {
-  static const std::vector<std::string> names(models::train::kClassifierKinds.begin(), models::train::kClassifierKinds.end());
+  static const std::vector<std::string> names(models::train::kClassifierKinds.begin(),
+                                              models::train::kClassifierKinds.end());
   return names;
 }
 

@@ -3,7 +3,6 @@
 /// evaluate.cpp, predict.cpp, stream.cpp, seal.cpp, export.cpp, demo.cpp), progress on stderr,
 /// the check that no output names an input, and the JSON / HTML tail every evaluation shares.
 #include <CLI/CLI.hpp>
-
 #include <filesystem>
 #include <functional>
 #include <memory>

@@ -16,7 +16,8 @@ namespace {
 
 class DemoCommand final : public Command {
  public:
-  explicit DemoCommand(CLI::App& app) : Command(app.add_subcommand("demo", "Main job: simulate, train, evaluate, stream, report")) {
+  explicit DemoCommand(CLI::App& app)
+      : Command(app.add_subcommand("demo", "Main job: simulate, train, evaluate, stream, report")) {
     app_->add_option("--out-dir", dir_, "Output directory");
     sim_.Add(app_);
     features_.Add(app_);
@@ -34,16 +35,17 @@ class DemoCommand final : public Command {
     io::WriteFootForceCsv(dir / "walk.csv", rec);
     std::cout << "recording: " << (dir / "walk.csv").string() << "\n\n== 2. evaluate ==\n";
     const std::string source = fmt::format("simulated walk (seed {}), {}", sim_.seed, (dir / "walk.csv").string());
-    RunFootForceEvaluate(rec, config, features_, source, {(dir / "evaluation.json").string(), (dir / "report.html").string()}, sim_.seed,
-                         progress);
+    RunFootForceEvaluate(rec, config, features_, source,
+                         {(dir / "evaluation.json").string(), (dir / "report.html").string()}, sim_.seed, progress);
     std::cout << "\n== 3. train the online recognizer ==\n";
     const auto strides = pipelines::ExtractFootForceStrides(rec, config);
-    auto model = pipelines::TrainFootForceModel(strides, config, {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()},
-                                                150);
+    auto model = pipelines::TrainFootForceModel(
+        strides, config, {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}, 150);
     model.training_source = (dir / "walk.csv").string();
     pipelines::SaveFootForceModel(dir / "foot_force.model", model);
     const auto loaded = pipelines::LoadFootForceModel(dir / "foot_force.model");
-    std::cout << "model: " << (dir / "foot_force.model").string() << "\n\n== 4. stream the test walks through the recognizer ==\n";
+    std::cout << "model: " << (dir / "foot_force.model").string()
+              << "\n\n== 4. stream the test walks through the recognizer ==\n";
     pipelines::FootForceRecognizer recognizer(loaded);
     std::size_t strides_seen = 0, correct = 0;
     double latency_us_sum = 0.0, latency_us_max = 0.0;
@@ -67,8 +69,9 @@ class DemoCommand final : public Command {
     }
     io::WriteFileAtomically(dir / "stream.jsonl", jsonl);
     const double n = static_cast<double>(std::max<std::size_t>(1, strides_seen));
-    std::cout << fmt::format("{} strides recognised on the test walks, {:.1f} % correct; latency mean {:.2f} us, max {:.2f} us\n",
-                             strides_seen, 100.0 * static_cast<double>(correct) / n, latency_us_sum / n, latency_us_max);
+    std::cout << fmt::format(
+        "{} strides recognised on the test walks, {:.1f} % correct; latency mean {:.2f} us, max {:.2f} us\n",
+        strides_seen, 100.0 * static_cast<double>(correct) / n, latency_us_sum / n, latency_us_max);
     std::cout << "stream output (one JSON line per stride): " << (dir / "stream.jsonl").string() << "\n";
     std::cout << "\nReport: " << fs::absolute(dir / "report.html").string() << "\n";
     return 0;

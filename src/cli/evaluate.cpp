@@ -30,20 +30,29 @@ class EvaluateCommand final : public Command {
       : Command(app.add_subcommand("evaluate", "Evaluate in the method's shapes (a)-(d); simulated walk by default")) {
     app_->add_option("--setup", setup_, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
     app_->add_option("-i,--input", input_, "Recording CSV (default: simulate)");
-    app_->add_option("--recipe", recipe_,
-                     "Recipe file (docs/recipes.md): evaluate a dataset it describes; or a built-in method: 'impact_pad', "
-                     "'wheel_energy', 'skin_vibration' (docs/<name>.md)");
-    app_->add_option("--study", studies_, "With --recipe impact_pad: comma list of compare,changes,sensors,corruption,pca,trials (default all)");
-    app_->add_option("--repetitions", repetitions_, "With --recipe impact_pad: repetitions of the grouped split (default 100; --quick 5)");
-    app_->add_option("--export-features", features_out_, "With --recipe impact_pad: write the impact x 81 feature matrix (CSV)");
+    app_->add_option(
+        "--recipe", recipe_,
+        "Recipe file (docs/recipes.md): evaluate a dataset it describes; or a built-in method: 'impact_pad', "
+        "'wheel_energy', 'skin_vibration' (docs/<name>.md)");
+    app_->add_option(
+        "--study", studies_,
+        "With --recipe impact_pad: comma list of compare,changes,sensors,corruption,pca,trials (default all)");
+    app_->add_option("--repetitions", repetitions_,
+                     "With --recipe impact_pad: repetitions of the grouped split (default 100; --quick 5)");
+    app_->add_option("--export-features", features_out_,
+                     "With --recipe impact_pad: write the impact x 81 feature matrix (CSV)");
     app_->add_option("--features", features_in_,
-                     "With --recipe impact_pad: rerun the studies on an exported feature matrix instead of simulating (no corruption study)");
+                     "With --recipe impact_pad: rerun the studies on an exported feature matrix instead of simulating "
+                     "(no corruption study)");
     app_->add_option("--data", data_, "Dataset folder for --recipe");
-    app_->add_option("--export-windows", windows_out_, "With --recipe: write every window, its folds and features (CSV)");
-    app_->add_option("--model", model_, fmt::format("With --recipe: replace the recipe's model ({})", fmt::join(ModelNames(), ", ")))
+    app_->add_option("--export-windows", windows_out_,
+                     "With --recipe: write every window, its folds and features (CSV)");
+    app_->add_option("--model", model_,
+                     fmt::format("With --recipe: replace the recipe's model ({})", fmt::join(ModelNames(), ", ")))
         ->check(CLI::IsMember(ModelNames()));
     app_->add_flag("--quick", quick_, "With --recipe: CI mode, at most 20 trees and one repetition");
-    app_->add_option("--threads", threads_, "With --recipe: threads for reading, features and training")->check(CLI::Range(1, 256));
+    app_->add_option("--threads", threads_, "With --recipe: threads for reading, features and training")
+        ->check(CLI::Range(1, 256));
     app_->add_option("--json", out_.json, "JSON result path ('' for none)");
     app_->add_option("--html", out_.html, "HTML report path ('' for none)");
     features_.Add(app_);
@@ -87,14 +96,17 @@ class EvaluateCommand final : public Command {
 
   /// The JSON and HTML paths: the options when given, else out/<name>.json and out/<name>.html.
   [[nodiscard]] ResultFiles OutputsOr(const std::string& name) const {
-    return {app_->count("--json") != 0 ? out_.json : "out/" + name + ".json", app_->count("--html") != 0 ? out_.html : "out/" + name + ".html"};
+    return {app_->count("--json") != 0 ? out_.json : "out/" + name + ".json",
+            app_->count("--html") != 0 ? out_.html : "out/" + name + ".html"};
   }
 
   void RefuseRecipeFileOptions(std::string_view method) const {
-    if (!model_.empty() || !windows_out_.empty() || !studies_.empty() || !features_out_.empty() || !features_in_.empty())
-      throw std::invalid_argument(fmt::format("--recipe {} runs the method's studies itself; --model, --export-windows, --study, "
-                                              "--export-features and --features are for other recipes",
-                                              method));
+    if (!model_.empty() || !windows_out_.empty() || !studies_.empty() || !features_out_.empty() ||
+        !features_in_.empty())
+      throw std::invalid_argument(
+          fmt::format("--recipe {} runs the method's studies itself; --model, --export-windows, --study, "
+                      "--export-features and --features are for other recipes",
+                      method));
   }
 
   /// `--recipe wheel_energy` (docs/wheel_energy.md); with --data a BorealTC folder, the energy
@@ -151,8 +163,9 @@ class EvaluateCommand final : public Command {
   int RunImpactPad(Progress& progress) {
     if (!data_.empty()) throw std::invalid_argument("--recipe impact_pad simulates its protocol; it takes no --data");
     if (!model_.empty() || !windows_out_.empty())
-      throw std::invalid_argument("--recipe impact_pad compares every model itself and exports with --export-features; --model and "
-                                  "--export-windows are for recipe files");
+      throw std::invalid_argument(
+          "--recipe impact_pad compares every model itself and exports with --export-features; --model and "
+          "--export-windows are for recipe files");
     const ResultFiles out = OutputsOr("impact_pad");
     pipelines::ImpactPadDatasetOptions data_options;
     data_options.threads = threads_;
@@ -166,22 +179,29 @@ class EvaluateCommand final : public Command {
       options.study_repetitions = 2;
       options.trees = 20;
     }
-    if (repetitions_ > 0) options.repetitions = repetitions_, options.study_repetitions = std::min(options.study_repetitions, repetitions_);
+    if (repetitions_ > 0)
+      options.repetitions = repetitions_, options.study_repetitions = std::min(options.study_repetitions, repetitions_);
     for (std::size_t b = 0; b < studies_.size();) {
       const std::size_t e = std::min(studies_.find(',', b), studies_.size());
       const std::string name = studies_.substr(b, e - b);
-      if (name != "compare" && name != "changes" && name != "sensors" && name != "corruption" && name != "pca" && name != "trials")
-        throw std::invalid_argument("--study: unknown '" + name + "' (compare, changes, sensors, corruption, pca, trials)");
+      if (name != "compare" && name != "changes" && name != "sensors" && name != "corruption" && name != "pca" &&
+          name != "trials")
+        throw std::invalid_argument("--study: unknown '" + name +
+                                    "' (compare, changes, sensors, corruption, pca, trials)");
       options.studies.push_back(name);
       b = e + 1;
     }
     data_options.corrupted_variants =
-        options.studies.empty() || std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end();
-    if (!features_in_.empty() && options.studies.empty()) options.studies = {"compare", "changes", "sensors", "pca", "trials"};
-    if (!features_in_.empty() && std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end())
+        options.studies.empty() ||
+        std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end();
+    if (!features_in_.empty() && options.studies.empty())
+      options.studies = {"compare", "changes", "sensors", "pca", "trials"};
+    if (!features_in_.empty() &&
+        std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end())
       throw std::invalid_argument("--features: the corruption study needs the signals; simulate instead");
     const auto t0 = std::chrono::steady_clock::now();
-    const auto data = features_in_.empty() ? pipelines::BuildImpactPadDataset(data_options) : pipelines::ReadImpactPadFeaturesCsv(features_in_);
+    const auto data = features_in_.empty() ? pipelines::BuildImpactPadDataset(data_options)
+                                           : pipelines::ReadImpactPadFeaturesCsv(features_in_);
     const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!features_out_.empty()) {
       EnsureParent(features_out_);
@@ -190,10 +210,11 @@ class EvaluateCommand final : public Command {
     const auto results = pipelines::RunImpactPadStudies(data, options);
     std::cout << pipelines::FormatImpactPadTables(results);
     const double per_impact = 1.0 / static_cast<double>(std::max<std::size_t>(1, data.rows()));
-    std::cout << fmt::format("\ntime: simulate + extract {:.1f} s (thread time per impact: simulation {:.0f} us, segmentation + 81 "
-                             "features {:.0f} us, the 8 corrupted variants {:.0f} us), studies {:.1f} s\n",
-                             build_s, 1e6 * data.simulate_s * per_impact, 1e6 * data.extract_s * per_impact,
-                             1e6 * data.corrupt_s * per_impact, results.studies_s);
+    std::cout << fmt::format(
+        "\ntime: simulate + extract {:.1f} s (thread time per impact: simulation {:.0f} us, segmentation + 81 "
+        "features {:.0f} us, the 8 corrupted variants {:.0f} us), studies {:.1f} s\n",
+        build_s, 1e6 * data.simulate_s * per_impact, 1e6 * data.extract_s * per_impact,
+        1e6 * data.corrupt_s * per_impact, results.studies_s);
     out.WriteJson(pipelines::ToJson(results).dump(1) + "\n");
     out.WriteHtml([&](const std::string& path) { pipelines::WriteImpactPadReport(path, results); });
     if (!features_out_.empty()) std::cout << "Features: " << features_out_ << "\n";
@@ -203,7 +224,8 @@ class EvaluateCommand final : public Command {
   /// `--recipe FILE --data FOLDER` (docs/recipes.md).
   int RunRecipe(Progress& progress) {
     if (data_.empty()) throw std::invalid_argument("--recipe needs --data (the dataset folder)");
-    if (!input_.empty()) throw std::invalid_argument("--recipe reads its runs from --data; -i is for the foot-force setup");
+    if (!input_.empty())
+      throw std::invalid_argument("--recipe reads its runs from --data; -i is for the foot-force setup");
     const auto recipe = pipelines::LoadRecipe(recipe_);
     pipelines::RecipeEvalOptions options;
     options.quick = quick_;
@@ -227,7 +249,8 @@ class EvaluateCommand final : public Command {
     }
     if (recipe.evaluation.mixed.enabled) {
       try {
-        for (const auto& file : pipelines::FindRun(recipe, data_, recipe.evaluation.mixed.folder, recipe.evaluation.mixed.run).files) {
+        for (const auto& file :
+             pipelines::FindRun(recipe, data_, recipe.evaluation.mixed.folder, recipe.evaluation.mixed.run).files) {
           if (file) paths.inputs.push_back({"--data (the mixed run)", *file});
         }
       } catch (const std::exception&) {

@@ -13,15 +13,21 @@ namespace {
 class ExportCommand final : public Command {
  public:
   explicit ExportCommand(CLI::App& app)
-      : Command(app.add_subcommand("export", "A trained model as a constexpr C++ header for the microcontroller (docs/mcu.md), with "
-                                             "the exact RAM its state needs; optionally a test input and the host's outputs on it")) {
+      : Command(
+            app.add_subcommand("export",
+                               "A trained model as a constexpr C++ header for the microcontroller (docs/mcu.md), with "
+                               "the exact RAM its state needs; optionally a test input and the host's outputs on it")) {
     app_->add_option("-m,--model", model_, "Model file (foot_force, impact_pad or wheel_energy)")->required();
-    app_->add_option("--target", target_, "cortex-m4 (float FPU) or cortex-m0plus (no FPU)")->check(CLI::IsMember({"cortex-m4", "cortex-m0plus"}));
+    app_->add_option("--target", target_, "cortex-m4 (float FPU) or cortex-m0plus (no FPU)")
+        ->check(CLI::IsMember({"cortex-m4", "cortex-m0plus"}));
     app_->add_option("-o,--out", out_, "Model header to write")->required();
-    app_->add_flag("--fixed-point", fixed_point_, "impact_pad: int16 thresholds and features (the label loss on --input is printed)");
-    app_->add_option("--input", input_, "Test input: a foot-force recording CSV, an impact-pad or a wheel-energy frame recording");
+    app_->add_flag("--fixed-point", fixed_point_,
+                   "impact_pad: int16 thresholds and features (the label loss on --input is printed)");
+    app_->add_option("--input", input_,
+                     "Test input: a foot-force recording CSV, an impact-pad or a wheel-energy frame recording");
     app_->add_option("--input-out", input_out_, "With --input: the input buffer header to write");
-    app_->add_option("--host-out", host_out_, "With --input: the host's output lines on the input (the firmware prints the same format)");
+    app_->add_option("--host-out", host_out_,
+                     "With --input: the host's output lines on the input (the firmware prints the same format)");
     app_->add_option("--max-input", max_input_, "With --input: at most this many samples / impacts / frames (0 = all)");
   }
 
@@ -36,7 +42,8 @@ class ExportCommand final : public Command {
   int Run(const RunContext& /*ctx*/) override {
     if (input_.empty() && (!input_out_.empty() || !host_out_.empty() || max_input_ != 0))
       throw std::invalid_argument("--input-out, --host-out and --max-input need --input");
-    if (!input_.empty() && input_out_.empty()) throw std::invalid_argument("--input needs --input-out (the input buffer header to write)");
+    if (!input_.empty() && input_out_.empty())
+      throw std::invalid_argument("--input needs --input-out (the input buffer header to write)");
     pipelines::McuExportOptions o;
     o.target = pipelines::McuTargetFromName(target_);
     o.fixed_point = fixed_point_;

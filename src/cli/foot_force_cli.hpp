@@ -1,7 +1,6 @@
 #pragma once
 /// The foot-force setup's options and evaluation, shared by simulate, train, evaluate and demo.
 #include <CLI/CLI.hpp>
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -41,11 +40,13 @@ struct SimOptions {
 };
 
 /// The recording at `input`, or the simulated walk when it is empty; `source` says which.
-io::FootForceRecording LoadOrSimulate(const std::string& input, const SimOptions& sim, Progress& progress, std::string& source);
+io::FootForceRecording LoadOrSimulate(const std::string& input, const SimOptions& sim, Progress& progress,
+                                      std::string& source);
 
 /// Strides, the evaluation of docs/foot_force.md, its tables on stdout, the JSON and the report.
-eval::FootForceEvaluation RunFootForceEvaluate(const io::FootForceRecording& rec, const features::StrideFeatureConfig& config,
-                                               const FeatureOptions& fo, const std::string& source, const ResultFiles& out,
-                                               std::uint64_t seed, Progress& progress);
+eval::FootForceEvaluation RunFootForceEvaluate(const io::FootForceRecording& rec,
+                                               const features::StrideFeatureConfig& config, const FeatureOptions& fo,
+                                               const std::string& source, const ResultFiles& out, std::uint64_t seed,
+                                               Progress& progress);
 
 }  // namespace underfoot::cli

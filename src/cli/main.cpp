@@ -2,7 +2,6 @@
 // main() parses, refuses an output that names an input, runs the chosen command and turns every
 // error into one line on stderr and exit status 1.
 #include <CLI/CLI.hpp>
-
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -43,8 +42,9 @@ int main(int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     // Every size an input can ask for is bounded before it is allocated (docs/formats.md, "Bounds");
     // this is the last resort when the machine itself runs out.
-    std::fprintf(stderr, "underfoot: error: out of memory: the machine has not enough memory for this input "
-                         "(the bounds of docs/formats.md were not reached); nothing more was written\n");
+    std::fprintf(stderr,
+                 "underfoot: error: out of memory: the machine has not enough memory for this input "
+                 "(the bounds of docs/formats.md were not reached); nothing more was written\n");
     return 1;
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "underfoot: error: %s\n", ex.what());
@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   if (rc != 0) return rc;
   std::cout.flush();
   if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
-    std::fprintf(stderr, "underfoot: error: writing to standard output failed: %s\n", std::strerror(errno != 0 ? errno : EIO));
+    std::fprintf(stderr, "underfoot: error: writing to standard output failed: %s\n",
+                 std::strerror(errno != 0 ? errno : EIO));
     return 1;
   }
   return 0;

@@ -17,8 +17,10 @@ namespace {
 class PredictCommand final : public Command {
  public:
   explicit PredictCommand(CLI::App& app)
-      : Command(app.add_subcommand("predict", "Classify a new recording with a recipe model (docs/recipes.md, Predict): per window its "
-                                              "time, label, probabilities and smoothed probabilities; an accuracy when labels are known")) {
+      : Command(app.add_subcommand(
+            "predict",
+            "Classify a new recording with a recipe model (docs/recipes.md, Predict): per window its "
+            "time, label, probabilities and smoothed probabilities; an accuracy when labels are known")) {
     app_->add_option("-m,--model", model_, "Recipe model file (train --recipe)")->required();
     app_->add_option("-i,--input", inputs_, "A run folder, or STREAM=FILE for each stream (repeat -i)")->required();
     app_->add_option("--run", run_id_, "With a folder of several runs: the run id to classify");
@@ -29,7 +31,8 @@ class PredictCommand final : public Command {
 
   void DeclarePaths(CommandPaths& paths) const override {
     paths.In("-m", model_);
-    for (const auto& p : inputs_) paths.In("-i", p.find('=') != std::string::npos && !fs::exists(p) ? p.substr(p.find('=') + 1) : p);
+    for (const auto& p : inputs_)
+      paths.In("-i", p.find('=') != std::string::npos && !fs::exists(p) ? p.substr(p.find('=') + 1) : p);
     paths.Out("--json", json_);
     paths.Out("--csv", csv_);
     paths.Out("--html", html_);
@@ -38,9 +41,10 @@ class PredictCommand final : public Command {
   int Run(const RunContext& /*ctx*/) override {
     const std::string kind = io::ReadModelFileKind(model_);
     if (kind != pipelines::kRecipeModelKind) {
-      throw io::ModelFileError(fmt::format("{}: a '{}' model; predict takes recipe models (train --recipe); the built-in setups have "
-                                           "evaluate and stream",
-                                           model_, io::ShownText(kind)));
+      throw io::ModelFileError(
+          fmt::format("{}: a '{}' model; predict takes recipe models (train --recipe); the built-in setups have "
+                      "evaluate and stream",
+                      model_, io::ShownText(kind)));
     }
     const auto model = pipelines::LoadRecipeModel(model_);
     pipelines::RunInfo run;
@@ -54,7 +58,9 @@ class PredictCommand final : public Command {
           found = true;
         }
       }
-      if (!found) throw pipelines::DataError(fmt::format("{}: no run {} of the recipe's streams here", inputs_[0], io::ShownText(run_id_)));
+      if (!found)
+        throw pipelines::DataError(
+            fmt::format("{}: no run {} of the recipe's streams here", inputs_[0], io::ShownText(run_id_)));
     } else {
       run = pipelines::FindRecording(model, inputs_);
     }

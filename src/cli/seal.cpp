@@ -13,8 +13,10 @@ namespace {
 class SealCommand final : public Command {
  public:
   explicit SealCommand(CLI::App& app)
-      : Command(app.add_subcommand("seal", "Seal a recipe file: a first line with its CRC-32 and size, so that a damaged, truncated or "
-                                           "edited copy is refused (docs/recipes.md, Sealing)")) {
+      : Command(app.add_subcommand(
+            "seal",
+            "Seal a recipe file: a first line with its CRC-32 and size, so that a damaged, truncated or "
+            "edited copy is refused (docs/recipes.md, Sealing)")) {
     app_->add_option("recipe", path_, "Recipe file, rewritten in place")->required();
   }
 

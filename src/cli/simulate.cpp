@@ -23,7 +23,8 @@ fs::path ImpactPadTruthPath(const fs::path& frames) {
 }
 
 /// docs/formats.md, "Impact-pad frames".
-int RunImpactPadSimulate(const std::string& out, const std::string& terrain_list, int impacts, std::uint64_t seed, Progress& progress) {
+int RunImpactPadSimulate(const std::string& out, const std::string& terrain_list, int impacts, std::uint64_t seed,
+                         Progress& progress) {
   pipelines::ImpactPadSessionPlan plan;
   plan.sim.seed = seed;
   plan.sim.impacts_per_run = impacts;
@@ -44,8 +45,8 @@ int RunImpactPadSimulate(const std::string& out, const std::string& terrain_list
   if (plan.terrains.empty()) throw std::invalid_argument("--terrains: empty list");
   const auto session = pipelines::SimulateImpactPadSession(plan, progress.Fn());
   const std::vector<std::string> comments = {
-      fmt::format("underfoot simulate impact_pad: seed {}, trial {}, set {}, {} impacts per run, terrains {}", seed, plan.trial, plan.set,
-                  impacts, names),
+      fmt::format("underfoot simulate impact_pad: seed {}, trial {}, set {}, {} impacts per run, terrains {}", seed,
+                  plan.trial, plan.set, impacts, names),
       fmt::format("one run per terrain, {} s of silence between runs; ground truth in {}", plan.gap_s,
                   ImpactPadTruthPath(out).filename().string()),
       "s,time_s,cell0_kpa..cell11_kpa,ax_g,ay_g,az_g,temperature_c  (slow frame, 38 Hz)",
@@ -53,8 +54,9 @@ int RunImpactPadSimulate(const std::string& out, const std::string& terrain_list
   EnsureParent(out);
   io::WriteImpactPadCsv(out, session.frames.slow, session.frames.fast, comments);
   pipelines::WriteImpactPadTruthCsv(ImpactPadTruthPath(out), session);
-  std::cout << fmt::format("wrote {} ({} runs, {} slow + {} fast frames, {} impacts); ground truth {}\n", out, plan.terrains.size(),
-                           session.frames.slow.size(), session.frames.fast.size(), session.truth.size(), ImpactPadTruthPath(out).string());
+  std::cout << fmt::format("wrote {} ({} runs, {} slow + {} fast frames, {} impacts); ground truth {}\n", out,
+                           plan.terrains.size(), session.frames.slow.size(), session.frames.fast.size(),
+                           session.truth.size(), ImpactPadTruthPath(out).string());
   return 0;
 }
 
@@ -70,18 +72,24 @@ int RunFootForceSimulate(const std::string& out, const SimOptions& sim, Progress
 
 class SimulateCommand final : public Command {
  public:
-  explicit SimulateCommand(CLI::App& app) : Command(app.add_subcommand("simulate", "Simulate a recording of one sensing setup")) {
-    app_->add_option("setup", setup_, "Sensing setup")->check(CLI::IsMember({"foot_force", "impact_pad", "wheel_energy"}));
+  explicit SimulateCommand(CLI::App& app)
+      : Command(app.add_subcommand("simulate", "Simulate a recording of one sensing setup")) {
+    app_->add_option("setup", setup_, "Sensing setup")
+        ->check(CLI::IsMember({"foot_force", "impact_pad", "wheel_energy"}));
     app_->add_option("-o,--out", out_, "Output CSV")->required();
     sim_.Add(app_);
-    app_->add_option("--terrains", terrains_, "impact_pad: comma list of terrains, one run each, in this order (default all ten)");
-    app_->add_option("--impacts", impacts_, "impact_pad: impacts per run (default 25, the protocol's)")->check(CLI::Range(1, 1000));
-    app_->add_option("--trial", trial_, "wheel_energy: sim trial of the session (default 8; training uses 0..4)")->check(CLI::Range(0, 1000000));
+    app_->add_option("--terrains", terrains_,
+                     "impact_pad: comma list of terrains, one run each, in this order (default all ten)");
+    app_->add_option("--impacts", impacts_, "impact_pad: impacts per run (default 25, the protocol's)")
+        ->check(CLI::Range(1, 1000));
+    app_->add_option("--trial", trial_, "wheel_energy: sim trial of the session (default 8; training uses 0..4)")
+        ->check(CLI::Range(0, 1000000));
   }
 
   void DeclarePaths(CommandPaths& paths) const override {
     paths.Out("-o", out_);
-    if (setup_ == "impact_pad" && !out_.empty()) paths.Out("(ground truth beside -o)", ImpactPadTruthPath(out_).string());
+    if (setup_ == "impact_pad" && !out_.empty())
+      paths.Out("(ground truth beside -o)", ImpactPadTruthPath(out_).string());
   }
 
   int Run(const RunContext& ctx) override {
@@ -94,7 +102,8 @@ class SimulateCommand final : public Command {
   std::string setup_ = "foot_force";
   std::string out_;
   SimOptions sim_;
-  std::string terrains_ = "wood_board,foam_mat,gravel,rug,metal_plate,concrete_block,dry_mulch,wet_mulch,dry_poppy_seeds,wet_poppy_seeds";
+  std::string terrains_ =
+      "wood_board,foam_mat,gravel,rug,metal_plate,concrete_block,dry_mulch,wet_mulch,dry_poppy_seeds,wet_poppy_seeds";
   int impacts_ = 25;
   int trial_ = 8;
 };

@@ -11,32 +11,43 @@ namespace {
 class StreamCommand final : public Command {
  public:
   explicit StreamCommand(CLI::App& app)
-      : Command(app.add_subcommand("stream", "Recognise live, as a service (docs/stream.md): strides (foot_force model), impacts "
-                                             "(impact_pad) or surfaces (wheel_energy) from a file, stdin, a serial device or a UDP port")) {
+      : Command(app.add_subcommand(
+            "stream",
+            "Recognise live, as a service (docs/stream.md): strides (foot_force model), impacts "
+            "(impact_pad) or surfaces (wheel_energy) from a file, stdin, a serial device or a UDP port")) {
     app_->add_option("-m,--model", so_.model, "Model file")->required();
-    app_->add_option("-i,--input,--in", so_.inputs,
-                     "Input: '-' for stdin, a file, a serial/pseudo-terminal device (reopened when it comes back), or udp:PORT / "
-                     "udp:ADDRESS:PORT. Recipe models: STREAM=SPEC once per stream (repeat --input), or one SPEC whose lines "
-                     "start with the stream name");
+    app_->add_option(
+        "-i,--input,--in", so_.inputs,
+        "Input: '-' for stdin, a file, a serial/pseudo-terminal device (reopened when it comes back), or udp:PORT / "
+        "udp:ADDRESS:PORT. Recipe models: STREAM=SPEC once per stream (repeat --input), or one SPEC whose lines "
+        "start with the stream name");
     app_->add_option("--optional-timeout", so_.optional_timeout_s,
-                     "Recipe models: seconds (on the required streams' clock) after which a silent optional stream is not waited "
+                     "Recipe models: seconds (on the required streams' clock) after which a silent optional stream is "
+                     "not waited "
                      "for and windows use the required-stream model (default max(1 s, 3 sample periods))")
         ->check(CLI::Range(0.0, 3600.0));
-    app_->add_option("--clock-jump", so_.clock_jump_s, "Recipe models: a time jump (s) that restarts the clock (default max(10 s, 10 windows))")
+    app_->add_option("--clock-jump", so_.clock_jump_s,
+                     "Recipe models: a time jump (s) that restarts the clock (default max(10 s, 10 windows))")
         ->check(CLI::Range(0.0, 1e9));
-    app_->add_option("--framing", so_.framing, "text (lines) or binary (checksummed frames with sequence numbers; foot_force)")
+    app_->add_option("--framing", so_.framing,
+                     "text (lines) or binary (checksummed frames with sequence numbers; foot_force)")
         ->check(CLI::IsMember({"text", "binary"}));
     app_->add_option("--baud", so_.baud, "Serial line speed for a terminal device (default 115200)");
-    app_->add_option("--reconnect-ms", so_.reconnect_ms, "Interval between attempts to reopen a device that went away (default 200)")
+    app_->add_option("--reconnect-ms", so_.reconnect_ms,
+                     "Interval between attempts to reopen a device that went away (default 200)")
         ->check(CLI::Range(1, 600000));
-    app_->add_option("--unix-socket", so_.unix_socket, "Also write the JSON lines to every client of a Unix socket at this path");
+    app_->add_option("--unix-socket", so_.unix_socket,
+                     "Also write the JSON lines to every client of a Unix socket at this path");
     app_->add_flag("--no-stdout", no_stdout_, "Do not write the JSON lines to stdout (with --unix-socket)");
     app_->add_option("--max-fill", so_.max_fill,
-                     "foot_force: bridge at most this many missing samples by interpolation; a longer gap restarts the stride (default 8)")
+                     "foot_force: bridge at most this many missing samples by interpolation; a longer gap restarts the "
+                     "stride (default 8)")
         ->check(CLI::Range(0, 1000));
-    app_->add_option("--health", so_.health_path, "Write the health counters (JSON) here at exit; SIGUSR1 prints them on stderr any time");
+    app_->add_option("--health", so_.health_path,
+                     "Write the health counters (JSON) here at exit; SIGUSR1 prints them on stderr any time");
     app_->add_option("--surface-db", so_.surface_db,
-                     "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after every identification");
+                     "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after "
+                     "every identification");
     app_->add_option("--max-strides,--max-impacts,--max-recognitions", so_.max_events,
                      "Stop after this many recognitions (0 = until end of input, or SIGINT/SIGTERM)");
   }
@@ -57,7 +68,8 @@ class StreamCommand final : public Command {
     so_.input = so_.inputs.front();
     so_.quiet = ctx.quiet;
     so_.to_stdout = !no_stdout_;
-    if (!so_.to_stdout && so_.unix_socket.empty()) throw std::invalid_argument("--no-stdout needs --unix-socket (else nothing is written)");
+    if (!so_.to_stdout && so_.unix_socket.empty())
+      throw std::invalid_argument("--no-stdout needs --unix-socket (else nothing is written)");
     return RunStreamService(so_);
   }
 

@@ -8,15 +8,15 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <deque>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
-#include <limits>
 #include <span>
 #include <stdexcept>
 #include <system_error>
@@ -52,8 +52,9 @@ std::atomic<bool> g_health{false};
 /// every model loader), so a name without a quote or a backslash is written as it is; any other
 /// goes through nlohmann::json, the one JSON writer, which escapes it.
 void AppendJsonName(std::string& s, const std::string& name) {
-  const bool plain = name.find_first_of("\"\\") == std::string::npos &&
-                     std::none_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; });
+  const bool plain =
+      name.find_first_of("\"\\") == std::string::npos &&
+      std::none_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; });
   if (plain) {
     s += '"';
     s += name;
@@ -124,8 +125,10 @@ std::pair<std::uint64_t, std::uint64_t> ResidentKib() {
   std::string key;
   std::uint64_t rss = 0, hwm = 0;
   while (in >> key) {
-    if (key == "VmRSS:") in >> rss;
-    else if (key == "VmHWM:") in >> hwm;
+    if (key == "VmRSS:")
+      in >> rss;
+    else if (key == "VmHWM:")
+      in >> hwm;
     in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
   }
   return {rss, hwm};
@@ -145,12 +148,8 @@ class RunningStats {
     if (n_ == 1 || x > max_) max_ = x;
   }
   [[nodiscard]] Json ToJson(const char* name) const {
-    return Json{{"name", name},
-                {"count", n_},
-                {"mean", mean_},
-                {"variance", n_ ? m2_ / static_cast<double>(n_) : 0.0},
-                {"min", min_},
-                {"max", max_}};
+    return Json{{"name", name}, {"count", n_}, {"mean", mean_}, {"variance", n_ ? m2_ / static_cast<double>(n_) : 0.0},
+                {"min", min_},  {"max", max_}};
   }
 
  private:
@@ -161,7 +160,8 @@ class RunningStats {
 /// Reports the first kShownBadLines problems on stderr, then only counts them.
 class BadLineReporter {
  public:
-  BadLineReporter(std::string source, bool quiet, const char* unit = "lines") : source_(std::move(source)), quiet_(quiet), unit_(unit) {}
+  BadLineReporter(std::string source, bool quiet, const char* unit = "lines")
+      : source_(std::move(source)), quiet_(quiet), unit_(unit) {}
   void Report(const std::string& where_and_what) {
     ++shown_;
     if (quiet_ || shown_ > kShownBadLines + 1) return;
@@ -183,7 +183,8 @@ class BadLineReporter {
 /// channels, sequence-checked; samples go to the FootForceRecognizer.
 class FootForceHandler final : public StreamHandler {
  public:
-  FootForceHandler(const std::string& model_path, std::uint32_t max_fill, bool binary, const std::string& source, bool quiet)
+  FootForceHandler(const std::string& model_path, std::uint32_t max_fill, bool binary, const std::string& source,
+                   bool quiet)
       : model_(pipelines::LoadFootForceModel(model_path)),
         recognizer_(model_),
         bad_(source, quiet, binary ? "frames" : "lines"),
@@ -215,7 +216,8 @@ class FootForceHandler final : public StreamHandler {
     if (f.channels != 2) {
       ++wrong_channels_;
       dropped_rows_ += f.rows;
-      bad_.Report(fmt::format("frame {}: {} channels, a foot_force stream has 2 (left, right); frame dropped", frame_no, f.channels));
+      bad_.Report(fmt::format("frame {}: {} channels, a foot_force stream has 2 (left, right); frame dropped", frame_no,
+                              f.channels));
       return;
     }
     if (!Sequence(f.sequence, f.rows)) {
@@ -227,8 +229,9 @@ class FootForceHandler final : public StreamHandler {
       const std::int32_t left = f.Sample(row, 0), right = f.Sample(row, 1);
       if (left < 0 || right < 0 || left > adc_max || right > adc_max) {
         ++out_of_range_;
-        bad_.Report(fmt::format("frame {} (seq {}), row {}: left {} right {} outside the ADC range 0..{}; treated as a missing sample",
-                                frame_no, f.sequence, row, left, right, adc_max));
+        bad_.Report(fmt::format(
+            "frame {} (seq {}), row {}: left {} right {} outside the ADC range 0..{}; treated as a missing sample",
+            frame_no, f.sequence, row, left, right, adc_max));
         ++hole_;
         continue;
       }
@@ -266,11 +269,13 @@ class FootForceHandler final : public StreamHandler {
   [[nodiscard]] std::string Summary(double wall_s) const override {
     const auto& s = sequence_.counters();
     return fmt::format(
-        "stream: {} {}, {} samples, {} strides recognised, {} bad {} skipped ({} malformed, {} out of range); sequence: {} gaps ({} "
-        "samples missed, {} filled by interpolation), {} repeated, {} late; {} stride(s) dropped by resets; {:.0f} samples/s\n",
+        "stream: {} {}, {} samples, {} strides recognised, {} bad {} skipped ({} malformed, {} out of range); "
+        "sequence: {} gaps ({} "
+        "samples missed, {} filled by interpolation), {} repeated, {} late; {} stride(s) dropped by resets; {:.0f} "
+        "samples/s\n",
         binary_ ? frames_ : lines_, binary_ ? "frames" : "lines", samples_, strides_,
-        binary_ ? wrong_channels_ + s.repeated + s.late : malformed_ + out_of_range_, binary_ ? "frames" : "lines", malformed_,
-        out_of_range_, s.gaps, s.missed_rows, filled_, s.repeated, s.late, resets_,
+        binary_ ? wrong_channels_ + s.repeated + s.late : malformed_ + out_of_range_, binary_ ? "frames" : "lines",
+        malformed_, out_of_range_, s.gaps, s.missed_rows, filled_, s.repeated, s.late, resets_,
         wall_s > 0 ? static_cast<double>(samples_) / wall_s : 0.0);
   }
   [[nodiscard]] std::uint64_t Recognitions() const override { return strides_; }
@@ -279,7 +284,8 @@ class FootForceHandler final : public StreamHandler {
   // Applies the sequence rule; false: the rows are dropped (repeated or late).
   bool Sequence(std::uint32_t sequence, std::uint32_t rows) {
     switch (sequence_.Offer(sequence, rows)) {
-      case core::SequenceVerdict::kInOrder: return true;
+      case core::SequenceVerdict::kInOrder:
+        return true;
       case core::SequenceVerdict::kGap:
         bad_.Report(fmt::format("seq {}: {} sample(s) missing before it", sequence, sequence_.Missed()));
         hole_ += sequence_.Missed();
@@ -288,7 +294,8 @@ class FootForceHandler final : public StreamHandler {
         bad_.Report(fmt::format("seq {}: repeated; dropped", sequence));
         return false;
       case core::SequenceVerdict::kLate:
-        bad_.Report(fmt::format("seq {}: older than the expected {} (out of order); dropped", sequence, sequence_.Expected()));
+        bad_.Report(
+            fmt::format("seq {}: older than the expected {} (out of order); dropped", sequence, sequence_.Expected()));
         return false;
     }
     return false;
@@ -348,18 +355,20 @@ class FootForceHandler final : public StreamHandler {
   RunningStats left_, right_;
   const char* at_key_ = "line";  // the recognition names the line or frame that closed the stride
   std::uint64_t at_ = 0;
-  std::uint64_t samples_ = 0, malformed_ = 0, out_of_range_ = 0, frame_rows_ = 0, wrong_channels_ = 0, dropped_rows_ = 0;
+  std::uint64_t samples_ = 0, malformed_ = 0, out_of_range_ = 0, frame_rows_ = 0, wrong_channels_ = 0,
+                dropped_rows_ = 0;
   std::uint64_t strides_ = 0, resets_ = 0, filled_ = 0, filled_since_ = 0;
   std::uint32_t max_fill_;
   bool binary_;
   std::uint64_t lines_ = 0, frames_ = 0;
-  std::uint64_t hole_ = 0;     // samples missing since the last received one
+  std::uint64_t hole_ = 0;  // samples missing since the last received one
   bool has_last_ = false;
   std::int32_t last_left_ = 0, last_right_ = 0;
 };
 
 /// Appends `"name":{"class":p,...}` for the model's classes.
-void AppendProbabilities(std::string& s, const char* name, const std::vector<std::string>& classes, std::span<const double> p) {
+void AppendProbabilities(std::string& s, const char* name, const std::vector<std::string>& classes,
+                         std::span<const double> p) {
   fmt::format_to(std::back_inserter(s), "\"{}\":", name);
   AppendClassProbabilities(s, classes, p);
 }
@@ -380,15 +389,17 @@ class ImpactPadHandler final : public StreamHandler {
     const auto& r = recognizer_.recognition();
     const auto& classes = model_.classes;
     const std::size_t n = classes.size();
-    std::string json = fmt::format("{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":",
-                                   r.impact, r.line, r.session, r.data.onset_s, r.data.offset_s);
+    std::string json = fmt::format(
+        "{{\"impact\":{},\"line\":{},\"session\":{},\"onset_s\":{:.6f},\"offset_s\":{:.6f},\"label\":", r.impact,
+        r.line, r.session, r.data.onset_s, r.data.offset_s);
     AppendJsonName(json, classes[static_cast<std::size_t>(r.label)]);
     json += ',';
     AppendProbabilities(json, "probabilities", classes, std::span<const double>(r.probabilities.data(), n));
     json += ",\"memory_label\":";
     AppendJsonName(json, classes[static_cast<std::size_t>(r.memory_label)]);
     json += ',';
-    AppendProbabilities(json, "memory_probabilities", classes, std::span<const double>(r.memory_probabilities.data(), n));
+    AppendProbabilities(json, "memory_probabilities", classes,
+                        std::span<const double>(r.memory_probabilities.data(), n));
     json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
     emit(json);
   }
@@ -403,17 +414,20 @@ class ImpactPadHandler final : public StreamHandler {
     in["slow_frames"] = c.slow_frames;
     in["fast_frames"] = c.fast_frames;
     in["comment_lines"] = c.comment_lines;
-    h["recognizer"] = Json{{"kind", "impact_pad"}, {"impacts", c.impacts}, {"sessions", c.sessions}, {"contacts", s.contacts},
-                           {"too_short", s.too_short}, {"too_long", s.too_long}, {"truncated", s.truncated}};
+    h["recognizer"] =
+        Json{{"kind", "impact_pad"},     {"impacts", c.impacts},   {"sessions", c.sessions},  {"contacts", s.contacts},
+             {"too_short", s.too_short}, {"too_long", s.too_long}, {"truncated", s.truncated}};
   }
 
   [[nodiscard]] std::string Summary(double /*wall_s*/) const override {
     const auto c = recognizer_.counters();
     const auto& s = c.segmentation;
-    return fmt::format("stream: {} lines ({} slow frames, {} fast frames, {} comment lines), {} impacts recognised, {} bad lines skipped, "
-                       "{} session(s); segmentation: {} contacts, {} too short, {} too long, {} truncated\n",
-                       c.lines, c.slow_frames, c.fast_frames, c.comment_lines, c.impacts, c.bad_lines, c.sessions, s.contacts, s.too_short,
-                       s.too_long, s.truncated);
+    return fmt::format(
+        "stream: {} lines ({} slow frames, {} fast frames, {} comment lines), {} impacts recognised, {} bad lines "
+        "skipped, "
+        "{} session(s); segmentation: {} contacts, {} too short, {} too long, {} truncated\n",
+        c.lines, c.slow_frames, c.fast_frames, c.comment_lines, c.impacts, c.bad_lines, c.sessions, s.contacts,
+        s.too_short, s.too_long, s.truncated);
   }
   [[nodiscard]] std::uint64_t Recognitions() const override { return recognizer_.counters().impacts; }
 
@@ -429,20 +443,26 @@ std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const 
     throw std::invalid_argument("--surface-db is for wheel_energy models");
   }
   if (kind == pipelines::kImpactPadModelKind) return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet);
-  if (kind == pipelines::kWheelEnergyModelKind) return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
+  if (kind == pipelines::kWheelEnergyModelKind)
+    return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
   if (kind != pipelines::kFootForceModelKind) {
-    throw io::ModelFileError(fmt::format("{}: a '{}' model; stream takes foot_force, impact_pad, wheel_energy or recipe_model models", o.model,
-                                         io::ShownText(kind)));
+    throw io::ModelFileError(
+        fmt::format("{}: a '{}' model; stream takes foot_force, impact_pad, wheel_energy or recipe_model models",
+                    o.model, io::ShownText(kind)));
   }
   return std::make_unique<FootForceHandler>(o.model, o.max_fill, o.framing == "binary", source_name, o.quiet);
 }
 
 const char* SignalName(int signal) {
   switch (signal) {
-    case SIGINT: return "SIGINT";
-    case SIGTERM: return "SIGTERM";
-    case SIGHUP: return "SIGHUP";
-    default: return "a signal";
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return "a signal";
   }
 }
 
@@ -450,23 +470,30 @@ std::string ErrnoText(int error) { return std::error_code(error, std::generic_ca
 
 const char* KindName(io::ByteSourceKind k) {
   switch (k) {
-    case io::ByteSourceKind::kStandardInput: return "stdin";
-    case io::ByteSourceKind::kFile: return "file";
-    case io::ByteSourceKind::kDevice: return "device";
-    case io::ByteSourceKind::kUdp: return "udp";
+    case io::ByteSourceKind::kStandardInput:
+      return "stdin";
+    case io::ByteSourceKind::kFile:
+      return "file";
+    case io::ByteSourceKind::kDevice:
+      return "device";
+    case io::ByteSourceKind::kUdp:
+      return "udp";
   }
   return "?";
 }
 
 }  // namespace
 
-std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r, std::uint64_t stride,
-                                    std::uint64_t sample, const char* at_key, std::uint64_t at, std::uint64_t filled, double latency_us) {
-  std::string s = fmt::format("{{\"stride\":{},\"sample\":{},\"{}\":{},\"filled_samples\":{},\"label\":", stride, sample, at_key, at, filled);
+std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r,
+                                    std::uint64_t stride, std::uint64_t sample, const char* at_key, std::uint64_t at,
+                                    std::uint64_t filled, double latency_us) {
+  std::string s = fmt::format("{{\"stride\":{},\"sample\":{},\"{}\":{},\"filled_samples\":{},\"label\":", stride,
+                              sample, at_key, at, filled);
   AppendJsonName(s, model.classes[static_cast<std::size_t>(r.label)]);
   s += ",\"probabilities\":";
   AppendClassProbabilities(s, model.classes, r.probabilities);
-  fmt::format_to(std::back_inserter(s), ",\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples, latency_us);
+  fmt::format_to(std::back_inserter(s), ",\"stride_samples\":{},\"latency_us\":{:.2f}}}\n", r.stride_samples,
+                 latency_us);
   return s;
 }
 
@@ -488,18 +515,22 @@ struct RecipeInput {
   };
   std::deque<Sample> pending;
   bool ended = false;
-  std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0, bad_headers = 0;
+  std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0,
+                bad_headers = 0;
   std::uint64_t skipped = 0;  // empty and comment lines: lines == samples + headers + bad_lines() + skipped
   [[nodiscard]] bool replay() const {
     return source->kind() == io::ByteSourceKind::kFile || source->kind() == io::ByteSourceKind::kStandardInput;
   }
-  [[nodiscard]] std::uint64_t bad_lines() const { return wrong_fields + not_numbers + non_finite + unknown_streams + bad_headers; }
+  [[nodiscard]] std::uint64_t bad_lines() const {
+    return wrong_fields + not_numbers + non_finite + unknown_streams + bad_headers;
+  }
 };
 
 int RunRecipeStreamService(const StreamServiceOptions& o) {
   const pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
   const auto& recipe = model.recipe();
-  if (o.framing != "text") throw std::invalid_argument(fmt::format("{}: a recipe model reads text lines (--framing text)", o.model));
+  if (o.framing != "text")
+    throw std::invalid_argument(fmt::format("{}: a recipe model reads text lines (--framing text)", o.model));
   if (!o.surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
   pipelines::LiveOptions lo;
   lo.optional_timeout_s = o.optional_timeout_s;
@@ -523,20 +554,24 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (eq != std::string::npos && spec.find('/') > eq) {
         std::vector<std::string> names;
         for (const auto& st : recipe.streams) names.push_back(st.name);
-        throw std::invalid_argument(fmt::format("--input {}: \"{}\" is not a stream of the model's recipe (streams: {})", io::ShownText(spec),
-                                                io::ShownText(spec.substr(0, eq)), fmt::join(names, ", ")));
+        throw std::invalid_argument(
+            fmt::format("--input {}: \"{}\" is not a stream of the model's recipe (streams: {})", io::ShownText(spec),
+                        io::ShownText(spec.substr(0, eq)), fmt::join(names, ", ")));
       }
       in.spec = spec;
       if (specs.size() != 1) {
         throw std::invalid_argument(
-            fmt::format("--input {}: with several inputs each one is STREAM=SPEC (--input wheel=... --input imu=...)", io::ShownText(spec)));
+            fmt::format("--input {}: with several inputs each one is STREAM=SPEC (--input wheel=... --input imu=...)",
+                        io::ShownText(spec)));
       }
     }
     if (in.stream) {
-      if (covered[*in.stream]) throw std::invalid_argument(fmt::format("--input: stream {} given twice", recipe.streams[*in.stream].name));
+      if (covered[*in.stream])
+        throw std::invalid_argument(fmt::format("--input: stream {} given twice", recipe.streams[*in.stream].name));
       covered[*in.stream] = true;
     }
-    in.source = std::make_unique<io::ByteSource>(io::ByteSourceConfig{.spec = in.spec, .baud = o.baud, .reconnect_ms = o.reconnect_ms});
+    in.source = std::make_unique<io::ByteSource>(
+        io::ByteSourceConfig{.spec = in.spec, .baud = o.baud, .reconnect_ms = o.reconnect_ms});
     in.lines = std::make_unique<core::LineAssembler<kMaxStreamLine>>();
     in.parser = std::make_unique<pipelines::RecipeLineParser>(recipe, in.stream);
     in.bad = std::make_unique<BadLineReporter>(in.source->name(), o.quiet);
@@ -545,8 +580,8 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   if (inputs.front().stream) {
     for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
       if (recipe.streams[st].required && !covered[st]) {
-        throw std::invalid_argument(fmt::format("--input: no input for the required stream {} (--input {}=SPEC)", recipe.streams[st].name,
-                                                recipe.streams[st].name));
+        throw std::invalid_argument(fmt::format("--input: no input for the required stream {} (--input {}=SPEC)",
+                                                recipe.streams[st].name, recipe.streams[st].name));
       }
     }
   }
@@ -604,19 +639,34 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     const auto r = in.parser->Parse(line);
     using Problem = pipelines::RecipeLineParser::Result::Problem;
     switch (r.status) {
-      case pipelines::RecipeLineParser::Status::kSkipped: ++in.skipped; return;
-      case pipelines::RecipeLineParser::Status::kHeader: ++in.headers; return;
+      case pipelines::RecipeLineParser::Status::kSkipped:
+        ++in.skipped;
+        return;
+      case pipelines::RecipeLineParser::Status::kHeader:
+        ++in.headers;
+        return;
       case pipelines::RecipeLineParser::Status::kBad:
         switch (r.problem) {
-          case Problem::kFieldCount: ++in.wrong_fields; break;
-          case Problem::kNotANumber: ++in.not_numbers; break;
-          case Problem::kNonFinite: ++in.non_finite; break;
-          case Problem::kUnknownStream: ++in.unknown_streams; break;
-          default: ++in.bad_headers; break;
+          case Problem::kFieldCount:
+            ++in.wrong_fields;
+            break;
+          case Problem::kNotANumber:
+            ++in.not_numbers;
+            break;
+          case Problem::kNonFinite:
+            ++in.non_finite;
+            break;
+          case Problem::kUnknownStream:
+            ++in.unknown_streams;
+            break;
+          default:
+            ++in.bad_headers;
+            break;
         }
         in.bad->Report(fmt::format("{}: {}; line skipped", in.lines->counters().lines, r.error));
         return;
-      case pipelines::RecipeLineParser::Status::kSample: break;
+      case pipelines::RecipeLineParser::Status::kSample:
+        break;
     }
     ++in.samples;
     if (in.replay() && merging) {
@@ -678,7 +728,8 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
                              {"silences", c.silences},
                              {"silent", c.silent},
                              {"started", c.started},
-                             {"optional_timeout_s", recipe.streams[st].required ? Json(nullptr) : Json(recognizer.optional_timeout_s(st))}});
+                             {"optional_timeout_s",
+                              recipe.streams[st].required ? Json(nullptr) : Json(recognizer.optional_timeout_s(st))}});
     }
     const auto& rc = recognizer.counters();
     Json views = Json::object();
@@ -724,10 +775,13 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (in.replay() && merging && !in.pending.empty()) continue;
       const auto r = in.source->Read(buffer, in.replay() && live > 0 ? std::chrono::milliseconds(0) : wait);
       if (r.event == io::ReadEvent::kData) {
-        in.lines->Push(std::span<const std::uint8_t>(buffer.data(), r.bytes), [&](std::string_view line) { on_line(in, line); });
+        in.lines->Push(std::span<const std::uint8_t>(buffer.data(), r.bytes),
+                       [&](std::string_view line) { on_line(in, line); });
       } else if (r.event == io::ReadEvent::kDisconnected) {
         in.lines->Reset();
-        if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", in.source->name().c_str(), o.reconnect_ms);
+        if (!o.quiet)
+          std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", in.source->name().c_str(),
+                       o.reconnect_ms);
       } else if (r.event == io::ReadEvent::kReconnected) {
         if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", in.source->name().c_str());
       } else if (r.event == io::ReadEvent::kEnd) {
@@ -756,16 +810,24 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     deliver();
   }
   const int stdout_error = outlet.stdout_error();
-  if (stdout_error == EPIPE) stop_reason = "stdout closed";
-  else if (stdout_error != 0 && stdout_error != EINTR) stop_reason = "stdout write failed";
-  else if (g_stop.load()) stop_reason = SignalName(g_stop_signal.load());
-  else if (enough) stop_reason = "max recognitions";
-  else if (at_end) stop_reason = "end of input";
-  else stop_reason = "stopped";
+  if (stdout_error == EPIPE)
+    stop_reason = "stdout closed";
+  else if (stdout_error != 0 && stdout_error != EINTR)
+    stop_reason = "stdout write failed";
+  else if (g_stop.load())
+    stop_reason = SignalName(g_stop_signal.load());
+  else if (enough)
+    stop_reason = "max recognitions";
+  else if (at_end)
+    stop_reason = "end of input";
+  else
+    stop_reason = "stopped";
   int rc = 0;
   const auto& oc = outlet.counters();
   if (stdout_error != 0 && stdout_error != EINTR && stdout_error != EPIPE) {
-    std::fprintf(stderr, "underfoot: error: standard output: cannot write: %s; the service stopped (%llu line(s) written, %llu not delivered)\n",
+    std::fprintf(stderr,
+                 "underfoot: error: standard output: cannot write: %s; the service stopped (%llu line(s) written, %llu "
+                 "not delivered)\n",
                  ErrnoText(stdout_error).c_str(), static_cast<unsigned long long>(oc.stdout_lines_written),
                  static_cast<unsigned long long>(oc.stdout_lines_undelivered));
     rc = 1;
@@ -785,18 +847,23 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     std::string per_stream;
     for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
       const auto& sc = recognizer.stream_counters()[st];
-      per_stream += fmt::format("{}{}: {} samples ({} dropped: {} not increasing, {} duplicate, {} non-finite, {} overflow), {} silence(s)",
-                                st == 0 ? "" : "; ", recipe.streams[st].name, sc.samples,
-                                sc.not_increasing + sc.duplicate + sc.non_finite + sc.overflow_dropped + sc.after_end, sc.not_increasing,
-                                sc.duplicate, sc.non_finite, sc.overflow_dropped, sc.silences);
+      per_stream += fmt::format(
+          "{}{}: {} samples ({} dropped: {} not increasing, {} duplicate, {} non-finite, {} overflow), {} silence(s)",
+          st == 0 ? "" : "; ", recipe.streams[st].name, sc.samples,
+          sc.not_increasing + sc.duplicate + sc.non_finite + sc.overflow_dropped + sc.after_end, sc.not_increasing,
+          sc.duplicate, sc.non_finite, sc.overflow_dropped, sc.silences);
     }
     std::uint64_t bad = 0;
     for (const auto& in : inputs) bad += in.bad_lines();
     std::string views;
-    for (std::size_t v = 0; v < model.views.size(); ++v) views += fmt::format("{}{} {}", v == 0 ? "" : ", ", c.view_windows[v], model.views[v].name);
-    std::fprintf(stderr, "stream: %s; %llu clock samples, %llu windows (%s), %llu skipped over gaps, %llu clock reset(s), %llu bad line(s) "
+    for (std::size_t v = 0; v < model.views.size(); ++v)
+      views += fmt::format("{}{} {}", v == 0 ? "" : ", ", c.view_windows[v], model.views[v].name);
+    std::fprintf(stderr,
+                 "stream: %s; %llu clock samples, %llu windows (%s), %llu skipped over gaps, %llu clock reset(s), %llu "
+                 "bad line(s) "
                  "skipped; %.0f windows/s\n",
-                 per_stream.c_str(), static_cast<unsigned long long>(c.clock_samples), static_cast<unsigned long long>(c.windows), views.c_str(),
+                 per_stream.c_str(), static_cast<unsigned long long>(c.clock_samples),
+                 static_cast<unsigned long long>(c.windows), views.c_str(),
                  static_cast<unsigned long long>(c.skipped_invalid), static_cast<unsigned long long>(c.clock_resets),
                  static_cast<unsigned long long>(bad), wall > 0 ? static_cast<double>(c.windows) / wall : 0.0);
   }
@@ -807,14 +874,19 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
 
 int RunStreamService(const StreamServiceOptions& o) {
   if (io::ReadModelFileKind(o.model) == pipelines::kRecipeModelKind) return RunRecipeStreamService(o);
-  if (o.inputs.size() > 1) throw std::invalid_argument(fmt::format("{}: one --input for this model kind (several are for recipe models)", o.model));
-  if (o.framing != "text" && o.framing != "binary") throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
+  if (o.inputs.size() > 1)
+    throw std::invalid_argument(
+        fmt::format("{}: one --input for this model kind (several are for recipe models)", o.model));
+  if (o.framing != "text" && o.framing != "binary")
+    throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
   const bool binary = o.framing == "binary";
   io::ByteSource source({.spec = o.input, .baud = o.baud, .reconnect_ms = o.reconnect_ms});
   auto handler = MakeHandler(o, source.name());
   if (binary && !handler->AcceptsFrames()) {
-    throw std::invalid_argument(fmt::format("{}: --framing binary carries int16 sample rows, which only foot_force models read; "
-                                            "use --framing text for this model", o.model));
+    throw std::invalid_argument(
+        fmt::format("{}: --framing binary carries int16 sample rows, which only foot_force models read; "
+                    "use --framing text for this model",
+                    o.model));
   }
   if (!o.health_path.empty()) {
     // The health report is written at exit; a folder it cannot be written in is refused now, not
@@ -913,13 +985,17 @@ int RunStreamService(const StreamServiceOptions& o) {
       const auto r = source.Read(buffer, std::chrono::milliseconds(100));
       if (r.event == io::ReadEvent::kData) {
         const std::span<const std::uint8_t> bytes(buffer.data(), r.bytes);
-        if (binary) frames.Push(bytes, on_frame);
-        else lines.Push(bytes, on_line);
+        if (binary)
+          frames.Push(bytes, on_frame);
+        else
+          lines.Push(bytes, on_line);
       } else if (r.event == io::ReadEvent::kDisconnected) {
         lines.Reset();
         frames.Reset();
         handler->OnDisconnect();
-        if (!o.quiet) std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", source.name().c_str(), o.reconnect_ms);
+        if (!o.quiet)
+          std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", source.name().c_str(),
+                       o.reconnect_ms);
       } else if (r.event == io::ReadEvent::kReconnected) {
         if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", source.name().c_str());
       } else if (r.event == io::ReadEvent::kEnd) {
@@ -937,13 +1013,20 @@ int RunStreamService(const StreamServiceOptions& o) {
   // Why the service stopped, for the health report and the exit status.
   const int stdout_error = outlet.stdout_error();
   const auto& oc = outlet.counters();
-  if (!write_failure.empty()) stop_reason = "write failed";
-  else if (stdout_error == EPIPE) stop_reason = "stdout closed";
-  else if (stdout_error != 0 && stdout_error != EINTR) stop_reason = "stdout write failed";
-  else if (g_stop.load()) stop_reason = SignalName(g_stop_signal.load());
-  else if (enough) stop_reason = "max recognitions";
-  else if (at_end) stop_reason = "end of input";
-  else stop_reason = "stopped";
+  if (!write_failure.empty())
+    stop_reason = "write failed";
+  else if (stdout_error == EPIPE)
+    stop_reason = "stdout closed";
+  else if (stdout_error != 0 && stdout_error != EINTR)
+    stop_reason = "stdout write failed";
+  else if (g_stop.load())
+    stop_reason = SignalName(g_stop_signal.load());
+  else if (enough)
+    stop_reason = "max recognitions";
+  else if (at_end)
+    stop_reason = "end of input";
+  else
+    stop_reason = "stopped";
   int rc = 0;
   if (!write_failure.empty()) {
     std::fprintf(stderr, "underfoot: error: %s; the service stopped\n", write_failure.c_str());
@@ -951,7 +1034,8 @@ int RunStreamService(const StreamServiceOptions& o) {
   } else if (stdout_error == EPIPE) {
     // The reader (e.g. `head`) went away: the documented way to stop a stream early, not an error.
     if (!o.quiet) {
-      std::fprintf(stderr, "stream: standard output was closed by its reader; stopping (%llu line(s) written, %llu not "
+      std::fprintf(stderr,
+                   "stream: standard output was closed by its reader; stopping (%llu line(s) written, %llu not "
                    "delivered)\n",
                    static_cast<unsigned long long>(oc.stdout_lines_written),
                    static_cast<unsigned long long>(oc.stdout_lines_undelivered));
@@ -978,7 +1062,9 @@ int RunStreamService(const StreamServiceOptions& o) {
     std::fputs(handler->Summary(wall).c_str(), stderr);
     const auto& in = final_health["input"];
     if (binary) {
-      std::fprintf(stderr, "stream: %s: %llu bytes, %llu frames, %llu bytes discarded (%llu bad checksums, %llu bad headers), %llu cut\n",
+      std::fprintf(stderr,
+                   "stream: %s: %llu bytes, %llu frames, %llu bytes discarded (%llu bad checksums, %llu bad headers), "
+                   "%llu cut\n",
                    source.name().c_str(), static_cast<unsigned long long>(in["bytes"].get<std::uint64_t>()),
                    static_cast<unsigned long long>(in["frames"].get<std::uint64_t>()),
                    static_cast<unsigned long long>(in["discarded_bytes"].get<std::uint64_t>()),
@@ -990,7 +1076,8 @@ int RunStreamService(const StreamServiceOptions& o) {
                    static_cast<unsigned long long>(lines.counters().overlong_lines), kMaxStreamLine);
     }
     if (source.counters().disconnects > 0) {
-      std::fprintf(stderr, "stream: %llu disconnect(s), %llu connect(s)\n", static_cast<unsigned long long>(source.counters().disconnects),
+      std::fprintf(stderr, "stream: %llu disconnect(s), %llu connect(s)\n",
+                   static_cast<unsigned long long>(source.counters().disconnects),
                    static_cast<unsigned long long>(source.counters().connects));
     }
     const auto& sc = source.counters();

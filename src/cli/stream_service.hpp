@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <stdexcept>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -75,7 +75,8 @@ class StreamHandler {
 };
 
 /// The wheel-energy handler (wheel_energy_cli.cpp).
-std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db,
+std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& model_path,
+                                                            const std::string& surface_db,
                                                             const std::string& source_name, bool quiet);
 
 int RunStreamService(const StreamServiceOptions& options);
@@ -84,7 +85,8 @@ int RunStreamService(const StreamServiceOptions& options);
 /// of samples so far, where it closed (at_key "line" or "frame", and its number), the label, the
 /// samples filled by interpolation since the previous recognition, the label, the fused vote
 /// shares, the stride length and the latency.
-std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r, std::uint64_t stride,
-                                    std::uint64_t sample, const char* at_key, std::uint64_t at, std::uint64_t filled, double latency_us);
+std::string FormatStrideRecognition(const pipelines::FootForceModel& model, const pipelines::StrideRecognition& r,
+                                    std::uint64_t stride, std::uint64_t sample, const char* at_key, std::uint64_t at,
+                                    std::uint64_t filled, double latency_us);
 
 }  // namespace underfoot::cli

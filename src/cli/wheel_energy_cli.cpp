@@ -1,8 +1,6 @@
 // The wheel-energy setup's CLI: simulate a session, train the live model, stream (docs/wheel_energy_live.md).
 #include "wheel_energy_cli.hpp"
 
-#include "stream_service.hpp"
-
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -16,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "stream_service.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/wheel_energy_csv.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
@@ -46,24 +45,29 @@ int RunWheelEnergySimulate(const std::string& out, int trial, std::uint64_t seed
   plan.sim.seed = seed;
   const auto s = pipelines::SimulateWheelEnergySession(plan);
   std::vector<std::string> comments = {
-      fmt::format("underfoot simulate wheel_energy: seed {}, trial {}, {} m/s, runs from rest of {} s; the surface column is the ground "
+      fmt::format("underfoot simulate wheel_energy: seed {}, trial {}, {} m/s, runs from rest of {} s; the surface "
+                  "column is the ground "
                   "truth (never a feature)",
                   seed, trial, plan.speed_m_s, plan.run_s),
-      fmt::format("{} frames at {} Hz; unknown surface from {:.3f} s; '!identify {}' at {:.3f} s", s.recording.frames.size(),
-                  plan.sim.sample_rate_hz, s.unknown_start_s, plan.new_surface_name, s.identify_start_s),
+      fmt::format("{} frames at {} Hz; unknown surface from {:.3f} s; '!identify {}' at {:.3f} s",
+                  s.recording.frames.size(), plan.sim.sample_rate_hz, s.unknown_start_s, plan.new_surface_name,
+                  s.identify_start_s),
       "segments: phase surface direction_deg start_s end_s"};
   for (const auto& g : s.segments)
-    comments.push_back(fmt::format("segment {} {} {} {:.4f} {:.4f}", g.phase, sim::kOmniWheelSurfaces[static_cast<std::size_t>(g.surface)],
-                                   g.direction_deg, g.start_s, g.end_s));
+    comments.push_back(fmt::format("segment {} {} {} {:.4f} {:.4f}", g.phase,
+                                   sim::kOmniWheelSurfaces[static_cast<std::size_t>(g.surface)], g.direction_deg,
+                                   g.start_s, g.end_s));
   EnsureParent(out);
   io::WriteWheelEnergyCsv(out, s.recording, comments);
-  std::cout << fmt::format("wrote {}: {} frames ({:.1f} s), {} runs; unknown surface from {:.3f} s, identification from {:.3f} s\n", out,
-                           s.recording.frames.size(), s.recording.frames.back().time_s, s.segments.size(), s.unknown_start_s,
-                           s.identify_start_s);
+  std::cout << fmt::format(
+      "wrote {}: {} frames ({:.1f} s), {} runs; unknown surface from {:.3f} s, identification from {:.3f} s\n", out,
+      s.recording.frames.size(), s.recording.frames.back().time_s, s.segments.size(), s.unknown_start_s,
+      s.identify_start_s);
   return 0;
 }
 
-int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std::uint64_t seed, const ProgressFn& progress) {
+int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std::uint64_t seed,
+                        const ProgressFn& progress) {
   auto o = quick ? pipelines::QuickWheelEnergyTrainOptions() : pipelines::WheelEnergyTrainOptions{};
   if (memory_a > 0.0) o.memory_coefficient = memory_a;
   o.data.sim.seed = seed;
@@ -73,10 +77,11 @@ int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EnsureParent(out);
   pipelines::SaveWheelEnergyModel(out, model);
-  std::cout << fmt::format("wrote {}: {} known surfaces, detector {} on {} windows, memory a = {}, identification plan {} directions x {} s "
-                           "({:.1f} s)\n",
-                           out, model.database.surfaces.size(), model.detector->Kind(), model.detector_rows, model.memory_coefficient,
-                           model.identification.directions_deg.size(), model.identification.seconds_per_direction, s);
+  std::cout << fmt::format(
+      "wrote {}: {} known surfaces, detector {} on {} windows, memory a = {}, identification plan {} directions x {} s "
+      "({:.1f} s)\n",
+      out, model.database.surfaces.size(), model.detector->Kind(), model.detector_rows, model.memory_coefficient,
+      model.identification.directions_deg.size(), model.identification.seconds_per_direction, s);
   return 0;
 }
 
@@ -86,15 +91,19 @@ namespace {
 /// event of the recognizer.
 class WheelEnergyStreamHandler final : public StreamHandler {
  public:
-  WheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db, const std::string& source_name, bool quiet)
-      : model_(pipelines::LoadWheelEnergyModel(model_path)), surface_db_(surface_db), name_(source_name), quiet_(quiet) {
+  WheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db, const std::string& source_name,
+                           bool quiet)
+      : model_(pipelines::LoadWheelEnergyModel(model_path)),
+        surface_db_(surface_db),
+        name_(source_name),
+        quiet_(quiet) {
     std::string db_note;
     if (!surface_db.empty()) {
       if (fs::exists(surface_db)) {
         auto db = pipelines::LoadSurfaceDatabase(surface_db);
         if (db.surfaces.empty() || db.surfaces.size() > pipelines::kMaxWheelEnergySurfaces)
-          throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, expected 1..{}", surface_db, db.surfaces.size(),
-                                               pipelines::kMaxWheelEnergySurfaces));
+          throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, expected 1..{}", surface_db,
+                                               db.surfaces.size(), pipelines::kMaxWheelEnergySurfaces));
         model_.database = std::move(db);
         db_note = fmt::format("surface database {}: {} surfaces loaded", surface_db, model_.database.surfaces.size());
       } else {
@@ -111,8 +120,10 @@ class WheelEnergyStreamHandler final : public StreamHandler {
     const auto outcome = recognizer.Step(line);
     if (outcome == pipelines::WheelEnergyLineOutcome::kBad) {
       ++bad_;
-      if (!quiet_ && bad_ <= kShownBadLines) std::fprintf(stderr, "%s:%s; line skipped\n", name_.c_str(), recognizer.error().Describe().c_str());
-      if (!quiet_ && bad_ == kShownBadLines + 1) std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name_.c_str());
+      if (!quiet_ && bad_ <= kShownBadLines)
+        std::fprintf(stderr, "%s:%s; line skipped\n", name_.c_str(), recognizer.error().Describe().c_str());
+      if (!quiet_ && bad_ == kShownBadLines + 1)
+        std::fprintf(stderr, "%s: further bad lines are skipped and counted, not shown\n", name_.c_str());
       return;
     }
     for (const auto& e : recognizer.events()) {
@@ -138,10 +149,16 @@ class WheelEnergyStreamHandler final : public StreamHandler {
         }
         case pipelines::WheelEnergyEvent::Kind::kIdentifyStarted: {
           const auto& p = recognizer.model().identification;
-          j = {{"type", "identify_started"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface},
+          j = {{"type", "identify_started"},
+               {"line", e.line},
+               {"time_s", Round(e.time_s, 1e6)},
+               {"surface", e.surface},
                {"replaces", e.replaced},
-               {"plan", {{"directions_deg", p.directions_deg}, {"seconds_per_direction", p.seconds_per_direction}, {"speed_m_s", p.speed_m_s},
-                         {"settle_s", recognizer.model().settle_s}}}};
+               {"plan",
+                {{"directions_deg", p.directions_deg},
+                 {"seconds_per_direction", p.seconds_per_direction},
+                 {"speed_m_s", p.speed_m_s},
+                 {"settle_s", recognizer.model().settle_s}}}};
           break;
         }
         case pipelines::WheelEnergyEvent::Kind::kIdentified: {
@@ -153,24 +170,40 @@ class WheelEnergyStreamHandler final : public StreamHandler {
               pipelines::SaveSurfaceDatabaseAtomic(surface_db_, db);
             } catch (const std::exception& ex) {
               ++db_save_failures_;
-              throw StreamWriteError(fmt::format("surface database {}: the identification of '{}' (line {}) was not saved: {}",
-                                                 surface_db_, e.surface, e.line, ex.what()));
+              throw StreamWriteError(
+                  fmt::format("surface database {}: the identification of '{}' (line {}) was not saved: {}",
+                              surface_db_, e.surface, e.line, ex.what()));
             }
             ++db_saves_;
             saved = surface_db_;
           }
-          j = {{"type", "identified"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"replaced", e.replaced},
-               {"duration_s", Round(e.duration_s, 1e6)}, {"samples_per_direction", e.samples_per_direction},
-               {"directions_deg", e.entry.directions_deg}, {"amplitude", e.entry.model.amplitude}, {"sigma", e.entry.sigma},
-               {"surfaces", db.Names()}, {"saved", saved}};
+          j = {{"type", "identified"},
+               {"line", e.line},
+               {"time_s", Round(e.time_s, 1e6)},
+               {"surface", e.surface},
+               {"replaced", e.replaced},
+               {"duration_s", Round(e.duration_s, 1e6)},
+               {"samples_per_direction", e.samples_per_direction},
+               {"directions_deg", e.entry.directions_deg},
+               {"amplitude", e.entry.model.amplitude},
+               {"sigma", e.entry.sigma},
+               {"surfaces", db.Names()},
+               {"saved", saved}};
           break;
         }
         case pipelines::WheelEnergyEvent::Kind::kIdentifyCancelled:
-          j = {{"type", "identify_cancelled"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface},
+          j = {{"type", "identify_cancelled"},
+               {"line", e.line},
+               {"time_s", Round(e.time_s, 1e6)},
+               {"surface", e.surface},
                {"samples_per_direction", e.samples_per_direction}};
           break;
         case pipelines::WheelEnergyEvent::Kind::kError:
-          j = {{"type", "error"}, {"line", e.line}, {"time_s", Round(e.time_s, 1e6)}, {"surface", e.surface}, {"message", e.message}};
+          j = {{"type", "error"},
+               {"line", e.line},
+               {"time_s", Round(e.time_s, 1e6)},
+               {"surface", e.surface},
+               {"message", e.message}};
           if (!quiet_) std::fprintf(stderr, "%s:%zu: %s\n", name_.c_str(), e.line, e.message.c_str());
           break;
       }
@@ -185,8 +218,12 @@ class WheelEnergyStreamHandler final : public StreamHandler {
     in["frames"] = c.frames;
     in["commands"] = c.commands;
     in["comment_lines"] = c.comment_lines;
-    h["recognizer"] = Json{{"kind", "wheel_energy"}, {"recognitions", c.recognitions}, {"sessions", c.sessions},
-                           {"used_samples", c.used_samples}, {"unknown_flags", c.unknown_flags}, {"identifications", c.identifications},
+    h["recognizer"] = Json{{"kind", "wheel_energy"},
+                           {"recognitions", c.recognitions},
+                           {"sessions", c.sessions},
+                           {"used_samples", c.used_samples},
+                           {"unknown_flags", c.unknown_flags},
+                           {"identifications", c.identifications},
                            {"errors", c.errors}};
     if (!surface_db_.empty()) {
       h["recognizer"]["surface_db_saves"] = db_saves_;
@@ -197,23 +234,29 @@ class WheelEnergyStreamHandler final : public StreamHandler {
   [[nodiscard]] std::string Summary(double wall) const override {
     const auto& c = recognizer_->counters();
     std::string s = fmt::format(
-        "stream: {} lines ({} frames, {} commands, {} comment lines), {} bad lines skipped, {} session(s); {} K_e samples used; {} "
+        "stream: {} lines ({} frames, {} commands, {} comment lines), {} bad lines skipped, {} session(s); {} K_e "
+        "samples used; {} "
         "recognitions, {} unknown flags, {} identification(s), {} error event(s)\n",
-        c.lines, c.frames, c.commands, c.comment_lines, c.bad_lines, c.sessions, c.used_samples, c.recognitions, c.unknown_flags,
-        c.identifications, c.errors);
+        c.lines, c.frames, c.commands, c.comment_lines, c.bad_lines, c.sessions, c.used_samples, c.recognitions,
+        c.unknown_flags, c.identifications, c.errors);
     if (c.truth_scored > 0)
       s += fmt::format(
-          "stream: agreement with the truth column: {}/{} recognitions ({:.1f} %); surfaces in the database {}/{} labelled right and not "
+          "stream: agreement with the truth column: {}/{} recognitions ({:.1f} %); surfaces in the database {}/{} "
+          "labelled right and not "
           "flagged, surfaces not in it {}/{} flagged unknown\n",
-          c.truth_agree, c.truth_scored, 100.0 * static_cast<double>(c.truth_agree) / static_cast<double>(c.truth_scored), c.known_agree,
+          c.truth_agree, c.truth_scored,
+          100.0 * static_cast<double>(c.truth_agree) / static_cast<double>(c.truth_scored), c.known_agree,
           c.known_scored, c.novel_flagged, c.novel_scored);
     if (c.pure_scored > 0)
-      s += fmt::format("stream: agreement over the recognitions whose window lies on one surface: {}/{} ({:.1f} %)\n", c.pure_agree,
-                       c.pure_scored, 100.0 * static_cast<double>(c.pure_agree) / static_cast<double>(c.pure_scored));
-    s += fmt::format("stream: {:.0f} frames/s ({:.3f} s wall); per frame {:.1f} us mean, {:.1f} us max; recognition frames {:.1f} us mean\n",
-                     wall > 0 ? static_cast<double>(c.frames) / wall : 0.0, wall,
-                     c.frames ? c.frame_us_sum / static_cast<double>(c.frames) : 0.0, c.frame_us_max,
-                     c.recognitions ? c.latency_us_sum / static_cast<double>(c.recognitions) : 0.0);
+      s += fmt::format("stream: agreement over the recognitions whose window lies on one surface: {}/{} ({:.1f} %)\n",
+                       c.pure_agree, c.pure_scored,
+                       100.0 * static_cast<double>(c.pure_agree) / static_cast<double>(c.pure_scored));
+    s += fmt::format(
+        "stream: {:.0f} frames/s ({:.3f} s wall); per frame {:.1f} us mean, {:.1f} us max; recognition frames {:.1f} "
+        "us mean\n",
+        wall > 0 ? static_cast<double>(c.frames) / wall : 0.0, wall,
+        c.frames ? c.frame_us_sum / static_cast<double>(c.frames) : 0.0, c.frame_us_max,
+        c.recognitions ? c.latency_us_sum / static_cast<double>(c.recognitions) : 0.0);
     return s;
   }
 
@@ -231,7 +274,8 @@ class WheelEnergyStreamHandler final : public StreamHandler {
 
 }  // namespace
 
-std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& model_path, const std::string& surface_db,
+std::unique_ptr<StreamHandler> MakeWheelEnergyStreamHandler(const std::string& model_path,
+                                                            const std::string& surface_db,
                                                             const std::string& source_name, bool quiet) {
   return std::make_unique<WheelEnergyStreamHandler>(model_path, surface_db, source_name, quiet);
 }

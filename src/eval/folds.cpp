@@ -56,7 +56,8 @@ std::vector<std::size_t> BalancedGroupFolds(const std::vector<std::int32_t>& gro
   std::vector<std::size_t> load(folds, 0);
   for (auto& members : ByClass(group_label)) {
     Shuffle(members, rng);
-    std::stable_sort(members.begin(), members.end(), [&](std::size_t a, std::size_t b) { return group_size[a] > group_size[b]; });
+    std::stable_sort(members.begin(), members.end(),
+                     [&](std::size_t a, std::size_t b) { return group_size[a] > group_size[b]; });
     std::vector<std::size_t> class_load(folds, 0);
     for (const std::size_t g : members) {
       std::size_t best = 0;

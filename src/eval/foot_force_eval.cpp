@@ -19,8 +19,8 @@ using features::DescriptorName;
 using models::train::LabelledSet;
 
 struct ClassRows {
-  std::vector<std::size_t> first_trial;  // rows of the class's first trial, in time order
-  std::vector<std::size_t> later_trials; // rows of its other trials
+  std::vector<std::size_t> first_trial;   // rows of the class's first trial, in time order
+  std::vector<std::size_t> later_trials;  // rows of its other trials
 };
 
 std::vector<ClassRows> GroupRows(const FootForceStrides& s) {
@@ -46,10 +46,11 @@ Split TakeRows(const FootForceStrides& s, const std::vector<ClassRows>& groups, 
   Split out;
   if (!g.later_trials.empty()) {
     if (g.first_trial.size() < n_train || g.later_trials.size() < n_test) {
-      throw std::invalid_argument(fmt::format(
-          "{}: surface '{}' has {} training strides (first trial) and {} test strides (later trials); the protocol needs "
-          "{} and {}. Record or simulate longer walks, or lower the counts.",
-          protocol, s.classes[c], g.first_trial.size(), g.later_trials.size(), n_train, n_test));
+      throw std::invalid_argument(
+          fmt::format("{}: surface '{}' has {} training strides (first trial) and {} test strides (later trials); the "
+                      "protocol needs "
+                      "{} and {}. Record or simulate longer walks, or lower the counts.",
+                      protocol, s.classes[c], g.first_trial.size(), g.later_trials.size(), n_train, n_test));
     }
     out.train.assign(g.first_trial.begin(), g.first_trial.begin() + static_cast<std::ptrdiff_t>(n_train));
     out.test.assign(g.later_trials.begin(), g.later_trials.begin() + static_cast<std::ptrdiff_t>(n_test));
@@ -57,10 +58,11 @@ Split TakeRows(const FootForceStrides& s, const std::vector<ClassRows>& groups, 
   }
   if (g.first_trial.size() < n_train + n_test) {
     throw std::invalid_argument(fmt::format(
-        "{}: surface '{}' has a single trial of {} strides; the protocol needs {} training + {} test strides.", protocol,
-        s.classes[c], g.first_trial.size(), n_train, n_test));
+        "{}: surface '{}' has a single trial of {} strides; the protocol needs {} training + {} test strides.",
+        protocol, s.classes[c], g.first_trial.size(), n_train, n_test));
   }
-  const std::string note = fmt::format("'{}' has a single trial: split in time (first strides train, later test)", s.classes[c]);
+  const std::string note =
+      fmt::format("'{}' has a single trial: split in time (first strides train, later test)", s.classes[c]);
   if (std::find(notes.begin(), notes.end(), note) == notes.end()) notes.push_back(note);
   out.train.assign(g.first_trial.begin(), g.first_trial.begin() + static_cast<std::ptrdiff_t>(n_train));
   out.test.assign(g.first_trial.begin() + static_cast<std::ptrdiff_t>(n_train),
@@ -79,14 +81,17 @@ const MultiClassResult& FootForceEvaluation::Find(const std::string& name) const
   throw std::out_of_range("FootForceEvaluation: no result named '" + name + "'");
 }
 
-FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForceProtocol& p, const ProgressFn& progress) {
+FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForceProtocol& p,
+                                      const ProgressFn& progress) {
   if (s.classes.size() < 2) throw std::invalid_argument("evaluate: need strides of at least two surfaces");
   if (s.classes.size() > models::kMaxClasses) {
-    throw std::invalid_argument(fmt::format("evaluate: {} surfaces, the kNN takes at most {}", s.classes.size(), models::kMaxClasses));
+    throw std::invalid_argument(
+        fmt::format("evaluate: {} surfaces, the kNN takes at most {}", s.classes.size(), models::kMaxClasses));
   }
   if (p.multi_k == 0 || p.multi_k > models::kMaxK) throw std::invalid_argument("evaluate: multi_k out of range");
   for (const auto k : p.ks) {
-    if (k == 0 || k > models::kMaxK) throw std::invalid_argument(fmt::format("evaluate: k = {} out of 1..{}", k, models::kMaxK));
+    if (k == 0 || k > models::kMaxK)
+      throw std::invalid_argument(fmt::format("evaluate: k = {} out of 1..{}", k, models::kMaxK));
   }
   FootForceEvaluation e;
   e.protocol = p;
@@ -105,12 +110,14 @@ FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForce
     throw std::invalid_argument(fmt::format("evaluate: the positive surface '{}' is not in the recording", p.positive));
   }
   const auto pos = static_cast<std::size_t>(pos_it - s.classes.begin());
-  const Split pos_split = TakeRows(s, groups, pos, p.binary_train_per_class, p.binary_test_per_class, "one-vs-one", e.notes);
+  const Split pos_split =
+      TakeRows(s, groups, pos, p.binary_train_per_class, p.binary_test_per_class, "one-vs-one", e.notes);
   const std::size_t binary_total = (nc - 1) * p.descriptors.size();
   std::size_t binary_done = 0;
   for (std::size_t neg = 0; neg < nc; ++neg) {
     if (neg == pos) continue;
-    const Split neg_split = TakeRows(s, groups, neg, p.binary_train_per_class, p.binary_test_per_class, "one-vs-one", e.notes);
+    const Split neg_split =
+        TakeRows(s, groups, neg, p.binary_train_per_class, p.binary_test_per_class, "one-vs-one", e.notes);
     for (const Descriptor d : p.descriptors) {
       LabelledSet train(s.dim, 2);
       for (const auto r : pos_split.train) train.Add(RowSpan(s, d, r), 1);
@@ -118,8 +125,9 @@ FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForce
       const auto view = train.View();
       for (const auto k : p.ks) {
         if (k > train.rows()) {
-          throw std::invalid_argument(fmt::format("evaluate: k = {} exceeds the {} training strides of the one-vs-one pair {} / {}", k,
-                                                  train.rows(), s.classes[pos], s.classes[neg]));
+          throw std::invalid_argument(
+              fmt::format("evaluate: k = {} exceeds the {} training strides of the one-vs-one pair {} / {}", k,
+                          train.rows(), s.classes[pos], s.classes[neg]));
         }
         BinaryCounts counts;
         std::array<double, 2> proba{};
@@ -159,8 +167,8 @@ FootForceEvaluation EvaluateFootForce(const FootForceStrides& s, const FootForce
     used_ks.push_back(p.multi_k);
     for (const auto k : used_ks) {
       if (k > train.rows()) {
-        throw std::invalid_argument(fmt::format("evaluate: k = {} exceeds the {} training strides of the one-vs-all protocol", k,
-                                                train.rows()));
+        throw std::invalid_argument(fmt::format(
+            "evaluate: k = {} exceeds the {} training strides of the one-vs-all protocol", k, train.rows()));
       }
     }
     std::vector<double> acc_by_k;
@@ -240,7 +248,8 @@ std::string FormatFootForceTables(const FootForceEvaluation& e) {
     }
     fmt::format_to(it, "\n");
   }
-  fmt::format_to(it, "\n(b) Multi-class one-vs-all: {} training, {} test strides per surface; accuracy = mean diagonal %\n",
+  fmt::format_to(it,
+                 "\n(b) Multi-class one-vs-all: {} training, {} test strides per surface; accuracy = mean diagonal %\n",
                  p.multi_train_per_class, p.multi_test_per_class);
   fmt::format_to(it, "    {:<6}", "desc");
   for (const auto k : p.ks) fmt::format_to(it, "{:>8}", fmt::format("k={}", k));
@@ -258,7 +267,8 @@ std::string FormatFootForceTables(const FootForceEvaluation& e) {
     fmt::format_to(it, "{:>9}\n", "precis.");
     for (std::size_t r = 0; r < e.classes.size(); ++r) {
       fmt::format_to(it, "    {:<26}", fmt::format("[{}] {}", r, e.classes[r]));
-      for (std::size_t c = 0; c < e.classes.size(); ++c) fmt::format_to(it, "{:>7.1f}", 100 * m.confusion.RowNormalised(r, c));
+      for (std::size_t c = 0; c < e.classes.size(); ++c)
+        fmt::format_to(it, "{:>7.1f}", 100 * m.confusion.RowNormalised(r, c));
       fmt::format_to(it, "{:>9.1f}\n", 100 * m.confusion.Precision(r));
     }
   };
@@ -277,9 +287,12 @@ std::string FormatFootForceTables(const FootForceEvaluation& e) {
       best_name = DescriptorName(d);
     }
   }
-  fmt::format_to(it, "    fused {:.1f} % vs best single descriptor ({}) {:.1f} %   [published: fused 90.4 %, AP 91.49 %, single 64-74 %]\n",
+  fmt::format_to(it,
+                 "    fused {:.1f} % vs best single descriptor ({}) {:.1f} %   [published: fused 90.4 %, AP 91.49 %, "
+                 "single 64-74 %]\n",
                  100 * e.Find("fused").confusion.MeanDiagonalAccuracy(), best_name, 100 * best_single);
-  fmt::format_to(it, "\n(d) Online recognizer (k=1 against one reference pattern per surface), same test strides:\n    ");
+  fmt::format_to(it,
+                 "\n(d) Online recognizer (k=1 against one reference pattern per surface), same test strides:\n    ");
   for (const auto d : p.descriptors) {
     const std::string name = "online_" + std::string(DescriptorName(d));
     fmt::format_to(it, "{} {:.1f} %   ", DescriptorName(d), 100 * e.Find(name).confusion.MeanDiagonalAccuracy());
@@ -321,7 +334,8 @@ nlohmann::json FootForceEvaluationToJson(const FootForceEvaluation& e) {
   }
   j["one_vs_one"] = binary;
   json by_k = json::object();
-  for (std::size_t di = 0; di < p.descriptors.size(); ++di) by_k[std::string(DescriptorName(p.descriptors[di]))] = e.multi_accuracy_by_k[di];
+  for (std::size_t di = 0; di < p.descriptors.size(); ++di)
+    by_k[std::string(DescriptorName(p.descriptors[di]))] = e.multi_accuracy_by_k[di];
   j["one_vs_all_accuracy_by_k"] = by_k;
   json multi = json::object();
   for (const auto& m : e.multiclass) {

@@ -1,7 +1,5 @@
 #include "underfoot/eval/html_report.hpp"
 
-#include "underfoot/eval/svg.hpp"
-
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,6 +7,8 @@
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
+
+#include "underfoot/eval/svg.hpp"
 
 namespace underfoot::eval {
 namespace {
@@ -42,22 +42,27 @@ std::string CurvePlot(const FootForceEvaluation& e, std::size_t d) {
   std::string s;
   auto it = std::back_inserter(s);
   const std::string name(DescriptorName(static_cast<Descriptor>(d)));
-  fmt::format_to(it, "<figure><svg class=\"curves\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
-                     "aria-label=\"{} curves\">\n", width, height, width, height, name);
+  fmt::format_to(it,
+                 "<figure><svg class=\"curves\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
+                 "aria-label=\"{} curves\">\n",
+                 width, height, width, height, name);
   fmt::format_to(it, "<text x=\"{}\" y=\"18\" class=\"t\">{}: mean ± 1 sd over training strides</text>\n", left, name);
-  fmt::format_to(it, "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#999\"/>\n", left, height - bottom, width - right,
+  fmt::format_to(it, "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#999\"/>\n", left, height - bottom,
+                 width - right, height - bottom);
+  fmt::format_to(it, "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#999\"/>\n", left, top, left,
                  height - bottom);
-  fmt::format_to(it, "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#999\"/>\n", left, top, left, height - bottom);
   for (int t = 0; t <= 4; ++t) {
     const double v = ymax * t / 4.0;
-    fmt::format_to(it, "<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\" class=\"l\">{:.3g}</text>\n", left - 4, py(v) + 4, v);
+    fmt::format_to(it, "<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\" class=\"l\">{:.3g}</text>\n", left - 4,
+                   py(v) + 4, v);
   }
   if (e.dim == 2 * e.points) {
     const double x = (px(e.points - 1) + px(e.points)) / 2;
-    fmt::format_to(it, "<line x1=\"{:.1f}\" y1=\"{}\" x2=\"{:.1f}\" y2=\"{}\" stroke=\"#bbb\" stroke-dasharray=\"4 3\"/>\n", x, top,
-                   x, height - bottom);
-    fmt::format_to(it, "<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">left foot</text>\n", (px(0) + x) / 2,
-                   height - 12);
+    fmt::format_to(it,
+                   "<line x1=\"{:.1f}\" y1=\"{}\" x2=\"{:.1f}\" y2=\"{}\" stroke=\"#bbb\" stroke-dasharray=\"4 3\"/>\n",
+                   x, top, x, height - bottom);
+    fmt::format_to(it, "<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">left foot</text>\n",
+                   (px(0) + x) / 2, height - 12);
     fmt::format_to(it, "<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">right foot</text>\n",
                    (x + px(dim - 1)) / 2, height - 12);
   }
@@ -65,7 +70,8 @@ std::string CurvePlot(const FootForceEvaluation& e, std::size_t d) {
     const char* colour = CategoryColour(c);
     std::string band, line;
     for (std::size_t j = 0; j < dim; ++j) band += fmt::format("{:.1f},{:.1f} ", px(j), py(means[c][j] + sds[c][j]));
-    for (std::size_t j = dim; j-- > 0;) band += fmt::format("{:.1f},{:.1f} ", px(j), py(std::max(0.0, means[c][j] - sds[c][j])));
+    for (std::size_t j = dim; j-- > 0;)
+      band += fmt::format("{:.1f},{:.1f} ", px(j), py(std::max(0.0, means[c][j] - sds[c][j])));
     for (std::size_t j = 0; j < dim; ++j) line += fmt::format("{:.1f},{:.1f} ", px(j), py(means[c][j]));
     fmt::format_to(it, "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"0.12\" stroke=\"none\"/>\n", band, colour);
     fmt::format_to(it, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>\n", line, colour);
@@ -93,14 +99,17 @@ std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportCont
       best_name = DescriptorName(d);
     }
   }
-  fmt::format_to(it, "<p class=\"kpi\">Fused multi-class accuracy <b>{:.1f} %</b>, average precision <b>{:.1f} %</b>; best "
-                     "single descriptor ({}) {:.1f} %; online recognizer (k = 1, one reference per surface, fused) {:.1f} %. "
-                     "Published on the real robot: fused 90.4 %, AP 91.49 %, single descriptors 64–74 %.</p>\n",
-                 100 * fused.confusion.MeanDiagonalAccuracy(), 100 * fused.confusion.AveragePrecision(), best_name, 100 * best,
-                 100 * e.Find("online_fused").confusion.MeanDiagonalAccuracy());
+  fmt::format_to(
+      it,
+      "<p class=\"kpi\">Fused multi-class accuracy <b>{:.1f} %</b>, average precision <b>{:.1f} %</b>; best "
+      "single descriptor ({}) {:.1f} %; online recognizer (k = 1, one reference per surface, fused) {:.1f} %. "
+      "Published on the real robot: fused 90.4 %, AP 91.49 %, single descriptors 64–74 %.</p>\n",
+      100 * fused.confusion.MeanDiagonalAccuracy(), 100 * fused.confusion.AveragePrecision(), best_name, 100 * best,
+      100 * e.Find("online_fused").confusion.MeanDiagonalAccuracy());
 
-  fmt::format_to(it, "<h2>(b) Multi-class one-vs-all confusion matrices, per descriptor (k = {})</h2>\n<div class=\"grid\">\n",
-                 e.protocol.multi_k);
+  fmt::format_to(
+      it, "<h2>(b) Multi-class one-vs-all confusion matrices, per descriptor (k = {})</h2>\n<div class=\"grid\">\n",
+      e.protocol.multi_k);
   for (const auto d : e.protocol.descriptors) {
     const std::string name(DescriptorName(d));
     s += Heatmap(e.Find(name), e.classes, name);
@@ -108,7 +117,8 @@ std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportCont
   fmt::format_to(it, "</div>\n<h2>(c) Fused descriptor and (d) online recognizer</h2>\n<div class=\"grid\">\n");
   s += Heatmap(fused, e.classes, "fused, four kNN (k = 3)");
   s += Heatmap(e.Find("online_fused"), e.classes, "online, k = 1 vs references");
-  fmt::format_to(it, "</div>\n<table><tr><th class=\"n\">surface</th><th>fused precision %</th><th>fused recall %</th></tr>\n");
+  fmt::format_to(
+      it, "</div>\n<table><tr><th class=\"n\">surface</th><th>fused precision %</th><th>fused recall %</th></tr>\n");
   for (std::size_t c = 0; c < e.classes.size(); ++c) {
     fmt::format_to(it, "<tr><td class=\"n\">{}</td><td>{:.1f}</td><td>{:.1f}</td></tr>\n", Escape(e.classes[c]),
                    100 * fused.confusion.Precision(c), 100 * fused.confusion.RowNormalised(c, c));
@@ -127,8 +137,10 @@ std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportCont
   }
   fmt::format_to(it, "</p>\n<div class=\"grid\">\n");
   for (std::size_t d = 0; d < features::kNumDescriptors; ++d) s += CurvePlot(e, d);
-  fmt::format_to(it, "</div>\n<h2>(a) Binary one-vs-one: {} positive (accuracy % / precision %)</h2>\n<table><tr><th "
-                     "class=\"n\">negative</th><th class=\"n\">descriptor</th>", Escape(e.protocol.positive));
+  fmt::format_to(it,
+                 "</div>\n<h2>(a) Binary one-vs-one: {} positive (accuracy % / precision %)</h2>\n<table><tr><th "
+                 "class=\"n\">negative</th><th class=\"n\">descriptor</th>",
+                 Escape(e.protocol.positive));
   for (const auto k : e.protocol.ks) fmt::format_to(it, "<th>k = {}</th>", k);
   fmt::format_to(it, "</tr>\n");
   for (std::size_t i = 0; i < e.binary.size(); i += e.protocol.ks.size()) {
@@ -146,7 +158,8 @@ std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportCont
   return s;
 }
 
-void WriteFootForceReport(const std::filesystem::path& path, const FootForceEvaluation& e, const ReportContext& context) {
+void WriteFootForceReport(const std::filesystem::path& path, const FootForceEvaluation& e,
+                          const ReportContext& context) {
   WriteTextFile(path, RenderFootForceReport(e, context));
 }
 

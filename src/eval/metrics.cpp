@@ -1,8 +1,9 @@
 #include "underfoot/eval/metrics.hpp"
-#include "underfoot/eval/metrics_json.hpp"
 
 #include <stdexcept>
 #include <string>
+
+#include "underfoot/eval/metrics_json.hpp"
 
 namespace underfoot::eval {
 
@@ -30,9 +31,10 @@ double BinaryCounts::Recall() const {
 ConfusionMatrix::ConfusionMatrix(std::size_t num_classes) : n_(num_classes), counts_(num_classes * num_classes, 0) {}
 
 void ConfusionMatrix::Add(std::int32_t truth, std::int32_t predicted) {
-  if (truth < 0 || predicted < 0 || static_cast<std::size_t>(truth) >= n_ || static_cast<std::size_t>(predicted) >= n_) {
-    throw std::out_of_range("ConfusionMatrix::Add: class " + std::to_string(truth) + " -> " + std::to_string(predicted) +
-                            " outside 0.." + std::to_string(n_ == 0 ? 0 : n_ - 1));
+  if (truth < 0 || predicted < 0 || static_cast<std::size_t>(truth) >= n_ ||
+      static_cast<std::size_t>(predicted) >= n_) {
+    throw std::out_of_range("ConfusionMatrix::Add: class " + std::to_string(truth) + " -> " +
+                            std::to_string(predicted) + " outside 0.." + std::to_string(n_ == 0 ? 0 : n_ - 1));
   }
   ++counts_[static_cast<std::size_t>(truth) * n_ + static_cast<std::size_t>(predicted)];
 }

@@ -4,10 +4,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <limits>
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "underfoot/io/output_file.hpp"
@@ -18,12 +18,23 @@ std::string HtmlEscape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -58,19 +69,22 @@ th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-we
 .kpi{{font-size:15px}} .kpi b{{font-size:20px}}
 </style></head><body>
 <h1>{0}</h1>
-)", HtmlEscape(title));
+)",
+                     HtmlEscape(title));
 }
 
-std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes, const std::string& title,
-                             const std::string& headline, const std::string& unit) {
+std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes,
+                             const std::string& title, const std::string& headline, const std::string& unit) {
   const std::size_t n = classes.size();
   const int cell = 54, left = 190, top = 40;
   const int width = left + cell * static_cast<int>(n) + 110;  // room for the rotated labels and the title
   const int height = top + cell * static_cast<int>(n) + 100;
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "<figure><svg class=\"heatmap\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
-                     "aria-label=\"{}\">\n", width, height, width, height, HtmlEscape(title));
+  fmt::format_to(it,
+                 "<figure><svg class=\"heatmap\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" "
+                 "aria-label=\"{}\">\n",
+                 width, height, width, height, HtmlEscape(title));
   fmt::format_to(it, "<text x=\"8\" y=\"22\" class=\"t\">{}{}</text>\n", HtmlEscape(title),
                  headline.empty() ? "" : " — " + HtmlEscape(headline));
   for (std::size_t r = 0; r < n; ++r) {
@@ -79,12 +93,13 @@ std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::st
     for (std::size_t c = 0; c < n; ++c) {
       const double v = m.RowNormalised(r, c);
       const int x = left + cell * static_cast<int>(c), y = top + cell * static_cast<int>(r);
-      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" stroke=\"#fff\"><title>true {} → "
-                         "predicted {}: {:.1f} % ({} {})</title></rect>\n",
-                     x, y, cell, cell, HeatColour(v), HtmlEscape(classes[r]), HtmlEscape(classes[c]), 100 * v, m.Count(r, c),
-                     HtmlEscape(unit));
-      fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"v\" fill=\"{}\">{:.0f}</text>\n", x + cell / 2,
-                     y + cell / 2 + 4, v > 0.5 ? "#fff" : "#222", 100 * v);
+      fmt::format_to(it,
+                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" stroke=\"#fff\"><title>true {} → "
+                     "predicted {}: {:.1f} % ({} {})</title></rect>\n",
+                     x, y, cell, cell, HeatColour(v), HtmlEscape(classes[r]), HtmlEscape(classes[c]), 100 * v,
+                     m.Count(r, c), HtmlEscape(unit));
+      fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"v\" fill=\"{}\">{:.0f}</text>\n",
+                     x + cell / 2, y + cell / 2 + 4, v > 0.5 ? "#fff" : "#222", 100 * v);
     }
   }
   for (std::size_t c = 0; c < n; ++c) {
@@ -92,27 +107,31 @@ std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::st
     fmt::format_to(it, "<text x=\"{}\" y=\"{}\" transform=\"rotate(40 {} {})\" class=\"l\">{}</text>\n", x, y, x, y,
                    HtmlEscape(classes[c]));
   }
-  fmt::format_to(it, "</svg><figcaption>rows: true class, columns: predicted; cells: % of the row</figcaption></figure>\n");
+  fmt::format_to(it,
+                 "</svg><figcaption>rows: true class, columns: predicted; cells: % of the row</figcaption></figure>\n");
   return s;
 }
 
-std::string BarChart(const std::string& title, const std::vector<std::string>& labels, const std::vector<BarSeries>& series,
-                     double max_value, const std::string& value_format) {
+std::string BarChart(const std::string& title, const std::vector<std::string>& labels,
+                     const std::vector<BarSeries>& series, double max_value, const std::string& value_format) {
   std::size_t longest = 0;
   for (const auto& l : labels) longest = std::max(longest, l.size());
   // Room for the longest label at the 11 px label font (about 6.3 px per character).
-  const int left = std::max(200, static_cast<int>(6.3 * static_cast<double>(longest)) + 14), bar = 12, gap = 8, plot = 380, top = 34;
+  const int left = std::max(200, static_cast<int>(6.3 * static_cast<double>(longest)) + 14), bar = 12, gap = 8,
+            plot = 380, top = 34;
   const int row = bar * static_cast<int>(std::max<std::size_t>(series.size(), 1)) + gap;
   const int width = left + plot + 80, height = top + row * static_cast<int>(labels.size()) + 30;
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "<figure><svg class=\"bars\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" aria-label=\"{}\">\n",
-                 width, height, width, height, HtmlEscape(title));
+  fmt::format_to(
+      it,
+      "<figure><svg class=\"bars\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" aria-label=\"{}\">\n",
+      width, height, width, height, HtmlEscape(title));
   fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}</text>\n", HtmlEscape(title));
   for (std::size_t i = 0; i < labels.size(); ++i) {
     const int y0 = top + row * static_cast<int>(i);
-    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
-                   y0 + row / 2, HtmlEscape(labels[i]));
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6, y0 + row / 2,
+                   HtmlEscape(labels[i]));
     for (std::size_t k = 0; k < series.size(); ++k) {
       const double v = i < series[k].values.size() ? series[k].values[i] : 0.0;
       if (!std::isfinite(v)) continue;  // no value: no bar
@@ -121,8 +140,9 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& l
       fmt::dynamic_format_arg_store<fmt::format_context> args;
       args.push_back(v);
       const std::string shown = fmt::vformat(value_format, args);
-      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"><title>{} {}: {}</title></rect>\n", left, y,
-                     w, bar - 1, CategoryColour(k), HtmlEscape(labels[i]), HtmlEscape(series[k].name), shown);
+      fmt::format_to(it,
+                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"><title>{} {}: {}</title></rect>\n",
+                     left, y, w, bar - 1, CategoryColour(k), HtmlEscape(labels[i]), HtmlEscape(series[k].name), shown);
       fmt::format_to(it, "<text x=\"{}\" y=\"{}\" class=\"l\">{}</text>\n", left + w + 4, y + bar - 2, shown);
     }
   }
@@ -130,7 +150,8 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& l
   if (series.size() > 1) {
     fmt::format_to(it, "<figcaption class=\"legend\">");
     for (std::size_t k = 0; k < series.size(); ++k) {
-      fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(k), HtmlEscape(series[k].name));
+      fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(k),
+                     HtmlEscape(series[k].name));
     }
     fmt::format_to(it, "</figcaption>");
   }
@@ -150,7 +171,8 @@ std::vector<double> NiceTicks(double lo, double hi) {
       break;
     }
   std::vector<double> t;
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step)
+    t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
   return t;
 }
 }  // namespace
@@ -158,7 +180,9 @@ std::vector<double> NiceTicks(double lo, double hi) {
 std::string LineChart(const std::string& title, const std::string& x_label, const std::string& y_label,
                       const std::vector<LineSeries>& series, double y_min, double y_max, double marker_x,
                       const std::string& marker_label) {
-  const auto colour = [&](std::size_t k) { return series[k].colour >= 0 ? static_cast<std::size_t>(series[k].colour) : k; };
+  const auto colour = [&](std::size_t k) {
+    return series[k].colour >= 0 ? static_cast<std::size_t>(series[k].colour) : k;
+  };
   const int left = 56, top = 34, plot_w = 520, plot_h = 240, width = left + plot_w + 24, height = top + plot_h + 48;
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
   for (const auto& l : series)
@@ -166,25 +190,33 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
   if (!(x_max > x_min)) x_min = 0, x_max = 1;
   if (!(y_max > y_min)) y_max = y_min + 1;
   const auto px = [&](double x) { return left + plot_w * (x - x_min) / (x_max - x_min); };
-  const auto py = [&](double y) { return top + plot_h * (1 - (std::clamp(y, y_min, y_max) - y_min) / (y_max - y_min)); };
+  const auto py = [&](double y) {
+    return top + plot_h * (1 - (std::clamp(y, y_min, y_max) - y_min) / (y_max - y_min));
+  };
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "<figure><svg class=\"lines\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" aria-label=\"{}\">\n",
-                 width, height, width, height, HtmlEscape(title));
+  fmt::format_to(
+      it,
+      "<figure><svg class=\"lines\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" role=\"img\" aria-label=\"{}\">\n",
+      width, height, width, height, HtmlEscape(title));
   fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}</text>\n", HtmlEscape(title));
-  fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#bbb\"/>\n", left, top, plot_w, plot_h);
+  fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#bbb\"/>\n", left, top,
+                 plot_w, plot_h);
   for (const double v : NiceTicks(y_min, y_max)) {  // y grid and ticks
-    fmt::format_to(it, "<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#eee\"/><text x=\"{}\" y=\"{:.1f}\" "
-                       "text-anchor=\"end\" class=\"l\">{:.4g}</text>\n",
+    fmt::format_to(it,
+                   "<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#eee\"/><text x=\"{}\" y=\"{:.1f}\" "
+                   "text-anchor=\"end\" class=\"l\">{:.4g}</text>\n",
                    left, left + plot_w, py(v), py(v), left - 4, py(v) + 4, v);
   }
   for (const double v : NiceTicks(x_min, x_max)) {  // x ticks
-    fmt::format_to(it, "<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{:.4g}</text>\n", px(v), top + plot_h + 14, v);
+    fmt::format_to(it, "<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{:.4g}</text>\n", px(v),
+                   top + plot_h + 14, v);
   }
-  fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{}</text>\n", left + plot_w / 2, top + plot_h + 32,
-                 HtmlEscape(x_label));
-  fmt::format_to(it, "<text x=\"12\" y=\"{}\" class=\"l\" transform=\"rotate(-90 12 {})\" text-anchor=\"middle\">{}</text>\n",
-                 top + plot_h / 2, top + plot_h / 2, HtmlEscape(y_label));
+  fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{}</text>\n", left + plot_w / 2,
+                 top + plot_h + 32, HtmlEscape(x_label));
+  fmt::format_to(
+      it, "<text x=\"12\" y=\"{}\" class=\"l\" transform=\"rotate(-90 12 {})\" text-anchor=\"middle\">{}</text>\n",
+      top + plot_h / 2, top + plot_h / 2, HtmlEscape(y_label));
   for (std::size_t k = 0; k < series.size(); ++k) {
     const auto& l = series[k];
     const std::size_t n = std::min(l.x.size(), l.y.size());
@@ -192,29 +224,37 @@ std::string LineChart(const std::string& title, const std::string& x_label, cons
       std::string band;
       for (std::size_t i = 0; i < n; ++i) band += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i] + l.sd[i]));
       for (std::size_t i = n; i-- > 0;) band += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i] - l.sd[i]));
-      fmt::format_to(it, "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"0.15\" stroke=\"none\"/>\n", band, CategoryColour(colour(k)));
+      fmt::format_to(it, "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"0.15\" stroke=\"none\"/>\n", band,
+                     CategoryColour(colour(k)));
     }
     std::string pts;
     for (std::size_t i = 0; i < n; ++i) pts += fmt::format("{:.1f},{:.1f} ", px(l.x[i]), py(l.y[i]));
-    fmt::format_to(it, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{}/>\n", pts, CategoryColour(colour(k)),
-                   l.dashed ? " stroke-dasharray=\"6 4\"" : "");
+    fmt::format_to(it, "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{}/>\n", pts,
+                   CategoryColour(colour(k)), l.dashed ? " stroke-dasharray=\"6 4\"" : "");
     if (l.dashed) continue;
     for (std::size_t i = 0; i < n; ++i)
-      fmt::format_to(it, "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"><title>{}: x = {:.4g}, y = {:.4g}</title></circle>\n",
+      fmt::format_to(it,
+                     "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"><title>{}: x = {:.4g}, y = "
+                     "{:.4g}</title></circle>\n",
                      px(l.x[i]), py(l.y[i]), CategoryColour(colour(k)), HtmlEscape(l.name), l.x[i], l.y[i]);
   }
   if (std::isfinite(marker_x) && marker_x >= x_min && marker_x <= x_max) {
-    fmt::format_to(it, "<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1}\" y2=\"{2}\" stroke=\"#555\" stroke-dasharray=\"4 3\"/>"
-                       "<text x=\"{3:.1f}\" y=\"{4}\" class=\"l\">{5}</text>\n",
-                   px(marker_x), top, top + plot_h, px(marker_x) + 4, top + 12, HtmlEscape(marker_label));
+    fmt::format_to(
+        it,
+        "<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1}\" y2=\"{2}\" stroke=\"#555\" stroke-dasharray=\"4 3\"/>"
+        "<text x=\"{3:.1f}\" y=\"{4}\" class=\"l\">{5}</text>\n",
+        px(marker_x), top, top + plot_h, px(marker_x) + 4, top + 12, HtmlEscape(marker_label));
   }
   fmt::format_to(it, "</svg><figcaption class=\"legend\">");
   for (std::size_t k = 0; k < series.size(); ++k)
-    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(colour(k)), HtmlEscape(series[k].name));
+    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", CategoryColour(colour(k)),
+                   HtmlEscape(series[k].name));
   fmt::format_to(it, "</figcaption></figure>\n");
   return s;
 }
 
-void WriteTextFile(const std::filesystem::path& path, const std::string& content) { io::WriteFileAtomically(path, content); }
+void WriteTextFile(const std::filesystem::path& path, const std::string& content) {
+  io::WriteFileAtomically(path, content);
+}
 
 }  // namespace underfoot::eval

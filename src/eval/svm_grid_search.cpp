@@ -10,8 +10,8 @@
 #include "underfoot/core/compensated_sum.hpp"
 #include "underfoot/core/random.hpp"
 #include "underfoot/eval/folds.hpp"
-#include "underfoot/models/train/fit_input.hpp"
 #include "underfoot/eval/parallel.hpp"
+#include "underfoot/models/train/fit_input.hpp"
 
 namespace underfoot::eval {
 
@@ -58,7 +58,8 @@ SvmGridSearchResult SvmGridSearch(std::span<const double> X, std::size_t rows, s
   constexpr const char* kWhere = "SvmGridSearch";
   if (grid.C.empty() || grid.gamma.empty()) throw std::invalid_argument(fmt::format("{}: the grid is empty", kWhere));
   for (const double c : grid.C) {
-    if (!std::isfinite(c) || c <= 0.0) throw std::invalid_argument(fmt::format("{}: grid C = {} must be > 0", kWhere, c));
+    if (!std::isfinite(c) || c <= 0.0)
+      throw std::invalid_argument(fmt::format("{}: grid C = {} must be > 0", kWhere, c));
   }
   for (const double g : grid.gamma) {
     if (!std::isfinite(g) || g <= 0.0) {
@@ -75,14 +76,16 @@ SvmGridSearchResult SvmGridSearch(std::span<const double> X, std::size_t rows, s
   for (std::size_t r = 0; r < assignments.size(); ++r) {
     const auto& a = assignments[r];
     if (a.size() != rows) {
-      throw std::invalid_argument(fmt::format("{}: assignment {} has {} entries for {} rows", kWhere, r, a.size(), rows));
+      throw std::invalid_argument(
+          fmt::format("{}: assignment {} has {} entries for {} rows", kWhere, r, a.size(), rows));
     }
     const std::size_t folds = *std::max_element(a.begin(), a.end()) + 1;
     if (folds < 2) throw std::invalid_argument(fmt::format("{}: assignment {} has a single fold", kWhere, r));
     for (std::size_t f = 0; f < folds; ++f) {
       Split s;
       for (std::size_t i = 0; i < rows; ++i) (a[i] == f ? s.test : s.train).push_back(i);
-      if (s.test.empty()) throw std::invalid_argument(fmt::format("{}: assignment {} leaves fold {} empty", kWhere, r, f));
+      if (s.test.empty())
+        throw std::invalid_argument(fmt::format("{}: assignment {} leaves fold {} empty", kWhere, r, f));
       splits.push_back(std::move(s));
     }
   }

@@ -1,15 +1,15 @@
 // Impact-pad pre-processing, joint segmentation and the 81 features (docs/impact_pad.md).
 #include "underfoot/features/impact_pad_features.hpp"
 
+#include <fmt/format.h>
+#include <kissfft/kiss_fftr.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <kissfft/kiss_fftr.h>
 
 #include "underfoot/features/window_descriptors.hpp"
 
@@ -39,8 +39,9 @@ Moments MomentsOf(std::span<const double> x) {
     m.mean = m.min = m.max = x[0];
     return m;
   }
-  static constexpr std::array<WindowStat, 6> kWhich = {WindowStat::kMean,     WindowStat::kHjorthActivity, WindowStat::kSkewness,
-                                                       WindowStat::kKurtosis, WindowStat::kMin,            WindowStat::kMax};
+  static constexpr std::array<WindowStat, 6> kWhich = {WindowStat::kMean,     WindowStat::kHjorthActivity,
+                                                       WindowStat::kSkewness, WindowStat::kKurtosis,
+                                                       WindowStat::kMin,      WindowStat::kMax};
   std::array<double, 6> v{};
   const auto r = ComputeWindowStats<double>(x, kWhich, v);
   if (!r) throw std::invalid_argument(fmt::format("impact-pad features: moments: {}", r.error().message));
@@ -144,10 +145,15 @@ void ValidateImpactPadFeatureConfig(const ImpactPadFeatureConfig& c) {
   const double acoustic_top = c.acoustic_first_band_hz + (kAcousticBands - 1) * c.band_hop_hz + c.band_width_hz;
   const double cap_top = (kCapacitiveBands - 1) * c.band_hop_hz + c.band_width_hz;
   if (acoustic_top > nyquist + 1e-9)
-    fail("acoustic_first_band_hz", fmt::format("(with band_width_hz and band_hop_hz) the last acoustic band ends at {:.0f} Hz, above the Nyquist frequency {:.0f} Hz of "
-                                               "fast_rate_hz {:.0f}", acoustic_top, nyquist, c.fast_rate_hz));
+    fail("acoustic_first_band_hz", fmt::format("(with band_width_hz and band_hop_hz) the last acoustic band ends at "
+                                               "{:.0f} Hz, above the Nyquist frequency {:.0f} Hz of "
+                                               "fast_rate_hz {:.0f}",
+                                               acoustic_top, nyquist, c.fast_rate_hz));
   if (cap_top > nyquist + 1e-9)
-    fail("band_width_hz", fmt::format("(with band_hop_hz) the last capacitive band ends at {:.0f} Hz, above the Nyquist frequency {:.0f} Hz", cap_top, nyquist));
+    fail("band_width_hz",
+         fmt::format(
+             "(with band_hop_hz) the last capacitive band ends at {:.0f} Hz, above the Nyquist frequency {:.0f} Hz",
+             cap_top, nyquist));
   if (!(c.band_floor > 0)) fail("band_floor", "must be > 0");
   if (!(c.rise_fraction > 0 && c.rise_fraction <= 1)) fail("rise_fraction", "must be in (0, 1]");
 }
@@ -200,7 +206,8 @@ struct ImpactFeatureComputer::Impl {
       if (own_window) {
         wp = 0;
         for (std::size_t i = 0; i < len; ++i) {
-          const double w = 0.5 - 0.5 * std::cos(2 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(len));
+          const double w =
+              0.5 - 0.5 * std::cos(2 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(len));
           fft_in[i] = static_cast<float>(w * x[begin + i]);
           wp += w * w;
         }
@@ -287,11 +294,15 @@ struct ImpactFeatureComputer::Impl {
       case ImpactSensor::kTactile:
         for (auto& c : cells) apply(c);
         break;
-      case ImpactSensor::kAcoustic: apply(acoustic); break;
+      case ImpactSensor::kAcoustic:
+        apply(acoustic);
+        break;
       case ImpactSensor::kAccelerometer:
         for (auto& a : accel) apply(a);
         break;
-      case ImpactSensor::kCapacitive: apply(capacitive); break;
+      case ImpactSensor::kCapacitive:
+        apply(capacitive);
+        break;
     }
   }
 
@@ -340,7 +351,8 @@ struct ImpactFeatureComputer::Impl {
     const double w0 = 2 * std::numbers::pi * config.acoustic_highpass_hz / config.fast_rate_hz;
     const double alpha = std::sin(w0) / std::numbers::sqrt2;  // sin(w0) / (2 Q), Q = 1/sqrt(2)
     const double cw = std::cos(w0), a0 = 1 + alpha;
-    const double b0 = (1 + cw) / 2 / a0, b1 = -(1 + cw) / a0, b2 = (1 + cw) / 2 / a0, a1 = -2 * cw / a0, a2 = (1 - alpha) / a0;
+    const double b0 = (1 + cw) / 2 / a0, b1 = -(1 + cw) / a0, b2 = (1 + cw) / 2 / a0, a1 = -2 * cw / a0,
+                 a2 = (1 - alpha) / a0;
     double x1 = 0, x2 = 0, y1 = 0, y2 = 0;
     for (auto& v : acoustic) {
       const double y = b0 * v + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
@@ -370,8 +382,10 @@ struct ImpactFeatureComputer::Impl {
       std::size_t j = i;
       while (j < x.size() && fast_rest[j] == fast_rest[i]) ++j;
       const std::span<const double> piece(x.data() + i, j - i);
-      if (fast_rest[i] != 0) n_rest += WelchAccumulate(piece, psd_noise);
-      else n_contact += WelchAccumulate(piece, psd);
+      if (fast_rest[i] != 0)
+        n_rest += WelchAccumulate(piece, psd_noise);
+      else
+        n_contact += WelchAccumulate(piece, psd);
       i = j;
     }
     if (n_contact > 0)
@@ -428,7 +442,8 @@ struct ImpactFeatureComputer::Impl {
     for (auto& v : x) v -= m;
   }
 
-  void ComputeBlocks(const ImpactSegmentView& s, std::optional<ImpactSensor> only, std::span<double, kImpactPadFeatureCount> out) {
+  void ComputeBlocks(const ImpactSegmentView& s, std::optional<ImpactSensor> only,
+                     std::span<double, kImpactPadFeatureCount> out) {
     const auto block = [&](ImpactSensor sensor) {
       const auto b = kImpactSensorFeatureBegin[static_cast<std::size_t>(sensor)];
       return std::span<double>(out.data() + b, kImpactSensorFeatureBegin[static_cast<std::size_t>(sensor) + 1] - b);
@@ -445,7 +460,8 @@ struct ImpactFeatureComputer::Impl {
   }
 };
 
-ImpactFeatureComputer::ImpactFeatureComputer(const ImpactPadFeatureConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+ImpactFeatureComputer::ImpactFeatureComputer(const ImpactPadFeatureConfig& config)
+    : impl_(std::make_unique<Impl>(config)) {}
 ImpactFeatureComputer::~ImpactFeatureComputer() = default;
 
 void ImpactFeatureComputer::Compute(const ImpactSegmentView& segment, std::span<double, kImpactPadFeatureCount> out) {
@@ -453,8 +469,9 @@ void ImpactFeatureComputer::Compute(const ImpactSegmentView& segment, std::span<
   impl_->ComputeBlocks(segment, std::nullopt, out);
 }
 
-void ImpactFeatureComputer::ComputeCorrupted(const ImpactSegmentView& segment, ImpactSensor sensor, SensorCorruption corruption,
-                                             std::uint64_t noise_seed, std::span<double, kImpactPadFeatureCount> out) {
+void ImpactFeatureComputer::ComputeCorrupted(const ImpactSegmentView& segment, ImpactSensor sensor,
+                                             SensorCorruption corruption, std::uint64_t noise_seed,
+                                             std::span<double, kImpactPadFeatureCount> out) {
   impl_->Load(segment);
   impl_->Corrupt(sensor, corruption, noise_seed);
   impl_->ComputeBlocks(segment, sensor, out);

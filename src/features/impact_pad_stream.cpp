@@ -1,11 +1,11 @@
 // The causal joint segmenter of the impact pad and its batch driver (docs/impact_pad.md).
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "underfoot/features/impact_pad_features.hpp"
 
@@ -47,7 +47,8 @@ constexpr double kRelearnS = 2.5;
 /// Resting level and noise from a window that may contain contacts: for a one-sided sensor (load
 /// only raises it) the 10th percentile and the spread of the frames up to the 30th; otherwise the
 /// median and 1.4826 x the median absolute deviation.
-RestModel RobustRest(const std::vector<std::array<double, kImpactSensorCount>>& window, std::size_t sensor, bool one_sided) {
+RestModel RobustRest(const std::vector<std::array<double, kImpactSensorCount>>& window, std::size_t sensor,
+                     bool one_sided) {
   std::vector<double> v;
   for (const auto& a : window)
     if (std::isfinite(a[sensor])) v.push_back(a[sensor]);
@@ -96,7 +97,7 @@ struct ImpactPadStream::Impl {
   double first_time = std::numeric_limits<double>::quiet_NaN();
   // Contact state.
   enum class State { kLearning, kRelearning, kIdle, kContact } state = State::kLearning;
-  std::size_t learned = 0;  // frames learned in the current kLearning phase
+  std::size_t learned = 0;                                      // frames learned in the current kLearning phase
   std::vector<std::array<double, kImpactSensorCount>> relearn;  // activities of the kRelearning window
   bool armed = true;  // false after relearning until off_frames quiet frames were seen
   double onset_s = 0, load_onset_s = 0, last_active_s = 0;
@@ -111,8 +112,8 @@ struct ImpactPadStream::Impl {
   Impl(const ImpactPadFeatureConfig& c, double history) : config(c), history_s(history), computer(c) {
     const double need = c.max_contact_s + 2 * c.margin_s + 1.0;
     if (!(history >= need))
-      throw std::invalid_argument(fmt::format("impact-pad stream: history_s {} must be at least max_contact_s + 2 margins + 1 s = {}",
-                                              history, need));
+      throw std::invalid_argument(fmt::format(
+          "impact-pad stream: history_s {} must be at least max_contact_s + 2 margins + 1 s = {}", history, need));
     floors = {c.tactile_noise_floor_kpa, c.acoustic_noise_floor, c.accel_noise_floor_g, c.capacitive_noise_floor};
     slow.reserve(static_cast<std::size_t>(2 * history * c.slow_rate_hz) + 16);
     fast.reserve(static_cast<std::size_t>(2 * history * c.fast_rate_hz) + 16);
@@ -141,21 +142,27 @@ struct ImpactPadStream::Impl {
   template <class Frame>
   static void Trim(std::vector<Frame>& v, double now, double keep) {
     if (v.size() < 64 || v.front().time_s >= now - 2 * keep) return;
-    const auto it = std::lower_bound(v.begin(), v.end(), now - keep, [](const Frame& f, double t) { return f.time_s < t; });
+    const auto it =
+        std::lower_bound(v.begin(), v.end(), now - keep, [](const Frame& f, double t) { return f.time_s < t; });
     v.erase(v.begin(), it);
   }
 
   void PushFast(const core::ImpactPadFastFrame& f) {
     const std::size_t index = counters.fast_frames;
     if (!std::isfinite(f.time_s) || !std::isfinite(f.acoustic) || !std::isfinite(f.capacitive))
-      throw std::invalid_argument(fmt::format("impact-pad stream: fast frame {} (t = {} s): non-finite value (time {}, acoustic {}, "
-                                              "capacitive {})", index, f.time_s, f.time_s, f.acoustic, f.capacitive));
+      throw std::invalid_argument(
+          fmt::format("impact-pad stream: fast frame {} (t = {} s): non-finite value (time {}, acoustic {}, "
+                      "capacitive {})",
+                      index, f.time_s, f.time_s, f.acoustic, f.capacitive));
     if (!fast.empty() && !(f.time_s > fast.back().time_s))
-      throw std::invalid_argument(fmt::format("impact-pad stream: fast frame {}: time {} s is not after the previous {} s", index,
-                                              f.time_s, fast.back().time_s));
+      throw std::invalid_argument(
+          fmt::format("impact-pad stream: fast frame {}: time {} s is not after the previous {} s", index, f.time_s,
+                      fast.back().time_s));
     if (!slow.empty() && f.time_s < slow.back().time_s - 1.0 / config.slow_rate_hz)
-      throw std::invalid_argument(fmt::format("impact-pad stream: fast frame {}: time {} s arrives after the slow frame at {} s (frames "
-                                              "must come in time order)", index, f.time_s, slow.back().time_s));
+      throw std::invalid_argument(
+          fmt::format("impact-pad stream: fast frame {}: time {} s arrives after the slow frame at {} s (frames "
+                      "must come in time order)",
+                      index, f.time_s, slow.back().time_s));
     ++counters.fast_frames;
     fast.push_back(f);
     interval_sq += static_cast<double>(f.acoustic) * f.acoustic;
@@ -168,10 +175,13 @@ struct ImpactPadStream::Impl {
     bool finite = std::isfinite(f.time_s) && std::isfinite(f.temperature_c);
     for (const float v : f.tactile_kpa) finite = finite && std::isfinite(v);
     for (const float v : f.accel_g) finite = finite && std::isfinite(v);
-    if (!finite) throw std::invalid_argument(fmt::format("impact-pad stream: slow frame {} (t = {} s): non-finite value", index, f.time_s));
+    if (!finite)
+      throw std::invalid_argument(
+          fmt::format("impact-pad stream: slow frame {} (t = {} s): non-finite value", index, f.time_s));
     if (!slow.empty() && !(f.time_s > slow.back().time_s))
-      throw std::invalid_argument(fmt::format("impact-pad stream: slow frame {}: time {} s is not after the previous {} s", index,
-                                              f.time_s, slow.back().time_s));
+      throw std::invalid_argument(
+          fmt::format("impact-pad stream: slow frame {}: time {} s is not after the previous {} s", index, f.time_s,
+                      slow.back().time_s));
     ++counters.slow_frames;
     if (std::isnan(first_time)) first_time = std::min(f.time_s, fast.empty() ? f.time_s : fast.front().time_s);
     Trim(slow, f.time_s, history_s);
@@ -183,17 +193,22 @@ struct ImpactPadStream::Impl {
     double load = 0;
     for (const float v : f.tactile_kpa) load += v;
     activity[0] = load;
-    activity[1] = interval_n > 0 ? std::sqrt(interval_sq / static_cast<double>(interval_n)) : std::numeric_limits<double>::quiet_NaN();
-    activity[2] = std::sqrt(static_cast<double>(f.accel_g[0]) * f.accel_g[0] + static_cast<double>(f.accel_g[1]) * f.accel_g[1] +
-                            static_cast<double>(f.accel_g[2]) * f.accel_g[2]);
-    activity[3] = interval_n > 0 ? interval_cap / static_cast<double>(interval_n) : std::numeric_limits<double>::quiet_NaN();
+    activity[1] = interval_n > 0 ? std::sqrt(interval_sq / static_cast<double>(interval_n))
+                                 : std::numeric_limits<double>::quiet_NaN();
+    activity[2] =
+        std::sqrt(static_cast<double>(f.accel_g[0]) * f.accel_g[0] + static_cast<double>(f.accel_g[1]) * f.accel_g[1] +
+                  static_cast<double>(f.accel_g[2]) * f.accel_g[2]);
+    activity[3] =
+        interval_n > 0 ? interval_cap / static_cast<double>(interval_n) : std::numeric_limits<double>::quiet_NaN();
     interval_sq = interval_cap = 0;
     interval_n = 0;
 
     std::array<double, kImpactSensorCount> score{};
     double top = 0;
     for (std::size_t s = 0; s < kImpactSensorCount; ++s) {
-      score[s] = state == State::kLearning || state == State::kRelearning ? 0.0 : rest[s].Score(activity[s], floors[s], kOneSided[s]);
+      score[s] = state == State::kLearning || state == State::kRelearning
+                     ? 0.0
+                     : rest[s].Score(activity[s], floors[s], kOneSided[s]);
       top = std::max(top, score[s]);
     }
     const double t = f.time_s;
@@ -250,8 +265,10 @@ struct ImpactPadStream::Impl {
           state = State::kIdle;
           ++counters.contacts;
           const double start = has_load_onset ? load_onset_s : onset_s;
-          if (last_active_s - start + 1.0 / config.slow_rate_hz < config.min_contact_s) ++counters.too_short;
-          else pending.push_back({start, last_active_s, triggered});
+          if (last_active_s - start + 1.0 / config.slow_rate_hz < config.min_contact_s)
+            ++counters.too_short;
+          else
+            pending.push_back({start, last_active_s, triggered});
         }
         break;
     }
@@ -270,17 +287,25 @@ struct ImpactPadStream::Impl {
       return std::nullopt;
     }
     const auto by_time = [](const auto& frame, double time) { return frame.time_s < time; };
-    last_slow_begin = static_cast<std::size_t>(std::lower_bound(slow.begin(), slow.end(), impact.start_s, by_time) - slow.begin());
-    last_slow_end = static_cast<std::size_t>(std::upper_bound(slow.begin(), slow.end(), impact.end_s,
-                                                              [](double time, const auto& frame) { return time < frame.time_s; }) -
-                                             slow.begin());
-    last_fast_begin = static_cast<std::size_t>(std::lower_bound(fast.begin(), fast.end(), impact.start_s, by_time) - fast.begin());
-    last_fast_end = static_cast<std::size_t>(std::upper_bound(fast.begin(), fast.end(), impact.end_s,
-                                                              [](double time, const auto& frame) { return time < frame.time_s; }) -
-                                             fast.begin());
-    last_view = {std::span<const core::ImpactPadSlowFrame>(slow.data() + last_slow_begin, last_slow_end - last_slow_begin),
-                 std::span<const core::ImpactPadFastFrame>(fast.data() + last_fast_begin, last_fast_end - last_fast_begin),
-                 impact.start_s, impact.onset_s, impact.offset_s, impact.end_s};
+    last_slow_begin =
+        static_cast<std::size_t>(std::lower_bound(slow.begin(), slow.end(), impact.start_s, by_time) - slow.begin());
+    last_slow_end =
+        static_cast<std::size_t>(std::upper_bound(slow.begin(), slow.end(), impact.end_s,
+                                                  [](double time, const auto& frame) { return time < frame.time_s; }) -
+                                 slow.begin());
+    last_fast_begin =
+        static_cast<std::size_t>(std::lower_bound(fast.begin(), fast.end(), impact.start_s, by_time) - fast.begin());
+    last_fast_end =
+        static_cast<std::size_t>(std::upper_bound(fast.begin(), fast.end(), impact.end_s,
+                                                  [](double time, const auto& frame) { return time < frame.time_s; }) -
+                                 fast.begin());
+    last_view = {
+        std::span<const core::ImpactPadSlowFrame>(slow.data() + last_slow_begin, last_slow_end - last_slow_begin),
+        std::span<const core::ImpactPadFastFrame>(fast.data() + last_fast_begin, last_fast_end - last_fast_begin),
+        impact.start_s,
+        impact.onset_s,
+        impact.offset_s,
+        impact.end_s};
     computer.Compute(last_view, impact.features);
     ++counters.impacts;
     return impact;
@@ -298,17 +323,20 @@ ImpactPadStream::ImpactPadStream(const ImpactPadFeatureConfig& config, double hi
     : impl_(std::make_unique<Impl>(config, history_s)) {}
 ImpactPadStream::~ImpactPadStream() = default;
 void ImpactPadStream::PushFast(const core::ImpactPadFastFrame& frame) { impl_->PushFast(frame); }
-std::optional<ImpactPadImpact> ImpactPadStream::PushSlow(const core::ImpactPadSlowFrame& frame) { return impl_->PushSlow(frame); }
+std::optional<ImpactPadImpact> ImpactPadStream::PushSlow(const core::ImpactPadSlowFrame& frame) {
+  return impl_->PushSlow(frame);
+}
 void ImpactPadStream::Finish() { impl_->Finish(); }
 void ImpactPadStream::Reset() { impl_->Reset(); }
 const ImpactPadStreamCounters& ImpactPadStream::counters() const { return impl_->counters; }
 ImpactSegmentView ImpactPadStream::LastSegment() const { return impl_->last_view; }
 ImpactFeatureComputer& ImpactPadStream::computer() { return impl_->computer; }
 
-void ExtractImpacts(const ImpactPadFeatureConfig& config, std::span<const core::ImpactPadSlowFrame> slow,
-                    std::span<const core::ImpactPadFastFrame> fast,
-                    const std::function<void(const ImpactPadImpact&, const ImpactSegmentView&, ImpactFeatureComputer&)>& on_impact,
-                    ImpactPadStreamCounters* counters) {
+void ExtractImpacts(
+    const ImpactPadFeatureConfig& config, std::span<const core::ImpactPadSlowFrame> slow,
+    std::span<const core::ImpactPadFastFrame> fast,
+    const std::function<void(const ImpactPadImpact&, const ImpactSegmentView&, ImpactFeatureComputer&)>& on_impact,
+    ImpactPadStreamCounters* counters) {
   double span_s = 8.0;
   span_s = std::max(span_s, config.max_contact_s + 2 * config.margin_s + 1.0);
   ImpactPadStream stream(config, span_s);

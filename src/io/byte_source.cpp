@@ -25,7 +25,8 @@ int ParsePort(std::string_view s, const std::string& spec) {
   int port = 0;
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), port);
   if (ec != std::errc() || p != s.data() + s.size() || port < 1 || port > 65535) {
-    throw ByteSourceError(fmt::format("{}: '{}' is not a UDP port 1..65535 (expected udp:PORT or udp:ADDRESS:PORT)", spec, s));
+    throw ByteSourceError(
+        fmt::format("{}: '{}' is not a UDP port 1..65535 (expected udp:PORT or udp:ADDRESS:PORT)", spec, s));
   }
   return port;
 }
@@ -34,26 +35,44 @@ int ParsePort(std::string_view s, const std::string& spec) {
 
 unsigned BaudConstant(int baud) {
   switch (baud) {
-    case 1200: return B1200;
-    case 2400: return B2400;
-    case 4800: return B4800;
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 500000: return B500000;
-    case 921600: return B921600;
-    case 1000000: return B1000000;
-    case 2000000: return B2000000;
-    case 3000000: return B3000000;
-    case 4000000: return B4000000;
+    case 1200:
+      return B1200;
+    case 2400:
+      return B2400;
+    case 4800:
+      return B4800;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 500000:
+      return B500000;
+    case 921600:
+      return B921600;
+    case 1000000:
+      return B1000000;
+    case 2000000:
+      return B2000000;
+    case 3000000:
+      return B3000000;
+    case 4000000:
+      return B4000000;
     default:
-      throw ByteSourceError(fmt::format(
-          "baud rate {} is not one termios supports (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, "
-          "921600, 1000000, 2000000, 3000000, 4000000)", baud));
+      throw ByteSourceError(
+          fmt::format("baud rate {} is not one termios supports (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, "
+                      "230400, 460800, 500000, "
+                      "921600, 1000000, 2000000, 3000000, 4000000)",
+                      baud));
   }
 }
 
@@ -62,7 +81,8 @@ ByteSource::ByteSource(ByteSourceConfig config) : config_(std::move(config)) {
   if (config_.max_datagram_bytes < 1) {
     throw ByteSourceError(fmt::format("{}: the datagram limit must be at least 1 byte", spec));
   }
-  if (config_.reconnect_ms < 1) throw ByteSourceError(fmt::format("{}: reconnect interval {} ms must be at least 1", spec, config_.reconnect_ms));
+  if (config_.reconnect_ms < 1)
+    throw ByteSourceError(fmt::format("{}: reconnect interval {} ms must be at least 1", spec, config_.reconnect_ms));
   if (spec == "-") {
     kind_ = ByteSourceKind::kStandardInput;
     name_ = "<stdin>";
@@ -104,7 +124,8 @@ ByteSource::ByteSource(ByteSourceConfig config) : config_(std::move(config)) {
   }
   name_ = spec;
   struct stat st {};
-  if (::stat(spec.c_str(), &st) != 0) throw ByteSourceError(fmt::format("{}: cannot open the input: {}", spec, Errno()));
+  if (::stat(spec.c_str(), &st) != 0)
+    throw ByteSourceError(fmt::format("{}: cannot open the input: {}", spec, Errno()));
   if (S_ISCHR(st.st_mode)) {
     kind_ = ByteSourceKind::kDevice;
     try {
@@ -116,7 +137,8 @@ ByteSource::ByteSource(ByteSourceConfig config) : config_(std::move(config)) {
     if (fd_ < 0) throw ByteSourceError(fmt::format("{}: cannot open the device: {}", spec, Errno()));
     return;
   }
-  if (S_ISDIR(st.st_mode)) throw ByteSourceError(fmt::format("{}: is a directory, expected a file, a device, '-' or udp:PORT", spec));
+  if (S_ISDIR(st.st_mode))
+    throw ByteSourceError(fmt::format("{}: is a directory, expected a file, a device, '-' or udp:PORT", spec));
   kind_ = ByteSourceKind::kFile;
   fd_ = ::open(spec.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw ByteSourceError(fmt::format("{}: cannot open the input: {}", spec, Errno()));

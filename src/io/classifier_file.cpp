@@ -24,12 +24,13 @@ constexpr const char* kFeatureNamesField = "feature_names";
 
 // One optional name list of a classifier payload (ClassifierNames): absent -> empty; present ->
 // exactly `expected` strings, each a valid name (io::CheckName), none twice.
-std::vector<std::string> GetNames(const json& payload, const char* field, std::size_t expected, std::string_view counted,
-                                  std::string_view what) {
+std::vector<std::string> GetNames(const json& payload, const char* field, std::size_t expected,
+                                  std::string_view counted, std::string_view what) {
   const auto it = payload.find(field);
   if (it == payload.end()) return {};
   if (!it->is_array()) Bad(fmt::format("field '{}' must be an array of names, found a {}", field, it->type_name()));
-  if (it->size() != expected) Bad(fmt::format("field '{}' has {} names, the model has {} {}", field, it->size(), expected, counted));
+  if (it->size() != expected)
+    Bad(fmt::format("field '{}' has {} names, the model has {} {}", field, it->size(), expected, counted));
   std::vector<std::string> names;
   names.reserve(expected);
   std::unordered_set<std::string_view> seen;
@@ -71,7 +72,8 @@ std::unique_ptr<Classifier> ClassifierFromPayload(const json& payload, const std
 
 void SaveClassifier(const std::filesystem::path& path, const Classifier& classifier, const ClassifierNames& names) {
   if (classifier.Dim() == 0) {
-    throw std::logic_error(fmt::format("SaveClassifier({}): the {} model is not fitted", path.string(), classifier.Kind()));
+    throw std::logic_error(
+        fmt::format("SaveClassifier({}): the {} model is not fitted", path.string(), classifier.Kind()));
   }
   json payload = classifier.ToJson();
   if (!names.classes.empty()) payload[kClassNamesField] = names.classes;
@@ -81,7 +83,9 @@ void SaveClassifier(const std::filesystem::path& path, const Classifier& classif
   WriteModelFile(path, "classifier", payload);
 }
 
-std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path) { return std::move(LoadNamedClassifier(path).classifier); }
+std::unique_ptr<Classifier> LoadClassifier(const std::filesystem::path& path) {
+  return std::move(LoadNamedClassifier(path).classifier);
+}
 
 NamedClassifier LoadNamedClassifier(const std::filesystem::path& path) {
   const json payload = ReadModelFile(path, "classifier");

@@ -7,7 +7,8 @@
 namespace underfoot::io {
 
 std::uint32_t Crc32(std::string_view bytes) {
-  return core::Crc32Table::Of(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+  return core::Crc32Table::Of(
+      std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace underfoot::io

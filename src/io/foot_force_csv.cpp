@@ -1,17 +1,18 @@
 #include "underfoot/io/foot_force_csv.hpp"
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/names.hpp"
-#include "underfoot/io/output_file.hpp"
-#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
 #include <array>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <iterator>
 #include <unordered_map>
-#include <cmath>
+
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::io {
 namespace {
@@ -62,7 +63,8 @@ FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const Foo
   return ParseFootForceCsv(ReadInputFileAs<CsvError>(path, kRecordingCsvLimits), path.string(), options);
 }
 
-FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options) {
+FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name,
+                                     const FootForceCsvOptions& options) {
   FootForceRecording rec;
   const double step = 1.0 / options.sample_rate_hz;
   std::size_t line_no = 0;
@@ -89,15 +91,16 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
       for (std::size_t i = 0; i < fields.size(); ++i) {
         const auto [it, added] = first.emplace(fields[i], i);
         if (!added && !fields[i].empty()) {
-          throw CsvError(fmt::format("{}:{}:{}: column '{}' appears twice in the header (first at column {})", name, line_no,
-                                     fields[i].data() - line_start + 1, ShownText(fields[i]),
+          throw CsvError(fmt::format("{}:{}:{}: column '{}' appears twice in the header (first at column {})", name,
+                                     line_no, fields[i].data() - line_start + 1, ShownText(fields[i]),
                                      fields[it->second].data() - line_start + 1));
         }
       }
       bool ok = fields.size() == kColumns.size();
       for (std::size_t i = 0; ok && i < kColumns.size(); ++i) ok = fields[i] == kColumns[i];
       if (!ok) {
-        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(-1), ShownText(line)));
+        throw CsvError(fmt::format("{}: expected the header 'time_s,left,right,label,trial', found '{}'", where(-1),
+                                   ShownText(line)));
       }
       header_seen = true;
       continue;
@@ -114,8 +117,8 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
     for (int c = 0; c < 2; ++c) {
       long long v = 0;
       if (!ParseInt(fields[1 + c], v) || v < 0 || static_cast<double>(v) > options.adc_max) {
-        throw CsvError(fmt::format("{}: expected an integer ADC count 0..{}, found '{}'", where(static_cast<int>(1 + c)),
-                                   options.adc_max, ShownText(fields[1 + c])));
+        throw CsvError(fmt::format("{}: expected an integer ADC count 0..{}, found '{}'",
+                                   where(static_cast<int>(1 + c)), options.adc_max, ShownText(fields[1 + c])));
       }
       adc[c] = static_cast<std::uint16_t>(v);
     }
@@ -131,8 +134,9 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
     if (rec.trials.empty() || rec.trials.back().trial != trial || rec.trials.back().label != label) {
       for (const auto& tr : rec.trials) {
         if (tr.trial == trial && tr.label == label) {
-          throw CsvError(fmt::format("{}: trial {} on '{}' started at line {} and resumes here; a trial's rows must be contiguous",
-                                     where(4), trial, label, tr.first_line));
+          throw CsvError(
+              fmt::format("{}: trial {} on '{}' started at line {} and resumes here; a trial's rows must be contiguous",
+                          where(4), trial, label, tr.first_line));
         }
       }
       rec.trials.push_back({label, static_cast<int>(trial), {}, line_no});
@@ -146,13 +150,16 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
                                    rec.trials.back().rows.back().time_s));
       }
       if (std::fabs(dt - step) > options.time_step_tolerance * step) {
-        throw CsvError(fmt::format("{}: gap in the recording: time step {:.4f} s, expected {:.4f} s ({} Hz); split the trial "
-                                   "at the gap or resample", where(0), dt, step, options.sample_rate_hz));
+        throw CsvError(
+            fmt::format("{}: gap in the recording: time step {:.4f} s, expected {:.4f} s ({} Hz); split the trial "
+                        "at the gap or resample",
+                        where(0), dt, step, options.sample_rate_hz));
       }
     }
     rec.trials.back().rows.push_back({t, adc[0], adc[1]});
   }
-  if (!header_seen) throw CsvError(fmt::format("{}: empty file, expected the header 'time_s,left,right,label,trial'", name));
+  if (!header_seen)
+    throw CsvError(fmt::format("{}: empty file, expected the header 'time_s,left,right,label,trial'", name));
   if (rec.trials.empty()) throw CsvError(fmt::format("{}: no data rows after the header", name));
   return rec;
 }
@@ -168,7 +175,8 @@ void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecordi
     const std::string label = CsvField(tr.label);
     for (const auto& r : tr.rows) {
       buf.clear();
-      fmt::format_to(std::back_inserter(buf), "{:.{}f},{},{},{},{}\n", r.time_s, decimals, r.left, r.right, label, tr.trial);
+      fmt::format_to(std::back_inserter(buf), "{:.{}f},{},{},{},{}\n", r.time_s, decimals, r.left, r.right, label,
+                     tr.trial);
       out << buf;
     }
   }
@@ -188,7 +196,8 @@ FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_m
     if (fields == 3) {
       r.status = Status::kMalformed;
       r.column = start + 1;
-      r.error = fmt::format("expected 'left,right' or 'seq,left,right', found more than 3 fields in '{}'", ShownText(line));
+      r.error =
+          fmt::format("expected 'left,right' or 'seq,left,right', found more than 3 fields in '{}'", ShownText(line));
       return r;
     }
     std::size_t b = start, e = end;
@@ -203,7 +212,8 @@ FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_m
   if (fields < 2) {
     r.status = Status::kMalformed;
     r.column = 1;
-    r.error = fmt::format("expected 'left,right' or 'seq,left,right' (integers), found {} field(s) in '{}'", fields, ShownText(line));
+    r.error = fmt::format("expected 'left,right' or 'seq,left,right' (integers), found {} field(s) in '{}'", fields,
+                          ShownText(line));
     return r;
   }
   r.has_sequence = fields == 3;

@@ -1,8 +1,4 @@
 #include "underfoot/io/impact_pad_csv.hpp"
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/output_file.hpp"
-#include "csv_header.hpp"
-#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -12,6 +8,11 @@
 #include <iterator>
 #include <system_error>
 #include <unordered_map>
+
+#include "csv_header.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/output_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::io {
 namespace {
@@ -111,8 +112,9 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
   clock_ = fields[0].size() == 1 ? fields[0][0] : '?';
   if (clock_ != 's' && clock_ != 'f') {
     clock_ = '?';
-    return Fail(ImpactPadLineProblem::kUnknownClock, 1, columns[0],
-                fmt::format("expected the clock 's' (slow frame) or 'f' (fast frame), found '{}'", ShownText(fields[0])));
+    return Fail(
+        ImpactPadLineProblem::kUnknownClock, 1, columns[0],
+        fmt::format("expected the clock 's' (slow frame) or 'f' (fast frame), found '{}'", ShownText(fields[0])));
   }
   const bool is_slow = clock_ == 's';
   const std::size_t expected = is_slow ? kImpactPadSlowFields : kImpactPadFastFields;

@@ -116,7 +116,8 @@ std::string ReadInputFile(const fs::path& path, const InputLimits& limits) {
     std::size_t at = 0;
     while (at < got) {
       const void* nl = std::memchr(chunk.data() + at, '\n', got - at);
-      const std::size_t end = nl == nullptr ? got : static_cast<std::size_t>(static_cast<const char*>(nl) - chunk.data());
+      const std::size_t end =
+          nl == nullptr ? got : static_cast<std::size_t>(static_cast<const char*>(nl) - chunk.data());
       line_bytes += end - at;
       if (line_bytes > limits.max_line_bytes) LineTooLong(path, line, limits);
       if (nl == nullptr) break;

@@ -26,9 +26,12 @@ int ProbeSocket(const sockaddr_un& a) {
   int result = -1;
   if (::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
     const int e = errno;
-    if (e == ECONNREFUSED || e == ENOENT) result = 0;
-    else if (e == EAGAIN || e == EINPROGRESS) result = -1;  // the backlog is full: someone listens
-    else result = e;
+    if (e == ECONNREFUSED || e == ENOENT)
+      result = 0;
+    else if (e == EAGAIN || e == EINPROGRESS)
+      result = -1;  // the backlog is full: someone listens
+    else
+      result = e;
   }
   ::close(fd);
   return result;
@@ -58,9 +61,9 @@ LineOutlet::LineOutlet(LineOutletConfig config) : config_(std::move(config)) {
           path));
     }
     if (probe > 0) {
-      throw LineOutletError(fmt::format(
-          "{}: cannot tell whether the existing Unix socket is still in use ({}); refusing to replace it", path,
-          ErrnoText(probe)));
+      throw LineOutletError(
+          fmt::format("{}: cannot tell whether the existing Unix socket is still in use ({}); refusing to replace it",
+                      path, ErrnoText(probe)));
     }
     // Stale: nobody listens. Replace it.
     if (::unlink(path.c_str()) != 0 && errno != ENOENT) {
@@ -155,8 +158,10 @@ bool LineOutlet::WriteStdout(std::string_view line) {
 bool LineOutlet::Publish(std::string_view line) {
   ++counters_.lines;
   if (config_.to_stdout) {
-    if (stdout_error_ == 0 && WriteStdout(line)) ++counters_.stdout_lines_written;
-    else ++counters_.stdout_lines_undelivered;
+    if (stdout_error_ == 0 && WriteStdout(line))
+      ++counters_.stdout_lines_written;
+    else
+      ++counters_.stdout_lines_undelivered;
   }
   for (std::size_t i = 0; i < clients_.size();) {
     const ssize_t n = ::send(clients_[i], line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);

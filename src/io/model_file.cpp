@@ -36,7 +36,8 @@ std::vector<std::string> SplitSpaces(const std::string& line) {
 void WriteModelFile(const std::filesystem::path& path, const std::string& kind, const nlohmann::json& payload) {
   const std::string body = payload.dump(1);
   // Atomic: the old model stays until the new one is complete and on disk (output_file.hpp).
-  WriteFileAtomically(path, fmt::format("{} {} {} {} {:08x}\n", kMagic, kModelFormatVersion, kind, body.size(), Crc32(body)) + body);
+  WriteFileAtomically(
+      path, fmt::format("{} {} {} {} {:08x}\n", kMagic, kModelFormatVersion, kind, body.size(), Crc32(body)) + body);
 }
 
 nlohmann::json ReadModelFile(const std::filesystem::path& path, const std::string& expected_kind) {
@@ -55,11 +56,13 @@ std::string ReadModelFileKind(const std::filesystem::path& path) {
   const bool complete = !line.empty() && line.back() == '\n';
   if (complete) line.pop_back();
   if (!complete || line.compare(0, kMagic.size(), kMagic) != 0) {
-    throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", path.string(), kMagic));
+    throw ModelFileError(
+        fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", path.string(), kMagic));
   }
   const auto parts = SplitSpaces(line);
   if (parts.size() != 5) {
-    throw ModelFileError(fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'", path.string(), kMagic));
+    throw ModelFileError(fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'",
+                                     path.string(), kMagic));
   }
   return parts[2];
 }
@@ -67,38 +70,47 @@ std::string ReadModelFileKind(const std::filesystem::path& path) {
 nlohmann::json ParseModelFile(const std::string& image, const std::string& expected_kind, const std::string& name) {
   const auto newline = image.find('\n');
   if (newline == std::string::npos || image.compare(0, kMagic.size(), kMagic) != 0) {
-    throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", name, kMagic));
+    throw ModelFileError(
+        fmt::format("{}: not an Underfoot model file (the first line must start with '{}')", name, kMagic));
   }
   const auto parts = SplitSpaces(image.substr(0, newline));
   if (parts.size() != 5) {
-    throw ModelFileError(fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'", name, kMagic));
+    throw ModelFileError(
+        fmt::format("{}: line 1: damaged header, expected '{} <version> <kind> <bytes> <crc32>'", name, kMagic));
   }
   int version = 0;
   if (parts[0] != kMagic) {
-    throw ModelFileError(fmt::format("{}: not an Underfoot model file (the first line must start with '{} ')", name, kMagic));
+    throw ModelFileError(
+        fmt::format("{}: not an Underfoot model file (the first line must start with '{} ')", name, kMagic));
   }
   if (!ParseDecimalText(parts[1], version) || version < 1) {
-    throw ModelFileError(fmt::format("{}: line 1: format version '{}' is not a positive integer", name, ShownText(parts[1])));
+    throw ModelFileError(
+        fmt::format("{}: line 1: format version '{}' is not a positive integer", name, ShownText(parts[1])));
   }
   if (version > kModelFormatVersion) {
-    throw ModelFileError(fmt::format(
-        "{}: model format version {} is newer than this build of underfoot understands (up to {}); "
-        "upgrade underfoot to read it", name, version, kModelFormatVersion));
+    throw ModelFileError(
+        fmt::format("{}: model format version {} is newer than this build of underfoot understands (up to {}); "
+                    "upgrade underfoot to read it",
+                    name, version, kModelFormatVersion));
   }
   if (parts[2] != expected_kind) {
-    throw ModelFileError(fmt::format("{}: this is a '{}' model, expected a '{}' model", name, ShownText(parts[2]), expected_kind));
+    throw ModelFileError(
+        fmt::format("{}: this is a '{}' model, expected a '{}' model", name, ShownText(parts[2]), expected_kind));
   }
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
   if (!ParseDecimalText(parts[3], bytes)) {
-    throw ModelFileError(fmt::format("{}: line 1: payload size '{}' is not a decimal number", name, ShownText(parts[3])));
+    throw ModelFileError(
+        fmt::format("{}: line 1: payload size '{}' is not a decimal number", name, ShownText(parts[3])));
   }
   if (!ParseCrcText(parts[4], crc)) {
-    throw ModelFileError(fmt::format("{}: line 1: checksum '{}' is not 8 lowercase hex digits", name, ShownText(parts[4])));
+    throw ModelFileError(
+        fmt::format("{}: line 1: checksum '{}' is not 8 lowercase hex digits", name, ShownText(parts[4])));
   }
   const std::string_view body = std::string_view(image).substr(newline + 1);  // not copied: a model may be large
   if (body.size() < bytes) {
-    throw ModelFileError(fmt::format("{}: truncated: the header promises {} payload bytes, the file has {}", name, bytes, body.size()));
+    throw ModelFileError(
+        fmt::format("{}: truncated: the header promises {} payload bytes, the file has {}", name, bytes, body.size()));
   }
   if (body.size() > bytes) {
     throw ModelFileError(fmt::format("{}: {} unexpected bytes after the {}-byte payload (damaged or edited file)", name,
@@ -106,8 +118,8 @@ nlohmann::json ParseModelFile(const std::string& image, const std::string& expec
   }
   const std::uint32_t actual = Crc32(body);
   if (actual != crc) {
-    throw ModelFileError(fmt::format("{}: checksum mismatch (header {:08x}, payload {:08x}): the file is damaged or was edited",
-                                     name, crc, actual));
+    throw ModelFileError(fmt::format(
+        "{}: checksum mismatch (header {:08x}, payload {:08x}): the file is damaged or was edited", name, crc, actual));
   }
   // nlohmann's parser stops at a NUL byte as at the end of the input: what followed it would be
   // ignored, so the payload would not be exactly the JSON it holds.

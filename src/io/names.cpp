@@ -30,7 +30,8 @@ bool IsValidUtf8(std::string_view s) {
       if ((c & 0xc0u) != 0x80u) return false;
       cp = (cp << 6) | (c & 0x3fu);
     }
-    if ((n == 2 && (cp < 0x800 || (cp >= 0xd800 && cp <= 0xdfff))) || (n == 3 && (cp < 0x10000 || cp > 0x10ffff))) return false;
+    if ((n == 2 && (cp < 0x800 || (cp >= 0xd800 && cp <= 0xdfff))) || (n == 3 && (cp < 0x10000 || cp > 0x10ffff)))
+      return false;
     i += n + 1;
   }
   return true;
@@ -43,9 +44,12 @@ std::string ValidUtf8Text(std::string_view text) {
   while (i < text.size()) {
     std::size_t len = 1;
     const auto b = static_cast<unsigned char>(text[i]);
-    if (b >= 0xc2 && b <= 0xdf) len = 2;
-    else if (b >= 0xe0 && b <= 0xef) len = 3;
-    else if (b >= 0xf0 && b <= 0xf4) len = 4;
+    if (b >= 0xc2 && b <= 0xdf)
+      len = 2;
+    else if (b >= 0xe0 && b <= 0xef)
+      len = 3;
+    else if (b >= 0xf0 && b <= 0xf4)
+      len = 4;
     if (i + len <= text.size() && IsValidUtf8(text.substr(i, len)) && (b < 0x80 || len > 1)) {
       out.append(text.substr(i, len));
       i += len;
@@ -74,9 +78,10 @@ std::optional<std::string> NameProblem(std::string_view name) {
 
 void CheckName(std::string_view name, std::string_view what, std::string_view where) {
   if (const auto problem = NameProblem(name)) {
-    throw NameError(fmt::format("{}: {} '{}' {}: names may not hold path separators, '..' or control characters, "
-                                "and have 1 to {} bytes",
-                                where, what, ShownText(name), *problem, kMaxNameBytes));
+    throw NameError(
+        fmt::format("{}: {} '{}' {}: names may not hold path separators, '..' or control characters, "
+                    "and have 1 to {} bytes",
+                    where, what, ShownText(name), *problem, kMaxNameBytes));
   }
 }
 

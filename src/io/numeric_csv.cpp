@@ -1,7 +1,5 @@
 // Plain numeric CSV tables (include/underfoot/io/numeric_csv.hpp).
 #include "underfoot/io/numeric_csv.hpp"
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -11,6 +9,9 @@
 #include <stdexcept>
 #include <system_error>
 #include <unordered_map>
+
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::io {
 namespace {
@@ -23,7 +24,8 @@ std::string_view Trim(std::string_view s) {
   return s;
 }
 
-[[noreturn]] void Fail(const std::filesystem::path& path, std::size_t line, std::size_t column, const std::string& what) {
+[[noreturn]] void Fail(const std::filesystem::path& path, std::size_t line, std::size_t column,
+                       const std::string& what) {
   throw std::runtime_error(fmt::format("{}:{}:{}: {}", path.string(), line, column, what));
 }
 
@@ -33,7 +35,8 @@ std::size_t NumericTable::Column(std::string_view name) const {
   for (std::size_t c = 0; c < columns.size(); ++c) {
     if (columns[c] == name) return c;
   }
-  throw std::runtime_error(fmt::format("{}: no column '{}' (the header has: {})", path.string(), name, fmt::join(columns, ", ")));
+  throw std::runtime_error(
+      fmt::format("{}: no column '{}' (the header has: {})", path.string(), name, fmt::join(columns, ", ")));
 }
 
 NumericTable ReadNumericCsv(const std::filesystem::path& path, std::span<const std::string_view> required) {
@@ -54,7 +57,8 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
     const std::string_view raw = content.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
     pos = nl == std::string_view::npos ? content.size() : nl + 1;
     ++line_no;
-    if (raw.size() > kMaxLine) Fail(path, line_no, 1, fmt::format("line of {} bytes, expected at most {}", raw.size(), kMaxLine));
+    if (raw.size() > kMaxLine)
+      Fail(path, line_no, 1, fmt::format("line of {} bytes, expected at most {}", raw.size(), kMaxLine));
     std::string_view line(raw);
     if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (Trim(line).empty()) continue;
@@ -66,12 +70,14 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
       const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
       const std::string_view text = Trim(line.substr(start, end - start));
       if (!have_header) {
-        if (text.empty()) Fail(path, line_no, start + 1, fmt::format("header field {} is empty, expected a column name", field + 1));
+        if (text.empty())
+          Fail(path, line_no, start + 1, fmt::format("header field {} is empty, expected a column name", field + 1));
         const std::size_t name_column = static_cast<std::size_t>(text.data() - line.data()) + 1;  // of the name itself
         const auto [it, added] = header_column.emplace(text, name_column);
         if (!added) {
-          Fail(path, line_no, name_column, fmt::format("column '{}' appears twice in the header (first at column {})",
-                                                       ShownText(text), it->second));
+          Fail(
+              path, line_no, name_column,
+              fmt::format("column '{}' appears twice in the header (first at column {})", ShownText(text), it->second));
         }
         t.columns.emplace_back(text);
       } else {
@@ -82,11 +88,15 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
         std::string_view num = text;
         if (num.size() > 1 && num.front() == '+') num.remove_prefix(1);
         const auto [ptr, ec] = std::from_chars(num.data(), num.data() + num.size(), v);
-        if (num.empty() || ptr != num.data() + num.size() || (ec != std::errc() && ec != std::errc::result_out_of_range)) {
-          Fail(path, line_no, start + 1, fmt::format("'{}' in column '{}' is not a number", ShownText(text), t.columns[field]));
+        if (num.empty() || ptr != num.data() + num.size() ||
+            (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+          Fail(path, line_no, start + 1,
+               fmt::format("'{}' in column '{}' is not a number", ShownText(text), t.columns[field]));
         }
         if (ec == std::errc::result_out_of_range || !std::isfinite(v)) {
-          Fail(path, line_no, start + 1, fmt::format("'{}' in column '{}' is not finite, expected a finite number", ShownText(text), t.columns[field]));
+          Fail(path, line_no, start + 1,
+               fmt::format("'{}' in column '{}' is not finite, expected a finite number", ShownText(text),
+                           t.columns[field]));
         }
         t.values.push_back(v);
       }
@@ -103,13 +113,15 @@ NumericTable ParseNumericCsv(std::string_view content, const std::filesystem::pa
         return !c.empty() && ptr == c.data() + c.size() && ec == std::errc();
       });
       if (numbers) {
-        Fail(path, line_no, 1, "the first line holds numbers, not column names: a CSV without a header row is refused (it would lose "
-                               "its first row); add a header line naming the columns");
+        Fail(path, line_no, 1,
+             "the first line holds numbers, not column names: a CSV without a header row is refused (it would lose "
+             "its first row); add a header line naming the columns");
       }
       have_header = true;
     } else {
       if (field < width) {
-        Fail(path, line_no, line.size() + 1, fmt::format("{} fields, expected {} ({})", field, width, fmt::join(t.columns, ",")));
+        Fail(path, line_no, line.size() + 1,
+             fmt::format("{} fields, expected {} ({})", field, width, fmt::join(t.columns, ",")));
       }
       ++t.rows;
     }

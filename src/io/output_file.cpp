@@ -97,7 +97,8 @@ AtomicOutputFile::AtomicOutputFile(fs::path target) : target_(std::move(target))
   if (target_.empty()) throw OutputFileError("an output file name is empty");
   const fs::path folder = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   std::error_code ec;
-  if (fs::is_directory(target_, ec)) throw OutputFileError(fmt::format("{}: is a folder, not a file to write", target_.string()));
+  if (fs::is_directory(target_, ec))
+    throw OutputFileError(fmt::format("{}: is a folder, not a file to write", target_.string()));
   mode_t mode = 0666;
   struct stat existing {};
   const bool had_target = ::stat(target_.c_str(), &existing) == 0;
@@ -116,8 +117,8 @@ AtomicOutputFile::AtomicOutputFile(fs::path target) : target_(std::move(target))
   }
   if (had_target) {
     if (!S_ISREG(existing.st_mode))
-      throw OutputFileError(fmt::format("{}: exists and is neither a regular file nor a device or pipe; refusing to replace it",
-                                        target_.string()));
+      throw OutputFileError(fmt::format(
+          "{}: exists and is neither a regular file nor a device or pipe; refusing to replace it", target_.string()));
     mode = existing.st_mode & 07777;
   }
   for (int attempt = 0; attempt < 16 && fd_ < 0; ++attempt) {
@@ -157,7 +158,8 @@ void AtomicOutputFile::Fail(const std::string& what, int error) {
 }
 
 void AtomicOutputFile::Write(std::string_view bytes) {
-  if (committed_ || fd_ < 0) throw OutputFileError(fmt::format("{}: write after the file was closed", target_.string()));
+  if (committed_ || fd_ < 0)
+    throw OutputFileError(fmt::format("{}: write after the file was closed", target_.string()));
   stream_->write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (!*stream_) Fail("writing", buffer_->error() != 0 ? buffer_->error() : EIO);
 }
@@ -183,7 +185,8 @@ void AtomicOutputFile::Commit() {
     Fail("closing", errno);
   }
   fd_ = -1;
-  if (::rename(temp_.c_str(), target_.c_str()) != 0) Fail(fmt::format("renaming {} over it", temp_.filename().string()), errno);
+  if (::rename(temp_.c_str(), target_.c_str()) != 0)
+    Fail(fmt::format("renaming {} over it", temp_.filename().string()), errno);
   committed_ = true;
   MaybeKillAtStep();
   // The rename is durable once the folder's entry is on disk.
@@ -256,12 +259,14 @@ void RefuseOutputsThatAreInputs(std::span<const NamedPath> inputs, std::span<con
   for (std::size_t o = 0; o < outputs.size(); ++o) {
     const auto id = Identify(outputs[o].path);
     if (id.folder)
-      throw OutputFileError(fmt::format("{} is a folder, not a file to write; nothing was read or written", Shown(outputs[o])));
+      throw OutputFileError(
+          fmt::format("{} is a folder, not a file to write; nothing was read or written", Shown(outputs[o])));
     for (std::size_t i = 0; i < inputs.size(); ++i) {
       if (Same(id, in_ids[i]))
-        throw OutputFileError(fmt::format("{} is the same file as the input {}: writing it would destroy the input; "
-                                          "nothing was read or written",
-                                          Shown(outputs[o]), Shown(inputs[i])));
+        throw OutputFileError(
+            fmt::format("{} is the same file as the input {}: writing it would destroy the input; "
+                        "nothing was read or written",
+                        Shown(outputs[o]), Shown(inputs[i])));
     }
     for (std::size_t p = 0; p < out_ids.size(); ++p) {
       if (Same(id, out_ids[p]))

@@ -1,10 +1,5 @@
 // Wheel-energy frame lines (include/underfoot/io/wheel_energy_csv.hpp, docs/formats.md).
 #include "underfoot/io/wheel_energy_csv.hpp"
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/names.hpp"
-#include "underfoot/io/output_file.hpp"
-#include "csv_header.hpp"
-#include "underfoot/io/shown_text.hpp"
 
 #include <fmt/format.h>
 
@@ -15,12 +10,18 @@
 #include <system_error>
 #include <unordered_map>
 
+#include "csv_header.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/output_file.hpp"
+#include "underfoot/io/shown_text.hpp"
+
 namespace underfoot::io {
 namespace {
 
 constexpr std::array<std::string_view, kWheelEnergyFieldsWithTruth> kNames = {
-    "time_s",     "current_0",  "current_1",  "current_2", "speed_0", "speed_1",
-    "speed_2",    "setpoint_0", "setpoint_1", "setpoint_2", "set_vx", "set_vy", "surface"};
+    "time_s",     "current_0",  "current_1",  "current_2", "speed_0", "speed_1", "speed_2",
+    "setpoint_0", "setpoint_1", "setpoint_2", "set_vx",    "set_vy",  "surface"};
 
 constexpr std::size_t kMaxNameLength = 64;
 
@@ -116,10 +117,12 @@ WheelEnergyLineKind WheelEnergyLineParser::ParseCommand(std::string_view text, s
   const std::size_t rest_column = column + 1 + static_cast<std::size_t>(rest.data() - text.data());
   constexpr const char* kKnown = "expected '!identify <name>', '!identify-end' or '!identify-cancel'";
   if (word == "identify") {
-    if (rest.empty()) return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, "'!identify' needs the new surface's name");
+    if (rest.empty())
+      return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, "'!identify' needs the new surface's name");
     if (!IsName(rest))
       return Fail(WheelEnergyLineProblem::kBadCommand, 0, rest_column,
-                  fmt::format("expected a surface name of 1..{} characters [A-Za-z0-9_-], found '{}'", kMaxNameLength, ShownText(rest)));
+                  fmt::format("expected a surface name of 1..{} characters [A-Za-z0-9_-], found '{}'", kMaxNameLength,
+                              ShownText(rest)));
     command_ = {WheelEnergyCommandKind::kIdentify, std::string(rest)};
     return WheelEnergyLineKind::kCommand;
   }
@@ -127,10 +130,12 @@ WheelEnergyLineKind WheelEnergyLineParser::ParseCommand(std::string_view text, s
     if (!rest.empty())
       return Fail(WheelEnergyLineProblem::kBadCommand, 0, rest_column,
                   fmt::format("'!{}' takes no argument, found '{}'", word, ShownText(rest)));
-    command_ = {word == "identify-end" ? WheelEnergyCommandKind::kIdentifyEnd : WheelEnergyCommandKind::kIdentifyCancel, {}};
+    command_ = {word == "identify-end" ? WheelEnergyCommandKind::kIdentifyEnd : WheelEnergyCommandKind::kIdentifyCancel,
+                {}};
     return WheelEnergyLineKind::kCommand;
   }
-  return Fail(WheelEnergyLineProblem::kBadCommand, 0, column, fmt::format("unknown command '!{}', {}", ShownText(word), kKnown));
+  return Fail(WheelEnergyLineProblem::kBadCommand, 0, column,
+              fmt::format("unknown command '!{}', {}", ShownText(word), kKnown));
 }
 
 WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
@@ -180,26 +185,29 @@ WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
     return WheelEnergyLineKind::kComment;
   }
 
-  if (header_fields_ != 0 ? count != header_fields_ : (count != kWheelEnergyFields && count != kWheelEnergyFieldsWithTruth)) {
-    return Fail(WheelEnergyLineProblem::kFieldCount, 0, 1,
-                header_fields_ == kWheelEnergyFieldsWithTruth
-                    ? fmt::format("a frame has 13 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy, "
-                                  "surface) after this header, found {}",
-                                  count)
-                : header_fields_ == kWheelEnergyFields
-                    ? fmt::format("a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) "
-                                  "after this header, found {}",
-                                  count)
-                    : fmt::format("a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) "
-                                  "or 13 (with surface), found {}",
-                                  count));
+  if (header_fields_ != 0 ? count != header_fields_
+                          : (count != kWheelEnergyFields && count != kWheelEnergyFieldsWithTruth)) {
+    return Fail(
+        WheelEnergyLineProblem::kFieldCount, 0, 1,
+        header_fields_ == kWheelEnergyFieldsWithTruth
+            ? fmt::format("a frame has 13 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy, "
+                          "surface) after this header, found {}",
+                          count)
+        : header_fields_ == kWheelEnergyFields
+            ? fmt::format("a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) "
+                          "after this header, found {}",
+                          count)
+            : fmt::format("a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) "
+                          "or 13 (with surface), found {}",
+                          count));
   }
   std::array<double, kWheelEnergyFields> v{};
   for (std::size_t k = 0; k < kWheelEnergyFields; ++k) {
     const auto st = ParseNumber(fields[k], v[k]);
     if (st != NumberStatus::kOk)
-      return Fail(st == NumberStatus::kNonFinite ? WheelEnergyLineProblem::kNonFinite : WheelEnergyLineProblem::kNotANumber, k + 1,
-                  columns[k], fmt::format("expected {}, found '{}'", Unit(k + 1), ShownText(fields[k])));
+      return Fail(
+          st == NumberStatus::kNonFinite ? WheelEnergyLineProblem::kNonFinite : WheelEnergyLineProblem::kNotANumber,
+          k + 1, columns[k], fmt::format("expected {}, found '{}'", Unit(k + 1), ShownText(fields[k])));
   }
   std::string_view surface;
   if (count == kWheelEnergyFieldsWithTruth) {
@@ -236,7 +244,8 @@ WheelEnergyRecording ParseWheelEnergyCsv(std::string_view text, const std::strin
   std::size_t pos = 0;
   while (pos < text.size()) {
     const void* hit = std::memchr(text.data() + pos, '\n', text.size() - pos);
-    const std::size_t end = hit == nullptr ? text.size() : static_cast<std::size_t>(static_cast<const char*>(hit) - text.data());
+    const std::size_t end =
+        hit == nullptr ? text.size() : static_cast<std::size_t>(static_cast<const char*>(hit) - text.data());
     const std::string_view line = text.substr(pos, end - pos);
     switch (parser.Parse(line)) {
       case WheelEnergyLineKind::kFrame:
@@ -255,7 +264,8 @@ WheelEnergyRecording ParseWheelEnergyCsv(std::string_view text, const std::strin
     pos = end + 1;
   }
   if (parser.header_fields() == kWheelEnergyFieldsWithTruth) out.has_truth = true;
-  if (out.frames.empty()) throw WheelEnergyCsvError(fmt::format("{}: no frames (expected lines of '{}')", name, WheelEnergyHeader(true)));
+  if (out.frames.empty())
+    throw WheelEnergyCsvError(fmt::format("{}: no frames (expected lines of '{}')", name, WheelEnergyHeader(true)));
   return out;
 }
 
@@ -274,7 +284,8 @@ void AppendWheelEnergyLine(std::string& out, const WheelEnergyCsvFrame& f, bool 
   out += '\n';
 }
 
-void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRecording& r, std::span<const std::string> comments) {
+void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRecording& r,
+                         std::span<const std::string> comments) {
   // Atomic (output_file.hpp): a failed write leaves the old file, never a part of the new one.
   AtomicOutputFile out(path);
   std::string buf;
@@ -282,7 +293,8 @@ void WriteWheelEnergyCsv(const std::filesystem::path& path, const WheelEnergyRec
   buf += WheelEnergyHeader(r.has_truth) + "\n";
   std::size_t c = 0;
   for (std::size_t i = 0; i <= r.frames.size(); ++i) {
-    while (c < r.commands.size() && r.commands[c].first <= i) buf += FormatWheelEnergyCommand(r.commands[c++].second) + "\n";
+    while (c < r.commands.size() && r.commands[c].first <= i)
+      buf += FormatWheelEnergyCommand(r.commands[c++].second) + "\n";
     if (i < r.frames.size()) AppendWheelEnergyLine(buf, r.frames[i], r.has_truth);
     if (buf.size() > (1u << 20)) {
       out.Write(buf);

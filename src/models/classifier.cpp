@@ -48,7 +48,8 @@ std::size_t GetSize(const json& j, std::string_view type, const char* name) {
 // with these bounds no product of counts overflows.
 std::size_t GetDim(const json& j, std::string_view type) {
   const std::size_t dim = GetSize(j, type, "dim");
-  if (dim == 0 || dim > kMaxClassifierDim) Bad(type, fmt::format("field 'dim' = {} must be in 1..{}", dim, kMaxClassifierDim));
+  if (dim == 0 || dim > kMaxClassifierDim)
+    Bad(type, fmt::format("field 'dim' = {} must be in 1..{}", dim, kMaxClassifierDim));
   return dim;
 }
 
@@ -117,8 +118,9 @@ std::vector<Int> GetInts(const json& j, std::string_view type, const char* name,
              s <= static_cast<std::int64_t>(std::numeric_limits<Int>::max());
       }
     }
-    if (!ok) Bad(type, fmt::format("{}[{}] must be an integer in {}..{}, found {}", name, i, std::numeric_limits<Int>::min(),
-                                   std::numeric_limits<Int>::max(), v.dump()));
+    if (!ok)
+      Bad(type, fmt::format("{}[{}] must be an integer in {}..{}, found {}", name, i, std::numeric_limits<Int>::min(),
+                            std::numeric_limits<Int>::max(), v.dump()));
     out.push_back(v.get<Int>());
   }
   return out;
@@ -126,7 +128,8 @@ std::vector<Int> GetInts(const json& j, std::string_view type, const char* name,
 
 void CheckType(const json& j, std::string_view type) {
   const json& t = Field(j, type, "type");
-  if (!t.is_string() || t.get<std::string>() != type) Bad(type, fmt::format("field 'type' is {}, expected \"{}\"", t.dump(), type));
+  if (!t.is_string() || t.get<std::string>() != type)
+    Bad(type, fmt::format("field 'type' is {}, expected \"{}\"", t.dump(), type));
 }
 
 // The node arrays of a forest payload (random_forest, decision_tree), every index checked.
@@ -144,7 +147,8 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
   m.feature_importances = GetDoubles(j, kType, "feature_importances", m.dim);
   if (m.tree_roots.empty()) Bad(kType, "field 'tree_roots' is empty (no trees)");
   if (m.tree_roots.size() != num_trees) {
-    Bad(kType, fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), num_trees));
+    Bad(kType,
+        fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), num_trees));
   }
   if (m.tree_roots[0] != 0) Bad(kType, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
   m.nodes.resize(n);
@@ -152,7 +156,8 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
     const std::size_t begin = m.tree_roots[t];
     const std::size_t end = t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : n;
     if (end <= begin || end > n) {
-      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes", t + 1 < m.tree_roots.size() ? t + 1 : t,
+      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes",
+                             t + 1 < m.tree_roots.size() ? t + 1 : t,
                              t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
     }
     for (std::size_t i = begin; i < end; ++i) {
@@ -161,7 +166,8 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
       }
       if (feature[i] < 0) {
         if (feature[i] != kForestLeaf || left[i] != -1 || right[i] != -1) {
-          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i, feature[i], left[i], right[i]));
+          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i,
+                                 feature[i], left[i], right[i]));
         }
       } else {
         if (static_cast<std::size_t>(feature[i]) >= m.dim) {
@@ -169,8 +175,9 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
         }
         for (const auto& [name, child] : {std::pair{"left", left[i]}, std::pair{"right", right[i]}}) {
           if (child <= static_cast<std::int64_t>(i) || static_cast<std::size_t>(child) >= end) {
-            Bad(kType, fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})", name, i,
-                                   child, t, begin, end - 1));
+            Bad(kType,
+                fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})",
+                            name, i, child, t, begin, end - 1));
           }
         }
       }
@@ -250,9 +257,11 @@ std::int32_t Classifier::Predict(std::span<const double> x) const {
 
 void Classifier::CheckQuery(std::string_view where, std::span<const double> x, std::span<double> out) const {
   if (Dim() == 0) throw std::logic_error(fmt::format("{}: the model is not fitted", where));
-  if (x.size() != Dim()) throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", where, x.size(), Dim()));
+  if (x.size() != Dim())
+    throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", where, x.size(), Dim()));
   if (out.size() < NumClasses()) {
-    throw std::invalid_argument(fmt::format("{}: out has room for {} probabilities, the model has {} classes", where, out.size(), NumClasses()));
+    throw std::invalid_argument(fmt::format("{}: out has room for {} probabilities, the model has {} classes", where,
+                                            out.size(), NumClasses()));
   }
 }
 
@@ -269,7 +278,8 @@ std::int32_t RandomForestClassifier::PredictProba(std::span<const double> x, std
 }
 
 json RandomForestClassifier::ToJson() const {
-  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(), value = json::array();
+  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(),
+       value = json::array();
   for (const ForestNode& n : model_.nodes) {
     feature.push_back(n.feature);
     threshold.push_back(n.threshold);
@@ -325,9 +335,13 @@ std::int32_t GaussianNbClassifier::PredictProba(std::span<const double> x, std::
 }
 
 json GaussianNbClassifier::ToJson() const {
-  return json{{"type", "gaussian_nb"},  {"dim", model_.dim},    {"num_classes", model_.num_classes()},
+  return json{{"type", "gaussian_nb"},
+              {"dim", model_.dim},
+              {"num_classes", model_.num_classes()},
               {"params", ParamsJson(params_)},
-              {"prior", model_.prior}, {"mean", model_.mean}, {"var", model_.var}};
+              {"prior", model_.prior},
+              {"mean", model_.mean},
+              {"var", model_.var}};
 }
 
 std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json& j) {
@@ -343,7 +357,8 @@ std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json&
   m.var = GetDoubles(j, kType, "var", k * m.dim);
   double total = 0.0;
   for (std::size_t c = 0; c < k; ++c) {
-    if (!(m.prior[c] >= 0.0 && m.prior[c] <= 1.0)) Bad(kType, fmt::format("prior[{}] = {} is not in [0, 1]", c, m.prior[c]));
+    if (!(m.prior[c] >= 0.0 && m.prior[c] <= 1.0))
+      Bad(kType, fmt::format("prior[{}] = {} is not in [0, 1]", c, m.prior[c]));
     total += m.prior[c];
   }
   if (!(std::abs(total - 1.0) <= 1e-9)) Bad(kType, fmt::format("the priors sum to {}, not 1", total));
@@ -357,15 +372,17 @@ std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json&
 
 // ---- kNN
 
-void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                        std::size_t num_classes) {
+void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                        std::span<const std::int32_t> y, std::size_t num_classes) {
   constexpr std::string_view kWhere = "KnnClassifier::Fit";
   ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
   if (params_.k < 1 || params_.k > kMaxK || params_.k > rows) {
-    throw std::invalid_argument(fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
+    throw std::invalid_argument(
+        fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
   }
   if (num_classes > kMaxClasses) {
-    throw std::invalid_argument(fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
+    throw std::invalid_argument(
+        fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
   }
   std::vector<double> mean, scale;
   if (params_.standardize) {
@@ -404,14 +421,9 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
 }
 
 json KnnClassifier::ToJson() const {
-  return json{{"type", "knn"},
-              {"dim", set_.dim()},
-              {"num_classes", set_.num_classes()},
-              {"params", ParamsJson(params_)},
-              {"mean", mean_},
-              {"scale", scale_},
-              {"features", set_.features()},
-              {"labels", set_.labels()}};
+  return json{
+      {"type", "knn"}, {"dim", set_.dim()}, {"num_classes", set_.num_classes()}, {"params", ParamsJson(params_)},
+      {"mean", mean_}, {"scale", scale_},   {"features", set_.features()},       {"labels", set_.labels()}};
 }
 
 std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
@@ -450,8 +462,8 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
 
 // ---- RBF SVM (libsvm)
 
-void SvmClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                        std::size_t num_classes) {
+void SvmClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                        std::span<const std::int32_t> y, std::size_t num_classes) {
   SvmModel m = TrainSvm(X_row_major, rows, dim, y, num_classes, params_);
   SvmPredictor predictor(m);
   model_ = std::move(m);
@@ -467,9 +479,11 @@ std::int32_t SvmClassifier::PredictProba(std::span<const double> x, std::span<do
 void SvmClassifier::DecisionValues(std::span<const double> x, std::span<double> out) const {
   constexpr std::string_view kWhere = "SvmClassifier::DecisionValues";
   if (Dim() == 0) throw std::logic_error(fmt::format("{}: the model is not fitted", kWhere));
-  if (x.size() != Dim()) throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", kWhere, x.size(), Dim()));
+  if (x.size() != Dim())
+    throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", kWhere, x.size(), Dim()));
   if (out.size() < NumPairs()) {
-    throw std::invalid_argument(fmt::format("{}: out has room for {} values, the model has {} pairs", kWhere, out.size(), NumPairs()));
+    throw std::invalid_argument(
+        fmt::format("{}: out has room for {} values, the model has {} pairs", kWhere, out.size(), NumPairs()));
   }
   predictor_.DecisionValues(x, out);
 }
@@ -477,7 +491,8 @@ void SvmClassifier::DecisionValues(std::span<const double> x, std::span<double> 
 std::int32_t SvmClassifier::VotePredict(std::span<const double> x) const {
   constexpr std::string_view kWhere = "SvmClassifier::VotePredict";
   if (Dim() == 0) throw std::logic_error(fmt::format("{}: the model is not fitted", kWhere));
-  if (x.size() != Dim()) throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", kWhere, x.size(), Dim()));
+  if (x.size() != Dim())
+    throw std::invalid_argument(fmt::format("{}: x has {} values, the model has dim {}", kWhere, x.size(), Dim()));
   return predictor_.Vote(x);
 }
 
@@ -521,7 +536,8 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
   m.dim = GetDim(j, kType);
   m.num_classes = GetNumClasses(j, kType);
   m.kernel_gamma = GetDouble(j, kType, "kernel_gamma");
-  if (!(m.kernel_gamma > 0.0) || !std::isfinite(m.kernel_gamma)) Bad(kType, fmt::format("field 'kernel_gamma' = {} must be > 0", m.kernel_gamma));
+  if (!(m.kernel_gamma > 0.0) || !std::isfinite(m.kernel_gamma))
+    Bad(kType, fmt::format("field 'kernel_gamma' = {} must be > 0", m.kernel_gamma));
   if (params.gamma > 0.0 && m.kernel_gamma != params.gamma) {
     Bad(kType, fmt::format("field 'kernel_gamma' = {} differs from params.gamma = {}", m.kernel_gamma, params.gamma));
   }
@@ -532,13 +548,15 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
   }
   m.label = GetInts<std::int32_t>(j, kType, "label", kAnySize);
   const std::size_t k = m.label.size();
-  if (k == 0 || k > m.num_classes) Bad(kType, fmt::format("field 'label' has {} classes, expected 1..num_classes = {}", k, m.num_classes));
+  if (k == 0 || k > m.num_classes)
+    Bad(kType, fmt::format("field 'label' has {} classes, expected 1..num_classes = {}", k, m.num_classes));
   for (std::size_t c = 0; c < k; ++c) {
     if (m.label[c] < 0 || static_cast<std::size_t>(m.label[c]) >= m.num_classes) {
       Bad(kType, fmt::format("label[{}] = {} is not a class in 0..{}", c, m.label[c], m.num_classes - 1));
     }
     if (c > 0 && m.label[c] <= m.label[c - 1]) {
-      Bad(kType, fmt::format("label[{}] = {}: the trained classes must increase (label[{}] = {})", c, m.label[c], c - 1, m.label[c - 1]));
+      Bad(kType, fmt::format("label[{}] = {}: the trained classes must increase (label[{}] = {})", c, m.label[c], c - 1,
+                             m.label[c - 1]));
     }
   }
   m.n_sv = GetInts<std::int32_t>(j, kType, "n_sv", k);
@@ -547,7 +565,8 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
     // Every class of a pair has a support vector (y^T a = 0 with a != 0), so every trained class has one.
     const std::int32_t least = k >= 2 ? 1 : 0;
     if (m.n_sv[c] < least || (k == 1 && m.n_sv[c] != 0)) {
-      Bad(kType, fmt::format("n_sv[{}] = {} must be {}", c, m.n_sv[c], k == 1 ? "0 (a model of one class has no support vectors)" : ">= 1"));
+      Bad(kType, fmt::format("n_sv[{}] = {} must be {}", c, m.n_sv[c],
+                             k == 1 ? "0 (a model of one class has no support vectors)" : ">= 1"));
     }
     l += static_cast<std::size_t>(m.n_sv[c]);
   }
@@ -557,7 +576,8 @@ std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
   m.sv_coef = GetDoubles(j, kType, "sv_coef", (k - 1) * l);
   for (std::size_t i = 0; i < m.sv_coef.size(); ++i) {
     // The solver clips every a_t to [0, C], and sv_coef = y_t a_t.
-    if (std::abs(m.sv_coef[i]) > params.C) Bad(kType, fmt::format("sv_coef[{}] = {} exceeds C = {} in magnitude", i, m.sv_coef[i], params.C));
+    if (std::abs(m.sv_coef[i]) > params.C)
+      Bad(kType, fmt::format("sv_coef[{}] = {} exceeds C = {} in magnitude", i, m.sv_coef[i], params.C));
   }
   m.rho = GetDoubles(j, kType, "rho", pairs);
   m.prob_a = GetDoubles(j, kType, "prob_a", params.probability ? pairs : 0);
@@ -583,14 +603,15 @@ std::vector<std::int32_t> GetTrainedClasses(const json& j, std::string_view type
       Bad(type, fmt::format("classes[{}] = {} is not a class in 0..{}", c, classes[c], num_classes - 1));
     }
     if (c > 0 && classes[c] <= classes[c - 1]) {
-      Bad(type, fmt::format("classes[{}] = {}: the trained classes must increase (classes[{}] = {})", c, classes[c], c - 1, classes[c - 1]));
+      Bad(type, fmt::format("classes[{}] = {}: the trained classes must increase (classes[{}] = {})", c, classes[c],
+                            c - 1, classes[c - 1]));
     }
   }
   return classes;
 }
 
-void GetStandardisation(const json& j, std::string_view type, bool standardize, std::size_t dim, std::vector<double>& mean,
-                        std::vector<double>& scale) {
+void GetStandardisation(const json& j, std::string_view type, bool standardize, std::size_t dim,
+                        std::vector<double>& mean, std::vector<double>& scale) {
   mean = GetDoubles(j, type, "mean", standardize ? dim : 0);
   scale = GetDoubles(j, type, "scale", standardize ? dim : 0);
   for (std::size_t i = 0; i < scale.size(); ++i) {
@@ -617,8 +638,8 @@ void ParamsCheck(std::string_view type, F&& validate) {
 
 // ---- MLP
 
-void MlpClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                        std::size_t num_classes) {
+void MlpClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                        std::span<const std::int32_t> y, std::size_t num_classes) {
   model_ = TrainMlp(X_row_major, rows, dim, y, num_classes, params_, progress_);
 }
 
@@ -676,7 +697,8 @@ std::unique_ptr<MlpClassifier> MlpClassifier::FromJson(const json& j) {
     expected.insert(expected.end(), params.hidden.begin(), params.hidden.end());
     expected.push_back(m.classes.size());
     for (std::size_t l = 0; l < sizes.size(); ++l) {
-      if (sizes[l] != expected[l]) Bad(kType, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
+      if (sizes[l] != expected[l])
+        Bad(kType, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
     }
     m.net.sizes = expected;
   }
@@ -762,7 +784,8 @@ std::int32_t DecisionTreeClassifier::PredictProba(std::span<const double> x, std
 }
 
 json DecisionTreeClassifier::ToJson() const {
-  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(), value = json::array();
+  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(),
+       value = json::array();
   for (const ForestNode& n : model_.tree.nodes) {
     feature.push_back(n.feature);
     threshold.push_back(n.threshold);
@@ -810,7 +833,8 @@ std::unique_ptr<DecisionTreeClassifier> DecisionTreeClassifier::FromJson(const j
     }
     if (!(std::abs(sum - 1.0) <= 1e-9)) Bad(kType, fmt::format("leaf_proba of node {} sums to {}, not 1", i, sum));
     if (static_cast<std::int32_t>(best) != m.tree.nodes[i].value) {
-      Bad(kType, fmt::format("leaf_proba of node {}: its largest class {} is not the leaf's value[{}] = {}", i, best, i, m.tree.nodes[i].value));
+      Bad(kType, fmt::format("leaf_proba of node {}: its largest class {} is not the leaf's value[{}] = {}", i, best, i,
+                             m.tree.nodes[i].value));
     }
   }
   auto c = std::make_unique<DecisionTreeClassifier>(params);
@@ -820,8 +844,8 @@ std::unique_ptr<DecisionTreeClassifier> DecisionTreeClassifier::FromJson(const j
 
 // ---- XGBoost
 
-void XgboostClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                            std::size_t num_classes) {
+void XgboostClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                            std::span<const std::int32_t> y, std::size_t num_classes) {
   model_ = TrainXgboost(X_row_major, rows, dim, y, num_classes, params_, progress_);
 }
 
@@ -876,7 +900,8 @@ std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
       Bad(kType, fmt::format("field 'booster' has {} features, field 'dim' says {}", m.booster.NumFeatures(), m.dim));
     }
     if (m.booster.BoostedRounds() != params.num_rounds) {
-      Bad(kType, fmt::format("field 'booster' has {} rounds, params.num_rounds says {}", m.booster.BoostedRounds(), params.num_rounds));
+      Bad(kType, fmt::format("field 'booster' has {} rounds, params.num_rounds says {}", m.booster.BoostedRounds(),
+                             params.num_rounds));
     }
   }
   auto c = std::make_unique<XgboostClassifier>(params);
@@ -929,7 +954,8 @@ ModelSpec DefaultSpecAt(std::size_t i, std::index_sequence<I...> /*alternatives*
 
 std::optional<ModelSpec> DefaultModelSpec(std::string_view kind) {
   for (std::size_t i = 0; i < kClassifierKinds.size(); ++i) {
-    if (kClassifierKinds[i] == kind) return DefaultSpecAt(i, std::make_index_sequence<std::variant_size_v<ModelSpec>>{});
+    if (kClassifierKinds[i] == kind)
+      return DefaultSpecAt(i, std::make_index_sequence<std::variant_size_v<ModelSpec>>{});
   }
   return std::nullopt;
 }

@@ -1,17 +1,18 @@
 #include "underfoot/models/train/compact_forest_build.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
-#include <fmt/format.h>
-
 namespace underfoot::models::train {
 
 std::vector<std::int16_t> CompactForest::Quantise(const std::vector<float>& x) const {
-  if (x.size() != dim) throw std::invalid_argument(fmt::format("compact forest: {} features given, the model takes {}", x.size(), dim));
+  if (x.size() != dim)
+    throw std::invalid_argument(fmt::format("compact forest: {} features given, the model takes {}", x.size(), dim));
   std::vector<std::int16_t> q(dim);
   for (std::size_t j = 0; j < dim; ++j) q[j] = QuantiseForestFeature(x[j], quant_offset[j], quant_scale[j]);
   return q;
@@ -28,7 +29,8 @@ CompactForest BuildCompactForest(const RandomForestModel& forest) {
   c.source_nodes = forest.nodes.size();
   const ForestView view = forest.View();
   // Thresholds per feature (for the quantisation), as the float the device compares with.
-  std::vector<float> lo(c.dim, std::numeric_limits<float>::infinity()), hi(c.dim, -std::numeric_limits<float>::infinity());
+  std::vector<float> lo(c.dim, std::numeric_limits<float>::infinity()),
+      hi(c.dim, -std::numeric_limits<float>::infinity());
   std::vector<std::int32_t> local(forest.nodes.size(), -1);
   for (std::size_t t = 0; t < view.num_trees(); ++t) {
     const std::size_t begin = view.tree_roots[t], end = view.TreeEnd(t);
@@ -40,7 +42,9 @@ CompactForest BuildCompactForest(const RandomForestModel& forest) {
       }
       local[i] = static_cast<std::int32_t>(count++);
     }
-    if (count > 32767) throw std::invalid_argument(fmt::format("compact forest: tree {} has {} internal nodes (at most 32767)", t, count));
+    if (count > 32767)
+      throw std::invalid_argument(
+          fmt::format("compact forest: tree {} has {} internal nodes (at most 32767)", t, count));
     c.tree_offset.push_back(static_cast<std::uint32_t>(c.nodes_f32.size()));
     const auto ref = [&](std::size_t i) -> std::int16_t {
       const ForestNode& n = forest.nodes[i];
@@ -75,7 +79,8 @@ CompactForest BuildCompactForest(const RandomForestModel& forest) {
   c.nodes_i16.reserve(c.nodes_f32.size());
   for (const auto& f : c.nodes_f32) {
     const auto j = static_cast<std::size_t>(f.feature);
-    c.nodes_i16.push_back({QuantiseForestFeature(f.threshold, c.quant_offset[j], c.quant_scale[j]), f.feature, f.left, f.right});
+    c.nodes_i16.push_back(
+        {QuantiseForestFeature(f.threshold, c.quant_offset[j], c.quant_scale[j]), f.feature, f.left, f.right});
   }
   const auto v32 = ValidateCompactForest(c.ViewF32());
   if (!v32) throw std::logic_error(v32.error().message);

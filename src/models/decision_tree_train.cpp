@@ -29,8 +29,9 @@ std::size_t DecisionTreeLeaf(const RandomForestModel& tree, std::span<const doub
   return i;
 }
 
-DecisionTreeModel TrainDecisionTree(std::span<const double> X, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                                    std::size_t num_classes, const DecisionTreeParams& params) {
+DecisionTreeModel TrainDecisionTree(std::span<const double> X, std::size_t rows, std::size_t dim,
+                                    std::span<const std::int32_t> y, std::size_t num_classes,
+                                    const DecisionTreeParams& params) {
   DecisionTreeModel m;
   m.tree = TrainRandomForest(X, rows, dim, y, num_classes, DecisionTreeForestParams(params, dim));
   const std::size_t k = num_classes;

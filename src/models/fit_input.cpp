@@ -16,10 +16,11 @@ void ValidateFitInput(std::string_view where, std::span<const double> X_row_majo
   if (dim == 0) throw std::invalid_argument(fmt::format("{}: dim must be > 0", where));
   if (num_classes == 0) throw std::invalid_argument(fmt::format("{}: num_classes must be > 0", where));
   if (X_row_major.size() != rows * dim) {
-    throw std::invalid_argument(
-        fmt::format("{}: X has {} values, expected rows * dim = {} * {} = {}", where, X_row_major.size(), rows, dim, rows * dim));
+    throw std::invalid_argument(fmt::format("{}: X has {} values, expected rows * dim = {} * {} = {}", where,
+                                            X_row_major.size(), rows, dim, rows * dim));
   }
-  if (y.size() != rows) throw std::invalid_argument(fmt::format("{}: y has {} labels, expected one per row ({})", where, y.size(), rows));
+  if (y.size() != rows)
+    throw std::invalid_argument(fmt::format("{}: y has {} labels, expected one per row ({})", where, y.size(), rows));
   for (std::size_t r = 0; r < rows; ++r) {
     const double* row = X_row_major.data() + r * dim;
     for (std::size_t j = 0; j < dim; ++j) {

@@ -86,7 +86,8 @@ std::size_t FactorCovariances(std::span<const double> covariances, std::size_t k
 }
 
 /// ln N(x | mu, Sigma) through the factor (header formula); `z` is dim values of scratch.
-double LogGaussian(const double* x, const double* mu, const double* factor, std::size_t dim, CovarianceType type, double* z) {
+double LogGaussian(const double* x, const double* mu, const double* factor, std::size_t dim, CovarianceType type,
+                   double* z) {
   double quad = 0.0;
   double log_det_half = 0.0;
   if (type == CovarianceType::kFull) {
@@ -127,8 +128,8 @@ struct Mixture {
 
 /// E step (eq. 9.23 in log space) over all rows: fills resp (rows x k) and returns the mean
 /// log-likelihood per sample (eq. 9.28 divided by N).
-double EStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::size_t k, CovarianceType type, const Mixture& m,
-             std::vector<double>& resp, std::vector<double>& scratch) {
+double EStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::size_t k, CovarianceType type,
+             const Mixture& m, std::vector<double>& resp, std::vector<double>& scratch) {
   const std::size_t stride = CovarianceStride(type, dim);
   std::vector<double> log_w(k);
   for (std::size_t c = 0; c < k; ++c) log_w[c] = std::log(m.weights[c]);
@@ -137,7 +138,8 @@ double EStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::
     const double* x = X.data() + r * dim;
     double* g = resp.data() + r * k;
     for (std::size_t c = 0; c < k; ++c) {
-      g[c] = log_w[c] + LogGaussian(x, m.means.data() + c * dim, m.factors.data() + c * stride, dim, type, scratch.data());
+      g[c] =
+          log_w[c] + LogGaussian(x, m.means.data() + c * dim, m.factors.data() + c * stride, dim, type, scratch.data());
     }
     const double lse = LogSumExp(std::span<const double>(g, k));
     for (std::size_t c = 0; c < k; ++c) g[c] = std::exp(g[c] - lse);
@@ -148,8 +150,8 @@ double EStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::
 
 /// M step, eqs. 9.24-9.27, with sklearn's N_k + 10 eps and reg_covar on the diagonal. The full
 /// covariance is accumulated on its lower triangle and mirrored, so it is exactly symmetric.
-void MStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::size_t k, CovarianceType type, double reg_covar,
-           const std::vector<double>& resp, Mixture& m, std::vector<double>& diff) {
+void MStep(std::span<const double> X, std::size_t rows, std::size_t dim, std::size_t k, CovarianceType type,
+           double reg_covar, const std::vector<double>& resp, Mixture& m, std::vector<double>& diff) {
   const std::size_t stride = CovarianceStride(type, dim);
   std::vector<double> nk(k, 0.0);
   m.weights.assign(k, 0.0);
@@ -222,7 +224,8 @@ std::vector<std::size_t> SeedsUnchecked(std::span<const double> X, std::size_t r
   };
   take(rng.UniformIndex(rows));
   std::vector<double> closest(rows), cumulative(rows), candidate(rows), best(rows);
-  for (std::size_t r = 0; r < rows; ++r) closest[r] = SquaredDistance(X.data() + r * dim, X.data() + chosen[0] * dim, dim);
+  for (std::size_t r = 0; r < rows; ++r)
+    closest[r] = SquaredDistance(X.data() + r * dim, X.data() + chosen[0] * dim, dim);
   const std::size_t trials = 2 + static_cast<std::size_t>(std::log(static_cast<double>(k)));
   while (chosen.size() < k) {
     double running = 0.0;
@@ -263,7 +266,8 @@ std::vector<std::size_t> SeedsUnchecked(std::span<const double> X, std::size_t r
 }
 
 /// The k-means++ start: seeds, nearest-seed hard assignment (ties to the lowest seed index), M step.
-Mixture SeededStart(std::span<const double> X, std::size_t rows, std::size_t dim, const GaussianMixtureParams& p, std::uint64_t seed) {
+Mixture SeededStart(std::span<const double> X, std::size_t rows, std::size_t dim, const GaussianMixtureParams& p,
+                    std::uint64_t seed) {
   const std::size_t k = p.n_components;
   const std::vector<std::size_t> seeds = SeedsUnchecked(X, rows, dim, k, seed);
   std::vector<double> resp(rows * k, 0.0);
@@ -301,8 +305,8 @@ void CheckFinite(std::string_view where, std::string_view field, std::span<const
 }
 
 /// Symmetry (full) and positive definiteness of k covariances; fills `factors`.
-void CheckCovariances(std::string_view where, std::string_view field, std::span<const double> cov, std::size_t k, std::size_t dim,
-                      CovarianceType type, std::vector<double>& factors) {
+void CheckCovariances(std::string_view where, std::string_view field, std::span<const double> cov, std::size_t k,
+                      std::size_t dim, CovarianceType type, std::vector<double>& factors) {
   CheckFinite(where, field, cov);
   if (type == CovarianceType::kFull) {
     for (std::size_t c = 0; c < k; ++c) {
@@ -311,8 +315,8 @@ void CheckCovariances(std::string_view where, std::string_view field, std::span<
         for (std::size_t j = 0; j < i; ++j) {
           const double scale = std::sqrt(std::abs(a[i * dim + i] * a[j * dim + j]));
           if (!(std::abs(a[i * dim + j] - a[j * dim + i]) <= 1e-8 * scale)) {
-            Fail(where, fmt::format("{}: component {} is not symmetric ([{}][{}] = {} vs [{}][{}] = {})", field, c, i, j,
-                                    a[i * dim + j], j, i, a[j * dim + i]));
+            Fail(where, fmt::format("{}: component {} is not symmetric ([{}][{}] = {} vs [{}][{}] = {})", field, c, i,
+                                    j, a[i * dim + j], j, i, a[j * dim + i]));
           }
         }
       }
@@ -328,12 +332,14 @@ void CheckModelShape(std::string_view where, const GaussianMixtureModel& m) {
   if (m.weights.size() != m.n_components || m.means.size() != m.n_components * m.dim ||
       m.covariances.size() != m.n_components * stride) {
     Fail(where, fmt::format("inconsistent model: {} weights, {} means, {} covariance values for k = {}, dim = {} ({})",
-                            m.weights.size(), m.means.size(), m.covariances.size(), m.n_components, m.dim, CovarianceName(m.covariance)));
+                            m.weights.size(), m.means.size(), m.covariances.size(), m.n_components, m.dim,
+                            CovarianceName(m.covariance)));
   }
 }
 
 /// The factors to use: the cached ones if their size fits, otherwise computed into `local`.
-const std::vector<double>& ModelFactors(std::string_view where, const GaussianMixtureModel& m, std::vector<double>& local) {
+const std::vector<double>& ModelFactors(std::string_view where, const GaussianMixtureModel& m,
+                                        std::vector<double>& local) {
   CheckModelShape(where, m);
   if (m.cholesky.size() == m.covariances.size()) return m.cholesky;
   const std::size_t bad = FactorCovariances(m.covariances, m.n_components, m.dim, m.covariance, local);
@@ -348,8 +354,8 @@ void CheckPoint(std::string_view where, const GaussianMixtureModel& m, std::span
   }
 }
 
-void WeightedLogProbUnchecked(const GaussianMixtureModel& m, const std::vector<double>& factors, const double* x, double* out,
-                              double* scratch) {
+void WeightedLogProbUnchecked(const GaussianMixtureModel& m, const std::vector<double>& factors, const double* x,
+                              double* out, double* scratch) {
   const std::size_t stride = CovarianceStride(m.covariance, m.dim);
   for (std::size_t c = 0; c < m.n_components; ++c) {
     out[c] = std::log(m.weights[c]) +
@@ -384,7 +390,8 @@ double GetDouble(const json& j, const char* name) {
 std::vector<double> GetDoubles(const json& j, const char* name, std::size_t expected) {
   const json& a = Field(j, name);
   if (!a.is_array()) Fail(kFromJson, fmt::format("field '{}' must be an array", name));
-  if (a.size() != expected) Fail(kFromJson, fmt::format("field '{}' has {} values, expected {}", name, a.size(), expected));
+  if (a.size() != expected)
+    Fail(kFromJson, fmt::format("field '{}' has {} values, expected {}", name, a.size(), expected));
   std::vector<double> out(expected);
   for (std::size_t i = 0; i < expected; ++i) {
     if (!a[i].is_number()) Fail(kFromJson, fmt::format("field '{}'[{}] must be a number", name, i));
@@ -411,7 +418,8 @@ void GaussianMixtureModel::WeightedLogProb(std::span<const double> x, std::span<
   std::vector<double> local;
   const std::vector<double>& f = ModelFactors(kWhere, *this, local);
   CheckPoint(kWhere, *this, x);
-  if (out.size() != n_components) Fail(kWhere, fmt::format("out has {} values, expected n_components = {}", out.size(), n_components));
+  if (out.size() != n_components)
+    Fail(kWhere, fmt::format("out has {} values, expected n_components = {}", out.size(), n_components));
   std::vector<double> scratch(dim);
   WeightedLogProbUnchecked(*this, f, x.data(), out.data(), scratch.data());
 }
@@ -445,7 +453,8 @@ void GaussianMixtureModel::PredictProba(std::span<const double> x, std::span<dou
   std::vector<double> local;
   const std::vector<double>& f = ModelFactors(kWhere, *this, local);
   CheckPoint(kWhere, *this, x);
-  if (out.size() != n_components) Fail(kWhere, fmt::format("out has {} values, expected n_components = {}", out.size(), n_components));
+  if (out.size() != n_components)
+    Fail(kWhere, fmt::format("out has {} values, expected n_components = {}", out.size(), n_components));
   std::vector<double> scratch(dim);
   WeightedLogProbUnchecked(*this, f, x.data(), out.data(), scratch.data());
   const double lse = LogSumExp(out);
@@ -468,8 +477,8 @@ std::int32_t GaussianMixtureModel::Predict(std::span<const double> x) const {
 
 // ---- seeding and fit
 
-std::vector<std::size_t> KMeansPlusPlusSeeds(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::size_t k,
-                                             std::uint64_t seed) {
+std::vector<std::size_t> KMeansPlusPlusSeeds(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                                             std::size_t k, std::uint64_t seed) {
   constexpr std::string_view kWhere = "KMeansPlusPlusSeeds";
   CheckMatrix(kWhere, X_row_major, rows, dim);
   if (k == 0) Fail(kWhere, "k must be > 0");
@@ -493,7 +502,8 @@ GaussianMixtureModel FitGaussianMixture(std::span<const double> X_row_major, std
   if (!(params.reg_covar >= 0.0) || !std::isfinite(params.reg_covar)) {
     Fail(kWhere, fmt::format("params.reg_covar = {} must be finite and >= 0", params.reg_covar));
   }
-  if (!(params.tol >= 0.0) || !std::isfinite(params.tol)) Fail(kWhere, fmt::format("params.tol = {} must be finite and >= 0", params.tol));
+  if (!(params.tol >= 0.0) || !std::isfinite(params.tol))
+    Fail(kWhere, fmt::format("params.tol = {} must be finite and >= 0", params.tol));
   if (params.max_iter < 0) Fail(kWhere, fmt::format("params.max_iter = {} must be >= 0", params.max_iter));
   if (params.n_init < 1) Fail(kWhere, fmt::format("params.n_init = {} must be >= 1", params.n_init));
 
@@ -512,7 +522,8 @@ GaussianMixtureModel FitGaussianMixture(std::span<const double> X_row_major, std
                type == CovarianceType::kFull ? "n_components x dim x dim" : "n_components x dim");
     if (!init->weights.empty()) CheckWeights(kWhere, "init->weights", init->weights);
     CheckFinite(kWhere, "init->means", init->means);
-    if (!init->covariances.empty()) CheckCovariances(kWhere, "init->covariances", init->covariances, k, dim, type, init_factors);
+    if (!init->covariances.empty())
+      CheckCovariances(kWhere, "init->covariances", init->covariances, k, dim, type, init_factors);
     all_given = !init->weights.empty() && !init->means.empty() && !init->covariances.empty();
   }
 
@@ -537,9 +548,11 @@ GaussianMixtureModel FitGaussianMixture(std::span<const double> X_row_major, std
     }
     const std::size_t bad_start = FactorCovariances(m.covariances, k, dim, type, m.factors);
     if (bad_start < k) {
-      Fail(kWhere, fmt::format("the starting covariance of component {} (start {}) is not positive definite with params.reg_covar = "
-                               "{}: fewer than dim + 1 = {} distinct rows are nearest to its seed",
-                               bad_start, s, params.reg_covar, dim + 1));
+      Fail(kWhere,
+           fmt::format(
+               "the starting covariance of component {} (start {}) is not positive definite with params.reg_covar = "
+               "{}: fewer than dim + 1 = {} distinct rows are nearest to its seed",
+               bad_start, s, params.reg_covar, dim + 1));
     }
     double bound = -kInf;
     bool converged = false;
@@ -553,14 +566,17 @@ GaussianMixtureModel FitGaussianMixture(std::span<const double> X_row_major, std
       MStep(X_row_major, rows, dim, k, type, params.reg_covar, resp, m, scratch);
       const std::size_t bad = FactorCovariances(m.covariances, k, dim, type, m.factors);
       if (bad < k) {
-        Fail(kWhere, fmt::format("the covariance of component {} is not positive definite after iteration {} (start {}) even with "
-                                 "params.reg_covar = {}: the component collapsed onto fewer than dim + 1 = {} distinct rows; "
-                                 "increase reg_covar",
-                                 bad, it, s, params.reg_covar, dim + 1));
+        Fail(kWhere,
+             fmt::format(
+                 "the covariance of component {} is not positive definite after iteration {} (start {}) even with "
+                 "params.reg_covar = {}: the component collapsed onto fewer than dim + 1 = {} distinct rows; "
+                 "increase reg_covar",
+                 bad, it, s, params.reg_covar, dim + 1));
       }
       iter = it;
       if (!std::isfinite(bound)) {
-        Fail(kWhere, fmt::format("the log-likelihood is not finite ({}) at iteration {} (start {}): the data overflow", bound, it, s));
+        Fail(kWhere, fmt::format("the log-likelihood is not finite ({}) at iteration {} (start {}): the data overflow",
+                                 bound, it, s));
       }
       if (std::abs(bound - previous) < params.tol) {
         converged = true;
@@ -635,7 +651,8 @@ GaussianMixtureModel GaussianMixtureFromJson(const json& j) {
   if (!conv.is_boolean()) Fail(kFromJson, "field 'converged' must be true or false");
   m.converged = conv.get<bool>();
   const json& it = Field(j, "n_iter");
-  if (!it.is_number_integer() || it.get<std::int64_t>() < 0 || it.get<std::int64_t>() > std::numeric_limits<int>::max()) {
+  if (!it.is_number_integer() || it.get<std::int64_t>() < 0 ||
+      it.get<std::int64_t>() > std::numeric_limits<int>::max()) {
     Fail(kFromJson, "field 'n_iter' must be an integer in 0..INT_MAX");
   }
   m.n_iter = it.get<int>();

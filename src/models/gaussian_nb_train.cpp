@@ -27,10 +27,12 @@ struct Sum {
 }  // namespace
 
 GaussianNbModel TrainGaussianNb(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
-                                std::span<const std::int32_t> y, std::size_t num_classes, const GaussianNbParams& params) {
+                                std::span<const std::int32_t> y, std::size_t num_classes,
+                                const GaussianNbParams& params) {
   ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
   if (!(params.var_smoothing >= 0.0) || !std::isfinite(params.var_smoothing)) {
-    throw std::invalid_argument(fmt::format("{}: var_smoothing = {} must be finite and >= 0", kWhere, params.var_smoothing));
+    throw std::invalid_argument(
+        fmt::format("{}: var_smoothing = {} must be finite and >= 0", kWhere, params.var_smoothing));
   }
   const double* X = X_row_major.data();
   // epsilon = var_smoothing * max_j Var(X_j) over all rows.

@@ -23,8 +23,8 @@ void LabelledSet::Add(std::span<const double> x, std::int32_t label) {
   }
   for (std::size_t j = 0; j < x.size(); ++j) {
     if (!std::isfinite(x[j])) {
-      throw std::invalid_argument("LabelledSet::Add: value " + std::to_string(j) + " of row " +
-                                  std::to_string(rows()) + " is not finite");
+      throw std::invalid_argument("LabelledSet::Add: value " + std::to_string(j) + " of row " + std::to_string(rows()) +
+                                  " is not finite");
     }
   }
   features_.insert(features_.end(), x.begin(), x.end());

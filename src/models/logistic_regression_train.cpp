@@ -21,7 +21,11 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 class Objective {
  public:
   Objective(const RowMatrix& z, const std::vector<std::int32_t>& unit, std::size_t k, double C)
-      : z_(z), unit_(unit), k_(k), n_(static_cast<double>(z.rows())), inv_cn_(1.0 / (C * static_cast<double>(z.rows()))) {}
+      : z_(z),
+        unit_(unit),
+        k_(k),
+        n_(static_cast<double>(z.rows())),
+        inv_cn_(1.0 / (C * static_cast<double>(z.rows()))) {}
 
   double operator()(const Eigen::VectorXd& theta, Eigen::VectorXd& grad) const {
     const auto d = static_cast<Eigen::Index>(z_.cols());
@@ -60,9 +64,11 @@ class Objective {
 }  // namespace
 
 void ValidateLogisticRegressionParams(const char* where, const LogisticRegressionParams& p) {
-  if (!(p.C > 0.0) || !std::isfinite(p.C)) throw std::invalid_argument(fmt::format("{}: params.C = {} must be a finite number > 0", where, p.C));
+  if (!(p.C > 0.0) || !std::isfinite(p.C))
+    throw std::invalid_argument(fmt::format("{}: params.C = {} must be a finite number > 0", where, p.C));
   if (!(p.tolerance > 0.0) || !std::isfinite(p.tolerance)) {
-    throw std::invalid_argument(fmt::format("{}: params.tolerance = {} must be a finite number > 0", where, p.tolerance));
+    throw std::invalid_argument(
+        fmt::format("{}: params.tolerance = {} must be a finite number > 0", where, p.tolerance));
   }
   if (p.max_iter == 0) throw std::invalid_argument(fmt::format("{}: params.max_iter = 0 must be >= 1", where));
 }
@@ -95,7 +101,8 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X, std::
   for (std::size_t i = 0; i < rows; ++i) {
     for (std::size_t j = 0; j < dim; ++j) {
       const double v = X[i * dim + j];
-      z(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = params.standardize ? (v - m.mean[j]) / m.scale[j] : v;
+      z(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          params.standardize ? (v - m.mean[j]) / m.scale[j] : v;
     }
   }
   std::vector<std::int32_t> unit(rows);
@@ -183,7 +190,8 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X, std::
   return m;
 }
 
-std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& m, std::span<const double> x, std::span<double> out) {
+std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& m, std::span<const double> x,
+                                            std::span<double> out) {
   std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(m.num_classes), 0.0);
   const std::size_t k = m.classes.size();
   if (k == 1) {

@@ -17,8 +17,8 @@ namespace {
 constexpr std::size_t kStackUnits = 256;
 
 /// out (rows x n_out) = in (rows x n_in) W (n_in x n_out) + 1 b^T, all row-major.
-void Affine(const double* in, std::size_t rows, std::size_t n_in, const std::vector<double>& w, const std::vector<double>& b,
-            std::size_t n_out, double* out) {
+void Affine(const double* in, std::size_t rows, std::size_t n_in, const std::vector<double>& w,
+            const std::vector<double>& b, std::size_t n_out, double* out) {
   for (std::size_t i = 0; i < rows; ++i) {
     double* z = out + i * n_out;
     std::copy(b.begin(), b.end(), z);
@@ -62,11 +62,13 @@ void ValidateMlpParams(const char* where, const MlpParams& p) {
   };
   for (std::size_t l = 0; l < p.hidden.size(); ++l) {
     if (p.hidden[l] == 0 || p.hidden[l] > kMaxMlpLayerUnits) {
-      throw std::invalid_argument(fmt::format("{}: params.hidden[{}] = {} must be in 1..{}", where, l, p.hidden[l], kMaxMlpLayerUnits));
+      throw std::invalid_argument(
+          fmt::format("{}: params.hidden[{}] = {} must be in 1..{}", where, l, p.hidden[l], kMaxMlpLayerUnits));
     }
   }
   if (!(p.dropout >= 0.0 && p.dropout < 1.0)) fail("dropout", p.dropout, "in [0, 1)");
-  if (!(p.learning_rate > 0.0) || !std::isfinite(p.learning_rate)) fail("learning_rate", p.learning_rate, "a finite number > 0");
+  if (!(p.learning_rate > 0.0) || !std::isfinite(p.learning_rate))
+    fail("learning_rate", p.learning_rate, "a finite number > 0");
   if (!(p.beta1 >= 0.0 && p.beta1 < 1.0)) fail("beta1", p.beta1, "in [0, 1)");
   if (!(p.beta2 >= 0.0 && p.beta2 < 1.0)) fail("beta2", p.beta2, "in [0, 1)");
   if (!(p.epsilon > 0.0) || !std::isfinite(p.epsilon)) fail("epsilon", p.epsilon, "a finite number > 0");
@@ -149,7 +151,8 @@ double MlpLoss(const MlpNetwork& net, const MlpForwardCache& cache, std::span<co
   return loss + alpha / (2.0 * b) * squares;
 }
 
-MlpGradients MlpBackward(const MlpNetwork& net, const MlpForwardCache& cache, std::span<const std::int32_t> y, double alpha) {
+MlpGradients MlpBackward(const MlpNetwork& net, const MlpForwardCache& cache, std::span<const std::int32_t> y,
+                         double alpha) {
   const std::size_t batch = cache.batch;
   const auto b = static_cast<double>(batch);
   MlpGradients g = ZerosLike(net);
@@ -206,7 +209,8 @@ void MlpAdamStep(MlpNetwork& net, const MlpGradients& grad, AdamState& s, const 
   const auto t = static_cast<double>(s.t);
   const double c1 = 1.0 - std::pow(p.beta1, t);
   const double c2 = 1.0 - std::pow(p.beta2, t);
-  const auto update = [&](std::vector<double>& theta, const std::vector<double>& g, std::vector<double>& m, std::vector<double>& v) {
+  const auto update = [&](std::vector<double>& theta, const std::vector<double>& g, std::vector<double>& m,
+                          std::vector<double>& v) {
     for (std::size_t i = 0; i < theta.size(); ++i) {
       /// [KB15, Algorithm 1]: m_t = b1 m_{t-1} + (1 - b1) g_t;  v_t = b2 v_{t-1} + (1 - b2) g_t^2;
       /// m^_t = m_t / (1 - b1^t);  v^_t = v_t / (1 - b2^t);  theta_t = theta_{t-1} - lr m^_t / (sqrt(v^_t) + eps).
@@ -274,7 +278,8 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
         yb[r] = unit_of[static_cast<std::size_t>(y[i])];
       }
       const std::span<const std::int32_t> ys(yb.data(), nb);
-      const MlpForwardCache cache = MlpForward(m.net, std::span<const double>(xb.data(), nb * dim), nb, params.dropout, &rng);
+      const MlpForwardCache cache =
+          MlpForward(m.net, std::span<const double>(xb.data(), nb * dim), nb, params.dropout, &rng);
       loss_sum += MlpLoss(m.net, cache, ys, params.alpha) * static_cast<double>(nb);
       MlpAdamStep(m.net, MlpBackward(m.net, cache, ys, params.alpha), adam, params);
     }
@@ -282,13 +287,15 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
     // decay under the L2 term towards 0 and go subnormal, which slowed later epochs about 6x and
     // single-sample predict 5x (2.0 against 0.4 us; measured by bench/compare_wheel_energy.py).
     // A subnormal is below 2.2e-308, so flushing moves no output by a representable amount.
-    for (auto* group : {&m.net.weights, &m.net.biases, &adam.m.weights, &adam.m.biases, &adam.v.weights, &adam.v.biases})
+    for (auto* group :
+         {&m.net.weights, &m.net.biases, &adam.m.weights, &adam.m.biases, &adam.v.weights, &adam.v.biases})
       for (auto& layer : *group)
         for (double& w : layer)
           if (std::fpclassify(w) == FP_SUBNORMAL) w = 0.0;
     m.final_loss = loss_sum / static_cast<double>(rows);
     if (!std::isfinite(m.final_loss)) {
-      throw std::runtime_error(fmt::format("{}: the training loss diverged at epoch {} (lower params.learning_rate)", kWhere, epoch));
+      throw std::runtime_error(
+          fmt::format("{}: the training loss diverged at epoch {} (lower params.learning_rate)", kWhere, epoch));
     }
     if (progress) progress(epoch + 1, params.epochs);
   }

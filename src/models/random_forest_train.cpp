@@ -46,7 +46,8 @@ FeatureBins MakeBins(std::vector<float> column, std::size_t max_bins) {
   }
   FeatureBins bins;
   if (max_bins == 0 || distinct.size() <= max_bins) {
-    for (std::size_t b = 0; b + 1 < distinct.size(); ++b) bins.edges.push_back(MidpointThreshold(distinct[b], distinct[b + 1]));
+    for (std::size_t b = 0; b + 1 < distinct.size(); ++b)
+      bins.edges.push_back(MidpointThreshold(distinct[b], distinct[b + 1]));
     bins.values = std::move(distinct);
     return bins;
   }
@@ -393,7 +394,8 @@ RandomForestModel Grow(Prepared<Code>& data, std::span<const float> values, cons
   std::size_t total = 0;
   for (const auto& t : trees) total += t.nodes.size();
   if (total > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
-    throw std::length_error(fmt::format("{}: the forest has {} nodes, more than an int32 index can address", kWhere, total));
+    throw std::length_error(
+        fmt::format("{}: the forest has {} nodes, more than an int32 index can address", kWhere, total));
   }
   model.nodes.reserve(total);
   model.feature_importances.assign(data.dim, 0.0);
@@ -439,18 +441,23 @@ RandomForestModel TrainRandomForest(std::span<const double> X_row_major, std::si
                                     const RandomForestParams& params, const FitProgress& progress) {
   ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
   if (params.num_trees == 0) throw std::invalid_argument(fmt::format("{}: num_trees must be >= 1", kWhere));
-  if (params.min_samples_split < 2) throw std::invalid_argument(fmt::format("{}: min_samples_split must be >= 2", kWhere));
-  if (params.min_samples_leaf < 1) throw std::invalid_argument(fmt::format("{}: min_samples_leaf must be >= 1", kWhere));
+  if (params.min_samples_split < 2)
+    throw std::invalid_argument(fmt::format("{}: min_samples_split must be >= 2", kWhere));
+  if (params.min_samples_leaf < 1)
+    throw std::invalid_argument(fmt::format("{}: min_samples_leaf must be >= 1", kWhere));
   if (params.max_features > dim) {
-    throw std::invalid_argument(fmt::format("{}: max_features = {} exceeds dim = {}", kWhere, params.max_features, dim));
+    throw std::invalid_argument(
+        fmt::format("{}: max_features = {} exceeds dim = {}", kWhere, params.max_features, dim));
   }
   if (params.max_bins == 1 || params.max_bins > 65536) {
-    throw std::invalid_argument(fmt::format("{}: max_bins = {} must be 0 (exact) or in 2..65536", kWhere, params.max_bins));
+    throw std::invalid_argument(
+        fmt::format("{}: max_bins = {} must be 0 (exact) or in 2..65536", kWhere, params.max_bins));
   }
   if (rows >= (std::size_t{1} << 32)) throw std::invalid_argument(fmt::format("{}: more than 2^32 - 1 rows", kWhere));
   const std::size_t max_features =
-      params.max_features != 0 ? params.max_features
-                               : std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(std::sqrt(static_cast<double>(dim)))));
+      params.max_features != 0
+          ? params.max_features
+          : std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(std::sqrt(static_cast<double>(dim)))));
   const std::size_t threads =
       params.threads != 0 ? params.threads : std::max<std::size_t>(1, std::thread::hardware_concurrency());
 

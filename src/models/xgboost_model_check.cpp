@@ -58,12 +58,18 @@ class UbjReader {
 
   std::int64_t Integer(char type) {
     switch (type) {
-      case 'i': return static_cast<std::int8_t>(BigEndian(1, "int8"));
-      case 'U': return static_cast<std::int64_t>(BigEndian(1, "uint8"));
-      case 'I': return static_cast<std::int16_t>(BigEndian(2, "int16"));
-      case 'l': return static_cast<std::int32_t>(BigEndian(4, "int32"));
-      case 'L': return static_cast<std::int64_t>(BigEndian(8, "int64"));
-      default: Fail(fmt::format("expected an integer marker (i U I l L), found {}", Shown(type)));
+      case 'i':
+        return static_cast<std::int8_t>(BigEndian(1, "int8"));
+      case 'U':
+        return static_cast<std::int64_t>(BigEndian(1, "uint8"));
+      case 'I':
+        return static_cast<std::int16_t>(BigEndian(2, "int16"));
+      case 'l':
+        return static_cast<std::int32_t>(BigEndian(4, "int32"));
+      case 'L':
+        return static_cast<std::int64_t>(BigEndian(8, "int64"));
+      default:
+        Fail(fmt::format("expected an integer marker (i U I l L), found {}", Shown(type)));
     }
   }
 
@@ -91,40 +97,66 @@ class UbjReader {
   // The smallest number of bytes a value of this type takes after its marker (0: unknown type).
   static std::size_t MinSize(char type) {
     switch (type) {
-      case 'i': case 'U': case 'C': return 1;
-      case 'I': return 2;
-      case 'l': case 'd': return 4;
-      case 'L': case 'D': return 8;
-      case 'S': case 'H': return 2;  // a length marker and its value
-      case '[': case '{': return 1;  // the body of an empty container: its closing bracket
-      default: return 0;
+      case 'i':
+      case 'U':
+      case 'C':
+        return 1;
+      case 'I':
+        return 2;
+      case 'l':
+      case 'd':
+        return 4;
+      case 'L':
+      case 'D':
+        return 8;
+      case 'S':
+      case 'H':
+        return 2;  // a length marker and its value
+      case '[':
+      case '{':
+        return 1;  // the body of an empty container: its closing bracket
+      default:
+        return 0;
     }
   }
 
   json Value(char type, std::size_t depth) {
     switch (type) {
-      case 'Z': return nullptr;
-      case 'T': return true;
-      case 'F': return false;
-      case 'i': case 'U': case 'I': case 'l': case 'L': return Integer(type);
+      case 'Z':
+        return nullptr;
+      case 'T':
+        return true;
+      case 'F':
+        return false;
+      case 'i':
+      case 'U':
+      case 'I':
+      case 'l':
+      case 'L':
+        return Integer(type);
       case 'd': {
         const auto bits = static_cast<std::uint32_t>(BigEndian(4, "float32"));
         return static_cast<double>(std::bit_cast<float>(bits));
       }
-      case 'D': return std::bit_cast<double>(BigEndian(8, "float64"));
-      case 'C': return std::string(1, static_cast<char>(Byte("a char")));
-      case 'S': return Text(Length("string length", 1));
+      case 'D':
+        return std::bit_cast<double>(BigEndian(8, "float64"));
+      case 'C':
+        return std::string(1, static_cast<char>(Byte("a char")));
+      case 'S':
+        return Text(Length("string length", 1));
       case 'H': {
         std::string digits = Text(Length("high-precision number length", 1));
         json v = json::parse(digits, nullptr, /*allow_exceptions=*/false);
         if (!v.is_number()) Fail("a high-precision number that is not a number");
         return v;
       }
-      case '[': case '{': {
+      case '[':
+      case '{': {
         if (depth >= max_depth_) Fail(fmt::format("nested deeper than {} containers", max_depth_));
         return Container(type == '{', depth + 1);
       }
-      default: Fail(fmt::format("unknown marker {}", Shown(type)));
+      default:
+        Fail(fmt::format("unknown marker {}", Shown(type)));
     }
   }
 
@@ -136,8 +168,12 @@ class UbjReader {
     if (pos_ < b_.size() && b_[pos_] == '$') {
       ++pos_;
       type = Marker("a container element type");
-      if (MinSize(type) == 0) Fail(fmt::format("container element type {} is refused (no payload, or unknown)", Shown(type)));
-      if (Marker("'#' after a container type") != '#') { --pos_; Fail("expected '#' after a container type"); }
+      if (MinSize(type) == 0)
+        Fail(fmt::format("container element type {} is refused (no payload, or unknown)", Shown(type)));
+      if (Marker("'#' after a container type") != '#') {
+        --pos_;
+        Fail("expected '#' after a container type");
+      }
       counted = true;
       // Each element takes at least MinSize bytes (plus a key of >= 2 bytes in an object).
       count = Length("container count", MinSize(type) + (object ? 2 : 0));
@@ -235,8 +271,8 @@ void ExpectString(const json& j, const std::string& field, const char* key, std:
 }
 
 // An array of exactly n integers in [lo, hi].
-std::vector<std::int64_t> Integers(const json& tree, const std::string& field, const char* key, std::size_t n, std::int64_t lo,
-                                   std::int64_t hi) {
+std::vector<std::int64_t> Integers(const json& tree, const std::string& field, const char* key, std::size_t n,
+                                   std::int64_t lo, std::int64_t hi) {
   const json& a = Array(tree, field, key);
   const std::string where = field + "." + key;
   if (a.size() != n) Bad(where, fmt::format("has {} entries, num_nodes is {}", a.size(), n));
@@ -271,7 +307,8 @@ void CheckTree(const json& tree, const std::string& field, std::size_t index, st
   const std::string pfield = field + ".tree_param";
   constexpr std::int64_t kMaxNodes = std::numeric_limits<std::int32_t>::max() / 2;
   const auto n = static_cast<std::size_t>(IntegerString(param, pfield, "num_nodes", 1, kMaxNodes));
-  const auto deleted = static_cast<std::size_t>(IntegerString(param, pfield, "num_deleted", 0, static_cast<std::int64_t>(n) - 1));
+  const auto deleted =
+      static_cast<std::size_t>(IntegerString(param, pfield, "num_deleted", 0, static_cast<std::int64_t>(n) - 1));
   if (IntegerString(param, pfield, "num_feature", 1, num_feature) != num_feature) {
     Bad(pfield + ".num_feature", fmt::format("differs from learner_model_param.num_feature = {}", num_feature));
   }
@@ -301,17 +338,22 @@ void CheckTree(const json& tree, const std::string& field, std::size_t index, st
     todo.pop_back();
     ++reached;
     if ((left[i] < 0) != (right[i] < 0)) {
-      Bad(fmt::format("{}.left_children[{}]", field, i), fmt::format("node {} has one child ({}, {}), expected two or none", i, left[i], right[i]));
+      Bad(fmt::format("{}.left_children[{}]", field, i),
+          fmt::format("node {} has one child ({}, {}), expected two or none", i, left[i], right[i]));
     }
     if (left[i] < 0) continue;
     if (split[i] >= num_feature) {
-      Bad(fmt::format("{}.split_indices[{}]", field, i), fmt::format("feature {} of a model with {} features", split[i], num_feature));
+      Bad(fmt::format("{}.split_indices[{}]", field, i),
+          fmt::format("feature {} of a model with {} features", split[i], num_feature));
     }
     for (const std::int64_t c : {left[i], right[i]}) {
       const auto ci = static_cast<std::size_t>(c);
-      if (seen[ci] != 0) Bad(fmt::format("{}.left_children[{}]", field, i), fmt::format("node {} is reached twice (a cycle or a shared node)", c));
+      if (seen[ci] != 0)
+        Bad(fmt::format("{}.left_children[{}]", field, i),
+            fmt::format("node {} is reached twice (a cycle or a shared node)", c));
       if (parents[ci] != static_cast<std::int64_t>(i)) {
-        Bad(fmt::format("{}.parents[{}]", field, ci), fmt::format("node {} is a child of {}, its parent field says {}", c, i, parents[ci]));
+        Bad(fmt::format("{}.parents[{}]", field, ci),
+            fmt::format("node {} is a child of {}, its parent field says {}", c, i, parents[ci]));
       }
       seen[ci] = 1;
       todo.push_back(ci);
@@ -338,13 +380,15 @@ void CheckXgboostModel(const nlohmann::json& model, std::size_t num_outputs) {
   const json& learner = Object(model, "model", "learner");
   const json& lparam = Object(learner, "learner", "learner_model_param");
   const std::string lp = "learner.learner_model_param";
-  if (IntegerString(lparam, lp, "num_class", 0, 1 << 20) != k) Bad(lp + ".num_class", fmt::format("expected {} (the trained classes)", k));
-  const std::int64_t num_feature = IntegerString(lparam, lp, "num_feature", 1, std::numeric_limits<std::int32_t>::max());
+  if (IntegerString(lparam, lp, "num_class", 0, 1 << 20) != k)
+    Bad(lp + ".num_class", fmt::format("expected {} (the trained classes)", k));
+  const std::int64_t num_feature =
+      IntegerString(lparam, lp, "num_feature", 1, std::numeric_limits<std::int32_t>::max());
   IntegerString(lparam, lp, "num_target", 1, 1);
   const json& objective = Object(learner, "learner", "objective");
   ExpectString(objective, "learner.objective", "name", "multi:softprob");
-  if (IntegerString(Object(objective, "learner.objective", "softmax_multiclass_param"), "learner.objective.softmax_multiclass_param",
-                    "num_class", 0, 1 << 20) != k) {
+  if (IntegerString(Object(objective, "learner.objective", "softmax_multiclass_param"),
+                    "learner.objective.softmax_multiclass_param", "num_class", 0, 1 << 20) != k) {
     Bad("learner.objective.softmax_multiclass_param.num_class", fmt::format("expected {}", k));
   }
   for (const auto& [key, value] : Object(learner, "learner", "attributes").items()) {
@@ -367,7 +411,8 @@ void CheckXgboostModel(const nlohmann::json& model, std::size_t num_outputs) {
   }
   for (std::size_t t = 0; t < info.size(); ++t) {
     if (!info[t].is_number_integer() || info[t].get<std::int64_t>() < 0 || info[t].get<std::int64_t>() >= k) {
-      Bad(fmt::format("{}.tree_info[{}]", mf, t), fmt::format("expected an output in 0..{}, found {}", k - 1, Shown(info[t])));
+      Bad(fmt::format("{}.tree_info[{}]", mf, t),
+          fmt::format("expected an output in 0..{}, found {}", k - 1, Shown(info[t])));
     }
     CheckTree(trees[t], fmt::format("{}.trees[{}]", mf, t), t, num_feature);
   }

@@ -67,8 +67,10 @@ void ValidateXgboostParams(const char* where, const XgboostParams& p) {
   if (!(p.min_child_weight >= 0.0) || !std::isfinite(p.min_child_weight)) {
     fail("min_child_weight", fmt::format("{}", p.min_child_weight), "a finite number >= 0");
   }
-  if (!(p.lambda >= 0.0) || !std::isfinite(p.lambda)) fail("lambda", fmt::format("{}", p.lambda), "a finite number >= 0");
-  if (p.seed > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) fail("seed", std::to_string(p.seed), "< 2^63");
+  if (!(p.lambda >= 0.0) || !std::isfinite(p.lambda))
+    fail("lambda", fmt::format("{}", p.lambda), "a finite number >= 0");
+  if (p.seed > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    fail("seed", std::to_string(p.seed), "< 2^63");
   if (p.nthread == 0 || p.nthread > 1024) fail("nthread", std::to_string(p.nthread), "in 1..1024");
   if (p.tree_method != "hist" && p.tree_method != "approx" && p.tree_method != "exact") {
     fail("tree_method", "\"" + p.tree_method + "\"", "one of hist, approx, exact");
@@ -93,7 +95,9 @@ std::vector<std::pair<std::string, std::string>> XgboostBoosterParams(const Xgbo
 
 // ---- XgboostBooster
 
-XgboostBooster::XgboostBooster(XgboostBooster&& o) noexcept : handle_(o.handle_), num_outputs_(o.num_outputs_) { o.handle_ = nullptr; }
+XgboostBooster::XgboostBooster(XgboostBooster&& o) noexcept : handle_(o.handle_), num_outputs_(o.num_outputs_) {
+  o.handle_ = nullptr;
+}
 
 XgboostBooster& XgboostBooster::operator=(XgboostBooster&& o) noexcept {
   if (this != &o) {
@@ -109,10 +113,12 @@ XgboostBooster::~XgboostBooster() {
   if (handle_ != nullptr) XGBoosterFree(handle_);
 }
 
-XgboostBooster XgboostBooster::Train(std::span<const double> X, std::size_t rows, std::size_t dim, std::span<const float> labels,
-                                     std::size_t num_outputs, const XgboostParams& params, const FitProgress& progress) {
+XgboostBooster XgboostBooster::Train(std::span<const double> X, std::size_t rows, std::size_t dim,
+                                     std::span<const float> labels, std::size_t num_outputs,
+                                     const XgboostParams& params, const FitProgress& progress) {
   DMatrixPtr train = MakeDMatrix(X, rows, dim);
-  Check(XGDMatrixSetFloatInfo(train.get(), "label", labels.data(), static_cast<bst_ulong>(rows)), "XGDMatrixSetFloatInfo(label)");
+  Check(XGDMatrixSetFloatInfo(train.get(), "label", labels.data(), static_cast<bst_ulong>(rows)),
+        "XGDMatrixSetFloatInfo(label)");
   DMatrixHandle cache[] = {train.get()};
   BoosterHandle h = nullptr;
   Check(XGBoosterCreate(cache, 1, &h), "XGBoosterCreate");
@@ -138,7 +144,8 @@ XgboostBooster XgboostBooster::Load(std::span<const std::uint8_t> bytes, std::si
   BoosterHandle h = nullptr;
   Check(XGBoosterCreate(nullptr, 0, &h), "XGBoosterCreate");
   XgboostBooster b(h, num_outputs);
-  Check(XGBoosterLoadModelFromBuffer(h, bytes.data(), static_cast<bst_ulong>(bytes.size())), "XGBoosterLoadModelFromBuffer");
+  Check(XGBoosterLoadModelFromBuffer(h, bytes.data(), static_cast<bst_ulong>(bytes.size())),
+        "XGBoosterLoadModelFromBuffer");
   // nthread is not part of the saved model; unset, xgboost would start an OpenMP team of every
   // core for each single-row prediction (9 ms a call instead of ~20 us on a busy 2-core machine).
   Check(XGBoosterSetParam(h, "nthread", "1"), "XGBoosterSetParam(nthread)");
@@ -152,11 +159,13 @@ XgboostBooster XgboostBooster::Load(std::span<const std::uint8_t> bytes, std::si
   const bst_ulong* shape = nullptr;
   bst_ulong ndim = 0;
   const float* result = nullptr;
-  Check(XGBoosterPredictFromDense(h, array.c_str(), kMarginConfig, nullptr, &shape, &ndim, &result), "XGBoosterPredictFromDense");
+  Check(XGBoosterPredictFromDense(h, array.c_str(), kMarginConfig, nullptr, &shape, &ndim, &result),
+        "XGBoosterPredictFromDense");
   bst_ulong total = 1;
   for (bst_ulong d = 0; d < ndim; ++d) total *= shape[d];
   if (total != num_outputs) {
-    throw std::runtime_error(fmt::format("xgboost booster: predicts {} values per row, expected {} classes", total, num_outputs));
+    throw std::runtime_error(
+        fmt::format("xgboost booster: predicts {} values per row, expected {} classes", total, num_outputs));
   }
   return b;
 }
@@ -209,7 +218,8 @@ std::vector<float> XgboostBooster::MarginsBatch(std::span<const double> X, std::
   const bst_ulong* shape = nullptr;
   bst_ulong ndim = 0;
   const float* result = nullptr;
-  Check(XGBoosterPredictFromDMatrix(handle_, m.get(), kMarginConfig, &shape, &ndim, &result), "XGBoosterPredictFromDMatrix");
+  Check(XGBoosterPredictFromDMatrix(handle_, m.get(), kMarginConfig, &shape, &ndim, &result),
+        "XGBoosterPredictFromDMatrix");
   return {result, result + rows * num_outputs_};
 }
 
@@ -293,7 +303,8 @@ std::string Base64Encode(std::span<const std::uint8_t> bytes) {
 }
 
 std::vector<std::uint8_t> Base64Decode(std::string_view text) {
-  if (text.size() % 4 != 0) throw std::invalid_argument(fmt::format("base64 text has {} characters, not a multiple of 4", text.size()));
+  if (text.size() % 4 != 0)
+    throw std::invalid_argument(fmt::format("base64 text has {} characters, not a multiple of 4", text.size()));
   std::vector<std::uint8_t> out;
   out.reserve(text.size() / 4 * 3);
   for (std::size_t i = 0; i < text.size(); i += 4) {
@@ -307,7 +318,8 @@ std::vector<std::uint8_t> Base64Decode(std::string_view text) {
       } else {
         const auto pos = kBase64.find(ch);
         if (pos == std::string_view::npos || pad > 0) {
-          throw std::invalid_argument(fmt::format("base64 text: character {} at offset {} is not allowed", static_cast<int>(ch), i + q));
+          throw std::invalid_argument(
+              fmt::format("base64 text: character {} at offset {} is not allowed", static_cast<int>(ch), i + q));
         }
         d = static_cast<std::uint32_t>(pos);
       }

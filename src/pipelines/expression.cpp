@@ -41,8 +41,9 @@ class ExpressionParser {
     return false;
   }
   void Expect(char c) {
-    if (!Accept(c)) Fail(pos_ < text_.size() ? fmt::format("expected '{}' but found '{}'", c, text_[pos_])
-                                             : fmt::format("expected '{}' at the end", c));
+    if (!Accept(c))
+      Fail(pos_ < text_.size() ? fmt::format("expected '{}' but found '{}'", c, text_[pos_])
+                               : fmt::format("expected '{}' at the end", c));
   }
   void Emit(Op op, int stack_change, double value = 0.0, std::size_t channel = 0) {
     out_.program_.push_back({op, value, channel});
@@ -151,7 +152,8 @@ class ExpressionParser {
       ParseExpr();
     }
     SkipSpace();
-    if (pos_ < text_.size() && text_[pos_] == ',') Fail(fmt::format("{}() takes {} argument{}", name, arity, arity > 1 ? "s" : ""));
+    if (pos_ < text_.size() && text_[pos_] == ',')
+      Fail(fmt::format("{}() takes {} argument{}", name, arity, arity > 1 ? "s" : ""));
     Expect(')');
     Emit(op, 1 - arity);
   }
@@ -173,13 +175,20 @@ namespace {
 using Op = Expression::Op;
 inline double Apply(Op op, double a, double b) {
   switch (op) {
-    case Op::kAdd: return a + b;
-    case Op::kSub: return a - b;
-    case Op::kMul: return a * b;
-    case Op::kDiv: return a / b;
-    case Op::kMin: return std::fmin(a, b);
-    case Op::kMax: return std::fmax(a, b);
-    default: return 0.0;
+    case Op::kAdd:
+      return a + b;
+    case Op::kSub:
+      return a - b;
+    case Op::kMul:
+      return a * b;
+    case Op::kDiv:
+      return a / b;
+    case Op::kMin:
+      return std::fmin(a, b);
+    case Op::kMax:
+      return std::fmax(a, b);
+    default:
+      return 0.0;
   }
 }
 }  // namespace
@@ -195,8 +204,12 @@ void Expression::Evaluate(std::span<const std::span<const double>> channels, std
     std::size_t top = 0;
     for (const Instr& in : program_) {
       switch (in.op) {
-        case Op::kConst: std::fill_n(stack[top].begin(), n, in.value), ++top; break;
-        case Op::kChannel: std::copy_n(channels[in.channel].begin() + static_cast<std::ptrdiff_t>(from), n, stack[top].begin()), ++top; break;
+        case Op::kConst:
+          std::fill_n(stack[top].begin(), n, in.value), ++top;
+          break;
+        case Op::kChannel:
+          std::copy_n(channels[in.channel].begin() + static_cast<std::ptrdiff_t>(from), n, stack[top].begin()), ++top;
+          break;
         case Op::kNeg:
           for (std::size_t i = 0; i < n; ++i) stack[top - 1][i] = -stack[top - 1][i];
           break;
@@ -223,11 +236,21 @@ double Expression::EvaluateOne(std::span<const double> values) const {
   std::size_t top = 0;
   for (const Instr& in : program_) {
     switch (in.op) {
-      case Op::kConst: stack[top++] = in.value; break;
-      case Op::kChannel: stack[top++] = values[in.channel]; break;
-      case Op::kNeg: stack[top - 1] = -stack[top - 1]; break;
-      case Op::kAbs: stack[top - 1] = std::fabs(stack[top - 1]); break;
-      case Op::kSqrt: stack[top - 1] = std::sqrt(stack[top - 1]); break;
+      case Op::kConst:
+        stack[top++] = in.value;
+        break;
+      case Op::kChannel:
+        stack[top++] = values[in.channel];
+        break;
+      case Op::kNeg:
+        stack[top - 1] = -stack[top - 1];
+        break;
+      case Op::kAbs:
+        stack[top - 1] = std::fabs(stack[top - 1]);
+        break;
+      case Op::kSqrt:
+        stack[top - 1] = std::sqrt(stack[top - 1]);
+        break;
       default:
         stack[top - 2] = Apply(in.op, stack[top - 2], stack[top - 1]);
         --top;

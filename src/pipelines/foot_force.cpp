@@ -96,7 +96,8 @@ io::FootForceRecording SimulateFootForceRecording(const SimulatedWalkPlan& plan,
 }
 
 eval::FootForceStrides ExtractFootForceStrides(const io::FootForceRecording& recording,
-                                               const features::StrideFeatureConfig& config, const eval::ProgressFn& progress) {
+                                               const features::StrideFeatureConfig& config,
+                                               const eval::ProgressFn& progress) {
   FootForceExtractor extractor = MakeExtractor(config);
   eval::FootForceStrides out;
   out.classes = recording.classes;
@@ -135,8 +136,9 @@ FootForceModel TrainFootForceModel(const eval::FootForceStrides& strides, const 
   if (strides.classes.size() < 2) {
     std::string names;
     for (const auto& c : strides.classes) names += (names.empty() ? "'" : ", '") + c + "'";
-    throw std::invalid_argument(fmt::format("train: a foot-force model needs at least 2 surfaces, the recording has {}{}{}",
-                                            strides.classes.size(), names.empty() ? "" : ": ", names));
+    throw std::invalid_argument(
+        fmt::format("train: a foot-force model needs at least 2 surfaces, the recording has {}{}{}",
+                    strides.classes.size(), names.empty() ? "" : ": ", names));
   }
   if (strides.classes.size() > models::kMaxClasses) {
     throw std::invalid_argument(fmt::format("train: a foot-force model takes at most {} surfaces, the recording has {}",
@@ -177,30 +179,39 @@ void ValidateFootForceModel(const FootForceModel& m, const std::string& name) {
   for (std::size_t k = 0; k < nc; ++k) {
     const std::string field = fmt::format("classes[{}]", k);
     CheckModelName(m.classes[k], "surface name", fmt::format("{}: field '{}'", name, field));
-    if (!seen.insert(m.classes[k]).second) Bad(name, field, fmt::format("the surface '{}' appears twice", m.classes[k]));
+    if (!seen.insert(m.classes[k]).second)
+      Bad(name, field, fmt::format("the surface '{}' appears twice", m.classes[k]));
   }
   const auto& c = m.features;
   // The reader of the recordings holds ADC counts as 16-bit values.
-  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0)) Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
+  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0))
+    Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
   // The host extractor's capacities (N <= 512, strides <= 1024 samples, d <= 64) bound every
   // allocation the model causes; the microcontroller's extractor takes at least as much.
   auto probe = FootForceExtractor::Make(c);
-  if (!probe) Bad(name, "features", fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
-                                                "1024 samples)", probe.error().message));
+  if (!probe)
+    Bad(name, "features",
+        fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
+                    "1024 samples)",
+                    probe.error().message));
   const std::size_t dim = probe->dim();
   if (m.descriptors.empty()) Bad(name, "recognizer.descriptors", "is empty");
   if (m.descriptors.size() != m.references.size()) {
-    Bad(name, "references", fmt::format("holds {} descriptors, 'recognizer.descriptors' names {}", m.references.size(), m.descriptors.size()));
+    Bad(name, "references",
+        fmt::format("holds {} descriptors, 'recognizer.descriptors' names {}", m.references.size(),
+                    m.descriptors.size()));
   }
   std::set<Descriptor> descs;
   for (std::size_t i = 0; i < m.descriptors.size(); ++i) {
     const std::string dn(features::DescriptorName(m.descriptors[i]));
-    if (!descs.insert(m.descriptors[i]).second) Bad(name, "recognizer.descriptors", fmt::format("the descriptor '{}' appears twice", dn));
+    if (!descs.insert(m.descriptors[i]).second)
+      Bad(name, "recognizer.descriptors", fmt::format("the descriptor '{}' appears twice", dn));
     const auto& set = m.references[i];
     if (set.rows() != nc || set.num_classes() != nc) {
       Bad(name, "references." + dn, fmt::format("has {} rows, expected one per surface ({})", set.rows(), nc));
     }
-    if (set.dim() != dim) Bad(name, "references." + dn, fmt::format("has {} values per row, the features give {}", set.dim(), dim));
+    if (set.dim() != dim)
+      Bad(name, "references." + dn, fmt::format("has {} values per row, the features give {}", set.dim(), dim));
     for (std::size_t k = 0; k < set.rows(); ++k) {
       if (set.Label(static_cast<std::size_t>(k)) != static_cast<std::int32_t>(k)) {
         Bad(name, fmt::format("references.{}[{}]", dn, k), "is not the pattern of surface " + std::to_string(k));
@@ -256,7 +267,8 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   if (Get<std::string>(j, "setup", name, "") != "foot_force") Bad(name, "setup", "expected 'foot_force'");
   m.classes = Get<std::vector<std::string>>(j, "classes", name, "");
   if (m.classes.size() < 2 || m.classes.size() > models::kMaxClasses) {
-    Bad(name, "classes", fmt::format("has {} surfaces, a foot-force model needs 2..{}", m.classes.size(), models::kMaxClasses));
+    Bad(name, "classes",
+        fmt::format("has {} surfaces, a foot-force model needs 2..{}", m.classes.size(), models::kMaxClasses));
   }
   if (!j.contains("features")) Bad(name, "features", "missing");
   const json& f = j.at("features");
@@ -264,18 +276,25 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   c.window_length = Get<std::size_t>(f, "window_length", name, "features");
   c.points = Get<std::size_t>(f, "points", name, "features");
   const auto feet = Get<std::string>(f, "feet", name, "features");
-  if (feet == "left") c.feet = features::FeetMode::kLeft;
-  else if (feet == "right") c.feet = features::FeetMode::kRight;
-  else if (feet == "both") c.feet = features::FeetMode::kBoth;
-  else Bad(name, "features.feet", "expected left, right or both, found '" + feet + "'");
+  if (feet == "left")
+    c.feet = features::FeetMode::kLeft;
+  else if (feet == "right")
+    c.feet = features::FeetMode::kRight;
+  else if (feet == "both")
+    c.feet = features::FeetMode::kBoth;
+  else
+    Bad(name, "features.feet", "expected left, right or both, found '" + feet + "'");
   c.quantise_8bit = Get<bool>(f, "quantise_8bit", name, "features");
   c.adc_max = Get<double>(f, "adc_max", name, "features");
   if (!f.contains("segmenter")) Bad(name, "features.segmenter", "missing");
   const json& s = f.at("segmenter");
   const auto mode = Get<std::string>(s, "mode", name, "features.segmenter");
-  if (mode == "contact_onset") c.segmenter.mode = core::SegmentationMode::kContactOnset;
-  else if (mode == "fixed_count") c.segmenter.mode = core::SegmentationMode::kFixedCount;
-  else Bad(name, "features.segmenter.mode", "expected contact_onset or fixed_count, found '" + mode + "'");
+  if (mode == "contact_onset")
+    c.segmenter.mode = core::SegmentationMode::kContactOnset;
+  else if (mode == "fixed_count")
+    c.segmenter.mode = core::SegmentationMode::kFixedCount;
+  else
+    Bad(name, "features.segmenter.mode", "expected contact_onset or fixed_count, found '" + mode + "'");
   c.segmenter.on_threshold = Get<double>(s, "on_threshold", name, "features.segmenter");
   c.segmenter.off_threshold = Get<double>(s, "off_threshold", name, "features.segmenter");
   c.segmenter.min_stride_samples = Get<std::size_t>(s, "min_stride_samples", name, "features.segmenter");
@@ -283,26 +302,33 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   c.segmenter.fixed_stride_samples = Get<std::size_t>(s, "fixed_stride_samples", name, "features.segmenter");
   c.segmenter.warmup_strides = Get<std::uint32_t>(s, "warmup_strides", name, "features.segmenter");
   c.segmenter.steady_tolerance = Get<double>(s, "steady_tolerance", name, "features.segmenter");
-  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0)) Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
+  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0))
+    Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
   auto probe = FootForceExtractor::Make(c);
-  if (!probe) Bad(name, "features", fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
-                                                "1024 samples)", probe.error().message));
+  if (!probe)
+    Bad(name, "features",
+        fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
+                    "1024 samples)",
+                    probe.error().message));
   const std::size_t dim = probe->dim();
   if (!j.contains("recognizer")) Bad(name, "recognizer", "missing");
   const json& r = j.at("recognizer");
-  if (Get<int>(r, "k", name, "recognizer") != 1) Bad(name, "recognizer.k", "only k = 1 (one reference per surface) is supported");
+  if (Get<int>(r, "k", name, "recognizer") != 1)
+    Bad(name, "recognizer.k", "only k = 1 (one reference per surface) is supported");
   m.seed = Get<std::uint64_t>(r, "seed", name, "recognizer");
   const auto descs = Get<std::vector<std::string>>(r, "descriptors", name, "recognizer");
   if (descs.empty()) Bad(name, "recognizer.descriptors", "empty");
   if (descs.size() > features::kNumDescriptors) {
-    Bad(name, "recognizer.descriptors", fmt::format("names {} descriptors, there are {}", descs.size(), features::kNumDescriptors));
+    Bad(name, "recognizer.descriptors",
+        fmt::format("names {} descriptors, there are {}", descs.size(), features::kNumDescriptors));
   }
   if (!j.contains("references")) Bad(name, "references", "missing");
   const json& refs = j.at("references");
   if (!refs.is_object()) Bad(name, "references", "expected an object of one list of patterns per descriptor");
   for (const auto& [key, value] : refs.items()) {
     if (std::find(descs.begin(), descs.end(), key) == descs.end()) {
-      Bad(name, "references", fmt::format("holds patterns for '{}', which 'recognizer.descriptors' does not name", io::ShownText(key)));
+      Bad(name, "references",
+          fmt::format("holds patterns for '{}', which 'recognizer.descriptors' does not name", io::ShownText(key)));
     }
   }
   for (const auto& dn : descs) {
@@ -314,11 +340,14 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
     m.descriptors.push_back(*d);
     const auto rows = Get<std::vector<std::vector<double>>>(j.at("references"), dn.c_str(), name, "references");
     if (rows.size() != m.classes.size()) {
-      Bad(name, "references." + dn, fmt::format("has {} rows, expected one per surface ({})", rows.size(), m.classes.size()));
+      Bad(name, "references." + dn,
+          fmt::format("has {} rows, expected one per surface ({})", rows.size(), m.classes.size()));
     }
     models::train::LabelledSet set(dim, m.classes.size());
     for (std::size_t k = 0; k < rows.size(); ++k) {
-      if (rows[k].size() != dim) Bad(name, fmt::format("references.{}[{}]", dn, k), fmt::format("has {} values, expected {}", rows[k].size(), dim));
+      if (rows[k].size() != dim)
+        Bad(name, fmt::format("references.{}[{}]", dn, k),
+            fmt::format("has {} values, expected {}", rows[k].size(), dim));
       for (const double v : rows[k]) {
         if (!std::isfinite(v)) Bad(name, fmt::format("references.{}[{}]", dn, k), "holds a non-finite value");
       }

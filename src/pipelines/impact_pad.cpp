@@ -1,6 +1,9 @@
 // The impact-pad protocol and its studies (docs/impact_pad.md).
 #include "underfoot/pipelines/impact_pad.hpp"
 
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,14 +14,11 @@
 #include <set>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-#include <fmt/format.h>
-
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -63,7 +63,8 @@ ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& d, std::size_t test_pe
   return MakeImpactPadSplit(d, test_per_class, seed, false);
 }
 
-ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& d, std::size_t test_per_class, std::uint64_t seed, bool whole_trials) {
+ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& d, std::size_t test_per_class, std::uint64_t seed,
+                                  bool whole_trials) {
   std::mt19937_64 rng(seed);
   const std::size_t C = d.classes.size();
   std::vector<std::vector<int>> groups_of(C);
@@ -81,41 +82,51 @@ ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& d, std::size_t test_pe
       for (const int g : gs) trials.push_back(group_trial[static_cast<std::size_t>(g)]);
       std::sort(trials.begin(), trials.end());
       trials.erase(std::unique(trials.begin(), trials.end()), trials.end());
-      if (trials.size() < 2) throw std::invalid_argument("impact-pad split: a terrain has fewer than 2 trials to hold one out");
+      if (trials.size() < 2)
+        throw std::invalid_argument("impact-pad split: a terrain has fewer than 2 trials to hold one out");
       const int held = trials[std::uniform_int_distribution<std::size_t>(0, trials.size() - 1)(rng)];
       for (const int g : gs)
-        if (group_trial[static_cast<std::size_t>(g)] == held) is_test[static_cast<std::size_t>(g)] = 1, test_groups.push_back(g);
+        if (group_trial[static_cast<std::size_t>(g)] == held)
+          is_test[static_cast<std::size_t>(g)] = 1, test_groups.push_back(g);
     }
   }
   for (auto& gs : groups_of) {
     if (whole_trials) break;
     if (gs.size() <= test_per_class)
-      throw std::invalid_argument(fmt::format("impact-pad split: a terrain has {} groups, not more than the {} test groups asked for",
-                                              gs.size(), test_per_class));
+      throw std::invalid_argument(
+          fmt::format("impact-pad split: a terrain has {} groups, not more than the {} test groups asked for",
+                      gs.size(), test_per_class));
     std::shuffle(gs.begin(), gs.end(), rng);
-    for (std::size_t k = 0; k < test_per_class; ++k) is_test[static_cast<std::size_t>(gs[k])] = 1, test_groups.push_back(gs[k]);
+    for (std::size_t k = 0; k < test_per_class; ++k)
+      is_test[static_cast<std::size_t>(gs[k])] = 1, test_groups.push_back(gs[k]);
   }
   std::shuffle(test_groups.begin(), test_groups.end(), rng);
   std::vector<std::vector<std::size_t>> rows_of(d.num_groups);
   Split s;
   for (std::size_t i = 0; i < d.rows(); ++i) {
     const auto g = static_cast<std::size_t>(d.points[i].group);
-    if (is_test[g] != 0) rows_of[g].push_back(i);
-    else s.train.push_back(i);
+    if (is_test[g] != 0)
+      rows_of[g].push_back(i);
+    else
+      s.train.push_back(i);
   }
-  for (const int g : test_groups) s.test.insert(s.test.end(), rows_of[static_cast<std::size_t>(g)].begin(), rows_of[static_cast<std::size_t>(g)].end());
+  for (const int g : test_groups)
+    s.test.insert(s.test.end(), rows_of[static_cast<std::size_t>(g)].begin(),
+                  rows_of[static_cast<std::size_t>(g)].end());
   return s;
 }
 
 namespace {
 
 /// Rows `idx` of X restricted to `columns` (all when empty), row-major.
-std::vector<double> Gather(const std::vector<double>& X, const std::vector<std::size_t>& idx, const std::vector<std::size_t>& columns) {
+std::vector<double> Gather(const std::vector<double>& X, const std::vector<std::size_t>& idx,
+                           const std::vector<std::size_t>& columns) {
   const std::size_t w = columns.empty() ? kDim : columns.size();
   std::vector<double> out(idx.size() * w);
   for (std::size_t r = 0; r < idx.size(); ++r) {
     const double* row = X.data() + idx[r] * kDim;
-    if (columns.empty()) std::copy(row, row + kDim, out.data() + r * w);
+    if (columns.empty())
+      std::copy(row, row + kDim, out.data() + r * w);
     else
       for (std::size_t c = 0; c < w; ++c) out[r * w + c] = row[columns[c]];
   }
@@ -129,10 +140,12 @@ std::vector<std::int32_t> Labels(const ImpactPadDataset& d, const std::vector<st
 }
 
 /// Class probabilities of every row of Xq (rows x w) under `model`.
-std::vector<double> Probabilities(const models::train::Classifier& model, const std::vector<double>& Xq, std::size_t w, std::size_t C) {
+std::vector<double> Probabilities(const models::train::Classifier& model, const std::vector<double>& Xq, std::size_t w,
+                                  std::size_t C) {
   const std::size_t n = Xq.size() / w;
   std::vector<double> p(n * C);
-  for (std::size_t i = 0; i < n; ++i) (void)model.PredictProba(std::span<const double>(Xq.data() + i * w, w), std::span<double>(p.data() + i * C, C));
+  for (std::size_t i = 0; i < n; ++i)
+    (void)model.PredictProba(std::span<const double>(Xq.data() + i * w, w), std::span<double>(p.data() + i * C, C));
   return p;
 }
 
@@ -147,8 +160,8 @@ double Accuracy(const std::vector<double>& p, const std::vector<std::int32_t>& y
 }
 
 /// Accuracy of the memory function run over the rows in order (reset at the start).
-double MemoryAccuracy(const std::vector<double>& p, const std::vector<std::int32_t>& y, std::size_t C, const models::MemoryFunctionConfig& mc,
-                      eval::ConfusionMatrix* confusion = nullptr) {
+double MemoryAccuracy(const std::vector<double>& p, const std::vector<std::int32_t>& y, std::size_t C,
+                      const models::MemoryFunctionConfig& mc, eval::ConfusionMatrix* confusion = nullptr) {
   auto mf = models::MemoryFunction<kMaxClasses>::Make(C, mc);
   if (!mf) throw std::invalid_argument(std::string("memory function: ") + mf.error().message);
   std::array<double, kMaxClasses> s{};
@@ -170,8 +183,8 @@ models::train::RandomForestParams ForestParams(const ImpactPadStudyOptions& o, s
   return p;
 }
 
-std::unique_ptr<models::train::Classifier> Fit(const models::train::ModelSpec& spec, const std::vector<double>& X, std::size_t w,
-                                               const std::vector<std::int32_t>& y, std::size_t C) {
+std::unique_ptr<models::train::Classifier> Fit(const models::train::ModelSpec& spec, const std::vector<double>& X,
+                                               std::size_t w, const std::vector<std::int32_t>& y, std::size_t C) {
   auto m = models::train::MakeClassifier(spec);
   m->Fit(X, y.size(), w, y, C);
   return m;
@@ -183,8 +196,8 @@ bool Wants(const ImpactPadStudyOptions& o, const char* study) {
 
 }  // namespace
 
-std::vector<std::size_t> MakeChangeSequence(const std::vector<std::vector<std::size_t>>& pool, std::size_t length, std::size_t changes,
-                                            std::uint64_t seed) {
+std::vector<std::size_t> MakeChangeSequence(const std::vector<std::vector<std::size_t>>& pool, std::size_t length,
+                                            std::size_t changes, std::uint64_t seed) {
   const std::size_t C = pool.size();
   if (C < 2 || length < 1) throw std::invalid_argument("change sequence: needs at least 2 classes and a length >= 1");
   for (std::size_t c = 0; c < C; ++c)
@@ -217,8 +230,9 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
   features::ValidateImpactPadFeatureConfig(o.features);
   if (o.trials < 1 || o.sets < 1) throw std::invalid_argument("impact-pad dataset: trials and sets must be >= 1");
   if (o.features.fast_rate_hz != o.sim.fast_rate_hz || o.features.slow_rate_hz != o.sim.slow_rate_hz)
-    throw std::invalid_argument(fmt::format("impact-pad dataset: the feature config expects {} / {} Hz but the simulator runs {} / {} Hz",
-                                            o.features.slow_rate_hz, o.features.fast_rate_hz, o.sim.slow_rate_hz, o.sim.fast_rate_hz));
+    throw std::invalid_argument(
+        fmt::format("impact-pad dataset: the feature config expects {} / {} Hz but the simulator runs {} / {} Hz",
+                    o.features.slow_rate_hz, o.features.fast_rate_hz, o.sim.slow_rate_hz, o.sim.fast_rate_hz));
   const sim::ImpactPadSimulator simulator(o.sim);
   const std::size_t T = sim::kImpactPadTerrains.size();
   const std::size_t runs = T * static_cast<std::size_t>(o.trials) * static_cast<std::size_t>(o.sets);
@@ -227,8 +241,10 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
       runs, o.threads,
       [&](std::size_t run) {
         const int set = static_cast<int>(run % static_cast<std::size_t>(o.sets));
-        const int trial = static_cast<int>((run / static_cast<std::size_t>(o.sets)) % static_cast<std::size_t>(o.trials));
-        const int terrain = static_cast<int>(run / (static_cast<std::size_t>(o.sets) * static_cast<std::size_t>(o.trials)));
+        const int trial =
+            static_cast<int>((run / static_cast<std::size_t>(o.sets)) % static_cast<std::size_t>(o.trials));
+        const int terrain =
+            static_cast<int>(run / (static_cast<std::size_t>(o.sets) * static_cast<std::size_t>(o.trials)));
         auto t0 = Clock::now();
         const auto rec = simulator.Run(terrain, trial, set);
         RunOutput& r = out[run];
@@ -238,7 +254,8 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
         int impact = 0;
         features::ExtractImpacts(
             o.features, rec.slow, rec.fast,
-            [&](const features::ImpactPadImpact& imp, const features::ImpactSegmentView& seg, features::ImpactFeatureComputer& computer) {
+            [&](const features::ImpactPadImpact& imp, const features::ImpactSegmentView& seg,
+                features::ImpactFeatureComputer& computer) {
               r.rows.push_back(imp.features);
               r.points.push_back({terrain, trial, set, impact, static_cast<int>(run), imp.onset_s});
               for (const auto& c : rec.contacts)
@@ -251,9 +268,10 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
                 for (std::size_t kind = 0; kind < 2; ++kind)
                   for (std::size_t s = 0; s < features::kImpactSensorCount; ++s) {
                     auto row = imp.features;
-                    computer.ComputeCorrupted(seg, static_cast<features::ImpactSensor>(s),
-                                              kind == 0 ? features::SensorCorruption::kWhiteNoise : features::SensorCorruption::kZeros,
-                                              Mix(o.sim.seed, Mix(run, Mix(static_cast<std::uint64_t>(impact), s))), row);
+                    computer.ComputeCorrupted(
+                        seg, static_cast<features::ImpactSensor>(s),
+                        kind == 0 ? features::SensorCorruption::kWhiteNoise : features::SensorCorruption::kZeros,
+                        Mix(o.sim.seed, Mix(run, Mix(static_cast<std::uint64_t>(impact), s))), row);
                     r.corrupted[kind][s].push_back(row);
                   }
                 r.corrupt_s += Seconds(tc);
@@ -280,7 +298,8 @@ ImpactPadDataset BuildImpactPadDataset(const ImpactPadDatasetOptions& o) {
       if (o.corrupted_variants)
         for (std::size_t kind = 0; kind < 2; ++kind)
           for (std::size_t s = 0; s < features::kImpactSensorCount; ++s)
-            d.corrupted[kind][s].insert(d.corrupted[kind][s].end(), r.corrupted[kind][s][i].begin(), r.corrupted[kind][s][i].end());
+            d.corrupted[kind][s].insert(d.corrupted[kind][s].end(), r.corrupted[kind][s][i].begin(),
+                                        r.corrupted[kind][s][i].end());
     }
     d.counters.slow_frames += r.counters.slow_frames;
     d.counters.fast_frames += r.counters.fast_frames;
@@ -308,8 +327,8 @@ void WriteImpactPadFeaturesCsv(const std::filesystem::path& path, const ImpactPa
   for (std::size_t i = 0; i < d.rows(); ++i) {
     const auto& p = d.points[i];
     const std::string& terrain = d.classes[static_cast<std::size_t>(p.terrain)];
-    line = fmt::format("{},{},{},{},{},{},{}", io::CsvField(fmt::format("{}_{}_{}", terrain, p.trial, p.set)), p.terrain, p.trial,
-                       p.set, p.impact, p.group, io::CsvField(terrain));
+    line = fmt::format("{},{},{},{},{},{},{}", io::CsvField(fmt::format("{}_{}_{}", terrain, p.trial, p.set)),
+                       p.terrain, p.trial, p.set, p.impact, p.group, io::CsvField(terrain));
     for (const double v : d.Row(i)) line += fmt::format(",{:.17g}", v);
     f << line << '\n';
   }
@@ -336,11 +355,13 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
   const auto header = split(line);
   const std::vector<std::string> meta = {"run", "terrain", "trial", "set", "impact", "group", "label"};
   if (header.size() != meta.size() + kDim)
-    throw std::invalid_argument(fmt::format("{}:1: {} columns, expected {} (7 + the 81 features)", path.string(), header.size(), meta.size() + kDim));
+    throw std::invalid_argument(fmt::format("{}:1: {} columns, expected {} (7 + the 81 features)", path.string(),
+                                            header.size(), meta.size() + kDim));
   for (std::size_t c = 0; c < header.size(); ++c) {
     const std::string& want = c < meta.size() ? meta[c] : d.feature_names[c - meta.size()];
     if (header[c] != want)
-      throw std::invalid_argument(fmt::format("{}:1:{}: column '{}', expected '{}'", path.string(), c + 1, header[c], want));
+      throw std::invalid_argument(
+          fmt::format("{}:1:{}: column '{}', expected '{}'", path.string(), c + 1, header[c], want));
   }
   std::size_t line_no = 1;
   int max_group = -1;
@@ -349,7 +370,8 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
     if (line.empty()) continue;
     const auto cells = split(line);
     if (cells.size() != header.size())
-      throw std::invalid_argument(fmt::format("{}:{}: {} fields, expected {}", path.string(), line_no, cells.size(), header.size()));
+      throw std::invalid_argument(
+          fmt::format("{}:{}: {} fields, expected {}", path.string(), line_no, cells.size(), header.size()));
     const auto number = [&](std::size_t c) {
       std::size_t used = 0;
       double v = 0;
@@ -359,7 +381,8 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
         used = 0;
       }
       if (used != cells[c].size() || !std::isfinite(v))
-        throw std::invalid_argument(fmt::format("{}:{}:{}: {}: '{}' is not a finite number", path.string(), line_no, c + 1, header[c], cells[c]));
+        throw std::invalid_argument(fmt::format("{}:{}:{}: {}: '{}' is not a finite number", path.string(), line_no,
+                                                c + 1, header[c], cells[c]));
       return v;
     };
     ImpactPadPoint p;
@@ -368,8 +391,10 @@ ImpactPadDataset ReadImpactPadFeaturesCsv(const std::filesystem::path& path) {
     p.set = static_cast<int>(number(3));
     p.impact = static_cast<int>(number(4));
     p.group = static_cast<int>(number(5));
-    if (p.terrain < 0 || static_cast<std::size_t>(p.terrain) >= d.classes.size() || cells[6] != d.classes[static_cast<std::size_t>(p.terrain)])
-      throw std::invalid_argument(fmt::format("{}:{}:7: label '{}' does not match terrain {}", path.string(), line_no, cells[6], cells[1]));
+    if (p.terrain < 0 || static_cast<std::size_t>(p.terrain) >= d.classes.size() ||
+        cells[6] != d.classes[static_cast<std::size_t>(p.terrain)])
+      throw std::invalid_argument(
+          fmt::format("{}:{}:7: label '{}' does not match terrain {}", path.string(), line_no, cells[6], cells[1]));
     if (p.group < 0) throw std::invalid_argument(fmt::format("{}:{}:6: negative group", path.string(), line_no));
     for (std::size_t k = 0; k < kDim; ++k) d.X.push_back(number(meta.size() + k));
     d.y.push_back(p.terrain);
@@ -444,9 +469,12 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
           rep.memory[1] = MemoryAccuracy(rep.rf_p, rep.y_test, C, linear);
           rep.memory[2] = MemoryAccuracy(rep.rf_p, rep.y_test, C, polynomial);
           if (compare) {
-            rep.knn = Accuracy(Probabilities(*Fit(models::train::KnnParams{.k = 1, .standardize = true}, Xtr, kDim, ytr, C), Xte, kDim, C),
-                               rep.y_test, C);
-            rep.nb = Accuracy(Probabilities(*Fit(models::train::GaussianNbParams{}, Xtr, kDim, ytr, C), Xte, kDim, C), rep.y_test, C);
+            rep.knn =
+                Accuracy(Probabilities(*Fit(models::train::KnnParams{.k = 1, .standardize = true}, Xtr, kDim, ytr, C),
+                                       Xte, kDim, C),
+                         rep.y_test, C);
+            rep.nb = Accuracy(Probabilities(*Fit(models::train::GaussianNbParams{}, Xtr, kDim, ytr, C), Xte, kDim, C),
+                              rep.y_test, C);
             models::train::SvmParams sp;
             sp.C = o.svm_c;
             sp.gamma = o.svm_gamma;
@@ -464,10 +492,12 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
       knn.push_back(rep.knn), nb.push_back(rep.nb), svm.push_back(rep.svm), rf.push_back(rep.rf);
       mexp.push_back(rep.memory[0]), mlin.push_back(rep.memory[1]), mpoly.push_back(rep.memory[2]);
       fit_s.push_back(rep.rf_fit_s);
-      for (std::size_t k = 0; k < kDim && k < rep.importances.size(); ++k) res.importances[k] += rep.importances[k] / static_cast<double>(R);
+      for (std::size_t k = 0; k < kDim && k < rep.importances.size(); ++k)
+        res.importances[k] += rep.importances[k] / static_cast<double>(R);
       for (std::size_t a = 0; a < C; ++a)
         for (std::size_t b = 0; b < C; ++b)
-          for (std::size_t n = 0; n < rep.rf_conf.Count(a, b); ++n) res.rf_confusion.Add(static_cast<std::int32_t>(a), static_cast<std::int32_t>(b));
+          for (std::size_t n = 0; n < rep.rf_conf.Count(a, b); ++n)
+            res.rf_confusion.Add(static_cast<std::int32_t>(a), static_cast<std::int32_t>(b));
       for (std::size_t a = 0; a < C; ++a)
         for (std::size_t b = 0; b < C; ++b)
           for (std::size_t n = 0; n < rep.mem_conf.Count(a, b); ++n)
@@ -495,7 +525,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
         const Rep& rep = reps[r];
         std::vector<std::vector<std::size_t>> pool(C);  // positions in the test set, per terrain, in order
         for (std::size_t i = 0; i < rep.y_test.size(); ++i) pool[static_cast<std::size_t>(rep.y_test[i])].push_back(i);
-        const auto seq = MakeChangeSequence(pool, 1000, static_cast<std::size_t>(n), Mix(o.seed + 3, Mix(r, static_cast<std::uint64_t>(n))));
+        const auto seq = MakeChangeSequence(pool, 1000, static_cast<std::size_t>(n),
+                                            Mix(o.seed + 3, Mix(r, static_cast<std::uint64_t>(n))));
         std::vector<double> p(seq.size() * C);
         std::vector<std::int32_t> y(seq.size());
         for (std::size_t i = 0; i < seq.size(); ++i) {
@@ -525,7 +556,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
   }
 
   if (corruption) {
-    if (d.corrupted[0][0].empty()) throw std::invalid_argument("impact-pad corruption study: the dataset was built without corrupted variants");
+    if (d.corrupted[0][0].empty())
+      throw std::invalid_argument("impact-pad corruption study: the dataset was built without corrupted variants");
     const std::size_t ratios = o.corruption_ratios.size();
     std::array<std::vector<std::vector<double>>, 3> a_rf, a_mem;
     for (auto& v : a_rf) v.assign(ratios, {});
@@ -539,7 +571,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
           for (std::size_t kind = 0; kind < 3; ++kind)
             for (std::size_t k = 0; k < ratios; ++k) {
               const double ratio = o.corruption_ratios[k];
-              if (!(ratio >= 0 && ratio <= 1)) throw std::invalid_argument(fmt::format("corruption ratio {} is outside [0, 1]", ratio));
+              if (!(ratio >= 0 && ratio <= 1))
+                throw std::invalid_argument(fmt::format("corruption ratio {} is outside [0, 1]", ratio));
               std::mt19937_64 rng(Mix(o.seed + 4, Mix(r, kind * 1000 + k)));
               std::vector<std::size_t> order(n);
               std::iota(order.begin(), order.end(), std::size_t{0});
@@ -548,7 +581,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
               const auto corrupted = static_cast<std::size_t>(std::lround(ratio * static_cast<double>(n)));
               for (std::size_t j = 0; j < corrupted; ++j) {
                 const std::size_t i = order[j];
-                const std::size_t sensor = std::uniform_int_distribution<std::size_t>(0, features::kImpactSensorCount - 1)(rng);
+                const std::size_t sensor =
+                    std::uniform_int_distribution<std::size_t>(0, features::kImpactSensorCount - 1)(rng);
                 const std::size_t variant = kind < 2 ? kind : std::uniform_int_distribution<std::size_t>(0, 1)(rng);
                 const double* src = d.corrupted[variant][sensor].data() + rep.split.test[i] * kDim;
                 std::copy_n(src, kDim, Xq.data() + i * kDim);
@@ -562,7 +596,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
         },
         [&](std::size_t done, std::size_t total) { progress("corruption study", done, total); });
     for (std::size_t kind = 0; kind < 3; ++kind)
-      for (std::size_t k = 0; k < ratios; ++k) res.corruption[kind].push_back({o.corruption_ratios[k], Summarise(a_rf[kind][k]), Summarise(a_mem[kind][k])});
+      for (std::size_t k = 0; k < ratios; ++k)
+        res.corruption[kind].push_back({o.corruption_ratios[k], Summarise(a_rf[kind][k]), Summarise(a_mem[kind][k])});
     res.studies_run.push_back("corruption");
   }
 
@@ -573,7 +608,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
         RS, o.threads,
         [&](std::size_t r) {
           const Split split = MakeImpactPadSplit(d, o.test_groups_per_class, Mix(o.seed + 5, r), true);
-          const auto model = Fit(ForestParams(o, Mix(o.seed + 1, r)), Gather(d.X, split.train, {}), kDim, Labels(d, split.train), C);
+          const auto model =
+              Fit(ForestParams(o, Mix(o.seed + 1, r)), Gather(d.X, split.train, {}), kDim, Labels(d, split.train), C);
           const auto p = Probabilities(*model, Gather(d.X, split.test, {}), kDim, C);
           const auto y = Labels(d, split.test);
           acc[r] = Accuracy(p, y, C);
@@ -602,15 +638,20 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
           const std::size_t k = job / RS, r = job % RS;
           std::vector<std::size_t> cols;
           for (const std::size_t s : subsets[k])
-            for (std::size_t c = features::kImpactSensorFeatureBegin[s]; c < features::kImpactSensorFeatureBegin[s + 1]; ++c) cols.push_back(c);
+            for (std::size_t c = features::kImpactSensorFeatureBegin[s]; c < features::kImpactSensorFeatureBegin[s + 1];
+                 ++c)
+              cols.push_back(c);
           const Split split = MakeImpactPadSplit(d, o.test_groups_per_class, Mix(o.seed, r));
-          const auto model = Fit(ForestParams(o, Mix(o.seed + 1, r)), Gather(d.X, split.train, cols), cols.size(), Labels(d, split.train), C);
-          acc[k][r] = Accuracy(Probabilities(*model, Gather(d.X, split.test, cols), cols.size(), C), Labels(d, split.test), C);
+          const auto model = Fit(ForestParams(o, Mix(o.seed + 1, r)), Gather(d.X, split.train, cols), cols.size(),
+                                 Labels(d, split.train), C);
+          acc[k][r] =
+              Accuracy(Probabilities(*model, Gather(d.X, split.test, cols), cols.size(), C), Labels(d, split.test), C);
         },
         [&](std::size_t done, std::size_t total) { progress("sensor-subset study", done, total); });
     for (std::size_t k = 0; k < subsets.size(); ++k) {
       std::string name;
-      for (const std::size_t s : subsets[k]) name += (name.empty() ? "" : " + ") + std::string(features::kImpactSensorNames[s]);
+      for (const std::size_t s : subsets[k])
+        name += (name.empty() ? "" : " + ") + std::string(features::kImpactSensorNames[s]);
       if (subsets[k].size() == features::kImpactSensorCount) name = "all four";
       res.sensors.push_back({name, subsets[k], Summarise(acc[k])});
     }
@@ -618,7 +659,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
   }
 
   if (Wants(o, "pca")) {
-    if (o.pca_dims < 1 || o.pca_dims > kDim) throw std::invalid_argument(fmt::format("pca_dims {} is outside 1..{}", o.pca_dims, kDim));
+    if (o.pca_dims < 1 || o.pca_dims > kDim)
+      throw std::invalid_argument(fmt::format("pca_dims {} is outside 1..{}", o.pca_dims, kDim));
     std::vector<double> acc(RS), full(RS), explained(RS);
     eval::ParallelFor(
         RS, o.threads,
@@ -627,8 +669,8 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
           const auto Xtr = Gather(d.X, split.train, {}), Xte = Gather(d.X, split.test, {});
           const auto ytr = Labels(d, split.train), yte = Labels(d, split.test);
           // Standardise on the training rows, principal axes of their covariance (Eigen).
-          const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> A(Xtr.data(), static_cast<Eigen::Index>(ytr.size()),
-                                                                                                              static_cast<Eigen::Index>(kDim));
+          const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> A(
+              Xtr.data(), static_cast<Eigen::Index>(ytr.size()), static_cast<Eigen::Index>(kDim));
           const Eigen::RowVectorXd mean = A.colwise().mean();
           Eigen::MatrixXd Z = A.rowwise() - mean;
           Eigen::RowVectorXd sd = (Z.array().square().colwise().sum() / static_cast<double>(Z.rows())).sqrt();
@@ -641,12 +683,13 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
           const Eigen::MatrixXd W = eig.eigenvectors().rightCols(k);  // eigenvalues ascending
           explained[r] = eig.eigenvalues().tail(k).sum() / eig.eigenvalues().sum();
           const auto project = [&](const std::vector<double>& X, std::size_t n) {
-            const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> B(X.data(), static_cast<Eigen::Index>(n),
-                                                                                                                static_cast<Eigen::Index>(kDim));
+            const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> B(
+                X.data(), static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(kDim));
             const Eigen::MatrixXd P = ((B.rowwise() - mean).array().rowwise() / sd.array()).matrix() * W;
             std::vector<double> out(n * o.pca_dims);
             for (std::size_t i = 0; i < n; ++i)
-              for (std::size_t c = 0; c < o.pca_dims; ++c) out[i * o.pca_dims + c] = P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c));
+              for (std::size_t c = 0; c < o.pca_dims; ++c)
+                out[i * o.pca_dims + c] = P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c));
             return out;
           };
           const auto model = Fit(ForestParams(o, Mix(o.seed + 1, r)), project(Xtr, ytr.size()), o.pca_dims, ytr, C);

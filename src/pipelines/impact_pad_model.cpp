@@ -1,7 +1,6 @@
 // The impact pad's model file, training, simulated sessions and live recognizer
 // (include/underfoot/pipelines/impact_pad_model.hpp, docs/formats.md).
 #include "underfoot/pipelines/impact_pad_model.hpp"
-#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -13,10 +12,11 @@
 #include <set>
 #include <stdexcept>
 
+#include "underfoot/eval/parallel.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/pipelines/model_names.hpp"
-#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -168,13 +168,14 @@ json ImpactPadModelToJson(const ImpactPadModel& m) {
     throw std::logic_error("impact-pad model: the classifier is not fitted");
   json names = json::array();
   for (const auto& n : features::ImpactPadFeatureNames()) names.push_back(n);
-  return {{"setup", "impact_pad"},
-          {"classes", m.classes},
-          {"features", FeaturesToJson(m.features)},
-          {"feature_names", std::move(names)},
-          {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
-          {"classifier", m.classifier->ToJson()},
-          {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}}};
+  return {
+      {"setup", "impact_pad"},
+      {"classes", m.classes},
+      {"features", FeaturesToJson(m.features)},
+      {"feature_names", std::move(names)},
+      {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
+      {"classifier", m.classifier->ToJson()},
+      {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}}};
 }
 
 ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
@@ -224,7 +225,8 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
   if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(m.classes.size(), m.memory); !probe)
     Bad(name, "memory", probe.error().message);
 
-  m.classifier = io::ClassifierFromPayload(Member(j, "classifier", name, ""), fmt::format("{}: field 'classifier'", name));
+  m.classifier =
+      io::ClassifierFromPayload(Member(j, "classifier", name, ""), fmt::format("{}: field 'classifier'", name));
 
   if (j.contains("training") && j["training"].is_object()) {
     const json& t = j["training"];
@@ -237,23 +239,27 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
 
 void ValidateImpactPadModel(const ImpactPadModel& m, const std::string& name) {
   const std::size_t nc = m.classes.size();
-  if (nc < 2 || nc > models::kMaxClasses) Bad(name, "classes", fmt::format("has {} names, expected 2..{}", nc, models::kMaxClasses));
+  if (nc < 2 || nc > models::kMaxClasses)
+    Bad(name, "classes", fmt::format("has {} names, expected 2..{}", nc, models::kMaxClasses));
   std::set<std::string> seen;
   for (std::size_t i = 0; i < nc; ++i) {
     const std::string field = fmt::format("classes[{}]", i);
     CheckModelName(m.classes[i], "terrain name", fmt::format("{}: field '{}'", name, field));
-    if (!seen.insert(m.classes[i]).second) Bad(name, field, fmt::format("the terrain '{}' appears twice", m.classes[i]));
+    if (!seen.insert(m.classes[i]).second)
+      Bad(name, field, fmt::format("the terrain '{}' appears twice", m.classes[i]));
   }
   try {
     features::ValidateImpactPadFeatureConfig(m.features);
   } catch (const std::invalid_argument& e) {
     Bad(name, "features", e.what());
   }
-  if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(nc, m.memory); !probe) Bad(name, "memory", probe.error().message);
+  if (auto probe = models::MemoryFunction<models::kMaxClasses>::Make(nc, m.memory); !probe)
+    Bad(name, "memory", probe.error().message);
   if (!m.classifier || m.classifier->Dim() == 0) Bad(name, "classifier", "missing (the model is not fitted)");
   if (m.classifier->Dim() != features::kImpactPadFeatureCount)
     Bad(name, "classifier",
-        fmt::format("has dim {}, expected the {} impact features", m.classifier->Dim(), features::kImpactPadFeatureCount));
+        fmt::format("has dim {}, expected the {} impact features", m.classifier->Dim(),
+                    features::kImpactPadFeatureCount));
   if (m.classifier->NumClasses() != nc)
     Bad(name, "classifier", fmt::format("has {} classes, 'classes' names {}", m.classifier->NumClasses(), nc));
 }

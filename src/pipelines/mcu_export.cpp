@@ -1,5 +1,6 @@
 #include "underfoot/pipelines/mcu_export.hpp"
-#include "underfoot/io/classifier_file.hpp"
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <array>
@@ -13,18 +14,18 @@
 #include <string>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "underfoot/core/random.hpp"
 #include "underfoot/features/compact_stride_features.hpp"
+#include "underfoot/features/recipe_front_end.hpp"
 #include "underfoot/features/wheel_energy_front_end.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/foot_force_csv.hpp"
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/model_file.hpp"
+#include "underfoot/io/numeric_csv.hpp"
 #include "underfoot/io/wheel_energy_csv.hpp"
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
-#include "underfoot/io/numeric_csv.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/models/train/svm_mcu_build.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
@@ -32,7 +33,6 @@
 #include "underfoot/pipelines/recipe_front_end_spec.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
-#include "underfoot/features/recipe_front_end.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 
 namespace underfoot::pipelines {
@@ -55,7 +55,8 @@ namespace {
 // double where the host computes in double); the message is completed with the file by
 // ExportModelForMcu.
 std::string F(float v) {
-  if (!std::isfinite(v)) throw std::invalid_argument("a value does not fit the microcontroller's 32-bit float (beyond +-3.4e38)");
+  if (!std::isfinite(v))
+    throw std::invalid_argument("a value does not fit the microcontroller's 32-bit float (beyond +-3.4e38)");
   return fmt::format("{:a}f", v);
 }
 std::string D(double v) {
@@ -64,13 +65,16 @@ std::string D(double v) {
 }
 std::string Bool(bool b) { return b ? "true" : "false"; }
 std::string Bits(double v) { return fmt::format("{:08x}", std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
-void AppendBits(std::string& out, double v) { fmt::format_to(std::back_inserter(out), " {:08x}", std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
+void AppendBits(std::string& out, double v) {
+  fmt::format_to(std::back_inserter(out), " {:08x}", std::bit_cast<std::uint32_t>(static_cast<float>(v)));
+}
 
 std::string Quoted(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {
     if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) throw std::invalid_argument("export: a class name holds a control character");
+    if (static_cast<unsigned char>(c) < 0x20)
+      throw std::invalid_argument("export: a class name holds a control character");
     out += c;
   }
   return out + "\"";
@@ -102,8 +106,10 @@ std::string Preamble(const std::string& kind, const fs::path& source, McuTarget 
 }
 
 std::string ClassNames(const std::vector<std::string>& classes) {
-  return fmt::format("inline constexpr std::size_t kNumClasses = {};\ninline constexpr const char* kClassNames[kNumClasses] = {{{}}};\n",
-                     classes.size(), List(classes, Quoted));
+  return fmt::format(
+      "inline constexpr std::size_t kNumClasses = {};\ninline constexpr const char* kClassNames[kNumClasses] = "
+      "{{{}}};\n",
+      classes.size(), List(classes, Quoted));
 }
 
 std::string StateAssert(std::size_t bytes) {
@@ -111,7 +117,8 @@ std::string StateAssert(std::size_t bytes) {
       "/// The model's RAM on the target: sizeof(State), the same on the host that exported it (the\n"
       "/// state types hold fixed-width members only).\n"
       "inline constexpr std::size_t kStateRamBytes = {};\n"
-      "static_assert(sizeof(State) == kStateRamBytes, \"the state's size differs from the exported one: export again with this "
+      "static_assert(sizeof(State) == kStateRamBytes, \"the state's size differs from the exported one: export again "
+      "with this "
       "version\");\n",
       bytes);
 }
@@ -128,13 +135,16 @@ std::string InputPreamble(const std::string& kind, const fs::path& input) {
 std::string StrideConfigLiteral(const features::StrideFeatureConfig& c) {
   const auto& s = c.segmenter;
   return fmt::format(
-      "{{.window_length = {}, .points = {}, .feet = static_cast<uf::features::FeetMode>({}), .quantise_8bit = {}, .adc_max = {},\n"
-      "    .segmenter = {{.mode = static_cast<uf::core::SegmentationMode>({}), .on_threshold = {}, .off_threshold = {},\n"
-      "                  .min_stride_samples = {}, .max_stride_samples = {}, .fixed_stride_samples = {}, .warmup_strides = {},\n"
+      "{{.window_length = {}, .points = {}, .feet = static_cast<uf::features::FeetMode>({}), .quantise_8bit = {}, "
+      ".adc_max = {},\n"
+      "    .segmenter = {{.mode = static_cast<uf::core::SegmentationMode>({}), .on_threshold = {}, .off_threshold = "
+      "{},\n"
+      "                  .min_stride_samples = {}, .max_stride_samples = {}, .fixed_stride_samples = {}, "
+      ".warmup_strides = {},\n"
       "                  .steady_tolerance = {}}}}}",
-      c.window_length, c.points, static_cast<int>(c.feet), Bool(c.quantise_8bit), D(c.adc_max), static_cast<int>(s.mode),
-      D(s.on_threshold), D(s.off_threshold), s.min_stride_samples, s.max_stride_samples, s.fixed_stride_samples,
-      s.warmup_strides, D(s.steady_tolerance));
+      c.window_length, c.points, static_cast<int>(c.feet), Bool(c.quantise_8bit), D(c.adc_max),
+      static_cast<int>(s.mode), D(s.on_threshold), D(s.off_threshold), s.min_stride_samples, s.max_stride_samples,
+      s.fixed_stride_samples, s.warmup_strides, D(s.steady_tolerance));
 }
 
 McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
@@ -157,31 +167,44 @@ McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
       labels.push_back(set.Label(r));
     }
   }
-  e.state_ram_bytes = features::CompactStrideFeatureExtractor<float>::StateBytes(max_stride, window) + sizeof(core::SplitMix64);
+  e.state_ram_bytes =
+      features::CompactStrideFeatureExtractor<float>::StateBytes(max_stride, window) + sizeof(core::SplitMix64);
   e.model_data_bytes = refs.size() * sizeof(float) + labels.size() * sizeof(std::int32_t);
-  std::string h = Preamble(e.kind, path, o.target,
-                           "#include \"underfoot/core/random.hpp\"\n#include \"underfoot/features/compact_stride_features.hpp\"\n"
-                           "#include \"underfoot/models/descriptor_fusion.hpp\"\n#include \"underfoot/models/knn.hpp\"\n");
+  std::string h =
+      Preamble(e.kind, path, o.target,
+               "#include \"underfoot/core/random.hpp\"\n#include \"underfoot/features/compact_stride_features.hpp\"\n"
+               "#include \"underfoot/models/descriptor_fusion.hpp\"\n#include \"underfoot/models/knn.hpp\"\n");
   h += "namespace uf = underfoot;\n";
   h += ClassNames(m.classes);
-  h += fmt::format("inline constexpr std::size_t kNumDescriptors = {};\ninline constexpr std::size_t kDim = {};\n", nd, dim);
-  h += fmt::format("inline constexpr std::size_t kMaxStride = {}, kMaxWindow = {}, kMaxPoints = {};\n", max_stride, window, points);
+  h += fmt::format("inline constexpr std::size_t kNumDescriptors = {};\ninline constexpr std::size_t kDim = {};\n", nd,
+                   dim);
+  h += fmt::format("inline constexpr std::size_t kMaxStride = {}, kMaxWindow = {}, kMaxPoints = {};\n", max_stride,
+                   window, points);
   h += fmt::format("inline constexpr std::uint64_t kSeed = {}ULL;\n", m.seed);
   h += fmt::format("inline constexpr uf::features::StrideFeatureConfig kFeatures = {};\n", StrideConfigLiteral(c));
   h += "inline constexpr uf::features::Descriptor kDescriptors[kNumDescriptors] = {" +
-       List(m.descriptors, [](features::Descriptor d) { return fmt::format("static_cast<uf::features::Descriptor>({})", static_cast<int>(d)); }) +
+       List(m.descriptors,
+            [](features::Descriptor d) {
+              return fmt::format("static_cast<uf::features::Descriptor>({})", static_cast<int>(d));
+            }) +
        "};\n";
-  h += "/// Descriptor d's reference patterns: kNumClasses rows of kDim values from kReferences[d * kNumClasses * kDim].\n";
-  h += fmt::format("alignas(4) inline constexpr float kReferences[kNumDescriptors * kNumClasses * kDim] = {{\n    {}}};\n", List(refs, F, 6));
-  h += fmt::format("inline constexpr std::int32_t kLabels[kNumDescriptors * kNumClasses] = {{{}}};\n", List(labels, [](std::int32_t v) { return std::to_string(v); }, 20));
+  h += "/// Descriptor d's reference patterns: kNumClasses rows of kDim values from kReferences[d * kNumClasses * "
+       "kDim].\n";
+  h += fmt::format(
+      "alignas(4) inline constexpr float kReferences[kNumDescriptors * kNumClasses * kDim] = {{\n    {}}};\n",
+      List(refs, F, 6));
+  h += fmt::format("inline constexpr std::int32_t kLabels[kNumDescriptors * kNumClasses] = {{{}}};\n",
+                   List(
+                       labels, [](std::int32_t v) { return std::to_string(v); }, 20));
   h += "using Extractor = uf::features::CompactStrideFeatureExtractor<float, kMaxStride, kMaxWindow, kMaxPoints>;\n";
   h += "/// What persists between samples: the stride extractor and the fused vote's tie-break generator.\n";
   h += "struct State {\n  Extractor extractor;\n  uf::core::SplitMix64 rng{kSeed};\n};\n";
   h += StateAssert(e.state_ram_bytes);
   h += "}  // namespace underfoot_model\n";
   e.header = std::move(h);
-  e.report.push_back(fmt::format("foot_force: {} surfaces, {} descriptor(s), {} values per pattern, strides of up to {} samples", nc, nd, dim,
-                                 max_stride));
+  e.report.push_back(
+      fmt::format("foot_force: {} surfaces, {} descriptor(s), {} values per pattern, strides of up to {} samples", nc,
+                  nd, dim, max_stride));
 
   if (!o.input.empty()) {
     const auto rec = io::ReadFootForceCsv(o.input, {.adc_max = c.adc_max});
@@ -193,9 +216,13 @@ McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
       }
     if (samples.empty()) throw std::invalid_argument(o.input.string() + ": no samples");
     std::string ih = InputPreamble(e.kind, o.input);
-    ih += fmt::format("inline constexpr std::size_t kSamples = {};\n/// (left, right) ADC counts per sample.\n", samples.size());
-    ih += "inline constexpr std::uint16_t kAdc[kSamples][2] = {\n    " +
-          List(samples, [](const std::array<std::uint16_t, 2>& s) { return fmt::format("{{{}, {}}}", s[0], s[1]); }, 10) + "};\n";
+    ih += fmt::format("inline constexpr std::size_t kSamples = {};\n/// (left, right) ADC counts per sample.\n",
+                      samples.size());
+    ih +=
+        "inline constexpr std::uint16_t kAdc[kSamples][2] = {\n    " +
+        List(
+            samples, [](const std::array<std::uint16_t, 2>& s) { return fmt::format("{{{}, {}}}", s[0], s[1]); }, 10) +
+        "};\n";
     ih += "}  // namespace underfoot_input\n";
     e.input_header = std::move(ih);
     FootForceRecognizer rec_host(m);
@@ -220,26 +247,43 @@ McuExport ExportFootForce(const fs::path& path, const McuExportOptions& o) {
 std::string ForestBody(const models::train::CompactForest& f, bool fixed_point) {
   if (f.nodes_f32.empty()) throw std::invalid_argument("export: the forest has no split (every tree is a single leaf)");
   std::string h;
-  h += fmt::format("inline constexpr std::size_t kDim = {};\ninline constexpr std::size_t kNumTrees = {};\n", f.dim, f.tree_offset.size());
-  h += fmt::format("inline constexpr std::size_t kNumNodes = {};  // internal nodes; the {} leaves of the trained forest are {} shared ones\n",
-                   f.nodes_f32.size(), f.source_leaves, f.num_classes);
+  h += fmt::format("inline constexpr std::size_t kDim = {};\ninline constexpr std::size_t kNumTrees = {};\n", f.dim,
+                   f.tree_offset.size());
+  h += fmt::format(
+      "inline constexpr std::size_t kNumNodes = {};  // internal nodes; the {} leaves of the trained forest are {} "
+      "shared ones\n",
+      f.nodes_f32.size(), f.source_leaves, f.num_classes);
   h += fmt::format("inline constexpr bool kFixedPoint = {};\n", Bool(fixed_point));
   h += fmt::format("using Scalar = {};\n", fixed_point ? "std::int16_t" : "float");
-  h += "/// {threshold, feature, left, right}; a child < 0 is the leaf of class -child - 1 (models/compact_forest.hpp).\n";
+  h += "/// {threshold, feature, left, right}; a child < 0 is the leaf of class -child - 1 "
+       "(models/compact_forest.hpp).\n";
   if (fixed_point) {
     h += "inline constexpr uf::models::CompactForestNode<Scalar> kNodes[kNumNodes] = {\n    " +
-         List(f.nodes_i16, [](const auto& n) { return fmt::format("{{{}, {}, {}, {}}}", n.threshold, n.feature, n.left, n.right); }, 5) + "};\n";
-  } else {
-    h += "inline constexpr uf::models::CompactForestNode<Scalar> kNodes[kNumNodes] = {\n    " +
-         List(f.nodes_f32, [](const auto& n) { return fmt::format("{{{}, {}, {}, {}}}", F(n.threshold), n.feature, n.left, n.right); }, 4) +
+         List(
+             f.nodes_i16,
+             [](const auto& n) { return fmt::format("{{{}, {}, {}, {}}}", n.threshold, n.feature, n.left, n.right); },
+             5) +
          "};\n";
+  } else {
+    h +=
+        "inline constexpr uf::models::CompactForestNode<Scalar> kNodes[kNumNodes] = {\n    " +
+        List(
+            f.nodes_f32,
+            [](const auto& n) { return fmt::format("{{{}, {}, {}, {}}}", F(n.threshold), n.feature, n.left, n.right); },
+            4) +
+        "};\n";
   }
   // The quantisation of the features for int16 thresholds (unused, hence not linked, with float ones).
   h += fmt::format("inline constexpr float kQuantOffset[kDim] = {{\n    {}}};\n", List(f.quant_offset, F, 6));
   h += fmt::format("inline constexpr float kQuantScale[kDim] = {{\n    {}}};\n", List(f.quant_scale, F, 6));
-  h += fmt::format("inline constexpr std::uint32_t kTreeOffset[kNumTrees] = {{{}}};\n", List(f.tree_offset, [](std::uint32_t v) { return std::to_string(v); }, 16));
-  h += fmt::format("inline constexpr std::int16_t kTreeRoot[kNumTrees] = {{{}}};\n", List(f.tree_root, [](std::int16_t v) { return std::to_string(v); }, 20));
-  h += "inline constexpr uf::models::CompactForestView<Scalar> Forest() {\n  return {kNodes, kTreeOffset, kTreeRoot, kDim, kNumClasses";
+  h += fmt::format("inline constexpr std::uint32_t kTreeOffset[kNumTrees] = {{{}}};\n",
+                   List(
+                       f.tree_offset, [](std::uint32_t v) { return std::to_string(v); }, 16));
+  h += fmt::format("inline constexpr std::int16_t kTreeRoot[kNumTrees] = {{{}}};\n",
+                   List(
+                       f.tree_root, [](std::int16_t v) { return std::to_string(v); }, 20));
+  h += "inline constexpr uf::models::CompactForestView<Scalar> Forest() {\n  return {kNodes, kTreeOffset, kTreeRoot, "
+       "kDim, kNumClasses";
   h += fixed_point ? ", kQuantOffset, kQuantScale};\n}\n" : ", {}, {}};\n}\n";
   return h;
 }
@@ -247,39 +291,49 @@ std::string ForestBody(const models::train::CompactForest& f, bool fixed_point) 
 std::size_t ForestDataBytes(const models::train::CompactForest& f, bool fixed_point) {
   const std::size_t nodes = fixed_point ? f.nodes_i16.size() * sizeof(models::CompactForestNode<std::int16_t>)
                                         : f.nodes_f32.size() * sizeof(models::CompactForestNode<float>);
-  return nodes + f.tree_offset.size() * (sizeof(std::uint32_t) + sizeof(std::int16_t)) + (fixed_point ? 2 * f.dim * sizeof(float) : 0);
+  return nodes + f.tree_offset.size() * (sizeof(std::uint32_t) + sizeof(std::int16_t)) +
+         (fixed_point ? 2 * f.dim * sizeof(float) : 0);
 }
 
 /// sizeof(MemoryFunction<k>): its array of k doubles comes first and every other member is
 /// 8-byte aligned, so the size is affine in k (the target's static_assert re-checks it).
 std::size_t MemoryFunctionBytes(std::size_t k) {
-  return sizeof(models::MemoryFunction<1>) + (k - 1) * (sizeof(models::MemoryFunction<2>) - sizeof(models::MemoryFunction<1>));
+  return sizeof(models::MemoryFunction<1>) +
+         (k - 1) * (sizeof(models::MemoryFunction<2>) - sizeof(models::MemoryFunction<1>));
 }
 
 McuExport ExportImpactPad(const fs::path& path, const McuExportOptions& o) {
   const ImpactPadModel m = LoadImpactPadModel(path);
   const auto* rf = dynamic_cast<const models::train::RandomForestClassifier*>(m.classifier.get());
   if (rf == nullptr)
-    throw std::invalid_argument(fmt::format("{}: the classifier is a {}; the microcontroller export takes random forests", path.string(),
-                                            m.classifier->Kind()));
+    throw std::invalid_argument(
+        fmt::format("{}: the classifier is a {}; the microcontroller export takes random forests", path.string(),
+                    m.classifier->Kind()));
   const auto forest = models::train::BuildCompactForest(rf->model());
   McuExport e;
   e.kind = kImpactPadModelKind;
   e.state_ram_bytes = MemoryFunctionBytes(m.classes.size());
   e.model_data_bytes = ForestDataBytes(forest, o.fixed_point);
-  std::string h = Preamble(e.kind, path, o.target, "#include \"underfoot/models/compact_forest.hpp\"\n#include \"underfoot/models/temporal_smoothing.hpp\"\n");
+  std::string h = Preamble(
+      e.kind, path, o.target,
+      "#include \"underfoot/models/compact_forest.hpp\"\n#include \"underfoot/models/temporal_smoothing.hpp\"\n");
   h += "namespace uf = underfoot;\n";
   h += ClassNames(m.classes);
   h += ForestBody(forest, o.fixed_point);
-  h += fmt::format("inline constexpr uf::models::MemoryFunctionConfig kMemory = {{.form = static_cast<uf::models::MemoryForm>({}), .a = {}, .b = {}}};\n",
-                   static_cast<int>(m.memory.form), D(m.memory.a), D(m.memory.b));
-  h += "/// What persists between impacts: the memory function.\nstruct State {\n  uf::models::MemoryFunction<kNumClasses> memory;\n};\n";
+  h += fmt::format(
+      "inline constexpr uf::models::MemoryFunctionConfig kMemory = {{.form = static_cast<uf::models::MemoryForm>({}), "
+      ".a = {}, .b = {}}};\n",
+      static_cast<int>(m.memory.form), D(m.memory.a), D(m.memory.b));
+  h += "/// What persists between impacts: the memory function.\nstruct State {\n  "
+       "uf::models::MemoryFunction<kNumClasses> memory;\n};\n";
   h += StateAssert(e.state_ram_bytes);
   h += "}  // namespace underfoot_model\n";
   e.header = std::move(h);
-  e.report.push_back(fmt::format("impact_pad: {} classes, {} trees, {} internal nodes (of {} nodes trained; {} leaves -> {} shared), {} thresholds",
-                                 m.classes.size(), forest.tree_offset.size(), forest.nodes_f32.size(), forest.source_nodes,
-                                 forest.source_leaves, forest.num_classes, o.fixed_point ? "int16" : "float"));
+  e.report.push_back(
+      fmt::format("impact_pad: {} classes, {} trees, {} internal nodes (of {} nodes trained; {} leaves -> {} shared), "
+                  "{} thresholds",
+                  m.classes.size(), forest.tree_offset.size(), forest.nodes_f32.size(), forest.source_nodes,
+                  forest.source_leaves, forest.num_classes, o.fixed_point ? "int16" : "float"));
 
   if (!o.input.empty()) {
     io::InputLineReader in(o.input, io::kImpactPadCsvLimits);  // bounded lines (docs/formats.md "Bounds")
@@ -309,42 +363,52 @@ McuExport ExportImpactPad(const fs::path& path, const McuExportOptions& o) {
       if (o.max_input != 0 && rows.size() >= o.max_input) break;
       const auto outcome = rec.Step(line);
       if (outcome == ImpactPadLineOutcome::kBad)
-        throw std::invalid_argument(fmt::format("{}:{}:{}: {}{}", o.input.string(), line_no, rec.error().column,
-                                                rec.error().field_name.empty() ? std::string() : fmt::format("field '{}': ", rec.error().field_name),
-                                                rec.error().message));
+        throw std::invalid_argument(fmt::format(
+            "{}:{}:{}: {}{}", o.input.string(), line_no, rec.error().column,
+            rec.error().field_name.empty() ? std::string() : fmt::format("field '{}': ", rec.error().field_name),
+            rec.error().message));
       if (outcome == ImpactPadLineOutcome::kImpact) take(rec.recognition());
     }
-    if (rows.empty()) throw std::invalid_argument(fmt::format("{}: no impact recognised in the input", o.input.string()));
+    if (rows.empty())
+      throw std::invalid_argument(fmt::format("{}: no impact recognised in the input", o.input.string()));
     out += fmt::format("done {}\n", rows.size());
     e.input_header = FeatureRowsHeader(rows, e.kind, o.input.filename().string());
     e.host_output = std::move(out);
-    e.report.push_back(fmt::format("input: {} impacts; float forest on float features = host label on {} ({:.2f} %); int16 fixed point = "
-                                   "float label on {} ({:.2f} %)",
-                                   rows.size(), host_same, 100.0 * static_cast<double>(host_same) / static_cast<double>(rows.size()),
-                                   f16_same, 100.0 * static_cast<double>(f16_same) / static_cast<double>(rows.size())));
+    e.report.push_back(fmt::format(
+        "input: {} impacts; float forest on float features = host label on {} ({:.2f} %); int16 fixed point = "
+        "float label on {} ({:.2f} %)",
+        rows.size(), host_same, 100.0 * static_cast<double>(host_same) / static_cast<double>(rows.size()), f16_same,
+        100.0 * static_cast<double>(f16_same) / static_cast<double>(rows.size())));
   }
   return e;
 }
 
 // ---- wheel_energy
 
-std::string Array(const auto& a) { return fmt::format("{{{}}}", List(a, [](double v) { return D(v); }, 9)); }
+std::string Array(const auto& a) {
+  return fmt::format("{{{}}}", List(
+                                   a, [](double v) { return D(v); }, 9));
+}
 
 std::string FrontEndLiteral(const features::WheelEnergyFrontEndConfig& c) {
   const auto& k = c.kalman;
   const auto& mp = k.motor;
   const std::string kt = mp.torque_constant ? D(*mp.torque_constant) : std::string("std::nullopt");
-  const std::string p0 = k.initial_covariance ? "std::array<double, 9>" + Array(*k.initial_covariance) : std::string("std::nullopt");
+  const std::string p0 =
+      k.initial_covariance ? "std::array<double, 9>" + Array(*k.initial_covariance) : std::string("std::nullopt");
   return fmt::format(
-      "{{.kalman = {{.motor = {{.inertia = {}, .viscous_friction = {}, .inductance = {}, .resistance = {}, .back_emf_constant = {},\n"
+      "{{.kalman = {{.motor = {{.inertia = {}, .viscous_friction = {}, .inductance = {}, .resistance = {}, "
+      ".back_emf_constant = {},\n"
       "                       .torque_constant = {}, .controller_gain = {}}},\n"
       "              .sample_period = {}, .process_noise = {}, .measurement_noise = {},\n"
       "              .initial_covariance = {}, .setpoint_change_threshold = {}}},\n"
-      "    .energy = {{.resistance = {}, .back_emf_constant = {}, .nominal_current = {}, .num_motors = {}, .window_length = {}}},\n"
+      "    .energy = {{.resistance = {}, .back_emf_constant = {}, .nominal_current = {}, .num_motors = {}, "
+      ".window_length = {}}},\n"
       "    .use_filter = {}, .compensate_viscous_friction = {}}}",
-      D(mp.inertia), D(mp.viscous_friction), D(mp.inductance), D(mp.resistance), D(mp.back_emf_constant), kt, D(mp.controller_gain),
-      D(k.sample_period), Array(k.process_noise), Array(k.measurement_noise), p0, D(k.setpoint_change_threshold), D(c.energy.resistance),
-      D(c.energy.back_emf_constant), D(c.energy.nominal_current), c.energy.num_motors, c.energy.window_length, Bool(c.use_filter),
+      D(mp.inertia), D(mp.viscous_friction), D(mp.inductance), D(mp.resistance), D(mp.back_emf_constant), kt,
+      D(mp.controller_gain), D(k.sample_period), Array(k.process_noise), Array(k.measurement_noise), p0,
+      D(k.setpoint_change_threshold), D(c.energy.resistance), D(c.energy.back_emf_constant),
+      D(c.energy.nominal_current), c.energy.num_motors, c.energy.window_length, Bool(c.use_filter),
       Bool(c.compensate_viscous_friction));
 }
 
@@ -352,7 +416,9 @@ using MembershipOf1 = models::SurfaceMembershipClassifier<models::HarmonicSurfac
 using MembershipOf2 = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, 2>;
 /// sizeof(SurfaceMembershipClassifier<HarmonicSurfaceModel, k>): affine in k (arrays of 8-byte
 /// aligned elements of k entries, the rest fixed; the target's static_assert re-checks it).
-std::size_t MembershipBytes(std::size_t k) { return sizeof(MembershipOf1) + (k - 1) * (sizeof(MembershipOf2) - sizeof(MembershipOf1)); }
+std::size_t MembershipBytes(std::size_t k) {
+  return sizeof(MembershipOf1) + (k - 1) * (sizeof(MembershipOf2) - sizeof(MembershipOf1));
+}
 
 McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
   const WheelEnergyModel m = LoadWheelEnergyModel(path);
@@ -362,23 +428,30 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
   e.kind = kWheelEnergyModelKind;
   e.state_ram_bytes = sizeof(features::WheelEnergyLiveSampler<float>) + MembershipBytes(k);
   e.model_data_bytes = k * (sizeof(models::HarmonicSurfaceModel) + sizeof(double));
-  std::string h = Preamble(e.kind, path, o.target,
-                           "#include <array>\n#include <optional>\n#include \"underfoot/features/wheel_energy_front_end.hpp\"\n"
-                           "#include \"underfoot/models/surface_membership.hpp\"\n#include \"underfoot/models/wheel_surface_model.hpp\"\n");
+  std::string h = Preamble(
+      e.kind, path, o.target,
+      "#include <array>\n#include <optional>\n#include \"underfoot/features/wheel_energy_front_end.hpp\"\n"
+      "#include \"underfoot/models/surface_membership.hpp\"\n#include \"underfoot/models/wheel_surface_model.hpp\"\n");
   h += "namespace uf = underfoot;\n";
   h += ClassNames(m.database.Names());
-  h += fmt::format("inline constexpr uf::features::WheelEnergyFrontEndConfig kFrontEnd = {};\n", FrontEndLiteral(m.front_end));
-  h += fmt::format("inline constexpr uf::features::WheelEnergyLiveOptions kLive = {{.rest_speed_rad_s = {}, .max_gap_s = {}, .settle_frames = {}}};\n",
-                   D(live.rest_speed_rad_s), D(live.max_gap_s), live.settle_frames);
-  h += "/// Each surface's K_e model f_s(alpha) = A0 + A1 cos(n1 alpha + phi1) + A2 cos(n2 alpha + phi2), and its spread sigma_s.\n";
+  h += fmt::format("inline constexpr uf::features::WheelEnergyFrontEndConfig kFrontEnd = {};\n",
+                   FrontEndLiteral(m.front_end));
+  h += fmt::format(
+      "inline constexpr uf::features::WheelEnergyLiveOptions kLive = {{.rest_speed_rad_s = {}, .max_gap_s = {}, "
+      ".settle_frames = {}}};\n",
+      D(live.rest_speed_rad_s), D(live.max_gap_s), live.settle_frames);
+  h += "/// Each surface's K_e model f_s(alpha) = A0 + A1 cos(n1 alpha + phi1) + A2 cos(n2 alpha + phi2), and its "
+       "spread sigma_s.\n";
   h += "inline constexpr uf::models::HarmonicSurfaceModel kSurfaces[kNumClasses] = {\n";
   for (const auto& s : m.database.surfaces) {
     const auto& b = s.model.basis;
-    h += fmt::format("    {{{{{}, {}, {}}}, {{{}, {}, {}, {}}}}},  // {}\n", D(s.model.amplitude[0]), D(s.model.amplitude[1]),
-                     D(s.model.amplitude[2]), D(b.order1), D(b.phase1_degrees), D(b.order2), D(b.phase2_degrees), s.name);
+    h += fmt::format("    {{{{{}, {}, {}}}, {{{}, {}, {}, {}}}}},  // {}\n", D(s.model.amplitude[0]),
+                     D(s.model.amplitude[1]), D(s.model.amplitude[2]), D(b.order1), D(b.phase1_degrees), D(b.order2),
+                     D(b.phase2_degrees), s.name);
   }
   h += "};\n";
-  h += fmt::format("inline constexpr double kSigmas[kNumClasses] = {{{}}};\n", List(m.database.surfaces, [](const SurfaceEntry& s) { return D(s.sigma); }));
+  h += fmt::format("inline constexpr double kSigmas[kNumClasses] = {{{}}};\n",
+                   List(m.database.surfaces, [](const SurfaceEntry& s) { return D(s.sigma); }));
   h += fmt::format("inline constexpr double kMemoryCoefficient = {};\n", D(m.memory_coefficient));
   h += "using Sampler = uf::features::WheelEnergyLiveSampler<float>;\n";
   h += "using Membership = uf::models::SurfaceMembershipClassifier<uf::models::HarmonicSurfaceModel, kNumClasses>;\n";
@@ -388,7 +461,8 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
   h += StateAssert(e.state_ram_bytes);
   h += "}  // namespace underfoot_model\n";
   e.header = std::move(h);
-  e.report.push_back(fmt::format("wheel_energy: {} surfaces, memory a = {}, {} start-up frames not used", k, m.memory_coefficient, live.settle_frames));
+  e.report.push_back(fmt::format("wheel_energy: {} surfaces, memory a = {}, {} start-up frames not used", k,
+                                 m.memory_coefficient, live.settle_frames));
 
   if (!o.input.empty()) {
     const auto rec = io::ReadWheelEnergyCsv(o.input);
@@ -397,7 +471,9 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
     if (n == 0) throw std::invalid_argument(o.input.string() + ": no frames");
     std::string ih = InputPreamble(e.kind, o.input);
     ih += fmt::format("inline constexpr std::size_t kFrames = {};\n", n);
-    ih += "/// Per frame: time (s), current (A) x 3, speed (rad/s) x 3, set-point (rad/s) x 3, set velocity v_x, v_y (m/s).\n";
+    ih +=
+        "/// Per frame: time (s), current (A) x 3, speed (rad/s) x 3, set-point (rad/s) x 3, set velocity v_x, v_y "
+        "(m/s).\n";
     ih += "inline constexpr float kFrame[kFrames][12] = {\n";
     // The host's numbers: the same sampler and classifier in double, on the same (float) values.
     auto sampler = features::WheelEnergyLiveSampler<double>::Make(m.front_end, live);
@@ -408,8 +484,8 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
       models.push_back(s.model);
       sigmas.push_back(s.sigma);
     }
-    auto membership = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(models, sigmas,
-                                                                                                                       m.memory_coefficient);
+    auto membership = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(
+        models, sigmas, m.memory_coefficient);
     if (!membership) throw std::invalid_argument(fmt::format("{}: {}", path.string(), membership.error().message));
     std::string out;
     std::size_t used = 0;
@@ -429,7 +505,8 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
       const WheelEnergyFrame fr = features::WheelEnergyFrameFromRow<double>(v.data());
       CheckWheelEnergyFrame(fr);
       if (i > 0 && !(v[0] > static_cast<float>(rec.frames[i - 1].time_s)))
-        throw std::invalid_argument(fmt::format("{}: frame {}: the time does not increase at float precision", o.input.string(), i + 1));
+        throw std::invalid_argument(
+            fmt::format("{}: frame {}: the time does not increase at float precision", o.input.string(), i + 1));
       const auto s = sampler->Step(static_cast<double>(v[0]), fr);
       if (s.fresh || s.at_rest) membership->Reset();
       if (!s.used) continue;
@@ -443,7 +520,8 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
     out += fmt::format("done {}\n", used);
     e.input_header = std::move(ih);
     e.host_output = std::move(out);
-    e.report.push_back(fmt::format("input: {} frames ({} commands ignored), {} used samples on the host", n, rec.commands.size(), used));
+    e.report.push_back(fmt::format("input: {} frames ({} commands ignored), {} used samples on the host", n,
+                                   rec.commands.size(), used));
   }
   return e;
 }
@@ -454,13 +532,15 @@ McuExport ExportSvm(const fs::path& path, const McuExportOptions& o) {
   const auto c = io::LoadClassifier(path);
   const auto* svm = dynamic_cast<const models::train::SvmClassifier*>(c.get());
   if (svm == nullptr)
-    throw std::invalid_argument(fmt::format("{}: a {} classifier has no microcontroller export (the classifier files export RBF SVMs)",
-                                            path.string(), c->Kind()));
+    throw std::invalid_argument(
+        fmt::format("{}: a {} classifier has no microcontroller export (the classifier files export RBF SVMs)",
+                    path.string(), c->Kind()));
   const auto a = models::train::BuildSvmRbfArrays<float>(svm->model());
   McuExport e;
   e.kind = "svm";
   e.state_ram_bytes = 0;
-  e.model_data_bytes = (a.sv.size() + a.coef.size() + a.rho.size() + a.prob_a.size() + a.prob_b.size() + a.mean.size() + a.scale.size()) *
+  e.model_data_bytes = (a.sv.size() + a.coef.size() + a.rho.size() + a.prob_a.size() + a.prob_b.size() + a.mean.size() +
+                        a.scale.size()) *
                            sizeof(float) +
                        (a.label.size() + a.n_sv.size()) * sizeof(std::int32_t);
   std::string h = Preamble(e.kind, path, o.target, "#include \"underfoot/models/svm_rbf.hpp\"\n");
@@ -469,13 +549,14 @@ McuExport ExportSvm(const fs::path& path, const McuExportOptions& o) {
   for (std::size_t k = 0; k < a.num_classes; ++k) names.push_back(fmt::format("class{}", k));
   h += ClassNames(names);
   const std::size_t l = a.sv.size() / a.dim;
-  h += fmt::format("inline constexpr std::size_t kDim = {}, kNumSupportVectors = {}, kNumTrained = {};\n", a.dim, l, a.label.size());
+  h += fmt::format("inline constexpr std::size_t kDim = {}, kNumSupportVectors = {}, kNumTrained = {};\n", a.dim, l,
+                   a.label.size());
   h += fmt::format("inline constexpr float kGamma = {};\n", F(a.gamma));
   // Arrays of size 0 are not C++: an absent part (no probabilities, no standardisation) is one
   // placeholder value behind an empty span in Svm().
   const auto array = [&](const char* name, const std::vector<float>& v, const char* what) {
-    h += fmt::format("/// {}\ninline constexpr float {}[{}] = {{\n    {}}};\n", what, name, std::max<std::size_t>(v.size(), 1),
-                     v.empty() ? std::string("0.0f") : List(v, F, 6));
+    h += fmt::format("/// {}\ninline constexpr float {}[{}] = {{\n    {}}};\n", what, name,
+                     std::max<std::size_t>(v.size(), 1), v.empty() ? std::string("0.0f") : List(v, F, 6));
   };
   array("kSupportVectors", a.sv, "l x dim, row-major, standardised space, grouped by class.");
   array("kSvCoef", a.coef, "(k - 1) x l: y_t a_t of every pair the vector takes part in.");
@@ -484,22 +565,29 @@ McuExport ExportSvm(const fs::path& path, const McuExportOptions& o) {
   array("kProbB", a.prob_b, "The Platt sigmoids' B per pair.");
   array("kMean", a.mean, "z_j = (x_j - mean_j) / scale_j (placeholders without standardisation).");
   array("kScale", a.scale, "The scales.");
-  h += fmt::format("inline constexpr std::int32_t kLabel[kNumTrained] = {{{}}};\n", List(a.label, [](std::int32_t v) { return std::to_string(v); }, 20));
-  h += fmt::format("inline constexpr std::int32_t kNSv[kNumTrained] = {{{}}};\n", List(a.n_sv, [](std::int32_t v) { return std::to_string(v); }, 20));
+  h += fmt::format("inline constexpr std::int32_t kLabel[kNumTrained] = {{{}}};\n",
+                   List(
+                       a.label, [](std::int32_t v) { return std::to_string(v); }, 20));
+  h += fmt::format("inline constexpr std::int32_t kNSv[kNumTrained] = {{{}}};\n",
+                   List(
+                       a.n_sv, [](std::int32_t v) { return std::to_string(v); }, 20));
   h += fmt::format(
       "inline constexpr uf::models::SvmRbfView<float> Svm() {{\n"
-      "  return {{{{kSupportVectors, {}}}, {{kSvCoef, {}}}, {{kRho, {}}}, {{kProbA, {}}}, {{kProbB, {}}}, kLabel, kNSv, {{kMean, {}}}, {{kScale, {}}},\n"
+      "  return {{{{kSupportVectors, {}}}, {{kSvCoef, {}}}, {{kRho, {}}}, {{kProbA, {}}}, {{kProbB, {}}}, kLabel, "
+      "kNSv, {{kMean, {}}}, {{kScale, {}}},\n"
       "          kGamma, kDim, kNumClasses}};\n}}\n",
       a.sv.size(), a.coef.size(), a.rho.size(), a.prob_a.size(), a.prob_b.size(), a.mean.size(), a.scale.size());
   h += "/// An SVM keeps no state between predictions.\ninline constexpr std::size_t kStateRamBytes = 0;\n";
   h += "}  // namespace underfoot_model\n";
   e.header = std::move(h);
-  e.report.push_back(fmt::format("svm: {} classes ({} trained), {} support vectors of {} values, gamma = {}, {}", a.num_classes, a.label.size(), l,
-                                 a.dim, a.gamma, a.prob_a.empty() ? "no probabilities (the vote)" : "Platt probabilities"));
+  e.report.push_back(fmt::format("svm: {} classes ({} trained), {} support vectors of {} values, gamma = {}, {}",
+                                 a.num_classes, a.label.size(), l, a.dim, a.gamma,
+                                 a.prob_a.empty() ? "no probabilities (the vote)" : "Platt probabilities"));
   if (!o.input.empty()) {
     const auto table = io::ReadNumericCsv(o.input);
     if (table.columns.size() != a.dim)
-      throw std::invalid_argument(fmt::format("{}: {} columns, the SVM takes {} features", o.input.string(), table.columns.size(), a.dim));
+      throw std::invalid_argument(
+          fmt::format("{}: {} columns, the SVM takes {} features", o.input.string(), table.columns.size(), a.dim));
     std::size_t n = table.rows;
     if (o.max_input != 0) n = std::min(n, o.max_input);
     if (n == 0) throw std::invalid_argument(o.input.string() + ": no rows");
@@ -557,9 +645,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   // the decision tree and xgboost have no microcontroller form here yet.
   const std::string kind = std::string(m.views.front().classifier->Kind());
   if (kind != "random_forest" && kind != "gaussian_nb" && kind != "svm" && kind != "knn") {
-    throw std::invalid_argument(fmt::format("{}: a recipe model with a {} classifier has no microcontroller export (random_forest, "
-                                            "gaussian_nb, knn and svm have one; train with --model to change it)",
-                                            path.string(), kind));
+    throw std::invalid_argument(
+        fmt::format("{}: a recipe model with a {} classifier has no microcontroller export (random_forest, "
+                    "gaussian_nb, knn and svm have one; train with --model to change it)",
+                    path.string(), kind));
   }
   OwnedRecipeFrontEndSpec fe;
   MakeRecipeFrontEndSpec(m, LiveOptions{}, fe);
@@ -567,77 +656,112 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   // slowest required stream's period or an optional stream's silence timeout, twice, plus a few.
   double slowest_required = 0.0, longest_timeout = 0.0;
   for (std::size_t s = 0; s < r.streams.size(); ++s) {
-    if (r.streams[s].required) slowest_required = std::max(slowest_required, 1.0 / m.stream_rate_hz[s]);
-    else longest_timeout = std::max(longest_timeout, fe.streams[s].optional_timeout_s);
+    if (r.streams[s].required)
+      slowest_required = std::max(slowest_required, 1.0 / m.stream_rate_hz[s]);
+    else
+      longest_timeout = std::max(longest_timeout, fe.streams[s].optional_timeout_s);
   }
   std::size_t buffered = 8;
   for (std::size_t s = 0; s < r.streams.size(); ++s) {
     const double wait = r.streams[s].required ? std::max(slowest_required, longest_timeout) : slowest_required;
     buffered = std::max(buffered, 2 * static_cast<std::size_t>(std::ceil(m.stream_rate_hz[s] * wait)) + 4);
   }
-  const std::size_t S = r.streams.size(), W = fe.max_width, CH = r.channel_names.size(), L = r.window_samples, N = fe.max_nfft,
-                    NF = m.plan().size(), K = std::max<std::size_t>(fe.max_stats, 1), stack = fe.spec.max_stack;
+  const std::size_t S = r.streams.size(), W = fe.max_width, CH = r.channel_names.size(), L = r.window_samples,
+                    N = fe.max_nfft, NF = m.plan().size(), K = std::max<std::size_t>(fe.max_stats, 1),
+                    stack = fe.spec.max_stack;
   McuExport e;
   e.kind = kRecipeModelKind;
   const std::size_t front_end_bytes = features::RecipeFrontEndBytes(S, W, CH, buffered, L, N, NF);
   e.state_ram_bytes = front_end_bytes + AffineBytes<models::EmaSmoother>(C) + AffineBytes<models::HmmForwardFilter>(C);
-  std::string h = Preamble(e.kind, path, o.target,
-                           "#include \"underfoot/features/recipe_front_end.hpp\"\n#include \"underfoot/models/compact_forest.hpp\"\n"
-                           "#include \"underfoot/models/gaussian_nb.hpp\"\n#include \"underfoot/models/knn.hpp\"\n#include \"underfoot/models/svm_rbf.hpp\"\n"
-                           "#include \"underfoot/models/temporal_smoothing.hpp\"\n");
+  std::string h = Preamble(
+      e.kind, path, o.target,
+      "#include \"underfoot/features/recipe_front_end.hpp\"\n#include \"underfoot/models/compact_forest.hpp\"\n"
+      "#include \"underfoot/models/gaussian_nb.hpp\"\n#include \"underfoot/models/knn.hpp\"\n#include "
+      "\"underfoot/models/svm_rbf.hpp\"\n"
+      "#include \"underfoot/models/temporal_smoothing.hpp\"\n");
   h += "namespace uf = underfoot;\nnamespace ufe = underfoot::features;\n";
   h += ClassNames(m.classes());
   const auto u = [](auto v) { return std::to_string(v); };
-  h += fmt::format("inline constexpr std::size_t kNumStreams = {}, kWidth = {}, kNumChannels = {}, kBuffered = {}, kWindow = {}, kNfft = {},\n"
-                   "    kNumFeatures = {}, kMaxStats = {}, kStack = {};\n",
-                   S, W, CH, buffered, L, N, NF, K, stack);
+  h += fmt::format(
+      "inline constexpr std::size_t kNumStreams = {}, kWidth = {}, kNumChannels = {}, kBuffered = {}, kWindow = {}, "
+      "kNfft = {},\n"
+      "    kNumFeatures = {}, kMaxStats = {}, kStack = {};\n",
+      S, W, CH, buffered, L, N, NF, K, stack);
   std::vector<std::string> stream_names;
   for (const auto& st : r.streams) stream_names.push_back(st.name);
   h += fmt::format("inline constexpr const char* kStreamNames[kNumStreams] = {{{}}};\n", List(stream_names, Quoted));
   h += fmt::format("inline constexpr ufe::RecipeStreamInfo kStreams[kNumStreams] = {{\n    {}}};\n",
-                   List(fe.streams, [](const features::RecipeStreamInfo& s) {
-                     return fmt::format("{{{}, {}, {}, {}, {}}}", s.first_channel, s.channels, Bool(s.required), D(s.gap_s), D(s.optional_timeout_s));
-                   }, 2));
-  h += fmt::format("inline constexpr std::uint32_t kChannelStreams[kNumChannels] = {{{}}};\n", List(fe.channel_streams, u, 16));
+                   List(
+                       fe.streams,
+                       [](const features::RecipeStreamInfo& s) {
+                         return fmt::format("{{{}, {}, {}, {}, {}}}", s.first_channel, s.channels, Bool(s.required),
+                                            D(s.gap_s), D(s.optional_timeout_s));
+                       },
+                       2));
+  h += fmt::format("inline constexpr std::uint32_t kChannelStreams[kNumChannels] = {{{}}};\n",
+                   List(fe.channel_streams, u, 16));
   // Arrays of size 0 are not C++: an empty part is one placeholder behind an empty span.
-  const auto array = [&](const char* type, const char* name, const auto& v, auto&& fn, const char* placeholder, std::size_t per_line) {
+  const auto array = [&](const char* type, const char* name, const auto& v, auto&& fn, const char* placeholder,
+                         std::size_t per_line) {
     h += fmt::format("inline constexpr {} {}[{}] = {{\n    {}}};\n", type, name, std::max<std::size_t>(v.size(), 1),
                      v.empty() ? std::string(placeholder) : List(v, fn, per_line));
   };
-  array("ufe::RecipeDerivedInfo", "kDerived", fe.derived,
-        [](const features::RecipeDerivedInfo& d) { return fmt::format("{{{}, {}, {}}}", d.first_instr, d.instrs, d.streams); }, "{}", 4);
-  array("ufe::RecipeInstr", "kProgram", fe.program, [](const features::RecipeInstr& in) {
-    return fmt::format("{{static_cast<ufe::RecipeOp>({}), {}, {}}}", static_cast<int>(in.op), in.channel, D(in.value));
-  }, "{}", 3);
-  array("ufe::RecipeBlockInfo", "kBlocks", fe.blocks, [](const features::RecipeBlockInfo& b) {
-    return fmt::format("{{static_cast<ufe::RecipeBlockKind>({}), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}}}", static_cast<int>(b.kind),
-                       b.first_channel, b.channels, b.first_stat, b.stats, b.first_band, b.bands, b.nfft, Bool(b.log), Bool(b.hann),
-                       b.first_pair, b.pairs);
-  }, "{}", 2);
+  array(
+      "ufe::RecipeDerivedInfo", "kDerived", fe.derived,
+      [](const features::RecipeDerivedInfo& d) {
+        return fmt::format("{{{}, {}, {}}}", d.first_instr, d.instrs, d.streams);
+      },
+      "{}", 4);
+  array(
+      "ufe::RecipeInstr", "kProgram", fe.program,
+      [](const features::RecipeInstr& in) {
+        return fmt::format("{{static_cast<ufe::RecipeOp>({}), {}, {}}}", static_cast<int>(in.op), in.channel,
+                           D(in.value));
+      },
+      "{}", 3);
+  array(
+      "ufe::RecipeBlockInfo", "kBlocks", fe.blocks,
+      [](const features::RecipeBlockInfo& b) {
+        return fmt::format("{{static_cast<ufe::RecipeBlockKind>({}), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}}}",
+                           static_cast<int>(b.kind), b.first_channel, b.channels, b.first_stat, b.stats, b.first_band,
+                           b.bands, b.nfft, Bool(b.log), Bool(b.hann), b.first_pair, b.pairs);
+      },
+      "{}", 2);
   array("std::uint16_t", "kBlockChannels", fe.block_channels, u, "0", 20);
-  array("ufe::WindowStat", "kStats", fe.stats, [](features::WindowStat s) { return fmt::format("static_cast<ufe::WindowStat>({})", static_cast<int>(s)); },
-        "{}", 4);
-  array("ufe::FrequencyBand", "kBands", fe.bands, [](const features::FrequencyBand& b) { return fmt::format("{{{}, {}}}", D(b.lo_hz), D(b.hi_hz)); },
-        "{}", 4);
+  array(
+      "ufe::WindowStat", "kStats", fe.stats,
+      [](features::WindowStat s) { return fmt::format("static_cast<ufe::WindowStat>({})", static_cast<int>(s)); }, "{}",
+      4);
+  array(
+      "ufe::FrequencyBand", "kBands", fe.bands,
+      [](const features::FrequencyBand& b) { return fmt::format("{{{}, {}}}", D(b.lo_hz), D(b.hi_hz)); }, "{}", 4);
   array("std::uint16_t", "kPairs", fe.pairs, u, "0", 20);
-  h += fmt::format("inline constexpr std::uint32_t kFeatureStreams[kNumFeatures] = {{\n    {}}};\n", List(fe.feature_streams, u, 20));
+  h += fmt::format("inline constexpr std::uint32_t kFeatureStreams[kNumFeatures] = {{\n    {}}};\n",
+                   List(fe.feature_streams, u, 20));
   const auto& sp = fe.spec;
   h += fmt::format(
-      "/// The front end (features/recipe_front_end.hpp): clock, interpolation, gaps, derived channels, windows, descriptors.\n"
+      "/// The front end (features/recipe_front_end.hpp): clock, interpolation, gaps, derived channels, windows, "
+      "descriptors.\n"
       "inline constexpr ufe::RecipeFrontEndSpec kFrontEnd = {{\n"
-      "    .streams = {{kStreams, kNumStreams}}, .num_stream_channels = {}, .num_channels = {}, .channel_streams = {{kChannelStreams, kNumChannels}},\n"
-      "    .derived = {{kDerived, {}}}, .program = {{kProgram, {}}}, .max_stack = {}, .clock_rate_hz = {}, .hold = {}, .window = {}, .hop = {},\n"
-      "    .blocks = {{kBlocks, {}}}, .block_channels = {{kBlockChannels, {}}}, .stats = {{kStats, {}}}, .bands = {{kBands, {}}}, .pairs = {{kPairs, {}}},\n"
-      "    .feature_streams = {{kFeatureStreams, kNumFeatures}}, .required_streams = {}, .all_streams = {}, .clock_jump_s = {}}};\n"
-      "using FrontEnd = ufe::RecipeFrontEnd<kNumStreams, kWidth, kNumChannels, kBuffered, kWindow, kNfft, kNumFeatures, kMaxStats, kStack>;\n"
+      "    .streams = {{kStreams, kNumStreams}}, .num_stream_channels = {}, .num_channels = {}, .channel_streams = "
+      "{{kChannelStreams, kNumChannels}},\n"
+      "    .derived = {{kDerived, {}}}, .program = {{kProgram, {}}}, .max_stack = {}, .clock_rate_hz = {}, .hold = {}, "
+      ".window = {}, .hop = {},\n"
+      "    .blocks = {{kBlocks, {}}}, .block_channels = {{kBlockChannels, {}}}, .stats = {{kStats, {}}}, .bands = "
+      "{{kBands, {}}}, .pairs = {{kPairs, {}}},\n"
+      "    .feature_streams = {{kFeatureStreams, kNumFeatures}}, .required_streams = {}, .all_streams = {}, "
+      ".clock_jump_s = {}}};\n"
+      "using FrontEnd = ufe::RecipeFrontEnd<kNumStreams, kWidth, kNumChannels, kBuffered, kWindow, kNfft, "
+      "kNumFeatures, kMaxStats, kStack>;\n"
       "static_assert(FrontEnd::Check(kFrontEnd).has_value(), \"the front end does not fit its capacities\");\n",
-      sp.num_stream_channels, sp.num_channels, fe.derived.size(), fe.program.size(), sp.max_stack, D(sp.clock_rate_hz), Bool(sp.hold), sp.window,
-      sp.hop, fe.blocks.size(), fe.block_channels.size(), fe.stats.size(), fe.bands.size(), fe.pairs.size(), sp.required_streams, sp.all_streams,
-      D(sp.clock_jump_s));
+      sp.num_stream_channels, sp.num_channels, fe.derived.size(), fe.program.size(), sp.max_stack, D(sp.clock_rate_hz),
+      Bool(sp.hold), sp.window, sp.hop, fe.blocks.size(), fe.block_channels.size(), fe.stats.size(), fe.bands.size(),
+      fe.pairs.size(), sp.required_streams, sp.all_streams, D(sp.clock_jump_s));
   // The views and their classifiers.
   std::size_t data = 0;
-  h += fmt::format("inline constexpr std::size_t kNumViews = {};\ninline constexpr const char* kViewNames[kNumViews] = {{{}}};\n", m.views.size(),
-                   List(m.views, [](const RecipeModelView& v) { return Quoted(v.name); }));
+  h += fmt::format(
+      "inline constexpr std::size_t kNumViews = {};\ninline constexpr const char* kViewNames[kNumViews] = {{{}}};\n",
+      m.views.size(), List(m.views, [](const RecipeModelView& v) { return Quoted(v.name); }));
   h += fmt::format("inline constexpr std::uint32_t kViewStreams[kNumViews] = {{{}}};\n",
                    List(m.views, [](const RecipeModelView& v) { return std::to_string(v.streams); }));
   std::string predict_cases;
@@ -646,8 +770,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
     const auto& v = m.views[vi];
     const std::size_t D_ = v.columns.size();
     h += fmt::format("// ---- view {} ({}): {} features\n", vi, v.name, D_);
-    h += fmt::format("inline constexpr std::size_t kDim{} = {};\ninline constexpr std::uint16_t kColumns{}[kDim{}] = {{\n    {}}};\n", vi, D_, vi, vi,
-                     List(v.columns, u, 20));
+    h += fmt::format(
+        "inline constexpr std::size_t kDim{} = {};\ninline constexpr std::uint16_t kColumns{}[kDim{}] = {{\n    "
+        "{}}};\n",
+        vi, D_, vi, vi, List(v.columns, u, 20));
     data += D_ * 2;
     if (kind == "random_forest") {
       const auto* rf = dynamic_cast<const models::train::RandomForestClassifier*>(v.classifier.get());
@@ -655,19 +781,33 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       // Each view's forest in a namespace of its own (ForestBody names its arrays for one forest).
       h += fmt::format("namespace view{} {{\n{}}}  // namespace view{}\n", vi, ForestBody(forest, false), vi);
       data += ForestDataBytes(forest, false);
-      predict_cases += fmt::format("    case {}: return uf::models::CompactForestPredictProbaWide<double>(view{}::Forest(), {{x, kDim{}}}, {{proba, kNumClasses}});\n",
-                                   vi, vi, vi);
-      view_report.push_back(fmt::format("{} view: {} features, random forest of {} trees, {} internal nodes", v.name, D_, forest.tree_offset.size(),
-                                        forest.nodes_f32.size()));
+      predict_cases += fmt::format(
+          "    case {}: return uf::models::CompactForestPredictProbaWide<double>(view{}::Forest(), {{x, kDim{}}}, "
+          "{{proba, kNumClasses}});\n",
+          vi, vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, random forest of {} trees, {} internal nodes", v.name,
+                                        D_, forest.tree_offset.size(), forest.nodes_f32.size()));
     } else if (kind == "gaussian_nb") {
       const auto* nb = dynamic_cast<const models::train::GaussianNbClassifier*>(v.classifier.get());
       const auto& g = nb->model();
-      h += fmt::format("inline constexpr double kPrior{}[kNumClasses] = {{{}}};\n", vi, List(g.prior, [](double x) { return D(x); }, 6));
-      h += fmt::format("inline constexpr double kMean{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi, List(g.mean, [](double x) { return D(x); }, 6));
-      h += fmt::format("inline constexpr double kVar{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi, List(g.var, [](double x) { return D(x); }, 6));
-      h += fmt::format("inline constexpr uf::models::GaussianNbView NaiveBayes{}() {{ return {{kPrior{}, kMean{}, kVar{}, kDim{}}}; }}\n", vi, vi, vi, vi, vi);
+      h += fmt::format("inline constexpr double kPrior{}[kNumClasses] = {{{}}};\n", vi,
+                       List(
+                           g.prior, [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr double kMean{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi,
+                       List(
+                           g.mean, [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr double kVar{}[kNumClasses * kDim{}] = {{\n    {}}};\n", vi, vi,
+                       List(
+                           g.var, [](double x) { return D(x); }, 6));
+      h += fmt::format(
+          "inline constexpr uf::models::GaussianNbView NaiveBayes{}() {{ return {{kPrior{}, kMean{}, kVar{}, kDim{}}}; "
+          "}}\n",
+          vi, vi, vi, vi, vi);
       data += 8 * (g.prior.size() + g.mean.size() + g.var.size());
-      predict_cases += fmt::format("    case {}: return uf::models::GaussianNbPredictProba(NaiveBayes{}(), {{x, kDim{}}}, {{proba, kNumClasses}});\n", vi, vi, vi);
+      predict_cases += fmt::format(
+          "    case {}: return uf::models::GaussianNbPredictProba(NaiveBayes{}(), {{x, kDim{}}}, {{proba, "
+          "kNumClasses}});\n",
+          vi, vi, vi);
       view_report.push_back(fmt::format("{} view: {} features, Gaussian naive Bayes (double)", v.name, D_));
     } else if (kind == "knn") {
       const auto* knn = dynamic_cast<const models::train::KnnClassifier*>(v.classifier.get());
@@ -675,28 +815,45 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       const std::size_t k = std::get<models::train::KnnParams>(knn->Spec()).k;
       const bool standardize = !knn->mean().empty();
       h += fmt::format("inline constexpr std::size_t kRows{} = {}, kK{} = {};\n", vi, set.rows(), vi, k);
-      h += fmt::format("/// The training rows{}, row-major.\ninline constexpr double kKnnRows{}[kRows{} * kDim{}] = {{\n    {}}};\n",
-                       standardize ? " (standardised)" : "", vi, vi, vi, List(set.features(), [](double x) { return D(x); }, 6));
-      h += fmt::format("inline constexpr std::int32_t kKnnLabels{}[kRows{}] = {{\n    {}}};\n", vi, vi, List(set.labels(), u, 30));
-      h += fmt::format("inline constexpr double kKnnMean{}[kDim{}] = {{{}}};\ninline constexpr double kKnnScale{}[kDim{}] = {{{}}};\n", vi, vi,
-                       standardize ? List(knn->mean(), [](double x) { return D(x); }, 6) : std::string(), vi, vi,
-                       standardize ? List(knn->scale(), [](double x) { return D(x); }, 6) : std::string());
+      h += fmt::format(
+          "/// The training rows{}, row-major.\ninline constexpr double kKnnRows{}[kRows{} * kDim{}] = {{\n    {}}};\n",
+          standardize ? " (standardised)" : "", vi, vi, vi,
+          List(
+              set.features(), [](double x) { return D(x); }, 6));
+      h += fmt::format("inline constexpr std::int32_t kKnnLabels{}[kRows{}] = {{\n    {}}};\n", vi, vi,
+                       List(set.labels(), u, 30));
+      h += fmt::format(
+          "inline constexpr double kKnnMean{}[kDim{}] = {{{}}};\ninline constexpr double kKnnScale{}[kDim{}] = "
+          "{{{}}};\n",
+          vi, vi,
+          standardize ? List(
+                            knn->mean(), [](double x) { return D(x); }, 6)
+                      : std::string(),
+          vi, vi,
+          standardize ? List(
+                            knn->scale(), [](double x) { return D(x); }, 6)
+                      : std::string());
       h += fmt::format(
           "inline std::int32_t Knn{0}(const double* x, double* proba) {{\n"
           "  double z[kDim{0}];\n"
           "  for (std::size_t j = 0; j < kDim{0}; ++j) z[j] = {1};\n"
-          "  return uf::models::KnnPredictProba<double, double>({{kKnnRows{0}, kKnnLabels{0}, kDim{0}, kNumClasses}}, kK{0}, {{z, kDim{0}}}, {{proba, kNumClasses}});\n"
+          "  return uf::models::KnnPredictProba<double, double>({{kKnnRows{0}, kKnnLabels{0}, kDim{0}, kNumClasses}}, "
+          "kK{0}, {{z, kDim{0}}}, {{proba, kNumClasses}});\n"
           "}}\n",
           vi, standardize ? fmt::format("(x[j] - kKnnMean{}[j]) / kKnnScale{}[j]", vi, vi) : std::string("x[j]"));
       data += 8 * set.features().size() + 4 * set.rows() + (standardize ? 16 * D_ : 0);
       predict_cases += fmt::format("    case {}: return Knn{}(x, proba);\n", vi, vi);
-      view_report.push_back(fmt::format("{} view: {} features, kNN (k = {}) over {} training rows (double)", v.name, D_, k, set.rows()));
+      view_report.push_back(
+          fmt::format("{} view: {} features, kNN (k = {}) over {} training rows (double)", v.name, D_, k, set.rows()));
     } else {
       const auto* svm = dynamic_cast<const models::train::SvmClassifier*>(v.classifier.get());
       const auto a = models::train::BuildSvmRbfArrays<double>(svm->model());
       const auto arr = [&](const std::string& name, const std::vector<double>& x) {
-        h += fmt::format("inline constexpr double {}{}[{}] = {{\n    {}}};\n", name, vi, std::max<std::size_t>(x.size(), 1),
-                         x.empty() ? std::string("0.0") : List(x, [](double y) { return D(y); }, 6));
+        h += fmt::format("inline constexpr double {}{}[{}] = {{\n    {}}};\n", name, vi,
+                         std::max<std::size_t>(x.size(), 1),
+                         x.empty() ? std::string("0.0")
+                                   : List(
+                                         x, [](double y) { return D(y); }, 6));
         data += 8 * x.size();
       };
       arr("kSupportVectors", a.sv);
@@ -706,16 +863,22 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       arr("kProbB", a.prob_b);
       arr("kMean", a.mean);
       arr("kScale", a.scale);
-      h += fmt::format("inline constexpr std::int32_t kLabel{}[{}] = {{{}}};\n", vi, a.label.size(), List(a.label, u, 20));
+      h += fmt::format("inline constexpr std::int32_t kLabel{}[{}] = {{{}}};\n", vi, a.label.size(),
+                       List(a.label, u, 20));
       h += fmt::format("inline constexpr std::int32_t kNSv{}[{}] = {{{}}};\n", vi, a.n_sv.size(), List(a.n_sv, u, 20));
       h += fmt::format(
           "inline constexpr uf::models::SvmRbfView<double> Svm{0}() {{\n"
-          "  return {{{{kSupportVectors{0}, {1}}}, {{kSvCoef{0}, {2}}}, {{kRho{0}, {3}}}, {{kProbA{0}, {4}}}, {{kProbB{0}, {5}}}, kLabel{0}, kNSv{0},\n"
+          "  return {{{{kSupportVectors{0}, {1}}}, {{kSvCoef{0}, {2}}}, {{kRho{0}, {3}}}, {{kProbA{0}, {4}}}, "
+          "{{kProbB{0}, {5}}}, kLabel{0}, kNSv{0},\n"
           "          {{kMean{0}, {6}}}, {{kScale{0}, {7}}}, {8}, kDim{0}, kNumClasses}};\n}}\n",
-          vi, a.sv.size(), a.coef.size(), a.rho.size(), a.prob_a.size(), a.prob_b.size(), a.mean.size(), a.scale.size(), D(a.gamma));
-      predict_cases += fmt::format("    case {}: return uf::models::SvmRbfPredictProba<double, double>(Svm{}(), {{x, kDim{}}}, {{proba, kNumClasses}});\n",
-                                   vi, vi, vi);
-      view_report.push_back(fmt::format("{} view: {} features, RBF SVM, {} support vectors (double)", v.name, D_, a.sv.size() / std::max<std::size_t>(a.dim, 1)));
+          vi, a.sv.size(), a.coef.size(), a.rho.size(), a.prob_a.size(), a.prob_b.size(), a.mean.size(), a.scale.size(),
+          D(a.gamma));
+      predict_cases += fmt::format(
+          "    case {}: return uf::models::SvmRbfPredictProba<double, double>(Svm{}(), {{x, kDim{}}}, {{proba, "
+          "kNumClasses}});\n",
+          vi, vi, vi);
+      view_report.push_back(fmt::format("{} view: {} features, RBF SVM, {} support vectors (double)", v.name, D_,
+                                        a.sv.size() / std::max<std::size_t>(a.dim, 1)));
     }
   }
   h += fmt::format("inline constexpr std::size_t kViewDims[kNumViews] = {{{}}};\n",
@@ -723,30 +886,41 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   {
     std::vector<std::string> names;
     for (std::size_t vi = 0; vi < m.views.size(); ++vi) names.push_back(fmt::format("kColumns{}", vi));
-    h += fmt::format("inline constexpr const std::uint16_t* kViewColumns[kNumViews] = {{{}}};\n", fmt::join(names, ", "));
+    h += fmt::format("inline constexpr const std::uint16_t* kViewColumns[kNumViews] = {{{}}};\n",
+                     fmt::join(names, ", "));
   }
   h += fmt::format(
-      "/// The classifier of view v on its features x (kDim<v> values gathered by kColumns<v>): the label, and kNumClasses\n"
+      "/// The classifier of view v on its features x (kDim<v> values gathered by kColumns<v>): the label, and "
+      "kNumClasses\n"
       "/// probabilities into proba.\n"
-      "inline std::int32_t PredictView(std::size_t v, const double* x, double* proba) {{\n  switch (v) {{\n{}    default: return -1;\n  }}\n}}\n",
+      "inline std::int32_t PredictView(std::size_t v, const double* x, double* proba) {{\n  switch (v) {{\n{}    "
+      "default: return -1;\n  }}\n}}\n",
       predict_cases);
   // Smoothing over consecutive windows (RecipeSmoother): the priors of the first view, floored.
   std::vector<double> priors = m.views.front().priors;
   for (double& p : priors) p = std::max(p, 1e-6);
-  h += fmt::format("inline constexpr int kSmoothing = {};  // 0 none, 1 EMA, 2 HMM forward filter\n", static_cast<int>(r.smoothing.type));
-  h += fmt::format("inline constexpr double kAlpha = {}, kSwitchProbability = {};\ninline constexpr double kPriors[kNumClasses] = {{{}}};\n",
-                   D(r.smoothing.alpha), D(r.smoothing.switch_probability), List(priors, [](double x) { return D(x); }, 6));
+  h += fmt::format("inline constexpr int kSmoothing = {};  // 0 none, 1 EMA, 2 HMM forward filter\n",
+                   static_cast<int>(r.smoothing.type));
+  h += fmt::format(
+      "inline constexpr double kAlpha = {}, kSwitchProbability = {};\ninline constexpr double kPriors[kNumClasses] = "
+      "{{{}}};\n",
+      D(r.smoothing.alpha), D(r.smoothing.switch_probability),
+      List(
+          priors, [](double x) { return D(x); }, 6));
   h += "/// What persists: the front end and the smoothing.\nstruct State {\n  FrontEnd front_end;\n"
        "  uf::models::EmaSmoother<kNumClasses> ema;\n  uf::models::HmmForwardFilter<kNumClasses> hmm;\n};\n";
   h += StateAssert(e.state_ram_bytes);
   h += "}  // namespace underfoot_model\n";
   e.model_data_bytes = data;
   e.header = std::move(h);
-  e.report.push_back(fmt::format("recipe_model {}: {} streams, {} channels ({} derived), windows of {} clock samples every {}, {} features, {} classes",
-                                 r.name, S, CH, r.derived.size(), L, r.hop_samples, NF, C));
+  e.report.push_back(
+      fmt::format("recipe_model {}: {} streams, {} channels ({} derived), windows of {} clock samples every {}, {} "
+                  "features, {} classes",
+                  r.name, S, CH, r.derived.size(), L, r.hop_samples, NF, C));
   for (const auto& line : view_report) e.report.push_back(line);
-  e.report.push_back(fmt::format("front end state: {} bytes ({} samples buffered per stream, a {}-sample window of {} channels, FFT of {})",
-                                 front_end_bytes, buffered, L, CH, N));
+  e.report.push_back(fmt::format(
+      "front end state: {} bytes ({} samples buffered per stream, a {}-sample window of {} channels, FFT of {})",
+      front_end_bytes, buffered, L, CH, N));
 
   if (!o.input.empty()) {
     // A run folder, or STREAM=FILE pairs separated by commas.
@@ -755,7 +929,8 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       parts.push_back(o.input.string());
     } else {
       std::string rest = o.input.string();
-      for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest = rest.substr(at + 1)) parts.push_back(rest.substr(0, at));
+      for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest = rest.substr(at + 1))
+        parts.push_back(rest.substr(0, at));
       parts.push_back(rest);
     }
     const RunInfo run = FindRecording(m, parts);
@@ -772,9 +947,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
         const auto p = parser.Parse(line);
         if (p.status == RecipeLineParser::Status::kHeader) header = true;
         if (p.status == RecipeLineParser::Status::kSample && !header) {
-          throw std::invalid_argument(fmt::format("{}:{}: a sample before any header line: a recording without a header row is refused "
-                                                  "(the recipe finds its columns by name)",
-                                                  run.files[s]->string(), line_no));
+          throw std::invalid_argument(
+              fmt::format("{}:{}: a sample before any header line: a recording without a header row is refused "
+                          "(the recipe finds its columns by name)",
+                          run.files[s]->string(), line_no));
         }
         if (p.status == RecipeLineParser::Status::kBad) {
           throw std::invalid_argument(fmt::format("{}:{}:{}: {}", run.files[s]->string(), line_no, p.column, p.error));
@@ -785,7 +961,8 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
         samples.push_back(std::move(x));
       }
     }
-    std::stable_sort(samples.begin(), samples.end(), [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
+    std::stable_sort(samples.begin(), samples.end(),
+                     [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
     if (o.max_input != 0 && samples.size() > o.max_input) samples.resize(o.max_input);
     if (samples.empty()) throw std::invalid_argument(fmt::format("{}: no sample in the input", o.input.string()));
     // The host: the live recognizer on the same values, as `underfoot stream` runs it.
@@ -813,16 +990,23 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
     std::string ih = InputPreamble(e.kind, o.input);
     ih += fmt::format("inline constexpr std::size_t kNumSamples = {}, kWidth = {};\n", samples.size(), W);
     ih += "struct Sample {\n  std::uint8_t stream;\n  double time_s;\n  double values[kWidth];\n};\n";
-    ih += fmt::format("/// Every stream's samples of {}, in time order.\ninline constexpr Sample kSamples[kNumSamples] = {{\n", run.name);
+    ih += fmt::format(
+        "/// Every stream's samples of {}, in time order.\ninline constexpr Sample kSamples[kNumSamples] = {{\n",
+        run.name);
     for (const auto& x : samples) {
-      ih += fmt::format("    {{{}, {}, {{{}}}}},\n", x.stream, D(x.t), List(x.values, [](double v) { return D(v); }, 16));
+      ih += fmt::format("    {{{}, {}, {{{}}}}},\n", x.stream, D(x.t),
+                        List(
+                            x.values, [](double v) { return D(v); }, 16));
     }
     ih += "};\n";
-    ih += fmt::format("/// Streams without a file in this input (ended from the start).\ninline constexpr bool kMissing[{}] = {{{}}};\n", S,
-                      List(run.files, [](const auto& f) { return Bool(!f.has_value()); }));
+    ih += fmt::format(
+        "/// Streams without a file in this input (ended from the start).\ninline constexpr bool kMissing[{}] = "
+        "{{{}}};\n",
+        S, List(run.files, [](const auto& f) { return Bool(!f.has_value()); }));
     ih += "}  // namespace underfoot_input\n";
     e.input_header = std::move(ih);
-    e.report.push_back(fmt::format("input: run {}, {} samples in time order, {} windows on the host", run.name, samples.size(), windows));
+    e.report.push_back(fmt::format("input: run {}, {} samples in time order, {} windows on the host", run.name,
+                                   samples.size(), windows));
   }
   return e;
 }
@@ -831,11 +1015,13 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
 
 std::string McuFloatBits(double v) { return Bits(v); }
 
-std::string FeatureRowsHeader(const std::vector<std::vector<float>>& rows, const std::string& kind, const std::string& source) {
+std::string FeatureRowsHeader(const std::vector<std::vector<float>>& rows, const std::string& kind,
+                              const std::string& source) {
   if (rows.empty()) throw std::invalid_argument("FeatureRowsHeader: no rows");
   std::string ih = InputPreamble(kind, source);
-  ih += fmt::format("inline constexpr std::size_t kImpacts = {}, kDim = {};\n/// The features of each row, computed on the host.\n",
-                    rows.size(), rows[0].size());
+  ih += fmt::format(
+      "inline constexpr std::size_t kImpacts = {}, kDim = {};\n/// The features of each row, computed on the host.\n",
+      rows.size(), rows[0].size());
   ih += "inline constexpr float kFeatures[kImpacts][kDim] = {\n";
   for (const auto& r : rows) {
     if (r.size() != rows[0].size()) throw std::invalid_argument("FeatureRowsHeader: rows of different lengths");
@@ -844,8 +1030,8 @@ std::string FeatureRowsHeader(const std::vector<std::vector<float>>& rows, const
   return ih + "};\n}  // namespace underfoot_input\n";
 }
 
-std::string CompactForestHeader(const models::train::CompactForest& forest, const std::vector<std::string>& classes, bool fixed_point,
-                                const std::string& source, McuTarget target) {
+std::string CompactForestHeader(const models::train::CompactForest& forest, const std::vector<std::string>& classes,
+                                bool fixed_point, const std::string& source, McuTarget target) {
   if (classes.size() != forest.num_classes) throw std::invalid_argument("CompactForestHeader: one name per class");
   std::string h = Preamble("forest", source, target, "#include \"underfoot/models/compact_forest.hpp\"\n");
   h += "namespace uf = underfoot;\n";
@@ -859,8 +1045,9 @@ std::string CompactForestHeader(const models::train::CompactForest& forest, cons
 McuExport ExportModelForMcu(const fs::path& model_path, const McuExportOptions& options) {
   const std::string kind = io::ReadModelFileKind(model_path);
   if (options.fixed_point && kind != kImpactPadModelKind)
-    throw std::invalid_argument(fmt::format("--fixed-point: int16 thresholds are for random forests (impact_pad models); {} model", model_path.string() +
-                                " is a " + kind));
+    throw std::invalid_argument(
+        fmt::format("--fixed-point: int16 thresholds are for random forests (impact_pad models); {} model",
+                    model_path.string() + " is a " + kind));
   McuExport e;
   // The loaders validate each model with its kind's one validation function; what remains here is
   // the target's own limits (float range, the compact forest's int16 indices). Their messages
@@ -874,7 +1061,8 @@ McuExport ExportModelForMcu(const fs::path& model_path, const McuExportOptions& 
       const std::string msg = err.what();
       const std::string model = model_path.string(), input = options.input.string();
       if (msg.rfind(model, 0) == 0 || (!input.empty() && msg.rfind(input, 0) == 0)) throw;
-      throw std::invalid_argument(fmt::format("{}: cannot export for {}: {}", model, McuTargetName(options.target), msg));
+      throw std::invalid_argument(
+          fmt::format("{}: cannot export for {}: {}", model, McuTargetName(options.target), msg));
     }
   };
   if (kind == kFootForceModelKind) {
@@ -888,12 +1076,14 @@ McuExport ExportModelForMcu(const fs::path& model_path, const McuExportOptions& 
   } else if (kind == kRecipeModelKind) {
     e = with_file([&] { return ExportRecipe(model_path, options); });
   } else {
-    throw std::invalid_argument(fmt::format("{}: a '{}' model has no microcontroller export (foot_force, impact_pad, wheel_energy, "
-                                            "recipe_model, classifier with an SVM)",
-                                            model_path.string(), kind));
+    throw std::invalid_argument(
+        fmt::format("{}: a '{}' model has no microcontroller export (foot_force, impact_pad, wheel_energy, "
+                    "recipe_model, classifier with an SVM)",
+                    model_path.string(), kind));
   }
-  e.report.push_back(fmt::format("state RAM on {}: {} bytes (exact: the header static_asserts sizeof(State)); model data: {} bytes of flash",
-                                 McuTargetName(options.target), e.state_ram_bytes, e.model_data_bytes));
+  e.report.push_back(fmt::format(
+      "state RAM on {}: {} bytes (exact: the header static_asserts sizeof(State)); model data: {} bytes of flash",
+      McuTargetName(options.target), e.state_ram_bytes, e.model_data_bytes));
   return e;
 }
 

@@ -1,12 +1,8 @@
 #include "underfoot/pipelines/recipe.hpp"
-#include "underfoot/io/shown_text.hpp"
-#include "underfoot/io/crc32.hpp"
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/names.hpp"
 
 #include <fmt/format.h>
-
 #include <fmt/ranges.h>
+#include <toml++/toml.h>
 
 #include <algorithm>
 #include <cctype>
@@ -15,7 +11,11 @@
 #include <initializer_list>
 #include <span>
 #include <sstream>
-#include <toml++/toml.h>
+
+#include "underfoot/io/crc32.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -42,7 +42,9 @@ class Reader {
     }
   }
 
-  static std::string Join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
 
   const toml::node* Find(const toml::table& t, std::string_view key) const { return t.get(key); }
 
@@ -67,11 +69,14 @@ class Reader {
   }
 
   std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
-                     std::initializer_list<std::string_view> choices, std::optional<std::string> fallback = std::nullopt) const {
-    return Choice(t, key, path, std::span<const std::string_view>(choices.begin(), choices.size()), std::move(fallback));
+                     std::initializer_list<std::string_view> choices,
+                     std::optional<std::string> fallback = std::nullopt) const {
+    return Choice(t, key, path, std::span<const std::string_view>(choices.begin(), choices.size()),
+                  std::move(fallback));
   }
   std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
-                     std::span<const std::string_view> choices, std::optional<std::string> fallback = std::nullopt) const {
+                     std::span<const std::string_view> choices,
+                     std::optional<std::string> fallback = std::nullopt) const {
     const std::string v = String(t, key, path, std::move(fallback));
     if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
       const toml::node* n = t.get(key);
@@ -107,8 +112,8 @@ class Reader {
     return v;
   }
 
-  std::int64_t Integer(const toml::table& t, std::string_view key, const std::string& path, std::optional<std::int64_t> fallback,
-                       std::int64_t lo, std::int64_t hi) const {
+  std::int64_t Integer(const toml::table& t, std::string_view key, const std::string& path,
+                       std::optional<std::int64_t> fallback, std::int64_t lo, std::int64_t hi) const {
     const toml::node* n = t.get(key);
     const std::string full = Join(path, std::string(key));
     if (n == nullptr) {
@@ -145,7 +150,8 @@ class Reader {
       if (!a[i].is_string()) Fail(a[i], full, "must be a string");
       out.push_back(*a[i].value<std::string>());
       if (out.back().empty()) Fail(a[i], full, "must not be empty");
-      if (std::count(out.begin(), out.end(), out.back()) > 1) Fail(a[i], full, fmt::format("\"{}\" appears twice", out.back()));
+      if (std::count(out.begin(), out.end(), out.back()) > 1)
+        Fail(a[i], full, fmt::format("\"{}\" appears twice", out.back()));
     }
     return out;
   }
@@ -164,7 +170,8 @@ class Reader {
 
   /// A count the recipe sizes (entries of an array, channels, features) against its bound.
   void Bound(int line, const std::string& key, std::size_t count, std::size_t bound, std::string_view what) const {
-    if (count > bound) Fail(line, key, fmt::format("{} {}, at most {} are allowed (docs/recipes.md, Bounds)", count, what, bound));
+    if (count > bound)
+      Fail(line, key, fmt::format("{} {}, at most {} are allowed (docs/recipes.md, Bounds)", count, what, bound));
   }
 
   const std::string& file() const { return file_; }
@@ -187,20 +194,21 @@ std::vector<std::pair<const toml::key*, const toml::node*>> InFileOrder(const to
 
 bool ValidName(std::string_view s) {
   if (s.empty() || (std::isalpha(static_cast<unsigned char>(s[0])) == 0 && s[0] != '_')) return false;
-  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
 }
 
 /// A duration as a whole number of clock samples.
-std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key, const std::string& path, double seconds,
-                    double rate, std::size_t minimum, std::size_t maximum) {
+std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key, const std::string& path,
+                    double seconds, double rate, std::size_t minimum, std::size_t maximum) {
   const double exact = seconds * rate;
   const double rounded = std::round(exact);
   const toml::node* n = t.get(key);
   const int line = n != nullptr ? static_cast<int>(n->source().begin.line) : static_cast<int>(t.source().begin.line);
   if (rounded > static_cast<double>(maximum)) {
     r.Fail(line, Reader::Join(path, std::string(key)),
-           fmt::format("{} s is {:.0f} clock samples at {} Hz; at most {} are allowed (docs/recipes.md, Bounds)", seconds, rounded,
-                       rate, maximum));
+           fmt::format("{} s is {:.0f} clock samples at {} Hz; at most {} are allowed (docs/recipes.md, Bounds)",
+                       seconds, rounded, rate, maximum));
   }
   if (std::fabs(exact - rounded) > 1e-6 * std::max(1.0, exact)) {
     r.Fail(line, Reader::Join(path, std::string(key)),
@@ -215,19 +223,22 @@ std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key,
 
 models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
   const std::string p = "model";
-  const std::string type =
-      r.Choice(t, "type", p, models::train::kClassifierKinds);
+  const std::string type = r.Choice(t, "type", p, models::train::kClassifierKinds);
   if (type == "random_forest") {
-    r.CheckKeys(t, p, {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
-                       "seed", "threads"});
+    r.CheckKeys(t, p,
+                {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
+                 "seed", "threads"});
     models::train::RandomForestParams f;
-    f.num_trees = static_cast<std::size_t>(r.Integer(t, "num_trees", p, static_cast<std::int64_t>(f.num_trees), 1, 100000));
-    f.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(f.max_depth), 0, 1000));
-    f.min_samples_split =
-        static_cast<std::size_t>(r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(f.min_samples_split), 2, 1000000));
-    f.min_samples_leaf =
-        static_cast<std::size_t>(r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(f.min_samples_leaf), 1, 1000000));
-    f.max_features = static_cast<std::size_t>(r.Integer(t, "max_features", p, static_cast<std::int64_t>(f.max_features), 0, 100000));
+    f.num_trees =
+        static_cast<std::size_t>(r.Integer(t, "num_trees", p, static_cast<std::int64_t>(f.num_trees), 1, 100000));
+    f.max_depth =
+        static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(f.max_depth), 0, 1000));
+    f.min_samples_split = static_cast<std::size_t>(
+        r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(f.min_samples_split), 2, 1000000));
+    f.min_samples_leaf = static_cast<std::size_t>(
+        r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(f.min_samples_leaf), 1, 1000000));
+    f.max_features =
+        static_cast<std::size_t>(r.Integer(t, "max_features", p, static_cast<std::int64_t>(f.max_features), 0, 100000));
     f.bootstrap = r.Bool(t, "bootstrap", p, f.bootstrap);
     f.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(f.seed), 0, INT64_MAX));
     f.threads = static_cast<std::size_t>(r.Integer(t, "threads", p, static_cast<std::int64_t>(f.threads), 1, 256));
@@ -249,11 +260,13 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     return v;
   }
   if (type == "mlp") {
-    r.CheckKeys(t, p, {"type", "hidden", "dropout", "learning_rate", "alpha", "batch_size", "epochs", "standardize", "seed"});
+    r.CheckKeys(t, p,
+                {"type", "hidden", "dropout", "learning_rate", "alpha", "batch_size", "epochs", "standardize", "seed"});
     models::train::MlpParams m;
     if (r.Find(t, "hidden") != nullptr) {
       const toml::array& a = r.Array(t, "hidden", p);
-      r.Bound(static_cast<int>(a.source().begin.line), Reader::Join(p, "hidden"), a.size(), kMaxMlpLayers, "hidden layers");
+      r.Bound(static_cast<int>(a.source().begin.line), Reader::Join(p, "hidden"), a.size(), kMaxMlpLayers,
+              "hidden layers");
       m.hidden.clear();
       for (std::size_t i = 0; i < a.size(); ++i) {
         const std::string full = fmt::format("{}[{}]", Reader::Join(p, "hidden"), i);
@@ -266,7 +279,8 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     m.dropout = r.Number(t, "dropout", p, m.dropout, 0.0, 0.95);
     m.learning_rate = r.Number(t, "learning_rate", p, m.learning_rate, 0.0, 10.0, true);
     m.alpha = r.Number(t, "alpha", p, m.alpha, 0.0, 1e6);
-    m.batch_size = static_cast<std::size_t>(r.Integer(t, "batch_size", p, static_cast<std::int64_t>(m.batch_size), 1, 1000000));
+    m.batch_size =
+        static_cast<std::size_t>(r.Integer(t, "batch_size", p, static_cast<std::int64_t>(m.batch_size), 1, 1000000));
     m.epochs = static_cast<std::size_t>(r.Integer(t, "epochs", p, static_cast<std::int64_t>(m.epochs), 1, 100000));
     m.standardize = r.Bool(t, "standardize", p, m.standardize);
     m.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(m.seed), 0, INT64_MAX));
@@ -276,27 +290,31 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
     r.CheckKeys(t, p, {"type", "C", "max_iter", "standardize"});
     models::train::LogisticRegressionParams l;
     l.C = r.Number(t, "C", p, l.C, 0.0, 1e12, true);
-    l.max_iter = static_cast<std::size_t>(r.Integer(t, "max_iter", p, static_cast<std::int64_t>(l.max_iter), 1, 10000000));
+    l.max_iter =
+        static_cast<std::size_t>(r.Integer(t, "max_iter", p, static_cast<std::int64_t>(l.max_iter), 1, 10000000));
     l.standardize = r.Bool(t, "standardize", p, l.standardize);
     return l;
   }
   if (type == "decision_tree") {
     r.CheckKeys(t, p, {"type", "max_depth", "min_samples_split", "min_samples_leaf", "max_bins", "seed"});
     models::train::DecisionTreeParams d;
-    d.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(d.max_depth), 0, 1000));
-    d.min_samples_split =
-        static_cast<std::size_t>(r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(d.min_samples_split), 2, 1000000));
-    d.min_samples_leaf =
-        static_cast<std::size_t>(r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(d.min_samples_leaf), 1, 1000000));
+    d.max_depth =
+        static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(d.max_depth), 0, 1000));
+    d.min_samples_split = static_cast<std::size_t>(
+        r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(d.min_samples_split), 2, 1000000));
+    d.min_samples_leaf = static_cast<std::size_t>(
+        r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(d.min_samples_leaf), 1, 1000000));
     d.max_bins = static_cast<std::size_t>(r.Integer(t, "max_bins", p, static_cast<std::int64_t>(d.max_bins), 0, 65536));
     d.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(d.seed), 0, INT64_MAX));
     return d;
   }
   if (type == "xgboost") {
-    r.CheckKeys(t, p, {"type", "num_rounds", "max_depth", "eta", "subsample", "colsample", "min_child_weight", "lambda", "seed",
-                       "nthread", "tree_method"});
+    r.CheckKeys(t, p,
+                {"type", "num_rounds", "max_depth", "eta", "subsample", "colsample", "min_child_weight", "lambda",
+                 "seed", "nthread", "tree_method"});
     models::train::XgboostParams x;
-    x.num_rounds = static_cast<std::size_t>(r.Integer(t, "num_rounds", p, static_cast<std::int64_t>(x.num_rounds), 1, 100000));
+    x.num_rounds =
+        static_cast<std::size_t>(r.Integer(t, "num_rounds", p, static_cast<std::int64_t>(x.num_rounds), 1, 100000));
     x.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(x.max_depth), 1, 64));
     x.eta = r.Number(t, "eta", p, x.eta, 0.0, 1.0, true);
     x.subsample = r.Number(t, "subsample", p, x.subsample, 0.0, 1.0, true);
@@ -341,8 +359,8 @@ bool CheckSeal(const std::string& text, const std::string& name) {
   const auto nl = text.find('\n');
   const std::string_view line(text.data(), nl == std::string::npos ? text.size() : nl);
   const auto bad = [&] {
-    return RecipeError(fmt::format("{}:1: damaged seal line, expected '{}<8 lowercase hex> bytes=<n>', found '{}'", name, kSealPrefix,
-                                   io::ShownText(line)));
+    return RecipeError(fmt::format("{}:1: damaged seal line, expected '{}<8 lowercase hex> bytes=<n>', found '{}'",
+                                   name, kSealPrefix, io::ShownText(line)));
   };
   if (nl == std::string::npos || line.rfind(kSealPrefix, 0) != 0) throw bad();
   const std::string_view rest = line.substr(kSealPrefix.size());
@@ -354,15 +372,17 @@ bool CheckSeal(const std::string& text, const std::string& name) {
   }
   const std::string_view body(text.data() + nl + 1, text.size() - nl - 1);
   if (body.size() != bytes) {
-    throw RecipeError(fmt::format("{}: the seal covers {} bytes, {} follow it: the recipe was {} since it was sealed; after a "
-                                  "deliberate edit, seal it again with `underfoot seal {}`",
-                                  name, bytes, body.size(), body.size() < bytes ? "truncated or edited" : "extended or edited", name));
+    throw RecipeError(fmt::format(
+        "{}: the seal covers {} bytes, {} follow it: the recipe was {} since it was sealed; after a "
+        "deliberate edit, seal it again with `underfoot seal {}`",
+        name, bytes, body.size(), body.size() < bytes ? "truncated or edited" : "extended or edited", name));
   }
   const std::uint32_t actual = io::Crc32(body);
   if (actual != crc) {
-    throw RecipeError(fmt::format("{}: checksum mismatch (seal {:08x}, content {:08x}): the recipe was damaged or edited since it was "
-                                  "sealed; after a deliberate edit, seal it again with `underfoot seal {}`",
-                                  name, crc, actual, name));
+    throw RecipeError(fmt::format(
+        "{}: checksum mismatch (seal {:08x}, content {:08x}): the recipe was damaged or edited since it was "
+        "sealed; after a deliberate edit, seal it again with `underfoot seal {}`",
+        name, crc, actual, name));
   }
   return true;
 }
@@ -389,7 +409,8 @@ std::string SealRecipe(const std::string& text) {
   } catch (const toml::parse_error& e) {
     throw RecipeError(fmt::format("line {}: TOML syntax: {}", e.source().begin.line, e.description()));
   }
-  if (!root.contains("sealed")) body = "sealed = true  # refuse this file if the seal line above is damaged or removed\n" + body;
+  if (!root.contains("sealed"))
+    body = "sealed = true  # refuse this file if the seal line above is damaged or removed\n" + body;
   return fmt::format("{}{:08x} bytes={}\n", kSealPrefix, io::Crc32(body), body.size()) + body;
 }
 
@@ -399,13 +420,15 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   const toml::table root = ParseToml(text, name);
   Recipe rec;
   rec.source = name;
-  r.CheckKeys(root, "", {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features", "model",
-                         "smoothing", "evaluation"});
+  r.CheckKeys(root, "",
+              {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features",
+               "model", "smoothing", "evaluation"});
   if (const auto* key = root.get("sealed")) {
     if (!key->is_boolean()) r.Fail(*key, "sealed", "expected true or false");
     if (key->as_boolean()->get() && !sealed) {
-      r.Fail(*key, "sealed", "the recipe says it is sealed, but its first line is not a seal line (removed or damaged); seal it again "
-                             "with `underfoot seal` after checking its content");
+      r.Fail(*key, "sealed",
+             "the recipe says it is sealed, but its first line is not a seal line (removed or damaged); seal it again "
+             "with `underfoot seal` after checking its content");
     }
   }
   const auto version = r.Integer(root, "recipe_version", "", std::nullopt, 1, INT32_MAX);
@@ -424,7 +447,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   const auto& ds = r.Table(root, "dataset", "");
   r.CheckKeys(ds, "dataset", {"label", "label_column", "classes"});
   const std::string label = r.Choice(ds, "label", "dataset", {"folder", "file_name", "column"});
-  rec.label = label == "file_name" ? LabelSource::kFileName : label == "column" ? LabelSource::kColumn : LabelSource::kFolder;
+  rec.label = label == "file_name" ? LabelSource::kFileName
+              : label == "column"  ? LabelSource::kColumn
+                                   : LabelSource::kFolder;
   if (rec.label == LabelSource::kColumn) {
     rec.label_column = r.String(ds, "label_column", "dataset");
   } else if (const toml::node* lc = ds.get("label_column")) {
@@ -467,10 +492,11 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       const std::string folder = slash == std::string::npos ? std::string() : s.file_pattern.substr(0, slash);
       const std::string file = slash == std::string::npos ? s.file_pattern : s.file_pattern.substr(slash + 1);
       const auto bad_part = [](const std::string& part) { return part.empty() || part == "." || part == ".."; };
-      if (count(s.file_pattern, "{run}") != 1 || !one_slash || bad_part(file) || (slash != std::string::npos && bad_part(folder)) ||
-          s.file_pattern.find('\\') != std::string::npos) {
+      if (count(s.file_pattern, "{run}") != 1 || !one_slash || bad_part(file) ||
+          (slash != std::string::npos && bad_part(folder)) || s.file_pattern.find('\\') != std::string::npos) {
         r.Fail(*t.get("file"), path + ".file",
-               "must be a file name containing {run} once (\"pro_{run}.csv\"), or a folder and a file name with {run} in one of them "
+               "must be a file name containing {run} once (\"pro_{run}.csv\"), or a folder and a file name with {run} "
+               "in one of them "
                "(\"{run}/wheels.csv\", one folder per run)");
       }
     }
@@ -505,7 +531,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     rec.streams.push_back(std::move(s));
   }
   if (rec.streams.empty()) r.Fail(st, "streams", "at least one stream is needed");
-  if (rec.streams.size() > kMaxRecipeStreams) r.Fail(st, "streams", fmt::format("at most {} streams", kMaxRecipeStreams));
+  if (rec.streams.size() > kMaxRecipeStreams)
+    r.Fail(st, "streams", fmt::format("at most {} streams", kMaxRecipeStreams));
   if (std::none_of(rec.streams.begin(), rec.streams.end(), [](const StreamSpec& s) { return s.required; })) {
     r.Fail(st, "streams", "at least one stream must be required (it defines the runs)");
   }
@@ -528,7 +555,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   r.CheckKeys(ck, "clock", {"rate_hz", "method"});
   rec.clock_rate_hz = r.Number(ck, "rate_hz", "clock", std::nullopt, 0.0, 1e7, true);
   rec.clock_rate_line = ck.get("rate_hz") != nullptr ? static_cast<int>(ck.get("rate_hz")->source().begin.line) : 0;
-  rec.clock_method = r.Choice(ck, "method", "clock", {"linear", "hold"}, "linear") == "hold" ? ClockMethod::kHold : ClockMethod::kLinear;
+  rec.clock_method = r.Choice(ck, "method", "clock", {"linear", "hold"}, "linear") == "hold" ? ClockMethod::kHold
+                                                                                             : ClockMethod::kLinear;
 
   // [derived]
   if (const toml::node* dn = root.get("derived")) {
@@ -541,8 +569,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       r.Name(node, path, k, "derived channel name");
       if (!ValidName(k)) r.Fail(node, path, "is not usable as a channel name (letters, digits, _)");
       if (rec.channel_names.size() >= kMaxRecipeChannels) {
-        r.Fail(node, path, fmt::format("more than {} channels (streams' and derived together; docs/recipes.md, Bounds)",
-                                       kMaxRecipeChannels));
+        r.Fail(node, path,
+               fmt::format("more than {} channels (streams' and derived together; docs/recipes.md, Bounds)",
+                           kMaxRecipeChannels));
       }
       if (rec.FindChannel(k)) r.Fail(node, path, "a channel of that name already exists");
       DerivedSpec d;
@@ -571,9 +600,10 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rec.clock_rate_hz, 1, kMaxHopSamples);
   if (rec.window_samples * rec.channel_names.size() > kMaxWindowValues) {
     r.Fail(*wt.get("length_s"), "windows.length_s",
-           fmt::format("{} clock samples x {} channels = {} window values, at most {} are allowed (docs/recipes.md, Bounds)",
-                       rec.window_samples, rec.channel_names.size(), rec.window_samples * rec.channel_names.size(),
-                       kMaxWindowValues));
+           fmt::format(
+               "{} clock samples x {} channels = {} window values, at most {} are allowed (docs/recipes.md, Bounds)",
+               rec.window_samples, rec.channel_names.size(), rec.window_samples * rec.channel_names.size(),
+               kMaxWindowValues));
   }
   for (const auto& s : rec.streams) {
     if (s.rate_hz && *s.rate_hz * rec.window_s < 2.0) {
@@ -584,7 +614,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
 
   // [[features]]
   const toml::node* fn = root.get("features");
-  if (fn == nullptr) r.Fail(static_cast<int>(root.source().begin.line), "features", "missing (an array of [[features]] tables)");
+  if (fn == nullptr)
+    r.Fail(static_cast<int>(root.source().begin.line), "features", "missing (an array of [[features]] tables)");
   if (!fn->is_array_of_tables()) r.Fail(*fn, "features", "must be an array of tables ([[features]])");
   const auto& fa = *fn->as_array();
   r.Bound(static_cast<int>(fn->source().begin.line), "features", fa.size(), kMaxFeatureBlocks, "[[features]] blocks");
@@ -594,11 +625,14 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     const auto& t = *fa[i].as_table();
     FeatureBlock b;
     b.line = static_cast<int>(t.source().begin.line);
-    const auto channels_of = [&](const std::vector<std::string>& names, const toml::node& where, const std::string& key) {
+    const auto channels_of = [&](const std::vector<std::string>& names, const toml::node& where,
+                                 const std::string& key) {
       std::vector<std::size_t> out;
       for (const auto& n : names) {
         const auto c = rec.FindChannel(n);
-        if (!c) r.Fail(where, key, fmt::format("unknown channel \"{}\" (channels: {})", n, fmt::join(rec.channel_names, ", ")));
+        if (!c)
+          r.Fail(where, key,
+                 fmt::format("unknown channel \"{}\" (channels: {})", n, fmt::join(rec.channel_names, ", ")));
         out.push_back(*c);
       }
       return out;
@@ -660,8 +694,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       }
     }
     const std::size_t block_features = b.kind == FeatureBlock::Kind::kCorrelations ? b.pairs.size()
-                                       : b.kind == FeatureBlock::Kind::kBands        ? b.channels.size() * b.bands_hz.size()
-                                                                                     : b.channels.size() * b.stats.size();
+                                       : b.kind == FeatureBlock::Kind::kBands ? b.channels.size() * b.bands_hz.size()
+                                                                              : b.channels.size() * b.stats.size();
     num_features += block_features;
     r.Bound(b.line, path, num_features, kMaxRecipeFeatures, "features in this and the blocks above");
     rec.features.push_back(std::move(b));
@@ -676,14 +710,18 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     const auto& t = *sn->as_table();
     r.CheckKeys(t, "smoothing", {"type", "alpha", "switch_probability"});
     const std::string type = r.Choice(t, "type", "smoothing", {"none", "ema", "hmm"});
-    rec.smoothing.type = type == "ema" ? SmoothingSpec::Type::kEma : type == "hmm" ? SmoothingSpec::Type::kHmm : SmoothingSpec::Type::kNone;
+    rec.smoothing.type = type == "ema"   ? SmoothingSpec::Type::kEma
+                         : type == "hmm" ? SmoothingSpec::Type::kHmm
+                                         : SmoothingSpec::Type::kNone;
     rec.smoothing.alpha = r.Number(t, "alpha", "smoothing", rec.smoothing.alpha, 0.0, 1.0, true);
-    rec.smoothing.switch_probability = r.Number(t, "switch_probability", "smoothing", rec.smoothing.switch_probability, 0.0, 1.0);
+    rec.smoothing.switch_probability =
+        r.Number(t, "switch_probability", "smoothing", rec.smoothing.switch_probability, 0.0, 1.0);
   }
 
   // [evaluation]
   const auto& ev = r.Table(root, "evaluation", "");
-  r.CheckKeys(ev, "evaluation", {"folds", "partition_s", "repetitions", "seed", "missing_streams", "protocols", "reference", "mixed"});
+  r.CheckKeys(ev, "evaluation",
+              {"folds", "partition_s", "repetitions", "seed", "missing_streams", "protocols", "reference", "mixed"});
   auto& e = rec.evaluation;
   e.reference = r.String(ev, "reference", "evaluation", std::string());
   e.folds = static_cast<std::size_t>(r.Integer(ev, "folds", "evaluation", 5, 2, 100));
@@ -692,8 +730,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       Samples(r, ev, "partition_s", "evaluation", e.partition_s, rec.clock_rate_hz, rec.window_samples, kMaxHopSamples);
   e.repetitions = static_cast<std::size_t>(r.Integer(ev, "repetitions", "evaluation", 1, 1, 1000));
   e.seed = static_cast<std::uint64_t>(r.Integer(ev, "seed", "evaluation", 1, 0, INT64_MAX));
-  e.missing = r.Choice(ev, "missing_streams", "evaluation", {"fallback", "skip"}, "fallback") == "skip" ? MissingStreams::kSkip
-                                                                                                     : MissingStreams::kFallback;
+  e.missing = r.Choice(ev, "missing_streams", "evaluation", {"fallback", "skip"}, "fallback") == "skip"
+                  ? MissingStreams::kSkip
+                  : MissingStreams::kFallback;
   if (ev.contains("protocols")) {
     const auto ps = r.Strings(ev, "protocols", "evaluation");
     e.protocol_a = e.protocol_b = false;

@@ -1,10 +1,5 @@
 #include "underfoot/pipelines/recipe_data.hpp"
 
-#include "underfoot/io/input_file.hpp"
-#include "underfoot/io/names.hpp"
-#include "underfoot/io/shown_text.hpp"
-#include "underfoot/eval/parallel.hpp"
-
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -16,6 +11,11 @@
 #include <sstream>
 #include <system_error>
 #include <unordered_map>
+
+#include "underfoot/eval/parallel.hpp"
+#include "underfoot/io/input_file.hpp"
+#include "underfoot/io/names.hpp"
+#include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::pipelines {
 namespace fs = std::filesystem;
@@ -52,7 +52,8 @@ bool MatchRunName(const std::string& name, const std::string& prefix, const std:
     return false;
   }
   id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-  return std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; });
+  return std::all_of(id.begin(), id.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-'; });
 }
 
 /// The run ids in `dir` whose files match `pattern` ({run} = [A-Za-z0-9_-]+): file names, or with
@@ -102,8 +103,8 @@ void CheckInside(const fs::path& data_dir, const fs::path& path, const Recipe& r
   const fs::path base = fs::absolute(data_dir).lexically_normal();
   const fs::path full = fs::absolute(path).lexically_normal();
   if (escapes(full.lexically_relative(base))) {
-    throw DataError(fmt::format("{}: outside the data folder {} (--data): {} in {} may not lead out of it", io::ShownText(path.string()),
-                                data_dir.string(), what, recipe.source.string()));
+    throw DataError(fmt::format("{}: outside the data folder {} (--data): {} in {} may not lead out of it",
+                                io::ShownText(path.string()), data_dir.string(), what, recipe.source.string()));
   }
 }
 
@@ -115,8 +116,8 @@ fs::path ClassDir(const Recipe& recipe, const fs::path& data_dir, const std::str
   return dir;
 }
 
-RunInfo MakeRun(const Recipe& recipe, const fs::path& data_dir, const fs::path& dir, const std::string& folder, const std::string& id,
-                std::int32_t label) {
+RunInfo MakeRun(const Recipe& recipe, const fs::path& data_dir, const fs::path& dir, const std::string& folder,
+                const std::string& id, std::int32_t label) {
   RunInfo run;
   run.name = folder + "/" + id;
   run.folder = folder;
@@ -200,20 +201,21 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
       return !h.empty() && ptr == h.data() + h.size() && ec == std::errc();
     });
     if (numbers) {
-      throw DataError(fmt::format("{}:1: the first line holds numbers, not column names: a file without a header row is refused (it "
-                                  "would lose its first row); the recipe finds columns by name (\"{}\" is stream {}'s time column)",
-                                  path.string(), time_column, spec.name));
+      throw DataError(fmt::format(
+          "{}:1: the first line holds numbers, not column names: a file without a header row is refused (it "
+          "would lose its first row); the recipe finds columns by name (\"{}\" is stream {}'s time column)",
+          path.string(), time_column, spec.name));
     }
   }
   {
     // A column is found by its name: a name twice in the header is ambiguous, refused.
     std::unordered_map<std::string_view, std::size_t> seen;  // name -> column of its first character
-    std::size_t column = 1;  // of the field's first character in the header line
+    std::size_t column = 1;                                  // of the field's first character in the header line
     for (const auto& name : names) {
       const auto [at, fresh] = seen.emplace(name, column);
       if (!fresh) {
-        throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first at column {})", path.string(), column,
-                                    Shown(name), at->second));
+        throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first at column {})",
+                                    path.string(), column, Shown(name), at->second));
       }
       column += name.size() + 1;
     }
@@ -256,13 +258,14 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
     for (std::size_t pos = 0; pos <= line.size(); ++field) {
       const std::string_view f = NextField(line, pos);
       if (field >= names.size()) {
-        throw DataError(fmt::format("{}:{}: {} fields where the header has {}{}", path.string(), line_no,
-                                    std::count(line.begin(), line.end(), ',') + 1, names.size(),
-                                    !spec.trailing_delimiter && !line.empty() && line.back() == ','
-                                        ? fmt::format(" (the row ends in a delimiter: if the logger writes one after every row, set "
-                                                      "streams.{}.trailing_delimiter = true)",
-                                                      spec.name)
-                                        : std::string()));
+        throw DataError(fmt::format(
+            "{}:{}: {} fields where the header has {}{}", path.string(), line_no,
+            std::count(line.begin(), line.end(), ',') + 1, names.size(),
+            !spec.trailing_delimiter && !line.empty() && line.back() == ','
+                ? fmt::format(" (the row ends in a delimiter: if the logger writes one after every row, set "
+                              "streams.{}.trailing_delimiter = true)",
+                              spec.name)
+                : std::string()));
       }
       const int r = role[field];
       if (r == -2) continue;
@@ -273,16 +276,18 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
       if (ec != std::errc() || ptr != f.data() + f.size() || f.empty()) {
-        throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not a number", path.string(), line_no, names[field], Shown(f)));
+        throw DataError(
+            fmt::format("{}:{}: column {}: \"{}\" is not a number", path.string(), line_no, names[field], Shown(f)));
       }
       if (!std::isfinite(v)) {
-        throw DataError(fmt::format("{}:{}: column {}: {} is not a finite value", path.string(), line_no, names[field], Shown(f)));
+        throw DataError(
+            fmt::format("{}:{}: column {}: {} is not a finite value", path.string(), line_no, names[field], Shown(f)));
       }
       if (r == -1) {
         v *= spec.time_scale;  // seconds (streams.*.time_unit)
         if (!t.time.empty() && !(v > t.time.back())) {
-          throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(), line_no,
-                                      names[field], v, t.time.back()));
+          throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(),
+                                      line_no, names[field], v, t.time.back()));
         }
         t.time.push_back(v);
       } else {
@@ -290,7 +295,8 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
       }
     }
     if (field != names.size()) {
-      throw DataError(fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no, field, names.size()));
+      throw DataError(
+          fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no, field, names.size()));
     }
     t.lines.push_back(line_no);
   }
@@ -327,7 +333,8 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
       run.name = id;
       if (complete(run)) runs.push_back(std::move(run));
     }
-    if (runs.empty()) throw DataError(fmt::format("{}: no run (no file matches {})", data_dir.string(), lead.file_pattern));
+    if (runs.empty())
+      throw DataError(fmt::format("{}: no run (no file matches {})", data_dir.string(), lead.file_pattern));
     return runs;
   }
   for (std::size_t c = 0; c < recipe.classes.size(); ++c) {
@@ -345,7 +352,8 @@ std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir
       ++found;
     }
     if (found == 0) {
-      throw DataError(fmt::format("{}: no run of class {} (no file matches {})", dir.string(), recipe.classes[c], lead_pattern));
+      throw DataError(
+          fmt::format("{}: no run of class {} (no file matches {})", dir.string(), recipe.classes[c], lead_pattern));
     }
   }
   return runs;
@@ -356,8 +364,9 @@ RunInfo FindRun(const Recipe& recipe, const fs::path& data_dir, const std::strin
   RunInfo run = MakeRun(recipe, data_dir, dir, folder, id, -1);
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     if (recipe.streams[s].required && !run.files[s]) {
-      throw DataError(fmt::format("{}: missing (run {} needs its {} stream)", (dir / FileFor(recipe.streams[s], folder, id)).string(),
-                                  run.name, recipe.streams[s].name));
+      throw DataError(fmt::format("{}: missing (run {} needs its {} stream)",
+                                  (dir / FileFor(recipe.streams[s], folder, id)).string(), run.name,
+                                  recipe.streams[s].name));
     }
   }
   return run;
@@ -402,7 +411,8 @@ std::vector<RunInfo> FindRunsIn(const Recipe& recipe, const fs::path& folder) {
       run.id = folder_name;
       run.label = parent_class;
       run.folder = parent.filename().string();
-      run.name = (parent_class >= 0 ? recipe.classes[static_cast<std::size_t>(parent_class)] : run.folder) + "/" + folder_name;
+      run.name =
+          (parent_class >= 0 ? recipe.classes[static_cast<std::size_t>(parent_class)] : run.folder) + "/" + folder_name;
       bool complete = true;
       for (const auto& st : recipe.streams) {
         const std::string f = st.file_pattern.substr(st.file_pattern.find('/') + 1);
@@ -433,13 +443,18 @@ std::vector<RunInfo> FindRunsIn(const Recipe& recipe, const fs::path& folder) {
 double CheckedStreamRate(const Recipe& recipe, std::size_t stream, const fs::path& file, double rate_hz) {
   const auto& spec = recipe.streams[stream];
   if (rate_hz * recipe.window_s < 2.0) {
-    throw DataError(fmt::format(
-        "{}: stream {} at {:.4g} Hz has fewer than 2 samples in a {} s window (windows.length_s in {}); its time column was read in {} "
-        "(streams.{}.time_unit = \"{}\"{}): if it counts {}, set time_unit to match",
-        file.string(), spec.name, rate_hz, recipe.window_s, recipe.source.string(),
-        spec.time_unit == "s" ? "seconds" : spec.time_unit == "ms" ? "milliseconds" : spec.time_unit == "us" ? "microseconds" : "nanoseconds",
-        spec.name, spec.time_unit, spec.time_unit == "s" ? ", the default" : "",
-        spec.time_unit == "s" ? "milliseconds, microseconds or nanoseconds (\"ms\", \"us\", \"ns\")" : "another unit (\"s\", \"ms\", \"us\", \"ns\")"));
+    throw DataError(
+        fmt::format("{}: stream {} at {:.4g} Hz has fewer than 2 samples in a {} s window (windows.length_s in {}); "
+                    "its time column was read in {} "
+                    "(streams.{}.time_unit = \"{}\"{}): if it counts {}, set time_unit to match",
+                    file.string(), spec.name, rate_hz, recipe.window_s, recipe.source.string(),
+                    spec.time_unit == "s"    ? "seconds"
+                    : spec.time_unit == "ms" ? "milliseconds"
+                    : spec.time_unit == "us" ? "microseconds"
+                                             : "nanoseconds",
+                    spec.name, spec.time_unit, spec.time_unit == "s" ? ", the default" : "",
+                    spec.time_unit == "s" ? "milliseconds, microseconds or nanoseconds (\"ms\", \"us\", \"ns\")"
+                                          : "another unit (\"s\", \"ms\", \"us\", \"ns\")"));
   }
   return rate_hz;
 }
@@ -469,13 +484,14 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
     const double expected = !options.rate_hz.empty() ? options.rate_hz[s] : spec.rate_hz ? *spec.rate_hz : measured;
     if ((spec.rate_hz || !options.rate_hz.empty()) && std::fabs(measured - expected) > 0.05 * expected) {
       if (!options.rate_hz.empty()) {
-        throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from the model's {:.4g} Hz for stream {} by more than 5 % (the "
-                                    "model was trained on {} at that rate; time_unit \"{}\")",
-                                    run.files[s]->string(), measured, expected, spec.name, spec.name, spec.time_unit));
+        throw DataError(fmt::format(
+            "{}: measured rate {:.4g} Hz differs from the model's {:.4g} Hz for stream {} by more than 5 % (the "
+            "model was trained on {} at that rate; time_unit \"{}\")",
+            run.files[s]->string(), measured, expected, spec.name, spec.name, spec.time_unit));
       }
-      throw DataError(fmt::format("{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({}:{})",
-                                  run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string(),
-                                  spec.rate_line));
+      throw DataError(fmt::format(
+          "{}: measured rate {:.4g} Hz differs from streams.{}.rate_hz = {} by more than 5 % ({}:{})",
+          run.files[s]->string(), measured, spec.name, *spec.rate_hz, recipe.source.string(), spec.rate_line));
     }
     l.period = 1.0 / CheckedStreamRate(recipe, s, *run.files[s], expected);
     out.streams[s].measured_rate_hz = measured;
@@ -487,7 +503,8 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
     loaded[s] = std::move(l);
   }
   if (!(t1 > t0)) {
-    throw DataError(fmt::format("run {}: its {}streams do not overlap in time", run.name, options.required_clock ? "required " : ""));
+    throw DataError(fmt::format("run {}: its {}streams do not overlap in time", run.name,
+                                options.required_clock ? "required " : ""));
   }
   out.t0 = t0;
   // The clock's size, bounded by the run's input before anything is allocated (docs/recipes.md, Bounds).
@@ -498,14 +515,15 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
   const std::size_t bound = std::min(by_input, kMaxRunValues / channels);
   const double clock_samples = std::floor((t1 - t0) * out.rate_hz + 1e-9) + 1;
   if (!(clock_samples <= static_cast<double>(bound))) {
-    throw DataError(fmt::format(
-        "run {}: its streams overlap for {:.6g} s, which at clock.rate_hz = {} Hz is {:.6g} clock samples; at most {} are allowed "
-        "({}) ({}:{}: clock.rate_hz; docs/recipes.md, Bounds)",
-        run.name, t1 - t0, recipe.clock_rate_hz, clock_samples, bound,
-        bound == by_input ? fmt::format("max({}, {} x the run's {} input samples)", kClockSamplesFloor, kClockSamplesPerInputSample,
-                                        input_samples)
-                          : fmt::format("{} values / {} channels", kMaxRunValues, channels),
-        recipe.source.string(), recipe.clock_rate_line));
+    throw DataError(
+        fmt::format("run {}: its streams overlap for {:.6g} s, which at clock.rate_hz = {} Hz is {:.6g} clock samples; "
+                    "at most {} are allowed "
+                    "({}) ({}:{}: clock.rate_hz; docs/recipes.md, Bounds)",
+                    run.name, t1 - t0, recipe.clock_rate_hz, clock_samples, bound,
+                    bound == by_input ? fmt::format("max({}, {} x the run's {} input samples)", kClockSamplesFloor,
+                                                    kClockSamplesPerInputSample, input_samples)
+                                      : fmt::format("{} values / {} channels", kMaxRunValues, channels),
+                    recipe.source.string(), recipe.clock_rate_line));
   }
   out.length = static_cast<std::size_t>(clock_samples);
   const std::size_t n = out.length;
@@ -568,8 +586,8 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
           if (t.labels[r].empty()) continue;
           const auto it = std::find(recipe.classes.begin(), recipe.classes.end(), t.labels[r]);
           if (it == recipe.classes.end()) {
-            throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not one of the recipe's classes", run.files[s]->string(),
-                                        t.lines[r], *label_column, Shown(t.labels[r])));
+            throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not one of the recipe's classes",
+                                        run.files[s]->string(), t.lines[r], *label_column, Shown(t.labels[r])));
           }
           row_label[r] = static_cast<std::int32_t>(it - recipe.classes.begin());
         }
@@ -613,8 +631,9 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const LoadOptions& 
   try {
     return LoadRunUnguarded(recipe, run, options);
   } catch (const std::bad_alloc&) {
-    throw DataError(fmt::format("run {}: out of memory while reading and resampling it onto the clock ({} Hz, {} channels)", run.name,
-                                recipe.clock_rate_hz, recipe.channel_names.size()));
+    throw DataError(
+        fmt::format("run {}: out of memory while reading and resampling it onto the clock ({} Hz, {} channels)",
+                    run.name, recipe.clock_rate_hz, recipe.channel_names.size()));
   }
 }
 
@@ -628,7 +647,8 @@ std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo
                                  const std::function<void(std::size_t, std::size_t)>& progress) {
   std::vector<RunSignals> out(runs.size());
   const std::string* label_column = recipe.label == LabelSource::kColumn ? &recipe.label_column : nullptr;
-  eval::ParallelFor(runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
+  eval::ParallelFor(
+      runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
   return out;
 }
 

@@ -11,14 +11,14 @@
 #include <numeric>
 #include <set>
 
-#include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/folds.hpp"
+#include "underfoot/eval/metrics_json.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/io/crc32.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
 namespace underfoot::pipelines {
@@ -26,7 +26,6 @@ namespace fs = std::filesystem;
 using models::train::Classifier;
 
 namespace {
-
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -65,7 +64,8 @@ models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalO
 std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
   if (const auto* rf = std::get_if<models::train::RandomForestParams>(&spec)) {
     return fmt::format("random forest, {} trees, max_features {}, min_samples_leaf {}", rf->num_trees,
-                       rf->max_features == 0 ? std::string("sqrt") : std::to_string(rf->max_features), rf->min_samples_leaf);
+                       rf->max_features == 0 ? std::string("sqrt") : std::to_string(rf->max_features),
+                       rf->min_samples_leaf);
   }
   if (const auto* nb = std::get_if<models::train::GaussianNbParams>(&spec)) {
     return fmt::format("Gaussian naive Bayes, var_smoothing {:g}", nb->var_smoothing);
@@ -76,19 +76,22 @@ std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
                        svm->standardize ? ", standardised" : "", svm->probability ? ", Platt probabilities" : "");
   }
   if (const auto* mlp = std::get_if<models::train::MlpParams>(&spec)) {
-    return fmt::format("MLP, hidden [{}], ReLU, dropout {:g}, Adam lr {:g}, alpha {:g}, batch {}, {} epochs{}", fmt::join(mlp->hidden, ", "),
-                       mlp->dropout, mlp->learning_rate, mlp->alpha, mlp->batch_size, mlp->epochs, mlp->standardize ? ", standardised" : "");
+    return fmt::format("MLP, hidden [{}], ReLU, dropout {:g}, Adam lr {:g}, alpha {:g}, batch {}, {} epochs{}",
+                       fmt::join(mlp->hidden, ", "), mlp->dropout, mlp->learning_rate, mlp->alpha, mlp->batch_size,
+                       mlp->epochs, mlp->standardize ? ", standardised" : "");
   }
   if (const auto* lr = std::get_if<models::train::LogisticRegressionParams>(&spec)) {
-    return fmt::format("multinomial logistic regression (L-BFGS), C {:g}{}", lr->C, lr->standardize ? ", standardised" : "");
+    return fmt::format("multinomial logistic regression (L-BFGS), C {:g}{}", lr->C,
+                       lr->standardize ? ", standardised" : "");
   }
   if (const auto* dt = std::get_if<models::train::DecisionTreeParams>(&spec)) {
-    return fmt::format("decision tree (CART), max_depth {}, min_samples_leaf {}", dt->max_depth == 0 ? std::string("unlimited") : std::to_string(dt->max_depth),
+    return fmt::format("decision tree (CART), max_depth {}, min_samples_leaf {}",
+                       dt->max_depth == 0 ? std::string("unlimited") : std::to_string(dt->max_depth),
                        dt->min_samples_leaf);
   }
   if (const auto* xgb = std::get_if<models::train::XgboostParams>(&spec)) {
-    return fmt::format("xgboost (libxgboost), {} rounds, max_depth {}, eta {:g}, subsample {:g}, colsample {:g}", xgb->num_rounds, xgb->max_depth,
-                       xgb->eta, xgb->subsample, xgb->colsample);
+    return fmt::format("xgboost (libxgboost), {} rounds, max_depth {}, eta {:g}, subsample {:g}, colsample {:g}",
+                       xgb->num_rounds, xgb->max_depth, xgb->eta, xgb->subsample, xgb->colsample);
   }
   const auto& k = std::get<models::train::KnnParams>(spec);
   return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");
@@ -96,9 +99,12 @@ std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
 
 std::string DescribeSmoothing(const SmoothingSpec& s) {
   switch (s.type) {
-    case SmoothingSpec::Type::kNone: return "none";
-    case SmoothingSpec::Type::kEma: return fmt::format("exponential moving average, alpha {:g}", s.alpha);
-    case SmoothingSpec::Type::kHmm: return fmt::format("HMM forward filter, switch probability {:g} per window", s.switch_probability);
+    case SmoothingSpec::Type::kNone:
+      return "none";
+    case SmoothingSpec::Type::kEma:
+      return fmt::format("exponential moving average, alpha {:g}", s.alpha);
+    case SmoothingSpec::Type::kHmm:
+      return fmt::format("HMM forward filter, switch probability {:g} per window", s.switch_probability);
   }
   return "";
 }
@@ -116,7 +122,8 @@ struct ViewData {
 };
 
 /// Row-major copy of rows x columns.
-std::vector<double> Gather(const WindowSet& ws, const std::vector<std::size_t>& rows, const std::vector<std::size_t>& cols) {
+std::vector<double> Gather(const WindowSet& ws, const std::vector<std::size_t>& rows,
+                           const std::vector<std::size_t>& cols) {
   std::vector<double> x(rows.size() * cols.size());
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const double* src = ws.features.data() + rows[i] * ws.num_features;
@@ -138,9 +145,9 @@ double SampleSd(const std::vector<double>& v) {
 }
 
 /// Cross-validates one protocol of one view; fills `r` and the per-row folds of repetition 0.
-void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const WindowSet& ws, const ViewData& v, bool by_run,
-                   ProtocolResult& r, std::vector<std::size_t>& folds_rep0, std::vector<double>* importances,
-                   const std::string& stage) {
+void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const WindowSet& ws, const ViewData& v,
+                   bool by_run, ProtocolResult& r, std::vector<std::size_t>& folds_rep0,
+                   std::vector<double>* importances, const std::string& stage) {
   const std::size_t C = recipe.classes.size(), K = recipe.evaluation.folds;
   const std::size_t reps = o.quick ? 1 : recipe.evaluation.repetitions;
   r.confusion = eval::ConfusionMatrix(C);
@@ -176,8 +183,10 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       for (std::size_t c = 0; c < C; ++c) {
         const auto n = std::count(labels.begin(), labels.end(), static_cast<std::int32_t>(c));
         if (n < 2) {
-          throw DataError(fmt::format("{}: protocol (b) needs at least 2 runs of every class, {} has {}; remove \"b\" from "
-                                      "evaluation.protocols in {}", stage, recipe.classes[c], n, recipe.source.string()));
+          throw DataError(
+              fmt::format("{}: protocol (b) needs at least 2 runs of every class, {} has {}; remove \"b\" from "
+                          "evaluation.protocols in {}",
+                          stage, recipe.classes[c], n, recipe.source.string()));
         }
       }
       const auto run_fold = eval::BalancedGroupFolds(labels, sizes, K, seed);
@@ -248,7 +257,8 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       std::size_t prev = SIZE_MAX;
       for (const std::size_t i : test_idx) {
         const std::size_t row = v.rows[i];
-        if (prev == SIZE_MAX || ws.run[prev] != ws.run[row] || ws.start[row] > ws.start[prev] + recipe.partition_samples) {
+        if (prev == SIZE_MAX || ws.run[prev] != ws.run[row] ||
+            ws.start[row] > ws.start[prev] + recipe.partition_samples) {
           smoother.Reset();
         }
         prev = row;
@@ -285,7 +295,8 @@ namespace {
 
 void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeaturePlan& plan, const WindowSet& ws,
                       const std::vector<ExtractedRun>& runs, const std::vector<ViewData>& views,
-                      const std::vector<std::vector<std::size_t>>& folds_a, const std::vector<std::vector<std::size_t>>& folds_b) {
+                      const std::vector<std::vector<std::size_t>>& folds_a,
+                      const std::vector<std::vector<std::size_t>>& folds_b) {
   // Atomic (a failed or interrupted export leaves the old file or none), every write checked.
   io::AtomicOutputFile file(path);
   std::ostream& out = file.stream();
@@ -297,15 +308,16 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
       if (!folds_b[v].empty()) fb[v][views[v].rows[i]] = static_cast<long>(folds_b[v][i]);
     }
   }
-  std::string line = "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required";
+  std::string line =
+      "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required";
   for (const auto& n : plan.names()) line += "," + io::CsvField(n);
   out << line << '\n';
   const std::uint32_t all = recipe.AllStreams();
   for (std::size_t w = 0; w < ws.rows(); ++w) {
     const auto& run = runs[ws.run[w]];
     line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", io::CsvField(run.info.name),
-                       io::CsvField(recipe.classes[static_cast<std::size_t>(ws.label[w])]),
-                       ws.partition[w], run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
+                       io::CsvField(recipe.classes[static_cast<std::size_t>(ws.label[w])]), ws.partition[w],
+                       run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
                        run.summary.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
     for (const double v : ws.Row(w)) {
       line += ',';
@@ -317,8 +329,9 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
 }
 
 /// Protocol (c): the model trained on every window of the view, streamed over the mixed run.
-MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o, const FeaturePlan& plan,
-                     const WindowSet& ws, const std::vector<ViewData>& views, const std::vector<ViewResult>& results) {
+MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o,
+                     const FeaturePlan& plan, const WindowSet& ws, const std::vector<ViewData>& views,
+                     const std::vector<ViewResult>& results) {
   MixedResult m;
   const auto& spec = recipe.evaluation.mixed;
   const RunInfo info = FindRun(recipe, data_dir, spec.folder, spec.run);
@@ -409,8 +422,8 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
     m.median_delay_s = found.size() % 2 == 1 ? found[h] : (found[h - 1] + found[h]) / 2;
   }
   m.done = true;
-  m.note = fmt::format("model trained on every window of the {} view ({} windows); {} windows streamed", m.view, vd.rows.size(),
-                       m.time_s.size());
+  m.note = fmt::format("model trained on every window of the {} view ({} windows); {} windows streamed", m.view,
+                       vd.rows.size(), m.time_s.size());
   return m;
 }
 
@@ -423,7 +436,8 @@ bool RunBefore(const RunInfo& a, const RunInfo& b) { return a.label != b.label ?
 
 /// Refuses parts that cannot be merged into EvaluateRecipe's numbers (see EvaluateExtracted).
 void CheckExtracted(const Recipe& recipe, const FeaturePlan& plan, const std::vector<ExtractedRun>& runs) {
-  if (runs.empty()) throw std::invalid_argument(fmt::format("{}: no extracted runs to evaluate", recipe.source.string()));
+  if (runs.empty())
+    throw std::invalid_argument(fmt::format("{}: no extracted runs to evaluate", recipe.source.string()));
   const std::uint32_t fingerprint = ExtractionFingerprint(recipe);
   const auto C = static_cast<std::int32_t>(recipe.classes.size());
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -433,23 +447,27 @@ void CheckExtracted(const Recipe& recipe, const FeaturePlan& plan, const std::ve
       return std::invalid_argument(fmt::format("extracted run {} (#{} of {}): {}", r.info.name, i, runs.size(), what));
     };
     if (r.fingerprint != fingerprint) {
-      throw bad(fmt::format("extracted with other extraction settings than {} (fingerprint {:08x}, the recipe gives {:08x}); "
-                            "extract it again with this recipe", recipe.source.string(), r.fingerprint, fingerprint));
+      throw bad(
+          fmt::format("extracted with other extraction settings than {} (fingerprint {:08x}, the recipe gives {:08x}); "
+                      "extract it again with this recipe",
+                      recipe.source.string(), r.fingerprint, fingerprint));
     }
     if (i > 0 && !RunBefore(runs[i - 1].info, r.info)) {
       throw bad(RunBefore(r.info, runs[i - 1].info)
-                    ? fmt::format("comes after {}; give the runs in the order of DiscoverRuns (class, then id)", runs[i - 1].info.name)
+                    ? fmt::format("comes after {}; give the runs in the order of DiscoverRuns (class, then id)",
+                                  runs[i - 1].info.name)
                     : fmt::format("repeats {}", runs[i - 1].info.name));
     }
     if (r.info.files.size() != recipe.streams.size() || r.summary.measured_rate_hz.size() != recipe.streams.size() ||
-        r.summary.streams_present != r.info.StreamsPresent() || r.summary.name != r.info.name || r.summary.label != r.info.label ||
-        r.info.label < -1 || r.info.label >= C || !(r.rate_hz > 0.0)) {
-      throw bad(fmt::format("its run description does not fit the recipe's {} streams and {} classes", recipe.streams.size(), C));
+        r.summary.streams_present != r.info.StreamsPresent() || r.summary.name != r.info.name ||
+        r.summary.label != r.info.label || r.info.label < -1 || r.info.label >= C || !(r.rate_hz > 0.0)) {
+      throw bad(fmt::format("its run description does not fit the recipe's {} streams and {} classes",
+                            recipe.streams.size(), C));
     }
     if (w.num_features != plan.size() || w.features.size() != w.rows() * w.num_features || w.run.size() != w.rows() ||
         w.partition.size() != w.rows() || w.start.size() != w.rows() || r.summary.windows != w.rows()) {
-      throw bad(fmt::format("inconsistent windows ({} rows of {} features; the recipe has {} features)", w.rows(), w.num_features,
-                            plan.size()));
+      throw bad(fmt::format("inconsistent windows ({} rows of {} features; the recipe has {} features)", w.rows(),
+                            w.num_features, plan.size()));
     }
     for (std::size_t row = 0; row < w.rows(); ++row) {
       if (w.run[row] != 0 || w.partition[row] >= w.partition_label.size() || w.label[row] < 0 || w.label[row] >= C ||
@@ -468,9 +486,11 @@ void CheckExtracted(const Recipe& recipe, const FeaturePlan& plan, const std::ve
 std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "label {} {}\nclasses {}\n", static_cast<int>(recipe.label), recipe.label_column, fmt::join(recipe.classes, "|"));
+  fmt::format_to(it, "label {} {}\nclasses {}\n", static_cast<int>(recipe.label), recipe.label_column,
+                 fmt::join(recipe.classes, "|"));
   for (const auto& st : recipe.streams) {
-    fmt::format_to(it, "stream {} {} {} [{}] {} {}\n", st.name, st.file_pattern, st.time_column, fmt::join(st.channels, "|"),
+    fmt::format_to(it, "stream {} {} {} [{}] {} {}\n", st.name, st.file_pattern, st.time_column,
+                   fmt::join(st.channels, "|"),
                    st.rate_hz ? fmt::format("{:.17g}", *st.rate_hz) : std::string("measure"), st.required ? 1 : 0);
     // Added only when not the default, so that recipes written before these keys keep their fingerprint.
     if (st.time_unit != "s") fmt::format_to(it, "time_unit {}\n", st.time_unit);
@@ -478,7 +498,8 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
   }
   fmt::format_to(it, "clock {:.17g} {}\n", recipe.clock_rate_hz, static_cast<int>(recipe.clock_method));
   for (const auto& d : recipe.derived) fmt::format_to(it, "derived {} = {}\n", d.name, d.text);
-  fmt::format_to(it, "windows {:.17g} {} {} {}\n", recipe.window_s, recipe.window_samples, recipe.hop_samples, recipe.partition_samples);
+  fmt::format_to(it, "windows {:.17g} {} {} {}\n", recipe.window_s, recipe.window_samples, recipe.hop_samples,
+                 recipe.partition_samples);
   for (const auto& b : recipe.features) {
     fmt::format_to(it, "features {} [{}] [", static_cast<int>(b.kind), fmt::join(b.channels, ","));
     for (const auto st : b.stats) fmt::format_to(it, "{},", static_cast<int>(st));
@@ -491,15 +512,18 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
   return io::Crc32(s);
 }
 
-ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run) { return ExtractRun(recipe, FeaturePlan(recipe), run); }
+ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run) {
+  return ExtractRun(recipe, FeaturePlan(recipe), run);
+}
 
 namespace {
 
 /// The windows of an evaluation, all runs together, hold at most kMaxWindowFeatureValues features.
 [[noreturn]] void TooManyWindowValues(const Recipe& recipe, const std::string& run, std::size_t values) {
-  throw DataError(fmt::format("run {}: the windows of the runs up to this one hold {} feature values, more than the {} an evaluation "
-                              "may hold (windows.hop_s = {} s and the [[features]] of {}; docs/recipes.md, Bounds)",
-                              run, values, kMaxWindowFeatureValues, recipe.hop_s, recipe.source.string()));
+  throw DataError(fmt::format(
+      "run {}: the windows of the runs up to this one hold {} feature values, more than the {} an evaluation "
+      "may hold (windows.hop_s = {} s and the [[features]] of {}; docs/recipes.md, Bounds)",
+      run, values, kMaxWindowFeatureValues, recipe.hop_s, recipe.source.string()));
 }
 
 }  // namespace
@@ -609,8 +633,8 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
       ProtocolResult p;
       p.id.assign(1, 'a');  // not = "a": GCC 12 -Wrestrict false positive (PR 105329)
       p.title = "(a) partitions, stratified";
-      CrossValidate(recipe, o, ws, views[v], false, p, folds_a[v], recipe.evaluation.protocol_b ? nullptr : &res.importances,
-                    fmt::format("CV {} (a)", res.name));
+      CrossValidate(recipe, o, ws, views[v], false, p, folds_a[v],
+                    recipe.evaluation.protocol_b ? nullptr : &res.importances, fmt::format("CV {} (a)", res.name));
       res.protocols.push_back(std::move(p));
     }
     if (recipe.evaluation.protocol_b) {
@@ -670,7 +694,10 @@ namespace {
 nlohmann::json PerClass(const eval::ConfusionMatrix& m, const std::vector<std::string>& classes) {
   nlohmann::json out = nlohmann::json::array();
   for (std::size_t c = 0; c < classes.size(); ++c) {
-    out.push_back({{"class", classes[c]}, {"precision", m.Precision(c)}, {"recall", m.Recall(c)}, {"f1", m.F1(c)},
+    out.push_back({{"class", classes[c]},
+                   {"precision", m.Precision(c)},
+                   {"recall", m.Recall(c)},
+                   {"f1", m.F1(c)},
                    {"support", m.Support(c)}});
   }
   return out;
@@ -684,7 +711,8 @@ nlohmann::json ProtocolJson(const ProtocolResult& p, const std::vector<std::stri
           {"smoothed_accuracy", p.smoothed_accuracy},
           {"smoothed_accuracy_sd", p.smoothed_sd},
           {"smoothed_accuracy_per_repetition", p.smoothed_per_rep},
-          {"macro_f1", [&] {
+          {"macro_f1",
+           [&] {
              double s = 0;
              for (const auto& c : PerClass(p.confusion, classes)) s += c["f1"].get<double>();
              return s / static_cast<double>(classes.size());
@@ -722,9 +750,12 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
     for (std::size_t s = 0; s < e.stream_names.size(); ++s) {
       if ((r.streams_present >> s) & 1U) streams.push_back(e.stream_names[s]);
     }
-    runs.push_back({{"name", r.name}, {"class", r.label < 0 ? std::string("(per sample)") : e.classes[static_cast<std::size_t>(r.label)]},
+    runs.push_back({{"name", r.name},
+                    {"class", r.label < 0 ? std::string("(per sample)") : e.classes[static_cast<std::size_t>(r.label)]},
                     {"streams", streams},
-                    {"duration_s", r.duration_s}, {"measured_rate_hz", r.measured_rate_hz}, {"windows", r.windows}});
+                    {"duration_s", r.duration_s},
+                    {"measured_rate_hz", r.measured_rate_hz},
+                    {"windows", r.windows}});
   }
   j["runs"] = runs;
   nlohmann::json views = nlohmann::json::object();
@@ -734,13 +765,11 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
     nlohmann::json protocols = nlohmann::json::object();
     for (const auto& p : v.protocols) protocols[p.id] = ProtocolJson(p, e.classes);
     nlohmann::json imp = nlohmann::json::array();
-    for (std::size_t f = 0; f < v.importances.size(); ++f) imp.push_back({{"feature", v.feature_names[f]}, {"importance", v.importances[f]}});
-    views[v.name] = {{"streams", v.streams},
-                     {"runs", names},
-                     {"windows", v.windows},
-                     {"features", v.feature_names.size()},
-                     {"protocols", protocols},
-                     {"feature_importances", imp}};
+    for (std::size_t f = 0; f < v.importances.size(); ++f)
+      imp.push_back({{"feature", v.feature_names[f]}, {"importance", v.importances[f]}});
+    views[v.name] = {{"streams", v.streams},   {"runs", names},
+                     {"windows", v.windows},   {"features", v.feature_names.size()},
+                     {"protocols", protocols}, {"feature_importances", imp}};
   }
   j["views"] = views;
   const auto& m = e.mixed;
@@ -768,23 +797,24 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
 std::string FormatRecipeTables(const RecipeEvaluation& e) {
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name, e.data_dir, e.model,
-                 e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
+  fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name,
+                 e.data_dir, e.model, e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
   if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
   fmt::format_to(it, "windows dropped over gaps or invalid values: {}{}\n\n", e.dropped_invalid,
                  e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled));
-  fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features", "protocol",
-                 "accuracy", "smoothed", "leaky runs");
+  fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features",
+                 "protocol", "accuracy", "smoothed", "leaky runs");
   for (const auto& v : e.views) {
     for (const auto& p : v.protocols) {
-      fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>8.2f}% {:>8.2f}% {:>10}\n", v.name, v.runs.size(), v.windows,
-                     v.feature_names.size(), p.title, 100 * p.accuracy, 100 * p.smoothed_accuracy, p.runs_in_train_and_test);
+      fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>8.2f}% {:>8.2f}% {:>10}\n", v.name, v.runs.size(),
+                     v.windows, v.feature_names.size(), p.title, 100 * p.accuracy, 100 * p.smoothed_accuracy,
+                     p.runs_in_train_and_test);
     }
   }
   for (const auto& v : e.views) {
     for (const auto& p : v.protocols) {
-      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name, p.title,
-                     "class", "precision", "recall", "F1", "support");
+      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name,
+                     p.title, "class", "precision", "recall", "F1", "support");
       for (const auto& c : PerClass(p.confusion, e.classes)) {
         fmt::format_to(it, "{:<12} {:>8.1f}% {:>8.1f}% {:>8.1f}% {:>8}\n", c["class"].get<std::string>(),
                        100 * c["precision"].get<double>(), 100 * c["recall"].get<double>(), 100 * c["f1"].get<double>(),
@@ -794,14 +824,16 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
   }
   const auto& m = e.mixed;
   if (m.done) {
-    fmt::format_to(it, "\n(c) streamed run {} ({} view): accuracy on {} labelled windows {:.1f}% raw, {:.1f}% smoothed; "
-                       "{} terrain changes, median delay {:.2f} s, {} never recognised\n",
+    fmt::format_to(it,
+                   "\n(c) streamed run {} ({} view): accuracy on {} labelled windows {:.1f}% raw, {:.1f}% smoothed; "
+                   "{} terrain changes, median delay {:.2f} s, {} never recognised\n",
                    m.run, m.view, m.labelled, 100 * m.accuracy_raw, 100 * m.accuracy_smoothed, m.change_time_s.size(),
                    m.median_delay_s, m.undetected);
   } else if (!m.note.empty()) {
     fmt::format_to(it, "\n(c) {}\n", m.note);
   }
-  fmt::format_to(it, "\ntime: read {:.1f} s, features {:.1f} s, cross-validation {:.1f} s, (c) {:.1f} s, total {:.1f} s\n",
+  fmt::format_to(it,
+                 "\ntime: read {:.1f} s, features {:.1f} s, cross-validation {:.1f} s, (c) {:.1f} s, total {:.1f} s\n",
                  e.timing.read_s, e.timing.features_s, e.timing.cv_s, e.timing.mixed_s, e.timing.total_s);
   return s;
 }

@@ -1,13 +1,13 @@
 #include "underfoot/pipelines/recipe_features.hpp"
 
-#include "underfoot/eval/parallel.hpp"
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+
+#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 
@@ -18,9 +18,10 @@ std::string BandName(double v) { return fmt::format("{:g}", v); }
 FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
   std::vector<std::size_t> spectral_uses(recipe.channel_names.size(), 0);
   for (const auto& b : recipe.features) {
-    const bool spectral = b.kind == FeatureBlock::Kind::kBands ||
-                          (b.kind == FeatureBlock::Kind::kStats &&
-                           std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end());
+    const bool spectral =
+        b.kind == FeatureBlock::Kind::kBands ||
+        (b.kind == FeatureBlock::Kind::kStats &&
+         std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end());
     if (spectral) {
       for (const std::size_t c : b.channels) ++spectral_uses[c];
     }
@@ -85,7 +86,8 @@ FeaturePlan::Scratch FeaturePlan::MakeScratch() const {
   return s;
 }
 
-void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::span<double> out, Scratch& scratch) const {
+void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::span<double> out,
+                          Scratch& scratch) const {
   const Recipe& r = *recipe_;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   std::size_t f = 0;
@@ -103,9 +105,11 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
           const auto x = window[c];
           const std::span<double> vals(scratch.values.data(), b.stats.size());
           if (x.empty()) {
-            std::fill(out.begin() + static_cast<std::ptrdiff_t>(f), out.begin() + static_cast<std::ptrdiff_t>(f + b.stats.size()), kNaN);
+            std::fill(out.begin() + static_cast<std::ptrdiff_t>(f),
+                      out.begin() + static_cast<std::ptrdiff_t>(f + b.stats.size()), kNaN);
           } else {
-            const auto res = features::ComputeWindowStats<double>(x, b.stats, vals, sc, scratch.spectral[spectral_slot_[c]]);
+            const auto res =
+                features::ComputeWindowStats<double>(x, b.stats, vals, sc, scratch.spectral[spectral_slot_[c]]);
             if (!res) fail(f, res.error());
             std::copy(vals.begin(), vals.end(), out.begin() + static_cast<std::ptrdiff_t>(f));
           }
@@ -114,8 +118,8 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
         break;
       }
       case FeatureBlock::Kind::kBands: {
-        const features::SpectralConfig sc{r.clock_rate_hz, b.nfft,
-                                          b.hann ? features::SpectralWindow::kHann : features::SpectralWindow::kRectangular};
+        const features::SpectralConfig sc{
+            r.clock_rate_hz, b.nfft, b.hann ? features::SpectralWindow::kHann : features::SpectralWindow::kRectangular};
         const auto& bands = bands_[bi];
         for (const std::size_t c : b.channels) {
           const auto x = window[c];
@@ -179,13 +183,14 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
       ws.start.push_back(s);
     }
     // The partition's class (stratification): the class of most of its windows.
-    ws.partition_label.push_back(static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
+    ws.partition_label.push_back(
+        static_cast<std::int32_t>(std::max_element(votes.begin(), votes.end()) - votes.begin()));
   }
   if (ws.num_features != 0 && ws.rows() > kMaxWindowFeatureValues / ws.num_features) {
-    throw DataError(fmt::format("run {}: {} windows x {} features is more than {} feature values (windows.hop_s = {} s and the "
-                                "[[features]] of {}; docs/recipes.md, Bounds)",
-                                run.info.name, ws.rows(), ws.num_features, kMaxWindowFeatureValues, recipe.hop_s,
-                                recipe.source.string()));
+    throw DataError(fmt::format(
+        "run {}: {} windows x {} features is more than {} feature values (windows.hop_s = {} s and the "
+        "[[features]] of {}; docs/recipes.md, Bounds)",
+        run.info.name, ws.rows(), ws.num_features, kMaxWindowFeatureValues, recipe.hop_s, recipe.source.string()));
   }
   ws.features.assign(ws.rows() * ws.num_features, 0.0);
 
@@ -193,7 +198,8 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
   std::vector<std::span<const double>> win(recipe.channel_names.size());
   for (std::size_t row = 0; row < ws.rows(); ++row) {
     for (std::size_t c = 0; c < win.size(); ++c) {
-      win[c] = run.channels[c].empty() ? std::span<const double>{} : std::span<const double>(run.channels[c].data() + ws.start[row], L);
+      win[c] = run.channels[c].empty() ? std::span<const double>{}
+                                       : std::span<const double>(run.channels[c].data() + ws.start[row], L);
     }
     try {
       plan.Compute(win, std::span<double>(ws.features.data() + row * ws.num_features, ws.num_features), scratch);
@@ -208,8 +214,8 @@ void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_off
   if (into.rows() == 0 && into.partition_label.empty()) {
     into.num_features = part.num_features;
   } else if (into.num_features != part.num_features) {
-    throw std::invalid_argument(fmt::format("AppendWindows: windows with {} features cannot follow windows with {}", part.num_features,
-                                            into.num_features));
+    throw std::invalid_argument(fmt::format("AppendWindows: windows with {} features cannot follow windows with {}",
+                                            part.num_features, into.num_features));
   }
   const auto partition_offset = static_cast<std::uint32_t>(into.partition_label.size());
   into.features.insert(into.features.end(), part.features.begin(), part.features.end());
@@ -222,11 +228,12 @@ void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_off
   into.dropped_unlabelled += part.dropped_unlabelled;
 }
 
-WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs, std::size_t threads,
-                         const std::function<void(std::size_t, std::size_t)>& progress) {
+WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs,
+                         std::size_t threads, const std::function<void(std::size_t, std::size_t)>& progress) {
   // Each run on its own (one scratch per run keeps the work free of shared state), then in run order.
   std::vector<WindowSet> parts(runs.size());
-  eval::ParallelFor(runs.size(), threads, [&](std::size_t ri) { parts[ri] = ExtractRunWindows(recipe, plan, runs[ri]); }, progress);
+  eval::ParallelFor(
+      runs.size(), threads, [&](std::size_t ri) { parts[ri] = ExtractRunWindows(recipe, plan, runs[ri]); }, progress);
   WindowSet ws;
   ws.num_features = plan.size();
   for (std::size_t ri = 0; ri < runs.size(); ++ri) {
@@ -281,7 +288,8 @@ bool WindowStreamer::Push(std::span<const double> sample, bool valid, std::span<
     const auto& ring = ring_[c];
     auto& lin = linear_[c];
     std::copy(ring.begin() + static_cast<std::ptrdiff_t>(head_), ring.end(), lin.begin());
-    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(head_), lin.begin() + static_cast<std::ptrdiff_t>(length_ - head_));
+    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(head_),
+              lin.begin() + static_cast<std::ptrdiff_t>(length_ - head_));
     window_[c] = lin;
   }
   plan_.Compute(window_, features_out, scratch_);

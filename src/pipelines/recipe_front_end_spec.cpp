@@ -10,7 +10,9 @@ namespace underfoot::pipelines {
 namespace {
 
 std::uint16_t U16(std::size_t v, const char* what) {
-  if (v > 65535) throw std::invalid_argument(fmt::format("{} = {} does not fit the microcontroller front end (at most 65535)", what, v));
+  if (v > 65535)
+    throw std::invalid_argument(
+        fmt::format("{} = {} does not fit the microcontroller front end (at most 65535)", what, v));
   return static_cast<std::uint16_t>(v);
 }
 
@@ -18,17 +20,28 @@ features::RecipeOp OpOf(Expression::Op op) {
   using O = Expression::Op;
   using R = features::RecipeOp;
   switch (op) {
-    case O::kConst: return R::kConst;
-    case O::kChannel: return R::kChannel;
-    case O::kNeg: return R::kNeg;
-    case O::kAdd: return R::kAdd;
-    case O::kSub: return R::kSub;
-    case O::kMul: return R::kMul;
-    case O::kDiv: return R::kDiv;
-    case O::kAbs: return R::kAbs;
-    case O::kSqrt: return R::kSqrt;
-    case O::kMin: return R::kMin;
-    case O::kMax: return R::kMax;
+    case O::kConst:
+      return R::kConst;
+    case O::kChannel:
+      return R::kChannel;
+    case O::kNeg:
+      return R::kNeg;
+    case O::kAdd:
+      return R::kAdd;
+    case O::kSub:
+      return R::kSub;
+    case O::kMul:
+      return R::kMul;
+    case O::kDiv:
+      return R::kDiv;
+    case O::kAbs:
+      return R::kAbs;
+    case O::kSqrt:
+      return R::kSqrt;
+    case O::kMin:
+      return R::kMin;
+    case O::kMax:
+      return R::kMax;
   }
   return R::kConst;
 }
@@ -62,7 +75,8 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const LiveOptions& options
     max_stack = std::max(max_stack, d.expression.max_depth());
     o.derived.push_back(info);
   }
-  for (std::size_t d = 0; d < r.derived.size(); ++d) o.derived[d].streams = r.channel_streams[r.num_stream_channels + d];
+  for (std::size_t d = 0; d < r.derived.size(); ++d)
+    o.derived[d].streams = r.channel_streams[r.num_stream_channels + d];
   for (const auto& b : r.features) {
     features::RecipeBlockInfo info;
     info.first_channel = U16(o.block_channels.size(), "block channels");
@@ -92,7 +106,9 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const LiveOptions& options
         info.nfft = static_cast<std::uint32_t>(b.nfft);
         o.max_nfft = std::max(o.max_nfft, b.nfft);
         break;
-      case FeatureBlock::Kind::kCorrelations: info.kind = features::RecipeBlockKind::kCorrelations; break;
+      case FeatureBlock::Kind::kCorrelations:
+        info.kind = features::RecipeBlockKind::kCorrelations;
+        break;
     }
     o.max_stats = std::max({o.max_stats, b.stats.size(), b.bands_hz.size()});
     o.blocks.push_back(info);

@@ -6,11 +6,10 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "underfoot/io/shown_text.hpp"
-
-#include <nlohmann/json.hpp>
 
 namespace underfoot::pipelines {
 
@@ -33,7 +32,8 @@ RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const LiveO
     const double period = 1.0 / model.stream_rate_hz[s];
     gap_[s] = 3.0 * period;  // the gap rule of LoadRun
     // A silence shorter than the gap rule would call samples invalid that batch calls valid.
-    timeout_[s] = options.optional_timeout_s > 0.0 ? std::max(options.optional_timeout_s, gap_[s]) : std::max(1.0, gap_[s]);
+    timeout_[s] =
+        options.optional_timeout_s > 0.0 ? std::max(options.optional_timeout_s, gap_[s]) : std::max(1.0, gap_[s]);
   }
   jump_ = options.clock_jump_s > 0.0 ? options.clock_jump_s : std::max(10.0, 10.0 * recipe_.window_s);
   values_.assign(recipe_.channel_names.size(), 0.0);
@@ -59,8 +59,8 @@ void RecipeLiveRecognizer::ResetClock() {
   classifier_.Reset();
 }
 
-RecipeLiveRecognizer::Verdict RecipeLiveRecognizer::Push(std::size_t stream, double time_s, std::span<const double> values,
-                                                          std::vector<LiveRecord>& out) {
+RecipeLiveRecognizer::Verdict RecipeLiveRecognizer::Push(std::size_t stream, double time_s,
+                                                         std::span<const double> values, std::vector<LiveRecord>& out) {
   push_start_ = std::chrono::steady_clock::now();
   auto& sc = streams_[stream];
   if (sc.ended) {
@@ -190,7 +190,9 @@ void RecipeLiveRecognizer::Advance(std::vector<LiveRecord>& out) {
       const std::size_t base = channel_base_[s];
       const bool optional = !recipe_.streams[s].required;
       bool ok = b.size() > 0;
-      if (ok && optional && (tk < b.t[b.head] || (sc.silent && b.head + 1 >= b.t.size()) || (sc.ended && b.head + 1 >= b.t.size() && tk > b.t[b.head]))) {
+      if (ok && optional &&
+          (tk < b.t[b.head] || (sc.silent && b.head + 1 >= b.t.size()) ||
+           (sc.ended && b.head + 1 >= b.t.size() && tk > b.t[b.head]))) {
         ok = false;  // before its first sample, silent, or after its last
       }
       if (!ok) {
@@ -245,8 +247,10 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
   const std::uint64_t k = k_;
   if (k + 1 < length_ || (k + 1 - length_) % hop_ != 0) return;
   std::uint32_t valid = 0;
-  if (age_full_ >= length_) valid = recipe_.AllStreams();
-  else if (age_required_ >= length_) valid = required;
+  if (age_full_ >= length_)
+    valid = recipe_.AllStreams();
+  else if (age_required_ >= length_)
+    valid = required;
   const RecipeModelView* view = model_.ViewFor(valid);
   if (view == nullptr) {
     ++counters_.skipped_invalid;
@@ -261,7 +265,8 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
     auto& lin = linear_[c];
     // Oldest sample first: ring_head_ is where the next sample goes, i.e. the oldest one.
     std::copy(ring.begin() + static_cast<std::ptrdiff_t>(ring_head_), ring.end(), lin.begin());
-    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring_head_), lin.begin() + static_cast<std::ptrdiff_t>(length_ - ring_head_));
+    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring_head_),
+              lin.begin() + static_cast<std::ptrdiff_t>(length_ - ring_head_));
     window_[c] = lin;
   }
   LiveRecord r;
@@ -293,7 +298,8 @@ void AppendName(std::string& s, const std::string& name) { s += nlohmann::json(n
 
 /// Appends `"key":{"class":p,...}` with every digit of p (recipe models: the numbers equal the
 /// batch path's, bit for bit once parsed).
-void AppendExactProbabilities(std::string& s, const char* key, const std::vector<std::string>& classes, std::span<const double> p) {
+void AppendExactProbabilities(std::string& s, const char* key, const std::vector<std::string>& classes,
+                              std::span<const double> p) {
   fmt::format_to(std::back_inserter(s), "\"{}\":{{", key);
   for (std::size_t c = 0; c < classes.size(); ++c) {
     if (c != 0) s += ',';
@@ -312,7 +318,8 @@ std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipeli
   if (r.kind == Kind::kWindow) {
     const auto& w = r.window;
     const auto& classes = model.classes();
-    fmt::format_to(std::back_inserter(s), "{{\"window\":{},\"time_s\":{:.17g},\"start_s\":{:.17g},\"view\":\"{}\",\"label\":", w.window,
+    fmt::format_to(std::back_inserter(s),
+                   "{{\"window\":{},\"time_s\":{:.17g},\"start_s\":{:.17g},\"view\":\"{}\",\"label\":", w.window,
                    w.end_s, w.start_s, model.views[w.view].name);
     AppendName(s, classes[static_cast<std::size_t>(w.label)]);
     s += ',';
@@ -327,22 +334,27 @@ std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipeli
   const std::string& stream = recipe.streams[r.stream].name;
   if (r.kind == Kind::kStreamSilent) {
     fmt::format_to(std::back_inserter(s),
-                   "{{\"event\":\"stream_silent\",\"stream\":\"{}\",\"time_s\":{:.17g},\"last_sample_s\":{:.17g},\"view\":\"{}\"}}\n", stream,
-                   r.time_s, r.since_s, model.FindView("required") ? "required" : "none");
+                   "{{\"event\":\"stream_silent\",\"stream\":\"{}\",\"time_s\":{:.17g},\"last_sample_s\":{:.17g},"
+                   "\"view\":\"{}\"}}\n",
+                   stream, r.time_s, r.since_s, model.FindView("required") ? "required" : "none");
   } else if (r.kind == Kind::kStreamBack) {
-    fmt::format_to(std::back_inserter(s), "{{\"event\":\"stream_back\",\"stream\":\"{}\",\"time_s\":{:.17g}}}\n", stream, r.time_s);
+    fmt::format_to(std::back_inserter(s), "{{\"event\":\"stream_back\",\"stream\":\"{}\",\"time_s\":{:.17g}}}\n",
+                   stream, r.time_s);
   } else {
-    fmt::format_to(std::back_inserter(s), "{{\"event\":\"clock_reset\",\"stream\":\"{}\",\"time_s\":{:.17g},\"previous_s\":{:.17g}}}\n", stream,
-                   r.time_s, r.since_s);
+    fmt::format_to(std::back_inserter(s),
+                   "{{\"event\":\"clock_reset\",\"stream\":\"{}\",\"time_s\":{:.17g},\"previous_s\":{:.17g}}}\n",
+                   stream, r.time_s, r.since_s);
   }
   return s;
 }
 
-
 // ---- Lines
 
 RecipeLineParser::RecipeLineParser(const Recipe& recipe, std::optional<std::size_t> stream)
-    : recipe_(recipe), stream_(stream), layouts_(recipe.streams.size()), first_line_seen_(recipe.streams.size(), false) {
+    : recipe_(recipe),
+      stream_(stream),
+      layouts_(recipe.streams.size()),
+      first_line_seen_(recipe.streams.size(), false) {
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     auto& l = layouts_[s];
     l.fields = 1 + recipe.streams[s].channels.size();
@@ -430,8 +442,9 @@ RecipeLineParser::Result RecipeLineParser::Parse(std::string_view line) {
     r.status = Status::kBad;
     r.problem = Problem::kFieldCount;
     r.column = fields_.size();
-    r.error = fmt::format("{} fields where stream {} has {}{}", n, spec.name, layout.fields,
-                          layout.header ? " (its header)" : fmt::format(" (time and {} channels)", spec.channels.size()));
+    r.error =
+        fmt::format("{} fields where stream {} has {}{}", n, spec.name, layout.fields,
+                    layout.header ? " (its header)" : fmt::format(" (time and {} channels)", spec.channels.size()));
     return r;
   }
   const auto number = [&](std::size_t field, double& v) {

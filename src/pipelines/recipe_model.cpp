@@ -1,5 +1,4 @@
 #include "underfoot/pipelines/recipe_model.hpp"
-#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -9,10 +8,11 @@
 #include <limits>
 #include <numeric>
 
+#include "underfoot/eval/parallel.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
 
 namespace underfoot::pipelines {
@@ -42,9 +42,15 @@ void RecipeSmoother::Reset() {
 
 void RecipeSmoother::Update(std::span<const double> p, std::span<double> out) {
   switch (type_) {
-    case SmoothingSpec::Type::kNone: std::copy(p.begin(), p.end(), out.begin()); break;
-    case SmoothingSpec::Type::kEma: ema_.Update(p, out); break;
-    case SmoothingSpec::Type::kHmm: hmm_.Update(p, out); break;
+    case SmoothingSpec::Type::kNone:
+      std::copy(p.begin(), p.end(), out.begin());
+      break;
+    case SmoothingSpec::Type::kEma:
+      ema_.Update(p, out);
+      break;
+    case SmoothingSpec::Type::kHmm:
+      hmm_.Update(p, out);
+      break;
   }
 }
 
@@ -105,7 +111,8 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
   const auto runs = DiscoverRuns(recipe, data_dir);
   std::vector<ExtractedRun> parts(runs.size());
   eval::ParallelFor(
-      runs.size(), std::max<std::size_t>(o.threads, 1), [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
+      runs.size(), std::max<std::size_t>(o.threads, 1),
+      [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
       [&](std::size_t done, std::size_t total) {
         if (o.progress) o.progress("read runs and features", done, total);
       });
@@ -121,8 +128,9 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
       if ((p.summary.streams_present & (1U << s)) != 0) measured.push_back(p.summary.measured_rate_hz[s]);
     }
     if (measured.empty()) {
-      throw DataError(fmt::format("{}: no run has a file of stream {}: its rate cannot be measured (give streams.{}.rate_hz)",
-                                  data_dir.string(), recipe.streams[s].name, recipe.streams[s].name));
+      throw DataError(
+          fmt::format("{}: no run has a file of stream {}: its rate cannot be measured (give streams.{}.rate_hz)",
+                      data_dir.string(), recipe.streams[s].name, recipe.streams[s].name));
     }
     model.stream_rate_hz.push_back(Median(std::move(measured)));
   }
@@ -171,25 +179,28 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
     if (v.training_windows == 0) {
       double longest = 0.0;
       for (std::size_t r = 0; r < parts.size(); ++r) {
-        if (in_view[r] != 0 && parts[r].length > 0) longest = std::max(longest, static_cast<double>(parts[r].length - 1) / parts[r].rate_hz);
+        if (in_view[r] != 0 && parts[r].length > 0)
+          longest = std::max(longest, static_cast<double>(parts[r].length - 1) / parts[r].rate_hz);
       }
-      throw DataError(fmt::format("{}: the {} view ({} streams) has no training window: the longest of its {} runs lasts {:.4g} s on the "
-                                  "clock, a window {} s (windows.length_s in {}); if the recordings are longer, check each stream's "
-                                  "time_unit (read as {})",
-                                  data_dir.string(), name, fmt::join(StreamNames(recipe, streams), " + "), v.training_runs, longest,
-                                  recipe.window_s, recipe_file, [&] {
-                                    std::string units;
-                                    for (const auto& st : recipe.streams) units += (units.empty() ? "" : ", ") + st.name + ": " + st.time_unit;
-                                    return units;
-                                  }()));
+      throw DataError(fmt::format(
+          "{}: the {} view ({} streams) has no training window: the longest of its {} runs lasts {:.4g} s on the "
+          "clock, a window {} s (windows.length_s in {}); if the recordings are longer, check each stream's "
+          "time_unit (read as {})",
+          data_dir.string(), name, fmt::join(StreamNames(recipe, streams), " + "), v.training_runs, longest,
+          recipe.window_s, recipe_file, [&] {
+            std::string units;
+            for (const auto& st : recipe.streams) units += (units.empty() ? "" : ", ") + st.name + ": " + st.time_unit;
+            return units;
+          }()));
     }
     v.priors.assign(C, 0.0);
     for (const auto l : y) v.priors[static_cast<std::size_t>(l)] += 1.0;
     for (double& p : v.priors) p /= static_cast<double>(y.size());
     v.classifier = models::train::MakeClassifier(spec);
-    v.classifier->SetFitProgress([&o, label = fmt::format("fit the {} view", name)](std::size_t done, std::size_t total) {
-      if (o.progress) o.progress(label, done, total);
-    });
+    v.classifier->SetFitProgress(
+        [&o, label = fmt::format("fit the {} view", name)](std::size_t done, std::size_t total) {
+          if (o.progress) o.progress(label, done, total);
+        });
     v.classifier->Fit(x, y.size(), D, y, C);
     v.classifier->SetFitProgress({});
     model.views.push_back(std::move(v));
@@ -203,9 +214,12 @@ namespace {
 
 Json SmoothingJson(const SmoothingSpec& s) {
   switch (s.type) {
-    case SmoothingSpec::Type::kNone: return Json{{"type", "none"}};
-    case SmoothingSpec::Type::kEma: return Json{{"type", "ema"}, {"alpha", s.alpha}};
-    case SmoothingSpec::Type::kHmm: return Json{{"type", "hmm"}, {"switch_probability", s.switch_probability}};
+    case SmoothingSpec::Type::kNone:
+      return Json{{"type", "none"}};
+    case SmoothingSpec::Type::kEma:
+      return Json{{"type", "ema"}, {"alpha", s.alpha}};
+    case SmoothingSpec::Type::kHmm:
+      return Json{{"type", "hmm"}, {"switch_probability", s.switch_probability}};
   }
   return Json{};
 }
@@ -225,15 +239,19 @@ Json DescribeRecipe(const Recipe& r, const FeaturePlan& plan) {
   }
   Json derived = Json::array();
   for (const auto& d : r.derived) derived.push_back(Json{{"name", d.name}, {"expression", d.text}});
-  return Json{{"name", r.name},
-              {"classes", r.classes},
-              {"streams", streams},
-              {"clock", {{"rate_hz", r.clock_rate_hz}, {"method", r.clock_method == ClockMethod::kHold ? "hold" : "linear"}}},
-              {"derived", derived},
-              {"windows",
-               {{"length_s", r.window_s}, {"hop_s", r.hop_s}, {"length_samples", r.window_samples}, {"hop_samples", r.hop_samples}}},
-              {"features", plan.names()},
-              {"smoothing", SmoothingJson(r.smoothing)}};
+  return Json{
+      {"name", r.name},
+      {"classes", r.classes},
+      {"streams", streams},
+      {"clock", {{"rate_hz", r.clock_rate_hz}, {"method", r.clock_method == ClockMethod::kHold ? "hold" : "linear"}}},
+      {"derived", derived},
+      {"windows",
+       {{"length_s", r.window_s},
+        {"hop_s", r.hop_s},
+        {"length_samples", r.window_samples},
+        {"hop_samples", r.hop_samples}}},
+      {"features", plan.names()},
+      {"smoothing", SmoothingJson(r.smoothing)}};
 }
 
 [[noreturn]] void Refuse(const std::string& name, const std::string& what) {
@@ -245,8 +263,8 @@ const Json& Field(const Json& j, const char* key, const std::string& name, const
   return j.at(key);
 }
 
-std::vector<double> Doubles(const Json& j, const char* key, const std::string& name, const std::string& where, std::size_t n,
-                            bool finite = true) {
+std::vector<double> Doubles(const Json& j, const char* key, const std::string& name, const std::string& where,
+                            std::size_t n, bool finite = true) {
   const Json& a = Field(j, key, name, where);
   if (!a.is_array() || a.size() != n) Refuse(name, fmt::format("{}.{}: must be an array of {} numbers", where, key, n));
   std::vector<double> out;
@@ -290,12 +308,14 @@ Json RecipeModelToJson(const RecipeModel& m) {
                          {"feature_max", v.feature_max},
                          {"classifier", v.classifier->ToJson()}});
   }
-  return Json{{"recipe_model_version", kRecipeModelVersion},
-              {"recipe_text", m.recipe_text()},
-              {"recipe", DescribeRecipe(m.recipe(), m.plan())},
-              {"stream_rate_hz", m.stream_rate_hz},
-              {"trained_on", {{"recipe_file", m.recipe_file}, {"data", m.data_dir}, {"runs", m.runs}, {"model", m.model_description}}},
-              {"views", views}};
+  return Json{
+      {"recipe_model_version", kRecipeModelVersion},
+      {"recipe_text", m.recipe_text()},
+      {"recipe", DescribeRecipe(m.recipe(), m.plan())},
+      {"stream_rate_hz", m.stream_rate_hz},
+      {"trained_on",
+       {{"recipe_file", m.recipe_file}, {"data", m.data_dir}, {"runs", m.runs}, {"model", m.model_description}}},
+      {"views", views}};
 }
 
 RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
@@ -303,8 +323,8 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
     if (!j.is_object()) Refuse(name, "not a JSON object");
     const Json& version = Field(j, "recipe_model_version", name, "payload");
     if (!version.is_number_integer() || version.get<std::int64_t>() != kRecipeModelVersion) {
-      Refuse(name, fmt::format("recipe_model_version {} is not {} (this build reads version {})", version.dump(), kRecipeModelVersion,
-                               kRecipeModelVersion));
+      Refuse(name, fmt::format("recipe_model_version {} is not {} (this build reads version {})", version.dump(),
+                               kRecipeModelVersion, kRecipeModelVersion));
     }
     const std::string text = Text(j, "recipe_text", name, "payload");
     std::optional<RecipeModel> built;
@@ -325,8 +345,8 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
         Refuse(name, fmt::format("stream_rate_hz[{}]: {} is out of range (0, 1e7] Hz", s, m.stream_rate_hz[s]));
       }
       if (m.stream_rate_hz[s] * r.window_s < 2.0) {
-        Refuse(name, fmt::format("stream_rate_hz[{}]: {} Hz gives fewer than 2 samples in a {} s window", s, m.stream_rate_hz[s],
-                                 r.window_s));
+        Refuse(name, fmt::format("stream_rate_hz[{}]: {} Hz gives fewer than 2 samples in a {} s window", s,
+                                 m.stream_rate_hz[s], r.window_s));
       }
     }
     const Json& trained = Field(j, "trained_on", name, "payload");
@@ -341,20 +361,24 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
       const std::string where = fmt::format("views[{}]", vi);
       RecipeModelView v;
       v.name = Text(vj, "name", name, where);
-      if (v.name != "full" && v.name != "required") Refuse(name, fmt::format("{}.name: \"{}\" is not full or required", where, io::ShownText(v.name)));
+      if (v.name != "full" && v.name != "required")
+        Refuse(name, fmt::format("{}.name: \"{}\" is not full or required", where, io::ShownText(v.name)));
       v.streams = v.name == "full" ? r.AllStreams() : r.RequiredStreams();
-      if (vi > 0 && (v.name == m.views[0].name || v.name == "full")) Refuse(name, fmt::format("{}.name: the views must be full, then required", where));
+      if (vi > 0 && (v.name == m.views[0].name || v.name == "full"))
+        Refuse(name, fmt::format("{}.name: the views must be full, then required", where));
       if (Field(vj, "streams", name, where) != Json(StreamNames(r, v.streams))) {
         Refuse(name, fmt::format("{}.streams: not the recipe's {} streams", where, v.name));
       }
       const auto expected_columns = m.plan().Columns(v.streams);
       const Json& cols = Field(vj, "columns", name, where);
-      if (cols != Json(expected_columns)) Refuse(name, fmt::format("{}.columns: not the features of its streams", where));
+      if (cols != Json(expected_columns))
+        Refuse(name, fmt::format("{}.columns: not the features of its streams", where));
       v.columns = expected_columns;
       const std::size_t D = v.columns.size();
       Json feature_names = Json::array();
       for (const auto c : v.columns) feature_names.push_back(m.plan().names()[c]);
-      if (Field(vj, "feature_names", name, where) != feature_names) Refuse(name, fmt::format("{}.feature_names: not the recipe's", where));
+      if (Field(vj, "feature_names", name, where) != feature_names)
+        Refuse(name, fmt::format("{}.feature_names: not the recipe's", where));
       v.training_windows = Count(vj, "training_windows", name, where);
       v.training_runs = Count(vj, "training_runs", name, where);
       v.priors = Doubles(vj, "priors", name, where, C);
@@ -367,12 +391,14 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
       v.feature_min = Doubles(vj, "feature_min", name, where, D);
       v.feature_max = Doubles(vj, "feature_max", name, where, D);
       for (std::size_t d = 0; d < D; ++d) {
-        if (v.feature_min[d] > v.feature_max[d]) Refuse(name, fmt::format("{}.feature_min[{}]: above feature_max", where, d));
+        if (v.feature_min[d] > v.feature_max[d])
+          Refuse(name, fmt::format("{}.feature_min[{}]: above feature_max", where, d));
       }
-      v.classifier = io::ClassifierFromPayload(Field(vj, "classifier", name, where), name + ": " + where + ".classifier");
+      v.classifier =
+          io::ClassifierFromPayload(Field(vj, "classifier", name, where), name + ": " + where + ".classifier");
       if (v.classifier->Dim() != D || v.classifier->NumClasses() != C) {
-        Refuse(name, fmt::format("{}.classifier: {} features and {} classes where the view has {} and the recipe {}", where,
-                                 v.classifier->Dim(), v.classifier->NumClasses(), D, C));
+        Refuse(name, fmt::format("{}.classifier: {} features and {} classes where the view has {} and the recipe {}",
+                                 where, v.classifier->Dim(), v.classifier->NumClasses(), D, C));
       }
       m.views.push_back(std::move(v));
     }
@@ -394,7 +420,9 @@ void SaveRecipeModel(const fs::path& path, const RecipeModel& model) {
   io::WriteModelFile(path, kRecipeModelKind, payload);
 }
 
-RecipeModel LoadRecipeModel(const fs::path& path) { return RecipeModelFromJson(io::ReadModelFile(path, kRecipeModelKind), path.string()); }
+RecipeModel LoadRecipeModel(const fs::path& path) {
+  return RecipeModelFromJson(io::ReadModelFile(path, kRecipeModelKind), path.string());
+}
 
 // ---- One window
 
@@ -407,8 +435,8 @@ RecipeWindowClassifier::RecipeWindowClassifier(const RecipeModel& model)
       s_(model.classes().size()),
       smoother_(model.recipe().smoothing, model.views.front().priors) {}
 
-void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> window, std::size_t view, WindowPrediction& out,
-                                      bool keep_features) {
+void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> window, std::size_t view,
+                                      WindowPrediction& out, bool keep_features) {
   const auto& v = model_.views[view];
   model_.plan().Compute(window, features_, scratch_);
   const std::size_t D = v.columns.size();
@@ -427,19 +455,22 @@ void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> w
 RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& inputs) {
   const Recipe& r = model.recipe();
   if (inputs.empty()) throw DataError("predict: no input (-i a run folder, or -i stream=file for each stream)");
-  const bool pairs = std::all_of(inputs.begin(), inputs.end(), [](const std::string& s) { return s.find('=') != std::string::npos; });
+  const bool pairs =
+      std::all_of(inputs.begin(), inputs.end(), [](const std::string& s) { return s.find('=') != std::string::npos; });
   if (!pairs) {
     if (inputs.size() != 1) throw DataError("predict: give one run folder, or stream=file for each stream (not a mix)");
     const auto runs = FindRunsIn(r, inputs[0]);
     if (runs.empty()) {
       std::vector<std::string> patterns;
       for (const auto& s : r.streams) patterns.push_back(s.file_pattern);
-      throw DataError(fmt::format("{}: no run of the recipe's streams here (files {})", inputs[0], fmt::join(patterns, ", ")));
+      throw DataError(
+          fmt::format("{}: no run of the recipe's streams here (files {})", inputs[0], fmt::join(patterns, ", ")));
     }
     if (runs.size() > 1) {
       std::vector<std::string> ids;
       for (const auto& run : runs) ids.push_back(run.id);
-      throw DataError(fmt::format("{}: {} runs here ({}): give one with --run ID", inputs[0], runs.size(), fmt::join(ids, ", ")));
+      throw DataError(
+          fmt::format("{}: {} runs here ({}): give one with --run ID", inputs[0], runs.size(), fmt::join(ids, ", ")));
     }
     return runs[0];
   }
@@ -453,20 +484,23 @@ RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& 
     if (s == r.streams.size()) {
       std::vector<std::string> names;
       for (const auto& st : r.streams) names.push_back(st.name);
-      throw DataError(fmt::format("-i {}: no stream \"{}\" in the model's recipe (streams: {})", io::ShownText(in), io::ShownText(stream),
-                                  fmt::join(names, ", ")));
+      throw DataError(fmt::format("-i {}: no stream \"{}\" in the model's recipe (streams: {})", io::ShownText(in),
+                                  io::ShownText(stream), fmt::join(names, ", ")));
     }
     if (run.files[s]) throw DataError(fmt::format("-i {}: stream {} given twice", io::ShownText(in), stream));
-    if (!fs::is_regular_file(file)) throw DataError(fmt::format("{}: not a file (-i {}=...)", io::ShownText(file), stream));
+    if (!fs::is_regular_file(file))
+      throw DataError(fmt::format("{}: not a file (-i {}=...)", io::ShownText(file), stream));
     run.files[s] = fs::path(file);
   }
   for (std::size_t s = 0; s < r.streams.size(); ++s) {
     if (r.streams[s].required && !run.files[s]) {
-      throw DataError(fmt::format("predict: no file for the required stream {} (-i {}=FILE)", r.streams[s].name, r.streams[s].name));
+      throw DataError(fmt::format("predict: no file for the required stream {} (-i {}=FILE)", r.streams[s].name,
+                                  r.streams[s].name));
     }
   }
   const std::size_t lead = static_cast<std::size_t>(
-      std::find_if(r.streams.begin(), r.streams.end(), [](const StreamSpec& s) { return s.required; }) - r.streams.begin());
+      std::find_if(r.streams.begin(), r.streams.end(), [](const StreamSpec& s) { return s.required; }) -
+      r.streams.begin());
   const fs::path lead_file = fs::absolute(*run.files[lead]).lexically_normal();
   // The run id is the {run} part when the file name fits the stream's pattern, else the file's stem.
   run.id = lead_file.stem().string();
@@ -531,8 +565,10 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
   std::uint64_t index = 0;
   for (std::size_t s = 0; s + L <= n; s += H, ++index) {
     std::uint32_t valid = 0;
-    if (all_present && bad_full[s + L] == bad_full[s]) valid = r.AllStreams();
-    else if (bad_required[s + L] == bad_required[s]) valid = r.RequiredStreams();
+    if (all_present && bad_full[s + L] == bad_full[s])
+      valid = r.AllStreams();
+    else if (bad_required[s + L] == bad_required[s])
+      valid = r.RequiredStreams();
     const RecipeModelView* view = model.ViewFor(valid);
     if (view == nullptr) {
       ++p.skipped_invalid;
@@ -555,7 +591,8 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
       for (const auto& f : run.files) {
         if (f) files += (files.empty() ? "" : ", ") + f->string();
       }
-      throw DataError(fmt::format("run {} ({}): the window from {:.6g} s to {:.6g} s: {}", run.name, files, w.start_s, w.end_s, e.what()));
+      throw DataError(fmt::format("run {} ({}): the window from {:.6g} s to {:.6g} s: {}", run.name, files, w.start_s,
+                                  w.end_s, e.what()));
     }
     w.truth = run.label >= 0 ? run.label : sig.labels.empty() ? -1 : sig.labels[s + L - 1];
     ++p.view_windows[w.view];

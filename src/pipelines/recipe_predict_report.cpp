@@ -87,7 +87,8 @@ std::string PredictionCsv(const RecipeModel& model, const RecordingPrediction& p
   auto it = std::back_inserter(s);
   for (const auto& w : p.windows) {
     fmt::format_to(it, "{},{:.17g},{:.17g},{},{},{},{}", w.window, w.start_s, w.end_s, model.views[w.view].name,
-                   io::CsvField(classes[static_cast<std::size_t>(w.label)]), io::CsvField(classes[static_cast<std::size_t>(w.smoothed_label)]),
+                   io::CsvField(classes[static_cast<std::size_t>(w.label)]),
+                   io::CsvField(classes[static_cast<std::size_t>(w.smoothed_label)]),
                    w.truth < 0 ? std::string() : io::CsvField(classes[static_cast<std::size_t>(w.truth)]));
     for (const double v : w.probabilities) fmt::format_to(it, ",{:.17g}", v);
     for (const double v : w.smoothed) fmt::format_to(it, ",{:.17g}", v);
@@ -101,9 +102,10 @@ std::string FormatPrediction(const RecipeModel& model, const RecordingPrediction
   std::string s;
   auto it = std::back_inserter(s);
   const double duration = p.clock_samples == 0 ? 0.0 : static_cast<double>(p.clock_samples - 1) / p.rate_hz;
-  fmt::format_to(it, "run {}: {} (streams {}), {:.1f} s on the clock; {} windows classified", p.run, model.recipe().name,
-                 StreamList(model.recipe(), p.streams_present), duration, p.windows.size());
-  for (std::size_t v = 0; v < model.views.size(); ++v) fmt::format_to(it, "{}{} by the {} view", v == 0 ? " (" : ", ", p.view_windows[v], model.views[v].name);
+  fmt::format_to(it, "run {}: {} (streams {}), {:.1f} s on the clock; {} windows classified", p.run,
+                 model.recipe().name, StreamList(model.recipe(), p.streams_present), duration, p.windows.size());
+  for (std::size_t v = 0; v < model.views.size(); ++v)
+    fmt::format_to(it, "{}{} by the {} view", v == 0 ? " (" : ", ", p.view_windows[v], model.views[v].name);
   fmt::format_to(it, "), {} skipped (a gap or missing data)\n", p.skipped_invalid);
   // Time per predicted class (smoothed), largest first.
   std::vector<std::size_t> count(classes.size(), 0);
@@ -130,16 +132,18 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   const auto& classes = model.classes();
   std::string s = eval::ReportHead(fmt::format("Underfoot prediction: {}", p.run));
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "<p>Model: recipe <b>{}</b> ({}), {}; trained on {} runs of {}.</p>\n", HtmlEscape(model.recipe().name),
-                 HtmlEscape(model.recipe_file), HtmlEscape(model.model_description), model.runs, HtmlEscape(model.data_dir));
+  fmt::format_to(it, "<p>Model: recipe <b>{}</b> ({}), {}; trained on {} runs of {}.</p>\n",
+                 HtmlEscape(model.recipe().name), HtmlEscape(model.recipe_file), HtmlEscape(model.model_description),
+                 model.runs, HtmlEscape(model.data_dir));
   fmt::format_to(it, "<p class=\"kpi\">{} windows classified", p.windows.size());
   if (p.labelled > 0) {
-    fmt::format_to(it, "; accuracy on {} labelled windows <b>{:.1f} %</b> window by window, <b>{:.1f} %</b> smoothed", p.labelled,
-                   100 * Share(p.correct, p.labelled), 100 * Share(p.correct_smoothed, p.labelled));
+    fmt::format_to(it, "; accuracy on {} labelled windows <b>{:.1f} %</b> window by window, <b>{:.1f} %</b> smoothed",
+                   p.labelled, 100 * Share(p.correct, p.labelled), 100 * Share(p.correct_smoothed, p.labelled));
   }
   fmt::format_to(it, ".</p>\n");
   if (p.windows.empty()) {
-    fmt::format_to(it, "<p>No window could be classified ({} skipped over gaps or missing data).</p>\n</body></html>\n", p.skipped_invalid);
+    fmt::format_to(it, "<p>No window could be classified ({} skipped over gaps or missing data).</p>\n</body></html>\n",
+                   p.skipped_invalid);
     eval::WriteTextFile(path, s);
     return;
   }
@@ -148,13 +152,20 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   const int left = 130, width = 1100, plot = width - left - 20, band = 26, top = 36;
   const double t0 = p.windows.front().end_s, t1 = p.windows.back().end_s;
   const double hop = model.recipe().hop_s;
-  const auto x_of = [&](double t) { return left + static_cast<int>(std::lround(plot * (t - t0) / std::max(t1 - t0 + hop, 1e-9))); };
+  const auto x_of = [&](double t) {
+    return left + static_cast<int>(std::lround(plot * (t - t0) / std::max(t1 - t0 + hop, 1e-9)));
+  };
   const bool has_truth = p.labelled > 0;
   const int rows = has_truth ? 4 : 3;
   const int height = top + rows * (band + 10) + 40;
-  fmt::format_to(it, "<h2>Terrain over time</h2>\n<figure><svg class=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
-                     "role=\"img\" aria-label=\"terrain over time\">\n", width, height, width, height);
-  fmt::format_to(it, "<text x=\"8\" y=\"20\" class=\"t\">{}: predicted terrain per window (opacity: the winner's probability)</text>\n",
+  fmt::format_to(
+      it,
+      "<h2>Terrain over time</h2>\n<figure><svg class=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
+      "role=\"img\" aria-label=\"terrain over time\">\n",
+      width, height, width, height);
+  fmt::format_to(it,
+                 "<text x=\"8\" y=\"20\" class=\"t\">{}: predicted terrain per window (opacity: the winner's "
+                 "probability)</text>\n",
                  HtmlEscape(p.run));
   int row = 0;
   // Consecutive windows of one label and one opacity step (a tenth) are one rectangle: a long
@@ -162,7 +173,8 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   const auto strip = [&](const char* title, auto label_of, auto alpha_of, auto name_of) {
     const int y = top + row * (band + 10);
     ++row;
-    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6, y + band / 2 + 4, title);
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\" class=\"l\">{}</text>\n", left - 6,
+                   y + band / 2 + 4, title);
     const auto step_of = [&](const WindowPrediction& w) { return static_cast<int>(std::lround(10.0 * alpha_of(w))); };
     for (std::size_t i = 0; i < p.windows.size();) {
       const auto& w = p.windows[i];
@@ -174,43 +186,56 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
       }
       const double a = w.end_s, b = p.windows[j - 1].end_s + hop;
       const int xa = x_of(a), xb = std::max(x_of(b), xa + 1);
-      fmt::format_to(it, "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" fill-opacity=\"{:.1f}\"><title>{:.1f} to {:.1f} s: {}</title></rect>\n",
-                     xa, y, xb - xa, band, ColourOf(label), step / 10.0, a, b,
-                     HtmlEscape(name_of(w)));
+      fmt::format_to(it,
+                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\" "
+                     "fill-opacity=\"{:.1f}\"><title>{:.1f} to {:.1f} s: {}</title></rect>\n",
+                     xa, y, xb - xa, band, ColourOf(label), step / 10.0, a, b, HtmlEscape(name_of(w)));
       i = j;
     }
   };
-  const auto class_name = [&](int c) { return c < 0 ? std::string("unlabelled") : classes[static_cast<std::size_t>(c)]; };
+  const auto class_name = [&](int c) {
+    return c < 0 ? std::string("unlabelled") : classes[static_cast<std::size_t>(c)];
+  };
   if (has_truth) {
-    strip("truth", [](const WindowPrediction& w) { return w.truth; }, [](const WindowPrediction&) { return 1.0; },
-          [&](const WindowPrediction& w) { return "truth " + class_name(w.truth); });
+    strip(
+        "truth", [](const WindowPrediction& w) { return w.truth; }, [](const WindowPrediction&) { return 1.0; },
+        [&](const WindowPrediction& w) { return "truth " + class_name(w.truth); });
   }
-  strip("window", [](const WindowPrediction& w) { return w.label; },
-        [](const WindowPrediction& w) { return 0.15 + 0.85 * w.probabilities[static_cast<std::size_t>(w.label)]; },
-        [&](const WindowPrediction& w) {
-          return fmt::format("{}, probability about {:.0f} %", class_name(w.label), 100 * w.probabilities[static_cast<std::size_t>(w.label)]);
-        });
-  strip("smoothed", [](const WindowPrediction& w) { return w.smoothed_label; },
-        [](const WindowPrediction& w) { return 0.15 + 0.85 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]; },
-        [&](const WindowPrediction& w) {
-          return fmt::format("smoothed {}, probability about {:.0f} %", class_name(w.smoothed_label),
-                             100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
-        });
-  strip("view", [](const WindowPrediction& w) { return w.view == 0 ? kFullView : kRequiredView; }, [](const WindowPrediction&) { return 1.0; },
-        [&](const WindowPrediction& w) { return model.views[w.view].name + " view"; });
+  strip(
+      "window", [](const WindowPrediction& w) { return w.label; },
+      [](const WindowPrediction& w) { return 0.15 + 0.85 * w.probabilities[static_cast<std::size_t>(w.label)]; },
+      [&](const WindowPrediction& w) {
+        return fmt::format("{}, probability about {:.0f} %", class_name(w.label),
+                           100 * w.probabilities[static_cast<std::size_t>(w.label)]);
+      });
+  strip(
+      "smoothed", [](const WindowPrediction& w) { return w.smoothed_label; },
+      [](const WindowPrediction& w) { return 0.15 + 0.85 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]; },
+      [&](const WindowPrediction& w) {
+        return fmt::format("smoothed {}, probability about {:.0f} %", class_name(w.smoothed_label),
+                           100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
+      });
+  strip(
+      "view", [](const WindowPrediction& w) { return w.view == 0 ? kFullView : kRequiredView; },
+      [](const WindowPrediction&) { return 1.0; },
+      [&](const WindowPrediction& w) { return model.views[w.view].name + " view"; });
   const int axis_y = top + rows * (band + 10) + 4;
   const double span = t1 - t0;
   const double step = span > 2000 ? 500 : span > 400 ? 100 : span > 80 ? 20 : span > 20 ? 5 : 1;
   for (double t = std::ceil(t0 / step) * step; t <= t1; t += step) {
-    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{:.0f} s</text>\n", x_of(t), axis_y + 10, t);
+    fmt::format_to(it, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" class=\"l\">{:.0f} s</text>\n", x_of(t),
+                   axis_y + 10, t);
   }
   fmt::format_to(it, "</svg><figcaption class=\"legend\">");
   for (std::size_t c = 0; c < classes.size(); ++c) {
-    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", eval::CategoryColour(c), HtmlEscape(classes[c]));
+    fmt::format_to(it, "<span><i style=\"background:{}\"></i>{}</span>", eval::CategoryColour(c),
+                   HtmlEscape(classes[c]));
   }
-  fmt::format_to(it, "<span><i style=\"background:{}\"></i>unlabelled</span> view: <span><i style=\"background:{}\"></i>full (every "
-                     "stream)</span><span><i style=\"background:{}\"></i>required streams only</span></figcaption></figure>\n",
-                 ColourOf(-1), ColourOf(kFullView), ColourOf(kRequiredView));
+  fmt::format_to(
+      it,
+      "<span><i style=\"background:{}\"></i>unlabelled</span> view: <span><i style=\"background:{}\"></i>full (every "
+      "stream)</span><span><i style=\"background:{}\"></i>required streams only</span></figcaption></figure>\n",
+      ColourOf(-1), ColourOf(kFullView), ColourOf(kRequiredView));
   // Time per class.
   std::vector<double> share(classes.size(), 0.0), share_smoothed(classes.size(), 0.0), truth_share(classes.size(), 0.0);
   // Over the labelled windows when the truth is known (so that the three compare), else all.
@@ -227,10 +252,13 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   }
   std::vector<eval::BarSeries> series = {{"window", share}, {"smoothed", share_smoothed}};
   if (has_truth) series.push_back({"truth", truth_share});
-  fmt::format_to(it, "<h2>Share per class</h2>\n<p>Over the {} {}windows.</p>\n", counted, has_truth ? "labelled " : "");
+  fmt::format_to(it, "<h2>Share per class</h2>\n<p>Over the {} {}windows.</p>\n", counted,
+                 has_truth ? "labelled " : "");
   s += eval::BarChart("share of windows", classes, series, 1.0, "{:.2f}");
-  fmt::format_to(it, "<p>Windows: {} classified, {} skipped over gaps or missing data. Clock: {} Hz from t = {:.3f} s, {} samples.</p>\n"
-                     "</body></html>\n",
+  fmt::format_to(it,
+                 "<p>Windows: {} classified, {} skipped over gaps or missing data. Clock: {} Hz from t = {:.3f} s, {} "
+                 "samples.</p>\n"
+                 "</body></html>\n",
                  p.windows.size(), p.skipped_invalid, p.rate_hz, p.t0, p.clock_samples);
   eval::WriteTextFile(path, s);
 }

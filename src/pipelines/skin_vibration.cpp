@@ -12,10 +12,10 @@
 
 #include "underfoot/core/compensated_sum.hpp"
 #include "underfoot/core/random.hpp"
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/features/skin_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/svm_train.hpp"
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/pipelines/skin_vibration_common.hpp"
 
 namespace underfoot::pipelines {
@@ -36,7 +36,8 @@ std::vector<double> SelectRows(const std::vector<std::vector<double>>& full, std
   const std::size_t dim = features::SkinSelectionLength(parts, arms);
   std::vector<double> out(rows.size() * dim);
   for (std::size_t k = 0; k < rows.size(); ++k) {
-    auto r = features::SelectSkinDescriptors<double>(full[rows[k]], arms, parts, std::span<double>(out).subspan(k * dim, dim));
+    auto r = features::SelectSkinDescriptors<double>(full[rows[k]], arms, parts,
+                                                     std::span<double>(out).subspan(k * dim, dim));
     if (!r) throw std::logic_error(fmt::format("SelectSkinDescriptors: {}", r.error().message));
   }
   return out;
@@ -154,7 +155,8 @@ MixtureOutcome ClusterRecords(std::span<const double> x, std::size_t rows, std::
   const auto z = out.scaler.Apply(x);
   out.model = models::train::FitGaussianMixture(z, rows, dim, params);
   std::vector<std::int32_t> cluster(rows);
-  for (std::size_t i = 0; i < rows; ++i) cluster[i] = out.model.Predict(std::span<const double>(z).subspan(i * dim, dim));
+  for (std::size_t i = 0; i < rows; ++i)
+    cluster[i] = out.model.Predict(std::span<const double>(z).subspan(i * dim, dim));
   out.accuracy = ClassToClusterAccuracy(truth, cluster, num_classes, params.n_components, &out.majority);
   out.log_likelihood = out.model.Score(z, rows);
   return out;
@@ -204,8 +206,8 @@ void Report(const SkinVibrationOptions& o, const std::string& step, std::size_t 
 }  // namespace
 
 const std::vector<std::string>& SkinForceFeatureNames() {
-  static const std::vector<std::string> names = {"mean",  "std", "max", "rise_time", "hjorth_mobility",
-                                                  "hjorth_complexity"};
+  static const std::vector<std::string> names = {
+      "mean", "std", "max", "rise_time", "hjorth_mobility", "hjorth_complexity"};
   return names;
 }
 
@@ -222,7 +224,8 @@ std::vector<double> SkinForceFeatures(const sim::SkinRecording& r) {
       const auto ch = r.Force(cell, s);
       for (std::size_t t = 0; t < n; ++t) {
         if (!std::isfinite(ch[t])) {
-          throw std::invalid_argument(fmt::format("grip record: force cell {} sensor {} sample {} is not finite", cell, s, t));
+          throw std::invalid_argument(
+              fmt::format("grip record: force cell {} sensor {} sample {} is not finite", cell, s, t));
         }
         total[t] += ch[t];
       }
@@ -243,7 +246,9 @@ std::vector<double> SkinAccelDescriptors(const sim::SkinRecording& r) {
   std::vector<double> out(features::SkinDescriptorLength(kArms));
   const features::SkinLayout layout{kArms, sim::kSkinCellsPerArm};
   auto ok = features::ComputeSkinDescriptors<double>(std::span<const double>(r.accel), r.samples, layout, out);
-  if (!ok) throw std::invalid_argument(fmt::format("skin record (texture {}, trial {}): {}", r.texture, r.trial, ok.error().message));
+  if (!ok)
+    throw std::invalid_argument(
+        fmt::format("skin record (texture {}, trial {}): {}", r.texture, r.trial, ok.error().message));
   return out;
 }
 
@@ -263,7 +268,8 @@ SkinVibrationOptions SkinVibrationProtocol(bool quick) {
 }
 
 SkinDataset BuildSkinDataset(const SkinVibrationOptions& o) {
-  if (o.trials < 5) throw std::invalid_argument(fmt::format("trials = {}: the splits need at least 5 per object", o.trials));
+  if (o.trials < 5)
+    throw std::invalid_argument(fmt::format("trials = {}: the splits need at least 5 per object", o.trials));
   const sim::SkinSlideSimulator simulator(o.sim);
   const std::size_t objects = sim::kSkinTextures.size() * sim::kSkinWeightsKg.size();
   const std::size_t per_behaviour = objects * static_cast<std::size_t>(o.trials);
@@ -333,7 +339,8 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
         const auto x_train = skin::SelectRows(d.sliding, split.train, kArms, set.parts);
         const auto x_test = skin::SelectRows(d.sliding, split.test, kArms, set.parts);
         const auto folds = eval::RepeatedStratifiedFolds(y_train, o.cv_folds, o.cv_repeats, seed ^ 0xC0FFEEULL);
-        const auto r = skin::SearchFitPredict(x_train, y_train, x_test, row.dim, num_textures, o.grid, folds, seed, o.threads);
+        const auto r =
+            skin::SearchFitPredict(x_train, y_train, x_test, row.dim, num_textures, o.grid, folds, seed, o.threads);
         std::size_t correct = 0;
         for (std::size_t k = 0; k < split.test.size(); ++k) {
           const std::int32_t truth = d.sliding_texture[split.test[k]];
@@ -362,7 +369,8 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
   // ---- Weight: per texture and descriptor set, a binary SVM on that texture's records.
   {
     std::vector<std::vector<std::size_t>> of_texture(num_textures);
-    for (std::size_t i = 0; i < d.sliding.size(); ++i) of_texture[static_cast<std::size_t>(d.sliding_texture[i])].push_back(i);
+    for (std::size_t i = 0; i < d.sliding.size(); ++i)
+      of_texture[static_cast<std::size_t>(d.sliding_texture[i])].push_back(i);
     const std::size_t total = features::kSkinDescriptorSets.size() * num_textures;
     std::size_t done = 0;
     for (const auto& set : features::kSkinDescriptorSets) {
@@ -468,7 +476,8 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
   // chosen inside each training fold.
   {
     const std::size_t dim = SkinForceFeatureNames().size();
-    const auto outer = eval::RepeatedStratifiedFolds(d.grip_texture, o.hardness_folds, o.hardness_repeats, o.seed ^ 0xFACEULL);
+    const auto outer =
+        eval::RepeatedStratifiedFolds(d.grip_texture, o.hardness_folds, o.hardness_repeats, o.seed ^ 0xFACEULL);
     res.hardness.folds = o.hardness_folds;
     res.hardness.repeats = o.hardness_repeats;
     res.hardness.confusion = eval::ConfusionMatrix(num_textures);
@@ -512,7 +521,8 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
       std::vector<std::int32_t> truth;
       for (std::size_t i = 0; i < d.grip.size(); ++i) {
         const auto t = static_cast<std::size_t>(d.grip_texture[i]);
-        if ((t == a || t == b) && (weight < 0 || d.grip_weight[i] == weight)) members.push_back(i), truth.push_back(t == a ? 0 : 1);
+        if ((t == a || t == b) && (weight < 0 || d.grip_weight[i] == weight))
+          members.push_back(i), truth.push_back(t == a ? 0 : 1);
       }
       const auto x = skin::Gather(d.grip, members);
       return skin::ClusterRecords(x, members.size(), dim, truth, 2, params).accuracy;
@@ -522,7 +532,8 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
         SkinPairRow row;
         row.a = static_cast<int>(a);
         row.b = static_cast<int>(b);
-        for (int w = 0; w < static_cast<int>(sim::kSkinWeightsKg.size()); ++w) row.per_weight.push_back(cluster(a, b, w));
+        for (int w = 0; w < static_cast<int>(sim::kSkinWeightsKg.size()); ++w)
+          row.per_weight.push_back(cluster(a, b, w));
         row.accuracy = skin::MeanAndSd(row.per_weight).mean;
         row.pooled_accuracy = cluster(a, b, -1);
         row.published = PublishedPair(res.textures[a], res.textures[b]);

@@ -16,7 +16,8 @@ namespace underfoot::pipelines {
 namespace {
 
 constexpr std::array<std::string_view, 5> kMaterials = {"Fabric", "Leather", "Metal", "Paper", "Wood"};
-constexpr std::array<std::string_view, 7> kColumns = {"time", "accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z"};
+constexpr std::array<std::string_view, 7> kColumns = {"time",   "accel_x", "accel_y", "accel_z",
+                                                      "gyro_x", "gyro_y",  "gyro_z"};
 
 struct Recording {
   std::vector<std::array<double, 6>> samples;  // accel xyz, gyro xyz
@@ -27,7 +28,9 @@ struct Recording {
 // non-increasing time is refused naming the line, since a window across a gap is not 1 s of data.
 Recording ReadMaterial(const std::filesystem::path& path) {
   const auto t = io::ReadNumericCsv(path, kColumns);
-  if (t.rows < 200) throw std::runtime_error(fmt::format("{}: {} data rows, expected a recording of at least 2 s", path.string(), t.rows));
+  if (t.rows < 200)
+    throw std::runtime_error(
+        fmt::format("{}: {} data rows, expected a recording of at least 2 s", path.string(), t.rows));
   std::array<std::size_t, 7> col{};
   for (std::size_t k = 0; k < kColumns.size(); ++k) col[k] = t.Column(kColumns[k]);
   std::vector<double> dt;
@@ -35,15 +38,16 @@ Recording ReadMaterial(const std::filesystem::path& path) {
   std::vector<double> sorted = dt;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
   const double step = sorted[sorted.size() / 2];
-  if (!(step > 0.0)) throw std::runtime_error(fmt::format("{}: the median time step is {} s, expected > 0", path.string(), step));
+  if (!(step > 0.0))
+    throw std::runtime_error(fmt::format("{}: the median time step is {} s, expected > 0", path.string(), step));
   for (std::size_t i = 0; i < dt.size(); ++i) {
     if (!(dt[i] > 0.0)) {
-      throw std::runtime_error(fmt::format("{}:{}:1: time {} does not increase (previous {})", path.string(), t.line[i + 1],
-                                           t.At(i + 1, col[0]), t.At(i, col[0])));
+      throw std::runtime_error(fmt::format("{}:{}:1: time {} does not increase (previous {})", path.string(),
+                                           t.line[i + 1], t.At(i + 1, col[0]), t.At(i, col[0])));
     }
     if (dt[i] > 1.5 * step) {
-      throw std::runtime_error(fmt::format("{}:{}:1: a gap of {:.4g} s in the clock (step {:.4g} s)", path.string(), t.line[i + 1],
-                                           dt[i], step));
+      throw std::runtime_error(fmt::format("{}:{}:1: a gap of {:.4g} s in the clock (step {:.4g} s)", path.string(),
+                                           t.line[i + 1], dt[i], step));
     }
   }
   Recording r;
@@ -68,7 +72,8 @@ std::vector<double> Describe(const Recording& r, std::size_t start, std::size_t 
     for (std::size_t i = 0; i < length; ++i) data[s * length + i] = r.samples[start + i][s];
   }
   std::vector<double> out(features::SkinDescriptorLength(sensors));
-  auto ok = features::ComputeSkinDescriptors<double>(std::span<const double>(data), length, features::SkinLayout{sensors, 1}, out);
+  auto ok = features::ComputeSkinDescriptors<double>(std::span<const double>(data), length,
+                                                     features::SkinLayout{sensors, 1}, out);
   if (!ok) throw std::runtime_error(fmt::format("window at sample {}: {}", start, ok.error().message));
   return out;
 }
@@ -80,8 +85,8 @@ HapMatResults RunHapMatStudy(const std::filesystem::path& dir, const HapMatOptio
   if (o.blocks < 3) throw std::invalid_argument(fmt::format("HapMatOptions.blocks = {}: at least 3", o.blocks));
   if (!(o.window_s > 0.0)) throw std::invalid_argument("HapMatOptions.window_s must be > 0");
   if (!std::filesystem::is_directory(dir)) {
-    throw std::runtime_error(fmt::format("{}: not a directory (expected the HapMat folder, e.g. ../shared/data/hapmat_imu_texture)",
-                                         dir.string()));
+    throw std::runtime_error(fmt::format(
+        "{}: not a directory (expected the HapMat folder, e.g. ../shared/data/hapmat_imu_texture)", dir.string()));
   }
   HapMatResults res;
   res.options = o;
@@ -94,11 +99,13 @@ HapMatResults RunHapMatStudy(const std::filesystem::path& dir, const HapMatOptio
     const auto rec = ReadMaterial(dir / fmt::format("{}_1.csv", kMaterials[m]));
     if (m == 0) res.rate_hz = rec.rate_hz;
     if (std::abs(rec.rate_hz - res.rate_hz) > 1e-6 * res.rate_hz) {
-      throw std::runtime_error(fmt::format("{}_1.csv: {} Hz, but {}_1.csv has {} Hz", kMaterials[m], rec.rate_hz, kMaterials[0], res.rate_hz));
+      throw std::runtime_error(fmt::format("{}_1.csv: {} Hz, but {}_1.csv has {} Hz", kMaterials[m], rec.rate_hz,
+                                           kMaterials[0], res.rate_hz));
     }
     const auto length = static_cast<std::size_t>(std::lround(o.window_s * rec.rate_hz));
     const std::size_t n = rec.samples.size() / length;
-    if (n < 2 * o.blocks) throw std::runtime_error(fmt::format("{}_1.csv: {} windows, too few for {} blocks", kMaterials[m], n, o.blocks));
+    if (n < 2 * o.blocks)
+      throw std::runtime_error(fmt::format("{}_1.csv: {} windows, too few for {} blocks", kMaterials[m], n, o.blocks));
     per_material = m == 0 ? n : std::min(per_material, n);
     for (std::size_t w = 0; w < n; ++w) {
       Window win;
@@ -152,8 +159,8 @@ HapMatResults RunHapMatStudy(const std::filesystem::path& dir, const HapMatOptio
         }
         const auto y_train = skin::GatherLabels(y, train);
         const auto r = skin::SearchFitPredict(skin::SelectRows(full, train, sensors, set.parts), y_train,
-                                              skin::SelectRows(full, test, sensors, set.parts), dim, num_classes, o.grid,
-                                              {inner_fold}, o.seed + b, o.threads);
+                                              skin::SelectRows(full, test, sensors, set.parts), dim, num_classes,
+                                              o.grid, {inner_fold}, o.seed + b, o.threads);
         std::size_t correct = 0;
         for (std::size_t k = 0; k < test.size(); ++k) {
           confusion.Add(y[test[k]], r.predicted[k]);
@@ -174,8 +181,8 @@ HapMatResults RunHapMatStudy(const std::filesystem::path& dir, const HapMatOptio
           const auto y_train = skin::GatherLabels(y, train);
           const auto inner = eval::RepeatedStratifiedFolds(y_train, o.blocks - 1, 1, o.seed + 17 * f);
           const auto r = skin::SearchFitPredict(skin::SelectRows(full, train, sensors, set.parts), y_train,
-                                                skin::SelectRows(full, test, sensors, set.parts), dim, num_classes, o.grid,
-                                                inner, o.seed + f, o.threads);
+                                                skin::SelectRows(full, test, sensors, set.parts), dim, num_classes,
+                                                o.grid, inner, o.seed + f, o.threads);
           for (std::size_t k = 0; k < test.size(); ++k) correct += r.predicted[k] == y[test[k]] ? 1 : 0;
         }
         row.shuffled_accuracy = 100.0 * static_cast<double>(correct) / static_cast<double>(windows.size());

@@ -1,9 +1,9 @@
 // Tables, JSON and the HTML reports of the skin-vibration studies (simulator and HapMat).
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
@@ -35,7 +35,8 @@ std::string Short(const std::string& name) {
   while (start <= name.size()) {
     const std::size_t plus = std::min(name.find('+', start), name.size());
     const std::string part = name.substr(start, plus - start);
-    out += part == "correlation" ? "Corr" : std::string(1, static_cast<char>(std::toupper(static_cast<unsigned char>(part[0]))));
+    out += part == "correlation" ? "Corr"
+                                 : std::string(1, static_cast<char>(std::toupper(static_cast<unsigned char>(part[0]))));
     if (plus == name.size()) break;
     out += "+";
     start = plus + 1;
@@ -106,7 +107,8 @@ json ToJson(const SkinVibrationResults& r) {
   }
   j["texture"] = texture;
   json weight = json::array();
-  for (const auto& w : r.weight) weight.push_back({{"descriptor", w.descriptor}, {"accuracy_per_texture", w.accuracy}, {"mean", w.mean}});
+  for (const auto& w : r.weight)
+    weight.push_back({{"descriptor", w.descriptor}, {"accuracy_per_texture", w.accuracy}, {"mean", w.mean}});
   j["weight"] = weight;
   json cats = json::array();
   for (const auto& c : r.categories) {
@@ -135,7 +137,8 @@ json ToJson(const SkinVibrationResults& r) {
   }
   j["pairwise_clustering"] = pairs;
   json grid = json::array();
-  for (const auto& c : r.texture_grid) grid.push_back({{"C", c.C}, {"gamma", c.gamma}, {"cv_accuracy", c.mean_accuracy}});
+  for (const auto& c : r.texture_grid)
+    grid.push_back({{"C", c.C}, {"gamma", c.gamma}, {"cv_accuracy", c.mean_accuracy}});
   j["texture_grid_first_split"] = grid;
   j["seconds"] = r.seconds;
   return j;
@@ -145,14 +148,17 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
   const auto& o = r.options;
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "skin vibration (simulated): {} textures x {} weights x {} trials per behaviour; {} split repeat(s); "
-                     "grid {} x {} settings, {}-fold CV x {}\n\n",
-                 r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, o.split_repeats, o.grid.C.size(), o.grid.gamma.size(),
-                 o.cv_folds, o.cv_repeats);
-  fmt::format_to(it, "texture: RBF SVM, {:.0f}/{:.0f} split; test accuracy mean +- sd over repeats\n{:<30} {:>4} {:>9} {:>6} {:>8} "
-                     "{:>10} {:>10} {:>10}\n",
-                 100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, "descriptor", "dim", "accuracy", "sd", "CV",
-                 "confidence", "published", "C, gamma");
+  fmt::format_to(it,
+                 "skin vibration (simulated): {} textures x {} weights x {} trials per behaviour; {} split repeat(s); "
+                 "grid {} x {} settings, {}-fold CV x {}\n\n",
+                 r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, o.split_repeats, o.grid.C.size(),
+                 o.grid.gamma.size(), o.cv_folds, o.cv_repeats);
+  fmt::format_to(
+      it,
+      "texture: RBF SVM, {:.0f}/{:.0f} split; test accuracy mean +- sd over repeats\n{:<30} {:>4} {:>9} {:>6} {:>8} "
+      "{:>10} {:>10} {:>10}\n",
+      100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, "descriptor", "dim", "accuracy", "sd", "CV",
+      "confidence", "published", "C, gamma");
   for (const auto& t : r.texture) {
     fmt::format_to(it, "{:<30} {:>4} {:>8.1f}% {:>6.1f} {:>7.1f}% {:>10.2f} {:>10}   {}, {}\n", t.descriptor, t.dim,
                    t.accuracy_mean, t.accuracy_sd, t.cv_accuracy_mean, t.mean_confidence, PublishedText(t.published),
@@ -160,11 +166,15 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
   }
   std::size_t disagreements = 0;
   for (const auto& t : r.texture) disagreements += t.vote_disagreements;
-  fmt::format_to(it, "(labels are the argmax of the Platt probabilities; the one-vs-one vote named another class on {} test records "
-                     "over all sets and repeats)\n",
-                 disagreements);
-  fmt::format_to(it, "\nweight: binary SVM (500 g / 1500 g) per texture, {:.0f}/{:.0f} split, accuracy % mean over repeats\n{:<30}",
-                 100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, "descriptor");
+  fmt::format_to(
+      it,
+      "(labels are the argmax of the Platt probabilities; the one-vs-one vote named another class on {} test records "
+      "over all sets and repeats)\n",
+      disagreements);
+  fmt::format_to(
+      it,
+      "\nweight: binary SVM (500 g / 1500 g) per texture, {:.0f}/{:.0f} split, accuracy % mean over repeats\n{:<30}",
+      100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, "descriptor");
   for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
   fmt::format_to(it, " {:>7}\n", "mean");
   for (const auto& w : r.weight) {
@@ -173,29 +183,36 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
     fmt::format_to(it, " {:>7.1f}\n", w.mean);
   }
   s += "(published: 100 % with mobility+correlation)\n";
-  fmt::format_to(it, "\nweight categories: EM, 2 components on unlabelled {} descriptors, class-to-cluster accuracy %; fresh "
-                     "trials (never clustered) at each weight, * = a protocol weight: share (%) assigned to the 1500 g category\n"
-                     "{:<16} {:<9} {:>9} {:>10}",
-                 o.weight_descriptor, "texture", "cov", "accuracy", "loglik");
-  for (const double w : o.unseen_weights_kg) fmt::format_to(it, " {:>7}", fmt::format("{:g} kg{}", w, IsKnownWeight(w) ? "*" : ""));
+  fmt::format_to(
+      it,
+      "\nweight categories: EM, 2 components on unlabelled {} descriptors, class-to-cluster accuracy %; fresh "
+      "trials (never clustered) at each weight, * = a protocol weight: share (%) assigned to the 1500 g category\n"
+      "{:<16} {:<9} {:>9} {:>10}",
+      o.weight_descriptor, "texture", "cov", "accuracy", "loglik");
+  for (const double w : o.unseen_weights_kg)
+    fmt::format_to(it, " {:>7}", fmt::format("{:g} kg{}", w, IsKnownWeight(w) ? "*" : ""));
   s += "\n";
   for (const auto& c : r.categories) {
     fmt::format_to(it, "{:<16} {:<9} {:>9.1f} {:>10.2f}", c.texture, c.covariance, c.accuracy, c.log_likelihood);
     for (const double h : c.heavy_share) fmt::format_to(it, " {:>7.1f}", h);
     s += "\n";
   }
-  fmt::format_to(it, "\nhardness: SVM on the grip's total normal force ({}), {}-fold CV x {}: {:.1f} % +- {:.1f} (published 70 %)\n",
-                 fmt::join(SkinForceFeatureNames(), ", "), r.hardness.folds, r.hardness.repeats, r.hardness.accuracy_mean,
-                 r.hardness.accuracy_sd);
+  fmt::format_to(
+      it,
+      "\nhardness: SVM on the grip's total normal force ({}), {}-fold CV x {}: {:.1f} % +- {:.1f} (published 70 %)\n",
+      fmt::join(SkinForceFeatureNames(), ", "), r.hardness.folds, r.hardness.repeats, r.hardness.accuracy_mean,
+      r.hardness.accuracy_sd);
   fmt::format_to(it, "{:<16}", "true \\ pred");
   for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
   s += "\n";
   for (std::size_t a = 0; a < r.textures.size(); ++a) {
     fmt::format_to(it, "{:<16}", r.textures[a]);
-    for (std::size_t b = 0; b < r.textures.size(); ++b) fmt::format_to(it, " {:>13.1f}%", 100.0 * r.hardness.confusion.RowNormalised(a, b));
+    for (std::size_t b = 0; b < r.textures.size(); ++b)
+      fmt::format_to(it, " {:>13.1f}%", 100.0 * r.hardness.confusion.RowNormalised(a, b));
     s += "\n";
   }
-  s += "\npairwise clustering of the grip force: EM, 2 components, class-to-cluster accuracy %, among objects of one weight "
+  s += "\npairwise clustering of the grip force: EM, 2 components, class-to-cluster accuracy %, among objects of one "
+       "weight "
        "(mean of 500 g and 1500 g) above the diagonal, both weights pooled below\n";
   fmt::format_to(it, "{:<16}", "");
   for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
@@ -205,8 +222,10 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
     for (std::size_t b = 0; b < r.textures.size(); ++b) {
       std::string cell = "";
       for (const auto& p : r.pairs) {
-        if (static_cast<std::size_t>(p.a) == a && static_cast<std::size_t>(p.b) == b) cell = fmt::format("{:.1f}", p.accuracy);
-        if (static_cast<std::size_t>(p.a) == b && static_cast<std::size_t>(p.b) == a) cell = fmt::format("({:.1f})", p.pooled_accuracy);
+        if (static_cast<std::size_t>(p.a) == a && static_cast<std::size_t>(p.b) == b)
+          cell = fmt::format("{:.1f}", p.accuracy);
+        if (static_cast<std::size_t>(p.a) == b && static_cast<std::size_t>(p.b) == a)
+          cell = fmt::format("({:.1f})", p.pooled_accuracy);
       }
       fmt::format_to(it, " {:>14}", cell);
     }
@@ -222,25 +241,31 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
   const auto& o = r.options;
   std::string h = eval::ReportHead("Underfoot: texture, weight and compliance from artificial skin (simulated)");
   auto it = std::back_inserter(h);
-  fmt::format_to(it, "<p class=\"kpi\">{} textures x {} weights x {} trials per behaviour (sliding, grip), two forearms of {} skin "
-                     "cells. Every figure from records never used to fit or choose the model that scores them; {} independent "
-                     "split(s), confusion matrices summed over them.</p>\n",
-                 r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, sim::kSkinCellsPerArm, o.split_repeats);
+  fmt::format_to(
+      it,
+      "<p class=\"kpi\">{} textures x {} weights x {} trials per behaviour (sliding, grip), two forearms of {} skin "
+      "cells. Every figure from records never used to fit or choose the model that scores them; {} independent "
+      "split(s), confusion matrices summed over them.</p>\n",
+      r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, sim::kSkinCellsPerArm, o.split_repeats);
 
   // Texture.
   {
-    fmt::format_to(it, "<h2>Texture</h2><p>Multi-class RBF SVM (libsvm, one-vs-one, Platt probabilities); {:.0f}/{:.0f} stratified "
-                       "split; C and gamma by {}-fold CV repeated {} times over {} settings on the training part, then a refit on "
-                       "all of it.</p>\n",
-                   100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, o.cv_folds, o.cv_repeats,
-                   o.grid.C.size() * o.grid.gamma.size());
+    fmt::format_to(
+        it,
+        "<h2>Texture</h2><p>Multi-class RBF SVM (libsvm, one-vs-one, Platt probabilities); {:.0f}/{:.0f} stratified "
+        "split; C and gamma by {}-fold CV repeated {} times over {} settings on the training part, then a refit on "
+        "all of it.</p>\n",
+        100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, o.cv_folds, o.cv_repeats,
+        o.grid.C.size() * o.grid.gamma.size());
     h += "<table><tr><th class=\"n\">descriptor</th><th>dim</th><th>accuracy</th><th>sd</th><th>CV accuracy</th>"
          "<th>mean confidence</th><th>published</th><th>C, gamma (first split)</th></tr>\n";
     for (const auto& t : r.texture) {
-      fmt::format_to(it, "<tr><td class=\"n\">{}</td><td>{}</td><td>{:.1f} %</td><td>{:.1f}</td><td>{:.1f} %</td><td>{:.2f}</td>"
-                         "<td>{}</td><td>{}, {}</td></tr>\n",
-                     HtmlEscape(t.descriptor), t.dim, t.accuracy_mean, t.accuracy_sd, t.cv_accuracy_mean, t.mean_confidence,
-                     PublishedText(t.published), Pow2(t.chosen_C.front()), Pow2(t.chosen_gamma.front()));
+      fmt::format_to(
+          it,
+          "<tr><td class=\"n\">{}</td><td>{}</td><td>{:.1f} %</td><td>{:.1f}</td><td>{:.1f} %</td><td>{:.2f}</td>"
+          "<td>{}</td><td>{}, {}</td></tr>\n",
+          HtmlEscape(t.descriptor), t.dim, t.accuracy_mean, t.accuracy_sd, t.cv_accuracy_mean, t.mean_confidence,
+          PublishedText(t.published), Pow2(t.chosen_C.front()), Pow2(t.chosen_gamma.front()));
     }
     h += "</table>\n";
     std::vector<std::string> labels;
@@ -264,10 +289,12 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
 
   // Weight.
   {
-    fmt::format_to(it, "<h2>Weight</h2><p>Per texture, a binary SVM (500 g against 1500 g) on that texture's sliding records, "
-                       "{:.0f}/{:.0f} split, the same grid search; accuracy mean over {} repeats. Published: 100 % with "
-                       "mobility+correlation.</p><table><tr><th class=\"n\">descriptor</th>",
-                   100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, o.split_repeats);
+    fmt::format_to(
+        it,
+        "<h2>Weight</h2><p>Per texture, a binary SVM (500 g against 1500 g) on that texture's sliding records, "
+        "{:.0f}/{:.0f} split, the same grid search; accuracy mean over {} repeats. Published: 100 % with "
+        "mobility+correlation.</p><table><tr><th class=\"n\">descriptor</th>",
+        100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, o.split_repeats);
     for (const auto& n : r.textures) fmt::format_to(it, "<th>{}</th>", HtmlEscape(n));
     h += "<th>mean</th></tr>\n";
     for (const auto& w : r.weight) {
@@ -280,18 +307,22 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
 
   // Categories.
   {
-    fmt::format_to(it, "<h2>Weight categories</h2><p>EM Gaussian mixture with 2 components on the unlabelled {} descriptors "
-                       "(standardised), {} k-means++ starts; each component takes its majority weight (class-to-cluster). Diagonal "
-                       "covariance is the method's model (WEKA's EM); the full covariance, 78 parameters per component from about "
-                       "15 records, is shown beside it. Fresh trials (never clustered) of unseen weights, and of the two protocol "
-                       "weights, are assigned to the most probable component.</p>\n",
-                   HtmlEscape(o.weight_descriptor), o.mixture.n_init);
-    h += "<table><tr><th class=\"n\">texture</th><th class=\"n\">covariance</th><th>class-to-cluster</th><th>mean log-lik.</th>";
-    for (const double w : o.unseen_weights_kg) fmt::format_to(it, "<th>{:g} kg{}: heavy</th>", w, IsKnownWeight(w) ? " (known)" : "");
+    fmt::format_to(
+        it,
+        "<h2>Weight categories</h2><p>EM Gaussian mixture with 2 components on the unlabelled {} descriptors "
+        "(standardised), {} k-means++ starts; each component takes its majority weight (class-to-cluster). Diagonal "
+        "covariance is the method's model (WEKA's EM); the full covariance, 78 parameters per component from about "
+        "15 records, is shown beside it. Fresh trials (never clustered) of unseen weights, and of the two protocol "
+        "weights, are assigned to the most probable component.</p>\n",
+        HtmlEscape(o.weight_descriptor), o.mixture.n_init);
+    h += "<table><tr><th class=\"n\">texture</th><th class=\"n\">covariance</th><th>class-to-cluster</th><th>mean "
+         "log-lik.</th>";
+    for (const double w : o.unseen_weights_kg)
+      fmt::format_to(it, "<th>{:g} kg{}: heavy</th>", w, IsKnownWeight(w) ? " (known)" : "");
     h += "</tr>\n";
     for (const auto& c : r.categories) {
-      fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f} %</td><td>{:.2f}</td>", HtmlEscape(c.texture),
-                     c.covariance, c.accuracy, c.log_likelihood);
+      fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f} %</td><td>{:.2f}</td>",
+                     HtmlEscape(c.texture), c.covariance, c.accuracy, c.log_likelihood);
       for (const double s : c.heavy_share) fmt::format_to(it, "<td>{:.0f} %</td>", s);
       h += "</tr>\n";
     }
@@ -313,15 +344,20 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
 
   // Hardness and pairs.
   {
-    fmt::format_to(it, "<h2>Hardness</h2><p>RBF SVM on descriptors of the grip's total normal force ({}); {}-fold CV repeated {} "
-                       "times, C and gamma chosen by {}-fold CV inside each training part: {:.1f} % +- {:.1f} (published 70 %).</p>\n",
-                   HtmlEscape(fmt::format("{}", fmt::join(SkinForceFeatureNames(), ", "))), r.hardness.folds, r.hardness.repeats,
-                   o.hardness_inner_folds, r.hardness.accuracy_mean, r.hardness.accuracy_sd);
+    fmt::format_to(
+        it,
+        "<h2>Hardness</h2><p>RBF SVM on descriptors of the grip's total normal force ({}); {}-fold CV repeated {} "
+        "times, C and gamma chosen by {}-fold CV inside each training part: {:.1f} % +- {:.1f} (published 70 %).</p>\n",
+        HtmlEscape(fmt::format("{}", fmt::join(SkinForceFeatureNames(), ", "))), r.hardness.folds, r.hardness.repeats,
+        o.hardness_inner_folds, r.hardness.accuracy_mean, r.hardness.accuracy_sd);
     h += eval::ConfusionHeatmap(r.hardness.confusion, r.textures, "Hardness from the grip force",
                                 fmt::format("{:.1f} %", r.hardness.accuracy_mean), "records");
-    h += "<h3>Pairwise clustering of the grip force</h3><p>EM with 2 components (diagonal) on the grip records of two textures, "
-         "class-to-cluster accuracy. Above the diagonal: among objects of one weight (the mean of 500 g and 1500 g), since the "
-         "holding force scales with the weight; below: both weights pooled. Published: glass vs sponge 100 %, sand paper vs "
+    h += "<h3>Pairwise clustering of the grip force</h3><p>EM with 2 components (diagonal) on the grip records of two "
+         "textures, "
+         "class-to-cluster accuracy. Above the diagonal: among objects of one weight (the mean of 500 g and 1500 g), "
+         "since the "
+         "holding force scales with the weight; below: both weights pooled. Published: glass vs sponge 100 %, sand "
+         "paper vs "
          "bubble plastic 56 %.</p>"
          "<table><tr><th></th>";
     for (const auto& n : r.textures) fmt::format_to(it, "<th>{}</th>", HtmlEscape(n));
@@ -349,7 +385,9 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
     }
     h += "</table>\n";
   }
-  fmt::format_to(it, "<p>Total {:.1f} s. Simulator: docs/sim_skin_slide.md; method and choices: docs/skin_vibration.md.</p></body></html>\n",
+  fmt::format_to(it,
+                 "<p>Total {:.1f} s. Simulator: docs/sim_skin_slide.md; method and choices: "
+                 "docs/skin_vibration.md.</p></body></html>\n",
                  r.seconds);
   eval::WriteTextFile(path, h);
 }
@@ -364,7 +402,8 @@ json ToJson(const HapMatResults& r) {
   j["materials"] = r.materials;
   j["windows_per_material"] = r.windows_per_material;
   j["rate_hz"] = r.rate_hz;
-  j["protocol"] = {{"window_s", r.options.window_s}, {"blocks", r.options.blocks}, {"guard_windows", r.options.guard_windows}};
+  j["protocol"] = {
+      {"window_s", r.options.window_s}, {"blocks", r.options.blocks}, {"guard_windows", r.options.guard_windows}};
   json rows = json::array();
   for (const auto& x : r.rows) {
     rows.push_back({{"sensors", x.sensors},
@@ -383,14 +422,17 @@ json ToJson(const HapMatResults& r) {
 std::string FormatHapMatTables(const HapMatResults& r) {
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "HapMat ({}): {} materials, {} windows of {:g} s each at {:g} Hz; {} contiguous time blocks, {} window(s) "
-                     "dropped either side of the test block\n",
-                 r.dir.string(), r.materials.size(), r.windows_per_material, r.options.window_s, r.rate_hz, r.options.blocks,
-                 r.options.guard_windows);
-  fmt::format_to(it, "{:<11} {:<30} {:>15} {:>6} {:>17}\n", "sensors", "descriptor", "block split", "sd", "shuffled (leaky)");
+  fmt::format_to(
+      it,
+      "HapMat ({}): {} materials, {} windows of {:g} s each at {:g} Hz; {} contiguous time blocks, {} window(s) "
+      "dropped either side of the test block\n",
+      r.dir.string(), r.materials.size(), r.windows_per_material, r.options.window_s, r.rate_hz, r.options.blocks,
+      r.options.guard_windows);
+  fmt::format_to(it, "{:<11} {:<30} {:>15} {:>6} {:>17}\n", "sensors", "descriptor", "block split", "sd",
+                 "shuffled (leaky)");
   for (const auto& x : r.rows) {
-    fmt::format_to(it, "{:<11} {:<30} {:>14.1f}% {:>6.1f} {:>16.1f}%\n", x.sensors, x.descriptor, x.block_accuracy, x.block_sd,
-                   x.shuffled_accuracy);
+    fmt::format_to(it, "{:<11} {:<30} {:>14.1f}% {:>6.1f} {:>16.1f}%\n", x.sensors, x.descriptor, x.block_accuracy,
+                   x.block_sd, x.shuffled_accuracy);
   }
   fmt::format_to(it, "best (block split): {}; chance 20 %\n{:<12}", r.best_label, "true \\ pred");
   for (const auto& m : r.materials) fmt::format_to(it, " {:>8}", m);
@@ -408,16 +450,21 @@ void WriteHapMatHtml(const HapMatResults& r, const std::filesystem::path& path) 
   using eval::HtmlEscape;
   std::string h = eval::ReportHead("Underfoot: skin-vibration descriptors on HapMat (real IMU swipes)");
   auto it = std::back_inserter(h);
-  fmt::format_to(it, "<p class=\"kpi\">{} materials, one continuous recording each (a hand-swiped IMU stick, {:g} Hz), cut into "
-                     "{} windows of {:g} s. Test folds are {} contiguous time blocks; {} window(s) either side of the test block "
-                     "are left out of training. The shuffled column splits windows at random (neighbours on both sides): it "
-                     "shows how much a random split flatters this data.</p>\n",
-                 r.materials.size(), r.rate_hz, r.windows_per_material, r.options.window_s, r.options.blocks, r.options.guard_windows);
+  fmt::format_to(
+      it,
+      "<p class=\"kpi\">{} materials, one continuous recording each (a hand-swiped IMU stick, {:g} Hz), cut into "
+      "{} windows of {:g} s. Test folds are {} contiguous time blocks; {} window(s) either side of the test block "
+      "are left out of training. The shuffled column splits windows at random (neighbours on both sides): it "
+      "shows how much a random split flatters this data.</p>\n",
+      r.materials.size(), r.rate_hz, r.windows_per_material, r.options.window_s, r.options.blocks,
+      r.options.guard_windows);
   h += "<table><tr><th class=\"n\">sensors</th><th class=\"n\">descriptor</th><th>block split</th><th>sd</th>"
        "<th>shuffled (leaky)</th></tr>\n";
   for (const auto& x : r.rows) {
-    fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f} %</td><td>{:.1f}</td><td>{:.1f} %</td></tr>\n",
-                   HtmlEscape(x.sensors), HtmlEscape(x.descriptor), x.block_accuracy, x.block_sd, x.shuffled_accuracy);
+    fmt::format_to(
+        it,
+        "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:.1f} %</td><td>{:.1f}</td><td>{:.1f} %</td></tr>\n",
+        HtmlEscape(x.sensors), HtmlEscape(x.descriptor), x.block_accuracy, x.block_sd, x.shuffled_accuracy);
   }
   h += "</table>\n";
   std::vector<std::string> labels;

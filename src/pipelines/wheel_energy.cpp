@@ -5,14 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <numeric>
-#include <limits>
 #include <stdexcept>
 
+#include "underfoot/eval/parallel.hpp"
 #include "underfoot/models/surface_identification.hpp"
 #include "underfoot/models/surface_membership.hpp"
-#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 
@@ -67,7 +67,9 @@ std::vector<std::vector<EnergyLeg>> SimulateSweeps(std::span<const int> surfaces
   std::vector<std::vector<EnergyLeg>> parts(n);
   eval::ParallelFor(
       n, options.threads,
-      [&](std::size_t i) { parts[i] = SimulateSweepLegs(sim, surfaces[i / trials.size()], trials[i % trials.size()], options); },
+      [&](std::size_t i) {
+        parts[i] = SimulateSweepLegs(sim, surfaces[i / trials.size()], trials[i % trials.size()], options);
+      },
       [&](std::size_t done, std::size_t total) {
         if (options.progress) options.progress(step, done, total);
       });
@@ -94,14 +96,16 @@ SurfaceDatabase BuildSurfaceDatabase(const std::vector<std::vector<EnergyLeg>>& 
     if (s < 0 || static_cast<std::size_t>(s) >= legs.size() || legs[static_cast<std::size_t>(s)].empty())
       throw std::invalid_argument(fmt::format("BuildSurfaceDatabase: no legs of surface {}", s));
     PoolLegs(legs[static_cast<std::size_t>(s)], alpha, ke);
-    db.surfaces.push_back(FitSurfaceEntry(std::string(sim::kOmniWheelSurfaces[static_cast<std::size_t>(s)]), alpha, ke));
+    db.surfaces.push_back(
+        FitSurfaceEntry(std::string(sim::kOmniWheelSurfaces[static_cast<std::size_t>(s)]), alpha, ke));
   }
   return db;
 }
 
 void SampleWindow(std::span<const EnergyLeg> legs, std::size_t window, std::size_t directions, core::SplitMix64& rng,
                   std::vector<double>& alpha, std::vector<double>& ke) {
-  if (directions < 1 || window < directions) throw std::invalid_argument("SampleWindow: need 1 <= directions <= window");
+  if (directions < 1 || window < directions)
+    throw std::invalid_argument("SampleWindow: need 1 <= directions <= window");
   alpha.clear();
   ke.clear();
   // Distinct directions: pick legs until `directions` different direction bins are covered.
@@ -125,14 +129,16 @@ void SampleWindow(std::span<const EnergyLeg> legs, std::size_t window, std::size
     const std::size_t start = rng.UniformIndex(leg.ke.size() - take + 1);
     alpha.insert(alpha.end(), leg.alpha.begin() + static_cast<std::ptrdiff_t>(start),
                  leg.alpha.begin() + static_cast<std::ptrdiff_t>(start + take));
-    ke.insert(ke.end(), leg.ke.begin() + static_cast<std::ptrdiff_t>(start), leg.ke.begin() + static_cast<std::ptrdiff_t>(start + take));
+    ke.insert(ke.end(), leg.ke.begin() + static_cast<std::ptrdiff_t>(start),
+              leg.ke.begin() + static_cast<std::ptrdiff_t>(start + take));
   }
 }
 
 DetectorDataset BuildDetectorDataset(const std::vector<std::vector<EnergyLeg>>& legs, const SurfaceDatabase& db,
                                      std::span<const int> db_surfaces, const DetectorWindowOptions& options) {
   if (db.surfaces.size() != db_surfaces.size() || db.surfaces.size() < 2)
-    throw std::invalid_argument("BuildDetectorDataset: need at least 2 known surfaces, one sim surface per database entry");
+    throw std::invalid_argument(
+        "BuildDetectorDataset: need at least 2 known surfaces, one sim surface per database entry");
   if (options.min_directions < 1 || options.max_directions < options.min_directions)
     throw std::invalid_argument("BuildDetectorDataset: need 1 <= min_directions <= max_directions");
   core::SplitMix64 rng(options.seed);
@@ -219,13 +225,15 @@ Membership MakeMembership(const SurfaceDatabase& db, double a) {
 
 struct Score {
   std::size_t correct = 0, scored = 0, undefined = 0;
-  [[nodiscard]] double Accuracy() const { return scored ? 100.0 * static_cast<double>(correct) / static_cast<double>(scored) : 0.0; }
+  [[nodiscard]] double Accuracy() const {
+    return scored ? 100.0 * static_cast<double>(correct) / static_cast<double>(scored) : 0.0;
+  }
 };
 
 /// Classifies every sequence; `db_of_surface[sim surface]` is the database index (-1: not in it,
 /// never correct). Adds to `confusion` (sim surfaces x database entries) if given.
-Score Classify(const SurfaceDatabase& db, double a, const std::vector<Sequence>& seqs, const std::vector<int>& db_of_surface,
-               eval::ConfusionMatrix* confusion = nullptr) {
+Score Classify(const SurfaceDatabase& db, double a, const std::vector<Sequence>& seqs,
+               const std::vector<int>& db_of_surface, eval::ConfusionMatrix* confusion = nullptr) {
   Membership c = MakeMembership(db, a);
   std::array<double, sim::kOmniWheelSurfaces.size()> m{};
   Score s;
@@ -249,7 +257,8 @@ Score Classify(const SurfaceDatabase& db, double a, const std::vector<Sequence>&
 
 std::vector<int> IndexOf(const SurfaceDatabase& db) {
   std::vector<int> idx(sim::kOmniWheelSurfaces.size(), -1);
-  for (std::size_t s = 0; s < sim::kOmniWheelSurfaces.size(); ++s) idx[s] = db.Find(std::string(sim::kOmniWheelSurfaces[s]));
+  for (std::size_t s = 0; s < sim::kOmniWheelSurfaces.size(); ++s)
+    idx[s] = db.Find(std::string(sim::kOmniWheelSurfaces[s]));
   return idx;
 }
 
@@ -307,7 +316,8 @@ void IdentificationSamples(const std::vector<EnergyLeg>& legs, double speed, std
   ke.clear();
   for (const double d : directions)
     for (const auto& l : legs) {
-      if (std::fabs(l.speed_m_s - speed) > 1e-9 || models::DirectionBin(l.direction_deg) != models::DirectionBin(d)) continue;
+      if (std::fabs(l.speed_m_s - speed) > 1e-9 || models::DirectionBin(l.direction_deg) != models::DirectionBin(d))
+        continue;
       const std::size_t n = std::min(samples, l.ke.size());
       alpha.insert(alpha.end(), l.alpha.begin(), l.alpha.begin() + static_cast<std::ptrdiff_t>(n));
       ke.insert(ke.end(), l.ke.begin(), l.ke.begin() + static_cast<std::ptrdiff_t>(n));
@@ -336,23 +346,26 @@ struct ClassifierOutcome {
 
 // The memory coefficient chosen on the detector sessions (linear, circle, square averaged), then
 // every test experiment with and without memory.
-ClassifierOutcome ClassifierStudy(const SurfaceDatabase& db, const std::vector<std::vector<EnergyLeg>>& det_legs, const Paths& val_paths,
-                                  const std::vector<std::vector<EnergyLeg>>& test_legs, const Paths& test_paths,
-                                  std::span<const int> known, const WheelEnergyStudyOptions& o, const std::string& front_end) {
+ClassifierOutcome ClassifierStudy(const SurfaceDatabase& db, const std::vector<std::vector<EnergyLeg>>& det_legs,
+                                  const Paths& val_paths, const std::vector<std::vector<EnergyLeg>>& test_legs,
+                                  const Paths& test_paths, std::span<const int> known, const WheelEnergyStudyOptions& o,
+                                  const std::string& front_end) {
   ClassifierOutcome c;
   const auto idx = IndexOf(db);
   const auto val_linear = LegSequences(det_legs, known);
   double best = -1.0;
   for (const double a : o.memory_candidates) {
-    const double acc = (Classify(db, a, val_linear, idx).Accuracy() + Classify(db, a, val_paths.circle, idx).Accuracy() +
-                        Classify(db, a, val_paths.square, idx).Accuracy()) /
-                       3.0;
+    const double acc =
+        (Classify(db, a, val_linear, idx).Accuracy() + Classify(db, a, val_paths.circle, idx).Accuracy() +
+         Classify(db, a, val_paths.square, idx).Accuracy()) /
+        3.0;
     c.validation.emplace_back(a, acc);
     if (acc > best) {
       best = acc;
       c.a = a;
     }
-    if (o.progress) o.progress("choose the memory coefficient (" + front_end + ")", c.validation.size(), o.memory_candidates.size());
+    if (o.progress)
+      o.progress("choose the memory coefficient (" + front_end + ")", c.validation.size(), o.memory_candidates.size());
   }
   const auto test_linear = LegSequences(test_legs, known);
   c.confusion = eval::ConfusionMatrix(db.surfaces.size());
@@ -360,7 +373,9 @@ ClassifierOutcome ClassifierStudy(const SurfaceDatabase& db, const std::vector<s
     const char* name;
     const std::vector<Sequence>* seqs;
     double pub0, pub1;
-  } experiments[] = {{"linear", &test_linear, 85.9, 91.0}, {"circle", &test_paths.circle, 65.1, 83.7}, {"square", &test_paths.square, 70.2, 76.0}};
+  } experiments[] = {{"linear", &test_linear, 85.9, 91.0},
+                     {"circle", &test_paths.circle, 65.1, 83.7},
+                     {"square", &test_paths.square, 70.2, 76.0}};
   for (const auto& e : experiments) {
     const Score s0 = Classify(db, 1.0, *e.seqs, idx);
     const Score s1 = Classify(db, c.a, *e.seqs, idx, std::string_view(e.name) == "linear" ? &c.confusion : nullptr);
@@ -407,7 +422,9 @@ WheelEnergyStudyOptions QuickWheelEnergyOptions() {
   return o;
 }
 
-WheelEnergyStudyOptions WheelEnergyProtocol(bool quick) { return quick ? QuickWheelEnergyOptions() : WheelEnergyStudyOptions{}; }
+WheelEnergyStudyOptions WheelEnergyProtocol(bool quick) {
+  return quick ? QuickWheelEnergyOptions() : WheelEnergyStudyOptions{};
+}
 
 WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
   const auto t0 = Clock::now();
@@ -473,7 +490,8 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
   // ---- Classifier with and without memory (known surfaces)
   const SurfaceDatabase known_db = Subset(r.database, known);
   {
-    const auto c = ClassifierStudy(known_db, det_legs, val_paths, test_legs, test_paths, known, o, FrontEndName(data.front_end));
+    const auto c =
+        ClassifierStudy(known_db, det_legs, val_paths, test_legs, test_paths, known, o, FrontEndName(data.front_end));
     r.memory_coefficient = c.a;
     r.memory_validation = c.validation;
     r.linear_confusion_memory = c.confusion;
@@ -539,14 +557,16 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
         for (const int s : all) {
           std::size_t ok = 0;
           for (std::size_t w = 0; w < wa[static_cast<std::size_t>(s)].size(); ++w) {
-            const bool flagged = DetectUnknown(*det, wa[static_cast<std::size_t>(s)][w], wk[static_cast<std::size_t>(s)][w], db).unknown;
+            const bool flagged =
+                DetectUnknown(*det, wa[static_cast<std::size_t>(s)][w], wk[static_cast<std::size_t>(s)][w], db).unknown;
             const bool truth = s == h;
             ok += flagged == truth ? 1 : 0;
             tp += flagged && truth ? 1 : 0;
             fp += flagged && !truth ? 1 : 0;
             fn += !flagged && truth ? 1 : 0;
           }
-          acc[static_cast<std::size_t>(s)] = 100.0 * static_cast<double>(ok) / static_cast<double>(wa[static_cast<std::size_t>(s)].size());
+          acc[static_cast<std::size_t>(s)] =
+              100.0 * static_cast<double>(ok) / static_cast<double>(wa[static_cast<std::size_t>(s)].size());
         }
         row.rotation_heldout_accuracy[static_cast<std::size_t>(h)] = acc[static_cast<std::size_t>(h)];
         if (h == unknown) {
@@ -612,7 +632,9 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
       PoolLegs(model_legs[static_cast<std::size_t>(s)], ra, rk);
       std::vector<models::IdentificationStep> steps(max_dirs);
       auto n = models::SelectIdentificationDirections(ia, ik, ra, rk, max_dirs, steps);
-      if (!n) throw std::invalid_argument(fmt::format("identification on {}: {}", r.surfaces[static_cast<std::size_t>(s)], n.error().message));
+      if (!n)
+        throw std::invalid_argument(
+            fmt::format("identification on {}: {}", r.surfaces[static_cast<std::size_t>(s)], n.error().message));
       std::vector<double> order;
       std::array<bool, models::kDirectionBins> have{};
       for (std::size_t k = 0; k < *n; ++k)
@@ -628,7 +650,8 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
     for (const auto& order : orders) {
       double e = 0.0;
       for (const int s : known)
-        e += IdentifiedMape(det_legs[static_cast<std::size_t>(s)], speed, std::span(order).first(std::min(at, order.size())), sel_samples);
+        e += IdentifiedMape(det_legs[static_cast<std::size_t>(s)], speed,
+                            std::span(order).first(std::min(at, order.size())), sel_samples);
       if (e < best) {
         best = e;
         r.direction_order_deg = order;
@@ -656,16 +679,19 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
       for (std::size_t n = 3; n <= std::min(max_dirs, order.size()); ++n) {
         double e = 0.0, ek = 0.0;
         for (const int t : o.test_trials) {
-          e += IdentifiedMape(TrialLegs(test_legs[static_cast<std::size_t>(unknown)], t), speed, std::span(order).first(n), Frames(w, rate));
+          e += IdentifiedMape(TrialLegs(test_legs[static_cast<std::size_t>(unknown)], t), speed,
+                              std::span(order).first(n), Frames(w, rate));
           for (const int s : known)
-            ek += IdentifiedMape(TrialLegs(test_legs[static_cast<std::size_t>(s)], t), speed, std::span(order).first(n), Frames(w, rate));
+            ek += IdentifiedMape(TrialLegs(test_legs[static_cast<std::size_t>(s)], t), speed, std::span(order).first(n),
+                                 Frames(w, rate));
         }
         row.push_back(e / static_cast<double>(o.test_trials.size()));
         row_known.push_back(ek / static_cast<double>(o.test_trials.size() * known.size()));
       }
       r.identification_mape.push_back(row);
       r.identification_mape_known.push_back(row_known);
-      if (o.progress) o.progress("identification study", r.identification_mape.size(), o.identification_widths_s.size());
+      if (o.progress)
+        o.progress("identification study", r.identification_mape.size(), o.identification_widths_s.size());
     }
 
     // Classification of all five surfaces: the unknown's model measured on the model sessions, or
@@ -676,7 +702,9 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
     const std::size_t id_samples = Frames(o.identification_width_s, rate);
     WheelEnergyResults::IdentifiedRow measured{"unknown surface measured (full sweeps, model sessions)", {}, 0};
     WheelEnergyResults::IdentifiedRow identified{
-        fmt::format("unknown surface identified on the spot ({} directions x {} s)", n_id, o.identification_width_s), {}, 0};
+        fmt::format("unknown surface identified on the spot ({} directions x {} s)", n_id, o.identification_width_s),
+        {},
+        0};
     std::vector<Score> sm(all.size()), si(all.size());
     for (const int t : o.test_trials) {
       SurfaceDatabase db_id = known_db;
@@ -707,10 +735,12 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
       measured.accuracy_per_surface.push_back(sm[static_cast<std::size_t>(s)].Accuracy());
       identified.accuracy_per_surface.push_back(si[static_cast<std::size_t>(s)].Accuracy());
     }
-    measured.accuracy = std::accumulate(measured.accuracy_per_surface.begin(), measured.accuracy_per_surface.end(), 0.0) /
-                        static_cast<double>(all.size());
-    identified.accuracy = std::accumulate(identified.accuracy_per_surface.begin(), identified.accuracy_per_surface.end(), 0.0) /
-                          static_cast<double>(all.size());
+    measured.accuracy =
+        std::accumulate(measured.accuracy_per_surface.begin(), measured.accuracy_per_surface.end(), 0.0) /
+        static_cast<double>(all.size());
+    identified.accuracy =
+        std::accumulate(identified.accuracy_per_surface.begin(), identified.accuracy_per_surface.end(), 0.0) /
+        static_cast<double>(all.size());
     r.identified = {measured, identified};
   }
   r.total_s = Since(t0);

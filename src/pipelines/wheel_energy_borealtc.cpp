@@ -17,8 +17,8 @@
 #include "underfoot/core/least_squares.hpp"
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/eval/svg.hpp"
-#include "underfoot/io/input_file.hpp"
 #include "underfoot/features/energy_coefficient.hpp"
+#include "underfoot/io/input_file.hpp"
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
@@ -77,7 +77,8 @@ const char* SpeedVariableName(BorealSpeedVariable v) {
 core::Expected<SpeedPolynomialModel> FitSpeedPolynomialModel(std::span<const double> v, std::span<const double> ke,
                                                              std::size_t degree, double range) {
   if (v.size() != ke.size()) return core::Error{"speed polynomial model: v and K_e differ in size"};
-  if (degree > models::kMaxPolynomialDegree) return core::Error{"speed polynomial model: degree must be <= kMaxPolynomialDegree"};
+  if (degree > models::kMaxPolynomialDegree)
+    return core::Error{"speed polynomial model: degree must be <= kMaxPolynomialDegree"};
   if (!(std::isfinite(range) && range > 0.0)) return core::Error{"speed polynomial model: range must be > 0"};
   if (v.size() < degree + 1) return core::Error{"speed polynomial model: fewer samples than degree + 1"};
   SpeedPolynomialModel m;
@@ -86,7 +87,8 @@ core::Expected<SpeedPolynomialModel> FitSpeedPolynomialModel(std::span<const dou
   core::GivensLeastSquares<models::kMaxPolynomialDegree + 1> ls(degree + 1);
   std::array<double, models::kMaxPolynomialDegree + 1> row{};
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v[i]) || !std::isfinite(ke[i])) return core::Error{"speed polynomial model: a sample is not finite"};
+    if (!std::isfinite(v[i]) || !std::isfinite(ke[i]))
+      return core::Error{"speed polynomial model: a sample is not finite"};
     const double t = m.Scaled(v[i]);
     double p = 1.0;
     for (std::size_t j = 0; j <= degree; ++j, p *= t) row[j] = p;
@@ -143,8 +145,8 @@ BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& cl
   for (std::size_t c = 0, column = 1; c < names.size(); column += names[c].size() + 1, ++c) {
     const auto first = std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(c), names[c]);
     if (first != names.begin() + static_cast<std::ptrdiff_t>(c)) {
-      throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first as field {})", path, column, Shown(names[c]),
-                                  first - names.begin() + 1));
+      throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first as field {})", path, column,
+                                  Shown(names[c]), first - names.begin() + 1));
     }
   }
   const auto find = [&](std::string_view n) -> std::optional<std::size_t> {
@@ -173,7 +175,8 @@ BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& cl
     if (line.empty()) continue;  // a trailing newline carries no sample
     const auto fields = SplitFields(line);
     if (fields.size() != names.size())
-      throw DataError(fmt::format("{}:{}: {} fields where the header has {}", path, line_no, fields.size(), names.size()));
+      throw DataError(
+          fmt::format("{}:{}: {} fields where the header has {}", path, line_no, fields.size(), names.size()));
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
       const std::string_view f = fields[col[c]];
       double v = 0.0;
@@ -181,7 +184,8 @@ BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& cl
       if (f.empty() || ec != std::errc() || ptr != f.data() + f.size())
         throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not a number", path, line_no, kColumns[c], Shown(f)));
       if (!std::isfinite(v))
-        throw DataError(fmt::format("{}:{}: column {}: {} is not a finite value", path, line_no, kColumns[c], Shown(f)));
+        throw DataError(
+            fmt::format("{}:{}: column {}: {} is not a finite value", path, line_no, kColumns[c], Shown(f)));
       if (c == 0 && !run.time.empty() && !(v > run.time.back()))
         throw DataError(fmt::format("{}:{}: column time: {} does not increase (previous row {})", path, line_no, v,
                                     run.time.back()));
@@ -193,7 +197,8 @@ BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& cl
       if (!f.empty()) {
         const auto it = std::find(classes.begin(), classes.end(), f);
         if (it == classes.end())
-          throw DataError(fmt::format("{}:{}: column terrain: \"{}\" is not one of the classes", path, line_no, Shown(f)));
+          throw DataError(
+              fmt::format("{}:{}: column terrain: \"{}\" is not one of the classes", path, line_no, Shown(f)));
         label = static_cast<std::int32_t>(it - classes.begin());
       }
       run.sample_label.push_back(label);
@@ -298,7 +303,8 @@ class Study {
     C_ = o.classes.size();
     memory_.push_back(1.0);
     for (const double a : o.memory_coefficients) {
-      if (!(a > 0.0 && a < 1.0)) throw std::invalid_argument("wheel energy (BorealTC): memory coefficients must be in (0, 1)");
+      if (!(a > 0.0 && a < 1.0))
+        throw std::invalid_argument("wheel energy (BorealTC): memory coefficients must be in (0, 1)");
       memory_.push_back(a);
     }
     for (std::size_t v = 0; v < o.variables.size(); ++v)
@@ -322,8 +328,8 @@ class Study {
             per_run.push_back(ComputeBorealEnergy(r, variable, rho, o_.nominal_current, window, o_.standstill_speed));
           cache_.runs.push_back(std::move(per_run));
           cache_.mixed.push_back(mixed == nullptr ? BorealEnergySamples{}
-                                                  : ComputeBorealEnergy(*mixed, variable, rho, o_.nominal_current, window,
-                                                                        o_.standstill_speed));
+                                                  : ComputeBorealEnergy(*mixed, variable, rho, o_.nominal_current,
+                                                                        window, o_.standstill_speed));
         }
       }
     }
@@ -336,7 +342,9 @@ class Study {
   [[nodiscard]] std::size_t Form(const Setting& s) const {
     return (s.var * o_.resistance_ratios.size() + s.rho) * o_.energy_windows.size() + s.win;
   }
-  [[nodiscard]] const BorealEnergySamples& Samples(const Setting& s, std::size_t run) const { return cache_.runs[Form(s)][run]; }
+  [[nodiscard]] const BorealEnergySamples& Samples(const Setting& s, std::size_t run) const {
+    return cache_.runs[Form(s)][run];
+  }
   [[nodiscard]] const BorealEnergySamples& MixedSamples(const Setting& s) const { return cache_.mixed[Form(s)]; }
 
   /// Per class, f_s(v) and sigma_s from the moving samples of `train`.
@@ -354,10 +362,12 @@ class Study {
     Fitted f;
     for (std::size_t c = 0; c < C_; ++c) {
       if (v[c].empty())
-        throw DataError(fmt::format("wheel energy (BorealTC), {}: class {} has no moving sample in the training runs", where,
-                                    o_.classes[c]));
+        throw DataError(fmt::format("wheel energy (BorealTC), {}: class {} has no moving sample in the training runs",
+                                    where, o_.classes[c]));
       auto m = FitSpeedPolynomialModel(v[c], ke[c], o_.degrees[s.deg], o_.speed_range);
-      if (!m) throw DataError(fmt::format("wheel energy (BorealTC), {}: class {}: {}", where, o_.classes[c], m.error().message));
+      if (!m)
+        throw DataError(
+            fmt::format("wheel energy (BorealTC), {}: class {}: {}", where, o_.classes[c], m.error().message));
       if (o_.clamp_to_fitted_speeds) {
         std::vector<double> sorted = v[c];
         std::sort(sorted.begin(), sorted.end());
@@ -483,8 +493,9 @@ class Study {
   FeatureCache cache_;
 };
 
-BorealSurfaceCurve MakeCurve(const std::string& terrain, const SpeedPolynomialModel& m, double sigma, std::size_t samples,
-                             const std::vector<double>& v, const std::vector<double>& ke, const BorealEnergyOptions& o) {
+BorealSurfaceCurve MakeCurve(const std::string& terrain, const SpeedPolynomialModel& m, double sigma,
+                             std::size_t samples, const std::vector<double>& v, const std::vector<double>& ke,
+                             const BorealEnergyOptions& o) {
   BorealSurfaceCurve c;
   c.terrain = terrain;
   c.model = m;
@@ -526,7 +537,8 @@ std::vector<std::string> ListRunFiles(const fs::path& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (!entry.is_regular_file()) continue;
     const std::string name = entry.path().filename().string();
-    if (name.size() <= kPrefix.size() + kSuffix.size() || !name.starts_with(kPrefix) || !name.ends_with(kSuffix)) continue;
+    if (name.size() <= kPrefix.size() + kSuffix.size() || !name.starts_with(kPrefix) || !name.ends_with(kSuffix))
+      continue;
     const std::string id = name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
     if (std::all_of(id.begin(), id.end(), [](char ch) {
           return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_' || ch == '-';
@@ -568,7 +580,8 @@ BorealEnergyResult RunBorealEnergyStudy(const fs::path& data_dir, const BorealEn
     if (mixed->sample_label.empty())
       throw DataError(fmt::format("{}:1: the mixed run has no \"terrain\" column", mixed_file.string()));
   }
-  if (progress) progress(fmt::format("wheel energy (BorealTC): read {} runs{}", runs.size(), mixed ? " + the mixed run" : ""));
+  if (progress)
+    progress(fmt::format("wheel energy (BorealTC): read {} runs{}", runs.size(), mixed ? " + the mixed run" : ""));
   return RunBorealEnergyStudy(runs, mixed ? &*mixed : nullptr, options, progress);
 }
 
@@ -580,20 +593,25 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
   if (C < 2 || C > kMaxSurfaces) throw std::invalid_argument("wheel energy (BorealTC): 2..8 classes are supported");
   if (options.variables.empty() || options.resistance_ratios.empty() || options.degrees.empty())
     throw std::invalid_argument("wheel energy (BorealTC): every candidate list needs at least one entry");
-  if (options.energy_windows.empty()) throw std::invalid_argument("wheel energy (BorealTC): energy_windows needs an entry");
+  if (options.energy_windows.empty())
+    throw std::invalid_argument("wheel energy (BorealTC): energy_windows needs an entry");
   for (const std::size_t w : options.energy_windows)
-    if (w < 1 || w > kMaxEnergyWindow) throw std::invalid_argument("wheel energy (BorealTC): energy windows must be in 1..64");
-  if (options.folds < 2 || options.inner_folds < 2) throw std::invalid_argument("wheel energy (BorealTC): folds must be >= 2");
+    if (w < 1 || w > kMaxEnergyWindow)
+      throw std::invalid_argument("wheel energy (BorealTC): energy windows must be in 1..64");
+  if (options.folds < 2 || options.inner_folds < 2)
+    throw std::invalid_argument("wheel energy (BorealTC): folds must be >= 2");
   if (!(options.clamp_quantile >= 0.0 && options.clamp_quantile < 0.5))
     throw std::invalid_argument("wheel energy (BorealTC): clamp_quantile must be in [0, 0.5)");
   for (const double rho : options.resistance_ratios)
-    if (!(rho >= 0.0)) throw std::invalid_argument("wheel energy (BorealTC): resistance ratios must be >= 0 (inf allowed)");
+    if (!(rho >= 0.0))
+      throw std::invalid_argument("wheel energy (BorealTC): resistance ratios must be >= 0 (inf allowed)");
   for (const auto& r : runs) {
     if (r.label < 0 || static_cast<std::size_t>(r.label) >= C)
       throw std::invalid_argument(fmt::format("wheel energy (BorealTC): run {} has no class", r.name));
   }
   for (std::size_t c = 0; c < C; ++c) {
-    const auto n = std::count_if(runs.begin(), runs.end(), [&](const BorealRun& r) { return r.label == static_cast<std::int32_t>(c); });
+    const auto n = std::count_if(runs.begin(), runs.end(),
+                                 [&](const BorealRun& r) { return r.label == static_cast<std::int32_t>(c); });
     if (static_cast<std::size_t>(n) < 2)
       throw DataError(fmt::format("wheel energy (BorealTC): class {} has {} runs; grouped folds need at least 2",
                                   options.classes[c], n));
@@ -673,8 +691,10 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
       fold_total += rr.samples - rr.standstill;
     }
     fr.test_samples = fold_total;
-    fr.plain_accuracy = fold_total == 0 ? 0.0 : static_cast<double>(fold_plain_correct) / static_cast<double>(fold_total);
-    fr.memory_accuracy = fold_total == 0 ? 0.0 : static_cast<double>(fold_memory_correct) / static_cast<double>(fold_total);
+    fr.plain_accuracy =
+        fold_total == 0 ? 0.0 : static_cast<double>(fold_plain_correct) / static_cast<double>(fold_total);
+    fr.memory_accuracy =
+        fold_total == 0 ? 0.0 : static_cast<double>(fold_memory_correct) / static_cast<double>(fold_total);
 
     // Accuracy per fixed a (the setting chosen by the inner CV for that a).
     for (std::size_t i = 0; i < A; ++i) {
@@ -691,7 +711,8 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
       const auto& e = study.Samples(choice.plain, r);
       for (const auto mv : e.moving) train_count[static_cast<std::size_t>(runs[r].label)] += mv;
     }
-    const auto majority = static_cast<std::int32_t>(std::max_element(train_count.begin(), train_count.end()) - train_count.begin());
+    const auto majority =
+        static_cast<std::int32_t>(std::max_element(train_count.begin(), train_count.end()) - train_count.begin());
     for (const std::size_t r : test) {
       const std::size_t moving = runs[r].time.size() - res.run_results[r].standstill;
       baseline_total += moving;
@@ -710,10 +731,12 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
     }
     res.folds.push_back(fr);
   }
-  res.baseline_accuracy = baseline_total == 0 ? 0.0 : static_cast<double>(baseline_correct) / static_cast<double>(baseline_total);
+  res.baseline_accuracy =
+      baseline_total == 0 ? 0.0 : static_cast<double>(baseline_correct) / static_cast<double>(baseline_total);
   if (res.classified() > 0)
-    res.largest_class_share = static_cast<double>(*std::max_element(res.class_samples.begin(), res.class_samples.end())) /
-                              static_cast<double>(res.classified());
+    res.largest_class_share =
+        static_cast<double>(*std::max_element(res.class_samples.begin(), res.class_samples.end())) /
+        static_cast<double>(res.classified());
   for (std::size_t i = 0; i < A; ++i)
     res.accuracy_by_memory.push_back(
         by_memory_total == 0 ? 0.0 : static_cast<double>(by_memory_correct[i]) / static_cast<double>(by_memory_total));
@@ -722,8 +745,8 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
       BorealGridRow row;
       row.config = study.ConfigOf(study.settings()[si], 1.0);
       for (std::size_t i = 0; i < A; ++i)
-        row.accuracy.push_back(grid_total[si] == 0 ? 0.0
-                                                   : static_cast<double>(grid_correct[si][i]) / static_cast<double>(grid_total[si]));
+        row.accuracy.push_back(
+            grid_total[si] == 0 ? 0.0 : static_cast<double>(grid_correct[si][i]) / static_cast<double>(grid_total[si]));
       res.grid.push_back(std::move(row));
     }
   }
@@ -748,7 +771,8 @@ BorealEnergyResult RunBorealEnergyStudy(const std::vector<BorealRun>& runs, cons
         ke.push_back(e.ke[k]);
       }
     }
-    res.curves.push_back(MakeCurve(options.classes[c], final_fit.models[c], final_fit.sigma[c], final_fit.samples[c], v, ke, options));
+    res.curves.push_back(
+        MakeCurve(options.classes[c], final_fit.models[c], final_fit.sigma[c], final_fit.samples[c], v, ke, options));
   }
   if (mixed != nullptr) {
     auto& mx = res.mixed;
@@ -784,12 +808,16 @@ nlohmann::json BorealEnergyResult::ToJson() const {
   j["samples"] = samples;
   j["standstill_unclassified"] = standstill;
   j["classified"] = classified();
-  j["protocol"] = fmt::format("{} folds grouped by run (BalancedGroupFolds, seed {}), choices by {}-fold inner grouped CV",
-                              options.folds, options.seed, options.inner_folds);
+  j["protocol"] =
+      fmt::format("{} folds grouped by run (BalancedGroupFolds, seed {}), choices by {}-fold inner grouped CV",
+                  options.folds, options.seed, options.inner_folds);
   const auto per_class = [&](const eval::ConfusionMatrix& m) {
     nlohmann::json pc = nlohmann::json::array();
     for (std::size_t c = 0; c < classes.size(); ++c)
-      pc.push_back({{"class", classes[c]}, {"precision", m.Precision(c)}, {"recall", m.Recall(c)}, {"f1", m.F1(c)},
+      pc.push_back({{"class", classes[c]},
+                    {"precision", m.Precision(c)},
+                    {"recall", m.Recall(c)},
+                    {"f1", m.F1(c)},
                     {"support", m.Support(c)}});
     return pc;
   };
@@ -802,29 +830,42 @@ nlohmann::json BorealEnergyResult::ToJson() const {
     }
     return rows;
   };
-  j["plain"] = {{"accuracy", plain.Accuracy()}, {"accuracy_all_samples", PlainAccuracyAllSamples()},
-                {"balanced_accuracy", plain.MeanDiagonalAccuracy()}, {"per_class", per_class(plain)},
+  j["plain"] = {{"accuracy", plain.Accuracy()},
+                {"accuracy_all_samples", PlainAccuracyAllSamples()},
+                {"balanced_accuracy", plain.MeanDiagonalAccuracy()},
+                {"per_class", per_class(plain)},
                 {"confusion", matrix(plain)}};
-  j["memory"] = {{"accuracy", with_memory.Accuracy()}, {"accuracy_all_samples", MemoryAccuracyAllSamples()},
-                 {"balanced_accuracy", with_memory.MeanDiagonalAccuracy()}, {"per_class", per_class(with_memory)},
+  j["memory"] = {{"accuracy", with_memory.Accuracy()},
+                 {"accuracy_all_samples", MemoryAccuracyAllSamples()},
+                 {"balanced_accuracy", with_memory.MeanDiagonalAccuracy()},
+                 {"per_class", per_class(with_memory)},
                  {"confusion", matrix(with_memory)}};
   j["baseline_majority_accuracy"] = baseline_accuracy;
   j["largest_class_share"] = largest_class_share;
   j["recipe_wheel_only_grouped_accuracy"] = kRecipeWheelOnlyGroupedAccuracy;
   nlohmann::json bm = nlohmann::json::array();
-  for (std::size_t i = 0; i < memory_values.size(); ++i) bm.push_back({{"a", memory_values[i]}, {"accuracy", accuracy_by_memory[i]}});
+  for (std::size_t i = 0; i < memory_values.size(); ++i)
+    bm.push_back({{"a", memory_values[i]}, {"accuracy", accuracy_by_memory[i]}});
   j["accuracy_by_memory"] = bm;
   nlohmann::json folds_j = nlohmann::json::array();
   for (const auto& f : folds)
-    folds_j.push_back({{"test_runs", f.test_runs}, {"plain", f.plain.ToJson()}, {"memory", f.with_memory.ToJson()},
-                       {"inner_plain_accuracy", f.inner_plain_accuracy}, {"inner_memory_accuracy", f.inner_memory_accuracy},
-                       {"test_samples", f.test_samples}, {"plain_accuracy", f.plain_accuracy},
+    folds_j.push_back({{"test_runs", f.test_runs},
+                       {"plain", f.plain.ToJson()},
+                       {"memory", f.with_memory.ToJson()},
+                       {"inner_plain_accuracy", f.inner_plain_accuracy},
+                       {"inner_memory_accuracy", f.inner_memory_accuracy},
+                       {"test_samples", f.test_samples},
+                       {"plain_accuracy", f.plain_accuracy},
                        {"memory_accuracy", f.memory_accuracy}});
   j["folds"] = folds_j;
   nlohmann::json runs_j = nlohmann::json::array();
   for (const auto& r : run_results)
-    runs_j.push_back({{"run", r.name}, {"fold", r.fold + 1}, {"samples", r.samples}, {"standstill", r.standstill},
-                      {"correct_plain", r.correct_plain}, {"correct_memory", r.correct_memory}});
+    runs_j.push_back({{"run", r.name},
+                      {"fold", r.fold + 1},
+                      {"samples", r.samples},
+                      {"standstill", r.standstill},
+                      {"correct_plain", r.correct_plain},
+                      {"correct_memory", r.correct_memory}});
   j["per_run"] = runs_j;
   nlohmann::json grid_j = nlohmann::json::array();
   for (const auto& g : grid) grid_j.push_back({{"config", g.config.ToJson()}, {"accuracy_by_a", g.accuracy}});
@@ -833,22 +874,39 @@ nlohmann::json BorealEnergyResult::ToJson() const {
   j["final_config"] = final_config.ToJson();
   nlohmann::json curves_j = nlohmann::json::array();
   for (const auto& c : curves) {
-    std::vector<double> coef(c.model.coefficients.begin(), c.model.coefficients.begin() + static_cast<std::ptrdiff_t>(c.model.degree + 1));
-    curves_j.push_back({{"terrain", c.terrain}, {"coefficients_in_t", coef}, {"t", "2 v / range - 1"}, {"range", c.model.range},
-                        {"v_low", c.model.v_low}, {"v_high", c.model.v_high},
-                        {"sigma", c.sigma}, {"samples", c.samples}, {"bin_centre", c.bin_centre}, {"bin_mean", c.bin_mean},
-                        {"bin_sd", c.bin_sd}, {"bin_count", c.bin_count}});
+    std::vector<double> coef(c.model.coefficients.begin(),
+                             c.model.coefficients.begin() + static_cast<std::ptrdiff_t>(c.model.degree + 1));
+    curves_j.push_back({{"terrain", c.terrain},
+                        {"coefficients_in_t", coef},
+                        {"t", "2 v / range - 1"},
+                        {"range", c.model.range},
+                        {"v_low", c.model.v_low},
+                        {"v_high", c.model.v_high},
+                        {"sigma", c.sigma},
+                        {"samples", c.samples},
+                        {"bin_centre", c.bin_centre},
+                        {"bin_mean", c.bin_mean},
+                        {"bin_sd", c.bin_sd},
+                        {"bin_count", c.bin_count}});
   }
   j["curves"] = curves_j;
   if (mixed.present) {
-    j["mixed"] = {{"run", mixed.run}, {"samples", mixed.samples}, {"labelled_classified", mixed.labelled},
-                  {"standstill", mixed.standstill},
-                  {"plain_accuracy", mixed.labelled == 0 ? 0.0 : static_cast<double>(mixed.correct_plain) / static_cast<double>(mixed.labelled)},
-                  {"memory_accuracy", mixed.labelled == 0 ? 0.0 : static_cast<double>(mixed.correct_memory) / static_cast<double>(mixed.labelled)}};
+    j["mixed"] = {
+        {"run", mixed.run},
+        {"samples", mixed.samples},
+        {"labelled_classified", mixed.labelled},
+        {"standstill", mixed.standstill},
+        {"plain_accuracy",
+         mixed.labelled == 0 ? 0.0 : static_cast<double>(mixed.correct_plain) / static_cast<double>(mixed.labelled)},
+        {"memory_accuracy",
+         mixed.labelled == 0 ? 0.0 : static_cast<double>(mixed.correct_memory) / static_cast<double>(mixed.labelled)}};
   }
-  j["options"] = {{"nominal_current", options.nominal_current}, {"energy_windows", options.energy_windows},
-                  {"standstill_speed", options.standstill_speed}, {"speed_range", options.speed_range},
-                  {"residual_bin_width", options.residual_bin_width}, {"clamp_to_fitted_speeds", options.clamp_to_fitted_speeds},
+  j["options"] = {{"nominal_current", options.nominal_current},
+                  {"energy_windows", options.energy_windows},
+                  {"standstill_speed", options.standstill_speed},
+                  {"speed_range", options.speed_range},
+                  {"residual_bin_width", options.residual_bin_width},
+                  {"clamp_to_fitted_speeds", options.clamp_to_fitted_speeds},
                   {"clamp_quantile", options.clamp_quantile},
                   {"residual_min_bin_samples", options.residual_min_bin_samples}};
   j["seconds"] = seconds;
@@ -876,25 +934,28 @@ std::string ConfusionText(const eval::ConfusionMatrix& m, const std::vector<std:
 std::string FormatBorealEnergyTables(const BorealEnergyResult& r) {
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "Wheel-energy classifier on BorealTC ({} runs, {} samples, {} folds grouped by run)\n", r.runs, r.samples,
-                 r.options.folds);
-  fmt::format_to(it, "standstill (mean |w| < {} m/s), unclassified: {} samples ({:.2f} %)\n", r.options.standstill_speed,
-                 r.standstill, r.samples == 0 ? 0.0 : 100.0 * static_cast<double>(r.standstill) / static_cast<double>(r.samples));
+  fmt::format_to(it, "Wheel-energy classifier on BorealTC ({} runs, {} samples, {} folds grouped by run)\n", r.runs,
+                 r.samples, r.options.folds);
+  fmt::format_to(it, "standstill (mean |w| < {} m/s), unclassified: {} samples ({:.2f} %)\n",
+                 r.options.standstill_speed, r.standstill,
+                 r.samples == 0 ? 0.0 : 100.0 * static_cast<double>(r.standstill) / static_cast<double>(r.samples));
   fmt::format_to(it, "{:<44} {:>10} {:>14} {:>10}\n", "", "accuracy", "all samples", "balanced");
   fmt::format_to(it, "{:<44} {:>10} {:>14} {:>10}\n", "energy classifier, no memory (a = 1)", Pct(r.plain.Accuracy()),
                  Pct(r.PlainAccuracyAllSamples()), Pct(r.plain.MeanDiagonalAccuracy()));
   fmt::format_to(it, "{:<44} {:>10} {:>14} {:>10}\n", "energy classifier, with memory (a by inner CV)",
-                 Pct(r.with_memory.Accuracy()), Pct(r.MemoryAccuracyAllSamples()), Pct(r.with_memory.MeanDiagonalAccuracy()));
+                 Pct(r.with_memory.Accuracy()), Pct(r.MemoryAccuracyAllSamples()),
+                 Pct(r.with_memory.MeanDiagonalAccuracy()));
   fmt::format_to(it, "{:<44} {:>10}\n", "majority class of the training folds", Pct(r.baseline_accuracy));
   fmt::format_to(it, "{:<44} {:>10}\n", "share of the largest class (hindsight)", Pct(r.largest_class_share));
   fmt::format_to(it, "{:<44} {:>10}\n", "recipe, wheel only, grouped (docs/borealtc.md)",
                  Pct(BorealEnergyResult::kRecipeWheelOnlyGroupedAccuracy));
-  fmt::format_to(it, "\nPer class (precision / recall / F1 %, support):\n{:<12} {:>22} {:>22} {:>8}\n", "class", "no memory",
-                 "with memory", "support");
+  fmt::format_to(it, "\nPer class (precision / recall / F1 %, support):\n{:<12} {:>22} {:>22} {:>8}\n", "class",
+                 "no memory", "with memory", "support");
   for (std::size_t c = 0; c < r.classes.size(); ++c)
     fmt::format_to(it, "{:<12} {:>6.1f} {:>6.1f} {:>6.1f}   {:>6.1f} {:>6.1f} {:>6.1f}   {:>8}\n", r.classes[c],
-                   100 * r.plain.Precision(c), 100 * r.plain.Recall(c), 100 * r.plain.F1(c), 100 * r.with_memory.Precision(c),
-                   100 * r.with_memory.Recall(c), 100 * r.with_memory.F1(c), r.plain.Support(c));
+                   100 * r.plain.Precision(c), 100 * r.plain.Recall(c), 100 * r.plain.F1(c),
+                   100 * r.with_memory.Precision(c), 100 * r.with_memory.Recall(c), 100 * r.with_memory.F1(c),
+                   r.plain.Support(c));
   fmt::format_to(it, "\nConfusion, no memory:\n{}", ConfusionText(r.plain, r.classes));
   fmt::format_to(it, "Confusion, with memory:\n{}", ConfusionText(r.with_memory, r.classes));
   fmt::format_to(it, "\nAccuracy per fixed memory coefficient a (other choices by inner CV):\n");
@@ -902,17 +963,19 @@ std::string FormatBorealEnergyTables(const BorealEnergyResult& r) {
     fmt::format_to(it, "  a = {:<6g} {}\n", r.memory_values[i], Pct(r.accuracy_by_memory[i]));
   fmt::format_to(it, "\nChoices per fold (inner CV on the training runs):\n");
   for (std::size_t k = 0; k < r.folds.size(); ++k)
-    fmt::format_to(it, "  fold {}: {} runs, {} samples; no memory: {} -> {}; memory: {} -> {}\n", k + 1, r.folds[k].test_runs.size(),
-                   r.folds[k].test_samples, r.folds[k].plain.Describe(), Pct(r.folds[k].plain_accuracy),
-                   r.folds[k].with_memory.Describe(), Pct(r.folds[k].memory_accuracy));
+    fmt::format_to(it, "  fold {}: {} runs, {} samples; no memory: {} -> {}; memory: {} -> {}\n", k + 1,
+                   r.folds[k].test_runs.size(), r.folds[k].test_samples, r.folds[k].plain.Describe(),
+                   Pct(r.folds[k].plain_accuracy), r.folds[k].with_memory.Describe(), Pct(r.folds[k].memory_accuracy));
   if (!r.grid.empty()) {
-    fmt::format_to(it, "\nDiagnostic: outer-CV accuracy of every fixed configuration (not used for any choice)\n{:<22} {:>6} {:>3} {:>4}",
+    fmt::format_to(it,
+                   "\nDiagnostic: outer-CV accuracy of every fixed configuration (not used for any choice)\n{:<22} "
+                   "{:>6} {:>3} {:>4}",
                    "variable", "R/C_e", "N", "deg");
     for (const double a : r.memory_values) fmt::format_to(it, " {:>8}", fmt::format("a={:g}", a));
     s += "\n";
     for (const auto& g : r.grid) {
-      fmt::format_to(it, "{:<22} {:>6} {:>3} {:>4}", SpeedVariableName(g.config.variable), RatioText(g.config.resistance_ratio),
-                     g.config.energy_window, g.config.degree);
+      fmt::format_to(it, "{:<22} {:>6} {:>3} {:>4}", SpeedVariableName(g.config.variable),
+                     RatioText(g.config.resistance_ratio), g.config.energy_window, g.config.degree);
       for (const double a : g.accuracy) fmt::format_to(it, " {:>8.2f}", 100 * a);
       s += "\n";
     }
@@ -920,15 +983,17 @@ std::string FormatBorealEnergyTables(const BorealEnergyResult& r) {
   fmt::format_to(it, "\nFinal models (all runs): no memory {}; with memory {}\n", r.final_plain_config.Describe(),
                  r.final_config.Describe());
   for (const auto& c : r.curves) {
-    fmt::format_to(it, "  {:<12} sigma {:.4f}, {} samples, f(v) in t = 2v/{:g} - 1:", c.terrain, c.sigma, c.samples, c.model.range);
+    fmt::format_to(it, "  {:<12} sigma {:.4f}, {} samples, f(v) in t = 2v/{:g} - 1:", c.terrain, c.sigma, c.samples,
+                   c.model.range);
     for (std::size_t j = 0; j <= c.model.degree; ++j) fmt::format_to(it, " {:+.5f}", c.model.coefficients[j]);
     s += "\n";
   }
   if (r.mixed.present) {
     const double n = static_cast<double>(std::max<std::size_t>(r.mixed.labelled, 1));
-    fmt::format_to(it, "\nMIXED run {} (final models; {} labelled moving samples, {} standstill): no memory {}, with memory {}\n",
-                   r.mixed.run, r.mixed.labelled, r.mixed.standstill, Pct(static_cast<double>(r.mixed.correct_plain) / n),
-                   Pct(static_cast<double>(r.mixed.correct_memory) / n));
+    fmt::format_to(
+        it, "\nMIXED run {} (final models; {} labelled moving samples, {} standstill): no memory {}, with memory {}\n",
+        r.mixed.run, r.mixed.labelled, r.mixed.standstill, Pct(static_cast<double>(r.mixed.correct_plain) / n),
+        Pct(static_cast<double>(r.mixed.correct_memory) / n));
   }
   fmt::format_to(it, "({:.1f} s)\n", r.seconds);
   return s;
@@ -938,16 +1003,19 @@ std::string RenderBorealEnergySection(const BorealEnergyResult& r) {
   using eval::HtmlEscape;
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "<section id=\"wheel-energy-borealtc\">\n<h2>Wheel-energy classifier on BorealTC (grouped by run)</h2>\n");
+  fmt::format_to(
+      it, "<section id=\"wheel-energy-borealtc\">\n<h2>Wheel-energy classifier on BorealTC (grouped by run)</h2>\n");
   fmt::format_to(it,
                  "<p class=\"kpi\">No memory <b>{}</b> &middot; with memory <b>{}</b> &middot; majority class of the "
                  "training folds {} (largest class {}) &middot; recipe (wheel only, grouped) {}</p>\n",
-                 Pct(r.plain.Accuracy()), Pct(r.with_memory.Accuracy()), Pct(r.baseline_accuracy), Pct(r.largest_class_share),
-                 Pct(BorealEnergyResult::kRecipeWheelOnlyGroupedAccuracy));
-  fmt::format_to(it,
-                 "<p>{} runs, {} samples, {} folds grouped by run; {} standstill samples (mean |w| &lt; {} m/s) unclassified. "
-                 "Final models: {}.</p>\n",
-                 r.runs, r.samples, r.options.folds, r.standstill, r.options.standstill_speed, HtmlEscape(r.final_config.Describe()));
+                 Pct(r.plain.Accuracy()), Pct(r.with_memory.Accuracy()), Pct(r.baseline_accuracy),
+                 Pct(r.largest_class_share), Pct(BorealEnergyResult::kRecipeWheelOnlyGroupedAccuracy));
+  fmt::format_to(
+      it,
+      "<p>{} runs, {} samples, {} folds grouped by run; {} standstill samples (mean |w| &lt; {} m/s) unclassified. "
+      "Final models: {}.</p>\n",
+      r.runs, r.samples, r.options.folds, r.standstill, r.options.standstill_speed,
+      HtmlEscape(r.final_config.Describe()));
   std::vector<eval::LineSeries> data, fits;
   double y_max = 0.0;
   for (const auto& c : r.curves) {
@@ -971,26 +1039,29 @@ std::string RenderBorealEnergySection(const BorealEnergyResult& r) {
   const std::string x_label = fmt::format("model variable v = {} (m/s)", SpeedVariableName(r.final_config.variable));
   s += "<div class=\"grid\">\n";
   s += eval::LineChart("K_e over speed per terrain: data", x_label, "K_e (units of I_n)", data, 0.0, y_max * 1.05);
-  s += eval::LineChart("K_e over speed per terrain: fitted polynomials f_s(v)", x_label, "K_e (units of I_n)", fits, 0.0,
-                       y_max * 1.05);
+  s += eval::LineChart("K_e over speed per terrain: fitted polynomials f_s(v)", x_label, "K_e (units of I_n)", fits,
+                       0.0, y_max * 1.05);
   s += eval::ConfusionHeatmap(r.plain, r.classes, "Confusion, no memory", Pct(r.plain.Accuracy()), "samples");
-  s += eval::ConfusionHeatmap(r.with_memory, r.classes, "Confusion, with memory", Pct(r.with_memory.Accuracy()), "samples");
+  s += eval::ConfusionHeatmap(r.with_memory, r.classes, "Confusion, with memory", Pct(r.with_memory.Accuracy()),
+                              "samples");
   s += "</div>\n";
   s += "<table><tr><th class=\"n\">class</th><th>precision</th><th>recall</th><th>F1</th><th>precision (memory)</th>"
        "<th>recall (memory)</th><th>F1 (memory)</th><th>support</th></tr>\n";
   for (std::size_t c = 0; c < r.classes.size(); ++c)
-    fmt::format_to(it, "<tr><td class=\"n\">{}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td>"
-                       "<td>{:.1f}</td><td>{}</td></tr>\n",
-                   HtmlEscape(r.classes[c]), 100 * r.plain.Precision(c), 100 * r.plain.Recall(c), 100 * r.plain.F1(c),
-                   100 * r.with_memory.Precision(c), 100 * r.with_memory.Recall(c), 100 * r.with_memory.F1(c), r.plain.Support(c));
+    fmt::format_to(
+        it,
+        "<tr><td class=\"n\">{}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td>"
+        "<td>{:.1f}</td><td>{}</td></tr>\n",
+        HtmlEscape(r.classes[c]), 100 * r.plain.Precision(c), 100 * r.plain.Recall(c), 100 * r.plain.F1(c),
+        100 * r.with_memory.Precision(c), 100 * r.with_memory.Recall(c), 100 * r.with_memory.F1(c), r.plain.Support(c));
   s += "</table>\n<h3>Accuracy per memory coefficient a</h3>\n<table><tr><th>a</th><th>accuracy</th></tr>\n";
   for (std::size_t i = 0; i < r.memory_values.size(); ++i)
     fmt::format_to(it, "<tr><td>{:g}</td><td>{}</td></tr>\n", r.memory_values[i], Pct(r.accuracy_by_memory[i]));
   s += "</table>\n";
   if (r.mixed.present) {
     const double n = static_cast<double>(std::max<std::size_t>(r.mixed.labelled, 1));
-    fmt::format_to(it, "<p>MIXED run {}: {} labelled moving samples; no memory {}, with memory {}.</p>\n", HtmlEscape(r.mixed.run),
-                   r.mixed.labelled, Pct(static_cast<double>(r.mixed.correct_plain) / n),
+    fmt::format_to(it, "<p>MIXED run {}: {} labelled moving samples; no memory {}, with memory {}.</p>\n",
+                   HtmlEscape(r.mixed.run), r.mixed.labelled, Pct(static_cast<double>(r.mixed.correct_plain) / n),
                    Pct(static_cast<double>(r.mixed.correct_memory) / n));
   }
   s += "</section>\n";

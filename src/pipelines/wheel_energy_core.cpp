@@ -50,7 +50,8 @@ json ToJson(const WheelEnergyFrontEndConfig& c) {
 namespace {
 
 const json& Field(const json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw std::invalid_argument(fmt::format("field '{}{}' is missing", where, key));
+  if (!j.is_object() || !j.contains(key))
+    throw std::invalid_argument(fmt::format("field '{}{}' is missing", where, key));
   return j.at(key);
 }
 
@@ -120,12 +121,14 @@ features::WheelEnergyFrontEndCore<double> MakeCore(const WheelEnergyFrontEndConf
 }
 }  // namespace
 
-WheelEnergyFrontEnd::WheelEnergyFrontEnd(const WheelEnergyFrontEndConfig& config) : config_(config), core_(MakeCore(config)) {}
+WheelEnergyFrontEnd::WheelEnergyFrontEnd(const WheelEnergyFrontEndConfig& config)
+    : config_(config), core_(MakeCore(config)) {}
 
 void CheckWheelEnergyFrame(const WheelEnergyFrame& f) {
   for (std::size_t i = 0; i < kWheelEnergyMotors; ++i)
     if (!std::isfinite(f.current_a[i]) || !std::isfinite(f.speed_rad_s[i]) || !std::isfinite(f.setpoint_rad_s[i]))
-      throw std::invalid_argument(fmt::format("wheel-energy frame: motor {} has a non-finite current, speed or set-point", i));
+      throw std::invalid_argument(
+          fmt::format("wheel-energy frame: motor {} has a non-finite current, speed or set-point", i));
   if (!std::isfinite(f.set_vx_m_s) || !std::isfinite(f.set_vy_m_s))
     throw std::invalid_argument("wheel-energy frame: the set velocity is not finite");
 }
@@ -141,7 +144,9 @@ SurfaceEntry FitSurfaceEntry(const std::string& name, std::span<const double> al
   if (!m) throw std::invalid_argument(fmt::format("surface '{}': {}", name, m.error().message));
   auto sd = models::DirectionalResidualStd(*m, alpha, ke);
   if (!sd) throw std::invalid_argument(fmt::format("surface '{}': {}", name, sd.error().message));
-  if (!(*sd > 0.0)) throw std::invalid_argument(fmt::format("surface '{}': the residual spread is 0 (too few samples per direction)", name));
+  if (!(*sd > 0.0))
+    throw std::invalid_argument(
+        fmt::format("surface '{}': the residual spread is 0 (too few samples per direction)", name));
   SurfaceEntry e;
   e.name = name;
   e.model = *m;
@@ -206,9 +211,11 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
   const auto fail = [&](const std::string& field, const std::string& problem) {
     return io::ModelFileError(fmt::format("{}: field '{}': {}", name, field, problem));
   };
-  if (!j.is_object() || !j.contains("surfaces") || !j["surfaces"].is_array()) throw fail("surfaces", "missing or not an array");
+  if (!j.is_object() || !j.contains("surfaces") || !j["surfaces"].is_array())
+    throw fail("surfaces", "missing or not an array");
   if (j["surfaces"].size() > kMaxSurfaceDatabaseSurfaces)
-    throw fail("surfaces", fmt::format("has {} surfaces, at most {}", j["surfaces"].size(), kMaxSurfaceDatabaseSurfaces));
+    throw fail("surfaces",
+               fmt::format("has {} surfaces, at most {}", j["surfaces"].size(), kMaxSurfaceDatabaseSurfaces));
   SurfaceDatabase db;
   std::set<std::string> names;
   for (std::size_t i = 0; i < j["surfaces"].size(); ++i) {
@@ -219,7 +226,8 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
       if (!s.contains("name") || !s["name"].is_string() || s["name"].get<std::string>().empty())
         throw std::invalid_argument("field 'name' must be a non-empty string");
       e.name = s["name"].get<std::string>();
-      if (!names.insert(e.name).second) throw std::invalid_argument(fmt::format("field 'name': '{}' appears twice", e.name));
+      if (!names.insert(e.name).second)
+        throw std::invalid_argument(fmt::format("field 'name': '{}' appears twice", e.name));
       e.model.amplitude = Numbers<3>(s, "amplitude", "");
       const auto b = Numbers<4>(s, "basis", "");
       e.model.basis = {b[0], b[1], b[2], b[3]};
@@ -235,8 +243,9 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
       const json& d = Field(s, "directions_deg", "");
       if (!d.is_array()) throw std::invalid_argument("field 'directions_deg' must be an array");
       if (d.size() > models::kDirectionBins)
-        throw std::invalid_argument(fmt::format("field 'directions_deg' has {} directions, at most {} (one per 5-degree bin)", d.size(),
-                                                models::kDirectionBins));
+        throw std::invalid_argument(
+            fmt::format("field 'directions_deg' has {} directions, at most {} (one per 5-degree bin)", d.size(),
+                        models::kDirectionBins));
       for (std::size_t k = 0; k < d.size(); ++k) {
         if (!d[k].is_number() || !std::isfinite(d[k].get<double>()))
           throw std::invalid_argument(fmt::format("field 'directions_deg[{}]' must be a finite number", k));
@@ -253,7 +262,8 @@ SurfaceDatabase SurfaceDatabaseFromJson(const json& j, const std::string& name) 
 
 void ValidateSurfaceDatabase(const SurfaceDatabase& db, const std::string& name) {
   if (db.surfaces.size() > kMaxSurfaceDatabaseSurfaces)
-    throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, at most {}", name, db.surfaces.size(), kMaxSurfaceDatabaseSurfaces));
+    throw io::ModelFileError(fmt::format("{}: field 'surfaces': has {} surfaces, at most {}", name, db.surfaces.size(),
+                                         kMaxSurfaceDatabaseSurfaces));
   std::set<std::string> names;
   for (std::size_t i = 0; i < db.surfaces.size(); ++i) {
     const SurfaceEntry& e = db.surfaces[i];
@@ -269,9 +279,11 @@ void ValidateSurfaceDatabase(const SurfaceDatabase& db, const std::string& name)
     for (const double v : {b.order1, b.phase1_degrees, b.order2, b.phase2_degrees})
       if (!std::isfinite(v)) throw bad("basis", "must hold finite numbers");
     if (!(std::isfinite(e.sigma) && e.sigma > 0.0)) throw bad("sigma", "must be a finite number > 0");
-    if (e.source != "measured" && e.source != "identified") throw bad("source", "must be \"measured\" or \"identified\"");
+    if (e.source != "measured" && e.source != "identified")
+      throw bad("source", "must be \"measured\" or \"identified\"");
     if (e.directions_deg.size() > models::kDirectionBins)
-      throw bad("directions_deg", fmt::format("has {} directions, at most {}", e.directions_deg.size(), models::kDirectionBins));
+      throw bad("directions_deg",
+                fmt::format("has {} directions, at most {}", e.directions_deg.size(), models::kDirectionBins));
     for (std::size_t k = 0; k < e.directions_deg.size(); ++k)
       if (!(std::isfinite(e.directions_deg[k]) && e.directions_deg[k] >= 0.0 && e.directions_deg[k] < 360.0))
         throw bad(fmt::format("directions_deg[{}]", k), "must be in [0, 360)");
@@ -311,7 +323,8 @@ UnknownDecision DetectUnknown(const models::train::Classifier& detector, std::sp
                               std::span<const double> ke, const SurfaceDatabase& db) {
   if (db.surfaces.empty()) throw std::invalid_argument("DetectUnknown: the surface database is empty");
   if (detector.NumClasses() != 2 || detector.Dim() != kDetectorFeatureCount)
-    throw std::invalid_argument("DetectUnknown: the detector must be a fitted 2-class model of the 4 detector features");
+    throw std::invalid_argument(
+        "DetectUnknown: the detector must be a fitted 2-class model of the 4 detector features");
   UnknownDecision d;
   d.unknown = true;
   std::array<double, 2> p{};

@@ -1,7 +1,6 @@
 // The wheel-energy live path: model file, training, simulated sessions and the live recognizer
 // (include/underfoot/pipelines/wheel_energy_model.hpp, docs/wheel_energy_live.md).
 #include "underfoot/pipelines/wheel_energy_model.hpp"
-#include "underfoot/io/classifier_file.hpp"
 
 #include <fmt/format.h>
 
@@ -13,11 +12,12 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "underfoot/eval/parallel.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/model_names.hpp"
-#include "underfoot/eval/parallel.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -63,13 +63,16 @@ double ElapsedUs(std::chrono::steady_clock::time_point t0) {
 }
 
 void ValidatePlan(const WheelEnergyIdentificationPlan& p, const std::string& name, const std::string& path) {
-  if (p.directions_deg.size() < 3) Bad(name, path + ".directions_deg", fmt::format("has {} directions, at least 3 needed", p.directions_deg.size()));
+  if (p.directions_deg.size() < 3)
+    Bad(name, path + ".directions_deg", fmt::format("has {} directions, at least 3 needed", p.directions_deg.size()));
   std::set<std::size_t> bins;
   for (std::size_t k = 0; k < p.directions_deg.size(); ++k) {
     const double d = p.directions_deg[k];
-    if (!(std::isfinite(d) && d >= 0.0 && d < 360.0)) Bad(name, fmt::format("{}.directions_deg[{}]", path, k), "must be in [0, 360)");
+    if (!(std::isfinite(d) && d >= 0.0 && d < 360.0))
+      Bad(name, fmt::format("{}.directions_deg[{}]", path, k), "must be in [0, 360)");
     if (!bins.insert(models::DirectionBin(d)).second)
-      Bad(name, fmt::format("{}.directions_deg[{}]", path, k), fmt::format("{} deg falls in the 5-degree bin of an earlier direction", d));
+      Bad(name, fmt::format("{}.directions_deg[{}]", path, k),
+          fmt::format("{} deg falls in the 5-degree bin of an earlier direction", d));
   }
   if (!(p.seconds_per_direction > 0.0 && p.seconds_per_direction <= 60.0))
     Bad(name, path + ".seconds_per_direction", "must be in (0, 60]");
@@ -82,20 +85,24 @@ void ValidatePlan(const WheelEnergyIdentificationPlan& p, const std::string& nam
 // The one check of a wheel-energy model (wheel_energy_model.hpp states the rule and its bounds).
 void ValidateWheelEnergyModel(const WheelEnergyModel& m, const std::string& name) {
   if (m.database.surfaces.empty() || m.database.surfaces.size() > kMaxWheelEnergySurfaces)
-    Bad(name, "database.surfaces", fmt::format("has {} surfaces, expected 1..{}", m.database.surfaces.size(), kMaxWheelEnergySurfaces));
+    Bad(name, "database.surfaces",
+        fmt::format("has {} surfaces, expected 1..{}", m.database.surfaces.size(), kMaxWheelEnergySurfaces));
   ValidateSurfaceDatabase(m.database, fmt::format("{}: field 'database'", name));
   const double period = m.front_end.kalman.sample_period;
   if (!(period >= 1e-4 && period <= 10.0))
-    Bad(name, "front_end.kalman.sample_period", fmt::format("{} s is not in [0.0001, 10] s (frame rates of 0.1 Hz to 10 kHz)", period));
+    Bad(name, "front_end.kalman.sample_period",
+        fmt::format("{} s is not in [0.0001, 10] s (frame rates of 0.1 Hz to 10 kHz)", period));
   if (!(m.memory_coefficient > 0.0 && m.memory_coefficient <= 1.0)) Bad(name, "memory.a", "must be in (0, 1]");
   if (m.window < 2 || m.window > 100000) Bad(name, "detector.window", "must be in 2..100000 samples");
   if (m.hop < 1 || m.hop > m.window) Bad(name, "detector.hop", "must be in 1..window");
   if (!(m.settle_s >= 0.0 && m.settle_s <= 60.0)) Bad(name, "startup.settle_s", "must be in [0, 60] s");
   if (!m.detector || m.detector->Dim() != kDetectorFeatureCount || m.detector->NumClasses() != 2)
-    Bad(name, "detector.classifier", fmt::format("must be a fitted 2-class model of the {} detector features", kDetectorFeatureCount));
+    Bad(name, "detector.classifier",
+        fmt::format("must be a fitted 2-class model of the {} detector features", kDetectorFeatureCount));
   ValidatePlan(m.identification, name, "identification");
   // What `stream` and `export` build from the model: refused here, not there.
-  if (auto ok = features::WheelEnergyLiveSampler<double>::Make(m.front_end, m.LiveOptions(WheelEnergyStreamOptions{})); !ok)
+  if (auto ok = features::WheelEnergyLiveSampler<double>::Make(m.front_end, m.LiveOptions(WheelEnergyStreamOptions{}));
+      !ok)
     Bad(name, "front_end", ok.error().message);
   std::vector<models::HarmonicSurfaceModel> surfaces;
   std::vector<double> sigmas;
@@ -103,8 +110,8 @@ void ValidateWheelEnergyModel(const WheelEnergyModel& m, const std::string& name
     surfaces.push_back(e.model);
     sigmas.push_back(e.sigma);
   }
-  if (auto ok = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(surfaces, sigmas,
-                                                                                                                m.memory_coefficient);
+  if (auto ok = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(
+          surfaces, sigmas, m.memory_coefficient);
       !ok)
     Bad(name, "database", ok.error().message);
 }
@@ -113,7 +120,9 @@ namespace {
 void ValidateModel(const WheelEnergyModel& m, const std::string& name) { ValidateWheelEnergyModel(m, name); }
 }  // namespace
 
-std::size_t WheelEnergyModel::SettleFrames() const { return static_cast<std::size_t>(std::llround(settle_s * FrameRate())); }
+std::size_t WheelEnergyModel::SettleFrames() const {
+  return static_cast<std::size_t>(std::llround(settle_s * FrameRate()));
+}
 
 features::WheelEnergyLiveOptions WheelEnergyModel::LiveOptions(const WheelEnergyStreamOptions& stream) const {
   return {.rest_speed_rad_s = stream.rest_speed_rad_s,
@@ -122,7 +131,8 @@ features::WheelEnergyLiveOptions WheelEnergyModel::LiveOptions(const WheelEnergy
 }
 
 std::size_t WheelEnergyModel::SamplesPerDirection() const {
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(identification.seconds_per_direction * FrameRate())));
+  return std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::llround(identification.seconds_per_direction * FrameRate())));
 }
 
 // ---- Training
@@ -140,7 +150,8 @@ WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& o) {
     throw std::invalid_argument("wheel-energy training: model and detector trials must be non-empty");
   for (const int t : o.model_trials)
     if (std::find(o.detector_trials.begin(), o.detector_trials.end(), t) != o.detector_trials.end())
-      throw std::invalid_argument(fmt::format("wheel-energy training: trial {} is both a model and a detector trial", t));
+      throw std::invalid_argument(
+          fmt::format("wheel-energy training: trial {} is both a model and a detector trial", t));
   std::vector<int> known;
   for (int s = 0; s < static_cast<int>(sim::kOmniWheelSurfaces.size()); ++s)
     if (s != sim::kOmniWheelUnknownSurface) known.push_back(s);
@@ -158,7 +169,8 @@ WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& o) {
   m.detector_trials = o.detector_trials;
   const DetectorDataset data = BuildDetectorDataset(det_legs, m.database, known, o.windows);
   auto det = models::train::MakeClassifier(o.detector);
-  if (o.data.progress) det->SetFitProgress([&](std::size_t d, std::size_t t) { o.data.progress("fit the detector", d, t); });
+  if (o.data.progress)
+    det->SetFitProgress([&](std::size_t d, std::size_t t) { o.data.progress("fit the detector", d, t); });
   det->Fit(data.X, data.rows(), kDetectorFeatureCount, data.y, 2);
   m.detector = std::move(det);
   m.detector_rows = data.rows();
@@ -167,7 +179,8 @@ WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& o) {
   std::string dtrials;
   for (const int t : o.detector_trials) dtrials += fmt::format("{}{}", dtrials.empty() ? "" : ",", t);
   m.training_source = fmt::format(
-      "simulated omni-wheel sweeps (seed {}, 216 legs of {} s per surface and trial): surface models on trials {}, detector on "
+      "simulated omni-wheel sweeps (seed {}, 216 legs of {} s per surface and trial): surface models on trials {}, "
+      "detector on "
       "{} windows of trials {}; {} known surfaces ({} never trained on)",
       o.data.sim.seed, o.data.leg_duration_s, trials, data.rows(), dtrials, known.size(),
       sim::kOmniWheelSurfaces[static_cast<std::size_t>(sim::kOmniWheelUnknownSurface)]);
@@ -187,7 +200,11 @@ json WheelEnergyModelToJson(const WheelEnergyModel& m) {
           {"database", ToJson(m.database)},
           {"memory", {{"a", m.memory_coefficient}}},
           {"startup", {{"settle_s", m.settle_s}}},
-          {"detector", {{"feature_names", std::move(names)}, {"window", m.window}, {"hop", m.hop}, {"classifier", m.detector->ToJson()}}},
+          {"detector",
+           {{"feature_names", std::move(names)},
+            {"window", m.window},
+            {"hop", m.hop},
+            {"classifier", m.detector->ToJson()}}},
           {"identification",
            {{"directions_deg", p.directions_deg},
             {"seconds_per_direction", p.seconds_per_direction},
@@ -228,7 +245,8 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
           fmt::format("the model was trained on {}, this build computes \"{}\" there", fnames[k].dump(), expected[k]));
   m.window = GetUnsigned(det, "window", name, "detector");
   m.hop = GetUnsigned(det, "hop", name, "detector");
-  m.detector = io::ClassifierFromPayload(Member(det, "classifier", name, "detector"), fmt::format("{}: field 'detector.classifier'", name));
+  m.detector = io::ClassifierFromPayload(Member(det, "classifier", name, "detector"),
+                                         fmt::format("{}: field 'detector.classifier'", name));
 
   const json& id = Member(j, "identification", name, "");
   const json& dirs = Member(id, "directions_deg", name, "identification");
@@ -236,7 +254,8 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
   m.identification.directions_deg.clear();
   // Each direction has its own 5-degree bin (ValidatePlan): at most 72.
   if (dirs.size() > models::kDirectionBins)
-    Bad(name, "identification.directions_deg", fmt::format("has {} directions, at most {} (one per 5-degree bin)", dirs.size(), models::kDirectionBins));
+    Bad(name, "identification.directions_deg",
+        fmt::format("has {} directions, at most {} (one per 5-degree bin)", dirs.size(), models::kDirectionBins));
   for (std::size_t k = 0; k < dirs.size(); ++k) {
     if (!dirs[k].is_number()) Bad(name, fmt::format("identification.directions_deg[{}]", k), "expected a number");
     m.identification.directions_deg.push_back(dirs[k].get<double>());
@@ -248,7 +267,8 @@ WheelEnergyModel WheelEnergyModelFromJson(const json& j, const std::string& name
   if (j.contains("training") && j["training"].is_object()) {
     const json& t = j["training"];
     if (t.contains("source") && t["source"].is_string()) m.training_source = t["source"].get<std::string>();
-    if (t.contains("detector_rows") && t["detector_rows"].is_number_unsigned()) m.detector_rows = t["detector_rows"].get<std::size_t>();
+    if (t.contains("detector_rows") && t["detector_rows"].is_number_unsigned())
+      m.detector_rows = t["detector_rows"].get<std::size_t>();
     m.model_trials = GetInts(t, "model_trials");
     m.detector_trials = GetInts(t, "detector_trials");
   }
@@ -294,7 +314,8 @@ WheelEnergySession SimulateWheelEnergySession(const WheelEnergySessionPlan& plan
   for (const double d : plan.identification.directions_deg) jobs.push_back({"identify", unknown, d, id_run});
   for (const double d : plan.unknown_after_deg) jobs.push_back({"identified", unknown, d, plan.run_s});
   for (std::size_t k = 0; k < plan.known_after.size(); ++k)
-    jobs.push_back({"known_after", plan.known_after[k], plan.known_directions_deg[k % plan.known_directions_deg.size()], plan.run_s});
+    jobs.push_back({"known_after", plan.known_after[k], plan.known_directions_deg[k % plan.known_directions_deg.size()],
+                    plan.run_s});
 
   std::vector<sim::OmniWheelRun> runs(jobs.size());
   eval::ParallelFor(jobs.size(), plan.threads, [&](std::size_t i) {
@@ -307,11 +328,13 @@ WheelEnergySession SimulateWheelEnergySession(const WheelEnergySessionPlan& plan
   std::size_t n = 0;  // frame index over the whole session: time = n / rate
   for (std::size_t i = 0; i < runs.size(); ++i) {
     if (i == identify_job) {
-      s.recording.commands.emplace_back(s.recording.frames.size(),
-                                        io::WheelEnergyCommand{io::WheelEnergyCommandKind::kIdentify, plan.new_surface_name});
+      s.recording.commands.emplace_back(
+          s.recording.frames.size(),
+          io::WheelEnergyCommand{io::WheelEnergyCommandKind::kIdentify, plan.new_surface_name});
       s.identify_start_s = static_cast<double>(n) / rate;
     }
-    WheelEnergySession::Segment seg{jobs[i].phase, jobs[i].surface, jobs[i].direction, static_cast<double>(n) / rate, 0};
+    WheelEnergySession::Segment seg{jobs[i].phase, jobs[i].surface, jobs[i].direction, static_cast<double>(n) / rate,
+                                    0};
     if (jobs[i].phase == "unknown" && s.unknown_start_s == 0) s.unknown_start_s = seg.start_s;
     for (const auto& x : runs[i].samples) {
       io::WheelEnergyCsvFrame f;
@@ -344,7 +367,8 @@ WheelEnergyModel Checked(const WheelEnergyModel& m) {
 }  // namespace
 
 namespace {
-features::WheelEnergyLiveSampler<double> MakeSampler(const WheelEnergyModel& model, const WheelEnergyStreamOptions& options) {
+features::WheelEnergyLiveSampler<double> MakeSampler(const WheelEnergyModel& model,
+                                                     const WheelEnergyStreamOptions& options) {
   if (!(options.rest_speed_rad_s >= 0.0) || !(options.max_gap_s > 0.0))
     throw std::invalid_argument("wheel-energy recognizer: rest_speed_rad_s must be >= 0 and max_gap_s > 0");
   auto s = features::WheelEnergyLiveSampler<double>::Make(model.front_end, model.LiveOptions(options));
@@ -390,7 +414,12 @@ WheelEnergyLineOutcome WheelEnergyRecognizer::Step(std::string_view line) {
       ++counters_.comment_lines;
       return WheelEnergyLineOutcome::kComment;
     case io::WheelEnergyLineKind::kBlank:
-      error_ = {io::WheelEnergyLineProblem::kNone, parser_.line_number(), 1, 0, {}, "empty line, expected a frame or a '!' command"};
+      error_ = {io::WheelEnergyLineProblem::kNone,
+                parser_.line_number(),
+                1,
+                0,
+                {},
+                "empty line, expected a frame or a '!' command"};
       ++counters_.bad_lines;
       return WheelEnergyLineOutcome::kBad;
     case io::WheelEnergyLineKind::kError:
@@ -404,7 +433,8 @@ WheelEnergyLineOutcome WheelEnergyRecognizer::Step(std::string_view line) {
 void WheelEnergyRecognizer::Push(const io::WheelEnergyCsvFrame& frame) {
   events_.clear();
   if (has_time_ && !(frame.time_s > last_time_s_))
-    throw std::invalid_argument(fmt::format("wheel-energy recognizer: time {} s is not after {} s", frame.time_s, last_time_s_));
+    throw std::invalid_argument(
+        fmt::format("wheel-energy recognizer: time {} s is not after {} s", frame.time_s, last_time_s_));
   Frame(frame, 0);
 }
 
@@ -433,12 +463,20 @@ void WheelEnergyRecognizer::DoCommand(const io::WheelEnergyCommand& c, std::size
         return Error(c.surface, fmt::format("surface name '{}' {}", io::ShownText(c.surface), *problem), line);
       if (!IsValidUtf8(c.surface)) return Error(c.surface, "surface name is not valid UTF-8", line);
       if (identifying_)
-        return Error(c.surface, fmt::format("an identification of '{}' is running; send !identify-end or !identify-cancel first", id_name_), line);
+        return Error(
+            c.surface,
+            fmt::format("an identification of '{}' is running; send !identify-end or !identify-cancel first", id_name_),
+            line);
       const int k = db_.Find(c.surface);
       if (k >= 0 && db_.surfaces[static_cast<std::size_t>(k)].source == "measured")
-        return Error(c.surface, fmt::format("'{}' is a measured surface of the database; identify a new surface under another name", c.surface), line);
+        return Error(
+            c.surface,
+            fmt::format("'{}' is a measured surface of the database; identify a new surface under another name",
+                        c.surface),
+            line);
       if (k < 0 && db_.surfaces.size() >= kMaxWheelEnergySurfaces)
-        return Error(c.surface, fmt::format("the surface database is full ({} surfaces)", kMaxWheelEnergySurfaces), line);
+        return Error(c.surface, fmt::format("the surface database is full ({} surfaces)", kMaxWheelEnergySurfaces),
+                     line);
       identifying_ = true;
       id_name_ = c.surface;
       id_start_s_ = last_time_s_;
@@ -499,10 +537,13 @@ void WheelEnergyRecognizer::FinishIdentification(double time_s, std::size_t line
   }
   if (directions < 3) {
     // Keep gathering: the robot may still drive the missing directions.
-    return Error(id_name_, fmt::format("identification of '{}': samples from {} of the planned directions, at least 3 needed; keep driving "
-                                       "the plan or send !identify-cancel",
-                                       id_name_, directions),
-                 line);
+    return Error(
+        id_name_,
+        fmt::format(
+            "identification of '{}': samples from {} of the planned directions, at least 3 needed; keep driving "
+            "the plan or send !identify-cancel",
+            id_name_, directions),
+        line);
   }
   identifying_ = false;
   SurfaceEntry entry;
@@ -563,8 +604,9 @@ void WheelEnergyRecognizer::Frame(const io::WheelEnergyCsvFrame& f, std::size_t 
 
   if (identifying_ && f.time_s - id_start_s_ > model_.identification.timeout_s) {
     identifying_ = false;
-    Error(id_name_, fmt::format("identification of '{}' timed out after {} s without every planned direction", id_name_,
-                                model_.identification.timeout_s),
+    Error(id_name_,
+          fmt::format("identification of '{}' timed out after {} s without every planned direction", id_name_,
+                      model_.identification.timeout_s),
           line);
   }
   if (!live.used) return;

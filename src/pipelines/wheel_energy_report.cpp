@@ -1,9 +1,9 @@
 // Tables, JSON and the HTML report of the wheel-energy studies.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-
-#include <fmt/format.h>
 
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
@@ -39,7 +39,8 @@ json ToJson(const WheelEnergyResults& r) {
   j["setup"] = "wheel_energy";
   j["surfaces"] = r.surfaces;
   j["unknown_surface"] = r.surfaces[static_cast<std::size_t>(r.unknown_surface)];
-  j["sessions"] = {{"model_trials", o.model_trials}, {"detector_trials", o.detector_trials}, {"test_trials", o.test_trials}};
+  j["sessions"] = {
+      {"model_trials", o.model_trials}, {"detector_trials", o.detector_trials}, {"test_trials", o.test_trials}};
   j["samples"] = {{"model", r.model_samples}, {"test", r.test_samples}};
   j["front_end"] = ToJson(o.data.front_end);
   j["surface_database"] = ToJson(r.database);
@@ -96,12 +97,15 @@ json ToJson(const WheelEnergyResults& r) {
                     {"best_accuracy_by_direction", by_dir}};
   json idm = json::array(), idk = json::array();
   for (std::size_t w = 0; w < r.identification_mape.size(); ++w) {
-    idm.push_back({{"width_s", o.identification_widths_s[w]}, {"mape_by_directions_from_3", Nums(r.identification_mape[w])}});
-    idk.push_back({{"width_s", o.identification_widths_s[w]}, {"mape_by_directions_from_3", Nums(r.identification_mape_known[w])}});
+    idm.push_back(
+        {{"width_s", o.identification_widths_s[w]}, {"mape_by_directions_from_3", Nums(r.identification_mape[w])}});
+    idk.push_back({{"width_s", o.identification_widths_s[w]},
+                   {"mape_by_directions_from_3", Nums(r.identification_mape_known[w])}});
   }
   json idc = json::array();
   for (const auto& x : r.identified)
-    idc.push_back({{"database", x.database}, {"accuracy_per_surface", Nums(x.accuracy_per_surface)}, {"accuracy", x.accuracy}});
+    idc.push_back(
+        {{"database", x.database}, {"accuracy_per_surface", Nums(x.accuracy_per_surface)}, {"accuracy", x.accuracy}});
   j["identification"] = {{"speed_m_s", o.identification_speed_m_s},
                          {"direction_order_deg", r.direction_order_deg},
                          {"unknown_surface", idm},
@@ -117,28 +121,37 @@ std::string FormatWheelEnergyTables(const WheelEnergyResults& r) {
   const auto& o = r.options;
   std::string s;
   auto it = std::back_inserter(s);
-  fmt::format_to(it, "wheel energy: {} surfaces ({} held out as unknown); sessions: models {}, detectors/memory {}, test {}; "
-                     "{} model and {} test frames\n\n",
-                 r.surfaces.size(), r.surfaces[static_cast<std::size_t>(r.unknown_surface)], fmt::join(o.model_trials, ","),
-                 fmt::join(o.detector_trials, ","), fmt::join(o.test_trials, ","), r.model_samples, r.test_samples);
-  fmt::format_to(it, "surface models: MAPE (%) on the test sessions of models fitted on the model sessions\n{:<22} {:>8} {:>8} {:>8} {:>8} {:>8}  {}\n",
+  fmt::format_to(
+      it,
+      "wheel energy: {} surfaces ({} held out as unknown); sessions: models {}, detectors/memory {}, test {}; "
+      "{} model and {} test frames\n\n",
+      r.surfaces.size(), r.surfaces[static_cast<std::size_t>(r.unknown_surface)], fmt::join(o.model_trials, ","),
+      fmt::join(o.detector_trials, ","), fmt::join(o.test_trials, ","), r.model_samples, r.test_samples);
+  fmt::format_to(it,
+                 "surface models: MAPE (%) on the test sessions of models fitted on the model sessions\n{:<22} {:>8} "
+                 "{:>8} {:>8} {:>8} {:>8}  {}\n",
                  "surface", "harmonic", "DCT-3", "poly 4", "poly 8", "sigma", "A0, A1, A2 (published basis)");
   for (const auto& f : r.model_fits)
-    fmt::format_to(it, "{:<22} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.3f}  {:.3f}, {:.3f}, {:.3f}  (DCT kept orders {:g}, {:g})\n", f.surface,
-                   f.harmonic_mape, f.dct_mape, f.poly4_mape, f.poly8_mape, f.sigma, f.amplitude[0], f.amplitude[1], f.amplitude[2],
-                   f.dct_order1, f.dct_order2);
-  fmt::format_to(it, "\nclassifier on the {} known surfaces, memory coefficient a chosen on the detector sessions\n"
-                     "{:<44} {:<8} {:>6} {:>10} {:>8} {:>13} {:>13} {:>8} {:>9}\n",
+    fmt::format_to(
+        it,
+        "{:<22} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.3f}  {:.3f}, {:.3f}, {:.3f}  (DCT kept orders {:g}, {:g})\n",
+        f.surface, f.harmonic_mape, f.dct_mape, f.poly4_mape, f.poly8_mape, f.sigma, f.amplitude[0], f.amplitude[1],
+        f.amplitude[2], f.dct_order1, f.dct_order2);
+  fmt::format_to(it,
+                 "\nclassifier on the {} known surfaces, memory coefficient a chosen on the detector sessions\n"
+                 "{:<44} {:<8} {:>6} {:>10} {:>8} {:>13} {:>13} {:>8} {:>9}\n",
                  r.surfaces.size() - 1, "front end", "run", "a", "no memory", "memory", "published no", "published mem",
                  "frames", "undefined");
   for (const auto& c : r.classifier)
-    fmt::format_to(it, "{:<44} {:<8} {:>6g} {:>9.1f}% {:>7.1f}% {:>12.1f}% {:>12.1f}% {:>8} {:>9}\n", c.front_end, c.experiment,
-                   c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory, c.published_no_memory, c.published_memory, c.scored,
-                   c.undefined);
-  fmt::format_to(it, "\nunknown-surface detectors ({} held out; windows of {} frames, {}..{} directions; accuracy % per test surface, "
-                     "AND over the known models)\n{:<24}",
-                 r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.windows.window, o.windows.min_directions,
-                 o.windows.max_directions, "detector");
+    fmt::format_to(it, "{:<44} {:<8} {:>6g} {:>9.1f}% {:>7.1f}% {:>12.1f}% {:>12.1f}% {:>8} {:>9}\n", c.front_end,
+                   c.experiment, c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory, c.published_no_memory,
+                   c.published_memory, c.scored, c.undefined);
+  fmt::format_to(
+      it,
+      "\nunknown-surface detectors ({} held out; windows of {} frames, {}..{} directions; accuracy % per test surface, "
+      "AND over the known models)\n{:<24}",
+      r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.windows.window, o.windows.min_directions,
+      o.windows.max_directions, "detector");
   for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
   fmt::format_to(it, " {:>9} {:>8} {:>8}\n", "balanced", "F-score", "fit s");
   for (const auto& d : r.detectors) {
@@ -146,7 +159,8 @@ std::string FormatWheelEnergyTables(const WheelEnergyResults& r) {
     for (const double a : d.accuracy_per_surface) fmt::format_to(it, " {:>10.1f}", a);
     fmt::format_to(it, " {:>9.1f} {:>8.1f} {:>8.2f}\n", d.balanced_accuracy, d.f_score, d.fit_s);
   }
-  fmt::format_to(it, "held-out rotation: accuracy % on each surface when it is the one left out of training\n{:<24}", "detector");
+  fmt::format_to(it, "held-out rotation: accuracy % on each surface when it is the one left out of training\n{:<24}",
+                 "detector");
   for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
   s += "\n";
   for (const auto& d : r.detectors) {
@@ -155,10 +169,12 @@ std::string FormatWheelEnergyTables(const WheelEnergyResults& r) {
     s += "\n";
   }
   fmt::format_to(it, "best detector: {} (published best: 96.2 % on the held-out surface)\n", r.best_detector);
-  fmt::format_to(it, "\nidentification of {} at {:g} m/s: MAPE (%) against its full sweep of the same session; directions in the "
-                     "order chosen on the known surfaces: {}\n{:>8}",
-                 r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.identification_speed_m_s,
-                 fmt::join(r.direction_order_deg, ", "), "width s");
+  fmt::format_to(
+      it,
+      "\nidentification of {} at {:g} m/s: MAPE (%) against its full sweep of the same session; directions in the "
+      "order chosen on the known surfaces: {}\n{:>8}",
+      r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.identification_speed_m_s,
+      fmt::join(r.direction_order_deg, ", "), "width s");
   const std::size_t cols = r.identification_mape.empty() ? 0 : r.identification_mape.front().size();
   for (std::size_t n = 0; n < cols; ++n) fmt::format_to(it, " {:>6}", fmt::format("{} dir", n + 3));
   s += "\n";
@@ -169,11 +185,13 @@ std::string FormatWheelEnergyTables(const WheelEnergyResults& r) {
                    *std::min_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()),
                    *std::max_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()));
   }
-  fmt::format_to(it, "floor (the model fitted on the whole same-session sweep, every direction and speed): {:.2f} % (known surfaces: {:.2f} %)\n",
+  fmt::format_to(it,
+                 "floor (the model fitted on the whole same-session sweep, every direction and speed): {:.2f} % (known "
+                 "surfaces: {:.2f} %)\n",
                  r.identification_floor_mape, r.identification_floor_mape_known);
   s += "(published: 9 directions x 0.5 s -> MAPE about 3 %)\n";
-  fmt::format_to(it, "\nclassification of all {} surfaces (memory a = {:g}), accuracy %\n{:<64}", r.surfaces.size(), r.memory_coefficient,
-                 "database");
+  fmt::format_to(it, "\nclassification of all {} surfaces (memory a = {:g}), accuracy %\n{:<64}", r.surfaces.size(),
+                 r.memory_coefficient, "database");
   for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
   fmt::format_to(it, " {:>8}\n", "mean");
   for (const auto& x : r.identified) {
@@ -190,10 +208,12 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
   const auto& o = r.options;
   std::string h = eval::ReportHead("Underfoot: wheel-energy surface classification (simulated omni-wheel robot)");
   auto it = std::back_inserter(h);
-  fmt::format_to(it, "<p class=\"kpi\">{} surfaces, {} kept out of training as the unknown one. Sessions: surface models fitted on "
-                     "trials {}, detectors and the memory coefficient chosen on trials {}, every figure below from trials {}.</p>\n",
-                 r.surfaces.size(), HtmlEscape(r.surfaces[static_cast<std::size_t>(r.unknown_surface)]), fmt::join(o.model_trials, ", "),
-                 fmt::join(o.detector_trials, ", "), fmt::join(o.test_trials, ", "));
+  fmt::format_to(
+      it,
+      "<p class=\"kpi\">{} surfaces, {} kept out of training as the unknown one. Sessions: surface models fitted on "
+      "trials {}, detectors and the memory coefficient chosen on trials {}, every figure below from trials {}.</p>\n",
+      r.surfaces.size(), HtmlEscape(r.surfaces[static_cast<std::size_t>(r.unknown_surface)]),
+      fmt::join(o.model_trials, ", "), fmt::join(o.detector_trials, ", "), fmt::join(o.test_trials, ", "));
 
   // K_e against direction with the models.
   {
@@ -217,33 +237,40 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
       lines.push_back(std::move(model));
     }
     h += "<h2>Energy coefficient against the direction of motion</h2>";
-    h += "<p>Points: the test sessions' mean K_e per 5-degree bin; dashed: the harmonic models fitted on the model sessions.</p>";
-    h += eval::LineChart("K_e by direction: test sessions and surface models",
-                         "direction of motion alpha (deg)", "K_e", lines, std::floor(lo * 0.9), std::ceil(hi * 1.05));
+    h += "<p>Points: the test sessions' mean K_e per 5-degree bin; dashed: the harmonic models fitted on the model "
+         "sessions.</p>";
+    h += eval::LineChart("K_e by direction: test sessions and surface models", "direction of motion alpha (deg)", "K_e",
+                         lines, std::floor(lo * 0.9), std::ceil(hi * 1.05));
     h += "<table><tr><th class=\"n\">surface</th><th>A0</th><th>A1</th><th>A2</th><th>sigma</th><th>MAPE harmonic</th>"
          "<th>MAPE DCT-3</th><th>MAPE poly 4</th><th>MAPE poly 8</th></tr>\n";
     for (const auto& f : r.model_fits)
-      fmt::format_to(it, "<tr><td class=\"n\">{}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.2f} %</td>"
-                         "<td>{:.2f} %</td><td>{:.2f} %</td><td>{:.2f} %</td></tr>\n",
-                     HtmlEscape(f.surface), f.amplitude[0], f.amplitude[1], f.amplitude[2], f.sigma, f.harmonic_mape, f.dct_mape,
-                     f.poly4_mape, f.poly8_mape);
+      fmt::format_to(
+          it,
+          "<tr><td class=\"n\">{}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.3f}</td><td>{:.2f} %</td>"
+          "<td>{:.2f} %</td><td>{:.2f} %</td><td>{:.2f} %</td></tr>\n",
+          HtmlEscape(f.surface), f.amplitude[0], f.amplitude[1], f.amplitude[2], f.sigma, f.harmonic_mape, f.dct_mape,
+          f.poly4_mape, f.poly8_mape);
     h += "</table>\n";
   }
 
   // Classifier.
   {
     h += "<h2>Classifier with and without memory</h2>";
-    fmt::format_to(it, "<p>Membership of each known surface N(K_e - f_s(alpha); 0, sigma_s) + 1e-3, normalised; memory: an "
-                       "exponential moving average with a = {:g}, chosen on the detector sessions (validation below). Frames "
-                       "where the wheels stand on two surfaces are not scored.</p>\n",
-                   r.memory_coefficient);
+    fmt::format_to(
+        it,
+        "<p>Membership of each known surface N(K_e - f_s(alpha); 0, sigma_s) + 1e-3, normalised; memory: an "
+        "exponential moving average with a = {:g}, chosen on the detector sessions (validation below). Frames "
+        "where the wheels stand on two surfaces are not scored.</p>\n",
+        r.memory_coefficient);
     h += "<table><tr><th class=\"n\">front end</th><th class=\"n\">run</th><th>a</th><th>no memory</th><th>memory</th>"
          "<th>published no memory</th><th>published memory</th><th>scored frames</th><th>undefined frames</th></tr>\n";
     for (const auto& c : r.classifier)
-      fmt::format_to(it, "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:g}</td><td>{:.1f} %</td><td>{:.1f} %</td><td>{:.1f} %</td>"
-                         "<td>{:.1f} %</td><td>{}</td><td>{}</td></tr>\n",
-                     HtmlEscape(c.front_end), HtmlEscape(c.experiment), c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory,
-                     c.published_no_memory, c.published_memory, c.scored, c.undefined);
+      fmt::format_to(it,
+                     "<tr><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{:g}</td><td>{:.1f} %</td><td>{:.1f} "
+                     "%</td><td>{:.1f} %</td>"
+                     "<td>{:.1f} %</td><td>{}</td><td>{}</td></tr>\n",
+                     HtmlEscape(c.front_end), HtmlEscape(c.experiment), c.memory_coefficient, c.accuracy_no_memory,
+                     c.accuracy_memory, c.published_no_memory, c.published_memory, c.scored, c.undefined);
     h += "</table>\n";
     std::vector<std::string> labels;
     eval::BarSeries no{"no memory", {}}, mem{"memory", {}}, pub{"published, memory", {}};
@@ -262,26 +289,32 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
     }
     h += eval::LineChart("Choosing a on the detector sessions (linear, circle, square)", "a (1 = no memory)",
                          "accuracy (%)", {v}, 0.0, 100.0, r.memory_coefficient, "chosen");
-    h += eval::ConfusionHeatmap(r.linear_confusion_memory, KnownNames(r), "Linear runs, with memory", "test sessions", "frames");
+    h += eval::ConfusionHeatmap(r.linear_confusion_memory, KnownNames(r), "Linear runs, with memory", "test sessions",
+                                "frames");
   }
 
   // Detectors.
   {
-    fmt::format_to(it, "<h2>Unknown-surface detectors</h2><p>Windows of {} frames (2 s) from {}..{} directions; features against "
-                       "each known model: |mean deviation| / A0, mean direction, the model's std / A0, |mean deviation| in stds. A window is unknown "
-                       "only if the detector says \"different\" against every known model. Trained on windows of the known "
-                       "surfaces of the detector sessions (each against itself and against the others, balanced); tested on the "
-                       "test sessions, {} windows per surface.</p>\n",
-                   o.windows.window, o.windows.min_directions, o.windows.max_directions, o.test_windows_per_surface);
+    fmt::format_to(
+        it,
+        "<h2>Unknown-surface detectors</h2><p>Windows of {} frames (2 s) from {}..{} directions; features against "
+        "each known model: |mean deviation| / A0, mean direction, the model's std / A0, |mean deviation| in stds. A "
+        "window is unknown "
+        "only if the detector says \"different\" against every known model. Trained on windows of the known "
+        "surfaces of the detector sessions (each against itself and against the others, balanced); tested on the "
+        "test sessions, {} windows per surface.</p>\n",
+        o.windows.window, o.windows.min_directions, o.windows.max_directions, o.test_windows_per_surface);
     h += "<table><tr><th class=\"n\">detector</th>";
     for (const auto& n : r.surfaces) fmt::format_to(it, "<th>{}</th>", HtmlEscape(n));
     h += "<th>balanced</th><th>F-score (unknown)</th><th>fit (s)</th></tr>\n";
     for (const auto& d : r.detectors) {
       fmt::format_to(it, "<tr><td class=\"n\">{}</td>", HtmlEscape(d.name));
       for (const double a : d.accuracy_per_surface) fmt::format_to(it, "<td>{:.1f} %</td>", a);
-      fmt::format_to(it, "<td>{:.1f} %</td><td>{:.1f}</td><td>{:.2f}</td></tr>\n", d.balanced_accuracy, d.f_score, d.fit_s);
+      fmt::format_to(it, "<td>{:.1f} %</td><td>{:.1f}</td><td>{:.2f}</td></tr>\n", d.balanced_accuracy, d.f_score,
+                     d.fit_s);
     }
-    h += "</table><p>Held-out rotation: the accuracy on each surface when it is the one left out of the detector's training "
+    h += "</table><p>Held-out rotation: the accuracy on each surface when it is the one left out of the detector's "
+         "training "
          "and of the database.</p><table><tr><th class=\"n\">detector</th>";
     for (const auto& n : r.surfaces) fmt::format_to(it, "<th>{}</th>", HtmlEscape(n));
     h += "</tr>\n";
@@ -306,13 +339,15 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
 
   // Identification.
   {
-    fmt::format_to(it, "<h2>Identifying the unknown surface</h2><p>Least squares for A0..A2 from the first w seconds after the "
-                       "start-up of linear runs at {:g} m/s in the first n directions of the order chosen greedily by MAPE on the "
-                       "known surfaces ({} deg). MAPE against the per-direction means of the surface's full sweep in the same "
-                       "session. The floor, the model fitted on that whole sweep: {:.2f} % (known surfaces {:.2f} %). Published: 9 "
-                       "directions x 0.5 s, MAPE about 3 %.</p>\n",
-                   o.identification_speed_m_s, fmt::join(r.direction_order_deg, ", "), r.identification_floor_mape,
-                   r.identification_floor_mape_known);
+    fmt::format_to(
+        it,
+        "<h2>Identifying the unknown surface</h2><p>Least squares for A0..A2 from the first w seconds after the "
+        "start-up of linear runs at {:g} m/s in the first n directions of the order chosen greedily by MAPE on the "
+        "known surfaces ({} deg). MAPE against the per-direction means of the surface's full sweep in the same "
+        "session. The floor, the model fitted on that whole sweep: {:.2f} % (known surfaces {:.2f} %). Published: 9 "
+        "directions x 0.5 s, MAPE about 3 %.</p>\n",
+        o.identification_speed_m_s, fmt::join(r.direction_order_deg, ", "), r.identification_floor_mape,
+        r.identification_floor_mape_known);
     std::vector<eval::LineSeries> lines;
     double hi = 1.0;
     for (std::size_t w = 0; w < r.identification_mape.size(); ++w) {
@@ -324,8 +359,8 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
       }
       lines.push_back(std::move(l));
     }
-    h += eval::LineChart("Identified model: MAPE vs identification time", "identification time = directions x width (s)",
-                         "MAPE (%)", lines, 0.0, std::ceil(hi * 1.1));
+    h += eval::LineChart("Identified model: MAPE vs identification time",
+                         "identification time = directions x width (s)", "MAPE (%)", lines, 0.0, std::ceil(hi * 1.1));
     h += "<table><tr><th class=\"n\">database</th>";
     for (const auto& n : r.surfaces) fmt::format_to(it, "<th>{}</th>", HtmlEscape(n));
     h += "<th>mean</th></tr>\n";
@@ -336,8 +371,9 @@ void WriteWheelEnergyHtml(const WheelEnergyResults& r, const std::filesystem::pa
     }
     h += "</table>\n";
   }
-  fmt::format_to(it, "<p>Simulation {:.1f} s, total {:.1f} s. Definitions and references: docs/wheel_energy.md and "
-                     "docs/sim_omni_wheel.md.</p></body></html>\n",
+  fmt::format_to(it,
+                 "<p>Simulation {:.1f} s, total {:.1f} s. Definitions and references: docs/wheel_energy.md and "
+                 "docs/sim_omni_wheel.md.</p></body></html>\n",
                  r.simulate_s, r.total_s);
   eval::WriteTextFile(path, h);
 }

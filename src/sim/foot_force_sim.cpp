@@ -63,33 +63,33 @@ constexpr std::array<SurfaceParams, 5> kSurfaces = {{
 }};
 
 // ---- Robot, gait and sensor constants (shared by every surface). -------------------------------
-constexpr double kBodyWeightN = 1.7 * 9.81;   // ~1.7 kg Bioloid-like humanoid
-constexpr double kFootMassKg = 0.45;          // effective mass decelerated at landing
-constexpr double kLandingVelocity = 0.12;     // mean vertical foot velocity at heel strike (m/s)
-constexpr double kLandingVelocityCv = 0.25;   // relative stride-to-stride spread
-constexpr double kLoadAmplitudeCv = 0.03;     // stride-to-stride spread of the stance load
-constexpr double kPreloadFraction = 0.12;     // leg weight + servo preload present at heel strike
-constexpr double kLegDamping = 80.0;          // servo holding the foot down against rebound (N s/m)
-constexpr double kStanceDuty = 0.60;          // stance / stride
-constexpr double kRightPhase = 0.50;          // right heel strike, fraction of the stride
-constexpr double kPhaseJitter = 0.010;        // std of the right phase and the duty (fraction)
-constexpr double kFootLengthMm = 100.0;       // heel-to-toe travel of the centre of pressure
-constexpr double kPadProtrusionMm = 0.4;      // sensor pad stands proud of the sole
-constexpr double kPadMinShare = 0.30;         // pad's share of the load when fully embedded
-constexpr double kFootGainCv = 0.08;          // per-foot sensor gain spread (fixed per seed)
-constexpr double kReseatGainCv = 0.08;        // per-walk spread when the sensor is re-seated
-constexpr double kWarmupTimingFactor = 3.0;   // timing jitter multiplier during warm-up
-constexpr double kWarmupStartLoad = 0.75;     // load scale of the first warm-up stride
-constexpr double kLeadInS = 0.6;              // left foot in swing before the first heel strike
-constexpr double kTailS = 0.6;                // recorded after the closing left heel strike
+constexpr double kBodyWeightN = 1.7 * 9.81;  // ~1.7 kg Bioloid-like humanoid
+constexpr double kFootMassKg = 0.45;         // effective mass decelerated at landing
+constexpr double kLandingVelocity = 0.12;    // mean vertical foot velocity at heel strike (m/s)
+constexpr double kLandingVelocityCv = 0.25;  // relative stride-to-stride spread
+constexpr double kLoadAmplitudeCv = 0.03;    // stride-to-stride spread of the stance load
+constexpr double kPreloadFraction = 0.12;    // leg weight + servo preload present at heel strike
+constexpr double kLegDamping = 80.0;         // servo holding the foot down against rebound (N s/m)
+constexpr double kStanceDuty = 0.60;         // stance / stride
+constexpr double kRightPhase = 0.50;         // right heel strike, fraction of the stride
+constexpr double kPhaseJitter = 0.010;       // std of the right phase and the duty (fraction)
+constexpr double kFootLengthMm = 100.0;      // heel-to-toe travel of the centre of pressure
+constexpr double kPadProtrusionMm = 0.4;     // sensor pad stands proud of the sole
+constexpr double kPadMinShare = 0.30;        // pad's share of the load when fully embedded
+constexpr double kFootGainCv = 0.08;         // per-foot sensor gain spread (fixed per seed)
+constexpr double kReseatGainCv = 0.08;       // per-walk spread when the sensor is re-seated
+constexpr double kWarmupTimingFactor = 3.0;  // timing jitter multiplier during warm-up
+constexpr double kWarmupStartLoad = 0.75;    // load scale of the first warm-up stride
+constexpr double kLeadInS = 0.6;             // left foot in swing before the first heel strike
+constexpr double kTailS = 0.6;               // recorded after the closing left heel strike
 // FSR through a voltage divider: ADC = 1023 R_fix / (R_fix + R0 (F0/F)^alpha).
 constexpr double kFixedResistorOhm = 3.3e3;
 constexpr double kFsrR0Ohm = 10.0e3;
 constexpr double kFsrF0N = 1.0;
 constexpr double kFsrAlpha = 0.90;
 constexpr double kAdcMax = 1023.0;
-constexpr double kOffsetDriftStep = 0.08;     // counts per sample, random walk of the offset
-constexpr double kOffsetReversion = 0.995;    // AR(1) pull of the drift towards zero
+constexpr double kOffsetDriftStep = 0.08;   // counts per sample, random walk of the offset
+constexpr double kOffsetReversion = 0.995;  // AR(1) pull of the drift towards zero
 // Internal rates: the force signal at 1 kHz, the contact dynamics sub-stepped 10x.
 constexpr double kInternalRateHz = 1000.0;
 constexpr int kContactSubsteps = 10;
@@ -152,18 +152,18 @@ double Bump(double x, double centre, double width) {
 
 // One foot's ground contact.
 struct Stance {
-  double strike_s;            // heel strike time
-  double duration_s;          // stance duration
-  double double_support_s;    // weight-transfer time at each end
-  double load_scale;          // body-weight multiplier (warm-up ramp x stride variation)
-  double heel_hump;           // relative heel-strike load peak
-  double mid_dip;             // relative mid-stance dip
-  double toe_hump;            // relative push-off peak
-  double landing_velocity;    // m/s
-  double local_thickness;     // relative to nominal (surface heterogeneity)
-  double area_factor;         // pad contact area factor
-  double tangential_max;      // peak tangential / normal load ratio during push-off
-  double mu_local;            // local friction coefficient
+  double strike_s;          // heel strike time
+  double duration_s;        // stance duration
+  double double_support_s;  // weight-transfer time at each end
+  double load_scale;        // body-weight multiplier (warm-up ramp x stride variation)
+  double heel_hump;         // relative heel-strike load peak
+  double mid_dip;           // relative mid-stance dip
+  double toe_hump;          // relative push-off peak
+  double landing_velocity;  // m/s
+  double local_thickness;   // relative to nominal (surface heterogeneity)
+  double area_factor;       // pad contact area factor
+  double tangential_max;    // peak tangential / normal load ratio during push-off
+  double mu_local;          // local friction coefficient
 };
 
 // Weight-transfer load on the foot (N) at time `t` since heel strike.
@@ -214,8 +214,8 @@ void SimulateStance(const Stance& s, const SurfaceParams& p, double foot_gain, R
   const double tex_offset_mm = rng.Uniform(0.0, 1000.0);
 
   // Contact dynamics: foot mass pushed by the load, decelerated by the Hunt-Crossley contact.
-  double d = 0.0;                   // indentation (m), < 0 = foot above the surface
-  double v = s.landing_velocity;    // indentation rate (m/s)
+  double d = 0.0;                 // indentation (m), < 0 = foot above the surface
+  double v = s.landing_velocity;  // indentation rate (m/s)
   // Stick-slip state during push-off.
   double next_slip_s = 0.0;
   double slip_start_s = -1.0;
@@ -280,28 +280,25 @@ void Validate(const FootForceSimConfig& config, int surface, int strides) {
   Require(surface >= 0 && surface < static_cast<int>(kSurfaces.size()),
           "surface must be in 0..4, got " + std::to_string(surface));
   Require(strides > 0 && strides <= 100000, "strides must be in 1..100000, got " + std::to_string(strides));
-  Require(std::isfinite(config.sample_rate_hz) && config.sample_rate_hz > 0.0 &&
-              config.sample_rate_hz <= kInternalRateHz,
-          "config.sample_rate_hz must be in (0, 1000]");
+  Require(
+      std::isfinite(config.sample_rate_hz) && config.sample_rate_hz > 0.0 && config.sample_rate_hz <= kInternalRateHz,
+      "config.sample_rate_hz must be in (0, 1000]");
   Require(config.motor_frames_per_stride > 0, "config.motor_frames_per_stride must be > 0");
-  Require(std::isfinite(config.frame_period_s) && config.frame_period_s > 0.0,
-          "config.frame_period_s must be > 0");
+  Require(std::isfinite(config.frame_period_s) && config.frame_period_s > 0.0, "config.frame_period_s must be > 0");
   const double period = config.motor_frames_per_stride * config.frame_period_s;
   Require(period >= 0.5 && period <= 30.0,
           "config.motor_frames_per_stride * config.frame_period_s (stride period) must be in [0.5, 30] s");
   Require(std::isfinite(config.stride_period_jitter) && config.stride_period_jitter >= 0.0 &&
               config.stride_period_jitter < 0.5,
           "config.stride_period_jitter must be in [0, 0.5)");
-  Require(config.warmup_strides >= 0 && config.warmup_strides <= 1000,
-          "config.warmup_strides must be in 0..1000");
+  Require(config.warmup_strides >= 0 && config.warmup_strides <= 1000, "config.warmup_strides must be in 0..1000");
   Require(std::isfinite(config.sensor_noise_counts) && config.sensor_noise_counts >= 0.0,
           "config.sensor_noise_counts must be >= 0");
 }
 
 }  // namespace
 
-FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surface, int trial,
-                                    int strides) {
+FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surface, int trial, int strides) {
   Validate(config, surface, strides);
   const SurfaceParams& p = kSurfaces[static_cast<std::size_t>(surface)];
 
@@ -327,8 +324,8 @@ FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surfac
     const double jitter_scale = warm ? kWarmupTimingFactor : 1.0;
     Stance s{};
     s.strike_s = strike;
-    s.duration_s = period * std::clamp(kStanceDuty + kPhaseJitter * jitter_scale * stance_rng.ClippedGaussian(),
-                                       0.5, 0.7);
+    s.duration_s =
+        period * std::clamp(kStanceDuty + kPhaseJitter * jitter_scale * stance_rng.ClippedGaussian(), 0.5, 0.7);
     s.double_support_s = 0.1 * period;
     s.load_scale = load_ramp * (1.0 + kLoadAmplitudeCv * stance_rng.ClippedGaussian());
     s.heel_hump = 0.10 + 0.04 * stance_rng.ClippedGaussian();
@@ -365,8 +362,8 @@ FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surfac
 
   auto load_ramp = [&](int i) {
     if (i >= config.warmup_strides) return 1.0;
-    return kWarmupStartLoad + (1.0 - kWarmupStartLoad) * static_cast<double>(i) /
-                                  static_cast<double>(config.warmup_strides);
+    return kWarmupStartLoad +
+           (1.0 - kWarmupStartLoad) * static_cast<double>(i) / static_cast<double>(config.warmup_strides);
   };
   // The right foot is in stance while the left foot swings in before the first strike.
   {
@@ -398,13 +395,10 @@ FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surfac
   walk.samples.reserve(samples);
   std::array<double, 2> offset_base{noise_rng.Uniform(1.0, 4.0), noise_rng.Uniform(1.0, 4.0)};
   std::array<double, 2> drift{0.0, 0.0};
-  auto to_counts = [](double x) {
-    return static_cast<std::uint16_t>(std::clamp(std::round(x), 0.0, kAdcMax));
-  };
+  auto to_counts = [](double x) { return static_cast<std::uint16_t>(std::clamp(std::round(x), 0.0, kAdcMax)); };
   for (std::size_t n = 0; n < samples; ++n) {
     const double time_s = static_cast<double>(n) / config.sample_rate_hz;
-    const std::size_t tick =
-        std::min(ticks - 1, static_cast<std::size_t>(std::llround(time_s * kInternalRateHz)));
+    const std::size_t tick = std::min(ticks - 1, static_cast<std::size_t>(std::llround(time_s * kInternalRateHz)));
     std::array<double, 2> counts{FsrCounts(pad_left[tick]), FsrCounts(pad_right[tick])};
     for (std::size_t f = 0; f < 2; ++f) {
       drift[f] = kOffsetReversion * drift[f] + kOffsetDriftStep * noise_rng.Gaussian();

@@ -5,7 +5,8 @@
 //      (250 N), hold 0.5 s, lift back to the start height at 50 mm/s, pause 0.5 s; 25 cycles;
 //   2. contact: the rig drives the top of a soft silicone pad; the pad sole (a small mass) is
 //      squeezed between the pad (Hunt-Crossley spring-damper) and the terrain (Hunt-Crossley
-//      contact on a creeping / compacting / collapsing surface), integrated at contact_substeps x fast_rate_hz (2 x 44100 Hz);
+//      contact on a creeping / compacting / collapsing surface), integrated at contact_substeps x fast_rate_hz (2 x
+//      44100 Hz);
 //   3. sound: modal synthesis of the terrain struck at contact onset and release (tap), granular
 //      collapse events as band-limited noise bursts (crunch), stationary machine noise;
 //   4. capacitance: RC discharge time of the electrode = R (C0 + C_terrain), the terrain term from
@@ -35,8 +36,8 @@ struct TerrainParams {
   // restitution interpreted as damping in vibroimpact"; lambda = alpha k). k is given through the
   // static indentation of the fresh terrain under 250 N: k = 250 N / d250^n.
   double indentation_250_mm;
-  double exponent_n;        // 1.5 Hertzian (hard, grains), ~1.2-1.3 foams, pile, fibre beds
-  double damping_alpha;     // s/m, of the dry material; moisture raises it (see MoistureDamping)
+  double exponent_n;     // 1.5 Hertzian (hard, grains), ~1.2-1.3 foams, pile, fibre beds
+  double damping_alpha;  // s/m, of the dry material; moisture raises it (see MoistureDamping)
   // Creep under load (viscoelastic relaxation of foam / pile, settling of a granular bed) at 250 N
   // on an uncompacted bed (mm/s); the plastic fraction stays, the rest recovers (tau 0.3 s).
   double creep_mm_s;
@@ -53,8 +54,8 @@ struct TerrainParams {
   // sqrt(eps) = (1 - phi) sqrt(eps_solid) + theta sqrt(eps_water) + (phi - theta) sqrt(eps_air).
   // The metal plate (a conductor) is given an equivalent eps_solid with porosity 0.
   double eps_solid;
-  double porosity;          // phi
-  double moisture;          // theta, volumetric water content
+  double porosity;  // phi
+  double moisture;  // theta, volumetric water content
   // Impact sound: tap amplitude (full scale, at 50 mm/s) exciting `modes` damped resonances with
   // frequencies log-uniform in [f_lo, f_hi] and decay times log-uniform in [tau_lo, tau_hi].
   double tap_gain;
@@ -77,17 +78,28 @@ struct TerrainParams {
 // Index order = kImpactPadTerrains. Wet mulch / wet seeds are the dry materials plus water: the
 // moisture raises damping and permittivity and quietens taps and crunch (see the Moisture* helpers).
 constexpr std::array<TerrainParams, 10> kTerrains = {{
-    // d250  n    alpha creep pl   comp  stiff sigma rho  eps_s phi  theta tap    m  f_lo  f_hi   tau_lo  tau_hi  ev    drop  crunch f_lo  f_hi   ms
-    {0.15, 1.5, 0.30, 0.00, 0.0, 0.00, 0.0, 0.05, 1.00, 4.0, 0.55, 0.05, 0.200, 5, 500, 6000, 0.008, 0.025, 0, 0.0, 0.0, 1, 1, 1},      // wood
-    {12.0, 1.2, 2.00, 1.50, 0.05, 0.00, 0.0, 0.05, 1.00, 2.5, 0.95, 0.00, 0.004, 3, 150, 800, 0.002, 0.004, 0, 0.0, 0.0, 1, 1, 1},     // foam
-    {3.5, 1.5, 1.00, 0.45, 0.90, 0.12, 0.5, 0.40, 0.55, 5.0, 0.40, 0.00, 0.030, 4, 1500, 8000, 0.001, 0.002, 25, 0.015, 0.150, 2500, 9000, 1.5},  // gravel
-    {4.0, 1.3, 1.50, 0.50, 0.20, 0.05, 0.1, 0.10, 0.90, 3.0, 0.85, 0.01, 0.005, 3, 200, 1000, 0.002, 0.004, 3, 0.005, 0.006, 2000, 6000, 2.0},   // rug
-    {0.02, 1.5, 0.05, 0.00, 0.0, 0.00, 0.0, 0.04, 1.00, 25.0, 0.00, 0.00, 0.220, 6, 2000, 10500, 0.060, 0.250, 0, 0.0, 0.0, 1, 1, 1},  // metal
-    {0.04, 1.5, 0.10, 0.00, 0.0, 0.00, 0.0, 0.10, 1.00, 6.0, 0.15, 0.03, 0.500, 12, 800, 10500, 0.001, 0.003, 0, 0.0, 0.0, 1, 1, 1},  // concrete
-    {5.0, 1.3, 1.30, 0.60, 0.80, 0.10, 0.6, 0.38, 0.50, 3.5, 0.75, 0.06, 0.025, 4, 1000, 7000, 0.001, 0.002, 30, 0.018, 0.140, 2000, 8500, 2.0},  // dry mulch
-    {5.0, 1.3, 1.30, 0.60, 0.80, 0.10, 0.6, 0.38, 0.50, 3.5, 0.75, 0.35, 0.025, 4, 1000, 7000, 0.001, 0.002, 30, 0.018, 0.140, 2000, 8500, 2.0},  // wet mulch
-    {3.0, 1.2, 1.20, 0.35, 0.90, 0.15, 0.4, 0.10, 0.70, 3.0, 0.40, 0.04, 0.020, 3, 1000, 6000, 0.0008, 0.0015, 60, 0.006, 0.080, 4000, 10000, 0.8},  // dry seeds
-    {3.0, 1.2, 1.20, 0.35, 0.90, 0.15, 0.4, 0.10, 0.70, 3.0, 0.40, 0.25, 0.020, 3, 1000, 6000, 0.0008, 0.0015, 60, 0.006, 0.080, 4000, 10000, 0.8},  // wet seeds
+    // d250  n    alpha creep pl   comp  stiff sigma rho  eps_s phi  theta tap    m  f_lo  f_hi   tau_lo  tau_hi  ev
+    // drop  crunch f_lo  f_hi   ms
+    {0.15,  1.5, 0.30, 0.00, 0.0,   0.00,  0.0, 0.05, 1.00, 4.0, 0.55, 0.05,
+     0.200, 5,   500,  6000, 0.008, 0.025, 0,   0.0,  0.0,  1,   1,    1},  // wood
+    {12.0,  1.2, 2.00, 1.50, 0.05,  0.00,  0.0, 0.05, 1.00, 2.5, 0.95, 0.00,
+     0.004, 3,   150,  800,  0.002, 0.004, 0,   0.0,  0.0,  1,   1,    1},  // foam
+    {3.5,   1.5, 1.00, 0.45, 0.90,  0.12,  0.5, 0.40,  0.55,  5.0,  0.40, 0.00,
+     0.030, 4,   1500, 8000, 0.001, 0.002, 25,  0.015, 0.150, 2500, 9000, 1.5},  // gravel
+    {4.0,   1.3, 1.50, 0.50, 0.20,  0.05,  0.1, 0.10,  0.90,  3.0,  0.85, 0.01,
+     0.005, 3,   200,  1000, 0.002, 0.004, 3,   0.005, 0.006, 2000, 6000, 2.0},  // rug
+    {0.02,  1.5, 0.05, 0.00,  0.0,   0.00,  0.0, 0.04, 1.00, 25.0, 0.00, 0.00,
+     0.220, 6,   2000, 10500, 0.060, 0.250, 0,   0.0,  0.0,  1,    1,    1},  // metal
+    {0.04,  1.5, 0.10, 0.00,  0.0,   0.00,  0.0, 0.10, 1.00, 6.0, 0.15, 0.03,
+     0.500, 12,  800,  10500, 0.001, 0.003, 0,   0.0,  0.0,  1,   1,    1},  // concrete
+    {5.0,   1.3, 1.30, 0.60, 0.80,  0.10,  0.6, 0.38,  0.50,  3.5,  0.75, 0.06,
+     0.025, 4,   1000, 7000, 0.001, 0.002, 30,  0.018, 0.140, 2000, 8500, 2.0},  // dry mulch
+    {5.0,   1.3, 1.30, 0.60, 0.80,  0.10,  0.6, 0.38,  0.50,  3.5,  0.75, 0.35,
+     0.025, 4,   1000, 7000, 0.001, 0.002, 30,  0.018, 0.140, 2000, 8500, 2.0},  // wet mulch
+    {3.0,   1.2, 1.20, 0.35, 0.90,   0.15,   0.4, 0.10,  0.70,  3.0,  0.40,  0.04,
+     0.020, 3,   1000, 6000, 0.0008, 0.0015, 60,  0.006, 0.080, 4000, 10000, 0.8},  // dry seeds
+    {3.0,   1.2, 1.20, 0.35, 0.90,   0.15,   0.4, 0.10,  0.70,  3.0,  0.40,  0.25,
+     0.020, 3,   1000, 6000, 0.0008, 0.0015, 60,  0.006, 0.080, 4000, 10000, 0.8},  // wet seeds
 }};
 
 // Moisture: pore water adds viscous loss (damping), wets grain contacts (fewer, softer collapse
@@ -99,38 +111,38 @@ double MoistureTap(double theta) { return std::exp(-3.0 * theta); }
 
 // ---- Rig, pad and sensor constants (shared by every terrain). ----------------------------------
 constexpr double kReferenceForceN = 250.0;
-constexpr double kPadIndentation250Mm = 4.0;  // silicone pad compression at 250 N
-constexpr double kPadAlpha = 0.5;             // pad Hunt-Crossley damping (s/m)
-constexpr double kPadLinearDamping = 60.0;    // rubber internal loss (N s/m)
+constexpr double kPadIndentation250Mm = 4.0;    // silicone pad compression at 250 N
+constexpr double kPadAlpha = 0.5;               // pad Hunt-Crossley damping (s/m)
+constexpr double kPadLinearDamping = 60.0;      // rubber internal loss (N s/m)
 constexpr double kPadTensionStiffness = 2.0e5;  // sole hanging on the pad (N/m)
 constexpr double kPadTensionDamping = 150.0;    // ~critical for the sole mass
 constexpr double kSoleMassKg = 0.03;            // pad sole + sensor board
 constexpr double kPadThicknessMm = 10.0;
-constexpr double kStartGapLoMm = 3.5;           // start height above the (re-placed) surface
+constexpr double kStartGapLoMm = 3.5;  // start height above the (re-placed) surface
 constexpr double kStartGapHiMm = 5.0;
-constexpr double kMaxPressS = 3.0;              // safety: hold anyway if the target is never met
-constexpr double kRecoveryTauS = 0.3;           // recoverable creep relaxes back
-constexpr double kCollapseRampS = 0.001;        // a collapse drops the surface over 1 ms
-constexpr double kHoldEventRate = 0.15;         // collapse events per second of hold / per press
-constexpr double kContactOnN = 1.0;             // ground-truth contact threshold
+constexpr double kMaxPressS = 3.0;        // safety: hold anyway if the target is never met
+constexpr double kRecoveryTauS = 0.3;     // recoverable creep relaxes back
+constexpr double kCollapseRampS = 0.001;  // a collapse drops the surface over 1 ms
+constexpr double kHoldEventRate = 0.15;   // collapse events per second of hold / per press
+constexpr double kContactOnN = 1.0;       // ground-truth contact threshold
 // Tactile strips: 6 cells at 7 mm pitch (42 mm strip), 8 mm wide; pad curvature radii.
 constexpr double kCellPitchMm = 7.0;
 constexpr double kCellWidthMm = 8.0;
 constexpr double kPadRadiusLongMm = 150.0;
 constexpr double kPadRadiusTransMm = 25.0;
-constexpr double kKpaPerN = 0.8;                // cell reading per newton on the cell
+constexpr double kKpaPerN = 0.8;  // cell reading per newton on the cell
 constexpr double kRubberLagS = 0.025;
 constexpr double kCellNoiseKpa = 0.015;
 constexpr double kCellResolutionKpa = 0.01;
-constexpr double kCellTempCoefKpa = 0.03;       // per deg C
-constexpr double kCellDriftKpaS = 0.006;        // std of the per-cell drift slope
+constexpr double kCellTempCoefKpa = 0.03;  // per deg C
+constexpr double kCellDriftKpaS = 0.006;   // std of the per-cell drift slope
 constexpr double kCommonDriftKpaS = 0.004;
 // Accelerometer: two one-pole low-passes at 16 Hz (the sensor's digital filter), noise, 1 mg LSB.
 constexpr double kAccelCutoffHz = 16.0;
 constexpr double kAccelNoiseG = 0.004;
 constexpr double kAccelResolutionG = 0.001;
 constexpr double kGravity = 9.81;
-constexpr double kLateralHz = 40.0;             // lateral pad mode driven by collapse kicks
+constexpr double kLateralHz = 40.0;  // lateral pad mode driven by collapse kicks
 // Capacitive electrode: tau = R (C0 + C1 (eps - 1) coupling), square drive with 20 % charge.
 constexpr double kCapR = 5.0e6;
 constexpr double kCapC0 = 10.0e-12;
@@ -140,7 +152,7 @@ constexpr double kCapDriveHz = 1000.0;
 constexpr double kCapChargeDuty = 0.2;
 constexpr double kElectrodeDepthMm = 2.0;
 constexpr double kElectrodeH0Mm = 1.5;
-constexpr double kCapTempCoef = 0.002;          // relative C0 change per deg C
+constexpr double kCapTempCoef = 0.002;  // relative C0 change per deg C
 constexpr double kCapNoise = 0.004;
 constexpr double kCapMains = 0.006;
 constexpr double kCapResolution = 1.0 / 4096.0;
@@ -312,8 +324,8 @@ ImpactPadSimulator::ImpactPadSimulator(const ImpactPadSimConfig& config) : confi
 
 ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) const {
   if (terrain < 0 || terrain >= static_cast<int>(kTerrains.size()))
-    throw std::invalid_argument("ImpactPadSimulator::Run: terrain " + std::to_string(terrain) +
-                                " out of range 0.." + std::to_string(kTerrains.size() - 1));
+    throw std::invalid_argument("ImpactPadSimulator::Run: terrain " + std::to_string(terrain) + " out of range 0.." +
+                                std::to_string(kTerrains.size() - 1));
   if (trial < 0) throw std::invalid_argument("ImpactPadSimulator::Run: trial " + std::to_string(trial) + " < 0");
   if (set < 0) throw std::invalid_argument("ImpactPadSimulator::Run: set " + std::to_string(set) + " < 0");
   const ImpactPadSimConfig& cfg = config_;
@@ -324,8 +336,8 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
 
   // ---- Seeds: the pad (same for every run of a seed), the trial, the set, the run. -------------
   const std::uint64_t base = HashCombine(0x1A9AC7'FADULL, cfg.seed);
-  const std::uint64_t trial_seed = HashCombine(HashCombine(base, static_cast<std::uint64_t>(terrain)),
-                                               static_cast<std::uint64_t>(trial));
+  const std::uint64_t trial_seed =
+      HashCombine(HashCombine(base, static_cast<std::uint64_t>(terrain)), static_cast<std::uint64_t>(trial));
   const std::uint64_t set_seed = HashCombine(trial_seed, 0x5E7000ULL + static_cast<std::uint64_t>(set));
   Rng pad_rng(HashCombine(base, 0xBADULL));
   Rng trial_rng(HashCombine(trial_seed, 1));
@@ -448,8 +460,8 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
   double z_rig = -start_gap;  // rig reference (free sole position), down positive, 0 = fresh surface
   double z = z_rig;           // sole
   double v = 0.0;
-  double u_plastic = 0.0;     // surface sink that stays
-  double u_elastic = 0.0;     // recoverable creep
+  double u_plastic = 0.0;      // surface sink that stays
+  double u_elastic = 0.0;      // recoverable creep
   double collapse_left = 0.0;  // surface drop still to apply (m)
   double collapse_rate = 0.0;  // m/s while dropping
   double f_terrain = 0.0;
@@ -582,7 +594,8 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
         double hazard = 0.0;
         const double rise = ft - f_terrain;
         if (rise > 0.0) hazard += events_per_press * loose * rise / kReferenceForceN;
-        if (phase == RigPhase::kHold) hazard += kHoldEventRate * events_per_press * loose * (ft / kReferenceForceN) * dt;
+        if (phase == RigPhase::kHold)
+          hazard += kHoldEventRate * events_per_press * loose * (ft / kReferenceForceN) * dt;
         if (hazard > 0.0 && event_rng.Uniform() < hazard) {
           const double drop = event_rng.Exponential(p.collapse_drop_mm * 1e-3);
           collapse_left += drop;
@@ -594,9 +607,10 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
           lat_vy += kick * std::sin(dir);
           if (bursts.size() < 64) {
             const double tau_samples = std::max(1.0, p.crunch_ms * 1e-3 / 3.0 * fs);
-            bursts.push_back(Burst{crunch_amp * event_rng.Factor(0.5) * std::sqrt(drop / (p.collapse_drop_mm * 1e-3) + 0.2),
-                                   std::exp(-1.0 / tau_samples), static_cast<int>(5.0 * tau_samples),
-                                   static_cast<int>(event_rng.Uniform() * 3.0) % 3});
+            bursts.push_back(
+                Burst{crunch_amp * event_rng.Factor(0.5) * std::sqrt(drop / (p.collapse_drop_mm * 1e-3) + 0.2),
+                      std::exp(-1.0 / tau_samples), static_cast<int>(5.0 * tau_samples),
+                      static_cast<int>(event_rng.Uniform() * 3.0) % 3});
           }
         }
       }
@@ -604,7 +618,8 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
       if (!tapped && d > 0.0 && (phase == RigPhase::kPress)) {
         tapped = true;
         const double amp = tap_amp * std::max(0.0, d_dot) / kReferenceSpeed * impact_rng.Factor(0.25);
-        for (int j = 0; j < mode_count; ++j) modes[static_cast<std::size_t>(j)].y1 += amp * modes[static_cast<std::size_t>(j)].gain;
+        for (int j = 0; j < mode_count; ++j)
+          modes[static_cast<std::size_t>(j)].y1 += amp * modes[static_cast<std::size_t>(j)].gain;
       }
       f_terrain = ft;
       f_pad = fp;
@@ -638,7 +653,8 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
           current = ImpactContactInterval{};
           // Release tap, then the bed compacts a little more.
           const double amp = kReleaseTapFraction * tap_amp * speed / kReferenceSpeed * impact_rng.Factor(0.25);
-          for (int j = 0; j < mode_count; ++j) modes[static_cast<std::size_t>(j)].y1 -= amp * modes[static_cast<std::size_t>(j)].gain;
+          for (int j = 0; j < mode_count; ++j)
+            modes[static_cast<std::size_t>(j)].y1 -= amp * modes[static_cast<std::size_t>(j)].gain;
           compaction += p.compaction_rate * (1.0 - compaction);
         }
       }
@@ -743,9 +759,9 @@ ImpactPadRecording ImpactPadSimulator::Run(int terrain, int trial, int set) cons
       const double az = (kGravity - accel_lp2) / kGravity;
       const double ax = lat_ax_lp2 / kGravity;
       const double ay = lat_ay_lp2 / kGravity;
-      const std::array<double, 3> g_axes{
-          ax + std::sin(tilt_x) + cross_x * (az - 1.0), ay + std::sin(tilt_y) + cross_y * (az - 1.0),
-          az * std::cos(tilt_x) * std::cos(tilt_y)};
+      const std::array<double, 3> g_axes{ax + std::sin(tilt_x) + cross_x * (az - 1.0),
+                                         ay + std::sin(tilt_y) + cross_y * (az - 1.0),
+                                         az * std::cos(tilt_x) * std::cos(tilt_y)};
       for (std::size_t j = 0; j < 3; ++j)
         frame.accel_g[j] = static_cast<float>(
             Quantise(g_axes[j] + accel_bias[j] + kAccelNoiseG * slow_noise.Gaussian(), kAccelResolutionG));

@@ -22,8 +22,8 @@
 //      differentiated twice to acceleration, projected on each cell's tilted, rotated axes;
 //   5. sensors: internal rate 8 x 250 Hz, the sensor's two-stage linear-phase FIR decimator
 //      (2 kHz -> 500 Hz -> 250 Hz, >= 60 dB stop above 125 Hz), noise added before the last stage;
-//      gravity through the arm's pose and slow wander, bias, gain, 10-bit +-2 g quantisation; force sensors: the cell's load over 3 supports by the load centroid, 8 ms
-//      elastomer lag, gain, noise, clamped at 0.
+//      gravity through the arm's pose and slow wander, bias, gain, 10-bit +-2 g quantisation; force sensors: the cell's
+//      load over 3 supports by the load centroid, 8 ms elastomer lag, gain, noise, clamped at 0.
 #include "underfoot/sim/skin_slide_sim.hpp"
 
 #include <algorithm>
@@ -75,33 +75,33 @@ struct TextureParams {
 // Index order = kSkinTextures.
 constexpr std::array<TextureParams, 5> kTextures = {{
     // mu_s  k/s   drag  relief  l_s   l_l  pitch  rough  l_s   l_l  lat  lp   stick drop  layer F_L  core relax tau
-    {1.00, 0.80, 1.00, 4.0, 0.25, 2.0, 0.0, 0.080, 0.25, 2.0, 0.70, 0, 0, 0, 0.30, 3.0, 10, 0.02, 0.20},      // sand
-    {0.95, 0.58, 0.90, 0.02, 0.5, 5.0, 0.0, 0.004, 0.5, 5.0, 0.30, 0, 30, 0.15, 0.0, 1.0, 50, 0.00, 0.20},    // glass
-    {1.10, 0.82, 1.50, 30.0, 1.0, 6.0, 0.0, 0.100, 1.0, 6.0, 0.60, 12, 0, 0, 6.0, 6.0, 10, 0.15, 0.25},       // sponge
-    {0.55, 0.76, 1.00, 1.0, 0.10, 1.0, 0.0, 0.035, 0.10, 1.0, 0.40, 400, 0, 0, 0.15, 2.0, 10, 0.02, 0.20},    // paper
-    {0.75, 0.80, 1.10, 800.0, 0.0, 0.0, 10.0, 0.020, 0.5, 5.0, 0.30, 60, 0, 0, 1.5, 1.5, 10, 0.05, 0.15},     // bubble
+    {1.00, 0.80, 1.00, 4.0, 0.25, 2.0, 0.0, 0.080, 0.25, 2.0, 0.70, 0, 0, 0, 0.30, 3.0, 10, 0.02, 0.20},    // sand
+    {0.95, 0.58, 0.90, 0.02, 0.5, 5.0, 0.0, 0.004, 0.5, 5.0, 0.30, 0, 30, 0.15, 0.0, 1.0, 50, 0.00, 0.20},  // glass
+    {1.10, 0.82, 1.50, 30.0, 1.0, 6.0, 0.0, 0.100, 1.0, 6.0, 0.60, 12, 0, 0, 6.0, 6.0, 10, 0.15, 0.25},     // sponge
+    {0.55, 0.76, 1.00, 1.0, 0.10, 1.0, 0.0, 0.035, 0.10, 1.0, 0.40, 400, 0, 0, 0.15, 2.0, 10, 0.02, 0.20},  // paper
+    {0.75, 0.80, 1.10, 800.0, 0.0, 0.0, 10.0, 0.020, 0.5, 5.0, 0.30, 60, 0, 0, 1.5, 1.5, 10, 0.05, 0.15},   // bubble
 }};
 
 // ---- Robot, skin and sensor constants (shared by every texture). ---------------------------------
 constexpr double kGravity = 9.81;
-constexpr double kForearmRadiusMm = 45.0;     // curvature of the forearm across the slide
-constexpr double kRowOffsetMm = 20.0;         // upper / lower cell rows from the centre row
-constexpr double kCellHalfHeightMm = 10.0;    // a cell's extent along the slide
-constexpr double kCellWidthMm = 23.0;         // cell pitch along the forearm
-constexpr double kSkinNPerMm = 4.0;           // skin cover under one arm's contact
-constexpr double kCellShearNPerMm = 8.0;      // one cell's tangential mount stiffness
-constexpr double kCellNormalNPerMm = 0.5;     // relief -> force modulation of one cell
-constexpr double kCellResonanceHz = 180.0;    // cell mass on the skin foam
+constexpr double kForearmRadiusMm = 45.0;   // curvature of the forearm across the slide
+constexpr double kRowOffsetMm = 20.0;       // upper / lower cell rows from the centre row
+constexpr double kCellHalfHeightMm = 10.0;  // a cell's extent along the slide
+constexpr double kCellWidthMm = 23.0;       // cell pitch along the forearm
+constexpr double kSkinNPerMm = 4.0;         // skin cover under one arm's contact
+constexpr double kCellShearNPerMm = 8.0;    // one cell's tangential mount stiffness
+constexpr double kCellNormalNPerMm = 0.5;   // relief -> force modulation of one cell
+constexpr double kCellResonanceHz = 180.0;  // cell mass on the skin foam
 constexpr double kCellDamping = 0.3;
 constexpr double kFrictionToNormal = 0.25;
-constexpr double kArmShearNPerMm = 60.0;      // one arm's skin patch + cover in shear
-constexpr double kObjectShearDamping = 0.2;    // rocking: tangential fluctuation seen normally
-constexpr double kSensorRadiusMm = 7.0;       // 3 force sensors on a circle, 120 deg apart
-constexpr double kForceLagS = 0.008;          // elastomer over the force sensors
-constexpr double kAdmittanceNSPerMm = 0.1;    // grip controller: speed = (F_target - F) / b
+constexpr double kArmShearNPerMm = 60.0;     // one arm's skin patch + cover in shear
+constexpr double kObjectShearDamping = 0.2;  // rocking: tangential fluctuation seen normally
+constexpr double kSensorRadiusMm = 7.0;      // 3 force sensors on a circle, 120 deg apart
+constexpr double kForceLagS = 0.008;         // elastomer over the force sensors
+constexpr double kAdmittanceNSPerMm = 0.1;   // grip controller: speed = (F_target - F) / b
 constexpr double kArmServoHz = 12.0;
 constexpr double kArmServoDamping = 0.7;
-constexpr double kAccelRangeG = 2.0;          // 10-bit, +-2 g
+constexpr double kAccelRangeG = 2.0;  // 10-bit, +-2 g
 constexpr double kAccelLsb = 2.0 * kAccelRangeG * kGravity / 1024.0;
 constexpr double kForceRangeN = 40.0;
 constexpr double kDecimatorStopDb = 60.0;
@@ -114,9 +114,13 @@ struct CellPlace {
   double x;
   int lane;
 };
-constexpr std::array<CellPlace, kSkinCellsPerArm> kCellPlaces = {{
-    {kRowOffsetMm, -11.5, 1}, {kRowOffsetMm, 11.5, 3},  {0.0, -23.0, 0}, {0.0, 0.0, 2},
-    {0.0, 23.0, 4},           {-kRowOffsetMm, -11.5, 1}, {-kRowOffsetMm, 11.5, 3}}};
+constexpr std::array<CellPlace, kSkinCellsPerArm> kCellPlaces = {{{kRowOffsetMm, -11.5, 1},
+                                                                  {kRowOffsetMm, 11.5, 3},
+                                                                  {0.0, -23.0, 0},
+                                                                  {0.0, 0.0, 2},
+                                                                  {0.0, 23.0, 4},
+                                                                  {-kRowOffsetMm, -11.5, 1},
+                                                                  {-kRowOffsetMm, 11.5, 3}}};
 constexpr int kLanes = 5;
 constexpr std::array<double, 3> kRowU = {kRowOffsetMm, 0.0, -kRowOffsetMm};
 int RowOf(double u) { return u > 1.0 ? 0 : (u < -1.0 ? 2 : 1); }
@@ -231,7 +235,7 @@ double Interp(const std::vector<double>& p, double pos) {
 
 // Series contact of the skin cover and the object: closure D(F) (mm) for normal force F (N).
 struct ContactLaw {
-  double compliance;   // mm/N: skin + core
+  double compliance;  // mm/N: skin + core
   double core_compliance;
   double layer_mm;
   double layer_force;
@@ -268,7 +272,8 @@ std::vector<double> DesignLowPass(double fs, double pass_hz, double stop_hz) {
     }
     return sum;
   };
-  int taps = static_cast<int>(std::ceil((kDecimatorStopDb - 8.0) / (2.285 * 2.0 * std::numbers::pi * transition / fs))) + 1;
+  int taps =
+      static_cast<int>(std::ceil((kDecimatorStopDb - 8.0) / (2.285 * 2.0 * std::numbers::pi * transition / fs))) + 1;
   if (taps % 2 == 0) ++taps;
   const double m = (taps - 1) / 2.0;
   std::vector<double> h(static_cast<std::size_t>(taps));
@@ -387,21 +392,19 @@ void Validate(const SkinSlideConfig& c) {
   if (c.duration_s * c.rate_hz * c.internal_oversampling > 2.0e5)
     fail("duration_s", "x rate_hz x internal_oversampling must be <= 200000 internal steps");
   if (!(c.open_speed_mm_s > 0.0 && c.open_speed_mm_s <= 20.0)) fail("open_speed_mm_s", "must be in (0, 20] mm/s");
-  if (!(c.close_speed_mm_s >= 1.0 && c.close_speed_mm_s <= 200.0))
-    fail("close_speed_mm_s", "must be in [1, 200] mm/s");
-  if (!(c.skin_drag_n_s_m >= 1.0 && c.skin_drag_n_s_m <= 1000.0))
-    fail("skin_drag_n_s_m", "must be in [1, 1000] N s/m");
+  if (!(c.close_speed_mm_s >= 1.0 && c.close_speed_mm_s <= 200.0)) fail("close_speed_mm_s", "must be in [1, 200] mm/s");
+  if (!(c.skin_drag_n_s_m >= 1.0 && c.skin_drag_n_s_m <= 1000.0)) fail("skin_drag_n_s_m", "must be in [1, 1000] N s/m");
   if (!(c.accel_noise_mg >= 0.0 && c.accel_noise_mg <= 1000.0)) fail("accel_noise_mg", "must be in [0, 1000] mg");
   if (!(c.force_noise_n >= 0.0 && c.force_noise_n <= 10.0)) fail("force_noise_n", "must be in [0, 10] N");
 }
 
 // Per-arm state of the trial.
 struct ArmTrial {
-  double roll = 0, pitch = 0;               // pose (rad)
+  double roll = 0, pitch = 0;  // pose (rad)
   double wander_amp_roll = 0, wander_amp_pitch = 0, wander_hz = 0, wander_phase = 0;
-  double contact_centre_mm = 0;            // of the pressure profile, along the slide
-  double face_length_mm = 100;             // contact line length along the forearm
-  double face_centre_mm = 0;               // along the forearm
+  double contact_centre_mm = 0;  // of the pressure profile, along the slide
+  double face_length_mm = 100;   // contact line length along the forearm
+  double face_centre_mm = 0;     // along the forearm
   double stick_tau_s = 0.04;
 };
 
@@ -416,8 +419,7 @@ std::span<const double> SkinRecording::Accel(int cell, int axis) const {
 
 std::span<const double> SkinRecording::Force(int cell, int sensor) const {
   if (cell < 0 || cell >= kSkinCells || sensor < 0 || sensor >= kSkinForceSensorsPerCell)
-    throw std::out_of_range("SkinRecording::Force: cell " + std::to_string(cell) + " sensor " +
-                            std::to_string(sensor));
+    throw std::out_of_range("SkinRecording::Force: cell " + std::to_string(cell) + " sensor " + std::to_string(sensor));
   const std::size_t ch = static_cast<std::size_t>(cell * kSkinForceSensorsPerCell + sensor);
   return std::span<const double>(force).subspan(ch * samples, samples);
 }
@@ -433,15 +435,15 @@ SkinSlideSimulator::SkinSlideSimulator(const SkinSlideConfig& config) : config_(
 
 SkinRecording SkinSlideSimulator::Run(int texture, double weight_kg, int trial, SkinBehaviour behaviour) const {
   if (texture < 0 || texture >= static_cast<int>(kTextures.size()))
-    throw std::invalid_argument("SkinSlideSimulator::Run: texture " + std::to_string(texture) +
-                                " out of range 0.." + std::to_string(kTextures.size() - 1));
+    throw std::invalid_argument("SkinSlideSimulator::Run: texture " + std::to_string(texture) + " out of range 0.." +
+                                std::to_string(kTextures.size() - 1));
   if (!(weight_kg > 0.0 && weight_kg <= 5.0))
     throw std::invalid_argument("SkinSlideSimulator::Run: weight_kg " + std::to_string(weight_kg) +
                                 " out of range (0, 5]");
   if (trial < 0) throw std::invalid_argument("SkinSlideSimulator::Run: trial " + std::to_string(trial) + " < 0");
   if (behaviour != SkinBehaviour::kSliding && behaviour != SkinBehaviour::kGrip)
-    throw std::invalid_argument("SkinSlideSimulator::Run: behaviour " +
-                                std::to_string(static_cast<int>(behaviour)) + " unknown");
+    throw std::invalid_argument("SkinSlideSimulator::Run: behaviour " + std::to_string(static_cast<int>(behaviour)) +
+                                " unknown");
   const SkinSlideConfig& cfg = config_;
   const TextureParams& tp = kTextures[static_cast<std::size_t>(texture)];
   const bool sliding_behaviour = behaviour == SkinBehaviour::kSliding;
@@ -546,8 +548,8 @@ SkinRecording SkinSlideSimulator::Run(int texture, double weight_kg, int trial, 
   }
 
   // ---- Pass 1: the motion. Per internal step: normal force per arm, closure, slide. ------------
-  std::vector<double> normal(n_int), normal_full(n_int), closure(n_int), elastic(n_int), slide_mm(n_int, 0.0), speed(n_int, 0.0),
-      shear(n_int, 0.0), arm_accel(n_int, 0.0);
+  std::vector<double> normal(n_int), normal_full(n_int), closure(n_int), elastic(n_int), slide_mm(n_int, 0.0),
+      speed(n_int, 0.0), shear(n_int, 0.0), arm_accel(n_int, 0.0);
   std::vector<char> attached(n_int, 1);
   double onset_s = -1.0;
   double slide_max = 0.0;
@@ -560,8 +562,9 @@ SkinRecording SkinSlideSimulator::Run(int texture, double weight_kg, int trial, 
     double v = 0.0, s = 0.0;
     bool slipping = false, released = false;
     Biquad shear_mode;  // the object on the skin's shear stiffness
-    shear_mode.Design(std::min(0.2 * fs, std::sqrt(kArmShearNPerMm * 1000.0 * kSkinArms / m) / (2.0 * std::numbers::pi)),
-                      1.0 / (2.0 * kObjectShearDamping), fs, false);
+    shear_mode.Design(
+        std::min(0.2 * fs, std::sqrt(kArmShearNPerMm * 1000.0 * kSkinArms / m) / (2.0 * std::numbers::pi)),
+        1.0 / (2.0 * kObjectShearDamping), fs, false);
     shear_mode.Prime(0.5 * m * kGravity);
     for (std::size_t n = 0; n < n_int; ++n) {
       const double t = time_of(n);
@@ -688,7 +691,8 @@ SkinRecording SkinSlideSimulator::Run(int texture, double weight_kg, int trial, 
     frames[c].axis[2] = z;
     frames[c].normal_dir = n0;
     for (std::size_t k = 0; k < kSkinForceSensorsPerCell; ++k) {
-      const double ang = mount_angle[c] + std::numbers::pi / 2.0 + 2.0 * std::numbers::pi / 3.0 * static_cast<double>(k);
+      const double ang =
+          mount_angle[c] + std::numbers::pi / 2.0 + 2.0 * std::numbers::pi / 3.0 * static_cast<double>(k);
       frames[c].sensor_x[k] = std::cos(ang);
       frames[c].sensor_u[k] = std::sin(ang);
     }
@@ -770,8 +774,7 @@ SkinRecording SkinSlideSimulator::Run(int texture, double weight_kg, int trial, 
           const double pos = (place.u + s - xi_lo) / dx;
           const double gain = pressure_gain * cell_coupling[c] * vib_factor[c];
           relief_now = gain * area * relief * Interp(lane[0], pos);
-          const double fr_s = gain * mu_k * load * rough * Interp(lane[1], pos) +
-                              gain * stick_span * load * ss;  // N
+          const double fr_s = gain * mu_k * load * rough * Interp(lane[1], pos) + gain * stick_span * load * ss;  // N
           const double fr_l = gain * tp.lateral_ratio * mu_k * load * rough * Interp(lane[2], pos);
           d[0] = relief_now + kFrictionToNormal * fr_s / kCellShearNPerMm;
           d[1] = fr_s / kCellShearNPerMm;

@@ -3,7 +3,6 @@
 // (tests/fixtures/wheel_energy.json from tools/make_wheel_energy_fixture.py) in double and float,
 // the set-point reset rule, the default initial covariance, and every configuration error.
 #include "underfoot/core/motor_kalman.hpp"
-#include "support/fixture.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +12,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+
+#include "support/fixture.hpp"
 
 namespace underfoot::core {
 namespace {

@@ -67,10 +67,10 @@ TEST(SampleFrames, EncodesTheDocumentedLayout) {
 
 TEST(SampleFrames, EncodeRefusesWhatTheFormatCannotHold) {
   Bytes out(kMaxFrameBytes);
-  EXPECT_EQ(EncodeSampleFrame(0, 0, std::vector<std::int16_t>{1}, out), 0U);                        // no channels
-  EXPECT_EQ(EncodeSampleFrame(0, 2, std::vector<std::int16_t>{1, 2, 3}, out), 0U);                  // partial row
+  EXPECT_EQ(EncodeSampleFrame(0, 0, std::vector<std::int16_t>{1}, out), 0U);                         // no channels
+  EXPECT_EQ(EncodeSampleFrame(0, 2, std::vector<std::int16_t>{1, 2, 3}, out), 0U);                   // partial row
   EXPECT_EQ(EncodeSampleFrame(0, 1, std::vector<std::int16_t>(kMaxFramePayload / 2 + 1), out), 0U);  // too long
-  EXPECT_EQ(EncodeSampleFrame(0, 17, std::vector<std::int16_t>(17), out), 0U);                      // too many channels
+  EXPECT_EQ(EncodeSampleFrame(0, 17, std::vector<std::int16_t>(17), out), 0U);  // too many channels
   Bytes small(10);
   EXPECT_EQ(EncodeSampleFrame(0, 1, std::vector<std::int16_t>{1}, small), 0U);
 }
@@ -132,8 +132,9 @@ TEST(SampleFrames, FindsAFrameHiddenInsideADamagedOne) {
 }
 
 TEST(SampleFrames, RefusesImpossibleHeaders) {
-  for (const Bytes& head : {Bytes{0xA5, 0x5A, 0x02, 1, 2}, Bytes{0xA5, 0x5A, 0x01, 0, 2}, Bytes{0xA5, 0x5A, 0x01, 17, 34},
-                           Bytes{0xA5, 0x5A, 0x01, 2, 6}, Bytes{0xA5, 0x5A, 0x01, 1, 0}, Bytes{0xA5, 0x5A, 0x01, 1, 242}}) {
+  for (const Bytes& head :
+       {Bytes{0xA5, 0x5A, 0x02, 1, 2}, Bytes{0xA5, 0x5A, 0x01, 0, 2}, Bytes{0xA5, 0x5A, 0x01, 17, 34},
+        Bytes{0xA5, 0x5A, 0x01, 2, 6}, Bytes{0xA5, 0x5A, 0x01, 1, 0}, Bytes{0xA5, 0x5A, 0x01, 1, 242}}) {
     SampleFrameDecoder d;
     DecodeAll(d, head);
     EXPECT_EQ(d.counters().bad_headers, 1U);

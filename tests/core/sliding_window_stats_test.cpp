@@ -39,10 +39,10 @@ TEST(SlidingWindowStats, HandComputedSums) {
   // Stream 2, -1, 4, 3: window after all is {-1, 4, 3}.
   for (const double x : {2.0, -1.0, 4.0, 3.0}) s.Step(x);
   EXPECT_EQ(s.count(), 3U);
-  EXPECT_DOUBLE_EQ(s.Sum(), 6.0);            // -1 + 4 + 3
-  EXPECT_DOUBLE_EQ(s.SumSquares(), 26.0);    // 1 + 16 + 9
-  EXPECT_DOUBLE_EQ(s.SumAbs(), 8.0);         // 1 + 4 + 3
-  EXPECT_DOUBLE_EQ(s.SumAbsDiff(), 6.0);     // |4 - -1| + |3 - 4| = 5 + 1
+  EXPECT_DOUBLE_EQ(s.Sum(), 6.0);          // -1 + 4 + 3
+  EXPECT_DOUBLE_EQ(s.SumSquares(), 26.0);  // 1 + 16 + 9
+  EXPECT_DOUBLE_EQ(s.SumAbs(), 8.0);       // 1 + 4 + 3
+  EXPECT_DOUBLE_EQ(s.SumAbsDiff(), 6.0);   // |4 - -1| + |3 - 4| = 5 + 1
 }
 
 TEST(SlidingWindowStats, PartialWindowUsesSamplesSoFar) {
@@ -82,8 +82,8 @@ Exact Recompute(const SlidingWindowStats<K, T>& s) {
 
 void ExpectRelClose(double streamed, long double exact, const char* what) {
   const long double scale = std::fmax(std::fabs(exact), 1e-300L);
-  EXPECT_LE(std::fabs(static_cast<long double>(streamed) - exact) / scale, 1e-9L) << what << " streamed=" << streamed
-                                                                                  << " exact=" << static_cast<double>(exact);
+  EXPECT_LE(std::fabs(static_cast<long double>(streamed) - exact) / scale, 1e-9L)
+      << what << " streamed=" << streamed << " exact=" << static_cast<double>(exact);
 }
 
 // 10^7 samples with a large offset and wide dynamic range: a naive add/subtract running sum drifts
@@ -161,9 +161,9 @@ void ExpectBlockEqualsStep() {
   ASSERT_EQ(seen.size(), xs.size());
   for (std::size_t i = 0; i < xs.size(); ++i) {
     per_sample.Step(xs[i]);
-    const std::array<double, 6> want = {per_sample.Sum(), per_sample.SumSquares(), per_sample.SumAbs(),
-                                        per_sample.SumAbsDiff(), per_sample.InverseCount(),
-                                        per_sample.InverseCountMinusOne()};
+    const std::array<double, 6> want = {per_sample.Sum(),          per_sample.SumSquares(),
+                                        per_sample.SumAbs(),       per_sample.SumAbsDiff(),
+                                        per_sample.InverseCount(), per_sample.InverseCountMinusOne()};
     ASSERT_EQ(seen[i], want) << "sample " << i;
   }
   EXPECT_EQ(blocked.Sum(), per_sample.Sum());

@@ -3,7 +3,6 @@
 // 1-norms that select every Pade degree and the scaling and squaring, and hand-computed cases
 // (diagonal, nilpotent, rotation generator); the linear solve.
 #include "underfoot/core/small_matrix.hpp"
-#include "support/fixture.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,6 +11,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "support/fixture.hpp"
 
 namespace underfoot::core {
 namespace {

@@ -1,12 +1,13 @@
 // Fold assignment: a property test that grouped folds never put one group (run) in two folds, and
 // that the stratified folds spread every class.
+#include "underfoot/eval/folds.hpp"
+
 #include <gtest/gtest.h>
 
 #include <map>
 #include <set>
 
 #include "underfoot/core/random.hpp"
-#include "underfoot/eval/folds.hpp"
 
 namespace underfoot::eval {
 namespace {
@@ -14,7 +15,8 @@ namespace {
 TEST(Folds, GroupedByRunNeverSplitsARunAcrossTrainAndTest) {
   core::SplitMix64 rng(99);
   for (int trial = 0; trial < 200; ++trial) {
-    const std::size_t runs = 5 + rng.UniformIndex(80), classes = 2 + rng.UniformIndex(6), folds = 2 + rng.UniformIndex(9);
+    const std::size_t runs = 5 + rng.UniformIndex(80), classes = 2 + rng.UniformIndex(6),
+                      folds = 2 + rng.UniformIndex(9);
     // Windows of random runs; each window carries its run's id and class.
     std::vector<std::int32_t> run_label(runs);
     std::vector<std::size_t> run_size(runs, 0);

@@ -23,8 +23,8 @@ FootForceStrides MakeStrides(std::size_t per_trial) {
         s.trials.push_back(trial);
         s.stride_lengths.push_back(76);
         for (std::size_t d = 0; d < features::kNumDescriptors; ++d) {
-          const double centre = d == static_cast<std::size_t>(features::Descriptor::kWaveformLength) ? (c == 2 ? 10.0 : 0.0)
-                                                                                                     : 10.0 * c;
+          const double centre =
+              d == static_cast<std::size_t>(features::Descriptor::kWaveformLength) ? (c == 2 ? 10.0 : 0.0) : 10.0 * c;
           for (std::size_t j = 0; j < s.dim; ++j) s.features[d].push_back(centre + rng.Uniform());
         }
       }
@@ -56,7 +56,8 @@ TEST(FootForceEval, ShapesAndValuesOnSeparableData) {
   // wood (class 1) vs foam (class 0) by WL: both centred at 0, so WL is at chance-ish, not perfect.
   bool wl_imperfect = false;
   for (const auto& b : e.binary) {
-    if (b.descriptor == features::Descriptor::kWaveformLength && b.negative == "foam") wl_imperfect |= b.counts.Accuracy() < 0.9;
+    if (b.descriptor == features::Descriptor::kWaveformLength && b.negative == "foam")
+      wl_imperfect |= b.counts.Accuracy() < 0.9;
   }
   EXPECT_TRUE(wl_imperfect);
   EXPECT_DOUBLE_EQ(e.Find("rms").confusion.MeanDiagonalAccuracy(), 1.0);
@@ -101,13 +102,15 @@ TEST(FootForceEval, KAboveTheTrainingRowsOrTooManySurfacesAreClearErrors) {
   };
   auto p = SmallProtocol();
   p.ks = {3, 50};  // one-vs-one pairs train on 2 x 20 strides
-  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 50 exceeds the 40 training strides of the one-vs-one pair"), std::string::npos)
+  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 50 exceeds the 40 training strides of the one-vs-one pair"),
+            std::string::npos)
       << error_of(MakeStrides(30), p);
   p = SmallProtocol();
   p.binary_train_per_class = 25;
   p.multi_train_per_class = 15;  // one-vs-all trains on 3 x 15 strides
   p.multi_k = 46;
-  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 46 exceeds the 45 training strides of the one-vs-all protocol"), std::string::npos)
+  EXPECT_NE(error_of(MakeStrides(30), p).find("k = 46 exceeds the 45 training strides of the one-vs-all protocol"),
+            std::string::npos)
       << error_of(MakeStrides(30), p);
   FootForceStrides many = MakeStrides(30);
   for (int c = 3; c < 33; ++c) many.classes.push_back("surface" + std::to_string(c));

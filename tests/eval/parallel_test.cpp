@@ -23,7 +23,8 @@ TEST(ParallelFor, RunsEveryItemOnceAndReportsProgressInOrder) {
           EXPECT_EQ(total, seen.size());
           reported.push_back(done);
         });
-    for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i].load(), 1) << "item " << i << ", " << threads << " threads";
+    for (std::size_t i = 0; i < seen.size(); ++i)
+      EXPECT_EQ(seen[i].load(), 1) << "item " << i << ", " << threads << " threads";
     ASSERT_EQ(reported.size(), seen.size()) << threads << " threads";
     for (std::size_t k = 0; k < reported.size(); ++k) EXPECT_EQ(reported[k], k + 1);  // serialised under one lock
   }

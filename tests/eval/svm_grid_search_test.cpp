@@ -1,6 +1,8 @@
 // eval::SvmGridSearch against scikit-learn's GridSearchCV over Pipeline(StandardScaler, SVC) on the
 // same explicit folds (tools/make_svm_grid_fixture.py); the fold generator's stratification and
 // determinism; thread-count independence; errors.
+#include "underfoot/eval/svm_grid_search.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "support/fixture.hpp"
-#include "underfoot/eval/svm_grid_search.hpp"
 
 namespace underfoot::eval {
 namespace {

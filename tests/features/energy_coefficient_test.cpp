@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "underfoot/core/random.hpp"
 #include "support/fixture.hpp"
+#include "underfoot/core/random.hpp"
 
 namespace underfoot::features {
 namespace {
@@ -66,13 +66,15 @@ TEST(EnergyCoefficient, MatchesNumpy) {
   const std::size_t m = e.at("num_motors").get<std::size_t>();
   const std::size_t w = e.at("window").get<std::size_t>();
   auto all = EnergyCoefficient<double>(cur, spd, {.num_motors = static_cast<std::uint32_t>(m)});
-  auto last = EnergyCoefficient<double>(cur, spd, {.num_motors = static_cast<std::uint32_t>(m), .window_length = static_cast<std::uint32_t>(w)});
+  auto last = EnergyCoefficient<double>(
+      cur, spd, {.num_motors = static_cast<std::uint32_t>(m), .window_length = static_cast<std::uint32_t>(w)});
   ASSERT_TRUE(all.has_value() && last.has_value());
   // numpy sums pairwise, we sum compensated: both within a few ulps of the exact sums.
   EXPECT_NEAR(*all, e.at("ke_all").get<double>(), 1e-14);
   EXPECT_NEAR(*last, e.at("ke_last_window").get<double>(), 1e-14);
   auto since_reset = EnergyCoefficientStream<double, 3, 64>::Make({.num_motors = static_cast<std::uint32_t>(m)});
-  auto windowed = EnergyCoefficientStream<double, 3, 64>::Make({.num_motors = static_cast<std::uint32_t>(m), .window_length = static_cast<std::uint32_t>(w)});
+  auto windowed = EnergyCoefficientStream<double, 3, 64>::Make(
+      {.num_motors = static_cast<std::uint32_t>(m), .window_length = static_cast<std::uint32_t>(w)});
   ASSERT_TRUE(since_reset.has_value() && windowed.has_value());
   double worst = 0.0;
   const std::span<const double> cs(cur), ss(spd);
@@ -103,7 +105,8 @@ TEST(EnergyCoefficient, StreamingEqualsBatch) {
     ASSERT_TRUE(s.has_value());
     for (std::size_t k = 0; k < n; ++k) {
       const double streamed = s->Step(cs.subspan(k * m, m), ss.subspan(k * m, m));
-      auto batch = EnergyCoefficient<double>(cs.first((k + 1) * m), ss.first((k + 1) * m), {.window_length = static_cast<std::uint32_t>(window)});
+      auto batch = EnergyCoefficient<double>(cs.first((k + 1) * m), ss.first((k + 1) * m),
+                                             {.window_length = static_cast<std::uint32_t>(window)});
       ASSERT_TRUE(batch.has_value());
       if (window == 0) {
         EXPECT_EQ(streamed, *batch) << k;  // the same compensated sums of the same terms

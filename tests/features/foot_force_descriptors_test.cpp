@@ -32,7 +32,7 @@ TEST(FootForceDescriptors, NegativeValuesUseAbsoluteValues) {
   const auto s = Window({-2, 2}, 2);
   EXPECT_DOUBLE_EQ(ComputeDescriptor(s, Descriptor::kMav), 2.0);
   EXPECT_DOUBLE_EQ(ComputeDescriptor(s, Descriptor::kWaveformLength), 4.0);
-  EXPECT_DOUBLE_EQ(ComputeDescriptor(s, Descriptor::kVar), 8.0);  // (4 + 4) / 1
+  EXPECT_DOUBLE_EQ(ComputeDescriptor(s, Descriptor::kVar), 8.0);              // (4 + 4) / 1
   EXPECT_DOUBLE_EQ(ComputeDescriptor(s, Descriptor::kCentredVariance), 8.0);  // mean 0
 }
 

@@ -19,16 +19,15 @@
 #include <cstdint>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "underfoot/core/impact_pad_frames.hpp"
 #include "support/fixture.hpp"
+#include "underfoot/core/impact_pad_frames.hpp"
 
 namespace underfoot::features {
 namespace {
@@ -126,7 +125,8 @@ Segment Generate(const nlohmann::json& fixture_case, bool tactile_load = true, b
       double v = num(tp, "base_kpa") + num(tp, "cell_step_kpa") * c;
       v += num(tp, "drift_step_kpa_per_s") * (c - num(tp, "drift_center_cell")) * (t - t0);
       if (tactile_load)
-        v += tp.at("load_kpa").at(cell).get<double>() * e * (1.0 + tp.at("load_skew").at(cell).get<double>() * (2.0 * u - 1.0));
+        v += tp.at("load_kpa").at(cell).get<double>() * e *
+             (1.0 + tp.at("load_skew").at(cell).get<double>() * (2.0 * u - 1.0));
       if (tactile_noise) v += num(tp, "noise_kpa") * std::sin(k * k * num(tp, "noise_mult") + c);
       f.tactile_kpa[cell] = static_cast<float>(v);
     }
@@ -136,7 +136,8 @@ Segment Generate(const nlohmann::json& fixture_case, bool tactile_load = true, b
       double v = ac.at("base_g").at(axis).get<double>();
       v += num(ac, "wobble_g") * std::sin(two_pi * ac.at("wobble_hz").at(axis).get<double>() * t + a);
       v += num(ac, "noise_g") * std::sin(k * k * num(ac, "noise_mult") + num(ac, "noise_phase") + a);
-      v += ac.at("pulse_g").at(axis).get<double>() * std::exp(-(d * d)) * std::sin(two_pi * num(ac, "pulse_hz") * (t - s.onset_s));
+      v += ac.at("pulse_g").at(axis).get<double>() * std::exp(-(d * d)) *
+           std::sin(two_pi * num(ac, "pulse_hz") * (t - s.onset_s));
       v += ac.at("load_g").at(axis).get<double>() * e;
       f.accel_g[axis] = static_cast<float>(v);
     }
@@ -251,9 +252,11 @@ TEST(ImpactPadFeatures, FixtureConfigIsValidAndSegmentsAreRebuiltBitForBit) {
     for (const auto& smp : g.at("slow_samples")) {
       const auto i = smp.at("i").get<std::size_t>();
       for (std::size_t c = 0; c < core::kImpactPadTactileCells; ++c)
-        EXPECT_EQ(static_cast<double>(s.slow[i].tactile_kpa[c]), smp.at("tactile_kpa").at(c).get<double>()) << name << " slow " << i;
+        EXPECT_EQ(static_cast<double>(s.slow[i].tactile_kpa[c]), smp.at("tactile_kpa").at(c).get<double>())
+            << name << " slow " << i;
       for (std::size_t a = 0; a < 3; ++a)
-        EXPECT_EQ(static_cast<double>(s.slow[i].accel_g[a]), smp.at("accel_g").at(a).get<double>()) << name << " slow " << i;
+        EXPECT_EQ(static_cast<double>(s.slow[i].accel_g[a]), smp.at("accel_g").at(a).get<double>())
+            << name << " slow " << i;
     }
     for (const auto& smp : g.at("fast_samples")) {
       const auto j = smp.at("j").get<std::size_t>();
@@ -314,9 +317,9 @@ TEST(ImpactPadFeatures, EveryFeatureMatchesNumpyScipy) {
       }
     }
     for (std::size_t b = 0; b < kImpactSensorCount; ++b)
-      std::cout << "[impact-pad parity] " << case_name << " " << kImpactSensorNames[b] << ": worst |diff| " << worst_abs[b]
-                << ", worst rel " << worst_rel[b] << ", worst band |diff log10| " << worst_band[b] << "; closest to its tolerance: " << worst_of_tol_name[b] << " at "
-                << worst_of_tol[b] << " of it\n";
+      std::cout << "[impact-pad parity] " << case_name << " " << kImpactSensorNames[b] << ": worst |diff| "
+                << worst_abs[b] << ", worst rel " << worst_rel[b] << ", worst band |diff log10| " << worst_band[b]
+                << "; closest to its tolerance: " << worst_of_tol_name[b] << " at " << worst_of_tol[b] << " of it\n";
   }
   // The computer keeps no state between segments: the main case again gives the same bits.
   const Segment s = Generate(Case("main"));
@@ -336,15 +339,18 @@ std::span<const double> Block(const std::array<double, kImpactPadFeatureCount>& 
   return {out.data() + b, e - b};
 }
 
-void ExpectOnlyBlockWritten(const std::array<double, kImpactPadFeatureCount>& out, ImpactSensor sensor, const char* what) {
+void ExpectOnlyBlockWritten(const std::array<double, kImpactPadFeatureCount>& out, ImpactSensor sensor,
+                            const char* what) {
   for (std::size_t k = 0; k < kImpactPadFeatureCount; ++k) {
-    if (ImpactFeatureSensor(k) == sensor) EXPECT_NE(out[k], kSentinel) << what << " " << ImpactPadFeatureNames()[k];
-    else EXPECT_EQ(out[k], kSentinel) << what << " " << ImpactPadFeatureNames()[k];
+    if (ImpactFeatureSensor(k) == sensor)
+      EXPECT_NE(out[k], kSentinel) << what << " " << ImpactPadFeatureNames()[k];
+    else
+      EXPECT_EQ(out[k], kSentinel) << what << " " << ImpactPadFeatureNames()[k];
   }
 }
 
-constexpr std::array<ImpactSensor, kImpactSensorCount> kSensors = {ImpactSensor::kTactile, ImpactSensor::kAcoustic,
-                                                                   ImpactSensor::kAccelerometer, ImpactSensor::kCapacitive};
+constexpr std::array<ImpactSensor, kImpactSensorCount> kSensors = {
+    ImpactSensor::kTactile, ImpactSensor::kAcoustic, ImpactSensor::kAccelerometer, ImpactSensor::kCapacitive};
 
 TEST(ImpactPadCorruption, ZerosWriteOnlyTheirBlockWithTheZeroSignalValues) {
   const Segment s = Generate(Case("main"));
@@ -513,7 +519,8 @@ TEST(ImpactPadFeatures, TactileLinearDriftAloneDetrendsToZero) {
   // Compare with the loaded case: these are ~1e-6 of the real features.
   std::array<double, kImpactPadFeatureCount> loaded{};
   computer.Compute(Generate(Case("main")).View(), loaded);
-  EXPECT_GT(loaded[static_cast<std::size_t>(std::find(names.begin(), names.end(), "tactile.sum.max") - names.begin())], 10.0);
+  EXPECT_GT(loaded[static_cast<std::size_t>(std::find(names.begin(), names.end(), "tactile.sum.max") - names.begin())],
+            10.0);
 
   // Skewness, kurtosis and t80 of the rounding residue are shape statistics of noise (not 0: only
   // an exactly constant window gets the 0 convention); they still agree with scipy on the same

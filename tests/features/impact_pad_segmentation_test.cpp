@@ -196,7 +196,8 @@ TEST(ImpactPadSegmentation, BadFramesAreRefusedWithTheirIndex) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fast frame 0"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(ImpactPadStream(ImpactPadFeatureConfig{}, 2.0), std::invalid_argument);  // history shorter than a contact
+  EXPECT_THROW(ImpactPadStream(ImpactPadFeatureConfig{}, 2.0),
+               std::invalid_argument);  // history shorter than a contact
 }
 
 }  // namespace

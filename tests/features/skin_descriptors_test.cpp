@@ -1,6 +1,8 @@
 // features/skin_descriptors.hpp: the Kaboli 2015 descriptor vector against numpy
 // (tools/make_skin_descriptor_fixture.py), a hand-computed record, selections of the published
 // descriptor sets, streaming equal to batch bit for bit, and errors.
+#include "underfoot/features/skin_descriptors.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "support/fixture.hpp"
-#include "underfoot/features/skin_descriptors.hpp"
 
 namespace underfoot::features {
 namespace {
@@ -101,7 +102,8 @@ TEST(SkinDescriptors, StreamEqualsBatchBitForBit) {
                   slice.begin() + static_cast<std::ptrdiff_t>(ch * window));
     }
     std::vector<double> batch(24);
-    ASSERT_TRUE(ComputeSkinDescriptors<double>(std::span<const double>(slice), window, layout, std::span<double>(batch)));
+    ASSERT_TRUE(
+        ComputeSkinDescriptors<double>(std::span<const double>(slice), window, layout, std::span<double>(batch)));
     const auto s = stream.Descriptors();
     ASSERT_EQ(s.size(), batch.size());
     for (std::size_t i = 0; i < batch.size(); ++i) EXPECT_EQ(s[i], batch[i]) << "window " << windows << " value " << i;
@@ -134,7 +136,8 @@ TEST(SkinDescriptors, BadInputIsRefusedWithAReason) {
   EXPECT_NE(msg(r2).find("at least 3 samples"), std::string::npos) << msg(r2);
   // Output too small.
   std::vector<double> small(11);
-  auto r3 = ComputeSkinDescriptors<double>(std::span<const double>(data), 10, SkinLayout{1, 1}, std::span<double>(small));
+  auto r3 =
+      ComputeSkinDescriptors<double>(std::span<const double>(data), 10, SkinLayout{1, 1}, std::span<double>(small));
   EXPECT_NE(msg(r3).find("out must hold"), std::string::npos) << msg(r3);
   // NaN and infinity.
   for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {

@@ -48,11 +48,16 @@ double BatchDescriptor(const std::vector<double>& x, std::size_t t, std::size_t 
     if (k > start) wl += std::fabs(x[k] - x[k - 1]);
   }
   switch (d) {
-    case Descriptor::kRms: return std::sqrt(sq / m);
-    case Descriptor::kMav: return ab / m;
-    case Descriptor::kVar: return m < 2 ? 0 : sq / (m - 1);
-    case Descriptor::kWaveformLength: return wl;
-    case Descriptor::kCentredVariance: return m < 2 ? 0 : (sq - sum * sum / m) / (m - 1);
+    case Descriptor::kRms:
+      return std::sqrt(sq / m);
+    case Descriptor::kMav:
+      return ab / m;
+    case Descriptor::kVar:
+      return m < 2 ? 0 : sq / (m - 1);
+    case Descriptor::kWaveformLength:
+      return wl;
+    case Descriptor::kCentredVariance:
+      return m < 2 ? 0 : (sq - sum * sum / m) / (m - 1);
   }
   return 0;
 }
@@ -152,7 +157,9 @@ TEST(StrideFeatureExtractor, QuantisedOutputIsEightBit) {
   auto ex = std::make_unique<Extractor>(Extractor::Make(cfg).value());
   std::size_t checked = 0;
   for (std::size_t t = 0; t < tr.left.size(); ++t) {
-    if (ex->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t])) != core::StrideEvent::kStrideAccepted) continue;
+    if (ex->Step(static_cast<std::int32_t>(tr.left[t]), static_cast<std::int32_t>(tr.right[t])) !=
+        core::StrideEvent::kStrideAccepted)
+      continue;
     for (std::size_t di = 0; di < kNumDescriptors; ++di) {
       for (const double v : ex->Features(static_cast<Descriptor>(di))) {
         EXPECT_GE(v, 0.0);

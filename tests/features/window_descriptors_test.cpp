@@ -15,13 +15,12 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <string_view>
 #include <type_traits>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/random.hpp"
 
@@ -33,14 +32,19 @@ namespace underfoot::features {
 namespace {
 
 // The 13 stats that need no spectral configuration, in enum order.
-constexpr std::array<WindowStat, 13> kTimeStats = {
-    WindowStat::kMean,           WindowStat::kStd,
-    WindowStat::kMin,            WindowStat::kMax,
-    WindowStat::kRms,            WindowStat::kMav,
-    WindowStat::kWaveformLength, WindowStat::kSkewness,
-    WindowStat::kKurtosis,       WindowStat::kZeroCrossingRate,
-    WindowStat::kHjorthActivity, WindowStat::kHjorthMobility,
-    WindowStat::kHjorthComplexity};
+constexpr std::array<WindowStat, 13> kTimeStats = {WindowStat::kMean,
+                                                   WindowStat::kStd,
+                                                   WindowStat::kMin,
+                                                   WindowStat::kMax,
+                                                   WindowStat::kRms,
+                                                   WindowStat::kMav,
+                                                   WindowStat::kWaveformLength,
+                                                   WindowStat::kSkewness,
+                                                   WindowStat::kKurtosis,
+                                                   WindowStat::kZeroCrossingRate,
+                                                   WindowStat::kHjorthActivity,
+                                                   WindowStat::kHjorthMobility,
+                                                   WindowStat::kHjorthComplexity};
 
 const nlohmann::json& Fixture() {
   static const nlohmann::json j = [] {
@@ -78,14 +82,18 @@ double Tolerance(WindowStat s, double want, double rms, std::size_t n, double re
   switch (s) {
     case WindowStat::kMean:
     case WindowStat::kMin:
-    case WindowStat::kMax: return rel * std::max(std::fabs(want), rms);
-    case WindowStat::kSkewness: return rel * std::max(std::fabs(want), 1.0);
-    case WindowStat::kKurtosis: return rel * std::max(std::fabs(want), 3.0);
+    case WindowStat::kMax:
+      return rel * std::max(std::fabs(want), rms);
+    case WindowStat::kSkewness:
+      return rel * std::max(std::fabs(want), 1.0);
+    case WindowStat::kKurtosis:
+      return rel * std::max(std::fabs(want), 3.0);
     case WindowStat::kZeroCrossingRate:
       // The same count in double and float (no fixture sample lies within a float rounding of its
       // window mean); in float only the division count / (n - 1) rounds.
       return rel > 1e-9 ? 0.5 / static_cast<double>(n - 1) : 0.0;  // less than one crossing
-    default: return rel * std::fabs(want);
+    default:
+      return rel * std::fabs(want);
   }
 }
 
@@ -93,9 +101,20 @@ double Tolerance(WindowStat s, double want, double rms, std::size_t n, double re
 // Names
 
 TEST(WindowDescriptorNames, RoundTripAndRecipeSpelling) {
-  const std::array<std::string_view, kNumWindowStats> expected = {
-      "mean", "std", "min", "max", "rms", "mav", "wl", "skewness", "kurtosis", "zcr",
-      "hjorth_activity", "hjorth_mobility", "hjorth_complexity", "spectral_centroid"};
+  const std::array<std::string_view, kNumWindowStats> expected = {"mean",
+                                                                  "std",
+                                                                  "min",
+                                                                  "max",
+                                                                  "rms",
+                                                                  "mav",
+                                                                  "wl",
+                                                                  "skewness",
+                                                                  "kurtosis",
+                                                                  "zcr",
+                                                                  "hjorth_activity",
+                                                                  "hjorth_mobility",
+                                                                  "hjorth_complexity",
+                                                                  "spectral_centroid"};
   for (std::size_t i = 0; i < kNumWindowStats; ++i) {
     const auto s = static_cast<WindowStat>(i);
     EXPECT_EQ(WindowStatName(s), expected[i]);
@@ -139,8 +158,7 @@ TEST(WindowDescriptorParity, TimeStatsMatchNumpyInDouble) {
     for (std::size_t i = 0; i < kTimeStats.size(); ++i) {
       const std::string name(WindowStatName(kTimeStats[i]));
       const double want = w.at("stats").at(name).get<double>();
-      EXPECT_NEAR(out[i], want, Tolerance(kTimeStats[i], want, rms, x.size(), 1e-12))
-          << w.at("name") << " " << name;
+      EXPECT_NEAR(out[i], want, Tolerance(kTimeStats[i], want, rms, x.size(), 1e-12)) << w.at("name") << " " << name;
     }
   }
 }
@@ -152,11 +170,19 @@ TEST(WindowDescriptorParity, SingleFunctionsEqualComputeWindowStatsBitForBit) {
     const std::span<const double> x(xv);
     std::array<double, kTimeStats.size()> out{};
     ASSERT_TRUE(ComputeWindowStats<double>(x, kTimeStats, out));
-    const std::array<core::Expected<double>, kTimeStats.size()> single = {
-        Mean(x),           StandardDeviation(x), Minimum(x),        Maximum(x),
-        RootMeanSquare(x), MeanAbsoluteValue(x), WaveformLength(x), Skewness(x),
-        Kurtosis(x),       ZeroCrossingRate(x),  HjorthActivity(x), HjorthMobility(x),
-        HjorthComplexity(x)};
+    const std::array<core::Expected<double>, kTimeStats.size()> single = {Mean(x),
+                                                                          StandardDeviation(x),
+                                                                          Minimum(x),
+                                                                          Maximum(x),
+                                                                          RootMeanSquare(x),
+                                                                          MeanAbsoluteValue(x),
+                                                                          WaveformLength(x),
+                                                                          Skewness(x),
+                                                                          Kurtosis(x),
+                                                                          ZeroCrossingRate(x),
+                                                                          HjorthActivity(x),
+                                                                          HjorthMobility(x),
+                                                                          HjorthComplexity(x)};
     for (std::size_t i = 0; i < kTimeStats.size(); ++i) {
       ASSERT_TRUE(single[i]) << WindowStatName(kTimeStats[i]);
       EXPECT_EQ(std::memcmp(&*single[i], &out[i], sizeof(double)), 0)
@@ -228,8 +254,7 @@ TEST(WindowDescriptorParity, FloatInstantiationWithinFloatTolerance) {
     for (std::size_t i = 0; i < kTimeStats.size(); ++i) {
       const std::string name(WindowStatName(kTimeStats[i]));
       const double want = w.at("stats").at(name).get<double>();
-      EXPECT_NEAR(out[i], want, Tolerance(kTimeStats[i], want, rms, x.size(), 2e-5))
-          << w.at("name") << " " << name;
+      EXPECT_NEAR(out[i], want, Tolerance(kTimeStats[i], want, rms, x.size(), 2e-5)) << w.at("name") << " " << name;
     }
     const double fs = w.at("sample_rate_hz").get<double>();
     for (const auto& spec : w.at("spectral")) {
@@ -289,9 +314,7 @@ std::array<double, kTimeStats.size()> AllTime(std::span<const double> x) {
   return out;
 }
 
-double At(const std::array<double, kTimeStats.size()>& v, WindowStat s) {
-  return v[static_cast<std::size_t>(s)];
-}
+double At(const std::array<double, kTimeStats.size()>& v, WindowStat s) { return v[static_cast<std::size_t>(s)]; }
 
 // x = {1, 2, 3, 4}: mean 2.5, centred {-1.5, -0.5, 0.5, 1.5}; m2 = 1.25, m3 = 0,
 // m4 = (2 * 5.0625 + 2 * 0.0625) / 4 = 2.5625, kurtosis = 2.5625 / 1.5625 - 3 = -1.36;
@@ -367,9 +390,8 @@ TEST(WindowDescriptorHand, ConstantWindowConvention) {
   const auto v = AllTime(x);
   EXPECT_EQ(At(v, WindowStat::kMean), 9.81);
   for (const WindowStat s : {WindowStat::kStd, WindowStat::kSkewness, WindowStat::kKurtosis,
-                             WindowStat::kZeroCrossingRate, WindowStat::kHjorthActivity,
-                             WindowStat::kHjorthMobility, WindowStat::kHjorthComplexity,
-                             WindowStat::kWaveformLength}) {
+                             WindowStat::kZeroCrossingRate, WindowStat::kHjorthActivity, WindowStat::kHjorthMobility,
+                             WindowStat::kHjorthComplexity, WindowStat::kWaveformLength}) {
     EXPECT_EQ(At(v, s), 0.0) << WindowStatName(s);
   }
   std::vector<Complex<double>> scratch(256);
@@ -387,9 +409,8 @@ TEST(WindowDescriptorHand, ConstantWindowConvention) {
 // A single sample: the stats that need no difference are defined.
 TEST(WindowDescriptorHand, SingleSample) {
   const std::array<double, 1> x = {-3.0};
-  const std::array<WindowStat, 7> which = {WindowStat::kMean, WindowStat::kStd, WindowStat::kMin,
-                                           WindowStat::kMax,  WindowStat::kRms, WindowStat::kMav,
-                                           WindowStat::kKurtosis};
+  const std::array<WindowStat, 7> which = {WindowStat::kMean, WindowStat::kStd, WindowStat::kMin,     WindowStat::kMax,
+                                           WindowStat::kRms,  WindowStat::kMav, WindowStat::kKurtosis};
   std::array<double, 7> out{};
   ASSERT_TRUE(ComputeWindowStats<double>(x, which, out));
   EXPECT_EQ(out, (std::array<double, 7>{-3, 0, -3, -3, 3, 3, 0}));
@@ -495,9 +516,10 @@ TEST(WindowDescriptorFft, PowerSpectrumMatchesNaiveDft) {
         mean /= static_cast<double>(n);
         std::vector<Complex<double>> padded(nfft, Complex<double>{0, 0});
         for (std::size_t i = 0; i < n; ++i) {
-          const double w = window == SpectralWindow::kHann
-                               ? 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n))
-                               : 1.0;
+          const double w =
+              window == SpectralWindow::kHann
+                  ? 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n))
+                  : 1.0;
           padded[i].re = (x[i] - mean) * w;
         }
         const auto ref = NaiveDft(padded);
@@ -537,7 +559,8 @@ TEST(WindowDescriptorFft, AutomaticNfft) {
 // the Nyquist bin; bands tiling [0, fs/2] sum to the total power.
 TEST(WindowDescriptorFft, BandBinConvention) {
   std::vector<double> x(64);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::cos(2.0 * std::numbers::pi * 16.0 * static_cast<double>(i) / 64.0);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] = std::cos(2.0 * std::numbers::pi * 16.0 * static_cast<double>(i) / 64.0);
   std::vector<Complex<double>> scratch(64);
   const SpectralConfig cfg{.sample_rate_hz = 64.0, .nfft = 64};
   const std::array<FrequencyBand, 3> bands = {{{10.0, 16.0}, {16.0, 20.0}, {20.0, 32.0}}};
@@ -644,11 +667,13 @@ TEST(WindowDescriptorFft, SpectralScratchReuseIsBitIdenticalToFreshScratch) {
 // Centroid of a tone: its frequency; of two tones of equal power: their midpoint.
 TEST(WindowDescriptorFft, CentroidOfTones) {
   std::vector<double> x(128);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(2.0 * std::numbers::pi * 10.0 * static_cast<double>(i) / 128.0);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] = std::sin(2.0 * std::numbers::pi * 10.0 * static_cast<double>(i) / 128.0);
   std::vector<Complex<double>> scratch(128);
   const SpectralConfig cfg{.sample_rate_hz = 128.0, .nfft = 128};
   EXPECT_NEAR(*SpectralCentroid<double>(x, cfg, scratch), 10.0, 1e-10);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] += std::sin(2.0 * std::numbers::pi * 30.0 * static_cast<double>(i) / 128.0);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] += std::sin(2.0 * std::numbers::pi * 30.0 * static_cast<double>(i) / 128.0);
   EXPECT_NEAR(*SpectralCentroid<double>(x, cfg, scratch), 20.0, 1e-10);
 }
 
@@ -741,8 +766,7 @@ TEST(WindowDescriptorErrors, OutputsAndWhich) {
   ExpectError(ComputeWindowStats<double>(x, centroid, small).error(), "spectral_centroid needs");
   // Without the centroid the spectral configuration is not looked at.
   std::vector<Complex<double>> none;
-  EXPECT_TRUE(ComputeWindowStats<double>(x, std::span<const WindowStat>(two).first(1), small,
-                                         SpectralConfig{}, none));
+  EXPECT_TRUE(ComputeWindowStats<double>(x, std::span<const WindowStat>(two).first(1), small, SpectralConfig{}, none));
 }
 
 TEST(WindowDescriptorErrors, SpectralConfiguration) {
@@ -760,8 +784,7 @@ TEST(WindowDescriptorErrors, SpectralConfiguration) {
   ExpectError(centroid({.sample_rate_hz = 100.0, .nfft = 256, .window = static_cast<SpectralWindow>(7)}).error(),
               "SpectralConfig.window");
   std::vector<Complex<double>> small(255);
-  ExpectError(SpectralCentroid<double>(x, {.sample_rate_hz = 100.0, .nfft = 256}, small).error(),
-              "scratch must hold");
+  ExpectError(SpectralCentroid<double>(x, {.sample_rate_hz = 100.0, .nfft = 256}, small).error(), "scratch must hold");
   const std::array<double, 1> one = {1.0};
   ExpectError(SpectralCentroid<double>(one, {.sample_rate_hz = 100.0, .nfft = 1}, scratch).error(), "nfft");
   EXPECT_TRUE(SpectralCentroid<double>(one, {.sample_rate_hz = 100.0, .nfft = 2}, scratch));
@@ -868,7 +891,8 @@ void ExpectSubsetsEqualTheFullSet(std::span<const T> x, const std::vector<Window
     const auto r = ComputeWindowStats<T>(x, one, std::span<T>(&v, 1));
     ASSERT_TRUE(r) << what << " " << WindowStatName(s) << ": " << r.error().message;
     const T want = full_of(s);
-    EXPECT_EQ(std::memcmp(&v, &want, sizeof(T)), 0) << what << " " << WindowStatName(s) << " alone: " << v << " vs " << want;
+    EXPECT_EQ(std::memcmp(&v, &want, sizeof(T)), 0)
+        << what << " " << WindowStatName(s) << " alone: " << v << " vs " << want;
   }
   // Every pair, and random subsets (random order, repeats allowed).
   std::vector<std::vector<WindowStat>> subsets;
@@ -886,8 +910,8 @@ void ExpectSubsetsEqualTheFullSet(std::span<const T> x, const std::vector<Window
     ASSERT_TRUE(r) << what << ": " << r.error().message;
     for (std::size_t i = 0; i < sub.size(); ++i) {
       const T want = full_of(sub[i]);
-      EXPECT_EQ(std::memcmp(&got[i], &want, sizeof(T)), 0) << what << " " << WindowStatName(sub[i]) << " in a subset of "
-                                                           << sub.size();
+      EXPECT_EQ(std::memcmp(&got[i], &want, sizeof(T)), 0)
+          << what << " " << WindowStatName(sub[i]) << " in a subset of " << sub.size();
     }
   }
 }
@@ -907,9 +931,7 @@ TEST(WindowDescriptorPlans, EachStatisticAndEverySubsetHasTheBitsOfTheFullSetDou
   ExpectPlansKeepTheBits<double>();
 }
 
-TEST(WindowDescriptorPlans, EachStatisticAndEverySubsetHasTheBitsOfTheFullSetFloat) {
-  ExpectPlansKeepTheBits<float>();
-}
+TEST(WindowDescriptorPlans, EachStatisticAndEverySubsetHasTheBitsOfTheFullSetFloat) { ExpectPlansKeepTheBits<float>(); }
 
 TEST(WindowDescriptorPlans, SpectralCentroidWithFewOrManyStatisticsKeepsItsBits) {
   const SpectralConfig cfg{.sample_rate_hz = 100.0, .window = SpectralWindow::kHann};
@@ -920,9 +942,10 @@ TEST(WindowDescriptorPlans, SpectralCentroidWithFewOrManyStatisticsKeepsItsBits)
       all.push_back(WindowStat::kSpectralCentroid);
       std::vector<double> full(all.size());
       ASSERT_TRUE(ComputeWindowStats<double>(w, all, full, cfg, scratch));
-      for (const auto& sub : std::vector<std::vector<WindowStat>>{{WindowStat::kSpectralCentroid},
-                                                                  {WindowStat::kMin, WindowStat::kSpectralCentroid},
-                                                                  {WindowStat::kRms, WindowStat::kSpectralCentroid, WindowStat::kStd}}) {
+      for (const auto& sub :
+           std::vector<std::vector<WindowStat>>{{WindowStat::kSpectralCentroid},
+                                                {WindowStat::kMin, WindowStat::kSpectralCentroid},
+                                                {WindowStat::kRms, WindowStat::kSpectralCentroid, WindowStat::kStd}}) {
         std::vector<double> got(sub.size());
         ASSERT_TRUE(ComputeWindowStats<double>(w, sub, got, cfg, scratch));
         const std::size_t at = sub.size() == 3 ? 1 : sub.size() - 1;  // where spectral_centroid is
@@ -941,8 +964,8 @@ void ExpectOneRefusalRule(const std::vector<T>& x, bool refused, const std::stri
   const auto check = [&](std::span<const WindowStat> which, const std::string& label) {
     std::vector<T> out(which.size());
     const auto r = ComputeWindowStats<T>(x, which, out);
-    const bool finite_refusal =
-        !r && std::string_view(r.error().message) == "x must be finite (a sample is NaN or infinite, or the sums overflow)";
+    const bool finite_refusal = !r && std::string_view(r.error().message) ==
+                                          "x must be finite (a sample is NaN or infinite, or the sums overflow)";
     EXPECT_EQ(finite_refusal, refused) << what << ", " << label << ": " << (r ? "accepted" : r.error().message);
   };
   check(all, "the full set");
@@ -968,7 +991,8 @@ void ExpectRefusalRuleCases() {
       for (const T bad : {nan, inf, -inf}) {
         std::vector<T> x(n, T(1.5));
         x[at] = bad;
-        ExpectOneRefusalRule<T>(x, true, "n = " + std::to_string(n) + ", " + std::to_string(bad) + " at " + std::to_string(at));
+        ExpectOneRefusalRule<T>(x, true,
+                                "n = " + std::to_string(n) + ", " + std::to_string(bad) + " at " + std::to_string(at));
       }
     }
   }
@@ -1025,9 +1049,9 @@ TEST(WindowDescriptorPlans, ManyWindowsAtOnceEqualOneWindowAtATime) {
   ExpectManyWindowsEqualOneByOne<double>(256, 128, 37, 1);  // the benchmark's windows; 37 = 4 * 8 + 5
   ExpectManyWindowsEqualOneByOne<double>(1, 1, 20, 2);
   ExpectManyWindowsEqualOneByOne<double>(2, 1, 17, 3);
-  ExpectManyWindowsEqualOneByOne<double>(3, 3, 16, 4);      // rows of a matrix
-  ExpectManyWindowsEqualOneByOne<double>(64, 100, 9, 5);    // hop > length: gaps
-  ExpectManyWindowsEqualOneByOne<double>(170, 85, 7, 6);    // fewer windows than a lane group
+  ExpectManyWindowsEqualOneByOne<double>(3, 3, 16, 4);    // rows of a matrix
+  ExpectManyWindowsEqualOneByOne<double>(64, 100, 9, 5);  // hop > length: gaps
+  ExpectManyWindowsEqualOneByOne<double>(170, 85, 7, 6);  // fewer windows than a lane group
   ExpectManyWindowsEqualOneByOne<double>(5, 2, 0, 7);
   ExpectManyWindowsEqualOneByOne<float>(256, 128, 21, 8);
   ExpectManyWindowsEqualOneByOne<float>(3, 1, 11, 9);
@@ -1091,7 +1115,8 @@ TEST(WindowDescriptorPlans, ManyWindowsReportTheFirstBadWindow) {
   for (std::size_t i = 0; i < x.size(); ++i) x[i] += 0.001 * static_cast<double>(i % 7);
   const WindowGrid grid{.length = 16, .hop = 8, .count = 41};
   for (const std::size_t bad_at : {std::size_t{0}, std::size_t{77}, std::size_t{300}, x.size() - 1}) {
-    for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e200}) {
+    for (const double bad :
+         {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e200}) {
       std::vector<double> y = x;
       y[bad_at] = bad;
       const std::size_t first = bad_at < 16 ? 0 : (bad_at - 16) / 8 + 1;  // the first window holding it
@@ -1105,7 +1130,8 @@ TEST(WindowDescriptorPlans, ManyWindowsReportTheFirstBadWindow) {
         EXPECT_STREQ(r.error().message, "x must be finite (a sample is NaN or infinite, or the sums overflow)");
         double v = 0;
         for (std::size_t k = 0; k < first; ++k) {
-          ASSERT_TRUE(ComputeWindowStats<double>(std::span<const double>(y.data() + k * 8, 16), one, std::span<double>(&v, 1)));
+          ASSERT_TRUE(
+              ComputeWindowStats<double>(std::span<const double>(y.data() + k * 8, 16), one, std::span<double>(&v, 1)));
           EXPECT_EQ(std::memcmp(&v, &out[k], sizeof(double)), 0) << "window " << k << " before the bad one";
         }
       }
@@ -1121,12 +1147,18 @@ TEST(WindowDescriptorPlans, ManyWindowsErrors) {
   const std::array<WindowStat, 1> centroid = {WindowStat::kSpectralCentroid};
   std::size_t failed = 7;
   EXPECT_EQ(*ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 0}, mean, out), 0U);
-  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 0, .hop = 1, .count = 2}, mean, out).error(), "x must not be empty");
-  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 0, .count = 2}, mean, out).error(), "grid.hop must be >= 1");
-  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 11, .hop = 1, .count = 1}, mean, out).error(), "x is shorter");
-  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 5}, mean, out).error(), "x is shorter");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 0, .hop = 1, .count = 2}, mean, out).error(),
+              "x must not be empty");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 0, .count = 2}, mean, out).error(),
+              "grid.hop must be >= 1");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 11, .hop = 1, .count = 1}, mean, out).error(),
+              "x is shorter");
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 5}, mean, out).error(),
+              "x is shorter");
   EXPECT_TRUE(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, mean, out));
-  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, mean, std::span<double>(out.data(), 3)).error(),
+  ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 4, .hop = 2, .count = 4}, mean,
+                                                  std::span<double>(out.data(), 3))
+                  .error(),
               "out must hold");
   ExpectError(ComputeWindowStatsOfWindows<double>(x, {.length = 1, .hop = 1, .count = 10}, wl, out, &failed).error(),
               "wl needs a window of at least 2");

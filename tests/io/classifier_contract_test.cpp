@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "underfoot/core/random.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
-#include "underfoot/io/classifier_file.hpp"
 
 namespace underfoot::models::train {
 namespace {
@@ -160,8 +160,9 @@ class ClassifierContract : public ::testing::Test {
   Problem problem_;
 };
 
-using AllClassifiers = ::testing::Types<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier, MlpClassifier,
-                                        LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
+using AllClassifiers =
+    ::testing::Types<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier, MlpClassifier,
+                     LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
 TYPED_TEST_SUITE(ClassifierContract, AllClassifiers);
 
 TYPED_TEST(ClassifierContract, FitsAndPredictsConsistently) {

@@ -38,18 +38,24 @@ TEST(FootForceCsv, ErrorsNameFileLineAndColumn) {
   EXPECT_EQ(ErrorOf("time,left,right\n0,1,2\n"),
             "walk.csv:1: expected the header 'time_s,left,right,label,trial', found 'time,left,right'");
   EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood\n"), "walk.csv:2: expected 5 columns (time_s,left,right,label,trial), found 4");
-  EXPECT_EQ(ErrorOf(h + "0.00,abc,2,wood,0\n"), "walk.csv:2:6: column 'left': expected an integer ADC count 0..1023, found 'abc'");
-  EXPECT_EQ(ErrorOf(h + "0.00,1,1024,wood,0\n"), "walk.csv:2:8: column 'right': expected an integer ADC count 0..1023, found '1024'");
-  EXPECT_EQ(ErrorOf(h + "nan,1,2,wood,0\n"), "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'nan'");
-  EXPECT_EQ(ErrorOf(h + "inf,1,2,wood,0\n"), "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'inf'");
+  EXPECT_EQ(ErrorOf(h + "0.00,abc,2,wood,0\n"),
+            "walk.csv:2:6: column 'left': expected an integer ADC count 0..1023, found 'abc'");
+  EXPECT_EQ(ErrorOf(h + "0.00,1,1024,wood,0\n"),
+            "walk.csv:2:8: column 'right': expected an integer ADC count 0..1023, found '1024'");
+  EXPECT_EQ(ErrorOf(h + "nan,1,2,wood,0\n"),
+            "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'nan'");
+  EXPECT_EQ(ErrorOf(h + "inf,1,2,wood,0\n"),
+            "walk.csv:2:1: column 'time_s': expected a finite time in seconds, found 'inf'");
   EXPECT_EQ(ErrorOf(h + "0.00,1,2,wo od,0\n"),
             "walk.csv:2:10: column 'label': expected a surface name of letters, digits, '_' or '-', found 'wo od'");
   EXPECT_EQ(ErrorOf(h + "0.00,1,2,wood,-1\n"), "walk.csv:2:15: column 'trial': expected a trial id >= 0, found '-1'");
-  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.50,1,2,wood,0\n").find("walk.csv:3:1: column 'time_s': gap in the recording"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(h + "0.00,1,2,wood,0\n0.50,1,2,wood,0\n").find("walk.csv:3:1: column 'time_s': gap in the recording"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(h + "0.05,1,2,wood,0\n0.00,1,2,wood,0\n").find("walk.csv:3:1: column 'time_s': time must increase"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.00,1,2,foam,0\n0.05,1,2,wood,0\n").find("must be contiguous"), std::string::npos);
+  EXPECT_NE(ErrorOf(h + "0.00,1,2,wood,0\n0.00,1,2,foam,0\n0.05,1,2,wood,0\n").find("must be contiguous"),
+            std::string::npos);
   EXPECT_EQ(ErrorOf(""), "walk.csv: empty file, expected the header 'time_s,left,right,label,trial'");
   EXPECT_EQ(ErrorOf(h), "walk.csv: no data rows after the header");
 }
@@ -58,7 +64,8 @@ TEST(FootForceCsv, WriteThenReadIsIdentical) {
   FootForceRecording rec;
   rec.classes = {"wood"};
   rec.trials.push_back({"wood", 3, {{0.0, 1, 2}, {0.05, 1023, 0}, {0.1, 7, 8}}, 0});
-  const auto path = std::filesystem::temp_directory_path() / ("underfoot_csv_test_" + std::to_string(::getpid()) + ".csv");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("underfoot_csv_test_" + std::to_string(::getpid()) + ".csv");
   WriteFootForceCsv(path, rec);
   const auto back = ReadFootForceCsv(path);
   std::filesystem::remove(path);

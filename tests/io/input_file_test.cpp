@@ -4,10 +4,10 @@
 #include "underfoot/io/input_file.hpp"
 
 #include <fcntl.h>
-#include <pthread.h>
-#include <signal.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -63,9 +63,12 @@ TEST(InputFile, ReadsAFileWithinItsBounds) {
 TEST(InputFile, ARegularFileOverTheBoundIsRefusedBeforeReading) {
   const auto p = Write("big.txt", std::string(101, '\n'));
   const std::string e = ErrorOf([&] { (void)ReadInputFile(p, kSmall); });
-  EXPECT_NE(e.find(p.string() + ": the file has 101 bytes, more than 100 bytes, the bound for a test file"), std::string::npos) << e;
+  EXPECT_NE(e.find(p.string() + ": the file has 101 bytes, more than 100 bytes, the bound for a test file"),
+            std::string::npos)
+      << e;
   EXPECT_NE(e.find("docs/formats.md \"Bounds\""), std::string::npos) << e;
-  EXPECT_EQ(ReadInputFile(Write("edge.txt", std::string(100, '\n')), kSmall).size(), 100U);  // the bound itself is allowed
+  EXPECT_EQ(ReadInputFile(Write("edge.txt", std::string(100, '\n')), kSmall).size(),
+            100U);  // the bound itself is allowed
   const std::string lines = ErrorOf([&] { InputLineReader r(p, kSmall); });
   EXPECT_NE(lines.find("more than 100 bytes"), std::string::npos) << lines;
 }
@@ -73,11 +76,13 @@ TEST(InputFile, ARegularFileOverTheBoundIsRefusedBeforeReading) {
 TEST(InputFile, ALineOverTheBoundIsRefusedNamingTheLine) {
   const auto p = Write("long.txt", "short\n0123456789\n01234567890\nx\n");
   const std::string e = ErrorOf([&] { (void)ReadInputFile(p, kSmall); });
-  EXPECT_NE(e.find(p.string() + ":3: a line longer than 10 bytes without a line end, the bound for a test file"), std::string::npos)
+  EXPECT_NE(e.find(p.string() + ":3: a line longer than 10 bytes without a line end, the bound for a test file"),
+            std::string::npos)
       << e;
   // The same for a last line without '\n', and through the line reader.
   const auto q = Write("long_last.txt", "a\n01234567890");
-  EXPECT_NE(ErrorOf([&] { (void)ReadInputFile(q, kSmall); }).find(":2: a line longer than 10 bytes"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { (void)ReadInputFile(q, kSmall); }).find(":2: a line longer than 10 bytes"),
+            std::string::npos);
   InputLineReader r(p, kSmall);
   std::string line;
   ASSERT_TRUE(r.Next(line));
@@ -143,7 +148,8 @@ TEST(InputFile, AnEndlessInputStopsAtTheLineBound) {
   });
   const std::string e3 = ErrorOf([&] { (void)ReadInputFile(fifo, {10000, 10, "a test file"}); });
   writer.join();
-  EXPECT_NE(e3.find(fifo.string() + ": more than 10000 bytes read, the bound for a test file"), std::string::npos) << e3;
+  EXPECT_NE(e3.find(fifo.string() + ": more than 10000 bytes read, the bound for a test file"), std::string::npos)
+      << e3;
 }
 
 TEST(InputFile, OpenFailuresGiveTheSystemsReason) {
@@ -175,19 +181,24 @@ TEST(InputFile, EveryReaderStopsOnAnEndlessLine) {
   // /dev/zero as each kind of input: a bounded message, never an allocation without a bound.
   EXPECT_NE(ErrorOf([] { (void)ReadFootForceCsv("/dev/zero"); }).find("/dev/zero:1: a line longer than 64 KiB"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] { (void)ReadNumericCsv("/dev/zero"); }).find("the bound for a recording CSV"), std::string::npos);
-  EXPECT_NE(ErrorOf([] { (void)ReadWheelEnergyCsv("/dev/zero"); }).find("a line longer than 64 KiB"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { (void)ReadNumericCsv("/dev/zero"); }).find("the bound for a recording CSV"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { (void)ReadWheelEnergyCsv("/dev/zero"); }).find("a line longer than 64 KiB"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { (void)ReadImpactPadCsv("/dev/zero"); }).find("the bound for an impact-pad frame file"),
             std::string::npos);
   // The model's header is read alone, 256 bytes at most.
-  EXPECT_NE(ErrorOf([] { (void)ReadModelFileKind("/dev/zero"); }).find("not an Underfoot model file"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { (void)ReadModelFileKind("/dev/zero"); }).find("not an Underfoot model file"),
+            std::string::npos);
 }
 
 TEST(InputFile, ModelFileSizeIsBoundedByWhatIsThere) {
   // A header that promises a huge payload is refused by the bytes present, not by an allocation.
   const auto p = Write("huge.model", "UNDERFOOT-MODEL 1 foot_force 18446744073709551615 00000000\n{}");
   const std::string e = ErrorOf([&] { (void)ReadModelFile(p, "foot_force"); });
-  EXPECT_NE(e.find("truncated: the header promises 18446744073709551615 payload bytes, the file has 2"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated: the header promises 18446744073709551615 payload bytes, the file has 2"),
+            std::string::npos)
+      << e;
 }
 
 // ---- A header naming a column twice: refused with file:line:column and the name, in every reader.

@@ -14,7 +14,8 @@ namespace underfoot::io {
 namespace {
 
 std::string Image(const nlohmann::json& payload, const std::string& kind = "foot_force") {
-  const auto path = std::filesystem::temp_directory_path() / ("underfoot_model_file_test_" + std::to_string(::getpid()) + ".model");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("underfoot_model_file_test_" + std::to_string(::getpid()) + ".model");
   WriteModelFile(path, kind, payload);
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
@@ -81,7 +82,8 @@ TEST(ModelFile, RefusesPayloadsThatPassTheChecksumButAreUnsafe) {
   EXPECT_NE(ErrorOf(Enveloped(deep)).find("m.model: payload nested more than 64 levels deep"), std::string::npos);
   EXPECT_EQ(ErrorOf(Enveloped(std::string(63, '[') + std::string(63, ']'))), "");
   const std::string nul = std::string("{\"a\":1}") + '\0' + "garbage";
-  EXPECT_NE(ErrorOf(Enveloped(nul)).find("m.model: payload is not valid JSON: a NUL byte at payload offset 7"), std::string::npos);
+  EXPECT_NE(ErrorOf(Enveloped(nul)).find("m.model: payload is not valid JSON: a NUL byte at payload offset 7"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(Enveloped("{\"a\":1e400}")).find("m.model: payload is not valid JSON"), std::string::npos);
 }
 

@@ -21,8 +21,10 @@ TEST(Names, TheOneRule) {
   EXPECT_EQ(NameProblem("del\x7f"), "contains a control character (byte 0x7f)");
   EXPECT_EQ(NameProblem("line\nbreak"), "contains a control character (byte 0x0a)");
   EXPECT_EQ(NameProblem(" padded"), "starts or ends with a space");
-  EXPECT_EQ(NameProblem("caf\xc3"), "is not valid UTF-8");        // cut in the middle of a character
-  EXPECT_EQ(NameProblem("\xc0\xaf" "etc"), "is not valid UTF-8");    // an overlong '/'
+  EXPECT_EQ(NameProblem("caf\xc3"), "is not valid UTF-8");  // cut in the middle of a character
+  EXPECT_EQ(NameProblem("\xc0\xaf"
+                        "etc"),
+            "is not valid UTF-8");  // an overlong '/'
   EXPECT_FALSE(NameProblem("caf\xc3\xa9 \xe2\x82\xac").has_value());
   EXPECT_EQ(NameProblem(std::string(kMaxNameBytes, 'a')), std::nullopt);
   EXPECT_EQ(NameProblem(std::string(kMaxNameBytes + 1, 'a')), "is 129 bytes long (at most 128)");

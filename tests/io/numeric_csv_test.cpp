@@ -31,7 +31,8 @@ std::string ErrorOf(const std::filesystem::path& p, std::span<const std::string_
 }
 
 TEST(NumericCsv, ReadsTheHapMatShape) {
-  const auto p = Write("ok.csv", "\xEF\xBB\xBFtime,accel_x, accel_y\r\n0.00,0.003756,-0.000092\r\n0.01, +1e-3 ,-2\r\n\r\n");
+  const auto p =
+      Write("ok.csv", "\xEF\xBB\xBFtime,accel_x, accel_y\r\n0.00,0.003756,-0.000092\r\n0.01, +1e-3 ,-2\r\n\r\n");
   const auto t = ReadNumericCsv(p);
   ASSERT_EQ(t.columns, (std::vector<std::string>{"time", "accel_x", "accel_y"}));
   ASSERT_EQ(t.rows, 2U);
@@ -48,7 +49,8 @@ TEST(NumericCsv, RefusalsNameFileLineColumnAndExpectation) {
     const char* needle;
   };
   const std::array<Case, 9> cases = {{
-      {"0.5,1.25\n1,2\n", ":1:1: the first line holds numbers, not column names: a CSV without a header row is refused"},
+      {"0.5,1.25\n1,2\n",
+       ":1:1: the first line holds numbers, not column names: a CSV without a header row is refused"},
       {"a,b\n1,2\n3\n", ":3:2: 1 fields, expected 2 (a,b)"},
       {"a,b\n1,2,3\n", ":2:5: more than 2 fields"},
       {"a,b\n1,x2\n", ":2:3: 'x2' in column 'b' is not a number"},

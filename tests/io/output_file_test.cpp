@@ -34,7 +34,9 @@ class OutputFileTest : public ::testing::Test {
   }
   static void Put(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
   // Files in the folder other than the ones named (a temporary file left behind).
-  std::size_t Entries() const { return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator())); }
+  std::size_t Entries() const {
+    return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+  }
   fs::path dir_;
 };
 
@@ -60,7 +62,7 @@ TEST_F(OutputFileTest, AnAbandonedWriteKeepsTheOldFileAndRemovesTheTemporary) {
     AtomicOutputFile out(target);
     out.Write("half of a new mod");
     EXPECT_EQ(Entries(), 2U);  // the temporary file beside the target
-  }  // destroyed without Commit (an exception on the way)
+  }                            // destroyed without Commit (an exception on the way)
   EXPECT_EQ(Read(target), "old");
   EXPECT_EQ(Entries(), 1U);
 }
@@ -90,7 +92,8 @@ TEST_F(OutputFileTest, ADeviceOrAPipeIsWrittenInPlaceAndChecked) {
     WriteFileAtomically("/dev/full", std::string(100, 'x'));
     FAIL() << "a write to /dev/full succeeded";
   } catch (const OutputFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("/dev/full: writing failed: no space left on the device"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/dev/full: writing failed: no space left on the device"), std::string::npos)
+        << e.what();
   }
   const auto fifo = dir_ / "fifo";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);

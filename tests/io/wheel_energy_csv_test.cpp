@@ -55,7 +55,8 @@ TEST(WheelEnergyCsv, WriteReadRoundTripIsLossless) {
                 {250, {WheelEnergyCommandKind::kIdentifyEnd, {}}},
                 {250, {WheelEnergyCommandKind::kIdentifyCancel, {}}},
                 {500, {WheelEnergyCommandKind::kIdentify, "x"}}};
-  const auto path = std::filesystem::path(::testing::TempDir()) / ("wheel_energy_rt_" + std::to_string(::getpid()) + ".csv");
+  const auto path =
+      std::filesystem::path(::testing::TempDir()) / ("wheel_energy_rt_" + std::to_string(::getpid()) + ".csv");
   const std::vector<std::string> comments = {"a comment"};
   WriteWheelEnergyCsv(path, r, comments);
   const auto back = ReadWheelEnergyCsv(path);
@@ -70,8 +71,8 @@ TEST(WheelEnergyCsv, WriteReadRoundTripIsLossless) {
 }
 
 TEST(WheelEnergyCsv, HeaderCommentsCommandsAndTruth) {
-  const std::string text = "# c\n" + WheelEnergyHeader(true) + "\r\n!identify grass\n " + Line(Frame(0.0), true) + " \n\n" +
-                           Line(Frame(0.1, ""), true) + "\n!identify-end\n";
+  const std::string text = "# c\n" + WheelEnergyHeader(true) + "\r\n!identify grass\n " + Line(Frame(0.0), true) +
+                           " \n\n" + Line(Frame(0.1, ""), true) + "\n!identify-end\n";
   const auto r = ParseWheelEnergyCsv(text, "t.csv");
   ASSERT_EQ(r.frames.size(), 2u);
   EXPECT_TRUE(r.has_truth);
@@ -109,28 +110,37 @@ TEST(WheelEnergyCsv, RefusedLinesNameLineColumnAndField) {
   const auto expect = [](const std::string& got, const std::string& want) {
     EXPECT_NE(got.find(want), std::string::npos) << got << "\n  expected: " << want;
   };
-  expect(ErrorOf({}, "1,2,3"), "1:1: a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) or 13 "
-                               "(with surface), found 3");
+  expect(ErrorOf({}, "1,2,3"),
+         "1:1: a frame has 12 fields (time_s, current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy) or 13 "
+         "(with surface), found 3");
   expect(ErrorOf({h12}, good), "2:1: a frame has 12 fields");
   expect(ErrorOf({h13}, Line(Frame(1.0), false)), "2:1: a frame has 13 fields");
   expect(ErrorOf({}, "nan" + good.substr(1)), "1:1: field 1 'time_s': expected a finite time in seconds, found 'nan'");
   {
-    std::string l = "0.5,0.1,inf,0.1" + good.substr(good.find(',', good.find(',', good.find(',', good.find(',') + 1) + 1) + 1));
+    std::string l =
+        "0.5,0.1,inf,0.1" + good.substr(good.find(',', good.find(',', good.find(',', good.find(',') + 1) + 1) + 1));
     expect(ErrorOf({}, l), "1:9: field 3 'current_1': expected a finite motor current in A, found 'inf'");
   }
-  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4x,1,1,1,1,1,0.2,0"), "1:17: field 5 'speed_0': expected a finite wheel speed in rad/s, found '4x'");
-  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4,1,1,1,1,,0.2,0"), "field 10 'setpoint_2': expected a finite speed set-point in rad/s, found ''");
-  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4,1,1,1,1,1,1e999,0"), "field 11 'set_vx': expected a finite set velocity in m/s, found '1e999'");
+  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4x,1,1,1,1,1,0.2,0"),
+         "1:17: field 5 'speed_0': expected a finite wheel speed in rad/s, found '4x'");
+  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4,1,1,1,1,,0.2,0"),
+         "field 10 'setpoint_2': expected a finite speed set-point in rad/s, found ''");
+  expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4,1,1,1,1,1,1e999,0"),
+         "field 11 'set_vx': expected a finite set velocity in m/s, found '1e999'");
   expect(ErrorOf({}, "0.5,0.1,0.1,0.1,4,1,1,1,1,1,0.2,0,la wn"), "1:35: field 13 'surface': expected a surface name");
-  expect(ErrorOf({good}, Line(Frame(0.5), true)), "2:1: field 1 'time_s': time 0.5 s is not after the previous frame's 1 s");
+  expect(ErrorOf({good}, Line(Frame(0.5), true)),
+         "2:1: field 1 'time_s': time 0.5 s is not after the previous frame's 1 s");
   expect(ErrorOf({good}, good), "time 1 s is not after the previous frame's 1 s");
   expect(ErrorOf({good}, h13), "2:1: a header is only allowed before the first frame");
   expect(ErrorOf({}, "time_s,current_0"), "1:1: expected the header 'time_s,current_0,");
   expect(ErrorOf({}, "!identify"), "1:1: '!identify' needs the new surface's name");
-  expect(ErrorOf({}, "!identify two words"), "1:11: expected a surface name of 1..64 characters [A-Za-z0-9_-], found 'two words'");
+  expect(ErrorOf({}, "!identify two words"),
+         "1:11: expected a surface name of 1..64 characters [A-Za-z0-9_-], found 'two words'");
   expect(ErrorOf({}, "!identify-end now"), "1:15: '!identify-end' takes no argument, found 'now'");
-  expect(ErrorOf({}, "!reboot"), "1:1: unknown command '!reboot', expected '!identify <name>', '!identify-end' or '!identify-cancel'");
-  expect(ErrorOf({}, "\x01\xff,0.1,0.1,0.1,4,1,1,1,1,1,0.2,0"), "1:1: field 1 'time_s': expected a finite time in seconds, found '\\x01\\xff'");
+  expect(ErrorOf({}, "!reboot"),
+         "1:1: unknown command '!reboot', expected '!identify <name>', '!identify-end' or '!identify-cancel'");
+  expect(ErrorOf({}, "\x01\xff,0.1,0.1,0.1,4,1,1,1,1,1,0.2,0"),
+         "1:1: field 1 'time_s': expected a finite time in seconds, found '\\x01\\xff'");
   // A refused line changes nothing: the time check still refers to the last good frame.
   WheelEnergyLineParser p;
   ASSERT_EQ(p.Parse(good), WheelEnergyLineKind::kFrame);

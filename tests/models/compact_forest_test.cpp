@@ -29,9 +29,8 @@ RandomForestModel HandForest() {
   RandomForestModel m;
   m.dim = 2;
   m.num_classes = 3;
-  m.nodes = {{0.5, 0, 1, 2, 0}, {0, kForestLeaf, -1, -1, 2}, {0, kForestLeaf, -1, -1, 1},
-             {0, 1, 4, 5, 0},   {0, kForestLeaf, -1, -1, 1}, {0, kForestLeaf, -1, -1, 0},
-             {0, kForestLeaf, -1, -1, 0}};
+  m.nodes = {{0.5, 0, 1, 2, 0},           {0, kForestLeaf, -1, -1, 2}, {0, kForestLeaf, -1, -1, 1}, {0, 1, 4, 5, 0},
+             {0, kForestLeaf, -1, -1, 1}, {0, kForestLeaf, -1, -1, 0}, {0, kForestLeaf, -1, -1, 0}};
   m.tree_roots = {0, 3, 6};
   return m;
 }
@@ -81,7 +80,8 @@ TEST(CompactForest, TrainedForestVotesExactlyAsTheHostForest) {
     for (std::size_t j = 0; j < dim; ++j)
       x.push_back(static_cast<double>(static_cast<float>((j < 3 ? cls * 0.7 : 0.0) + rng.Uniform() * 2.0 - 1.0)));
   }
-  const auto forest = train::TrainRandomForest(x, rows, dim, y, 4, train::RandomForestParams{.num_trees = 25, .threads = 2});
+  const auto forest =
+      train::TrainRandomForest(x, rows, dim, y, 4, train::RandomForestParams{.num_trees = 25, .threads = 2});
   const auto c = BuildCompactForest(forest);
   EXPECT_LT(c.nodes_f32.size() * 2, forest.nodes.size() + 1);  // leaves are about half the nodes
   const auto f32_nodes = forest.NodesF32();

@@ -40,13 +40,14 @@ TEST(DecisionTreeSklearnParity, PredictionsMatch) {
     for (std::size_t r = 0; r < d.TestRows(); ++r) {
       test_equal += c.PredictProba(d.TestRow(r), p) == test_ref[r] ? 1 : 0;
       bool same = true;
-      for (std::size_t k = 0; k < 3; ++k) same = same && std::abs(p[k] - cs.at("proba_test")[r][k].get<double>()) <= 1e-12;
+      for (std::size_t k = 0; k < 3; ++k)
+        same = same && std::abs(p[k] - cs.at("proba_test")[r][k].get<double>()) <= 1e-12;
       proba_equal += same ? 1 : 0;
     }
     std::cout << "[ decision_tree max_depth=" << max_depth << " ] nodes " << c.model().tree.nodes.size() << " (sklearn "
               << cs.at("node_count").get<int>() << "); train predictions equal " << train_equal << "/" << d.TrainRows()
-              << ", test predictions equal " << test_equal << "/" << d.TestRows() << ", test probabilities equal " << proba_equal << "/"
-              << d.TestRows() << "\n";
+              << ", test predictions equal " << test_equal << "/" << d.TestRows() << ", test probabilities equal "
+              << proba_equal << "/" << d.TestRows() << "\n";
     RecordProperty("test_equal_depth" + std::to_string(max_depth), std::to_string(test_equal));
     EXPECT_EQ(train_equal, d.TrainRows());
     if (max_depth != 0) {
@@ -64,7 +65,8 @@ TEST(DecisionTreeClassifier, IsTheForestTrainerWithOneTree) {
   const DecisionTreeParams p{.max_depth = 5, .min_samples_leaf = 3, .seed = 8};
   DecisionTreeClassifier c(p);
   c.Fit(d.train_x, d.TrainRows(), d.dim, d.train_y, d.num_classes);
-  const RandomForestModel forest = TrainRandomForest(d.train_x, d.TrainRows(), d.dim, d.train_y, d.num_classes, DecisionTreeForestParams(p, d.dim));
+  const RandomForestModel forest =
+      TrainRandomForest(d.train_x, d.TrainRows(), d.dim, d.train_y, d.num_classes, DecisionTreeForestParams(p, d.dim));
   ASSERT_EQ(forest.nodes.size(), c.model().tree.nodes.size());
   for (std::size_t i = 0; i < forest.nodes.size(); ++i) {
     EXPECT_EQ(forest.nodes[i].feature, c.model().tree.nodes[i].feature);

@@ -21,24 +21,24 @@ TEST(DescriptorFusion, ConfirmedClassWinsOverTheMajority) {
   const std::vector<double> votes = {2 * t, t, 0,  //
                                      2 * t, 0, t,  //
                                      2 * t, t, 0,  //
-                                     0, 0, 1};
+                                     0,     0, 1};
   EXPECT_EQ(Fuse(votes, 3), 2);
 }
 
 TEST(DescriptorFusion, MostConfirmationsWin) {
-  const std::vector<double> votes = {1, 0, 0,  //
-                                     0, 1, 0,  //
-                                     0, 1, 0,  //
+  const std::vector<double> votes = {1,   0,   0,  //
+                                     0,   1,   0,  //
+                                     0,   1,   0,  //
                                      0.5, 0.5, 0};
   EXPECT_EQ(Fuse(votes, 3), 1);
 }
 
 TEST(DescriptorFusion, WithoutConfirmationTheMajorityWins) {
   const double t = 1.0 / 3.0;
-  const std::vector<double> votes = {t, 2 * t, 0,  //
-                                     0, 2 * t, t,  //
-                                     2 * t, t, 0,  //
-                                     0, t, 2 * t};
+  const std::vector<double> votes = {t,     2 * t, 0,  //
+                                     0,     2 * t, t,  //
+                                     2 * t, t,     0,  //
+                                     0,     t,     2 * t};
   EXPECT_EQ(Fuse(votes, 3), 1);  // predictions 1, 1, 0, 2
 }
 

@@ -41,9 +41,9 @@ std::string InvalidArgumentMessage(F&& f) {
   return "";
 }
 
-#define EXPECT_INVALID(stmt, fragment)                                          \
-  do {                                                                          \
-    const std::string msg_ = InvalidArgumentMessage([&] { (void)(stmt); });     \
+#define EXPECT_INVALID(stmt, fragment)                                                \
+  do {                                                                                \
+    const std::string msg_ = InvalidArgumentMessage([&] { (void)(stmt); });           \
     EXPECT_NE(msg_.find(fragment), std::string::npos) << "message: '" << msg_ << "'"; \
   } while (false)
 
@@ -84,7 +84,8 @@ TEST(GaussianMixtureSklearn, ExplicitStartMatchesFullAndDiagonal) {
     p.reg_covar = f.at("reg_covar");
     p.tol = c.at("tol");
     p.max_iter = c.at("max_iter");
-    GaussianMixtureInit init{Doubles(f.at("weights_init")), Doubles(f.at("means_init")), Doubles(c.at("covariances_init"))};
+    GaussianMixtureInit init{Doubles(f.at("weights_init")), Doubles(f.at("means_init")),
+                             Doubles(c.at("covariances_init"))};
     const GaussianMixtureModel m = FitGaussianMixture(X, rows, dim, p, &init);
 
     EXPECT_EQ(m.n_iter, c.at("n_iter").get<int>());
@@ -134,10 +135,12 @@ TEST(GaussianMixtureSklearn, ExplicitStartMatchesFullAndDiagonal) {
   ::testing::Test::RecordProperty("score_samples_max_abs", testing::Sci(score_worst.abs));
   ::testing::Test::RecordProperty("score_samples_max_rel", testing::Sci(score_worst.rel));
   ::testing::Test::RecordProperty("predict_proba_max_abs", testing::Sci(proba_worst.abs));
-  std::printf("sklearn parity: weights/means/covariances max abs %s rel %s; lower_bound/score max abs %s; "
-              "score_samples max abs %s rel %s; predict_proba max abs %s\n",
-              testing::Sci(params_worst.abs).c_str(), testing::Sci(params_worst.rel).c_str(), testing::Sci(bound_worst.abs).c_str(),
-              testing::Sci(score_worst.abs).c_str(), testing::Sci(score_worst.rel).c_str(), testing::Sci(proba_worst.abs).c_str());
+  std::printf(
+      "sklearn parity: weights/means/covariances max abs %s rel %s; lower_bound/score max abs %s; "
+      "score_samples max abs %s rel %s; predict_proba max abs %s\n",
+      testing::Sci(params_worst.abs).c_str(), testing::Sci(params_worst.rel).c_str(),
+      testing::Sci(bound_worst.abs).c_str(), testing::Sci(score_worst.abs).c_str(),
+      testing::Sci(score_worst.rel).c_str(), testing::Sci(proba_worst.abs).c_str());
 }
 
 TEST(GaussianMixtureSklearn, KMeansPlusPlusStartReachesSklearnOptimum) {
@@ -388,7 +391,8 @@ TEST(GaussianMixtureErrors, InitIsChecked) {
   init.covariances = {1.0, 0.0, 0.0, 1.0};
   EXPECT_INVALID(FitGaussianMixture(X, 4, 2, {}, &init), "init->covariances has 4 values, expected 0 or 8");
   init.covariances = {1.0, 0.0, 0.0, 1.0, 1.0, 2.0, 2.0, 1.0};  // component 1 indefinite
-  EXPECT_INVALID(FitGaussianMixture(X, 4, 2, {}, &init), "init->covariances: the covariance of component 1 is not positive definite");
+  EXPECT_INVALID(FitGaussianMixture(X, 4, 2, {}, &init),
+                 "init->covariances: the covariance of component 1 is not positive definite");
   init.covariances = {1.0, 0.5, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0};
   EXPECT_INVALID(FitGaussianMixture(X, 4, 2, {}, &init), "init->covariances: component 0 is not symmetric");
 }
@@ -416,7 +420,8 @@ TEST(GaussianMixtureErrors, PredictionInputsAreChecked) {
   std::vector<double> out(3);
   EXPECT_INVALID(m.PredictProba(three, out), "GaussianMixtureModel::PredictProba: x has 3 values");
   std::vector<double> short_out(2);
-  EXPECT_INVALID(m.PredictProba(std::span<const double>(three.data(), 2), short_out), "out has 2 values, expected n_components = 3");
+  EXPECT_INVALID(m.PredictProba(std::span<const double>(three.data(), 2), short_out),
+                 "out has 2 values, expected n_components = 3");
   EXPECT_INVALID(m.Score(three, 2), "GaussianMixtureModel::Score: X has 3 values, expected rows * dim = 2 * 2 = 4");
   const std::vector<double> nan = {1.0, std::numeric_limits<double>::quiet_NaN()};
   EXPECT_INVALID(m.ScoreSample(nan), "x[1] = nan is not finite");
@@ -458,7 +463,8 @@ TEST(GaussianMixtureJson, TamperedFieldsAreNamed) {
   EXPECT_INVALID(GaussianMixtureFromJson(j), "GaussianMixtureFromJson: field 'weights' sum to");
   j = good;
   j["covariances"][0] = -1.0;
-  EXPECT_INVALID(GaussianMixtureFromJson(j), "field 'covariances': the covariance of component 0 is not positive definite");
+  EXPECT_INVALID(GaussianMixtureFromJson(j),
+                 "field 'covariances': the covariance of component 0 is not positive definite");
   j = good;
   j["covariances"][1] = j["covariances"][1].get<double>() + 0.5;
   EXPECT_INVALID(GaussianMixtureFromJson(j), "field 'covariances': component 0 is not symmetric");

@@ -1,19 +1,19 @@
 // Gaussian naive Bayes: hand-computed likelihoods, the smoothing rule, empty classes, float32
 // models, and parity with scikit-learn's GaussianNB (identical predictions, predict_proba to 1e-9)
 // on tests/fixtures/forest_nb_sklearn.json (tools/make_forest_fixture.py).
+#include "underfoot/models/gaussian_nb.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "underfoot/models/gaussian_nb.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
 
 #ifndef UNDERFOOT_FIXTURE_DIR

@@ -8,10 +8,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/models/knn.hpp"
@@ -194,7 +193,8 @@ TEST(KnnSklearnParity, Float32ModelGivesTheSamePredictions) {
     for (std::size_t q = 0; q < f.queries.size(); ++q) {
       const std::vector<float> x(f.queries[q].begin(), f.queries[q].end());
       std::array<double, kMaxClasses> proba{};
-      EXPECT_EQ(KnnPredictProba(view, k, x, proba), c.at("predict")[q].get<std::int32_t>()) << "k=" << k << " query=" << q;
+      EXPECT_EQ(KnnPredictProba(view, k, x, proba), c.at("predict")[q].get<std::int32_t>())
+          << "k=" << k << " query=" << q;
       for (std::size_t cls = 0; cls < f.num_classes; ++cls) {
         EXPECT_NEAR(proba[cls], c.at("predict_proba")[q][cls].get<double>(), kProbaTolerance);
       }
@@ -272,7 +272,8 @@ void ExpectKNearestMatchesReference(std::size_t dim, std::size_t rows, std::size
   const BasicKnnModelView<T> view{features, labels, dim, 5};
   std::vector<BasicNeighbour<T>> want(rows);
   for (std::size_t r = 0; r < rows; ++r) want[r] = {SquaredDistance<T>(features.data() + r * dim, x.data(), dim), r};
-  std::stable_sort(want.begin(), want.end(), [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
+  std::stable_sort(want.begin(), want.end(),
+                   [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
   std::vector<BasicNeighbour<T>> got(k);
   KNearest(view, k, x, got);
   for (std::size_t i = 0; i < k; ++i) {
@@ -341,7 +342,9 @@ void CheckLaneLoops() {
         a[j] = static_cast<T>(rng.Uniform() * 1000.0 - 500.0);
         b[j] = static_cast<T>(rng.Uniform() * 1000.0 - 500.0);
       }
-      ASSERT_EQ(detail::SquaredDistanceLaneLoops<T>(a.data(), b.data(), dim), SquaredDistance<T>(a.data(), b.data(), dim)) << "dim " << dim;
+      ASSERT_EQ(detail::SquaredDistanceLaneLoops<T>(a.data(), b.data(), dim),
+                SquaredDistance<T>(a.data(), b.data(), dim))
+          << "dim " << dim;
     }
   }
 }

@@ -27,13 +27,15 @@ Diff Compare(const LogisticRegressionClassifier& c, const detector_testing::Data
   const LogisticRegressionModel& m = c.model();
   const auto& coef = ref.at("coef");
   for (std::size_t u = 0; u < 3; ++u) {
-    for (std::size_t j = 0; j < d.dim; ++j) diff.coef = std::max(diff.coef, std::abs(m.coef[u * d.dim + j] - coef[u][j].get<double>()));
+    for (std::size_t j = 0; j < d.dim; ++j)
+      diff.coef = std::max(diff.coef, std::abs(m.coef[u * d.dim + j] - coef[u][j].get<double>()));
     diff.intercept = std::max(diff.intercept, std::abs(m.intercept[u] - ref.at("intercept")[u].get<double>()));
   }
   std::vector<double> p(3);
   for (std::size_t r = 0; r < d.TestRows(); ++r) {
     c.PredictProba(d.TestRow(r), p);
-    for (std::size_t k = 0; k < 3; ++k) diff.proba = std::max(diff.proba, std::abs(p[k] - ref.at("proba")[r][k].get<double>()));
+    for (std::size_t k = 0; k < 3; ++k)
+      diff.proba = std::max(diff.proba, std::abs(p[k] - ref.at("proba")[r][k].get<double>()));
   }
   return diff;
 }
@@ -53,10 +55,11 @@ TEST(LogisticRegressionSklearnParity, CoefficientsAndProbabilitiesMatch) {
     EXPECT_LE(c.model().gradient_max, 1e-10);
     const Diff tight = Compare(c, d, cs.at("newton_cg"));
     const Diff loose = Compare(c, d, cs.at("lbfgs"));
-    std::cout << "[ logistic_regression C=" << C << " ] " << c.model().iterations << " L-BFGS iterations; vs sklearn newton-cg: coef "
-              << underfoot::testing::Sci(tight.coef) << ", intercept " << underfoot::testing::Sci(tight.intercept) << ", proba "
-              << underfoot::testing::Sci(tight.proba) << "; vs sklearn lbfgs: coef " << underfoot::testing::Sci(loose.coef) << ", proba "
-              << underfoot::testing::Sci(loose.proba) << "\n";
+    std::cout << "[ logistic_regression C=" << C << " ] " << c.model().iterations
+              << " L-BFGS iterations; vs sklearn newton-cg: coef " << underfoot::testing::Sci(tight.coef)
+              << ", intercept " << underfoot::testing::Sci(tight.intercept) << ", proba "
+              << underfoot::testing::Sci(tight.proba) << "; vs sklearn lbfgs: coef "
+              << underfoot::testing::Sci(loose.coef) << ", proba " << underfoot::testing::Sci(loose.proba) << "\n";
     RecordProperty("coef_vs_newton_cg_C" + std::to_string(C), underfoot::testing::Sci(tight.coef));
     RecordProperty("proba_vs_newton_cg_C" + std::to_string(C), underfoot::testing::Sci(tight.proba));
     EXPECT_LE(tight.coef, 1e-5);

@@ -158,7 +158,8 @@ TEST(MlpClassifier, LearnsXor) {
   MlpClassifier c(MlpParams{.hidden = {16, 16}, .epochs = 80, .seed = 3});
   c.Fit(std::span<const double>(x.data(), 400), 200, 2, std::span<const std::int32_t>(y.data(), 200), 2);
   std::size_t correct = 0;
-  for (std::size_t r = 200; r < 300; ++r) correct += c.Predict(std::span<const double>(x.data() + 2 * r, 2)) == y[r] ? 1 : 0;
+  for (std::size_t r = 200; r < 300; ++r)
+    correct += c.Predict(std::span<const double>(x.data() + 2 * r, 2)) == y[r] ? 1 : 0;
   EXPECT_GE(correct, 97U);  // held-out rows
   RecordProperty("xor_test_accuracy", std::to_string(static_cast<double>(correct) / 100.0));
 }

@@ -2,6 +2,8 @@
 // left, ties to the smallest class, stopping rules), determinism across thread counts, float32
 // models, and accuracy parity with scikit-learn's RandomForestClassifier on
 // tests/fixtures/forest_nb_sklearn.json (tools/make_forest_fixture.py).
+#include "underfoot/models/random_forest.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,14 +12,12 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "underfoot/core/random.hpp"
-#include "underfoot/models/random_forest.hpp"
 #include "underfoot/models/train/random_forest_train.hpp"
 
 #ifndef UNDERFOOT_FIXTURE_DIR
@@ -88,9 +88,8 @@ TEST(RandomForestHandComputed, OneDimensionalTwoClassSplitAtTheMidpoint) {
 template <class T>
 void CheckHandBuiltForest() {
   const std::vector<BasicForestNode<T>> nodes = {
-      {T(0.5), 0, 1, 2, 0}, {0, kForestLeaf, -1, -1, 2}, {0, kForestLeaf, -1, -1, 1},
-      {T(0), 1, 4, 5, 0},   {0, kForestLeaf, -1, -1, 1}, {0, kForestLeaf, -1, -1, 0},
-      {0, kForestLeaf, -1, -1, 0}};
+      {T(0.5), 0, 1, 2, 0},        {0, kForestLeaf, -1, -1, 2}, {0, kForestLeaf, -1, -1, 1}, {T(0), 1, 4, 5, 0},
+      {0, kForestLeaf, -1, -1, 1}, {0, kForestLeaf, -1, -1, 0}, {0, kForestLeaf, -1, -1, 0}};
   const std::vector<std::uint32_t> roots = {0, 3, 6};
   const BasicForestView<T> f{nodes, roots, 2, 3};
   ASSERT_TRUE(ValidateForest(f).has_value());
@@ -160,7 +159,8 @@ TEST(RandomForestTraining, ImportancesSumToOneAndFindTheInformativeFeature) {
   double sum = 0;
   for (const double v : m.feature_importances) sum += v;
   EXPECT_NEAR(sum, 1.0, 1e-12);
-  EXPECT_EQ(std::max_element(m.feature_importances.begin(), m.feature_importances.end()) - m.feature_importances.begin(), 0);
+  EXPECT_EQ(
+      std::max_element(m.feature_importances.begin(), m.feature_importances.end()) - m.feature_importances.begin(), 0);
   EXPECT_GT(m.feature_importances[0], 0.5);
 }
 
@@ -197,8 +197,8 @@ TEST(RandomForestTraining, MinSamplesLeafAndMaxDepthAreRespected) {
     }
     // Fully grown without bootstrap: every training row lands in a leaf of its own class (the
     // rows are distinct).
-    const RandomForestModel full =
-        TrainRandomForest(p.x, p.rows, p.dim, p.y, 3, RandomForestParams{.num_trees = 3, .bootstrap = false, .max_bins = 0});
+    const RandomForestModel full = TrainRandomForest(
+        p.x, p.rows, p.dim, p.y, 3, RandomForestParams{.num_trees = 3, .bootstrap = false, .max_bins = 0});
     for (std::size_t r = 0; r < p.rows; ++r) {
       EXPECT_EQ(full.nodes[Walk(full, 0, p.x.data() + r * p.dim).first].value, p.y[r]) << "row " << r;
     }
@@ -207,7 +207,8 @@ TEST(RandomForestTraining, MinSamplesLeafAndMaxDepthAreRespected) {
 
 TEST(RandomForestTraining, ThresholdsAreFloatValuesSoTheFloatModelDecidesAlike) {
   const Problem p = MakeProblem(500, 4, 21);
-  const RandomForestModel m = TrainRandomForest(p.x, p.rows, p.dim, p.y, 3, RandomForestParams{.num_trees = 20, .max_bins = 0});
+  const RandomForestModel m =
+      TrainRandomForest(p.x, p.rows, p.dim, p.y, 3, RandomForestParams{.num_trees = 20, .max_bins = 0});
   for (const ForestNode& n : m.nodes) EXPECT_EQ(static_cast<double>(static_cast<float>(n.threshold)), n.threshold);
   const std::vector<ForestNodeF32> nodes32 = m.NodesF32();
   const ForestViewF32 f32{nodes32, m.tree_roots, m.dim, m.num_classes};
@@ -292,8 +293,8 @@ TEST(RandomForestSklearnParity, AccuracyWithinOneAndAHalfPointsOfSklearn) {
     double sum = 0;
     const std::size_t seeds = 5;
     for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
-      const RandomForestModel m =
-          TrainRandomForest(train_x, train_y.size(), dim, train_y, k, RandomForestParams{.seed = seed, .max_bins = bins});
+      const RandomForestModel m = TrainRandomForest(train_x, train_y.size(), dim, train_y, k,
+                                                    RandomForestParams{.seed = seed, .max_bins = bins});
       std::size_t correct = 0;
       std::vector<double> proba(k);
       for (std::size_t r = 0; r < test_y.size(); ++r) {

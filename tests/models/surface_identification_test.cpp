@@ -91,8 +91,8 @@ TEST(SurfaceIdentification, NoiseFreeSamplesGiveTheModelExactly) {
 }
 
 TEST(SurfaceIdentification, GreedyChoiceMatchesABruteForce) {
-  const auto id = Gather(0.03, 0.05);    // what the robot measures while identifying
-  const auto ref = Gather(0.0, 0.0);     // the fully measured surface
+  const auto id = Gather(0.03, 0.05);  // what the robot measures while identifying
+  const auto ref = Gather(0.0, 0.0);   // the fully measured surface
   std::array<IdentificationStep, 3> steps{};
   const auto n = SelectIdentificationDirections(id.alpha, id.ke, ref.alpha, ref.ke, 5, steps);
   ASSERT_TRUE(n.has_value()) << n.error().message;

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "underfoot/models/wheel_surface_model.hpp"
 #include "support/fixture.hpp"
+#include "underfoot/models/wheel_surface_model.hpp"
 
 namespace underfoot::models {
 namespace {

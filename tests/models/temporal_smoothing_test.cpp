@@ -1,10 +1,10 @@
 // Temporal smoothing against hand-computed values.
+#include "underfoot/models/temporal_smoothing.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
-
-#include "underfoot/models/temporal_smoothing.hpp"
 
 namespace underfoot::models {
 namespace {

@@ -4,7 +4,6 @@
 // MAPE and per-direction spreads; exact recovery of noise-free models; the DCT-to-published-formula
 // relation; degenerate direction sets refused with the reason.
 #include "underfoot/models/wheel_surface_model.hpp"
-#include "support/fixture.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,6 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "support/fixture.hpp"
 
 namespace underfoot::models {
 namespace {

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "detector_fixture.hpp"
-#include "underfoot/models/train/xgboost_model_check.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/models/train/xgboost_model_check.hpp"
 
 namespace underfoot::models::train {
 namespace {
@@ -49,13 +49,15 @@ TEST(XgboostPythonParity, MarginsAndProbabilitiesMatch) {
       c.model().booster.Margins(d.TestRow(r), margin);
       c.PredictProba(d.TestRow(r), p);
       for (std::size_t k = 0; k < 3; ++k) {
-        margin_diff = std::max(margin_diff, std::abs(static_cast<double>(margin[k]) - cs.at("margin")[r][k].get<double>()));
+        margin_diff =
+            std::max(margin_diff, std::abs(static_cast<double>(margin[k]) - cs.at("margin")[r][k].get<double>()));
         proba_diff = std::max(proba_diff, std::abs(p[k] - cs.at("proba")[r][k].get<double>()));
       }
     }
-    std::cout << "[ xgboost " << cs.at("num_rounds") << " rounds, subsample " << cs.at("subsample") << " ] vs python xgboost "
-              << Fixture().at("xgboost_version").get<std::string>() << ": max margin difference " << underfoot::testing::Sci(margin_diff)
-              << ", max probability difference " << underfoot::testing::Sci(proba_diff) << "\n";
+    std::cout << "[ xgboost " << cs.at("num_rounds") << " rounds, subsample " << cs.at("subsample")
+              << " ] vs python xgboost " << Fixture().at("xgboost_version").get<std::string>()
+              << ": max margin difference " << underfoot::testing::Sci(margin_diff) << ", max probability difference "
+              << underfoot::testing::Sci(proba_diff) << "\n";
     RecordProperty("margin_difference", underfoot::testing::Sci(margin_diff));
     RecordProperty("proba_difference", underfoot::testing::Sci(proba_diff));
     EXPECT_EQ(margin_diff, 0.0);  // the same library, the same float sums
@@ -82,8 +84,8 @@ TEST(XgboostClassifier, InPlacePredictionEqualsDMatrixPredictionAndIsTimed) {
   t0 = Clock::now();
   for (std::size_t i = 0; i < kLoops; ++i) (void)b.MarginsBatch(d.TestRow(i % d.TestRows()), 1, d.dim);
   const double dmatrix_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / kLoops;
-  std::cout << "[ xgboost ] single-row prediction (20 rounds x 3 trees): in-place " << inplace_us << " us, through a DMatrix per call "
-            << dmatrix_us << " us\n";
+  std::cout << "[ xgboost ] single-row prediction (20 rounds x 3 trees): in-place " << inplace_us
+            << " us, through a DMatrix per call " << dmatrix_us << " us\n";
   RecordProperty("inplace_us", std::to_string(inplace_us));
   RecordProperty("dmatrix_us", std::to_string(dmatrix_us));
 }
@@ -114,10 +116,13 @@ TEST(XgboostClassifier, DamagedBoosterIsRefusedNamingTheField) {
   EXPECT_NE(error_of(j).find("field 'booster' has 6 features, field 'dim' says 5"), std::string::npos) << error_of(j);
   j = good;
   j["params"]["num_rounds"] = 4;
-  EXPECT_NE(error_of(j).find("field 'booster' has 3 rounds, params.num_rounds says 4"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("field 'booster' has 3 rounds, params.num_rounds says 4"), std::string::npos)
+      << error_of(j);
   j = good;
   j["classes"] = {0, 1};
-  EXPECT_NE(error_of(j).find("learner.learner_model_param.num_class: expected 2 (the trained classes)"), std::string::npos) << error_of(j);
+  EXPECT_NE(error_of(j).find("learner.learner_model_param.num_class: expected 2 (the trained classes)"),
+            std::string::npos)
+      << error_of(j);
   j = good;
   j["params"]["eta"] = 0.0;
   EXPECT_NE(error_of(j).find("params.eta = 0"), std::string::npos) << error_of(j);
@@ -127,18 +132,19 @@ TEST(XgboostClassifier, DamagedBoosterIsRefusedNamingTheField) {
 // typed float32 array, a counted array, a float64, true/false/null and no-op padding.
 TEST(Ubjson, ReadsHandWrittenBytes) {
   const std::vector<std::uint8_t> bytes = {
-      '{',                                                        //
-      'i', 1, 's', 'S', 'i', 2, 'h', 'i',                         // "s": "hi"
-      'i', 1, 'n', 'I', 0xFE, 0x0C,                               // "n": int16 0xFE0C = -500
-      'i', 1, 'f', '[', '$', 'd', '#', 'i', 2,                    // "f": float32 [1.0, -2.5]
-      0x3F, 0x80, 0x00, 0x00, 0xC0, 0x20, 0x00, 0x00,             //
-      'i', 1, 'a', '[', '#', 'U', 3, 'T', 'F', 'Z',               // "a": [true, false, null]
-      'i', 1, 'd', 'D', 0x40, 0x09, 0x21, 0xFB, 0x54, 0x44, 0x2D, 0x18,  // "d": pi
-      'N',                                                        // no-op
-      'i', 1, 'e', '[', ']',                                      // "e": []
+      '{',                                                                     //
+      'i',  1,    's',  'S',  'i',  2,    'h',  'i',                           // "s": "hi"
+      'i',  1,    'n',  'I',  0xFE, 0x0C,                                      // "n": int16 0xFE0C = -500
+      'i',  1,    'f',  '[',  '$',  'd',  '#',  'i',  2,                       // "f": float32 [1.0, -2.5]
+      0x3F, 0x80, 0x00, 0x00, 0xC0, 0x20, 0x00, 0x00,                          //
+      'i',  1,    'a',  '[',  '#',  'U',  3,    'T',  'F',  'Z',               // "a": [true, false, null]
+      'i',  1,    'd',  'D',  0x40, 0x09, 0x21, 0xFB, 0x54, 0x44, 0x2D, 0x18,  // "d": pi
+      'N',                                                                     // no-op
+      'i',  1,    'e',  '[',  ']',                                             // "e": []
       '}'};
   const nlohmann::json j = ReadUbjson(bytes);
-  EXPECT_EQ(j, nlohmann::json::parse(R"({"s": "hi", "n": -500, "f": [1.0, -2.5], "a": [true, false, null], "d": 3.141592653589793,
+  EXPECT_EQ(j, nlohmann::json::parse(
+                   R"({"s": "hi", "n": -500, "f": [1.0, -2.5], "a": [true, false, null], "d": 3.141592653589793,
                                         "e": []})"));
 }
 
@@ -152,9 +158,12 @@ TEST(Ubjson, RefusesLengthsBeyondTheEndDeepNestingAndTrailingBytes) {
     return "";
   };
   // A string of 2^62 bytes in 10 bytes: refused before any allocation.
-  EXPECT_EQ(error_of({'S', 'L', 0x40, 0, 0, 0, 0, 0, 0, 0}), "UBJSON byte 10: string length 4611686018427387904 is beyond the end (0 byte(s) left)");
-  EXPECT_EQ(error_of({'[', '$', 'd', '#', 'l', 0, 0, 0, 3, 0, 0, 0, 0}), "UBJSON byte 9: container count 3 is beyond the end (4 byte(s) left)");
-  EXPECT_EQ(error_of({'[', '#', 'I', 0x7F, 0xFF}), "UBJSON byte 5: container count 32767 is beyond the end (0 byte(s) left)");
+  EXPECT_EQ(error_of({'S', 'L', 0x40, 0, 0, 0, 0, 0, 0, 0}),
+            "UBJSON byte 10: string length 4611686018427387904 is beyond the end (0 byte(s) left)");
+  EXPECT_EQ(error_of({'[', '$', 'd', '#', 'l', 0, 0, 0, 3, 0, 0, 0, 0}),
+            "UBJSON byte 9: container count 3 is beyond the end (4 byte(s) left)");
+  EXPECT_EQ(error_of({'[', '#', 'I', 0x7F, 0xFF}),
+            "UBJSON byte 5: container count 32767 is beyond the end (0 byte(s) left)");
   EXPECT_EQ(error_of({'[', '$', 'Z', '#', 'L', 0x7F, 0, 0, 0, 0, 0, 0, 0}),
             "UBJSON byte 3: container element type 'Z' is refused (no payload, or unknown)");
   EXPECT_EQ(error_of({'S', 'i', 0xFF}), "UBJSON byte 3: negative string length -1");
@@ -174,7 +183,8 @@ TEST(Ubjson, RefusesLengthsBeyondTheEndDeepNestingAndTrailingBytes) {
 // equal as float32 (xgboost's JSON text prints its float32 values in shortest form).
 bool SameAsFloat32(const nlohmann::json& a, const nlohmann::json& b, std::string& where) {
   if (a.is_number_float() || b.is_number_float()) {
-    if (!a.is_number() || !b.is_number() || static_cast<float>(a.get<double>()) != static_cast<float>(b.get<double>())) return false;
+    if (!a.is_number() || !b.is_number() || static_cast<float>(a.get<double>()) != static_cast<float>(b.get<double>()))
+      return false;
     return true;
   }
   if (a.type() != b.type() && !(a.is_number_integer() && b.is_number_integer())) return false;
@@ -224,7 +234,8 @@ std::size_t AfterKey(const std::vector<std::uint8_t>& b, const std::string& key)
 // Overwrites element i of the typed array ('[', '$', type, '#', 'L', 8 bytes) after `key`.
 void PatchTyped(std::vector<std::uint8_t>& b, const std::string& key, std::size_t i, std::uint32_t value) {
   std::size_t p = AfterKey(b, key);
-  if (b[p] != '[' || b[p + 1] != '$' || b[p + 3] != '#' || b[p + 4] != 'L') throw std::logic_error(key + " is not a typed array");
+  if (b[p] != '[' || b[p + 1] != '$' || b[p + 3] != '#' || b[p + 4] != 'L')
+    throw std::logic_error(key + " is not a typed array");
   const std::size_t size = b[p + 2] == 'l' || b[p + 2] == 'd' ? 4 : 1;
   p += 13 + i * size;
   for (std::size_t k = 0; k < size; ++k) b[p + k] = static_cast<std::uint8_t>(value >> (8 * (size - 1 - k)));
@@ -255,7 +266,8 @@ TEST(XgboostModelCheck, CraftedTreesAreRefusedNamingTheField) {
   EXPECT_NE(error_of(m).find(t0 + ".left_children[0]: node 0 is reached twice"), std::string::npos) << error_of(m);
   m = good;
   PatchTyped(m, "split_indices", 0, 50);
-  EXPECT_NE(error_of(m).find(t0 + ".split_indices[0]: feature 50 of a model with 6 features"), std::string::npos) << error_of(m);
+  EXPECT_NE(error_of(m).find(t0 + ".split_indices[0]: feature 50 of a model with 6 features"), std::string::npos)
+      << error_of(m);
   m = good;
   PatchTyped(m, "split_type", 0, 1);
   EXPECT_NE(error_of(m).find(t0 + ".split_type[0]: 1 is out of range [0, 0]"), std::string::npos) << error_of(m);
@@ -266,14 +278,16 @@ TEST(XgboostModelCheck, CraftedTreesAreRefusedNamingTheField) {
   const std::size_t info = AfterKey(m, "tree_info");  // '[', '#', 'L', 8 bytes, then 'i' v per tree
   ASSERT_EQ(m[info + 11 + 2], 'i');
   m[info + 11 + 3] = 7;
-  EXPECT_NE(error_of(m).find("learner.gradient_booster.model.tree_info[1]: expected an output in 0..2, found 7"), std::string::npos)
+  EXPECT_NE(error_of(m).find("learner.gradient_booster.model.tree_info[1]: expected an output in 0..2, found 7"),
+            std::string::npos)
       << error_of(m);
   m = good;
   const std::string objective = "multi:softprob";
   const auto at = std::search(m.begin(), m.end(), objective.begin(), objective.end());
   ASSERT_NE(at, m.end());
   at[13] = 'x';  // -> "multi:softprox"
-  EXPECT_NE(error_of(m).find("learner.objective.name: expected \"multi:softprob\", found \"multi:softprox\""), std::string::npos)
+  EXPECT_NE(error_of(m).find("learner.objective.name: expected \"multi:softprob\", found \"multi:softprox\""),
+            std::string::npos)
       << error_of(m);
 }
 

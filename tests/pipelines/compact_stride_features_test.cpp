@@ -61,8 +61,7 @@ void Compare(const StrideFeatureConfig& config, double rel_tol, std::size_t& str
           if (rel_tol == 0.0) {
             ASSERT_EQ(static_cast<double>(f[i]), want[i]) << DescriptorName(d) << " value " << i;
           } else {
-            ASSERT_NEAR(static_cast<double>(f[i]), want[i], rel_tol * scale)
-                << DescriptorName(d) << " value " << i;
+            ASSERT_NEAR(static_cast<double>(f[i]), want[i], rel_tol * scale) << DescriptorName(d) << " value " << i;
           }
         }
       }
@@ -107,9 +106,12 @@ TEST(CompactStrideFeatureExtractor, FitsTheOneKilobyteBudgetAndRefusesBadConfigs
   EXPECT_LT(sizeof(CompactStrideFeatureExtractor<float>) * 10, sizeof(Host));
   // StateBytes: the size for other capacities (the export prints it; the target re-checks it).
   EXPECT_EQ(CompactStrideFeatureExtractor<float>::StateBytes(152, 38), sizeof(CompactStrideFeatureExtractor<float>));
-  EXPECT_EQ((CompactStrideFeatureExtractor<float>::StateBytes(100, 51)), (sizeof(CompactStrideFeatureExtractor<float, 100, 51, 8>)));
-  EXPECT_EQ((CompactStrideFeatureExtractor<float>::StateBytes(301, 64)), (sizeof(CompactStrideFeatureExtractor<float, 301, 64, 40>)));
-  EXPECT_EQ((CompactStrideFeatureExtractor<double>::StateBytes(77, 3)), (sizeof(CompactStrideFeatureExtractor<double, 77, 3, 20>)));
+  EXPECT_EQ((CompactStrideFeatureExtractor<float>::StateBytes(100, 51)),
+            (sizeof(CompactStrideFeatureExtractor<float, 100, 51, 8>)));
+  EXPECT_EQ((CompactStrideFeatureExtractor<float>::StateBytes(301, 64)),
+            (sizeof(CompactStrideFeatureExtractor<float, 301, 64, 40>)));
+  EXPECT_EQ((CompactStrideFeatureExtractor<double>::StateBytes(77, 3)),
+            (sizeof(CompactStrideFeatureExtractor<double, 77, 3, 20>)));
   auto c = Config();
   c.segmenter.max_stride_samples = 153;  // > kMaxStride = 152
   EXPECT_FALSE(CompactStrideFeatureExtractor<float>::Make(c).has_value());

@@ -35,7 +35,8 @@ eval::FootForceStrides* FootForcePipeline::strides_ = nullptr;
 TEST_F(FootForcePipeline, SegmentsTheExpectedNumberOfSteadyStrides) {
   // Per surface: 160 + 110 steady strides simulated; onset segmentation finds nearly all of them.
   for (std::size_t c = 0; c < 5; ++c) {
-    const auto n = static_cast<std::size_t>(std::count(strides_->labels.begin(), strides_->labels.end(), static_cast<int>(c)));
+    const auto n =
+        static_cast<std::size_t>(std::count(strides_->labels.begin(), strides_->labels.end(), static_cast<int>(c)));
     EXPECT_GE(n, 255U) << strides_->classes[c];
     EXPECT_LE(n, 272U) << strides_->classes[c];
   }
@@ -60,10 +61,12 @@ TEST_F(FootForcePipeline, FusedBeatsBestSingleDescriptorOnDefaultWalk) {
 }
 
 TEST_F(FootForcePipeline, ModelRoundTripGivesIdenticalRecognitions) {
-  const auto model = TrainFootForceModel(*strides_, DefaultFootForceFeatures(),
-                                         {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}, 150);
+  const auto model =
+      TrainFootForceModel(*strides_, DefaultFootForceFeatures(),
+                          {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}, 150);
   EXPECT_EQ(model.training_strides, 750U);
-  const auto path = std::filesystem::temp_directory_path() / ("underfoot_pipeline_test_" + std::to_string(::getpid()) + ".model");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("underfoot_pipeline_test_" + std::to_string(::getpid()) + ".model");
   SaveFootForceModel(path, model);
   const auto loaded = LoadFootForceModel(path);
   std::filesystem::remove(path);
@@ -90,7 +93,8 @@ TEST_F(FootForcePipeline, ModelRoundTripGivesIdenticalRecognitions) {
 }
 
 std::string ModelImage(const FootForceModel& m) {
-  const auto path = std::filesystem::temp_directory_path() / ("underfoot_pipeline_img_" + std::to_string(::getpid()) + ".model");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("underfoot_pipeline_img_" + std::to_string(::getpid()) + ".model");
   SaveFootForceModel(path, m);
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
@@ -131,7 +135,8 @@ TEST_F(FootForcePipeline, InconsistentModelContentIsRefusedNamingTheField) {
     FootForceModelFromJson(j, "x.model");
     FAIL() << "no error";
   } catch (const io::ModelFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("x.model: field 'features.window_length': expected an integer in 0.."), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("x.model: field 'features.window_length': expected an integer in 0.."),
+              std::string::npos)
         << e.what();
   }
   j = FootForceModelToJson(model);
@@ -175,7 +180,8 @@ TEST_F(FootForcePipeline, EveryDamagedByteOfAModelFileIsRefused) {
       in_header += i <= header_end;
     }
   }
-  for (std::size_t n = 0; n < image.size(); ++n) ASSERT_TRUE(refused(image.substr(0, n), why)) << "truncated to " << n << " bytes";
+  for (std::size_t n = 0; n < image.size(); ++n)
+    ASSERT_TRUE(refused(image.substr(0, n), why)) << "truncated to " << n << " bytes";
   EXPECT_EQ(checked, 9 * image.size());
   EXPECT_GT(in_header, 9U * 30U);  // the header's bytes were among them
   // And the undamaged image loads.

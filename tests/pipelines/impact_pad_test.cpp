@@ -1,5 +1,7 @@
 // The impact-pad protocol's splits, change sequences and studies (pipelines/impact_pad.hpp), on a
 // small synthetic feature matrix whose answer is known.
+#include "underfoot/pipelines/impact_pad.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <set>
 #include <stdexcept>
 #include <string>
-
-#include "underfoot/pipelines/impact_pad.hpp"
 
 namespace {
 
@@ -23,7 +23,8 @@ constexpr std::size_t kClasses = 10, kGroupsPerClass = 20, kRowsPerGroup = 5;
 ImpactPadDataset Synthetic() {
   ImpactPadDataset d;
   d.classes = {"c0", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8", "c9"};
-  d.feature_names.assign(underfoot::features::ImpactPadFeatureNames().begin(), underfoot::features::ImpactPadFeatureNames().end());
+  d.feature_names.assign(underfoot::features::ImpactPadFeatureNames().begin(),
+                         underfoot::features::ImpactPadFeatureNames().end());
   std::mt19937_64 rng(7);
   std::normal_distribution<double> noise(0.0, 1.0);
   int group = 0;
@@ -33,7 +34,8 @@ ImpactPadDataset Synthetic() {
         for (std::size_t k = 0; k < kImpactPadFeatureCount; ++k)
           d.X.push_back(noise(rng) + (k < kImpactSensorFeatureBegin[1] ? 3.0 * static_cast<double>(c) : 0.0));
         d.y.push_back(static_cast<std::int32_t>(c));
-        d.points.push_back({static_cast<int>(c), static_cast<int>(g / 4), static_cast<int>(g % 4), static_cast<int>(i), group, 0.0});
+        d.points.push_back(
+            {static_cast<int>(c), static_cast<int>(g / 4), static_cast<int>(g % 4), static_cast<int>(i), group, 0.0});
       }
   d.num_groups = static_cast<std::size_t>(group);
   for (std::size_t kind = 0; kind < 2; ++kind)
@@ -55,7 +57,8 @@ TEST(ImpactPadSplit, GroupsNeverOnBothSidesAndEveryTerrainTested) {
     std::set<int> train_groups, test_groups;
     for (const auto i : s.train) train_groups.insert(d.points[i].group);
     for (const auto i : s.test) test_groups.insert(d.points[i].group);
-    for (const int g : test_groups) ASSERT_EQ(train_groups.count(g), 0U) << "group " << g << " on both sides, seed " << seed;
+    for (const int g : test_groups)
+      ASSERT_EQ(train_groups.count(g), 0U) << "group " << g << " on both sides, seed " << seed;
     ASSERT_EQ(test_groups.size(), 4 * kClasses);
     // The test rows come group by group, impacts in order.
     for (std::size_t k = 1; k < s.test.size(); ++k) {
@@ -76,7 +79,8 @@ TEST(ImpactPadSplit, WholeTrialsHeldOutKeepEveryTestTrialOutOfTraining) {
     std::set<std::pair<int, int>> train_trials, test_trials;  // (terrain, trial)
     std::set<int> test_groups;
     for (const auto i : s.train) train_trials.insert({d.points[i].terrain, d.points[i].trial});
-    for (const auto i : s.test) test_trials.insert({d.points[i].terrain, d.points[i].trial}), test_groups.insert(d.points[i].group);
+    for (const auto i : s.test)
+      test_trials.insert({d.points[i].terrain, d.points[i].trial}), test_groups.insert(d.points[i].group);
     ASSERT_EQ(test_trials.size(), kClasses) << "one trial per terrain";
     ASSERT_EQ(test_groups.size(), 4 * kClasses) << "all four sets of it";
     for (const auto& t : test_trials) ASSERT_EQ(train_trials.count(t), 0U);
@@ -127,7 +131,7 @@ TEST(ImpactPadStudies, FindTheInformativeSensorAndRunEveryStudy) {
   for (std::size_t k = 0; k < 3; ++k) {
     ASSERT_EQ(r.corruption[k].size(), 2U);
     EXPECT_NEAR(r.corruption[k][0].rf.mean, r.full_accuracy_same_splits.mean, 1e-9);  // nothing corrupted
-    EXPECT_LT(r.corruption[k][1].rf.mean, r.corruption[k][0].rf.mean);                 // everything corrupted
+    EXPECT_LT(r.corruption[k][1].rf.mean, r.corruption[k][0].rf.mean);                // everything corrupted
   }
   EXPECT_GT(r.trial_rf.mean, 90.0);  // the synthetic classes do not depend on the trial
   EXPECT_EQ(r.pca_dims, 18U);

@@ -2,8 +2,8 @@
 // size, the host output on an input, the affine-size assumption behind the exported RAM of the
 // other kinds, and the refusals (damaged files, kinds without an export, misplaced options).
 #include "underfoot/pipelines/mcu_export.hpp"
-#include "underfoot/io/classifier_file.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -14,10 +14,9 @@
 #include <stdexcept>
 #include <string>
 
-#include <fmt/format.h>
-
 #include "underfoot/core/random.hpp"
 #include "underfoot/features/compact_stride_features.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/foot_force_csv.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/models/surface_membership.hpp"
@@ -31,7 +30,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path Temp(const std::string& name) { return fs::temp_directory_path() / fmt::format("underfoot_mcu_{}_{}", ::getpid(), name); }
+fs::path Temp(const std::string& name) {
+  return fs::temp_directory_path() / fmt::format("underfoot_mcu_{}_{}", ::getpid(), name);
+}
 
 class McuExportTest : public ::testing::Test {
  protected:
@@ -42,7 +43,8 @@ class McuExportTest : public ::testing::Test {
     recording_ = new io::FootForceRecording(SimulateFootForceRecording(plan));
     const auto strides = ExtractFootForceStrides(*recording_, DefaultFootForceFeatures());
     model_ = new FootForceModel(
-        TrainFootForceModel(strides, DefaultFootForceFeatures(), {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}));
+        TrainFootForceModel(strides, DefaultFootForceFeatures(),
+                            {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()}));
     SaveFootForceModel(Temp("ff.model"), *model_);
     io::WriteFootForceCsv(Temp("walk.csv"), *recording_);
   }
@@ -63,7 +65,8 @@ TEST_F(McuExportTest, FootForceHeaderHoldsTheExactValuesAndStateSize) {
   const auto e = ExportModelForMcu(Temp("ff.model"), o);
   EXPECT_EQ(e.kind, "foot_force");
   // The state: the compact extractor at the model's capacities and the fused vote's generator.
-  EXPECT_EQ(e.state_ram_bytes, features::CompactStrideFeatureExtractor<float>::StateBytes(152, 38) + sizeof(core::SplitMix64));
+  EXPECT_EQ(e.state_ram_bytes,
+            features::CompactStrideFeatureExtractor<float>::StateBytes(152, 38) + sizeof(core::SplitMix64));
   EXPECT_NE(e.header.find(fmt::format("kStateRamBytes = {};", e.state_ram_bytes)), std::string::npos);
   EXPECT_NE(e.header.find("static_assert(sizeof(State) == kStateRamBytes"), std::string::npos);
   // 4 descriptors x 5 surfaces x 40 values, each as the float nearest the model's double, in hex.
@@ -90,7 +93,8 @@ TEST_F(McuExportTest, FootForceInputAndHostOutputFollowTheRecognizer) {
   for (const auto& t : recording_->trials)
     for (const auto& r : t.rows) {
       if (i++ >= 20000) break;
-      if (const auto s = rec.Step(r.left, r.right); s && ++strides == 1) first = fmt::format("stride 1 sample {} label {} p", i - 1, s->label);
+      if (const auto s = rec.Step(r.left, r.right); s && ++strides == 1)
+        first = fmt::format("stride 1 sample {} label {} p", i - 1, s->label);
     }
   ASSERT_GT(strides, 50U);
   EXPECT_EQ(e.host_output.rfind(first, 0), 0U) << e.host_output.substr(0, 80);
@@ -168,7 +172,9 @@ TEST(McuExportSvm, SupportVectorsAndTheHostOutput) {
     ExportModelForMcu(Temp("rf.model"), {});
     FAIL() << "a random-forest classifier file was exported as an SVM";
   } catch (const std::invalid_argument& err) {
-    EXPECT_NE(std::string(err.what()).find("a random_forest classifier has no microcontroller export"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("a random_forest classifier has no microcontroller export"),
+              std::string::npos)
+        << err.what();
   }
   for (const char* f : {"svm.model", "rows.csv", "rf.model"}) fs::remove(Temp(f));
 }
@@ -178,7 +184,9 @@ TEST(McuExportSvm, SupportVectorsAndTheHostOutput) {
 // other k on the host, and by the static_assert in every exported header on the target.
 TEST(McuExportSizes, StateSizesAreAffineInTheClassCount) {
   using models::MemoryFunction;
-  const auto mf = [](std::size_t k) { return sizeof(MemoryFunction<1>) + (k - 1) * (sizeof(MemoryFunction<2>) - sizeof(MemoryFunction<1>)); };
+  const auto mf = [](std::size_t k) {
+    return sizeof(MemoryFunction<1>) + (k - 1) * (sizeof(MemoryFunction<2>) - sizeof(MemoryFunction<1>));
+  };
   EXPECT_EQ(mf(3), sizeof(MemoryFunction<3>));
   EXPECT_EQ(mf(10), sizeof(MemoryFunction<10>));
   EXPECT_EQ(mf(32), sizeof(MemoryFunction<32>));

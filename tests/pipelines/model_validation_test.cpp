@@ -2,18 +2,16 @@
 // exercised at the edges of every range. For every model trained at an edge, either training
 // refuses it, or save writes it and load + export accept it; and what the loader refuses (the same
 // payload written raw), save refuses too. Hostile counts are refused before any allocation.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
-
-#include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/features/impact_pad_features.hpp"
 #include "underfoot/io/classifier_file.hpp"
@@ -51,7 +49,8 @@ const io::FootForceRecording& ShortWalk() {
 
 // The symmetry, for one model of `kind`: save and (load, export) agree.
 template <class Save, class Load, class ToJson>
-void ExpectSaveLoadExportAgree(const std::string& what, const std::string& kind, Save save, Load load, ToJson to_json, bool export_it) {
+void ExpectSaveLoadExportAgree(const std::string& what, const std::string& kind, Save save, Load load, ToJson to_json,
+                               bool export_it) {
   const fs::path saved = Temp(kind + ".model"), raw = Temp(kind + ".raw.model");
   fs::remove(saved);
   bool save_ok = true;
@@ -90,7 +89,8 @@ TEST(ModelValidation, TrainOnOneSurfaceIsRefusedWithTheRecordingsTerms) {
     TrainFootForceModel(strides, config, {Descriptor::kRms});
     FAIL() << "a one-surface model was trained";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("needs at least 2 surfaces, the recording has 1: '" + one.classes[0] + "'"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("needs at least 2 surfaces, the recording has 1: '" + one.classes[0] + "'"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -109,13 +109,14 @@ TEST(ModelValidation, FootForceAtTheEdgesOfEveryTrainOption) {
   // --stride-samples 4..1024, --window 0 (= M/2)..512, --points 2..64, --feet, --segmentation,
   // --quantise-8bit, --warmup-strides; --max-strides 0 / 1; every descriptor and the fused four.
   const std::vector<Edge> edges = {
-      {76, 0, 20, F::kBoth, S::kContactOnset, false, 2},   {4, 0, 2, F::kLeft, S::kFixedCount, false, 0},
-      {1024, 512, 64, F::kRight, S::kFixedCount, true, 0}, {512, 512, 64, F::kBoth, S::kFixedCount, true, 0},
-      {76, 2, 2, F::kBoth, S::kContactOnset, true, 0},     {76, 76, 64, F::kLeft, S::kContactOnset, false, 0},
+      {76, 0, 20, F::kBoth, S::kContactOnset, false, 2},      {4, 0, 2, F::kLeft, S::kFixedCount, false, 0},
+      {1024, 512, 64, F::kRight, S::kFixedCount, true, 0},    {512, 512, 64, F::kBoth, S::kFixedCount, true, 0},
+      {76, 2, 2, F::kBoth, S::kContactOnset, true, 0},        {76, 76, 64, F::kLeft, S::kContactOnset, false, 0},
       {76, 0, 20, F::kBoth, S::kContactOnset, false, 100000},
   };
   const std::vector<std::vector<Descriptor>> descriptor_sets = {
-      {Descriptor::kRms, Descriptor::kMav, Descriptor::kVar, Descriptor::kWaveformLength}, {Descriptor::kCentredVariance}};
+      {Descriptor::kRms, Descriptor::kMav, Descriptor::kVar, Descriptor::kWaveformLength},
+      {Descriptor::kCentredVariance}};
   int trained = 0;
   for (const auto& e : edges) {
     auto c = DefaultFootForceFeatures(e.stride);
@@ -127,8 +128,8 @@ TEST(ModelValidation, FootForceAtTheEdgesOfEveryTrainOption) {
     c.segmenter.warmup_strides = e.warmup;
     for (const auto& descs : descriptor_sets) {
       for (const std::size_t max : {std::size_t{0}, std::size_t{1}}) {
-        const std::string what = fmt::format("M {} N {} d {} feet {} warmup {} max {}", e.stride, c.window_length, e.points,
-                                             static_cast<int>(e.feet), e.warmup, max);
+        const std::string what = fmt::format("M {} N {} d {} feet {} warmup {} max {}", e.stride, c.window_length,
+                                             e.points, static_cast<int>(e.feet), e.warmup, max);
         FootForceModel m;
         try {
           m = TrainFootForceModel(ExtractFootForceStrides(rec, c), c, descs, max);
@@ -137,8 +138,8 @@ TEST(ModelValidation, FootForceAtTheEdgesOfEveryTrainOption) {
         }
         ++trained;
         ExpectSaveLoadExportAgree(
-            what, kFootForceModelKind, [&](const fs::path& p) { SaveFootForceModel(p, m); }, [](const fs::path& p) { LoadFootForceModel(p); },
-            [&] { return FootForceModelToJson(m); }, true);
+            what, kFootForceModelKind, [&](const fs::path& p) { SaveFootForceModel(p, m); },
+            [](const fs::path& p) { LoadFootForceModel(p); }, [&] { return FootForceModelToJson(m); }, true);
       }
     }
   }
@@ -147,7 +148,8 @@ TEST(ModelValidation, FootForceAtTheEdgesOfEveryTrainOption) {
 
 TEST(ModelValidation, FootForceFieldsThatLoadRefusesSaveRefuses) {
   const auto config = DefaultFootForceFeatures();
-  const FootForceModel good = TrainFootForceModel(ExtractFootForceStrides(ShortWalk(), config), config, {Descriptor::kRms, Descriptor::kMav});
+  const FootForceModel good =
+      TrainFootForceModel(ExtractFootForceStrides(ShortWalk(), config), config, {Descriptor::kRms, Descriptor::kMav});
   const auto check = [&](const std::string& what, auto edit, const std::string& expected) {
     FootForceModel m = good;
     edit(m);
@@ -165,18 +167,29 @@ TEST(ModelValidation, FootForceFieldsThatLoadRefusesSaveRefuses) {
     io::WriteModelFile(p, kFootForceModelKind, FootForceModelToJson(m));
     EXPECT_THROW(LoadFootForceModel(p), io::ModelFileError) << what;
   };
-  check("duplicate", [](FootForceModel& m) { m.classes[1] = m.classes[0]; }, "appears twice");
-  check("path", [](FootForceModel& m) { m.classes[0] = "../evil"; }, "field 'classes[0]'");
-  check("control", [](FootForceModel& m) { m.classes[0] = "a\nb"; }, "control character");
-  check("utf8", [](FootForceModel& m) { m.classes[0] = "caf\xc3"; }, "not valid UTF-8");
-  check("adc", [](FootForceModel& m) { m.features.adc_max = 1e300; }, "features.adc_max");
-  check("float", [](FootForceModel& m) { m.references[0] = [&] {
+  check(
+      "duplicate", [](FootForceModel& m) { m.classes[1] = m.classes[0]; }, "appears twice");
+  check(
+      "path", [](FootForceModel& m) { m.classes[0] = "../evil"; }, "field 'classes[0]'");
+  check(
+      "control", [](FootForceModel& m) { m.classes[0] = "a\nb"; }, "control character");
+  check(
+      "utf8", [](FootForceModel& m) { m.classes[0] = "caf\xc3"; }, "not valid UTF-8");
+  check(
+      "adc", [](FootForceModel& m) { m.features.adc_max = 1e300; }, "features.adc_max");
+  check(
+      "float",
+      [](FootForceModel& m) {
+        m.references[0] = [&] {
           models::train::LabelledSet s(m.dim(), m.classes.size());
           std::vector<double> row(m.dim(), 1e39);
           for (std::size_t c = 0; c < m.classes.size(); ++c) s.Add(row, static_cast<std::int32_t>(c));
           return s;
-        }(); }, "not a finite 32-bit float");
-  check("descriptor twice", [](FootForceModel& m) { m.descriptors[1] = m.descriptors[0]; }, "appears twice");
+        }();
+      },
+      "not a finite 32-bit float");
+  check(
+      "descriptor twice", [](FootForceModel& m) { m.descriptors[1] = m.descriptors[0]; }, "appears twice");
   // A source path that is not UTF-8 does not stop the model from being written.
   FootForceModel m = good;
   m.training_source = "walk\xff.csv";
@@ -260,7 +273,8 @@ TEST(ModelValidation, EveryClassifierKindAtItsEdgesSavesWhatLoads) {
       const std::string what = fmt::format("{} {}", c->Kind(), models::train::ModelSpecParams(spec).dump());
       ExpectSaveLoadExportAgree(
           what, "classifier", [&](const fs::path& p) { io::SaveClassifier(p, *c); },
-          [](const fs::path& p) { io::LoadClassifier(p); }, [&] { return c->ToJson(); }, c->Kind() == "svm" && !one_class);
+          [](const fs::path& p) { io::LoadClassifier(p); }, [&] { return c->ToJson(); },
+          c->Kind() == "svm" && !one_class);
     }
   }
   EXPECT_GE(fitted, 20);
@@ -277,13 +291,20 @@ TEST(ModelValidation, ClassifierCountsAreBoundedBeforeAllocating) {
     }
   };
   // kNN: rows x dim overflowed to 0 before (a wild read); now dim is bounded first.
-  refused({{"type", "knn"}, {"dim", 1ULL << 62}, {"num_classes", 2}, {"params", {{"k", 1}, {"standardize", false}}},
-           {"labels", {0, 1}}, {"features", json::array()}, {"mean", json::array()}, {"scale", json::array()}},
+  refused({{"type", "knn"},
+           {"dim", 1ULL << 62},
+           {"num_classes", 2},
+           {"params", {{"k", 1}, {"standardize", false}}},
+           {"labels", {0, 1}},
+           {"features", json::array()},
+           {"mean", json::array()},
+           {"scale", json::array()}},
           "field 'dim'");
   // MLP: a hidden layer of 2^32 - 1 units (weights of 2^64 doubles) with no weights in the file.
   std::vector<double> X(20);
   std::vector<std::int32_t> y(10);
-  for (std::size_t i = 0; i < 10; ++i) X[2 * i] = static_cast<double>(i), X[2 * i + 1] = 1.0, y[i] = static_cast<std::int32_t>(i % 2);
+  for (std::size_t i = 0; i < 10; ++i)
+    X[2 * i] = static_cast<double>(i), X[2 * i + 1] = 1.0, y[i] = static_cast<std::int32_t>(i % 2);
   models::train::MlpParams mp;
   mp.hidden = {2};
   mp.epochs = 1;
@@ -330,13 +351,14 @@ TEST(ModelValidation, ImpactPadTrainSaveLoadExportAgree) {
   EXPECT_THROW(TrainImpactPadModel(SyntheticImpacts({"gravel"}), f, o), std::invalid_argument);
   EXPECT_THROW(TrainImpactPadModel(SyntheticImpacts({"gravel", "gravel"}), f, o), io::ModelFileError);
   EXPECT_THROW(TrainImpactPadModel(SyntheticImpacts({"gravel", "../etc"}), f, o), io::ModelFileError);
-  for (const auto& spec : {models::train::ModelSpec{models::train::RandomForestParams{.num_trees = 1, .max_depth = 1, .threads = 1}},
-                           models::train::ModelSpec{models::train::KnnParams{.k = 1}}}) {
+  for (const auto& spec :
+       {models::train::ModelSpec{models::train::RandomForestParams{.num_trees = 1, .max_depth = 1, .threads = 1}},
+        models::train::ModelSpec{models::train::KnnParams{.k = 1}}}) {
     o.model = spec;
     const auto m = TrainImpactPadModel(SyntheticImpacts({"gravel", "sand", "grass"}), f, o);
     ExpectSaveLoadExportAgree(
-        "impact_pad", kImpactPadModelKind, [&](const fs::path& p) { SaveImpactPadModel(p, m); }, [](const fs::path& p) { LoadImpactPadModel(p); },
-        [&] { return ImpactPadModelToJson(m); }, spec.index() == 0);
+        "impact_pad", kImpactPadModelKind, [&](const fs::path& p) { SaveImpactPadModel(p, m); },
+        [](const fs::path& p) { LoadImpactPadModel(p); }, [&] { return ImpactPadModelToJson(m); }, spec.index() == 0);
     ImpactPadModel bad = m;
     bad.classes[2] = "sand";
     ExpectSaveLoadExportAgree(
@@ -382,7 +404,9 @@ TEST(ModelValidation, Utf8Check) {
   EXPECT_FALSE(IsValidUtf8("\xc0\xaf"));          // overlong '/'
   EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));      // a surrogate
   EXPECT_FALSE(IsValidUtf8("\xf4\x90\x80\x80"));  // beyond U+10FFFF
-  EXPECT_EQ(ValidUtf8Text("a\xff" "b\xc3\xa9"), "a?b\xc3\xa9");
+  EXPECT_EQ(ValidUtf8Text("a\xff"
+                          "b\xc3\xa9"),
+            "a?b\xc3\xa9");
 }
 
 }  // namespace

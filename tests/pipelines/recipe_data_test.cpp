@@ -1,9 +1,10 @@
 // Recipe data: runs found by file pattern, columns by header name in any order, rates measured,
 // linear resampling as np.interp, gaps, derived channels, clear errors; the streaming windower
 // gives exactly the batch features.
-#include <gtest/gtest.h>
-#include <fmt/format.h>
+#include "underfoot/pipelines/recipe_data.hpp"
 
+#include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -14,7 +15,6 @@
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/pipelines/recipe.hpp"
-#include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_features.hpp"
 
 namespace underfoot::pipelines {
@@ -80,7 +80,8 @@ class RecipeData : public ::testing::Test {
   }
   std::string Imu(double seconds) {
     std::string s = "t,ax\n";
-    for (int i = 0; i * 0.05 <= seconds + 1e-9; ++i) s += fmt::format("{},{}\n", i * 0.05, std::cos(3.0 * i * 0.05) + 0.01 * (i % 7));
+    for (int i = 0; i * 0.05 <= seconds + 1e-9; ++i)
+      s += fmt::format("{},{}\n", i * 0.05, std::cos(3.0 * i * 0.05) + 0.01 * (i % 7));
     return s;
   }
   std::string ErrorOf(const RunInfo& run) {
@@ -158,22 +159,31 @@ TEST_F(RecipeData, BadFilesGetErrorsNamingFileLineAndColumn) {
     Write("A/w_01.csv", text);
     return ErrorOf(DiscoverRuns(recipe_, dir_)[0]);
   };
-  EXPECT_NE(err("time,c\n0,1\n0.25,2\n").find("w_01.csv:1: no column \"v\" in the header (columns: time, c)"), std::string::npos);
-  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,x1,1\n").find("w_01.csv:3: column c: \"x1\" is not a number"), std::string::npos);
-  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,nan,1\n").find("w_01.csv:3: column c: nan is not a finite value"), std::string::npos);
-  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,2,1\n0.25,3,1\n").find("w_01.csv:4: column time: time 0.25 does not increase"), std::string::npos);
-  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,2,1,5\n").find("w_01.csv:3: 4 fields where the header has 3"), std::string::npos);
+  EXPECT_NE(err("time,c\n0,1\n0.25,2\n").find("w_01.csv:1: no column \"v\" in the header (columns: time, c)"),
+            std::string::npos);
+  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,x1,1\n").find("w_01.csv:3: column c: \"x1\" is not a number"),
+            std::string::npos);
+  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,nan,1\n").find("w_01.csv:3: column c: nan is not a finite value"),
+            std::string::npos);
+  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,2,1\n0.25,3,1\n").find("w_01.csv:4: column time: time 0.25 does not increase"),
+            std::string::npos);
+  EXPECT_NE(err("time,c,v\n0,1,1\n0.25,2,1,5\n").find("w_01.csv:3: 4 fields where the header has 3"),
+            std::string::npos);
   EXPECT_NE(err("time,c,v\n0,1,1\n0.25,2\n").find("w_01.csv:3: 2 fields where the header has 3"), std::string::npos);
   EXPECT_NE(err("time,c,v\n0,1,1\n0.25,\x01\x02,1\n").find("\"\\x01\\x02\" is not a number"), std::string::npos);
   EXPECT_NE(err("").find("w_01.csv:1: empty file"), std::string::npos);
   // A stated rate far from the measured one.
-  auto recipe = ParseRecipe(std::string(kRecipe).replace(std::string(kRecipe).find("rate_hz = \"measure\""), 19, "rate_hz = 8"), "t.toml");
+  auto recipe = ParseRecipe(
+      std::string(kRecipe).replace(std::string(kRecipe).find("rate_hz = \"measure\""), 19, "rate_hz = 8"), "t.toml");
   Write("A/w_01.csv", Wheel(5, 0));
   try {
     LoadRun(recipe, DiscoverRuns(recipe, dir_)[0]);
     ADD_FAILURE() << "a 4 Hz file passed as 8 Hz";
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("measured rate 4 Hz differs from streams.w.rate_hz = 8 by more than 5 % (t.toml:10)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "measured rate 4 Hz differs from streams.w.rate_hz = 8 by more than 5 % (t.toml:10)"),
+              std::string::npos)
+        << e.what();
   }
   fs::remove(dir_ / "B" / "w_01.csv");
   EXPECT_THROW(DiscoverRuns(recipe_, dir_), DataError);  // class B has no run
@@ -184,10 +194,13 @@ TEST_F(RecipeData, DuplicateHeaderColumnsAreRefused) {
   Write("B/w_01.csv", Wheel(5, 0));
   Write("A/w_01.csv", "time,c,v,c\n0,1,1,1\n0.25,2,1,1\n");
   const std::string e = ErrorOf(DiscoverRuns(recipe_, dir_)[0]);
-  EXPECT_NE(e.find("w_01.csv:1:10: column 'c' appears twice in the header (first at column 6)"), std::string::npos) << e;
+  EXPECT_NE(e.find("w_01.csv:1:10: column 'c' appears twice in the header (first at column 6)"), std::string::npos)
+      << e;
   // An ignored column named twice is refused too (the file is ambiguous whatever the recipe reads).
   Write("A/w_01.csv", "time,c,v,x,x\n0,1,1,1,1\n0.25,2,1,1,1\n");
-  EXPECT_NE(ErrorOf(DiscoverRuns(recipe_, dir_)[0]).find("w_01.csv:1:12: column 'x' appears twice in the header (first at column 10)"), std::string::npos);
+  EXPECT_NE(ErrorOf(DiscoverRuns(recipe_, dir_)[0])
+                .find("w_01.csv:1:12: column 'x' appears twice in the header (first at column 10)"),
+            std::string::npos);
 }
 
 // Issue 20: the clock of a run is bounded by the run's input (docs/recipes.md, Bounds), so a time
@@ -196,9 +209,11 @@ TEST_F(RecipeData, ClockSamplesPerRunAreBoundedByTheInput) {
   Write("A/w_01.csv", "v,extra,time,c\n1,7,0,0\n1,7,0.25,0\n1,7,0.5,0\n1,7,0.75,0\n1,7,1,0\n1,7,200000,0\n");
   Write("B/w_01.csv", Wheel(5, 0));
   const std::string e = ErrorOf(DiscoverRuns(recipe_, dir_)[0]);
-  EXPECT_NE(e.find("run A/01: its streams overlap for 200000 s, which at clock.rate_hz = 10 Hz is 2e+06 clock samples; at most "
-                   "1000000 are allowed (max(1000000, 64 x the run's 6 input samples)) (t.toml:17: clock.rate_hz"),
-            std::string::npos)
+  EXPECT_NE(
+      e.find(
+          "run A/01: its streams overlap for 200000 s, which at clock.rate_hz = 10 Hz is 2e+06 clock samples; at most "
+          "1000000 are allowed (max(1000000, 64 x the run's 6 input samples)) (t.toml:17: clock.rate_hz"),
+      std::string::npos)
       << e;
   // Just inside the bound loads (an hour of one 4 Hz file, 36001 clock samples, is far inside).
   Write("A/w_01.csv", Wheel(3600, 0));
@@ -303,7 +318,8 @@ TEST_F(RecipeData, StreamingWindowerEqualsBatchFeaturesBitForBit) {
     ASSERT_LT(w, ws.rows());
     EXPECT_EQ(ws.start[w] + whole.window_samples - 1, k);
     const auto batch = ws.Row(w);
-    for (std::size_t j = 0; j < plan.size(); ++j) ASSERT_EQ(std::memcmp(&batch[j], &f[j], sizeof(double)), 0) << plan.names()[j];
+    for (std::size_t j = 0; j < plan.size(); ++j)
+      ASSERT_EQ(std::memcmp(&batch[j], &f[j], sizeof(double)), 0) << plan.names()[j];
     ++w;
   }
   EXPECT_EQ(w, ws.rows());

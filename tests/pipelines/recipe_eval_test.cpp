@@ -1,8 +1,10 @@
 // The recipe evaluation end to end on a small synthetic dataset with per-sample labels
 // (dataset.label = "column"): windows take the label of their last sample, unlabelled stretches
 // are not scored, grouped folds keep runs apart, and the export lists every window.
-#include <gtest/gtest.h>
+#include "underfoot/pipelines/recipe_eval.hpp"
+
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -10,7 +12,6 @@
 #include <fstream>
 
 #include "underfoot/core/random.hpp"
-#include "underfoot/pipelines/recipe_eval.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -91,8 +92,9 @@ TEST(RecipeEvaluation, PerSampleLabelsFromAColumn) {
   std::string line;
   std::size_t rows = 0;
   std::getline(in, line);
-  EXPECT_EQ(line, "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required,"
-                  "cur.mean,cur.std,cps.mean,cps.std");
+  EXPECT_EQ(line,
+            "run,label,partition,start_s,end_s,all_streams,fold_a_full,fold_b_full,fold_a_required,fold_b_required,"
+            "cur.mean,cur.std,cps.mean,cps.std");
   while (std::getline(in, line)) ++rows;
   EXPECT_EQ(rows, v.windows);
   // The same evaluation with the RBF SVM (--model svm).

@@ -2,9 +2,8 @@
 // delimiters), the recipe model file (round trip, every damaged byte refused), batch prediction,
 // and the live recognizer giving bit for bit the batch windows: on a synthetic dataset whose
 // optional stream starts late, has a gap and ends early, and on BorealTC runs (MIXED included).
-#include <gtest/gtest.h>
 #include <fmt/format.h>
-
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,8 +13,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "underfoot/io/model_file.hpp"
 #include "underfoot/features/recipe_front_end.hpp"
+#include "underfoot/io/model_file.hpp"
 #include "underfoot/pipelines/mcu_export.hpp"
 #include "underfoot/pipelines/recipe_front_end_spec.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
@@ -70,7 +69,8 @@ switch_probability = 0.01
 [evaluation]
 partition_s = 4.0
 )toml",
-                     wheel_file, extra_wheel_keys, wheel_file.find('/') != std::string::npos ? "{run}/imu.csv" : "i_{run}.csv");
+                     wheel_file, extra_wheel_keys,
+                     wheel_file.find('/') != std::string::npos ? "{run}/imu.csv" : "i_{run}.csv");
 }
 
 class RecipeRuntime : public ::testing::Test {
@@ -135,16 +135,19 @@ std::vector<ReplaySample> TimeOrderedSamples(const RecipeModel& model, const Run
     std::string line;
     while (std::getline(in, line)) {
       const auto r = parser.Parse(line);
-      if (r.status == RecipeLineParser::Status::kSample) samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
+      if (r.status == RecipeLineParser::Status::kSample)
+        samples.push_back({r.time_s, s, {r.values.begin(), r.values.end()}});
       EXPECT_NE(r.status, RecipeLineParser::Status::kBad) << r.error;
     }
   }
-  std::stable_sort(samples.begin(), samples.end(), [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
+  std::stable_sort(samples.begin(), samples.end(),
+                   [](const ReplaySample& a, const ReplaySample& b) { return a.t < b.t; });
   return samples;
 }
 
 /// Replays a run's files through the live recognizer, as `stream --input w=... --input i=...` does.
-std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run, RecipeLiveRecognizer* out_recognizer = nullptr) {
+std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run,
+                                     RecipeLiveRecognizer* out_recognizer = nullptr) {
   RecipeLiveRecognizer own(model, LiveOptions{.keep_features = true});
   RecipeLiveRecognizer& live = out_recognizer != nullptr ? *out_recognizer : own;
   const auto samples = TimeOrderedSamples(model, run);
@@ -164,7 +167,8 @@ std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& ru
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 /// Every window equal bit for bit: position, time, view, features, probabilities, smoothing.
-void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::vector<WindowPrediction>& live, const std::string& what) {
+void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::vector<WindowPrediction>& live,
+                       const std::string& what) {
   ASSERT_EQ(batch.size(), live.size()) << what;
   for (std::size_t i = 0; i < batch.size(); ++i) {
     const auto& a = batch[i];
@@ -185,11 +189,11 @@ void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::ve
   }
 }
 
-
 /// The heap-free front end (the firmware's) over the same time-ordered samples as Replay: every
 /// window's features, to compare with the batch path's.
 using TestFrontEnd = features::RecipeFrontEnd<4, 8, 32, 4096, 256, 256, 256, 16, 16>;
-std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const RecipeModel& model, const RunInfo& run) {
+std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const RecipeModel& model,
+                                                                           const RunInfo& run) {
   OwnedRecipeFrontEndSpec spec;
   MakeRecipeFrontEndSpec(model, LiveOptions{}, spec);
   EXPECT_TRUE(TestFrontEnd::Check(spec.spec).has_value());
@@ -208,16 +212,16 @@ std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const
   return out;
 }
 
-void ExpectSameFeatures(const std::vector<WindowPrediction>& batch, const std::vector<std::pair<std::uint32_t, std::vector<double>>>& fe,
-                        const std::string& what) {
+void ExpectSameFeatures(const std::vector<WindowPrediction>& batch,
+                        const std::vector<std::pair<std::uint32_t, std::vector<double>>>& fe, const std::string& what) {
   ASSERT_EQ(batch.size(), fe.size()) << what;
   for (std::size_t i = 0; i < batch.size(); ++i) {
     ASSERT_EQ(batch[i].window, fe[i].first) << what;
     ASSERT_EQ(batch[i].features.size(), fe[i].second.size());
     for (std::size_t f = 0; f < fe[i].second.size(); ++f) {
       const double a = batch[i].features[f], b = fe[i].second[f];
-      ASSERT_TRUE(SameBits(a, b) || (std::isnan(a) && std::isnan(b))) << what << " window " << batch[i].window << " feature " << f << ": " << a
-                                                                      << " vs " << b;
+      ASSERT_TRUE(SameBits(a, b) || (std::isnan(a) && std::isnan(b)))
+          << what << " window " << batch[i].window << " feature " << f << ": " << a << " vs " << b;
     }
   }
 }
@@ -376,7 +380,8 @@ TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) 
     headless.erase(0, headless.find('\n') + 1);
     Write("B/session_09/wheels.csv", headless);
     Write("B/session_09/imu.csv", Imu(1, 0, 12));
-    const Recipe plain_units = ParseRecipe(RecipeText("{run}/wheels.csv", "time_unit = \"ns\"\ntrailing_delimiter = true"), "h.toml");
+    const Recipe plain_units =
+        ParseRecipe(RecipeText("{run}/wheels.csv", "time_unit = \"ns\"\ntrailing_delimiter = true"), "h.toml");
     try {
       (void)LoadRun(plain_units, FindRunsIn(plain_units, dir_ / "B" / "session_09").at(0));
       ADD_FAILURE() << "a file without a header was read";
@@ -411,7 +416,8 @@ TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {
   // A clock jump (a reboot): the clock restarts, announced.
   EXPECT_EQ(live.Push(0, 5000.0, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
   EXPECT_EQ(live.counters().clock_resets, 1U);
-  EXPECT_TRUE(std::any_of(out.begin(), out.end(), [](const LiveRecord& r) { return r.kind == LiveRecord::Kind::kClockReset; }));
+  EXPECT_TRUE(
+      std::any_of(out.begin(), out.end(), [](const LiveRecord& r) { return r.kind == LiveRecord::Kind::kClockReset; }));
   const auto& sc = live.stream_counters()[0];
   EXPECT_EQ(sc.samples, 81U);
   EXPECT_EQ(sc.duplicate, 1U);
@@ -465,12 +471,16 @@ TEST_F(RecipeRuntime, ExportsTheFrontEndAndModelOrRefusesByName) {
     (void)ExportModelForMcu(dir_ / "lr.model", {});
     ADD_FAILURE() << "a logistic regression was exported";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("logistic_regression classifier has no microcontroller export"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("logistic_regression classifier has no microcontroller export"),
+              std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("lr.model"), std::string::npos) << e.what();
   }
 }
 
-fs::path BorealDir() { return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" / "borealtc_husky"; }
+fs::path BorealDir() {
+  return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" / "borealtc_husky";
+}
 
 TEST(RecipeRuntimeBorealTc, StreamingTheRecordedFilesEqualsBatchBitForBit) {
   const fs::path data = BorealDir();
@@ -492,7 +502,7 @@ TEST(RecipeRuntimeBorealTc, StreamingTheRecordedFilesEqualsBatchBitForBit) {
       ExpectSameFeatures(batch.windows, FrontEndWindows(model, run), "heap-free front end: " + run.name);
       ++checked;
       if (std::string(folder) == "MIXED") {
-        EXPECT_GT(batch.labelled, 4000U);  // the per-sample terrain column gives the truth
+        EXPECT_GT(batch.labelled, 4000U);      // the per-sample terrain column gives the truth
         EXPECT_EQ(batch.view_windows[0], 0U);  // no IMU file in the shared copy
       }
       if (std::string(folder) != "MIXED" && checked >= 3) break;

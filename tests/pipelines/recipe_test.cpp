@@ -1,6 +1,8 @@
 // Recipe parsing: every key checked, errors naming file, line and key; expressions.
-#include <gtest/gtest.h>
+#include "underfoot/pipelines/recipe.hpp"
+
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
@@ -9,7 +11,6 @@
 #include <typeinfo>
 
 #include "underfoot/core/random.hpp"
-#include "underfoot/pipelines/recipe.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -105,7 +106,8 @@ TEST(Recipe, SvmModelKeys) {
   const auto svm_recipe = [](const std::string& keys) {
     return Replace(kBase, "type = \"random_forest\"\nnum_trees = 7", "type = \"svm\"\n" + keys);
   };
-  EXPECT_NE(ErrorOf(svm_recipe("C = 0")).find("model.C: 0 is out of range (0, "), std::string::npos) << ErrorOf(svm_recipe("C = 0"));
+  EXPECT_NE(ErrorOf(svm_recipe("C = 0")).find("model.C: 0 is out of range (0, "), std::string::npos)
+      << ErrorOf(svm_recipe("C = 0"));
   EXPECT_NE(ErrorOf(svm_recipe("gamma = -1")).find("model.gamma: -1 is out of range"), std::string::npos);
   EXPECT_NE(ErrorOf(svm_recipe("num_trees = 7")).find("model.num_trees: unknown key"), std::string::npos);
 }
@@ -122,22 +124,31 @@ TEST(Recipe, UnknownDescriptorNamesTheKnownOnes) {
 }
 
 TEST(Recipe, ImpossibleRatesAndWindowsAreRefused) {
-  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = -3")).find("r.toml:17: clock.rate_hz: -3 is out of range"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 0")).find("streams.w.rate_hz"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = \"guess\"")).find("\"guess\" is not one of: measure"),
+  EXPECT_NE(
+      ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = -3")).find("r.toml:17: clock.rate_hz: -3 is out of range"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 0")).find("streams.w.rate_hz"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1.05")).find("windows.length_s: 1.05 s is not a whole number"),
+  EXPECT_NE(
+      ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = \"guess\"")).find("\"guess\" is not one of: measure"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1.05"))
+                .find("windows.length_s: 1.05 s is not a whole number"),
             std::string::npos);
   // A stated stream rate that leaves fewer than 2 samples in a window.
-  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 1.5")).find("fewer than 2 samples of stream w"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 12")).find("features[1].nfft: 12 must be a power of two"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "[[0, 2], [2, 5]]", "[[0, 2], [2, 6]]")).find("features[1].bands_hz[1]: 6 is out of range"),
+  EXPECT_NE(ErrorOf(Replace(kBase, "rate_hz = \"measure\"", "rate_hz = 1.5")).find("fewer than 2 samples of stream w"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 12")).find("features[1].nfft: 12 must be a power of two"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "[[0, 2], [2, 5]]", "[[0, 2], [2, 6]]"))
+                .find("features[1].bands_hz[1]: 6 is out of range"),
             std::string::npos);
 }
 
 TEST(Recipe, ExpressionErrorsNameTheColumn) {
   auto e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"p / mux(v, 1)\""));
-  EXPECT_NE(e.find("r.toml:20: derived.q: column 5 of \"p / mux(v, 1)\": unknown function 'mux'"), std::string::npos) << e;
+  EXPECT_NE(e.find("r.toml:20: derived.q: column 5 of \"p / mux(v, 1)\": unknown function 'mux'"), std::string::npos)
+      << e;
   e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"p * zz\""));
   EXPECT_NE(e.find("unknown channel 'zz'"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "q = \"p / max(abs(v), 0.5)\"", "q = \"(p + 1\""));
@@ -145,21 +156,27 @@ TEST(Recipe, ExpressionErrorsNameTheColumn) {
 }
 
 TEST(Recipe, UnknownChannelInFeaturesAndDuplicates) {
-  EXPECT_NE(ErrorOf(Replace(kBase, "channels = [\"c\", \"p\"]", "channels = [\"c\", \"pp\"]")).find("unknown channel \"pp\""),
-            std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [\"c\"]\nrequired")).find("already a channel"),
+  EXPECT_NE(
+      ErrorOf(Replace(kBase, "channels = [\"c\", \"p\"]", "channels = [\"c\", \"pp\"]")).find("unknown channel \"pp\""),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [\"c\"]\nrequired"))
+                .find("already a channel"),
             std::string::npos);
 }
 
 TEST(Recipe, NewerVersionAndSyntaxErrors) {
-  EXPECT_NE(ErrorOf(Replace(kBase, "recipe_version = 1", "recipe_version = 2")).find("newer than this build understands"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Replace(kBase, "recipe_version = 1", "recipe_version = 2")).find("newer than this build understands"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"t")).find("r.toml:2: TOML syntax"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"../x\"")).find("r.toml:2: name: must be letters"), std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "type = \"random_forest\"", "type = \"boosting\"")).find("model.type: \"boosting\" is not one of"),
+  EXPECT_NE(ErrorOf(Replace(kBase, "name = \"t\"", "name = \"../x\"")).find("r.toml:2: name: must be letters"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\nmax_depht = 3")).find("model.max_depht: unknown key"),
+  EXPECT_NE(ErrorOf(Replace(kBase, "type = \"random_forest\"", "type = \"boosting\""))
+                .find("model.type: \"boosting\" is not one of"),
             std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\nmax_depht = 3")).find("model.max_depht: unknown key"),
+      std::string::npos);
 }
 
 TEST(Recipe, FileNameLabelsProtocolsAndReference) {
@@ -168,13 +185,14 @@ TEST(Recipe, FileNameLabelsProtocolsAndReference) {
   EXPECT_NE(e.find("r.toml:7: streams.w.file: needs {class}"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "file = \"w_{run}.csv\"", "file = \"{class}_w_{run}.csv\""));
   EXPECT_NE(e.find("contains {class}, which needs dataset.label = \"file_name\""), std::string::npos) << e;
-  const std::string by_name = Replace(Replace(Replace(kBase, "label = \"folder\"", "label = \"file_name\""), "file = \"w_{run}.csv\"",
-                                              "file = \"{class}_w_{run}.csv\""),
+  const std::string by_name = Replace(Replace(Replace(kBase, "label = \"folder\"", "label = \"file_name\""),
+                                              "file = \"w_{run}.csv\"", "file = \"{class}_w_{run}.csv\""),
                                       "file = \"i_{run}.csv\"", "file = \"{class}_i_{run}.csv\"");
   const Recipe r = ParseRecipe(by_name, "r.toml");
   EXPECT_EQ(r.label, LabelSource::kFileName);
   EXPECT_TRUE(r.evaluation.protocol_a && r.evaluation.protocol_b);
-  const Recipe only_a = ParseRecipe(Replace(kBase, "partition_s = 2.0", "partition_s = 2.0\nprotocols = [\"a\"]\nreference = \"x\""), "r.toml");
+  const Recipe only_a = ParseRecipe(
+      Replace(kBase, "partition_s = 2.0", "partition_s = 2.0\nprotocols = [\"a\"]\nreference = \"x\""), "r.toml");
   EXPECT_TRUE(only_a.evaluation.protocol_a);
   EXPECT_FALSE(only_a.evaluation.protocol_b);
   EXPECT_EQ(only_a.evaluation.reference, "x");
@@ -195,9 +213,15 @@ TEST(Recipe, DamagedRecipesGiveARecipeErrorNeverAnotherFailure) {
     for (std::size_t e = 0; e < edits && !t.empty(); ++e) {
       const std::size_t at = rng.UniformIndex(t.size());
       switch (rng.UniformIndex(3)) {
-        case 0: t[at] = alphabet[rng.UniformIndex(alphabet.size())]; break;
-        case 1: t.erase(at, 1 + rng.UniformIndex(8)); break;
-        default: t.insert(at, t.substr(rng.UniformIndex(t.size()), 1 + rng.UniformIndex(12))); break;
+        case 0:
+          t[at] = alphabet[rng.UniformIndex(alphabet.size())];
+          break;
+        case 1:
+          t.erase(at, 1 + rng.UniformIndex(8));
+          break;
+        default:
+          t.insert(at, t.substr(rng.UniformIndex(t.size()), 1 + rng.UniformIndex(12)));
+          break;
       }
     }
     try {
@@ -236,7 +260,8 @@ TEST(Recipe, EveryDamagedByteOfASealedRecipeIsRefused) {
       ASSERT_TRUE(refused(d, why)) << "byte " << i << " xor " << flip << " was accepted";
     }
   }
-  for (std::size_t n = 0; n < sealed.size(); ++n) ASSERT_TRUE(refused(sealed.substr(0, n), why)) << "truncated to " << n;
+  for (std::size_t n = 0; n < sealed.size(); ++n)
+    ASSERT_TRUE(refused(sealed.substr(0, n), why)) << "truncated to " << n;
   // An unsealed recipe still loads (hand-written recipes need no seal).
   EXPECT_NO_THROW((void)ParseRecipe(kBase, "r.toml"));
 }
@@ -260,28 +285,36 @@ TEST(Recipe, ShippedRecipesAreSealed) {
 // declares passes the one name rule when read, refused naming file, line and key.
 TEST(Recipe, NamesThatCouldLeaveTheDataFolderAreRefusedNamingTheLine) {
   auto e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"../evil\"]"));
-  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name '../evil' contains a path separator"), std::string::npos) << e;
+  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name '../evil' contains a path separator"), std::string::npos)
+      << e;
   e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"..\", \"B\"]"));
   EXPECT_NE(e.find("r.toml:5: dataset.classes[0]: class name '..' contains '..'"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"B\\tC\"]"));
-  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name 'B\\x09C' contains a control character (byte 0x09)"), std::string::npos)
+  EXPECT_NE(e.find("r.toml:5: dataset.classes[1]: class name 'B\\x09C' contains a control character (byte 0x09)"),
+            std::string::npos)
       << e;
   e = ErrorOf(Replace(kBase, "classes = [\"A\", \"B\"]", "classes = [\"A\", \"" + std::string(200, 'x') + "\"]"));
   EXPECT_NE(e.find("is 200 bytes long (at most 128)"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "[streams.i]", "[streams.\"a\\\\b\"]"));
   EXPECT_NE(e.find("r.toml:11: streams.a\\b: stream name 'a\\b' contains a path separator"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "channels = [\"c\", \"v\"]", "channels = [\"c\", \"v/2\"]"));
-  EXPECT_NE(e.find("r.toml:9: streams.w.channels[1]: channel name 'v/2' contains a path separator"), std::string::npos) << e;
+  EXPECT_NE(e.find("r.toml:9: streams.w.channels[1]: channel name 'v/2' contains a path separator"), std::string::npos)
+      << e;
   e = ErrorOf(Replace(kBase, "channels = [\"c\", \"v\"]", "channels = [\"c\", \"v-2\"]"));
   EXPECT_NE(e.find("r.toml:9: streams.w.channels[1]: \"v-2\" is not usable as a channel name"), std::string::npos) << e;
   e = ErrorOf(Replace(kBase, "p = \"c * v\"", "\"../p\" = \"c * v\""));
-  EXPECT_NE(e.find("r.toml:19: derived.../p: derived channel name '../p' contains a path separator"), std::string::npos) << e;
-  const std::string mixed = "partition_s = 2.0\n[evaluation.mixed]\nfolder = \"MIXED\"\nrun = \"00\"\nlabel_column = \"terrain\"";
+  EXPECT_NE(e.find("r.toml:19: derived.../p: derived channel name '../p' contains a path separator"), std::string::npos)
+      << e;
+  const std::string mixed =
+      "partition_s = 2.0\n[evaluation.mixed]\nfolder = \"MIXED\"\nrun = \"00\"\nlabel_column = \"terrain\"";
   EXPECT_NO_THROW(ParseRecipe(Replace(kBase, "partition_s = 2.0", mixed), "r.toml"));
   e = ErrorOf(Replace(kBase, "partition_s = 2.0", Replace(mixed, "\"MIXED\"", "\"../MIXED\"")));
-  EXPECT_NE(e.find("r.toml:39: evaluation.mixed.folder: folder name '../MIXED' contains a path separator"), std::string::npos) << e;
+  EXPECT_NE(e.find("r.toml:39: evaluation.mixed.folder: folder name '../MIXED' contains a path separator"),
+            std::string::npos)
+      << e;
   e = ErrorOf(Replace(kBase, "partition_s = 2.0", Replace(mixed, "\"00\"", "\"../../00\"")));
-  EXPECT_NE(e.find("r.toml:40: evaluation.mixed.run: run name '../../00' contains a path separator"), std::string::npos) << e;
+  EXPECT_NE(e.find("r.toml:40: evaluation.mixed.run: run name '../../00' contains a path separator"), std::string::npos)
+      << e;
 }
 
 // Issue 20: every number a recipe sizes has a bound, refused before any allocation with the key and
@@ -290,21 +323,25 @@ TEST(Recipe, HostileSizesAreRefusedNamingTheKeyAndTheBound) {
   const auto has = [](const std::string& e, const std::string& what) {
     EXPECT_NE(e.find(what), std::string::npos) << e;
   };
-  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1e300")), "r.toml:22: windows.length_s: 1e+300 is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 1e300")),
+      "r.toml:22: windows.length_s: 1e+300 is out of range");
   has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = nan")), "r.toml:22: windows.length_s: nan is out of range");
-  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = -inf")), "r.toml:22: windows.length_s: -inf is out of range");
+  has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = -inf")),
+      "r.toml:22: windows.length_s: -inf is out of range");
   has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = -1")), "r.toml:22: windows.length_s: -1 is out of range");
   has(ErrorOf(Replace(kBase, "length_s = 1.0", "length_s = 200000")),
       "r.toml:22: windows.length_s: 200000 s is 2000000 clock samples at 10 Hz; at most 1048576 are allowed");
   has(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = 1e300")), "r.toml:17: clock.rate_hz: 1e+300 is out of range");
   has(ErrorOf(Replace(kBase, "rate_hz = 10", "rate_hz = inf")), "r.toml:17: clock.rate_hz: inf is out of range");
-  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e7"), "length_s = 1.0", "length_s = 0.1"), "hop_s = 0.5",
-                      "hop_s = 200")),
+  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e7"), "length_s = 1.0", "length_s = 0.1"),
+                      "hop_s = 0.5", "hop_s = 200")),
       "r.toml:23: windows.hop_s: 200 s is 2000000000 clock samples at 10000000 Hz; at most 1073741824 are allowed");
-  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e3"), "nfft = 16", "nfft = 1024"), "partition_s = 2.0",
-                      "partition_s = 2e6")),
-      "r.toml:37: evaluation.partition_s: 2000000 s is 2000000000 clock samples at 1000 Hz; at most 1073741824 are allowed");
-  has(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 2097152")), "r.toml:30: features[1].nfft: 2097152 is out of range [2, 1048576]");
+  has(ErrorOf(Replace(Replace(Replace(kBase, "rate_hz = 10", "rate_hz = 1e3"), "nfft = 16", "nfft = 1024"),
+                      "partition_s = 2.0", "partition_s = 2e6")),
+      "r.toml:37: evaluation.partition_s: 2000000 s is 2000000000 clock samples at 1000 Hz; at most 1073741824 are "
+      "allowed");
+  has(ErrorOf(Replace(kBase, "nfft = 16", "nfft = 2097152")),
+      "r.toml:30: features[1].nfft: 2097152 is out of range [2, 1048576]");
   // Channels: 257 in one stream.
   std::string many = "\"ax\"";
   for (int i = 0; i < 256; ++i) many += fmt::format(", \"x{}\"", i);
@@ -313,8 +350,8 @@ TEST(Recipe, HostileSizesAreRefusedNamingTheKeyAndTheBound) {
   // Window x channels: 1e6 clock samples x 70 channels.
   many = "\"ax\"";
   for (int i = 0; i < 69; ++i) many += fmt::format(", \"x{}\"", i);
-  has(ErrorOf(Replace(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [" + many + "]\nrequired"), "rate_hz = 10",
-                      "rate_hz = 1e6")),
+  has(ErrorOf(Replace(Replace(kBase, "channels = [\"ax\"]\nrequired", "channels = [" + many + "]\nrequired"),
+                      "rate_hz = 10", "rate_hz = 1e6")),
       "r.toml:22: windows.length_s: 1000000 clock samples x 74 channels = 74000000 window values, at most 67108864");
   // Features: 10001 bands of one channel, after the 4 statistics of block 0.
   std::string bands = "[0, 2]";
@@ -323,7 +360,8 @@ TEST(Recipe, HostileSizesAreRefusedNamingTheKeyAndTheBound) {
       "features[1]: 10005 features in this and the blocks above, at most 10000 are allowed");
   std::string blocks;
   for (int i = 0; i < 257; ++i) blocks += "[[features]]\ncorrelations = [[\"c\", \"ax\"]]\n";
-  has(ErrorOf(Replace(kBase, "[model]", blocks + "[model]")), "features: 260 [[features]] blocks, at most 256 are allowed");
+  has(ErrorOf(Replace(kBase, "[model]", blocks + "[model]")),
+      "features: 260 [[features]] blocks, at most 256 are allowed");
   std::string layers = "8";
   for (int i = 0; i < 16; ++i) layers += ", 8";
   has(ErrorOf(Replace(kBase, "type = \"random_forest\"\nnum_trees = 7", "type = \"mlp\"\nhidden = [" + layers + "]")),

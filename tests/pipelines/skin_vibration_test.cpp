@@ -95,7 +95,8 @@ std::filesystem::path WriteHapMatLike(const std::string& tag, const std::string&
       const double noise = static_cast<double>(state >> 40) / static_cast<double>(1ULL << 24) - 0.5;
       const double f = 3.0 + 7.0 * m;
       const double a = std::sin(2 * std::numbers::pi * f * t) + 0.3 * noise;
-      out << fmt::format("{:.2f},{},{},{},{},{},{},0,0,0\n", t, a, 0.5 * a + 0.1 * noise, noise, 0.2 * a, noise, 0.1, 0);
+      out << fmt::format("{:.2f},{},{},{},{},{},{},0,0,0\n", t, a, 0.5 * a + 0.1 * noise, noise, 0.2 * a, noise, 0.1,
+                         0);
     }
     out << "\n";
   }

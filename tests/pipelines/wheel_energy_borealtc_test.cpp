@@ -3,6 +3,8 @@
 // solved here by the normal equations in long double), the binned residual spread, the whole study
 // on synthetic runs of two terrains with known K_e(v) curves, the grouped folds, the MIXED run
 // against the membership classifier's own Step, bad input naming file:line, and the real data.
+#include "underfoot/pipelines/wheel_energy_borealtc.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,7 +18,6 @@
 #include "underfoot/core/random.hpp"
 #include "underfoot/models/surface_membership.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
-#include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 
 #ifndef UNDERFOOT_FIXTURE_DIR
 #define UNDERFOOT_FIXTURE_DIR "tests/fixtures"
@@ -29,7 +30,8 @@ namespace fs = std::filesystem;
 /// Least squares in the monomial basis of v by the normal equations in long double (Gauss-Jordan
 /// with partial pivoting): the problem numpy.polyfit solves; well conditioned enough at degree <= 3
 /// on [0, 1] for a 1e-9 comparison.
-std::vector<long double> ReferencePolyfit(const std::vector<double>& v, const std::vector<double>& y, std::size_t degree) {
+std::vector<long double> ReferencePolyfit(const std::vector<double>& v, const std::vector<double>& y,
+                                          std::size_t degree) {
   const std::size_t P = degree + 1;
   std::vector<long double> a(P * (P + 1), 0.0L);
   for (std::size_t i = 0; i < v.size(); ++i) {
@@ -76,7 +78,8 @@ TEST(SpeedPolynomialModel, FitMatchesTheLeastSquaresSolution) {
     ASSERT_TRUE(m) << m.error().message;
     const auto ref = ReferencePolyfit(v, y, degree);
     for (double s = 0.0; s <= 1.0; s += 0.05)
-      EXPECT_NEAR(m->Evaluate(s), static_cast<double>(EvalMonomial(ref, s)), 1e-10) << "degree " << degree << " v " << s;
+      EXPECT_NEAR(m->Evaluate(s), static_cast<double>(EvalMonomial(ref, s)), 1e-10)
+          << "degree " << degree << " v " << s;
   }
   // Noise-free data of degree 2 is reproduced exactly by degree 2 and 3.
   std::vector<double> exact;
@@ -167,7 +170,8 @@ BorealEnergyOptions SyntheticOptions() {
 std::vector<BorealRun> SyntheticRuns(const BorealEnergyOptions& o) {
   std::vector<BorealRun> runs;
   for (std::int32_t c = 0; c < 2; ++c)
-    for (std::size_t i = 0; i < 10; ++i) runs.push_back(SyntheticRun(c, i, 100 * static_cast<std::uint64_t>(c) + i + 1, o.nominal_current));
+    for (std::size_t i = 0; i < 10; ++i)
+      runs.push_back(SyntheticRun(c, i, 100 * static_cast<std::uint64_t>(c) + i + 1, o.nominal_current));
   return runs;
 }
 
@@ -188,8 +192,8 @@ TEST(WheelEnergyBorealtc, SyntheticStudyRecoversTheCurvesAndClassifies) {
     std::vector<double> v, ke;
     for (const auto& run : runs) {
       if (run.label != static_cast<std::int32_t>(c)) continue;
-      const auto e = ComputeBorealEnergy(run, r.final_config.variable, r.final_config.resistance_ratio, o.nominal_current,
-                                         r.final_config.energy_window, o.standstill_speed);
+      const auto e = ComputeBorealEnergy(run, r.final_config.variable, r.final_config.resistance_ratio,
+                                         o.nominal_current, r.final_config.energy_window, o.standstill_speed);
       for (std::size_t k = 0; k < e.ke.size(); ++k) {
         if (!e.moving[k]) continue;
         EXPECT_NEAR(e.ke[k], run.cur_l[k] / o.nominal_current, 1e-12);  // K_e = I / I_n here
@@ -345,19 +349,24 @@ TEST(WheelEnergyBorealtc, BadInputNamesFileAndLine) {
   EXPECT_NE(ErrorOf(nan).find(nan.string() + ":3: column curL"), std::string::npos) << ErrorOf(nan);
 
   const auto text = d.Write("text.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,fast,0.1\n");
-  EXPECT_NE(ErrorOf(text).find(text.string() + ":3: column velL: \"fast\" is not a number"), std::string::npos) << ErrorOf(text);
+  EXPECT_NE(ErrorOf(text).find(text.string() + ":3: column velL: \"fast\" is not a number"), std::string::npos)
+      << ErrorOf(text);
 
-  const auto back = d.Write("back.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,0.1,0.1\n0.10,1,1,0.1,0.1\n");
-  EXPECT_NE(ErrorOf(back).find(back.string() + ":4: column time: 0.1 does not increase"), std::string::npos) << ErrorOf(back);
+  const auto back =
+      d.Write("back.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,0.1,0.1\n0.10,1,1,0.1,0.1\n");
+  EXPECT_NE(ErrorOf(back).find(back.string() + ":4: column time: 0.1 does not increase"), std::string::npos)
+      << ErrorOf(back);
 
   const auto fields = d.Write("fields.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,0.1\n");
-  EXPECT_NE(ErrorOf(fields).find(fields.string() + ":3: 4 fields where the header has 5"), std::string::npos) << ErrorOf(fields);
+  EXPECT_NE(ErrorOf(fields).find(fields.string() + ":3: 4 fields where the header has 5"), std::string::npos)
+      << ErrorOf(fields);
 
-  const auto label = d.Write("label.csv", "time,curL,curR,velL,velR,terrain\n0.0,1,1,0.1,0.1,A\n0.15,1,1,0.1,0.1,\n0.3,1,1,0.1,0.1,MUD\n");
+  const auto label = d.Write(
+      "label.csv", "time,curL,curR,velL,velR,terrain\n0.0,1,1,0.1,0.1,A\n0.15,1,1,0.1,0.1,\n0.3,1,1,0.1,0.1,MUD\n");
   EXPECT_NE(ErrorOf(label).find(label.string() + ":4: column terrain: \"MUD\""), std::string::npos) << ErrorOf(label);
 
-  const auto labelled = ReadBorealRun(d.Write("labelled.csv", "time,curL,curR,velL,velR,terrain\n0.0,1,1,0.1,0.1,B\n0.15,1,1,0.1,0.1,\n"),
-                                      {"A", "B"});
+  const auto labelled = ReadBorealRun(
+      d.Write("labelled.csv", "time,curL,curR,velL,velR,terrain\n0.0,1,1,0.1,0.1,B\n0.15,1,1,0.1,0.1,\n"), {"A", "B"});
   EXPECT_EQ(labelled.sample_label, (std::vector<std::int32_t>{1, -1}));
 
   // A whole dataset: the error of a damaged run surfaces through the study, naming the file.
@@ -383,7 +392,8 @@ TEST(WheelEnergyBorealtc, BadInputNamesFileAndLine) {
 
 fs::path RealDataDir() {
   if (const char* env = std::getenv("UNDERFOOT_BOREALTC_DIR")) return env;
-  return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" / "borealtc_husky";  // ../shared beside the clone
+  return fs::path(UNDERFOOT_FIXTURE_DIR) / ".." / ".." / ".." / "shared" / "data" /
+         "borealtc_husky";  // ../shared beside the clone
 }
 
 TEST(WheelEnergyBorealtc, RealDataPlausibleAndDeterministic) {

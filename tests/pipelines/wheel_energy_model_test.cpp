@@ -68,7 +68,8 @@ const WheelEnergyModel& SmallModel() {
     DetectorWindowOptions wo;
     wo.windows_per_class = 150;
     const auto data = BuildDetectorDataset(det_legs, m.database, known, wo);
-    auto det = models::train::MakeClassifier(models::train::RandomForestParams{.num_trees = 30, .seed = 1, .threads = 2});
+    auto det =
+        models::train::MakeClassifier(models::train::RandomForestParams{.num_trees = 30, .seed = 1, .threads = 2});
     det->Fit(data.X, data.rows(), kDetectorFeatureCount, data.y, 2);
     m.detector = std::move(det);
     m.detector_rows = data.rows();
@@ -115,7 +116,8 @@ Streamed StreamLines(const WheelEnergyModel& model, const std::vector<std::strin
 }
 
 // Everything but the wall-time latency.
-void ExpectSameEvents(const std::vector<WheelEnergyEvent>& a, const std::vector<WheelEnergyEvent>& b, bool compare_lines = true) {
+void ExpectSameEvents(const std::vector<WheelEnergyEvent>& a, const std::vector<WheelEnergyEvent>& b,
+                      bool compare_lines = true) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].kind, b[i].kind) << i;
@@ -205,15 +207,23 @@ TEST(WheelEnergyModel, RefusesDamagedFilesNamingTheField) {
   };
   expect(Refusal([](json& j) { j["memory"].erase("a"); }), "field 'memory.a': missing");
   expect(Refusal([](json& j) { j["memory"]["a"] = 0.0; }), "field 'memory.a': must be in (0, 1]");
-  expect(Refusal([](json& j) { j["database"]["surfaces"][2]["sigma"] = -1.0; }), "surfaces[2]: field 'sigma' must be > 0");
-  expect(Refusal([](json& j) { j["database"]["surfaces"] = json::array(); }), "field 'database.surfaces': has 0 surfaces");
+  expect(Refusal([](json& j) { j["database"]["surfaces"][2]["sigma"] = -1.0; }),
+         "surfaces[2]: field 'sigma' must be > 0");
+  expect(Refusal([](json& j) { j["database"]["surfaces"] = json::array(); }),
+         "field 'database.surfaces': has 0 surfaces");
   expect(Refusal([](json& j) { j["detector"]["feature_names"][1] = "x"; }), "field 'detector.feature_names[1]'");
   expect(Refusal([](json& j) { j["detector"]["hop"] = 0; }), "field 'detector.hop'");
   expect(Refusal([](json& j) { j["detector"]["window"] = -3; }), "field 'detector.window': expected an integer >= 0");
   expect(Refusal([](json& j) { j["detector"]["classifier"]["type"] = "nope"; }), "field 'detector.classifier'");
   expect(Refusal([](json& j) { j["detector"].erase("classifier"); }), "field 'detector.classifier': missing");
-  expect(Refusal([](json& j) { j["identification"]["directions_deg"] = {0, 90}; }), "field 'identification.directions_deg': has 2");
-  expect(Refusal([](json& j) { j["identification"]["directions_deg"] = {0, 90, 92}; }), "field 'identification.directions_deg[2]'");
+  expect(Refusal([](json& j) {
+           j["identification"]["directions_deg"] = {0, 90};
+         }),
+         "field 'identification.directions_deg': has 2");
+  expect(Refusal([](json& j) {
+           j["identification"]["directions_deg"] = {0, 90, 92};
+         }),
+         "field 'identification.directions_deg[2]'");
   expect(Refusal([](json& j) { j["identification"]["seconds_per_direction"] = "1"; }),
          "field 'identification.seconds_per_direction': expected a number");
   expect(Refusal([](json& j) { j["front_end"]["kalman"]["motor"].erase("inertia"); }), "field 'front_end'");
@@ -359,7 +369,8 @@ TEST(WheelEnergyRecognizer, IdentifyEndFitsFromTheDirectionsGathered) {
   const auto& model = SmallModel();
   const sim::OmniWheelSimulator sim(sim::OmniWheelSimConfig{});
   std::vector<sim::OmniWheelRun> runs;
-  for (int k = 0; k < 4; ++k) runs.push_back(sim.Linear(4, model.identification.directions_deg[static_cast<std::size_t>(k)], 0.2, 1.3, 9));
+  for (int k = 0; k < 4; ++k)
+    runs.push_back(sim.Linear(4, model.identification.directions_deg[static_cast<std::size_t>(k)], 0.2, 1.3, 9));
   auto rec = Concatenate(runs);
   rec.commands.emplace_back(0, io::WheelEnergyCommand{io::WheelEnergyCommandKind::kIdentify, "grass2"});
   rec.commands.emplace_back(rec.frames.size(), io::WheelEnergyCommand{io::WheelEnergyCommandKind::kIdentifyEnd, {}});
@@ -454,7 +465,8 @@ TEST(WheelEnergyModel, SurfaceDatabaseIsSavedAtomically) {
   EXPECT_EQ(ToJson(LoadSurfaceDatabase(path)), ToJson(SmallModel().database));
   for (const auto& entry : fs::directory_iterator(ScratchDir()))
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
-  EXPECT_THROW(SaveSurfaceDatabaseAtomic(ScratchDir() / "no" / "such" / "dir.sdb", SmallModel().database), std::exception);
+  EXPECT_THROW(SaveSurfaceDatabaseAtomic(ScratchDir() / "no" / "such" / "dir.sdb", SmallModel().database),
+               std::exception);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // the frame -> K_e front end against hand-computed values, the surface entry fit, the surface
 // database file (round trip, tampering), the detector's four features by hand, the AND rule, and
 // the detector training set's balance and windows.
+#include "underfoot/pipelines/wheel_energy.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +15,6 @@
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/io/model_file.hpp"
-#include "underfoot/pipelines/wheel_energy.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -116,7 +117,8 @@ TEST(WheelEnergyFrontEnd, ConfigJsonRoundTripAndErrors) {
 }
 
 // K_e samples of a known harmonic model in every direction, with a deterministic +-0.05 ripple.
-void Samples(const models::HarmonicSurfaceModel& m, std::vector<double>& alpha, std::vector<double>& ke, int per_direction = 4) {
+void Samples(const models::HarmonicSurfaceModel& m, std::vector<double>& alpha, std::vector<double>& ke,
+             int per_direction = 4) {
   alpha.clear();
   ke.clear();
   for (int d = 0; d < 72; ++d)
@@ -299,7 +301,7 @@ TEST(DetectorDataset, WindowsSpanDistinctDirectionsAndTheSetIsBalanced) {
       EXPECT_NEAR(k[i] - k[i - 1], 0.001, 1e-12);
     }
   }
-  EXPECT_THROW(SampleWindow(legs, 60, 13, rng, a, k), std::invalid_argument);            // 12 directions only
+  EXPECT_THROW(SampleWindow(legs, 60, 13, rng, a, k), std::invalid_argument);                // 12 directions only
   EXPECT_THROW(SampleWindow(Legs(0, 2.0, 3, 10), 60, 1, rng, a, k), std::invalid_argument);  // legs too short
 
   std::vector<std::vector<EnergyLeg>> by_surface = {Legs(0, 2.0, 20, 70), Legs(1, 4.0, 20, 70), Legs(2, 1.2, 20, 70)};

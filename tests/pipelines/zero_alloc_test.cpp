@@ -50,8 +50,8 @@ TEST(ZeroAllocation, RecognizerStepAllocatesNothing) {
   const auto rec = SimulateFootForceRecording(plan);
   const auto config = DefaultFootForceFeatures();
   const auto strides = ExtractFootForceStrides(rec, config);
-  const auto model = TrainFootForceModel(strides, config,
-                                         {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()});
+  const auto model = TrainFootForceModel(
+      strides, config, {features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end()});
   auto recognizer = std::make_unique<FootForceRecognizer>(model);
   std::size_t recognised = 0;
   const std::size_t before = g_allocations.load();
@@ -75,9 +75,11 @@ TEST(ZeroAllocation, WheelEnergyStepsAllocateNothing) {
   const auto kalman = core::MotorKalmanFilter<float>::Make({}).value();
   auto energy = features::EnergyCoefficientStream<float, 3, 64>::Make({.window_length = 30}).value();
   const std::array<models::HarmonicSurfaceModel, 2> surfaces = {
-      models::HarmonicSurfaceModel{.amplitude = {1.0, 0.1, 0.02}}, models::HarmonicSurfaceModel{.amplitude = {1.5, 0.1, 0.02}}};
+      models::HarmonicSurfaceModel{.amplitude = {1.0, 0.1, 0.02}},
+      models::HarmonicSurfaceModel{.amplitude = {1.5, 0.1, 0.02}}};
   const std::array<double, 2> sigmas = {0.1, 0.1};
-  auto classifier = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, 4>::Make(surfaces, sigmas, 0.2).value();
+  auto classifier =
+      models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, 4>::Make(surfaces, sigmas, 0.2).value();
   std::array<core::MotorKalmanState<float>, 3> motors{};
   std::array<double, 2> memory{};
   std::int32_t labels = 0;

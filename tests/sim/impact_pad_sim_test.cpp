@@ -78,7 +78,8 @@ std::vector<double> PeakHeelSums(const ImpactPadRecording& r) {
     const double base = MeanHeelSum(r, c.start_s - 0.3, c.start_s - 0.02);
     double peak = -1e9;
     for (const auto& f : r.slow)
-      if (f.time_s >= c.start_s && f.time_s <= c.end_s) peak = std::max(peak, Sum(f, kImpactPadHeelFirstCell, 6) - base);
+      if (f.time_s >= c.start_s && f.time_s <= c.end_s)
+        peak = std::max(peak, Sum(f, kImpactPadHeelFirstCell, 6) - base);
     out.push_back(peak);
   }
   return out;
@@ -122,7 +123,8 @@ double MeanCapacitive(const ImpactPadRecording& r, double t0, double t1) {
 std::vector<double> CapacitiveRise(const ImpactPadRecording& r) {
   std::vector<double> out;
   for (const auto& c : r.contacts)
-    out.push_back(MeanCapacitive(r, c.peak_time_s, c.peak_time_s + 0.4) - MeanCapacitive(r, c.start_s - 0.35, c.start_s - 0.05));
+    out.push_back(MeanCapacitive(r, c.peak_time_s, c.peak_time_s + 0.4) -
+                  MeanCapacitive(r, c.start_s - 0.35, c.start_s - 0.05));
   return out;
 }
 
@@ -237,7 +239,7 @@ TEST(ImpactPadSim, TactileSumRisesDuringContactAndReturnsBetween) {
       const double before = MeanHeelSum(r, c.start_s - 0.3, c.start_s - 0.02);
       const double hold = MeanHeelSum(r, c.peak_time_s, c.peak_time_s + 0.3);
       const double after = MeanHeelSum(r, c.end_s + 0.15, r.contacts[k + 1].start_s - 0.05);
-      EXPECT_GT(hold - before, 3.0) << terrain << " impact " << k;          // kPa, even on foam
+      EXPECT_GT(hold - before, 3.0) << terrain << " impact " << k;             // kPa, even on foam
       EXPECT_LT(std::abs(after - before), 0.8) << terrain << " impact " << k;  // back near baseline
       // Nothing loads the cells before contact: the sum at contact start is the baseline.
     }

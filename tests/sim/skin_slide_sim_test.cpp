@@ -146,7 +146,8 @@ TEST(SkinSlideSim, SameInputsGiveIdenticalBitsInAnyOrderAndThread) {
   const SkinSlideSimulator b{SkinSlideConfig{}};
   const SkinRecording r1 = a.Run(kBubble, kHeavy, 3, SkinBehaviour::kSliding);
   (void)a.Run(kSand, kLight, 0, SkinBehaviour::kGrip);  // another run in between changes nothing
-  auto other_thread = std::async(std::launch::async, [&] { return b.Run(kBubble, kHeavy, 3, SkinBehaviour::kSliding); });
+  auto other_thread =
+      std::async(std::launch::async, [&] { return b.Run(kBubble, kHeavy, 3, SkinBehaviour::kSliding); });
   const SkinRecording r2 = other_thread.get();
   EXPECT_EQ(r1.accel, r2.accel);
   EXPECT_EQ(r1.force, r2.force);

@@ -7,9 +7,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #ifndef UNDERFOOT_FIXTURE_DIR
 #define UNDERFOOT_FIXTURE_DIR "tests/fixtures"

@@ -7,12 +7,11 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
-#include <nlohmann/json.hpp>
-
 #include <atomic>
 #include <cstddef>
 #include <exception>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <utility>
@@ -39,7 +38,9 @@ struct MatrixView {
 };
 
 inline MatrixView Matrix(const DoubleArray& a, const char* name) {
-  if (a.ndim() != 2) throw py::value_error(std::string(name) + ": expected a 2-D array (rows x features), got " + std::to_string(a.ndim()) + "-D");
+  if (a.ndim() != 2)
+    throw py::value_error(std::string(name) + ": expected a 2-D array (rows x features), got " +
+                          std::to_string(a.ndim()) + "-D");
   const auto rows = static_cast<std::size_t>(a.shape(0));
   const auto cols = static_cast<std::size_t>(a.shape(1));
   return {std::span<const double>(a.data(), rows * cols), rows, cols};
@@ -47,7 +48,8 @@ inline MatrixView Matrix(const DoubleArray& a, const char* name) {
 
 template <class T>
 std::span<const T> Vector(const Array<T>& a, const char* name) {
-  if (a.ndim() != 1) throw py::value_error(std::string(name) + ": expected a 1-D array, got " + std::to_string(a.ndim()) + "-D");
+  if (a.ndim() != 1)
+    throw py::value_error(std::string(name) + ": expected a 1-D array, got " + std::to_string(a.ndim()) + "-D");
   return {a.data(), static_cast<std::size_t>(a.shape(0))};
 }
 
@@ -95,7 +97,8 @@ class ProgressRelay {
  public:
   explicit ProgressRelay(const py::object& progress) {
     if (progress.is_none()) return;
-    if (!PyCallable_Check(progress.ptr())) throw py::type_error("progress: expected a callable progress(stage, done, total) or None");
+    if (!PyCallable_Check(progress.ptr()))
+      throw py::type_error("progress: expected a callable progress(stage, done, total) or None");
     fn_ = progress.ptr();  // the caller's argument keeps it alive for the call
   }
   ProgressRelay(const ProgressRelay&) = delete;

@@ -77,8 +77,9 @@ Windows CutWindows(const DoubleArray& x, const char* name, OptionalSize window_l
   w.data = x.data();
   if (x.ndim() == 2) {
     if (window_length || hop) {
-      throw py::value_error(
-          fmt::format("window_length, hop: {} is 2-D (one window per row); pass window_length and hop only with a 1-D signal", name));
+      throw py::value_error(fmt::format(
+          "window_length, hop: {} is 2-D (one window per row); pass window_length and hop only with a 1-D signal",
+          name));
     }
     w.rows = true;
     w.count = static_cast<std::size_t>(x.shape(0));
@@ -87,11 +88,13 @@ Windows CutWindows(const DoubleArray& x, const char* name, OptionalSize window_l
     return w;
   }
   if (x.ndim() != 1) {
-    throw py::value_error(fmt::format("{}: expected a 1-D signal or a 2-D array of windows (windows x samples), got {}-D", name, x.ndim()));
+    throw py::value_error(fmt::format(
+        "{}: expected a 1-D signal or a 2-D array of windows (windows x samples), got {}-D", name, x.ndim()));
   }
   const auto n = static_cast<std::size_t>(x.shape(0));
   if (!window_length) {
-    if (hop) throw py::value_error("hop: given without window_length (a 1-D signal without window_length is one window)");
+    if (hop)
+      throw py::value_error("hop: given without window_length (a 1-D signal without window_length is one window)");
     w.whole = true;
     w.count = 1;
     w.length = n;
@@ -111,7 +114,8 @@ Windows CutWindows(const DoubleArray& x, const char* name, OptionalSize window_l
 [[noreturn]] void Fail(const Windows& w, const char* name, std::size_t k, const core::Error& e) {
   if (w.whole) throw py::value_error(e.message);
   if (w.rows) throw py::value_error(fmt::format("{}, row {}: {}", name, k, e.message));
-  throw py::value_error(fmt::format("{}, window {} (samples {}..{}): {}", name, k, k * w.hop, k * w.hop + w.length, e.message));
+  throw py::value_error(
+      fmt::format("{}, window {} (samples {}..{}): {}", name, k, k * w.hop, k * w.hop + w.length, e.message));
 }
 
 /// A per-window result: a float for a whole signal, else a 1-D array of windows.
@@ -154,8 +158,9 @@ features::SpectralConfig Spectral(double sample_rate_hz, py::ssize_t nfft, const
 std::size_t ScratchFor(const features::SpectralConfig& c, std::size_t length) {
   const std::size_t nfft = features::ResolveNfft(c.nfft, length);
   if (nfft > kMaxNfft) {
-    throw py::value_error(fmt::format("nfft: a window of {} samples needs nfft = {}, more than the {} the bindings allocate", length,
-                                      nfft, kMaxNfft));
+    throw py::value_error(
+        fmt::format("nfft: a window of {} samples needs nfft = {}, more than the {} the bindings allocate", length,
+                    nfft, kMaxNfft));
   }
   return features::SpectralScratchSize(std::max<std::size_t>(nfft, 2));
 }
@@ -167,13 +172,15 @@ struct StatsPlan {
   std::optional<features::SpectralConfig> spectral;  // present when spectral_centroid is asked for
 };
 
-StatsPlan MakeStatsPlan(const Names& stats, std::optional<double> sample_rate_hz, py::ssize_t nfft, const std::string& taper) {
+StatsPlan MakeStatsPlan(const Names& stats, std::optional<double> sample_rate_hz, py::ssize_t nfft,
+                        const std::string& taper) {
   StatsPlan plan;
   if (stats) {
     if (stats->empty()) throw py::value_error("stats must name at least one descriptor");
     for (const auto& s : *stats) {
       const auto parsed = features::ParseWindowStat(s);
-      if (!parsed) throw py::value_error(fmt::format("stats: unknown descriptor '{}' (known: {})", s, KnownStatNames()));
+      if (!parsed)
+        throw py::value_error(fmt::format("stats: unknown descriptor '{}' (known: {})", s, KnownStatNames()));
       plan.which.push_back(*parsed);
     }
   } else {
@@ -182,7 +189,8 @@ StatsPlan MakeStatsPlan(const Names& stats, std::optional<double> sample_rate_hz
     }
   }
   for (const WindowStat s : plan.which) plan.names.emplace_back(features::WindowStatName(s));
-  const bool centroid = std::find(plan.which.begin(), plan.which.end(), WindowStat::kSpectralCentroid) != plan.which.end();
+  const bool centroid =
+      std::find(plan.which.begin(), plan.which.end(), WindowStat::kSpectralCentroid) != plan.which.end();
   if (centroid) {
     if (!sample_rate_hz) throw py::value_error("stats: spectral_centroid needs sample_rate_hz");
     plan.spectral = Spectral(*sample_rate_hz, nfft, taper);
@@ -233,7 +241,8 @@ constexpr std::array<ScalarStat, 13> kScalarStats = {{
     {"mav", WindowStat::kMav, "Mean absolute value 1/n sum |x_i| (Hudgins 1993)."},
     {"waveform_length", WindowStat::kWaveformLength,
      "Waveform length sum_{i>=1} |x_i - x_{i-1}| (Hudgins 1993); windows of at least 2 samples."},
-    {"skewness", WindowStat::kSkewness, "Skewness m3 / m2^1.5 (scipy.stats.skew, bias=True); 0 for a constant window (scipy: NaN)."},
+    {"skewness", WindowStat::kSkewness,
+     "Skewness m3 / m2^1.5 (scipy.stats.skew, bias=True); 0 for a constant window (scipy: NaN)."},
     {"kurtosis", WindowStat::kKurtosis,
      "Excess kurtosis m4 / m2^2 - 3 (scipy.stats.kurtosis, fisher=True, bias=True); 0 for a constant window."},
     {"zero_crossing_rate", WindowStat::kZeroCrossingRate,
@@ -261,15 +270,15 @@ class PyWindowStatsStream {
   using Stream = features::WindowStream<double, kStreamMaxWindow>;
 
  public:
-  PyWindowStatsStream(py::ssize_t window_length, OptionalSize hop, const Names& stats, std::optional<double> sample_rate_hz,
-                      py::ssize_t nfft, const std::string& taper)
+  PyWindowStatsStream(py::ssize_t window_length, OptionalSize hop, const Names& stats,
+                      std::optional<double> sample_rate_hz, py::ssize_t nfft, const std::string& taper)
       : plan_(MakeStatsPlan(stats, sample_rate_hz, nfft, taper)) {
     const std::size_t length = PositiveSize(window_length, "window_length");
     const std::size_t h = hop ? PositiveSize(*hop, "hop") : length;
     auto made = Stream::Make({.window_length = length, .hop = h});
     if (!made) {
-      throw py::value_error(
-          fmt::format("window_length: {} (kMaxLen = {} in the Python bindings), got {}", made.error().message, kStreamMaxWindow, length));
+      throw py::value_error(fmt::format("window_length: {} (kMaxLen = {} in the Python bindings), got {}",
+                                        made.error().message, kStreamMaxWindow, length));
     }
     stream_ = std::make_unique<Stream>(*made);
     if (plan_.spectral) scratch_.resize(ScratchFor(*plan_.spectral, length));
@@ -287,7 +296,8 @@ class PyWindowStatsStream {
     const auto v = Vector(xs, "x");
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (!std::isfinite(v[i])) {
-        throw py::value_error(fmt::format("x: sample {} of the block is not finite ({}); nothing of the block was pushed", i, v[i]));
+        throw py::value_error(
+            fmt::format("x: sample {} of the block is not finite ({}); nothing of the block was pushed", i, v[i]));
       }
     }
     const std::size_t s = plan_.which.size();
@@ -313,12 +323,14 @@ class PyWindowStatsStream {
 
  private:
   void Compute(std::span<const double> window, std::vector<double>& row) {
-    const auto r = plan_.spectral ? features::ComputeWindowStats<double>(window, plan_.which, row, *plan_.spectral, scratch_)
-                                  : features::ComputeWindowStats<double>(window, plan_.which, row);
+    const auto r = plan_.spectral
+                       ? features::ComputeWindowStats<double>(window, plan_.which, row, *plan_.spectral, scratch_)
+                       : features::ComputeWindowStats<double>(window, plan_.which, row);
     if (!r) {
       const std::size_t k = stream_->windows_completed() - 1;
       const std::size_t end = stream_->samples_pushed();
-      throw py::value_error(fmt::format("window {} (samples {}..{} of the stream): {}", k, end - window.size(), end, r.error().message));
+      throw py::value_error(
+          fmt::format("window {} (samples {}..{} of the stream): {}", k, end - window.size(), end, r.error().message));
     }
   }
 
@@ -344,7 +356,9 @@ std::string KnownFootForceNames() {
 
 features::Descriptor ParseFootForceDescriptor(const std::string& name, const char* arg) {
   const auto d = features::DescriptorFromName(name);
-  if (!d) throw py::value_error(fmt::format("{}: unknown foot-force descriptor '{}' (known: {})", arg, name, KnownFootForceNames()));
+  if (!d)
+    throw py::value_error(
+        fmt::format("{}: unknown foot-force descriptor '{}' (known: {})", arg, name, KnownFootForceNames()));
   return *d;
 }
 
@@ -361,8 +375,8 @@ std::unique_ptr<Window> MakeSlidingWindow(py::ssize_t window_length) {
   if (window_length < 1) throw py::value_error(fmt::format("window_length must be >= 1, got {}", window_length));
   auto made = Window::Make({.window_length = static_cast<std::size_t>(window_length)});
   if (!made) {
-    throw py::value_error(fmt::format("window_length: {} (kMaxWindow = {} in the Python bindings), got {}", made.error().message,
-                                      Window::kCapacity, window_length));
+    throw py::value_error(fmt::format("window_length: {} (kMaxWindow = {} in the Python bindings), got {}",
+                                      made.error().message, Window::kCapacity, window_length));
   }
   return std::make_unique<Window>(*made);
 }
@@ -400,7 +414,8 @@ std::int64_t IntegerLimit(std::size_t n) {
 /// One sample for the integer path (a whole number within IntegerLimit); `what` names it in errors.
 template <class What>
 std::int32_t IntegerSample(double v, std::int64_t limit, std::size_t n, What&& what) {
-  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) <= static_cast<double>(limit)) return static_cast<std::int32_t>(v);
+  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) <= static_cast<double>(limit))
+    return static_cast<std::int32_t>(v);
   if (!std::isfinite(v)) throw py::value_error(fmt::format("{} is not finite ({})", what(), v));
   if (v != std::floor(v)) throw py::value_error(fmt::format("{} ({}) is not a whole number (integer=True)", what(), v));
   FailIntegerRange(what(), v, n);
@@ -433,13 +448,16 @@ std::vector<std::int32_t> IntegerSamples(const py::array& x, std::size_t window_
     if (!a) throw py::value_error("x: expected a numeric 1-D array");
     const auto v = Vector(a, "x");
     out.resize(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) out[i] = IntegerSample(v[i], limit, window_length, [&] { return name(i); });
+    for (std::size_t i = 0; i < v.size(); ++i)
+      out[i] = IntegerSample(v[i], limit, window_length, [&] { return name(i); });
   }
   return out;
 }
 
 /// Largest |x| of the float64 path for window length n: the window sum of squares stays finite.
-double FloatLimit(std::size_t n) { return std::sqrt(std::numeric_limits<double>::max() / static_cast<double>(n)) / 2.0; }
+double FloatLimit(std::size_t n) {
+  return std::sqrt(std::numeric_limits<double>::max() / static_cast<double>(n)) / 2.0;
+}
 
 /// Checks the samples of the float64 foot-force path: finite, and small enough for the window sums.
 void CheckFloatSamples(std::span<const double> v, std::size_t window_length, const char* name) {
@@ -447,8 +465,9 @@ void CheckFloatSamples(std::span<const double> v, std::size_t window_length, con
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i])) throw py::value_error(fmt::format("{}: sample {} is not finite ({})", name, i, v[i]));
     if (std::fabs(v[i]) > limit) {
-      throw py::value_error(fmt::format("{}: sample {} ({}) is too large for the float64 window sums (|x| <= {:.3g} for window_length {})",
-                                        name, i, v[i], limit, window_length));
+      throw py::value_error(fmt::format(
+          "{}: sample {} ({}) is too large for the float64 window sums (|x| <= {:.3g} for window_length {})", name, i,
+          v[i], limit, window_length));
     }
   }
 }
@@ -475,8 +494,8 @@ std::vector<double> FootForceRows(Window& w, std::span<const typename Window::Sa
   return out;
 }
 
-py::array_t<double> FootForceDescriptors(const py::object& signal, py::ssize_t window_length, OptionalSize hop, const Names& names,
-                                         std::optional<bool> integer) {
+py::array_t<double> FootForceDescriptors(const py::object& signal, py::ssize_t window_length, OptionalSize hop,
+                                         const Names& names, std::optional<bool> integer) {
   const auto which = ParseFootForceDescriptors(names);
   const py::array x = AsArray(signal, "x");
   if (x.ndim() != 1) throw py::value_error(fmt::format("x: expected a 1-D signal, got {}-D", x.ndim()));
@@ -508,7 +527,8 @@ py::array_t<double> FootForceDescriptors(const py::object& signal, py::ssize_t w
 
 class PyFootForceStream {
  public:
-  PyFootForceStream(py::ssize_t window_length, const Names& names, bool integer) : which_(ParseFootForceDescriptors(names)) {
+  PyFootForceStream(py::ssize_t window_length, const Names& names, bool integer)
+      : which_(ParseFootForceDescriptors(names)) {
     if (integer) {
       window_ = MakeSlidingWindow<IntegerWindow>(window_length);
       limit_ = IntegerLimit(static_cast<std::size_t>(window_length));
@@ -526,8 +546,9 @@ class PyFootForceStream {
           } else {
             if (!std::isfinite(x)) throw py::value_error(fmt::format("x is not finite ({})", x));
             if (std::fabs(x) > FloatLimit(w->window_length())) {
-              throw py::value_error(fmt::format("x ({}) is too large for the float64 window sums (|x| <= {:.3g} for window_length {})", x,
-                                                FloatLimit(w->window_length()), w->window_length()));
+              throw py::value_error(
+                  fmt::format("x ({}) is too large for the float64 window sums (|x| <= {:.3g} for window_length {})", x,
+                              FloatLimit(w->window_length()), w->window_length()));
             }
             w->Step(x);
           }
@@ -620,12 +641,13 @@ features::SkinLayout MakeSkinLayout(py::ssize_t arms, py::ssize_t cells_per_arm)
 
 constexpr std::array<const char*, 3> kAxisNames = {"x", "y", "z"};
 constexpr std::array<const char*, 3> kPairNames = {"xy", "xz", "yz"};
-constexpr std::array<const char*, features::kSkinParts> kSkinPartNames = {"activity", "mobility", "complexity", "correlation"};
+constexpr std::array<const char*, features::kSkinParts> kSkinPartNames = {"activity", "mobility", "complexity",
+                                                                          "correlation"};
 
 std::string ChannelText(const features::SkinLayout& layout, std::size_t ch) {
   const std::size_t cell = ch / 3;
-  return fmt::format("channel {} (arm {}, cell {}, axis {})", ch, cell / layout.cells_per_arm, cell % layout.cells_per_arm,
-                     kAxisNames[ch % 3]);
+  return fmt::format("channel {} (arm {}, cell {}, axis {})", ch, cell / layout.cells_per_arm,
+                     cell % layout.cells_per_arm, kAxisNames[ch % 3]);
 }
 
 std::size_t SkinArms(py::ssize_t arms) {
@@ -657,8 +679,10 @@ std::uint8_t ParseSkinParts(const std::string& set) {
     std::size_t p = 0;
     while (p < features::kSkinParts && part != kSkinPartNames[p]) ++p;
     if (p == features::kSkinParts) {
-      throw py::value_error(fmt::format(
-          "descriptor_set: unknown part '{}' in '{}' (parts: activity, mobility, complexity, correlation, joined by '+')", part, set));
+      throw py::value_error(
+          fmt::format("descriptor_set: unknown part '{}' in '{}' (parts: activity, mobility, complexity, correlation, "
+                      "joined by '+')",
+                      part, set));
     }
     parts = static_cast<std::uint8_t>(parts | (1U << p));
     begin = end + 1;
@@ -666,31 +690,33 @@ std::uint8_t ParseSkinParts(const std::string& set) {
   return parts;
 }
 
-py::object SkinDescriptors(const DoubleArray& record, py::ssize_t arms, py::ssize_t cells_per_arm, OptionalSize window_length,
-                           OptionalSize hop) {
+py::object SkinDescriptors(const DoubleArray& record, py::ssize_t arms, py::ssize_t cells_per_arm,
+                           OptionalSize window_length, OptionalSize hop) {
   const features::SkinLayout layout = MakeSkinLayout(arms, cells_per_arm);
   const std::size_t channels = layout.Channels();
   if (record.ndim() == 3) {
     if (static_cast<std::size_t>(record.shape(0)) != layout.Cells() || record.shape(1) != 3) {
-      throw py::value_error(fmt::format("record: expected (cells, 3, samples) with cells = arms * cells_per_arm = {}, got {}",
-                                        layout.Cells(), ShapeText(record)));
+      throw py::value_error(
+          fmt::format("record: expected (cells, 3, samples) with cells = arms * cells_per_arm = {}, got {}",
+                      layout.Cells(), ShapeText(record)));
     }
   } else if (record.ndim() == 2) {
     if (static_cast<std::size_t>(record.shape(0)) != channels) {
-      throw py::value_error(
-          fmt::format("record: channels must hold arms * cells_per_arm * 3 spans: expected {} rows (channels x samples), got {}", channels,
-                      ShapeText(record)));
+      throw py::value_error(fmt::format(
+          "record: channels must hold arms * cells_per_arm * 3 spans: expected {} rows (channels x samples), got {}",
+          channels, ShapeText(record)));
     }
   } else {
-    throw py::value_error(
-        fmt::format("record: expected a 2-D (channels x samples) or 3-D (cells x 3 x samples) array, got {}-D", record.ndim()));
+    throw py::value_error(fmt::format(
+        "record: expected a 2-D (channels x samples) or 3-D (cells x 3 x samples) array, got {}-D", record.ndim()));
   }
   const auto n = static_cast<std::size_t>(record.shape(record.ndim() - 1));
   const double* data = record.data();
   for (std::size_t ch = 0; ch < channels; ++ch) {
     for (std::size_t i = 0; i < n; ++i) {
       if (!std::isfinite(data[ch * n + i])) {
-        throw py::value_error(fmt::format("record, {}, sample {}: not finite ({})", ChannelText(layout, ch), i, data[ch * n + i]));
+        throw py::value_error(
+            fmt::format("record, {}, sample {}: not finite ({})", ChannelText(layout, ch), i, data[ch * n + i]));
       }
     }
   }
@@ -700,7 +726,8 @@ py::object SkinDescriptors(const DoubleArray& record, py::ssize_t arms, py::ssiz
   if (window_length) {
     length = PositiveSize(*window_length, "window_length");
     step = hop ? PositiveSize(*hop, "hop") : length;
-    if (length > n) throw py::value_error(fmt::format("window_length ({}) is longer than record ({} samples)", length, n));
+    if (length > n)
+      throw py::value_error(fmt::format("window_length ({}) is longer than record ({} samples)", length, n));
     count = (n - length) / step + 1;
   } else if (hop) {
     throw py::value_error("hop: given without window_length (a record without window_length is one window)");
@@ -712,11 +739,13 @@ py::object SkinDescriptors(const DoubleArray& record, py::ssize_t arms, py::ssiz
     std::array<std::span<const double>, features::kMaxSkinCells * 3> spans{};
     for (std::size_t k = 0; k < count; ++k) {
       for (std::size_t ch = 0; ch < channels; ++ch) spans[ch] = {data + ch * n + k * step, length};
-      const auto r = features::ComputeSkinDescriptors<double>(std::span<const std::span<const double>>(spans.data(), channels), layout,
-                                                              std::span<double>(out.data() + k * width, width));
+      const auto r =
+          features::ComputeSkinDescriptors<double>(std::span<const std::span<const double>>(spans.data(), channels),
+                                                   layout, std::span<double>(out.data() + k * width, width));
       if (!r) {
         if (!window_length) throw py::value_error(fmt::format("record: {}", r.error().message));
-        throw py::value_error(fmt::format("record, window {} (samples {}..{}): {}", k, k * step, k * step + length, r.error().message));
+        throw py::value_error(
+            fmt::format("record, window {} (samples {}..{}): {}", k, k * step, k * step + length, r.error().message));
       }
     }
   }
@@ -730,19 +759,20 @@ py::array_t<double> SelectSkin(const DoubleArray& values, py::ssize_t arms, cons
   const std::size_t full = features::SkinDescriptorLength(r);
   const std::size_t width = features::SkinSelectionLength(parts, r);
   if (values.ndim() != 1 && values.ndim() != 2) {
-    throw py::value_error(
-        fmt::format("values: expected a 1-D descriptor vector or a 2-D array (rows x {}), got {}-D", full, values.ndim()));
+    throw py::value_error(fmt::format("values: expected a 1-D descriptor vector or a 2-D array (rows x {}), got {}-D",
+                                      full, values.ndim()));
   }
   const std::size_t rows = values.ndim() == 2 ? static_cast<std::size_t>(values.shape(0)) : 1;
   const auto cols = static_cast<std::size_t>(values.shape(values.ndim() - 1));
   if (cols != full) {
     throw py::value_error(
-        fmt::format("values: full must hold SkinDescriptorLength(arms) values: {} for {} arms, got shape {}", full, r, ShapeText(values)));
+        fmt::format("values: full must hold SkinDescriptorLength(arms) values: {} for {} arms, got shape {}", full, r,
+                    ShapeText(values)));
   }
   std::vector<double> out(rows * width);
   for (std::size_t k = 0; k < rows; ++k) {
-    const auto res = features::SelectSkinDescriptors<double>(std::span<const double>(values.data() + k * full, full), r, parts,
-                                                             std::span<double>(out.data() + k * width, width));
+    const auto res = features::SelectSkinDescriptors<double>(std::span<const double>(values.data() + k * full, full), r,
+                                                             parts, std::span<double>(out.data() + k * width, width));
     if (!res) throw py::value_error(fmt::format("values: {}", res.error().message));
   }
   if (values.ndim() == 1) return ToNumpy(std::move(out));
@@ -758,8 +788,8 @@ class PySkinDescriptorStream {
         length_(PositiveSize(window_length, "window_length")),
         hop_(hop ? PositiveSize(*hop, "hop") : length_) {
     if (layout_.Cells() > kSkinStreamMaxCells) {
-      throw py::value_error(fmt::format("arms, cells_per_arm: at most {} cells in a SkinDescriptorStream, got {} x {}", kSkinStreamMaxCells,
-                                        arms, cells_per_arm));
+      throw py::value_error(fmt::format("arms, cells_per_arm: at most {} cells in a SkinDescriptorStream, got {} x {}",
+                                        kSkinStreamMaxCells, arms, cells_per_arm));
     }
     stream_ = std::make_unique<Stream>();
     Remake();
@@ -779,7 +809,8 @@ class PySkinDescriptorStream {
     const std::size_t channels = layout_.Channels();
     if (frames.ndim() != 2 || static_cast<std::size_t>(frames.shape(1)) != channels) {
       throw py::value_error(
-          fmt::format("frames: expected (samples x {}) frames (arms * cells_per_arm * 3 channels), got {}", channels, ShapeText(frames)));
+          fmt::format("frames: expected (samples x {}) frames (arms * cells_per_arm * 3 channels), got {}", channels,
+                      ShapeText(frames)));
     }
     const MatrixView m = Matrix(frames, "frames");
     for (std::size_t i = 0; i < m.rows; ++i) CheckFrame(m.Row(i), fmt::format("frames, row {}", i).c_str());
@@ -802,8 +833,8 @@ class PySkinDescriptorStream {
   void Remake() {
     auto made = Stream::Make(layout_, length_, hop_);
     if (!made) {
-      throw py::value_error(fmt::format("window_length, hop: {} (kMaxLen = {} in the Python bindings), got {}, {}", made.error().message,
-                                        kSkinStreamMaxWindow, length_, hop_));
+      throw py::value_error(fmt::format("window_length, hop: {} (kMaxLen = {} in the Python bindings), got {}, {}",
+                                        made.error().message, kSkinStreamMaxWindow, length_, hop_));
     }
     *stream_ = *made;
   }
@@ -815,11 +846,12 @@ class PySkinDescriptorStream {
  private:
   void CheckFrame(std::span<const double> f, const char* name) const {
     if (f.size() != layout_.Channels()) {
-      throw py::value_error(
-          fmt::format("{}: frame must hold arms * cells_per_arm * 3 values: {}, got {}", name, layout_.Channels(), f.size()));
+      throw py::value_error(fmt::format("{}: frame must hold arms * cells_per_arm * 3 values: {}, got {}", name,
+                                        layout_.Channels(), f.size()));
     }
     for (std::size_t ch = 0; ch < f.size(); ++ch) {
-      if (!std::isfinite(f[ch])) throw py::value_error(fmt::format("{}, {}: not finite ({})", name, ChannelText(layout_, ch), f[ch]));
+      if (!std::isfinite(f[ch]))
+        throw py::value_error(fmt::format("{}, {}: not finite ({})", name, ChannelText(layout_, ch), f[ch]));
     }
   }
   [[noreturn]] void Fail(const core::Error& e) const {
@@ -851,7 +883,8 @@ void RegisterWindowDescriptors(py::module_& d) {
           plan.which = {stat};
           return PerWindow(w, ComputeStats(w, "x", plan));
         },
-        py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), (std::string(s.doc) + kWindowingDoc).c_str());
+        py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(),
+        (std::string(s.doc) + kWindowingDoc).c_str());
   }
 
   d.def(
@@ -864,8 +897,8 @@ void RegisterWindowDescriptors(py::module_& d) {
         plan.spectral = Spectral(sample_rate_hz, nfft, taper);
         return PerWindow(w, ComputeStats(w, "x", plan));
       },
-      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(), py::arg("sample_rate_hz"),
-      py::arg("nfft") = 0, py::arg("taper") = "rectangular",
+      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(),
+      py::arg("sample_rate_hz"), py::arg("nfft") = 0, py::arg("taper") = "rectangular",
       (std::string("Spectral centroid sum f_k P_k / sum P_k in Hz over the one-sided power spectrum P of each window "
                    "(see power_spectrum; sample_rate_hz in Hz, nfft a power of two >= window length or 0 for the "
                    "smallest, taper 'rectangular' or 'hann'); 0 for a window without power.") +
@@ -874,7 +907,8 @@ void RegisterWindowDescriptors(py::module_& d) {
 
   d.def(
       "power_spectrum",
-      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, py::ssize_t nfft, const std::string& taper) {
+      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, py::ssize_t nfft,
+         const std::string& taper) {
         const Windows w = CutWindows(x, "x", window_length, hop);
         const features::SpectralConfig config = Spectral(1.0, nfft, taper);
         std::vector<features::Complex<double>> scratch(ScratchFor(config, w.length));
@@ -883,14 +917,15 @@ void RegisterWindowDescriptors(py::module_& d) {
         {
           py::gil_scoped_release release;
           for (std::size_t k = 0; k < w.count; ++k) {
-            const auto r = features::PowerSpectrum<double>(w[k], config, std::span<double>(out.data() + k * bins, bins), scratch);
+            const auto r =
+                features::PowerSpectrum<double>(w[k], config, std::span<double>(out.data() + k * bins, bins), scratch);
             if (!r) Fail(w, "x", k, r.error());
           }
         }
         return PerWindowRows(w, std::move(out), bins);
       },
-      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(), py::arg("nfft") = 0,
-      py::arg("taper") = "rectangular",
+      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(),
+      py::arg("nfft") = 0, py::arg("taper") = "rectangular",
       "One-sided power spectrum P_k = |X_k|^2 / n, k = 0..nfft/2, of each window: mean removed, tapered "
       "('rectangular' or the periodic 'hann' of scipy.signal.get_window), zero-padded to nfft (a power of two >= the "
       "window length; 0 picks the smallest). Not a density (no 1/fs, inner bins not doubled): (signal unit)^2. Bin k "
@@ -908,10 +943,12 @@ void RegisterWindowDescriptors(py::module_& d) {
         }
         const std::size_t n = features::ResolveNfft(c.nfft, length);
         if (!features::IsPowerOfTwo(n) || n < length || n < 2) {
-          throw py::value_error(fmt::format("nfft: SpectralConfig.nfft must be a power of two >= max(window length, 2), got {}", n));
+          throw py::value_error(
+              fmt::format("nfft: SpectralConfig.nfft must be a power of two >= max(window length, 2), got {}", n));
         }
         std::vector<double> f(features::NumSpectrumBins(n));
-        for (std::size_t k = 0; k < f.size(); ++k) f[k] = (static_cast<double>(k) * sample_rate_hz) / static_cast<double>(n);
+        for (std::size_t k = 0; k < f.size(); ++k)
+          f[k] = (static_cast<double>(k) * sample_rate_hz) / static_cast<double>(n);
         return ToNumpy(std::move(f));
       },
       py::arg("window_length"), py::arg("sample_rate_hz"), py::arg("nfft") = 0,
@@ -920,12 +957,12 @@ void RegisterWindowDescriptors(py::module_& d) {
 
   d.def(
       "band_energies",
-      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, double sample_rate_hz, const DoubleArray& bands,
-         py::ssize_t nfft, const std::string& taper) {
+      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, double sample_rate_hz,
+         const DoubleArray& bands, py::ssize_t nfft, const std::string& taper) {
         const Windows w = CutWindows(x, "x", window_length, hop);
         if (bands.ndim() != 2 || bands.shape(1) != 2 || bands.shape(0) < 1) {
-          throw py::value_error(
-              fmt::format("bands: expected a non-empty sequence of (lo_hz, hi_hz) pairs, got shape {}", ShapeText(bands)));
+          throw py::value_error(fmt::format(
+              "bands: expected a non-empty sequence of (lo_hz, hi_hz) pairs, got shape {}", ShapeText(bands)));
         }
         std::vector<features::FrequencyBand> fb(static_cast<std::size_t>(bands.shape(0)));
         for (std::size_t b = 0; b < fb.size(); ++b) fb[b] = {bands.data()[2 * b], bands.data()[2 * b + 1]};
@@ -936,14 +973,15 @@ void RegisterWindowDescriptors(py::module_& d) {
         {
           py::gil_scoped_release release;
           for (std::size_t k = 0; k < w.count; ++k) {
-            const auto r = features::BandEnergies<double>(w[k], config, fb, std::span<double>(out.data() + k * nb, nb), scratch);
+            const auto r =
+                features::BandEnergies<double>(w[k], config, fb, std::span<double>(out.data() + k * nb, nb), scratch);
             if (!r) Fail(w, "x", k, r.error());
           }
         }
         return PerWindowRows(w, std::move(out), nb);
       },
-      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(), py::arg("sample_rate_hz"),
-      py::arg("bands"), py::arg("nfft") = 0, py::arg("taper") = "rectangular",
+      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(),
+      py::arg("sample_rate_hz"), py::arg("bands"), py::arg("nfft") = 0, py::arg("taper") = "rectangular",
       "Energy of each frequency band: the sum of the power_spectrum bins k with lo_hz <= f_k < hi_hz (a band whose "
       "hi_hz is sample_rate_hz / 2 also takes the Nyquist bin), in (signal unit)^2. bands: (B, 2) pairs (lo_hz, "
       "hi_hz) with 0 <= lo_hz < hi_hz <= sample_rate_hz / 2; nfft and taper as in power_spectrum.\n\nx: a 1-D signal "
@@ -954,7 +992,8 @@ void RegisterWindowDescriptors(py::module_& d) {
       "pearson_correlation",
       [](const DoubleArray& x, const DoubleArray& y, OptionalSize window_length, OptionalSize hop) {
         if (x.ndim() != y.ndim() || !std::equal(x.shape(), x.shape() + x.ndim(), y.shape())) {
-          throw py::value_error(fmt::format("y must have the length of x: x has shape {}, y {}", ShapeText(x), ShapeText(y)));
+          throw py::value_error(
+              fmt::format("y must have the length of x: x has shape {}, y {}", ShapeText(x), ShapeText(y)));
         }
         const Windows wx = CutWindows(x, "x", window_length, hop);
         const Windows wy = CutWindows(y, "y", window_length, hop);
@@ -977,14 +1016,15 @@ void RegisterWindowDescriptors(py::module_& d) {
 
   d.def(
       "window_stats",
-      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, const Names& stats, std::optional<double> sample_rate_hz,
-         py::ssize_t nfft, const std::string& taper) {
+      [](const DoubleArray& x, OptionalSize window_length, OptionalSize hop, const Names& stats,
+         std::optional<double> sample_rate_hz, py::ssize_t nfft, const std::string& taper) {
         const Windows w = CutWindows(x, "x", window_length, hop);
         const StatsPlan plan = MakeStatsPlan(stats, sample_rate_hz, nfft, taper);
         return PerWindowRows(w, ComputeStats(w, "x", plan), plan.which.size());
       },
-      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(), py::arg("stats") = py::none(),
-      py::arg("sample_rate_hz") = py::none(), py::arg("nfft") = 0, py::arg("taper") = "rectangular",
+      py::arg("x"), py::arg("window_length") = py::none(), py::arg("hop") = py::none(), py::kw_only(),
+      py::arg("stats") = py::none(), py::arg("sample_rate_hz") = py::none(), py::arg("nfft") = 0,
+      py::arg("taper") = "rectangular",
       "Several window descriptors at once (one pass over each window for all of them; the hot path of the recipe "
       "pipeline). stats: names from window_stat_names (mean, std, min, max, rms, mav, wl, skewness, kurtosis, zcr, "
       "hjorth_activity, hjorth_mobility, hjorth_complexity, spectral_centroid), in the column order wanted; default: "
@@ -994,28 +1034,35 @@ void RegisterWindowDescriptors(py::module_& d) {
       "defaults to window_length) -> (windows, len(stats)); a 1-D x without window_length -> (len(stats),); a 2-D x "
       "(windows x samples) -> one row per row.");
 
-  py::class_<PyWindowStatsStream>(d, "WindowStatsStream",
-                                  "Window descriptors of a signal arriving sample by sample (features::WindowStream): the "
-                                  "first window completes at sample window_length, then one every hop samples, and each "
-                                  "holds exactly the samples window_stats would cut, so the values are equal bit for bit.")
+  py::class_<PyWindowStatsStream>(
+      d, "WindowStatsStream",
+      "Window descriptors of a signal arriving sample by sample (features::WindowStream): the "
+      "first window completes at sample window_length, then one every hop samples, and each "
+      "holds exactly the samples window_stats would cut, so the values are equal bit for bit.")
       .def(py::init<py::ssize_t, OptionalSize, const Names&, std::optional<double>, py::ssize_t, const std::string&>(),
            py::arg("window_length"), py::arg("hop") = py::none(), py::kw_only(), py::arg("stats") = py::none(),
            py::arg("sample_rate_hz") = py::none(), py::arg("nfft") = 0, py::arg("taper") = "rectangular",
            "window_length, hop in samples (hop defaults to window_length; window_length <= 8192); stats, "
            "sample_rate_hz, nfft, taper as in window_stats.")
       .def("push", &PyWindowStatsStream::Push, py::arg("x"),
-           "Appends one sample; returns the descriptors (len(stats),) when it completes a window, else None. A non-finite "
-           "sample is refused (ValueError, not pushed); a window whose descriptors overflow raises ValueError naming it.")
+           "Appends one sample; returns the descriptors (len(stats),) when it completes a window, else None. A "
+           "non-finite "
+           "sample is refused (ValueError, not pushed); a window whose descriptors overflow raises ValueError naming "
+           "it.")
       .def("push_many", &PyWindowStatsStream::PushMany, py::arg("x"),
-           "Appends a 1-D block of samples; returns the descriptors of the windows it completes, (windows, len(stats)). A "
+           "Appends a 1-D block of samples; returns the descriptors of the windows it completes, (windows, "
+           "len(stats)). A "
            "block with a non-finite sample is refused whole.")
-      .def("reset", &PyWindowStatsStream::Reset, "Forgets every sample (the next window completes window_length samples on).")
-      .def_property_readonly("window", &PyWindowStatsStream::Window, "The last min(samples pushed, window_length) samples, oldest first.")
+      .def("reset", &PyWindowStatsStream::Reset,
+           "Forgets every sample (the next window completes window_length samples on).")
+      .def_property_readonly("window", &PyWindowStatsStream::Window,
+                             "The last min(samples pushed, window_length) samples, oldest first.")
       .def_property_readonly("stats", &PyWindowStatsStream::names, "The descriptor names, in column order.")
       .def_property_readonly("window_length", [](const PyWindowStatsStream& s) { return s.stream().window_length(); })
       .def_property_readonly("hop", [](const PyWindowStatsStream& s) { return s.stream().hop(); })
       .def_property_readonly("samples_pushed", [](const PyWindowStatsStream& s) { return s.stream().samples_pushed(); })
-      .def_property_readonly("windows_completed", [](const PyWindowStatsStream& s) { return s.stream().windows_completed(); });
+      .def_property_readonly("windows_completed",
+                             [](const PyWindowStatsStream& s) { return s.stream().windows_completed(); });
 }
 
 void RegisterFootForce(py::module_& d) {
@@ -1028,8 +1075,9 @@ void RegisterFootForce(py::module_& d) {
   d.attr("foot_force_descriptor_names") = py::tuple(py::cast(all));
   d.attr("published_foot_force_descriptors") = py::tuple(py::cast(published));
 
-  d.def("foot_force_descriptors", &FootForceDescriptors, py::arg("x"), py::arg("window_length"), py::arg("hop") = py::none(), py::kw_only(),
-        py::arg("descriptors") = py::none(), py::arg("integer") = py::none(),
+  d.def("foot_force_descriptors", &FootForceDescriptors, py::arg("x"), py::arg("window_length"),
+        py::arg("hop") = py::none(), py::kw_only(), py::arg("descriptors") = py::none(),
+        py::arg("integer") = py::none(),
         "The foot-force descriptors of Table 1 of the foot-force method over an N-sample sliding window "
         "(N = window_length): rms = sqrt(1/N sum x^2), mav = 1/N sum |x|, var = 1/(N-1) sum x^2 (no mean removal, as "
         "published), wl = sum |x_{k+1} - x_k|, var_centred = 1/(N-1) sum (x - mean)^2. descriptors: names from "
@@ -1065,7 +1113,8 @@ void RegisterFootForce(py::module_& d) {
         const double* v = values.data();
         std::vector<std::uint8_t> out(size);
         for (std::size_t i = 0; i < size; ++i) {
-          if (!std::isfinite(v[i])) throw py::value_error(fmt::format("values: value {} (flat index) is not finite ({})", i, v[i]));
+          if (!std::isfinite(v[i]))
+            throw py::value_error(fmt::format("values: value {} (flat index) is not finite ({})", i, v[i]));
           out[i] = features::QuantiseDescriptor8<double>(v[i], which, n, adc_max);
         }
         std::vector<py::ssize_t> shape(values.shape(), values.shape() + values.ndim());
@@ -1075,12 +1124,13 @@ void RegisterFootForce(py::module_& d) {
       "The 8-bit output of the microcontroller: round(255 * value / foot_force_full_scale(descriptor, window_length, "
       "adc_max)), saturated to 0..255, as uint8 of the shape of values.");
 
-  py::class_<PyFootForceStream>(d, "FootForceStream",
-                                "The foot-force descriptors of a stream, updated in O(1) per sample "
-                                "(core::SlidingWindowStats, as on the robot). After each sample the values equal the row "
-                                "of foot_force_descriptors(x, window_length) for that sample, bit for bit.")
-      .def(py::init<py::ssize_t, const Names&, bool>(), py::arg("window_length"), py::kw_only(), py::arg("descriptors") = py::none(),
-           py::arg("integer") = false,
+  py::class_<PyFootForceStream>(
+      d, "FootForceStream",
+      "The foot-force descriptors of a stream, updated in O(1) per sample "
+      "(core::SlidingWindowStats, as on the robot). After each sample the values equal the row "
+      "of foot_force_descriptors(x, window_length) for that sample, bit for bit.")
+      .def(py::init<py::ssize_t, const Names&, bool>(), py::arg("window_length"), py::kw_only(),
+           py::arg("descriptors") = py::none(), py::arg("integer") = false,
            "window_length N in samples (1..4096); descriptors as in foot_force_descriptors; integer=True: samples are "
            "whole numbers (ADC counts) summed exactly in 64-bit integers (|x| < 2^31, N x^2 < 2^63), as "
            "foot_force_descriptors does for integer arrays.")
@@ -1093,7 +1143,8 @@ void RegisterFootForce(py::module_& d) {
       .def("reset", &PyFootForceStream::Reset, "Empties the window.")
       .def_property_readonly("values", &PyFootForceStream::Values, "The descriptors of the current window (D,).")
       .def_property_readonly("window", &PyFootForceStream::WindowSamples, "The samples in the window, oldest first.")
-      .def_property_readonly("count", &PyFootForceStream::Count, "Samples in the window: min(samples pushed, window_length).")
+      .def_property_readonly("count", &PyFootForceStream::Count,
+                             "Samples in the window: min(samples pushed, window_length).")
       .def_property_readonly("full", [](const PyFootForceStream& s) { return s.Count() == s.WindowLength(); })
       .def_property_readonly("window_length", &PyFootForceStream::WindowLength)
       .def_property_readonly("integer", &PyFootForceStream::Integer, "True on the exact integer path.")
@@ -1125,16 +1176,18 @@ void RegisterSkin(py::module_& d) {
         "descriptor_set: parts joined by '+' (activity, mobility, complexity, correlation), e.g. one of "
         "skin_descriptor_sets such as 'activity+correlation'. values: (12 * arms,) or (rows, 12 * arms).");
 
-  py::class_<PySkinDescriptorStream>(d, "SkinDescriptorStream",
-                                     "Skin descriptors of frames arriving one at a time (features::SkinDescriptorStream): "
-                                     "at each completed window the vector skin_descriptors gives for the same samples, "
-                                     "bit for bit.")
+  py::class_<PySkinDescriptorStream>(
+      d, "SkinDescriptorStream",
+      "Skin descriptors of frames arriving one at a time (features::SkinDescriptorStream): "
+      "at each completed window the vector skin_descriptors gives for the same samples, "
+      "bit for bit.")
       .def(py::init<py::ssize_t, py::ssize_t, py::ssize_t, OptionalSize>(), py::arg("arms"), py::arg("cells_per_arm"),
            py::arg("window_length"), py::arg("hop") = py::none(),
            "arms x cells_per_arm cells (at most 16); window_length (3..256 samples), hop (samples, default "
            "window_length).")
       .def("push", &PySkinDescriptorStream::Push, py::arg("frame"),
-           "Appends one frame (arms * cells_per_arm * 3 values, channel = cell * 3 + axis); returns the descriptor vector "
+           "Appends one frame (arms * cells_per_arm * 3 values, channel = cell * 3 + axis); returns the descriptor "
+           "vector "
            "(12 * arms,) when it completes a window, else None.")
       .def("push_many", &PySkinDescriptorStream::PushMany, py::arg("frames"),
            "Appends frames (samples x channels; the transpose of skin_descriptors' record); returns the vectors of the "
@@ -1150,11 +1203,11 @@ void RegisterSkin(py::module_& d) {
 }  // namespace
 
 void RegisterDescriptors(py::module_& m) {
-  py::module_ d =
-      m.def_submodule("descriptors",
-                      "Descriptors of signal windows (docs/descriptors.md) as numpy functions: window statistics, spectra, band "
-                      "energies, correlation, the foot-force and skin descriptors, batch and streaming. Samples and lengths are in "
-                      "samples, frequencies in Hz; inputs float64 (converted if needed), outputs float64 arrays.");
+  py::module_ d = m.def_submodule(
+      "descriptors",
+      "Descriptors of signal windows (docs/descriptors.md) as numpy functions: window statistics, spectra, band "
+      "energies, correlation, the foot-force and skin descriptors, batch and streaming. Samples and lengths are in "
+      "samples, frequencies in Hz; inputs float64 (converted if needed), outputs float64 arrays.");
   RegisterWindowDescriptors(d);
   RegisterFootForce(d);
   RegisterSkin(d);

@@ -37,12 +37,15 @@ py::ssize_t Ssize(std::size_t n) { return static_cast<py::ssize_t>(n); }
 /// are refused rather than truncated; an empty array of any dtype is accepted.
 std::vector<std::int64_t> Integers(py::handle obj, const char* name) {
   py::array a = py::array::ensure(obj);
-  if (!a) throw py::value_error(fmt::format("{}: expected a 1-D array of integers, got {}", name, py::repr(obj).cast<std::string>()));
+  if (!a)
+    throw py::value_error(
+        fmt::format("{}: expected a 1-D array of integers, got {}", name, py::repr(obj).cast<std::string>()));
   if (a.ndim() != 1) throw py::value_error(fmt::format("{}: expected a 1-D array, got {}-D", name, a.ndim()));
   if (a.size() == 0) return {};
   const char kind = a.dtype().kind();
   if (kind != 'i' && kind != 'u') {
-    throw py::value_error(fmt::format("{}: expected integers, got dtype {}", name, py::str(a.dtype()).cast<std::string>()));
+    throw py::value_error(
+        fmt::format("{}: expected integers, got dtype {}", name, py::str(a.dtype()).cast<std::string>()));
   }
   const auto ints = Array<std::int64_t>::ensure(a);
   if (kind == 'u' && a.itemsize() == 8) {  // uint64 values above 2**63 would wrap to negative
@@ -60,9 +63,11 @@ std::vector<std::int32_t> Labels(py::handle obj, const char* name, std::size_t l
   const auto v = Integers(obj, name);
   std::vector<std::int32_t> out(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (v[i] < 0) throw py::value_error(fmt::format("{}[{}] = {} is negative (class labels are 0, 1, ...)", name, i, v[i]));
+    if (v[i] < 0)
+      throw py::value_error(fmt::format("{}[{}] = {} is negative (class labels are 0, 1, ...)", name, i, v[i]));
     if (limit != 0 && static_cast<std::uint64_t>(v[i]) >= limit)
-      throw py::value_error(fmt::format("{}[{}] = {} is outside 0..{} (num_classes = {})", name, i, v[i], limit - 1, limit));
+      throw py::value_error(
+          fmt::format("{}[{}] = {} is outside 0..{} (num_classes = {})", name, i, v[i], limit - 1, limit));
     if (v[i] > std::numeric_limits<std::int32_t>::max())
       throw py::value_error(fmt::format("{}[{}] = {} exceeds the int32 range of class labels", name, i, v[i]));
     out[i] = static_cast<std::int32_t>(v[i]);
@@ -82,7 +87,8 @@ std::vector<std::int32_t> Ranked(const std::vector<std::int32_t>& labels) {
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
   std::vector<std::int32_t> out(labels.size());
   for (std::size_t i = 0; i < labels.size(); ++i)
-    out[i] = static_cast<std::int32_t>(std::lower_bound(distinct.begin(), distinct.end(), labels[i]) - distinct.begin());
+    out[i] =
+        static_cast<std::int32_t>(std::lower_bound(distinct.begin(), distinct.end(), labels[i]) - distinct.begin());
   return out;
 }
 
@@ -91,12 +97,15 @@ std::size_t Folds(std::int64_t n_folds) {
   return static_cast<std::size_t>(n_folds);
 }
 
-py::array_t<std::int64_t> ToInt64(const std::vector<std::size_t>& v) { return ToNumpy(std::vector<std::int64_t>(v.begin(), v.end())); }
+py::array_t<std::int64_t> ToInt64(const std::vector<std::size_t>& v) {
+  return ToNumpy(std::vector<std::int64_t>(v.begin(), v.end()));
+}
 
 // ---- Metrics
 
 /// The confusion matrix of y_true against y_pred; num_classes None: one more than the largest label.
-eval::ConfusionMatrix MakeConfusion(const py::object& y_true, const py::object& y_pred, const std::optional<std::int64_t>& num_classes) {
+eval::ConfusionMatrix MakeConfusion(const py::object& y_true, const py::object& y_pred,
+                                    const std::optional<std::int64_t>& num_classes) {
   constexpr std::int64_t kMaxClassCount = 1 << 16;
   if (num_classes && (*num_classes < 1 || *num_classes > kMaxClassCount))
     throw py::value_error(fmt::format("num_classes = {} must be in 1..{}", *num_classes, kMaxClassCount));
@@ -109,7 +118,8 @@ eval::ConfusionMatrix MakeConfusion(const py::object& y_true, const py::object& 
     for (const auto v : t) n = std::max(n, static_cast<std::size_t>(v) + 1);
     for (const auto v : p) n = std::max(n, static_cast<std::size_t>(v) + 1);
     if (n > static_cast<std::size_t>(kMaxClassCount))
-      throw py::value_error(fmt::format("the largest label {} gives more than {} classes; pass num_classes", n - 1, kMaxClassCount));
+      throw py::value_error(
+          fmt::format("the largest label {} gives more than {} classes; pass num_classes", n - 1, kMaxClassCount));
   }
   eval::ConfusionMatrix m(n);
   for (std::size_t i = 0; i < t.size(); ++i) m.Add(t[i], p[i]);
@@ -133,14 +143,15 @@ py::array_t<std::int64_t> Counts(const eval::ConfusionMatrix& m) {
 
 // ---- Folds
 
-py::array_t<std::int64_t> StratifiedGroupFolds(const py::object& group_labels, std::int64_t n_folds, std::uint64_t seed) {
+py::array_t<std::int64_t> StratifiedGroupFolds(const py::object& group_labels, std::int64_t n_folds,
+                                               std::uint64_t seed) {
   const auto labels = Ranked(Labels(group_labels, "group_labels"));
   const auto folds = Folds(n_folds);
   return ToInt64(eval::StratifiedGroupFolds(labels, folds, seed));
 }
 
-py::array_t<std::int64_t> BalancedGroupFolds(const py::object& group_labels, const py::object& group_sizes, std::int64_t n_folds,
-                                             std::uint64_t seed) {
+py::array_t<std::int64_t> BalancedGroupFolds(const py::object& group_labels, const py::object& group_sizes,
+                                             std::int64_t n_folds, std::uint64_t seed) {
   const auto labels = Ranked(Labels(group_labels, "group_labels"));
   const auto raw_sizes = Integers(group_sizes, "group_sizes");
   SameLength(labels.size(), "group_labels", raw_sizes.size(), "group_sizes");
@@ -153,7 +164,8 @@ py::array_t<std::int64_t> BalancedGroupFolds(const py::object& group_labels, con
   return ToInt64(eval::BalancedGroupFolds(labels, sizes, folds, seed));
 }
 
-py::array_t<std::int64_t> RepeatedStratifiedFolds(const py::object& y, std::int64_t n_folds, std::int64_t n_repeats, std::uint64_t seed) {
+py::array_t<std::int64_t> RepeatedStratifiedFolds(const py::object& y, std::int64_t n_folds, std::int64_t n_repeats,
+                                                  std::uint64_t seed) {
   const auto labels = Labels(y, "y");
   const auto folds = Folds(n_folds);
   if (n_repeats < 1) throw py::value_error(fmt::format("n_repeats = {} must be >= 1", n_repeats));
@@ -161,7 +173,8 @@ py::array_t<std::int64_t> RepeatedStratifiedFolds(const py::object& y, std::int6
   std::map<std::int32_t, std::size_t> count;
   for (const auto l : labels) ++count[l];
   for (const auto& [label, rows] : count) {
-    if (rows < folds) throw py::value_error(fmt::format("y: class {} has {} rows, fewer than n_folds = {}", label, rows, folds));
+    if (rows < folds)
+      throw py::value_error(fmt::format("y: class {} has {} rows, fewer than n_folds = {}", label, rows, folds));
   }
   const auto ranked = Ranked(labels);
   std::vector<std::vector<std::size_t>> out;
@@ -178,8 +191,8 @@ py::array_t<std::int64_t> RepeatedStratifiedFolds(const py::object& y, std::int6
 /// Per-row folds through the rows' groups: groups in order of their id, each labelled by the most
 /// common label of its rows (ties: the smaller label) and sized by its rows, as the recipe
 /// evaluation does with runs (pipelines/recipe_eval.cpp).
-py::array_t<std::int64_t> GroupFolds(const py::object& y, const py::object& groups, std::int64_t n_folds, std::uint64_t seed,
-                                     bool balanced) {
+py::array_t<std::int64_t> GroupFolds(const py::object& y, const py::object& groups, std::int64_t n_folds,
+                                     std::uint64_t seed, bool balanced) {
   const auto labels = Labels(y, "y");
   const auto ids = Integers(groups, "groups");
   SameLength(labels.size(), "y", ids.size(), "groups");
@@ -191,7 +204,8 @@ py::array_t<std::int64_t> GroupFolds(const py::object& y, const py::object& grou
   std::vector<std::map<std::int32_t, std::size_t>> votes(distinct.size());
   std::vector<std::size_t> sizes(distinct.size(), 0);
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    group_of[i] = static_cast<std::size_t>(std::lower_bound(distinct.begin(), distinct.end(), ids[i]) - distinct.begin());
+    group_of[i] =
+        static_cast<std::size_t>(std::lower_bound(distinct.begin(), distinct.end(), ids[i]) - distinct.begin());
     ++votes[group_of[i]][labels[i]];
     ++sizes[group_of[i]];
   }
@@ -206,7 +220,8 @@ py::array_t<std::int64_t> GroupFolds(const py::object& y, const py::object& grou
     }
   }
   const auto ranked = Ranked(group_label);
-  const auto group_fold = balanced ? eval::BalancedGroupFolds(ranked, sizes, folds, seed) : eval::StratifiedGroupFolds(ranked, folds, seed);
+  const auto group_fold =
+      balanced ? eval::BalancedGroupFolds(ranked, sizes, folds, seed) : eval::StratifiedGroupFolds(ranked, folds, seed);
   std::vector<std::int64_t> out(ids.size());
   for (std::size_t i = 0; i < ids.size(); ++i) out[i] = static_cast<std::int64_t>(group_fold[group_of[i]]);
   return ToNumpy(std::move(out));
@@ -223,7 +238,8 @@ py::list FoldSplits(const py::object& folds, const std::optional<std::int64_t>& 
   if (n_folds) {
     if (*n_folds < 1) throw py::value_error(fmt::format("n_folds = {} must be >= 1", *n_folds));
     if (n > *n_folds)
-      throw py::value_error(fmt::format("folds holds fold {}, outside 0..{} (n_folds = {})", n - 1, *n_folds - 1, *n_folds));
+      throw py::value_error(
+          fmt::format("folds holds fold {}, outside 0..{} (n_folds = {})", n - 1, *n_folds - 1, *n_folds));
     n = *n_folds;
   }
   py::list out;
@@ -248,7 +264,8 @@ features::StrideFeatureConfig FeatureConfig(const FootForceOptions& o) {
   if (o.stride_samples < 4 || o.stride_samples > 1024)
     throw py::value_error(fmt::format("stride_samples = {} must be in 4..1024", o.stride_samples));
   if (o.window > o.stride_samples)
-    throw py::value_error(fmt::format("window = {} exceeds the stride length stride_samples = {}", o.window, o.stride_samples));
+    throw py::value_error(
+        fmt::format("window = {} exceeds the stride length stride_samples = {}", o.window, o.stride_samples));
   if (o.points < 2 || o.points > 64) throw py::value_error(fmt::format("points = {} must be in 2..64", o.points));
   if (o.feet != "left" && o.feet != "right" && o.feet != "both")
     throw py::value_error(fmt::format("feet must be 'left', 'right' or 'both', got '{}'", o.feet));
@@ -257,8 +274,10 @@ features::StrideFeatureConfig FeatureConfig(const FootForceOptions& o) {
   auto c = pipelines::DefaultFootForceFeatures(o.stride_samples);
   if (o.window != 0) c.window_length = o.window;
   c.points = o.points;
-  c.feet = o.feet == "left" ? features::FeetMode::kLeft : (o.feet == "right" ? features::FeetMode::kRight : features::FeetMode::kBoth);
-  c.segmenter.mode = o.segmentation == "onset" ? core::SegmentationMode::kContactOnset : core::SegmentationMode::kFixedCount;
+  c.feet = o.feet == "left" ? features::FeetMode::kLeft
+                            : (o.feet == "right" ? features::FeetMode::kRight : features::FeetMode::kBoth);
+  c.segmenter.mode =
+      o.segmentation == "onset" ? core::SegmentationMode::kContactOnset : core::SegmentationMode::kFixedCount;
   c.quantise_8bit = o.quantise_8bit;
   c.segmenter.warmup_strides = o.warmup_strides;
   return c;
@@ -269,7 +288,8 @@ features::StrideFeatureConfig FeatureConfig(const FootForceOptions& o) {
 io::FootForceRecording FootForceRecordingFrom(const DoubleArray& signals, py::handle labels, py::handle trials,
                                               const std::vector<std::string>& class_names) {
   const MatrixView x = Matrix(signals, "signals");
-  if (x.cols != 2) throw py::value_error(fmt::format("signals: expected 2 columns (left, right ADC counts), got {}", x.cols));
+  if (x.cols != 2)
+    throw py::value_error(fmt::format("signals: expected 2 columns (left, right ADC counts), got {}", x.cols));
   if (class_names.empty()) throw py::value_error("class_names is empty");
   const auto y = Labels(labels, "labels", class_names.size());
   const auto t = Integers(trials, "trials");
@@ -285,15 +305,16 @@ io::FootForceRecording FootForceRecordingFrom(const DoubleArray& signals, py::ha
         throw py::value_error(fmt::format("signals[{}, {}] = {} is not an integer ADC count 0..1023", r, c, v));
       adc[c] = static_cast<std::uint16_t>(v);
     }
-    if (t[r] < 0 || t[r] > 1000000000) throw py::value_error(fmt::format("trials[{}] = {} is not a trial id 0..1e9", r, t[r]));
+    if (t[r] < 0 || t[r] > 1000000000)
+      throw py::value_error(fmt::format("trials[{}] = {} is not a trial id 0..1e9", r, t[r]));
     const std::string& label = class_names[static_cast<std::size_t>(y[r])];
     const int trial = static_cast<int>(t[r]);
     if (rec.trials.empty() || rec.trials.back().trial != trial || rec.trials.back().label != label) {
       for (const auto& tr : rec.trials) {
         if (tr.trial == trial && tr.label == label)
-          throw py::value_error(
-              fmt::format("row {}: trial {} of '{}' started at row {} and resumes here; a trial's rows must be contiguous", r, trial, label,
-                          tr.first_line));
+          throw py::value_error(fmt::format(
+              "row {}: trial {} of '{}' started at row {} and resumes here; a trial's rows must be contiguous", r,
+              trial, label, tr.first_line));
       }
       rec.trials.push_back({label, trial, {}, r});
       if (std::find(rec.classes.begin(), rec.classes.end(), label) == rec.classes.end()) rec.classes.push_back(label);
@@ -301,13 +322,14 @@ io::FootForceRecording FootForceRecordingFrom(const DoubleArray& signals, py::ha
     rec.trials.back().rows.push_back({static_cast<double>(rec.trials.back().rows.size()) / 20.0, adc[0], adc[1]});
   }
   if (rec.classes.size() > models::kMaxClasses)
-    throw py::value_error(
-        fmt::format("labels hold {} classes, the kNN evaluation supports at most {}", rec.classes.size(), models::kMaxClasses));
+    throw py::value_error(fmt::format("labels hold {} classes, the kNN evaluation supports at most {}",
+                                      rec.classes.size(), models::kMaxClasses));
   return rec;
 }
 
-py::dict EvaluateFootForce(const DoubleArray& signals, py::handle labels, py::handle trials, const std::vector<std::string>& class_names,
-                           const FootForceOptions& options, eval::FootForceProtocol protocol,
+py::dict EvaluateFootForce(const DoubleArray& signals, py::handle labels, py::handle trials,
+                           const std::vector<std::string>& class_names, const FootForceOptions& options,
+                           eval::FootForceProtocol protocol,
                            const std::optional<std::vector<std::string>>& descriptors) {
   const auto config = FeatureConfig(options);
   if (descriptors) {
@@ -315,7 +337,9 @@ py::dict EvaluateFootForce(const DoubleArray& signals, py::handle labels, py::ha
     protocol.descriptors.clear();
     for (const auto& name : *descriptors) {
       const auto d = features::DescriptorFromName(name);
-      if (!d) throw py::value_error(fmt::format("descriptors: unknown descriptor '{}' (known: rms, mav, var, wl, var_centred)", name));
+      if (!d)
+        throw py::value_error(
+            fmt::format("descriptors: unknown descriptor '{}' (known: rms, mav, var, wl, var_centred)", name));
       protocol.descriptors.push_back(*d);
     }
   }
@@ -329,13 +353,14 @@ py::dict EvaluateFootForce(const DoubleArray& signals, py::handle labels, py::ha
   check_counts(protocol.multi_test_per_class, "multi_test_per_class");
   for (const auto k : protocol.ks) {
     if (k > 2 * protocol.binary_train_per_class)
-      throw py::value_error(fmt::format("ks: k = {} exceeds the {} training strides of a one-vs-one pair (2 x binary_train_per_class)", k,
-                                        2 * protocol.binary_train_per_class));
+      throw py::value_error(
+          fmt::format("ks: k = {} exceeds the {} training strides of a one-vs-one pair (2 x binary_train_per_class)", k,
+                      2 * protocol.binary_train_per_class));
   }
   const auto rec = FootForceRecordingFrom(signals, labels, trials, class_names);
   if (protocol.multi_k > rec.classes.size() * protocol.multi_train_per_class)
-    throw py::value_error(fmt::format("multi_k = {} exceeds the {} training strides of the one-vs-all protocol", protocol.multi_k,
-                                      rec.classes.size() * protocol.multi_train_per_class));
+    throw py::value_error(fmt::format("multi_k = {} exceeds the {} training strides of the one-vs-all protocol",
+                                      protocol.multi_k, rec.classes.size() * protocol.multi_train_per_class));
   nlohmann::json j;
   {
     py::gil_scoped_release release;
@@ -350,19 +375,23 @@ py::dict EvaluateFootForce(const DoubleArray& signals, py::handle labels, py::ha
 }  // namespace
 
 void RegisterEvaluation(py::module_& m) {
-  auto e = m.def_submodule("evaluation",
-                           "Metrics (a confusion matrix and its accuracies, precision, recall, F1), fold assignments for grouped "
-                           "and repeated stratified cross-validation, and the foot-force evaluation of `underfoot evaluate`.");
+  auto e = m.def_submodule(
+      "evaluation",
+      "Metrics (a confusion matrix and its accuracies, precision, recall, F1), fold assignments for grouped "
+      "and repeated stratified cross-validation, and the foot-force evaluation of `underfoot evaluate`.");
 
-  py::class_<eval::ConfusionMatrix>(e, "ConfusionMatrix",
-                                    "Confusion matrix (eval::ConfusionMatrix): rows are the true class, columns the predicted one.")
-      .def(py::init(&MakeConfusion), py::arg("y_true"), py::arg("y_pred"), py::arg("num_classes") = py::none(),
-           "From integer labels 0..num_classes-1 (num_classes None: one more than the largest label). Raises ValueError "
-           "naming the argument and element for a label out of range, a negative or non-integer label, or arrays of "
-           "different lengths.")
+  py::class_<eval::ConfusionMatrix>(
+      e, "ConfusionMatrix",
+      "Confusion matrix (eval::ConfusionMatrix): rows are the true class, columns the predicted one.")
+      .def(
+          py::init(&MakeConfusion), py::arg("y_true"), py::arg("y_pred"), py::arg("num_classes") = py::none(),
+          "From integer labels 0..num_classes-1 (num_classes None: one more than the largest label). Raises ValueError "
+          "naming the argument and element for a label out of range, a negative or non-integer label, or arrays of "
+          "different lengths.")
       .def_property_readonly("num_classes", &eval::ConfusionMatrix::num_classes)
       .def_property_readonly("total", &eval::ConfusionMatrix::Total, "Number of samples.")
-      .def_property_readonly("counts", &Counts, "num_classes x num_classes int64 counts (sklearn.metrics.confusion_matrix).")
+      .def_property_readonly("counts", &Counts,
+                             "num_classes x num_classes int64 counts (sklearn.metrics.confusion_matrix).")
       .def_property_readonly(
           "row_normalised",
           [](const eval::ConfusionMatrix& c) {
@@ -374,17 +403,20 @@ void RegisterEvaluation(py::module_& m) {
           },
           "Each row divided by its sum (an empty row stays 0).")
       .def_property_readonly("accuracy", &eval::ConfusionMatrix::Accuracy, "Correct / total (0 when empty).")
-      .def_property_readonly("mean_diagonal_accuracy", &eval::ConfusionMatrix::MeanDiagonalAccuracy,
-                             "The foot-force method's multi-class accuracy: the mean over all num_classes of the row-normalised "
-                             "diagonal (a class without samples counts as 0; sklearn's balanced_accuracy_score leaves such a "
-                             "class out).")
+      .def_property_readonly(
+          "mean_diagonal_accuracy", &eval::ConfusionMatrix::MeanDiagonalAccuracy,
+          "The foot-force method's multi-class accuracy: the mean over all num_classes of the row-normalised "
+          "diagonal (a class without samples counts as 0; sklearn's balanced_accuracy_score leaves such a "
+          "class out).")
       .def_property_readonly("average_precision", &eval::ConfusionMatrix::AveragePrecision,
                              "Mean of the per-class precisions (macro precision).")
       .def_property_readonly(
-          "precision", [](const eval::ConfusionMatrix& c) { return PerClass(c, [&](std::size_t k) { return c.Precision(k); }); },
+          "precision",
+          [](const eval::ConfusionMatrix& c) { return PerClass(c, [&](std::size_t k) { return c.Precision(k); }); },
           "Per class TP / column sum; 0 for a class never predicted (sklearn's zero_division=0).")
       .def_property_readonly(
-          "recall", [](const eval::ConfusionMatrix& c) { return PerClass(c, [&](std::size_t k) { return c.Recall(k); }); },
+          "recall",
+          [](const eval::ConfusionMatrix& c) { return PerClass(c, [&](std::size_t k) { return c.Recall(k); }); },
           "Per class TP / row sum; 0 for a class without samples.")
       .def_property_readonly(
           "f1", [](const eval::ConfusionMatrix& c) { return PerClass(c, [&](std::size_t k) { return c.F1(k); }); },
@@ -398,7 +430,8 @@ void RegisterEvaluation(py::module_& m) {
           },
           "Per class number of true samples (row sums), int64.")
       .def("__repr__", [](const eval::ConfusionMatrix& c) {
-        return fmt::format("ConfusionMatrix(num_classes={}, total={}, accuracy={:.4f})", c.num_classes(), c.Total(), c.Accuracy());
+        return fmt::format("ConfusionMatrix(num_classes={}, total={}, accuracy={:.4f})", c.num_classes(), c.Total(),
+                           c.Accuracy());
       });
 
   e.def(
@@ -409,35 +442,44 @@ void RegisterEvaluation(py::module_& m) {
       py::arg("y_true"), py::arg("y_pred"), py::arg("num_classes") = py::none(),
       "The num_classes x num_classes int64 counts of ConfusionMatrix(y_true, y_pred, num_classes).counts.");
 
-  e.def("stratified_group_folds", &StratifiedGroupFolds, py::arg("group_labels"), py::arg("n_folds"), py::arg("seed") = 1,
-        "eval::StratifiedGroupFolds: the fold (int64, 0..n_folds-1) of each group, given each group's class (non-negative "
+  e.def("stratified_group_folds", &StratifiedGroupFolds, py::arg("group_labels"), py::arg("n_folds"),
+        py::arg("seed") = 1,
+        "eval::StratifiedGroupFolds: the fold (int64, 0..n_folds-1) of each group, given each group's class "
+        "(non-negative "
         "integers; only their order matters). Per class, in increasing label order, the class's groups in a seeded "
         "Fisher-Yates order (SplitMix64) are dealt round-robin, each class continuing where the previous one stopped.");
-  e.def("balanced_group_folds", &BalancedGroupFolds, py::arg("group_labels"), py::arg("group_sizes"), py::arg("n_folds"),
-        py::arg("seed") = 1,
-        "eval::BalancedGroupFolds: the fold (int64) of each group, given its class and size (e.g. windows). Per class, its "
+  e.def("balanced_group_folds", &BalancedGroupFolds, py::arg("group_labels"), py::arg("group_sizes"),
+        py::arg("n_folds"), py::arg("seed") = 1,
+        "eval::BalancedGroupFolds: the fold (int64) of each group, given its class and size (e.g. windows). Per class, "
+        "its "
         "groups in a seeded order, then stably by size, largest first, each go to the fold with the fewest samples of "
         "that class (ties: fewest samples of all classes, then the lowest fold).");
-  e.def("repeated_stratified_folds", &RepeatedStratifiedFolds, py::arg("y"), py::arg("n_folds"), py::arg("n_repeats") = 1,
-        py::arg("seed") = 1,
-        "eval::RepeatedStratifiedFolds: n_repeats x rows int64 folds, each repeat a stratified k-fold of the rows "
-        "(stratified_group_folds with one group per row, seeded with the repeat's SplitMix64 output). Raises ValueError "
-        "when a class has fewer rows than n_folds.");
-  e.def("group_folds", &GroupFolds, py::arg("y"), py::arg("groups"), py::arg("n_folds"), py::arg("seed") = 1, py::arg("balanced") = true,
-        "The fold (int64) of each row through its group (any integer ids, e.g. the run of a window): groups in order of "
-        "id, each labelled by its rows' most common label and sized by its rows, then balanced_group_folds (balanced=True, "
-        "the recipe evaluation's protocol (b)) or stratified_group_folds. A group is never split across folds.");
-  e.def("fold_splits", &FoldSplits, py::arg("folds"), py::arg("n_folds") = py::none(),
-        "[(train_indices, test_indices)] per fold 0..n_folds-1 of a fold-per-row array (n_folds None: one more than the "
-        "largest fold), for scikit-learn's cv= argument.");
+  e.def(
+      "repeated_stratified_folds", &RepeatedStratifiedFolds, py::arg("y"), py::arg("n_folds"), py::arg("n_repeats") = 1,
+      py::arg("seed") = 1,
+      "eval::RepeatedStratifiedFolds: n_repeats x rows int64 folds, each repeat a stratified k-fold of the rows "
+      "(stratified_group_folds with one group per row, seeded with the repeat's SplitMix64 output). Raises ValueError "
+      "when a class has fewer rows than n_folds.");
+  e.def(
+      "group_folds", &GroupFolds, py::arg("y"), py::arg("groups"), py::arg("n_folds"), py::arg("seed") = 1,
+      py::arg("balanced") = true,
+      "The fold (int64) of each row through its group (any integer ids, e.g. the run of a window): groups in order of "
+      "id, each labelled by its rows' most common label and sized by its rows, then balanced_group_folds "
+      "(balanced=True, "
+      "the recipe evaluation's protocol (b)) or stratified_group_folds. A group is never split across folds.");
+  e.def(
+      "fold_splits", &FoldSplits, py::arg("folds"), py::arg("n_folds") = py::none(),
+      "[(train_indices, test_indices)] per fold 0..n_folds-1 of a fold-per-row array (n_folds None: one more than the "
+      "largest fold), for scikit-learn's cv= argument.");
 
   const FootForceOptions fo;
   const eval::FootForceProtocol fp;
   e.def(
       "evaluate_foot_force",
-      [](const DoubleArray& signals, const py::object& labels, const py::object& trials, const std::vector<std::string>& class_names,
-         std::size_t stride_samples, std::size_t window, std::size_t points, const std::string& feet, const std::string& segmentation,
-         bool quantise_8bit, std::size_t warmup_strides, std::uint64_t seed, const std::string& positive,
+      [](const DoubleArray& signals, const py::object& labels, const py::object& trials,
+         const std::vector<std::string>& class_names, std::size_t stride_samples, std::size_t window,
+         std::size_t points, const std::string& feet, const std::string& segmentation, bool quantise_8bit,
+         std::size_t warmup_strides, std::uint64_t seed, const std::string& positive,
          std::size_t binary_train_per_class, std::size_t binary_test_per_class, std::size_t multi_train_per_class,
          std::size_t multi_test_per_class, const std::vector<std::size_t>& ks, std::size_t multi_k,
          const std::optional<std::vector<std::string>>& descriptors) {
@@ -457,15 +499,21 @@ void RegisterEvaluation(py::module_& m) {
       py::arg("stride_samples") = fo.stride_samples, py::arg("window") = fo.window, py::arg("points") = fo.points,
       py::arg("feet") = fo.feet, py::arg("segmentation") = fo.segmentation, py::arg("quantise_8bit") = fo.quantise_8bit,
       py::arg("warmup_strides") = fo.warmup_strides, py::arg("seed") = fp.seed, py::arg("positive") = fp.positive,
-      py::arg("binary_train_per_class") = fp.binary_train_per_class, py::arg("binary_test_per_class") = fp.binary_test_per_class,
-      py::arg("multi_train_per_class") = fp.multi_train_per_class, py::arg("multi_test_per_class") = fp.multi_test_per_class,
-      py::arg("ks") = fp.ks, py::arg("multi_k") = fp.multi_k, py::arg("descriptors") = py::none(),
-      "The foot-force evaluation of `underfoot evaluate --setup foot_force` (docs/foot_force.md): strides extracted with "
-      "the CLI's feature options (stride_samples = M, window = N (0: M/2), points = d, feet, segmentation, quantise_8bit, "
+      py::arg("binary_train_per_class") = fp.binary_train_per_class,
+      py::arg("binary_test_per_class") = fp.binary_test_per_class,
+      py::arg("multi_train_per_class") = fp.multi_train_per_class,
+      py::arg("multi_test_per_class") = fp.multi_test_per_class, py::arg("ks") = fp.ks, py::arg("multi_k") = fp.multi_k,
+      py::arg("descriptors") = py::none(),
+      "The foot-force evaluation of `underfoot evaluate --setup foot_force` (docs/foot_force.md): strides extracted "
+      "with "
+      "the CLI's feature options (stride_samples = M, window = N (0: M/2), points = d, feet, segmentation, "
+      "quantise_8bit, "
       "warmup_strides), then eval::EvaluateFootForce: (a) one-vs-one, (b) one-vs-all, (c) fused, (d) online. Input: "
-      "signals (rows x 2 integer ADC counts 0..1023, left and right), labels (index into class_names) and trials per row, "
+      "signals (rows x 2 integer ADC counts 0..1023, left and right), labels (index into class_names) and trials per "
+      "row, "
       "e.g. the dict of underfoot.sim.foot_force(). seed: the fused vote's tie-break seed, as the CLI's --seed. "
-      "descriptors: names among rms, mav, var, wl, var_centred (None: the published four). Returns the CLI's JSON result "
+      "descriptors: names among rms, mav, var, wl, var_centred (None: the published four). Returns the CLI's JSON "
+      "result "
       "(eval::FootForceEvaluationToJson, plus 'strides_extracted') as a dict.");
 }
 

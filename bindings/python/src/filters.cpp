@@ -40,14 +40,16 @@ T Made(core::Expected<T>&& made) {
 std::size_t ClassCount(py::ssize_t num_classes) {
   if (num_classes < 1 || static_cast<std::size_t>(num_classes) > kMaxClasses) {
     throw py::value_error(
-        fmt::format("num_classes must be in 1..kMaxClasses (kMaxClasses = {} in the Python bindings), got {}", kMaxClasses, num_classes));
+        fmt::format("num_classes must be in 1..kMaxClasses (kMaxClasses = {} in the Python bindings), got {}",
+                    kMaxClasses, num_classes));
   }
   return static_cast<std::size_t>(num_classes);
 }
 
 /// Checks one row of probabilities: `classes` finite values, in [0, 1] when `unit` is set.
 void CheckRow(std::span<const double> p, std::size_t classes, bool unit, const std::string& where) {
-  if (p.size() != classes) throw py::value_error(fmt::format("{}: expected {} class probabilities, got {}", where, classes, p.size()));
+  if (p.size() != classes)
+    throw py::value_error(fmt::format("{}: expected {} class probabilities, got {}", where, classes, p.size()));
   for (std::size_t j = 0; j < classes; ++j) {
     if (!std::isfinite(p[j])) throw py::value_error(fmt::format("{}, class {}: not finite ({})", where, j, p[j]));
     if (unit && !(p[j] >= 0.0 && p[j] <= 1.0)) {
@@ -79,7 +81,8 @@ class PySmoother {
     std::vector<double> out(m.rows * classes_);
     {
       py::gil_scoped_release release;
-      for (std::size_t r = 0; r < m.rows; ++r) f_.Update(m.Row(r), std::span<double>(out).subspan(r * classes_, classes_));
+      for (std::size_t r = 0; r < m.rows; ++r)
+        f_.Update(m.Row(r), std::span<double>(out).subspan(r * classes_, classes_));
     }
     return ToNumpy(std::move(out), {static_cast<py::ssize_t>(m.rows), static_cast<py::ssize_t>(classes_)});
   }
@@ -101,7 +104,8 @@ using Memory = models::MemoryFunction<kMaxClasses>;
 class PyEma : public PySmoother<Ema> {
  public:
   PyEma(py::ssize_t num_classes, double alpha)
-      : PySmoother(Made(Ema::Make(ClassCount(num_classes), alpha)), static_cast<std::size_t>(num_classes), false), alpha_(alpha) {}
+      : PySmoother(Made(Ema::Make(ClassCount(num_classes), alpha)), static_cast<std::size_t>(num_classes), false),
+        alpha_(alpha) {}
   [[nodiscard]] double alpha() const { return alpha_; }
 
  private:
@@ -111,7 +115,8 @@ class PyEma : public PySmoother<Ema> {
 class PyHmm : public PySmoother<Hmm> {
  public:
   PyHmm(const DoubleArray& priors, double switch_probability)
-      : PySmoother(MakeFilter(priors, switch_probability), static_cast<std::size_t>(priors.size()), true), q_(switch_probability) {
+      : PySmoother(MakeFilter(priors, switch_probability), static_cast<std::size_t>(priors.size()), true),
+        q_(switch_probability) {
     const auto v = Vector(priors, "priors");
     double sum = 0.0;
     for (const double x : v) sum += x;
@@ -164,7 +169,8 @@ models::MemoryForm ParseForm(const std::variant<models::MemoryForm, std::string>
 template <std::size_t N>
 std::array<double, N * N> SquareMatrix(const DoubleArray& a, const char* name) {
   if (a.ndim() != 2 || a.shape(0) != static_cast<py::ssize_t>(N) || a.shape(1) != static_cast<py::ssize_t>(N)) {
-    throw py::value_error(fmt::format("{}: expected a {}x{} matrix, got a {}-D array of {} values", name, N, N, a.ndim(), a.size()));
+    throw py::value_error(
+        fmt::format("{}: expected a {}x{} matrix, got a {}-D array of {} values", name, N, N, a.ndim(), a.size()));
   }
   std::array<double, N * N> out{};
   std::copy(a.data(), a.data() + N * N, out.begin());
@@ -198,8 +204,10 @@ class PyMotorKalman {
     const auto i = Vector(current, "current");
     const auto w = Vector(speed, "speed");
     const auto u = Vector(setpoint, "setpoint");
-    if (w.size() != i.size()) throw py::value_error(fmt::format("speed has {} samples, current has {}", w.size(), i.size()));
-    if (u.size() != i.size()) throw py::value_error(fmt::format("setpoint has {} samples, current has {}", u.size(), i.size()));
+    if (w.size() != i.size())
+      throw py::value_error(fmt::format("speed has {} samples, current has {}", w.size(), i.size()));
+    if (u.size() != i.size())
+      throw py::value_error(fmt::format("setpoint has {} samples, current has {}", u.size(), i.size()));
     const auto check = [](std::span<const double> v, const char* name) {
       for (std::size_t k = 0; k < v.size(); ++k) {
         if (!std::isfinite(v[k])) throw py::value_error(fmt::format("{}, sample {}: not finite ({})", name, k, v[k]));
@@ -232,9 +240,10 @@ class PyMotorKalman {
   core::MotorKalmanState<double> s_{};
 };
 
-PyMotorKalman MakeMotorKalman(double sample_period, double inertia, double viscous_friction, double inductance, double resistance,
-                              double back_emf_constant, std::optional<double> torque_constant, double controller_gain,
-                              const std::optional<DoubleArray>& process_noise, const std::optional<DoubleArray>& measurement_noise,
+PyMotorKalman MakeMotorKalman(double sample_period, double inertia, double viscous_friction, double inductance,
+                              double resistance, double back_emf_constant, std::optional<double> torque_constant,
+                              double controller_gain, const std::optional<DoubleArray>& process_noise,
+                              const std::optional<DoubleArray>& measurement_noise,
                               const std::optional<DoubleArray>& initial_covariance, double setpoint_change_threshold) {
   core::MotorKalmanConfig c;
   c.sample_period = sample_period;
@@ -331,17 +340,19 @@ void RegisterSmoothers(py::module_& f) {
 
 void RegisterKalman(py::module_& f) {
   const core::MotorKalmanConfig d{};
-  py::class_<PyMotorKalman>(f, "MotorKalmanFilter",
-                            "Discrete Kalman filter of one DC motor under a proportional speed controller (core::MotorKalmanFilter, the "
-                            "wheel-energy method): state [current I (A), speed w (rad/s), load torque (N m)], input the speed set-point "
-                            "(rad/s), measured [I, w]; zero-order-hold discretisation (scipy.signal.cont2discrete 'zoh'), Joseph-form "
-                            "update. Reset rule: a fresh filter, or a set-point that moves by more than setpoint_change_threshold, starts "
-                            "from that sample's measurement, [I, w, k_t I - b w], with the initial covariance.")
-      .def(py::init(&MakeMotorKalman), py::kw_only(), py::arg("sample_period") = d.sample_period, py::arg("inertia") = d.motor.inertia,
-           py::arg("viscous_friction") = d.motor.viscous_friction, py::arg("inductance") = d.motor.inductance,
-           py::arg("resistance") = d.motor.resistance, py::arg("back_emf_constant") = d.motor.back_emf_constant,
-           py::arg("torque_constant") = py::none(), py::arg("controller_gain") = d.motor.controller_gain,
-           py::arg("process_noise") = py::none(), py::arg("measurement_noise") = py::none(), py::arg("initial_covariance") = py::none(),
+  py::class_<PyMotorKalman>(
+      f, "MotorKalmanFilter",
+      "Discrete Kalman filter of one DC motor under a proportional speed controller (core::MotorKalmanFilter, the "
+      "wheel-energy method): state [current I (A), speed w (rad/s), load torque (N m)], input the speed set-point "
+      "(rad/s), measured [I, w]; zero-order-hold discretisation (scipy.signal.cont2discrete 'zoh'), Joseph-form "
+      "update. Reset rule: a fresh filter, or a set-point that moves by more than setpoint_change_threshold, starts "
+      "from that sample's measurement, [I, w, k_t I - b w], with the initial covariance.")
+      .def(py::init(&MakeMotorKalman), py::kw_only(), py::arg("sample_period") = d.sample_period,
+           py::arg("inertia") = d.motor.inertia, py::arg("viscous_friction") = d.motor.viscous_friction,
+           py::arg("inductance") = d.motor.inductance, py::arg("resistance") = d.motor.resistance,
+           py::arg("back_emf_constant") = d.motor.back_emf_constant, py::arg("torque_constant") = py::none(),
+           py::arg("controller_gain") = d.motor.controller_gain, py::arg("process_noise") = py::none(),
+           py::arg("measurement_noise") = py::none(), py::arg("initial_covariance") = py::none(),
            py::arg("setpoint_change_threshold") = d.setpoint_change_threshold,
            "SI units: sample_period T (s), inertia J (kg m^2), viscous_friction b (N m s/rad), inductance L (H), "
            "resistance R (Ohm), back_emf_constant C_e (V s/rad), torque_constant k_t (N m/A; None: k_t = C_e), "
@@ -359,27 +370,31 @@ void RegisterKalman(py::module_& f) {
           "state", [](const PyMotorKalman& k) { return MatrixToNumpy(k.state().x, 3, 1).attr("reshape")(3); },
           "The state estimate [I, w, load torque] (3,) (zeros before the first sample).")
       .def_property_readonly(
-          "covariance", [](const PyMotorKalman& k) { return MatrixToNumpy(k.state().p, 3, 3); }, "The state covariance P (3x3).")
+          "covariance", [](const PyMotorKalman& k) { return MatrixToNumpy(k.state().p, 3, 3); },
+          "The state covariance P (3x3).")
       .def_property_readonly("started", [](const PyMotorKalman& k) { return k.state().started; })
       .def_property_readonly(
-          "ad", [](const PyMotorKalman& k) { return MatrixToNumpy(k.filter().Ad(), 3, 3); }, "The discrete state matrix Ad (3x3).")
+          "ad", [](const PyMotorKalman& k) { return MatrixToNumpy(k.filter().Ad(), 3, 3); },
+          "The discrete state matrix Ad (3x3).")
       .def_property_readonly(
           "bd", [](const PyMotorKalman& k) { return MatrixToNumpy(k.filter().Bd(), 3, 1).attr("reshape")(3); },
           "The discrete input matrix Bd as (3,).")
       .def_property_readonly(
-          "initial_covariance", [](const PyMotorKalman& k) { return MatrixToNumpy(k.filter().InitialCovariance(), 3, 3); },
+          "initial_covariance",
+          [](const PyMotorKalman& k) { return MatrixToNumpy(k.filter().InitialCovariance(), 3, 3); },
           "P0 (3x3) as the filter uses it.")
       .def_property_readonly(
-          "torque_constant", [](const PyMotorKalman& k) { return k.config().motor.TorqueConstant(); }, "k_t (N m/A) in use.");
+          "torque_constant", [](const PyMotorKalman& k) { return k.config().motor.TorqueConstant(); },
+          "k_t (N m/A) in use.");
 }
 
 }  // namespace
 
 void RegisterFilters(py::module_& m) {
-  py::module_ f =
-      m.def_submodule("filters",
-                      "Temporal filters (docs/python.md): smoothing of class probabilities over consecutive windows (EmaSmoother, "
-                      "HmmForwardFilter, MemoryFunction) and the per-motor Kalman filter (MotorKalmanFilter).");
+  py::module_ f = m.def_submodule(
+      "filters",
+      "Temporal filters (docs/python.md): smoothing of class probabilities over consecutive windows (EmaSmoother, "
+      "HmmForwardFilter, MemoryFunction) and the per-motor Kalman filter (MotorKalmanFilter).");
   RegisterSmoothers(f);
   RegisterKalman(f);
 }

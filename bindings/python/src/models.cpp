@@ -1,20 +1,19 @@
 // Bindings of the host classifiers (models/train/classifier.hpp) as underfoot._underfoot.Classifier,
 // the engine under the scikit-learn estimators of underfoot/_estimators.py (docs/python.md).
-#include <pybind11/stl.h>
-
 #include <fmt/format.h>
+#include <pybind11/stl.h>
 
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <utility>
-#include <vector>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "common.hpp"
-#include "underfoot/io/model_file.hpp"
 #include "underfoot/io/classifier_file.hpp"
+#include "underfoot/io/model_file.hpp"
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/recipe.hpp"
@@ -36,7 +35,8 @@ class PyClassifier {
   void Fit(const DoubleArray& X, const Array<std::int32_t>& y, std::size_t num_classes) {
     const MatrixView x = Matrix(X, "X");
     const auto labels = Vector(y, "y");
-    if (labels.size() != x.rows) throw py::value_error(fmt::format("y has {} labels, X has {} rows", labels.size(), x.rows));
+    if (labels.size() != x.rows)
+      throw py::value_error(fmt::format("y has {} labels, X has {} rows", labels.size(), x.rows));
     py::gil_scoped_release release;
     c_->Fit(x.data, x.rows, x.cols, labels, num_classes);
   }
@@ -122,46 +122,60 @@ class PyClassifier {
 };
 
 /// A list of names as Python sees it: None when empty (the file keeps none).
-py::object NamesOrNone(const std::vector<std::string>& names) { return names.empty() ? py::object(py::none()) : py::object(py::cast(names)); }
+py::object NamesOrNone(const std::vector<std::string>& names) {
+  return names.empty() ? py::object(py::none()) : py::object(py::cast(names));
+}
 
 }  // namespace
 
 void RegisterModels(py::module_& m) {
-  py::class_<PyClassifier>(m, "Classifier",
-                           "A host classifier (random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, decision_tree, "
-                           "xgboost). Made from the text of a recipe [model] table; the scikit-learn estimators in underfoot "
-                           "wrap it.")
+  py::class_<PyClassifier>(
+      m, "Classifier",
+      "A host classifier (random_forest, gaussian_nb, knn, svm, mlp, logistic_regression, decision_tree, "
+      "xgboost). Made from the text of a recipe [model] table; the scikit-learn estimators in underfoot "
+      "wrap it.")
       .def(py::init<const std::string&, const std::string&>(), py::arg("model_table"), py::arg("name") = "model")
       .def("fit", &PyClassifier::Fit, py::arg("X"), py::arg("y"), py::arg("num_classes"),
            "Fit on X (rows x features, float64) with labels y in 0..num_classes-1 (int32).")
       .def("predict_proba", &PyClassifier::PredictProba, py::arg("X"), "Class probabilities, rows x num_classes.")
-      .def("predict", &PyClassifier::Predict, py::arg("X"), "Labels 0..num_classes-1 (int32), the argmax of predict_proba.")
+      .def("predict", &PyClassifier::Predict, py::arg("X"),
+           "Labels 0..num_classes-1 (int32), the argmax of predict_proba.")
       .def("predict_one", &PyClassifier::PredictOne, py::arg("x"), "The label of one row (a 1-D array).")
       .def_property_readonly("kind", [](const PyClassifier& c) { return std::string(c.get().Kind()); })
       .def_property_readonly("dim", [](const PyClassifier& c) { return c.get().Dim(); })
       .def_property_readonly("num_classes", [](const PyClassifier& c) { return c.get().NumClasses(); })
       .def_property_readonly("feature_importances",
                              [](const PyClassifier& c) { return ToNumpy(c.get().FeatureImportances()); })
-      .def_property_readonly("params", [](const PyClassifier& c) { return ToPython(c.get().ToJson().value("params", nlohmann::json::object())); },
-                             "The fitted model's parameters as the model file stores them.")
-      .def("to_json", &PyClassifier::ToJson, "The fitted model as the payload of a 'classifier' model file (JSON text).")
+      .def_property_readonly(
+          "params",
+          [](const PyClassifier& c) { return ToPython(c.get().ToJson().value("params", nlohmann::json::object())); },
+          "The fitted model's parameters as the model file stores them.")
+      .def("to_json", &PyClassifier::ToJson,
+           "The fitted model as the payload of a 'classifier' model file (JSON text).")
       .def_static("from_json", &PyClassifier::FromJson, py::arg("text"))
-      .def("save", &PyClassifier::Save, py::arg("path"), py::arg("class_names") = py::none(), py::arg("feature_names") = py::none(),
-           "Write a model file of kind 'classifier' (the CLI reads it too), keeping class_names (one per class, class 0 "
-           "first) and feature_names (one per feature) when given; None keeps the names this object holds (class_names / "
-           "feature_names properties), [] keeps none. Names are checked as the loader checks them (raises "
-           "underfoot.ModelFileError naming the file: wrong count, a name twice, or a name with '/', '..', control "
-           "characters or more than 128 bytes).")
+      .def(
+          "save", &PyClassifier::Save, py::arg("path"), py::arg("class_names") = py::none(),
+          py::arg("feature_names") = py::none(),
+          "Write a model file of kind 'classifier' (the CLI reads it too), keeping class_names (one per class, class 0 "
+          "first) and feature_names (one per feature) when given; None keeps the names this object holds (class_names "
+          "/ "
+          "feature_names properties), [] keeps none. Names are checked as the loader checks them (raises "
+          "underfoot.ModelFileError naming the file: wrong count, a name twice, or a name with '/', '..', control "
+          "characters or more than 128 bytes).")
       .def_static("load", &PyClassifier::Load, py::arg("path"),
                   "Read a model file of kind 'classifier' (written by save or the CLI); the names it keeps are in "
                   "class_names / feature_names.")
       .def_property(
           "class_names", [](PyClassifier& c) { return NamesOrNone(c.names().classes); },
-          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) { c.names().classes = v.value_or(std::vector<std::string>{}); },
+          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) {
+            c.names().classes = v.value_or(std::vector<std::string>{});
+          },
           "The class names the model file keeps (None: none); written by save.")
       .def_property(
           "feature_names", [](PyClassifier& c) { return NamesOrNone(c.names().features); },
-          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) { c.names().features = v.value_or(std::vector<std::string>{}); },
+          [](PyClassifier& c, const std::optional<std::vector<std::string>>& v) {
+            c.names().features = v.value_or(std::vector<std::string>{});
+          },
           "The feature names the model file keeps (None: none); written by save.")
       .def(py::pickle([](const PyClassifier& c) { return c.ToJson(); },
                       [](const std::string& text) { return PyClassifier::FromJson(text); }));

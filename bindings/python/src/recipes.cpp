@@ -6,10 +6,9 @@
 //
 // Errors keep the C++ messages: RecipeError (a bad recipe), recipes.DataError (bad or missing data),
 // ValueError (std::invalid_argument: parts that do not fit, bad arguments).
+#include <fmt/format.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
-
-#include <fmt/format.h>
 
 #include <atomic>
 #include <cstddef>
@@ -28,8 +27,8 @@
 #include <vector>
 
 #include "common.hpp"
-#include "underfoot/models/train/classifier.hpp"
 #include "underfoot/eval/parallel.hpp"
+#include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
@@ -78,7 +77,9 @@ py::dict RecipeSummary(const Recipe& r) {
   py::dict d;
   d["name"] = r.name;
   d["path"] = r.source.string();
-  d["label"] = r.label == pipelines::LabelSource::kFolder ? "folder" : r.label == pipelines::LabelSource::kFileName ? "file_name" : "column";
+  d["label"] = r.label == pipelines::LabelSource::kFolder     ? "folder"
+               : r.label == pipelines::LabelSource::kFileName ? "file_name"
+                                                              : "column";
   d["label_column"] = r.label_column;
   d["classes"] = r.classes;
   py::list streams;
@@ -122,7 +123,9 @@ py::dict RecipeSummary(const Recipe& r) {
   d["model"] = model;
   py::dict smoothing;
   switch (r.smoothing.type) {
-    case pipelines::SmoothingSpec::Type::kNone: smoothing["type"] = "none"; break;
+    case pipelines::SmoothingSpec::Type::kNone:
+      smoothing["type"] = "none";
+      break;
     case pipelines::SmoothingSpec::Type::kEma:
       smoothing["type"] = "ema";
       smoothing["alpha"] = r.smoothing.alpha;
@@ -193,7 +196,8 @@ struct Run {
   }
   static Run FromState(const py::tuple& t) {
     if (t.size() != 6 || t[0].cast<int>() != kStateVersion) {
-      throw std::invalid_argument("underfoot.recipes.Run: the pickled state is not one this version of underfoot writes");
+      throw std::invalid_argument(
+          "underfoot.recipes.Run: the pickled state is not one this version of underfoot writes");
     }
     Run r;
     r.info.name = t[1].cast<std::string>();
@@ -241,7 +245,8 @@ template <class T>
 std::vector<T> VectorFrom(const py::handle& obj, std::size_t n, const char* what) {
   const auto a = py::cast<Array<T>>(obj);
   if (static_cast<std::size_t>(a.size()) != n) {
-    throw std::invalid_argument(fmt::format("underfoot.recipes.ExtractedRun: the pickled {} has {} values, expected {}", what, a.size(), n));
+    throw std::invalid_argument(
+        fmt::format("underfoot.recipes.ExtractedRun: the pickled {} has {} values, expected {}", what, a.size(), n));
   }
   return std::vector<T>(a.data(), a.data() + n);
 }
@@ -265,13 +270,15 @@ py::tuple ExtractedState(const py::object& self) {
   meta["dropped_unlabelled"] = p.windows.dropped_unlabelled;
   const auto rows = static_cast<py::ssize_t>(p.windows.rows());
   const auto cols = static_cast<py::ssize_t>(p.windows.num_features);
-  return py::make_tuple(kStateVersion, x.run.State(), meta, ViewOf(p.windows.features, self, {rows, cols}), ViewOf(p.windows.label, self),
-                        ViewOf(p.windows.partition, self), ViewOf(p.windows.start, self), ViewOf(p.windows.partition_label, self));
+  return py::make_tuple(kStateVersion, x.run.State(), meta, ViewOf(p.windows.features, self, {rows, cols}),
+                        ViewOf(p.windows.label, self), ViewOf(p.windows.partition, self), ViewOf(p.windows.start, self),
+                        ViewOf(p.windows.partition_label, self));
 }
 
 Extracted ExtractedFromState(const py::tuple& t) {
   if (t.size() != 8 || t[0].cast<int>() != kStateVersion) {
-    throw std::invalid_argument("underfoot.recipes.ExtractedRun: the pickled state is not one this version of underfoot writes");
+    throw std::invalid_argument(
+        "underfoot.recipes.ExtractedRun: the pickled state is not one this version of underfoot writes");
   }
   Extracted x;
   x.run = Run::FromState(t[1].cast<py::tuple>());
@@ -300,8 +307,8 @@ Extracted ExtractedFromState(const py::tuple& t) {
   w.run.assign(rows, 0);
   w.partition = VectorFrom<std::uint32_t>(t[5], rows, "partitions");
   w.start = VectorFrom<std::size_t>(t[6], rows, "starts");
-  w.partition_label = VectorFrom<std::int32_t>(t[7], static_cast<std::size_t>(py::cast<Array<std::int32_t>>(t[7]).size()),
-                                               "partition labels");
+  w.partition_label = VectorFrom<std::int32_t>(
+      t[7], static_cast<std::size_t>(py::cast<Array<std::int32_t>>(t[7]).size()), "partition labels");
   p.summary.windows = rows;
   return x;
 }
@@ -311,8 +318,9 @@ std::vector<const Extracted*> PartsOf(const py::sequence& parts) {
   std::vector<const Extracted*> out;
   for (const auto& p : parts) {
     if (!py::isinstance<Extracted>(p)) {
-      throw py::type_error(fmt::format("parts: expected underfoot.recipes.ExtractedRun items (extract_run's results), got {}",
-                                       py::str(py::type::handle_of(p).attr("__name__")).cast<std::string>()));
+      throw py::type_error(
+          fmt::format("parts: expected underfoot.recipes.ExtractedRun items (extract_run's results), got {}",
+                      py::str(py::type::handle_of(p).attr("__name__")).cast<std::string>()));
     }
     out.push_back(&p.cast<const Extracted&>());
   }
@@ -326,7 +334,8 @@ std::vector<ExtractedRun> Copies(const std::vector<const Extracted*>& parts) {
 }
 
 /// DiscoverRuns and ExtractRun of every run on `threads` threads (call without the GIL).
-std::vector<ExtractedRun> ExtractAll(const Recipe& recipe, const fs::path& data_dir, std::size_t threads, const ProgressFn& progress) {
+std::vector<ExtractedRun> ExtractAll(const Recipe& recipe, const fs::path& data_dir, std::size_t threads,
+                                     const ProgressFn& progress) {
   const auto infos = pipelines::DiscoverRuns(recipe, data_dir);
   const pipelines::FeaturePlan plan(recipe);
   std::vector<ExtractedRun> runs(infos.size());
@@ -350,8 +359,8 @@ pipelines::RecipeEvalOptions OptionsOf(bool quick, std::size_t threads, const st
 
 py::object EvaluationDict(const pipelines::RecipeEvaluation& e) { return FromJson(pipelines::ToJson(e)); }
 
-py::dict Windows(const fs::path& recipe_path, const fs::path& data_dir, const py::object& parts, const std::string& view, std::size_t threads,
-                 const py::object& progress) {
+py::dict Windows(const fs::path& recipe_path, const fs::path& data_dir, const py::object& parts,
+                 const std::string& view, std::size_t threads, const py::object& progress) {
   if (view != "full" && view != "required" && view != "all") {
     throw py::value_error(fmt::format("view: \"{}\" is not one of \"full\", \"required\", \"all\"", view));
   }
@@ -373,7 +382,9 @@ py::dict Windows(const fs::path& recipe_path, const fs::path& data_dir, const py
     runs = extract ? ExtractAll(*recipe, data_dir, threads, progress_fn) : Copies(given);
     ws = pipelines::MergeExtracted(*recipe, runs);
     const pipelines::FeaturePlan plan(*recipe);
-    const std::uint32_t need = view == "full" ? recipe->AllStreams() : view == "required" ? recipe->RequiredStreams() : 0U;
+    const std::uint32_t need = view == "full"       ? recipe->AllStreams()
+                               : view == "required" ? recipe->RequiredStreams()
+                                                    : 0U;
     if (view == "all") {
       for (std::size_t c = 0; c < plan.size(); ++c) columns.push_back(c);
     } else {
@@ -418,7 +429,8 @@ void RegisterRecipes(py::module_& parent) {
       "recipes",
       "Recipes (docs/recipes.md) from Python: a recipe's evaluation in two phases, per-run extraction (discover_runs, "
       "extract_run: one independent task per run) and the evaluation over the extracted parts (evaluate_extracted), "
-      "which gives the same dict as `underfoot evaluate --recipe R --data D --json` (underfoot.dask runs the first phase "
+      "which gives the same dict as `underfoot evaluate --recipe R --data D --json` (underfoot.dask runs the first "
+      "phase "
       "on a Dask cluster); evaluate does both in one process; windows gives the feature matrix for notebooks.");
   py::register_exception<pipelines::DataError>(m, "DataError", PyExc_ValueError);
   // Importable by its name, so that pickle finds Run, ExtractedRun and DataError (Dask workers).
@@ -437,26 +449,32 @@ void RegisterRecipes(py::module_& parent) {
       py::arg("path"),
       "Read and check a recipe file; returns its summary as a dict: name, path, label, classes, streams (name, file, "
       "time_column, channels, rate_hz (None = measured), required), channels, derived, clock, window and hop, "
-      "feature_names, view_features (the features of the 'full' and 'required' views), model (type, params), smoothing, "
-      "evaluation and the extraction fingerprint. Raises underfoot.RecipeError with the recipe's message (file:line: key).");
+      "feature_names, view_features (the features of the 'full' and 'required' views), model (type, params), "
+      "smoothing, "
+      "evaluation and the extraction fingerprint. Raises underfoot.RecipeError with the recipe's message (file:line: "
+      "key).");
 
-  py::class_<Run>(m, "Run",
-                  "One run of a dataset as discover_runs finds it (pipelines::RunInfo): name ('CLASS/id'), folder, id, label "
-                  "(class index; -1 with per-sample labels) and one file per recipe stream (None when the run lacks it), "
-                  "relative to the data folder. Picklable; extract_run reads it under any data_dir.")
+  py::class_<Run>(
+      m, "Run",
+      "One run of a dataset as discover_runs finds it (pipelines::RunInfo): name ('CLASS/id'), folder, id, label "
+      "(class index; -1 with per-sample labels) and one file per recipe stream (None when the run lacks it), "
+      "relative to the data folder. Picklable; extract_run reads it under any data_dir.")
       .def_property_readonly("name", [](const Run& r) { return r.info.name; })
       .def_property_readonly("folder", [](const Run& r) { return r.info.folder; })
       .def_property_readonly("id", [](const Run& r) { return r.info.id; })
       .def_property_readonly("label", [](const Run& r) { return r.info.label; })
       .def_property_readonly("files", &Run::Files, "Per recipe stream, its file relative to the data folder, or None.")
-      .def("__repr__", [](const Run& r) { return fmt::format("underfoot.recipes.Run('{}', label={})", r.info.name, r.info.label); })
+      .def("__repr__",
+           [](const Run& r) { return fmt::format("underfoot.recipes.Run('{}', label={})", r.info.name, r.info.label); })
       .def("__eq__",
            [](const Run& a, const py::object& b) -> py::object {
              if (!py::isinstance<Run>(b)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
              return py::bool_(a.State().equal(b.cast<const Run&>().State()));
            })
       .def("__hash__", [](const Run& r) { return py::hash(r.State()); })
-      .def("__dask_tokenize__", [](const Run& r) { return r.State(); }, "Deterministic Dask keys: the run's identity and files.")
+      .def(
+          "__dask_tokenize__", [](const Run& r) { return r.State(); },
+          "Deterministic Dask keys: the run's identity and files.")
       .def(py::pickle([](const Run& r) { return r.State(); }, [](const py::tuple& t) { return Run::FromState(t); }));
 
   m.def(
@@ -465,7 +483,8 @@ void RegisterRecipes(py::module_& parent) {
         std::vector<Run> runs;
         const py::gil_scoped_release release;
         const Recipe recipe = pipelines::LoadRecipe(recipe_path);
-        for (auto& info : pipelines::DiscoverRuns(recipe, data_dir)) runs.push_back(Run::FromDiscovered(std::move(info), data_dir));
+        for (auto& info : pipelines::DiscoverRuns(recipe, data_dir))
+          runs.push_back(Run::FromDiscovered(std::move(info), data_dir));
         return runs;
       },
       py::arg("recipe_path"), py::arg("data_dir"),
@@ -473,55 +492,66 @@ void RegisterRecipes(py::module_& parent) {
       "list of picklable Run. Raises underfoot.RecipeError for a bad recipe, underfoot.recipes.DataError for a missing "
       "folder or class.");
 
-  py::class_<Extracted>(m, "ExtractedRun",
-                        "One run's extracted part (pipelines::ExtractedRun): its windows with their features, labels and "
-                        "partitions (numbered within the run), and its summary. Made by extract_run, consumed by "
-                        "evaluate_extracted and windows. Picklable (metadata and numpy arrays), so it can be made on a "
-                        "Dask worker. The array properties are read-only views into the part (no copy).")
-      .def_property_readonly("run", [](const Extracted& x) { return x.run; }, "The Run it was extracted from.")
+  py::class_<Extracted>(
+      m, "ExtractedRun",
+      "One run's extracted part (pipelines::ExtractedRun): its windows with their features, labels and "
+      "partitions (numbered within the run), and its summary. Made by extract_run, consumed by "
+      "evaluate_extracted and windows. Picklable (metadata and numpy arrays), so it can be made on a "
+      "Dask worker. The array properties are read-only views into the part (no copy).")
+      .def_property_readonly(
+          "run", [](const Extracted& x) { return x.run; }, "The Run it was extracted from.")
       .def_property_readonly("name", [](const Extracted& x) { return x.part.info.name; })
       .def_property_readonly("label", [](const Extracted& x) { return x.part.info.label; })
-      .def_property_readonly("windows", [](const Extracted& x) { return x.part.windows.rows(); }, "Number of windows.")
+      .def_property_readonly(
+          "windows", [](const Extracted& x) { return x.part.windows.rows(); }, "Number of windows.")
       .def_property_readonly("num_features", [](const Extracted& x) { return x.part.windows.num_features; })
       .def_property_readonly(
           "features",
           [](const py::object& self) {
             const auto& w = self.cast<const Extracted&>().part.windows;
-            return ViewOf(w.features, self, {static_cast<py::ssize_t>(w.rows()), static_cast<py::ssize_t>(w.num_features)});
+            return ViewOf(w.features, self,
+                          {static_cast<py::ssize_t>(w.rows()), static_cast<py::ssize_t>(w.num_features)});
           },
           "windows x recipe features (float64; NaN for features of a stream the run lacks).")
       .def_property_readonly(
-          "labels", [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.label, self); },
+          "labels",
+          [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.label, self); },
           "Class index of each window (int32).")
       .def_property_readonly(
-          "partitions", [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.partition, self); },
+          "partitions",
+          [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.partition, self); },
           "Partition of each window within the run (uint32, from 0).")
       .def_property_readonly(
-          "starts", [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.start, self); },
+          "starts",
+          [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.start, self); },
           "First clock sample of each window (uint64).")
-      .def_property_readonly("start_s",
-                             [](const Extracted& x) {
-                               std::vector<double> t;
-                               for (const auto s : x.part.windows.start) t.push_back(x.part.Time(s));
-                               return ToNumpy(std::move(t));
-                             },
-                             "Start time of each window, run time in seconds.")
+      .def_property_readonly(
+          "start_s",
+          [](const Extracted& x) {
+            std::vector<double> t;
+            for (const auto s : x.part.windows.start) t.push_back(x.part.Time(s));
+            return ToNumpy(std::move(t));
+          },
+          "Start time of each window, run time in seconds.")
       .def_property_readonly("duration_s", [](const Extracted& x) { return x.part.summary.duration_s; })
-      .def_property_readonly("measured_rate_hz", [](const Extracted& x) { return x.part.summary.measured_rate_hz; },
-                             "Per recipe stream, its measured rate (0 when missing).")
+      .def_property_readonly(
+          "measured_rate_hz", [](const Extracted& x) { return x.part.summary.measured_rate_hz; },
+          "Per recipe stream, its measured rate (0 when missing).")
       .def_property_readonly("gaps", [](const Extracted& x) { return x.part.gaps; })
       .def_property_readonly("dropped_invalid", [](const Extracted& x) { return x.part.windows.dropped_invalid; })
       .def_property_readonly("dropped_unlabelled", [](const Extracted& x) { return x.part.windows.dropped_unlabelled; })
       .def_property_readonly("read_s", [](const Extracted& x) { return x.part.read_s; })
       .def_property_readonly("features_s", [](const Extracted& x) { return x.part.features_s; })
-      .def_property_readonly("fingerprint", [](const Extracted& x) { return fmt::format("{:08x}", x.part.fingerprint); },
-                             "The extraction fingerprint of the recipe it was made with (load_recipe's).")
+      .def_property_readonly(
+          "fingerprint", [](const Extracted& x) { return fmt::format("{:08x}", x.part.fingerprint); },
+          "The extraction fingerprint of the recipe it was made with (load_recipe's).")
       .def("__repr__",
            [](const Extracted& x) {
-             return fmt::format("underfoot.recipes.ExtractedRun('{}', windows={}, features={})", x.part.info.name, x.part.windows.rows(),
-                                x.part.windows.num_features);
+             return fmt::format("underfoot.recipes.ExtractedRun('{}', windows={}, features={})", x.part.info.name,
+                                x.part.windows.rows(), x.part.windows.num_features);
            })
-      .def(py::pickle([](const py::object& self) { return ExtractedState(self); }, [](const py::tuple& t) { return ExtractedFromState(t); }));
+      .def(py::pickle([](const py::object& self) { return ExtractedState(self); },
+                      [](const py::tuple& t) { return ExtractedFromState(t); }));
 
   m.def(
       "extract_run",
@@ -540,8 +570,9 @@ void RegisterRecipes(py::module_& parent) {
 
   m.def(
       "evaluate_extracted",
-      [](const fs::path& recipe_path, const fs::path& data_dir, const py::sequence& parts, bool quick, std::size_t threads,
-         const std::optional<std::string>& model, const std::optional<fs::path>& export_windows, const py::object& progress) {
+      [](const fs::path& recipe_path, const fs::path& data_dir, const py::sequence& parts, bool quick,
+         std::size_t threads, const std::optional<std::string>& model, const std::optional<fs::path>& export_windows,
+         const py::object& progress) {
         const auto given = PartsOf(parts);
         ProgressRelay relay(progress);
         const auto options = OptionsOf(quick, threads, model, export_windows, relay);
@@ -556,8 +587,10 @@ void RegisterRecipes(py::module_& parent) {
       },
       py::arg("recipe_path"), py::arg("data_dir"), py::arg("parts"), py::arg("quick") = false, py::arg("threads") = 2,
       py::arg("model") = py::none(), py::arg("export_windows") = py::none(), py::arg("progress") = py::none(),
-      "Phase 2 (pipelines::EvaluateExtracted): views, cross-validation (a) and (b) and the mixed run (c) over the parts "
-      "of extract_run, given in discover_runs order (a subset is allowed). Returns the dict of the CLI's --json output; "
+      "Phase 2 (pipelines::EvaluateExtracted): views, cross-validation (a) and (b) and the mixed run (c) over the "
+      "parts "
+      "of extract_run, given in discover_runs order (a subset is allowed). Returns the dict of the CLI's --json "
+      "output; "
       "with every run's part it has the CLI's numbers exactly. quick, threads, model (a model type replacing the "
       "recipe's) and export_windows (CSV path) are the CLI's --quick, --threads, --model and --export-windows; "
       "progress(stage, done, total) is called with the GIL held (an exception it raises is raised again when the call "
@@ -567,8 +600,9 @@ void RegisterRecipes(py::module_& parent) {
 
   m.def(
       "evaluate",
-      [](const fs::path& recipe_path, const fs::path& data_dir, bool quick, std::size_t threads, const std::optional<std::string>& model,
-         const std::optional<fs::path>& export_windows, const py::object& progress) {
+      [](const fs::path& recipe_path, const fs::path& data_dir, bool quick, std::size_t threads,
+         const std::optional<std::string>& model, const std::optional<fs::path>& export_windows,
+         const py::object& progress) {
         ProgressRelay relay(progress);
         const auto options = OptionsOf(quick, threads, model, export_windows, relay);
         std::optional<pipelines::RecipeEvaluation> e;
@@ -580,20 +614,21 @@ void RegisterRecipes(py::module_& parent) {
         relay.Raise();
         return EvaluationDict(*e);
       },
-      py::arg("recipe_path"), py::arg("data_dir"), py::arg("quick") = false, py::arg("threads") = 2, py::arg("model") = py::none(),
-      py::arg("export_windows") = py::none(), py::arg("progress") = py::none(),
+      py::arg("recipe_path"), py::arg("data_dir"), py::arg("quick") = false, py::arg("threads") = 2,
+      py::arg("model") = py::none(), py::arg("export_windows") = py::none(), py::arg("progress") = py::none(),
       "The whole evaluation in this process (pipelines::EvaluateRecipe), as `underfoot evaluate --recipe recipe_path "
       "--data data_dir --json`: returns the same dict. Arguments as for evaluate_extracted.");
 
-  m.def("windows", &Windows, py::arg("recipe_path"), py::arg("data_dir"), py::arg("parts") = py::none(), py::arg("view") = "full",
-        py::arg("threads") = 2, py::arg("progress") = py::none(),
-        "The windows of protocols (a)/(b) as numpy arrays, for notebooks: a dict with X (windows x features of the view, "
-        "float64), y (class index, int32), groups (run index into 'runs', int64: for grouped cross-validation), "
-        "partitions (global partition ids, int64), start_s and end_s (window times in the run's time), feature_names, "
-        "runs (run names), classes and view. view 'full' takes the runs with every stream on all features, 'required' "
-        "every run on the features of the required streams, 'all' every window and feature (NaN where a stream is "
-        "missing). parts: extract_run's results in discover_runs order; None extracts every run here on `threads` "
-        "threads.");
+  m.def(
+      "windows", &Windows, py::arg("recipe_path"), py::arg("data_dir"), py::arg("parts") = py::none(),
+      py::arg("view") = "full", py::arg("threads") = 2, py::arg("progress") = py::none(),
+      "The windows of protocols (a)/(b) as numpy arrays, for notebooks: a dict with X (windows x features of the view, "
+      "float64), y (class index, int32), groups (run index into 'runs', int64: for grouped cross-validation), "
+      "partitions (global partition ids, int64), start_s and end_s (window times in the run's time), feature_names, "
+      "runs (run names), classes and view. view 'full' takes the runs with every stream on all features, 'required' "
+      "every run on the features of the required streams, 'all' every window and feature (NaN where a stream is "
+      "missing). parts: extract_run's results in discover_runs order; None extracts every run here on `threads` "
+      "threads.");
 }
 
 }  // namespace underfoot::python

@@ -37,7 +37,8 @@ namespace {
 std::string TypeName(py::handle v) { return py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>(); }
 
 [[noreturn]] void WrongType(const std::string& fn, const std::string& name, const char* expected, py::handle v) {
-  throw py::type_error(fmt::format("{}(): {} must be {}, got {} {}", fn, name, expected, TypeName(v), py::repr(v).cast<std::string>()));
+  throw py::type_error(
+      fmt::format("{}(): {} must be {}, got {} {}", fn, name, expected, TypeName(v), py::repr(v).cast<std::string>()));
 }
 
 template <class Int>
@@ -111,7 +112,8 @@ class Keywords {
   template <class C>
   Keywords& Add(const std::vector<Field<C>>& fields, C& target) {
     for (const auto& f : fields) {
-      entries_.push_back({f.name, [&f, &target, this](py::handle v) { f.set(target, v, fn_); }, [&f, &target] { return f.get(target); }});
+      entries_.push_back({f.name, [&f, &target, this](py::handle v) { f.set(target, v, fn_); },
+                          [&f, &target] { return f.get(target); }});
     }
     return *this;
   }
@@ -123,7 +125,8 @@ class Keywords {
       if (it == entries_.end()) {
         std::string known;
         for (const auto& e : entries_) known.append(known.empty() ? "" : ", ").append(e.name);
-        throw py::type_error(fmt::format("{}() got an unexpected keyword argument '{}' (its keywords: {})", fn_, name, known));
+        throw py::type_error(
+            fmt::format("{}() got an unexpected keyword argument '{}' (its keywords: {})", fn_, name, known));
       }
       it->set(value);
     }
@@ -178,7 +181,8 @@ py::list Names(const std::vector<std::string>& names) {
 
 /// A class given as an index (passed through; the simulator checks its range) or as one of `names`.
 template <std::size_t N>
-int ClassIndex(py::handle v, const std::array<std::string_view, N>& names, const std::string& fn, const std::string& arg) {
+int ClassIndex(py::handle v, const std::array<std::string_view, N>& names, const std::string& fn,
+               const std::string& arg) {
   if (py::isinstance<py::str>(v)) {
     const auto name = v.cast<std::string>();
     const auto it = std::find(names.begin(), names.end(), name);
@@ -218,7 +222,8 @@ const std::vector<Field<FootForceConfig>>& FootForceFields() {
 
 const std::vector<Field<pipelines::SimulatedWalkPlan>>& FootForcePlanFields() {
   using C = pipelines::SimulatedWalkPlan;
-  static const std::vector<Field<C>> f = {Member("train_strides", &C::train_strides), Member("test_strides", &C::test_strides)};
+  static const std::vector<Field<C>> f = {Member("train_strides", &C::train_strides),
+                                          Member("test_strides", &C::test_strides)};
   return f;
 }
 
@@ -266,7 +271,8 @@ py::dict FootForceRecording(const py::kwargs& kwargs) {
     py::gil_scoped_release release;
     rec = pipelines::SimulateFootForceRecording(plan);
     for (const auto& t : rec.trials) {
-      const auto label = static_cast<std::int32_t>(std::find(rec.classes.begin(), rec.classes.end(), t.label) - rec.classes.begin());
+      const auto label =
+          static_cast<std::int32_t>(std::find(rec.classes.begin(), rec.classes.end(), t.label) - rec.classes.begin());
       for (const auto& r : t.rows) {
         signals.push_back(r.left);
         signals.push_back(r.right);
@@ -311,8 +317,8 @@ const std::vector<Field<ImpactPadConfig>>& ImpactPadFields() {
 
 const std::vector<Field<pipelines::ImpactPadSessionPlan>>& ImpactPadPlanFields() {
   using C = pipelines::ImpactPadSessionPlan;
-  static const std::vector<Field<C>> f = {Member("trial", &C::trial), Member("set", &C::set), Member("gap_s", &C::gap_s),
-                                          Member("threads", &C::threads)};
+  static const std::vector<Field<C>> f = {Member("trial", &C::trial), Member("set", &C::set),
+                                          Member("gap_s", &C::gap_s), Member("threads", &C::threads)};
   return f;
 }
 
@@ -415,7 +421,8 @@ py::dict ImpactPadSession(const py::object& terrains, const py::kwargs& kwargs) 
   pipelines::ImpactPadSessionPlan plan;
   Keywords keywords(fn);
   keywords.Add(ImpactPadPlanFields(), plan).Add(ImpactPadFields(), plan.sim).Apply(kwargs);
-  if (plan.threads < 1 || plan.threads > 256) throw py::value_error(fmt::format("{}(): threads = {} must be in 1..256", fn, plan.threads));
+  if (plan.threads < 1 || plan.threads > 256)
+    throw py::value_error(fmt::format("{}(): threads = {} must be in 1..256", fn, plan.threads));
   if (terrains.is_none()) {
     for (std::size_t t = 0; t < sim::kImpactPadTerrains.size(); ++t) plan.terrains.push_back(static_cast<int>(t));
   } else if (py::isinstance<py::str>(terrains)) {  // the CLI's --terrains form: a comma list of names
@@ -516,28 +523,28 @@ const std::vector<Field<OmniWheelConfig>>& OmniWheelFields() {
 
 const std::vector<Field<pipelines::WheelEnergySessionPlan>>& WheelEnergyPlanFields() {
   using C = pipelines::WheelEnergySessionPlan;
-  static const std::vector<Field<C>> f = {Member("trial", &C::trial),
-                                          Member("speed_m_s", &C::speed_m_s),
-                                          Member("run_s", &C::run_s),
-                                          Member("known_directions_deg", &C::known_directions_deg),
-                                          Member("unknown_before_deg", &C::unknown_before_deg),
-                                          Member("unknown_after_deg", &C::unknown_after_deg),
-                                          Member("known_after", &C::known_after),
-                                          {"identification_directions_deg",
-                                           [](C& c, py::handle v, const std::string& fn) {
-                                             c.identification.directions_deg =
-                                                 FromPython<std::vector<double>>(v, fn, "identification_directions_deg");
-                                           },
-                                           [](const C& c) { return py::cast(c.identification.directions_deg); }},
-                                          {"seconds_per_direction",
-                                           [](C& c, py::handle v, const std::string& fn) {
-                                             c.identification.seconds_per_direction = FromPython<double>(v, fn, "seconds_per_direction");
-                                           },
-                                           [](const C& c) { return py::cast(c.identification.seconds_per_direction); }},
-                                          Member("settle_s", &C::settle_s),
-                                          Member("margin_s", &C::margin_s),
-                                          Member("new_surface_name", &C::new_surface_name),
-                                          Member("threads", &C::threads)};
+  static const std::vector<Field<C>> f = {
+      Member("trial", &C::trial),
+      Member("speed_m_s", &C::speed_m_s),
+      Member("run_s", &C::run_s),
+      Member("known_directions_deg", &C::known_directions_deg),
+      Member("unknown_before_deg", &C::unknown_before_deg),
+      Member("unknown_after_deg", &C::unknown_after_deg),
+      Member("known_after", &C::known_after),
+      {"identification_directions_deg",
+       [](C& c, py::handle v, const std::string& fn) {
+         c.identification.directions_deg = FromPython<std::vector<double>>(v, fn, "identification_directions_deg");
+       },
+       [](const C& c) { return py::cast(c.identification.directions_deg); }},
+      {"seconds_per_direction",
+       [](C& c, py::handle v, const std::string& fn) {
+         c.identification.seconds_per_direction = FromPython<double>(v, fn, "seconds_per_direction");
+       },
+       [](const C& c) { return py::cast(c.identification.seconds_per_direction); }},
+      Member("settle_s", &C::settle_s),
+      Member("margin_s", &C::margin_s),
+      Member("new_surface_name", &C::new_surface_name),
+      Member("threads", &C::threads)};
   return f;
 }
 
@@ -558,9 +565,12 @@ py::list OmniWheelChannels(bool with_omega_and_direction) {
 
 const char* ExperimentName(sim::OmniWheelExperiment e) {
   switch (e) {
-    case sim::OmniWheelExperiment::kLinear: return "linear";
-    case sim::OmniWheelExperiment::kCircle: return "circle";
-    case sim::OmniWheelExperiment::kSquare: return "square";
+    case sim::OmniWheelExperiment::kLinear:
+      return "linear";
+    case sim::OmniWheelExperiment::kCircle:
+      return "circle";
+    case sim::OmniWheelExperiment::kSquare:
+      return "square";
   }
   return "?";
 }
@@ -607,8 +617,8 @@ py::dict OmniWheelResult(const sim::OmniWheelRun& run, const Keywords& keywords)
   return d;
 }
 
-py::dict OmniWheelLinear(const py::object& surface, double direction_deg, double speed_m_s, double duration_s, int trial,
-                         const py::kwargs& kwargs) {
+py::dict OmniWheelLinear(const py::object& surface, double direction_deg, double speed_m_s, double duration_s,
+                         int trial, const py::kwargs& kwargs) {
   const std::string fn = "omni_wheel_linear";
   OmniWheelConfig config;
   Keywords keywords(fn);
@@ -624,8 +634,8 @@ py::dict OmniWheelLinear(const py::object& surface, double direction_deg, double
 
 /// Circle or square: two surfaces, a size (radius or side), speed, laps, trial.
 template <bool kCircle>
-py::dict OmniWheelPath(const py::object& surface_a, const py::object& surface_b, double size_m, double speed_m_s, int laps, int trial,
-                       const py::kwargs& kwargs) {
+py::dict OmniWheelPath(const py::object& surface_a, const py::object& surface_b, double size_m, double speed_m_s,
+                       int laps, int trial, const py::kwargs& kwargs) {
   const std::string fn = kCircle ? "omni_wheel_circle" : "omni_wheel_square";
   OmniWheelConfig config;
   Keywords keywords(fn);
@@ -636,7 +646,8 @@ py::dict OmniWheelPath(const py::object& surface_a, const py::object& surface_b,
   {
     py::gil_scoped_release release;
     const sim::OmniWheelSimulator simulator(config);
-    run = kCircle ? simulator.Circle(a, b, size_m, speed_m_s, laps, trial) : simulator.Square(a, b, size_m, speed_m_s, laps, trial);
+    run = kCircle ? simulator.Circle(a, b, size_m, speed_m_s, laps, trial)
+                  : simulator.Square(a, b, size_m, speed_m_s, laps, trial);
   }
   return OmniWheelResult(run, keywords);
 }
@@ -653,9 +664,11 @@ py::dict WheelEnergySession(const py::kwargs& kwargs) {
   pipelines::WheelEnergySessionPlan plan;
   Keywords keywords(fn);
   keywords.Add(WheelEnergyPlanFields(), plan).Add(OmniWheelFields(), plan.sim).Apply(kwargs);
-  if (plan.threads < 1 || plan.threads > 256) throw py::value_error(fmt::format("{}(): threads = {} must be in 1..256", fn, plan.threads));
+  if (plan.threads < 1 || plan.threads > 256)
+    throw py::value_error(fmt::format("{}(): threads = {} must be in 1..256", fn, plan.threads));
   if (!plan.known_after.empty() && plan.known_directions_deg.empty())
-    throw py::value_error(fmt::format("{}(): known_after needs known_directions_deg (its runs take their directions from it)", fn));
+    throw py::value_error(
+        fmt::format("{}(): known_after needs known_directions_deg (its runs take their directions from it)", fn));
   if (!ValidCommandName(plan.new_surface_name))
     throw py::value_error(
         fmt::format("{}(): new_surface_name '{}' must be 1..64 letters, digits, '_' or '-' (the !identify command's "
@@ -676,7 +689,8 @@ py::dict WheelEnergySession(const py::kwargs& kwargs) {
       signals.insert(signals.end(), {f.set_vx_m_s, f.set_vy_m_s});
       time.push_back(f.time_s);
       const auto it = std::find(sim::kOmniWheelSurfaces.begin(), sim::kOmniWheelSurfaces.end(), f.surface);
-      labels.push_back(it == sim::kOmniWheelSurfaces.end() ? -1 : static_cast<std::int32_t>(it - sim::kOmniWheelSurfaces.begin()));
+      labels.push_back(
+          it == sim::kOmniWheelSurfaces.end() ? -1 : static_cast<std::int32_t>(it - sim::kOmniWheelSurfaces.begin()));
     }
   }
   py::list phase;
@@ -696,7 +710,8 @@ py::dict WheelEnergySession(const py::kwargs& kwargs) {
   segments["start_s"] = ToNumpy(std::move(start));
   segments["end_s"] = ToNumpy(std::move(end));
   py::list commands;
-  for (const auto& [frame, command] : s.recording.commands) commands.append(py::make_tuple(frame, io::FormatWheelEnergyCommand(command)));
+  for (const auto& [frame, command] : s.recording.commands)
+    commands.append(py::make_tuple(frame, io::FormatWheelEnergyCommand(command)));
 
   py::dict d;
   d["signals"] = MatrixOf(std::move(signals), kOmniWheelChannels - 2);
@@ -733,14 +748,16 @@ const std::vector<Field<SkinConfig>>& SkinFields() {
 }
 
 /// Channel-major (channels x samples) values as a C-contiguous samples x channels array.
-py::array_t<double> SamplesByChannels(const std::vector<double>& channel_major, std::size_t channels, std::size_t samples) {
+py::array_t<double> SamplesByChannels(const std::vector<double>& channel_major, std::size_t channels,
+                                      std::size_t samples) {
   std::vector<double> out(channel_major.size());
   for (std::size_t c = 0; c < channels; ++c)
     for (std::size_t t = 0; t < samples; ++t) out[t * channels + c] = channel_major[c * samples + t];
   return ToNumpy(std::move(out), {Ssize(samples), Ssize(channels)});
 }
 
-py::dict SkinSlide(const py::object& texture, double weight_kg, int trial, const std::string& behaviour, const py::kwargs& kwargs) {
+py::dict SkinSlide(const py::object& texture, double weight_kg, int trial, const std::string& behaviour,
+                   const py::kwargs& kwargs) {
   const std::string fn = "skin_slide";
   SkinConfig config;
   Keywords keywords(fn);
@@ -759,7 +776,8 @@ py::dict SkinSlide(const py::object& texture, double weight_kg, int trial, const
   py::list accel_names, force_names;
   for (int c = 0; c < sim::kSkinCells; ++c) {
     for (const char* axis : {"x", "y", "z"}) accel_names.append(py::str(fmt::format("cell{}_{}", c, axis)));
-    for (int s = 0; s < sim::kSkinForceSensorsPerCell; ++s) force_names.append(py::str(fmt::format("cell{}_force{}", c, s)));
+    for (int s = 0; s < sim::kSkinForceSensorsPerCell; ++s)
+      force_names.append(py::str(fmt::format("cell{}_force{}", c, s)));
   }
   std::vector<double> time(r.samples);
   for (std::size_t i = 0; i < r.samples; ++i) time[i] = static_cast<double>(i) / r.rate_hz;
@@ -787,27 +805,30 @@ py::dict SkinSlide(const py::object& texture, double weight_kg, int trial, const
 }  // namespace
 
 void RegisterSimulators(py::module_& m) {
-  auto s = m.def_submodule("sim",
-                           "The seeded simulators of the four sensing setups (docs/sim_*.md), and the recordings `underfoot "
-                           "simulate <setup>` writes. Configuration as keyword arguments named like the C++ fields; results as "
-                           "dicts of numpy arrays (signals: samples x channels, float64) with 'channel_names', 'class_names', "
-                           "the sample rate and the 'config' in effect.");
+  auto s = m.def_submodule(
+      "sim",
+      "The seeded simulators of the four sensing setups (docs/sim_*.md), and the recordings `underfoot "
+      "simulate <setup>` writes. Configuration as keyword arguments named like the C++ fields; results as "
+      "dicts of numpy arrays (signals: samples x channels, float64) with 'channel_names', 'class_names', "
+      "the sample rate and the 'config' in effect.");
   s.attr("foot_force_surfaces") = Names(sim::kFootForceSurfaces);
   s.attr("impact_pad_terrains") = Names(sim::kImpactPadTerrains);
   s.attr("omni_wheel_surfaces") = Names(sim::kOmniWheelSurfaces);
   s.attr("skin_textures") = Names(sim::kSkinTextures);
 
   const std::string foot_cfg = KeywordDefaults(FootForceFields(), FootForceConfig{});
-  s.def("foot_force_walk", &FootForceWalk, py::arg("surface"), py::arg("trial") = 0, py::arg("strides") = 110,
-        ("One simulated walk of the foot-force humanoid (sim::SimulateFootForceWalk): `strides` steady strides after the "
-         "warm-up ones on `surface` (an index or a name of foot_force_surfaces), walk id `trial`.\n"
-         "Returns {'signals': samples x 2 (left, right ADC counts 0..1023), 'time_s', 'channel_names', 'surface', "
-         "'trial', 'class_names', 'sample_rate_hz', 'config'}. Deterministic in (seed, surface, trial).\n"
-         "Configuration keywords (sim::FootForceSimConfig):\n" +
-         foot_cfg)
-            .c_str());
+  s.def(
+      "foot_force_walk", &FootForceWalk, py::arg("surface"), py::arg("trial") = 0, py::arg("strides") = 110,
+      ("One simulated walk of the foot-force humanoid (sim::SimulateFootForceWalk): `strides` steady strides after the "
+       "warm-up ones on `surface` (an index or a name of foot_force_surfaces), walk id `trial`.\n"
+       "Returns {'signals': samples x 2 (left, right ADC counts 0..1023), 'time_s', 'channel_names', 'surface', "
+       "'trial', 'class_names', 'sample_rate_hz', 'config'}. Deterministic in (seed, surface, trial).\n"
+       "Configuration keywords (sim::FootForceSimConfig):\n" +
+       foot_cfg)
+          .c_str());
   s.def("foot_force", &FootForceRecording,
-        ("The recording of `underfoot simulate foot_force` (pipelines::SimulateFootForceRecording): per surface, a training "
+        ("The recording of `underfoot simulate foot_force` (pipelines::SimulateFootForceRecording): per surface, a "
+         "training "
          "walk (trial 0, train_strides) and a test walk (trial 1, test_strides).\n"
          "Returns {'signals': samples x 2 (left, right ADC counts), 'time_s', 'labels' (index into 'class_names'), "
          "'trials', 'channel_names', 'class_names', 'sample_rate_hz', 'config'}.\n"
@@ -817,7 +838,8 @@ void RegisterSimulators(py::module_& m) {
 
   const std::string pad_cfg = KeywordDefaults(ImpactPadFields(), ImpactPadConfig{});
   s.def("impact_pad_run", &ImpactPadRun, py::arg("terrain"), py::arg("trial") = 0, py::arg("set") = 0,
-        ("One run of the impact-pad rig (sim::ImpactPadSimulator::Run): impacts_per_run impacts on `terrain` (an index or "
+        ("One run of the impact-pad rig (sim::ImpactPadSimulator::Run): impacts_per_run impacts on `terrain` (an index "
+         "or "
          "a name of impact_pad_terrains); deterministic in (config, terrain, trial, set).\n"
          "Returns {'slow': {'signals': frames x 16 (cell0_kpa..cell11_kpa, ax_g, ay_g, az_g, temperature_c), 'time_s', "
          "'channel_names', 'sample_rate_hz'}, 'fast': {the same with acoustic, capacitive}, 'contacts': {'start_s', "
@@ -827,20 +849,22 @@ void RegisterSimulators(py::module_& m) {
          pad_cfg)
             .c_str());
   const pipelines::ImpactPadSessionPlan pad_plan;
-  s.def("impact_pad", &ImpactPadSession, py::arg("terrains") = py::none(),
-        ("The recording of `underfoot simulate impact_pad` (pipelines::SimulateImpactPadSession): one run per terrain of "
-         "`terrains` (an index or a name, a sequence of them, or a comma list as the CLI's --terrains; None: all ten), concatenated with "
-         "gap_s "
-         "of silence between runs.\n"
-         "Returns {'slow': {'signals' (frames x 16), 'time_s', 'labels' (the run's terrain), 'channel_names', "
-         "'sample_rate_hz'}, 'fast': {the same, frames x 2}, 'impacts': {'run', 'terrain', 'trial', 'set', 'impact', "
-         "'start_s', 'end_s', 'peak_force_n'} (the CLI's .truth.csv), 'run_terrains', 'run_spans' (runs x [first, last] "
-         "frame time), 'class_names', 'config'}.\n"
-         "Keywords: " +
-         KeywordDefaults(ImpactPadPlanFields(), pad_plan).substr(4) +
-         ",\nand sim::ImpactPadSimConfig as in training (pipelines::ImpactPadDatasetOptions):\n" +
-         KeywordDefaults(ImpactPadFields(), pad_plan.sim))
-            .c_str());
+  s.def(
+      "impact_pad", &ImpactPadSession, py::arg("terrains") = py::none(),
+      ("The recording of `underfoot simulate impact_pad` (pipelines::SimulateImpactPadSession): one run per terrain of "
+       "`terrains` (an index or a name, a sequence of them, or a comma list as the CLI's --terrains; None: all ten), "
+       "concatenated with "
+       "gap_s "
+       "of silence between runs.\n"
+       "Returns {'slow': {'signals' (frames x 16), 'time_s', 'labels' (the run's terrain), 'channel_names', "
+       "'sample_rate_hz'}, 'fast': {the same, frames x 2}, 'impacts': {'run', 'terrain', 'trial', 'set', 'impact', "
+       "'start_s', 'end_s', 'peak_force_n'} (the CLI's .truth.csv), 'run_terrains', 'run_spans' (runs x [first, last] "
+       "frame time), 'class_names', 'config'}.\n"
+       "Keywords: " +
+       KeywordDefaults(ImpactPadPlanFields(), pad_plan).substr(4) +
+       ",\nand sim::ImpactPadSimConfig as in training (pipelines::ImpactPadDatasetOptions):\n" +
+       KeywordDefaults(ImpactPadFields(), pad_plan.sim))
+          .c_str());
 
   const std::string omni_cfg = KeywordDefaults(OmniWheelFields(), OmniWheelConfig{});
   // A named default plan: a temporary one inside the docstring expression makes GCC 12 -O3 warn
@@ -848,51 +872,59 @@ void RegisterSimulators(py::module_& m) {
   const pipelines::WheelEnergySessionPlan default_wheel_plan;
   const std::string wheel_plan = KeywordDefaults(WheelEnergyPlanFields(), default_wheel_plan).substr(4);
   const std::string omni_returns =
-      "Returns {'signals': samples x 13 (current_0..2 A, speed_0..2 and setpoint_0..2 rad/s, set_vx, set_vy m/s, set_omega "
+      "Returns {'signals': samples x 13 (current_0..2 A, speed_0..2 and setpoint_0..2 rad/s, set_vx, set_vy m/s, "
+      "set_omega "
       "rad/s, direction_deg), 'time_s', 'labels' (surface under all wheels, -1 while they straddle two), "
       "'channel_names', 'truth': {'wheel_surface', 'load_torque_nm', 'true_current_a' (samples x 3), 'x_m', 'y_m', "
       "'heading_rad'}, 'experiment', 'surface_a', 'surface_b', 'trial', 'class_names', 'sample_rate_hz', 'config'}.\n"
       "Configuration keywords (sim::OmniWheelSimConfig):\n";
-  s.def("omni_wheel_linear", &OmniWheelLinear, py::arg("surface"), py::arg("direction_deg"), py::arg("speed_m_s") = 0.2,
-        py::arg("duration_s") = 3.0, py::arg("trial") = 0,
-        ("A straight run of the omni-wheel robot from rest (sim::OmniWheelSimulator::Linear) on `surface` (an index or a "
-         "name of omni_wheel_surfaces), direction_deg in the robot frame.\n" +
-         omni_returns + omni_cfg)
-            .c_str());
-  s.def("omni_wheel_circle", &OmniWheelPath<true>, py::arg("surface_a"), py::arg("surface_b"), py::arg("radius_m") = 1.0,
-        py::arg("speed_m_s") = 0.2, py::arg("laps") = 2, py::arg("trial") = 0,
-        ("A circle centred on the boundary x = 0 between surface_a (x < 0) and surface_b (sim::OmniWheelSimulator::Circle; "
+  s.def(
+      "omni_wheel_linear", &OmniWheelLinear, py::arg("surface"), py::arg("direction_deg"), py::arg("speed_m_s") = 0.2,
+      py::arg("duration_s") = 3.0, py::arg("trial") = 0,
+      ("A straight run of the omni-wheel robot from rest (sim::OmniWheelSimulator::Linear) on `surface` (an index or a "
+       "name of omni_wheel_surfaces), direction_deg in the robot frame.\n" +
+       omni_returns + omni_cfg)
+          .c_str());
+  s.def("omni_wheel_circle", &OmniWheelPath<true>, py::arg("surface_a"), py::arg("surface_b"),
+        py::arg("radius_m") = 1.0, py::arg("speed_m_s") = 0.2, py::arg("laps") = 2, py::arg("trial") = 0,
+        ("A circle centred on the boundary x = 0 between surface_a (x < 0) and surface_b "
+         "(sim::OmniWheelSimulator::Circle; "
          "defaults: the wheel-energy studies' path).\n" +
          omni_returns + omni_cfg)
             .c_str());
   s.def("omni_wheel_square", &OmniWheelPath<false>, py::arg("surface_a"), py::arg("surface_b"), py::arg("side_m") = 2.0,
         py::arg("speed_m_s") = 0.2, py::arg("laps") = 2, py::arg("trial") = 0,
-        ("A square centred on the boundary x = 0 between surface_a (x < 0) and surface_b (sim::OmniWheelSimulator::Square; "
+        ("A square centred on the boundary x = 0 between surface_a (x < 0) and surface_b "
+         "(sim::OmniWheelSimulator::Square; "
          "defaults: the wheel-energy studies' path).\n" +
          omni_returns + omni_cfg)
             .c_str());
-  s.def("wheel_energy", &WheelEnergySession,
-        ("The recording of `underfoot simulate wheel_energy` (pipelines::SimulateWheelEnergySession): runs from rest on "
-         "each known surface, on the unknown one, the identification manoeuvre after an '!identify' command, and known "
-         "surfaces again.\n"
-         "Returns {'signals': frames x 11 (the CSV's current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy), 'time_s', "
-         "'labels' (the CSV's surface column as an index, -1 undefined), 'channel_names', 'segments': {'phase', "
-         "'surface', 'direction_deg', 'start_s', 'end_s'}, 'commands': [(frame index, command line)], "
-         "'unknown_start_s', 'identify_start_s', 'class_names', 'sample_rate_hz', 'config'}.\n"
-         "Keywords: " +
-         wheel_plan + ",\n" + omni_cfg)
-            .c_str());
+  s.def(
+      "wheel_energy", &WheelEnergySession,
+      ("The recording of `underfoot simulate wheel_energy` (pipelines::SimulateWheelEnergySession): runs from rest on "
+       "each known surface, on the unknown one, the identification manoeuvre after an '!identify' command, and known "
+       "surfaces again.\n"
+       "Returns {'signals': frames x 11 (the CSV's current_0..2, speed_0..2, setpoint_0..2, set_vx, set_vy), 'time_s', "
+       "'labels' (the CSV's surface column as an index, -1 undefined), 'channel_names', 'segments': {'phase', "
+       "'surface', 'direction_deg', 'start_s', 'end_s'}, 'commands': [(frame index, command line)], "
+       "'unknown_start_s', 'identify_start_s', 'class_names', 'sample_rate_hz', 'config'}.\n"
+       "Keywords: " +
+       wheel_plan + ",\n" + omni_cfg)
+          .c_str());
 
-  s.def("skin_slide", &SkinSlide, py::arg("texture"), py::arg("weight_kg") = 0.5, py::arg("trial") = 0, py::arg("behaviour") = "sliding",
-        ("One record of the skin-vibration setup (sim::SkinSlideSimulator::Run): an object of `texture` (an index or a name "
-         "of skin_textures) and weight_kg held between two forearms of 7 skin cells, behaviour 'sliding' or 'grip'.\n"
-         "Returns {'accel': samples x 42 (cell0_x, cell0_y, cell0_z, cell1_x, ...; m/s^2 with gravity), 'force': samples "
-         "x 42 (cell0_force0..2, ...; N), 'time_s', 'accel_channel_names', 'force_channel_names', 'in_contact' (14 "
-         "cells), 'sliding_speed_m_s', 'slip_onset_s', 'texture', 'weight_kg', 'trial', 'behaviour', 'class_names', "
-         "'sample_rate_hz', 'config'}. Cells 0..6 are arm 0, 7..13 arm 1.\n"
-         "Configuration keywords (sim::SkinSlideConfig):\n" +
-         KeywordDefaults(SkinFields(), SkinConfig{}))
-            .c_str());
+  s.def(
+      "skin_slide", &SkinSlide, py::arg("texture"), py::arg("weight_kg") = 0.5, py::arg("trial") = 0,
+      py::arg("behaviour") = "sliding",
+      ("One record of the skin-vibration setup (sim::SkinSlideSimulator::Run): an object of `texture` (an index or a "
+       "name "
+       "of skin_textures) and weight_kg held between two forearms of 7 skin cells, behaviour 'sliding' or 'grip'.\n"
+       "Returns {'accel': samples x 42 (cell0_x, cell0_y, cell0_z, cell1_x, ...; m/s^2 with gravity), 'force': samples "
+       "x 42 (cell0_force0..2, ...; N), 'time_s', 'accel_channel_names', 'force_channel_names', 'in_contact' (14 "
+       "cells), 'sliding_speed_m_s', 'slip_onset_s', 'texture', 'weight_kg', 'trial', 'behaviour', 'class_names', "
+       "'sample_rate_hz', 'config'}. Cells 0..6 are arm 0, 7..13 arm 1.\n"
+       "Configuration keywords (sim::SkinSlideConfig):\n" +
+       KeywordDefaults(SkinFields(), SkinConfig{}))
+          .c_str());
 }
 
 }  // namespace underfoot::python

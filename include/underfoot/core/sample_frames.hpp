@@ -77,8 +77,8 @@ struct SampleFrame {
 
 /// Writes one frame of `rows` rows of `channels` samples (row-major in `samples`) into `out`;
 /// returns the frame's size, or 0 if the arguments do not fit the format or `out` is too small.
-constexpr std::size_t EncodeSampleFrame(std::uint32_t sequence, std::size_t channels, std::span<const std::int16_t> samples,
-                                        std::span<std::uint8_t> out) {
+constexpr std::size_t EncodeSampleFrame(std::uint32_t sequence, std::size_t channels,
+                                        std::span<const std::int16_t> samples, std::span<std::uint8_t> out) {
   if (channels == 0 || channels > kMaxFrameChannels || samples.empty() || samples.size() % channels != 0) return 0;
   const std::size_t payload = 2 * samples.size();
   if (payload > kMaxFramePayload) return 0;
@@ -175,7 +175,8 @@ class SampleFrameDecoder {
       const std::size_t total = kFrameHeaderBytes + payload + kFrameCrcBytes;
       if (size_ < total) return;
       std::uint32_t stored = 0;
-      for (int b = 0; b < 4; ++b) stored |= static_cast<std::uint32_t>(buffer_[kFrameHeaderBytes + payload + b]) << (8 * b);
+      for (int b = 0; b < 4; ++b)
+        stored |= static_cast<std::uint32_t>(buffer_[kFrameHeaderBytes + payload + b]) << (8 * b);
       const std::span<const std::uint8_t> covered(buffer_.data() + 2, kFrameHeaderBytes - 2 + payload);
       if (Crc32Table::Of(covered) != stored) {
         ++counters_.bad_checksums;
@@ -266,10 +267,10 @@ class SequenceTracker {
 /// Counters of a LineAssembler.
 struct LineCounters {
   std::uint64_t bytes = 0;
-  std::uint64_t lines = 0;            ///< complete lines handed on (overlong ones excluded)
-  std::uint64_t overlong_lines = 0;   ///< lines longer than the limit: discarded up to their '\n'
-  std::uint64_t overlong_bytes = 0;   ///< their bytes, '\n' included
-  std::uint64_t cut_lines = 0;        ///< partial line dropped by Reset (a disconnect)
+  std::uint64_t lines = 0;           ///< complete lines handed on (overlong ones excluded)
+  std::uint64_t overlong_lines = 0;  ///< lines longer than the limit: discarded up to their '\n'
+  std::uint64_t overlong_bytes = 0;  ///< their bytes, '\n' included
+  std::uint64_t cut_lines = 0;       ///< partial line dropped by Reset (a disconnect)
 };
 
 /// Splits a byte stream into lines at '\n' (a trailing '\r' is removed), at most kMaxLine bytes

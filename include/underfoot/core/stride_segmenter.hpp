@@ -41,11 +41,11 @@ struct StrideSegmenterConfig {
 
 /// What the segmenter says about one sample.
 enum class StrideEvent : std::uint8_t {
-  kNone,           ///< inside a stride (or before the first onset)
-  kStrideStart,    ///< this sample opens a stride; no complete stride ends here
-  kStrideAccepted, ///< the stride that just ended is steady and usable; this sample opens the next
-  kStrideSkipped,  ///< the stride that just ended was warm-up or not yet steady; this sample opens the next
-  kStrideRejected, ///< the stride that just ended was implausibly long; this sample opens the next
+  kNone,            ///< inside a stride (or before the first onset)
+  kStrideStart,     ///< this sample opens a stride; no complete stride ends here
+  kStrideAccepted,  ///< the stride that just ended is steady and usable; this sample opens the next
+  kStrideSkipped,   ///< the stride that just ended was warm-up or not yet steady; this sample opens the next
+  kStrideRejected,  ///< the stride that just ended was implausibly long; this sample opens the next
 };
 
 class StrideSegmenter {
@@ -79,7 +79,9 @@ class StrideSegmenter {
   /// The same for an integer force (ADC counts) in integer arithmetic only: force >= on_threshold
   /// is force >= ceil(on_threshold) and force <= off_threshold is force <= floor(off_threshold),
   /// so Step(n) == Step(double(n)).
-  StrideEvent Step(std::int32_t reference_force) { return Advance(reference_force >= on_count_, reference_force <= off_count_); }
+  StrideEvent Step(std::int32_t reference_force) {
+    return Advance(reference_force >= on_count_, reference_force <= off_count_);
+  }
 
   /// Length in samples of the stride that ended at the last boundary.
   [[nodiscard]] std::size_t last_stride_length() const { return last_length_; }

@@ -15,10 +15,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/features/foot_force_descriptors.hpp"

@@ -19,6 +19,7 @@ struct ReportContext {
 };
 
 std::string RenderFootForceReport(const FootForceEvaluation& e, const ReportContext& context);
-void WriteFootForceReport(const std::filesystem::path& path, const FootForceEvaluation& e, const ReportContext& context);
+void WriteFootForceReport(const std::filesystem::path& path, const FootForceEvaluation& e,
+                          const ReportContext& context);
 
 }  // namespace underfoot::eval

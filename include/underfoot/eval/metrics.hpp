@@ -26,7 +26,9 @@ class ConfusionMatrix {
 
   void Add(std::int32_t truth, std::int32_t predicted);
   [[nodiscard]] std::size_t num_classes() const { return n_; }
-  [[nodiscard]] std::size_t Count(std::size_t truth, std::size_t predicted) const { return counts_[truth * n_ + predicted]; }
+  [[nodiscard]] std::size_t Count(std::size_t truth, std::size_t predicted) const {
+    return counts_[truth * n_ + predicted];
+  }
   [[nodiscard]] std::size_t Total() const;
   /// Row-normalised entry: the share of true class `truth` predicted as `predicted` (0 for an empty row).
   [[nodiscard]] double RowNormalised(std::size_t truth, std::size_t predicted) const;

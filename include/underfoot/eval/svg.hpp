@@ -23,8 +23,8 @@ std::string ReportHead(const std::string& title);
 
 /// A row-normalised confusion heatmap (<svg class="heatmap">); `headline` follows the title;
 /// `unit` names the counted things in the cell tooltips ("strides", "windows").
-std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes, const std::string& title,
-                             const std::string& headline, const std::string& unit);
+std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes,
+                             const std::string& title, const std::string& headline, const std::string& unit);
 
 /// Horizontal bars (<svg class="bars">): one row per label, one bar per series, values in [0, max];
 /// a non-finite value draws no bar (no value for that label).
@@ -32,8 +32,8 @@ struct BarSeries {
   std::string name;
   std::vector<double> values;
 };
-std::string BarChart(const std::string& title, const std::vector<std::string>& labels, const std::vector<BarSeries>& series,
-                     double max_value, const std::string& value_format);
+std::string BarChart(const std::string& title, const std::vector<std::string>& labels,
+                     const std::vector<BarSeries>& series, double max_value, const std::string& value_format);
 
 /// A line chart (<svg class="lines">): one polyline with point markers per series over shared
 /// x values; an optional band of +- `sd` around each line; `marker_x` (if finite) draws a dashed

@@ -43,9 +43,7 @@ struct ExactWindowSums {
   [[nodiscard]] T SumAbsDiff() const { return static_cast<T>(sum_abs_diff); }
   // As SlidingWindowStats computes them: 1 / n, and 1 / (n - 1) from two samples on.
   [[nodiscard]] T InverseCount() const { return count == 0 ? T{0} : T{1} / static_cast<T>(count); }
-  [[nodiscard]] T InverseCountMinusOne() const {
-    return count >= 2 ? T{1} / (static_cast<T>(count) - T{1}) : T{0};
-  }
+  [[nodiscard]] T InverseCountMinusOne() const { return count >= 2 ? T{1} / (static_cast<T>(count) - T{1}) : T{0}; }
 };
 }  // namespace detail
 
@@ -69,7 +67,8 @@ class CompactStrideFeatureExtractor {
   static constexpr core::Expected<Settings> Check(const StrideFeatureConfig& c) {
     if (c.window_length < 2 || c.window_length > kMaxWindow)
       return core::Error{"StrideFeatureConfig.window_length must be in 2..kMaxWindow (VAR divides by N-1)"};
-    if (c.points < 2 || c.points > kMaxPoints) return core::Error{"StrideFeatureConfig.points must be in 2..kMaxPoints"};
+    if (c.points < 2 || c.points > kMaxPoints)
+      return core::Error{"StrideFeatureConfig.points must be in 2..kMaxPoints"};
     if (c.segmenter.max_stride_samples > kMaxStride)
       return core::Error{"StrideFeatureConfig.segmenter.max_stride_samples exceeds kMaxStride"};
     if (c.segmenter.min_stride_samples < c.points / 2)
@@ -77,8 +76,12 @@ class CompactStrideFeatureExtractor {
     if (!(c.adc_max > 0.0)) return core::Error{"StrideFeatureConfig.adc_max must be > 0"};
     auto seg = core::StrideSegmenter::Make(c.segmenter);
     if (!seg) return seg.error();
-    return Settings{seg.value(), static_cast<std::uint16_t>(c.window_length), static_cast<std::uint16_t>(c.points), static_cast<T>(c.adc_max),
-                    c.feet, c.quantise_8bit};
+    return Settings{seg.value(),
+                    static_cast<std::uint16_t>(c.window_length),
+                    static_cast<std::uint16_t>(c.points),
+                    static_cast<T>(c.adc_max),
+                    c.feet,
+                    c.quantise_8bit};
   }
 
   static core::Expected<CompactStrideFeatureExtractor> Make(const StrideFeatureConfig& c) {
@@ -204,7 +207,8 @@ class CompactStrideFeatureExtractor {
   /// in the exported header on the target and by a test on the host.
   static constexpr std::size_t StateBytes(std::size_t max_stride, std::size_t max_window) {
     constexpr std::size_t kAlign = alignof(CompactStrideFeatureExtractor);
-    const std::size_t end = offsetof(CompactStrideFeatureExtractor, ring_) + 2 * (max_stride + max_window) * sizeof(std::int16_t);
+    const std::size_t end =
+        offsetof(CompactStrideFeatureExtractor, ring_) + 2 * (max_stride + max_window) * sizeof(std::int16_t);
     return (end + kAlign - 1) / kAlign * kAlign;
   }
 };

@@ -31,7 +31,7 @@ struct EnergyCoefficientConfig {
   double back_emf_constant = 0.0501;  ///< C_e, V s/rad (the published motors)
   double nominal_current = 0.17;      ///< I_n, A (the published motors)
   std::uint32_t num_motors = 3;       ///< motors per sample (3 on the published omni-wheel robot)
-  std::uint32_t window_length = 0;      ///< N samples; 0 = every sample since Reset()
+  std::uint32_t window_length = 0;    ///< N samples; 0 = every sample since Reset()
 };
 
 /// U = |I| R sign(w) + C_e w (V), the method's motor voltage. The method's formula reads the

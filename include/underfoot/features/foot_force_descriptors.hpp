@@ -25,17 +25,22 @@ enum class Descriptor : std::uint8_t { kRms = 0, kMav = 1, kVar = 2, kWaveformLe
 
 inline constexpr std::size_t kNumDescriptors = 5;
 /// The four descriptors of the published method, in its order.
-inline constexpr std::array<Descriptor, 4> kPublishedDescriptors = {
-    Descriptor::kRms, Descriptor::kMav, Descriptor::kVar, Descriptor::kWaveformLength};
+inline constexpr std::array<Descriptor, 4> kPublishedDescriptors = {Descriptor::kRms, Descriptor::kMav,
+                                                                    Descriptor::kVar, Descriptor::kWaveformLength};
 
 /// Short names used in files, tables and the CLI: rms, mav, var, wl, var_centred.
 constexpr std::string_view DescriptorName(Descriptor d) {
   switch (d) {
-    case Descriptor::kRms: return "rms";
-    case Descriptor::kMav: return "mav";
-    case Descriptor::kVar: return "var";
-    case Descriptor::kWaveformLength: return "wl";
-    case Descriptor::kCentredVariance: return "var_centred";
+    case Descriptor::kRms:
+      return "rms";
+    case Descriptor::kMav:
+      return "mav";
+    case Descriptor::kVar:
+      return "var";
+    case Descriptor::kWaveformLength:
+      return "wl";
+    case Descriptor::kCentredVariance:
+      return "var_centred";
   }
   return "?";
 }
@@ -60,9 +65,12 @@ auto ComputeDescriptor(const WindowSumsLike& s, Descriptor d) -> decltype(s.SumS
       // max, not a branch: a compensated floating-point sum may sit a rounding below zero.
       return std::sqrt(std::max(s.SumSquares() * s.InverseCount(), T{0}));
     }
-    case Descriptor::kMav: return s.SumAbs() * s.InverseCount();
-    case Descriptor::kVar: return s.SumSquares() * s.InverseCountMinusOne();
-    case Descriptor::kWaveformLength: return s.SumAbsDiff();
+    case Descriptor::kMav:
+      return s.SumAbs() * s.InverseCount();
+    case Descriptor::kVar:
+      return s.SumSquares() * s.InverseCountMinusOne();
+    case Descriptor::kWaveformLength:
+      return s.SumAbsDiff();
     case Descriptor::kCentredVariance: {
       const T centred = s.SumSquares() - s.Sum() * s.Sum() * s.InverseCount();
       return std::max(centred, T{0}) * s.InverseCountMinusOne();
@@ -80,17 +88,22 @@ constexpr T DescriptorFullScale(Descriptor d, std::size_t window_length, std::ty
   const T nm1 = n > T{1} ? n - T{1} : T{1};
   switch (d) {
     case Descriptor::kRms:
-    case Descriptor::kMav: return adc_max;
-    case Descriptor::kVar: return adc_max * adc_max * n / nm1;
-    case Descriptor::kCentredVariance: return adc_max * adc_max * n / (T{4} * nm1);
-    case Descriptor::kWaveformLength: return adc_max * nm1;
+    case Descriptor::kMav:
+      return adc_max;
+    case Descriptor::kVar:
+      return adc_max * adc_max * n / nm1;
+    case Descriptor::kCentredVariance:
+      return adc_max * adc_max * n / (T{4} * nm1);
+    case Descriptor::kWaveformLength:
+      return adc_max * nm1;
   }
   return adc_max;
 }
 
 /// 8-bit output as on the microcontroller: round(255 * value / full scale), saturated to 0..255.
 template <class T = double>
-constexpr std::uint8_t QuantiseDescriptor8(std::type_identity_t<T> value, Descriptor d, std::size_t window_length, std::type_identity_t<T> adc_max) {
+constexpr std::uint8_t QuantiseDescriptor8(std::type_identity_t<T> value, Descriptor d, std::size_t window_length,
+                                           std::type_identity_t<T> adc_max) {
   const T q = T{255} * value / DescriptorFullScale<T>(d, window_length, adc_max);
   if (!(q > T{0})) return 0;  // also maps NaN to 0
   if (q >= T{255}) return 255;

@@ -28,8 +28,8 @@ namespace underfoot::features {
 /// The four sensors of the pad, in feature order.
 enum class ImpactSensor : std::uint8_t { kTactile = 0, kAcoustic = 1, kAccelerometer = 2, kCapacitive = 3 };
 inline constexpr std::size_t kImpactSensorCount = 4;
-inline constexpr std::array<std::string_view, kImpactSensorCount> kImpactSensorNames = {"tactile", "acoustic", "accelerometer",
-                                                                                        "capacitive"};
+inline constexpr std::array<std::string_view, kImpactSensorCount> kImpactSensorNames = {"tactile", "acoustic",
+                                                                                        "accelerometer", "capacitive"};
 
 /// Feature layout: tactile [0, 45), acoustic [45, 52), accelerometer [52, 70), capacitive [70, 81).
 inline constexpr std::size_t kImpactPadFeatureCount = 81;
@@ -142,11 +142,11 @@ class ImpactFeatureComputer {
 /// Counts of what the stream saw.
 struct ImpactPadStreamCounters {
   std::size_t slow_frames = 0, fast_frames = 0;
-  std::size_t contacts = 0;        ///< contacts detected
-  std::size_t impacts = 0;         ///< impacts emitted
-  std::size_t too_short = 0;       ///< contacts discarded as shorter than min_contact_s
-  std::size_t too_long = 0;        ///< contacts discarded as longer than max_contact_s
-  std::size_t truncated = 0;       ///< contacts without the full margin of data before them
+  std::size_t contacts = 0;   ///< contacts detected
+  std::size_t impacts = 0;    ///< impacts emitted
+  std::size_t too_short = 0;  ///< contacts discarded as shorter than min_contact_s
+  std::size_t too_long = 0;   ///< contacts discarded as longer than max_contact_s
+  std::size_t truncated = 0;  ///< contacts without the full margin of data before them
 };
 
 /// The causal segmenter + feature extractor. Frames must come in time order per clock, and a
@@ -182,9 +182,10 @@ class ImpactPadStream {
 
 /// Feeds a whole recording (both clocks, each in time order) through an ImpactPadStream, merging
 /// the clocks by time; `on_impact` sees each impact with its segment (for corrupted variants).
-void ExtractImpacts(const ImpactPadFeatureConfig& config, std::span<const core::ImpactPadSlowFrame> slow,
-                    std::span<const core::ImpactPadFastFrame> fast,
-                    const std::function<void(const ImpactPadImpact&, const ImpactSegmentView&, ImpactFeatureComputer&)>& on_impact,
-                    ImpactPadStreamCounters* counters = nullptr);
+void ExtractImpacts(
+    const ImpactPadFeatureConfig& config, std::span<const core::ImpactPadSlowFrame> slow,
+    std::span<const core::ImpactPadFastFrame> fast,
+    const std::function<void(const ImpactPadImpact&, const ImpactSegmentView&, ImpactFeatureComputer&)>& on_impact,
+    ImpactPadStreamCounters* counters = nullptr);
 
 }  // namespace underfoot::features

@@ -53,7 +53,7 @@ struct RecipeBlockInfo {
   std::uint16_t first_band = 0, bands = 0;        ///< into ::bands
   std::uint32_t nfft = 0;                         ///< bands: the FFT length; stats: 0 (the smallest for the window)
   bool log = false, hann = false;
-  std::uint16_t first_pair = 0, pairs = 0;        ///< into ::pairs (two channel indices each)
+  std::uint16_t first_pair = 0, pairs = 0;  ///< into ::pairs (two channel indices each)
 };
 
 /// A recipe model's front end as plain data (constexpr in an exported header).
@@ -63,10 +63,10 @@ struct RecipeFrontEndSpec {
   std::span<const std::uint32_t> channel_streams;  ///< per channel: the streams it needs
   std::span<const RecipeDerivedInfo> derived;
   std::span<const RecipeInstr> program;
-  std::uint16_t max_stack = 1;                     ///< the deepest derived program's stack
+  std::uint16_t max_stack = 1;  ///< the deepest derived program's stack
   double clock_rate_hz = 100.0;
-  bool hold = false;                               ///< clock.method = "hold"
-  std::uint32_t window = 0, hop = 0;               ///< clock samples
+  bool hold = false;                  ///< clock.method = "hold"
+  std::uint32_t window = 0, hop = 0;  ///< clock samples
   std::span<const RecipeBlockInfo> blocks;
   std::span<const std::uint16_t> block_channels;
   std::span<const WindowStat> stats;
@@ -80,7 +80,8 @@ struct RecipeFrontEndSpec {
 
 /// Counters of one stream (fixed width: the same layout on the host and the target).
 struct RecipeFrontEndStreamCounters {
-  std::uint32_t samples = 0, non_finite = 0, not_increasing = 0, duplicate = 0, overflow_dropped = 0, after_end = 0, silences = 0;
+  std::uint32_t samples = 0, non_finite = 0, not_increasing = 0, duplicate = 0, overflow_dropped = 0, after_end = 0,
+                silences = 0;
 };
 
 struct RecipeFrontEndCounters {
@@ -98,7 +99,14 @@ struct RecipeWindow {
   std::span<const double> features;
 };
 
-enum class RecipeSampleVerdict : std::uint8_t { kAccepted, kNonFinite, kNotIncreasing, kDuplicate, kAfterEnd, kNoSuchStream };
+enum class RecipeSampleVerdict : std::uint8_t {
+  kAccepted,
+  kNonFinite,
+  kNotIncreasing,
+  kDuplicate,
+  kAfterEnd,
+  kNoSuchStream
+};
 
 /// kStreams streams of at most kWidth channels, kChannels channels in all (derived included), at
 /// most kBuffered samples kept per stream, windows of at most kWindow clock samples, FFTs of at
@@ -110,17 +118,21 @@ class RecipeFrontEnd {
  public:
   /// Whether `spec` fits these capacities.
   static constexpr core::Expected<bool> Check(const RecipeFrontEndSpec& s) {
-    if (s.streams.empty() || s.streams.size() > kStreams) return core::Error{"recipe front end: too many streams for kStreams"};
-    if (s.num_channels > kChannels || s.channel_streams.size() != s.num_channels) return core::Error{"recipe front end: too many channels"};
+    if (s.streams.empty() || s.streams.size() > kStreams)
+      return core::Error{"recipe front end: too many streams for kStreams"};
+    if (s.num_channels > kChannels || s.channel_streams.size() != s.num_channels)
+      return core::Error{"recipe front end: too many channels"};
     for (const auto& st : s.streams) {
       if (st.channels > kWidth) return core::Error{"recipe front end: a stream has more channels than kWidth"};
       if (!(st.gap_s > 0.0)) return core::Error{"recipe front end: a stream's gap must be > 0"};
     }
-    if (s.window < 1 || s.window > kWindow || s.hop < 1) return core::Error{"recipe front end: the window does not fit kWindow"};
+    if (s.window < 1 || s.window > kWindow || s.hop < 1)
+      return core::Error{"recipe front end: the window does not fit kWindow"};
     if (s.num_features() > kFeatures) return core::Error{"recipe front end: too many features for kFeatures"};
     if (s.max_stack > kStack) return core::Error{"recipe front end: a derived program is deeper than kStack"};
     for (const auto& b : s.blocks) {
-      if (b.stats > kStats || b.bands > kStats) return core::Error{"recipe front end: a block has more stats or bands than kStats"};
+      if (b.stats > kStats || b.bands > kStats)
+        return core::Error{"recipe front end: a block has more stats or bands than kStats"};
       if (b.nfft > kNfft) return core::Error{"recipe front end: an FFT is longer than kNfft"};
     }
     if (ResolveNfft(0, s.window) > kNfft) return core::Error{"recipe front end: the window's FFT is longer than kNfft"};
@@ -141,7 +153,8 @@ class RecipeFrontEnd {
   /// One sample of `stream` (its channels in recipe order); `on_window(const RecipeWindow&)` is
   /// called for every window it completes.
   template <class OnWindow>
-  RecipeSampleVerdict Push(const RecipeFrontEndSpec& sp, std::size_t stream, double t, const double* values, OnWindow&& on_window) {
+  RecipeSampleVerdict Push(const RecipeFrontEndSpec& sp, std::size_t stream, double t, const double* values,
+                           OnWindow&& on_window) {
     if (stream >= sp.streams.size()) return RecipeSampleVerdict::kNoSuchStream;
     auto& st = streams_[stream];
     auto& sc = stream_counters_[stream];
@@ -276,7 +289,9 @@ class RecipeFrontEnd {
         const auto& info = sp.streams[s];
         const bool optional = !info.required;
         bool ok = st.count > 0;
-        if (ok && optional && (tk < st.T(0) || (st.silent && st.count < 2) || (st.ended && st.count < 2 && tk > st.T(0)))) ok = false;
+        if (ok && optional &&
+            (tk < st.T(0) || (st.silent && st.count < 2) || (st.ended && st.count < 2 && tk > st.T(0))))
+          ok = false;
         bool valid = ok;
         if (ok) {
           const bool has_next = st.count >= 2;
@@ -321,21 +336,43 @@ class RecipeFrontEnd {
     for (std::size_t i = d.first_instr; i < static_cast<std::size_t>(d.first_instr) + d.instrs; ++i) {
       const RecipeInstr& in = sp.program[i];
       switch (in.op) {
-        case RecipeOp::kConst: stack[top++] = in.value; break;
-        case RecipeOp::kChannel: stack[top++] = values_[in.channel]; break;
-        case RecipeOp::kNeg: stack[top - 1] = -stack[top - 1]; break;
-        case RecipeOp::kAbs: stack[top - 1] = std::fabs(stack[top - 1]); break;
-        case RecipeOp::kSqrt: stack[top - 1] = std::sqrt(stack[top - 1]); break;
+        case RecipeOp::kConst:
+          stack[top++] = in.value;
+          break;
+        case RecipeOp::kChannel:
+          stack[top++] = values_[in.channel];
+          break;
+        case RecipeOp::kNeg:
+          stack[top - 1] = -stack[top - 1];
+          break;
+        case RecipeOp::kAbs:
+          stack[top - 1] = std::fabs(stack[top - 1]);
+          break;
+        case RecipeOp::kSqrt:
+          stack[top - 1] = std::sqrt(stack[top - 1]);
+          break;
         default: {
           const double a = stack[top - 2], b = stack[top - 1];
           double r = 0.0;
           switch (in.op) {
-            case RecipeOp::kAdd: r = a + b; break;
-            case RecipeOp::kSub: r = a - b; break;
-            case RecipeOp::kMul: r = a * b; break;
-            case RecipeOp::kDiv: r = a / b; break;
-            case RecipeOp::kMin: r = std::fmin(a, b); break;
-            default: r = std::fmax(a, b); break;  // kMax
+            case RecipeOp::kAdd:
+              r = a + b;
+              break;
+            case RecipeOp::kSub:
+              r = a - b;
+              break;
+            case RecipeOp::kMul:
+              r = a * b;
+              break;
+            case RecipeOp::kDiv:
+              r = a / b;
+              break;
+            case RecipeOp::kMin:
+              r = std::fmin(a, b);
+              break;
+            default:
+              r = std::fmax(a, b);
+              break;  // kMax
           }
           stack[top - 2] = r;
           --top;
@@ -410,8 +447,8 @@ class RecipeFrontEnd {
             if (!usable(c)) {
               for (std::size_t j = 0; j < b.stats; ++j) features_[f + j] = kNaN;
             } else {
-              const auto r =
-                  ComputeWindowStats<double>(channel(c), which, std::span<double>(features_ + f, b.stats), sc, fresh_spectral());
+              const auto r = ComputeWindowStats<double>(channel(c), which, std::span<double>(features_ + f, b.stats),
+                                                        sc, fresh_spectral());
               keep_twiddles();
               if (!r) return false;
             }
@@ -420,7 +457,8 @@ class RecipeFrontEnd {
           break;
         }
         case RecipeBlockKind::kBands: {
-          const SpectralConfig sc{sp.clock_rate_hz, b.nfft, b.hann ? SpectralWindow::kHann : SpectralWindow::kRectangular};
+          const SpectralConfig sc{sp.clock_rate_hz, b.nfft,
+                                  b.hann ? SpectralWindow::kHann : SpectralWindow::kRectangular};
           const std::span<const FrequencyBand> bands = sp.bands.subspan(b.first_band, b.bands);
           for (std::size_t i = 0; i < b.channels; ++i) {
             const std::size_t c = sp.block_channels[b.first_channel + i];
@@ -477,17 +515,19 @@ class RecipeFrontEnd {
 /// `underfoot export` prints as the state's RAM before the target compiles it. The members are
 /// fixed-width and 8-byte aligned on the host and on the Cortex-M (AAPCS), so one formula serves
 /// both; the static_assert below and each exported header check it.
-constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width, std::size_t channels, std::size_t buffered,
-                                          std::size_t window, std::size_t nfft, std::size_t features) {
+constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width, std::size_t channels,
+                                          std::size_t buffered, std::size_t window, std::size_t nfft,
+                                          std::size_t features) {
   const auto align8 = [](std::size_t n) { return (n + 7) / 8 * 8; };
-  std::size_t n = streams * (8 * buffered * (1 + width) + 32);  // streams_
+  std::size_t n = streams * (8 * buffered * (1 + width) + 32);                               // streams_
   n += streams * sizeof(RecipeFrontEndStreamCounters) + sizeof(RecipeFrontEndCounters) + 1;  // counters, clock_started_
-  n = align8(n) + 16;                                            // t0_, k_
+  n = align8(n) + 16;                                                                        // t0_, k_
   n += 8 * channels + 8 * channels * window + 16 * window + 8;  // values_, ring_, linear_, ring_head_, twiddles_nfft_
-  n = align8(n) + 16 + 8 * features + 16 * nfft;                 // ages, features_, fft_
+  n = align8(n) + 16 + 8 * features + 16 * nfft;                // ages, features_, fft_
   return align8(n);
 }
-static_assert(sizeof(RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>) == RecipeFrontEndBytes(2, 6, 16, 64, 170, 256, 138));
+static_assert(sizeof(RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>) ==
+              RecipeFrontEndBytes(2, 6, 16, 64, 170, 256, 138));
 static_assert(sizeof(RecipeFrontEnd<3, 1, 5, 7, 9, 16, 11, 2, 3>) == RecipeFrontEndBytes(3, 1, 5, 7, 9, 16, 11));
 
 }  // namespace underfoot::features

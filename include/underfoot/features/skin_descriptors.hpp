@@ -103,8 +103,8 @@ inline core::Expected<bool> ValidateSkinLayout(const SkinLayout& layout) {
 /// non-finite sample (the message names the descriptor; the caller names the channel), out too
 /// small.
 template <class T>
-core::Expected<std::size_t> ComputeSkinDescriptors(std::span<const std::span<const T>> channels, const SkinLayout& layout,
-                                                   std::span<T> out) {
+core::Expected<std::size_t> ComputeSkinDescriptors(std::span<const std::span<const T>> channels,
+                                                   const SkinLayout& layout, std::span<T> out) {
   if (auto ok = detail::ValidateSkinLayout(layout); !ok) return ok.error();
   if (channels.size() != layout.Channels()) return core::Error{"channels must hold arms * cells_per_arm * 3 spans"};
   const std::size_t length = SkinDescriptorLength(layout.arms);
@@ -164,7 +164,8 @@ template <class T>
 core::Expected<std::size_t> SelectSkinDescriptors(std::span<const T> full, std::size_t arms, std::uint8_t parts,
                                                   std::span<T> out) {
   if (full.size() != SkinDescriptorLength(arms)) return core::Error{"full must hold SkinDescriptorLength(arms) values"};
-  if ((parts & 0x0FU) == 0 || (parts & ~0x0FU) != 0) return core::Error{"parts must be a non-empty set of SkinPart bits"};
+  if ((parts & 0x0FU) == 0 || (parts & ~0x0FU) != 0)
+    return core::Error{"parts must be a non-empty set of SkinPart bits"};
   const std::size_t per_part = arms * kSkinValuesPerPartPerArm;
   if (out.size() < SkinSelectionLength(parts, arms)) return core::Error{"out must hold SkinSelectionLength values"};
   std::size_t o = 0;
@@ -184,7 +185,8 @@ class SkinDescriptorStream {
   static_assert(kMaxCells >= 1 && kMaxCells <= kMaxSkinCells, "SkinDescriptorStream: kMaxCells out of range");
 
  public:
-  static core::Expected<SkinDescriptorStream> Make(const SkinLayout& layout, std::size_t window_length, std::size_t hop) {
+  static core::Expected<SkinDescriptorStream> Make(const SkinLayout& layout, std::size_t window_length,
+                                                   std::size_t hop) {
     if (auto ok = detail::ValidateSkinLayout(layout); !ok) return ok.error();
     if (layout.Cells() > kMaxCells) return core::Error{"SkinLayout: more cells than the stream's kMaxCells"};
     if (window_length < 3) return core::Error{"window_length must be >= 3 samples"};

@@ -133,8 +133,7 @@ class StrideFeatureExtractor {
       for (std::size_t foot = first_foot; foot <= last_foot; ++foot) {
         const auto& curve = curves_[foot][d];
         for (std::size_t i = 0; i < d_points; ++i) {
-          const double t = static_cast<double>(i) * static_cast<double>(length - 1) /
-                           static_cast<double>(d_points - 1);
+          const double t = static_cast<double>(i) * static_cast<double>(length - 1) / static_cast<double>(d_points - 1);
           auto lo = static_cast<std::size_t>(t);
           if (lo >= length - 1) lo = length - 2;
           const double frac = t - static_cast<double>(lo);

@@ -85,7 +85,8 @@ class WheelEnergyFrontEndCore {
     auto f = core::MotorKalmanFilter<T>::Make(config.kalman);
     if (!f) return f.error();
     if (auto ok = detail::ValidateEnergyConfig(config.energy); !ok) return ok.error();
-    if (config.energy.num_motors != kWheelEnergyMotors) return core::Error{"EnergyCoefficientConfig.num_motors must be 3"};
+    if (config.energy.num_motors != kWheelEnergyMotors)
+      return core::Error{"EnergyCoefficientConfig.num_motors must be 3"};
     return WheelEnergyFrontEndCore(config, *f);
   }
   WheelEnergyFrontEndCore() = default;
@@ -156,7 +157,8 @@ struct WheelEnergyLiveSample {
 template <class T>
 class WheelEnergyLiveSampler {
  public:
-  static core::Expected<WheelEnergyLiveSampler> Make(const WheelEnergyFrontEndConfig& config, const WheelEnergyLiveOptions& options) {
+  static core::Expected<WheelEnergyLiveSampler> Make(const WheelEnergyFrontEndConfig& config,
+                                                     const WheelEnergyLiveOptions& options) {
     auto fe = WheelEnergyFrontEndCore<T>::Make(config);
     if (!fe) return fe.error();
     if (!(options.rest_speed_rad_s >= 0.0) || !(options.max_gap_s > 0.0))
@@ -195,7 +197,8 @@ class WheelEnergyLiveSampler {
   void Reset() { has_time_ = false; }
 
  private:
-  WheelEnergyLiveSampler(const WheelEnergyFrontEndCore<T>& fe, const WheelEnergyLiveOptions& o) : front_end_(fe), options_(o) {}
+  WheelEnergyLiveSampler(const WheelEnergyFrontEndCore<T>& fe, const WheelEnergyLiveOptions& o)
+      : front_end_(fe), options_(o) {}
 
   WheelEnergyFrontEndCore<T> front_end_;
   WheelEnergyLiveOptions options_{};

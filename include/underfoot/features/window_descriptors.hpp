@@ -77,21 +77,36 @@ enum class WindowStat : std::uint8_t {
 inline constexpr std::size_t kNumWindowStats = 14;
 
 /// Names used in recipe files, fixtures and tables, indexed by WindowStat.
-inline constexpr std::array<std::string_view, kNumWindowStats> kWindowStatNames = {
-    "mean", "std",      "min", "max",
-    "rms",  "mav",      "wl",  "skewness",
-    "kurtosis", "zcr",  "hjorth_activity", "hjorth_mobility",
-    "hjorth_complexity", "spectral_centroid"};
+inline constexpr std::array<std::string_view, kNumWindowStats> kWindowStatNames = {"mean",
+                                                                                   "std",
+                                                                                   "min",
+                                                                                   "max",
+                                                                                   "rms",
+                                                                                   "mav",
+                                                                                   "wl",
+                                                                                   "skewness",
+                                                                                   "kurtosis",
+                                                                                   "zcr",
+                                                                                   "hjorth_activity",
+                                                                                   "hjorth_mobility",
+                                                                                   "hjorth_complexity",
+                                                                                   "spectral_centroid"};
 
 /// Every WindowStat, in enum order.
-inline constexpr std::array<WindowStat, kNumWindowStats> kAllWindowStats = {
-    WindowStat::kMean,           WindowStat::kStd,
-    WindowStat::kMin,            WindowStat::kMax,
-    WindowStat::kRms,            WindowStat::kMav,
-    WindowStat::kWaveformLength, WindowStat::kSkewness,
-    WindowStat::kKurtosis,       WindowStat::kZeroCrossingRate,
-    WindowStat::kHjorthActivity, WindowStat::kHjorthMobility,
-    WindowStat::kHjorthComplexity, WindowStat::kSpectralCentroid};
+inline constexpr std::array<WindowStat, kNumWindowStats> kAllWindowStats = {WindowStat::kMean,
+                                                                            WindowStat::kStd,
+                                                                            WindowStat::kMin,
+                                                                            WindowStat::kMax,
+                                                                            WindowStat::kRms,
+                                                                            WindowStat::kMav,
+                                                                            WindowStat::kWaveformLength,
+                                                                            WindowStat::kSkewness,
+                                                                            WindowStat::kKurtosis,
+                                                                            WindowStat::kZeroCrossingRate,
+                                                                            WindowStat::kHjorthActivity,
+                                                                            WindowStat::kHjorthMobility,
+                                                                            WindowStat::kHjorthComplexity,
+                                                                            WindowStat::kSpectralCentroid};
 
 /// The recipe name of `s` ("?" for a value outside the enum).
 constexpr std::string_view WindowStatName(WindowStat s) {
@@ -113,9 +128,12 @@ constexpr std::size_t WindowStatMinSamples(WindowStat s) {
   switch (s) {
     case WindowStat::kWaveformLength:
     case WindowStat::kZeroCrossingRate:
-    case WindowStat::kHjorthMobility: return 2;
-    case WindowStat::kHjorthComplexity: return 3;
-    default: return 1;
+    case WindowStat::kHjorthMobility:
+      return 2;
+    case WindowStat::kHjorthComplexity:
+      return 3;
+    default:
+      return 1;
   }
 }
 
@@ -198,8 +216,8 @@ struct SpectralScratch {
   void ForgetSpectrum() { spectrum_of = nullptr; }
 
   std::span<Complex<T>> data;
-  std::size_t twiddles_nfft = 0;    // data[nfft/2, nfft) holds exp(-2 pi i k / nfft); 0: nothing
-  const T* spectrum_of = nullptr;   // data[0, nfft/2) holds the power spectrum of these samples
+  std::size_t twiddles_nfft = 0;   // data[nfft/2, nfft) holds exp(-2 pi i k / nfft); 0: nothing
+  const T* spectrum_of = nullptr;  // data[0, nfft/2) holds the power spectrum of these samples
   std::size_t spectrum_n = 0;
   std::size_t spectrum_nfft = 0;
   SpectralWindow spectrum_window = SpectralWindow::kRectangular;
@@ -212,9 +230,7 @@ namespace detail {
 template <class T>
 void FillTwiddles(Complex<T>* tw, std::size_t nfft) {
   const T two_pi = static_cast<T>(2) * std::numbers::pi_v<T>;
-  const auto angle = [&](std::size_t k) {
-    return (two_pi * static_cast<T>(k)) / static_cast<T>(nfft);
-  };
+  const auto angle = [&](std::size_t k) { return (two_pi * static_cast<T>(k)) / static_cast<T>(nfft); };
   if (nfft < 8) {
     for (std::size_t k = 0; k < nfft / 2; ++k) tw[k] = {std::cos(angle(k)), -std::sin(angle(k))};
     return;
@@ -277,8 +293,7 @@ struct ValidSpectral {
 
 /// Checks a SpectralConfig and the scratch for an n-sample window.
 template <class T>
-core::Expected<ValidSpectral<T>> ValidateSpectral(std::size_t n, const SpectralConfig& c,
-                                                  std::size_t scratch_size) {
+core::Expected<ValidSpectral<T>> ValidateSpectral(std::size_t n, const SpectralConfig& c, std::size_t scratch_size) {
   if (!(std::isfinite(c.sample_rate_hz) && c.sample_rate_hz > 0.0)) {
     return core::Error{"SpectralConfig.sample_rate_hz must be finite and > 0"};
   }
@@ -303,8 +318,8 @@ core::Expected<ValidSpectral<T>> ValidateSpectral(std::size_t n, const SpectralC
 /// X_k = E_k + W^k O_k and X_{M-k} = conj(E_k - W^k O_k), W = exp(-2 pi i / nfft).
 /// The twiddles at scratch + nfft/2 are filled unless `twiddles_ready` says they already hold them.
 template <class T>
-void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow window,
-                              std::size_t nfft, Complex<T>* scratch, bool twiddles_ready = false) {
+void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow window, std::size_t nfft,
+                              Complex<T>* scratch, bool twiddles_ready = false) {
   const std::size_t n = x.size();
   const std::size_t m = nfft / 2;
   Complex<T>* z = scratch;
@@ -343,7 +358,7 @@ void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow windo
     const Complex<T> b = {z[m - k].re, -z[m - k].im};
     const T er = a.re + b.re;
     const T ei = a.im + b.im;
-    const T orr = a.im - b.im;   // 2 O_k = (d.im, -d.re)
+    const T orr = a.im - b.im;  // 2 O_k = (d.im, -d.re)
     const T oi = b.re - a.re;
     const Complex<T> w = tw[k];
     const T wor = orr * w.re - oi * w.im;
@@ -364,10 +379,9 @@ void PowerSpectrumIntoScratch(std::span<const T> x, T mean, SpectralWindow windo
 /// The power spectrum of x (mean `mean` removed) in s.data, computed unless s already holds it;
 /// returns s.data.data() in PowerSpectrumIntoScratch's layout.
 template <class T>
-const Complex<T>* SpectrumOf(std::span<const T> x, T mean, SpectralWindow window,
-                             std::size_t nfft, SpectralScratch<T>& s) {
-  if (s.spectrum_of == x.data() && s.spectrum_n == x.size() && s.spectrum_nfft == nfft &&
-      s.spectrum_window == window) {
+const Complex<T>* SpectrumOf(std::span<const T> x, T mean, SpectralWindow window, std::size_t nfft,
+                             SpectralScratch<T>& s) {
+  if (s.spectrum_of == x.data() && s.spectrum_n == x.size() && s.spectrum_nfft == nfft && s.spectrum_window == window) {
     return s.data.data();
   }
   PowerSpectrumIntoScratch(x, mean, window, nfft, s.data.data(), s.twiddles_nfft == nfft);
@@ -584,8 +598,7 @@ CentredPass<T> RunCentredPass(std::span<const T> x, T mean, bool constant) {
   if (constant) return r;
   // Mean differences by telescoping: one rounding instead of n.
   const T mean_dx = n >= 2 ? (x[n - 1] - x[0]) / static_cast<T>(n - 1) : T(0);
-  const T mean_ddx =
-      n >= 3 ? ((x[n - 1] - x[n - 2]) - (x[1] - x[0])) / static_cast<T>(n - 2) : T(0);
+  const T mean_ddx = n >= 3 ? ((x[n - 1] - x[n - 2]) - (x[1] - x[0])) / static_cast<T>(n - 2) : T(0);
   T d = x[0] - mean;
   T d2 = d * d;
   T s1 = d, s2 = d2, s3 = d2 * d, s4 = d2 * d2;
@@ -648,19 +661,25 @@ constexpr bool NeedsCentredPass(WindowStat s) {
     case WindowStat::kRms:
     case WindowStat::kMav:
     case WindowStat::kWaveformLength:
-    case WindowStat::kSpectralCentroid: return false;
-    default: return true;
+    case WindowStat::kSpectralCentroid:
+      return false;
+    default:
+      return true;
   }
 }
 
 constexpr const char* TooFewSamplesMessage(WindowStat s) {
   switch (s) {
-    case WindowStat::kWaveformLength: return "x: wl needs a window of at least 2 samples";
-    case WindowStat::kZeroCrossingRate: return "x: zcr needs a window of at least 2 samples";
-    case WindowStat::kHjorthMobility: return "x: hjorth_mobility needs a window of at least 2 samples";
+    case WindowStat::kWaveformLength:
+      return "x: wl needs a window of at least 2 samples";
+    case WindowStat::kZeroCrossingRate:
+      return "x: zcr needs a window of at least 2 samples";
+    case WindowStat::kHjorthMobility:
+      return "x: hjorth_mobility needs a window of at least 2 samples";
     case WindowStat::kHjorthComplexity:
       return "x: hjorth_complexity needs a window of at least 3 samples";
-    default: return "x must not be empty";
+    default:
+      return "x must not be empty";
   }
 }
 
@@ -691,11 +710,21 @@ constexpr core::Expected<WindowStatsPlan> PlanWindowStats(std::size_t n, std::sp
     if (n < WindowStatMinSamples(s)) return core::Error{TooFewSamplesMessage(s)};
     switch (s) {
       case WindowStat::kMin:
-      case WindowStat::kMax: extrema = true; break;
-      case WindowStat::kRms: sum_sq = true; break;
-      case WindowStat::kMav: sum_abs = true; break;
-      case WindowStat::kWaveformLength: wl = true; break;
-      default: moments = true; break;
+      case WindowStat::kMax:
+        extrema = true;
+        break;
+      case WindowStat::kRms:
+        sum_sq = true;
+        break;
+      case WindowStat::kMav:
+        sum_abs = true;
+        break;
+      case WindowStat::kWaveformLength:
+        wl = true;
+        break;
+      default:
+        moments = true;
+        break;
     }
     if (NeedsCentredPass(s)) {
       centred = true;
@@ -722,12 +751,18 @@ constexpr core::Expected<WindowStatsPlan> PlanWindowStats(std::size_t n, std::sp
 template <class T>
 FirstPass<T> RunFirstPassOfPlan(FirstPassPlan plan, std::span<const T> x) {
   switch (plan) {
-    case FirstPassPlan::kMoments: return RunPlannedFirstPass<FirstPassPlan::kMoments>(x);
-    case FirstPassPlan::kMinMax: return RunPlannedFirstPass<FirstPassPlan::kMinMax>(x);
-    case FirstPassPlan::kSumSq: return RunPlannedFirstPass<FirstPassPlan::kSumSq>(x);
-    case FirstPassPlan::kSumAbs: return RunPlannedFirstPass<FirstPassPlan::kSumAbs>(x);
-    case FirstPassPlan::kWl: return RunPlannedFirstPass<FirstPassPlan::kWl>(x);
-    case FirstPassPlan::kAll: break;
+    case FirstPassPlan::kMoments:
+      return RunPlannedFirstPass<FirstPassPlan::kMoments>(x);
+    case FirstPassPlan::kMinMax:
+      return RunPlannedFirstPass<FirstPassPlan::kMinMax>(x);
+    case FirstPassPlan::kSumSq:
+      return RunPlannedFirstPass<FirstPassPlan::kSumSq>(x);
+    case FirstPassPlan::kSumAbs:
+      return RunPlannedFirstPass<FirstPassPlan::kSumAbs>(x);
+    case FirstPassPlan::kWl:
+      return RunPlannedFirstPass<FirstPassPlan::kWl>(x);
+    case FirstPassPlan::kAll:
+      break;
   }
   return RunFirstPass(x);
 }
@@ -735,12 +770,18 @@ FirstPass<T> RunFirstPassOfPlan(FirstPassPlan plan, std::span<const T> x) {
 template <class T>
 bool PassesFiniteRuleOfPlan(FirstPassPlan plan, const FirstPass<T>& p, std::span<const T> x) {
   switch (plan) {
-    case FirstPassPlan::kMoments: return PassesFiniteRule<FirstPassPlan::kMoments>(p, x);
-    case FirstPassPlan::kMinMax: return PassesFiniteRule<FirstPassPlan::kMinMax>(p, x);
-    case FirstPassPlan::kSumSq: return PassesFiniteRule<FirstPassPlan::kSumSq>(p, x);
-    case FirstPassPlan::kSumAbs: return PassesFiniteRule<FirstPassPlan::kSumAbs>(p, x);
-    case FirstPassPlan::kWl: return PassesFiniteRule<FirstPassPlan::kWl>(p, x);
-    case FirstPassPlan::kAll: break;
+    case FirstPassPlan::kMoments:
+      return PassesFiniteRule<FirstPassPlan::kMoments>(p, x);
+    case FirstPassPlan::kMinMax:
+      return PassesFiniteRule<FirstPassPlan::kMinMax>(p, x);
+    case FirstPassPlan::kSumSq:
+      return PassesFiniteRule<FirstPassPlan::kSumSq>(p, x);
+    case FirstPassPlan::kSumAbs:
+      return PassesFiniteRule<FirstPassPlan::kSumAbs>(p, x);
+    case FirstPassPlan::kWl:
+      return PassesFiniteRule<FirstPassPlan::kWl>(p, x);
+    case FirstPassPlan::kAll:
+      break;
   }
   return PassesFiniteRule<FirstPassPlan::kAll>(p, x);
 }
@@ -748,10 +789,10 @@ bool PassesFiniteRuleOfPlan(FirstPassPlan plan, const FirstPass<T>& p, std::span
 /// Everything after the first pass p of x under `plan`: the finite rule, the centred pass, the
 /// spectrum, and out[i] = which[i]. `sp` is the validated spectral configuration when plan.centroid.
 template <class T>
-core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<const WindowStat> which,
-                                              std::span<T> out, const WindowStatsPlan& plan,
-                                              const FirstPass<T>& p, const SpectralConfig* spectral,
-                                              SpectralScratch<T>* scratch, const ValidSpectral<T>& sp) {
+core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<const WindowStat> which, std::span<T> out,
+                                              const WindowStatsPlan& plan, const FirstPass<T>& p,
+                                              const SpectralConfig* spectral, SpectralScratch<T>* scratch,
+                                              const ValidSpectral<T>& sp) {
   const std::size_t n = x.size();
   // NaN or infinity anywhere, or an overflowing window (PassesFiniteRule).
   if (!PassesFiniteRuleOfPlan(plan.first, p, x)) {
@@ -764,8 +805,7 @@ core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<co
   if (plan.centred == CentredPassPlan::kAll) c = RunCentredPass(x, mean, constant);
   T centroid = 0;
   if (plan.centroid && !constant) {
-    centroid = CentroidFromScratch(SpectrumOf(x, mean, spectral->window, sp.nfft, *scratch),
-                                   sp.nfft, sp.fs);
+    centroid = CentroidFromScratch(SpectrumOf(x, mean, spectral->window, sp.nfft, *scratch), sp.nfft, sp.fs);
   }
 
   const T nn = static_cast<T>(n);
@@ -773,13 +813,27 @@ core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<co
   for (std::size_t i = 0; i < which.size(); ++i) {
     T v = 0;
     switch (which[i]) {
-      case WindowStat::kMean: v = mean; break;
-      case WindowStat::kStd: v = std::sqrt(c.m2); break;
-      case WindowStat::kMin: v = p.min; break;
-      case WindowStat::kMax: v = p.max; break;
-      case WindowStat::kRms: v = std::sqrt(p.sum_sq / nn); break;
-      case WindowStat::kMav: v = p.sum_abs / nn; break;
-      case WindowStat::kWaveformLength: v = p.wl; break;
+      case WindowStat::kMean:
+        v = mean;
+        break;
+      case WindowStat::kStd:
+        v = std::sqrt(c.m2);
+        break;
+      case WindowStat::kMin:
+        v = p.min;
+        break;
+      case WindowStat::kMax:
+        v = p.max;
+        break;
+      case WindowStat::kRms:
+        v = std::sqrt(p.sum_sq / nn);
+        break;
+      case WindowStat::kMav:
+        v = p.sum_abs / nn;
+        break;
+      case WindowStat::kWaveformLength:
+        v = p.wl;
+        break;
       case WindowStat::kSkewness: {
         const T den = c.m2 * std::sqrt(c.m2);
         v = den > T(0) ? c.m3 / den : T(0);
@@ -793,14 +847,20 @@ core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<co
       case WindowStat::kZeroCrossingRate:
         v = static_cast<T>(c.crossings) / static_cast<T>(n - 1);
         break;
-      case WindowStat::kHjorthActivity: v = c.m2; break;
-      case WindowStat::kHjorthMobility: v = mobility; break;
+      case WindowStat::kHjorthActivity:
+        v = c.m2;
+        break;
+      case WindowStat::kHjorthMobility:
+        v = mobility;
+        break;
       case WindowStat::kHjorthComplexity: {
         const T mobility_dx = c.var_dx > T(0) ? std::sqrt(c.var_ddx / c.var_dx) : T(0);
         v = mobility > T(0) ? mobility_dx / mobility : T(0);
         break;
       }
-      case WindowStat::kSpectralCentroid: v = centroid; break;
+      case WindowStat::kSpectralCentroid:
+        v = centroid;
+        break;
     }
     if (!std::isfinite(v)) {
       return core::Error{"x: a descriptor overflowed T (scale the signal down)"};
@@ -811,10 +871,8 @@ core::Expected<std::size_t> FinishWindowStats(std::span<const T> x, std::span<co
 }
 
 template <class T>
-core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x,
-                                                   std::span<const WindowStat> which,
-                                                   std::span<T> out,
-                                                   const SpectralConfig* spectral,
+core::Expected<std::size_t> ComputeWindowStatsImpl(std::span<const T> x, std::span<const WindowStat> which,
+                                                   std::span<T> out, const SpectralConfig* spectral,
                                                    SpectralScratch<T>* scratch) {
   const std::size_t n = x.size();
   if (n == 0) return core::Error{"x must not be empty"};
@@ -849,13 +907,13 @@ template <class T>
 struct Lanes;
 template <>
 struct Lanes<double> {
-  typedef double V __attribute__((vector_size(16)));         // NOLINT(modernize-use-using): attribute placement
+  typedef double V __attribute__((vector_size(16)));           // NOLINT(modernize-use-using): attribute placement
   typedef std::int64_t Mask __attribute__((vector_size(16)));  // NOLINT(modernize-use-using)
   static constexpr std::int64_t kAbs = INT64_MAX;
 };
 template <>
 struct Lanes<float> {
-  typedef float V __attribute__((vector_size(8)));           // NOLINT(modernize-use-using): attribute placement
+  typedef float V __attribute__((vector_size(8)));            // NOLINT(modernize-use-using): attribute placement
   typedef std::int32_t Mask __attribute__((vector_size(8)));  // NOLINT(modernize-use-using)
   static constexpr std::int32_t kAbs = INT32_MAX;
 };
@@ -954,7 +1012,7 @@ void RunFirstPassLanes(const T* x, std::size_t length, std::size_t hop, FirstPas
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define UNDERFOOT_FIRST_PASS_AVX2
-typedef double LaneV4 __attribute__((vector_size(32)));         // NOLINT(modernize-use-using): attribute placement
+typedef double LaneV4 __attribute__((vector_size(32)));           // NOLINT(modernize-use-using): attribute placement
 typedef std::int64_t LaneMask4 __attribute__((vector_size(32)));  // NOLINT(modernize-use-using)
 
 /// RunFirstPassLanes for double with AVX2 (chosen at run time where the CPU has it): 2 groups of 4
@@ -1021,15 +1079,20 @@ void RunFirstPassLanesBest(const T* x, std::size_t length, std::size_t hop, Firs
 }
 
 template <class T>
-void RunFirstPassLanesOfPlan(FirstPassPlan plan, const T* x, std::size_t length, std::size_t hop,
-                             FirstPass<T>* out) {
+void RunFirstPassLanesOfPlan(FirstPassPlan plan, const T* x, std::size_t length, std::size_t hop, FirstPass<T>* out) {
   switch (plan) {
-    case FirstPassPlan::kMoments: return RunFirstPassLanesBest<FirstPassPlan::kMoments>(x, length, hop, out);
-    case FirstPassPlan::kMinMax: return RunFirstPassLanesBest<FirstPassPlan::kMinMax>(x, length, hop, out);
-    case FirstPassPlan::kSumSq: return RunFirstPassLanesBest<FirstPassPlan::kSumSq>(x, length, hop, out);
-    case FirstPassPlan::kSumAbs: return RunFirstPassLanesBest<FirstPassPlan::kSumAbs>(x, length, hop, out);
-    case FirstPassPlan::kWl: return RunFirstPassLanesBest<FirstPassPlan::kWl>(x, length, hop, out);
-    case FirstPassPlan::kAll: break;
+    case FirstPassPlan::kMoments:
+      return RunFirstPassLanesBest<FirstPassPlan::kMoments>(x, length, hop, out);
+    case FirstPassPlan::kMinMax:
+      return RunFirstPassLanesBest<FirstPassPlan::kMinMax>(x, length, hop, out);
+    case FirstPassPlan::kSumSq:
+      return RunFirstPassLanesBest<FirstPassPlan::kSumSq>(x, length, hop, out);
+    case FirstPassPlan::kSumAbs:
+      return RunFirstPassLanesBest<FirstPassPlan::kSumAbs>(x, length, hop, out);
+    case FirstPassPlan::kWl:
+      return RunFirstPassLanesBest<FirstPassPlan::kWl>(x, length, hop, out);
+    case FirstPassPlan::kAll:
+      break;
   }
   RunFirstPassLanesBest<FirstPassPlan::kAll>(x, length, hop, out);
 }
@@ -1051,8 +1114,7 @@ void RunFirstPassLanesOfPlan(FirstPassPlan plan, const T* x, std::size_t length,
 /// Errors: x empty or too short for a stat (WindowStatMinSamples), x not finite, out too small,
 /// spectral_centroid requested (it needs the overload with a SpectralConfig), a result overflowing.
 template <class T>
-core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
-                                               std::span<const WindowStat> which,
+core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x, std::span<const WindowStat> which,
                                                std::span<T> out) {
   return detail::ComputeWindowStatsImpl<T>(x, which, out, nullptr, nullptr);
 }
@@ -1061,8 +1123,7 @@ core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
 /// SpectralScratchSize(nfft) complex values (the FFT runs only if spectral_centroid is in which;
 /// the configuration is validated only then).
 template <class T>
-core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
-                                               std::span<const WindowStat> which,
+core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x, std::span<const WindowStat> which,
                                                std::span<T> out, const SpectralConfig& spectral,
                                                std::span<Complex<T>> scratch) {
   SpectralScratch<T> s(scratch);
@@ -1072,8 +1133,7 @@ core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
 /// As above with a SpectralScratch: its twiddles and spectrum are reused when they match, and it
 /// keeps this window's spectrum for the next spectral descriptor of the same samples.
 template <class T>
-core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x,
-                                               std::span<const WindowStat> which,
+core::Expected<std::size_t> ComputeWindowStats(std::span<const T> x, std::span<const WindowStat> which,
                                                std::span<T> out, const SpectralConfig& spectral,
                                                SpectralScratch<T>& scratch) {
   return detail::ComputeWindowStatsImpl<T>(x, which, out, &spectral, &scratch);
@@ -1098,15 +1158,13 @@ struct WindowGrid {
 /// the last window), out smaller than count * which.size().
 template <class T>
 core::Expected<std::size_t> ComputeWindowStatsOfWindows(std::span<const T> x, const WindowGrid& grid,
-                                                        std::span<const WindowStat> which,
-                                                        std::span<T> out,
+                                                        std::span<const WindowStat> which, std::span<T> out,
                                                         std::size_t* failed_window = nullptr) {
   if (failed_window != nullptr) *failed_window = 0;
   if (grid.count == 0) return std::size_t{0};
   if (grid.length == 0) return core::Error{"x must not be empty"};
   if (grid.count > 1 && grid.hop == 0) return core::Error{"grid.hop must be >= 1 for more than one window"};
-  if (grid.length > x.size() ||
-      (grid.count > 1 && grid.count - 1 > (x.size() - grid.length) / grid.hop)) {
+  if (grid.length > x.size() || (grid.count > 1 && grid.count - 1 > (x.size() - grid.length) / grid.hop)) {
     return core::Error{"x is shorter than the last window of grid"};
   }
   const std::size_t s = which.size();
@@ -1118,8 +1176,8 @@ core::Expected<std::size_t> ComputeWindowStatsOfWindows(std::span<const T> x, co
   if (plan->centroid) return core::Error{"which: spectral_centroid needs a SpectralConfig and scratch"};
   const detail::ValidSpectral<T> no_spectrum{0, T(0)};
   const auto finish = [&](std::size_t k, const detail::FirstPass<T>& p) {
-    return detail::FinishWindowStats<T>(x.subspan(k * grid.hop, grid.length), which, out.subspan(k * s, s), *plan,
-                                        p, nullptr, nullptr, no_spectrum);
+    return detail::FinishWindowStats<T>(x.subspan(k * grid.hop, grid.length), which, out.subspan(k * s, s), *plan, p,
+                                        nullptr, nullptr, no_spectrum);
   };
   std::array<detail::FirstPass<T>, detail::kLaneWindows> p;
   std::size_t k = 0;
@@ -1148,7 +1206,9 @@ core::Expected<std::size_t> ComputeWindowStatsOfWindows(std::span<const T> x, co
 
 /// 1/n sum x_i (exactly x_0 for a constant window; kept inside [min, max]).
 template <class T>
-core::Expected<T> Mean(std::span<const T> x) { return detail::OneStat(x, WindowStat::kMean); }
+core::Expected<T> Mean(std::span<const T> x) {
+  return detail::OneStat(x, WindowStat::kMean);
+}
 
 /// Population standard deviation sqrt(m2), ddof = 0 (np.std).
 template <class T>
@@ -1157,10 +1217,14 @@ core::Expected<T> StandardDeviation(std::span<const T> x) {
 }
 
 template <class T>
-core::Expected<T> Minimum(std::span<const T> x) { return detail::OneStat(x, WindowStat::kMin); }
+core::Expected<T> Minimum(std::span<const T> x) {
+  return detail::OneStat(x, WindowStat::kMin);
+}
 
 template <class T>
-core::Expected<T> Maximum(std::span<const T> x) { return detail::OneStat(x, WindowStat::kMax); }
+core::Expected<T> Maximum(std::span<const T> x) {
+  return detail::OneStat(x, WindowStat::kMax);
+}
 
 /// sqrt(1/n sum x_i^2) (no mean removal).
 template <class T>
@@ -1227,8 +1291,7 @@ core::Expected<T> HjorthComplexity(std::span<const T> x) {
 /// In-place forward DFT X_k = sum_j z_j exp(-2 pi i j k / m) of data (m = data.size() a power of
 /// two, iterative radix-2, O(m log m)), with twiddle_scratch of at least m/2 values. Returns m.
 template <class T>
-core::Expected<std::size_t> ComplexFft(std::span<Complex<T>> data,
-                                       std::span<Complex<T>> twiddle_scratch) {
+core::Expected<std::size_t> ComplexFft(std::span<Complex<T>> data, std::span<Complex<T>> twiddle_scratch) {
   const std::size_t m = data.size();
   if (!IsPowerOfTwo(m)) return core::Error{"data: the FFT length must be a power of two"};
   if (twiddle_scratch.size() < m / 2) {
@@ -1242,8 +1305,8 @@ core::Expected<std::size_t> ComplexFft(std::span<Complex<T>> data,
 /// The one-sided power spectrum P_k, k = 0..nfft/2, of SpectralConfig into out (at least
 /// NumSpectrumBins(nfft) values). Returns the number of bins. A constant window has P = 0.
 template <class T>
-core::Expected<std::size_t> PowerSpectrum(std::span<const T> x, const SpectralConfig& config,
-                                          std::span<T> out, std::span<Complex<T>> scratch) {
+core::Expected<std::size_t> PowerSpectrum(std::span<const T> x, const SpectralConfig& config, std::span<T> out,
+                                          std::span<Complex<T>> scratch) {
   if (x.empty()) return core::Error{"x must not be empty"};
   auto v = detail::ValidateSpectral<T>(x.size(), config, scratch.size());
   if (!v) return v.error();
@@ -1258,8 +1321,7 @@ core::Expected<std::size_t> PowerSpectrum(std::span<const T> x, const SpectralCo
     std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(bins), T(0));
     return bins;
   }
-  detail::PowerSpectrumIntoScratch(x, detail::MeanOf(p, x.size()), config.window, nfft,
-                                   scratch.data());
+  detail::PowerSpectrumIntoScratch(x, detail::MeanOf(p, x.size()), config.window, nfft, scratch.data());
   for (std::size_t k = 0; k < bins; ++k) out[k] = detail::PowerAt(scratch.data(), k, nfft);
   for (std::size_t k = 0; k < bins; ++k) {
     if (!std::isfinite(out[k])) return core::Error{"x: the power spectrum overflowed T"};
@@ -1281,8 +1343,8 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
   if (out.size() < bands.size()) return core::Error{"out must hold one value per band"};
   const double nyquist = config.sample_rate_hz / 2.0;
   for (const FrequencyBand& b : bands) {
-    if (!(std::isfinite(b.lo_hz) && std::isfinite(b.hi_hz) && b.lo_hz >= 0.0 &&
-          b.lo_hz < b.hi_hz && b.hi_hz <= nyquist)) {
+    if (!(std::isfinite(b.lo_hz) && std::isfinite(b.hi_hz) && b.lo_hz >= 0.0 && b.lo_hz < b.hi_hz &&
+          b.hi_hz <= nyquist)) {
       return core::Error{"bands: each band needs 0 <= lo_hz < hi_hz <= sample_rate_hz / 2"};
     }
   }
@@ -1296,8 +1358,7 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
   }
   const std::size_t nfft = v->nfft;
   const T fs = v->fs;
-  const Complex<T>* s = detail::SpectrumOf(x, detail::MeanOf(p, x.size()), config.window, nfft,
-                                            scratch);
+  const Complex<T>* s = detail::SpectrumOf(x, detail::MeanOf(p, x.size()), config.window, nfft, scratch);
   const std::size_t last = nfft / 2;
   for (std::size_t b = 0; b < bands.size(); ++b) {
     const T lo = static_cast<T>(bands[b].lo_hz);
@@ -1332,8 +1393,7 @@ core::Expected<std::size_t> BandEnergies(std::span<const T> x, const SpectralCon
 /// sum_k f_k P_k / sum_k P_k over k = 0..nfft/2 (0 when there is no power, e.g. a constant
 /// window), for the power spectrum of SpectralConfig; in Hz.
 template <class T>
-core::Expected<T> SpectralCentroid(std::span<const T> x, const SpectralConfig& config,
-                                   std::span<Complex<T>> scratch) {
+core::Expected<T> SpectralCentroid(std::span<const T> x, const SpectralConfig& config, std::span<Complex<T>> scratch) {
   T v = 0;
   const std::array<WindowStat, 1> which = {WindowStat::kSpectralCentroid};
   SpectralScratch<T> s(scratch);
@@ -1461,15 +1521,14 @@ class WindowStream {
   void Reset() { *this = WindowStream(length_, hop_); }
 
  private:
-  WindowStream(std::size_t length, std::size_t hop)
-      : length_(length), hop_(hop), until_window_(length) {}
+  WindowStream(std::size_t length, std::size_t hop) : length_(length), hop_(hop), until_window_(length) {}
 
   std::array<T, 2 * kMaxLen> buf_{};
   std::size_t length_;
   std::size_t hop_;
-  std::size_t pos_ = 0;        // slot of the next sample (and of the oldest once full)
-  std::size_t filled_ = 0;     // min(samples, L)
-  std::size_t until_window_;   // samples until the next window completes
+  std::size_t pos_ = 0;       // slot of the next sample (and of the oldest once full)
+  std::size_t filled_ = 0;    // min(samples, L)
+  std::size_t until_window_;  // samples until the next window completes
   std::size_t samples_ = 0;
   std::size_t windows_ = 0;
 };

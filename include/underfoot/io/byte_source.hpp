@@ -56,11 +56,11 @@ struct ReadResult {
 
 struct ByteSourceCounters {
   std::uint64_t bytes = 0;
-  std::uint64_t datagrams = 0;  ///< UDP only: datagrams whose bytes were read
+  std::uint64_t datagrams = 0;           ///< UDP only: datagrams whose bytes were read
   std::uint64_t empty_datagrams = 0;     ///< UDP only: zero-length datagrams (ignored)
   std::uint64_t oversize_datagrams = 0;  ///< UDP only: datagrams over max_datagram_bytes (dropped whole)
   std::uint64_t oversize_bytes = 0;      ///< UDP only: the bytes of those datagrams (not in `bytes`)
-  std::uint64_t connects = 0;   ///< successful opens (1 for a file or stdin)
+  std::uint64_t connects = 0;            ///< successful opens (1 for a file or stdin)
   std::uint64_t disconnects = 0;
   std::uint64_t reopen_attempts = 0;  ///< failed attempts while the device was away
 };

@@ -5,10 +5,9 @@
 /// names the file in every refusal.
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/models/train/classifier.hpp"
 
@@ -35,13 +34,15 @@ struct NamedClassifier {
 /// A fitted classifier from a payload read from `name` (a model file, or a field of one): the
 /// model's checks (models::train::ClassifierFromJson) and those of the optional names; every
 /// refusal is an io::ModelFileError "name: <type> payload: field ...", a std::bad_alloc included.
-std::unique_ptr<models::train::Classifier> ClassifierFromPayload(const nlohmann::json& payload, const std::string& name);
+std::unique_ptr<models::train::Classifier> ClassifierFromPayload(const nlohmann::json& payload,
+                                                                 const std::string& name);
 
 /// Writes a fitted classifier as a model file of kind "classifier", after the loader's checks on
 /// its payload (nothing the loader would refuse is written), with `names` (empty lists are not
 /// written). Throws std::logic_error if it is not fitted, io::ModelFileError naming the file for a
 /// refused payload or names, io::OutputFileError on I/O failure.
-void SaveClassifier(const std::filesystem::path& path, const models::train::Classifier& classifier, const ClassifierNames& names = {});
+void SaveClassifier(const std::filesystem::path& path, const models::train::Classifier& classifier,
+                    const ClassifierNames& names = {});
 
 /// Reads a model file written by SaveClassifier. Throws io::ModelFileError naming the file and
 /// the problem (envelope damage, or the payload field that is missing or out of range, names

@@ -53,10 +53,12 @@ struct FootForceCsvOptions {
 
 FootForceRecording ReadFootForceCsv(const std::filesystem::path& path, const FootForceCsvOptions& options = {});
 /// Parses CSV text; `name` is the file name used in messages.
-FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name, const FootForceCsvOptions& options = {});
+FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& name,
+                                     const FootForceCsvOptions& options = {});
 /// Writes atomically (io/output_file.hpp: the old file stays until the new one is complete), the
 /// labels as CSV fields (io::CsvField). Throws io::OutputFileError naming the file on failure.
-void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording, double sample_rate_hz = 20.0);
+void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording,
+                       double sample_rate_hz = 20.0);
 
 /// One line of the foot-force stream's text protocol (docs/stream.md): "left,right" or
 /// "seq,left,right" (seq: the sample's sequence number, 0..2^32-1, wrapping), integers, optional

@@ -20,9 +20,9 @@ namespace underfoot::io {
 
 /// The bounds of one kind of input.
 struct InputLimits {
-  std::uint64_t max_bytes = 0;       ///< the whole file
-  std::size_t max_line_bytes = 0;    ///< one line, without its '\n'
-  std::string_view kind;             ///< what the file is, for messages ("a recording CSV")
+  std::uint64_t max_bytes = 0;     ///< the whole file
+  std::size_t max_line_bytes = 0;  ///< one line, without its '\n'
+  std::string_view kind;           ///< what the file is, for messages ("a recording CSV")
 };
 
 inline constexpr std::uint64_t kInputKiB = 1024;

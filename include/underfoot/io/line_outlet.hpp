@@ -5,13 +5,14 @@
 /// full) loses lines, which are counted, rather than stalling recognition; a client that hangs up
 /// is dropped. Every write to standard output is checked: the first one that fails stops standard
 /// output for good, and the caller learns why (`stdout_error()`).
+#include <sys/types.h>
+
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <sys/types.h>
 #include <vector>
 
 namespace underfoot::io {

@@ -9,10 +9,9 @@
 /// A model file is read within the bounds of io::kModelFileLimits (io/input_file.hpp, 256 MiB;
 /// docs/formats.md "Bounds"), refused before it is read if larger.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace underfoot::io {
 

@@ -48,7 +48,8 @@ constexpr std::int16_t CompactLeafRef(std::int32_t c) { return static_cast<std::
 
 template <class T>
 struct CompactForestView {
-  static_assert(std::is_same_v<T, float> || std::is_same_v<T, std::int16_t>, "compact forests hold float or int16 thresholds");
+  static_assert(std::is_same_v<T, float> || std::is_same_v<T, std::int16_t>,
+                "compact forests hold float or int16 thresholds");
   std::span<const CompactForestNode<T>> nodes;
   /// First node of each tree, and its root reference (0, or a leaf reference for a one-leaf tree).
   std::span<const std::uint32_t> tree_offset;
@@ -77,7 +78,8 @@ inline std::int16_t QuantiseForestFeature(float x, float offset, float scale) {
 template <class T>
 core::Expected<CompactForestView<T>> ValidateCompactForest(const CompactForestView<T>& f) {
   if (f.dim == 0 || f.dim > 32767) return core::Error{"compact forest: dim must be in 1..32767"};
-  if (f.num_classes == 0 || f.num_classes > 32767) return core::Error{"compact forest: num_classes must be in 1..32767"};
+  if (f.num_classes == 0 || f.num_classes > 32767)
+    return core::Error{"compact forest: num_classes must be in 1..32767"};
   if (f.tree_offset.empty()) return core::Error{"compact forest: no trees"};
   if (f.tree_root.size() != f.tree_offset.size()) return core::Error{"compact forest: one root per tree"};
   if constexpr (std::is_same_v<T, std::int16_t>) {
@@ -98,13 +100,16 @@ core::Expected<CompactForestView<T>> ValidateCompactForest(const CompactForestVi
     const std::size_t end = f.TreeEnd(t);
     if (t == 0 && begin != 0) return core::Error{"compact forest: tree_offset[0] must be 0"};
     if (end < begin || end > f.nodes.size() || end - begin > 32767)
-      return core::Error{"compact forest: tree offsets must not decrease, stay within the nodes and hold <= 32767 nodes a tree"};
+      return core::Error{
+          "compact forest: tree offsets must not decrease, stay within the nodes and hold <= 32767 nodes a tree"};
     const std::size_t size = end - begin;
-    if (!check_ref(f.tree_root[t], 0, size, true)) return core::Error{"compact forest: a tree root is neither node 0 nor a leaf of a known class"};
+    if (!check_ref(f.tree_root[t], 0, size, true))
+      return core::Error{"compact forest: a tree root is neither node 0 nor a leaf of a known class"};
     if (f.tree_root[t] < 0 && size != 0) return core::Error{"compact forest: a one-leaf tree must hold no nodes"};
     for (std::size_t i = 0; i < size; ++i) {
       const CompactForestNode<T>& n = f.nodes[begin + i];
-      if (n.feature < 0 || static_cast<std::size_t>(n.feature) >= f.dim) return core::Error{"compact forest: node feature out of 0..dim-1"};
+      if (n.feature < 0 || static_cast<std::size_t>(n.feature) >= f.dim)
+        return core::Error{"compact forest: node feature out of 0..dim-1"};
       if (!check_ref(n.left, i, size, false) || !check_ref(n.right, i, size, false))
         return core::Error{"compact forest: a child is neither a later node of its tree nor a leaf of a known class"};
       if constexpr (std::is_same_v<T, float>) {
@@ -142,10 +147,12 @@ inline std::int32_t CompactForestVoteWide(const CompactForestView<float>& f, std
 
 /// CompactForestPredictProba on double features (CompactForestVoteWide).
 template <class P>
-std::int32_t CompactForestPredictProbaWide(const CompactForestView<float>& f, std::span<const double> x, std::span<P> proba) {
+std::int32_t CompactForestPredictProbaWide(const CompactForestView<float>& f, std::span<const double> x,
+                                           std::span<P> proba) {
   assert(x.size() == f.dim && proba.size() >= f.num_classes);
   for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] = 0;
-  for (std::size_t t = 0; t < f.num_trees(); ++t) proba[static_cast<std::size_t>(CompactForestVoteWide(f, t, x.data()))] += 1;
+  for (std::size_t t = 0; t < f.num_trees(); ++t)
+    proba[static_cast<std::size_t>(CompactForestVoteWide(f, t, x.data()))] += 1;
   std::size_t best = 0;
   for (std::size_t c = 1; c < f.num_classes; ++c)
     if (proba[c] > proba[best]) best = c;
@@ -157,10 +164,12 @@ std::int32_t CompactForestPredictProbaWide(const CompactForestView<float>& f, st
 /// Predicts the class of x (dim values, quantised for int16) and writes the vote shares
 /// (num_classes values) into proba. No allocation: the votes are counted in proba itself.
 template <class T, class P>
-std::int32_t CompactForestPredictProba(const CompactForestView<T>& f, std::type_identity_t<std::span<const T>> x, std::span<P> proba) {
+std::int32_t CompactForestPredictProba(const CompactForestView<T>& f, std::type_identity_t<std::span<const T>> x,
+                                       std::span<P> proba) {
   assert(x.size() == f.dim && proba.size() >= f.num_classes);
   for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] = 0;
-  for (std::size_t t = 0; t < f.num_trees(); ++t) proba[static_cast<std::size_t>(CompactForestVote(f, t, x.data()))] += 1;
+  for (std::size_t t = 0; t < f.num_trees(); ++t)
+    proba[static_cast<std::size_t>(CompactForestVote(f, t, x.data()))] += 1;
   std::size_t best = 0;
   for (std::size_t c = 1; c < f.num_classes; ++c)
     if (proba[c] > proba[best]) best = c;  // exact integer counts: ties go to the smaller index

@@ -43,7 +43,8 @@ std::int32_t FuseDescriptorVotes(std::type_identity_t<std::span<const P>> vote_s
   }
   // Candidates: classes with the most confirmations (all classes if none is confirmed).
   std::uint32_t best_confirmed = 0;
-  for (std::size_t c = 0; c < num_classes; ++c) best_confirmed = confirmed[c] > best_confirmed ? confirmed[c] : best_confirmed;
+  for (std::size_t c = 0; c < num_classes; ++c)
+    best_confirmed = confirmed[c] > best_confirmed ? confirmed[c] : best_confirmed;
   std::array<bool, kMaxClasses> candidate{};
   for (std::size_t c = 0; c < num_classes; ++c) candidate[c] = confirmed[c] == best_confirmed;
   // Among the candidates, the most predicted.

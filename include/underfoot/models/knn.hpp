@@ -21,8 +21,8 @@
 
 #include "underfoot/core/expected.hpp"
 
-/// On x86-64 Linux hosts the neighbour search (with its distance kernels inlined) is compiled twice, for AVX2+FMA (x86-64-v3) and for
-/// the baseline, and the loader picks the one the CPU supports (GCC function multi-versioning).
+/// On x86-64 Linux hosts the neighbour search (with its distance kernels inlined) is compiled twice, for AVX2+FMA
+/// (x86-64-v3) and for the baseline, and the loader picks the one the CPU supports (GCC function multi-versioning).
 /// Elsewhere (the microcontroller) they are compiled once for the target.
 #if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(__clang__)
 #define UNDERFOOT_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
@@ -63,11 +63,13 @@ using KnnModelViewF32 = BasicKnnModelView<float>;
 template <class T>
 core::Expected<BasicKnnModelView<T>> ValidateKnnModel(const BasicKnnModelView<T>& m) {
   if (m.dim == 0) return core::Error{"kNN model: dim must be > 0"};
-  if (m.num_classes == 0 || m.num_classes > kMaxClasses) return core::Error{"kNN model: num_classes must be in 1..kMaxClasses"};
+  if (m.num_classes == 0 || m.num_classes > kMaxClasses)
+    return core::Error{"kNN model: num_classes must be in 1..kMaxClasses"};
   if (m.labels.empty()) return core::Error{"kNN model: no training rows"};
   if (m.features.size() != m.labels.size() * m.dim) return core::Error{"kNN model: features size != rows * dim"};
   for (const std::int32_t y : m.labels) {
-    if (y < 0 || static_cast<std::size_t>(y) >= m.num_classes) return core::Error{"kNN model: label out of 0..num_classes-1"};
+    if (y < 0 || static_cast<std::size_t>(y) >= m.num_classes)
+      return core::Error{"kNN model: label out of 0..num_classes-1"};
   }
   return m;
 }
@@ -114,7 +116,8 @@ UNDERFOOT_ALWAYS_INLINE inline void AccumulateLoaded(Lanes<T>& acc, const T* a, 
 /// to lane l of acc1 (L lanes), one more vector into acc0 if it fits, the scalar rest last; then a
 /// fixed pairwise reduction of the lanes.
 template <class T>
-UNDERFOOT_ALWAYS_INLINE inline T FinishDistance(Lanes<T>& acc0, const Lanes<T>& acc1, const T* a, const T* b, std::size_t j, std::size_t dim) {
+UNDERFOOT_ALWAYS_INLINE inline T FinishDistance(Lanes<T>& acc0, const Lanes<T>& acc1, const T* a, const T* b,
+                                                std::size_t j, std::size_t dim) {
   constexpr std::size_t kL = LanesOf<T>::kCount;
   if (j + kL <= dim) {
     AccumulateOne<T>(acc0, a + j, b + j);
@@ -137,14 +140,14 @@ UNDERFOOT_ALWAYS_INLINE inline T FinishDistance(Lanes<T>& acc0, const Lanes<T>& 
 /// The lane reduction of FinishDistance for four rows at once, as a transposition by shuffles:
 /// out[r] = ((l0 + l1) + (l2 + l3)) of row r (doubles), or the same pairwise tree over 8 lanes
 /// (floats) - bit for bit the single-row result, without a store and reload per row.
-UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<double>& a, const Lanes<double>& b, const Lanes<double>& c,
-                           const Lanes<double>& d, Lanes<double>& out) {
+UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<double>& a, const Lanes<double>& b,
+                                                   const Lanes<double>& c, const Lanes<double>& d, Lanes<double>& out) {
   const Lanes<double> ab = __builtin_shufflevector(a, b, 0, 4, 2, 6) + __builtin_shufflevector(a, b, 1, 5, 3, 7);
   const Lanes<double> cd = __builtin_shufflevector(c, d, 0, 4, 2, 6) + __builtin_shufflevector(c, d, 1, 5, 3, 7);
   out = __builtin_shufflevector(ab, cd, 0, 1, 4, 5) + __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
 }
-UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<float>& a, const Lanes<float>& b, const Lanes<float>& c, const Lanes<float>& d,
-                           Lanes<float>& out) {
+UNDERFOOT_ALWAYS_INLINE inline void ReduceFourRows(const Lanes<float>& a, const Lanes<float>& b, const Lanes<float>& c,
+                                                   const Lanes<float>& d, Lanes<float>& out) {
   const Lanes<float> ab = __builtin_shufflevector(a, b, 0, 2, 4, 6, 8, 10, 12, 14) +
                           __builtin_shufflevector(a, b, 1, 3, 5, 7, 9, 11, 13, 15);  // a01 a23 a45 a67 b01 ..
   const Lanes<float> cd = __builtin_shufflevector(c, d, 0, 2, 4, 6, 8, 10, 12, 14) +
@@ -172,7 +175,8 @@ UNDERFOOT_ALWAYS_INLINE inline T SquaredDistance(const T* a, const T* b, std::si
 /// SquaredDistance of four rows at once (rows a, a + stride, ...) against b, each summed exactly as
 /// SquaredDistance sums it; four independent chains keep the floating-point units busy.
 template <class T>
-UNDERFOOT_ALWAYS_INLINE inline void SquaredDistance4(const T* a, std::size_t stride, const T* b, std::size_t dim, T* out) {
+UNDERFOOT_ALWAYS_INLINE inline void SquaredDistance4(const T* a, std::size_t stride, const T* b, std::size_t dim,
+                                                     T* out) {
   constexpr std::size_t kL = detail::LanesOf<T>::kCount;
   detail::Lanes<T> p0 = {}, q0 = {}, p1 = {}, q1 = {}, p2 = {}, q2 = {}, p3 = {}, q3 = {};
   const T* a1 = a + stride;
@@ -265,8 +269,8 @@ namespace detail {
 // Row r at squared distance d2 enters the sorted list out[0..filled) of at most k neighbours if
 // it is nearer than the worst; ties keep the earlier row.
 template <class T>
-UNDERFOOT_ALWAYS_INLINE inline void OfferNeighbour(std::span<BasicNeighbour<T>> out, std::size_t k, std::size_t& filled, T d2,
-                                                   std::size_t r) {
+UNDERFOOT_ALWAYS_INLINE inline void OfferNeighbour(std::span<BasicNeighbour<T>> out, std::size_t k, std::size_t& filled,
+                                                   T d2, std::size_t r) {
   if (filled == k && !(d2 < out[k - 1].squared_distance)) return;
   std::size_t pos = filled < k ? filled++ : k - 1;
   while (pos > 0 && d2 < out[pos - 1].squared_distance) {
@@ -314,16 +318,23 @@ UNDERFOOT_SIMD_CLONES inline void KNearest(const BasicKnnModelView<T>& m, std::s
   assert(k >= 1 && k <= kMaxK && k <= m.rows() && out.size() >= k && x.size() == m.dim);
 #if defined(__x86_64__)
   switch (m.dim) {
-    case 40: detail::KNearestDim<T>(m, k, x.data(), out, 40); break;
-    case 20: detail::KNearestDim<T>(m, k, x.data(), out, 20); break;
-    default: detail::KNearestDim<T>(m, k, x.data(), out, m.dim); break;
+    case 40:
+      detail::KNearestDim<T>(m, k, x.data(), out, 40);
+      break;
+    case 20:
+      detail::KNearestDim<T>(m, k, x.data(), out, 20);
+      break;
+    default:
+      detail::KNearestDim<T>(m, k, x.data(), out, m.dim);
+      break;
   }
 #else
   // A microcontroller: one row at a time with the lane loops (flash matters more than the
   // unrolling): the same distances, the same neighbours.
   std::size_t filled = 0;
   for (std::size_t r = 0; r < m.rows(); ++r)
-    detail::OfferNeighbour<T>(out, k, filled, detail::SquaredDistanceLaneLoops<T>(m.features.data() + r * m.dim, x.data(), m.dim), r);
+    detail::OfferNeighbour<T>(out, k, filled,
+                              detail::SquaredDistanceLaneLoops<T>(m.features.data() + r * m.dim, x.data(), m.dim), r);
 #endif
 }
 

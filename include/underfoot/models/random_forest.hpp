@@ -75,16 +75,19 @@ core::Expected<BasicForestView<T>> ValidateForest(const BasicForestView<T>& f) {
   for (std::size_t t = 0; t < f.num_trees(); ++t) {
     const std::size_t begin = f.tree_roots[t];
     const std::size_t end = f.TreeEnd(t);
-    if (end <= begin || end > f.nodes.size()) return core::Error{"forest: tree_roots must increase and stay below nodes.size()"};
+    if (end <= begin || end > f.nodes.size())
+      return core::Error{"forest: tree_roots must increase and stay below nodes.size()"};
     for (std::size_t i = begin; i < end; ++i) {
       const BasicForestNode<T>& n = f.nodes[i];
-      if (n.value < 0 || static_cast<std::size_t>(n.value) >= f.num_classes) return core::Error{"forest: node value out of 0..num_classes-1"};
+      if (n.value < 0 || static_cast<std::size_t>(n.value) >= f.num_classes)
+        return core::Error{"forest: node value out of 0..num_classes-1"};
       if (n.IsLeaf()) continue;
       if (static_cast<std::size_t>(n.feature) >= f.dim) return core::Error{"forest: node feature out of 0..dim-1"};
       if (n.left < 0 || n.right < 0) return core::Error{"forest: child index negative"};
       const auto l = static_cast<std::size_t>(n.left);
       const auto r = static_cast<std::size_t>(n.right);
-      if (l <= i || r <= i || l >= end || r >= end) return core::Error{"forest: child index not after its parent within its tree"};
+      if (l <= i || r <= i || l >= end || r >= end)
+        return core::Error{"forest: child index not after its parent within its tree"};
       if (!(n.threshold == n.threshold)) return core::Error{"forest: threshold is NaN"};
     }
   }
@@ -107,7 +110,8 @@ std::int32_t ForestPredictProba(const BasicForestView<T>& f, std::type_identity_
                                 std::span<double> proba) {
   assert(x.size() == f.dim && proba.size() >= f.num_classes);
   for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] = 0.0;
-  for (std::size_t t = 0; t < f.num_trees(); ++t) proba[static_cast<std::size_t>(ForestLeaf(f, t, x.data()).value)] += 1.0;
+  for (std::size_t t = 0; t < f.num_trees(); ++t)
+    proba[static_cast<std::size_t>(ForestLeaf(f, t, x.data()).value)] += 1.0;
   std::size_t best = 0;
   for (std::size_t c = 1; c < f.num_classes; ++c) {
     if (proba[c] > proba[best]) best = c;  // counts are exact integers: ties go to the smaller index

@@ -51,8 +51,9 @@ inline BinMeans MeansPerBin(std::span<const double> alpha, std::span<const doubl
 }
 
 // Fits the harmonic model on the samples whose bin is chosen; false if the set is degenerate.
-inline bool FitMasked(std::span<const double> alpha, std::span<const double> ke, const std::array<bool, kDirectionBins>& chosen,
-                      const HarmonicBasis& basis, HarmonicSurfaceModel& out) {
+inline bool FitMasked(std::span<const double> alpha, std::span<const double> ke,
+                      const std::array<bool, kDirectionBins>& chosen, const HarmonicBasis& basis,
+                      HarmonicSurfaceModel& out) {
   out.basis = basis;
   core::GivensLeastSquares<3> ls(3);
   for (std::size_t i = 0; i < alpha.size(); ++i)
@@ -65,7 +66,8 @@ inline double BinMape(const HarmonicSurfaceModel& m, const BinMeans& ref) {
   std::size_t n = 0;
   for (std::size_t b = 0; b < kDirectionBins; ++b) {
     if (ref.count[b] == 0) continue;
-    s += std::fabs(ref.mean[b] - m.Evaluate(kDirectionBinWidthDegrees * static_cast<double>(b))) / std::fabs(ref.mean[b]);
+    s += std::fabs(ref.mean[b] - m.Evaluate(kDirectionBinWidthDegrees * static_cast<double>(b))) /
+         std::fabs(ref.mean[b]);
     ++n;
   }
   return 100.0 * s / static_cast<double>(n);
@@ -77,17 +79,19 @@ inline double BinMape(const HarmonicSurfaceModel& m, const BinMeans& ref) {
 /// max_directions (or every candidate) and returns the number of steps written. Refuses: sizes that
 /// differ, non-finite samples, a reference K_e mean of 0, fewer than 3 candidate bins,
 /// max_directions < 3, steps_out too small, and no triple that separates A0..A2.
-inline core::Expected<std::size_t> SelectIdentificationDirections(std::span<const double> alpha_id, std::span<const double> ke_id,
-                                                                  std::span<const double> alpha_ref,
-                                                                  std::span<const double> ke_ref, std::size_t max_directions,
-                                                                  std::span<IdentificationStep> steps_out,
-                                                                  const HarmonicBasis& basis = {}) {
-  if (auto ok = detail::CheckSamples(alpha_id, ke_id); !ok) return core::Error{"identification samples: not usable (sizes or values)"};
-  if (auto ok = detail::CheckSamples(alpha_ref, ke_ref); !ok) return core::Error{"reference samples: not usable (sizes or values)"};
+inline core::Expected<std::size_t> SelectIdentificationDirections(
+    std::span<const double> alpha_id, std::span<const double> ke_id, std::span<const double> alpha_ref,
+    std::span<const double> ke_ref, std::size_t max_directions, std::span<IdentificationStep> steps_out,
+    const HarmonicBasis& basis = {}) {
+  if (auto ok = detail::CheckSamples(alpha_id, ke_id); !ok)
+    return core::Error{"identification samples: not usable (sizes or values)"};
+  if (auto ok = detail::CheckSamples(alpha_ref, ke_ref); !ok)
+    return core::Error{"reference samples: not usable (sizes or values)"};
   if (max_directions < 3) return core::Error{"max_directions must be >= 3"};
   const detail::BinMeans ref = detail::MeansPerBin(alpha_ref, ke_ref);
   for (std::size_t b = 0; b < kDirectionBins; ++b)
-    if (ref.count[b] > 0 && !(std::fabs(ref.mean[b]) > 0.0)) return core::Error{"reference: a direction's mean K_e is 0 (MAPE undefined)"};
+    if (ref.count[b] > 0 && !(std::fabs(ref.mean[b]) > 0.0))
+      return core::Error{"reference: a direction's mean K_e is 0 (MAPE undefined)"};
   std::array<std::size_t, kDirectionBins> candidates{};
   std::size_t n = 0;
   {

@@ -61,7 +61,8 @@ class HmmForwardFilter {
   static core::Expected<HmmForwardFilter> Make(std::span<const double> priors, double switch_probability) {
     const std::size_t n = priors.size();
     if (n < 2 || n > kMaxClasses) return core::Error{"priors: the number of classes must be in 2..kMaxClasses"};
-    if (!(switch_probability >= 0.0 && switch_probability < 1.0)) return core::Error{"switch_probability must be in [0, 1)"};
+    if (!(switch_probability >= 0.0 && switch_probability < 1.0))
+      return core::Error{"switch_probability must be in [0, 1)"};
     HmmForwardFilter f;
     f.n_ = n;
     f.q_ = switch_probability;
@@ -113,9 +114,12 @@ enum class MemoryForm { kLinear, kPolynomial, kExponential };
 /// The form's name as model files and recipes spell it ("linear", "polynomial", "exponential").
 constexpr const char* MemoryFormName(MemoryForm f) {
   switch (f) {
-    case MemoryForm::kLinear: return "linear";
-    case MemoryForm::kPolynomial: return "polynomial";
-    case MemoryForm::kExponential: return "exponential";
+    case MemoryForm::kLinear:
+      return "linear";
+    case MemoryForm::kPolynomial:
+      return "polynomial";
+    case MemoryForm::kExponential:
+      return "exponential";
   }
   return "unknown";
 }
@@ -131,7 +135,8 @@ class MemoryFunction {
  public:
   static core::Expected<MemoryFunction> Make(std::size_t num_classes, const MemoryFunctionConfig& config) {
     if (num_classes < 1 || num_classes > kMaxClasses) return core::Error{"num_classes must be in 1..kMaxClasses"};
-    if (config.form != MemoryForm::kLinear && config.form != MemoryForm::kPolynomial && config.form != MemoryForm::kExponential)
+    if (config.form != MemoryForm::kLinear && config.form != MemoryForm::kPolynomial &&
+        config.form != MemoryForm::kExponential)
       return core::Error{"memory function form must be linear, polynomial or exponential"};
     if (!(config.a > 0.0 && config.a < 50.0) || !(config.b > 0.0 && config.b < 50.0))
       return core::Error{"memory function constants a and b must be in (0, 50)"};
@@ -159,17 +164,23 @@ class MemoryFunction {
  private:
   [[nodiscard]] double F1(double s) const {
     switch (config_.form) {
-      case MemoryForm::kLinear: return config_.a * s;
-      case MemoryForm::kPolynomial: return std::pow(s, config_.a);
-      case MemoryForm::kExponential: return std::exp(config_.a * s);
+      case MemoryForm::kLinear:
+        return config_.a * s;
+      case MemoryForm::kPolynomial:
+        return std::pow(s, config_.a);
+      case MemoryForm::kExponential:
+        return std::exp(config_.a * s);
     }
     return s;
   }
   [[nodiscard]] double F2(double p) const {
     switch (config_.form) {
-      case MemoryForm::kLinear: return config_.b * p;
-      case MemoryForm::kPolynomial: return std::pow(p, config_.b);
-      case MemoryForm::kExponential: return std::exp(config_.b * p);
+      case MemoryForm::kLinear:
+        return config_.b * p;
+      case MemoryForm::kPolynomial:
+        return std::pow(p, config_.b);
+      case MemoryForm::kExponential:
+        return std::exp(config_.b * p);
     }
     return p;
   }

@@ -16,8 +16,7 @@ namespace underfoot::pipelines {
 /// A syntax error or an unknown name; `column` is the 1-based character position in the text.
 class ExpressionError : public std::runtime_error {
  public:
-  ExpressionError(const std::string& message, std::size_t column)
-      : std::runtime_error(message), column_(column) {}
+  ExpressionError(const std::string& message, std::size_t column) : std::runtime_error(message), column_(column) {}
   [[nodiscard]] std::size_t column() const { return column_; }
 
  private:

@@ -5,11 +5,10 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/eval/foot_force_eval.hpp"
@@ -23,7 +22,8 @@ namespace underfoot::pipelines {
 
 /// Host capacities of the streaming extractor: N <= 512, strides <= 1024 samples, d <= 64.
 inline constexpr std::size_t kFootForceMaxWindow = 512, kFootForceMaxStride = 1024, kFootForceMaxPoints = 64;
-using FootForceExtractor = features::StrideFeatureExtractor<kFootForceMaxWindow, kFootForceMaxStride, kFootForceMaxPoints>;
+using FootForceExtractor =
+    features::StrideFeatureExtractor<kFootForceMaxWindow, kFootForceMaxStride, kFootForceMaxPoints>;
 
 /// Defaults of the method for a stride of M samples: N = M/2, fixed-count length M, plausible
 /// onset-stride range [M/2, 2M].

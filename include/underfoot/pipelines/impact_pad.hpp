@@ -9,10 +9,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/features/impact_pad_features.hpp"
@@ -61,7 +60,9 @@ struct ImpactPadDataset {
   /// corrupted variants (summed over the threads).
   double simulate_s = 0, extract_s = 0, corrupt_s = 0;
   [[nodiscard]] std::size_t rows() const { return y.size(); }
-  [[nodiscard]] std::span<const double> Row(std::size_t i) const { return {X.data() + i * features::kImpactPadFeatureCount, features::kImpactPadFeatureCount}; }
+  [[nodiscard]] std::span<const double> Row(std::size_t i) const {
+    return {X.data() + i * features::kImpactPadFeatureCount, features::kImpactPadFeatureCount};
+  }
 };
 
 /// Simulates every run and extracts its impacts (runs in parallel, results in run order).
@@ -90,7 +91,8 @@ struct ImpactPadStudyOptions {
   double svm_gamma = 0.0;
   models::MemoryFunctionConfig memory{};
   /// The published range is 10..500; the rates beyond it locate the crossover when memory still pays at 500.
-  std::vector<int> changes_per_1000 = {10, 20, 50, 100, 150, 200, 250, 300, 350, 400, 450, 500, 600, 700, 800, 900, 999};
+  std::vector<int> changes_per_1000 = {10,  20,  50,  100, 150, 200, 250, 300, 350,
+                                       400, 450, 500, 600, 700, 800, 900, 999};
   std::vector<double> corruption_ratios = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0};
   std::size_t pca_dims = 18;
   /// Which studies to run: "compare", "changes", "sensors", "corruption", "pca", "trials"
@@ -160,14 +162,15 @@ ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& data, std::size_t test
 /// With whole_trials: for every terrain, all the runs (sets) of one of its trials at random go to
 /// the test side instead (with 5 trials x 4 sets: the same 160 / 40 groups), so no test run's
 /// trial is in training; test_per_class is then unused.
-ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& data, std::size_t test_per_class, std::uint64_t seed, bool whole_trials);
+ImpactPadSplit MakeImpactPadSplit(const ImpactPadDataset& data, std::size_t test_per_class, std::uint64_t seed,
+                                  bool whole_trials);
 
 /// A test sequence of `length` positions with exactly min(changes, length - 1) terrain changes at
 /// random places: each stretch takes a terrain other than the previous one and draws that
 /// terrain's entries of `pool` (pool[c] = positions of class c, in order), cycling. Every pool
 /// entry must be non-empty.
-std::vector<std::size_t> MakeChangeSequence(const std::vector<std::vector<std::size_t>>& pool, std::size_t length, std::size_t changes,
-                                            std::uint64_t seed);
+std::vector<std::size_t> MakeChangeSequence(const std::vector<std::vector<std::size_t>>& pool, std::size_t length,
+                                            std::size_t changes, std::uint64_t seed);
 
 ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& data, const ImpactPadStudyOptions& options);
 

@@ -74,11 +74,12 @@ McuExport ExportModelForMcu(const std::filesystem::path& model_path, const McuEx
 
 /// The header of a bare random forest (kind "forest"): the layout the impact_pad header uses,
 /// without the memory function. For the size comparison with emlearn (docs/mcu.md).
-std::string CompactForestHeader(const models::train::CompactForest& forest, const std::vector<std::string>& classes, bool fixed_point,
-                                const std::string& source, McuTarget target);
+std::string CompactForestHeader(const models::train::CompactForest& forest, const std::vector<std::string>& classes,
+                                bool fixed_point, const std::string& source, McuTarget target);
 
 /// An input header of feature rows (kImpacts x kDim floats), as the impact_pad export writes it.
-std::string FeatureRowsHeader(const std::vector<std::vector<float>>& rows, const std::string& kind, const std::string& source);
+std::string FeatureRowsHeader(const std::vector<std::vector<float>>& rows, const std::string& kind,
+                              const std::string& source);
 
 /// The 8 hex digits of the float nearest v (the output lines' number format).
 std::string McuFloatBits(double v);

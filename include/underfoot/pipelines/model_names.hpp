@@ -3,11 +3,11 @@
 /// (io/names.hpp, which includes valid UTF-8: a model's payload is UTF-8 JSON, so a name that is
 /// not would make the writer fail after training). Used by every model kind's validation function
 /// (ValidateFootForceModel, ValidateImpactPadModel, the wheel-energy model and surface database).
+#include <fmt/format.h>
+
 #include <cstddef>
 #include <string>
 #include <string_view>
-
-#include <fmt/format.h>
 
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/names.hpp"

@@ -35,7 +35,8 @@ struct RunInfo {
 std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const std::filesystem::path& data_dir);
 
 /// One named run in any folder (the mixed run of protocol (c)).
-RunInfo FindRun(const Recipe& recipe, const std::filesystem::path& data_dir, const std::string& folder, const std::string& id);
+RunInfo FindRun(const Recipe& recipe, const std::filesystem::path& data_dir, const std::string& folder,
+                const std::string& id);
 
 /// The runs of the recipe's streams inside one folder of any name (a recording to predict on): every
 /// file matching the first required stream's pattern (with "{class}", each class's), or, with a

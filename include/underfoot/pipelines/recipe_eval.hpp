@@ -8,11 +8,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/pipelines/recipe.hpp"
@@ -51,7 +50,7 @@ struct ViewResult {
   std::size_t windows = 0;
   std::vector<std::string> feature_names;
   std::vector<ProtocolResult> protocols;  ///< those the recipe asks for, (a) before (b)
-  std::vector<double> importances;  ///< random forest, mean over the folds of the last protocol; else empty
+  std::vector<double> importances;        ///< random forest, mean over the folds of the last protocol; else empty
   /// The protocol with this id ("a", "b"), or nullptr when it was not run.
   [[nodiscard]] const ProtocolResult* Find(const std::string& id) const {
     for (const auto& p : protocols) {
@@ -104,7 +103,7 @@ struct RecipeEvaluation {
 /// in run order by EvaluateExtracted.
 struct ExtractedRun {
   RunInfo info;
-  RunSummary summary;  ///< its row of RecipeEvaluation::runs (windows = windows.rows())
+  RunSummary summary;    ///< its row of RecipeEvaluation::runs (windows = windows.rows())
   std::size_t gaps = 0;  ///< stream gaps (StreamStats::gaps), summed over its streams
   /// Its clock (RunSignals::t0, rate_hz, length): clock sample k is at Time(k), run time, seconds.
   double t0 = 0.0, rate_hz = 0.0;
@@ -137,8 +136,8 @@ ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const Run
 /// repeated, extracted with another recipe (fingerprint) or inconsistent (damaged on the way).
 /// Timing: read_s and features_s are the parts' own seconds summed over runs (one thread's worth);
 /// total_s adds this call's time to them.
-RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const std::filesystem::path& data_dir, std::vector<ExtractedRun> runs,
-                                   const RecipeEvalOptions& options);
+RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const std::filesystem::path& data_dir,
+                                   std::vector<ExtractedRun> runs, const RecipeEvalOptions& options);
 
 /// The merged windows of the parts, as EvaluateExtracted uses them: part i's windows get run index
 /// i, partitions are numbered in part order. The parts are checked as by EvaluateExtracted.
@@ -147,11 +146,13 @@ WindowSet MergeExtracted(const Recipe& recipe, const std::vector<ExtractedRun>& 
 /// DiscoverRuns, then ExtractRun of every run on `options.threads` threads (progress stage "read runs
 /// and features", one step per run), then EvaluateExtracted. Timing: read_s and features_s share the
 /// wall-clock time of the extraction in proportion to the runs' own seconds; total_s is the whole call.
-RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const std::filesystem::path& data_dir, const RecipeEvalOptions& options);
+RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const std::filesystem::path& data_dir,
+                                const RecipeEvalOptions& options);
 
 /// The recipe's model with the options' overrides (model_type, quick) and `seed_offset` added to
 /// its seed: the model every fit of the evaluation, and `train --recipe`, makes.
-models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalOptions& options, std::uint64_t seed_offset);
+models::train::ModelSpec RecipeModelSpec(const Recipe& recipe, const RecipeEvalOptions& options,
+                                         std::uint64_t seed_offset);
 /// "random forest, 100 trees, max_features sqrt, min_samples_leaf 1" and the like.
 std::string DescribeModelSpec(const models::train::ModelSpec& spec);
 std::string DescribeSmoothing(const SmoothingSpec& smoothing);

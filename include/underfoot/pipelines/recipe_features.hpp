@@ -68,10 +68,12 @@ struct WindowSet {
   std::vector<std::uint32_t> partition;  ///< global partition id
   std::vector<std::size_t> start;        ///< first clock sample
   std::vector<std::int32_t> partition_label;
-  std::size_t dropped_invalid = 0;  ///< windows over a gap or an invalid derived value
+  std::size_t dropped_invalid = 0;     ///< windows over a gap or an invalid derived value
   std::size_t dropped_unlabelled = 0;  ///< per-sample labels: windows whose last sample is unlabelled
   [[nodiscard]] std::size_t rows() const { return label.size(); }
-  [[nodiscard]] std::span<const double> Row(std::size_t r) const { return {features.data() + r * num_features, num_features}; }
+  [[nodiscard]] std::span<const double> Row(std::size_t r) const {
+    return {features.data() + r * num_features, num_features};
+  }
 };
 
 /// Cuts every run into partitions and windows and computes the features, on `threads` threads.

@@ -5,8 +5,8 @@
 /// recording's files gives bit for bit PredictRecording's windows (a test on BorealTC runs): the
 /// clock, the interpolation, the gap rule and the per-window view are the batch path's, sample by
 /// sample, and both classify through RecipeWindowClassifier.
-#include <cstddef>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -49,8 +49,8 @@ struct LiveStreamCounters {
   std::uint64_t not_increasing = 0;  ///< dropped: a time before the stream's previous one (within the jump limit)
   std::uint64_t duplicate = 0;       ///< dropped: the previous time again
   std::uint64_t overflow_dropped = 0;
-  std::uint64_t after_end = 0;       ///< dropped: arrived after the stream was ended
-  std::uint64_t silences = 0;        ///< times it went silent (optional streams)
+  std::uint64_t after_end = 0;  ///< dropped: arrived after the stream was ended
+  std::uint64_t silences = 0;   ///< times it went silent (optional streams)
   bool started = false, ended = false, silent = false;
   double first_s = 0.0, last_s = 0.0;
 };
@@ -149,14 +149,21 @@ class RecipeLineParser {
     std::span<const double> values;  ///< into the parser's buffer, valid until the next Parse
     std::size_t column = 0;          ///< kBad: 1-based field of the problem
     std::string error;               ///< kBad
-    enum class Problem { kNone, kFieldCount, kNotANumber, kNonFinite, kUnknownStream, kHeader } problem = Problem::kNone;
+    enum class Problem {
+      kNone,
+      kFieldCount,
+      kNotANumber,
+      kNonFinite,
+      kUnknownStream,
+      kHeader
+    } problem = Problem::kNone;
   };
   Result Parse(std::string_view line);
 
  private:
   struct Layout {
-    bool header = false;               // columns by name (a header line was seen)
-    std::size_t fields = 0;            // fields per line (without the stream name)
+    bool header = false;     // columns by name (a header line was seen)
+    std::size_t fields = 0;  // fields per line (without the stream name)
     std::size_t time_field = 0;
     std::vector<std::size_t> channel_field;  // per channel of the stream
   };

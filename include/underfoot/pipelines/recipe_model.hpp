@@ -11,12 +11,11 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
@@ -50,10 +49,10 @@ class RecipeSmoother {
 /// required streams only, used when an optional stream is missing or silent).
 struct RecipeModelView {
   std::string name;
-  std::uint32_t streams = 0;          ///< bit set over Recipe::streams
-  std::vector<std::size_t> columns;   ///< into the feature plan: FeaturePlan::Columns(streams)
+  std::uint32_t streams = 0;         ///< bit set over Recipe::streams
+  std::vector<std::size_t> columns;  ///< into the feature plan: FeaturePlan::Columns(streams)
   std::unique_ptr<models::train::Classifier> classifier;
-  std::vector<double> priors;         ///< class shares of the training windows
+  std::vector<double> priors;                    ///< class shares of the training windows
   std::vector<double> feature_min, feature_max;  ///< per column, over the training windows
   std::size_t training_windows = 0, training_runs = 0;
 };
@@ -103,8 +102,8 @@ struct RecipeTrainOptions {
 /// Trains on every window of the view(s), over the runs DiscoverRuns finds in `data_dir`. The
 /// recipe is `recipe_text` (read from `recipe_file`, named in messages). Throws RecipeError,
 /// DataError or std::invalid_argument naming the problem.
-RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& recipe_file, const std::filesystem::path& data_dir,
-                             const RecipeTrainOptions& options);
+RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& recipe_file,
+                             const std::filesystem::path& data_dir, const RecipeTrainOptions& options);
 
 /// The model-file payload (docs/formats.md, "recipe_model").
 nlohmann::json RecipeModelToJson(const RecipeModel& model);
@@ -119,15 +118,15 @@ RecipeModel LoadRecipeModel(const std::filesystem::path& path);
 
 /// One classified window, as predict and stream write it (docs/formats.md, "Recipe predictions").
 struct WindowPrediction {
-  std::uint64_t window = 0;   ///< window number from the clock's start: it ends at clock sample L-1 + window x hop
-  std::size_t end_sample = 0; ///< its last clock sample
+  std::uint64_t window = 0;    ///< window number from the clock's start: it ends at clock sample L-1 + window x hop
+  std::size_t end_sample = 0;  ///< its last clock sample
   double start_s = 0.0, end_s = 0.0;  ///< times of its first and last clock samples (the recording's time, seconds)
-  std::size_t view = 0;       ///< index into RecipeModel::views
+  std::size_t view = 0;               ///< index into RecipeModel::views
   std::int32_t label = -1, smoothed_label = -1;
   std::vector<double> probabilities, smoothed;
-  std::int32_t truth = -1;    ///< from the folder or the label column; -1 when unknown
+  std::int32_t truth = -1;       ///< from the folder or the label column; -1 when unknown
   std::vector<double> features;  ///< every plan feature (NaN for those of streams the view lacks); only when asked for
-  double latency_us = 0.0;    ///< live only: from the sample that completed the window to its record
+  double latency_us = 0.0;       ///< live only: from the sample that completed the window to its record
 };
 
 /// Features, classifier and smoothing of one window: the one code path of batch and live
@@ -136,7 +135,8 @@ class RecipeWindowClassifier {
  public:
   explicit RecipeWindowClassifier(const RecipeModel& model);
   /// `window[c]` is channel c's L values (empty for a channel of a stream the view lacks).
-  void Classify(std::span<const std::span<const double>> window, std::size_t view, WindowPrediction& out, bool keep_features);
+  void Classify(std::span<const std::span<const double>> window, std::size_t view, WindowPrediction& out,
+                bool keep_features);
   /// Starts the smoothing over (a new recording, a clock reset).
   void Reset() { smoother_.Reset(); }
 
@@ -158,7 +158,7 @@ struct RecordingPrediction {
   double t0 = 0.0, rate_hz = 0.0;
   std::size_t clock_samples = 0;
   std::vector<WindowPrediction> windows;
-  std::size_t skipped_invalid = 0;   ///< window positions over a gap or missing data for every view
+  std::size_t skipped_invalid = 0;        ///< window positions over a gap or missing data for every view
   std::vector<std::size_t> view_windows;  ///< per model view
   std::size_t labelled = 0, correct = 0, correct_smoothed = 0;
   std::vector<double> measured_rate_hz;

@@ -23,10 +23,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/eval/svm_grid_search.hpp"
@@ -107,7 +106,7 @@ struct SkinTextureRow {
   /// Test records (over all repeats) whose one-vs-one vote differs from the probabilities' argmax
   /// (the label reported); libsvm's two rules can disagree near a boundary.
   std::size_t vote_disagreements = 0;
-  double published = -1.0;  ///< Kaboli 2015, -1 where the paper gives none
+  double published = -1.0;          ///< Kaboli 2015, -1 where the paper gives none
   eval::ConfusionMatrix confusion;  ///< summed over repeats
 };
 
@@ -119,9 +118,9 @@ struct SkinWeightRow {
 };
 
 struct SkinCategoryRow {
-  std::string texture;  ///< a texture, or "all textures"
-  std::string covariance;  ///< "full" or "diagonal"
-  double accuracy = 0.0;  ///< class-to-cluster (%)
+  std::string texture;          ///< a texture, or "all textures"
+  std::string covariance;       ///< "full" or "diagonal"
+  double accuracy = 0.0;        ///< class-to-cluster (%)
   double log_likelihood = 0.0;  ///< mean per record
   /// Share of the records of each unseen weight assigned to the 1500 g category (%).
   std::vector<double> heavy_share;
@@ -179,7 +178,7 @@ struct HapMatOptions {
 struct HapMatRow {
   std::string sensors;  ///< "accel" or "accel+gyro"
   std::string descriptor;
-  double block_accuracy = 0.0;   ///< mean over the blocks (%)
+  double block_accuracy = 0.0;  ///< mean over the blocks (%)
   double block_sd = 0.0;
   double shuffled_accuracy = 0.0;  ///< the same with a random stratified 5-fold split (leaky, for comparison)
 };

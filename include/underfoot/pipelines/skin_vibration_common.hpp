@@ -51,7 +51,8 @@ SvmOutcome SearchFitPredict(std::span<const double> x_train, std::span<const std
 /// "Data Mining", the WEKA "classes to clusters" evaluation the method uses). `majority`, if given,
 /// receives each cluster's class (-1 for an empty cluster).
 double ClassToClusterAccuracy(std::span<const std::int32_t> truth, std::span<const std::int32_t> cluster,
-                              std::size_t num_classes, std::size_t num_clusters, std::vector<std::int32_t>* majority = nullptr);
+                              std::size_t num_classes, std::size_t num_clusters,
+                              std::vector<std::int32_t>* majority = nullptr);
 
 /// z-scores with the fitted rows' mean and population standard deviation (a constant column: 1).
 struct Standardiser {

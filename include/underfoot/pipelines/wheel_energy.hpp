@@ -12,11 +12,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/random.hpp"
 #include "underfoot/eval/metrics.hpp"
@@ -85,7 +84,7 @@ void SampleWindow(std::span<const EnergyLeg> legs, std::size_t window, std::size
                   std::vector<double>& alpha, std::vector<double>& ke);
 
 struct DetectorDataset {
-  std::vector<double> X;  ///< rows x kDetectorFeatureCount
+  std::vector<double> X;        ///< rows x kDetectorFeatureCount
   std::vector<std::int32_t> y;  ///< kDetectorDifferent if the window is not of the model's surface
   std::vector<int> model_surface, data_surface, directions;
   [[nodiscard]] std::size_t rows() const { return y.size(); }
@@ -106,7 +105,8 @@ std::vector<WheelEnergyFrontEndConfig> DefaultFrontEndAblations();
 struct WheelEnergyStudyOptions {
   WheelEnergyDataOptions data{};
   /// Session split (sim trials).
-  std::vector<int> model_trials = {0, 1, 2, 3, 4}, detector_trials = {5, 6, 7}, test_trials = {8, 9, 10, 11, 12, 13, 14, 15};
+  std::vector<int> model_trials = {0, 1, 2, 3, 4}, detector_trials = {5, 6, 7},
+                   test_trials = {8, 9, 10, 11, 12, 13, 14, 15};
   /// Memory coefficients tried (a = 1: no memory); the one used is chosen on the detector trials.
   std::vector<double> memory_candidates = {1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01};
   /// The classifier study again with these front ends (ablations of the default's choices).
@@ -147,7 +147,7 @@ struct WheelEnergyResults {
   WheelEnergyStudyOptions options;
   std::vector<std::string> surfaces;  ///< sim::kOmniWheelSurfaces
   int unknown_surface = sim::kOmniWheelUnknownSurface;
-  SurfaceDatabase database;           ///< every surface, fitted on the model trials
+  SurfaceDatabase database;  ///< every surface, fitted on the model trials
   std::size_t model_samples = 0, test_samples = 0;
 
   /// Surface models: MAPE (%) on the test trials of the published harmonic model, the DCT's 3
@@ -197,7 +197,7 @@ struct WheelEnergyResults {
   /// Identification: direction order chosen on the known surfaces; MAPE (%) of the model identified
   /// on the unknown surface against its full same-session sweep, per width x number of directions.
   std::vector<double> direction_order_deg;
-  std::vector<std::vector<double>> identification_mape;  ///< [width][directions - 3], mean over test trials
+  std::vector<std::vector<double>> identification_mape;        ///< [width][directions - 3], mean over test trials
   std::vector<std::vector<double>> identification_mape_known;  ///< the same on the known surfaces (mean)
   /// The floor: the model fitted on the whole same-session sweep (every direction and speed), MAPE
   /// against that sweep's own direction means (what the three-term model cannot express).

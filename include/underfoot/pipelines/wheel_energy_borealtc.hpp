@@ -35,12 +35,11 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/expected.hpp"
 #include "underfoot/eval/metrics.hpp"
@@ -91,9 +90,9 @@ double SpeedBinnedResidualStd(const SpeedPolynomialModel& model, std::span<const
 
 /// One pro_XX.csv as read (native 6.5 Hz samples, no resampling).
 struct BorealRun {
-  std::string name;    ///< "CLASS/XX"
-  std::string folder;  ///< the class folder
-  std::string id;      ///< XX
+  std::string name;         ///< "CLASS/XX"
+  std::string folder;       ///< the class folder
+  std::string id;           ///< XX
   std::int32_t label = -1;  ///< class index; -1 for the MIXED run (per-sample labels)
   std::vector<double> time, cur_l, cur_r, vel_l, vel_r;
   /// Per sample class index from a `terrain` column (-1 = empty cell or a class not modelled);
@@ -128,7 +127,7 @@ struct BorealEnergyOptions {
   std::vector<std::size_t> degrees = {1, 2, 3, 4};
   /// Memory coefficients a besides 1 (no memory, always evaluated).
   std::vector<double> memory_coefficients = {0.3, 0.1, 0.03, 0.01};
-  double nominal_current = 10.0;   ///< I_n, A: a scale of K_e only
+  double nominal_current = 10.0;  ///< I_n, A: a scale of K_e only
   /// K_e over the last N samples (1 = per sample; 7 = 1.08 s at 6.5 Hz), candidates.
   std::vector<std::size_t> energy_windows = {1, 7};
   double standstill_speed = 0.02;  ///< m/s, mean |w| of the sides (2.5 steps of the data's 1/127 m/s)
@@ -207,11 +206,11 @@ struct BorealEnergyResult {
   std::vector<std::string> classes;
   BorealEnergyOptions options;
   std::size_t runs = 0, samples = 0, standstill = 0;
-  std::vector<std::size_t> class_samples;  ///< classified samples per class
+  std::vector<std::size_t> class_samples;    ///< classified samples per class
   eval::ConfusionMatrix plain, with_memory;  ///< classified samples, grouped by run
-  double baseline_accuracy = 0.0;             ///< majority class of each fold's training samples
-  double largest_class_share = 0.0;           ///< the share of the largest class (a constant guess known in hindsight)
-  std::vector<double> memory_values;          ///< 1 and the candidates
+  double baseline_accuracy = 0.0;            ///< majority class of each fold's training samples
+  double largest_class_share = 0.0;          ///< the share of the largest class (a constant guess known in hindsight)
+  std::vector<double> memory_values;         ///< 1 and the candidates
   /// Outer-CV accuracy with a fixed a (the other choices still made per fold by the inner CV).
   std::vector<double> accuracy_by_memory;
   std::vector<BorealFoldResult> folds;

@@ -33,11 +33,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/core/motor_kalman.hpp"
 #include "underfoot/features/energy_coefficient.hpp"

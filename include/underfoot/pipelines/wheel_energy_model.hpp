@@ -33,11 +33,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/io/wheel_energy_csv.hpp"
 #include "underfoot/models/surface_membership.hpp"
@@ -193,11 +192,11 @@ struct WheelEnergyStreamOptions {
 
 struct WheelEnergyEvent {
   enum class Kind : std::uint8_t {
-    kRecognition,         ///< a decision over the window
-    kIdentifyStarted,     ///< !identify accepted: drive the plan
-    kIdentified,          ///< the surface was fitted and added
-    kIdentifyCancelled,   ///< !identify-cancel
-    kError,               ///< a refused command, a failed fit, a timeout
+    kRecognition,        ///< a decision over the window
+    kIdentifyStarted,    ///< !identify accepted: drive the plan
+    kIdentified,         ///< the surface was fitted and added
+    kIdentifyCancelled,  ///< !identify-cancel
+    kError,              ///< a refused command, a failed fit, a timeout
   };
   Kind kind = Kind::kRecognition;
   std::size_t line = 0;  ///< input line (1-based; 0 when fed frames directly)
@@ -220,9 +219,9 @@ struct WheelEnergyEvent {
   std::string surface;
   SurfaceEntry entry;  ///< kIdentified
   bool replaced = false;
-  double duration_s = 0;  ///< kIdentified: stream time from the command
+  double duration_s = 0;                           ///< kIdentified: stream time from the command
   std::vector<std::size_t> samples_per_direction;  ///< gathered, in plan order
-  std::string message;  ///< kError
+  std::string message;                             ///< kError
 };
 
 struct WheelEnergyLiveCounters {
@@ -294,7 +293,7 @@ class WheelEnergyRecognizer {
   double last_time_s_ = 0;
   // The window: ring of the last model_.window used samples.
   std::vector<double> ring_alpha_, ring_ke_, win_alpha_, win_ke_;
-  std::vector<int> ring_truth_;         // index into truth_names_, -1 for none
+  std::vector<int> ring_truth_;  // index into truth_names_, -1 for none
   std::vector<std::string> truth_names_;
   std::size_t ring_next_ = 0, ring_size_ = 0, since_decision_ = 0;
   bool decided_ = false;

@@ -10,8 +10,7 @@ namespace underfoot::sim {
 
 /// The five surfaces of the foot-force method, in this (label index) order.
 inline constexpr std::array<std::string_view, 5> kFootForceSurfaces = {
-    "soft_smooth_foam", "soft_rough_foam", "hard_smooth_wood", "soft_rough_carpet",
-    "soft_smooth_thin_carpet"};
+    "soft_smooth_foam", "soft_rough_foam", "hard_smooth_wood", "soft_rough_carpet", "soft_smooth_thin_carpet"};
 
 struct FootForceSimConfig {
   std::uint64_t seed = 1;
@@ -44,7 +43,6 @@ struct FootForceWalk {
 /// Simulates one walk of `strides` steady strides (plus the configured warm-up strides before them)
 /// on `surface` (0..4). Deterministic for a given (config.seed, surface, trial).
 /// Throws std::invalid_argument on an out-of-range surface, strides <= 0 or an invalid config.
-FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surface, int trial,
-                                    int strides);
+FootForceWalk SimulateFootForceWalk(const FootForceSimConfig& config, int surface, int trial, int strides);
 
 }  // namespace underfoot::sim

@@ -20,8 +20,8 @@ namespace underfoot::sim {
 
 /// The ten terrains of the impact-pad protocol, in this (label index) order.
 inline constexpr std::array<std::string_view, 10> kImpactPadTerrains = {
-    "wood_board",    "foam_mat",  "gravel",   "rug",             "metal_plate",
-    "concrete_block", "dry_mulch", "wet_mulch", "dry_poppy_seeds", "wet_poppy_seeds"};
+    "wood_board", "foam_mat",        "gravel",         "rug", "metal_plate", "concrete_block", "dry_mulch",
+    "wet_mulch",  "dry_poppy_seeds", "wet_poppy_seeds"};
 
 using core::kImpactPadCellsPerStrip;
 using core::kImpactPadHeelFirstCell;

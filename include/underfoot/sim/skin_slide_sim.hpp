@@ -22,8 +22,7 @@ namespace underfoot::sim {
 /// The five textures, in this (label index) order.
 inline constexpr std::array<std::string_view, 5> kSkinTextures = {"sand_paper", "glass", "sponge", "paper",
                                                                   "bubble_plastic"};
-inline constexpr int kSkinArms = 2, kSkinCellsPerArm = 7, kSkinCells = 14, kSkinAxes = 3,
-                     kSkinForceSensorsPerCell = 3;
+inline constexpr int kSkinArms = 2, kSkinCellsPerArm = 7, kSkinCells = 14, kSkinAxes = 3, kSkinForceSensorsPerCell = 3;
 /// The protocol's two weights (kg) and trials per behaviour per object.
 inline constexpr std::array<double, 2> kSkinWeightsKg = {0.5, 1.5};
 inline constexpr int kSkinTrials = 15;

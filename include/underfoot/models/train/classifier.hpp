@@ -1,10 +1,10 @@
 #pragma once
 /// One interface over the host-side classifiers (random forest, Gaussian naive Bayes, kNN, RBF
-/// SVM, MLP, multinomial logistic regression, decision tree, xgboost), for the pipeline/CLI edge where a recipe chooses the model (docs/models.md). Inference on
-/// the microcontroller uses the plain-data views directly (models/random_forest.hpp,
-/// models/gaussian_nb.hpp, models/knn.hpp; the SVM is host-only, through libsvm); this layer owns
-/// the arrays, fits them, and saves and loads them as the model file kind "classifier"
-/// (io/model_file.hpp) with a JSON payload whose "type" field names the model.
+/// SVM, MLP, multinomial logistic regression, decision tree, xgboost), for the pipeline/CLI edge where a recipe chooses
+/// the model (docs/models.md). Inference on the microcontroller uses the plain-data views directly
+/// (models/random_forest.hpp, models/gaussian_nb.hpp, models/knn.hpp; the SVM is host-only, through libsvm); this layer
+/// owns the arrays, fits them, and saves and loads them as the model file kind "classifier" (io/model_file.hpp) with a
+/// JSON payload whose "type" field names the model.
 ///
 /// Every model maps a row x of Dim() doubles to a label in 0..NumClasses()-1 and to class
 /// probabilities; Predict(x) == PredictProba(x, out) (the returned label). A class without training
@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
 #include <string>
@@ -21,8 +22,6 @@
 #include <utility>
 #include <variant>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "underfoot/models/train/decision_tree_train.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
@@ -62,8 +61,8 @@ struct KnnParams {
 };
 
 /// The model a recipe asks for, with its parameters.
-using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams, MlpParams, LogisticRegressionParams,
-                               DecisionTreeParams, XgboostParams>;
+using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams, MlpParams,
+                               LogisticRegressionParams, DecisionTreeParams, XgboostParams>;
 // The alternatives are in the order of kClassifierKinds: spec.index() names its kind.
 static_assert(std::variant_size_v<ModelSpec> == kClassifierKinds.size());
 

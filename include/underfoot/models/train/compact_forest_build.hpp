@@ -17,7 +17,7 @@ struct CompactForest {
   std::vector<CompactForestNode<std::int16_t>> nodes_i16;  ///< the same nodes, thresholds quantised
   std::vector<std::uint32_t> tree_offset;
   std::vector<std::int16_t> tree_root;
-  std::vector<float> quant_offset, quant_scale;  ///< per feature, for nodes_i16
+  std::vector<float> quant_offset, quant_scale;     ///< per feature, for nodes_i16
   std::size_t source_nodes = 0, source_leaves = 0;  ///< of the forest it was built from
 
   [[nodiscard]] CompactForestView<float> ViewF32() const {

@@ -52,7 +52,8 @@ RandomForestParams DecisionTreeForestParams(const DecisionTreeParams& params, st
 
 /// Grows the tree on row-major X (rows x dim); errors as TrainRandomForest.
 DecisionTreeModel TrainDecisionTree(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
-                                    std::span<const std::int32_t> y, std::size_t num_classes, const DecisionTreeParams& params = {});
+                                    std::span<const std::int32_t> y, std::size_t num_classes,
+                                    const DecisionTreeParams& params = {});
 
 /// The leaf x reaches (x[feature] compared in float: static_cast<float>(x[f]) <= threshold).
 std::size_t DecisionTreeLeaf(const RandomForestModel& tree, std::span<const double> x);

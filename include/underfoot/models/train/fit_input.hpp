@@ -19,7 +19,7 @@ void ValidateFitInput(std::string_view where, std::span<const double> X_row_majo
 /// population variance; a column whose variance is within the rounding bound of the two-pass
 /// algorithm (sklearn's _is_constant_feature) gets scale 1, and an exactly constant one its value
 /// as the mean, so that it standardises to exactly 0. Used by every standardising model.
-void ColumnStandardisation(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::size_t j, double& mean,
-                           double& scale);
+void ColumnStandardisation(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::size_t j,
+                           double& mean, double& scale);
 
 }  // namespace underfoot::models::train

@@ -40,22 +40,21 @@
 /// deterministic in (data, params, init).
 #include <cstddef>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace underfoot::models::train {
 
 enum class CovarianceType : std::uint8_t { kFull, kDiagonal };
 
 struct GaussianMixtureParams {
-  std::size_t n_components = 2;                 ///< >= 1 and <= rows
+  std::size_t n_components = 2;  ///< >= 1 and <= rows
   CovarianceType covariance = CovarianceType::kFull;
-  double reg_covar = 1e-6;                      ///< >= 0, added to the covariance diagonal, as sklearn
-  double tol = 1e-3;                            ///< >= 0, convergence on the change of the mean log-likelihood lower bound, as sklearn
-  int max_iter = 100;                           ///< >= 0; 0 returns the start (lower_bound = its mean log-likelihood)
-  int n_init = 1;                               ///< >= 1, best lower bound of n_init seeded k-means++ starts
+  double reg_covar = 1e-6;  ///< >= 0, added to the covariance diagonal, as sklearn
+  double tol = 1e-3;        ///< >= 0, convergence on the change of the mean log-likelihood lower bound, as sklearn
+  int max_iter = 100;       ///< >= 0; 0 returns the start (lower_bound = its mean log-likelihood)
+  int n_init = 1;           ///< >= 1, best lower bound of n_init seeded k-means++ starts
   std::uint64_t seed = 1;
   bool operator==(const GaussianMixtureParams&) const = default;
 };
@@ -98,7 +97,9 @@ struct GaussianMixtureModel {
 /// finite, >= 0 and sum to 1 within 1e-9; covariances (not precisions, unlike sklearn) must be
 /// symmetric positive definite and are used as given (no reg_covar). With all three given there is
 /// one start whatever n_init is (sklearn would repeat the identical start n_init times).
-struct GaussianMixtureInit { std::vector<double> weights, means, covariances; };
+struct GaussianMixtureInit {
+  std::vector<double> weights, means, covariances;
+};
 
 /// Fits the mixture to a row-major rows x dim matrix. Throws std::invalid_argument whose message
 /// starts with "FitGaussianMixture" and names the problem: rows or dim 0, X size != rows * dim, a

@@ -68,6 +68,7 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X_row_ma
 
 /// Writes num_classes probabilities (0 for classes without rows) and returns their argmax (ties
 /// to the smallest class). Allocation-free for up to 256 trained classes.
-std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& model, std::span<const double> x, std::span<double> out);
+std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& model, std::span<const double> x,
+                                            std::span<double> out);
 
 }  // namespace underfoot::models::train

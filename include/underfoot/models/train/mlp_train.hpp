@@ -108,7 +108,8 @@ MlpForwardCache MlpForward(const MlpNetwork& net, std::span<const double> x, std
 double MlpLoss(const MlpNetwork& net, const MlpForwardCache& cache, std::span<const std::int32_t> y, double alpha);
 
 /// Back-propagation of MlpLoss through `cache` (same masks): dL/dW_l, dL/db_l.
-MlpGradients MlpBackward(const MlpNetwork& net, const MlpForwardCache& cache, std::span<const std::int32_t> y, double alpha);
+MlpGradients MlpBackward(const MlpNetwork& net, const MlpForwardCache& cache, std::span<const std::int32_t> y,
+                         double alpha);
 
 /// One Adam update of every weight and bias [KB15, Algorithm 1]; increments state.t (a fresh
 /// state is sized on first use).
@@ -131,8 +132,9 @@ struct MlpModel {
 /// Trains on row-major X (rows x dim): ValidateFitInput, then epochs of shuffled minibatches,
 /// each MlpForward (with dropout) -> MlpBackward -> MlpAdamStep. Deterministic for a seed.
 /// progress: (epoch, epochs) after each epoch.
-MlpModel TrainMlp(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                  std::size_t num_classes, const MlpParams& params = {}, const FitProgress& progress = {});
+MlpModel TrainMlp(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                  std::span<const std::int32_t> y, std::size_t num_classes, const MlpParams& params = {},
+                  const FitProgress& progress = {});
 
 /// Writes num_classes probabilities into out and returns the argmax (ties to the smallest class).
 /// Allocation-free for nets whose layers have at most 256 units, else one allocation.

@@ -7,8 +7,8 @@
 ///
 /// Probabilities: the booster's margins (the summed leaf values in float, plus base_score) are
 /// read with in-place prediction (XGBoosterPredictFromDense over an __array_interface__ string
-/// and a per-thread proxy DMatrix: no DMatrix built per call) and turned into probabilities by a softmax in double, so they sum to 1 to
-/// rounding; python xgboost's predict_proba computes the same softmax in float (difference ~1e-7).
+/// and a per-thread proxy DMatrix: no DMatrix built per call) and turned into probabilities by a softmax in double, so
+/// they sum to 1 to rounding; python xgboost's predict_proba computes the same softmax in float (difference ~1e-7).
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -52,7 +52,8 @@ void ValidateXgboostParams(const char* where, const XgboostParams& params);
 
 /// The xgboost parameters as (name, value) strings, in the order they are set on the booster
 /// (objective, num_class, the params above, verbosity 0); for the python peer.
-std::vector<std::pair<std::string, std::string>> XgboostBoosterParams(const XgboostParams& params, std::size_t num_trained_classes);
+std::vector<std::pair<std::string, std::string>> XgboostBoosterParams(const XgboostParams& params,
+                                                                      std::size_t num_trained_classes);
 
 /// Owns one BoosterHandle (XGBoosterFree in the destructor). Predictions are const and may run
 /// concurrently (xgboost's in-place prediction is thread-safe; its output buffer is thread-local).
@@ -89,7 +90,8 @@ class XgboostBooster {
   /// DMatrix is built per call.
   void Margins(std::span<const double> x, std::span<float> out) const;
   /// Margins of many rows through a DMatrix (XGBoosterPredictFromDMatrix), rows x num_outputs.
-  [[nodiscard]] std::vector<float> MarginsBatch(std::span<const double> X_row_major, std::size_t rows, std::size_t dim) const;
+  [[nodiscard]] std::vector<float> MarginsBatch(std::span<const double> X_row_major, std::size_t rows,
+                                                std::size_t dim) const;
 
  private:
   XgboostBooster(void* handle, std::size_t num_outputs) : handle_(handle), num_outputs_(num_outputs) {}
@@ -110,8 +112,9 @@ struct XgboostModel {
 };
 
 /// Trains on row-major X (rows x dim); input checks as ValidateFitInput.
-XgboostModel TrainXgboost(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
-                          std::size_t num_classes, const XgboostParams& params = {}, const FitProgress& progress = {});
+XgboostModel TrainXgboost(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                          std::span<const std::int32_t> y, std::size_t num_classes, const XgboostParams& params = {},
+                          const FitProgress& progress = {});
 
 /// Writes num_classes probabilities (softmax in double of the margins; 0 for classes without rows)
 /// and returns their argmax (ties to the smallest class).
