@@ -75,6 +75,7 @@ set_target_properties(underfoot_xgboost PROPERTIES IMPORTED_LOCATION "${XGBOOST_
 add_library(underfoot_models_train STATIC
   src/models/knn_train.cpp
   src/models/fit_input.cpp
+  src/models/class_map.cpp
   src/models/random_forest_train.cpp
   src/models/gaussian_nb_train.cpp
   src/models/svm_train.cpp

@@ -56,7 +56,8 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/gaussian_mixture_test.cpp
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
-  models/model_registry_test.cpp)
+  models/model_registry_test.cpp
+  models/class_map_test.cpp)
 
 underfoot_layer_tests(io LINK underfoot_io underfoot_sim SOURCES
   io/model_file_test.cpp

@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <type_traits>
 #include <utility>
 
 #include "underfoot/models/train/fit_input.hpp"
@@ -53,11 +55,9 @@ std::size_t GetDim(const json& j, std::string_view type) {
   return dim;
 }
 
-std::size_t GetNumClasses(const json& j, std::string_view type) {
+std::size_t GetNumClasses(const json& j, std::string_view type, std::size_t max_classes) {
   const std::size_t k = GetSize(j, type, "num_classes");
-  if (k == 0 || k > kMaxClassifierClasses) {
-    Bad(type, fmt::format("field 'num_classes' = {} must be in 1..{}", k, kMaxClassifierClasses));
-  }
+  if (k == 0 || k > max_classes) Bad(type, fmt::format("field 'num_classes' = {} must be in 1..{}", k, max_classes));
   return k;
 }
 
@@ -75,6 +75,12 @@ bool GetBool(const json& j, std::string_view type, const char* name) {
   const json& v = Field(j, type, name);
   if (!v.is_boolean()) Bad(type, fmt::format("field '{}' must be true or false, found {}", name, v.dump()));
   return v.get<bool>();
+}
+
+std::string GetString(const json& j, std::string_view type, const char* name) {
+  const json& v = Field(j, type, name);
+  if (!v.is_string()) Bad(type, fmt::format("field '{}' must be a string", name));
+  return v.get<std::string>();
 }
 
 constexpr std::size_t kAnySize = std::numeric_limits<std::size_t>::max();
@@ -132,50 +138,317 @@ void CheckType(const json& j, std::string_view type) {
     Bad(type, fmt::format("field 'type' is {}, expected \"{}\"", t.dump(), type));
 }
 
-// The node arrays of a forest payload (random_forest, decision_tree), every index checked.
-RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::size_t num_trees) {
-  RandomForestModel m;
-  m.dim = GetDim(j, kType);
-  m.num_classes = GetNumClasses(j, kType);
-  m.tree_roots = GetInts<std::uint32_t>(j, kType, "tree_roots", kAnySize);
-  const auto feature = GetInts<std::int32_t>(j, kType, "feature", kAnySize);
-  const std::size_t n = feature.size();
-  const auto threshold = GetDoubles(j, kType, "threshold", n);
-  const auto left = GetInts<std::int32_t>(j, kType, "left", n);
-  const auto right = GetInts<std::int32_t>(j, kType, "right", n);
-  const auto value = GetInts<std::int32_t>(j, kType, "value", n);
-  m.feature_importances = GetDoubles(j, kType, "feature_importances", m.dim);
-  if (m.tree_roots.empty()) Bad(kType, "field 'tree_roots' is empty (no trees)");
-  if (m.tree_roots.size() != num_trees) {
-    Bad(kType,
-        fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), num_trees));
+// "classes": ascending class indices in 0..num_classes-1, at least one.
+std::vector<std::int32_t> GetTrainedClasses(const json& j, std::string_view type, std::size_t num_classes) {
+  auto classes = GetInts<std::int32_t>(j, type, "classes", kAnySize);
+  if (classes.empty() || classes.size() > num_classes) {
+    Bad(type, fmt::format("field 'classes' has {} classes, expected 1..num_classes = {}", classes.size(), num_classes));
   }
-  if (m.tree_roots[0] != 0) Bad(kType, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    if (classes[c] < 0 || static_cast<std::size_t>(classes[c]) >= num_classes) {
+      Bad(type, fmt::format("classes[{}] = {} is not a class in 0..{}", c, classes[c], num_classes - 1));
+    }
+    if (c > 0 && classes[c] <= classes[c - 1]) {
+      Bad(type, fmt::format("classes[{}] = {}: the trained classes must increase (classes[{}] = {})", c, classes[c],
+                            c - 1, classes[c - 1]));
+    }
+  }
+  return classes;
+}
+
+void GetStandardisation(const json& j, std::string_view type, bool standardize, std::size_t dim,
+                        std::vector<double>& mean, std::vector<double>& scale) {
+  mean = GetDoubles(j, type, "mean", standardize ? dim : 0);
+  scale = GetDoubles(j, type, "scale", standardize ? dim : 0);
+  for (std::size_t i = 0; i < scale.size(); ++i) {
+    if (!(scale[i] > 0.0)) Bad(type, fmt::format("scale[{}] = {} must be > 0", i, scale[i]));
+  }
+}
+
+template <class F>
+void ParamsCheck(std::string_view type, F&& validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    Bad(type, e.what());
+  }
+}
+
+// ---- Parameters: one table per model
+//
+// A model's parameters are the fields of its payload's "params" object, in the order the loader
+// reads and checks them: ParamsJson writes them, ReadParams reads them (and runs the trainer's own
+// check of the parameters where the model has one), both from the table.
+
+template <class P, class T>
+struct Param {
+  const char* name;
+  T P::*member;
+};
+
+template <class P, class... T>
+struct ParamTable {
+  void (*validate)(const char* where, const P& params);  // the trainer's check, run on load too; or nullptr
+  std::tuple<Param<P, T>...> fields;
+};
+
+template <class P, class... T>
+constexpr ParamTable<P, T...> Table(std::type_identity_t<void (*)(const char*, const P&)> validate,
+                                    Param<P, T>... fields) {
+  return {validate, {fields...}};
+}
+
+constexpr auto ParamTableOf(const RandomForestParams& /*params*/) {
+  using P = RandomForestParams;
+  return Table(nullptr, Param{"num_trees", &P::num_trees}, Param{"max_depth", &P::max_depth},
+               Param{"min_samples_split", &P::min_samples_split}, Param{"min_samples_leaf", &P::min_samples_leaf},
+               Param{"max_features", &P::max_features}, Param{"bootstrap", &P::bootstrap}, Param{"seed", &P::seed},
+               Param{"threads", &P::threads}, Param{"max_bins", &P::max_bins});
+}
+constexpr auto ParamTableOf(const GaussianNbParams& /*params*/) {
+  return Table(nullptr, Param{"var_smoothing", &GaussianNbParams::var_smoothing});
+}
+constexpr auto ParamTableOf(const KnnParams& /*params*/) {
+  return Table(nullptr, Param{"k", &KnnParams::k}, Param{"standardize", &KnnParams::standardize});
+}
+constexpr auto ParamTableOf(const SvmParams& /*params*/) {
+  using P = SvmParams;
+  return Table(ValidateSvmParams, Param{"C", &P::C}, Param{"gamma", &P::gamma}, Param{"standardize", &P::standardize},
+               Param{"probability", &P::probability}, Param{"cache_mb", &P::cache_mb},
+               Param{"tolerance", &P::tolerance}, Param{"seed", &P::seed});
+}
+constexpr auto ParamTableOf(const MlpParams& /*params*/) {
+  using P = MlpParams;
+  return Table(ValidateMlpParams, Param{"hidden", &P::hidden}, Param{"dropout", &P::dropout},
+               Param{"learning_rate", &P::learning_rate}, Param{"beta1", &P::beta1}, Param{"beta2", &P::beta2},
+               Param{"epsilon", &P::epsilon}, Param{"alpha", &P::alpha}, Param{"batch_size", &P::batch_size},
+               Param{"epochs", &P::epochs}, Param{"standardize", &P::standardize}, Param{"seed", &P::seed});
+}
+constexpr auto ParamTableOf(const LogisticRegressionParams& /*params*/) {
+  using P = LogisticRegressionParams;
+  return Table(ValidateLogisticRegressionParams, Param{"C", &P::C}, Param{"tolerance", &P::tolerance},
+               Param{"max_iter", &P::max_iter}, Param{"standardize", &P::standardize});
+}
+constexpr auto ParamTableOf(const DecisionTreeParams& /*params*/) {
+  using P = DecisionTreeParams;
+  return Table(nullptr, Param{"max_depth", &P::max_depth}, Param{"min_samples_split", &P::min_samples_split},
+               Param{"min_samples_leaf", &P::min_samples_leaf}, Param{"max_bins", &P::max_bins},
+               Param{"seed", &P::seed});
+}
+constexpr auto ParamTableOf(const XgboostParams& /*params*/) {
+  using P = XgboostParams;
+  return Table(ValidateXgboostParams, Param{"num_rounds", &P::num_rounds}, Param{"max_depth", &P::max_depth},
+               Param{"eta", &P::eta}, Param{"subsample", &P::subsample}, Param{"colsample", &P::colsample},
+               Param{"min_child_weight", &P::min_child_weight}, Param{"lambda", &P::lambda}, Param{"seed", &P::seed},
+               Param{"nthread", &P::nthread}, Param{"tree_method", &P::tree_method});
+}
+
+template <class P>
+json ParamsJson(const P& params) {
+  json j = json::object();
+  std::apply([&](const auto&... field) { ((j[field.name] = params.*field.member), ...); }, ParamTableOf(params).fields);
+  return j;
+}
+
+// One parameter, read by its type.
+template <class T>
+void GetParam(const json& j, std::string_view type, const char* name, T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    v = GetBool(j, type, name);
+  } else if constexpr (std::is_same_v<T, double>) {
+    v = GetDouble(j, type, name);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    v = GetString(j, type, name);
+  } else if constexpr (std::is_same_v<T, std::vector<std::size_t>>) {  // layer sizes, each < 2^32
+    const auto units = GetInts<std::uint32_t>(j, type, name, kAnySize);
+    v.assign(units.begin(), units.end());
+  } else {
+    static_assert(std::is_unsigned_v<T>, "a parameter type without a reader");
+    v = static_cast<T>(GetUnsigned(j, type, name));
+  }
+}
+
+template <class P>
+void ReadParams(const json& payload, std::string_view type, P& params) {
+  const json& j = Field(payload, type, "params");
+  const auto table = ParamTableOf(params);
+  std::apply([&](const auto&... field) { (GetParam(j, type, field.name, params.*field.member), ...); }, table.fields);
+  if (table.validate != nullptr) ParamsCheck(type, [&] { table.validate("field 'params'", params); });
+}
+
+// ---- Payloads: the fields of each model, stated once
+//
+// A model's payload is one function template, PayloadFields(io, model, params), that goes through
+// its fields in the order the loader reads and checks them. PayloadWriter runs it to write the
+// payload (ToJson), PayloadReader to read it back (FromJson), so the two cannot drift apart; the
+// checks only a loaded payload needs stand under `if constexpr (Io::kReads)`.
+
+// What a PayloadFields function gets: the model and parameters to write (const), or to fill.
+template <class Io, class T>
+using Data = std::conditional_t<Io::kReads, T, const T>;
+
+class PayloadWriter {
+ public:
+  static constexpr bool kReads = false;
+
+  explicit PayloadWriter(std::string_view type) { j_["type"] = std::string(type); }
+  [[nodiscard]] json Take() && { return std::move(j_); }
+
+  // A field (the length the reader expects of an array is not written).
+  template <class T>
+  void Field(const char* name, T&& value, std::size_t /*length*/ = kAnySize) {
+    j_[name] = std::forward<T>(value);
+  }
+  template <class P>
+  void Params(const P& params) {
+    j_["params"] = ParamsJson(params);
+  }
+  void Shape(std::size_t dim, std::size_t num_classes, std::size_t /*max_classes*/ = kMaxClassifierClasses) {
+    j_["dim"] = dim;
+    j_["num_classes"] = num_classes;
+  }
+  void Standardisation(const std::vector<double>& mean, const std::vector<double>& scale, bool /*standardize*/,
+                       std::size_t /*dim*/) {
+    j_["mean"] = mean;
+    j_["scale"] = scale;
+  }
+  void Classes(const std::vector<std::int32_t>& classes, std::size_t /*num_classes*/) { j_["classes"] = classes; }
+  void Constant(const char* name, const char* value) { j_[name] = value; }
+
+ private:
+  json j_;
+};
+
+class PayloadReader {
+ public:
+  static constexpr bool kReads = true;
+
+  PayloadReader(const json& payload, std::string_view type) : j_(payload), type_(type) { CheckType(j_, type_); }
+  [[nodiscard]] const json& payload() const { return j_; }
+  [[nodiscard]] std::string_view type() const { return type_; }
+  [[noreturn]] void Fail(const std::string& message) const { Bad(type_, message); }
+
+  void Field(const char* name, double& value) const { value = GetDouble(j_, type_, name); }
+  void Field(const char* name, std::size_t& value) const { value = GetSize(j_, type_, name); }
+  // An array of `length` values (kAnySize: any length).
+  template <class T>
+  void Field(const char* name, std::vector<T>& values, std::size_t length) const {
+    if constexpr (std::is_same_v<T, double>) {
+      values = GetDoubles(j_, type_, name, length);
+    } else {
+      values = GetInts<T>(j_, type_, name, length);
+    }
+  }
+  template <class P>
+  void Params(P& params) const {
+    ReadParams(j_, type_, params);
+  }
+  // "dim" in 1..kMaxClassifierDim and "num_classes" in 1..max_classes.
+  void Shape(std::size_t& dim, std::size_t& num_classes, std::size_t max_classes = kMaxClassifierClasses) const {
+    dim = GetDim(j_, type_);
+    num_classes = GetNumClasses(j_, type_, max_classes);
+  }
+  // "mean" and "scale" (dim values each with standardisation, scales > 0, none without).
+  void Standardisation(std::vector<double>& mean, std::vector<double>& scale, bool standardize, std::size_t dim) const {
+    GetStandardisation(j_, type_, standardize, dim, mean, scale);
+  }
+  // "classes": the trained classes, ascending in 0..num_classes-1.
+  void Classes(std::vector<std::int32_t>& classes, std::size_t num_classes) const {
+    classes = GetTrainedClasses(j_, type_, num_classes);
+  }
+  // A string field that must be `value`.
+  void Constant(const char* name, const char* value) const {
+    const std::string found = GetString(j_, type_, name);
+    if (found != value) Fail(fmt::format("field '{}' = \"{}\", expected \"{}\"", name, found, value));
+  }
+
+ private:
+  const json& j_;
+  std::string_view type_;
+};
+
+// Every payload starts with its type and parameters.
+template <class Model, class P>
+json WritePayload(std::string_view type, const Model& model, const P& params) {
+  PayloadWriter io(type);
+  io.Params(params);
+  PayloadFields(io, model, params);
+  return std::move(io).Take();
+}
+
+template <class Model, class P>
+void ReadPayload(const json& payload, std::string_view type, Model& model, P& params) {
+  PayloadReader io(payload, type);
+  io.Params(params);
+  PayloadFields(io, model, params);
+}
+
+// ---- The payload of each model
+
+// The nodes of a forest payload (random_forest, decision_tree), one array per ForestNode member,
+// with its shape; reading checks every index.
+void ForestFields(PayloadWriter& io, const RandomForestModel& m, std::size_t /*num_trees*/) {
+  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(),
+       value = json::array();
+  for (const ForestNode& n : m.nodes) {
+    feature.push_back(n.feature);
+    threshold.push_back(n.threshold);
+    left.push_back(n.left);
+    right.push_back(n.right);
+    value.push_back(n.value);
+  }
+  io.Shape(m.dim, m.num_classes);
+  io.Field("tree_roots", m.tree_roots);
+  io.Field("feature", std::move(feature));
+  io.Field("threshold", std::move(threshold));
+  io.Field("left", std::move(left));
+  io.Field("right", std::move(right));
+  io.Field("value", std::move(value));
+  io.Field("feature_importances", m.feature_importances);
+}
+
+void ForestFields(PayloadReader& io, RandomForestModel& m, std::size_t num_trees) {
+  const json& j = io.payload();
+  const std::string_view type = io.type();
+  io.Shape(m.dim, m.num_classes);
+  m.tree_roots = GetInts<std::uint32_t>(j, type, "tree_roots", kAnySize);
+  const auto feature = GetInts<std::int32_t>(j, type, "feature", kAnySize);
+  const std::size_t n = feature.size();
+  const auto threshold = GetDoubles(j, type, "threshold", n);
+  const auto left = GetInts<std::int32_t>(j, type, "left", n);
+  const auto right = GetInts<std::int32_t>(j, type, "right", n);
+  const auto value = GetInts<std::int32_t>(j, type, "value", n);
+  m.feature_importances = GetDoubles(j, type, "feature_importances", m.dim);
+  if (m.tree_roots.empty()) Bad(type, "field 'tree_roots' is empty (no trees)");
+  if (m.tree_roots.size() != num_trees) {
+    Bad(type, fmt::format("field 'tree_roots' has {} trees, params.num_trees says {}", m.tree_roots.size(), num_trees));
+  }
+  if (m.tree_roots[0] != 0) Bad(type, fmt::format("tree_roots[0] = {} must be 0", m.tree_roots[0]));
   m.nodes.resize(n);
   for (std::size_t t = 0; t < m.tree_roots.size(); ++t) {
     const std::size_t begin = m.tree_roots[t];
     const std::size_t end = t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : n;
     if (end <= begin || end > n) {
-      Bad(kType, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes",
-                             t + 1 < m.tree_roots.size() ? t + 1 : t,
-                             t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
+      Bad(type, fmt::format("tree_roots[{}] = {}: tree roots must increase and stay below the {} nodes",
+                            t + 1 < m.tree_roots.size() ? t + 1 : t,
+                            t + 1 < m.tree_roots.size() ? m.tree_roots[t + 1] : m.tree_roots[t], n));
     }
     for (std::size_t i = begin; i < end; ++i) {
       if (value[i] < 0 || static_cast<std::size_t>(value[i]) >= m.num_classes) {
-        Bad(kType, fmt::format("value[{}] = {} is not a class in 0..{}", i, value[i], m.num_classes - 1));
+        Bad(type, fmt::format("value[{}] = {} is not a class in 0..{}", i, value[i], m.num_classes - 1));
       }
       if (feature[i] < 0) {
         if (feature[i] != kForestLeaf || left[i] != -1 || right[i] != -1) {
-          Bad(kType, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i,
-                                 feature[i], left[i], right[i]));
+          Bad(type, fmt::format("node {}: a leaf must have feature, left and right = -1 (found {}, {}, {})", i,
+                                feature[i], left[i], right[i]));
         }
       } else {
         if (static_cast<std::size_t>(feature[i]) >= m.dim) {
-          Bad(kType, fmt::format("feature[{}] = {} is not a feature in 0..{}", i, feature[i], m.dim - 1));
+          Bad(type, fmt::format("feature[{}] = {} is not a feature in 0..{}", i, feature[i], m.dim - 1));
         }
         for (const auto& [name, child] : {std::pair{"left", left[i]}, std::pair{"right", right[i]}}) {
           if (child <= static_cast<std::int64_t>(i) || static_cast<std::size_t>(child) >= end) {
-            Bad(kType,
+            Bad(type,
                 fmt::format("{}[{}] = {}: a child must come after its parent and inside its tree {} (nodes {}..{})",
                             name, i, child, t, begin, end - 1));
           }
@@ -184,61 +457,225 @@ RandomForestModel ParseForestNodes(const json& j, std::string_view kType, std::s
       m.nodes[i] = ForestNode{threshold[i], feature[i], left[i], right[i], value[i]};
     }
   }
-  if (!ValidateForest(m.View()).has_value()) Bad(kType, ValidateForest(m.View()).error().message);
-  return m;
+  if (!ValidateForest(m.View()).has_value()) Bad(type, ValidateForest(m.View()).error().message);
 }
 
-// The parameters of each model as its payload's "params" object (and ModelSpecParams).
-json ParamsJson(const RandomForestParams& p) {
-  return json{{"num_trees", p.num_trees},
-              {"max_depth", p.max_depth},
-              {"min_samples_split", p.min_samples_split},
-              {"min_samples_leaf", p.min_samples_leaf},
-              {"max_features", p.max_features},
-              {"bootstrap", p.bootstrap},
-              {"seed", p.seed},
-              {"threads", p.threads},
-              {"max_bins", p.max_bins}};
+template <class Io>
+void PayloadFields(Io& io, Data<Io, RandomForestModel>& m, Data<Io, RandomForestParams>& p) {
+  ForestFields(io, m, p.num_trees);
 }
-json ParamsJson(const GaussianNbParams& p) { return json{{"var_smoothing", p.var_smoothing}}; }
-json ParamsJson(const KnnParams& p) { return json{{"k", p.k}, {"standardize", p.standardize}}; }
-json ParamsJson(const SvmParams& p) {
-  return json{{"C", p.C},
-              {"gamma", p.gamma},
-              {"standardize", p.standardize},
-              {"probability", p.probability},
-              {"cache_mb", p.cache_mb},
-              {"tolerance", p.tolerance},
-              {"seed", p.seed}};
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, GaussianNbModel>& m, Data<Io, GaussianNbParams>& /*params*/) {
+  Data<Io, std::size_t> k = m.num_classes();  // prior.size(): a loaded payload gives it before prior
+  io.Shape(m.dim, k);
+  io.Field("prior", m.prior, k);
+  io.Field("mean", m.mean, k * m.dim);
+  io.Field("var", m.var, k * m.dim);
+  if constexpr (Io::kReads) {
+    double total = 0.0;
+    for (std::size_t c = 0; c < k; ++c) {
+      if (!(m.prior[c] >= 0.0 && m.prior[c] <= 1.0))
+        io.Fail(fmt::format("prior[{}] = {} is not in [0, 1]", c, m.prior[c]));
+      total += m.prior[c];
+    }
+    if (!(std::abs(total - 1.0) <= 1e-9)) io.Fail(fmt::format("the priors sum to {}, not 1", total));
+    for (std::size_t i = 0; i < m.var.size(); ++i) {
+      if (!(m.var[i] > 0.0)) io.Fail(fmt::format("var[{}] = {} must be > 0", i, m.var[i]));
+    }
+  }
 }
-json ParamsJson(const MlpParams& p) {
-  return json{{"hidden", p.hidden},
-              {"dropout", p.dropout},
-              {"learning_rate", p.learning_rate},
-              {"beta1", p.beta1},
-              {"beta2", p.beta2},
-              {"epsilon", p.epsilon},
-              {"alpha", p.alpha},
-              {"batch_size", p.batch_size},
-              {"epochs", p.epochs},
-              {"standardize", p.standardize},
-              {"seed", p.seed}};
+
+// kNN keeps its training rows as a LabelledSet and its standardisation beside it: the payload's
+// pieces are passed one by one (FromJson builds the set from them).
+template <class Io>
+void KnnFields(Io& io, Data<Io, KnnParams>& p, Data<Io, std::size_t>& dim, Data<Io, std::size_t>& num_classes,
+               Data<Io, std::vector<std::int32_t>>& labels, Data<Io, std::vector<double>>& features,
+               Data<Io, std::vector<double>>& mean, Data<Io, std::vector<double>>& scale) {
+  io.Params(p);
+  io.Shape(dim, num_classes, kMaxClasses);
+  io.Field("labels", labels, kAnySize);
+  const std::size_t rows = labels.size();
+  if constexpr (Io::kReads) {
+    if (rows == 0) io.Fail("field 'labels' is empty (no training rows)");
+    if (p.k < 1 || p.k > kMaxK || p.k > rows)
+      io.Fail(fmt::format("params.k = {} must be in 1..min({}, rows = {})", p.k, kMaxK, rows));
+  }
+  io.Field("features", features, rows * dim);
+  io.Standardisation(mean, scale, p.standardize, dim);
 }
-json ParamsJson(const LogisticRegressionParams& p) {
-  return json{{"C", p.C}, {"tolerance", p.tolerance}, {"max_iter", p.max_iter}, {"standardize", p.standardize}};
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, SvmModel>& m, Data<Io, SvmParams>& p) {
+  io.Shape(m.dim, m.num_classes);
+  io.Field("kernel_gamma", m.kernel_gamma);
+  if constexpr (Io::kReads) {
+    if (!(m.kernel_gamma > 0.0) || !std::isfinite(m.kernel_gamma))
+      io.Fail(fmt::format("field 'kernel_gamma' = {} must be > 0", m.kernel_gamma));
+    if (p.gamma > 0.0 && m.kernel_gamma != p.gamma) {
+      io.Fail(fmt::format("field 'kernel_gamma' = {} differs from params.gamma = {}", m.kernel_gamma, p.gamma));
+    }
+  }
+  io.Standardisation(m.mean, m.scale, p.standardize, m.dim);
+  io.Field("label", m.label, kAnySize);
+  const std::size_t k = m.label.size();
+  if constexpr (Io::kReads) {
+    if (k == 0 || k > m.num_classes)
+      io.Fail(fmt::format("field 'label' has {} classes, expected 1..num_classes = {}", k, m.num_classes));
+    for (std::size_t c = 0; c < k; ++c) {
+      if (m.label[c] < 0 || static_cast<std::size_t>(m.label[c]) >= m.num_classes) {
+        io.Fail(fmt::format("label[{}] = {} is not a class in 0..{}", c, m.label[c], m.num_classes - 1));
+      }
+      if (c > 0 && m.label[c] <= m.label[c - 1]) {
+        io.Fail(fmt::format("label[{}] = {}: the trained classes must increase (label[{}] = {})", c, m.label[c], c - 1,
+                            m.label[c - 1]));
+      }
+    }
+  }
+  io.Field("n_sv", m.n_sv, k);
+  std::size_t l = 0;  // support vectors
+  for (const std::int32_t n : m.n_sv) l += static_cast<std::size_t>(n);
+  if constexpr (Io::kReads) {
+    for (std::size_t c = 0; c < k; ++c) {
+      // Every class of a pair has a support vector (y^T a = 0 with a != 0), so every trained class has one.
+      const std::int32_t least = k >= 2 ? 1 : 0;
+      if (m.n_sv[c] < least || (k == 1 && m.n_sv[c] != 0)) {
+        io.Fail(fmt::format("n_sv[{}] = {} must be {}", c, m.n_sv[c],
+                            k == 1 ? "0 (a model of one class has no support vectors)" : ">= 1"));
+      }
+    }
+    constexpr auto kIntMax = static_cast<std::size_t>(std::numeric_limits<int>::max());
+    if (l > kIntMax) io.Fail(fmt::format("field 'n_sv' sums to {} support vectors, more than {}", l, kIntMax));
+  }
+  const std::size_t pairs = m.NumPairs();
+  io.Field("support_vectors", m.support_vectors, l * m.dim);
+  io.Field("sv_coef", m.sv_coef, (k - 1) * l);
+  if constexpr (Io::kReads) {
+    for (std::size_t i = 0; i < m.sv_coef.size(); ++i) {
+      // The solver clips every a_t to [0, C], and sv_coef = y_t a_t.
+      if (std::abs(m.sv_coef[i]) > p.C)
+        io.Fail(fmt::format("sv_coef[{}] = {} exceeds C = {} in magnitude", i, m.sv_coef[i], p.C));
+    }
+  }
+  io.Field("rho", m.rho, pairs);
+  io.Field("prob_a", m.prob_a, p.probability ? pairs : 0);
+  io.Field("prob_b", m.prob_b, p.probability ? pairs : 0);
 }
-json ParamsJson(const DecisionTreeParams& p) {
-  return json{{"max_depth", p.max_depth},
-              {"min_samples_split", p.min_samples_split},
-              {"min_samples_leaf", p.min_samples_leaf},
-              {"max_bins", p.max_bins},
-              {"seed", p.seed}};
+
+// The network of an MLP payload: "sizes" (dim, params.hidden, the trained classes; empty for one
+// trained class), "weights" and "biases" (one array per layer).
+void NetworkFields(PayloadWriter& io, const MlpModel& m, const MlpParams& /*params*/) {
+  io.Field("sizes", m.net.sizes);
+  io.Field("weights", m.net.weights);
+  io.Field("biases", m.net.biases);
 }
-json ParamsJson(const XgboostParams& p) {
-  return json{{"num_rounds", p.num_rounds},  {"max_depth", p.max_depth}, {"eta", p.eta},
-              {"subsample", p.subsample},    {"colsample", p.colsample}, {"min_child_weight", p.min_child_weight},
-              {"lambda", p.lambda},          {"seed", p.seed},           {"nthread", p.nthread},
-              {"tree_method", p.tree_method}};
+
+void NetworkFields(PayloadReader& io, MlpModel& m, const MlpParams& params) {
+  const json& j = io.payload();
+  const std::string_view type = io.type();
+  const auto sizes = GetInts<std::uint32_t>(j, type, "sizes", m.classes.size() == 1 ? 0 : params.hidden.size() + 2);
+  if (m.classes.size() > 1) {
+    std::vector<std::size_t> expected{m.dim};
+    expected.insert(expected.end(), params.hidden.begin(), params.hidden.end());
+    expected.push_back(m.classes.size());
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      if (sizes[l] != expected[l])
+        Bad(type, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
+    }
+    m.net.sizes = expected;
+  }
+  // Each layer's arrays are checked against its sizes before they are copied (GetDoubles compares
+  // the array's length first), so a size the payload does not back is refused, never allocated.
+  const std::size_t layers = m.net.sizes.empty() ? 0 : m.net.sizes.size() - 1;
+  const json& weights = GetArray(j, type, "weights", layers);
+  const json& biases = GetArray(j, type, "biases", layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    const std::string wname = fmt::format("weights[{}]", l), bname = fmt::format("biases[{}]", l);
+    const json wrap{{wname, weights[l]}, {bname, biases[l]}};
+    m.net.weights.push_back(GetDoubles(wrap, type, wname.c_str(), m.net.sizes[l] * m.net.sizes[l + 1]));
+    m.net.biases.push_back(GetDoubles(wrap, type, bname.c_str(), m.net.sizes[l + 1]));
+  }
+}
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, MlpModel>& m, Data<Io, MlpParams>& p) {
+  io.Shape(m.dim, m.num_classes);
+  io.Standardisation(m.mean, m.scale, p.standardize, m.dim);
+  io.Classes(m.classes, m.num_classes);
+  io.Field("final_loss", m.final_loss);
+  NetworkFields(io, m, p);
+}
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, LogisticRegressionModel>& m, Data<Io, LogisticRegressionParams>& p) {
+  io.Shape(m.dim, m.num_classes);
+  io.Standardisation(m.mean, m.scale, p.standardize, m.dim);
+  io.Classes(m.classes, m.num_classes);
+  const std::size_t k = m.classes.size() == 1 ? 0 : m.classes.size();  // rows of coef
+  io.Field("coef", m.coef, k * m.dim);
+  io.Field("intercept", m.intercept, k);
+  io.Field("iterations", m.iterations);
+  io.Field("gradient_max", m.gradient_max);
+}
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, DecisionTreeModel>& m, Data<Io, DecisionTreeParams>& /*params*/) {
+  ForestFields(io, m.tree, 1);
+  const std::size_t k = m.tree.num_classes;
+  io.Field("leaf_proba", m.leaf_proba, m.tree.nodes.size() * k);
+  if constexpr (Io::kReads) {
+    for (std::size_t i = 0; i < m.tree.nodes.size(); ++i) {
+      if (!m.tree.nodes[i].IsLeaf()) continue;
+      double sum = 0.0;
+      std::size_t best = 0;
+      for (std::size_t c = 0; c < k; ++c) {
+        const double v = m.leaf_proba[i * k + c];
+        if (!(v >= 0.0 && v <= 1.0)) io.Fail(fmt::format("leaf_proba[{}] = {} is not in [0, 1]", i * k + c, v));
+        sum += v;
+        if (v > m.leaf_proba[i * k + best]) best = c;
+      }
+      if (!(std::abs(sum - 1.0) <= 1e-9)) io.Fail(fmt::format("leaf_proba of node {} sums to {}, not 1", i, sum));
+      if (static_cast<std::int32_t>(best) != m.tree.nodes[i].value) {
+        io.Fail(fmt::format("leaf_proba of node {}: its largest class {} is not the leaf's value[{}] = {}", i, best, i,
+                            m.tree.nodes[i].value));
+      }
+    }
+  }
+}
+
+// The booster of an xgboost payload: its UBJSON bytes in base64 (empty for one trained class);
+// reading loads it and checks it against the payload.
+void BoosterField(PayloadWriter& io, const XgboostModel& m, const XgboostParams& /*params*/) {
+  io.Field("booster", Base64Encode(m.ubj));
+}
+
+void BoosterField(PayloadReader& io, XgboostModel& m, const XgboostParams& params) {
+  const std::string text = GetString(io.payload(), io.type(), "booster");
+  if (m.classes.size() == 1) {
+    if (!text.empty()) io.Fail("field 'booster' must be empty for a model of one trained class");
+    return;
+  }
+  try {
+    m.ubj = Base64Decode(text);
+    m.booster = XgboostBooster::Load(m.ubj, m.classes.size());
+  } catch (const std::exception& e) {
+    io.Fail(fmt::format("field 'booster' is not a valid xgboost model: {}", e.what()));
+  }
+  if (m.booster.NumFeatures() != m.dim) {
+    io.Fail(fmt::format("field 'booster' has {} features, field 'dim' says {}", m.booster.NumFeatures(), m.dim));
+  }
+  if (m.booster.BoostedRounds() != params.num_rounds) {
+    io.Fail(fmt::format("field 'booster' has {} rounds, params.num_rounds says {}", m.booster.BoostedRounds(),
+                        params.num_rounds));
+  }
+}
+
+template <class Io>
+void PayloadFields(Io& io, Data<Io, XgboostModel>& m, Data<Io, XgboostParams>& p) {
+  io.Shape(m.dim, m.num_classes);
+  io.Classes(m.classes, m.num_classes);
+  io.Constant("booster_format", "ubj");
+  BoosterField(io, m, p);
 }
 
 }  // namespace
@@ -277,47 +714,11 @@ std::int32_t RandomForestClassifier::PredictProba(std::span<const double> x, std
   return ForestPredictProba(model_.View(), x, out);
 }
 
-json RandomForestClassifier::ToJson() const {
-  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(),
-       value = json::array();
-  for (const ForestNode& n : model_.nodes) {
-    feature.push_back(n.feature);
-    threshold.push_back(n.threshold);
-    left.push_back(n.left);
-    right.push_back(n.right);
-    value.push_back(n.value);
-  }
-  return json{{"type", "random_forest"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes},
-              {"params", ParamsJson(params_)},
-              {"tree_roots", model_.tree_roots},
-              {"feature", std::move(feature)},
-              {"threshold", std::move(threshold)},
-              {"left", std::move(left)},
-              {"right", std::move(right)},
-              {"value", std::move(value)},
-              {"feature_importances", model_.feature_importances}};
-}
+json RandomForestClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<RandomForestClassifier> RandomForestClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "random_forest";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  RandomForestParams params;
-  params.num_trees = GetSize(p, kType, "num_trees");
-  params.max_depth = GetSize(p, kType, "max_depth");
-  params.min_samples_split = GetSize(p, kType, "min_samples_split");
-  params.min_samples_leaf = GetSize(p, kType, "min_samples_leaf");
-  params.max_features = GetSize(p, kType, "max_features");
-  params.bootstrap = GetBool(p, kType, "bootstrap");
-  params.seed = GetUnsigned(p, kType, "seed");
-  params.threads = GetSize(p, kType, "threads");
-  params.max_bins = GetSize(p, kType, "max_bins");
-
-  RandomForestModel m = ParseForestNodes(j, kType, params.num_trees);
-  auto c = std::make_unique<RandomForestClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<RandomForestClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
@@ -334,39 +735,11 @@ std::int32_t GaussianNbClassifier::PredictProba(std::span<const double> x, std::
   return GaussianNbPredictProba(model_.View(), x, out);
 }
 
-json GaussianNbClassifier::ToJson() const {
-  return json{{"type", "gaussian_nb"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes()},
-              {"params", ParamsJson(params_)},
-              {"prior", model_.prior},
-              {"mean", model_.mean},
-              {"var", model_.var}};
-}
+json GaussianNbClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "gaussian_nb";
-  CheckType(j, kType);
-  GaussianNbParams params;
-  params.var_smoothing = GetDouble(Field(j, kType, "params"), kType, "var_smoothing");
-  GaussianNbModel m;
-  m.dim = GetDim(j, kType);
-  const std::size_t k = GetNumClasses(j, kType);
-  m.prior = GetDoubles(j, kType, "prior", k);
-  m.mean = GetDoubles(j, kType, "mean", k * m.dim);
-  m.var = GetDoubles(j, kType, "var", k * m.dim);
-  double total = 0.0;
-  for (std::size_t c = 0; c < k; ++c) {
-    if (!(m.prior[c] >= 0.0 && m.prior[c] <= 1.0))
-      Bad(kType, fmt::format("prior[{}] = {} is not in [0, 1]", c, m.prior[c]));
-    total += m.prior[c];
-  }
-  if (!(std::abs(total - 1.0) <= 1e-9)) Bad(kType, fmt::format("the priors sum to {}, not 1", total));
-  for (std::size_t i = 0; i < m.var.size(); ++i) {
-    if (!(m.var[i] > 0.0)) Bad(kType, fmt::format("var[{}] = {} must be > 0", i, m.var[i]));
-  }
-  auto c = std::make_unique<GaussianNbClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<GaussianNbClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
@@ -421,38 +794,22 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
 }
 
 json KnnClassifier::ToJson() const {
-  return json{
-      {"type", "knn"}, {"dim", set_.dim()}, {"num_classes", set_.num_classes()}, {"params", ParamsJson(params_)},
-      {"mean", mean_}, {"scale", scale_},   {"features", set_.features()},       {"labels", set_.labels()}};
+  PayloadWriter io(Kind());
+  KnnFields(io, params_, set_.dim(), set_.num_classes(), set_.labels(), set_.features(), mean_, scale_);
+  return std::move(io).Take();
 }
 
 std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "knn";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  KnnParams params;
-  params.k = GetSize(p, kType, "k");
-  params.standardize = GetBool(p, kType, "standardize");
-  const std::size_t dim = GetDim(j, kType);
-  const std::size_t k = GetSize(j, kType, "num_classes");
-  if (k == 0 || k > kMaxClasses) Bad(kType, fmt::format("field 'num_classes' = {} must be in 1..{}", k, kMaxClasses));
-  const auto labels = GetInts<std::int32_t>(j, kType, "labels", kAnySize);
-  const std::size_t rows = labels.size();
-  if (rows == 0) Bad(kType, "field 'labels' is empty (no training rows)");
-  if (params.k < 1 || params.k > kMaxK || params.k > rows) {
-    Bad(kType, fmt::format("params.k = {} must be in 1..min({}, rows = {})", params.k, kMaxK, rows));
-  }
-  const auto features = GetDoubles(j, kType, "features", rows * dim);
-  auto c = std::make_unique<KnnClassifier>(params);
-  c->mean_ = GetDoubles(j, kType, "mean", params.standardize ? dim : 0);
-  c->scale_ = GetDoubles(j, kType, "scale", params.standardize ? dim : 0);
-  for (std::size_t i = 0; i < c->scale_.size(); ++i) {
-    if (!(c->scale_[i] > 0.0)) Bad(kType, fmt::format("scale[{}] = {} must be > 0", i, c->scale_[i]));
-  }
+  auto c = std::make_unique<KnnClassifier>();
+  PayloadReader io(j, c->Kind());
+  std::size_t dim = 0, k = 0;
+  std::vector<std::int32_t> labels;
+  std::vector<double> features;
+  KnnFields(io, c->params_, dim, k, labels, features, c->mean_, c->scale_);
   LabelledSet set(dim, k);
-  for (std::size_t r = 0; r < rows; ++r) {
+  for (std::size_t r = 0; r < labels.size(); ++r) {
     if (labels[r] < 0 || static_cast<std::size_t>(labels[r]) >= k) {
-      Bad(kType, fmt::format("labels[{}] = {} is not a class in 0..{}", r, labels[r], k - 1));
+      io.Fail(fmt::format("labels[{}] = {} is not a class in 0..{}", r, labels[r], k - 1));
     }
     set.Add(std::span<const double>(features.data() + r * dim, dim), labels[r]);
   }
@@ -496,145 +853,14 @@ std::int32_t SvmClassifier::VotePredict(std::span<const double> x) const {
   return predictor_.Vote(x);
 }
 
-json SvmClassifier::ToJson() const {
-  return json{{"type", "svm"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes},
-              {"params", ParamsJson(params_)},
-              {"kernel_gamma", model_.kernel_gamma},
-              {"mean", model_.mean},
-              {"scale", model_.scale},
-              {"label", model_.label},
-              {"n_sv", model_.n_sv},
-              {"support_vectors", model_.support_vectors},
-              {"sv_coef", model_.sv_coef},
-              {"rho", model_.rho},
-              {"prob_a", model_.prob_a},
-              {"prob_b", model_.prob_b}};
-}
+json SvmClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<SvmClassifier> SvmClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "svm";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  SvmParams params;
-  params.C = GetDouble(p, kType, "C");
-  params.gamma = GetDouble(p, kType, "gamma");
-  params.standardize = GetBool(p, kType, "standardize");
-  params.probability = GetBool(p, kType, "probability");
-  params.cache_mb = GetDouble(p, kType, "cache_mb");
-  params.tolerance = GetDouble(p, kType, "tolerance");
-  params.seed = GetUnsigned(p, kType, "seed");
-  try {
-    ValidateSvmParams("field 'params'", params);
-  } catch (const std::invalid_argument& e) {
-    Bad(kType, e.what());
-  }
-
-  constexpr auto kIntMax = static_cast<std::size_t>(std::numeric_limits<int>::max());
-  SvmModel m;
-  m.dim = GetDim(j, kType);
-  m.num_classes = GetNumClasses(j, kType);
-  m.kernel_gamma = GetDouble(j, kType, "kernel_gamma");
-  if (!(m.kernel_gamma > 0.0) || !std::isfinite(m.kernel_gamma))
-    Bad(kType, fmt::format("field 'kernel_gamma' = {} must be > 0", m.kernel_gamma));
-  if (params.gamma > 0.0 && m.kernel_gamma != params.gamma) {
-    Bad(kType, fmt::format("field 'kernel_gamma' = {} differs from params.gamma = {}", m.kernel_gamma, params.gamma));
-  }
-  m.mean = GetDoubles(j, kType, "mean", params.standardize ? m.dim : 0);
-  m.scale = GetDoubles(j, kType, "scale", params.standardize ? m.dim : 0);
-  for (std::size_t i = 0; i < m.scale.size(); ++i) {
-    if (!(m.scale[i] > 0.0)) Bad(kType, fmt::format("scale[{}] = {} must be > 0", i, m.scale[i]));
-  }
-  m.label = GetInts<std::int32_t>(j, kType, "label", kAnySize);
-  const std::size_t k = m.label.size();
-  if (k == 0 || k > m.num_classes)
-    Bad(kType, fmt::format("field 'label' has {} classes, expected 1..num_classes = {}", k, m.num_classes));
-  for (std::size_t c = 0; c < k; ++c) {
-    if (m.label[c] < 0 || static_cast<std::size_t>(m.label[c]) >= m.num_classes) {
-      Bad(kType, fmt::format("label[{}] = {} is not a class in 0..{}", c, m.label[c], m.num_classes - 1));
-    }
-    if (c > 0 && m.label[c] <= m.label[c - 1]) {
-      Bad(kType, fmt::format("label[{}] = {}: the trained classes must increase (label[{}] = {})", c, m.label[c], c - 1,
-                             m.label[c - 1]));
-    }
-  }
-  m.n_sv = GetInts<std::int32_t>(j, kType, "n_sv", k);
-  std::size_t l = 0;
-  for (std::size_t c = 0; c < k; ++c) {
-    // Every class of a pair has a support vector (y^T a = 0 with a != 0), so every trained class has one.
-    const std::int32_t least = k >= 2 ? 1 : 0;
-    if (m.n_sv[c] < least || (k == 1 && m.n_sv[c] != 0)) {
-      Bad(kType, fmt::format("n_sv[{}] = {} must be {}", c, m.n_sv[c],
-                             k == 1 ? "0 (a model of one class has no support vectors)" : ">= 1"));
-    }
-    l += static_cast<std::size_t>(m.n_sv[c]);
-  }
-  if (l > kIntMax) Bad(kType, fmt::format("field 'n_sv' sums to {} support vectors, more than {}", l, kIntMax));
-  const std::size_t pairs = m.NumPairs();
-  m.support_vectors = GetDoubles(j, kType, "support_vectors", l * m.dim);
-  m.sv_coef = GetDoubles(j, kType, "sv_coef", (k - 1) * l);
-  for (std::size_t i = 0; i < m.sv_coef.size(); ++i) {
-    // The solver clips every a_t to [0, C], and sv_coef = y_t a_t.
-    if (std::abs(m.sv_coef[i]) > params.C)
-      Bad(kType, fmt::format("sv_coef[{}] = {} exceeds C = {} in magnitude", i, m.sv_coef[i], params.C));
-  }
-  m.rho = GetDoubles(j, kType, "rho", pairs);
-  m.prob_a = GetDoubles(j, kType, "prob_a", params.probability ? pairs : 0);
-  m.prob_b = GetDoubles(j, kType, "prob_b", params.probability ? pairs : 0);
-  auto c = std::make_unique<SvmClassifier>(params);
-  c->predictor_ = SvmPredictor(m);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<SvmClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
+  c->predictor_ = SvmPredictor(c->model_);
   return c;
 }
-
-// ---- Shared by the models that keep only the classes with training rows
-
-namespace {
-
-// "classes": ascending class indices in 0..num_classes-1, at least one.
-std::vector<std::int32_t> GetTrainedClasses(const json& j, std::string_view type, std::size_t num_classes) {
-  auto classes = GetInts<std::int32_t>(j, type, "classes", kAnySize);
-  if (classes.empty() || classes.size() > num_classes) {
-    Bad(type, fmt::format("field 'classes' has {} classes, expected 1..num_classes = {}", classes.size(), num_classes));
-  }
-  for (std::size_t c = 0; c < classes.size(); ++c) {
-    if (classes[c] < 0 || static_cast<std::size_t>(classes[c]) >= num_classes) {
-      Bad(type, fmt::format("classes[{}] = {} is not a class in 0..{}", c, classes[c], num_classes - 1));
-    }
-    if (c > 0 && classes[c] <= classes[c - 1]) {
-      Bad(type, fmt::format("classes[{}] = {}: the trained classes must increase (classes[{}] = {})", c, classes[c],
-                            c - 1, classes[c - 1]));
-    }
-  }
-  return classes;
-}
-
-void GetStandardisation(const json& j, std::string_view type, bool standardize, std::size_t dim,
-                        std::vector<double>& mean, std::vector<double>& scale) {
-  mean = GetDoubles(j, type, "mean", standardize ? dim : 0);
-  scale = GetDoubles(j, type, "scale", standardize ? dim : 0);
-  for (std::size_t i = 0; i < scale.size(); ++i) {
-    if (!(scale[i] > 0.0)) Bad(type, fmt::format("scale[{}] = {} must be > 0", i, scale[i]));
-  }
-}
-
-std::string GetString(const json& j, std::string_view type, const char* name) {
-  const json& v = Field(j, type, name);
-  if (!v.is_string()) Bad(type, fmt::format("field '{}' must be a string", name));
-  return v.get<std::string>();
-}
-
-template <class F>
-void ParamsCheck(std::string_view type, F&& validate) {
-  try {
-    validate();
-  } catch (const std::invalid_argument& e) {
-    Bad(type, e.what());
-  }
-}
-
-}  // namespace
 
 // ---- MLP
 
@@ -648,73 +874,11 @@ std::int32_t MlpClassifier::PredictProba(std::span<const double> x, std::span<do
   return MlpPredictProba(model_, x, out);
 }
 
-json MlpClassifier::ToJson() const {
-  json weights = json::array(), biases = json::array();
-  for (std::size_t l = 0; l < model_.net.NumLayers(); ++l) {
-    weights.push_back(model_.net.weights[l]);
-    biases.push_back(model_.net.biases[l]);
-  }
-  return json{{"type", "mlp"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes},
-              {"params", ParamsJson(params_)},
-              {"mean", model_.mean},
-              {"scale", model_.scale},
-              {"classes", model_.classes},
-              {"sizes", model_.net.sizes},
-              {"weights", std::move(weights)},
-              {"biases", std::move(biases)},
-              {"final_loss", model_.final_loss}};
-}
+json MlpClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<MlpClassifier> MlpClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "mlp";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  MlpParams params;
-  const auto hidden = GetInts<std::uint32_t>(p, kType, "hidden", kAnySize);
-  params.hidden.assign(hidden.begin(), hidden.end());
-  params.dropout = GetDouble(p, kType, "dropout");
-  params.learning_rate = GetDouble(p, kType, "learning_rate");
-  params.beta1 = GetDouble(p, kType, "beta1");
-  params.beta2 = GetDouble(p, kType, "beta2");
-  params.epsilon = GetDouble(p, kType, "epsilon");
-  params.alpha = GetDouble(p, kType, "alpha");
-  params.batch_size = GetSize(p, kType, "batch_size");
-  params.epochs = GetSize(p, kType, "epochs");
-  params.standardize = GetBool(p, kType, "standardize");
-  params.seed = GetUnsigned(p, kType, "seed");
-  ParamsCheck(kType, [&] { ValidateMlpParams("field 'params'", params); });
-  MlpModel m;
-  m.dim = GetDim(j, kType);
-  m.num_classes = GetNumClasses(j, kType);
-  GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
-  m.classes = GetTrainedClasses(j, kType, m.num_classes);
-  m.final_loss = GetDouble(j, kType, "final_loss");
-  const auto sizes = GetInts<std::uint32_t>(j, kType, "sizes", m.classes.size() == 1 ? 0 : params.hidden.size() + 2);
-  if (m.classes.size() > 1) {
-    std::vector<std::size_t> expected{m.dim};
-    expected.insert(expected.end(), params.hidden.begin(), params.hidden.end());
-    expected.push_back(m.classes.size());
-    for (std::size_t l = 0; l < sizes.size(); ++l) {
-      if (sizes[l] != expected[l])
-        Bad(kType, fmt::format("sizes[{}] = {}, expected {} (dim, params.hidden, classes)", l, sizes[l], expected[l]));
-    }
-    m.net.sizes = expected;
-  }
-  // Each layer's arrays are checked against its sizes before they are copied (GetDoubles compares
-  // the array's length first), so a size the payload does not back is refused, never allocated.
-  const std::size_t layers = m.net.sizes.empty() ? 0 : m.net.sizes.size() - 1;
-  const json& weights = GetArray(j, kType, "weights", layers);
-  const json& biases = GetArray(j, kType, "biases", layers);
-  for (std::size_t l = 0; l < layers; ++l) {
-    const std::string wname = fmt::format("weights[{}]", l), bname = fmt::format("biases[{}]", l);
-    const json wrap{{wname, weights[l]}, {bname, biases[l]}};
-    m.net.weights.push_back(GetDoubles(wrap, kType, wname.c_str(), m.net.sizes[l] * m.net.sizes[l + 1]));
-    m.net.biases.push_back(GetDoubles(wrap, kType, bname.c_str(), m.net.sizes[l + 1]));
-  }
-  auto c = std::make_unique<MlpClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<MlpClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
@@ -731,42 +895,11 @@ std::int32_t LogisticRegressionClassifier::PredictProba(std::span<const double> 
   return LogisticRegressionPredictProba(model_, x, out);
 }
 
-json LogisticRegressionClassifier::ToJson() const {
-  return json{{"type", "logistic_regression"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes},
-              {"params", ParamsJson(params_)},
-              {"mean", model_.mean},
-              {"scale", model_.scale},
-              {"classes", model_.classes},
-              {"coef", model_.coef},
-              {"intercept", model_.intercept},
-              {"iterations", model_.iterations},
-              {"gradient_max", model_.gradient_max}};
-}
+json LogisticRegressionClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<LogisticRegressionClassifier> LogisticRegressionClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "logistic_regression";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  LogisticRegressionParams params;
-  params.C = GetDouble(p, kType, "C");
-  params.tolerance = GetDouble(p, kType, "tolerance");
-  params.max_iter = GetSize(p, kType, "max_iter");
-  params.standardize = GetBool(p, kType, "standardize");
-  ParamsCheck(kType, [&] { ValidateLogisticRegressionParams("field 'params'", params); });
-  LogisticRegressionModel m;
-  m.dim = GetDim(j, kType);
-  m.num_classes = GetNumClasses(j, kType);
-  GetStandardisation(j, kType, params.standardize, m.dim, m.mean, m.scale);
-  m.classes = GetTrainedClasses(j, kType, m.num_classes);
-  const std::size_t k = m.classes.size() == 1 ? 0 : m.classes.size();
-  m.coef = GetDoubles(j, kType, "coef", k * m.dim);
-  m.intercept = GetDoubles(j, kType, "intercept", k);
-  m.iterations = GetSize(j, kType, "iterations");
-  m.gradient_max = GetDouble(j, kType, "gradient_max");
-  auto c = std::make_unique<LogisticRegressionClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<LogisticRegressionClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
@@ -783,62 +916,11 @@ std::int32_t DecisionTreeClassifier::PredictProba(std::span<const double> x, std
   return DecisionTreePredictProba(model_, x, out);
 }
 
-json DecisionTreeClassifier::ToJson() const {
-  json feature = json::array(), threshold = json::array(), left = json::array(), right = json::array(),
-       value = json::array();
-  for (const ForestNode& n : model_.tree.nodes) {
-    feature.push_back(n.feature);
-    threshold.push_back(n.threshold);
-    left.push_back(n.left);
-    right.push_back(n.right);
-    value.push_back(n.value);
-  }
-  return json{{"type", "decision_tree"},
-              {"dim", model_.tree.dim},
-              {"num_classes", model_.tree.num_classes},
-              {"params", ParamsJson(params_)},
-              {"tree_roots", model_.tree.tree_roots},
-              {"feature", std::move(feature)},
-              {"threshold", std::move(threshold)},
-              {"left", std::move(left)},
-              {"right", std::move(right)},
-              {"value", std::move(value)},
-              {"feature_importances", model_.tree.feature_importances},
-              {"leaf_proba", model_.leaf_proba}};
-}
+json DecisionTreeClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<DecisionTreeClassifier> DecisionTreeClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "decision_tree";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  DecisionTreeParams params;
-  params.max_depth = GetSize(p, kType, "max_depth");
-  params.min_samples_split = GetSize(p, kType, "min_samples_split");
-  params.min_samples_leaf = GetSize(p, kType, "min_samples_leaf");
-  params.max_bins = GetSize(p, kType, "max_bins");
-  params.seed = GetUnsigned(p, kType, "seed");
-  DecisionTreeModel m;
-  m.tree = ParseForestNodes(j, kType, 1);
-  const std::size_t k = m.tree.num_classes;
-  m.leaf_proba = GetDoubles(j, kType, "leaf_proba", m.tree.nodes.size() * k);
-  for (std::size_t i = 0; i < m.tree.nodes.size(); ++i) {
-    if (!m.tree.nodes[i].IsLeaf()) continue;
-    double sum = 0.0;
-    std::size_t best = 0;
-    for (std::size_t c = 0; c < k; ++c) {
-      const double v = m.leaf_proba[i * k + c];
-      if (!(v >= 0.0 && v <= 1.0)) Bad(kType, fmt::format("leaf_proba[{}] = {} is not in [0, 1]", i * k + c, v));
-      sum += v;
-      if (v > m.leaf_proba[i * k + best]) best = c;
-    }
-    if (!(std::abs(sum - 1.0) <= 1e-9)) Bad(kType, fmt::format("leaf_proba of node {} sums to {}, not 1", i, sum));
-    if (static_cast<std::int32_t>(best) != m.tree.nodes[i].value) {
-      Bad(kType, fmt::format("leaf_proba of node {}: its largest class {} is not the leaf's value[{}] = {}", i, best, i,
-                             m.tree.nodes[i].value));
-    }
-  }
-  auto c = std::make_unique<DecisionTreeClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<DecisionTreeClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
@@ -854,94 +936,44 @@ std::int32_t XgboostClassifier::PredictProba(std::span<const double> x, std::spa
   return XgboostPredictProba(model_, x, out);
 }
 
-json XgboostClassifier::ToJson() const {
-  return json{{"type", "xgboost"},
-              {"dim", model_.dim},
-              {"num_classes", model_.num_classes},
-              {"params", ParamsJson(params_)},
-              {"classes", model_.classes},
-              {"booster_format", "ubj"},
-              {"booster", Base64Encode(model_.ubj)}};
-}
+json XgboostClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
 std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
-  constexpr std::string_view kType = "xgboost";
-  CheckType(j, kType);
-  const json& p = Field(j, kType, "params");
-  XgboostParams params;
-  params.num_rounds = GetSize(p, kType, "num_rounds");
-  params.max_depth = GetSize(p, kType, "max_depth");
-  params.eta = GetDouble(p, kType, "eta");
-  params.subsample = GetDouble(p, kType, "subsample");
-  params.colsample = GetDouble(p, kType, "colsample");
-  params.min_child_weight = GetDouble(p, kType, "min_child_weight");
-  params.lambda = GetDouble(p, kType, "lambda");
-  params.seed = GetUnsigned(p, kType, "seed");
-  params.nthread = GetSize(p, kType, "nthread");
-  params.tree_method = GetString(p, kType, "tree_method");
-  ParamsCheck(kType, [&] { ValidateXgboostParams("field 'params'", params); });
-  XgboostModel m;
-  m.dim = GetDim(j, kType);
-  m.num_classes = GetNumClasses(j, kType);
-  m.classes = GetTrainedClasses(j, kType, m.num_classes);
-  const std::string format = GetString(j, kType, "booster_format");
-  if (format != "ubj") Bad(kType, fmt::format("field 'booster_format' = \"{}\", expected \"ubj\"", format));
-  const std::string text = GetString(j, kType, "booster");
-  if (m.classes.size() == 1) {
-    if (!text.empty()) Bad(kType, "field 'booster' must be empty for a model of one trained class");
-  } else {
-    try {
-      m.ubj = Base64Decode(text);
-      m.booster = XgboostBooster::Load(m.ubj, m.classes.size());
-    } catch (const std::exception& e) {
-      Bad(kType, fmt::format("field 'booster' is not a valid xgboost model: {}", e.what()));
-    }
-    if (m.booster.NumFeatures() != m.dim) {
-      Bad(kType, fmt::format("field 'booster' has {} features, field 'dim' says {}", m.booster.NumFeatures(), m.dim));
-    }
-    if (m.booster.BoostedRounds() != params.num_rounds) {
-      Bad(kType, fmt::format("field 'booster' has {} rounds, params.num_rounds says {}", m.booster.BoostedRounds(),
-                             params.num_rounds));
-    }
-  }
-  auto c = std::make_unique<XgboostClassifier>(params);
-  c->model_ = std::move(m);
+  auto c = std::make_unique<XgboostClassifier>();
+  ReadPayload(j, c->Kind(), c->model_, c->params_);
   return c;
 }
 
 // ---- Factory, serialisation
 
-nlohmann::json ModelSpecParams(const ModelSpec& spec) {
-  return std::visit([](const auto& p) { return ParamsJson(p); }, spec);
-}
-
-std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
-  return std::visit(
-      [](const auto& params) -> std::unique_ptr<Classifier> {
-        using P = std::decay_t<decltype(params)>;
-        if constexpr (std::is_same_v<P, RandomForestParams>) {
-          return std::make_unique<RandomForestClassifier>(params);
-        } else if constexpr (std::is_same_v<P, GaussianNbParams>) {
-          return std::make_unique<GaussianNbClassifier>(params);
-        } else if constexpr (std::is_same_v<P, KnnParams>) {
-          return std::make_unique<KnnClassifier>(params);
-        } else if constexpr (std::is_same_v<P, SvmParams>) {
-          return std::make_unique<SvmClassifier>(params);
-        } else if constexpr (std::is_same_v<P, MlpParams>) {
-          return std::make_unique<MlpClassifier>(params);
-        } else if constexpr (std::is_same_v<P, LogisticRegressionParams>) {
-          return std::make_unique<LogisticRegressionClassifier>(params);
-        } else if constexpr (std::is_same_v<P, DecisionTreeParams>) {
-          return std::make_unique<DecisionTreeClassifier>(params);
-        } else {
-          static_assert(std::is_same_v<P, XgboostParams>, "a ModelSpec alternative without a classifier");
-          return std::make_unique<XgboostClassifier>(params);
-        }
-      },
-      spec);
-}
-
 namespace {
+
+// The classifier of each ModelSpec alternative, in the order of kClassifierKinds.
+using Classifiers = std::tuple<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier,
+                               MlpClassifier, LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
+
+template <std::size_t... I>
+constexpr bool MadeFromTheirSpecs(std::index_sequence<I...> /*alternatives*/) {
+  return (
+      std::is_constructible_v<std::tuple_element_t<I, Classifiers>, const std::variant_alternative_t<I, ModelSpec>&> &&
+      ...);
+}
+static_assert(std::tuple_size_v<Classifiers> == std::variant_size_v<ModelSpec> &&
+                  MadeFromTheirSpecs(std::make_index_sequence<std::variant_size_v<ModelSpec>>{}),
+              "Classifiers and ModelSpec list the kinds in different orders");
+
+template <class P, std::size_t I = 0>
+constexpr std::size_t SpecIndex() {
+  if constexpr (std::is_same_v<std::variant_alternative_t<I, ModelSpec>, P>) {
+    return I;
+  } else {
+    return SpecIndex<P, I + 1>();
+  }
+}
+
+// The classifier made from the parameters P.
+template <class P>
+using ClassifierOf = std::tuple_element_t<SpecIndex<P>(), Classifiers>;
 
 template <std::size_t... I>
 ModelSpec DefaultSpecAt(std::size_t i, std::index_sequence<I...> /*alternatives*/) {
@@ -951,6 +983,18 @@ ModelSpec DefaultSpecAt(std::size_t i, std::index_sequence<I...> /*alternatives*
 }
 
 }  // namespace
+
+nlohmann::json ModelSpecParams(const ModelSpec& spec) {
+  return std::visit([](const auto& p) { return ParamsJson(p); }, spec);
+}
+
+std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec) {
+  return std::visit(
+      [](const auto& params) -> std::unique_ptr<Classifier> {
+        return std::make_unique<ClassifierOf<std::decay_t<decltype(params)>>>(params);
+      },
+      spec);
+}
 
 std::optional<ModelSpec> DefaultModelSpec(std::string_view kind) {
   for (std::size_t i = 0; i < kClassifierKinds.size(); ++i) {
@@ -964,15 +1008,14 @@ std::unique_ptr<Classifier> ClassifierFromJson(const json& payload) {
   const json& type = Field(payload, "classifier", "type");
   if (!type.is_string()) Bad("classifier", fmt::format("field 'type' must be a string, found {}", type.dump()));
   const auto t = type.get<std::string>();
-  if (t == "random_forest") return RandomForestClassifier::FromJson(payload);
-  if (t == "gaussian_nb") return GaussianNbClassifier::FromJson(payload);
-  if (t == "knn") return KnnClassifier::FromJson(payload);
-  if (t == "svm") return SvmClassifier::FromJson(payload);
-  if (t == "mlp") return MlpClassifier::FromJson(payload);
-  if (t == "logistic_regression") return LogisticRegressionClassifier::FromJson(payload);
-  if (t == "decision_tree") return DecisionTreeClassifier::FromJson(payload);
-  if (t == "xgboost") return XgboostClassifier::FromJson(payload);
-  Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of {}", t, fmt::join(kClassifierKinds, ", ")));
+  const std::optional<ModelSpec> kind = DefaultModelSpec(t);
+  if (!kind)
+    Bad("classifier", fmt::format("field 'type' = \"{}\" is not one of {}", t, fmt::join(kClassifierKinds, ", ")));
+  return std::visit(
+      [&](const auto& params) -> std::unique_ptr<Classifier> {
+        return ClassifierOf<std::decay_t<decltype(params)>>::FromJson(payload);
+      },
+      *kind);
 }
 
 }  // namespace underfoot::models::train

@@ -7,15 +7,20 @@
 #include <array>
 #include <cmath>
 #include <deque>
-#include <limits>
 #include <stdexcept>
 
+#include "underfoot/models/train/class_map.hpp"
 #include "underfoot/models/train/fit_input.hpp"
 
 namespace underfoot::models::train {
 namespace {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The softmax of a prediction as this model has always computed it: the maximum of the scores from
+// -infinity, the predicted class the largest exponential (class_map.hpp, SoftmaxVariant).
+constexpr SoftmaxVariant kLogisticRegressionSoftmax{SoftmaxVariant::MaxFrom::kMinusInfinity,
+                                                    SoftmaxVariant::ArgmaxOf::kExponentials};
 
 /// G(theta) and its gradient for theta = [W (K x d, row-major), b (K)] (see the header).
 class Objective {
@@ -80,16 +85,7 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X, std::
   ValidateFitInput(kWhere, X, rows, dim, y, num_classes);
   ValidateLogisticRegressionParams(kWhere, params);
   LogisticRegressionModel m;
-  m.dim = dim;
-  m.num_classes = num_classes;
-  std::vector<std::int32_t> unit_of(num_classes, -1);
-  for (const std::int32_t c : y) unit_of[static_cast<std::size_t>(c)] = 0;
-  for (std::size_t c = 0; c < num_classes; ++c) {
-    if (unit_of[c] == 0) {
-      unit_of[c] = static_cast<std::int32_t>(m.classes.size());
-      m.classes.push_back(static_cast<std::int32_t>(c));
-    }
-  }
+  const ClassMap map = StartTraining(m, dim, y, num_classes);
   if (params.standardize) {
     m.mean.resize(dim);
     m.scale.resize(dim);
@@ -106,7 +102,7 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X, std::
     }
   }
   std::vector<std::int32_t> unit(rows);
-  for (std::size_t i = 0; i < rows; ++i) unit[i] = unit_of[static_cast<std::size_t>(y[i])];
+  for (std::size_t i = 0; i < rows; ++i) unit[i] = map.Output(y[i]);
   const Objective f(z, unit, k, params.C);
 
   // L-BFGS (Nocedal & Wright, Algorithms 7.4 and 7.5) with a backtracking Armijo line search.
@@ -192,12 +188,8 @@ LogisticRegressionModel TrainLogisticRegression(std::span<const double> X, std::
 
 std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& m, std::span<const double> x,
                                             std::span<double> out) {
-  std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(m.num_classes), 0.0);
+  if (const auto only = StartPrediction(m.classes, m.num_classes, out)) return *only;
   const std::size_t k = m.classes.size();
-  if (k == 1) {
-    out[static_cast<std::size_t>(m.classes[0])] = 1.0;
-    return m.classes[0];
-  }
   std::array<double, 256> small{};
   std::vector<double> large;
   double* s = small.data();
@@ -205,25 +197,13 @@ std::int32_t LogisticRegressionPredictProba(const LogisticRegressionModel& m, st
     large.resize(k);
     s = large.data();
   }
-  double top = -std::numeric_limits<double>::infinity();
   for (std::size_t u = 0; u < k; ++u) {
     double v = m.intercept[u];
     const double* w = m.coef.data() + u * m.dim;
     for (std::size_t j = 0; j < m.dim; ++j) v += w[j] * (m.mean.empty() ? x[j] : (x[j] - m.mean[j]) / m.scale[j]);
     s[u] = v;
-    top = std::max(top, v);
   }
-  double sum = 0.0;
-  for (std::size_t u = 0; u < k; ++u) {
-    s[u] = std::exp(s[u] - top);
-    sum += s[u];
-  }
-  std::size_t best = 0;
-  for (std::size_t u = 0; u < k; ++u) {
-    out[static_cast<std::size_t>(m.classes[u])] = s[u] / sum;
-    if (s[u] > s[best]) best = u;
-  }
-  return m.classes[best];
+  return SoftmaxToClasses(m.classes, std::span<double>(s, k), kLogisticRegressionSoftmax, out);
 }
 
 }  // namespace underfoot::models::train

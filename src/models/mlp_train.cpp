@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 #include <numeric>
 #include <stdexcept>
 
+#include "underfoot/models/train/class_map.hpp"
 #include "underfoot/models/train/fit_input.hpp"
 
 namespace underfoot::models::train {
@@ -32,18 +32,9 @@ void Affine(const double* in, std::size_t rows, std::size_t n_in, const std::vec
   }
 }
 
-/// Softmax of one row in place, max-shifted for range: p_c = exp(z_c - max z) / sum_k exp(z_k - max z)
-/// [Bis06, eq. 4.104].
-void SoftmaxInPlace(double* z, std::size_t n) {
-  double top = z[0];
-  for (std::size_t c = 1; c < n; ++c) top = std::max(top, z[c]);
-  double sum = 0.0;
-  for (std::size_t c = 0; c < n; ++c) {
-    z[c] = std::exp(z[c] - top);
-    sum += z[c];
-  }
-  for (std::size_t c = 0; c < n; ++c) z[c] /= sum;
-}
+// The softmax of a prediction as this model has always computed it: the maximum of the outputs
+// from the first, the predicted class the largest probability (class_map.hpp, SoftmaxVariant).
+constexpr SoftmaxVariant kMlpSoftmax{SoftmaxVariant::MaxFrom::kFirstScore, SoftmaxVariant::ArgmaxOf::kProbabilities};
 
 MlpGradients ZerosLike(const MlpNetwork& net) {
   MlpGradients g;
@@ -126,7 +117,8 @@ MlpForwardCache MlpForward(const MlpNetwork& net, std::span<const double> x, std
       }
       c.masks.push_back(std::move(mask));
     } else {
-      for (std::size_t i = 0; i < batch; ++i) SoftmaxInPlace(a.data() + i * n_out, n_out);
+      /// Output: softmax of each row, max-shifted for range [Bis06, eq. 4.104] (class_map.hpp).
+      for (std::size_t i = 0; i < batch; ++i) SoftmaxInPlace(std::span<double>(a.data() + i * n_out, n_out));
     }
     c.activations.push_back(std::move(a));
   }
@@ -233,8 +225,7 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
   ValidateFitInput(kWhere, X, rows, dim, y, num_classes);
   ValidateMlpParams(kWhere, params);
   MlpModel m;
-  m.dim = dim;
-  m.num_classes = num_classes;
+  const ClassMap map = StartTraining(m, dim, y, num_classes);
   std::vector<double> z(X.begin(), X.end());
   if (params.standardize) {
     m.mean.resize(dim);
@@ -242,14 +233,6 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
     for (std::size_t j = 0; j < dim; ++j) ColumnStandardisation(X, rows, dim, j, m.mean[j], m.scale[j]);
     for (std::size_t i = 0; i < rows; ++i) {
       for (std::size_t j = 0; j < dim; ++j) z[i * dim + j] = (z[i * dim + j] - m.mean[j]) / m.scale[j];
-    }
-  }
-  std::vector<std::int32_t> unit_of(num_classes, -1);
-  for (const std::int32_t c : y) unit_of[static_cast<std::size_t>(c)] = 0;
-  for (std::size_t c = 0; c < num_classes; ++c) {
-    if (unit_of[c] == 0) {
-      unit_of[c] = static_cast<std::int32_t>(m.classes.size());
-      m.classes.push_back(static_cast<std::int32_t>(c));
     }
   }
   if (m.classes.size() == 1) {
@@ -275,7 +258,7 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
       for (std::size_t r = 0; r < nb; ++r) {
         const std::size_t i = order[start + r];
         std::copy_n(z.data() + i * dim, dim, xb.data() + r * dim);
-        yb[r] = unit_of[static_cast<std::size_t>(y[i])];
+        yb[r] = map.Output(y[i]);
       }
       const std::span<const std::int32_t> ys(yb.data(), nb);
       const MlpForwardCache cache =
@@ -303,11 +286,7 @@ MlpModel TrainMlp(std::span<const double> X, std::size_t rows, std::size_t dim, 
 }
 
 std::int32_t MlpPredictProba(const MlpModel& m, std::span<const double> x, std::span<double> out) {
-  std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(m.num_classes), 0.0);
-  if (m.classes.size() == 1) {
-    out[static_cast<std::size_t>(m.classes[0])] = 1.0;
-    return m.classes[0];
-  }
+  if (const auto only = StartPrediction(m.classes, m.num_classes, out)) return *only;
   const MlpNetwork& net = m.net;
   const std::size_t widest = *std::max_element(net.sizes.begin(), net.sizes.end());
   std::array<double, 2 * kStackUnits> stack{};
@@ -324,17 +303,10 @@ std::int32_t MlpPredictProba(const MlpModel& m, std::span<const double> x, std::
     Affine(a, 1, net.sizes[l], net.weights[l], net.biases[l], net.sizes[l + 1], b);
     if (l + 1 < net.NumLayers()) {
       for (std::size_t o = 0; o < net.sizes[l + 1]; ++o) b[o] = std::max(b[o], 0.0);
-    } else {
-      SoftmaxInPlace(b, net.sizes[l + 1]);
     }
     std::swap(a, b);
   }
-  std::size_t best = 0;
-  for (std::size_t u = 0; u < m.classes.size(); ++u) {
-    out[static_cast<std::size_t>(m.classes[u])] = a[u];
-    if (a[u] > a[best]) best = u;
-  }
-  return m.classes[best];
+  return SoftmaxToClasses(m.classes, std::span<double>(a, m.classes.size()), kMlpSoftmax, out);
 }
 
 }  // namespace underfoot::models::train

@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "underfoot/models/train/class_map.hpp"
 #include "underfoot/models/train/fit_input.hpp"
 #include "underfoot/models/train/xgboost_model_check.hpp"
 
@@ -50,6 +51,10 @@ DMatrixHandle ThreadProxy() {
 
 constexpr const char* kMarginConfig =
     R"({"type": 1, "training": false, "iteration_begin": 0, "iteration_end": 0, "strict_shape": false, "missing": NaN, "cache_id": 0})";
+
+// The softmax of a prediction as this model has always computed it: the maximum of the margins
+// from the first, the predicted class the largest margin (class_map.hpp, SoftmaxVariant).
+constexpr SoftmaxVariant kXgboostSoftmax{SoftmaxVariant::MaxFrom::kFirstScore, SoftmaxVariant::ArgmaxOf::kScores};
 
 constexpr std::string_view kBase64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
@@ -231,22 +236,13 @@ XgboostModel TrainXgboost(std::span<const double> X, std::size_t rows, std::size
   ValidateFitInput(kWhere, X, rows, dim, y, num_classes);
   ValidateXgboostParams(kWhere, params);
   XgboostModel m;
-  m.dim = dim;
-  m.num_classes = num_classes;
-  std::vector<std::int32_t> unit_of(num_classes, -1);
-  for (const std::int32_t c : y) unit_of[static_cast<std::size_t>(c)] = 0;
-  for (std::size_t c = 0; c < num_classes; ++c) {
-    if (unit_of[c] == 0) {
-      unit_of[c] = static_cast<std::int32_t>(m.classes.size());
-      m.classes.push_back(static_cast<std::int32_t>(c));
-    }
-  }
+  const ClassMap map = StartTraining(m, dim, y, num_classes);
   if (m.classes.size() == 1) {
     if (progress) progress(params.num_rounds, params.num_rounds);
     return m;
   }
   std::vector<float> labels(rows);
-  for (std::size_t i = 0; i < rows; ++i) labels[i] = static_cast<float>(unit_of[static_cast<std::size_t>(y[i])]);
+  for (std::size_t i = 0; i < rows; ++i) labels[i] = static_cast<float>(map.Output(y[i]));
   const XgboostBooster trained = XgboostBooster::Train(X, rows, dim, labels, m.classes.size(), params, progress);
   // Predict through a booster loaded from the saved bytes, as a model read from a file does.
   m.ubj = trained.Save();
@@ -255,33 +251,25 @@ XgboostModel TrainXgboost(std::span<const double> X, std::size_t rows, std::size
 }
 
 std::int32_t XgboostPredictProba(const XgboostModel& m, std::span<const double> x, std::span<double> out) {
-  std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(m.num_classes), 0.0);
+  if (const auto only = StartPrediction(m.classes, m.num_classes, out)) return *only;
   const std::size_t k = m.classes.size();
-  if (k == 1) {
-    out[static_cast<std::size_t>(m.classes[0])] = 1.0;
-    return m.classes[0];
-  }
   std::array<float, 256> small{};
+  std::array<double, 256> small_scores{};
   std::vector<float> large;
+  std::vector<double> large_scores;
   float* margin = small.data();
+  double* score = small_scores.data();
   if (k > small.size()) {
     large.resize(k);
+    large_scores.resize(k);
     margin = large.data();
+    score = large_scores.data();
   }
   m.booster.Margins(x, std::span<float>(margin, k));
-  // multi:softprob's probabilities, p_u = exp(f_u - max f) / sum_v exp(f_v - max f), in double.
-  double top = margin[0];
-  for (std::size_t u = 1; u < k; ++u) top = std::max(top, static_cast<double>(margin[u]));
-  double sum = 0.0;
-  std::size_t best = 0;
-  for (std::size_t u = 0; u < k; ++u) {
-    const double e = std::exp(static_cast<double>(margin[u]) - top);
-    out[static_cast<std::size_t>(m.classes[u])] = e;
-    sum += e;
-    if (margin[u] > margin[best]) best = u;
-  }
-  for (const std::int32_t c : m.classes) out[static_cast<std::size_t>(c)] /= sum;
-  return m.classes[best];
+  // multi:softprob's probabilities, p_u = exp(f_u - max f) / sum_v exp(f_v - max f), in double (the
+  // float margins convert exactly).
+  std::copy_n(margin, k, score);
+  return SoftmaxToClasses(m.classes, std::span<double>(score, k), kXgboostSoftmax, out);
 }
 
 // ---- Base64 (RFC 4648 section 4)
