@@ -127,7 +127,22 @@ add_library(underfoot_eval STATIC
   src/eval/svm_grid_search.cpp)
 target_link_libraries(underfoot_eval PUBLIC underfoot_models_train underfoot_io fmt::fmt PRIVATE underfoot_warnings)
 
+# The shipped recipes, built into the binary (method.hpp: BuiltInRecipes).
+file(GLOB UNDERFOOT_RECIPES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/recipes/*.toml")
+set(UNDERFOOT_BUILTIN_RECIPES "${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_recipes.cpp")
+add_custom_command(OUTPUT "${UNDERFOOT_BUILTIN_RECIPES}"
+  COMMAND ${CMAKE_COMMAND} -DRECIPE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/recipes -DOUT=${UNDERFOOT_BUILTIN_RECIPES}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_recipes.cmake
+  DEPENDS ${UNDERFOOT_RECIPES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_recipes.cmake
+  COMMENT "Embedding recipes/*.toml" VERBATIM)
+
 add_library(underfoot_pipelines STATIC
+  "${UNDERFOOT_BUILTIN_RECIPES}"
+  src/pipelines/method_recipe.cpp
+  src/pipelines/method_foot_force.cpp
+  src/pipelines/method_impact_pad.cpp
+  src/pipelines/method_skin_vibration.cpp
+  src/pipelines/method_wheel_energy.cpp
   src/pipelines/foot_force.cpp
   src/pipelines/expression.cpp
   src/pipelines/recipe.cpp
@@ -156,7 +171,7 @@ target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io und
 
 add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
   src/cli/evaluate.cpp src/cli/predict.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
-  src/cli/wheel_energy_cli.cpp)
+  src/cli/wheel_energy_cli.cpp src/cli/recipes.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 target_compile_definitions(underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")
 

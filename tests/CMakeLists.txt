@@ -84,6 +84,7 @@ underfoot_layer_tests(pipelines LINK underfoot_pipelines SOURCES
   pipelines/wheel_energy_model_test.cpp
   pipelines/wheel_energy_test.cpp
   pipelines/recipe_test.cpp
+  pipelines/method_recipe_test.cpp
   pipelines/recipe_detector_models_test.cpp
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp

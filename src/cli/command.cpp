@@ -46,7 +46,7 @@ void CommandPaths::Refuse() const { io::RefuseOutputsThatAreInputs(inputs, outpu
 std::vector<std::unique_ptr<Command>> MakeCommands(CLI::App& app) {
   std::vector<std::unique_ptr<Command>> c;
   for (const auto make : {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand,
-                          MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand}) {
+                          MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand, MakeRecipesCommand}) {
     c.push_back(make(app));
   }
   return c;

@@ -74,6 +74,7 @@ std::unique_ptr<Command> MakeStreamCommand(CLI::App& app);
 std::unique_ptr<Command> MakeSealCommand(CLI::App& app);
 std::unique_ptr<Command> MakeExportCommand(CLI::App& app);
 std::unique_ptr<Command> MakeDemoCommand(CLI::App& app);
+std::unique_ptr<Command> MakeRecipesCommand(CLI::App& app);
 
 /// Creates the folder of p when p has one.
 void EnsureParent(const fs::path& p);

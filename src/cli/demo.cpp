@@ -10,6 +10,7 @@
 #include "foot_force_cli.hpp"
 #include "stream_service.hpp"
 #include "underfoot/io/output_file.hpp"
+#include "underfoot/pipelines/method.hpp"
 
 namespace underfoot::cli {
 namespace {
@@ -35,8 +36,11 @@ class DemoCommand final : public Command {
     io::WriteFootForceCsv(dir / "walk.csv", rec);
     std::cout << "recording: " << (dir / "walk.csv").string() << "\n\n== 2. evaluate ==\n";
     const std::string source = fmt::format("simulated walk (seed {}), {}", sim_.seed, (dir / "walk.csv").string());
-    RunFootForceEvaluate(rec, config, features_, source,
-                         {(dir / "evaluation.json").string(), (dir / "report.html").string()}, sim_.seed, progress);
+    const auto report = pipelines::EvaluateFootForceRecording(rec, features_, source, sim_.seed, progress.Fn());
+    std::cout << report.tables << std::flush;
+    const ResultFiles out{(dir / "evaluation.json").string(), (dir / "report.html").string()};
+    out.WriteJson(report.json, report.json_label);
+    out.WriteHtml([&](const std::string& path) { report.write_html(path); }, report.html_label);
     std::cout << "\n== 3. train the online recognizer ==\n";
     const auto strides = pipelines::ExtractFootForceStrides(rec, config);
     auto model = pipelines::TrainFootForceModel(

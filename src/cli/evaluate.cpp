@@ -13,13 +13,10 @@
 
 #include "command.hpp"
 #include "foot_force_cli.hpp"
-#include "underfoot/pipelines/impact_pad.hpp"
+#include "underfoot/pipelines/method.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
-#include "underfoot/pipelines/skin_vibration.hpp"
-#include "underfoot/pipelines/wheel_energy.hpp"
-#include "underfoot/pipelines/wheel_energy_borealtc.hpp"
 
 namespace underfoot::cli {
 namespace {
@@ -30,13 +27,15 @@ class EvaluateCommand final : public Command {
       : Command(app.add_subcommand("evaluate", "Evaluate in the method's shapes (a)-(d); simulated walk by default")) {
     app_->add_option("--setup", setup_, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
     app_->add_option("-i,--input", input_, "Recording CSV (default: simulate)");
-    app_->add_option(
-        "--recipe", recipe_,
-        "Recipe file (docs/recipes.md): evaluate a dataset it describes; or a built-in method: 'impact_pad', "
-        "'wheel_energy', 'skin_vibration' (docs/<name>.md)");
+    app_->add_option("--recipe", recipe_,
+                     "Recipe file (docs/recipes.md), or the name of a shipped one (recipes/<name>.toml: impact_pad, "
+                     "wheel_energy, skin_vibration, borealtc, hapmat; `underfoot recipes` lists them)");
+    app_->add_option("--set", set_,
+                     "With a method recipe: TABLE.KEY=VALUE over the recipe, a TOML value (--set study.trees=50; "
+                     "repeat; `underfoot recipes --keys NAME` lists the keys)");
     app_->add_option(
         "--study", studies_,
-        "With --recipe impact_pad: comma list of compare,changes,sensors,corruption,pca,trials (default all)");
+        "With a method recipe: comma list of its study blocks to run (default: the recipe's study.blocks)");
     app_->add_option("--repetitions", repetitions_,
                      "With --recipe impact_pad: repetitions of the grouped split (default 100; --quick 5)");
     app_->add_option("--export-features", features_out_,
@@ -50,7 +49,9 @@ class EvaluateCommand final : public Command {
     app_->add_option("--model", model_,
                      fmt::format("With --recipe: replace the recipe's model ({})", fmt::join(ModelNames(), ", ")))
         ->check(CLI::IsMember(ModelNames()));
-    app_->add_flag("--quick", quick_, "With --recipe: CI mode, at most 20 trees and one repetition");
+    app_->add_flag("--quick", quick_,
+                   "With --recipe: CI mode (a dataset recipe: at most 20 trees and one repetition; a method recipe: "
+                   "its [quick] table)");
     app_->add_option("--threads", threads_, "With --recipe: threads for reading, features and training")
         ->check(CLI::Range(1, 256));
     app_->add_option("--json", out_.json, "JSON result path ('' for none)");
@@ -72,161 +73,92 @@ class EvaluateCommand final : public Command {
 
   int Run(const RunContext& ctx) override {
     Progress& progress = *ctx.progress;
-    if (!recipe_.empty() && !fs::exists(recipe_)) {
-      const std::array<BuiltIn, 3> built_in = {{{"wheel_energy", &EvaluateCommand::RunWheelEnergy},
-                                                {"skin_vibration", &EvaluateCommand::RunSkinVibration},
-                                                {"impact_pad", &EvaluateCommand::RunImpactPad}}};
-      for (const auto& m : built_in) {
-        if (recipe_ == m.name) return (this->*m.run)(progress);
-      }
-    }
-    if (!recipe_.empty()) return RunRecipe(progress);
+    // No recipe: the foot-force method on the simulated walk or on -i (recipes/foot_force.toml).
+    const std::string recipe = recipe_.empty() ? "foot_force" : recipe_;
     std::string source;
-    const auto rec = LoadOrSimulate(input_, sim_, progress, source);
-    RunFootForceEvaluate(rec, features_.Config(), features_, source, out_, sim_.seed, progress);
-    return 0;
+    const std::string text = pipelines::ResolveRecipeText(recipe, source);
+    if (pipelines::IsMethodRecipe(text, source)) {
+      return RunMethod(text, source, progress, recipe_.empty() ? out_ : ResultFiles{});
+    }
+    if (!input_.empty())
+      throw std::invalid_argument("--recipe reads its runs from --data; -i is for the foot-force setup");
+    return RunRecipe(pipelines::ParseRecipe(text, source), progress);
   }
 
  private:
-  /// The built-in methods `--recipe NAME` runs when no file of that name exists.
-  struct BuiltIn {
-    std::string_view name;
-    int (EvaluateCommand::*run)(Progress&);
-  };
-
   /// The JSON and HTML paths: the options when given, else out/<name>.json and out/<name>.html.
   [[nodiscard]] ResultFiles OutputsOr(const std::string& name) const {
     return {app_->count("--json") != 0 ? out_.json : "out/" + name + ".json",
             app_->count("--html") != 0 ? out_.html : "out/" + name + ".html"};
   }
 
-  void RefuseRecipeFileOptions(std::string_view method) const {
-    if (!model_.empty() || !windows_out_.empty() || !studies_.empty() || !features_out_.empty() ||
-        !features_in_.empty())
-      throw std::invalid_argument(
-          fmt::format("--recipe {} runs the method's studies itself; --model, --export-windows, --study, "
-                      "--export-features and --features are for other recipes",
-                      method));
-  }
-
-  /// `--recipe wheel_energy` (docs/wheel_energy.md); with --data a BorealTC folder, the energy
-  /// classifier adapted to a skid-steer robot (docs/wheel_energy_borealtc.md).
-  int RunWheelEnergy(Progress& progress) {
-    RefuseRecipeFileOptions("wheel_energy");
-    if (!data_.empty()) {
-      const ResultFiles out = OutputsOr("wheel_energy_borealtc");
-      const auto fn = progress.Fn();
-      const auto r = pipelines::RunBorealEnergyStudy(data_, {}, [&](std::string_view step) {
-        if (fn) fn(std::string(step), 1, 1);
-      });
-      std::cout << pipelines::FormatBorealEnergyTables(r);
-      out.WriteJson(r.ToJson().dump(1) + "\n");
-      out.WriteHtml([&](const std::string& path) { pipelines::WriteBorealEnergyHtml(r, path); });
-      return 0;
-    }
-    const ResultFiles out = OutputsOr("wheel_energy");
-    auto options = pipelines::WheelEnergyProtocol(quick_);
-    options.threads = threads_;
-    options.progress = progress.Fn();
-    const auto results = pipelines::RunWheelEnergyStudies(options);
-    std::cout << pipelines::FormatWheelEnergyTables(results);
-    out.WriteJson(pipelines::ToJson(results).dump(1) + "\n");
-    out.WriteHtml([&](const std::string& path) { pipelines::WriteWheelEnergyHtml(results, path); });
-    return 0;
-  }
-
-  /// `--recipe skin_vibration [--data <HapMat folder>]` (docs/skin_vibration.md).
-  int RunSkinVibration(Progress& progress) {
-    RefuseRecipeFileOptions("skin_vibration");
-    const ResultFiles out = OutputsOr(data_.empty() ? "skin_vibration" : "skin_vibration_hapmat");
-    if (!data_.empty()) {
-      pipelines::HapMatOptions options;
-      options.threads = threads_;
-      options.progress = progress.Fn();
-      const auto r = pipelines::RunHapMatStudy(data_, options);
-      std::cout << pipelines::FormatHapMatTables(r);
-      out.WriteJson(pipelines::ToJson(r).dump(1) + "\n");
-      out.WriteHtml([&](const std::string& path) { pipelines::WriteHapMatHtml(r, path); });
-      return 0;
-    }
-    auto options = pipelines::SkinVibrationProtocol(quick_);
-    options.threads = threads_;
-    options.progress = progress.Fn();
-    const auto r = pipelines::RunSkinVibrationStudies(options);
-    std::cout << pipelines::FormatSkinVibrationTables(r);
-    out.WriteJson(pipelines::ToJson(r).dump(1) + "\n");
-    out.WriteHtml([&](const std::string& path) { pipelines::WriteSkinVibrationHtml(r, path); });
-    return 0;
-  }
-
-  /// `--recipe impact_pad` (docs/impact_pad.md).
-  int RunImpactPad(Progress& progress) {
-    if (!data_.empty()) throw std::invalid_argument("--recipe impact_pad simulates its protocol; it takes no --data");
+  /// A method recipe (`--recipe impact_pad | wheel_energy | skin_vibration | foot_force` or a file
+  /// with a `method` key): the method's study blocks with the recipe's parameters, then the
+  /// command line's own (--set KEY=VALUE, and the foot-force flags), docs/recipes.md. `defaults`,
+  /// when not empty, are the outputs without --json / --html.
+  int RunMethod(const std::string& text, const std::string& source, Progress& progress, const ResultFiles& defaults) {
     if (!model_.empty() || !windows_out_.empty())
       throw std::invalid_argument(
-          "--recipe impact_pad compares every model itself and exports with --export-features; --model and "
-          "--export-windows are for recipe files");
-    const ResultFiles out = OutputsOr("impact_pad");
-    pipelines::ImpactPadDatasetOptions data_options;
-    data_options.threads = threads_;
-    if (quick_) data_options.sim.impacts_per_run = 10;
-    data_options.progress = progress.Fn();
-    pipelines::ImpactPadStudyOptions options;
-    options.threads = threads_;
-    options.progress = progress.Fn();
-    if (quick_) {
-      options.repetitions = 5;
-      options.study_repetitions = 2;
-      options.trees = 20;
+          fmt::format("--recipe {} is a method recipe: its study blocks choose their models, and --model and "
+                      "--export-windows are for dataset recipes",
+                      recipe_.empty() ? "foot_force" : recipe_));
+    std::string overrides = features_.Overrides(*app_) + sim_.Overrides(*app_);
+    const bool foot_force_flags = !overrides.empty();
+    for (const auto& s : set_) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw std::invalid_argument(fmt::format("--set {}: expected TABLE.KEY=VALUE (study.trees=50)", s));
+      overrides += s.substr(0, eq) + " = " + s.substr(eq + 1) + "\n";
     }
-    if (repetitions_ > 0)
-      options.repetitions = repetitions_, options.study_repetitions = std::min(options.study_repetitions, repetitions_);
+    // The method first (the recipe alone), so that another method's flag is refused by its name.
+    const std::string method_name(pipelines::ParseMethodRecipe(text, source, false).method->Name());
+    const std::string_view method = method_name;
+    if (foot_force_flags && method != "foot_force")
+      throw std::invalid_argument(fmt::format(
+          "--stride-samples, --window, --points, --feet, --segmentation, --quantise-8bit, --warmup-strides, --seed, "
+          "--train-strides and --test-strides are for the foot_force method, not {} (use --set)",
+          method));
+    if ((!features_in_.empty() || !features_out_.empty() || repetitions_ > 0) && method != "impact_pad")
+      throw std::invalid_argument(
+          fmt::format("--features, --export-features and --repetitions are for the impact_pad method, not {}", method));
+    if (method == "foot_force" ? !data_.empty() : !input_.empty())
+      throw std::invalid_argument(method == "foot_force" ? "the foot_force method reads a recording with -i, not --data"
+                                                         : "-i is for the foot-force setup; a method reads --data");
+    const auto recipe =
+        pipelines::ParseMethodRecipe(text, source, quick_, overrides, foot_force_flags ? "the command line" : "--set");
+    pipelines::MethodEnv env;
+    env.quick = quick_;
+    env.threads = threads_;
+    env.progress = progress.Fn();
+    env.data = method == "foot_force" ? input_ : data_;
     for (std::size_t b = 0; b < studies_.size();) {
       const std::size_t e = std::min(studies_.find(',', b), studies_.size());
-      const std::string name = studies_.substr(b, e - b);
-      if (name != "compare" && name != "changes" && name != "sensors" && name != "corruption" && name != "pca" &&
-          name != "trials")
-        throw std::invalid_argument("--study: unknown '" + name +
-                                    "' (compare, changes, sensors, corruption, pca, trials)");
-      options.studies.push_back(name);
+      env.studies.push_back(studies_.substr(b, e - b));
       b = e + 1;
     }
-    data_options.corrupted_variants =
-        options.studies.empty() ||
-        std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end();
-    if (!features_in_.empty() && options.studies.empty())
-      options.studies = {"compare", "changes", "sensors", "pca", "trials"};
-    if (!features_in_.empty() &&
-        std::find(options.studies.begin(), options.studies.end(), "corruption") != options.studies.end())
-      throw std::invalid_argument("--features: the corruption study needs the signals; simulate instead");
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto data = features_in_.empty() ? pipelines::BuildImpactPadDataset(data_options)
-                                           : pipelines::ReadImpactPadFeaturesCsv(features_in_);
-    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!features_out_.empty()) {
-      EnsureParent(features_out_);
-      pipelines::WriteImpactPadFeaturesCsv(features_out_, data);
-    }
-    const auto results = pipelines::RunImpactPadStudies(data, options);
-    std::cout << pipelines::FormatImpactPadTables(results);
-    const double per_impact = 1.0 / static_cast<double>(std::max<std::size_t>(1, data.rows()));
-    std::cout << fmt::format(
-        "\ntime: simulate + extract {:.1f} s (thread time per impact: simulation {:.0f} us, segmentation + 81 "
-        "features {:.0f} us, the 8 corrupted variants {:.0f} us), studies {:.1f} s\n",
-        build_s, 1e6 * data.simulate_s * per_impact, 1e6 * data.extract_s * per_impact,
-        1e6 * data.corrupt_s * per_impact, results.studies_s);
-    out.WriteJson(pipelines::ToJson(results).dump(1) + "\n");
-    out.WriteHtml([&](const std::string& path) { pipelines::WriteImpactPadReport(path, results); });
-    if (!features_out_.empty()) std::cout << "Features: " << features_out_ << "\n";
+    env.repetitions = repetitions_;
+    env.features_in = features_in_;
+    env.features_out = features_out_;
+    if (!features_out_.empty()) EnsureParent(features_out_);
+    const auto report = recipe.method->Evaluate(env);
+    std::cout << report.tables << std::flush;
+    // The recipe's name names the outputs: "<name>" and, for a recorded dataset, "<name>_<dataset>".
+    const ResultFiles out =
+        !defaults.json.empty()
+            ? ResultFiles{app_->count("--json") != 0 ? out_.json : defaults.json,
+                          app_->count("--html") != 0 ? out_.html : defaults.html}
+            : OutputsOr(recipe.name + report.name.substr(std::min(method.size(), report.name.size())));
+    out.WriteJson(report.json, report.json_label);
+    out.WriteHtml([&](const std::string& path) { report.write_html(path); }, report.html_label);
     return 0;
   }
 
   /// `--recipe FILE --data FOLDER` (docs/recipes.md).
-  int RunRecipe(Progress& progress) {
+  int RunRecipe(const pipelines::Recipe& recipe, Progress& progress) {
     if (data_.empty()) throw std::invalid_argument("--recipe needs --data (the dataset folder)");
-    if (!input_.empty())
-      throw std::invalid_argument("--recipe reads its runs from --data; -i is for the foot-force setup");
-    const auto recipe = pipelines::LoadRecipe(recipe_);
+    if (!set_.empty()) throw std::invalid_argument("--set is for method recipes; edit a dataset recipe's file");
+    if (!studies_.empty() || !features_in_.empty() || !features_out_.empty() || repetitions_ > 0)
+      throw std::invalid_argument("--study, --features, --export-features and --repetitions are for method recipes");
     pipelines::RecipeEvalOptions options;
     options.quick = quick_;
     options.threads = threads_;
@@ -277,6 +209,7 @@ class EvaluateCommand final : public Command {
   std::size_t threads_ = 2;
   std::string studies_, features_out_, features_in_;
   std::size_t repetitions_ = 0;
+  std::vector<std::string> set_;
 };
 
 }  // namespace

@@ -5,8 +5,6 @@
 #include <iostream>
 #include <stdexcept>
 
-#include "underfoot/eval/html_report.hpp"
-
 namespace underfoot::cli {
 
 void FeatureOptions::Add(CLI::App* app) {
@@ -20,34 +18,24 @@ void FeatureOptions::Add(CLI::App* app) {
   app->add_option("--segmentation", segmentation,
                   "Stride segmentation: onset (foot-contact onset) or fixed (every M samples)")
       ->check(CLI::IsMember({"onset", "fixed"}));
-  app->add_flag("--quantise-8bit", quantise, "Quantise descriptor outputs to 8 bits as on the microcontroller");
-  app->add_option("--warmup-strides", warmup, "Strides skipped at the start of each walk")
+  app->add_flag("--quantise-8bit", quantise_8bit, "Quantise descriptor outputs to 8 bits as on the microcontroller");
+  app->add_option("--warmup-strides", warmup_strides, "Strides skipped at the start of each walk")
       ->check(CLI::Range(0, 100000));
 }
 
-features::StrideFeatureConfig FeatureOptions::Config() const {
-  auto c = pipelines::DefaultFootForceFeatures(stride_samples);
-  if (window != 0) c.window_length = window;
-  if (window > stride_samples)
-    throw std::invalid_argument(fmt::format("--window {} exceeds the stride length M = {}", window, stride_samples));
-  c.points = points;
-  c.feet = feet == "left" ? features::FeetMode::kLeft
-                          : (feet == "right" ? features::FeetMode::kRight : features::FeetMode::kBoth);
-  c.segmenter.mode =
-      segmentation == "onset" ? core::SegmentationMode::kContactOnset : core::SegmentationMode::kFixedCount;
-  c.quantise_8bit = quantise;
-  c.segmenter.warmup_strides = warmup;
-  return c;
-}
-
-std::vector<std::pair<std::string, std::string>> FeatureOptions::Describe(
-    const features::StrideFeatureConfig& c) const {
-  return {{"stride M", fmt::format("{} samples", stride_samples)},
-          {"window N", fmt::format("{} samples", c.window_length)},
-          {"points d", fmt::format("{}", c.points)},
-          {"feet", feet},
-          {"segmentation", segmentation},
-          {"8-bit", quantise ? "yes" : "no"}};
+std::string FeatureOptions::Overrides(const CLI::App& app) const {
+  std::string t;
+  const auto set = [&](const char* flag, const std::string& line) {
+    if (app.count(flag) != 0) t += line + "\n";
+  };
+  set("--stride-samples", fmt::format("features.stride_samples = {}", stride_samples));
+  set("--window", fmt::format("features.window = {}", window));
+  set("--points", fmt::format("features.points = {}", points));
+  set("--feet", fmt::format("features.feet = \"{}\"", feet));
+  set("--segmentation", fmt::format("features.segmentation = \"{}\"", segmentation));
+  set("--quantise-8bit", fmt::format("features.quantise_8bit = {}", quantise_8bit));
+  set("--warmup-strides", fmt::format("features.warmup_strides = {}", warmup_strides));
+  return t;
 }
 
 void SimOptions::Add(CLI::App* app) {
@@ -58,49 +46,20 @@ void SimOptions::Add(CLI::App* app) {
       ->check(CLI::Range(1, 100000));
 }
 
+std::string SimOptions::Overrides(const CLI::App& app) const {
+  std::string t;
+  if (app.count("--seed") != 0) t += fmt::format("simulator.seed = {}\nstudy.seed = {}\n", seed, seed);
+  if (app.count("--train-strides") != 0) t += fmt::format("simulator.train_strides = {}\n", train_strides);
+  if (app.count("--test-strides") != 0) t += fmt::format("simulator.test_strides = {}\n", test_strides);
+  return t;
+}
+
 pipelines::SimulatedWalkPlan SimOptions::Plan() const {
   pipelines::SimulatedWalkPlan p;
   p.sim.seed = seed;
   p.train_strides = train_strides;
   p.test_strides = test_strides;
   return p;
-}
-
-io::FootForceRecording LoadOrSimulate(const std::string& input, const SimOptions& sim, Progress& progress,
-                                      std::string& source) {
-  if (!input.empty()) {
-    source = input;
-    return io::ReadFootForceCsv(input);
-  }
-  source = fmt::format("simulated walk (seed {}, {} + {} strides per surface)", sim.seed, sim.train_strides,
-                       sim.test_strides);
-  return pipelines::SimulateFootForceRecording(sim.Plan(), progress.Fn());
-}
-
-eval::FootForceEvaluation RunFootForceEvaluate(const io::FootForceRecording& rec,
-                                               const features::StrideFeatureConfig& config, const FeatureOptions& fo,
-                                               const std::string& source, const ResultFiles& out, std::uint64_t seed,
-                                               Progress& progress) {
-  const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
-  eval::FootForceProtocol protocol;
-  protocol.seed = seed;
-  const auto e = eval::EvaluateFootForce(strides, protocol, progress.Fn());
-  std::cout << eval::FormatFootForceTables(e) << std::flush;
-  if (!out.json.empty()) {
-    auto j = eval::FootForceEvaluationToJson(e);
-    j["source"] = source;
-    j["strides_extracted"] = strides.rows();
-    out.WriteJson(j.dump(1) + "\n", "JSON result");
-  }
-  out.WriteHtml(
-      [&](const std::string& path) {
-        eval::ReportContext ctx;
-        ctx.source = source;
-        ctx.settings = fo.Describe(config);
-        eval::WriteFootForceReport(path, e, ctx);
-      },
-      "HTML report");
-  return e;
 }
 
 }  // namespace underfoot::cli

@@ -5,6 +5,7 @@
 
 #include "command.hpp"
 #include "underfoot/io/input_file.hpp"
+#include "underfoot/pipelines/method.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 
 namespace underfoot::cli {
@@ -24,7 +25,12 @@ class SealCommand final : public Command {
 
   int Run(const RunContext& ctx) override {
     const std::string sealed = pipelines::SealRecipe(io::ReadInputFile(path_, io::kRecipeLimits));
-    (void)pipelines::ParseRecipe(sealed, path_);  // a recipe that does not load is not sealed
+    // A recipe that does not load is not sealed.
+    if (pipelines::IsMethodRecipe(sealed, path_)) {
+      (void)pipelines::ParseMethodRecipe(sealed, path_, true);
+    } else {
+      (void)pipelines::ParseRecipe(sealed, path_);
+    }
     // A fresh exclusive temporary file, fsynced and renamed (a planted RECIPE.tmp is never written through).
     io::WriteFileAtomically(path_, sealed);
     if (!ctx.quiet) std::cout << fmt::format("sealed {}: {}\n", path_, sealed.substr(0, sealed.find('\n')));

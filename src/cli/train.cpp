@@ -11,43 +11,13 @@
 #include "command.hpp"
 #include "foot_force_cli.hpp"
 #include "underfoot/io/input_file.hpp"
-#include "underfoot/pipelines/impact_pad.hpp"
-#include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/method.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
-#include "wheel_energy_cli.hpp"
 
 namespace underfoot::cli {
 namespace {
-
-int RunImpactPadTrain(const std::string& out, bool quick, Progress& progress) {
-  pipelines::ImpactPadDatasetOptions data_options;
-  if (quick) data_options.sim.impacts_per_run = 10;
-  data_options.corrupted_variants = false;
-  data_options.progress = progress.Fn();
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto data = pipelines::BuildImpactPadDataset(data_options);
-  const auto t1 = std::chrono::steady_clock::now();
-  pipelines::ImpactPadTrainOptions options;
-  const std::size_t trees = quick ? 20 : 100;
-  options.model = models::train::RandomForestParams{.num_trees = trees, .threads = 2};
-  options.progress = progress.Fn();
-  auto model = pipelines::TrainImpactPadModel(data, data_options.features, options);
-  const auto t2 = std::chrono::steady_clock::now();
-  model.training_source =
-      fmt::format("simulated impact-pad protocol: seed {}, {} terrains x {} trials x {} sets, {} impacts per run",
-                  data_options.sim.seed, data.classes.size(), data_options.trials, data_options.sets,
-                  data_options.sim.impacts_per_run);
-  EnsureParent(out);
-  pipelines::SaveImpactPadModel(out, model);
-  std::cout << fmt::format(
-      "wrote {}: {} terrains, {} training impacts from {} runs, random forest of {} trees "
-      "(simulate + extract {:.1f} s, fit {:.1f} s)\n",
-      out, model.classes.size(), data.rows(), data.num_groups, trees, std::chrono::duration<double>(t1 - t0).count(),
-      std::chrono::duration<double>(t2 - t1).count());
-  return 0;
-}
 
 class TrainCommand final : public Command {
  public:
@@ -62,12 +32,16 @@ class TrainCommand final : public Command {
                      "foot_force: recording CSV (each surface's first trial is used for training)");
     app_->add_flag(
         "--quick", quick_,
-        "impact_pad: CI mode, 10 impacts per run and 20 trees; wheel_energy: 1 + 1 sessions, 150 windows per class");
+        "CI mode: a method recipe's [quick] table (impact_pad: 10 impacts per run and 20 trees; wheel_energy: 1 + 1 "
+        "sessions, 150 windows per class); a dataset recipe: at most 20 trees");
     app_->add_option("--memory-a", memory_a_,
                      "wheel_energy: membership memory coefficient a in (0, 1] (default 0.5, chosen by the evaluation)")
         ->check(CLI::Range(1e-9, 1.0));
     app_->add_option("--seed", seed_, "wheel_energy: simulator seed (default 1)");
     app_->add_option("-o,--out", out_, "Model file to write")->required();
+    app_->add_option("--set", set_,
+                     "With a method recipe (--setup): TABLE.KEY=VALUE over the recipe, a TOML value (--set "
+                     "train.hop=15; `underfoot recipes --keys NAME`)");
     app_->add_option("--recipe", recipe_,
                      "Recipe file (docs/recipes.md): train a recipe model on every window of --data");
     app_->add_option("--data", data_, "With --recipe: the dataset folder");
@@ -86,58 +60,77 @@ class TrainCommand final : public Command {
 
   void DeclarePaths(CommandPaths& paths) const override {
     paths.In("-i", input_);
-    paths.In("--recipe", recipe_);
+    if (fs::exists(recipe_)) paths.In("--recipe", recipe_);
     paths.In("--data", data_);
     paths.Out("-o", out_);
   }
 
   int Run(const RunContext& ctx) override {
-    if (!recipe_.empty()) return RunRecipe(*ctx.progress);
-    if (setup_ == "wheel_energy") {
-      if (!input_.empty())
-        throw std::invalid_argument("train --setup wheel_energy simulates its sweeps; it takes no -i");
-      return RunWheelEnergyTrain(out_, quick_, memory_a_, seed_, ctx.progress->Fn());
-    }
-    if (setup_ == "impact_pad") {
-      if (!input_.empty())
-        throw std::invalid_argument("train --setup impact_pad simulates its protocol; it takes no -i");
-      return RunImpactPadTrain(out_, quick_, *ctx.progress);
-    }
-    return RunFootForce(*ctx.progress);
+    if (!recipe_.empty() && app_->count("--setup") != 0)
+      throw std::invalid_argument("--setup NAME is --recipe NAME (a shipped method recipe); give one of them");
+    // --setup NAME (default foot_force) is the shipped method recipe of that name.
+    const std::string recipe = recipe_.empty() ? setup_ : recipe_;
+    std::string source;
+    const std::string text = pipelines::ResolveRecipeText(recipe, source);
+    if (pipelines::IsMethodRecipe(text, source)) return RunMethod(text, source, *ctx.progress);
+    return RunRecipe(text, *ctx.progress);
   }
 
  private:
-  int RunFootForce(Progress& progress) const {
-    if (input_.empty()) throw std::invalid_argument("train --setup foot_force needs -i/--input (a recording CSV)");
-    const auto config = features_.Config();
-    std::vector<features::Descriptor> descs;
-    if (descriptor_ == "fused") {
-      descs.assign(features::kPublishedDescriptors.begin(), features::kPublishedDescriptors.end());
-    } else if (const auto d = features::DescriptorFromName(descriptor_)) {
-      descs.push_back(*d);
-    } else {
+  /// A method recipe's online model (`--setup foot_force | impact_pad | wheel_energy`, or a method
+  /// recipe file): its [train] table, then --set and the command line's own flags over it.
+  int RunMethod(const std::string& text, const std::string& source, Progress& progress) const {
+    if (!data_.empty() || !model_.empty() || !view_.empty())
+      throw std::invalid_argument("--data, --model and --view are for dataset recipes (train --recipe FILE --data D)");
+    std::string overrides = features_.Overrides(*app_);
+    const bool foot_force_flags =
+        !overrides.empty() || app_->count("--descriptor") != 0 || app_->count("--max-strides") != 0;
+    if (descriptor_ != "fused" && !features::DescriptorFromName(descriptor_))
       throw std::invalid_argument("--descriptor: unknown '" + descriptor_ +
                                   "' (rms, mav, var, wl, var_centred, fused)");
+    if (app_->count("--descriptor") != 0) overrides += fmt::format("train.descriptor = \"{}\"\n", descriptor_);
+    if (app_->count("--max-strides") != 0) overrides += fmt::format("train.max_strides = {}\n", max_strides_);
+    const bool wheel_flags = app_->count("--memory-a") != 0 || app_->count("--seed") != 0;
+    if (app_->count("--memory-a") != 0) overrides += fmt::format("train.memory_coefficient = {}\n", memory_a_);
+    if (app_->count("--seed") != 0) overrides += fmt::format("simulator.seed = {}\n", seed_);
+    for (const auto& s : set_) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw std::invalid_argument(fmt::format("--set {}: expected TABLE.KEY=VALUE (train.hop=15)", s));
+      overrides += s.substr(0, eq) + " = " + s.substr(eq + 1) + "\n";
     }
-    const auto rec = io::ReadFootForceCsv(input_);
-    const auto strides = pipelines::ExtractFootForceStrides(rec, config, progress.Fn());
-    auto model = pipelines::TrainFootForceModel(strides, config, descs, max_strides_);
-    model.training_source = input_;
+    // The method first (the recipe alone), so that another method's flag is refused by its name.
+    const std::string method_name(pipelines::ParseMethodRecipe(text, source, false).method->Name());
+    const std::string_view method = method_name;
+    if (foot_force_flags && method != "foot_force")
+      throw std::invalid_argument(
+          fmt::format("the foot-force options (--descriptor, --max-strides, --window, ...) are "
+                      "for the foot_force method, not {}",
+                      method));
+    if (wheel_flags && method != "wheel_energy")
+      throw std::invalid_argument(
+          fmt::format("--memory-a and --seed are for the wheel_energy method, not {} (use --set)", method));
+    if (!input_.empty() && method != "foot_force")
+      throw std::invalid_argument(fmt::format("train --setup {} simulates its {}; it takes no -i", method,
+                                              method == "wheel_energy" ? "sweeps" : "protocol"));
+    const auto recipe = pipelines::ParseMethodRecipe(text, source, quick_, overrides, "the command line");
+    pipelines::MethodEnv env;
+    env.quick = quick_;
+    env.threads = threads_;
+    env.progress = progress.Fn();
+    env.data = input_;
     EnsureParent(out_);
-    pipelines::SaveFootForceModel(out_, model);
-    std::cout << fmt::format("wrote {}: {} surfaces, {} descriptor(s), {} training strides, {} values per pattern\n",
-                             out_, model.classes.size(), model.descriptors.size(), model.training_strides, model.dim());
+    std::cout << recipe.method->Train(env, out_);
     return 0;
   }
 
   /// `train --recipe R --data D -o M`: a recipe model on every window of the dataset (docs/recipes.md).
-  int RunRecipe(Progress& progress) const {
+  int RunRecipe(const std::string& text, Progress& progress) const {
     if (data_.empty()) throw std::invalid_argument("train --recipe needs --data (the dataset folder)");
-    for (const char* option : {"-i", "--descriptor", "--max-strides", "--memory-a", "--seed"}) {
+    for (const char* option : {"-i", "--descriptor", "--max-strides", "--memory-a", "--seed", "--set"}) {
       if (app_->count(option) != 0)
         throw std::invalid_argument(fmt::format("train --recipe: {} is for the built-in setups", option));
     }
-    const std::string text = io::ReadInputFileAs<pipelines::RecipeError>(recipe_, io::kRecipeLimits);
     pipelines::RecipeTrainOptions o;
     o.view = view_;
     if (!model_.empty()) o.model_type = model_;
@@ -180,6 +173,7 @@ class TrainCommand final : public Command {
   std::uint64_t seed_ = 1;
   std::string recipe_, data_, view_, model_;
   std::size_t threads_ = 2;
+  std::vector<std::string> set_;
 };
 
 }  // namespace

@@ -66,25 +66,6 @@ int RunWheelEnergySimulate(const std::string& out, int trial, std::uint64_t seed
   return 0;
 }
 
-int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std::uint64_t seed,
-                        const ProgressFn& progress) {
-  auto o = quick ? pipelines::QuickWheelEnergyTrainOptions() : pipelines::WheelEnergyTrainOptions{};
-  if (memory_a > 0.0) o.memory_coefficient = memory_a;
-  o.data.sim.seed = seed;
-  o.data.progress = progress;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto model = pipelines::TrainWheelEnergyModel(o);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EnsureParent(out);
-  pipelines::SaveWheelEnergyModel(out, model);
-  std::cout << fmt::format(
-      "wrote {}: {} known surfaces, detector {} on {} windows, memory a = {}, identification plan {} directions x {} s "
-      "({:.1f} s)\n",
-      out, model.database.surfaces.size(), model.detector->Kind(), model.detector_rows, model.memory_coefficient,
-      model.identification.directions_deg.size(), model.identification.seconds_per_direction, s);
-  return 0;
-}
-
 namespace {
 
 /// The wheel-energy stream: frame and command lines (docs/wheel_energy_live.md); one JSON line per

@@ -11,8 +11,5 @@ namespace underfoot::cli {
 using ProgressFn = std::function<void(const std::string&, std::size_t, std::size_t)>;
 
 int RunWheelEnergySimulate(const std::string& out, int trial, std::uint64_t seed);
-/// memory_a <= 0: the default (0.1).
-int RunWheelEnergyTrain(const std::string& out, bool quick, double memory_a, std::uint64_t seed,
-                        const ProgressFn& progress);
 
 }  // namespace underfoot::cli

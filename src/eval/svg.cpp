@@ -76,6 +76,10 @@ th{{background:#f4f4f4}} td.n,th.n{{text-align:left}} .t{{font-size:14px;font-we
 std::string ConfusionHeatmap(const ConfusionMatrix& m, const std::vector<std::string>& classes,
                              const std::string& title, const std::string& headline, const std::string& unit) {
   const std::size_t n = classes.size();
+  if (m.num_classes() != n) {  // a matrix of another size (an empty one: nothing was counted)
+    throw std::invalid_argument(fmt::format("ConfusionHeatmap '{}': a {} x {} matrix for {} class names", title,
+                                            m.num_classes(), m.num_classes(), n));
+  }
   const int cell = 54, left = 190, top = 40;
   const int width = left + cell * static_cast<int>(n) + 110;  // room for the rotated labels and the title
   const int height = top + cell * static_cast<int>(n) + 100;

@@ -74,6 +74,31 @@ features::StrideFeatureConfig DefaultFootForceFeatures(std::size_t stride_sample
   return c;
 }
 
+features::StrideFeatureConfig FootForceFeatureParams::Config() const {
+  auto c = DefaultFootForceFeatures(stride_samples);
+  if (window != 0) c.window_length = window;
+  if (window > stride_samples)
+    throw std::invalid_argument(fmt::format("--window {} exceeds the stride length M = {}", window, stride_samples));
+  c.points = points;
+  c.feet = feet == "left" ? features::FeetMode::kLeft
+                          : (feet == "right" ? features::FeetMode::kRight : features::FeetMode::kBoth);
+  c.segmenter.mode =
+      segmentation == "onset" ? core::SegmentationMode::kContactOnset : core::SegmentationMode::kFixedCount;
+  c.quantise_8bit = quantise_8bit;
+  c.segmenter.warmup_strides = warmup_strides;
+  return c;
+}
+
+std::vector<std::pair<std::string, std::string>> FootForceFeatureParams::Settings(
+    const features::StrideFeatureConfig& c) const {
+  return {{"stride M", fmt::format("{} samples", stride_samples)},
+          {"window N", fmt::format("{} samples", c.window_length)},
+          {"points d", fmt::format("{}", c.points)},
+          {"feet", feet},
+          {"segmentation", segmentation},
+          {"8-bit", quantise_8bit ? "yes" : "no"}};
+}
+
 io::FootForceRecording SimulateFootForceRecording(const SimulatedWalkPlan& plan, const eval::ProgressFn& progress) {
   io::FootForceRecording rec;
   const std::size_t total = 2 * sim::kFootForceSurfaces.size();

@@ -353,8 +353,9 @@ namespace {
 
 constexpr std::string_view kSealPrefix = "# underfoot-checksum: crc32=";
 
-// Verifies the seal line, if the text starts with one; returns whether it does.
-bool CheckSeal(const std::string& text, const std::string& name) {
+}  // namespace
+
+bool CheckRecipeSeal(const std::string& text, const std::string& name) {
   if (text.rfind("# underfoot-checksum", 0) != 0) return false;
   const auto nl = text.find('\n');
   const std::string_view line(text.data(), nl == std::string::npos ? text.size() : nl);
@@ -387,6 +388,8 @@ bool CheckSeal(const std::string& text, const std::string& name) {
   return true;
 }
 
+namespace {
+
 toml::table ParseToml(const std::string& text, const std::string& name) {
   try {
     return toml::parse(text, name);
@@ -415,11 +418,16 @@ std::string SealRecipe(const std::string& text) {
 }
 
 Recipe ParseRecipe(const std::string& text, const std::string& name) {
-  const bool sealed = CheckSeal(text, name);
+  const bool sealed = CheckRecipeSeal(text, name);
   const Reader r(name);
   const toml::table root = ParseToml(text, name);
   Recipe rec;
   rec.source = name;
+  if (const auto* method = root.get("method")) {
+    r.Fail(*method, "method",
+           "a method recipe (docs/recipes.md, \"Method recipes\"): `underfoot evaluate --recipe` and `train --recipe` "
+           "run it; this command takes a dataset recipe");
+  }
   r.CheckKeys(root, "",
               {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features",
                "model", "smoothing", "evaluation"});

@@ -16,6 +16,7 @@
 #include "underfoot/features/skin_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/svm_train.hpp"
+#include "underfoot/pipelines/block_config.hpp"
 #include "underfoot/pipelines/skin_vibration_common.hpp"
 
 namespace underfoot::pipelines {
@@ -252,21 +253,6 @@ std::vector<double> SkinAccelDescriptors(const sim::SkinRecording& r) {
   return out;
 }
 
-SkinVibrationOptions SkinVibrationProtocol(bool quick) {
-  SkinVibrationOptions o;
-  o.mixture.n_init = 10;  // EM finds local optima; the best lower bound of 10 k-means++ starts
-  // The method clusters with WEKA's EM, which models every attribute as an independent normal
-  // within a cluster: a diagonal covariance.
-  o.mixture.covariance = models::train::CovarianceType::kDiagonal;
-  if (quick) {
-    o.split_repeats = 2;
-    o.cv_folds = 5;
-    o.cv_repeats = 2;
-    o.hardness_repeats = 4;
-  }
-  return o;
-}
-
 SkinDataset BuildSkinDataset(const SkinVibrationOptions& o) {
   if (o.trials < 5)
     throw std::invalid_argument(fmt::format("trials = {}: the splits need at least 5 per object", o.trials));
@@ -320,7 +306,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
   const auto& weight_set = FindSet(o.weight_descriptor);
 
   // ---- Texture: one search per (descriptor set, split repeat).
-  {
+  if (RunsStudy(o.studies, "texture")) {
     const std::size_t total = features::kSkinDescriptorSets.size() * o.split_repeats;
     std::size_t done = 0;
     for (const auto& set : features::kSkinDescriptorSets) {
@@ -367,7 +353,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
   }
 
   // ---- Weight: per texture and descriptor set, a binary SVM on that texture's records.
-  {
+  if (RunsStudy(o.studies, "weight")) {
     std::vector<std::vector<std::size_t>> of_texture(num_textures);
     for (std::size_t i = 0; i < d.sliding.size(); ++i)
       of_texture[static_cast<std::size_t>(d.sliding_texture[i])].push_back(i);
@@ -407,7 +393,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
 
   // ---- Weight categories: EM on the unlabelled records of each texture (and pooled); records of
   // unseen weights assigned to the most probable component.
-  {
+  if (RunsStudy(o.studies, "categories")) {
     const sim::SkinSlideSimulator simulator(o.sim);
     // unseen[t][w] = descriptor vectors of texture t at unseen weight w (trials 1000.., fresh sessions).
     std::vector<std::vector<std::vector<std::vector<double>>>> unseen(
@@ -474,7 +460,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
 
   // ---- Hardness: SVM on the grip's force descriptors, repeated stratified k-fold, C and gamma
   // chosen inside each training fold.
-  {
+  if (RunsStudy(o.studies, "hardness")) {
     const std::size_t dim = SkinForceFeatureNames().size();
     const auto outer =
         eval::RepeatedStratifiedFolds(d.grip_texture, o.hardness_folds, o.hardness_repeats, o.seed ^ 0xFACEULL);
@@ -511,7 +497,7 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
   // ---- Pairwise clustering of the grip records. The holding force scales with the weight, so
   // the two textures are clustered among objects of one weight (the figure: the mean over the
   // two weights); pooling both weights is reported beside it.
-  {
+  if (RunsStudy(o.studies, "pairs")) {
     const std::size_t dim = SkinForceFeatureNames().size();
     auto params = o.mixture;
     params.n_components = 2;

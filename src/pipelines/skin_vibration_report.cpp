@@ -7,6 +7,7 @@
 
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
+#include "underfoot/pipelines/block_config.hpp"
 #include "underfoot/pipelines/skin_vibration.hpp"
 
 namespace underfoot::pipelines {
@@ -119,13 +120,17 @@ json ToJson(const SkinVibrationResults& r) {
                     {"heavy_share_of_unseen", c.heavy_share}});
   }
   j["weight_categories"] = cats;
-  j["hardness"] = {{"accuracy_mean", r.hardness.accuracy_mean},
-                   {"accuracy_sd", r.hardness.accuracy_sd},
-                   {"folds", r.hardness.folds},
-                   {"repeats", r.hardness.repeats},
-                   {"features", SkinForceFeatureNames()},
-                   {"published", 70.0},
-                   {"confusion", eval::ConfusionJson(r.hardness.confusion)}};
+  if (!RunsStudy(o.studies, "hardness")) {
+    j["hardness"] = nullptr;  // the block did not run
+  } else {
+    j["hardness"] = {{"accuracy_mean", r.hardness.accuracy_mean},
+                     {"accuracy_sd", r.hardness.accuracy_sd},
+                     {"folds", r.hardness.folds},
+                     {"repeats", r.hardness.repeats},
+                     {"features", SkinForceFeatureNames()},
+                     {"published", 70.0},
+                     {"confusion", eval::ConfusionJson(r.hardness.confusion)}};
+  }
   json pairs = json::array();
   for (const auto& p : r.pairs) {
     pairs.push_back({{"a", r.textures[static_cast<std::size_t>(p.a)]},
@@ -153,85 +158,95 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
                  "grid {} x {} settings, {}-fold CV x {}\n\n",
                  r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, o.split_repeats, o.grid.C.size(),
                  o.grid.gamma.size(), o.cv_folds, o.cv_repeats);
-  fmt::format_to(
-      it,
-      "texture: RBF SVM, {:.0f}/{:.0f} split; test accuracy mean +- sd over repeats\n{:<30} {:>4} {:>9} {:>6} {:>8} "
-      "{:>10} {:>10} {:>10}\n",
-      100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, "descriptor", "dim", "accuracy", "sd", "CV",
-      "confidence", "published", "C, gamma");
-  for (const auto& t : r.texture) {
-    fmt::format_to(it, "{:<30} {:>4} {:>8.1f}% {:>6.1f} {:>7.1f}% {:>10.2f} {:>10}   {}, {}\n", t.descriptor, t.dim,
-                   t.accuracy_mean, t.accuracy_sd, t.cv_accuracy_mean, t.mean_confidence, PublishedText(t.published),
-                   Pow2(t.chosen_C.front()), Pow2(t.chosen_gamma.front()));
-  }
-  std::size_t disagreements = 0;
-  for (const auto& t : r.texture) disagreements += t.vote_disagreements;
-  fmt::format_to(
-      it,
-      "(labels are the argmax of the Platt probabilities; the one-vs-one vote named another class on {} test records "
-      "over all sets and repeats)\n",
-      disagreements);
-  fmt::format_to(
-      it,
-      "\nweight: binary SVM (500 g / 1500 g) per texture, {:.0f}/{:.0f} split, accuracy % mean over repeats\n{:<30}",
-      100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, "descriptor");
-  for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
-  fmt::format_to(it, " {:>7}\n", "mean");
-  for (const auto& w : r.weight) {
-    fmt::format_to(it, "{:<30}", w.descriptor);
-    for (const double a : w.accuracy) fmt::format_to(it, " {:>14.1f}", a);
-    fmt::format_to(it, " {:>7.1f}\n", w.mean);
-  }
-  s += "(published: 100 % with mobility+correlation)\n";
-  fmt::format_to(
-      it,
-      "\nweight categories: EM, 2 components on unlabelled {} descriptors, class-to-cluster accuracy %; fresh "
-      "trials (never clustered) at each weight, * = a protocol weight: share (%) assigned to the 1500 g category\n"
-      "{:<16} {:<9} {:>9} {:>10}",
-      o.weight_descriptor, "texture", "cov", "accuracy", "loglik");
-  for (const double w : o.unseen_weights_kg)
-    fmt::format_to(it, " {:>7}", fmt::format("{:g} kg{}", w, IsKnownWeight(w) ? "*" : ""));
-  s += "\n";
-  for (const auto& c : r.categories) {
-    fmt::format_to(it, "{:<16} {:<9} {:>9.1f} {:>10.2f}", c.texture, c.covariance, c.accuracy, c.log_likelihood);
-    for (const double h : c.heavy_share) fmt::format_to(it, " {:>7.1f}", h);
-    s += "\n";
-  }
-  fmt::format_to(
-      it,
-      "\nhardness: SVM on the grip's total normal force ({}), {}-fold CV x {}: {:.1f} % +- {:.1f} (published 70 %)\n",
-      fmt::join(SkinForceFeatureNames(), ", "), r.hardness.folds, r.hardness.repeats, r.hardness.accuracy_mean,
-      r.hardness.accuracy_sd);
-  fmt::format_to(it, "{:<16}", "true \\ pred");
-  for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
-  s += "\n";
-  for (std::size_t a = 0; a < r.textures.size(); ++a) {
-    fmt::format_to(it, "{:<16}", r.textures[a]);
-    for (std::size_t b = 0; b < r.textures.size(); ++b)
-      fmt::format_to(it, " {:>13.1f}%", 100.0 * r.hardness.confusion.RowNormalised(a, b));
-    s += "\n";
-  }
-  s += "\npairwise clustering of the grip force: EM, 2 components, class-to-cluster accuracy %, among objects of one "
-       "weight "
-       "(mean of 500 g and 1500 g) above the diagonal, both weights pooled below\n";
-  fmt::format_to(it, "{:<16}", "");
-  for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
-  s += "\n";
-  for (std::size_t a = 0; a < r.textures.size(); ++a) {
-    fmt::format_to(it, "{:<16}", r.textures[a]);
-    for (std::size_t b = 0; b < r.textures.size(); ++b) {
-      std::string cell = "";
-      for (const auto& p : r.pairs) {
-        if (static_cast<std::size_t>(p.a) == a && static_cast<std::size_t>(p.b) == b)
-          cell = fmt::format("{:.1f}", p.accuracy);
-        if (static_cast<std::size_t>(p.a) == b && static_cast<std::size_t>(p.b) == a)
-          cell = fmt::format("({:.1f})", p.pooled_accuracy);
-      }
-      fmt::format_to(it, " {:>14}", cell);
+  if (RunsStudy(o.studies, "texture")) {
+    fmt::format_to(
+        it,
+        "texture: RBF SVM, {:.0f}/{:.0f} split; test accuracy mean +- sd over repeats\n{:<30} {:>4} {:>9} {:>6} {:>8} "
+        "{:>10} {:>10} {:>10}\n",
+        100 * o.texture_train_fraction, 100 - 100 * o.texture_train_fraction, "descriptor", "dim", "accuracy", "sd",
+        "CV", "confidence", "published", "C, gamma");
+    for (const auto& t : r.texture) {
+      fmt::format_to(it, "{:<30} {:>4} {:>8.1f}% {:>6.1f} {:>7.1f}% {:>10.2f} {:>10}   {}, {}\n", t.descriptor, t.dim,
+                     t.accuracy_mean, t.accuracy_sd, t.cv_accuracy_mean, t.mean_confidence, PublishedText(t.published),
+                     Pow2(t.chosen_C.front()), Pow2(t.chosen_gamma.front()));
     }
-    s += "\n";
+    std::size_t disagreements = 0;
+    for (const auto& t : r.texture) disagreements += t.vote_disagreements;
+    fmt::format_to(
+        it,
+        "(labels are the argmax of the Platt probabilities; the one-vs-one vote named another class on {} test records "
+        "over all sets and repeats)\n",
+        disagreements);
   }
-  s += "(published: glass vs sponge 100 %, sand_paper vs bubble_plastic 56 %)\n";
+  if (RunsStudy(o.studies, "weight")) {
+    fmt::format_to(
+        it,
+        "\nweight: binary SVM (500 g / 1500 g) per texture, {:.0f}/{:.0f} split, accuracy % mean over repeats\n{:<30}",
+        100 * o.weight_train_fraction, 100 - 100 * o.weight_train_fraction, "descriptor");
+    for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
+    fmt::format_to(it, " {:>7}\n", "mean");
+    for (const auto& w : r.weight) {
+      fmt::format_to(it, "{:<30}", w.descriptor);
+      for (const double a : w.accuracy) fmt::format_to(it, " {:>14.1f}", a);
+      fmt::format_to(it, " {:>7.1f}\n", w.mean);
+    }
+    s += "(published: 100 % with mobility+correlation)\n";
+  }
+  if (RunsStudy(o.studies, "categories")) {
+    fmt::format_to(
+        it,
+        "\nweight categories: EM, 2 components on unlabelled {} descriptors, class-to-cluster accuracy %; fresh "
+        "trials (never clustered) at each weight, * = a protocol weight: share (%) assigned to the 1500 g category\n"
+        "{:<16} {:<9} {:>9} {:>10}",
+        o.weight_descriptor, "texture", "cov", "accuracy", "loglik");
+    for (const double w : o.unseen_weights_kg)
+      fmt::format_to(it, " {:>7}", fmt::format("{:g} kg{}", w, IsKnownWeight(w) ? "*" : ""));
+    s += "\n";
+    for (const auto& c : r.categories) {
+      fmt::format_to(it, "{:<16} {:<9} {:>9.1f} {:>10.2f}", c.texture, c.covariance, c.accuracy, c.log_likelihood);
+      for (const double h : c.heavy_share) fmt::format_to(it, " {:>7.1f}", h);
+      s += "\n";
+    }
+  }
+  if (RunsStudy(o.studies, "hardness")) {
+    fmt::format_to(
+        it,
+        "\nhardness: SVM on the grip's total normal force ({}), {}-fold CV x {}: {:.1f} % +- {:.1f} (published 70 %)\n",
+        fmt::join(SkinForceFeatureNames(), ", "), r.hardness.folds, r.hardness.repeats, r.hardness.accuracy_mean,
+        r.hardness.accuracy_sd);
+    fmt::format_to(it, "{:<16}", "true \\ pred");
+    for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
+    s += "\n";
+    for (std::size_t a = 0; a < r.textures.size(); ++a) {
+      fmt::format_to(it, "{:<16}", r.textures[a]);
+      for (std::size_t b = 0; b < r.textures.size(); ++b)
+        fmt::format_to(it, " {:>13.1f}%", 100.0 * r.hardness.confusion.RowNormalised(a, b));
+      s += "\n";
+    }
+  }
+  if (RunsStudy(o.studies, "pairs")) {
+    s += "\npairwise clustering of the grip force: EM, 2 components, class-to-cluster accuracy %, among objects of one "
+         "weight "
+         "(mean of 500 g and 1500 g) above the diagonal, both weights pooled below\n";
+    fmt::format_to(it, "{:<16}", "");
+    for (const auto& n : r.textures) fmt::format_to(it, " {:>14.14}", n);
+    s += "\n";
+    for (std::size_t a = 0; a < r.textures.size(); ++a) {
+      fmt::format_to(it, "{:<16}", r.textures[a]);
+      for (std::size_t b = 0; b < r.textures.size(); ++b) {
+        std::string cell = "";
+        for (const auto& p : r.pairs) {
+          if (static_cast<std::size_t>(p.a) == a && static_cast<std::size_t>(p.b) == b)
+            cell = fmt::format("{:.1f}", p.accuracy);
+          if (static_cast<std::size_t>(p.a) == b && static_cast<std::size_t>(p.b) == a)
+            cell = fmt::format("({:.1f})", p.pooled_accuracy);
+        }
+        fmt::format_to(it, " {:>14}", cell);
+      }
+      s += "\n";
+    }
+    s += "(published: glass vs sponge 100 %, sand_paper vs bubble_plastic 56 %)\n";
+  }
   fmt::format_to(it, "\ntotal {:.1f} s\n", r.seconds);
   return s;
 }
@@ -249,7 +264,7 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
       r.textures.size(), sim::kSkinWeightsKg.size(), o.trials, sim::kSkinCellsPerArm, o.split_repeats);
 
   // Texture.
-  {
+  if (RunsStudy(o.studies, "texture")) {
     fmt::format_to(
         it,
         "<h2>Texture</h2><p>Multi-class RBF SVM (libsvm, one-vs-one, Platt probabilities); {:.0f}/{:.0f} stratified "
@@ -288,7 +303,7 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
   }
 
   // Weight.
-  {
+  if (RunsStudy(o.studies, "weight")) {
     fmt::format_to(
         it,
         "<h2>Weight</h2><p>Per texture, a binary SVM (500 g against 1500 g) on that texture's sliding records, "
@@ -306,7 +321,7 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
   }
 
   // Categories.
-  {
+  if (RunsStudy(o.studies, "categories")) {
     fmt::format_to(
         it,
         "<h2>Weight categories</h2><p>EM Gaussian mixture with 2 components on the unlabelled {} descriptors "
@@ -343,7 +358,7 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
   }
 
   // Hardness and pairs.
-  {
+  if (RunsStudy(o.studies, "hardness")) {
     fmt::format_to(
         it,
         "<h2>Hardness</h2><p>RBF SVM on descriptors of the grip's total normal force ({}); {}-fold CV repeated {} "
@@ -352,6 +367,8 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
         o.hardness_inner_folds, r.hardness.accuracy_mean, r.hardness.accuracy_sd);
     h += eval::ConfusionHeatmap(r.hardness.confusion, r.textures, "Hardness from the grip force",
                                 fmt::format("{:.1f} %", r.hardness.accuracy_mean), "records");
+  }
+  if (RunsStudy(o.studies, "pairs")) {
     h += "<h3>Pairwise clustering of the grip force</h3><p>EM with 2 components (diagonal) on the grip records of two "
          "textures, "
          "class-to-cluster accuracy. Above the diagonal: among objects of one weight (the mean of 500 g and 1500 g), "

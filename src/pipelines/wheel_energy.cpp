@@ -13,6 +13,7 @@
 #include "underfoot/eval/parallel.hpp"
 #include "underfoot/models/surface_identification.hpp"
 #include "underfoot/models/surface_membership.hpp"
+#include "underfoot/pipelines/block_config.hpp"
 
 namespace underfoot::pipelines {
 
@@ -407,29 +408,14 @@ std::vector<std::pair<std::string, models::train::ModelSpec>> DefaultDetectors(s
   return d;
 }
 
-WheelEnergyStudyOptions QuickWheelEnergyOptions() {
-  WheelEnergyStudyOptions o;
-  o.model_trials = {0, 1};
-  o.detector_trials = {3};
-  o.test_trials = {5};
-  o.path_laps = 1;
-  o.front_end_ablations.resize(1);  // the published K_e only
-  o.windows.windows_per_class = 200;
-  o.test_windows_per_surface = 200;
-  o.memory_candidates = {1.0, 0.3, 0.1, 0.03};
-  o.identification_widths_s = {0.25, 0.5};
-  o.max_identification_directions = 9;
-  return o;
-}
-
-WheelEnergyStudyOptions WheelEnergyProtocol(bool quick) {
-  return quick ? QuickWheelEnergyOptions() : WheelEnergyStudyOptions{};
-}
-
 WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
   const auto t0 = Clock::now();
   if (o.model_trials.empty() || o.detector_trials.empty() || o.test_trials.empty())
     throw std::invalid_argument("wheel_energy: model, detector and test trials must each be non-empty");
+  if (RunsStudy(o.studies, "identification") && !RunsStudy(o.studies, "classifier"))
+    throw std::invalid_argument(
+        "wheel_energy: the identification block classifies with the memory coefficient the classifier block "
+        "chooses; select both");
   WheelEnergyResults r;
   r.options = o;
   for (const auto s : sim::kOmniWheelSurfaces) r.surfaces.emplace_back(s);
@@ -489,7 +475,7 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
 
   // ---- Classifier with and without memory (known surfaces)
   const SurfaceDatabase known_db = Subset(r.database, known);
-  {
+  if (RunsStudy(o.studies, "classifier")) {
     const auto c =
         ClassifierStudy(known_db, det_legs, val_paths, test_legs, test_paths, known, o, FrontEndName(data.front_end));
     r.memory_coefficient = c.a;
@@ -514,7 +500,7 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
   }
 
   // ---- Unknown-surface detectors
-  {
+  if (RunsStudy(o.studies, "detectors")) {
     auto specs = o.detectors.empty() ? DefaultDetectors(o.threads) : o.detectors;
     // Held-out surfaces: the designated unknown first, then the others in turn.
     std::vector<int> heldout = {unknown};
@@ -617,7 +603,7 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
   }
 
   // ---- Identification
-  {
+  if (RunsStudy(o.studies, "identification")) {
     const double speed = o.identification_speed_m_s;
     const std::size_t max_dirs = std::max<std::size_t>(3, o.max_identification_directions);
     // The direction order, chosen greedily by MAPE on each known surface (detector sessions against

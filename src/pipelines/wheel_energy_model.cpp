@@ -137,14 +137,6 @@ std::size_t WheelEnergyModel::SamplesPerDirection() const {
 
 // ---- Training
 
-WheelEnergyTrainOptions QuickWheelEnergyTrainOptions() {
-  WheelEnergyTrainOptions o;
-  o.model_trials = {0};
-  o.detector_trials = {1};
-  o.windows.windows_per_class = 150;
-  return o;
-}
-
 WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& o) {
   if (o.model_trials.empty() || o.detector_trials.empty())
     throw std::invalid_argument("wheel-energy training: model and detector trials must be non-empty");

@@ -7,6 +7,7 @@
 
 #include "underfoot/eval/metrics_json.hpp"
 #include "underfoot/eval/svg.hpp"
+#include "underfoot/pipelines/block_config.hpp"
 #include "underfoot/pipelines/wheel_energy.hpp"
 
 namespace underfoot::pipelines {
@@ -137,67 +138,74 @@ std::string FormatWheelEnergyTables(const WheelEnergyResults& r) {
         "{:<22} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.2f} {:>8.3f}  {:.3f}, {:.3f}, {:.3f}  (DCT kept orders {:g}, {:g})\n",
         f.surface, f.harmonic_mape, f.dct_mape, f.poly4_mape, f.poly8_mape, f.sigma, f.amplitude[0], f.amplitude[1],
         f.amplitude[2], f.dct_order1, f.dct_order2);
-  fmt::format_to(it,
-                 "\nclassifier on the {} known surfaces, memory coefficient a chosen on the detector sessions\n"
-                 "{:<44} {:<8} {:>6} {:>10} {:>8} {:>13} {:>13} {:>8} {:>9}\n",
-                 r.surfaces.size() - 1, "front end", "run", "a", "no memory", "memory", "published no", "published mem",
-                 "frames", "undefined");
-  for (const auto& c : r.classifier)
-    fmt::format_to(it, "{:<44} {:<8} {:>6g} {:>9.1f}% {:>7.1f}% {:>12.1f}% {:>12.1f}% {:>8} {:>9}\n", c.front_end,
-                   c.experiment, c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory, c.published_no_memory,
-                   c.published_memory, c.scored, c.undefined);
-  fmt::format_to(
-      it,
-      "\nunknown-surface detectors ({} held out; windows of {} frames, {}..{} directions; accuracy % per test surface, "
-      "AND over the known models)\n{:<24}",
-      r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.windows.window, o.windows.min_directions,
-      o.windows.max_directions, "detector");
-  for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
-  fmt::format_to(it, " {:>9} {:>8} {:>8}\n", "balanced", "F-score", "fit s");
-  for (const auto& d : r.detectors) {
-    fmt::format_to(it, "{:<24}", d.name);
-    for (const double a : d.accuracy_per_surface) fmt::format_to(it, " {:>10.1f}", a);
-    fmt::format_to(it, " {:>9.1f} {:>8.1f} {:>8.2f}\n", d.balanced_accuracy, d.f_score, d.fit_s);
+  if (RunsStudy(o.studies, "classifier")) {
+    fmt::format_to(it,
+                   "\nclassifier on the {} known surfaces, memory coefficient a chosen on the detector sessions\n"
+                   "{:<44} {:<8} {:>6} {:>10} {:>8} {:>13} {:>13} {:>8} {:>9}\n",
+                   r.surfaces.size() - 1, "front end", "run", "a", "no memory", "memory", "published no",
+                   "published mem", "frames", "undefined");
+    for (const auto& c : r.classifier)
+      fmt::format_to(it, "{:<44} {:<8} {:>6g} {:>9.1f}% {:>7.1f}% {:>12.1f}% {:>12.1f}% {:>8} {:>9}\n", c.front_end,
+                     c.experiment, c.memory_coefficient, c.accuracy_no_memory, c.accuracy_memory, c.published_no_memory,
+                     c.published_memory, c.scored, c.undefined);
   }
-  fmt::format_to(it, "held-out rotation: accuracy % on each surface when it is the one left out of training\n{:<24}",
-                 "detector");
-  for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
-  s += "\n";
-  for (const auto& d : r.detectors) {
-    fmt::format_to(it, "{:<24}", d.name);
-    for (const double a : d.rotation_heldout_accuracy) fmt::format_to(it, " {:>10}", Pct(a));
+  if (RunsStudy(o.studies, "detectors")) {
+    fmt::format_to(it,
+                   "\nunknown-surface detectors ({} held out; windows of {} frames, {}..{} directions; accuracy % per "
+                   "test surface, "
+                   "AND over the known models)\n{:<24}",
+                   r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.windows.window, o.windows.min_directions,
+                   o.windows.max_directions, "detector");
+    for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
+    fmt::format_to(it, " {:>9} {:>8} {:>8}\n", "balanced", "F-score", "fit s");
+    for (const auto& d : r.detectors) {
+      fmt::format_to(it, "{:<24}", d.name);
+      for (const double a : d.accuracy_per_surface) fmt::format_to(it, " {:>10.1f}", a);
+      fmt::format_to(it, " {:>9.1f} {:>8.1f} {:>8.2f}\n", d.balanced_accuracy, d.f_score, d.fit_s);
+    }
+    fmt::format_to(it, "held-out rotation: accuracy % on each surface when it is the one left out of training\n{:<24}",
+                   "detector");
+    for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
     s += "\n";
+    for (const auto& d : r.detectors) {
+      fmt::format_to(it, "{:<24}", d.name);
+      for (const double a : d.rotation_heldout_accuracy) fmt::format_to(it, " {:>10}", Pct(a));
+      s += "\n";
+    }
+    fmt::format_to(it, "best detector: {} (published best: 96.2 % on the held-out surface)\n", r.best_detector);
   }
-  fmt::format_to(it, "best detector: {} (published best: 96.2 % on the held-out surface)\n", r.best_detector);
-  fmt::format_to(
-      it,
-      "\nidentification of {} at {:g} m/s: MAPE (%) against its full sweep of the same session; directions in the "
-      "order chosen on the known surfaces: {}\n{:>8}",
-      r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.identification_speed_m_s,
-      fmt::join(r.direction_order_deg, ", "), "width s");
-  const std::size_t cols = r.identification_mape.empty() ? 0 : r.identification_mape.front().size();
-  for (std::size_t n = 0; n < cols; ++n) fmt::format_to(it, " {:>6}", fmt::format("{} dir", n + 3));
-  s += "\n";
-  for (std::size_t w = 0; w < r.identification_mape.size(); ++w) {
-    fmt::format_to(it, "{:>8g}", o.identification_widths_s[w]);
-    for (const double e : r.identification_mape[w]) fmt::format_to(it, " {:>6.2f}", e);
-    fmt::format_to(it, "   (known surfaces: {:.2f} .. {:.2f})\n",
-                   *std::min_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()),
-                   *std::max_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()));
-  }
-  fmt::format_to(it,
-                 "floor (the model fitted on the whole same-session sweep, every direction and speed): {:.2f} % (known "
-                 "surfaces: {:.2f} %)\n",
-                 r.identification_floor_mape, r.identification_floor_mape_known);
-  s += "(published: 9 directions x 0.5 s -> MAPE about 3 %)\n";
-  fmt::format_to(it, "\nclassification of all {} surfaces (memory a = {:g}), accuracy %\n{:<64}", r.surfaces.size(),
-                 r.memory_coefficient, "database");
-  for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
-  fmt::format_to(it, " {:>8}\n", "mean");
-  for (const auto& x : r.identified) {
-    fmt::format_to(it, "{:<64}", x.database);
-    for (const double a : x.accuracy_per_surface) fmt::format_to(it, " {:>10.1f}", a);
-    fmt::format_to(it, " {:>8.1f}\n", x.accuracy);
+  if (RunsStudy(o.studies, "identification")) {
+    fmt::format_to(
+        it,
+        "\nidentification of {} at {:g} m/s: MAPE (%) against its full sweep of the same session; directions in the "
+        "order chosen on the known surfaces: {}\n{:>8}",
+        r.surfaces[static_cast<std::size_t>(r.unknown_surface)], o.identification_speed_m_s,
+        fmt::join(r.direction_order_deg, ", "), "width s");
+    const std::size_t cols = r.identification_mape.empty() ? 0 : r.identification_mape.front().size();
+    for (std::size_t n = 0; n < cols; ++n) fmt::format_to(it, " {:>6}", fmt::format("{} dir", n + 3));
+    s += "\n";
+    for (std::size_t w = 0; w < r.identification_mape.size(); ++w) {
+      fmt::format_to(it, "{:>8g}", o.identification_widths_s[w]);
+      for (const double e : r.identification_mape[w]) fmt::format_to(it, " {:>6.2f}", e);
+      fmt::format_to(it, "   (known surfaces: {:.2f} .. {:.2f})\n",
+                     *std::min_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()),
+                     *std::max_element(r.identification_mape_known[w].begin(), r.identification_mape_known[w].end()));
+    }
+    fmt::format_to(
+        it,
+        "floor (the model fitted on the whole same-session sweep, every direction and speed): {:.2f} % (known "
+        "surfaces: {:.2f} %)\n",
+        r.identification_floor_mape, r.identification_floor_mape_known);
+    s += "(published: 9 directions x 0.5 s -> MAPE about 3 %)\n";
+    fmt::format_to(it, "\nclassification of all {} surfaces (memory a = {:g}), accuracy %\n{:<64}", r.surfaces.size(),
+                   r.memory_coefficient, "database");
+    for (const auto& n : r.surfaces) fmt::format_to(it, " {:>10.10}", n);
+    fmt::format_to(it, " {:>8}\n", "mean");
+    for (const auto& x : r.identified) {
+      fmt::format_to(it, "{:<64}", x.database);
+      for (const double a : x.accuracy_per_surface) fmt::format_to(it, " {:>10.1f}", a);
+      fmt::format_to(it, " {:>8.1f}\n", x.accuracy);
+    }
   }
   fmt::format_to(it, "\nsimulation {:.1f} s, total {:.1f} s\n", r.simulate_s, r.total_s);
   return s;

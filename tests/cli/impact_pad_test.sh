@@ -66,7 +66,7 @@ grep -q "unknown 'bogus'" err.txt || { cat err.txt; fail "unknown study: message
 if "$U" -q evaluate --recipe impact_pad --data /tmp > /dev/null 2> err.txt; then fail "--data was accepted"; fi
 grep -q "takes no --data" err.txt || { cat err.txt; fail "--data: message"; }
 if "$U" -q evaluate --recipe impact_pad --model svm > /dev/null 2> err.txt; then fail "--model was accepted"; fi
-grep -q "are for recipe files" err.txt || { cat err.txt; fail "--model: message"; }
+grep -q "are for dataset recipes" err.txt || { cat err.txt; fail "--model: message"; }
 if "$U" -q evaluate --recipe impact_pad --features /nonexistent.csv > /dev/null 2> err.txt; then fail "a missing --features file was accepted"; fi
 grep -q "nonexistent.csv: cannot open" err.txt || { cat err.txt; fail "--features: message"; }
 # A damaged exported matrix: the cell is named by file:line:column and feature.

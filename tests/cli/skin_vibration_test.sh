@@ -91,9 +91,32 @@ else
   echo "SKIP HapMat part: $DATA is missing (CI puts ../shared beside the clone)"
 fi
 
+echo "== the method recipe: study blocks a recipe selects, an edited copy, --set"
+# The shipped recipe by name and as a file give the same numbers; a copy whose study.blocks keeps
+# only the texture block runs that block alone, with the same texture figures; --set narrows too.
+"$U" -q evaluate --recipe skin_vibration --quick --study texture,hardness --json sub.json --html sub.html > sub.txt
+grep -q "^texture: RBF SVM" sub.txt && grep -q "^hardness: SVM" sub.txt || fail "--study texture,hardness: tables"
+if grep -q "^weight: binary SVM\|^pairwise clustering" sub.txt; then fail "--study ran a block it was not given"; fi
+[[ $(grep -c '<h2>' sub.html) -eq 2 ]] || fail "--study texture,hardness: expected 2 report sections"
+"$U" recipes --show skin_vibration | sed 's/^blocks = .*/blocks = ["texture"]/' > mine.toml
+"$U" -q evaluate --recipe mine.toml --quick --json mine.json --html '' > /dev/null
+"$PY" - result.json sub.json mine.json <<'PY'
+import json, sys
+full, sub, mine = (json.load(open(p)) for p in sys.argv[1:])
+assert sub["texture"] == full["texture"] and mine["texture"] == full["texture"], "texture block differs when run alone"
+assert sub["hardness"] == full["hardness"], "hardness block differs when run alone"
+assert mine["weight"] == [] and mine["pairwise_clustering"] == [] and mine["weight_categories"] == [], "blocks outside study.blocks ran"
+assert mine["hardness"] is None, "the hardness block ran outside study.blocks"
+PY
+if "$U" -q evaluate --recipe mine.toml --set study.cv_folds=1 > /dev/null 2> err.txt; then fail "--set cv_folds=1 was accepted"; fi
+grep -q -- "--set:1: study.cv_folds: 1 is out of range \[2, 100\]" err.txt || { cat err.txt; fail "--set: message"; }
+sed 's/^cv_folds = 10/cv_fold = 10/' mine.toml > typo.toml
+if "$U" -q evaluate --recipe typo.toml > /dev/null 2> err.txt; then fail "an unknown key was accepted"; fi
+grep -q "typo.toml:[0-9]*: study.cv_fold: unknown key" err.txt || { cat err.txt; fail "unknown key: message"; }
+
 echo "== errors name the problem"
 if "$U" -q evaluate --recipe skin_vibration --model svm > /dev/null 2> err.txt; then fail "--model was accepted"; fi
-grep -q "runs the method's studies itself" err.txt || { cat err.txt; fail "--model: message"; }
+grep -q "are for dataset recipes" err.txt || { cat err.txt; fail "--model: message"; }
 if "$U" -q evaluate --recipe skin_vibration --data /nonexistent > /dev/null 2> err.txt; then fail "a missing --data folder was accepted"; fi
 grep -q "/nonexistent: not a directory" err.txt || { cat err.txt; fail "--data: message"; }
 echo "skin_vibration_test: OK"

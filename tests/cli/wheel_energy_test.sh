@@ -87,7 +87,7 @@ fi
 
 echo "== errors name the problem"
 if "$U" -q evaluate --recipe wheel_energy --model svm > /dev/null 2> err.txt; then fail "--model was accepted"; fi
-grep -q "runs the method's studies itself" err.txt || { cat err.txt; fail "--model: message"; }
+grep -q "are for dataset recipes" err.txt || { cat err.txt; fail "--model: message"; }
 if "$U" -q evaluate --recipe wheel_energy --data /nonexistent > /dev/null 2> err.txt; then fail "a missing --data folder was accepted"; fi
 grep -q "nonexistent" err.txt || { cat err.txt; fail "--data: message"; }
 echo "wheel_energy_test: OK"

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "underfoot/core/random.hpp"
@@ -28,6 +29,23 @@ using FootForceExtractor =
 /// Defaults of the method for a stride of M samples: N = M/2, fixed-count length M, plausible
 /// onset-stride range [M/2, 2M].
 features::StrideFeatureConfig DefaultFootForceFeatures(std::size_t stride_samples = 76);
+
+/// The stride features' parameters as a recipe ([features] of recipes/foot_force.toml) or the
+/// command line (--stride-samples, --window, ...) gives them.
+struct FootForceFeatureParams {
+  std::size_t stride_samples = 76;     ///< M
+  std::size_t window = 0;              ///< N; 0 = M/2
+  std::size_t points = 20;             ///< d per foot
+  std::string feet = "both";           ///< left, right or both
+  std::string segmentation = "onset";  ///< onset (foot-contact onset) or fixed (every M samples)
+  bool quantise_8bit = false;
+  std::size_t warmup_strides = 2;
+
+  /// The extractor's configuration. Throws std::invalid_argument when N > M.
+  [[nodiscard]] features::StrideFeatureConfig Config() const;
+  /// (name, value) rows for a report's settings table.
+  [[nodiscard]] std::vector<std::pair<std::string, std::string>> Settings(const features::StrideFeatureConfig& c) const;
+};
 
 inline constexpr const char* kFootForceModelKind = "foot_force";
 

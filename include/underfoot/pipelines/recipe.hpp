@@ -169,4 +169,9 @@ models::train::ModelSpec ParseModelTable(const std::string& text, const std::str
 /// refuses a sealed recipe that was truncated, damaged or edited since, naming the file.
 std::string SealRecipe(const std::string& text);
 
+/// Verifies the seal line of recipe text (either kind of recipe), if the text starts with one;
+/// returns whether it does. Throws RecipeError naming `name` on a damaged seal or a body that does
+/// not match it.
+bool CheckRecipeSeal(const std::string& text, const std::string& name);
+
 }  // namespace underfoot::pipelines

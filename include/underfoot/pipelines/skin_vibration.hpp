@@ -56,7 +56,7 @@ struct SkinVibrationOptions {
   /// The mixtures of the pairwise study (and the start settings of the category study, which fits
   /// both covariance types). The protocol: diagonal covariance (WEKA's EM, the method's tool,
   /// models attributes as independent normals within a cluster), 10 k-means++ starts.
-  models::train::GaussianMixtureParams mixture{};
+  models::train::GaussianMixtureParams mixture{.covariance = models::train::CovarianceType::kDiagonal, .n_init = 10};
   /// Weights of fresh trials (sim trials 1000.., never clustered) assigned to the nearest category
   /// (kg): unseen weights, and the two protocol weights for the held-out accuracy of the categories.
   std::vector<double> unseen_weights_kg = {0.3, 0.5, 0.7, 1.0, 1.2, 1.5, 1.8};
@@ -65,11 +65,15 @@ struct SkinVibrationOptions {
   /// Inner folds of the grid search inside each hardness training fold.
   std::size_t hardness_inner_folds = 3;
 
+  /// The study blocks to run (texture, weight, categories, hardness, pairs; empty = all).
+  std::vector<std::string> studies;
+
   std::size_t threads = 2;
   SkinProgress progress;
 };
 
-/// The full protocol, or the CI one (quick: 2 split repeats, 5-fold x 2 CV, hardness 5 x 4).
+/// The protocol of recipes/skin_vibration.toml (the shipped method recipe), with its [quick] table
+/// when `quick` (2 split repeats, 5-fold x 2 CV, hardness 5 x 4): the one statement of both.
 SkinVibrationOptions SkinVibrationProtocol(bool quick);
 
 /// The records of the protocol: one descriptor vector per record.

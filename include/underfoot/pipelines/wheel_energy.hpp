@@ -126,6 +126,9 @@ struct WheelEnergyStudyOptions {
   /// The published setting compared in the classification study.
   std::size_t identification_directions = 9;
   double identification_width_s = 0.5;
+  /// The study blocks to run after the surface models (classifier, detectors, identification; empty =
+  /// all). identification needs classifier (its memory coefficient).
+  std::vector<std::string> studies;
   std::size_t threads = 2;
   std::uint64_t seed = 1;
   WheelEnergyProgress progress;
@@ -137,11 +140,6 @@ std::string FrontEndName(const WheelEnergyFrontEndConfig& fe);
 /// The default comparison: MLP, logistic regression, decision tree, random forest, xgboost (those
 /// this build has).
 std::vector<std::pair<std::string, models::train::ModelSpec>> DefaultDetectors(std::size_t threads);
-
-/// The quick protocol for CI: fewer sessions and windows, the same code.
-WheelEnergyStudyOptions QuickWheelEnergyOptions();
-/// The full protocol (the defaults) or the quick one.
-WheelEnergyStudyOptions WheelEnergyProtocol(bool quick);
 
 struct WheelEnergyResults {
   WheelEnergyStudyOptions options;

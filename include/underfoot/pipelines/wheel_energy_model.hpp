@@ -112,9 +112,6 @@ struct WheelEnergyTrainOptions {
   WheelEnergyIdentificationPlan identification{};
 };
 
-/// CI mode: one model trial, one detector trial, 150 windows per class.
-WheelEnergyTrainOptions QuickWheelEnergyTrainOptions();
-
 /// Simulates the four known surfaces (sim::kOmniWheelUnknownSurface never), fits their models on
 /// the model trials and the detector on windows of the detector trials (BuildDetectorDataset).
 WheelEnergyModel TrainWheelEnergyModel(const WheelEnergyTrainOptions& options);
