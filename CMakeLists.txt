@@ -22,14 +22,18 @@ add_compile_options(-fno-math-errno -ffp-contract=off)
 
 # ---- Heap-free layers: core, features, models (inference). Header-only; built for host and MCU.
 add_library(underfoot_core INTERFACE)
-target_include_directories(underfoot_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Each layer's headers live in its folder (src/<layer>/include/underfoot/<layer>/) and reach only
+# the targets that link that layer: a lower layer that includes a higher one does not compile.
+target_include_directories(underfoot_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/core/include)
 target_compile_features(underfoot_core INTERFACE cxx_std_20)
 
 add_library(underfoot_features INTERFACE)
 target_link_libraries(underfoot_features INTERFACE underfoot_core)
+target_include_directories(underfoot_features INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/features/include)
 
 add_library(underfoot_models INTERFACE)
 target_link_libraries(underfoot_models INTERFACE underfoot_core)
+target_include_directories(underfoot_models INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/models/include)
 
 # Proves the heap-free headers compile without exceptions and RTTI (also done by the MCU build).
 add_library(underfoot_embedded_check STATIC src/embedded_check.cpp)
@@ -93,6 +97,7 @@ target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_js
 
 add_library(underfoot_sim STATIC src/sim/foot_force_sim.cpp src/sim/impact_pad_sim.cpp src/sim/omni_wheel_sim.cpp src/sim/skin_slide_sim.cpp)
 target_link_libraries(underfoot_sim PUBLIC underfoot_core PRIVATE underfoot_warnings)
+target_include_directories(underfoot_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/include)
 
 # Impact-pad pre-processing, segmentation and features (host side; spectra through Debian's
 # KissFFT, float).
@@ -117,6 +122,7 @@ add_library(underfoot_io STATIC
   src/io/input_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
+target_include_directories(underfoot_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/io/include)
 
 add_library(underfoot_eval STATIC
   src/eval/metrics.cpp
@@ -126,6 +132,7 @@ add_library(underfoot_eval STATIC
   src/eval/html_report.cpp
   src/eval/svm_grid_search.cpp)
 target_link_libraries(underfoot_eval PUBLIC underfoot_models_train underfoot_io fmt::fmt PRIVATE underfoot_warnings)
+target_include_directories(underfoot_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/eval/include)
 
 # The shipped recipes, built into the binary (method.hpp: BuiltInRecipes).
 file(GLOB UNDERFOOT_RECIPES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/recipes/*.toml")
@@ -168,6 +175,7 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/mcu_export.cpp)
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features underfoot_impact_pad
   underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen Threads::Threads underfoot_warnings)
+target_include_directories(underfoot_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/pipelines/include)
 
 add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
   src/cli/evaluate.cpp src/cli/predict.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp

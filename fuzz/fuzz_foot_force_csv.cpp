@@ -1,4 +1,4 @@
-// libFuzzer target: the in-memory CSV and line parsers of include/underfoot/io/ (docs/fuzzing.md).
+// libFuzzer target: the in-memory CSV and line parsers of src/io/include/underfoot/io/ (docs/fuzzing.md).
 //
 // Input: byte 0 chooses the parser (byte0 % 7) and a variant (byte0 / 7 % 4: the foot-force
 // options, or the required numeric columns); the rest is the text. Every parser must either accept

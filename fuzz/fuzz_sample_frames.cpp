@@ -1,4 +1,4 @@
-// libFuzzer target: the heap-free stream framing of include/underfoot/core/sample_frames.hpp
+// libFuzzer target: the heap-free stream framing of src/core/include/underfoot/core/sample_frames.hpp
 // (SampleFrameDecoder, EncodeSampleFrame, Crc32Table, SequenceTracker, LineAssembler),
 // docs/fuzzing.md.
 //

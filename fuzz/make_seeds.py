@@ -49,7 +49,7 @@ def clean(target):
 # ---------------------------------------------------------------- fuzz_sample_frames
 
 def frame(seq, channels, samples):
-    """One frame as include/underfoot/core/sample_frames.hpp describes it."""
+    """One frame as src/core/include/underfoot/core/sample_frames.hpp describes it."""
     payload = b"".join(struct.pack("<h", v) for v in samples)
     head = bytes([0xA5, 0x5A, 0x01, channels, len(payload)]) + struct.pack("<I", seq & 0xFFFFFFFF)
     return head + payload + struct.pack("<I", zlib.crc32(head[2:] + payload))

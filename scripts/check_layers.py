@@ -5,7 +5,7 @@ no cycle in the CMake target graph.
     scripts/check_layers.py [--graphviz DOT]
 
 Include lines: every `#include "underfoot/<layer>/..."` of a file must name its own layer or a lower
-one. A file's layer is its folder: include/underfoot/<layer>/, src/<layer>/, tests/<layer>/ (a
+one. A file's layer is its folder: src/<layer>/ (its headers in src/<layer>/include/underfoot/<layer>/), tests/<layer>/ (a
 layer's tests see only that layer and below, plus tests/support and the simulators of sim/, their
 test data); src/cli, bindings/, firmware/, bench/, tools/ and tests/cli are the top. Layers of one
 level (features and sim) do not include each other.
@@ -59,8 +59,6 @@ def layer_of(rel):
     if any(s == d or s.startswith(d + "/") for d in TOP_DIRS):
         return "top"
     parts = rel.parts
-    if parts[0] == "include" and len(parts) > 3 and parts[1] == "underfoot":
-        return parts[2]
     if parts[0] in ("src", "tests") and len(parts) > 2:
         return parts[1] if parts[1] in LEVEL else ("support" if parts[1] == "support" else None)
     if parts[0] == "src":
@@ -71,7 +69,9 @@ def layer_of(rel):
 def check_includes():
     problems = []
     files = []
-    for base in ("include", "src", "tests", "bindings", "firmware", "bench", "tools", "fuzz"):
+    if (ROOT / "include").exists():
+        problems.append("include/: headers live in the folder of their layer, src/<layer>/include/underfoot/<layer>/")
+    for base in ("src", "tests", "bindings", "firmware", "bench", "tools", "fuzz"):
         d = ROOT / base
         if d.is_dir():
             for pat in SOURCES:
@@ -86,6 +86,9 @@ def check_includes():
         if layer not in LEVEL:
             problems.append(f"{rel}: folder '{layer}' is not a layer of scripts/check_layers.py (LEVEL)")
             continue
+        parts = rel.parts
+        if len(parts) > 4 and parts[0] == "src" and parts[2] == "include" and (parts[3] != "underfoot" or parts[4] != layer):
+            problems.append(f"{rel}: a header of src/{layer}/ must be under src/{layer}/include/underfoot/{layer}/")
         text = f.read_text(errors="replace")
         for m in INCLUDE.finditer(text):
             target = m.group(1)

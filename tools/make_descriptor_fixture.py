@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Writes tests/fixtures/window_descriptors.json: numpy/scipy reference values of the window
-descriptors of include/underfoot/features/window_descriptors.hpp.
+descriptors of src/features/include/underfoot/features/window_descriptors.hpp.
 
 Run with Debian's interpreter (it has numpy and scipy):
     /usr/bin/python3 tools/make_descriptor_fixture.py [--out tests/fixtures/window_descriptors.json]

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Writes tests/fixtures/impact_pad_features.json: numpy/scipy reference values of the 81 impact-pad
-features of include/underfoot/features/impact_pad_features.hpp (ImpactFeatureComputer::Compute).
+features of src/features/include/underfoot/features/impact_pad_features.hpp (ImpactFeatureComputer::Compute).
 
 Run with Debian's interpreter (it has numpy and scipy):
     /usr/bin/python3 tools/make_impact_pad_fixture.py [--out tests/fixtures/impact_pad_features.json]

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Writes tests/fixtures/wheel_energy.json: numpy/scipy reference values of the wheel-energy
-signal blocks (include/underfoot/core/small_matrix.hpp, core/motor_kalman.hpp,
+signal blocks (src/core/include/underfoot/core/small_matrix.hpp, core/motor_kalman.hpp,
 features/energy_coefficient.hpp, models/wheel_surface_model.hpp, models/surface_membership.hpp).
 
 Run with Debian's interpreter (it has numpy and scipy):

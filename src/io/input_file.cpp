@@ -1,4 +1,4 @@
-// Bounded input reading (include/underfoot/io/input_file.hpp, docs/formats.md "Bounds").
+// Bounded input reading (src/io/include/underfoot/io/input_file.hpp, docs/formats.md "Bounds").
 #include "underfoot/io/input_file.hpp"
 
 #include <fcntl.h>

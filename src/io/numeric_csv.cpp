@@ -1,4 +1,4 @@
-// Plain numeric CSV tables (include/underfoot/io/numeric_csv.hpp).
+// Plain numeric CSV tables (src/io/include/underfoot/io/numeric_csv.hpp).
 #include "underfoot/io/numeric_csv.hpp"
 
 #include <fmt/format.h>

@@ -1,4 +1,4 @@
-// Wheel-energy frame lines (include/underfoot/io/wheel_energy_csv.hpp, docs/formats.md).
+// Wheel-energy frame lines (src/io/include/underfoot/io/wheel_energy_csv.hpp, docs/formats.md).
 #include "underfoot/io/wheel_energy_csv.hpp"
 
 #include <fmt/format.h>

@@ -1,5 +1,5 @@
 // The impact pad's model file, training, simulated sessions and live recognizer
-// (include/underfoot/pipelines/impact_pad_model.hpp, docs/formats.md).
+// (src/pipelines/include/underfoot/pipelines/impact_pad_model.hpp, docs/formats.md).
 #include "underfoot/pipelines/impact_pad_model.hpp"
 
 #include <fmt/format.h>

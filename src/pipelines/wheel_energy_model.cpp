@@ -1,5 +1,5 @@
 // The wheel-energy live path: model file, training, simulated sessions and the live recognizer
-// (include/underfoot/pipelines/wheel_energy_model.hpp, docs/wheel_energy_live.md).
+// (src/pipelines/include/underfoot/pipelines/wheel_energy_model.hpp, docs/wheel_energy_live.md).
 #include "underfoot/pipelines/wheel_energy_model.hpp"
 
 #include <fmt/format.h>

@@ -2,7 +2,7 @@
 """`underfoot stream --framing binary` as a long-running service under faults, through a socat pty.
 
 A foot_force model is trained on a simulated walk; 10^6 (left,right) samples (the simulated test
-walk, all surfaces in order, tiled) are sent as binary frames (include/underfoot/core/
+walk, all surfaces in order, tiled) are sent as binary frames (src/core/include/underfoot/core/
 sample_frames.hpp: 2 rows per frame by default, sequence numbers 0, 2, 4, ...) into one end of a socat pty
 pair while `underfoot stream -i <other end> --framing binary --health H -q` reads the other end:
 
@@ -49,7 +49,7 @@ import zlib
 
 import numpy as np
 
-# ---- The frame format (include/underfoot/core/sample_frames.hpp) ----------------------------------
+# ---- The frame format (src/core/include/underfoot/core/sample_frames.hpp) ----------------------------------
 SYNC0, SYNC1, TYPE_INT16_ROWS = 0xA5, 0x5A, 0x01
 HEADER_BYTES, CRC_BYTES, MAX_CHANNELS, MAX_PAYLOAD = 9, 4, 16, 240
 CHANNELS = 2            # foot_force: left, right

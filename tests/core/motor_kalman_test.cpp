@@ -1,4 +1,4 @@
-// The per-motor Kalman filter (include/underfoot/core/motor_kalman.hpp): zero-order-hold
+// The per-motor Kalman filter (src/core/include/underfoot/core/motor_kalman.hpp): zero-order-hold
 // discretisation against scipy.signal.cont2discrete, the filter against a numpy reference run
 // (tests/fixtures/wheel_energy.json from tools/make_wheel_energy_fixture.py) in double and float,
 // the set-point reset rule, the default initial covariance, and every configuration error.

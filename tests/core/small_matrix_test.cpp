@@ -1,4 +1,4 @@
-// Fixed-size matrices (include/underfoot/core/small_matrix.hpp): the matrix exponential against
+// Fixed-size matrices (src/core/include/underfoot/core/small_matrix.hpp): the matrix exponential against
 // scipy.linalg.expm (tests/fixtures/wheel_energy.json from tools/make_wheel_energy_fixture.py) at
 // 1-norms that select every Pade degree and the scaling and squaring, and hand-computed cases
 // (diagonal, nilpotent, rotation generator); the linear solve.

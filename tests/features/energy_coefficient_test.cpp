@@ -1,4 +1,4 @@
-// The energy coefficient (include/underfoot/features/energy_coefficient.hpp): K_e against numpy
+// The energy coefficient (src/features/include/underfoot/features/energy_coefficient.hpp): K_e against numpy
 // (tests/fixtures/wheel_energy.json from tools/make_wheel_energy_fixture.py) over all samples, the
 // last window and every prefix; by hand for constant current and speed; streaming == batch
 // (bit for bit since reset, within ulps over a window, no drift over 10^6 samples); the direction

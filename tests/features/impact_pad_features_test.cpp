@@ -1,4 +1,4 @@
-// The 81 impact-pad features (include/underfoot/features/impact_pad_features.hpp) against an
+// The 81 impact-pad features (src/features/include/underfoot/features/impact_pad_features.hpp) against an
 // independent numpy/scipy computation (tests/fixtures/impact_pad_features.json from
 // tools/make_impact_pad_fixture.py), plus the corruption variants, the configuration checks and
 // the tactile detrending.

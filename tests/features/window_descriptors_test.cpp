@@ -1,4 +1,4 @@
-// Window descriptors (include/underfoot/features/window_descriptors.hpp): parity with numpy/scipy
+// Window descriptors (src/features/include/underfoot/features/window_descriptors.hpp): parity with numpy/scipy
 // (tests/fixtures/window_descriptors.json from tools/make_descriptor_fixture.py) in double and
 // float, hand-computed tiny windows, the FFT against a naive DFT, every error path, and streaming
 // windows equal to batch slices bit for bit.

@@ -1,4 +1,4 @@
-// The wheel-energy membership classifier (include/underfoot/models/surface_membership.hpp): a run
+// The wheel-energy membership classifier (src/models/include/underfoot/models/surface_membership.hpp): a run
 // against numpy/scipy.stats.norm.pdf (tests/fixtures/wheel_energy.json), normalisation, the 1e-3
 // floor, the memory, argmax, errors.
 #include "underfoot/models/surface_membership.hpp"

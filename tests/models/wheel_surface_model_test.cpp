@@ -1,4 +1,4 @@
-// The wheel-energy surface models (include/underfoot/models/wheel_surface_model.hpp) against numpy
+// The wheel-energy surface models (src/models/include/underfoot/models/wheel_surface_model.hpp) against numpy
 // (tests/fixtures/wheel_energy.json from tools/make_wheel_energy_fixture.py): harmonic least squares
 // (numpy.linalg.lstsq), polynomial (numpy.polyfit / polyval), the DCT route (scipy.fft.dct type 2),
 // MAPE and per-direction spreads; exact recovery of noise-free models; the DCT-to-published-formula
