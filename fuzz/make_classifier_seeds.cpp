@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "underfoot/core/random.hpp"
+#include "underfoot/io/classifier_file.hpp"
 #include "underfoot/models/train/classifier.hpp"
 
 using namespace underfoot::models::train;
@@ -50,7 +51,7 @@ int main(int argc, char** argv) {
       auto c = MakeClassifier(spec);
       c->Fit(x, rows, kDim, y, kClasses);
       const auto path = out / ("classifier_" + name + ".model");
-      SaveClassifier(path, *c);
+      underfoot::io::SaveClassifier(path, *c);
       std::printf("wrote %s (%ju bytes)\n", path.string().c_str(),
                   static_cast<std::uintmax_t>(std::filesystem::file_size(path)));
     }

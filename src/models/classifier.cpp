@@ -185,6 +185,9 @@ struct Param {
   const char* name;
   T P::*member;
 };
+// Written out for Clang 14, which does not deduce an aggregate's template arguments (P1816).
+template <class P, class T>
+Param(const char*, T P::*) -> Param<P, T>;
 
 template <class P, class... T>
 struct ParamTable {

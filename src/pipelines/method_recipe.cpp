@@ -304,12 +304,8 @@ std::unique_ptr<Method> MakeMethod(std::string_view name) {
 // ---- Reading
 
 bool IsMethodRecipe(const std::string& text, const std::string& name) {
-  std::string body = text;
-  if (body.rfind("# underfoot-checksum", 0) == 0) {
-    const auto nl = body.find('\n');
-    body = nl == std::string::npos ? std::string() : body.substr(nl + 1);
-  }
-  return ParseTomlText(body, name).contains("method");
+  // A seal line is a TOML comment: the whole text parses, and errors keep the file's line numbers.
+  return ParseTomlText(text, name).contains("method");
 }
 
 MethodRecipe ParseMethodRecipe(const std::string& text, const std::string& name, bool quick,

@@ -124,6 +124,15 @@ TEST(MethodRecipe, SealedMethodRecipesAreVerified) {
   std::string edited = sealed;
   edited.replace(edited.find("30"), 2, "31");
   EXPECT_NE(ErrorOf(edited).find("checksum mismatch"), std::string::npos) << ErrorOf(edited);
+  // A TOML error in a sealed recipe names the file's own line (the seal line counts).
+  std::string broken = sealed;  // seal, sealed = true, the 3 head lines, then [study] on line 6
+  broken.replace(broken.find("[study]"), 7, "[study");
+  try {
+    (void)IsMethodRecipe(broken, "s.toml");
+    FAIL() << "a TOML syntax error was accepted";
+  } catch (const RecipeError& e) {
+    EXPECT_EQ(std::string(e.what()).substr(0, 23), "s.toml:6: TOML syntax: ") << e.what();
+  }
 }
 
 TEST(MethodRecipe, NamesResolveToTheShippedRecipes) {
