@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Live cost per window of a recipe model (issue 21): Underfoot's RecipeWindowClassifier::Classify
 against the same per-window loop in numpy + scikit-learn, in one run on identical windows, outputs
-checked equal; and the replay speed of the whole live path (RecipeLiveRecognizer::Push).
+checked equal; and the replay speed of the whole live path (RecipeLiveRecognizer::Step).
 
 Run with Debian's interpreter (numpy, scipy, scikit-learn), after a release build with the bench
 targets:

@@ -15,7 +15,7 @@
 //     run) equal PredictRecording(model, run, keep_features = true) bit for bit: positions, views,
 //     features, probabilities, smoothed probabilities, labels;
 //   - replaying the run's files sample by sample (time order, ties in stream order) through
-//     RecipeLiveRecognizer::Push gives the same windows with the same bits (positions, views,
+//     RecipeLiveRecognizer::Step gives the same windows with the same bits (positions, views,
 //     probabilities, smoothed, labels), in the untimed check pass and in every timed pass;
 //   - every timed Classify pass gives the bits of the check pass.
 //
@@ -25,11 +25,11 @@
 //              features (FeaturePlan::Compute) + forest predict_proba + HMM smoothing, each call
 //              timed on its own; and the two parts alone (features_only: FeaturePlan::Compute;
 //              forest_only: the view's Classifier::PredictProba on the window's features).
-//   replay     per run, --replay-passes passes: a fresh RecipeLiveRecognizer, then Push of every
+//   replay     per run, --replay-passes passes: a fresh RecipeLiveRecognizer, then Step of every
 //              sample (pre-parsed, untimed) and Finish, timed as a whole (wall and thread CPU
-//              time), records dropped after every Push as a consumer would; the real-time
+//              time), records dropped after every Step as a consumer would; the real-time
 //              multiple is the recording's duration (its samples' time span) over that time. One
-//              more pass times every Push on its own (median, p99; and the Pushes that completed
+//              more pass times every Step on its own (median, p99; and the Steps that completed
 //              a window).
 //
 // Writes into W (host byte order float64; the layout is in meta.json):
@@ -447,7 +447,7 @@ int Main(int argc, char** argv) {
     if (pass_mismatch != 0) failures.Add(fmt::format("{} forest-only calls differ from the check pass", pass_mismatch));
   }
 
-  // ---- Timing (b): the whole live path, Push by Push, per run.
+  // ---- Timing (b): the whole live path, Step by Step, per run.
   json replay_runs = json::array();
   double total_duration = 0.0, total_best_wall = 0.0, total_best_cpu = 0.0, total_median_wall = 0.0;
   std::uint64_t total_pushes = 0, total_clock_samples = 0, total_live_windows = 0;
@@ -461,7 +461,7 @@ int Main(int argc, char** argv) {
       for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
         if (!run.info.files[s]) live.EndStream(s, records);
       }
-      for (const auto& s : run.samples) live.Push(s.stream, s.t, s.values, records);
+      for (const auto& s : run.samples) live.Step(s.stream, s.t, s.values, records);
       live.Finish(records);
       for (auto& r : records) {
         if (r.kind == pl::LiveRecord::Kind::kWindow) got.push_back(std::move(r.window));
@@ -481,7 +481,7 @@ int Main(int argc, char** argv) {
         if (!run.info.files[s]) live.EndStream(s, records);
       }
       for (const auto& s : run.samples) {
-        live.Push(s.stream, s.t, s.values, records);
+        live.Step(s.stream, s.t, s.values, records);
         if (!records.empty()) {
           // What a consumer does with a window: take it (here: keep it for the check after the timing).
           for (auto& r : records) {
@@ -503,7 +503,7 @@ int Main(int argc, char** argv) {
       live_windows = live.counters().windows;
       check_live(run, got, "timed pass");
     }
-    // One more pass timing every Push on its own.
+    // One more pass timing every Step on its own.
     {
       pl::RecipeLiveRecognizer live(model);
       for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
@@ -511,7 +511,7 @@ int Main(int argc, char** argv) {
       }
       for (const auto& s : run.samples) {
         const auto t0 = Clock::now();
-        live.Push(s.stream, s.t, s.values, records);
+        live.Step(s.stream, s.t, s.values, records);
         const auto t1 = Clock::now();
         const double ns = NsBetween(t0, t1);
         push_ns.push_back(ns);

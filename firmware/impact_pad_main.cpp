@@ -58,7 +58,7 @@ int main() {
   std::array<double, m::kNumClasses> proba{}, smoothed{};
   for (std::size_t i = 0; i < underfoot_input::kImpacts; ++i) {
     const std::int32_t label = underfoot_impact_pad_predict(underfoot_input::kFeatures[i], proba.data());
-    g_state->memory.Update(proba, smoothed);
+    g_state->memory.Step(proba, smoothed);
     std::size_t best = 0;
     for (std::size_t c = 1; c < m::kNumClasses; ++c)
       if (smoothed[c] > smoothed[best]) best = c;

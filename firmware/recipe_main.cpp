@@ -68,9 +68,9 @@ extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t 
   const std::int32_t label = m::PredictView(view, x, p);
   (void)label;
   if constexpr (m::kSmoothing == 1) {
-    g_state->ema.Update(std::span<const double>(p, m::kNumClasses), std::span<double>(s, m::kNumClasses));
+    g_state->ema.Step(std::span<const double>(p, m::kNumClasses), std::span<double>(s, m::kNumClasses));
   } else if constexpr (m::kSmoothing == 2) {
-    g_state->hmm.Update(std::span<const double>(p, m::kNumClasses), std::span<double>(s, m::kNumClasses));
+    g_state->hmm.Step(std::span<const double>(p, m::kNumClasses), std::span<double>(s, m::kNumClasses));
   } else {
     for (std::size_t c = 0; c < m::kNumClasses; ++c) s[c] = p[c];
   }

@@ -154,7 +154,7 @@ void WheelEnergy(const json& payload) {
       f.speed_rad_s[w] = f.setpoint_rad_s[w] = i < 2 ? 0.0 : 5.0 - static_cast<double>(w);
     }
     f.set_vx_m_s = i < 2 ? 0.0 : 0.2;
-    recognizer.Push(f);
+    recognizer.Step(f);
   }
   const json again = SavedAndRead(pipelines::WheelEnergyModelToJson(m));
   UNDERFOOT_FUZZ_CHECK(pipelines::WheelEnergyModelToJson(pipelines::WheelEnergyModelFromJson(again, "again.model")) ==

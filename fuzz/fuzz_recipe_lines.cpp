@@ -261,7 +261,7 @@ class Harness {
     for (std::size_t c = 0; c < r.values.size(); ++c) UNDERFOOT_FUZZ_CHECK(Same(back.values[c], r.values[c]));
     if (spec.time_scale == 1.0) UNDERFOOT_FUZZ_CHECK(Same(back.time_s, r.time_s));
     const std::vector<double> values(r.values.begin(), r.values.end());  // the parser's buffer is reused below
-    switch (live_.Push(r.stream, r.time_s, values, records_)) {
+    switch (live_.Step(r.stream, r.time_s, values, records_)) {
       case RecipeLiveRecognizer::Verdict::kAccepted:
         ++accepted_[r.stream];
         break;

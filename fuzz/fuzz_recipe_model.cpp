@@ -113,7 +113,7 @@ void Run(const pipelines::RecipeModel& m) {
     std::vector<double> v(r.streams[best].channels.size());
     for (std::size_t c = 0; c < v.size(); ++c)
       v[c] = std::sin(0.7 * t_best + static_cast<double>(c)) + 0.1 * static_cast<double>(best);
-    const auto verdict = live.Push(best, t_best, v, out);
+    const auto verdict = live.Step(best, t_best, v, out);
     UNDERFOOT_FUZZ_CHECK(verdict == pipelines::RecipeLiveRecognizer::Verdict::kAccepted);
     ++next[best];
   }

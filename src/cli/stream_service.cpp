@@ -612,7 +612,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     records.clear();
   };
   const auto push = [&](std::size_t stream, double t, std::span<const double> v) {
-    recognizer.Push(stream, t, v, records);
+    recognizer.Step(stream, t, v, records);
     deliver();
   };
   // Replayed inputs (files, stdin) are merged in time order, sample by sample, as the robot would

@@ -167,7 +167,7 @@ double MemoryAccuracy(const std::vector<double>& p, const std::vector<std::int32
   std::array<double, kMaxClasses> s{};
   std::size_t ok = 0;
   for (std::size_t i = 0; i < y.size(); ++i) {
-    mf->Update(std::span<const double>(p.data() + i * C, C), std::span<double>(s.data(), C));
+    mf->Step(std::span<const double>(p.data() + i * C, C), std::span<double>(s.data(), C));
     const auto label = Argmax(std::span<const double>(s.data(), C));
     ok += label == y[i];
     if (confusion != nullptr) confusion->Add(y[i], label);

@@ -422,7 +422,7 @@ ImpactPadLineOutcome ImpactPadRecognizer::Step(std::string_view line) {
   r.memory_probabilities.fill(0.0);
   const std::span<double> p(r.probabilities.data(), n), s(r.memory_probabilities.data(), n);
   r.label = model_.classifier->PredictProba(impact->features, p);
-  memory_.Update(p, s);
+  memory_.Step(p, s);
   r.memory_label = Argmax(s);
   r.latency_us = ElapsedUs(t0);
   return ImpactPadLineOutcome::kImpact;

@@ -971,7 +971,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
     for (std::size_t s = 0; s < S; ++s) {
       if (!run.files[s]) live.EndStream(s, records);
     }
-    for (const auto& x : samples) live.Push(x.stream, x.t, x.values, records);
+    for (const auto& x : samples) live.Step(x.stream, x.t, x.values, records);
     live.Finish(records);
     std::string out;
     std::size_t windows = 0;

@@ -263,7 +263,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
         }
         prev = row;
         const std::span<const double> p(proba.data() + i * C, C);
-        smoother.Update(p, s);
+        smoother.Step(p, s);
         const std::int32_t truth = ws.label[row];
         const std::int32_t raw = Argmax(p), sm = Argmax(s);
         r.confusion.Add(truth, raw);
@@ -368,10 +368,10 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
   std::vector<double> sample(recipe.channel_names.size(), 0.0), feats(plan.size()), q(D), p(C), s(C);
   for (std::size_t k = 0; k < run.length; ++k) {
     for (std::size_t c = 0; c < sample.size(); ++c) sample[c] = run.channels[c].empty() ? 0.0 : run.channels[c][k];
-    if (!streamer.Push(sample, run.valid[k] != 0, feats)) continue;
+    if (!streamer.Step(sample, run.valid[k] != 0, feats)) continue;
     for (std::size_t j = 0; j < D; ++j) q[j] = feats[vd.columns[j]];
     model->PredictProba(q, p);
-    smoother.Update(p, s);
+    smoother.Step(p, s);
     m.time_s.push_back(run.Time(k));
     m.truth.push_back(run.labels[k]);
     m.raw.push_back(Argmax(p));

@@ -264,7 +264,7 @@ WindowStreamer::WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, st
   }
 }
 
-bool WindowStreamer::Push(std::span<const double> sample, bool valid, std::span<double> features_out) {
+bool WindowStreamer::Step(std::span<const double> sample, bool valid, std::span<double> features_out) {
   for (std::size_t c = 0; c < ring_.size(); ++c) {
     if (present_[c]) ring_[c][head_] = sample[c];
   }

@@ -59,7 +59,7 @@ void RecipeLiveRecognizer::ResetClock() {
   classifier_.Reset();
 }
 
-RecipeLiveRecognizer::Verdict RecipeLiveRecognizer::Push(std::size_t stream, double time_s,
+RecipeLiveRecognizer::Verdict RecipeLiveRecognizer::Step(std::size_t stream, double time_s,
                                                          std::span<const double> values, std::vector<LiveRecord>& out) {
   push_start_ = std::chrono::steady_clock::now();
   auto& sc = streams_[stream];

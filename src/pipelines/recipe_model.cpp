@@ -40,16 +40,16 @@ void RecipeSmoother::Reset() {
   hmm_.Reset();
 }
 
-void RecipeSmoother::Update(std::span<const double> p, std::span<double> out) {
+void RecipeSmoother::Step(std::span<const double> p, std::span<double> out) {
   switch (type_) {
     case SmoothingSpec::Type::kNone:
       std::copy(p.begin(), p.end(), out.begin());
       break;
     case SmoothingSpec::Type::kEma:
-      ema_.Update(p, out);
+      ema_.Step(p, out);
       break;
     case SmoothingSpec::Type::kHmm:
-      hmm_.Update(p, out);
+      hmm_.Step(p, out);
       break;
   }
 }
@@ -443,7 +443,7 @@ void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> w
   for (std::size_t j = 0; j < D; ++j) query_[j] = features_[v.columns[j]];
   out.view = view;
   out.label = v.classifier->PredictProba(std::span<const double>(query_.data(), D), p_);
-  smoother_.Update(p_, s_);
+  smoother_.Step(p_, s_);
   out.smoothed_label = static_cast<std::int32_t>(std::max_element(s_.begin(), s_.end()) - s_.begin());
   out.probabilities.assign(p_.begin(), p_.end());
   out.smoothed.assign(s_.begin(), s_.end());

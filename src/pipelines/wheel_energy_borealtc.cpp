@@ -404,7 +404,7 @@ class Study {
           out[i][k] = raw;
           continue;
         }
-        ema[i].Update(std::span<const double>(p.data(), C_), std::span<double>(m.data(), C_));
+        ema[i].Step(std::span<const double>(p.data(), C_), std::span<double>(m.data(), C_));
         double total = 0.0;
         for (std::size_t s = 0; s < C_; ++s) total += m[s];
         for (std::size_t s = 0; s < C_; ++s) m[s] /= total;

@@ -422,7 +422,7 @@ WheelEnergyLineOutcome WheelEnergyRecognizer::Step(std::string_view line) {
   return WheelEnergyLineOutcome::kBad;
 }
 
-void WheelEnergyRecognizer::Push(const io::WheelEnergyCsvFrame& frame) {
+void WheelEnergyRecognizer::Step(const io::WheelEnergyCsvFrame& frame) {
   events_.clear();
   if (has_time_ && !(frame.time_s > last_time_s_))
     throw std::invalid_argument(

@@ -92,7 +92,7 @@ TEST(SkinDescriptors, StreamEqualsBatchBitForBit) {
   std::size_t windows = 0;
   for (std::size_t t = 0; t < total; ++t) {
     for (std::size_t ch = 0; ch < layout.Channels(); ++ch) frame[ch] = data[ch * total + t];
-    auto pushed = stream.Push(frame);
+    auto pushed = stream.Step(frame);
     ASSERT_TRUE(pushed) << pushed.error().message;
     if (!*pushed) continue;
     // The batch slice [t + 1 - window, t + 1) of every channel.
@@ -155,7 +155,7 @@ TEST(SkinDescriptors, BadInputIsRefusedWithAReason) {
   auto s = SkinDescriptorStream<double, 2, 16>::Make(SkinLayout{1, 1}, 4, 1);
   ASSERT_TRUE(s);
   const std::vector<double> wrong(2, 0.0);
-  EXPECT_FALSE(s->Push(wrong));
+  EXPECT_FALSE(s->Step(wrong));
 }
 
 }  // namespace

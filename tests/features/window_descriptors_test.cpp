@@ -825,8 +825,16 @@ TEST(WindowDescriptorErrors, StreamConfiguration) {
   ExpectError(Stream::Make({.window_length = 65, .hop = 1}).error(), "window_length");
   ExpectError(Stream::Make({.window_length = 10, .hop = 0}).error(), "hop");
   EXPECT_TRUE(Stream::Make({.window_length = 64, .hop = 200}));
+  // The state is 32-bit: a hop that does not fit is refused, the largest that does is taken.
+  constexpr std::size_t kMaxHop = std::numeric_limits<std::uint32_t>::max();
+  if constexpr (sizeof(std::size_t) > 4) {
+    ExpectError(Stream::Make({.window_length = 8, .hop = kMaxHop + 1}).error(), "hop must be < 2^32");
+    ExpectError(MultiWindowStream<double, 4, 64>::Make({.channels = 2, .window_length = 8, .hop = kMaxHop + 1}).error(),
+                "hop must be < 2^32");
+  }
+  EXPECT_EQ(Stream::Make({.window_length = 8, .hop = kMaxHop}).value().hop(), kMaxHop);
   auto s = Stream::Make({.window_length = 8, .hop = 4}).value();
-  for (int i = 0; i < 8; ++i) s.Push(i);
+  for (int i = 0; i < 8; ++i) s.Step(i);
   std::array<double, 7> small{};
   ExpectError(s.CopyWindow(small).error(), "out must hold");
   using Multi = MultiWindowStream<double, 4, 64>;
@@ -1196,7 +1204,7 @@ void ExpectStreamEqualsBatch(std::size_t length, std::size_t hop, std::size_t to
   std::size_t windows = 0;
   std::vector<T> copy(length);
   for (std::size_t i = 0; i < total; ++i) {
-    if (!stream.Push(signal[i])) continue;
+    if (!stream.Step(signal[i])) continue;
     ++windows;
     ASSERT_GE(i + 1, length);
     ASSERT_EQ((i + 1 - length) % hop, 0U) << "window completed at the wrong sample " << i;
@@ -1235,15 +1243,15 @@ TEST(WindowDescriptorStream, FillingResetAndBlock) {
   auto s = WindowStream<double, 8>::Make({.window_length = 4, .hop = 2}).value();
   EXPECT_FALSE(s.full());
   EXPECT_TRUE(s.Window().empty());
-  EXPECT_FALSE(s.Push(1));
-  EXPECT_FALSE(s.Push(2));
+  EXPECT_FALSE(s.Step(1));
+  EXPECT_FALSE(s.Step(2));
   ASSERT_EQ(s.Window().size(), 2U);
   EXPECT_EQ(s.Window()[1], 2.0);
-  EXPECT_FALSE(s.Push(3));
-  EXPECT_TRUE(s.Push(4));  // first window at sample L
+  EXPECT_FALSE(s.Step(3));
+  EXPECT_TRUE(s.Step(4));  // first window at sample L
   EXPECT_TRUE(s.full());
-  EXPECT_FALSE(s.Push(5));
-  EXPECT_TRUE(s.Push(6));  // then every hop
+  EXPECT_FALSE(s.Step(5));
+  EXPECT_TRUE(s.Step(6));  // then every hop
   const std::vector<double> want = {3, 4, 5, 6};
   EXPECT_EQ(std::vector<double>(s.Window().begin(), s.Window().end()), want);
   s.Reset();
@@ -1251,7 +1259,7 @@ TEST(WindowDescriptorStream, FillingResetAndBlock) {
   EXPECT_TRUE(s.Window().empty());
   std::vector<std::vector<double>> seen;
   const std::array<double, 7> block = {10, 11, 12, 13, 14, 15, 16};
-  s.PushBlock(block, [&](std::span<const double> w) { seen.emplace_back(w.begin(), w.end()); });
+  s.StepBlock(block, [&](std::span<const double> w) { seen.emplace_back(w.begin(), w.end()); });
   ASSERT_EQ(seen.size(), 2U);
   EXPECT_EQ(seen[0], (std::vector<double>{10, 11, 12, 13}));
   EXPECT_EQ(seen[1], (std::vector<double>{12, 13, 14, 15}));
@@ -1268,7 +1276,7 @@ TEST(WindowDescriptorStream, MultiChannelLockstep) {
   for (std::size_t i = 0; i < 5000; ++i) {
     std::array<double, kChannels> frame{};
     for (std::size_t c = 0; c < kChannels; ++c) frame[c] = sig[c][i];
-    if (!m.Push(frame)) continue;
+    if (!m.Step(frame)) continue;
     ++windows;
     ASSERT_EQ((i + 1 - 170) % 85, 0U);
     for (std::size_t c = 0; c < kChannels; ++c) {

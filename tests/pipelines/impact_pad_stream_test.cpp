@@ -184,7 +184,7 @@ TEST_F(ImpactPadStreamTest, StreamEqualsBatchExactly) {
           << "impact " << i << " feature " << features::ImpactPadFeatureNames()[k];
     std::array<double, models::kMaxClasses> p{}, s{};
     const auto label = shared->model.classifier->PredictProba(b.features, std::span<double>(p.data(), n));
-    memory.Update(std::span<const double>(p.data(), n), std::span<double>(s.data(), n));
+    memory.Step(std::span<const double>(p.data(), n), std::span<double>(s.data(), n));
     EXPECT_EQ(a.label, label) << i;
     EXPECT_EQ(a.probabilities, p) << i;
     EXPECT_EQ(a.memory_probabilities, s) << i;

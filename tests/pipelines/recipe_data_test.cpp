@@ -314,7 +314,7 @@ TEST_F(RecipeData, StreamingWindowerEqualsBatchFeaturesBitForBit) {
   std::size_t w = 0;
   for (std::size_t k = 0; k < run.length; ++k) {
     for (std::size_t c = 0; c < sample.size(); ++c) sample[c] = run.channels[c].empty() ? 0.0 : run.channels[c][k];
-    if (!streamer.Push(sample, run.valid[k] != 0, f)) continue;
+    if (!streamer.Step(sample, run.valid[k] != 0, f)) continue;
     ASSERT_LT(w, ws.rows());
     EXPECT_EQ(ws.start[w] + whole.window_samples - 1, k);
     const auto batch = ws.Row(w);

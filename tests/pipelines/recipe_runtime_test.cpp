@@ -155,7 +155,7 @@ std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& ru
   for (std::size_t s = 0; s < run.files.size(); ++s) {
     if (!run.files[s]) live.EndStream(s, records);
   }
-  for (const auto& s : samples) live.Push(s.stream, s.t, s.values, records);
+  for (const auto& s : samples) live.Step(s.stream, s.t, s.values, records);
   live.Finish(records);
   std::vector<WindowPrediction> windows;
   for (auto& r : records) {
@@ -403,18 +403,18 @@ TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {
   const std::vector<double> wv{1.0, 1.0}, iv{0.5};
   live.EndStream(1, out);  // no IMU: the required view
   for (int i = 0; i < 80; ++i) {
-    ASSERT_EQ(live.Push(0, i * 0.125, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
+    ASSERT_EQ(live.Step(0, i * 0.125, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
   }
-  EXPECT_EQ(live.Push(0, 9.875, wv, out), RecipeLiveRecognizer::Verdict::kDuplicate);
-  EXPECT_EQ(live.Push(0, 9.0, wv, out), RecipeLiveRecognizer::Verdict::kNotIncreasing);
+  EXPECT_EQ(live.Step(0, 9.875, wv, out), RecipeLiveRecognizer::Verdict::kDuplicate);
+  EXPECT_EQ(live.Step(0, 9.0, wv, out), RecipeLiveRecognizer::Verdict::kNotIncreasing);
   const double nan = std::nan("");
-  EXPECT_EQ(live.Push(0, 10.0, std::vector<double>{nan, 1.0}, out), RecipeLiveRecognizer::Verdict::kNonFinite);
-  EXPECT_EQ(live.Push(0, INFINITY, wv, out), RecipeLiveRecognizer::Verdict::kNonFinite);
-  EXPECT_EQ(live.Push(1, 10.0, iv, out), RecipeLiveRecognizer::Verdict::kAfterEnd);
+  EXPECT_EQ(live.Step(0, 10.0, std::vector<double>{nan, 1.0}, out), RecipeLiveRecognizer::Verdict::kNonFinite);
+  EXPECT_EQ(live.Step(0, INFINITY, wv, out), RecipeLiveRecognizer::Verdict::kNonFinite);
+  EXPECT_EQ(live.Step(1, 10.0, iv, out), RecipeLiveRecognizer::Verdict::kAfterEnd);
   const std::size_t windows_before = live.counters().windows;
   EXPECT_GT(windows_before, 20U);
   // A clock jump (a reboot): the clock restarts, announced.
-  EXPECT_EQ(live.Push(0, 5000.0, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
+  EXPECT_EQ(live.Step(0, 5000.0, wv, out), RecipeLiveRecognizer::Verdict::kAccepted);
   EXPECT_EQ(live.counters().clock_resets, 1U);
   EXPECT_TRUE(
       std::any_of(out.begin(), out.end(), [](const LiveRecord& r) { return r.kind == LiveRecord::Kind::kClockReset; }));

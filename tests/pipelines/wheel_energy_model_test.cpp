@@ -404,7 +404,7 @@ TEST(WheelEnergyRecognizer, StreamEqualsTraining) {
   std::vector<WheelEnergyEvent> pushed;
   std::size_t decisions = 0;
   for (const auto& f : rec.frames) {
-    r.Push(f);
+    r.Step(f);
     if (r.last_sample().used) {
       ua.push_back(r.last_sample().alpha_deg);
       uk.push_back(r.last_sample().ke);
@@ -443,7 +443,7 @@ TEST(WheelEnergyRecognizer, RestAndGapsRestartTheStartUp) {
     t += dt;
     f.time_s = t;
     f.set_vx_m_s = moving ? 0.2 : 0.0;
-    r.Push(f);
+    r.Step(f);
     used += r.last_sample().used ? 1 : 0;
     return r.last_sample().used;
   };
@@ -456,7 +456,7 @@ TEST(WheelEnergyRecognizer, RestAndGapsRestartTheStartUp) {
   EXPECT_FALSE(step(true, 0.5));  // a gap: a new session
   EXPECT_EQ(r.counters().sessions, 2u);
   EXPECT_EQ(used, 2u);
-  EXPECT_THROW(r.Push(f), std::invalid_argument);  // time not increasing
+  EXPECT_THROW(r.Step(f), std::invalid_argument);  // time not increasing
 }
 
 TEST(WheelEnergyModel, SurfaceDatabaseIsSavedAtomically) {

@@ -287,7 +287,7 @@ class PyWindowStatsStream {
 
   py::object Push(double x) {
     if (!std::isfinite(x)) throw py::value_error(fmt::format("x is not finite ({}); the sample was not pushed", x));
-    if (!stream_->Push(x)) return py::none();
+    if (!stream_->Step(x)) return py::none();
     Compute(stream_->Window(), row_);
     return ToNumpy(std::vector<double>(row_));
   }
@@ -305,7 +305,7 @@ class PyWindowStatsStream {
     {
       py::gil_scoped_release release;
       out.reserve((v.size() / stream_->hop() + 1) * s);
-      stream_->PushBlock(v, [&](std::span<const double> window) {
+      stream_->StepBlock(v, [&](std::span<const double> window) {
         Compute(window, row_);
         out.insert(out.end(), row_.begin(), row_.end());
       });
@@ -798,7 +798,7 @@ class PySkinDescriptorStream {
   py::object Push(const DoubleArray& frame) {
     const auto f = Vector(frame, "frame");
     CheckFrame(f, "frame");
-    const auto r = stream_->Push(f);
+    const auto r = stream_->Step(f);
     if (!r) Fail(r.error());
     if (!*r) return py::none();
     const auto d = stream_->Descriptors();
@@ -819,7 +819,7 @@ class PySkinDescriptorStream {
     {
       py::gil_scoped_release release;
       for (std::size_t i = 0; i < m.rows; ++i) {
-        const auto r = stream_->Push(m.Row(i));
+        const auto r = stream_->Step(m.Row(i));
         if (!r) Fail(r.error());
         if (*r) {
           const auto d = stream_->Descriptors();

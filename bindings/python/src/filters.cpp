@@ -68,7 +68,7 @@ class PySmoother {
     const auto v = Vector(p, "p");
     CheckRow(v, classes_, unit_, "p");
     std::vector<double> out(classes_);
-    f_.Update(v, out);
+    f_.Step(v, out);
     return ToNumpy(std::move(out));
   }
 
@@ -82,7 +82,7 @@ class PySmoother {
     {
       py::gil_scoped_release release;
       for (std::size_t r = 0; r < m.rows; ++r)
-        f_.Update(m.Row(r), std::span<double>(out).subspan(r * classes_, classes_));
+        f_.Step(m.Row(r), std::span<double>(out).subspan(r * classes_, classes_));
     }
     return ToNumpy(std::move(out), {static_cast<py::ssize_t>(m.rows), static_cast<py::ssize_t>(classes_)});
   }

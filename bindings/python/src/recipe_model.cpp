@@ -271,7 +271,7 @@ class PyRecipeStream {
   py::list Push(const std::string& stream, double time_s, const py::object& values) {
     const std::size_t s = StreamIndex(stream, "push");
     const auto v = Values(s, values);
-    last_verdict_ = recognizer_->Push(s, time_s, v, records_);
+    last_verdict_ = recognizer_->Step(s, time_s, v, records_);
     return Records();
   }
 
@@ -288,7 +288,7 @@ class PyRecipeStream {
     const MatrixView x = Matrix(values, "values");
     if (x.rows != t.size())
       throw py::value_error(fmt::format("push_many: {} times but {} rows of values", t.size(), x.rows));
-    for (std::size_t i = 0; i < t.size(); ++i) last_verdict_ = recognizer_->Push(s, t[i], x.Row(i), records_);
+    for (std::size_t i = 0; i < t.size(); ++i) last_verdict_ = recognizer_->Step(s, t[i], x.Row(i), records_);
     return Records();
   }
 

@@ -202,10 +202,10 @@ class SkinDescriptorStream {
 
   /// Appends one frame; when it completes a window, computes the descriptors (then Descriptors()
   /// holds them) and returns true. Errors: a wrong frame size, a non-finite sample in the window.
-  core::Expected<bool> Push(std::span<const T> frame) {
+  core::Expected<bool> Step(std::span<const T> frame) {
     if (!made_) return core::Error{"SkinDescriptorStream: made by the default constructor, not by Make()"};
     if (frame.size() != layout_.Channels()) return core::Error{"frame must hold arms * cells_per_arm * 3 values"};
-    if (!windows_.Push(frame)) return false;
+    if (!windows_.Step(frame)) return false;
     std::array<std::span<const T>, kMaxCells * 3> spans{};
     for (std::size_t ch = 0; ch < layout_.Channels(); ++ch) spans[ch] = windows_.Window(ch);
     auto r = ComputeSkinDescriptors<T>(std::span<const std::span<const T>>(spans.data(), layout_.Channels()), layout_,
@@ -221,7 +221,7 @@ class SkinDescriptorStream {
   [[nodiscard]] const SkinLayout& layout() const { return layout_; }
   [[nodiscard]] std::size_t windows_completed() const { return windows_.windows_completed(); }
 
-  /// An unusable stream (Push refuses every frame) until assigned from Make().
+  /// An unusable stream (Step refuses every frame) until assigned from Make().
   SkinDescriptorStream() = default;
 
  private:

@@ -1459,10 +1459,13 @@ struct WindowStreamConfig {
 /// every `hop` samples. The last L samples live in a mirrored ring (each sample written at slot p
 /// and p + L), so the current window is always one contiguous span: Window() costs nothing and
 /// holds exactly the samples a batch slice of the recording would, so any descriptor of it equals
-/// the batch value bit for bit. Heap-free: 2 * kMaxLen samples in the object.
+/// the batch value bit for bit. Heap-free: 2 * kMaxLen samples in the object, and fixed-width
+/// counters (the same layout on the host and the microcontroller).
 template <class T, std::size_t kMaxLen>
 class WindowStream {
   static_assert(kMaxLen > 0, "WindowStream needs a capacity of at least one sample");
+  static_assert(kMaxLen <= std::numeric_limits<std::uint32_t>::max() / 2,
+                "WindowStream indexes its 2 * kMaxLen ring with std::uint32_t");
 
  public:
   static constexpr std::size_t kCapacity = kMaxLen;
@@ -1472,13 +1475,16 @@ class WindowStream {
       return core::Error{"WindowStreamConfig.window_length must be in 1..kMaxLen"};
     }
     if (c.hop < 1) return core::Error{"WindowStreamConfig.hop must be >= 1"};
-    return WindowStream(c.window_length, c.hop);
+    if (c.hop > std::numeric_limits<std::uint32_t>::max()) {
+      return core::Error{"WindowStreamConfig.hop must be < 2^32 (the state is 32-bit)"};
+    }
+    return WindowStream(static_cast<std::uint32_t>(c.window_length), static_cast<std::uint32_t>(c.hop));
   }
 
   WindowStream() : WindowStream(1, 1) {}
 
   /// Appends one sample; true when it completes a window (then Window() is that window). O(1).
-  bool Push(T x) {
+  bool Step(T x) {
     buf_[pos_] = x;
     buf_[pos_ + length_] = x;
     pos_ = pos_ + 1 == length_ ? 0 : pos_ + 1;
@@ -1490,11 +1496,11 @@ class WindowStream {
     return true;
   }
 
-  /// Push() over a block, calling on_window(std::span<const T> window) at each completed window.
+  /// Step() over a block, calling on_window(std::span<const T> window) at each completed window.
   template <class OnWindow>
-  void PushBlock(std::span<const T> xs, OnWindow&& on_window) {
+  void StepBlock(std::span<const T> xs, OnWindow&& on_window) {
     for (const T x : xs) {
-      if (Push(x)) on_window(Window());
+      if (Step(x)) on_window(Window());
     }
   }
 
@@ -1521,16 +1527,19 @@ class WindowStream {
   void Reset() { *this = WindowStream(length_, hop_); }
 
  private:
-  WindowStream(std::size_t length, std::size_t hop) : length_(length), hop_(hop), until_window_(length) {}
+  WindowStream(std::uint32_t length, std::uint32_t hop) : length_(length), hop_(hop), until_window_(length) {}
 
   std::array<T, 2 * kMaxLen> buf_{};
-  std::size_t length_;
-  std::size_t hop_;
-  std::size_t pos_ = 0;       // slot of the next sample (and of the oldest once full)
-  std::size_t filled_ = 0;    // min(samples, L)
-  std::size_t until_window_;  // samples until the next window completes
-  std::size_t samples_ = 0;
-  std::size_t windows_ = 0;
+  // Fixed-width state. Make bounds length_ by kMaxLen (so pos_ + length_ < 2 * kMaxLen fits) and
+  // hop_ by 2^32 - 1; pos_, filled_ and until_window_ stay below them. The two counts wrap after
+  // 2^32 samples (497 days at 100 Hz), as the core's stream counters do.
+  std::uint32_t length_;
+  std::uint32_t hop_;
+  std::uint32_t pos_ = 0;       // slot of the next sample (and of the oldest once full)
+  std::uint32_t filled_ = 0;    // min(samples, L)
+  std::uint32_t until_window_;  // samples until the next window completes
+  std::uint32_t samples_ = 0;
+  std::uint32_t windows_ = 0;
 };
 
 struct MultiWindowStreamConfig {
@@ -1540,13 +1549,14 @@ struct MultiWindowStreamConfig {
   std::size_t hop = 85;
 };
 
-/// C channels windowed in lockstep: Push(frame) appends frame[c] to channel c, and all channels
+/// C channels windowed in lockstep: Step(frame) appends frame[c] to channel c, and all channels
 /// complete their windows at the same sample. Channels at different rates (IMU at 100 Hz, wheels at
 /// 6.5 Hz) use one stream (or one MultiWindowStream) per rate with window lengths and hops of the
 /// same duration; the caller completes a multi-rate window when every rate has completed one.
 template <class T, std::size_t kMaxChannels, std::size_t kMaxLen>
 class MultiWindowStream {
   static_assert(kMaxChannels > 0, "MultiWindowStream needs at least one channel");
+  static_assert(kMaxChannels <= std::numeric_limits<std::uint32_t>::max(), "channels are counted in 32 bits");
 
  public:
   static core::Expected<MultiWindowStream> Make(const MultiWindowStreamConfig& c) {
@@ -1555,11 +1565,14 @@ class MultiWindowStream {
     }
     auto one = WindowStream<T, kMaxLen>::Make({.window_length = c.window_length, .hop = c.hop});
     if (!one) {
-      return core::Error{c.hop < 1 ? "MultiWindowStreamConfig.hop must be >= 1"
-                                   : "MultiWindowStreamConfig.window_length must be in 1..kMaxLen"};
+      if (c.hop < 1) return core::Error{"MultiWindowStreamConfig.hop must be >= 1"};
+      if (c.hop > std::numeric_limits<std::uint32_t>::max()) {
+        return core::Error{"MultiWindowStreamConfig.hop must be < 2^32 (the state is 32-bit)"};
+      }
+      return core::Error{"MultiWindowStreamConfig.window_length must be in 1..kMaxLen"};
     }
     MultiWindowStream m;
-    m.channels_ = c.channels;
+    m.channels_ = static_cast<std::uint32_t>(c.channels);
     for (std::size_t ch = 0; ch < c.channels; ++ch) m.streams_[ch] = *one;
     return m;
   }
@@ -1568,10 +1581,10 @@ class MultiWindowStream {
 
   /// Appends one frame (frame.size() == channels(), checked in debug builds); true when it
   /// completes a window on every channel.
-  bool Push(std::span<const T> frame) {
+  bool Step(std::span<const T> frame) {
     assert(frame.size() == channels_);
     bool done = false;
-    for (std::size_t ch = 0; ch < channels_; ++ch) done = streams_[ch].Push(frame[ch]);
+    for (std::size_t ch = 0; ch < channels_; ++ch) done = streams_[ch].Step(frame[ch]);
     return done;
   }
 
@@ -1594,7 +1607,7 @@ class MultiWindowStream {
 
  private:
   std::array<WindowStream<T, kMaxLen>, kMaxChannels> streams_{};
-  std::size_t channels_ = 1;
+  std::uint32_t channels_ = 1;
 };
 
 }  // namespace underfoot::features

@@ -67,7 +67,7 @@ class SurfaceMembershipClassifier {
   std::int32_t Step(double ke, double alpha, std::span<double> out) {
     std::array<double, kMaxSurfaces> p{};
     Membership(ke, alpha, std::span<double>(p.data(), n_));
-    ema_.Update(std::span<const double>(p.data(), n_), out.first(n_));
+    ema_.Step(std::span<const double>(p.data(), n_), out.first(n_));
     double total = 0.0;
     for (std::size_t s = 0; s < n_; ++s) total += out[s];
     for (std::size_t s = 0; s < n_; ++s) out[s] /= total;

@@ -39,7 +39,7 @@ class EmaSmoother {
   /// Unchecked hot path: p and out hold num_classes values, p finite in [0, 1]; a classifier's
   /// output is, and the boundaries (model files, the stream service, the Python bindings) check
   /// what comes from outside.
-  void Update(std::span<const double> p, std::span<double> out) {
+  void Step(std::span<const double> p, std::span<double> out) {
     for (std::size_t j = 0; j < n_; ++j) s_[j] = started_ ? (1.0 - alpha_) * s_[j] + alpha_ * p[j] : p[j];
     started_ = true;
     for (std::size_t j = 0; j < n_; ++j) out[j] = s_[j];
@@ -79,8 +79,8 @@ class HmmForwardFilter {
   void Reset() {
     for (std::size_t j = 0; j < n_; ++j) b_[j] = prior_[j];
   }
-  /// One forward step (eq. 19-20 above); the same unchecked contract as EmaSmoother::Update.
-  void Update(std::span<const double> p, std::span<double> out) {
+  /// One forward step (eq. 19-20 above); the same unchecked contract as EmaSmoother::Step.
+  void Step(std::span<const double> p, std::span<double> out) {
     const double off = q_ / static_cast<double>(n_ - 1);
     double total = 0.0;
     for (std::size_t j = 0; j < n_; ++j) {
@@ -147,8 +147,8 @@ class MemoryFunction {
   }
   void Reset() { started_ = false; }
   /// Feeds the probabilities of the next step (num_classes values in [0, 1]) and writes s; the same
-  /// unchecked contract as EmaSmoother::Update.
-  void Update(std::span<const double> p, std::span<double> out) {
+  /// unchecked contract as EmaSmoother::Step.
+  void Step(std::span<const double> p, std::span<double> out) {
     double total = 0.0;
     for (std::size_t j = 0; j < n_; ++j) {
       s_[j] = started_ ? F1(s_[j]) + F2(p[j]) : p[j];

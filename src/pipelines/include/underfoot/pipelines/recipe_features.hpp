@@ -100,7 +100,7 @@ class WindowStreamer {
   WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, std::uint32_t streams_present);
   /// `sample[c]` is channel c's value (ignored for channels whose streams are missing). Returns true
   /// when `features_out` (plan.size() values) holds the features of the window ending at this sample.
-  bool Push(std::span<const double> sample, bool valid, std::span<double> features_out);
+  bool Step(std::span<const double> sample, bool valid, std::span<double> features_out);
   [[nodiscard]] std::size_t skipped_invalid() const { return skipped_; }
 
  private:

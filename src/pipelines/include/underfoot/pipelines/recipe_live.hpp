@@ -73,7 +73,7 @@ class RecipeLiveRecognizer {
   enum class Verdict { kAccepted, kNonFinite, kNotIncreasing, kDuplicate, kAfterEnd };
   /// One sample of stream `stream` (time in seconds, the stream's channels in recipe order); the
   /// records it completes are appended to `out`.
-  Verdict Push(std::size_t stream, double time_s, std::span<const double> values, std::vector<LiveRecord>& out);
+  Verdict Step(std::size_t stream, double time_s, std::span<const double> values, std::vector<LiveRecord>& out);
   /// The stream's input ended (end of file): it has no more samples.
   void EndStream(std::size_t stream, std::vector<LiveRecord>& out);
   /// Every input ended: completes what can be completed.

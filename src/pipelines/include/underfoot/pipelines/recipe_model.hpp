@@ -37,7 +37,7 @@ class RecipeSmoother {
  public:
   RecipeSmoother(const SmoothingSpec& spec, std::span<const double> priors);
   void Reset();
-  void Update(std::span<const double> p, std::span<double> out);
+  void Step(std::span<const double> p, std::span<double> out);
 
  private:
   SmoothingSpec::Type type_;

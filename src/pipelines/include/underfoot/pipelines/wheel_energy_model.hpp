@@ -247,12 +247,13 @@ class WheelEnergyRecognizer {
 
   /// One input line (without '\n'); the events it caused are in events().
   WheelEnergyLineOutcome Step(std::string_view line);
-  /// One frame / command given directly (line numbers 0); Push throws std::invalid_argument if the
-  /// frame's time is not after the previous one's (the line parser refuses such a line instead).
-  void Push(const io::WheelEnergyCsvFrame& frame);
+  /// One frame given directly (line number 0); throws std::invalid_argument if the frame's time is
+  /// not after the previous one's (the line parser refuses such a line instead).
+  void Step(const io::WheelEnergyCsvFrame& frame);
+  /// One command given directly (line number 0).
   void Command(const io::WheelEnergyCommand& command);
 
-  /// The events of the last Step / Push / Command (cleared at each call).
+  /// The events of the last Step or Command (cleared at each call).
   [[nodiscard]] const std::vector<WheelEnergyEvent>& events() const { return events_; }
   /// Why the last kBad line was refused.
   [[nodiscard]] const io::WheelEnergyLineError& error() const { return error_; }
