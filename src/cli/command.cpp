@@ -10,6 +10,7 @@
 
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/pipelines/method.hpp"
 
 namespace underfoot::cli {
 
@@ -50,6 +51,23 @@ std::vector<std::unique_ptr<Command>> MakeCommands(CLI::App& app) {
     c.push_back(make(app));
   }
   return c;
+}
+
+std::string ShippedRecipeNames() {
+  std::string names;
+  for (const auto& [name, text] : pipelines::BuiltInRecipes()) names += (names.empty() ? "" : ", ") + std::string(name);
+  return names;
+}
+
+std::string SetOverrides(const std::vector<std::string>& sets, std::string_view example) {
+  std::string toml;
+  for (const auto& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw std::invalid_argument(fmt::format("--set {}: expected TABLE.KEY=VALUE ({})", s, example));
+    toml += s.substr(0, eq) + " = " + s.substr(eq + 1) + "\n";
+  }
+  return toml;
 }
 
 void EnsureParent(const fs::path& p) {

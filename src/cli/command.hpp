@@ -76,6 +76,13 @@ std::unique_ptr<Command> MakeExportCommand(CLI::App& app);
 std::unique_ptr<Command> MakeDemoCommand(CLI::App& app);
 std::unique_ptr<Command> MakeRecipesCommand(CLI::App& app);
 
+/// The shipped recipes' names ("borealtc, foot_force, ..."), for the options' help.
+std::string ShippedRecipeNames();
+
+/// `--set TABLE.KEY=VALUE` options as the TOML lines ParseMethodRecipe reads over a method recipe
+/// (docs/recipes.md); `example` is a key the command's message shows ("study.trees=50").
+std::string SetOverrides(const std::vector<std::string>& sets, std::string_view example);
+
 /// Creates the folder of p when p has one.
 void EnsureParent(const fs::path& p);
 

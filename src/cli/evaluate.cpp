@@ -28,8 +28,9 @@ class EvaluateCommand final : public Command {
     app_->add_option("--setup", setup_, "Sensing setup")->check(CLI::IsMember({"foot_force"}));
     app_->add_option("-i,--input", input_, "Recording CSV (default: simulate)");
     app_->add_option("--recipe", recipe_,
-                     "Recipe file (docs/recipes.md), or the name of a shipped one (recipes/<name>.toml: impact_pad, "
-                     "wheel_energy, skin_vibration, borealtc, hapmat; `underfoot recipes` lists them)");
+                     fmt::format("Recipe file (docs/recipes.md), or the name of a shipped one (recipes/<name>.toml: "
+                                 "{}; `underfoot recipes` lists them)",
+                                 ShippedRecipeNames()));
     app_->add_option("--set", set_,
                      "With a method recipe: TABLE.KEY=VALUE over the recipe, a TOML value (--set study.trees=50; "
                      "repeat; `underfoot recipes --keys NAME` lists the keys)");
@@ -104,12 +105,7 @@ class EvaluateCommand final : public Command {
                       recipe_.empty() ? "foot_force" : recipe_));
     std::string overrides = features_.Overrides(*app_) + sim_.Overrides(*app_);
     const bool foot_force_flags = !overrides.empty();
-    for (const auto& s : set_) {
-      const auto eq = s.find('=');
-      if (eq == std::string::npos || eq == 0)
-        throw std::invalid_argument(fmt::format("--set {}: expected TABLE.KEY=VALUE (study.trees=50)", s));
-      overrides += s.substr(0, eq) + " = " + s.substr(eq + 1) + "\n";
-    }
+    overrides += SetOverrides(set_, "study.trees=50");
     // The method first (the recipe alone), so that another method's flag is refused by its name.
     const std::string method_name(pipelines::ParseMethodRecipe(text, source, false).method->Name());
     const std::string_view method = method_name;

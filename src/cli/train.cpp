@@ -93,12 +93,7 @@ class TrainCommand final : public Command {
     const bool wheel_flags = app_->count("--memory-a") != 0 || app_->count("--seed") != 0;
     if (app_->count("--memory-a") != 0) overrides += fmt::format("train.memory_coefficient = {}\n", memory_a_);
     if (app_->count("--seed") != 0) overrides += fmt::format("simulator.seed = {}\n", seed_);
-    for (const auto& s : set_) {
-      const auto eq = s.find('=');
-      if (eq == std::string::npos || eq == 0)
-        throw std::invalid_argument(fmt::format("--set {}: expected TABLE.KEY=VALUE (train.hop=15)", s));
-      overrides += s.substr(0, eq) + " = " + s.substr(eq + 1) + "\n";
-    }
+    overrides += SetOverrides(set_, "train.hop=15");
     // The method first (the recipe alone), so that another method's flag is refused by its name.
     const std::string method_name(pipelines::ParseMethodRecipe(text, source, false).method->Name());
     const std::string_view method = method_name;

@@ -96,11 +96,7 @@ class FootForceMethod final : public Method {
                        model.dim());
   }
 
-  MethodReport Evaluate(const MethodEnv& env) override {
-    for (const auto& s : env.studies) {
-      if (s != kStudyBlocks[0])
-        throw std::invalid_argument(fmt::format("--study: unknown '{}' ({})", s, kStudyBlocks[0]));
-    }
+  MethodReport RunStudies(const MethodEnv& env) override {
     std::string source;
     io::FootForceRecording rec;
     if (!env.data.empty()) {

@@ -59,7 +59,7 @@ class ImpactPadMethod final : public Method {
     v.Count("pca_dims", study_.pca_dims, 1, 81, "principal components kept by the PCA study");
   }
 
-  MethodReport Evaluate(const MethodEnv& env) override {
+  MethodReport RunStudies(const MethodEnv& env) override {
     if (!env.data.empty())
       throw std::invalid_argument("the impact_pad recipe simulates its protocol; it takes no --data");
     ImpactPadDatasetOptions data_options = data_;
@@ -74,10 +74,6 @@ class ImpactPadMethod final : public Method {
       options.study_repetitions = std::min(options.study_repetitions, env.repetitions);
     }
     const std::vector<std::string>& selected = env.studies.empty() ? blocks_ : env.studies;
-    for (const auto& s : selected) {
-      if (std::find(kStudyBlocks.begin(), kStudyBlocks.end(), s) == kStudyBlocks.end())
-        throw std::invalid_argument(fmt::format("--study: unknown '{}' ({})", s, fmt::join(kStudyBlocks, ", ")));
-    }
     // All six blocks, in their order, is "every study" (the study code's empty list).
     const bool all = selected.size() == kStudyBlocks.size();
     if (!all) options.studies = selected;

@@ -265,6 +265,15 @@ void KeyLister::Counts(std::string_view key, std::vector<std::size_t>& v, std::s
   Add(key, "list of integers", fmt::format("each in [{}, {}]", lo, hi), ShownList(v), doc);
 }
 
+MethodReport Method::Evaluate(const MethodEnv& env) {
+  const auto blocks = StudyBlocks();
+  for (const auto& s : env.studies) {
+    if (std::find(blocks.begin(), blocks.end(), s) == blocks.end())
+      throw std::invalid_argument(fmt::format("--study: unknown '{}' ({})", s, fmt::join(blocks, ", ")));
+  }
+  return RunStudies(env);
+}
+
 std::string Method::Train(const MethodEnv& /*env*/, const std::filesystem::path& /*out*/) {
   throw std::invalid_argument(
       fmt::format("the {} method has no online model to train yet; `underfoot evaluate --recipe {}` runs its studies",

@@ -70,7 +70,7 @@ class SkinVibrationMethod final : public Method {
     v.Seed("seed", recorded_.seed, "seeds the shuffled comparison split");
   }
 
-  MethodReport Evaluate(const MethodEnv& env) override {
+  MethodReport RunStudies(const MethodEnv& env) override {
     MethodReport report;
     if (!env.data.empty()) {
       auto options = recorded_;
@@ -87,10 +87,6 @@ class SkinVibrationMethod final : public Method {
     options.mixture.covariance =
         covariance_ == "diagonal" ? models::train::CovarianceType::kDiagonal : models::train::CovarianceType::kFull;
     options.studies = env.studies.empty() ? blocks_ : env.studies;
-    for (const auto& s : options.studies) {
-      if (std::find(kStudyBlocks.begin(), kStudyBlocks.end(), s) == kStudyBlocks.end())
-        throw std::invalid_argument(fmt::format("--study: unknown '{}' ({})", s, fmt::join(kStudyBlocks, ", ")));
-    }
     options.threads = env.threads;
     options.progress = env.progress;
     auto r = std::make_shared<SkinVibrationResults>(RunSkinVibrationStudies(options));

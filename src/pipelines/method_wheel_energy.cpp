@@ -97,7 +97,7 @@ class WheelEnergyMethod final : public Method {
     v.Flag("mixed", recorded_.mixed, "classify the MIXED run when present");
   }
 
-  MethodReport Evaluate(const MethodEnv& env) override {
+  MethodReport RunStudies(const MethodEnv& env) override {
     MethodReport report;
     if (!env.data.empty()) {
       report.name = "wheel_energy_borealtc";
@@ -113,10 +113,6 @@ class WheelEnergyMethod final : public Method {
     auto options = study_;
     options.front_end_ablations.resize(ablations_);
     options.studies = env.studies.empty() ? blocks_ : env.studies;
-    for (const auto& s : options.studies) {
-      if (std::find(kStudyBlocks.begin(), kStudyBlocks.end(), s) == kStudyBlocks.end())
-        throw std::invalid_argument(fmt::format("--study: unknown '{}' ({})", s, fmt::join(kStudyBlocks, ", ")));
-    }
     if (options.studies.empty()) options.studies = {"none"};  // the surface models alone
     options.threads = env.threads;
     options.progress = env.progress;

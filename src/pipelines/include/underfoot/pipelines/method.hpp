@@ -64,12 +64,17 @@ class Method {
   [[nodiscard]] virtual std::span<const std::string_view> StudyBlocks() const = 0;
   /// Declares every parameter (tables and keys) to `v`.
   virtual void Describe(ConfigVisitor& v) = 0;
-  /// Runs the selected study blocks (or, with env.data, the recorded-data study).
-  virtual MethodReport Evaluate(const MethodEnv& env) = 0;
+  /// Runs the selected study blocks (or, with env.data, the recorded-data study). A name in
+  /// env.studies that is not one of StudyBlocks() is refused here, for every method.
+  MethodReport Evaluate(const MethodEnv& env);
   /// Trains the method's online model (its [train] table, on its source) and writes the model
   /// file `out` (the parent folder must exist); returns the summary line. The default throws
   /// std::invalid_argument: the method has no online model.
   virtual std::string Train(const MethodEnv& env, const std::filesystem::path& out);
+
+ protected:
+  /// Evaluate's work, once env.studies is known to name only study blocks.
+  virtual MethodReport RunStudies(const MethodEnv& env) = 0;
 };
 
 /// The registered methods (method_<name>.cpp each).
