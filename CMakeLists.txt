@@ -172,7 +172,8 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/skin_vibration.cpp
   src/pipelines/skin_vibration_hapmat.cpp
   src/pipelines/skin_vibration_report.cpp
-  src/pipelines/mcu_export.cpp)
+  src/pipelines/mcu_export.cpp
+  src/pipelines/toml_reader.cpp)
 target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io underfoot_sim underfoot_features underfoot_impact_pad
   underfoot_models_train PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen Threads::Threads underfoot_warnings)
 target_include_directories(underfoot_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/pipelines/include)

@@ -1,11 +1,13 @@
 // `underfoot recipes [--show NAME] [--keys NAME]`: the recipes shipped in recipes/ (built into the
-// binary), one recipe's text to start from, or the keys a method recipe takes.
+// binary), one recipe's text to start from, or the keys a method recipe or a model takes.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <iostream>
 #include <stdexcept>
 
 #include "command.hpp"
+#include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/method.hpp"
 
 namespace underfoot::cli {
@@ -18,7 +20,9 @@ class RecipesCommand final : public Command {
                                    "List the shipped recipes (recipes/, usable by name with --recipe), print one to "
                                    "start from (--show), or the keys a method recipe takes (--keys)")) {
     app_->add_option("--show", show_, "Print the shipped recipe NAME (to edit a copy: --show NAME > mine.toml)");
-    app_->add_option("--keys", keys_, "List every key of the method NAME, its range and its default");
+    app_->add_option("--keys", keys_,
+                     "List every key of the method NAME, or of a [model] table of type NAME (random_forest, ...), "
+                     "with its range and its default");
   }
 
   void DeclarePaths(CommandPaths& /*paths*/) const override {}
@@ -26,27 +30,27 @@ class RecipesCommand final : public Command {
   int Run(const RunContext& /*ctx*/) override {
     if (!show_.empty()) {
       const auto text = pipelines::BuiltInRecipe(show_);
-      if (!text) throw std::invalid_argument(fmt::format("--show {}: not a shipped recipe ({})", show_, Names()));
+      if (!text)
+        throw std::invalid_argument(fmt::format("--show {}: not a shipped recipe ({})", show_, ShippedRecipeNames()));
       std::cout << *text;
       return 0;
     }
     if (!keys_.empty()) {
-      auto method = pipelines::MakeMethod(keys_);
-      if (!method)
-        throw std::invalid_argument(
-            fmt::format("--keys {}: not a method ({})", keys_, fmt::join(pipelines::MethodNames(), ", ")));
-      std::cout << fmt::format("method {} (docs/{}); study blocks: {}\n", method->Name(), method->Doc(),
-                               fmt::join(method->StudyBlocks(), ", "));
-      for (const auto& k : pipelines::KeyLister::Of(*method)) {
-        if (k.key.empty()) {
-          std::cout << fmt::format("\n[{}]  {}\n", k.table, k.doc);
-        } else {
-          std::cout << fmt::format("  {} = {}   ({}{}{})  {}\n", k.key, k.value, k.kind, k.range.empty() ? "" : " ",
-                                   k.range, k.doc);
-        }
+      if (auto method = pipelines::MakeMethod(keys_)) {
+        std::cout << fmt::format("method {} (docs/{}); study blocks: {}\n", method->Name(), method->Doc(),
+                                 fmt::join(method->StudyBlocks(), ", "));
+        PrintKeys(pipelines::KeyLister::Of(*method));
+        std::cout << "\n[quick]  the same tables, with what --quick changes (e.g. quick.study.repetitions)\n";
+        return 0;
       }
-      std::cout << "\n[quick]  the same tables, with what --quick changes (e.g. quick.study.repetitions)\n";
-      return 0;
+      if (auto spec = models::train::DefaultModelSpec(keys_)) {
+        ModelTable model{std::move(*spec), keys_};
+        PrintKeys(pipelines::KeyLister::Of(model));
+        return 0;
+      }
+      throw std::invalid_argument(fmt::format("--keys {}: not a method ({}) nor a model ({})", keys_,
+                                              fmt::join(pipelines::MethodNames(), ", "),
+                                              fmt::join(models::train::kClassifierKinds, ", ")));
     }
     for (const auto& [name, text] : pipelines::BuiltInRecipes()) {
       const std::string t(text);
@@ -58,10 +62,24 @@ class RecipesCommand final : public Command {
   }
 
  private:
-  static std::string Names() {
-    std::vector<std::string_view> n;
-    for (const auto& [name, text] : pipelines::BuiltInRecipes()) n.push_back(name);
-    return fmt::format("{}", fmt::join(n, ", "));
+  /// A dataset recipe's [model] table for one model kind, as a block that declares its keys.
+  struct ModelTable {
+    models::train::ModelSpec spec;
+    std::string type;
+    void Describe(pipelines::ConfigVisitor& v) {
+      v.Table("model", fmt::format("type = \"{}\" (docs/recipes.md, [model])", type));
+      models::train::DescribeModel(spec, v);
+    }
+  };
+  static void PrintKeys(const std::vector<pipelines::ConfigKey>& keys) {
+    for (const auto& k : keys) {
+      if (k.key.empty()) {
+        std::cout << fmt::format("\n[{}]  {}\n", k.table, k.doc);
+      } else {
+        std::cout << fmt::format("  {} = {}   ({}{}{})  {}\n", k.key, k.value, k.kind, k.range.empty() ? "" : " ",
+                                 k.range, k.doc);
+      }
+    }
   }
   std::string show_, keys_;
 };

@@ -174,109 +174,193 @@ void ParamsCheck(std::string_view type, F&& validate) {
   }
 }
 
-// ---- Parameters: one table per model
+// ---- Parameters: declared once per model
 //
-// A model's parameters are the fields of its payload's "params" object, in the order the loader
-// reads and checks them: ParamsJson writes them, ReadParams reads them (and runs the trainer's own
-// check of the parameters where the model has one), both from the table.
+// A model's parameters, with the range a recipe may set and one line of doc, are one Describe
+// function (config_visitor.hpp). The same declaration reads a recipe's [model] table (pipelines),
+// writes a payload's "params" object (ParamsWriter) and reads it back in the same order
+// (ParamsReader, which then runs the trainer's own check where the model has one). A model file
+// is checked by type only: its values were the trainer's, whatever range a recipe allows.
 
-template <class P, class T>
-struct Param {
-  const char* name;
-  T P::*member;
+constexpr std::uint64_t kBig = 1000000;
+
+void Describe(RandomForestParams& p, ConfigVisitor& v) {
+  v.Count("num_trees", p.num_trees, 1, 100000, "trees of the forest");
+  v.Count("max_depth", p.max_depth, 0, 1000, "largest tree depth (root = 0); 0 = unlimited");
+  v.Count("min_samples_split", p.min_samples_split, 2, kBig, "a node with fewer rows is a leaf");
+  v.Count("min_samples_leaf", p.min_samples_leaf, 1, kBig, "rows each child of a split keeps at least");
+  v.Count("max_features", p.max_features, 0, 100000, "features tried per split; 0 = floor(sqrt(dim))");
+  v.Flag("bootstrap", p.bootstrap, "grow each tree on a bootstrap sample of the rows");
+  v.Seed("seed", p.seed, "seeds the bootstrap and the features tried");
+  v.Count("threads", p.threads, 0, 256, "worker threads; 0 = one per core");
+  v.Count("max_bins", p.max_bins, 0, 65536, "quantile bins per feature (2..65536); 0 = exact splits");
+}
+void Describe(GaussianNbParams& p, ConfigVisitor& v) {
+  v.Real("var_smoothing", p.var_smoothing, 0.0, 1.0, "share of the largest variance added to every variance");
+}
+void Describe(KnnParams& p, ConfigVisitor& v) {
+  v.Count("k", p.k, 1, 1000, "neighbours that vote");
+  v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+}
+void Describe(SvmParams& p, ConfigVisitor& v) {
+  v.Positive("C", p.C, 1e12, "penalty of the C-SVC");
+  v.Real("gamma", p.gamma, 0.0, 1e12, "RBF width; 0 = scikit-learn's gamma='scale'");
+  v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+  v.Flag("probability", p.probability, "Platt sigmoids and pairwise coupling; false: the vote's one-hot");
+  v.Positive("cache_mb", p.cache_mb, 1e6, "libsvm's kernel cache in MB");
+  v.Positive("tolerance", p.tolerance, 1.0, "stopping tolerance of libsvm's solver");
+  v.Seed("seed", p.seed, "seeds libsvm's probability cross-validation");
+}
+void Describe(MlpParams& p, ConfigVisitor& v) {
+  v.Counts("hidden", p.hidden, 1, kMaxMlpLayerUnits, "units of each hidden layer (ReLU), in order");
+  v.Real("dropout", p.dropout, 0.0, 0.95, "dropout probability of every hidden unit in training");
+  v.Positive("learning_rate", p.learning_rate, 10.0, "Adam's step size");
+  v.Real("beta1", p.beta1, 0.0, 0.999999, "Adam's first-moment decay");
+  v.Real("beta2", p.beta2, 0.0, 0.999999, "Adam's second-moment decay");
+  v.Positive("epsilon", p.epsilon, 1.0, "Adam's epsilon");
+  v.Real("alpha", p.alpha, 0.0, 1e6, "L2 penalty (scikit-learn's alpha)");
+  v.Count("batch_size", p.batch_size, 1, kBig, "rows per minibatch");
+  v.Count("epochs", p.epochs, 1, 100000, "passes over the training rows");
+  v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+  v.Seed("seed", p.seed, "seeds the initialisation, the shuffles and the dropout masks");
+}
+void Describe(LogisticRegressionParams& p, ConfigVisitor& v) {
+  v.Positive("C", p.C, 1e12, "inverse L2 penalty (scikit-learn's C)");
+  v.Positive("tolerance", p.tolerance, 1.0, "stopping tolerance on the gradient");
+  v.Count("max_iter", p.max_iter, 1, 10000000, "largest number of L-BFGS iterations");
+  v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+}
+void Describe(DecisionTreeParams& p, ConfigVisitor& v) {
+  v.Count("max_depth", p.max_depth, 0, 1000, "largest tree depth (root = 0); 0 = unlimited");
+  v.Count("min_samples_split", p.min_samples_split, 2, kBig, "a node with fewer rows is a leaf");
+  v.Count("min_samples_leaf", p.min_samples_leaf, 1, kBig, "rows each child of a split keeps at least");
+  v.Count("max_bins", p.max_bins, 0, 65536, "quantile bins per feature (2..65536); 0 = exact splits");
+  v.Seed("seed", p.seed, "seeds the tie-breaks");
+}
+constexpr std::array<std::string_view, 3> kTreeMethods = {"hist", "approx", "exact"};
+void Describe(XgboostParams& p, ConfigVisitor& v) {
+  v.Count("num_rounds", p.num_rounds, 1, 100000, "boosting rounds");
+  v.Count("max_depth", p.max_depth, 1, 64, "largest tree depth");
+  v.Positive("eta", p.eta, 1.0, "shrinkage");
+  v.Positive("subsample", p.subsample, 1.0, "row subsampling per tree");
+  v.Positive("colsample", p.colsample, 1.0, "feature subsampling per tree (colsample_bytree)");
+  v.Real("min_child_weight", p.min_child_weight, 0.0, 1e12, "smallest hessian sum in a child");
+  v.Real("lambda", p.lambda, 0.0, 1e12, "L2 penalty on leaf weights");
+  v.Seed("seed", p.seed, "xgboost's seed (subsampling)");
+  v.Count("nthread", p.nthread, 1, 1024, "xgboost's OpenMP threads");
+  v.Choice("tree_method", p.tree_method, kTreeMethods, "xgboost's tree_method");
+}
+
+// The trainer's own check of the parameters, run on load too (none for the other models).
+template <class P>
+void CheckParams(const char* /*where*/, const P& /*params*/) {}
+void CheckParams(const char* where, const SvmParams& p) { ValidateSvmParams(where, p); }
+void CheckParams(const char* where, const MlpParams& p) { ValidateMlpParams(where, p); }
+void CheckParams(const char* where, const LogisticRegressionParams& p) { ValidateLogisticRegressionParams(where, p); }
+void CheckParams(const char* where, const XgboostParams& p) { ValidateXgboostParams(where, p); }
+
+/// Writes each declared parameter into a JSON object.
+class ParamsWriter final : public ConfigVisitor {
+ public:
+  json j = json::object();
+  void Table(std::string_view /*name*/, std::string_view /*doc*/) override {}
+  void Count(std::string_view key, std::size_t& v, std::size_t, std::size_t, std::string_view) override { Put(key, v); }
+  void Integer(std::string_view key, int& v, int, int, std::string_view) override { Put(key, v); }
+  void Seed(std::string_view key, std::uint64_t& v, std::string_view) override { Put(key, v); }
+  void Real(std::string_view key, double& v, double, double, std::string_view) override { Put(key, v); }
+  void Positive(std::string_view key, double& v, double, std::string_view) override { Put(key, v); }
+  void Flag(std::string_view key, bool& v, std::string_view) override { Put(key, v); }
+  void Choice(std::string_view key, std::string& v, std::span<const std::string_view>, std::string_view) override {
+    Put(key, v);
+  }
+  void Choices(std::string_view key, std::vector<std::string>& v, std::span<const std::string_view>, bool,
+               std::string_view) override {
+    Put(key, v);
+  }
+  void Reals(std::string_view key, std::vector<double>& v, double, double, std::string_view) override { Put(key, v); }
+  void Integers(std::string_view key, std::vector<int>& v, int, int, std::string_view) override { Put(key, v); }
+  void Counts(std::string_view key, std::vector<std::size_t>& v, std::size_t, std::size_t, std::string_view) override {
+    Put(key, v);
+  }
+
+ private:
+  template <class T>
+  void Put(std::string_view key, const T& v) {
+    j[std::string(key)] = v;
+  }
 };
-// Written out for Clang 14, which does not deduce an aggregate's template arguments (P1816).
-template <class P, class T>
-Param(const char*, T P::*) -> Param<P, T>;
 
-template <class P, class... T>
-struct ParamTable {
-  void (*validate)(const char* where, const P& params);  // the trainer's check, run on load too; or nullptr
-  std::tuple<Param<P, T>...> fields;
+/// Reads each declared parameter from a payload's "params" object, by type, naming the field.
+class ParamsReader final : public ConfigVisitor {
+ public:
+  ParamsReader(const json& j, std::string_view type) : j_(j), type_(type) {}
+  void Table(std::string_view /*name*/, std::string_view /*doc*/) override {}
+  void Count(std::string_view key, std::size_t& v, std::size_t, std::size_t, std::string_view) override {
+    v = GetSize(j_, type_, Name(key));
+  }
+  void Integer(std::string_view key, int& v, int, int, std::string_view) override {
+    const json& x = Field(j_, type_, Name(key));
+    if (!x.is_number_integer() || x.get<std::int64_t>() < std::numeric_limits<int>::min() ||
+        x.get<std::int64_t>() > std::numeric_limits<int>::max())
+      Bad(type_, fmt::format("field '{}' must be an integer, found {}", key, x.dump()));
+    v = static_cast<int>(x.get<std::int64_t>());
+  }
+  void Seed(std::string_view key, std::uint64_t& v, std::string_view) override {
+    v = GetUnsigned(j_, type_, Name(key));
+  }
+  void Real(std::string_view key, double& v, double, double, std::string_view) override {
+    v = GetDouble(j_, type_, Name(key));
+  }
+  void Positive(std::string_view key, double& v, double, std::string_view) override {
+    v = GetDouble(j_, type_, Name(key));
+  }
+  void Flag(std::string_view key, bool& v, std::string_view) override { v = GetBool(j_, type_, Name(key)); }
+  void Choice(std::string_view key, std::string& v, std::span<const std::string_view>, std::string_view) override {
+    v = GetString(j_, type_, Name(key));
+  }
+  void Choices(std::string_view key, std::vector<std::string>& v, std::span<const std::string_view>, bool,
+               std::string_view) override {
+    const json& a = GetArray(j_, type_, Name(key), kAnySize);
+    v.clear();
+    for (const auto& x : a) {
+      if (!x.is_string()) Bad(type_, fmt::format("field '{}' must hold strings", key));
+      v.push_back(x.get<std::string>());
+    }
+  }
+  void Reals(std::string_view key, std::vector<double>& v, double, double, std::string_view) override {
+    v = GetDoubles(j_, type_, Name(key), kAnySize);
+  }
+  void Integers(std::string_view key, std::vector<int>& v, int, int, std::string_view) override {
+    v = GetInts<int>(j_, type_, Name(key), kAnySize);
+  }
+  void Counts(std::string_view key, std::vector<std::size_t>& v, std::size_t, std::size_t, std::string_view) override {
+    const auto units = GetInts<std::uint32_t>(j_, type_, Name(key), kAnySize);  // each < 2^32
+    v.assign(units.begin(), units.end());
+  }
+
+ private:
+  const char* Name(std::string_view key) {
+    name_ = std::string(key);
+    return name_.c_str();
+  }
+  const json& j_;
+  std::string_view type_;
+  std::string name_;
 };
-
-template <class P, class... T>
-constexpr ParamTable<P, T...> Table(std::type_identity_t<void (*)(const char*, const P&)> validate,
-                                    Param<P, T>... fields) {
-  return {validate, {fields...}};
-}
-
-constexpr auto ParamTableOf(const RandomForestParams& /*params*/) {
-  using P = RandomForestParams;
-  return Table(nullptr, Param{"num_trees", &P::num_trees}, Param{"max_depth", &P::max_depth},
-               Param{"min_samples_split", &P::min_samples_split}, Param{"min_samples_leaf", &P::min_samples_leaf},
-               Param{"max_features", &P::max_features}, Param{"bootstrap", &P::bootstrap}, Param{"seed", &P::seed},
-               Param{"threads", &P::threads}, Param{"max_bins", &P::max_bins});
-}
-constexpr auto ParamTableOf(const GaussianNbParams& /*params*/) {
-  return Table(nullptr, Param{"var_smoothing", &GaussianNbParams::var_smoothing});
-}
-constexpr auto ParamTableOf(const KnnParams& /*params*/) {
-  return Table(nullptr, Param{"k", &KnnParams::k}, Param{"standardize", &KnnParams::standardize});
-}
-constexpr auto ParamTableOf(const SvmParams& /*params*/) {
-  using P = SvmParams;
-  return Table(ValidateSvmParams, Param{"C", &P::C}, Param{"gamma", &P::gamma}, Param{"standardize", &P::standardize},
-               Param{"probability", &P::probability}, Param{"cache_mb", &P::cache_mb},
-               Param{"tolerance", &P::tolerance}, Param{"seed", &P::seed});
-}
-constexpr auto ParamTableOf(const MlpParams& /*params*/) {
-  using P = MlpParams;
-  return Table(ValidateMlpParams, Param{"hidden", &P::hidden}, Param{"dropout", &P::dropout},
-               Param{"learning_rate", &P::learning_rate}, Param{"beta1", &P::beta1}, Param{"beta2", &P::beta2},
-               Param{"epsilon", &P::epsilon}, Param{"alpha", &P::alpha}, Param{"batch_size", &P::batch_size},
-               Param{"epochs", &P::epochs}, Param{"standardize", &P::standardize}, Param{"seed", &P::seed});
-}
-constexpr auto ParamTableOf(const LogisticRegressionParams& /*params*/) {
-  using P = LogisticRegressionParams;
-  return Table(ValidateLogisticRegressionParams, Param{"C", &P::C}, Param{"tolerance", &P::tolerance},
-               Param{"max_iter", &P::max_iter}, Param{"standardize", &P::standardize});
-}
-constexpr auto ParamTableOf(const DecisionTreeParams& /*params*/) {
-  using P = DecisionTreeParams;
-  return Table(nullptr, Param{"max_depth", &P::max_depth}, Param{"min_samples_split", &P::min_samples_split},
-               Param{"min_samples_leaf", &P::min_samples_leaf}, Param{"max_bins", &P::max_bins},
-               Param{"seed", &P::seed});
-}
-constexpr auto ParamTableOf(const XgboostParams& /*params*/) {
-  using P = XgboostParams;
-  return Table(ValidateXgboostParams, Param{"num_rounds", &P::num_rounds}, Param{"max_depth", &P::max_depth},
-               Param{"eta", &P::eta}, Param{"subsample", &P::subsample}, Param{"colsample", &P::colsample},
-               Param{"min_child_weight", &P::min_child_weight}, Param{"lambda", &P::lambda}, Param{"seed", &P::seed},
-               Param{"nthread", &P::nthread}, Param{"tree_method", &P::tree_method});
-}
 
 template <class P>
 json ParamsJson(const P& params) {
-  json j = json::object();
-  std::apply([&](const auto&... field) { ((j[field.name] = params.*field.member), ...); }, ParamTableOf(params).fields);
-  return j;
-}
-
-// One parameter, read by its type.
-template <class T>
-void GetParam(const json& j, std::string_view type, const char* name, T& v) {
-  if constexpr (std::is_same_v<T, bool>) {
-    v = GetBool(j, type, name);
-  } else if constexpr (std::is_same_v<T, double>) {
-    v = GetDouble(j, type, name);
-  } else if constexpr (std::is_same_v<T, std::string>) {
-    v = GetString(j, type, name);
-  } else if constexpr (std::is_same_v<T, std::vector<std::size_t>>) {  // layer sizes, each < 2^32
-    const auto units = GetInts<std::uint32_t>(j, type, name, kAnySize);
-    v.assign(units.begin(), units.end());
-  } else {
-    static_assert(std::is_unsigned_v<T>, "a parameter type without a reader");
-    v = static_cast<T>(GetUnsigned(j, type, name));
-  }
+  P copy = params;
+  ParamsWriter w;
+  Describe(copy, w);
+  return std::move(w.j);
 }
 
 template <class P>
 void ReadParams(const json& payload, std::string_view type, P& params) {
-  const json& j = Field(payload, type, "params");
-  const auto table = ParamTableOf(params);
-  std::apply([&](const auto&... field) { (GetParam(j, type, field.name, params.*field.member), ...); }, table.fields);
-  if (table.validate != nullptr) ParamsCheck(type, [&] { table.validate("field 'params'", params); });
+  ParamsReader r(Field(payload, type, "params"), type);
+  Describe(params, r);
+  ParamsCheck(type, [&] { CheckParams("field 'params'", params); });
 }
 
 // ---- Payloads: the fields of each model, stated once
@@ -986,6 +1070,10 @@ ModelSpec DefaultSpecAt(std::size_t i, std::index_sequence<I...> /*alternatives*
 }
 
 }  // namespace
+
+void DescribeModel(ModelSpec& spec, ConfigVisitor& v) {
+  std::visit([&](auto& p) { Describe(p, v); }, spec);
+}
 
 nlohmann::json ModelSpecParams(const ModelSpec& spec) {
   return std::visit([](const auto& p) { return ParamsJson(p); }, spec);

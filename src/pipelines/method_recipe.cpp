@@ -17,195 +17,13 @@
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/pipelines/method.hpp"
 #include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/pipelines/toml_reader.hpp"
 
 namespace underfoot::pipelines {
 namespace {
 
-int LineOf(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
-
-/// Reads a method's declared keys from the tables of a TOML document (the recipe's root, or its
-/// [quick] table). A declared table that is absent leaves its fields as they are; every key present
-/// must be declared.
-class TomlConfigReader final : public ConfigVisitor {
- public:
-  TomlConfigReader(const toml::table& root, std::string file, std::string prefix)
-      : root_(root), file_(std::move(file)), prefix_(std::move(prefix)) {}
-
-  void Table(std::string_view name, std::string_view /*doc*/) override {
-    table_name_ = std::string(name);
-    tables_.insert(table_name_);
-    table_ = nullptr;
-    if (const toml::node* n = root_.get(name)) {
-      if (!n->is_table()) Fail(LineOf(*n), Path(), "must be a table");
-      table_ = n->as_table();
-    }
-  }
-
-  void Count(std::string_view key, std::size_t& value, std::size_t lo, std::size_t hi, std::string_view) override {
-    if (const toml::node* n = Get(key)) value = static_cast<std::size_t>(IntegerNode(*n, key, lo, hi));
-  }
-  void Integer(std::string_view key, int& value, int lo, int hi, std::string_view) override {
-    if (const toml::node* n = Get(key)) value = static_cast<int>(IntegerNode(*n, key, lo, hi));
-  }
-  void Seed(std::string_view key, std::uint64_t& value, std::string_view) override {
-    if (const toml::node* n = Get(key))
-      value = static_cast<std::uint64_t>(IntegerNode(*n, key, 0, std::numeric_limits<std::int64_t>::max()));
-  }
-  void Real(std::string_view key, double& value, double lo, double hi, std::string_view) override {
-    if (const toml::node* n = Get(key)) value = RealNode(*n, KeyPath(key), lo, hi);
-  }
-  void Flag(std::string_view key, bool& value, std::string_view) override {
-    if (const toml::node* n = Get(key)) {
-      if (!n->is_boolean()) Fail(LineOf(*n), KeyPath(key), "must be true or false");
-      value = *n->value<bool>();
-    }
-  }
-  void Choice(std::string_view key, std::string& value, std::span<const std::string_view> choices,
-              std::string_view) override {
-    if (const toml::node* n = Get(key)) value = ChoiceNode(*n, KeyPath(key), choices);
-  }
-  void Choices(std::string_view key, std::vector<std::string>& value, std::span<const std::string_view> choices,
-               bool allow_empty, std::string_view) override {
-    const toml::node* n = Get(key);
-    if (n == nullptr) return;
-    const auto& a = ArrayNode(*n, key, allow_empty);
-    std::vector<std::string> out;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string path = fmt::format("{}[{}]", KeyPath(key), i);
-      std::string v = ChoiceNode(*a.get(i), path, choices);
-      if (std::find(out.begin(), out.end(), v) != out.end())
-        Fail(LineOf(*a.get(i)), path, fmt::format("\"{}\" is listed twice", v));
-      out.push_back(std::move(v));
-    }
-    value = std::move(out);
-  }
-  void Reals(std::string_view key, std::vector<double>& value, double lo, double hi, std::string_view) override {
-    const toml::node* n = Get(key);
-    if (n == nullptr) return;
-    const auto& a = ArrayNode(*n, key, false);
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a.size(); ++i)
-      out.push_back(RealNode(*a.get(i), fmt::format("{}[{}]", KeyPath(key), i), lo, hi));
-    value = std::move(out);
-  }
-  void Integers(std::string_view key, std::vector<int>& value, int lo, int hi, std::string_view) override {
-    const toml::node* n = Get(key);
-    if (n == nullptr) return;
-    const auto& a = ArrayNode(*n, key, false);
-    std::vector<int> out;
-    for (std::size_t i = 0; i < a.size(); ++i)
-      out.push_back(static_cast<int>(IntegerAt(*a.get(i), fmt::format("{}[{}]", KeyPath(key), i), lo, hi)));
-    value = std::move(out);
-  }
-  void Counts(std::string_view key, std::vector<std::size_t>& value, std::size_t lo, std::size_t hi,
-              std::string_view) override {
-    const toml::node* n = Get(key);
-    if (n == nullptr) return;
-    const auto& a = ArrayNode(*n, key, false);
-    std::vector<std::size_t> out;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      out.push_back(static_cast<std::size_t>(IntegerAt(*a.get(i), fmt::format("{}[{}]", KeyPath(key), i),
-                                                       static_cast<std::int64_t>(lo), static_cast<std::int64_t>(hi))));
-    }
-    value = std::move(out);
-  }
-
-  /// After Describe: every table of the document and every key of a declared table was declared.
-  void CheckNothingUnknown(std::span<const std::string_view> also_allowed) const {
-    for (const auto& [k, v] : root_) {
-      const std::string key(k.str());
-      if (tables_.count(key) != 0) {
-        static const std::set<std::string> kNone;
-        static const std::vector<std::string> kNoKeys;
-        const auto& declared = used_.count(key) != 0 ? used_.at(key) : kNone;
-        const auto& listed = declared_keys_.count(key) != 0 ? declared_keys_.at(key) : kNoKeys;
-        if (!v.is_table()) continue;  // reported by Table()
-        for (const auto& [kk, vv] : *v.as_table()) {
-          if (declared.count(std::string(kk.str())) == 0) {
-            Fail(static_cast<int>(kk.source().begin.line), Join(Join(prefix_, key), std::string(kk.str())),
-                 fmt::format("unknown key (known here: {})", fmt::join(listed, ", ")));
-          }
-        }
-      } else if (std::find(also_allowed.begin(), also_allowed.end(), key) == also_allowed.end()) {
-        std::vector<std::string> known(also_allowed.begin(), also_allowed.end());
-        known.insert(known.end(), table_order_.begin(), table_order_.end());
-        Fail(static_cast<int>(k.source().begin.line), Join(prefix_, key),
-             fmt::format("unknown key (known here: {})", fmt::join(known, ", ")));
-      }
-    }
-  }
-
- private:
-  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const {
-    throw RecipeError(fmt::format("{}:{}: {}: {}", file_, line, key, what));
-  }
-  static std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
-  [[nodiscard]] std::string Path() const { return Join(prefix_, table_name_); }
-  [[nodiscard]] std::string KeyPath(std::string_view key) const { return Join(Path(), std::string(key)); }
-
-  const toml::node* Get(std::string_view key) {
-    if (std::find(table_order_.begin(), table_order_.end(), table_name_) == table_order_.end())
-      table_order_.push_back(table_name_);
-    used_[table_name_].insert(std::string(key));
-    declared_keys_[table_name_].emplace_back(key);
-    return table_ != nullptr ? table_->get(key) : nullptr;
-  }
-
-  std::int64_t IntegerNode(const toml::node& n, std::string_view key, std::uint64_t lo, std::uint64_t hi) const {
-    return IntegerAt(n, KeyPath(key), static_cast<std::int64_t>(lo),
-                     static_cast<std::int64_t>(std::min<std::uint64_t>(hi, std::numeric_limits<std::int64_t>::max())));
-  }
-  std::int64_t IntegerAt(const toml::node& n, const std::string& path, std::int64_t lo, std::int64_t hi) const {
-    if (!n.is_integer()) Fail(LineOf(n), path, "must be an integer");
-    const auto v = *n.value<std::int64_t>();
-    if (v < lo || v > hi) Fail(LineOf(n), path, fmt::format("{} is out of range [{}, {}]", v, lo, hi));
-    return v;
-  }
-  double RealNode(const toml::node& n, const std::string& path, double lo, double hi) const {
-    double v = 0.0;
-    if (n.is_integer()) {
-      v = static_cast<double>(*n.value<std::int64_t>());
-    } else if (n.is_floating_point()) {
-      v = *n.value<double>();
-    } else {
-      Fail(LineOf(n), path, "must be a number");
-    }
-    if (!std::isfinite(v) || v < lo || v > hi)
-      Fail(LineOf(n), path, fmt::format("{} is out of range [{}, {}]", v, lo, hi));
-    return v;
-  }
-  std::string ChoiceNode(const toml::node& n, const std::string& path,
-                         std::span<const std::string_view> choices) const {
-    if (!n.is_string()) Fail(LineOf(n), path, "must be a string");
-    std::string v = *n.value<std::string>();
-    if (std::find(choices.begin(), choices.end(), v) == choices.end())
-      Fail(LineOf(n), path, fmt::format("\"{}\" is not one of: {}", v, fmt::join(choices, ", ")));
-    return v;
-  }
-  const toml::array& ArrayNode(const toml::node& n, std::string_view key, bool allow_empty) const {
-    if (!n.is_array()) Fail(LineOf(n), KeyPath(key), "must be an array");
-    const auto& a = *n.as_array();
-    if (a.empty() && !allow_empty) Fail(LineOf(n), KeyPath(key), "must not be empty");
-    return a;
-  }
-
-  const toml::table& root_;
-  std::string file_, prefix_;
-  std::string table_name_;
-  const toml::table* table_ = nullptr;
-  std::set<std::string> tables_;
-  std::vector<std::string> table_order_;
-  std::map<std::string, std::set<std::string>> used_;
-  std::map<std::string, std::vector<std::string>> declared_keys_;
-};
-
-toml::table ParseTomlText(const std::string& text, const std::string& name) {
-  try {
-    return toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
-  }
-}
+using detail::ParseToml;
+using detail::TomlConfigReader;
 
 std::string Shown(double v) { return fmt::format("{}", v); }
 template <class T>
@@ -241,6 +59,9 @@ void KeyLister::Seed(std::string_view key, std::uint64_t& v, std::string_view do
 }
 void KeyLister::Real(std::string_view key, double& v, double lo, double hi, std::string_view doc) {
   Add(key, "number", fmt::format("[{}, {}]", lo, hi), Shown(v), doc);
+}
+void KeyLister::Positive(std::string_view key, double& v, double hi, std::string_view doc) {
+  Add(key, "number", fmt::format("(0, {}]", hi), Shown(v), doc);
 }
 void KeyLister::Flag(std::string_view key, bool& v, std::string_view doc) {
   Add(key, "true/false", "", v ? "true" : "false", doc);
@@ -314,15 +135,16 @@ std::unique_ptr<Method> MakeMethod(std::string_view name) {
 
 bool IsMethodRecipe(const std::string& text, const std::string& name) {
   // A seal line is a TOML comment: the whole text parses, and errors keep the file's line numbers.
-  return ParseTomlText(text, name).contains("method");
+  return ParseToml(text, name).contains("method");
 }
 
 MethodRecipe ParseMethodRecipe(const std::string& text, const std::string& name, bool quick,
                                const std::string& overrides, const std::string& overrides_name) {
   const bool sealed = CheckRecipeSeal(text, name);
-  const toml::table root = ParseTomlText(text, name);
+  const toml::table root = ParseToml(text, name);
   const auto fail = [&](const toml::node* n, const std::string& key, const std::string& what) {
-    throw RecipeError(fmt::format("{}:{}: {}: {}", name, n != nullptr ? LineOf(*n) : 1, key, what));
+    throw RecipeError(
+        fmt::format("{}:{}: {}: {}", name, n != nullptr ? static_cast<int>(n->source().begin.line) : 1, key, what));
   };
   if (const auto* key = root.get("sealed")) {
     if (!key->is_boolean()) fail(key, "sealed", "expected true or false");
@@ -371,7 +193,7 @@ MethodRecipe ParseMethodRecipe(const std::string& text, const std::string& name,
     quick_reader.CheckNothingUnknown({});
   }
   if (!overrides.empty()) {
-    const toml::table over = ParseTomlText(overrides, overrides_name);
+    const toml::table over = ParseToml(overrides, overrides_name);
     TomlConfigReader over_reader(over, overrides_name, "");
     out.method->Describe(over_reader);
     over_reader.CheckNothingUnknown({});

@@ -16,169 +16,13 @@
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/toml_reader.hpp"
 
 namespace underfoot::pipelines {
 namespace {
 
-/// Parsing context: the file name for messages and helpers that read typed values with checks.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void Fail(int line, const std::string& key, const std::string& what) const {
-    throw RecipeError(fmt::format("{}:{}: {}: {}", file_, line, key, what));
-  }
-  [[noreturn]] void Fail(const toml::node& node, const std::string& key, const std::string& what) const {
-    Fail(static_cast<int>(node.source().begin.line), key, what);
-  }
-
-  /// Every key of `t` must be one of `known`.
-  void CheckKeys(const toml::table& t, const std::string& path, std::initializer_list<std::string_view> known) const {
-    for (const auto& [k, v] : t) {
-      if (std::find(known.begin(), known.end(), k.str()) == known.end()) {
-        Fail(static_cast<int>(k.source().begin.line), Join(path, std::string(k.str())),
-             fmt::format("unknown key (known here: {})", fmt::join(known, ", ")));
-      }
-    }
-  }
-
-  static std::string Join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  const toml::node* Find(const toml::table& t, std::string_view key) const { return t.get(key); }
-
-  const toml::table& Table(const toml::table& t, std::string_view key, const std::string& path) const {
-    const toml::node* n = t.get(key);
-    const std::string full = Join(path, std::string(key));
-    if (n == nullptr) Fail(static_cast<int>(t.source().begin.line), full, "missing table");
-    if (!n->is_table()) Fail(*n, full, "must be a table");
-    return *n->as_table();
-  }
-
-  std::string String(const toml::table& t, std::string_view key, const std::string& path,
-                     std::optional<std::string> fallback = std::nullopt) const {
-    const toml::node* n = t.get(key);
-    const std::string full = Join(path, std::string(key));
-    if (n == nullptr) {
-      if (fallback) return *fallback;
-      Fail(static_cast<int>(t.source().begin.line), full, "missing (a string)");
-    }
-    if (!n->is_string()) Fail(*n, full, "must be a string");
-    return *n->value<std::string>();
-  }
-
-  std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
-                     std::initializer_list<std::string_view> choices,
-                     std::optional<std::string> fallback = std::nullopt) const {
-    return Choice(t, key, path, std::span<const std::string_view>(choices.begin(), choices.size()),
-                  std::move(fallback));
-  }
-  std::string Choice(const toml::table& t, std::string_view key, const std::string& path,
-                     std::span<const std::string_view> choices,
-                     std::optional<std::string> fallback = std::nullopt) const {
-    const std::string v = String(t, key, path, std::move(fallback));
-    if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
-      const toml::node* n = t.get(key);
-      Fail(n != nullptr ? static_cast<int>(n->source().begin.line) : static_cast<int>(t.source().begin.line),
-           Join(path, std::string(key)), fmt::format("\"{}\" is not one of: {}", v, fmt::join(choices, ", ")));
-    }
-    return v;
-  }
-
-  double Number(const toml::table& t, std::string_view key, const std::string& path, std::optional<double> fallback,
-                double lo, double hi, bool lo_open = false) const {
-    const toml::node* n = t.get(key);
-    const std::string full = Join(path, std::string(key));
-    if (n == nullptr) {
-      if (fallback) return *fallback;
-      Fail(static_cast<int>(t.source().begin.line), full, "missing (a number)");
-    }
-    return NumberNode(*n, full, lo, hi, lo_open);
-  }
-
-  double NumberNode(const toml::node& n, const std::string& full, double lo, double hi, bool lo_open = false) const {
-    double v = 0.0;
-    if (n.is_integer()) {
-      v = static_cast<double>(*n.value<std::int64_t>());
-    } else if (n.is_floating_point()) {
-      v = *n.value<double>();
-    } else {
-      Fail(n, full, "must be a number");
-    }
-    if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
-      Fail(n, full, fmt::format("{} is out of range {}{}, {}]", v, lo_open ? "(" : "[", lo, hi));
-    }
-    return v;
-  }
-
-  std::int64_t Integer(const toml::table& t, std::string_view key, const std::string& path,
-                       std::optional<std::int64_t> fallback, std::int64_t lo, std::int64_t hi) const {
-    const toml::node* n = t.get(key);
-    const std::string full = Join(path, std::string(key));
-    if (n == nullptr) {
-      if (fallback) return *fallback;
-      Fail(static_cast<int>(t.source().begin.line), full, "missing (an integer)");
-    }
-    if (!n->is_integer()) Fail(*n, full, "must be an integer");
-    const auto v = *n->value<std::int64_t>();
-    if (v < lo || v > hi) Fail(*n, full, fmt::format("{} is out of range [{}, {}]", v, lo, hi));
-    return v;
-  }
-
-  bool Bool(const toml::table& t, std::string_view key, const std::string& path, bool fallback) const {
-    const toml::node* n = t.get(key);
-    if (n == nullptr) return fallback;
-    if (!n->is_boolean()) Fail(*n, Join(path, std::string(key)), "must be true or false");
-    return *n->value<bool>();
-  }
-
-  const toml::array& Array(const toml::table& t, std::string_view key, const std::string& path) const {
-    const toml::node* n = t.get(key);
-    const std::string full = Join(path, std::string(key));
-    if (n == nullptr) Fail(static_cast<int>(t.source().begin.line), full, "missing (an array)");
-    if (!n->is_array()) Fail(*n, full, "must be an array");
-    if (n->as_array()->empty()) Fail(*n, full, "must not be empty");
-    return *n->as_array();
-  }
-
-  std::vector<std::string> Strings(const toml::table& t, std::string_view key, const std::string& path) const {
-    const toml::array& a = Array(t, key, path);
-    std::vector<std::string> out;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::string full = fmt::format("{}[{}]", Join(path, std::string(key)), i);
-      if (!a[i].is_string()) Fail(a[i], full, "must be a string");
-      out.push_back(*a[i].value<std::string>());
-      if (out.back().empty()) Fail(a[i], full, "must not be empty");
-      if (std::count(out.begin(), out.end(), out.back()) > 1)
-        Fail(a[i], full, fmt::format("\"{}\" appears twice", out.back()));
-    }
-    return out;
-  }
-
-  /// The one name rule (io::CheckName) for a name the recipe declares, named "file:line: key".
-  void Name(int line, const std::string& key, std::string_view name, std::string_view what) const {
-    try {
-      io::CheckName(name, what, fmt::format("{}:{}: {}", file_, line, key));
-    } catch (const io::NameError& e) {
-      throw RecipeError(e.what());
-    }
-  }
-  void Name(const toml::node& node, const std::string& key, std::string_view name, std::string_view what) const {
-    Name(static_cast<int>(node.source().begin.line), key, name, what);
-  }
-
-  /// A count the recipe sizes (entries of an array, channels, features) against its bound.
-  void Bound(int line, const std::string& key, std::size_t count, std::size_t bound, std::string_view what) const {
-    if (count > bound)
-      Fail(line, key, fmt::format("{} {}, at most {} are allowed (docs/recipes.md, Bounds)", count, what, bound));
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
+using detail::TomlReader;
+using Reader = detail::TomlReader;
 
 /// A table's entries in file order (toml++ iterates keys sorted by name).
 std::vector<std::pair<const toml::key*, const toml::node*>> InFileOrder(const toml::table& t) {
@@ -221,116 +65,21 @@ std::size_t Samples(const Reader& r, const toml::table& t, std::string_view key,
   return static_cast<std::size_t>(rounded);
 }
 
-models::train::ModelSpec ParseModel(const Reader& r, const toml::table& t) {
-  const std::string p = "model";
-  const std::string type = r.Choice(t, "type", p, models::train::kClassifierKinds);
-  if (type == "random_forest") {
-    r.CheckKeys(t, p,
-                {"type", "num_trees", "max_depth", "min_samples_split", "min_samples_leaf", "max_features", "bootstrap",
-                 "seed", "threads"});
-    models::train::RandomForestParams f;
-    f.num_trees =
-        static_cast<std::size_t>(r.Integer(t, "num_trees", p, static_cast<std::int64_t>(f.num_trees), 1, 100000));
-    f.max_depth =
-        static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(f.max_depth), 0, 1000));
-    f.min_samples_split = static_cast<std::size_t>(
-        r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(f.min_samples_split), 2, 1000000));
-    f.min_samples_leaf = static_cast<std::size_t>(
-        r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(f.min_samples_leaf), 1, 1000000));
-    f.max_features =
-        static_cast<std::size_t>(r.Integer(t, "max_features", p, static_cast<std::int64_t>(f.max_features), 0, 100000));
-    f.bootstrap = r.Bool(t, "bootstrap", p, f.bootstrap);
-    f.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(f.seed), 0, INT64_MAX));
-    f.threads = static_cast<std::size_t>(r.Integer(t, "threads", p, static_cast<std::int64_t>(f.threads), 1, 256));
-    return f;
-  }
-  if (type == "gaussian_nb") {
-    r.CheckKeys(t, p, {"type", "var_smoothing"});
-    models::train::GaussianNbParams g;
-    g.var_smoothing = r.Number(t, "var_smoothing", p, g.var_smoothing, 0.0, 1.0);
-    return g;
-  }
-  if (type == "svm") {
-    r.CheckKeys(t, p, {"type", "C", "gamma", "standardize", "seed"});
-    models::train::SvmParams v;
-    v.C = r.Number(t, "C", p, v.C, 0.0, 1e12, true);
-    v.gamma = r.Number(t, "gamma", p, v.gamma, 0.0, 1e12);
-    v.standardize = r.Bool(t, "standardize", p, v.standardize);
-    v.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(v.seed), 0, INT64_MAX));
-    return v;
-  }
-  if (type == "mlp") {
-    r.CheckKeys(t, p,
-                {"type", "hidden", "dropout", "learning_rate", "alpha", "batch_size", "epochs", "standardize", "seed"});
-    models::train::MlpParams m;
-    if (r.Find(t, "hidden") != nullptr) {
-      const toml::array& a = r.Array(t, "hidden", p);
-      r.Bound(static_cast<int>(a.source().begin.line), Reader::Join(p, "hidden"), a.size(), kMaxMlpLayers,
+/// The [model] table of `root`: its type, then the keys that model declares (DescribeModel).
+models::train::ModelSpec ParseModel(const Reader& r, const toml::table& root) {
+  const toml::table& t = r.Table(root, "model", "");
+  const std::string type = r.Choice(t, "type", "model", models::train::kClassifierKinds);
+  models::train::ModelSpec spec = *models::train::DefaultModelSpec(type);
+  detail::TomlConfigReader reader(root, r.file(), "");
+  reader.Table("model", "the classifier");
+  models::train::DescribeModel(spec, reader);
+  reader.CheckDeclaredTables({"type"});
+  if (const auto* m = std::get_if<models::train::MlpParams>(&spec)) {
+    if (const toml::node* hidden = t.get("hidden"))
+      r.Bound(static_cast<int>(hidden->source().begin.line), "model.hidden", m->hidden.size(), kMaxMlpLayers,
               "hidden layers");
-      m.hidden.clear();
-      for (std::size_t i = 0; i < a.size(); ++i) {
-        const std::string full = fmt::format("{}[{}]", Reader::Join(p, "hidden"), i);
-        if (!a[i].is_integer()) r.Fail(a[i], full, "must be an integer");
-        const auto v = *a[i].value<std::int64_t>();
-        if (v < 1 || v > 4096) r.Fail(a[i], full, fmt::format("{} is out of range [1, 4096]", v));
-        m.hidden.push_back(static_cast<std::size_t>(v));
-      }
-    }
-    m.dropout = r.Number(t, "dropout", p, m.dropout, 0.0, 0.95);
-    m.learning_rate = r.Number(t, "learning_rate", p, m.learning_rate, 0.0, 10.0, true);
-    m.alpha = r.Number(t, "alpha", p, m.alpha, 0.0, 1e6);
-    m.batch_size =
-        static_cast<std::size_t>(r.Integer(t, "batch_size", p, static_cast<std::int64_t>(m.batch_size), 1, 1000000));
-    m.epochs = static_cast<std::size_t>(r.Integer(t, "epochs", p, static_cast<std::int64_t>(m.epochs), 1, 100000));
-    m.standardize = r.Bool(t, "standardize", p, m.standardize);
-    m.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(m.seed), 0, INT64_MAX));
-    return m;
   }
-  if (type == "logistic_regression") {
-    r.CheckKeys(t, p, {"type", "C", "max_iter", "standardize"});
-    models::train::LogisticRegressionParams l;
-    l.C = r.Number(t, "C", p, l.C, 0.0, 1e12, true);
-    l.max_iter =
-        static_cast<std::size_t>(r.Integer(t, "max_iter", p, static_cast<std::int64_t>(l.max_iter), 1, 10000000));
-    l.standardize = r.Bool(t, "standardize", p, l.standardize);
-    return l;
-  }
-  if (type == "decision_tree") {
-    r.CheckKeys(t, p, {"type", "max_depth", "min_samples_split", "min_samples_leaf", "max_bins", "seed"});
-    models::train::DecisionTreeParams d;
-    d.max_depth =
-        static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(d.max_depth), 0, 1000));
-    d.min_samples_split = static_cast<std::size_t>(
-        r.Integer(t, "min_samples_split", p, static_cast<std::int64_t>(d.min_samples_split), 2, 1000000));
-    d.min_samples_leaf = static_cast<std::size_t>(
-        r.Integer(t, "min_samples_leaf", p, static_cast<std::int64_t>(d.min_samples_leaf), 1, 1000000));
-    d.max_bins = static_cast<std::size_t>(r.Integer(t, "max_bins", p, static_cast<std::int64_t>(d.max_bins), 0, 65536));
-    d.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(d.seed), 0, INT64_MAX));
-    return d;
-  }
-  if (type == "xgboost") {
-    r.CheckKeys(t, p,
-                {"type", "num_rounds", "max_depth", "eta", "subsample", "colsample", "min_child_weight", "lambda",
-                 "seed", "nthread", "tree_method"});
-    models::train::XgboostParams x;
-    x.num_rounds =
-        static_cast<std::size_t>(r.Integer(t, "num_rounds", p, static_cast<std::int64_t>(x.num_rounds), 1, 100000));
-    x.max_depth = static_cast<std::size_t>(r.Integer(t, "max_depth", p, static_cast<std::int64_t>(x.max_depth), 1, 64));
-    x.eta = r.Number(t, "eta", p, x.eta, 0.0, 1.0, true);
-    x.subsample = r.Number(t, "subsample", p, x.subsample, 0.0, 1.0, true);
-    x.colsample = r.Number(t, "colsample", p, x.colsample, 0.0, 1.0, true);
-    x.min_child_weight = r.Number(t, "min_child_weight", p, x.min_child_weight, 0.0, 1e12);
-    x.lambda = r.Number(t, "lambda", p, x.lambda, 0.0, 1e12);
-    x.seed = static_cast<std::uint64_t>(r.Integer(t, "seed", p, static_cast<std::int64_t>(x.seed), 0, INT64_MAX));
-    x.nthread = static_cast<std::size_t>(r.Integer(t, "nthread", p, static_cast<std::int64_t>(x.nthread), 1, 256));
-    x.tree_method = r.Choice(t, "tree_method", p, {"hist", "approx", "exact"}, x.tree_method);
-    return x;
-  }
-  r.CheckKeys(t, p, {"type", "k", "standardize"});
-  models::train::KnnParams k;
-  k.k = static_cast<std::size_t>(r.Integer(t, "k", p, static_cast<std::int64_t>(k.k), 1, 1000));
-  k.standardize = r.Bool(t, "standardize", p, k.standardize);
-  return k;
+  return spec;
 }
 
 }  // namespace
@@ -388,17 +137,7 @@ bool CheckRecipeSeal(const std::string& text, const std::string& name) {
   return true;
 }
 
-namespace {
-
-toml::table ParseToml(const std::string& text, const std::string& name) {
-  try {
-    return toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    throw RecipeError(fmt::format("{}:{}: TOML syntax: {}", name, e.source().begin.line, e.description()));
-  }
-}
-
-}  // namespace
+using detail::ParseToml;
 
 std::string SealRecipe(const std::string& text) {
   std::string body = text;
@@ -710,7 +449,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   }
 
   // [model]
-  rec.model = ParseModel(r, r.Table(root, "model", ""));
+  rec.model = ParseModel(r, root);
 
   // [smoothing]
   if (const toml::node* sn = root.get("smoothing")) {
@@ -771,7 +510,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
 }
 
 models::train::ModelSpec ParseModelTable(const std::string& text, const std::string& name) {
-  return ParseModel(Reader(name), ParseToml(text, name));
+  toml::table root;
+  root.insert("model", ParseToml(text, name));
+  return ParseModel(Reader(name), root);
 }
 
 Recipe LoadRecipe(const std::filesystem::path& path) {

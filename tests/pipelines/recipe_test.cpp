@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -11,6 +12,8 @@
 #include <typeinfo>
 
 #include "underfoot/core/random.hpp"
+#include "underfoot/models/train/classifier.hpp"
+#include "underfoot/pipelines/block_config.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -110,6 +113,53 @@ TEST(Recipe, SvmModelKeys) {
       << ErrorOf(svm_recipe("C = 0"));
   EXPECT_NE(ErrorOf(svm_recipe("gamma = -1")).find("model.gamma: -1 is out of range"), std::string::npos);
   EXPECT_NE(ErrorOf(svm_recipe("num_trees = 7")).find("model.num_trees: unknown key"), std::string::npos);
+}
+
+// A model's parameters are declared once (DescribeModel): every field the model file's "params"
+// stores is a key of the recipe's [model] table, each one read (a value moved off its default comes
+// back), and the key list of `underfoot recipes --keys TYPE` names the same keys.
+TEST(Recipe, EveryModelParameterIsARecipeKey) {
+  for (const auto kind : models::train::kClassifierKinds) {
+    SCOPED_TRACE(std::string(kind));
+    const auto spec = models::train::DefaultModelSpec(kind);
+    ASSERT_TRUE(spec.has_value());
+    nlohmann::json moved = models::train::ModelSpecParams(*spec);
+    ASSERT_FALSE(moved.empty());
+    std::string table = fmt::format("type = \"{}\"\n", kind);
+    for (auto& [key, value] : moved.items()) {
+      if (value.is_boolean()) {
+        value = !value.get<bool>();
+      } else if (value.is_number_integer()) {
+        value = value.get<std::uint64_t>() + 1;
+      } else if (value.is_number()) {
+        value = value.get<double>() == 0.0 ? 0.5 : value.get<double>() / 2;
+      } else if (value.is_string()) {
+        value = value.get<std::string>() == "exact" ? "hist" : "exact";
+      } else {
+        ASSERT_TRUE(value.is_array()) << key;
+        value = nlohmann::json::array({8});
+      }
+      table += fmt::format("{} = {}\n", key, value.dump());
+    }
+    const auto parsed = ParseModelTable(table, "m.toml");
+    EXPECT_EQ(parsed.index(), spec->index());
+    EXPECT_EQ(models::train::ModelSpecParams(parsed), moved) << table;
+
+    struct ModelBlock {
+      models::train::ModelSpec spec;
+      void Describe(ConfigVisitor& v) { models::train::DescribeModel(spec, v); }
+    } block{*spec};
+    std::vector<std::string> listed, stored;
+    for (const auto& k : KeyLister::Of(block)) listed.push_back(k.key);
+    for (const auto& [key, value] : moved.items()) stored.push_back(key);
+    std::sort(listed.begin(), listed.end());
+    EXPECT_EQ(listed, stored);
+  }
+  EXPECT_NE(ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\nmax_bins = 70000"))
+                .find("model.max_bins: 70000 is out of range [0, 65536]"),
+            std::string::npos);
+  const auto e = ErrorOf(Replace(kBase, "num_trees = 7", "num_trees = 7\ntrees = 3"));
+  EXPECT_NE(e.find("model.trees: unknown key (known here: type, num_trees, max_depth"), std::string::npos) << e;
 }
 
 TEST(Recipe, UnknownKeyNamesLineAndKey) {

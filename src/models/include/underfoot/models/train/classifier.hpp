@@ -23,6 +23,7 @@
 #include <variant>
 #include <vector>
 
+#include "underfoot/models/train/config_visitor.hpp"
 #include "underfoot/models/train/decision_tree_train.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
 #include "underfoot/models/train/knn_train.hpp"
@@ -312,6 +313,10 @@ class XgboostClassifier final : public Classifier {
 
 /// The spec's parameters as a fitted model's payload stores them under "params".
 nlohmann::json ModelSpecParams(const ModelSpec& spec);
+/// Declares the parameters of spec's kind to `v` (config_visitor.hpp), into v's current table:
+/// each key, the range a recipe may set and one line of doc. A recipe's [model] table, a model
+/// file's "params" and ModelSpecParams all read this one declaration.
+void DescribeModel(ModelSpec& spec, ConfigVisitor& v);
 
 /// An unfitted classifier for the spec.
 std::unique_ptr<Classifier> MakeClassifier(const ModelSpec& spec);
