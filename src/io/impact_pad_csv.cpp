@@ -82,22 +82,7 @@ ImpactPadLineKind ImpactPadLineParser::Parse(std::string_view line) {
   // Split into at most kImpactPadSlowFields stored fields (the count goes on past them).
   std::array<std::string_view, kImpactPadSlowFields> fields{};
   std::array<std::size_t, kImpactPadSlowFields> columns{};
-  std::size_t count = 0;
-  std::size_t start = i;
-  while (true) {
-    const void* hit = std::memchr(line.data() + start, ',', n - start);
-    const std::size_t end = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - line.data());
-    std::size_t a = start, b = end;
-    while (a < b && IsSpace(line[a])) ++a;
-    while (b > a && IsSpace(line[b - 1])) --b;
-    if (count < fields.size()) {
-      fields[count] = line.substr(a, b - a);
-      columns[count] = a + 1;
-    }
-    ++count;
-    if (hit == nullptr) break;
-    start = end + 1;
-  }
+  const std::size_t count = detail::SplitFields(line, i, n, fields, columns);
 
   const bool first_content = !seen_content_;
   seen_content_ = true;

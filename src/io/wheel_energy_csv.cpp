@@ -150,22 +150,7 @@ WheelEnergyLineKind WheelEnergyLineParser::Parse(std::string_view line) {
 
   std::array<std::string_view, kWheelEnergyFieldsWithTruth> fields{};
   std::array<std::size_t, kWheelEnergyFieldsWithTruth> columns{};
-  std::size_t count = 0;
-  std::size_t start = i;
-  while (true) {
-    const void* hit = std::memchr(line.data() + start, ',', n - start);
-    const std::size_t end = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - line.data());
-    std::size_t a = start, b = end;
-    while (a < b && IsSpace(line[a])) ++a;
-    while (b > a && IsSpace(line[b - 1])) --b;
-    if (count < fields.size()) {
-      fields[count] = line.substr(a, b - a);
-      columns[count] = a + 1;
-    }
-    ++count;
-    if (hit == nullptr) break;
-    start = end + 1;
-  }
+  const std::size_t count = detail::SplitFields(line, i, n, fields, columns);
 
   if (fields[0] == "time_s") {
     // A name given twice is named (with its column) before the header is compared.
