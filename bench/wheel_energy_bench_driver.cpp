@@ -214,11 +214,11 @@ int Data(const Args& a) {
   // ---- Detector data, as RunWheelEnergyStudies: database on the model trials, training windows on
   // the detector trials, test windows on the test trials (plus the unknown surface).
   const pl::SurfaceDatabase db = pl::BuildSurfaceDatabase(model_legs, known);
-  pl::DetectorWindowOptions wo;
+  pl::DetectorWindowConfig wo;
   wo.windows_per_class = a.Size("windows-per-class", 500);
   wo.seed = seed * 1000 + static_cast<std::uint64_t>(unknown);
   const pl::DetectorDataset train = pl::BuildDetectorDataset(det_legs, db, known, wo);
-  pl::DetectorWindowOptions wt = wo;
+  pl::DetectorWindowConfig wt = wo;
   wt.windows_per_class = a.Size("test-windows-per-class", 300);
   wt.seed = seed * 7919 + static_cast<std::uint64_t>(unknown);
   pl::DetectorDataset test = pl::BuildDetectorDataset(test_legs, db, known, wt);

@@ -79,7 +79,7 @@ extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t 
 /// One sample of one stream into the front end (windows it completes are classified and printed).
 extern "C" __attribute__((noinline)) void underfoot_recipe_push(std::uint8_t stream, double time_s,
                                                                 const double* values) {
-  (void)g_state->front_end.Push(m::kFrontEnd, stream, time_s, values, OnWindow);
+  (void)g_state->front_end.Step(m::kFrontEnd, stream, time_s, values, OnWindow);
 }
 
 int main() {
@@ -87,11 +87,12 @@ int main() {
   if (!underfoot_fw_check_model()) return 3;
   state.front_end.Start();
   if constexpr (m::kSmoothing == 1) {
-    const auto e = underfoot::models::EmaSmoother<m::kNumClasses>::Make(m::kNumClasses, m::kAlpha);
+    const auto e = underfoot::models::EmaSmoother<m::kNumClasses>::Make(m::kNumClasses, {.alpha = m::kAlpha});
     if (!e) return fw::Refuse(e.error().message);
     state.ema = *e;
   } else if constexpr (m::kSmoothing == 2) {
-    const auto f = underfoot::models::HmmForwardFilter<m::kNumClasses>::Make(m::kPriors, m::kSwitchProbability);
+    const auto f = underfoot::models::HmmForwardFilter<m::kNumClasses>::Make(
+        m::kPriors, {.switch_probability = m::kSwitchProbability});
     if (!f) return fw::Refuse(f.error().message);
     state.hmm = *f;
   }

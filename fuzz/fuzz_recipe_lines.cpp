@@ -237,10 +237,10 @@ class Harness {
   }
 
  private:
-  static pipelines::LiveOptions Options(std::uint8_t config) {
+  static pipelines::RecipeLiveConfig Options(std::uint8_t config) {
     constexpr std::array<double, 4> kTimeouts = {0.0, 0.2, 2.0, 30.0};
     constexpr std::array<double, 4> kJumps = {0.0, 0.5, 5.0, 60.0};
-    pipelines::LiveOptions o;
+    pipelines::RecipeLiveConfig o;
     o.optional_timeout_s = kTimeouts[(config >> 1U) & 3U];
     o.clock_jump_s = kJumps[(config >> 3U) & 3U];
     return o;

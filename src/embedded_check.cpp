@@ -133,7 +133,7 @@ std::uint32_t RecipeFrontEndEmbeddedCheck(EmbeddedRecipeFrontEnd& front_end, con
                                           const double* values) {
   std::uint32_t windows = 0;
   const auto count = [&windows](const features::RecipeWindow& w) { windows += w.valid_streams != 0 ? 1U : 0U; };
-  (void)front_end.Push(spec, 0, 0.0, values, count);
+  (void)front_end.Step(spec, 0, 0.0, values, count);
   front_end.EndStream(spec, 1, count);
   front_end.Finish(spec, count);
   return windows;

@@ -16,7 +16,7 @@ namespace underfoot::cli {
 
 /// The stride features' options (--stride-samples, --window, --points, --feet, --segmentation,
 /// --quantise-8bit, --warmup-strides): the recipe's [features] keys on the command line.
-struct FeatureOptions : pipelines::FootForceFeatureParams {
+struct FeatureOptions : pipelines::FootForceFeatureConfig {
   void Add(CLI::App* app);
   /// The options given on `app`'s command line as recipe keys ("features.window = 30\n"), to read
   /// over recipes/foot_force.toml.

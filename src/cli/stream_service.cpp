@@ -532,7 +532,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   if (o.framing != "text")
     throw std::invalid_argument(fmt::format("{}: a recipe model reads text lines (--framing text)", o.model));
   if (!o.surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
-  pipelines::LiveOptions lo;
+  pipelines::RecipeLiveConfig lo;
   lo.optional_timeout_s = o.optional_timeout_s;
   lo.clock_jump_s = o.clock_jump_s;
   pipelines::RecipeLiveRecognizer recognizer(model, lo);

@@ -147,7 +147,7 @@ struct ImpactPadStream::Impl {
     v.erase(v.begin(), it);
   }
 
-  void PushFast(const core::ImpactPadFastFrame& f) {
+  void StepFast(const core::ImpactPadFastFrame& f) {
     const std::size_t index = counters.fast_frames;
     if (!std::isfinite(f.time_s) || !std::isfinite(f.acoustic) || !std::isfinite(f.capacitive))
       throw std::invalid_argument(
@@ -170,7 +170,7 @@ struct ImpactPadStream::Impl {
     ++interval_n;
   }
 
-  std::optional<ImpactPadImpact> PushSlow(const core::ImpactPadSlowFrame& f) {
+  std::optional<ImpactPadImpact> StepSlow(const core::ImpactPadSlowFrame& f) {
     const std::size_t index = counters.slow_frames;
     bool finite = std::isfinite(f.time_s) && std::isfinite(f.temperature_c);
     for (const float v : f.tactile_kpa) finite = finite && std::isfinite(v);
@@ -322,9 +322,9 @@ struct ImpactPadStream::Impl {
 ImpactPadStream::ImpactPadStream(const ImpactPadFeatureConfig& config, double history_s)
     : impl_(std::make_unique<Impl>(config, history_s)) {}
 ImpactPadStream::~ImpactPadStream() = default;
-void ImpactPadStream::PushFast(const core::ImpactPadFastFrame& frame) { impl_->PushFast(frame); }
-std::optional<ImpactPadImpact> ImpactPadStream::PushSlow(const core::ImpactPadSlowFrame& frame) {
-  return impl_->PushSlow(frame);
+void ImpactPadStream::StepFast(const core::ImpactPadFastFrame& frame) { impl_->StepFast(frame); }
+std::optional<ImpactPadImpact> ImpactPadStream::StepSlow(const core::ImpactPadSlowFrame& frame) {
+  return impl_->StepSlow(frame);
 }
 void ImpactPadStream::Finish() { impl_->Finish(); }
 void ImpactPadStream::Reset() { impl_->Reset(); }
@@ -342,8 +342,8 @@ void ExtractImpacts(
   ImpactPadStream stream(config, span_s);
   std::size_t m = 0;
   for (const auto& s : slow) {
-    while (m < fast.size() && fast[m].time_s < s.time_s) stream.PushFast(fast[m++]);
-    if (const auto impact = stream.PushSlow(s)) on_impact(*impact, stream.LastSegment(), stream.computer());
+    while (m < fast.size() && fast[m].time_s < s.time_s) stream.StepFast(fast[m++]);
+    if (const auto impact = stream.StepSlow(s)) on_impact(*impact, stream.LastSegment(), stream.computer());
   }
   stream.Finish();
   if (counters != nullptr) *counters = stream.counters();

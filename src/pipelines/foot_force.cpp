@@ -74,7 +74,7 @@ features::StrideFeatureConfig DefaultFootForceFeatures(std::size_t stride_sample
   return c;
 }
 
-features::StrideFeatureConfig FootForceFeatureParams::Config() const {
+features::StrideFeatureConfig FootForceFeatureConfig::Config() const {
   auto c = DefaultFootForceFeatures(stride_samples);
   if (window != 0) c.window_length = window;
   if (window > stride_samples)
@@ -89,7 +89,7 @@ features::StrideFeatureConfig FootForceFeatureParams::Config() const {
   return c;
 }
 
-std::vector<std::pair<std::string, std::string>> FootForceFeatureParams::Settings(
+std::vector<std::pair<std::string, std::string>> FootForceFeatureConfig::Settings(
     const features::StrideFeatureConfig& c) const {
   return {{"stride M", fmt::format("{} samples", stride_samples)},
           {"window N", fmt::format("{} samples", c.window_length)},

@@ -332,7 +332,7 @@ void WriteImpactPadTruthCsv(const std::filesystem::path& path, const ImpactPadSe
 
 // ---- Live recognition
 
-ImpactPadRecognizer::ImpactPadRecognizer(const ImpactPadModel& model, const ImpactPadStreamOptions& options)
+ImpactPadRecognizer::ImpactPadRecognizer(const ImpactPadModel& model, const ImpactPadStreamConfig& options)
     : model_(model),
       options_(options),
       stream_(model.features, options.history_s),
@@ -391,7 +391,7 @@ ImpactPadLineOutcome ImpactPadRecognizer::Step(std::string_view line) {
       const auto& f = parser_.fast();
       CheckGap(f.time_s);
       try {
-        stream_.PushFast(f);
+        stream_.StepFast(f);
       } catch (const std::invalid_argument& e) {  // the parser's checks make this unreachable; never fatal
         return bad({io::ImpactPadLineProblem::kTimeNotIncreasing, parser_.line_number(), 1, 0, {}, e.what()});
       }
@@ -406,7 +406,7 @@ ImpactPadLineOutcome ImpactPadRecognizer::Step(std::string_view line) {
   const auto t0 = std::chrono::steady_clock::now();
   std::optional<features::ImpactPadImpact> impact;
   try {
-    impact = stream_.PushSlow(f);
+    impact = stream_.StepSlow(f);
   } catch (const std::invalid_argument& e) {
     return bad({io::ImpactPadLineProblem::kTimeNotIncreasing, parser_.line_number(), 1, 0, {}, e.what()});
   }

@@ -422,7 +422,7 @@ std::size_t MembershipBytes(std::size_t k) {
 
 McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
   const WheelEnergyModel m = LoadWheelEnergyModel(path);
-  const auto live = m.LiveOptions(WheelEnergyStreamOptions{});
+  const auto live = m.RecipeLiveConfig(WheelEnergyStreamConfig{});
   const std::size_t k = m.database.surfaces.size();
   McuExport e;
   e.kind = kWheelEnergyModelKind;
@@ -437,7 +437,7 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
   h += fmt::format("inline constexpr uf::features::WheelEnergyFrontEndConfig kFrontEnd = {};\n",
                    FrontEndLiteral(m.front_end));
   h += fmt::format(
-      "inline constexpr uf::features::WheelEnergyLiveOptions kLive = {{.rest_speed_rad_s = {}, .max_gap_s = {}, "
+      "inline constexpr uf::features::WheelEnergyLiveConfig kLive = {{.rest_speed_rad_s = {}, .max_gap_s = {}, "
       ".settle_frames = {}}};\n",
       D(live.rest_speed_rad_s), D(live.max_gap_s), live.settle_frames);
   h += "/// Each surface's K_e model f_s(alpha) = A0 + A1 cos(n1 alpha + phi1) + A2 cos(n2 alpha + phi2), and its "
@@ -651,7 +651,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
                     path.string(), kind));
   }
   OwnedRecipeFrontEndSpec fe;
-  MakeRecipeFrontEndSpec(m, LiveOptions{}, fe);
+  MakeRecipeFrontEndSpec(m, RecipeLiveConfig{}, fe);
   // Buffered samples per stream: what arrives while the clock waits for another stream, the
   // slowest required stream's period or an optional stream's silence timeout, twice, plus a few.
   double slowest_required = 0.0, longest_timeout = 0.0;
@@ -966,7 +966,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
     if (o.max_input != 0 && samples.size() > o.max_input) samples.resize(o.max_input);
     if (samples.empty()) throw std::invalid_argument(fmt::format("{}: no sample in the input", o.input.string()));
     // The host: the live recognizer on the same values, as `underfoot stream` runs it.
-    RecipeLiveRecognizer live(m, LiveOptions{});
+    RecipeLiveRecognizer live(m, RecipeLiveConfig{});
     std::vector<LiveRecord> records;
     for (std::size_t s = 0; s < S; ++s) {
       if (!run.files[s]) live.EndStream(s, records);

@@ -15,7 +15,7 @@
 
 namespace underfoot::pipelines {
 
-void Describe(FootForceFeatureParams& p, ConfigVisitor& v) {
+void Describe(FootForceFeatureConfig& p, ConfigVisitor& v) {
   static constexpr std::array<std::string_view, 3> kFeet = {"left", "right", "both"};
   static constexpr std::array<std::string_view, 2> kSegmentation = {"onset", "fixed"};
   v.Table("features", "the stride features: sliding-window descriptors sampled at d points per stride");
@@ -28,7 +28,7 @@ void Describe(FootForceFeatureParams& p, ConfigVisitor& v) {
   v.Count("warmup_strides", p.warmup_strides, 0, 100000, "strides skipped at the start of each walk");
 }
 
-MethodReport EvaluateFootForceRecording(const io::FootForceRecording& rec, const FootForceFeatureParams& params,
+MethodReport EvaluateFootForceRecording(const io::FootForceRecording& rec, const FootForceFeatureConfig& params,
                                         const std::string& source, std::uint64_t seed, const MethodProgress& progress) {
   const auto config = params.Config();
   const auto strides = ExtractFootForceStrides(rec, config, progress);
@@ -112,7 +112,7 @@ class FootForceMethod final : public Method {
 
  private:
   SimulatedWalkPlan plan_;
-  FootForceFeatureParams features_;
+  FootForceFeatureConfig features_;
   std::uint64_t seed_ = 1;
   std::string descriptor_ = "fused";
   std::size_t max_strides_ = 150;

@@ -48,7 +48,7 @@ features::RecipeOp OpOf(Expression::Op op) {
 
 }  // namespace
 
-void MakeRecipeFrontEndSpec(const RecipeModel& model, const LiveOptions& options, OwnedRecipeFrontEndSpec& o) {
+void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& options, OwnedRecipeFrontEndSpec& o) {
   const Recipe& r = model.recipe();
   const RecipeLiveRecognizer rules(model, options);  // the timeout and jump rules as resolved live
   std::size_t base = 0;

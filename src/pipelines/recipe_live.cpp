@@ -13,7 +13,7 @@
 
 namespace underfoot::pipelines {
 
-RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const LiveOptions& options)
+RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const RecipeLiveConfig& options)
     : model_(model),
       recipe_(model.recipe()),
       options_(options),

@@ -23,13 +23,13 @@ using Json = nlohmann::json;
 
 RecipeSmoother::RecipeSmoother(const SmoothingSpec& spec, std::span<const double> priors) : type_(spec.type) {
   if (type_ == SmoothingSpec::Type::kEma) {
-    auto e = models::EmaSmoother<kRecipeSmootherClasses>::Make(priors.size(), spec.alpha);
+    auto e = models::EmaSmoother<kRecipeSmootherClasses>::Make(priors.size(), {.alpha = spec.alpha});
     if (!e) throw std::invalid_argument(fmt::format("smoothing: {}", e.error().message));
     ema_ = *e;
   } else if (type_ == SmoothingSpec::Type::kHmm) {
     std::vector<double> p(priors.begin(), priors.end());
     for (double& v : p) v = std::max(v, 1e-6);  // a class absent from training keeps a tiny prior
-    auto f = models::HmmForwardFilter<kRecipeSmootherClasses>::Make(p, spec.switch_probability);
+    auto f = models::HmmForwardFilter<kRecipeSmootherClasses>::Make(p, {.switch_probability = spec.switch_probability});
     if (!f) throw std::invalid_argument(fmt::format("smoothing: {}", f.error().message));
     hmm_ = *f;
   }

@@ -136,7 +136,7 @@ void SampleWindow(std::span<const EnergyLeg> legs, std::size_t window, std::size
 }
 
 DetectorDataset BuildDetectorDataset(const std::vector<std::vector<EnergyLeg>>& legs, const SurfaceDatabase& db,
-                                     std::span<const int> db_surfaces, const DetectorWindowOptions& options) {
+                                     std::span<const int> db_surfaces, const DetectorWindowConfig& options) {
   if (db.surfaces.size() != db_surfaces.size() || db.surfaces.size() < 2)
     throw std::invalid_argument(
         "BuildDetectorDataset: need at least 2 known surfaces, one sim surface per database entry");
@@ -518,7 +518,7 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
       for (const int s : all)
         if (s != h) kh.push_back(s);
       const SurfaceDatabase db = Subset(r.database, kh);
-      DetectorWindowOptions wo = o.windows;
+      DetectorWindowConfig wo = o.windows;
       wo.seed = o.seed * 1000 + static_cast<std::uint64_t>(h);
       const DetectorDataset train = BuildDetectorDataset(det_legs, db, kh, wo);
       // Test windows: the same per surface for every detector.
@@ -573,7 +573,7 @@ WheelEnergyResults RunWheelEnergyStudies(const WheelEnergyStudyOptions& o) {
       if (r.detectors[d].balanced_accuracy > r.detectors[best].balanced_accuracy) best = d;
     r.best_detector = r.detectors[best].name;
     const SurfaceDatabase db = known_db;
-    DetectorWindowOptions wo = o.windows;
+    DetectorWindowConfig wo = o.windows;
     wo.seed = o.seed * 1000 + static_cast<std::uint64_t>(unknown);
     const DetectorDataset train = BuildDetectorDataset(det_legs, db, known, wo);
     auto det = models::train::MakeClassifier(specs[best].second);

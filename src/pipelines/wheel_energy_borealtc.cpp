@@ -393,7 +393,7 @@ class Study {
     auto clf = Classifier::Make(f.models, f.sigma, 1.0);
     if (!clf) throw std::logic_error(clf.error().message);
     std::vector<models::EmaSmoother<kMaxSurfaces>> ema;
-    for (const double a : as) ema.push_back(*models::EmaSmoother<kMaxSurfaces>::Make(C_, a));
+    for (const double a : as) ema.push_back(*models::EmaSmoother<kMaxSurfaces>::Make(C_, {.alpha = a}));
     std::vector<std::vector<std::int32_t>> out(as.size(), std::vector<std::int32_t>(e.ke.size(), -1));
     std::array<double, kMaxSurfaces> p{}, m{};
     for (std::size_t k = 0; k < e.ke.size(); ++k) {

@@ -101,7 +101,8 @@ void ValidateWheelEnergyModel(const WheelEnergyModel& m, const std::string& name
         fmt::format("must be a fitted 2-class model of the {} detector features", kDetectorFeatureCount));
   ValidatePlan(m.identification, name, "identification");
   // What `stream` and `export` build from the model: refused here, not there.
-  if (auto ok = features::WheelEnergyLiveSampler<double>::Make(m.front_end, m.LiveOptions(WheelEnergyStreamOptions{}));
+  if (auto ok =
+          features::WheelEnergyLiveSampler<double>::Make(m.front_end, m.RecipeLiveConfig(WheelEnergyStreamConfig{}));
       !ok)
     Bad(name, "front_end", ok.error().message);
   std::vector<models::HarmonicSurfaceModel> surfaces;
@@ -124,7 +125,7 @@ std::size_t WheelEnergyModel::SettleFrames() const {
   return static_cast<std::size_t>(std::llround(settle_s * FrameRate()));
 }
 
-features::WheelEnergyLiveOptions WheelEnergyModel::LiveOptions(const WheelEnergyStreamOptions& stream) const {
+features::WheelEnergyLiveConfig WheelEnergyModel::RecipeLiveConfig(const WheelEnergyStreamConfig& stream) const {
   return {.rest_speed_rad_s = stream.rest_speed_rad_s,
           .max_gap_s = stream.max_gap_s,
           .settle_frames = static_cast<std::uint32_t>(SettleFrames())};
@@ -360,16 +361,16 @@ WheelEnergyModel Checked(const WheelEnergyModel& m) {
 
 namespace {
 features::WheelEnergyLiveSampler<double> MakeSampler(const WheelEnergyModel& model,
-                                                     const WheelEnergyStreamOptions& options) {
+                                                     const WheelEnergyStreamConfig& options) {
   if (!(options.rest_speed_rad_s >= 0.0) || !(options.max_gap_s > 0.0))
     throw std::invalid_argument("wheel-energy recognizer: rest_speed_rad_s must be >= 0 and max_gap_s > 0");
-  auto s = features::WheelEnergyLiveSampler<double>::Make(model.front_end, model.LiveOptions(options));
+  auto s = features::WheelEnergyLiveSampler<double>::Make(model.front_end, model.RecipeLiveConfig(options));
   if (!s) throw std::invalid_argument(s.error().message);
   return *s;
 }
 }  // namespace
 
-WheelEnergyRecognizer::WheelEnergyRecognizer(const WheelEnergyModel& model, const WheelEnergyStreamOptions& options)
+WheelEnergyRecognizer::WheelEnergyRecognizer(const WheelEnergyModel& model, const WheelEnergyStreamConfig& options)
     : model_(Checked(model)), options_(options), db_(model.database), sampler_(MakeSampler(model_, options)) {
   per_direction_ = model_.SamplesPerDirection();
   ring_alpha_.assign(model_.window, 0.0);

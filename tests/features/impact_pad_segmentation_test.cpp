@@ -126,8 +126,8 @@ TEST(ImpactPadSegmentation, StreamEqualsBatchFrameByFrame) {
   std::vector<ImpactPadImpact> live;
   std::size_t m = 0;
   for (const auto& s : r.slow) {
-    while (m < r.fast.size() && r.fast[m].time_s < s.time_s) stream.PushFast(r.fast[m++]);
-    if (auto i = stream.PushSlow(s)) live.push_back(*i);
+    while (m < r.fast.size() && r.fast[m].time_s < s.time_s) stream.StepFast(r.fast[m++]);
+    if (auto i = stream.StepSlow(s)) live.push_back(*i);
   }
   stream.Finish();
   ASSERT_EQ(live.size(), batch.size());
@@ -178,20 +178,20 @@ TEST(ImpactPadSegmentation, BadFramesAreRefusedWithTheirIndex) {
   s.tactile_kpa.fill(101.0F);
   s.accel_g = {0.0F, 0.0F, 1.0F};
   s.temperature_c = 20.0F;
-  (void)stream.PushSlow(s);
+  (void)stream.StepSlow(s);
   s.time_s = 0.0;  // not after the previous frame
   try {
-    (void)stream.PushSlow(s);
+    (void)stream.StepSlow(s);
     FAIL() << "a repeated time must be refused";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("slow frame 1"), std::string::npos) << e.what();
   }
   s.time_s = 1.0;
   s.accel_g[1] = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW((void)stream.PushSlow(s), std::invalid_argument);
+  EXPECT_THROW((void)stream.StepSlow(s), std::invalid_argument);
   underfoot::core::ImpactPadFastFrame f{0.5, std::numeric_limits<float>::infinity(), 0.2F};
   try {
-    stream.PushFast(f);
+    stream.StepFast(f);
     FAIL() << "an infinite sample must be refused";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fast frame 0"), std::string::npos) << e.what();

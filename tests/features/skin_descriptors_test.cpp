@@ -85,7 +85,7 @@ TEST(SkinDescriptors, StreamEqualsBatchBitForBit) {
                              0.01 * static_cast<double>((t * 7919 + ch * 104729) % 1000) + (ch % 3 == 2 ? 9.81 : 0.0);
     }
   }
-  auto made = SkinDescriptorStream<double, 14, 250>::Make(layout, window, hop);
+  auto made = SkinDescriptorStream<double, 14, 250>::Make({.layout = layout, .window_length = window, .hop = hop});
   ASSERT_TRUE(made) << made.error().message;
   auto stream = *made;
   std::vector<double> frame(layout.Channels());
@@ -149,10 +149,12 @@ TEST(SkinDescriptors, BadInputIsRefusedWithAReason) {
   // Layouts.
   auto r4 = ComputeSkinDescriptors<double>(std::span<const double>(data), 10, SkinLayout{0, 1}, std::span<double>(out));
   EXPECT_NE(msg(r4).find("arms"), std::string::npos) << msg(r4);
-  EXPECT_FALSE((SkinDescriptorStream<double, 2, 16>::Make(SkinLayout{1, 3}, 10, 5)));
-  EXPECT_FALSE((SkinDescriptorStream<double, 2, 16>::Make(SkinLayout{1, 1}, 17, 5)));
-  EXPECT_FALSE((SkinDescriptorStream<double, 2, 16>::Make(SkinLayout{1, 1}, 2, 1)));
-  auto s = SkinDescriptorStream<double, 2, 16>::Make(SkinLayout{1, 1}, 4, 1);
+  EXPECT_FALSE(
+      (SkinDescriptorStream<double, 2, 16>::Make({.layout = SkinLayout{1, 3}, .window_length = 10, .hop = 5})));
+  EXPECT_FALSE(
+      (SkinDescriptorStream<double, 2, 16>::Make({.layout = SkinLayout{1, 1}, .window_length = 17, .hop = 5})));
+  EXPECT_FALSE((SkinDescriptorStream<double, 2, 16>::Make({.layout = SkinLayout{1, 1}, .window_length = 2, .hop = 1})));
+  auto s = SkinDescriptorStream<double, 2, 16>::Make({.layout = SkinLayout{1, 1}, .window_length = 4, .hop = 1});
   ASSERT_TRUE(s);
   const std::vector<double> wrong(2, 0.0);
   EXPECT_FALSE(s->Step(wrong));

@@ -10,7 +10,7 @@ namespace underfoot::models {
 namespace {
 
 TEST(EmaSmoother, FollowsTheRecursion) {
-  auto s = *EmaSmoother<4>::Make(2, 0.25);
+  auto s = *EmaSmoother<4>::Make(2, {.alpha = 0.25});
   std::array<double, 2> out{};
   s.Step(std::array<double, 2>{1.0, 0.0}, out);
   EXPECT_DOUBLE_EQ(out[0], 1.0);  // s_0 = p_0
@@ -22,13 +22,13 @@ TEST(EmaSmoother, FollowsTheRecursion) {
   s.Reset();
   s.Step(std::array<double, 2>{0.2, 0.8}, out);
   EXPECT_DOUBLE_EQ(out[0], 0.2);
-  EXPECT_FALSE(EmaSmoother<4>::Make(2, 0.0).has_value());
-  EXPECT_FALSE(EmaSmoother<4>::Make(5, 0.5).has_value());
+  EXPECT_FALSE(EmaSmoother<4>::Make(2, {.alpha = 0.0}).has_value());
+  EXPECT_FALSE(EmaSmoother<4>::Make(5, {.alpha = 0.5}).has_value());
 }
 
 TEST(HmmForwardFilter, MatchesAHandComputedStep) {
   const std::array<double, 2> prior = {0.75, 0.25};
-  auto f = *HmmForwardFilter<4>::Make(prior, 0.1);
+  auto f = *HmmForwardFilter<4>::Make(prior, {.switch_probability = 0.1});
   std::array<double, 2> out{};
   // Step 1 from b_{-1} = prior:
   // predicted_0 = 0.9 * 0.75 + 0.1 * 0.25 = 0.7, predicted_1 = 0.9 * 0.25 + 0.1 * 0.75 = 0.3.
@@ -46,7 +46,7 @@ TEST(HmmForwardFilter, MatchesAHandComputedStep) {
 
 TEST(HmmForwardFilter, HoldsThroughAGlitchAndSwitchesOnEvidence) {
   const std::array<double, 3> prior = {1.0 / 3, 1.0 / 3, 1.0 / 3};
-  auto f = *HmmForwardFilter<4>::Make(prior, 0.01);
+  auto f = *HmmForwardFilter<4>::Make(prior, {.switch_probability = 0.01});
   std::array<double, 3> out{};
   for (int i = 0; i < 20; ++i) f.Step(std::array<double, 3>{0.8, 0.1, 0.1}, out);
   f.Step(std::array<double, 3>{0.1, 0.8, 0.1}, out);  // one contrary window
@@ -58,8 +58,8 @@ TEST(HmmForwardFilter, HoldsThroughAGlitchAndSwitchesOnEvidence) {
   }
   EXPECT_GE(steps, 1);
   EXPECT_LT(steps, 10);  // sustained evidence wins within a few windows
-  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.0}, 0.1).has_value());
-  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.5}, 1.0).has_value());
+  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.0}, {.switch_probability = 0.1}).has_value());
+  EXPECT_FALSE(HmmForwardFilter<4>::Make(std::array<double, 2>{0.5, 0.5}, {.switch_probability = 1.0}).has_value());
 }
 
 // Memory function of the impact pad: s_{k+1,i} = f1(s_{k,i}) + f2(p_{k+1,i}), normalised.

@@ -96,7 +96,7 @@ class ImpactPadStreamTest : public ::testing::Test {
     // Batch: the frames as read back from the file, split into sessions at the gaps.
     const auto frames = io::ReadImpactPadCsv(s.csv);
     const features::ImpactPadFeatureConfig config{};
-    for (const auto& i : BatchBySession(frames, config, ImpactPadStreamOptions{}.max_gap_s)) {
+    for (const auto& i : BatchBySession(frames, config, ImpactPadStreamConfig{}.max_gap_s)) {
       std::size_t run = 0;
       while (run + 1 < s.session.run_spans.size() && i.onset_s > s.session.run_spans[run][1]) ++run;
       s.batch.push_back({i, run});

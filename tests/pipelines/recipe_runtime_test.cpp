@@ -148,7 +148,7 @@ std::vector<ReplaySample> TimeOrderedSamples(const RecipeModel& model, const Run
 /// Replays a run's files through the live recognizer, as `stream --input w=... --input i=...` does.
 std::vector<WindowPrediction> Replay(const RecipeModel& model, const RunInfo& run,
                                      RecipeLiveRecognizer* out_recognizer = nullptr) {
-  RecipeLiveRecognizer own(model, LiveOptions{.keep_features = true});
+  RecipeLiveRecognizer own(model, RecipeLiveConfig{.keep_features = true});
   RecipeLiveRecognizer& live = out_recognizer != nullptr ? *out_recognizer : own;
   const auto samples = TimeOrderedSamples(model, run);
   std::vector<LiveRecord> records;
@@ -195,7 +195,7 @@ using TestFrontEnd = features::RecipeFrontEnd<4, 8, 32, 4096, 256, 256, 256, 16,
 std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const RecipeModel& model,
                                                                            const RunInfo& run) {
   OwnedRecipeFrontEndSpec spec;
-  MakeRecipeFrontEndSpec(model, LiveOptions{}, spec);
+  MakeRecipeFrontEndSpec(model, RecipeLiveConfig{}, spec);
   EXPECT_TRUE(TestFrontEnd::Check(spec.spec).has_value());
   auto fe = std::make_unique<TestFrontEnd>();
   fe->Start();
@@ -207,7 +207,7 @@ std::vector<std::pair<std::uint32_t, std::vector<double>>> FrontEndWindows(const
   for (std::size_t s = 0; s < run.files.size(); ++s) {
     if (!run.files[s]) fe->EndStream(spec.spec, s, on_window);
   }
-  for (const auto& s : samples) fe->Push(spec.spec, s.stream, s.t, s.values.data(), on_window);
+  for (const auto& s : samples) fe->Step(spec.spec, s.stream, s.t, s.values.data(), on_window);
   fe->Finish(spec.spec, on_window);
   return out;
 }
@@ -398,7 +398,7 @@ TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) 
 TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {
   WriteDataset();
   const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
-  RecipeLiveRecognizer live(model, LiveOptions{});
+  RecipeLiveRecognizer live(model, RecipeLiveConfig{});
   std::vector<LiveRecord> out;
   const std::vector<double> wv{1.0, 1.0}, iv{0.5};
   live.EndStream(1, out);  // no IMU: the required view

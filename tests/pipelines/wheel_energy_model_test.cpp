@@ -65,7 +65,7 @@ const WheelEnergyModel& SmallModel() {
       }
     WheelEnergyModel m;
     m.database = BuildSurfaceDatabase(model_legs, known);
-    DetectorWindowOptions wo;
+    DetectorWindowConfig wo;
     wo.windows_per_class = 150;
     const auto data = BuildDetectorDataset(det_legs, m.database, known, wo);
     auto det =

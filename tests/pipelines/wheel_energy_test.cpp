@@ -311,7 +311,7 @@ TEST(DetectorDataset, WindowsSpanDistinctDirectionsAndTheSetIsBalanced) {
     PoolLegs(by_surface[static_cast<std::size_t>(s)], pa, pk);
     db.surfaces.push_back(FitSurfaceEntry("s" + std::to_string(s), pa, pk));
   }
-  DetectorWindowOptions wo;
+  DetectorWindowConfig wo;
   wo.windows_per_class = 50;
   const std::vector<int> surfaces = {0, 1, 2};
   const auto d = BuildDetectorDataset(by_surface, db, surfaces, wo);

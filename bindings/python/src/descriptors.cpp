@@ -831,7 +831,7 @@ class PySkinDescriptorStream {
   }
 
   void Remake() {
-    auto made = Stream::Make(layout_, length_, hop_);
+    auto made = Stream::Make({.layout = layout_, .window_length = length_, .hop = hop_});
     if (!made) {
       throw py::value_error(fmt::format("window_length, hop: {} (kMaxLen = {} in the Python bindings), got {}, {}",
                                         made.error().message, kSkinStreamMaxWindow, length_, hop_));

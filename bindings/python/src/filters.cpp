@@ -104,7 +104,8 @@ using Memory = models::MemoryFunction<kMaxClasses>;
 class PyEma : public PySmoother<Ema> {
  public:
   PyEma(py::ssize_t num_classes, double alpha)
-      : PySmoother(Made(Ema::Make(ClassCount(num_classes), alpha)), static_cast<std::size_t>(num_classes), false),
+      : PySmoother(Made(Ema::Make(ClassCount(num_classes), {.alpha = alpha})), static_cast<std::size_t>(num_classes),
+                   false),
         alpha_(alpha) {}
   [[nodiscard]] double alpha() const { return alpha_; }
 
@@ -131,7 +132,7 @@ class PyHmm : public PySmoother<Hmm> {
     for (std::size_t j = 0; j < v.size(); ++j) {
       if (!std::isfinite(v[j])) throw py::value_error(fmt::format("priors, class {}: not finite ({})", j, v[j]));
     }
-    return Made(Hmm::Make(v, q));
+    return Made(Hmm::Make(v, {.switch_probability = q}));
   }
   double q_;
   std::vector<double> priors_;

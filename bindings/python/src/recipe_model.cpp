@@ -262,7 +262,7 @@ class PyRecipeStream {
       throw py::value_error(
           fmt::format("clock_jump_s: {} must be a finite number >= 0 (0 = the default)", clock_jump_s));
     }
-    pipelines::LiveOptions o;
+    pipelines::RecipeLiveConfig o;
     o.optional_timeout_s = optional_timeout_s;
     o.clock_jump_s = clock_jump_s;
     recognizer_ = std::make_unique<RecipeLiveRecognizer>(*model_, o);

@@ -150,7 +150,7 @@ struct ImpactPadStreamCounters {
 };
 
 /// The causal segmenter + feature extractor. Frames must come in time order per clock, and a
-/// slow frame at time t only after every fast frame before t (PushSlow checks both and throws
+/// slow frame at time t only after every fast frame before t (StepSlow checks both and throws
 /// std::invalid_argument naming the frame index and time). Non-finite values throw as well
 /// (policy: docs/impact_pad.md).
 class ImpactPadStream {
@@ -161,9 +161,9 @@ class ImpactPadStream {
   ImpactPadStream(const ImpactPadStream&) = delete;
   ImpactPadStream& operator=(const ImpactPadStream&) = delete;
 
-  void PushFast(const core::ImpactPadFastFrame& frame);
+  void StepFast(const core::ImpactPadFastFrame& frame);
   /// Returns the impact completed by this frame, if any.
-  std::optional<ImpactPadImpact> PushSlow(const core::ImpactPadSlowFrame& frame);
+  std::optional<ImpactPadImpact> StepSlow(const core::ImpactPadSlowFrame& frame);
   /// Called at the end of the input: emits nothing (an impact without its trailing margin is
   /// counted as truncated), so batch and stream agree.
   void Finish();

@@ -153,7 +153,7 @@ class RecipeFrontEnd {
   /// One sample of `stream` (its channels in recipe order); `on_window(const RecipeWindow&)` is
   /// called for every window it completes.
   template <class OnWindow>
-  RecipeSampleVerdict Push(const RecipeFrontEndSpec& sp, std::size_t stream, double t, const double* values,
+  RecipeSampleVerdict Step(const RecipeFrontEndSpec& sp, std::size_t stream, double t, const double* values,
                            OnWindow&& on_window) {
     if (stream >= sp.streams.size()) return RecipeSampleVerdict::kNoSuchStream;
     auto& st = streams_[stream];

@@ -180,13 +180,21 @@ core::Expected<std::size_t> SelectSkinDescriptors(std::span<const T> full, std::
 /// cut into windows of window_length samples every hop samples; at each completed window the full
 /// descriptor vector of exactly the samples a batch slice would hold. Heap-free: 2 * kMaxLen
 /// samples per channel live in the object (double, 14 cells, 250 samples: 168 KB).
+/// SkinDescriptorStream's layout and windows.
+struct SkinDescriptorStreamConfig {
+  SkinLayout layout;
+  std::size_t window_length = 0;  ///< samples per window, >= 3
+  std::size_t hop = 0;            ///< samples between window starts, >= 1
+};
+
 template <class T, std::size_t kMaxCells, std::size_t kMaxLen>
 class SkinDescriptorStream {
   static_assert(kMaxCells >= 1 && kMaxCells <= kMaxSkinCells, "SkinDescriptorStream: kMaxCells out of range");
 
  public:
-  static core::Expected<SkinDescriptorStream> Make(const SkinLayout& layout, std::size_t window_length,
-                                                   std::size_t hop) {
+  static core::Expected<SkinDescriptorStream> Make(const SkinDescriptorStreamConfig& config) {
+    const SkinLayout& layout = config.layout;
+    const std::size_t window_length = config.window_length, hop = config.hop;
     if (auto ok = detail::ValidateSkinLayout(layout); !ok) return ok.error();
     if (layout.Cells() > kMaxCells) return core::Error{"SkinLayout: more cells than the stream's kMaxCells"};
     if (window_length < 3) return core::Error{"window_length must be >= 3 samples"};

@@ -137,7 +137,7 @@ class WheelEnergyFrontEndCore {
   bool compensate_ = false;
 };
 
-struct WheelEnergyLiveOptions {
+struct WheelEnergyLiveConfig {
   /// Every measured wheel speed below this (rad/s): the robot is at rest.
   double rest_speed_rad_s = 0.3;
   /// A larger time step between frames starts a new session.
@@ -158,11 +158,11 @@ template <class T>
 class WheelEnergyLiveSampler {
  public:
   static core::Expected<WheelEnergyLiveSampler> Make(const WheelEnergyFrontEndConfig& config,
-                                                     const WheelEnergyLiveOptions& options) {
+                                                     const WheelEnergyLiveConfig& options) {
     auto fe = WheelEnergyFrontEndCore<T>::Make(config);
     if (!fe) return fe.error();
     if (!(options.rest_speed_rad_s >= 0.0) || !(options.max_gap_s > 0.0))
-      return core::Error{"WheelEnergyLiveOptions: rest_speed_rad_s must be >= 0 and max_gap_s > 0"};
+      return core::Error{"WheelEnergyLiveConfig: rest_speed_rad_s must be >= 0 and max_gap_s > 0"};
     return WheelEnergyLiveSampler(*fe, options);
   }
   WheelEnergyLiveSampler() = default;
@@ -197,11 +197,11 @@ class WheelEnergyLiveSampler {
   void Reset() { has_time_ = false; }
 
  private:
-  WheelEnergyLiveSampler(const WheelEnergyFrontEndCore<T>& fe, const WheelEnergyLiveOptions& o)
+  WheelEnergyLiveSampler(const WheelEnergyFrontEndCore<T>& fe, const WheelEnergyLiveConfig& o)
       : front_end_(fe), options_(o) {}
 
   WheelEnergyFrontEndCore<T> front_end_;
-  WheelEnergyLiveOptions options_{};
+  WheelEnergyLiveConfig options_{};
   double last_time_s_ = 0.0;
   std::uint32_t frames_since_rest_ = 0;
   bool has_time_ = false;

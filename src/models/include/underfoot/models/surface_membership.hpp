@@ -34,7 +34,7 @@ class SurfaceMembershipClassifier {
       return core::Error{"SurfaceMembershipClassifier: sigmas must hold one value per surface model"};
     for (const double s : sigmas)
       if (!(std::isfinite(s) && s > 0.0)) return core::Error{"SurfaceMembershipClassifier: every sigma must be > 0"};
-    auto ema = EmaSmoother<kMaxSurfaces>::Make(models.size(), memory_coefficient);
+    auto ema = EmaSmoother<kMaxSurfaces>::Make(models.size(), {.alpha = memory_coefficient});
     if (!ema) return core::Error{"SurfaceMembershipClassifier: memory_coefficient must be in (0, 1]"};
     SurfaceMembershipClassifier c;
     c.n_ = static_cast<std::uint32_t>(models.size());

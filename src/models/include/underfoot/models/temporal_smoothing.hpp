@@ -23,15 +23,21 @@
 
 namespace underfoot::models {
 
+/// EmaSmoother's tunables.
+struct EmaSmootherConfig {
+  /// The weight of the newest window: s_t = (1 - alpha) s_{t-1} + alpha p_t, in (0, 1].
+  double alpha = 0.1;
+};
+
 template <std::size_t kMaxClasses>
 class EmaSmoother {
  public:
-  static core::Expected<EmaSmoother> Make(std::size_t num_classes, double alpha) {
+  static core::Expected<EmaSmoother> Make(std::size_t num_classes, const EmaSmootherConfig& config) {
     if (num_classes < 1 || num_classes > kMaxClasses) return core::Error{"num_classes must be in 1..kMaxClasses"};
-    if (!(alpha > 0.0 && alpha <= 1.0)) return core::Error{"alpha must be in (0, 1]"};
+    if (!(config.alpha > 0.0 && config.alpha <= 1.0)) return core::Error{"alpha must be in (0, 1]"};
     EmaSmoother s;
     s.n_ = static_cast<std::uint32_t>(num_classes);
-    s.alpha_ = alpha;
+    s.alpha_ = config.alpha;
     return s;
   }
   void Reset() { started_ = false; }
@@ -52,13 +58,20 @@ class EmaSmoother {
   bool started_ = false;
 };
 
+/// HmmForwardFilter's tunables.
+struct HmmForwardFilterConfig {
+  /// The chance q that the terrain changes between two windows, in [0, 1).
+  double switch_probability = 0.01;
+};
+
 template <std::size_t kMaxClasses>
 class HmmForwardFilter {
  public:
   static constexpr double kEmissionFloor = 1e-3;
 
   /// `priors` are the class shares of the training set (num_classes values, each > 0, summing to ~1).
-  static core::Expected<HmmForwardFilter> Make(std::span<const double> priors, double switch_probability) {
+  static core::Expected<HmmForwardFilter> Make(std::span<const double> priors, const HmmForwardFilterConfig& config) {
+    const double switch_probability = config.switch_probability;
     const std::size_t n = priors.size();
     if (n < 2 || n > kMaxClasses) return core::Error{"priors: the number of classes must be in 2..kMaxClasses"};
     if (!(switch_probability >= 0.0 && switch_probability < 1.0))

@@ -32,7 +32,7 @@ features::StrideFeatureConfig DefaultFootForceFeatures(std::size_t stride_sample
 
 /// The stride features' parameters as a recipe ([features] of recipes/foot_force.toml) or the
 /// command line (--stride-samples, --window, ...) gives them.
-struct FootForceFeatureParams {
+struct FootForceFeatureConfig {
   std::size_t stride_samples = 76;     ///< M
   std::size_t window = 0;              ///< N; 0 = M/2
   std::size_t points = 20;             ///< d per foot

@@ -113,7 +113,7 @@ void WriteImpactPadTruthCsv(const std::filesystem::path& path, const ImpactPadSe
 
 // ---- Live recognition (`underfoot stream` with an impact_pad model)
 
-struct ImpactPadStreamOptions {
+struct ImpactPadStreamConfig {
   /// Signal kept by the segmenter (s), as in training (features::ExtractImpacts).
   double history_s = 8.0;
   /// A frame more than this after the previous frame of either clock starts a new session: the
@@ -152,7 +152,7 @@ enum class ImpactPadLineOutcome : std::uint8_t {
 class ImpactPadRecognizer {
  public:
   /// Throws std::invalid_argument if the model is incomplete.
-  explicit ImpactPadRecognizer(const ImpactPadModel& model, const ImpactPadStreamOptions& options = {});
+  explicit ImpactPadRecognizer(const ImpactPadModel& model, const ImpactPadStreamConfig& options = {});
   ImpactPadRecognizer(const ImpactPadRecognizer&) = delete;
   ImpactPadRecognizer& operator=(const ImpactPadRecognizer&) = delete;
 
@@ -172,7 +172,7 @@ class ImpactPadRecognizer {
   void CheckGap(double time_s);
 
   ImpactPadModel model_;
-  ImpactPadStreamOptions options_;
+  ImpactPadStreamConfig options_;
   io::ImpactPadLineParser parser_;
   features::ImpactPadStream stream_;
   models::MemoryFunction<models::kMaxClasses> memory_;

@@ -85,10 +85,10 @@ std::unique_ptr<Method> MakeWheelEnergyMethod();
 
 /// The foot-force evaluation of a recording (docs/foot_force.md) as a report (the foot_force
 /// method's and `demo`'s).
-MethodReport EvaluateFootForceRecording(const io::FootForceRecording& rec, const FootForceFeatureParams& params,
+MethodReport EvaluateFootForceRecording(const io::FootForceRecording& rec, const FootForceFeatureConfig& params,
                                         const std::string& source, std::uint64_t seed, const MethodProgress& progress);
 /// The foot-force feature parameters' keys ([features]).
-void Describe(FootForceFeatureParams& params, ConfigVisitor& v);
+void Describe(FootForceFeatureConfig& params, ConfigVisitor& v);
 
 /// The registered methods' names, in a fixed order.
 std::span<const std::string_view> MethodNames();

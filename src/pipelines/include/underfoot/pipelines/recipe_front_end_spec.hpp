@@ -32,6 +32,6 @@ struct OwnedRecipeFrontEndSpec {
 /// The spec of `model`'s front end, with the live recognizer's silence and jump rules (`options`,
 /// as RecipeLiveRecognizer resolves them). Throws std::invalid_argument for what has no
 /// fixed-size form (more than 65535 channels or features).
-void MakeRecipeFrontEndSpec(const RecipeModel& model, const LiveOptions& options, OwnedRecipeFrontEndSpec& out);
+void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& options, OwnedRecipeFrontEndSpec& out);
 
 }  // namespace underfoot::pipelines

@@ -22,7 +22,7 @@ namespace underfoot::pipelines {
 /// sample is dropped and counted (`overflow_dropped`).
 inline constexpr std::size_t kMaxBufferedSamples = std::size_t{1} << 16;
 
-struct LiveOptions {
+struct RecipeLiveConfig {
   /// An optional stream whose newest sample is this much older (on the required streams' clock)
   /// than the required streams' newest is silent: windows fall back to the required view until it
   /// returns. 0 = the default, max(1 s, 3 sample periods of the stream).
@@ -68,7 +68,7 @@ struct LiveCounters {
 
 class RecipeLiveRecognizer {
  public:
-  RecipeLiveRecognizer(const RecipeModel& model, const LiveOptions& options = {});
+  RecipeLiveRecognizer(const RecipeModel& model, const RecipeLiveConfig& options = {});
 
   enum class Verdict { kAccepted, kNonFinite, kNotIncreasing, kDuplicate, kAfterEnd };
   /// One sample of stream `stream` (time in seconds, the stream's channels in recipe order); the
@@ -103,7 +103,7 @@ class RecipeLiveRecognizer {
 
   const RecipeModel& model_;
   const Recipe& recipe_;
-  LiveOptions options_;
+  RecipeLiveConfig options_;
   std::vector<double> timeout_;
   double jump_ = 0.0;
   std::vector<Buffer> buffers_;

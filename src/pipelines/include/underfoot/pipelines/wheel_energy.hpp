@@ -69,7 +69,7 @@ void PoolLegs(std::span<const EnergyLeg> legs, std::vector<double>& alpha, std::
 /// One surface entry per `surfaces[i]` (named by sim::kOmniWheelSurfaces), fitted on legs[surfaces[i]].
 SurfaceDatabase BuildSurfaceDatabase(const std::vector<std::vector<EnergyLeg>>& legs, std::span<const int> surfaces);
 
-struct DetectorWindowOptions {
+struct DetectorWindowConfig {
   std::size_t window = 60;  ///< samples per window: 2 s at 30 Hz
   std::size_t min_directions = 1, max_directions = 10;
   /// Windows per known model and class ("same surface" / "another surface"): balanced.
@@ -95,7 +95,7 @@ struct DetectorDataset {
 /// as many of the other known surfaces (label 1, the other surfaces in turn), 1..10 directions per
 /// window, from legs[sim surface].
 DetectorDataset BuildDetectorDataset(const std::vector<std::vector<EnergyLeg>>& legs, const SurfaceDatabase& db,
-                                     std::span<const int> db_surfaces, const DetectorWindowOptions& options);
+                                     std::span<const int> db_surfaces, const DetectorWindowConfig& options);
 
 // ---- The evaluation (underfoot evaluate --recipe wheel_energy)
 
@@ -114,7 +114,7 @@ struct WheelEnergyStudyOptions {
   /// Paths across two surfaces (every unordered pair of known surfaces, both ways round).
   double circle_radius_m = 1.0, square_side_m = 2.0, path_speed_m_s = 0.2;
   int path_laps = 2;
-  DetectorWindowOptions windows{};
+  DetectorWindowConfig windows{};
   /// Test windows per surface for the detector comparison.
   std::size_t test_windows_per_surface = 600;
   /// The detectors compared: name and model.

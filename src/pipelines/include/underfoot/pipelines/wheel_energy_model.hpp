@@ -64,7 +64,7 @@ struct WheelEnergyIdentificationPlan {
   bool operator==(const WheelEnergyIdentificationPlan&) const = default;
 };
 
-struct WheelEnergyStreamOptions;
+struct WheelEnergyStreamConfig;
 
 struct WheelEnergyModel {
   WheelEnergyFrontEndConfig front_end = OmniWheelFrontEndConfig();
@@ -88,7 +88,7 @@ struct WheelEnergyModel {
   [[nodiscard]] std::size_t SettleFrames() const;
   [[nodiscard]] std::size_t SamplesPerDirection() const;
   /// The live sampler's rules for this model and the stream's options.
-  [[nodiscard]] features::WheelEnergyLiveOptions LiveOptions(const WheelEnergyStreamOptions& stream) const;
+  [[nodiscard]] features::WheelEnergyLiveConfig RecipeLiveConfig(const WheelEnergyStreamConfig& stream) const;
 };
 
 struct WheelEnergyTrainOptions {
@@ -102,7 +102,7 @@ struct WheelEnergyTrainOptions {
   /// Surface models on these trials, the detector's windows on the others (sim trials).
   /// The evaluation's split (pipelines/wheel_energy.hpp).
   std::vector<int> model_trials = {0, 1, 2, 3, 4}, detector_trials = {5, 6, 7};
-  DetectorWindowOptions windows{};
+  DetectorWindowConfig windows{};
   /// The detector: Gaussian naive Bayes, the best of the evaluation's comparison on the held-out
   /// surface (docs/wheel_energy.md: 97.7 %; the method's MLP 53.5 %). Any ModelSpec works.
   models::train::ModelSpec detector = models::train::GaussianNbParams{};
@@ -180,7 +180,7 @@ WheelEnergySession SimulateWheelEnergySession(const WheelEnergySessionPlan& plan
 
 // ---- Live recognition (`underfoot stream` with a wheel_energy model)
 
-struct WheelEnergyStreamOptions {
+struct WheelEnergyStreamConfig {
   /// Every measured wheel speed below this (rad/s): the robot is at rest.
   double rest_speed_rad_s = 0.3;
   /// A larger time step between frames starts a new session.
@@ -241,7 +241,7 @@ enum class WheelEnergyLineOutcome : std::uint8_t { kFrame, kCommand, kComment, k
 class WheelEnergyRecognizer {
  public:
   /// Throws std::invalid_argument if the model is incomplete (no fitted detector, empty database).
-  explicit WheelEnergyRecognizer(const WheelEnergyModel& model, const WheelEnergyStreamOptions& options = {});
+  explicit WheelEnergyRecognizer(const WheelEnergyModel& model, const WheelEnergyStreamConfig& options = {});
   WheelEnergyRecognizer(const WheelEnergyRecognizer&) = delete;
   WheelEnergyRecognizer& operator=(const WheelEnergyRecognizer&) = delete;
 
@@ -280,7 +280,7 @@ class WheelEnergyRecognizer {
   void RebuildMembership();
 
   WheelEnergyModel model_;
-  WheelEnergyStreamOptions options_;
+  WheelEnergyStreamConfig options_;
   SurfaceDatabase db_;
   io::WheelEnergyLineParser parser_;
   features::WheelEnergyLiveSampler<double> sampler_;
