@@ -363,7 +363,7 @@ int Data(const Args& a) {
                                {"sigma", s.sigma}});
   }
   std::ofstream(dir / "database.json") << dbj.dump(1) << '\n';
-  auto made = Membership::Make(models, sigmas, memory);
+  auto made = Membership::Make(models, sigmas, {.alpha = memory});
   if (!made) throw std::runtime_error(made.error().message);
   Membership clf = *made;
   std::vector<double> ke, alpha;

@@ -37,7 +37,7 @@ extern "C" __attribute__((noinline)) std::int32_t underfoot_wheel_energy_step(co
 
 int main() {
   const auto sampler = m::Sampler::Make(m::kFrontEnd, m::kLive);
-  const auto membership = m::Membership::Make(m::kSurfaces, m::kSigmas, m::kMemoryCoefficient);
+  const auto membership = m::Membership::Make(m::kSurfaces, m::kSigmas, {.alpha = m::kMemoryCoefficient});
   if (!sampler || !membership) return fw::Refuse(!sampler ? sampler.error().message : membership.error().message);
   g_state.Construct();
   g_state->sampler = *sampler;

@@ -485,7 +485,7 @@ McuExport ExportWheelEnergy(const fs::path& path, const McuExportOptions& o) {
       sigmas.push_back(s.sigma);
     }
     auto membership = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(
-        models, sigmas, m.memory_coefficient);
+        models, sigmas, {.alpha = m.memory_coefficient});
     if (!membership) throw std::invalid_argument(fmt::format("{}: {}", path.string(), membership.error().message));
     std::string out;
     std::size_t used = 0;

@@ -219,7 +219,7 @@ Membership MakeMembership(const SurfaceDatabase& db, double a) {
     m.push_back(e.model);
     sd.push_back(e.sigma);
   }
-  auto c = Membership::Make(m, sd, a);
+  auto c = Membership::Make(m, sd, {.alpha = a});
   if (!c) throw std::invalid_argument(c.error().message);
   return *c;
 }

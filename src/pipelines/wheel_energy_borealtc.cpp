@@ -390,7 +390,7 @@ class Study {
   /// that this equals Step.
   [[nodiscard]] std::vector<std::vector<std::int32_t>> Classify(const Fitted& f, const BorealEnergySamples& e,
                                                                 const std::vector<double>& as) const {
-    auto clf = Classifier::Make(f.models, f.sigma, 1.0);
+    auto clf = Classifier::Make(f.models, f.sigma, {.alpha = 1.0});
     if (!clf) throw std::logic_error(clf.error().message);
     std::vector<models::EmaSmoother<kMaxSurfaces>> ema;
     for (const double a : as) ema.push_back(*models::EmaSmoother<kMaxSurfaces>::Make(C_, {.alpha = a}));

@@ -112,7 +112,7 @@ void ValidateWheelEnergyModel(const WheelEnergyModel& m, const std::string& name
     sigmas.push_back(e.sigma);
   }
   if (auto ok = models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, kMaxWheelEnergySurfaces>::Make(
-          surfaces, sigmas, m.memory_coefficient);
+          surfaces, sigmas, {.alpha = m.memory_coefficient});
       !ok)
     Bad(name, "database", ok.error().message);
 }
@@ -388,7 +388,7 @@ void WheelEnergyRecognizer::RebuildMembership() {
     models.push_back(e.model);
     sigmas.push_back(e.sigma);
   }
-  auto c = Membership::Make(models, sigmas, model_.memory_coefficient);
+  auto c = Membership::Make(models, sigmas, {.alpha = model_.memory_coefficient});
   if (!c) throw std::invalid_argument(std::string("wheel-energy recognizer: ") + c.error().message);
   membership_ = *c;
 }

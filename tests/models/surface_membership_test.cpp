@@ -31,7 +31,7 @@ TEST(SurfaceMembership, MatchesNumpy) {
   for (const auto& m : f.at("models"))
     models.push_back({.amplitude = {m.at(0).get<double>(), m.at(1).get<double>(), m.at(2).get<double>()}});
   const auto sigmas = f.at("sigmas").get<std::vector<double>>();
-  auto c = Classifier::Make(models, sigmas, f.at("memory_coefficient").get<double>());
+  auto c = Classifier::Make(models, sigmas, {.alpha = f.at("memory_coefficient").get<double>()});
   ASSERT_TRUE(c.has_value()) << c.error().message;
   std::array<double, 3> p{}, mem{};
   double worst = 0.0;
@@ -55,7 +55,7 @@ TEST(SurfaceMembership, NormalisedWithTheFloor) {
   const std::array<HarmonicSurfaceModel, 2> models = {HarmonicSurfaceModel{.amplitude = {1.0, 0.0, 0.0}},
                                                       HarmonicSurfaceModel{.amplitude = {2.0, 0.0, 0.0}}};
   const std::array<double, 2> sigmas = {0.1, 0.2};
-  auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 4>::Make(models, sigmas, 1.0);
+  auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 4>::Make(models, sigmas, {.alpha = 1.0});
   ASSERT_TRUE(c.has_value());
   std::array<double, 2> p{};
   // K_e on model 0: pdf_0 = 1 / (0.1 sqrt(2 pi)), pdf_1 = N(-1; 0, 0.2) = e^{-12.5} / (0.2 sqrt(2 pi)).
@@ -75,7 +75,7 @@ TEST(SurfaceMembership, MemoryDelaysTheSwitch) {
   const std::array<HarmonicSurfaceModel, 2> models = {HarmonicSurfaceModel{.amplitude = {1.0, 0.0, 0.0}},
                                                       HarmonicSurfaceModel{.amplitude = {2.0, 0.0, 0.0}}};
   const std::array<double, 2> sigmas = {0.1, 0.1};
-  auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 4>::Make(models, sigmas, 0.2);
+  auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 4>::Make(models, sigmas, {.alpha = 0.2});
   ASSERT_TRUE(c.has_value());
   std::array<double, 2> m{};
   for (int i = 0; i < 10; ++i) EXPECT_EQ(c->Step(1.0, 0.0, m), 0);
@@ -92,7 +92,7 @@ TEST(SurfaceMembership, MemoryDelaysTheSwitch) {
 TEST(SurfaceMembership, ErrorsNameTheProblem) {
   const std::array<HarmonicSurfaceModel, 2> models{};
   const auto message = [&](std::span<const HarmonicSurfaceModel> ms, std::span<const double> s, double a) {
-    auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 2>::Make(ms, s, a);
+    auto c = SurfaceMembershipClassifier<HarmonicSurfaceModel, 2>::Make(ms, s, {.alpha = a});
     return c ? std::string() : std::string(c.error().message);
   };
   const std::array<double, 2> ok = {0.1, 0.1}, bad = {0.1, 0.0};

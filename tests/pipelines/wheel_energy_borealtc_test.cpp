@@ -286,7 +286,8 @@ TEST(WheelEnergyBorealtc, MixedRunUsesTheClassifiersStep) {
     models.push_back(c.model);
     sigmas.push_back(c.sigma);
   }
-  auto clf = models::SurfaceMembershipClassifier<SpeedPolynomialModel, 8>::Make(models, sigmas, r.final_config.memory);
+  auto clf = models::SurfaceMembershipClassifier<SpeedPolynomialModel, 8>::Make(models, sigmas,
+                                                                                {.alpha = r.final_config.memory});
   ASSERT_TRUE(clf);
   const auto e = ComputeBorealEnergy(mixed, r.final_config.variable, r.final_config.resistance_ratio, o.nominal_current,
                                      r.final_config.energy_window, o.standstill_speed);

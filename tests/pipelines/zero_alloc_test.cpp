@@ -79,7 +79,8 @@ TEST(ZeroAllocation, WheelEnergyStepsAllocateNothing) {
       models::HarmonicSurfaceModel{.amplitude = {1.5, 0.1, 0.02}}};
   const std::array<double, 2> sigmas = {0.1, 0.1};
   auto classifier =
-      models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, 4>::Make(surfaces, sigmas, 0.2).value();
+      models::SurfaceMembershipClassifier<models::HarmonicSurfaceModel, 4>::Make(surfaces, sigmas, {.alpha = 0.2})
+          .value();
   std::array<core::MotorKalmanState<float>, 3> motors{};
   std::array<double, 2> memory{};
   std::int32_t labels = 0;

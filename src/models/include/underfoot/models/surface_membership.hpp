@@ -25,16 +25,17 @@ inline constexpr double kMembershipFloor = 1e-3;
 template <class Model, std::size_t kMaxSurfaces>
 class SurfaceMembershipClassifier {
  public:
-  /// `models[s]` and `sigmas[s]` (> 0) of each surface s, 1..kMaxSurfaces of them; a in (0, 1].
+  /// `models[s]` and `sigmas[s]` (> 0) of each surface s, 1..kMaxSurfaces of them; `memory` is the
+  /// EMA over the memberships, its alpha the memory coefficient a in (0, 1] (1: no memory).
   static core::Expected<SurfaceMembershipClassifier> Make(std::span<const Model> models, std::span<const double> sigmas,
-                                                          double memory_coefficient) {
+                                                          const EmaSmootherConfig& memory) {
     if (models.empty() || models.size() > kMaxSurfaces)
       return core::Error{"SurfaceMembershipClassifier: the number of surfaces must be in 1..kMaxSurfaces"};
     if (sigmas.size() != models.size())
       return core::Error{"SurfaceMembershipClassifier: sigmas must hold one value per surface model"};
     for (const double s : sigmas)
       if (!(std::isfinite(s) && s > 0.0)) return core::Error{"SurfaceMembershipClassifier: every sigma must be > 0"};
-    auto ema = EmaSmoother<kMaxSurfaces>::Make(models.size(), {.alpha = memory_coefficient});
+    auto ema = EmaSmoother<kMaxSurfaces>::Make(models.size(), memory);
     if (!ema) return core::Error{"SurfaceMembershipClassifier: memory_coefficient must be in (0, 1]"};
     SurfaceMembershipClassifier c;
     c.n_ = static_cast<std::uint32_t>(models.size());
