@@ -21,7 +21,6 @@
 namespace underfoot::pipelines {
 namespace {
 
-using detail::TomlReader;
 using Reader = detail::TomlReader;
 
 /// A table's entries in file order (toml++ iterates keys sorted by name).
