@@ -121,10 +121,12 @@ class ImpactPadMethod final : public Method {
     const auto t0 = std::chrono::steady_clock::now();
     const auto data = BuildImpactPadDataset(data_options);
     const auto t1 = std::chrono::steady_clock::now();
-    ImpactPadTrainOptions options;
-    options.model = models::train::RandomForestParams{.num_trees = study_.trees, .threads = 2};
-    options.memory = Memory();
-    options.progress = env.progress;
+    // Built whole: assigning the variant afterwards trips GCC 12's -Wmaybe-uninitialized at -O2
+    // (the ASan preset) over the xgboost alternative's string, which is never constructed here.
+    const ImpactPadTrainOptions options{
+        .model = models::train::RandomForestParams{.num_trees = study_.trees, .threads = 2},
+        .memory = Memory(),
+        .progress = env.progress};
     auto model = TrainImpactPadModel(data, data_options.features, options);
     const auto t2 = std::chrono::steady_clock::now();
     model.training_source =
