@@ -354,5 +354,13 @@ ok "train refuses a one-surface recording with the recording's terms, and writes
   || { FAIL_SHOW=(edge_export.out edge_export.err); fail "export refused a model that train wrote at the edges of its options"; }
 ok "a model trained at --points 64 --window 2 is exported"
 
+step "recipes --keys TYPE: a model's [model] keys, from the declaration the model file uses"
+"$U" recipes --keys svm >"$W/keys_svm.txt"
+contains "$W/keys_svm.txt" "[model]  type = \"svm\"" "recipes --keys svm"
+contains "$W/keys_svm.txt" "C = 1   (number (0, 1000000000000])" "recipes --keys svm"
+contains "$W/keys_svm.txt" "probability = true   (true/false)" "recipes --keys svm"
+ok "recipes --keys svm lists C with its range and probability"
+expect_error "recipes --keys, neither a method nor a model" "not a method (foot_force" "$U" recipes --keys forest
+
 echo
 echo "PASS: cli_test.sh ($CHECKS checks)"
