@@ -331,7 +331,7 @@ class RecipeFrontEnd {
   }
 
   [[nodiscard]] double Evaluate(const RecipeFrontEndSpec& sp, const RecipeDerivedInfo& d) const {
-    double stack[kStack];
+    double stack[kStack]{};  // zeroed: GCC 12 at -Os cannot see that a program pushes before it reads
     std::size_t top = 0;
     for (std::size_t i = d.first_instr; i < static_cast<std::size_t>(d.first_instr) + d.instrs; ++i) {
       const RecipeInstr& in = sp.program[i];
