@@ -64,6 +64,26 @@ std::string D(double v) {
   return fmt::format("{:a}", v);
 }
 std::string Bool(bool b) { return b ? "true" : "false"; }
+
+/// The designated initialiser of RecipeFrontEndSpec::segments and ::segment_key (empty for fixed
+/// windows, which the spec's window and hop describe).
+std::string SegmentsInit(const Recipe& r) {
+  const auto& g = r.segments;
+  if (g.windows()) return {};
+  const auto& st = g.config.strides;
+  const auto& ct = g.config.contacts;
+  return fmt::format(
+      "\n    .segments = {{.type = uf::core::SegmentType::{}, .windows = {{}}, .strides = {{.mode = "
+      "uf::core::SegmentationMode::{}, .on_threshold = {}, .off_threshold = {}, .min_stride_samples = {}, "
+      ".max_stride_samples = {}, .fixed_stride_samples = {}, .warmup_strides = {}, .steady_tolerance = {}}}, "
+      ".contacts = {{.on_threshold = {}, .off_threshold = {}, .min_contact_samples = {}, .max_contact_samples = {}, "
+      ".margin_samples = {}}}}},\n    .segment_key = {},",
+      g.config.type == core::SegmentType::kStrides ? "kStrides" : "kContacts",
+      st.mode == core::SegmentationMode::kFixedCount ? "kFixedCount" : "kContactOnset", D(st.on_threshold),
+      D(st.off_threshold), st.min_stride_samples, st.max_stride_samples, st.fixed_stride_samples, st.warmup_strides,
+      D(st.steady_tolerance), D(ct.on_threshold), D(ct.off_threshold), ct.min_contact_samples, ct.max_contact_samples,
+      ct.margin_samples, g.key);
+}
 std::string Bits(double v) { return fmt::format("{:08x}", std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
 void AppendBits(std::string& out, double v) {
   fmt::format_to(std::back_inserter(out), " {:08x}", std::bit_cast<std::uint32_t>(static_cast<float>(v)));
@@ -641,8 +661,8 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   const RecipeModel m = LoadRecipeModel(path);
   const Recipe& r = m.recipe();
   const std::size_t C = m.classes().size();
-  // Which classifier: one kind for every view (the recipe's model). kNN, MLP, logistic regression,
-  // the decision tree and xgboost have no microcontroller form here yet.
+  // Which classifier: one kind for every view (the recipe's model). MLP, logistic regression, the
+  // decision tree and xgboost have no microcontroller form here yet.
   const std::string kind = std::string(m.views.front().classifier->Kind());
   if (kind != "random_forest" && kind != "gaussian_nb" && kind != "svm" && kind != "knn") {
     throw std::invalid_argument(
@@ -666,7 +686,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
     const double wait = r.streams[s].required ? std::max(slowest_required, longest_timeout) : slowest_required;
     buffered = std::max(buffered, 2 * static_cast<std::size_t>(std::ceil(m.stream_rate_hz[s] * wait)) + 4);
   }
-  const std::size_t S = r.streams.size(), W = fe.max_width, CH = r.channel_names.size(), L = r.window_samples,
+  const std::size_t S = r.streams.size(), W = fe.max_width, CH = r.channel_names.size(), L = fe.spec.window,
                     N = fe.max_nfft, NF = m.plan().size(), K = std::max<std::size_t>(fe.max_stats, 1),
                     stack = fe.spec.max_stack;
   McuExport e;
@@ -746,7 +766,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       "    .streams = {{kStreams, kNumStreams}}, .num_stream_channels = {}, .num_channels = {}, .channel_streams = "
       "{{kChannelStreams, kNumChannels}},\n"
       "    .derived = {{kDerived, {}}}, .program = {{kProgram, {}}}, .max_stack = {}, .clock_rate_hz = {}, .hold = {}, "
-      ".window = {}, .hop = {},\n"
+      ".window = {}, .hop = {},{}\n"
       "    .blocks = {{kBlocks, {}}}, .block_channels = {{kBlockChannels, {}}}, .stats = {{kStats, {}}}, .bands = "
       "{{kBands, {}}}, .pairs = {{kPairs, {}}},\n"
       "    .feature_streams = {{kFeatureStreams, kNumFeatures}}, .required_streams = {}, .all_streams = {}, "
@@ -755,8 +775,8 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       "kNumFeatures, kMaxStats, kStack>;\n"
       "static_assert(FrontEnd::Check(kFrontEnd).has_value(), \"the front end does not fit its capacities\");\n",
       sp.num_stream_channels, sp.num_channels, fe.derived.size(), fe.program.size(), sp.max_stack, D(sp.clock_rate_hz),
-      Bool(sp.hold), sp.window, sp.hop, fe.blocks.size(), fe.block_channels.size(), fe.stats.size(), fe.bands.size(),
-      fe.pairs.size(), sp.required_streams, sp.all_streams, D(sp.clock_jump_s));
+      Bool(sp.hold), sp.window, sp.hop, SegmentsInit(r), fe.blocks.size(), fe.block_channels.size(), fe.stats.size(),
+      fe.bands.size(), fe.pairs.size(), sp.required_streams, sp.all_streams, D(sp.clock_jump_s));
   // The views and their classifiers.
   std::size_t data = 0;
   h += fmt::format(
@@ -913,10 +933,13 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   h += "}  // namespace underfoot_model\n";
   e.model_data_bytes = data;
   e.header = std::move(h);
-  e.report.push_back(
-      fmt::format("recipe_model {}: {} streams, {} channels ({} derived), windows of {} clock samples every {}, {} "
-                  "features, {} classes",
-                  r.name, S, CH, r.derived.size(), L, r.hop_samples, NF, C));
+  e.report.push_back(fmt::format("recipe_model {}: {} streams, {} channels ({} derived), {}, {} features, {} classes",
+                                 r.name, S, CH, r.derived.size(),
+                                 r.segments.windows()
+                                     ? fmt::format("windows of {} clock samples every {}", L, r.hop_samples)
+                                     : fmt::format("{} of up to {} clock samples on channel {}", SegmentsName(r),
+                                                   r.window_samples, r.channel_names[r.segments.key]),
+                                 NF, C));
   for (const auto& line : view_report) e.report.push_back(line);
   e.report.push_back(fmt::format(
       "front end state: {} bytes ({} samples buffered per stream, a {}-sample window of {} channels, FFT of {})",

@@ -81,12 +81,118 @@ models::train::ModelSpec ParseModel(const Reader& r, const toml::table& root) {
   return spec;
 }
 
+/// [segments] and [windows] into rec.segments, window_s/_samples and hop_s/_samples (docs/recipes.md).
+void ParseSegments(const Reader& r, const toml::table& root, Recipe& rec) {
+  const toml::node* sn = root.get("segments");
+  if (sn != nullptr && !sn->is_table()) r.Fail(*sn, "segments", "must be a table");
+  const toml::table empty;
+  const toml::table& st = sn != nullptr ? *sn->as_table() : empty;
+  const std::string type = r.Choice(st, "type", "segments", {"windows", "strides", "contacts"}, "windows");
+  auto& seg = rec.segments;
+  seg.line = sn != nullptr ? static_cast<int>(sn->source().begin.line) : 0;
+  const double rate = rec.clock_rate_hz;
+  if (type == "windows") {
+    r.CheckKeys(st, "segments", {"type"});
+    const auto& wt = r.Table(root, "windows", "");
+    r.CheckKeys(wt, "windows", {"length_s", "hop_s"});
+    rec.window_s = r.Number(wt, "length_s", "windows", std::nullopt, 0.0, 1e6, true);
+    rec.hop_s = r.Number(wt, "hop_s", "windows", std::nullopt, 0.0, 1e6, true);
+    rec.window_samples = Samples(r, wt, "length_s", "windows", rec.window_s, rate, 2, kMaxWindowSamples);
+    rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rate, 1, kMaxHopSamples);
+    seg.config.type = core::SegmentType::kWindows;
+    seg.config.windows = {static_cast<std::uint32_t>(rec.window_samples), static_cast<std::uint32_t>(rec.hop_samples)};
+    return;
+  }
+  if (const toml::node* w = root.get("windows")) {
+    r.Fail(*w, "windows",
+           fmt::format("is for fixed windows; segments.type = \"{}\" takes its longest segment from "
+                       "segments.max_s",
+                       type));
+  }
+  const bool strides = type == "strides";
+  if (strides) {
+    r.CheckKeys(st, "segments", {"type", "channel", "on", "off", "min_s", "max_s", "warmup", "steady_tolerance"});
+  } else {
+    r.CheckKeys(st, "segments", {"type", "channel", "on", "off", "min_s", "max_s", "margin_s"});
+  }
+  const std::string channel = r.String(st, "channel", "segments");
+  const auto key = rec.FindChannel(channel);
+  if (!key) r.Fail(*st.get("channel"), "segments.channel", fmt::format("\"{}\" is not a channel", channel));
+  if ((rec.channel_streams[*key] & ~rec.RequiredStreams()) != 0) {
+    r.Fail(*st.get("channel"), "segments.channel",
+           fmt::format("\"{}\" needs an optional stream; the segments must be cut on required streams", channel));
+  }
+  seg.key = *key;
+  const double on = r.Number(st, "on", "segments", std::nullopt, -1e300, 1e300);
+  const double off = r.Number(st, "off", "segments", std::nullopt, -1e300, 1e300);
+  if (!(off < on)) r.Fail(*st.get("off"), "segments.off", fmt::format("{} must be below segments.on ({})", off, on));
+  const double min_s = r.Number(st, "min_s", "segments", std::nullopt, 0.0, 1e6, true);
+  const double max_s = r.Number(st, "max_s", "segments", std::nullopt, 0.0, 1e6, true);
+  const std::size_t min_n = Samples(r, st, "min_s", "segments", min_s, rate, strides ? 2 : 1, kMaxWindowSamples);
+  const std::size_t max_n = Samples(r, st, "max_s", "segments", max_s, rate, 2, kMaxWindowSamples);
+  if (max_n < min_n) {
+    r.Fail(*st.get("max_s"), "segments.max_s",
+           fmt::format("{} s must not be below segments.min_s ({} s)", max_s, min_s));
+  }
+  rec.hop_s = 0.0;
+  rec.hop_samples = 0;
+  if (strides) {
+    seg.config.type = core::SegmentType::kStrides;
+    auto& c = seg.config.strides;
+    c.mode = core::SegmentationMode::kContactOnset;
+    c.on_threshold = on;
+    c.off_threshold = off;
+    if (!(off > -2147483648.0 && on < 2147483647.0)) {
+      r.Fail(*st.get("on"), "segments.on", "strides take thresholds within the 32-bit range (ADC counts)");
+    }
+    c.min_stride_samples = static_cast<std::uint32_t>(min_n);
+    c.max_stride_samples = static_cast<std::uint32_t>(max_n);
+    c.warmup_strides = static_cast<std::uint32_t>(r.Integer(st, "warmup", "segments", 2, 0, 1000000));
+    c.steady_tolerance = r.Number(st, "steady_tolerance", "segments", 0.15, 0.0, 1.0, true);
+    rec.window_samples = max_n;
+  } else {
+    seg.config.type = core::SegmentType::kContacts;
+    auto& c = seg.config.contacts;
+    c.on_threshold = on;
+    c.off_threshold = off;
+    c.min_contact_samples = static_cast<std::uint32_t>(min_n);
+    c.max_contact_samples = static_cast<std::uint32_t>(max_n);
+    const double margin_s = r.Number(st, "margin_s", "segments", 0.0, 0.0, 1e6);
+    const std::size_t margin = Samples(r, st, "margin_s", "segments", margin_s, rate, 0, kMaxWindowSamples);
+    c.margin_samples = static_cast<std::uint32_t>(margin);
+    if (min_n + 2 * margin < 2) {
+      r.Fail(*st.get("min_s"), "segments.min_s",
+             "a contact of min_s with its margins must hold at least 2 clock samples (raise min_s or margin_s)");
+    }
+    rec.window_samples = max_n + 2 * margin;
+    if (rec.window_samples > kMaxWindowSamples) {
+      r.Fail(*st.get("max_s"), "segments.max_s",
+             fmt::format("max_s + 2 margin_s is {} clock samples; at most {} are allowed (docs/recipes.md, Bounds)",
+                         rec.window_samples, kMaxWindowSamples));
+    }
+  }
+  rec.window_s = static_cast<double>(rec.window_samples) / rate;
+  if (const auto made = core::Segmenter::Make(seg.config); !made) {
+    r.Fail(seg.line, "segments", made.error().message);
+  }
+}
 }  // namespace
 
 std::optional<std::size_t> Recipe::FindChannel(std::string_view channel) const {
   const auto it = std::find(channel_names.begin(), channel_names.end(), channel);
   if (it == channel_names.end()) return std::nullopt;
   return static_cast<std::size_t>(it - channel_names.begin());
+}
+
+std::string SegmentsName(const Recipe& recipe) {
+  switch (recipe.segments.config.type) {
+    case core::SegmentType::kStrides:
+      return "strides";
+    case core::SegmentType::kContacts:
+      return "contacts";
+    default:
+      return "windows";
+  }
 }
 
 std::uint32_t Recipe::RequiredStreams() const {
@@ -167,8 +273,8 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
            "run it; this command takes a dataset recipe");
   }
   r.CheckKeys(root, "",
-              {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "windows", "features",
-               "model", "smoothing", "evaluation"});
+              {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "segments", "windows",
+               "features", "model", "smoothing", "evaluation"});
   if (const auto* key = root.get("sealed")) {
     if (!key->is_boolean()) r.Fail(*key, "sealed", "expected true or false");
     if (key->as_boolean()->get() && !sealed) {
@@ -337,15 +443,13 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     }
   }
 
-  // [windows]
-  const auto& wt = r.Table(root, "windows", "");
-  r.CheckKeys(wt, "windows", {"length_s", "hop_s"});
-  rec.window_s = r.Number(wt, "length_s", "windows", std::nullopt, 0.0, 1e6, true);
-  rec.hop_s = r.Number(wt, "hop_s", "windows", std::nullopt, 0.0, 1e6, true);
-  rec.window_samples = Samples(r, wt, "length_s", "windows", rec.window_s, rec.clock_rate_hz, 2, kMaxWindowSamples);
-  rec.hop_samples = Samples(r, wt, "hop_s", "windows", rec.hop_s, rec.clock_rate_hz, 1, kMaxHopSamples);
+  // [segments], [windows]
+  ParseSegments(r, root, rec);
+  const toml::table& wt = rec.segments.windows() ? r.Table(root, "windows", "") : *root.get("segments")->as_table();
+  const std::string length_key = rec.segments.windows() ? "windows.length_s" : "segments.max_s";
+  const toml::node& length_node = *wt.get(rec.segments.windows() ? "length_s" : "max_s");
   if (rec.window_samples * rec.channel_names.size() > kMaxWindowValues) {
-    r.Fail(*wt.get("length_s"), "windows.length_s",
+    r.Fail(length_node, length_key,
            fmt::format(
                "{} clock samples x {} channels = {} window values, at most {} are allowed (docs/recipes.md, Bounds)",
                rec.window_samples, rec.channel_names.size(), rec.window_samples * rec.channel_names.size(),
@@ -353,7 +457,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   }
   for (const auto& s : rec.streams) {
     if (s.rate_hz && *s.rate_hz * rec.window_s < 2.0) {
-      r.Fail(*wt.get("length_s"), "windows.length_s",
+      r.Fail(length_node, length_key,
              fmt::format("{} s holds fewer than 2 samples of stream {} ({} Hz)", rec.window_s, s.name, *s.rate_hz));
     }
   }

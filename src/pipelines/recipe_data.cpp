@@ -618,7 +618,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
       if (!std::isfinite(y[k])) {
         out.valid[k] = 0;
         if (needs_only_required) out.valid_required[k] = 0;
-        y[k] = 0.0;  // never read: windows over invalid samples are dropped
+        y[k] = 0.0;  // as live: segments over invalid samples are dropped; only a segmenter key reads it
       }
     }
   }

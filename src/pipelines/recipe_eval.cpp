@@ -317,7 +317,7 @@ void ExportWindowsCsv(const fs::path& path, const Recipe& recipe, const FeatureP
     const auto& run = runs[ws.run[w]];
     line = fmt::format("{},{},{},{:.17g},{:.17g},{},{},{},{},{}", io::CsvField(run.info.name),
                        io::CsvField(recipe.classes[static_cast<std::size_t>(ws.label[w])]), ws.partition[w],
-                       run.Time(ws.start[w]), run.Time(ws.start[w] + recipe.window_samples - 1),
+                       run.Time(ws.start[w]), run.Time(ws.start[w] + ws.length[w] - 1),
                        run.summary.streams_present == all ? 1 : 0, fa[0][w], fb[0][w], fa[1][w], fb[1][w]);
     for (const double v : ws.Row(w)) {
       line += ',';
@@ -465,14 +465,15 @@ void CheckExtracted(const Recipe& recipe, const FeaturePlan& plan, const std::ve
                             recipe.streams.size(), C));
     }
     if (w.num_features != plan.size() || w.features.size() != w.rows() * w.num_features || w.run.size() != w.rows() ||
-        w.partition.size() != w.rows() || w.start.size() != w.rows() || r.summary.windows != w.rows()) {
+        w.partition.size() != w.rows() || w.start.size() != w.rows() || w.length.size() != w.rows() ||
+        r.summary.windows != w.rows()) {
       throw bad(fmt::format("inconsistent windows ({} rows of {} features; the recipe has {} features)", w.rows(),
                             w.num_features, plan.size()));
     }
     for (std::size_t row = 0; row < w.rows(); ++row) {
       if (w.run[row] != 0 || w.partition[row] >= w.partition_label.size() || w.label[row] < 0 || w.label[row] >= C ||
-          w.start[row] + recipe.window_samples > r.length) {
-        throw bad(fmt::format("window {} is out of range (run, partition, class or start)", row));
+          w.length[row] < 2 || w.length[row] > recipe.window_samples || w.start[row] + w.length[row] > r.length) {
+        throw bad(fmt::format("window {} is out of range (run, partition, class, start or length)", row));
       }
     }
     for (const auto l : w.partition_label) {
@@ -500,6 +501,15 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
   for (const auto& d : recipe.derived) fmt::format_to(it, "derived {} = {}\n", d.name, d.text);
   fmt::format_to(it, "windows {:.17g} {} {} {}\n", recipe.window_s, recipe.window_samples, recipe.hop_samples,
                  recipe.partition_samples);
+  // Added only for strides and contacts, so that recipes of fixed windows keep their fingerprint.
+  if (const auto& g = recipe.segments; !g.windows()) {
+    const auto& st = g.config.strides;
+    const auto& ct = g.config.contacts;
+    fmt::format_to(it, "segments {} {} {:.17g} {:.17g} {} {} {} {:.17g} {:.17g} {:.17g} {} {} {}\n",
+                   static_cast<int>(g.config.type), g.key, st.on_threshold, st.off_threshold, st.min_stride_samples,
+                   st.max_stride_samples, st.warmup_strides, st.steady_tolerance, ct.on_threshold, ct.off_threshold,
+                   ct.min_contact_samples, ct.max_contact_samples, ct.margin_samples);
+  }
   for (const auto& b : recipe.features) {
     fmt::format_to(it, "features {} [{}] [", static_cast<int>(b.kind), fmt::join(b.channels, ","));
     for (const auto st : b.stats) fmt::format_to(it, "{},", static_cast<int>(st));
@@ -575,6 +585,7 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
   const auto t_start = std::chrono::steady_clock::now();
   RecipeEvaluation e;
   e.recipe_name = recipe.name;
+  e.segments = SegmentsName(recipe);
   e.recipe_path = recipe.source.string();
   e.data_dir = data_dir.string();
   e.classes = recipe.classes;
@@ -590,6 +601,8 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
   const WindowSet ws = MergeExtracted(recipe, runs);
   e.dropped_invalid = ws.dropped_invalid;
   e.dropped_unlabelled = ws.dropped_unlabelled;
+  e.dropped_across = ws.dropped_across;
+  e.segmenter = ws.segmenter;
   for (auto& r : runs) {
     r.windows = WindowSet{};  // merged into ws
     e.runs.push_back(r.summary);
@@ -743,6 +756,14 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
   j["quick"] = e.quick;
   j["windows_dropped_invalid"] = e.dropped_invalid;
   j["windows_dropped_unlabelled"] = e.dropped_unlabelled;
+  if (e.segments != "windows") {
+    j["segments"] = e.segments;
+    j["segments_dropped"] = {{"across_partitions", e.dropped_across},
+                             {"warmup", e.segmenter.warmup},
+                             {"too_short", e.segmenter.too_short},
+                             {"too_long", e.segmenter.too_long},
+                             {"truncated", e.segmenter.truncated}};
+  }
   j["stream_gaps"] = e.gaps;
   nlohmann::json runs = nlohmann::json::array();
   for (const auto& r : e.runs) {
@@ -800,8 +821,17 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
   fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name,
                  e.data_dir, e.model, e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
   if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
-  fmt::format_to(it, "windows dropped over gaps or invalid values: {}{}\n\n", e.dropped_invalid,
-                 e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled));
+  fmt::format_to(
+      it, "{} dropped over gaps or invalid values: {}{}{}\n\n", e.segments == "windows" ? "windows" : e.segments,
+      e.dropped_invalid,
+      e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled),
+      e.segments == "windows"
+          ? std::string()
+          : fmt::format(
+                ", across a partition boundary: {}; by the segmenter: {} warm-up, {} too short, {} too long, {} "
+                "without their leading margin",
+                e.dropped_across, e.segmenter.warmup, e.segmenter.too_short, e.segmenter.too_long,
+                e.segmenter.truncated));
   fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features",
                  "protocol", "accuracy", "smoothed", "leaky runs");
   for (const auto& v : e.views) {

@@ -153,20 +153,56 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
   }
 }
 
+std::vector<SegmentCut> CutSegments(const Recipe& recipe, const RunSignals& run, std::size_t begin, std::size_t end,
+                                    core::SegmenterCounters* counters) {
+  auto segmenter = core::Segmenter::Make(recipe.segments.config);
+  if (!segmenter) throw std::invalid_argument(segmenter.error().message);  // ParseRecipe checked it
+  const bool keyed = !recipe.segments.windows();
+  const std::vector<double>& key = run.channels[recipe.segments.key];
+  if (keyed && key.size() < end) {
+    throw DataError(fmt::format("run {}: the segments' key channel {} has no samples", run.info.name,
+                                recipe.channel_names[recipe.segments.key]));
+  }
+  std::vector<SegmentCut> cuts;
+  for (std::size_t k = begin; k < end; ++k) {
+    const core::Segment s = segmenter->Step(keyed ? key[k] : 0.0);
+    if (s) cuts.push_back({k + 1 - s.lag - s.length, s.length});
+  }
+  if (counters != nullptr) *counters = segmenter->counters();
+  return cuts;
+}
+
 WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const RunSignals& run) {
-  const std::size_t L = recipe.window_samples, H = recipe.hop_samples, P = recipe.partition_samples;
+  const std::size_t P = recipe.partition_samples;
   // Lay out the windows first, then compute their features.
   WindowSet ws;
   ws.num_features = plan.size();
   // Prefix count of invalid samples: a window is valid when it holds none.
   std::vector<std::size_t> bad(run.length + 1, 0);
   for (std::size_t k = 0; k < run.length; ++k) bad[k + 1] = bad[k] + (run.valid[k] == 0 ? 1 : 0);
+  // Fixed windows start afresh in every partition; strides and contacts are cut over the whole run,
+  // and one that crosses a partition boundary belongs to neither partition (it is dropped).
+  std::vector<SegmentCut> run_cuts;
+  if (!recipe.segments.windows()) run_cuts = CutSegments(recipe, run, 0, run.length, &ws.segmenter);
+  std::size_t next_cut = 0;
   std::uint32_t partition_id = 0;
   for (std::size_t p0 = 0; p0 < run.length; p0 += P, ++partition_id) {
     const std::size_t p1 = std::min(p0 + P, run.length);
+    std::vector<SegmentCut> cuts;
+    if (recipe.segments.windows()) {
+      cuts = CutSegments(recipe, run, p0, p1);
+    } else {
+      for (; next_cut < run_cuts.size() && run_cuts[next_cut].start < p1; ++next_cut) {
+        if (run_cuts[next_cut].start + run_cuts[next_cut].length <= p1) {
+          cuts.push_back(run_cuts[next_cut]);
+        } else {
+          ++ws.dropped_across;
+        }
+      }
+    }
     // A window's class: the run's, or (per-sample labels) the label at its last sample.
     std::vector<std::size_t> votes(recipe.classes.size(), 0);
-    for (std::size_t s = p0; s + L <= p1; s += H) {
+    for (const auto& [s, L] : cuts) {
       if (bad[s + L] != bad[s]) {
         ++ws.dropped_invalid;
         continue;
@@ -181,6 +217,7 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
       ws.run.push_back(0);
       ws.partition.push_back(partition_id);
       ws.start.push_back(s);
+      ws.length.push_back(L);
     }
     // The partition's class (stratification): the class of most of its windows.
     ws.partition_label.push_back(
@@ -198,8 +235,9 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
   std::vector<std::span<const double>> win(recipe.channel_names.size());
   for (std::size_t row = 0; row < ws.rows(); ++row) {
     for (std::size_t c = 0; c < win.size(); ++c) {
-      win[c] = run.channels[c].empty() ? std::span<const double>{}
-                                       : std::span<const double>(run.channels[c].data() + ws.start[row], L);
+      win[c] = run.channels[c].empty()
+                   ? std::span<const double>{}
+                   : std::span<const double>(run.channels[c].data() + ws.start[row], ws.length[row]);
     }
     try {
       plan.Compute(win, std::span<double>(ws.features.data() + row * ws.num_features, ws.num_features), scratch);
@@ -223,9 +261,16 @@ void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_off
   for (const auto r : part.run) into.run.push_back(r + run_offset);
   for (const auto p : part.partition) into.partition.push_back(p + partition_offset);
   into.start.insert(into.start.end(), part.start.begin(), part.start.end());
+  into.length.insert(into.length.end(), part.length.begin(), part.length.end());
   into.partition_label.insert(into.partition_label.end(), part.partition_label.begin(), part.partition_label.end());
   into.dropped_invalid += part.dropped_invalid;
   into.dropped_unlabelled += part.dropped_unlabelled;
+  into.dropped_across += part.dropped_across;
+  into.segmenter.segments += part.segmenter.segments;
+  into.segmenter.warmup += part.segmenter.warmup;
+  into.segmenter.too_short += part.segmenter.too_short;
+  into.segmenter.too_long += part.segmenter.too_long;
+  into.segmenter.truncated += part.segmenter.truncated;
 }
 
 WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunSignals>& runs,
@@ -244,12 +289,11 @@ WindowSet ExtractWindows(const Recipe& recipe, const FeaturePlan& plan, const st
 }
 
 WindowStreamer::WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, std::uint32_t streams_present)
-    : recipe_(recipe),
-      plan_(plan),
-      length_(recipe.window_samples),
-      hop_(recipe.hop_samples),
-      last_invalid_age_(recipe.window_samples),
-      scratch_(plan.MakeScratch()) {
+    : recipe_(recipe), plan_(plan), scratch_(plan.MakeScratch()) {
+  auto segmenter = core::Segmenter::Make(recipe.segments.config);
+  if (!segmenter) throw std::invalid_argument(segmenter.error().message);  // ParseRecipe checked it
+  segmenter_ = *segmenter;
+  capacity_ = std::size_t{segmenter_.max_length()} + segmenter_.max_lag();
   const std::size_t nc = recipe.channel_names.size();
   present_.resize(nc);
   window_.resize(nc);  // spans stay empty for missing channels
@@ -258,8 +302,8 @@ WindowStreamer::WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, st
   for (std::size_t c = 0; c < nc; ++c) {
     present_[c] = (recipe.channel_streams[c] & streams_present) == recipe.channel_streams[c];
     if (present_[c]) {
-      ring_[c].assign(length_, 0.0);
-      linear_[c].assign(length_, 0.0);
+      ring_[c].assign(capacity_, 0.0);
+      linear_[c].assign(capacity_, 0.0);
     }
   }
 }
@@ -268,29 +312,26 @@ bool WindowStreamer::Step(std::span<const double> sample, bool valid, std::span<
   for (std::size_t c = 0; c < ring_.size(); ++c) {
     if (present_[c]) ring_[c][head_] = sample[c];
   }
-  head_ = (head_ + 1) % length_;
-  filled_ = std::min(filled_ + 1, length_);
-  last_invalid_age_ = valid ? last_invalid_age_ + 1 : 0;  // samples since the last invalid one
-  if (filled_ < length_) return false;
-  // The first window ends at sample L-1; then one every hop samples (the batch layout).
-  if (since_ != 0) {
-    since_ = (since_ + 1) % hop_;
-    return false;
+  head_ = (head_ + 1) % capacity_;
+  const std::size_t k = k_++;
+  const core::Segment seg = segmenter_.Step(sample[recipe_.segments.key]);
+  // The segment is samples [first, k - lag]: valid when no invalid sample lies in it.
+  bool emit = false;
+  if (seg) {
+    const std::size_t first = k + 1 - seg.lag - seg.length;
+    emit = next_valid_ <= first && (valid || seg.lag > 0);
+    if (!emit) ++skipped_;
   }
-  since_ = hop_ == 1 ? 0 : 1;
-  if (last_invalid_age_ < length_) {
-    ++skipped_;
-    return false;
-  }
+  if (!valid) next_valid_ = k + 1;
+  if (!emit) return false;
   for (std::size_t c = 0; c < ring_.size(); ++c) {
     if (!present_[c]) continue;
-    // Oldest sample first: head_ is where the next sample goes, i.e. the oldest one.
+    // The segment's oldest sample sits seg.lag + seg.length places before head_ (the next sample's place).
     const auto& ring = ring_[c];
     auto& lin = linear_[c];
-    std::copy(ring.begin() + static_cast<std::ptrdiff_t>(head_), ring.end(), lin.begin());
-    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(head_),
-              lin.begin() + static_cast<std::ptrdiff_t>(length_ - head_));
-    window_[c] = lin;
+    std::size_t at = (head_ + capacity_ - seg.lag - seg.length) % capacity_;
+    for (std::size_t i = 0; i < seg.length; ++i, at = at + 1 == capacity_ ? 0 : at + 1) lin[i] = ring[at];
+    window_[c] = std::span<const double>(lin.data(), seg.length);
   }
   plan_.Compute(window_, features_out, scratch_);
   return true;

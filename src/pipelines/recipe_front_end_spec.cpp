@@ -127,6 +127,15 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
   s.hold = r.clock_method == ClockMethod::kHold;
   s.window = static_cast<std::uint32_t>(r.window_samples);
   s.hop = static_cast<std::uint32_t>(r.hop_samples);
+  if (!r.segments.windows()) {
+    // The ring keeps the longest segment and its lag (a stride ends when the next one starts).
+    const auto segmenter = core::Segmenter::Make(r.segments.config);
+    if (!segmenter) throw std::invalid_argument(segmenter.error().message);
+    s.segments = r.segments.config;
+    s.segment_key = U16(r.segments.key, "segments' key channel");
+    s.window = segmenter->max_length() + segmenter->max_lag();
+    o.max_nfft = std::max(o.max_nfft, features::ResolveNfft(0, s.window));
+  }
   s.blocks = o.blocks;
   s.block_channels = o.block_channels;
   s.stats = o.stats;

@@ -14,12 +14,11 @@
 namespace underfoot::pipelines {
 
 RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const RecipeLiveConfig& options)
-    : model_(model),
-      recipe_(model.recipe()),
-      options_(options),
-      length_(model.recipe().window_samples),
-      hop_(model.recipe().hop_samples),
-      classifier_(model) {
+    : model_(model), recipe_(model.recipe()), options_(options), classifier_(model) {
+  auto segmenter = core::Segmenter::Make(recipe_.segments.config);
+  if (!segmenter) throw std::invalid_argument(segmenter.error().message);  // ParseRecipe checked it
+  segmenter_ = *segmenter;
+  capacity_ = std::size_t{segmenter_.max_length()} + segmenter_.max_lag();
   const std::size_t S = recipe_.streams.size();
   buffers_.resize(S);
   streams_.resize(S);
@@ -38,8 +37,8 @@ RecipeLiveRecognizer::RecipeLiveRecognizer(const RecipeModel& model, const Recip
   jump_ = options.clock_jump_s > 0.0 ? options.clock_jump_s : std::max(10.0, 10.0 * recipe_.window_s);
   values_.assign(recipe_.channel_names.size(), 0.0);
   stream_valid_.assign(S, 0);
-  ring_.assign(recipe_.channel_names.size(), std::vector<double>(length_, 0.0));
-  linear_.assign(recipe_.channel_names.size(), std::vector<double>(length_, 0.0));
+  ring_.assign(recipe_.channel_names.size(), std::vector<double>(capacity_, 0.0));
+  linear_.assign(recipe_.channel_names.size(), std::vector<double>(capacity_, 0.0));
   window_.resize(recipe_.channel_names.size());
   counters_.view_windows.assign(model.views.size(), 0);
 }
@@ -55,7 +54,9 @@ void RecipeLiveRecognizer::ResetClock() {
   clock_started_ = false;
   k_ = 0;
   ring_head_ = 0;
-  age_full_ = age_required_ = 0;
+  segmenter_.Reset();
+  segment_index_ = 0;
+  next_full_ = next_required_ = 0;
   classifier_.Reset();
 }
 
@@ -240,16 +241,23 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
     }
   }
   for (std::size_t c = 0; c < ring_.size(); ++c) ring_[c][ring_head_] = values_[c];
-  ring_head_ = (ring_head_ + 1) % length_;
-  age_full_ = full_ok ? age_full_ + 1 : 0;
-  age_required_ = required_ok ? age_required_ + 1 : 0;
+  ring_head_ = (ring_head_ + 1) % capacity_;
   ++counters_.clock_samples;
   const std::uint64_t k = k_;
-  if (k + 1 < length_ || (k + 1 - length_) % hop_ != 0) return;
+  const core::Segment seg = segmenter_.Step(values_[recipe_.segments.key]);
+  // The segment is clock samples [first, k - lag]; a view is valid over it when none of them is
+  // invalid for that view (the current sample counts only with lag 0).
+  const std::uint64_t first = seg ? k + 1 - seg.lag - seg.length : 0;
+  const bool full_clean = next_full_ <= first && (full_ok || seg.lag > 0);
+  const bool required_clean = next_required_ <= first && (required_ok || seg.lag > 0);
+  if (!full_ok) next_full_ = k + 1;
+  if (!required_ok) next_required_ = k + 1;
+  if (!seg) return;
+  const std::uint64_t index = segment_index_++;
   std::uint32_t valid = 0;
-  if (age_full_ >= length_)
+  if (full_clean)
     valid = recipe_.AllStreams();
-  else if (age_required_ >= length_)
+  else if (required_clean)
     valid = required;
   const RecipeModelView* view = model_.ViewFor(valid);
   if (view == nullptr) {
@@ -263,20 +271,20 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
     }
     const auto& ring = ring_[c];
     auto& lin = linear_[c];
-    // Oldest sample first: ring_head_ is where the next sample goes, i.e. the oldest one.
-    std::copy(ring.begin() + static_cast<std::ptrdiff_t>(ring_head_), ring.end(), lin.begin());
-    std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring_head_),
-              lin.begin() + static_cast<std::ptrdiff_t>(length_ - ring_head_));
-    window_[c] = lin;
+    // Oldest sample first: the segment starts lag + length places before ring_head_ (the next
+    // sample's place).
+    std::size_t at = (ring_head_ + capacity_ - seg.lag - seg.length) % capacity_;
+    for (std::size_t i = 0; i < seg.length; ++i, at = at + 1 == capacity_ ? 0 : at + 1) lin[i] = ring[at];
+    window_[c] = std::span<const double>(lin.data(), seg.length);
   }
   LiveRecord r;
   r.kind = LiveRecord::Kind::kWindow;
   auto& w = r.window;
-  w.window = (k + 1 - length_) / hop_;
-  w.end_sample = static_cast<std::size_t>(k);
+  w.window = index;
+  w.end_sample = static_cast<std::size_t>(k - seg.lag);
   const double rate = recipe_.clock_rate_hz;
-  w.start_s = t0_ + static_cast<double>(k + 1 - length_) / rate;
-  w.end_s = t0_ + static_cast<double>(k) / rate;
+  w.start_s = t0_ + static_cast<double>(first) / rate;
+  w.end_s = t0_ + static_cast<double>(k - seg.lag) / rate;
   try {
     classifier_.Classify(window_, static_cast<std::size_t>(view - model_.views.data()), w, options_.keep_features);
   } catch (const std::runtime_error&) {

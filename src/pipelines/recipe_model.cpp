@@ -552,7 +552,7 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
   p.clock_samples = sig.length;
   p.view_windows.assign(model.views.size(), 0);
   for (const auto& st : sig.streams) p.measured_rate_hz.push_back(st.measured_rate_hz);
-  const std::size_t L = r.window_samples, H = r.hop_samples, n = sig.length;
+  const std::size_t n = sig.length;
   // Prefix counts of invalid samples per view's validity.
   std::vector<std::size_t> bad_full(n + 1, 0), bad_required(n + 1, 0);
   for (std::size_t k = 0; k < n; ++k) {
@@ -563,7 +563,8 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
   std::vector<std::span<const double>> window(r.channel_names.size());
   const bool all_present = sig.streams_present == r.AllStreams();
   std::uint64_t index = 0;
-  for (std::size_t s = 0; s + L <= n; s += H, ++index) {
+  for (const auto& [s, L] : CutSegments(r, sig, 0, n)) {
+    const std::uint64_t window_index = index++;
     std::uint32_t valid = 0;
     if (all_present && bad_full[s + L] == bad_full[s])
       valid = r.AllStreams();
@@ -579,7 +580,7 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
       window[c] = usable ? std::span<const double>(sig.channels[c].data() + s, L) : std::span<const double>{};
     }
     WindowPrediction w;
-    w.window = index;
+    w.window = window_index;
     w.end_sample = s + L - 1;
     w.start_s = sig.Time(s);
     w.end_s = sig.Time(s + L - 1);

@@ -323,6 +323,39 @@ TEST_F(RecipeData, StreamingWindowerEqualsBatchFeaturesBitForBit) {
     ++w;
   }
   EXPECT_EQ(w, ws.rows());
+  // Contacts of c (a sine) with their margins: the streamer cuts the segments batch cuts.
+  std::string text = kRecipe;
+  text.replace(text.find("[windows]\nlength_s = 1.0\nhop_s = 0.5\n"), 36,
+               "[segments]\ntype = \"contacts\"\nchannel = \"c\"\non = 0.7\noff = 0.2\nmin_s = 1.0\nmax_s = 3.0\n"
+               "margin_s = 0.5\n");
+  text.replace(text.find("nfft = 16"), 9, "nfft = 64");
+  text.replace(text.find("partition_s = 2.0"), 17, "partition_s = 100.0");
+  const Recipe contacts = ParseRecipe(text, "contacts.toml");
+  const FeaturePlan cplan(contacts);
+  const auto cs = ExtractWindows(contacts, cplan, {LoadRun(contacts, DiscoverRuns(contacts, dir_)[0])}, 1);
+  ASSERT_GE(cs.rows(), 4U);  // one contact every 2 pi s of the 30 s
+  WindowStreamer cstreamer(contacts, cplan, run.streams_present);
+  std::vector<double> cf(cplan.size());
+  w = 0;
+  for (std::size_t k = 0; k < run.length; ++k) {
+    for (std::size_t c = 0; c < sample.size(); ++c) sample[c] = run.channels[c].empty() ? 0.0 : run.channels[c][k];
+    if (!cstreamer.Step(sample, run.valid[k] != 0, cf)) continue;
+    ASSERT_LT(w, cs.rows());
+    EXPECT_EQ(cs.start[w] + cs.length[w] - 1, k);
+    // By hand: c crosses 0.7 upwards at clock sample 8 (t = 0.8 s) and first falls to <= 0.2 at 30
+    // (t = 3.0 s), so the first contact is 8..29 and its segment 3..34; the later ones differ by a
+    // sample with the sine's phase on the clock.
+    if (w == 0) {
+      EXPECT_EQ(cs.start[w], 3U);
+      EXPECT_EQ(cs.length[w], 22U + 2 * 5U);
+    }
+    EXPECT_NEAR(static_cast<double>(cs.length[w]), 32.0, 1.0) << "start " << cs.start[w];
+    const auto batch = cs.Row(w);
+    for (std::size_t j = 0; j < cplan.size(); ++j)
+      ASSERT_EQ(std::memcmp(&batch[j], &cf[j], sizeof(double)), 0) << cplan.names()[j];
+    ++w;
+  }
+  EXPECT_EQ(w, cs.rows());
   EXPECT_EQ(plan.names()[0], "c.mean");
   EXPECT_EQ(plan.names()[18], "ax.band_0_2");
   EXPECT_EQ(plan.names().back(), "corr.c.ax");

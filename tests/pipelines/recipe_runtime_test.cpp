@@ -335,6 +335,43 @@ TEST_F(RecipeRuntime, LiveEqualsBatchBitForBitWithALateGappyOptionalStream) {
   ExpectSameFeatures(b2.windows, FrontEndWindows(model, wheel_only), "heap-free front end: wheel only");
 }
 
+// Strides and contacts ([segments]) are cut by one segmenter in batch prediction, live and in the
+// heap-free front end the firmware runs: the same segments, features and probabilities bit for bit,
+// over a late, gappy optional stream too.
+TEST_F(RecipeRuntime, StridesAndContactsAreTheSameInBatchLiveAndTheFrontEnd) {
+  WriteDataset();
+  const std::string windows = "[windows]\nlength_s = 1.0\nhop_s = 0.25\n";
+  const std::vector<std::pair<std::string, std::string>> kinds = {
+      {"strides",
+       "[segments]\ntype = \"strides\"\nchannel = \"c\"\non = 0.5\noff = -0.5\nmin_s = 1.0\nmax_s = 8.0\nwarmup = 0\n"
+       "steady_tolerance = 1.0\n"},
+      {"contacts",
+       "[segments]\ntype = \"contacts\"\nchannel = \"c\"\non = 0.8\noff = 0.3\nmin_s = 0.2\nmax_s = 4.0\nmargin_s = "
+       "0.25\n"}};
+  for (const auto& [kind, table] : kinds) {
+    SCOPED_TRACE(kind);
+    std::string text = RecipeText("w_{run}.csv", "");
+    text.replace(text.find(windows), windows.size(), table);
+    text.replace(text.find("partition_s = 4.0"), 17, "partition_s = 10.0");
+    text.replace(text.find("nfft = 32"), 9, "nfft = 256");  // at least the longest segment
+    const RecipeModel model = TrainRecipeModel(text, "rt.toml", dir_, {});
+    Write("new/x/w_01.csv", Wheel(1, 5, 30));
+    Write("new/x/i_01.csv", Imu(1, 2.0, 26.0, 10.0, 13.0));
+    const RunInfo run = FindRecording(model, {(dir_ / "new" / "x").string()});
+    const auto batch = PredictRecording(model, run, true);
+    EXPECT_GT(batch.windows.size(), 5U);
+    std::size_t required = 0;
+    for (const auto& w : batch.windows) {
+      required += w.view == 1 ? 1 : 0;
+      EXPECT_LE(w.end_s - w.start_s, model.recipe().window_s);
+      EXPECT_GT(w.end_s - w.start_s, 0.1);
+    }
+    EXPECT_GT(required, 0U);  // the IMU's hole and its late start and early end switch views
+    ExpectSameWindows(batch.windows, Replay(model, run), kind);
+    ExpectSameFeatures(batch.windows, FrontEndWindows(model, run), "heap-free front end: " + kind);
+  }
+}
+
 TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) {
   // Nanosecond integer times, a folder per run, rows ending in a delimiter.
   for (int label = 0; label < 2; ++label) {

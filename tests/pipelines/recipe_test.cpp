@@ -162,6 +162,56 @@ TEST(Recipe, EveryModelParameterIsARecipeKey) {
   EXPECT_NE(e.find("model.trees: unknown key (known here: type, num_trees, max_depth"), std::string::npos) << e;
 }
 
+// [segments]: strides and contacts on a key channel, in clock samples; fixed windows by default.
+TEST(Recipe, SegmentsAreWindowsStridesOrContacts) {
+  const Recipe w = ParseRecipe(kBase, "r.toml");
+  EXPECT_TRUE(w.segments.windows());
+  EXPECT_EQ(w.segments.config.windows.length, 10U);
+  EXPECT_EQ(w.segments.config.windows.hop, 5U);
+  const std::string windows = "[windows]\nlength_s = 1.0\nhop_s = 0.5\n";
+  const auto with = [&](const std::string& segments) { return Replace(kBase, windows, segments); };
+  const Recipe s = ParseRecipe(
+      with("[segments]\ntype = \"strides\"\nchannel = \"p\"\non = 2\noff = 1\nmin_s = 0.5\nmax_s = 1.5\nwarmup = 1\n"),
+      "r.toml");
+  EXPECT_EQ(SegmentsName(s), "strides");
+  EXPECT_EQ(s.channel_names[s.segments.key], "p");
+  EXPECT_EQ(s.segments.config.strides.min_stride_samples, 5U);
+  EXPECT_EQ(s.segments.config.strides.max_stride_samples, 15U);
+  EXPECT_EQ(s.segments.config.strides.warmup_strides, 1U);
+  EXPECT_EQ(s.segments.config.strides.steady_tolerance, 0.15);
+  EXPECT_EQ(s.window_samples, 15U);  // the longest segment sizes every buffer
+  EXPECT_EQ(s.hop_samples, 0U);
+  const std::string contacts =
+      "[segments]\ntype = \"contacts\"\nchannel = \"c\"\non = 2\noff = 1\nmin_s = 0.2\nmax_s = 0.6\nmargin_s = 0.2\n";
+  const Recipe c = ParseRecipe(with(contacts), "r.toml");
+  EXPECT_EQ(SegmentsName(c), "contacts");
+  EXPECT_EQ(c.segments.config.contacts.margin_samples, 2U);
+  EXPECT_EQ(c.window_samples, 10U);  // 6 + 2 x 2
+  EXPECT_NE(ErrorOf(with(contacts + windows)).find("windows: is for fixed windows; segments.type = \"contacts\""),
+            std::string::npos)
+      << ErrorOf(with(contacts + windows));
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "channel = \"c\"", "channel = \"cc\""))
+                .find("segments.channel: \"cc\" is not a channel"),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Replace(with(contacts), "channel = \"c\"", "channel = \"ax\"")).find("\"ax\" needs an optional stream"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "off = 1", "off = 2")).find("segments.off: 2 must be below segments.on"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "min_s = 0.2", "min_s = 0.8"))
+                .find("segments.max_s: 0.6 s must not be below segments.min_s (0.8 s)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "margin_s = 0.2", "warmup = 2")).find("segments.warmup: unknown key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "\"contacts\"", "\"steps\""))
+                .find("\"steps\" is not one of: windows, strides, contacts"),
+            std::string::npos);
+  // The partition must hold the longest segment.
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "partition_s = 2.0", "partition_s = 0.5")).find("evaluation.partition_s"),
+            std::string::npos);
+  // Fixed windows still need [windows].
+  EXPECT_NE(ErrorOf(with("[segments]\ntype = \"windows\"\n")).find("windows"), std::string::npos);
+}
 TEST(Recipe, UnknownKeyNamesLineAndKey) {
   const auto e = ErrorOf(Replace(kBase, "hop_s = 0.5", "hop_s = 0.5\nhopp_s = 1"));
   EXPECT_NE(e.find("r.toml:24: windows.hopp_s: unknown key"), std::string::npos) << e;

@@ -10,6 +10,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -43,7 +44,7 @@ using pipelines::Recipe;
 using pipelines::RunInfo;
 
 /// Bumped when the pickled state of Run or ExtractedRun changes shape.
-constexpr int kStateVersion = 1;
+constexpr int kStateVersion = 2;  // 2: segment lengths ([segments])
 
 /// The same for ParallelFor's progress(done, total), under `stage`.
 std::function<void(std::size_t, std::size_t)> StageProgress(const ProgressFn& progress, std::string stage) {
@@ -103,6 +104,7 @@ py::dict RecipeSummary(const Recipe& r) {
   d["window_s"] = r.window_s;
   d["hop_s"] = r.hop_s;
   d["window_samples"] = r.window_samples;
+  d["segments"] = pipelines::SegmentsName(r);
   d["hop_samples"] = r.hop_samples;
   d["partition_samples"] = r.partition_samples;
   d["feature_names"] = plan.names();
@@ -268,15 +270,18 @@ py::tuple ExtractedState(const py::object& self) {
   meta["num_features"] = p.windows.num_features;
   meta["dropped_invalid"] = p.windows.dropped_invalid;
   meta["dropped_unlabelled"] = p.windows.dropped_unlabelled;
+  meta["dropped_across"] = p.windows.dropped_across;
+  const auto& sc = p.windows.segmenter;
+  meta["segmenter"] = py::make_tuple(sc.segments, sc.warmup, sc.too_short, sc.too_long, sc.truncated);
   const auto rows = static_cast<py::ssize_t>(p.windows.rows());
   const auto cols = static_cast<py::ssize_t>(p.windows.num_features);
   return py::make_tuple(kStateVersion, x.run.State(), meta, ViewOf(p.windows.features, self, {rows, cols}),
                         ViewOf(p.windows.label, self), ViewOf(p.windows.partition, self), ViewOf(p.windows.start, self),
-                        ViewOf(p.windows.partition_label, self));
+                        ViewOf(p.windows.partition_label, self), ViewOf(p.windows.length, self));
 }
 
 Extracted ExtractedFromState(const py::tuple& t) {
-  if (t.size() != 8 || t[0].cast<int>() != kStateVersion) {
+  if (t.size() != 9 || t[0].cast<int>() != kStateVersion) {
     throw std::invalid_argument(
         "underfoot.recipes.ExtractedRun: the pickled state is not one this version of underfoot writes");
   }
@@ -301,12 +306,16 @@ Extracted ExtractedFromState(const py::tuple& t) {
   w.num_features = meta["num_features"].cast<std::size_t>();
   w.dropped_invalid = meta["dropped_invalid"].cast<std::size_t>();
   w.dropped_unlabelled = meta["dropped_unlabelled"].cast<std::size_t>();
+  w.dropped_across = meta["dropped_across"].cast<std::size_t>();
+  const auto sc = meta["segmenter"].cast<std::array<std::uint32_t, 5>>();
+  w.segmenter = {sc[0], sc[1], sc[2], sc[3], sc[4]};
   const auto rows = static_cast<std::size_t>(py::cast<Array<std::int32_t>>(t[4]).size());
   w.features = VectorFrom<double>(t[3], rows * w.num_features, "features");
   w.label = VectorFrom<std::int32_t>(t[4], rows, "labels");
   w.run.assign(rows, 0);
   w.partition = VectorFrom<std::uint32_t>(t[5], rows, "partitions");
   w.start = VectorFrom<std::size_t>(t[6], rows, "starts");
+  w.length = VectorFrom<std::size_t>(t[8], rows, "lengths");
   w.partition_label = VectorFrom<std::int32_t>(
       t[7], static_cast<std::size_t>(py::cast<Array<std::int32_t>>(t[7]).size()), "partition labels");
   p.summary.windows = rows;
@@ -399,7 +408,7 @@ py::dict Windows(const fs::path& recipe_path, const fs::path& data_dir, const py
       groups.push_back(ws.run[r]);
       partitions.push_back(ws.partition[r]);
       start_s.push_back(run.Time(ws.start[r]));
-      end_s.push_back(run.Time(ws.start[r] + recipe->window_samples - 1));
+      end_s.push_back(run.Time(ws.start[r] + ws.length[r] - 1));
     }
   }
   relay.Raise();
@@ -525,6 +534,11 @@ void RegisterRecipes(py::module_& parent) {
           "starts",
           [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.start, self); },
           "First clock sample of each window (uint64).")
+      .def_property_readonly(
+          "lengths",
+          [](const py::object& self) { return ViewOf(self.cast<const Extracted&>().part.windows.length, self); },
+          "Clock samples of each window (uint64): the window length, or each stride's or contact's own "
+          "([segments]).")
       .def_property_readonly(
           "start_s",
           [](const Extracted& x) {

@@ -87,6 +87,7 @@ def test_load_recipe_summary(source_dir):
     assert r["streams"][0]["rate_hz"] is None  # "measure"
     assert list(r["derived"]) == ["powerL", "powerR", "cpsL", "cpsR", "speed", "slip"]
     assert r["clock_rate_hz"] == 100 and r["window_samples"] == 170 and r["hop_samples"] == 10
+    assert r["segments"] == "windows"
     assert r["model"]["type"] == "random_forest" and r["model"]["params"]["num_trees"] == 100
     assert r["smoothing"] == {"type": "hmm", "switch_probability": 0.002}
     assert r["evaluation"]["protocols"] == ["a", "b"] and r["evaluation"]["mixed"]["folder"] == "MIXED"
@@ -206,6 +207,8 @@ def test_data_and_part_errors(hapmat, boreal, tmp_path):
     with pytest.raises(recipes.DataError, match="not a directory"):
         recipes.discover_runs(hapmat[0], tmp_path / "nothing")
     parts = [recipes.extract_run(*hapmat, run) for run in recipes.discover_runs(*hapmat)]
+    # Fixed windows: every segment is one window long.
+    assert set(parts[0].lengths.tolist()) == {recipes.load_recipe(hapmat[0])["window_samples"]}
     with pytest.raises(ValueError, match=r"extracted run .*Leather.*: comes after .*Metal.*order of DiscoverRuns"):
         recipes.evaluate_extracted(*hapmat, [parts[0], parts[2], parts[1]])
     with pytest.raises(ValueError, match="repeats"):

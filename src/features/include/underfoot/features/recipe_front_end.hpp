@@ -18,6 +18,7 @@
 #include <span>
 
 #include "underfoot/core/expected.hpp"
+#include "underfoot/core/segmenter.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 
 namespace underfoot::features {
@@ -65,8 +66,19 @@ struct RecipeFrontEndSpec {
   std::span<const RecipeInstr> program;
   std::uint16_t max_stack = 1;  ///< the deepest derived program's stack
   double clock_rate_hz = 100.0;
-  bool hold = false;                  ///< clock.method = "hold"
-  std::uint32_t window = 0, hop = 0;  ///< clock samples
+  bool hold = false;  ///< clock.method = "hold"
+  /// Clock samples: fixed windows of `window` every `hop`. With strides or contacts (`segments`,
+  /// docs/recipes.md [segments]) `window` is the ring of samples kept, the longest segment and its
+  /// lag, and `hop` is unused.
+  std::uint32_t window = 0, hop = 0;
+  core::SegmenterConfig segments{};  ///< type kWindows: cut by window and hop, its other fields unused
+  std::uint16_t segment_key = 0;     ///< strides, contacts: the key channel
+  /// The segmenter's configuration (fixed windows: from window and hop).
+  [[nodiscard]] constexpr core::SegmenterConfig Segments() const {
+    core::SegmenterConfig c = segments;
+    if (c.type == core::SegmentType::kWindows) c.windows = {window, hop};
+    return c;
+  }
   std::span<const RecipeBlockInfo> blocks;
   std::span<const std::uint16_t> block_channels;
   std::span<const WindowStat> stats;
@@ -88,12 +100,13 @@ struct RecipeFrontEndCounters {
   std::uint32_t clock_samples = 0, windows = 0, skipped_invalid = 0, descriptor_errors = 0, clock_resets = 0;
 };
 
-/// One completed window: its number from the clock's start, its last clock sample, the streams
-/// valid over all of it (all_streams, required_streams or 0: then no view can classify it and
-/// features is empty), and every feature (NaN for the streams not valid).
+/// One completed window (or segment): its number from the clock's start, its last clock sample and
+/// its length, the streams valid over all of it (all_streams, required_streams or 0: then no view
+/// can classify it and features is empty), and every feature (NaN for the streams not valid).
 struct RecipeWindow {
   std::uint32_t index = 0;
   std::uint32_t end_sample = 0;
+  std::uint32_t length = 0;
   double end_s = 0.0;
   std::uint32_t valid_streams = 0;
   std::span<const double> features;
@@ -126,8 +139,12 @@ class RecipeFrontEnd {
       if (st.channels > kWidth) return core::Error{"recipe front end: a stream has more channels than kWidth"};
       if (!(st.gap_s > 0.0)) return core::Error{"recipe front end: a stream's gap must be > 0"};
     }
-    if (s.window < 1 || s.window > kWindow || s.hop < 1)
-      return core::Error{"recipe front end: the window does not fit kWindow"};
+    const auto segmenter = core::Segmenter::Make(s.Segments());
+    if (!segmenter) return segmenter.error();
+    if (s.window < 1 || s.window > kWindow || s.window != segmenter->max_length() + segmenter->max_lag())
+      return core::Error{"recipe front end: the window (the longest segment and its lag) does not fit kWindow"};
+    if (s.segments.type != core::SegmentType::kWindows && s.segment_key >= s.num_channels)
+      return core::Error{"recipe front end: the segments' key channel is not a channel"};
     if (s.num_features() > kFeatures) return core::Error{"recipe front end: too many features for kFeatures"};
     if (s.max_stack > kStack) return core::Error{"recipe front end: a derived program is deeper than kStack"};
     for (const auto& b : s.blocks) {
@@ -237,7 +254,7 @@ class RecipeFrontEnd {
     clock_started_ = false;
     k_ = 0;
     ring_head_ = 0;
-    age_full_ = age_required_ = 0;
+    next_full_ = next_required_ = 0;
   }
 
   [[nodiscard]] double RequiredNewest(const RecipeFrontEndSpec& sp) const {
@@ -261,6 +278,8 @@ class RecipeFrontEnd {
       clock_started_ = true;
       t0_ = t0;
       k_ = 0;
+      segmenter_ = core::Segmenter::Make(sp.Segments()).value();  // Check passed
+      segment_index_ = 0;
     }
     for (;;) {
       const double t_end = RequiredNewest(sp);
@@ -387,16 +406,25 @@ class RecipeFrontEnd {
     const std::size_t L = sp.window;
     for (std::size_t c = 0; c < sp.num_channels; ++c) ring_[c][ring_head_] = values_[c];
     ring_head_ = (ring_head_ + 1) % L;
-    age_full_ = full_ok ? age_full_ + 1 : 0;
-    age_required_ = required_ok ? age_required_ + 1 : 0;
     ++counters_.clock_samples;
     const std::uint64_t k = k_;
-    if (k + 1 < L || (k + 1 - L) % sp.hop != 0) return;
+    const core::Segment seg = segmenter_.Step(values_[sp.segment_key]);
+    // The segment is clock samples [first, k - lag]; a view is valid over it when none of them is
+    // invalid for that view (the current sample counts only with lag 0).
+    const std::uint64_t first = seg ? k + 1 - seg.lag - seg.length : 0;
+    const bool full_clean = next_full_ <= first && (full_ok || seg.lag > 0);
+    const bool required_clean = next_required_ <= first && (required_ok || seg.lag > 0);
+    if (!full_ok) next_full_ = k + 1;
+    if (!required_ok) next_required_ = k + 1;
+    if (!seg) return;
+    seg_length_ = seg.length;
+    seg_lag_ = seg.lag;
     RecipeWindow w;
-    w.index = static_cast<std::uint32_t>((k + 1 - L) / sp.hop);
-    w.end_sample = static_cast<std::uint32_t>(k);
-    w.end_s = t0_ + static_cast<double>(k) / sp.clock_rate_hz;
-    w.valid_streams = age_full_ >= L ? sp.all_streams : age_required_ >= L ? sp.required_streams : 0U;
+    w.index = segment_index_++;
+    w.end_sample = static_cast<std::uint32_t>(k - seg.lag);
+    w.length = seg.length;
+    w.end_s = t0_ + static_cast<double>(k - seg.lag) / sp.clock_rate_hz;
+    w.valid_streams = full_clean ? sp.all_streams : required_clean ? sp.required_streams : 0U;
     if (w.valid_streams == 0) {
       ++counters_.skipped_invalid;
       on_window(w);
@@ -419,12 +447,12 @@ class RecipeFrontEnd {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
     const std::size_t L = sp.window;
     const auto usable = [&](std::size_t c) { return (sp.channel_streams[c] & valid) == sp.channel_streams[c]; };
-    // A channel's window, oldest sample first, in one of two buffers (a correlation needs two at once).
+    // A channel's segment, oldest sample first, in one of two buffers (a correlation needs two at
+    // once): it starts lag + length places before ring_head_, the next sample's place.
     const auto channel = [&](std::size_t c, std::size_t slot = 0) {
-      std::size_t n = 0;
-      for (std::size_t i = ring_head_; i < L; ++i) linear_[slot][n++] = ring_[c][i];
-      for (std::size_t i = 0; i < ring_head_; ++i) linear_[slot][n++] = ring_[c][i];
-      return std::span<const double>(linear_[slot], L);
+      std::size_t at = (ring_head_ + L - seg_lag_ - seg_length_) % L;
+      for (std::size_t n = 0; n < seg_length_; ++n, at = at + 1 == L ? 0 : at + 1) linear_[slot][n] = ring_[c][at];
+      return std::span<const double>(linear_[slot], seg_length_);
     };
     // The twiddle factors of the last FFT length stay in fft_ from window to window. No spectrum is
     // kept: every channel's window is copied to the same linear_ buffer, so before each spectral
@@ -505,10 +533,12 @@ class RecipeFrontEnd {
   double ring_[kChannels][kWindow]{};
   double linear_[2][kWindow]{};
   std::uint32_t ring_head_ = 0;
-  std::uint32_t twiddles_nfft_ = 0;  // the FFT length whose twiddles fft_[nfft/2, nfft) holds
-  std::uint64_t age_full_ = 0, age_required_ = 0;
+  std::uint32_t twiddles_nfft_ = 0;                  // the FFT length whose twiddles fft_[nfft/2, nfft) holds
+  std::uint64_t next_full_ = 0, next_required_ = 0;  // the clock sample after the last invalid one
   double features_[kFeatures]{};
   Complex<double> fft_[kNfft]{};
+  core::Segmenter segmenter_{};
+  std::uint32_t segment_index_ = 0, seg_length_ = 0, seg_lag_ = 0;  // the segment being computed
 };
 
 /// sizeof(RecipeFrontEnd<...>) from its capacities (kStats and kStack size nothing): what
@@ -523,7 +553,8 @@ constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width
   n += streams * sizeof(RecipeFrontEndStreamCounters) + sizeof(RecipeFrontEndCounters) + 1;  // counters, clock_started_
   n = align8(n) + 16;                                                                        // t0_, k_
   n += 8 * channels + 8 * channels * window + 16 * window + 8;  // values_, ring_, linear_, ring_head_, twiddles_nfft_
-  n = align8(n) + 16 + 8 * features + 16 * nfft;                // ages, features_, fft_
+  n = align8(n) + 16 + 8 * features + 16 * nfft;                // next_full_/_required_, features_, fft_
+  n += sizeof(core::Segmenter) + 12;                            // segmenter_, segment_index_, seg_length_, seg_lag_
   return align8(n);
 }
 static_assert(sizeof(RecipeFrontEnd<2, 6, 16, 64, 170, 256, 138, 8, 8>) ==

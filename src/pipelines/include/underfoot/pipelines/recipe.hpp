@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "underfoot/core/segmenter.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/expression.hpp"
@@ -98,6 +99,15 @@ struct SmoothingSpec {
   double switch_probability = 0.01;
 };
 
+/// [segments] (docs/recipes.md): where a run is cut into the segments a model classifies. Fixed
+/// windows by default ([windows]); or a key channel's steady strides, or its contacts with margins.
+struct SegmentSpec {
+  core::SegmenterConfig config;  ///< in clock samples (windows: [windows] length_s and hop_s)
+  std::size_t key = 0;           ///< strides, contacts: the key channel (Recipe::channel_names)
+  int line = 0;                  ///< of the [segments] table (0 when absent)
+  [[nodiscard]] bool windows() const { return config.type == core::SegmentType::kWindows; }
+};
+
 enum class MissingStreams { kFallback, kSkip };
 
 struct MixedSpec {
@@ -138,8 +148,11 @@ struct Recipe {
   int clock_rate_line = 0;  ///< of clock.rate_hz (for messages about the clock's size)
   ClockMethod clock_method = ClockMethod::kLinear;
   std::vector<DerivedSpec> derived;
+  /// Fixed windows: their length and hop. Other segments: window_s and window_samples are the
+  /// longest segment (what every buffer and FFT length is sized by), the hop is 0.
   double window_s = 1.0, hop_s = 0.5;
   std::size_t window_samples = 0, hop_samples = 0, partition_samples = 0;
+  SegmentSpec segments;
   std::vector<FeatureBlock> features;
   models::train::ModelSpec model;
   SmoothingSpec smoothing;
@@ -150,6 +163,9 @@ struct Recipe {
   [[nodiscard]] std::uint32_t RequiredStreams() const;
   [[nodiscard]] std::uint32_t AllStreams() const { return (1U << streams.size()) - 1U; }
 };
+
+/// "windows", "strides" or "contacts": the recipe's segments.type.
+std::string SegmentsName(const Recipe& recipe);
 
 /// Reads and validates a recipe file.
 Recipe LoadRecipe(const std::filesystem::path& path);

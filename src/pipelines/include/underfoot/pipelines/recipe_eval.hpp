@@ -84,12 +84,15 @@ struct RunSummary {
 
 struct RecipeEvaluation {
   std::string recipe_name, recipe_path, data_dir, model, smoothing;
-  std::string reference;  ///< published results to compare with (recipe evaluation.reference)
+  std::string segments = "windows";  ///< SegmentsName: windows, strides or contacts
+  std::string reference;             ///< published results to compare with (recipe evaluation.reference)
   std::vector<std::string> classes, stream_names;
   std::vector<RunSummary> runs;
   std::vector<ViewResult> views;
   MixedResult mixed;
   std::size_t dropped_invalid = 0, dropped_unlabelled = 0, gaps = 0;
+  std::size_t dropped_across = 0;       ///< strides or contacts across a partition boundary
+  core::SegmenterCounters segmenter{};  ///< strides or contacts the segmenter dropped, all runs
   std::size_t folds = 0, repetitions = 0;
   bool quick = false;
   struct {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "underfoot/core/segmenter.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
@@ -67,14 +68,29 @@ struct WindowSet {
   std::vector<std::uint32_t> run;        ///< index into the runs
   std::vector<std::uint32_t> partition;  ///< global partition id
   std::vector<std::size_t> start;        ///< first clock sample
+  std::vector<std::size_t> length;       ///< clock samples (the window length, or the segment's)
   std::vector<std::int32_t> partition_label;
-  std::size_t dropped_invalid = 0;     ///< windows over a gap or an invalid derived value
+  std::size_t dropped_invalid = 0;  ///< windows over a gap or an invalid derived value
+  std::size_t dropped_across = 0;   ///< segments (strides, contacts) across a partition boundary
+  /// What the segmenter dropped (warm-up strides, contacts too short, too long or truncated).
+  core::SegmenterCounters segmenter{};
   std::size_t dropped_unlabelled = 0;  ///< per-sample labels: windows whose last sample is unlabelled
   [[nodiscard]] std::size_t rows() const { return label.size(); }
   [[nodiscard]] std::span<const double> Row(std::size_t r) const {
     return {features.data() + r * num_features, num_features};
   }
 };
+
+/// One segment of a run: its first clock sample and its length.
+struct SegmentCut {
+  std::size_t start = 0, length = 0;
+};
+
+/// The segments the recipe's segmenter ([segments]; fixed windows by default) cuts from clock samples
+/// [begin, end) of a run, a fresh segmenter starting at `begin`, in order. `counters`, when given,
+/// receives what the segmenter dropped.
+std::vector<SegmentCut> CutSegments(const Recipe& recipe, const RunSignals& run, std::size_t begin, std::size_t end,
+                                    core::SegmenterCounters* counters = nullptr);
 
 /// Cuts every run into partitions and windows and computes the features, on `threads` threads.
 /// The same as ExtractRunWindows of each run appended in run order (AppendWindows): run indices are
@@ -92,9 +108,9 @@ WindowSet ExtractRunWindows(const Recipe& recipe, const FeaturePlan& plan, const
 /// part's num_features when it has no windows yet; otherwise they must agree (std::invalid_argument).
 void AppendWindows(WindowSet& into, const WindowSet& part, std::uint32_t run_offset);
 
-/// Streaming windower: fed one clock sample of every recipe channel at a time; every hop samples
-/// once a window is full it yields the window's features. Windows containing an invalid sample are
-/// skipped (counted).
+/// Streaming windower: fed one clock sample of every recipe channel at a time; when the recipe's
+/// segmenter completes a segment (every hop samples once a window is full, for fixed windows) it
+/// yields the segment's features. Segments containing an invalid sample are skipped (counted).
 class WindowStreamer {
  public:
   WindowStreamer(const Recipe& recipe, const FeaturePlan& plan, std::uint32_t streams_present);
@@ -107,11 +123,13 @@ class WindowStreamer {
   const Recipe& recipe_;
   const FeaturePlan& plan_;
   std::vector<bool> present_;  // per channel
-  std::size_t length_, hop_;
-  std::vector<std::vector<double>> ring_;  // per channel, capacity length_
+  core::Segmenter segmenter_;
+  std::size_t capacity_;                   // the longest segment and its lag
+  std::vector<std::vector<double>> ring_;  // per channel, capacity_ samples
   std::vector<std::vector<double>> linear_;
   std::vector<std::span<const double>> window_;  // per channel, into linear_
-  std::size_t head_ = 0, filled_ = 0, since_ = 0, last_invalid_age_;
+  std::size_t head_ = 0, k_ = 0;                 // the next sample's place in the ring, and its index
+  std::size_t next_valid_ = 0;                   // the sample after the last invalid one
   std::size_t skipped_ = 0;
   FeaturePlan::Scratch scratch_;
 };

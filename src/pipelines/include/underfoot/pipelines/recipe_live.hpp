@@ -116,12 +116,14 @@ class RecipeLiveRecognizer {
   // Per clock sample being made.
   std::vector<double> values_;
   std::vector<std::uint8_t> stream_valid_;
-  // Windows.
-  std::size_t length_, hop_;
+  // Segments (fixed windows by default): the ring keeps the longest segment and its lag.
+  core::Segmenter segmenter_;
+  std::size_t capacity_ = 0;
   std::vector<std::vector<double>> ring_, linear_;
   std::vector<std::span<const double>> window_;
   std::size_t ring_head_ = 0;
-  std::uint64_t age_full_ = 0, age_required_ = 0;  // clock samples since the last invalid one
+  std::uint64_t segment_index_ = 0;
+  std::uint64_t next_full_ = 0, next_required_ = 0;  // the clock sample after the last invalid one
   RecipeWindowClassifier classifier_;
   LiveCounters counters_;
   std::chrono::steady_clock::time_point push_start_{};
