@@ -315,15 +315,12 @@ bool WindowStreamer::Step(std::span<const double> sample, bool valid, std::span<
   head_ = (head_ + 1) % capacity_;
   const std::size_t k = k_++;
   const core::Segment seg = segmenter_.Step(sample[recipe_.segments.key]);
-  // The segment is samples [first, k - lag]: valid when no invalid sample lies in it.
-  bool emit = false;
-  if (seg) {
-    const std::size_t first = k + 1 - seg.lag - seg.length;
-    emit = next_valid_ <= first && (valid || seg.lag > 0);
-    if (!emit) ++skipped_;
+  const bool clean = validity_.Step(k, seg, valid);
+  if (!seg) return false;
+  if (!clean) {
+    ++skipped_;
+    return false;
   }
-  if (!valid) next_valid_ = k + 1;
-  if (!emit) return false;
   for (std::size_t c = 0; c < ring_.size(); ++c) {
     if (!present_[c]) continue;
     // The segment's oldest sample sits seg.lag + seg.length places before head_ (the next sample's place).

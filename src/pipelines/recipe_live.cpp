@@ -56,7 +56,8 @@ void RecipeLiveRecognizer::ResetClock() {
   ring_head_ = 0;
   segmenter_.Reset();
   segment_index_ = 0;
-  next_full_ = next_required_ = 0;
+  full_.Reset();
+  required_.Reset();
   classifier_.Reset();
 }
 
@@ -246,13 +247,11 @@ void RecipeLiveRecognizer::EmitClockSample(std::vector<LiveRecord>& out) {
   const std::uint64_t k = k_;
   const core::Segment seg = segmenter_.Step(values_[recipe_.segments.key]);
   // The segment is clock samples [first, k - lag]; a view is valid over it when none of them is
-  // invalid for that view (the current sample counts only with lag 0).
-  const std::uint64_t first = seg ? k + 1 - seg.lag - seg.length : 0;
-  const bool full_clean = next_full_ <= first && (full_ok || seg.lag > 0);
-  const bool required_clean = next_required_ <= first && (required_ok || seg.lag > 0);
-  if (!full_ok) next_full_ = k + 1;
-  if (!required_ok) next_required_ = k + 1;
+  // invalid for that view.
+  const bool full_clean = full_.Step(k, seg, full_ok);
+  const bool required_clean = required_.Step(k, seg, required_ok);
   if (!seg) return;
+  const std::uint64_t first = k + 1 - seg.lag - seg.length;
   const std::uint64_t index = segment_index_++;
   std::uint32_t valid = 0;
   if (full_clean)

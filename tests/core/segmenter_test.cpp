@@ -125,6 +125,23 @@ TEST(Segmenter, ContactsHaveHysteresis) {
   EXPECT_EQ(Cuts(s, {0, 0.7, 1, 0.7, 0.8, 0.4, 0.7, 0}), (std::vector<Cut>{{5, 1, 5}}));
 }
 
+// A segment is clean when none of its samples is invalid; a stride (lag 1) does not hold the sample
+// that closes it.
+TEST(SegmentValidity, JudgesTheSegmentsSamplesOnly) {
+  SegmentValidity v;
+  EXPECT_FALSE(v.Step(0, {}, true));                        // no segment
+  EXPECT_FALSE(v.Step(1, {}, false));                       // sample 1 invalid
+  EXPECT_FALSE(v.Step(4, {.length = 4}, true));             // 1..4 holds it
+  EXPECT_TRUE(v.Step(5, {.length = 4}, true));              // 2..5
+  EXPECT_FALSE(v.Step(6, {.length = 2}, false));            // 5..6: 6 is invalid
+  EXPECT_FALSE(v.Step(7, {.length = 2, .lag = 1}, false));  // 5..6 again, a stride's view
+  EXPECT_FALSE(v.Step(8, {.length = 1, .lag = 1}, true));   // 7, invalid
+  EXPECT_TRUE(v.Step(9, {.length = 1, .lag = 1}, false));   // 8; 9 itself is invalid
+  EXPECT_TRUE(v.Step(11, {.length = 2}, true));             // 10..11
+  v.Reset();
+  EXPECT_TRUE(v.Step(3, {.length = 4}, true));
+}
+
 static_assert(Segmenter::Make(SegmenterConfig{}).has_value(), "a configuration checks at compile time");
 
 }  // namespace

@@ -70,6 +70,27 @@ struct SegmenterCounters {
   std::uint32_t truncated = 0;  ///< contacts without their leading margin since the Reset
 };
 
+/// Whether a segment holds only valid samples (no gap, no invalid derived value), for a stream of
+/// samples: it keeps the sample after the last invalid one, so a segment of any length and lag is
+/// judged in O(1). Batch code gets the same answer from a prefix count of invalid samples.
+class SegmentValidity {
+ public:
+  /// Sample k (counted as the segmenter's, from 0 after a Reset of both) is `valid` or not; returns
+  /// whether `segment`, what the segmenter's Step returned for sample k, holds no invalid sample
+  /// (false when it is empty). The current sample belongs to the segment only when its lag is 0;
+  /// the lag is 0 or 1, as the Segmenter emits (with a larger lag an invalid sample after the
+  /// segment would count).
+  bool Step(std::uint64_t k, Segment segment, bool valid) {
+    const bool clean = segment && next_valid_ + segment.lag + segment.length <= k + 1 && (valid || segment.lag > 0);
+    if (!valid) next_valid_ = k + 1;
+    return clean;
+  }
+  void Reset() { next_valid_ = 0; }
+
+ private:
+  std::uint64_t next_valid_ = 0;
+};
+
 class Segmenter {
  public:
   static constexpr Expected<Segmenter> Make(const SegmenterConfig& c) {

@@ -254,7 +254,8 @@ class RecipeFrontEnd {
     clock_started_ = false;
     k_ = 0;
     ring_head_ = 0;
-    next_full_ = next_required_ = 0;
+    full_.Reset();
+    required_.Reset();
   }
 
   [[nodiscard]] double RequiredNewest(const RecipeFrontEndSpec& sp) const {
@@ -409,13 +410,9 @@ class RecipeFrontEnd {
     ++counters_.clock_samples;
     const std::uint64_t k = k_;
     const core::Segment seg = segmenter_.Step(values_[sp.segment_key]);
-    // The segment is clock samples [first, k - lag]; a view is valid over it when none of them is
-    // invalid for that view (the current sample counts only with lag 0).
-    const std::uint64_t first = seg ? k + 1 - seg.lag - seg.length : 0;
-    const bool full_clean = next_full_ <= first && (full_ok || seg.lag > 0);
-    const bool required_clean = next_required_ <= first && (required_ok || seg.lag > 0);
-    if (!full_ok) next_full_ = k + 1;
-    if (!required_ok) next_required_ = k + 1;
+    // A view is valid over the segment when none of its samples is invalid for that view.
+    const bool full_clean = full_.Step(k, seg, full_ok);
+    const bool required_clean = required_.Step(k, seg, required_ok);
     if (!seg) return;
     seg_length_ = seg.length;
     seg_lag_ = seg.lag;
@@ -533,8 +530,8 @@ class RecipeFrontEnd {
   double ring_[kChannels][kWindow]{};
   double linear_[2][kWindow]{};
   std::uint32_t ring_head_ = 0;
-  std::uint32_t twiddles_nfft_ = 0;                  // the FFT length whose twiddles fft_[nfft/2, nfft) holds
-  std::uint64_t next_full_ = 0, next_required_ = 0;  // the clock sample after the last invalid one
+  std::uint32_t twiddles_nfft_ = 0;            // the FFT length whose twiddles fft_[nfft/2, nfft) holds
+  core::SegmentValidity full_{}, required_{};  // over every stream, over the required ones
   double features_[kFeatures]{};
   Complex<double> fft_[kNfft]{};
   core::Segmenter segmenter_{};
@@ -553,7 +550,7 @@ constexpr std::size_t RecipeFrontEndBytes(std::size_t streams, std::size_t width
   n += streams * sizeof(RecipeFrontEndStreamCounters) + sizeof(RecipeFrontEndCounters) + 1;  // counters, clock_started_
   n = align8(n) + 16;                                                                        // t0_, k_
   n += 8 * channels + 8 * channels * window + 16 * window + 8;  // values_, ring_, linear_, ring_head_, twiddles_nfft_
-  n = align8(n) + 16 + 8 * features + 16 * nfft;                // next_full_/_required_, features_, fft_
+  n = align8(n) + 16 + 8 * features + 16 * nfft;                // full_, required_, features_, fft_
   n += sizeof(core::Segmenter) + 12;                            // segmenter_, segment_index_, seg_length_, seg_lag_
   return align8(n);
 }

@@ -129,7 +129,7 @@ class WindowStreamer {
   std::vector<std::vector<double>> linear_;
   std::vector<std::span<const double>> window_;  // per channel, into linear_
   std::size_t head_ = 0, k_ = 0;                 // the next sample's place in the ring, and its index
-  std::size_t next_valid_ = 0;                   // the sample after the last invalid one
+  core::SegmentValidity validity_;
   std::size_t skipped_ = 0;
   FeaturePlan::Scratch scratch_;
 };

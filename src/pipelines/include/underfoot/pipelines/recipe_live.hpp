@@ -123,7 +123,7 @@ class RecipeLiveRecognizer {
   std::vector<std::span<const double>> window_;
   std::size_t ring_head_ = 0;
   std::uint64_t segment_index_ = 0;
-  std::uint64_t next_full_ = 0, next_required_ = 0;  // the clock sample after the last invalid one
+  core::SegmentValidity full_, required_;  // over every stream, over the required ones
   RecipeWindowClassifier classifier_;
   LiveCounters counters_;
   std::chrono::steady_clock::time_point push_start_{};
