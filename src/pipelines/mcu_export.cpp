@@ -742,9 +742,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   array(
       "ufe::RecipeBlockInfo", "kBlocks", fe.blocks,
       [](const features::RecipeBlockInfo& b) {
-        return fmt::format("{{static_cast<ufe::RecipeBlockKind>({}), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}}}",
-                           static_cast<int>(b.kind), b.first_channel, b.channels, b.first_stat, b.stats, b.first_band,
-                           b.bands, b.nfft, Bool(b.log), Bool(b.hann), b.first_pair, b.pairs);
+        return fmt::format(
+            "{{static_cast<ufe::RecipeBlockKind>({}), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}}}",
+            static_cast<int>(b.kind), b.first_channel, b.channels, b.first_stat, b.stats, b.first_band, b.bands, b.nfft,
+            Bool(b.log), Bool(b.hann), b.first_pair, b.pairs, b.first_curve, b.curves, b.curve_window, b.curve_points);
       },
       "{}", 2);
   array("std::uint16_t", "kBlockChannels", fe.block_channels, u, "0", 20);
@@ -756,6 +757,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       "ufe::FrequencyBand", "kBands", fe.bands,
       [](const features::FrequencyBand& b) { return fmt::format("{{{}, {}}}", D(b.lo_hz), D(b.hi_hz)); }, "{}", 4);
   array("std::uint16_t", "kPairs", fe.pairs, u, "0", 20);
+  array(
+      "ufe::Descriptor", "kCurves", fe.curves,
+      [](features::Descriptor d) { return fmt::format("static_cast<ufe::Descriptor>({})", static_cast<int>(d)); }, "{}",
+      4);
   h += fmt::format("inline constexpr std::uint32_t kFeatureStreams[kNumFeatures] = {{\n    {}}};\n",
                    List(fe.feature_streams, u, 20));
   const auto& sp = fe.spec;
@@ -768,7 +773,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       "    .derived = {{kDerived, {}}}, .program = {{kProgram, {}}}, .max_stack = {}, .clock_rate_hz = {}, .hold = {}, "
       ".window = {}, .hop = {},{}\n"
       "    .blocks = {{kBlocks, {}}}, .block_channels = {{kBlockChannels, {}}}, .stats = {{kStats, {}}}, .bands = "
-      "{{kBands, {}}}, .pairs = {{kPairs, {}}},\n"
+      "{{kBands, {}}}, .pairs = {{kPairs, {}}}, .curves = {{kCurves, {}}},\n"
       "    .feature_streams = {{kFeatureStreams, kNumFeatures}}, .required_streams = {}, .all_streams = {}, "
       ".clock_jump_s = {}}};\n"
       "using FrontEnd = ufe::RecipeFrontEnd<kNumStreams, kWidth, kNumChannels, kBuffered, kWindow, kNfft, "
@@ -776,7 +781,7 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
       "static_assert(FrontEnd::Check(kFrontEnd).has_value(), \"the front end does not fit its capacities\");\n",
       sp.num_stream_channels, sp.num_channels, fe.derived.size(), fe.program.size(), sp.max_stack, D(sp.clock_rate_hz),
       Bool(sp.hold), sp.window, sp.hop, SegmentsInit(r), fe.blocks.size(), fe.block_channels.size(), fe.stats.size(),
-      fe.bands.size(), fe.pairs.size(), sp.required_streams, sp.all_streams, D(sp.clock_jump_s));
+      fe.bands.size(), fe.pairs.size(), fe.curves.size(), sp.required_streams, sp.all_streams, D(sp.clock_jump_s));
   // The views and their classifiers.
   std::size_t data = 0;
   h += fmt::format(

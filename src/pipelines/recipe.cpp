@@ -501,6 +501,23 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
         if (cs[0] == cs[1]) r.Fail(pa[j], key, "a channel's correlation with itself is always 1");
         b.pairs.emplace_back(cs[0], cs[1]);
       }
+    } else if (t.contains("curves")) {
+      r.CheckKeys(t, path, {"channels", "curves", "window_s", "points"});
+      b.kind = FeatureBlock::Kind::kCurves;
+      b.channels = channels_of(r.Strings(t, "channels", path), *t.get("channels"), path + ".channels");
+      const auto names = r.Strings(t, "curves", path);
+      const auto& ca = *t.get("curves")->as_array();
+      for (std::size_t j = 0; j < names.size(); ++j) {
+        const auto d = features::DescriptorFromName(names[j]);
+        if (!d) {
+          r.Fail(ca[j], fmt::format("{}.curves[{}]", path, j),
+                 fmt::format("unknown curve descriptor \"{}\" (known: rms, mav, var, wl, var_centred)", names[j]));
+        }
+        b.curves.push_back(*d);
+      }
+      const double window_s = r.Number(t, "window_s", path, std::nullopt, 0.0, 1e6, true);
+      b.curve_window = Samples(r, t, "window_s", path, window_s, rec.clock_rate_hz, 2, rec.window_samples);
+      b.curve_points = static_cast<std::size_t>(r.Integer(t, "points", path, std::nullopt, 2, 1024));
     } else if (t.contains("bands_hz")) {
       r.CheckKeys(t, path, {"channels", "bands_hz", "nfft", "log", "window"});
       b.kind = FeatureBlock::Kind::kBands;
@@ -545,7 +562,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     }
     const std::size_t block_features = b.kind == FeatureBlock::Kind::kCorrelations ? b.pairs.size()
                                        : b.kind == FeatureBlock::Kind::kBands ? b.channels.size() * b.bands_hz.size()
-                                                                              : b.channels.size() * b.stats.size();
+                                       : b.kind == FeatureBlock::Kind::kCurves
+                                           ? b.channels.size() * b.curves.size() * b.curve_points
+                                           : b.channels.size() * b.stats.size();
     num_features += block_features;
     r.Bound(b.line, path, num_features, kMaxRecipeFeatures, "features in this and the blocks above");
     rec.features.push_back(std::move(b));

@@ -518,6 +518,12 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
     fmt::format_to(it, "] {} {} {} [", b.nfft, b.log ? 1 : 0, b.hann ? 1 : 0);
     for (const auto& [a, c] : b.pairs) fmt::format_to(it, "{}:{},", a, c);
     fmt::format_to(it, "]\n");
+    // Added only for curve blocks, so that other recipes keep their fingerprint.
+    if (b.kind == FeatureBlock::Kind::kCurves) {
+      fmt::format_to(it, "curves [");
+      for (const auto d : b.curves) fmt::format_to(it, "{},", static_cast<int>(d));
+      fmt::format_to(it, "] {} {}\n", b.curve_window, b.curve_points);
+    }
   }
   return io::Crc32(s);
 }
@@ -822,8 +828,7 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
                  e.data_dir, e.model, e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
   if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
   fmt::format_to(
-      it, "{} dropped over gaps or invalid values: {}{}{}\n\n", e.segments == "windows" ? "windows" : e.segments,
-      e.dropped_invalid,
+      it, "{} dropped over gaps or invalid values: {}{}{}\n\n", e.segments, e.dropped_invalid,
       e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled),
       e.segments == "windows"
           ? std::string()
@@ -832,7 +837,7 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
                 "without their leading margin",
                 e.dropped_across, e.segmenter.warmup, e.segmenter.too_short, e.segmenter.too_long,
                 e.segmenter.truncated));
-  fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", "windows", "features",
+  fmt::format_to(it, "{:<10} {:>5} {:>8} {:>9}  {:<44} {:>9} {:>9} {:>10}\n", "view", "runs", e.segments, "features",
                  "protocol", "accuracy", "smoothed", "leaky runs");
   for (const auto& v : e.views) {
     for (const auto& p : v.protocols) {

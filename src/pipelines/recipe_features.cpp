@@ -60,6 +60,16 @@ FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
           streams_.push_back(recipe.channel_streams[a] | recipe.channel_streams[c]);
         }
         break;
+      case FeatureBlock::Kind::kCurves:
+        for (const std::size_t c : b.channels) {
+          for (const auto d : b.curves) {
+            for (std::size_t i = 0; i < b.curve_points; ++i) {
+              names_.push_back(fmt::format("{}.{}_curve_{}", recipe.channel_names[c], features::DescriptorName(d), i));
+              streams_.push_back(recipe.channel_streams[c]);
+            }
+          }
+        }
+        break;
     }
     bands_.push_back(std::move(bands));
   }
@@ -137,6 +147,20 @@ void FeaturePlan::Compute(std::span<const std::span<const double>> window, std::
         }
         break;
       }
+      case FeatureBlock::Kind::kCurves:
+        for (const std::size_t c : b.channels) {
+          for (const auto d : b.curves) {
+            auto dst = out.subspan(f, b.curve_points);
+            if (window[c].empty()) {
+              std::fill(dst.begin(), dst.end(), kNaN);
+            } else {
+              const auto res = features::DescriptorCurve<double>(window[c], d, b.curve_window, dst);
+              if (!res) fail(f, res.error());
+            }
+            f += b.curve_points;
+          }
+        }
+        break;
       case FeatureBlock::Kind::kCorrelations:
         for (const auto& [a, c] : b.pairs) {
           if (window[a].empty() || window[c].empty()) {

@@ -94,6 +94,11 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
       o.pairs.push_back(U16(c, "channel"));
     }
     info.pairs = U16(b.pairs.size(), "pairs");
+    info.first_curve = U16(o.curves.size(), "curves");
+    o.curves.insert(o.curves.end(), b.curves.begin(), b.curves.end());
+    info.curves = U16(b.curves.size(), "curves");
+    info.curve_window = static_cast<std::uint32_t>(b.curve_window);
+    info.curve_points = static_cast<std::uint32_t>(b.curve_points);
     info.log = b.log;
     info.hann = b.hann;
     switch (b.kind) {
@@ -108,6 +113,9 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
         break;
       case FeatureBlock::Kind::kCorrelations:
         info.kind = features::RecipeBlockKind::kCorrelations;
+        break;
+      case FeatureBlock::Kind::kCurves:
+        info.kind = features::RecipeBlockKind::kCurves;
         break;
     }
     o.max_stats = std::max({o.max_stats, b.stats.size(), b.bands_hz.size()});
@@ -141,6 +149,7 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
   s.stats = o.stats;
   s.bands = o.bands;
   s.pairs = o.pairs;
+  s.curves = o.curves;
   s.feature_streams = o.feature_streams;
   s.required_streams = r.RequiredStreams();
   s.all_streams = r.AllStreams();

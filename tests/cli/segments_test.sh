@@ -42,7 +42,13 @@ folds = 2
 partition_s = 40.0
 TOML
 }
-segments_recipe '[segments]
+# Strides with the foot-force method's descriptor curves inside each stride (N = 38 samples, d = 20).
+segments_recipe '[[features]]
+channels = ["left", "right"]
+curves = ["rms", "mav", "var", "wl"]
+window_s = 1.9
+points = 20
+[segments]
 type = "strides"
 channel = "left"
 on = 150

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
+#include <span>
+#include <vector>
 
 namespace underfoot::features {
 namespace {
@@ -63,6 +67,33 @@ TEST(FootForceDescriptors, EightBitQuantisationOfFullScale) {
   EXPECT_EQ(QuantiseDescriptor8(37851.0 / 255.0 * 10.0, Descriptor::kWaveformLength, 38, 1023), 10);
   // VAR full scale 1023^2 * N / (N - 1).
   EXPECT_DOUBLE_EQ(DescriptorFullScale(Descriptor::kVar, 4, 1023), 1023.0 * 1023.0 * 4.0 / 3.0);
+}
+
+// A segment's descriptor curve (a recipe's curves block), by hand: the N-sample window ends at each
+// curve index and stays inside the segment; the curve is sampled at t_i = i (L - 1) / (d - 1).
+TEST(FootForceDescriptors, DescriptorCurveOfASegmentByHand) {
+  const std::vector<double> x = {1, 2, 3, 4, 5};
+  std::array<double, 3> out{};
+  // t = 0, 2, 4: the curve's own values c0, c2 and (lo = 3, frac = 1) c4.
+  ASSERT_TRUE(DescriptorCurve<double>(x, Descriptor::kRms, 2, out));
+  EXPECT_DOUBLE_EQ(out[0], 1.0);
+  EXPECT_DOUBLE_EQ(out[1], std::sqrt((4.0 + 9.0) / 2.0));
+  EXPECT_DOUBLE_EQ(out[2], std::sqrt((16.0 + 25.0) / 2.0));
+  ASSERT_TRUE(DescriptorCurve<double>(x, Descriptor::kWaveformLength, 2, out));
+  EXPECT_EQ(out, (std::array<double, 3>{0.0, 1.0, 1.0}));
+  ASSERT_TRUE(DescriptorCurve<double>(x, Descriptor::kVar, 2, out));  // sum x^2 / (N - 1), 0 for one sample
+  EXPECT_EQ(out, (std::array<double, 3>{0.0, 13.0, 41.0}));
+  // t = 0, 1.5, 3 with N = 3: MAV curve 0, 1, 4/3, 8/3; the middle point halfway between c1 and c2.
+  const std::vector<double> y = {0, -2, 2, 4};
+  ASSERT_TRUE(DescriptorCurve<double>(y, Descriptor::kMav, 3, out));
+  EXPECT_DOUBLE_EQ(out[0], 0.0);
+  EXPECT_DOUBLE_EQ(out[1], (1.0 + 4.0 / 3.0) / 2.0);
+  EXPECT_DOUBLE_EQ(out[2], 8.0 / 3.0);
+  // Refused: a one-sample segment, one point, a non-finite value.
+  EXPECT_FALSE(DescriptorCurve<double>(std::vector<double>{1.0}, Descriptor::kRms, 2, out));
+  EXPECT_FALSE(DescriptorCurve<double>(x, Descriptor::kRms, 2, std::span<double>(out.data(), 1)));
+  const std::vector<double> bad = {1, std::numeric_limits<double>::infinity(), 2};
+  EXPECT_FALSE(DescriptorCurve<double>(bad, Descriptor::kRms, 2, out));
 }
 
 }  // namespace

@@ -354,6 +354,10 @@ TEST_F(RecipeRuntime, StridesAndContactsAreTheSameInBatchLiveAndTheFrontEnd) {
     text.replace(text.find(windows), windows.size(), table);
     text.replace(text.find("partition_s = 4.0"), 17, "partition_s = 10.0");
     text.replace(text.find("nfft = 32"), 9, "nfft = 256");  // at least the longest segment
+    // The descriptor curves inside each segment (the foot-force features) in every path too.
+    text.replace(text.find("[model]"), 7,
+                 "[[features]]\nchannels = [\"c\", \"ax\"]\ncurves = [\"rms\", \"wl\", \"var\"]\nwindow_s = 0.5\n"
+                 "points = 5\n[model]");
     const RecipeModel model = TrainRecipeModel(text, "rt.toml", dir_, {});
     Write("new/x/w_01.csv", Wheel(1, 5, 30));
     Write("new/x/i_01.csv", Imu(1, 2.0, 26.0, 10.0, 13.0));

@@ -209,6 +209,25 @@ TEST(Recipe, SegmentsAreWindowsStridesOrContacts) {
   // The partition must hold the longest segment.
   EXPECT_NE(ErrorOf(Replace(with(contacts), "partition_s = 2.0", "partition_s = 0.5")).find("evaluation.partition_s"),
             std::string::npos);
+  // Descriptor curves inside each segment: channels x descriptors x points features.
+  const std::string curves =
+      "[[features]]\nchannels = [\"c\", \"p\"]\ncurves = [\"rms\", \"wl\"]\nwindow_s = 0.3\npoints = 4\n";
+  const Recipe k = ParseRecipe(Replace(with(contacts), "[model]", curves + "[model]"), "r.toml");
+  ASSERT_EQ(k.features.back().kind, FeatureBlock::Kind::kCurves);
+  EXPECT_EQ(k.features.back().curve_window, 3U);
+  EXPECT_EQ(k.features.back().curve_points, 4U);
+  EXPECT_EQ(k.features.back().curves,
+            (std::vector<features::Descriptor>{features::Descriptor::kRms, features::Descriptor::kWaveformLength}));
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "[model]", Replace(curves, "\"wl\"", "\"wave\"") + "[model]"))
+                .find("curves[1]: unknown curve descriptor \"wave\" (known: rms, mav, var, wl, var_centred)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "[model]", Replace(curves, "window_s = 0.3", "window_s = 2.0") + "[model]"))
+                .find(".window_s: 2 s is 20 clock samples at 10 Hz; at most 10 are allowed"),
+            std::string::npos)
+      << ErrorOf(Replace(with(contacts), "[model]", Replace(curves, "window_s = 0.3", "window_s = 2.0") + "[model]"));
+  EXPECT_NE(ErrorOf(Replace(with(contacts), "[model]", Replace(curves, "points = 4", "points = 1") + "[model]"))
+                .find(".points: 1 is out of range [2, 1024]"),
+            std::string::npos);
   // Fixed windows still need [windows].
   EXPECT_NE(ErrorOf(with("[segments]\ntype = \"windows\"\n")).find("windows"), std::string::npos);
 }

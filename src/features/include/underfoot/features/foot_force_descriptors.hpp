@@ -14,9 +14,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <type_traits>
 
+#include "underfoot/core/expected.hpp"
 #include "underfoot/core/sliding_window_stats.hpp"
 
 namespace underfoot::features {
@@ -77,6 +79,59 @@ auto ComputeDescriptor(const WindowSumsLike& s, Descriptor d) -> decltype(s.SumS
     }
   }
   return T{0};
+}
+
+namespace detail {
+/// The sums of one window in T, summed in order, with the accessors ComputeDescriptor reads.
+template <class T>
+struct PlainWindowSums {
+  T sum{}, sum_sq{}, sum_abs{}, sum_abs_diff{};
+  std::size_t count = 0;
+  [[nodiscard]] T Sum() const { return sum; }
+  [[nodiscard]] T SumSquares() const { return sum_sq; }
+  [[nodiscard]] T SumAbs() const { return sum_abs; }
+  [[nodiscard]] T SumAbsDiff() const { return sum_abs_diff; }
+  [[nodiscard]] T InverseCount() const { return count == 0 ? T{0} : T{1} / static_cast<T>(count); }
+  [[nodiscard]] T InverseCountMinusOne() const { return count >= 2 ? T{1} / (static_cast<T>(count) - T{1}) : T{0}; }
+};
+}  // namespace detail
+
+/// A segment's descriptor curve at `out.size()` points (a recipe's `curves` block, docs/recipes.md):
+/// the curve of descriptor `d` over an N-sample sliding window (Table 1 of the foot-force method),
+/// c_j = d(x[max(j - N + 1, 0) .. j]) for j = 0..L-1, sampled at t_i = i (L - 1) / (d - 1) by linear
+/// interpolation between c_lo and c_lo+1, lo = min(floor(t_i), L - 2), exactly as
+/// StrideFeatureExtractor::Resample samples a stride's curve ("the descriptor curve sampled at
+/// d = 20 points"). Unlike the foot-force extractor, whose window at a stride's first samples
+/// reaches back into the previous stride, the window stays inside the segment (fewer than N samples
+/// at its start). Only the curve values the interpolation reads are computed: O(points x N), no
+/// scratch. Needs x.size() >= 2, N >= 1 and out.size() >= 2; a non-finite value is an error.
+template <class T>
+core::Expected<bool> DescriptorCurve(std::span<const T> x, Descriptor d, std::size_t window, std::span<T> out) {
+  const std::size_t length = x.size(), points = out.size();
+  if (length < 2) return core::Error{"a descriptor curve needs a segment of at least 2 samples"};
+  if (window < 1 || points < 2) return core::Error{"a descriptor curve needs window >= 1 and points >= 2"};
+  const auto curve = [&](std::size_t j) {
+    const std::size_t first = j + 1 >= window ? j + 1 - window : 0;
+    detail::PlainWindowSums<T> s;
+    for (std::size_t k = first; k <= j; ++k) {
+      s.sum += x[k];
+      s.sum_sq += x[k] * x[k];
+      s.sum_abs += std::fabs(x[k]);
+      if (k != first) s.sum_abs_diff += std::fabs(x[k] - x[k - 1]);
+    }
+    s.count = j - first + 1;
+    return ComputeDescriptor(s, d);
+  };
+  for (std::size_t i = 0; i < points; ++i) {
+    const T t = static_cast<T>(i) * static_cast<T>(length - 1) / static_cast<T>(points - 1);
+    auto lo = static_cast<std::size_t>(t);
+    if (lo >= length - 1) lo = length - 2;
+    const T frac = t - static_cast<T>(lo);
+    const T a = curve(lo), b = curve(lo + 1);
+    out[i] = a + frac * (b - a);
+    if (!std::isfinite(out[i])) return core::Error{"a descriptor curve value is not finite"};
+  }
+  return true;
 }
 
 /// Full scale of a descriptor for inputs in [0, adc_max] and window length N: the largest value it

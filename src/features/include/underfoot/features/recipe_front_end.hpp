@@ -19,6 +19,7 @@
 
 #include "underfoot/core/expected.hpp"
 #include "underfoot/core/segmenter.hpp"
+#include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 
 namespace underfoot::features {
@@ -45,7 +46,7 @@ struct RecipeDerivedInfo {
   std::uint32_t streams = 0;  ///< the streams it needs (bit set)
 };
 
-enum class RecipeBlockKind : std::uint8_t { kStats, kBands, kCorrelations };
+enum class RecipeBlockKind : std::uint8_t { kStats, kBands, kCorrelations, kCurves };
 
 struct RecipeBlockInfo {
   RecipeBlockKind kind = RecipeBlockKind::kStats;
@@ -54,7 +55,9 @@ struct RecipeBlockInfo {
   std::uint16_t first_band = 0, bands = 0;        ///< into ::bands
   std::uint32_t nfft = 0;                         ///< bands: the FFT length; stats: 0 (the smallest for the window)
   bool log = false, hann = false;
-  std::uint16_t first_pair = 0, pairs = 0;  ///< into ::pairs (two channel indices each)
+  std::uint16_t first_pair = 0, pairs = 0;    ///< into ::pairs (two channel indices each)
+  std::uint16_t first_curve = 0, curves = 0;  ///< into ::curves (descriptor curves)
+  std::uint32_t curve_window = 0, curve_points = 0;
 };
 
 /// A recipe model's front end as plain data (constexpr in an exported header).
@@ -84,6 +87,7 @@ struct RecipeFrontEndSpec {
   std::span<const WindowStat> stats;
   std::span<const FrequencyBand> bands;
   std::span<const std::uint16_t> pairs;
+  std::span<const Descriptor> curves;
   std::span<const std::uint32_t> feature_streams;  ///< per feature: the streams it needs
   std::uint32_t required_streams = 0, all_streams = 0;
   double clock_jump_s = 10.0;
@@ -502,6 +506,20 @@ class RecipeFrontEnd {
           }
           break;
         }
+        case RecipeBlockKind::kCurves:
+          for (std::size_t i = 0; i < b.channels; ++i) {
+            const std::size_t c = sp.block_channels[b.first_channel + i];
+            for (std::size_t j = 0; j < b.curves; ++j) {
+              const std::span<double> dst(features_ + f, b.curve_points);
+              if (!usable(c)) {
+                for (double& v : dst) v = kNaN;
+              } else if (!DescriptorCurve<double>(channel(c), sp.curves[b.first_curve + j], b.curve_window, dst)) {
+                return false;
+              }
+              f += b.curve_points;
+            }
+          }
+          break;
         case RecipeBlockKind::kCorrelations:
           for (std::size_t i = 0; i < b.pairs; ++i) {
             const std::size_t a = sp.pairs[2 * (b.first_pair + i)], c = sp.pairs[2 * (b.first_pair + i) + 1];

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "underfoot/core/segmenter.hpp"
+#include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/expression.hpp"
@@ -80,7 +81,7 @@ struct DerivedSpec {
 };
 
 struct FeatureBlock {
-  enum class Kind { kStats, kBands, kCorrelations };
+  enum class Kind { kStats, kBands, kCorrelations, kCurves };
   Kind kind = Kind::kStats;
   std::vector<std::size_t> channels;  ///< channel indices (stats, bands)
   std::vector<features::WindowStat> stats;
@@ -89,6 +90,10 @@ struct FeatureBlock {
   bool log = false;
   bool hann = false;
   std::vector<std::pair<std::size_t, std::size_t>> pairs;  ///< correlations
+  /// Curves: each channel's descriptor curves over a `curve_window`-sample sliding window, sampled
+  /// at `curve_points` points (features::DescriptorCurve).
+  std::vector<features::Descriptor> curves;
+  std::size_t curve_window = 0, curve_points = 0;
   int line = 0;
 };
 

@@ -20,6 +20,7 @@ struct OwnedRecipeFrontEndSpec {
   std::vector<features::WindowStat> stats;
   std::vector<features::FrequencyBand> bands;
   std::vector<std::uint16_t> pairs;
+  std::vector<features::Descriptor> curves;
   std::vector<std::uint32_t> feature_streams;
   features::RecipeFrontEndSpec spec;  ///< points into the vectors above (do not copy this struct)
   OwnedRecipeFrontEndSpec() = default;
