@@ -3,7 +3,7 @@
 
     /usr/bin/python3 fuzz/make_seeds.py [--underfoot build/dev/underfoot]
         [--classifier-seeds build/fuzz/fuzz/fuzz_make_classifier_seeds] [--impact-pad-model FILE]
-        [--targets fuzz_recipe_lines,fuzz_recipe_model]   (only the seeds of these two)
+        [--targets fuzz_recipe,fuzz_recipe_lines,fuzz_recipe_model]   (only the seeds of these)
 
 Every seed file this script writes is named seed-*; regression seeds (crash-*, regression-*) that
 were added by hand are never touched. Seeds are small (each < 64 KiB): recordings are cut to a few
@@ -103,8 +103,13 @@ def recipe_seeds():
     recipes = {p.stem: p.read_text() for p in sorted((ROOT / "recipes").glob("*.toml"))}
     for name, text in recipes.items():
         write_seed(t, f"{name}.toml", text)
-    hapmat = recipes["hapmat"]
-    boreal = recipes["borealtc"]
+    # The variations are of the recipes' bodies: a sealed recipe whose body changed stops at the seal
+    # check, so the seal line and the `sealed` key go (the shipped recipes above keep theirs).
+    def unsealed(text):
+        return "".join(l for l in text.splitlines(keepends=True)
+                       if not l.startswith(("# underfoot-checksum:", "sealed =")))
+    hapmat = unsealed(recipes["hapmat"])
+    boreal = unsealed(recipes["borealtc"])
     # Variations: other model types, smoothing, label sources, clock methods, fixed rates.
     models = {
         "knn": 'type = "knn"\nk = 5\nstandardize = false\n',
@@ -126,6 +131,18 @@ def recipe_seeds():
     write_seed(t, "borealtc-column-skip.toml",
                boreal.replace('label = "folder"', 'label = "column"\nlabel_column = "terrain"')
                .replace('missing_streams = "fallback"', 'missing_streams = "skip"\nprotocols = ["b", "a"]'))
+    # Strides and contacts ([segments]) on the derived magnitude, with descriptor curves.
+    windows = "[windows]\nlength_s = 1.0\nhop_s = 0.25\n"
+    assert windows in hapmat
+    curves = '[[features]]\nchannels = ["accel", "accel_z"]\ncurves = ["rms", "mav", "var", "wl", "var_centred"]\n' \
+             'window_s = 0.2\npoints = 8\n'
+    nfft = hapmat.replace("nfft = 128", "nfft = 512")
+    write_seed(t, "hapmat-strides.toml", nfft.replace(windows, '[segments]\ntype = "strides"\nchannel = "accel"\n'
+                                                      'on = 0.5\noff = 0.2\nmin_s = 0.3\nmax_s = 3.0\nwarmup = 1\n'
+                                                      'steady_tolerance = 0.5\n' + curves))
+    write_seed(t, "hapmat-contacts.toml", nfft.replace(windows, '[segments]\ntype = "contacts"\nchannel = "accel"\n'
+                                                       'on = 0.5\noff = 0.2\nmin_s = 0.05\nmax_s = 2.0\n'
+                                                       'margin_s = 0.25\n' + curves))
     # Refused recipes (each stops at a different check).
     write_seed(t, "bad-unknown-key.toml", hapmat.replace("[windows]", "[windows]\nstride_s = 0.5"))
     write_seed(t, "bad-window.toml", hapmat.replace("length_s = 1.0", "length_s = 1.005"))
@@ -147,9 +164,12 @@ def recipe_dictionary():
                 keys.add(m.group(1))
     keys |= {"type", "k", "standardize", "C", "gamma", "hidden", "dropout", "learning_rate", "alpha", "batch_size",
              "epochs", "max_iter", "max_bins", "num_rounds", "eta", "subsample", "colsample", "min_child_weight",
-             "lambda", "nthread", "tree_method", "var_smoothing", "window", "protocols", "label_column"}
+             "lambda", "nthread", "tree_method", "var_smoothing", "window", "protocols", "label_column", "[segments]",
+             "channel", "on", "off", "min_s", "max_s", "warmup", "steady_tolerance", "margin_s", "curves", "window_s",
+             "points"}
     words = {'"measure"', '"linear"', '"hold"', '"hann"', '"none"', '"ema"', '"hmm"', '"fallback"', '"skip"', '"folder"',
-             '"file_name"', '"column"', '"{run}"', '"{class}"', '"a"', '"b"', "true", "false", "sqrt(", "abs(", "min(",
+             '"file_name"', '"column"', '"{run}"', '"{class}"', '"a"', '"b"', '"windows"', '"strides"', '"contacts"',
+             '"rms"', '"mav"', '"var"', '"wl"', '"var_centred"', "true", "false", "sqrt(", "abs(", "min(",
              "max(", "1e308", "-0.0", "nan", "inf"}
     return sorted(keys) + sorted(words)
 
@@ -463,6 +483,9 @@ def main():
     u = args.underfoot
     wanted = set(args.targets.split(","))
     if wanted != {"all"}:
+        if "fuzz_recipe" in wanted:
+            recipe_seeds()
+            write_dictionary("fuzz_recipe", recipe_dictionary())
         if "fuzz_recipe_lines" in wanted:
             recipe_lines_seeds()
             write_dictionary("fuzz_recipe_lines", recipe_lines_dictionary())
@@ -471,9 +494,9 @@ def main():
                 keys = recipe_model_seeds(u, pathlib.Path(tmp))
             write_dictionary("fuzz_recipe_model", [f'"{k}"' for k in keys] + ["UNDERFOOT-MODEL 1 recipe_model ", "null",
                                                                                "true", "false", "1e308", "-1", "[]", "{}"])
-        unknown = wanted - {"fuzz_recipe_lines", "fuzz_recipe_model"}
+        unknown = wanted - {"fuzz_recipe", "fuzz_recipe_lines", "fuzz_recipe_model"}
         if unknown:
-            ap.error(f"--targets: only the recipe runtime targets can be chosen alone, not {', '.join(sorted(unknown))}")
+            ap.error(f"--targets: only the recipe targets can be chosen alone, not {', '.join(sorted(unknown))}")
         return
     sample_frames_seeds()
     write_dictionary("fuzz_sample_frames", [b"\xa5\x5a\x01", b"\xa5\x5a", b"\xa5", b"\r\n", b"\xff\xff\xff\xff"])
