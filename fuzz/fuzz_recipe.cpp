@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "fuzz_check.hpp"
+#include "underfoot/core/segmenter.hpp"
 #include "underfoot/pipelines/expression.hpp"
 #include "underfoot/pipelines/recipe.hpp"
 
@@ -102,9 +103,23 @@ void OneRecipe(const std::string& text) {
     for (const std::size_t c : f.channels) UNDERFOOT_FUZZ_CHECK(c < nc);
     for (const auto& [a, b] : f.pairs) UNDERFOOT_FUZZ_CHECK(a < nc && b < nc);
     for (const auto& [lo, hi] : f.bands_hz) UNDERFOOT_FUZZ_CHECK(std::isfinite(lo) && std::isfinite(hi) && lo < hi);
+    if (f.kind == underfoot::pipelines::FeatureBlock::Kind::kCurves) {
+      UNDERFOOT_FUZZ_CHECK(!f.curves.empty() && f.curve_window >= 2 && f.curve_window <= r.window_samples &&
+                           f.curve_points >= 2);
+    }
   }
   UNDERFOOT_FUZZ_CHECK(std::isfinite(r.clock_rate_hz) && r.clock_rate_hz > 0.0);
-  UNDERFOOT_FUZZ_CHECK(r.window_samples >= 2 && r.hop_samples >= 1);
+  // Fixed windows have a hop; strides and contacts (hop 0) a key channel and a segmenter that checks.
+  UNDERFOOT_FUZZ_CHECK(r.window_samples >= 2);
+  if (r.segments.windows()) {
+    UNDERFOOT_FUZZ_CHECK(r.hop_samples >= 1 && r.segments.config.windows.length == r.window_samples &&
+                         r.segments.config.windows.hop == r.hop_samples);
+  } else {
+    UNDERFOOT_FUZZ_CHECK(r.hop_samples == 0 && r.segments.key < nc);
+    const auto segmenter = underfoot::core::Segmenter::Make(r.segments.config);
+    UNDERFOOT_FUZZ_CHECK(segmenter.has_value() && segmenter->max_length() <= r.window_samples &&
+                         segmenter->max_length() >= 2);
+  }
 }
 
 }  // namespace

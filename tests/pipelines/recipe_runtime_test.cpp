@@ -373,6 +373,20 @@ TEST_F(RecipeRuntime, StridesAndContactsAreTheSameInBatchLiveAndTheFrontEnd) {
     EXPECT_GT(required, 0U);  // the IMU's hole and its late start and early end switch views
     ExpectSameWindows(batch.windows, Replay(model, run), kind);
     ExpectSameFeatures(batch.windows, FrontEndWindows(model, run), "heap-free front end: " + kind);
+    // A spec whose curve block points past its descriptors, or asks for one point, is refused.
+    OwnedRecipeFrontEndSpec spec;
+    MakeRecipeFrontEndSpec(model, RecipeLiveConfig{}, spec);
+    ASSERT_EQ(spec.blocks.back().kind, features::RecipeBlockKind::kCurves);
+    std::vector<features::RecipeBlockInfo> blocks = spec.blocks;
+    features::RecipeFrontEndSpec bad = spec.spec;
+    bad.blocks = blocks;
+    blocks.back().curves = 4;  // 3 are there
+    EXPECT_FALSE(TestFrontEnd::Check(bad).has_value());
+    blocks.back().curves = 3;
+    blocks.back().curve_points = 1;
+    EXPECT_FALSE(TestFrontEnd::Check(bad).has_value());
+    blocks.back().curve_points = 5;
+    EXPECT_TRUE(TestFrontEnd::Check(bad).has_value());
   }
 }
 

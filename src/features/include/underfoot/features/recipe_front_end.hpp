@@ -155,6 +155,9 @@ class RecipeFrontEnd {
       if (b.stats > kStats || b.bands > kStats)
         return core::Error{"recipe front end: a block has more stats or bands than kStats"};
       if (b.nfft > kNfft) return core::Error{"recipe front end: an FFT is longer than kNfft"};
+      if (b.kind == RecipeBlockKind::kCurves &&
+          (std::size_t{b.first_curve} + b.curves > s.curves.size() || b.curve_window < 1 || b.curve_points < 2))
+        return core::Error{"recipe front end: a curve block's descriptors, window or points are out of range"};
     }
     if (ResolveNfft(0, s.window) > kNfft) return core::Error{"recipe front end: the window's FFT is longer than kNfft"};
     if (!(s.clock_rate_hz > 0.0)) return core::Error{"recipe front end: the clock rate must be > 0"};
