@@ -820,7 +820,7 @@ def main():
                     help=f"{QUICK_TREES} trees, {QUICK_REPETITIONS} repetition (as the CLI's --quick)")
     ap.add_argument("--out", default="bench/results/borealtc.json")
     ap.add_argument("--work-dir", help="where the CLI writes result.json and windows.csv "
-                    "(default: a new temporary directory)")
+                    "(default: a temporary directory, removed at the end)")
     ap.add_argument("--no-cli", action="store_true",
                     help="numpy side only, with its own seeded folds (no comparison)")
     ap.add_argument("--windows", help="use this exported CSV instead of running the CLI "
@@ -837,7 +837,9 @@ def main():
         trees = args.trees
     reps = QUICK_REPETITIONS if args.quick else recipe.repetitions
     threads = 2  # RandomForestClassifier(n_jobs=2), the recipe's default thread count
-    work = pathlib.Path(args.work_dir or tempfile.mkdtemp(prefix="borealtc_"))
+    # Without --work-dir the CLI's files go to a directory removed when the bench ends.
+    scratch = None if args.work_dir else tempfile.TemporaryDirectory(prefix="borealtc_")
+    work = pathlib.Path(args.work_dir or scratch.name)
     work.mkdir(parents=True, exist_ok=True)
 
     cli, exported, cli_wall = None, None, None

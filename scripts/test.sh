@@ -14,6 +14,11 @@ jobs=$(nproc)
 # ccache (in the presets) keys on paths relative to the checkout, so a fresh clone elsewhere on the
 # same machine reuses the objects of an earlier build.
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
+# Every test, benchmark and fuzzer writes its scratch files under one fresh TMPDIR; at the end it
+# must be empty (a suite that leaves files behind fills the disk of the machine that runs it).
+scratch=$(mktemp -d /tmp/underfoot-test.XXXXXX)
+export TMPDIR="$scratch"
+trap 'rm -rf "$scratch"' EXIT  # also when a step fails
 
 echo "== dev build + tests =="
 cmake --preset dev >/dev/null
@@ -64,3 +69,11 @@ echo "== stream soak: 10^8 samples =="
 /usr/bin/python3 bench/stream_soak.py --build-dir build/release --out build/release/stream_soak.json
 echo "== fuzzing: each target 60 s (docs/fuzzing.md) =="
 bash scripts/fuzz.sh 60
+echo "== nothing left behind in TMPDIR =="
+if [[ -n "$(ls -A "$scratch")" ]]; then
+  echo "the suite left files in $scratch (each test must remove its scratch files):" >&2
+  ls -A "$scratch" | head -20 >&2
+  exit 1
+fi
+rmdir "$scratch"
+echo "TMPDIR empty"

@@ -155,7 +155,9 @@ class Browser:
         try:
             self.proc = subprocess.Popen(
                 cmd, stdin=subprocess.DEVNULL, stdout=self.log,
-                stderr=subprocess.STDOUT, start_new_session=True)
+                stderr=subprocess.STDOUT, start_new_session=True,
+                # Chromium's own scratch files go under root, removed with it.
+                env=dict(os.environ, TMPDIR=self.root))
         except OSError as exc:
             self.close()
             raise SetupError("cannot start %s: %s" % (self.executable, exc))

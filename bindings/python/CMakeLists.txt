@@ -44,9 +44,9 @@ if(BUILD_TESTING)
   # the other heavy tests, on the release build.
   set(env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;UNDERFOOT_CLI=$<TARGET_FILE:underfoot>;UNDERFOOT_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   add_test(NAME python.pytest
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -m "not heavy" ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp -m "not heavy" ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest PROPERTIES ENVIRONMENT "${env}" TIMEOUT 1800)
   add_test(NAME python.pytest_heavy
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -m heavy ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp-heavy -m heavy ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest_heavy PROPERTIES ENVIRONMENT "${env}" TIMEOUT 2400 LABELS heavy)
 endif()

@@ -17,6 +17,7 @@
 #include <string>
 #include <thread>
 
+#include "support/scratch_dir.hpp"
 #include "underfoot/io/foot_force_csv.hpp"
 #include "underfoot/io/impact_pad_csv.hpp"
 #include "underfoot/io/model_file.hpp"
@@ -28,11 +29,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path Dir() {
-  const auto dir = fs::temp_directory_path() / ("uf_input_file_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path Dir() { return test_support::ScratchDir("uf_input_file"); }
 
 fs::path Write(const std::string& name, const std::string& text) {
   const auto p = Dir() / name;

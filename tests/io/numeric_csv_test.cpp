@@ -10,13 +10,13 @@
 #include <fstream>
 #include <string>
 
+#include "support/scratch_dir.hpp"
+
 namespace underfoot::io {
 namespace {
 
 std::filesystem::path Write(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / ("uf_numeric_csv_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto p = dir / name;
+  const auto p = test_support::ScratchDir("uf_numeric_csv") / name;
   std::ofstream(p, std::ios::binary) << text;
   return p;
 }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/scratch_dir.hpp"
 #include "underfoot/features/impact_pad_features.hpp"
 #include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
@@ -30,11 +31,7 @@ namespace fs = std::filesystem;
 using features::Descriptor;
 using nlohmann::json;
 
-fs::path Temp(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("underfoot_model_validation_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
+fs::path Temp(const std::string& name) { return test_support::ScratchDir("underfoot_model_validation") / name; }
 
 // The default simulated walk, short: a few strides per surface and trial.
 const io::FootForceRecording& ShortWalk() {

@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 
+#include "support/scratch_dir.hpp"
 #include "underfoot/pipelines/skin_vibration_common.hpp"
 
 namespace underfoot::pipelines {
@@ -81,7 +82,7 @@ TEST(SkinVibration, GripForceFeaturesOnAConstructedRecord) {
 
 // Five constructed "materials": sinusoids of different frequencies plus noise, 100 Hz, 30 s.
 std::filesystem::path WriteHapMatLike(const std::string& tag, const std::string& damage = "") {
-  const auto dir = std::filesystem::temp_directory_path() / ("uf_hapmat_" + tag + std::to_string(::getpid()));
+  const auto dir = test_support::ScratchDir("uf_hapmat") / tag;
   std::filesystem::create_directories(dir);
   const char* names[] = {"Fabric", "Leather", "Metal", "Paper", "Wood"};
   for (int m = 0; m < 5; ++m) {

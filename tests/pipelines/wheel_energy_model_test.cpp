@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "support/scratch_dir.hpp"
 #include "underfoot/io/model_file.hpp"
 
 namespace underfoot::pipelines {
@@ -24,14 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path ScratchDir() {
-  static const fs::path dir = [] {
-    const auto d = fs::path(::testing::TempDir()) / ("wheel_energy_model_test_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
+fs::path ScratchDir() { return test_support::ScratchDir("wheel_energy_model_test"); }
 
 // A leg as SimulateSweepLegs makes it (frames from settle_s on), for any list of runs.
 EnergyLeg LegOf(const sim::OmniWheelRun& run, int surface, double direction, const WheelEnergyDataOptions& o) {
