@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "underfoot/features/recipe_front_end.hpp"
@@ -333,6 +334,65 @@ TEST_F(RecipeRuntime, LiveEqualsBatchBitForBitWithALateGappyOptionalStream) {
   EXPECT_EQ(b2.view_windows[0], 0U);
   ExpectSameWindows(b2.windows, Replay(model, wheel_only), "wheel only");
   ExpectSameFeatures(b2.windows, FrontEndWindows(model, wheel_only), "heap-free front end: wheel only");
+}
+
+// The heap-free front end's Check is the one guard of an exported spec: every index into its
+// tables, every channel a block or a derived program reads, and every program's stack are bounded.
+// Each corruption below, alone, is refused; the spec as exported passes.
+TEST_F(RecipeRuntime, TheFrontEndRefusesASpecThatPointsOutsideItself) {
+  WriteDataset();
+  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
+  OwnedRecipeFrontEndSpec owned;
+  MakeRecipeFrontEndSpec(model, RecipeLiveConfig{}, owned);
+  ASSERT_TRUE(TestFrontEnd::Check(owned.spec).has_value());
+  ASSERT_EQ(owned.derived.size(), 2U);
+  ASSERT_EQ(owned.blocks.size(), 4U);  // stats, stats, bands, correlations
+  struct Copy {
+    std::vector<features::RecipeStreamInfo> streams;
+    std::vector<features::RecipeDerivedInfo> derived;
+    std::vector<features::RecipeInstr> program;
+    std::vector<features::RecipeBlockInfo> blocks;
+    std::vector<std::uint16_t> block_channels, pairs;
+    std::vector<std::uint32_t> feature_streams;
+  };
+  const auto refused = [&](const std::string& what, const std::function<void(Copy&)>& damage) {
+    Copy c{owned.streams,        owned.derived, owned.program,        owned.blocks,
+           owned.block_channels, owned.pairs,   owned.feature_streams};
+    damage(c);
+    features::RecipeFrontEndSpec s = owned.spec;
+    s.streams = c.streams;
+    s.derived = c.derived;
+    s.program = c.program;
+    s.blocks = c.blocks;
+    s.block_channels = c.block_channels;
+    s.pairs = c.pairs;
+    s.feature_streams = c.feature_streams;
+    const auto r = TestFrontEnd::Check(s);
+    EXPECT_FALSE(r.has_value()) << what;
+    if (!r) {
+      EXPECT_EQ(std::string(r.error().message).rfind("recipe front end: ", 0), 0U) << r.error().message;
+    }
+  };
+  refused("stream channels out of order", [](Copy& c) { c.streams[1].first_channel = 0; });
+  refused("a block channel past the list", [](Copy& c) { c.blocks[2].channels += 1; });
+  refused("a block reads no channel", [&](Copy& c) { c.block_channels[0] = owned.spec.num_channels; });
+  refused("stats past the list", [](Copy& c) { c.blocks[1].first_stat = 60000; });
+  refused("bands past the list", [](Copy& c) { c.blocks[2].bands = 3; });
+  refused("a pair past the list", [](Copy& c) { c.blocks[3].first_pair = 1; });
+  refused("a pair reads no channel", [&](Copy& c) { c.pairs[1] = owned.spec.num_channels; });
+  refused("fewer features than the blocks make", [](Copy& c) { c.feature_streams.pop_back(); });
+  refused("a program past the code", [](Copy& c) { c.derived[1].instrs += 1; });
+  refused("a program reads itself", [&](Copy& c) {
+    for (auto& in : c.program) {
+      if (in.op == features::RecipeOp::kChannel) in.channel = owned.spec.num_stream_channels;  // p, the first derived
+    }
+  });
+  refused("a program pops an empty stack",
+          [](Copy& c) { c.program[c.derived[0].first_instr].op = features::RecipeOp::kMul; });
+  refused("a program leaves two values",
+          [](Copy& c) { c.program[c.derived[0].first_instr + 2].op = features::RecipeOp::kConst; });
+  refused("an unknown instruction", [](Copy& c) { c.program[0].op = static_cast<features::RecipeOp>(200); });
+  refused("an unknown block kind", [](Copy& c) { c.blocks[0].kind = static_cast<features::RecipeBlockKind>(9); });
 }
 
 // Strides and contacts ([segments]) are cut by one segmenter in batch prediction, live and in the

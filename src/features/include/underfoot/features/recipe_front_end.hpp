@@ -151,17 +151,101 @@ class RecipeFrontEnd {
       return core::Error{"recipe front end: the segments' key channel is not a channel"};
     if (s.num_features() > kFeatures) return core::Error{"recipe front end: too many features for kFeatures"};
     if (s.max_stack > kStack) return core::Error{"recipe front end: a derived program is deeper than kStack"};
+    // The streams' channels come first, in stream order; then one derived channel per program.
+    std::size_t next_channel = 0;
+    for (const auto& st : s.streams) {
+      if (st.first_channel != next_channel)
+        return core::Error{"recipe front end: the streams' channels are not in order"};
+      next_channel += st.channels;
+    }
+    if (next_channel != s.num_stream_channels || s.num_stream_channels + s.derived.size() != s.num_channels)
+      return core::Error{"recipe front end: the channel counts do not add up"};
+    for (std::size_t d = 0; d < s.derived.size(); ++d) {
+      if (!ProgramFits(s, s.derived[d], s.num_stream_channels + d))
+        return core::Error{"recipe front end: a derived program reads a later channel, is too deep or is malformed"};
+    }
+    std::size_t features = 0;
     for (const auto& b : s.blocks) {
       if (b.stats > kStats || b.bands > kStats)
         return core::Error{"recipe front end: a block has more stats or bands than kStats"};
       if (b.nfft > kNfft) return core::Error{"recipe front end: an FFT is longer than kNfft"};
-      if (b.kind == RecipeBlockKind::kCurves &&
-          (std::size_t{b.first_curve} + b.curves > s.curves.size() || b.curve_window < 1 || b.curve_points < 2))
-        return core::Error{"recipe front end: a curve block's descriptors, window or points are out of range"};
+      if (b.kind != RecipeBlockKind::kCorrelations) {
+        if (std::size_t{b.first_channel} + b.channels > s.block_channels.size())
+          return core::Error{"recipe front end: a block's channels point past the channel list"};
+        for (std::size_t i = 0; i < b.channels; ++i) {
+          if (s.block_channels[b.first_channel + i] >= s.num_channels)
+            return core::Error{"recipe front end: a block reads a channel that is not there"};
+        }
+      }
+      switch (b.kind) {
+        case RecipeBlockKind::kStats:
+          if (std::size_t{b.first_stat} + b.stats > s.stats.size())
+            return core::Error{"recipe front end: a stats block points past its statistics"};
+          features += std::size_t{b.channels} * b.stats;
+          break;
+        case RecipeBlockKind::kBands:
+          if (std::size_t{b.first_band} + b.bands > s.bands.size())
+            return core::Error{"recipe front end: a bands block points past its bands"};
+          features += std::size_t{b.channels} * b.bands;
+          break;
+        case RecipeBlockKind::kCorrelations:
+          if (2 * (std::size_t{b.first_pair} + b.pairs) > s.pairs.size())
+            return core::Error{"recipe front end: a correlation block points past its pairs"};
+          for (std::size_t i = 0; i < 2 * std::size_t{b.pairs}; ++i) {
+            if (s.pairs[2 * std::size_t{b.first_pair} + i] >= s.num_channels)
+              return core::Error{"recipe front end: a correlation reads a channel that is not there"};
+          }
+          features += b.pairs;
+          break;
+        case RecipeBlockKind::kCurves:
+          if (std::size_t{b.first_curve} + b.curves > s.curves.size() || b.curve_window < 1 || b.curve_points < 2)
+            return core::Error{"recipe front end: a curve block's descriptors, window or points are out of range"};
+          features += std::size_t{b.channels} * b.curves * b.curve_points;
+          break;
+        default:
+          return core::Error{"recipe front end: a block of an unknown kind"};
+      }
     }
+    if (features != s.num_features())
+      return core::Error{"recipe front end: the blocks' features are not the feature list's"};
     if (ResolveNfft(0, s.window) > kNfft) return core::Error{"recipe front end: the window's FFT is longer than kNfft"};
     if (!(s.clock_rate_hz > 0.0)) return core::Error{"recipe front end: the clock rate must be > 0"};
     return true;
+  }
+
+  /// Whether derived program `d` (channel `self`) reads only earlier channels, never pops an empty
+  /// stack, stays within max_stack and leaves one value.
+  static constexpr bool ProgramFits(const RecipeFrontEndSpec& s, const RecipeDerivedInfo& d, std::size_t self) {
+    if (std::size_t{d.first_instr} + d.instrs > s.program.size()) return false;
+    std::size_t depth = 0;
+    for (std::size_t i = d.first_instr; i < std::size_t{d.first_instr} + d.instrs; ++i) {
+      const RecipeInstr& in = s.program[i];
+      switch (in.op) {
+        case RecipeOp::kChannel:
+          if (in.channel >= self) return false;
+          [[fallthrough]];
+        case RecipeOp::kConst:
+          if (++depth > s.max_stack) return false;
+          break;
+        case RecipeOp::kNeg:
+        case RecipeOp::kAbs:
+        case RecipeOp::kSqrt:
+          if (depth < 1) return false;
+          break;
+        case RecipeOp::kAdd:
+        case RecipeOp::kSub:
+        case RecipeOp::kMul:
+        case RecipeOp::kDiv:
+        case RecipeOp::kMin:
+        case RecipeOp::kMax:
+          if (depth < 2) return false;
+          --depth;
+          break;
+        default:
+          return false;
+      }
+    }
+    return depth == 1;
   }
 
   /// Starts over. Every call takes the spec (constexpr data in flash on the target; it must pass
