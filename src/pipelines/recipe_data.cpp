@@ -135,14 +135,6 @@ RunInfo MakeRun(const Recipe& recipe, const fs::path& data_dir, const fs::path& 
   return run;
 }
 
-/// One stream file read by header name.
-struct Table {
-  std::vector<double> time;
-  std::vector<std::vector<double>> columns;
-  std::vector<std::string> labels;
-  std::vector<std::size_t> lines;  ///< the file line of each row
-};
-
 std::string_view NextField(std::string_view line, std::size_t& pos) {
   const std::size_t end = line.find(',', pos);
   std::string_view f;
@@ -175,7 +167,20 @@ std::string_view WithoutTrailingDelimiter(std::string_view line, bool allowed) {
   return line;
 }
 
-Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string* label_column, bool& has_label) {
+double MedianInterval(const std::vector<double>& time) {
+  std::vector<double> dt(time.size() - 1);
+  for (std::size_t i = 1; i < time.size(); ++i) dt[i - 1] = time[i] - time[i - 1];
+  const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  if (dt.size() % 2 == 1) return *mid;
+  const double hi = *mid;
+  return (*std::max_element(dt.begin(), mid) + hi) / 2;
+}
+
+}  // namespace
+
+StreamTable ReadStreamTable(const fs::path& path, const StreamSpec& spec, const std::string* label_column,
+                            bool& has_label) {
   const std::string& time_column = spec.time_column;
   const std::vector<std::string>& channels = spec.channels;
   const std::string text = io::ReadInputFileAs<DataError>(path, io::kRecordingCsvLimits);
@@ -246,7 +251,7 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
       has_label = true;
     }
   }
-  Table t;
+  StreamTable t;
   t.columns.resize(channels.size());
   std::string_view line;
   std::size_t line_no = 1;
@@ -303,18 +308,6 @@ Table ReadTable(const fs::path& path, const StreamSpec& spec, const std::string*
   if (t.time.size() < 2) throw DataError(fmt::format("{}: fewer than 2 samples", path.string()));
   return t;
 }
-
-double MedianInterval(const std::vector<double>& time) {
-  std::vector<double> dt(time.size() - 1);
-  for (std::size_t i = 1; i < time.size(); ++i) dt[i - 1] = time[i] - time[i - 1];
-  const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-  std::nth_element(dt.begin(), mid, dt.end());
-  if (dt.size() % 2 == 1) return *mid;
-  const double hi = *mid;
-  return (*std::max_element(dt.begin(), mid) + hi) / 2;
-}
-
-}  // namespace
 
 std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const fs::path& data_dir) {
   if (!fs::is_directory(data_dir)) throw DataError(fmt::format("{}: not a directory (--data)", data_dir.string()));
@@ -469,7 +462,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
   out.rate_hz = recipe.clock_rate_hz;
   out.streams.resize(recipe.streams.size());
   struct Loaded {
-    Table table;
+    StreamTable table;
     double period = 0.0;
     bool has_label = false;
   };
@@ -479,7 +472,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
     if (!run.files[s]) continue;
     const auto& spec = recipe.streams[s];
     Loaded l;
-    l.table = ReadTable(*run.files[s], spec, label_column, l.has_label);
+    l.table = ReadStreamTable(*run.files[s], spec, label_column, l.has_label);
     const double measured = 1.0 / MedianInterval(l.table.time);
     const double expected = !options.rate_hz.empty() ? options.rate_hz[s] : spec.rate_hz ? *spec.rate_hz : measured;
     if ((spec.rate_hz || !options.rate_hz.empty()) && std::fabs(measured - expected) > 0.05 * expected) {
@@ -537,7 +530,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     const auto& spec = recipe.streams[s];
     if (loaded[s]) {
-      const Table& t = loaded[s]->table;
+      const StreamTable& t = loaded[s]->table;
       const double gap = 3.0 * loaded[s]->period;
       // Clock sample k lies in [t_i, t_{i+1}); i advances monotonically. With the prediction clock an
       // optional stream may begin after the clock and end before it: outside its samples it is invalid.

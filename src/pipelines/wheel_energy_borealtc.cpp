@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -44,20 +43,6 @@ std::string Shown(std::string_view s) {
   }
   if (s.size() > 40) out += "...";
   return out;
-}
-
-std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t pos = 0;
-  while (true) {
-    const std::size_t end = line.find(',', pos);
-    if (end == std::string_view::npos) {
-      out.push_back(line.substr(pos));
-      return out;
-    }
-    out.push_back(line.substr(pos, end - pos));
-    pos = end + 1;
-  }
 }
 
 std::string RatioText(double rho) { return std::isinf(rho) ? std::string("inf") : fmt::format("{:g}", rho); }
@@ -127,84 +112,34 @@ double SpeedBinnedResidualStd(const SpeedPolynomialModel& model, std::span<const
 }
 
 BorealRun ReadBorealRun(const fs::path& file, const std::vector<std::string>& classes) {
-  const std::string text = io::ReadInputFileAs<DataError>(file, io::kRecordingCsvLimits);
-  std::string_view rest(text);
-  const auto next_line = [&](std::string_view& line) {
-    if (rest.empty()) return false;
-    const std::size_t nl = rest.find('\n');
-    line = rest.substr(0, nl);
-    rest = nl == std::string_view::npos ? std::string_view{} : rest.substr(nl + 1);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    return true;
-  };
-  const std::string path = file.string();
-  std::string_view header;
-  if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path));
-  const auto names = SplitFields(header);
-  // A repeated column name would silently read the first of them.
-  for (std::size_t c = 0, column = 1; c < names.size(); column += names[c].size() + 1, ++c) {
-    const auto first = std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(c), names[c]);
-    if (first != names.begin() + static_cast<std::ptrdiff_t>(c)) {
-      throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first as field {})", path, column,
-                                  Shown(names[c]), first - names.begin() + 1));
-    }
-  }
-  const auto find = [&](std::string_view n) -> std::optional<std::size_t> {
-    const auto it = std::find(names.begin(), names.end(), n);
-    if (it == names.end()) return std::nullopt;
-    return static_cast<std::size_t>(it - names.begin());
-  };
-  static const std::array<const char*, 5> kColumns = {"time", "curL", "curR", "velL", "velR"};
-  std::array<std::size_t, 5> col{};
-  for (std::size_t c = 0; c < kColumns.size(); ++c) {
-    const auto f = find(kColumns[c]);
-    if (!f) {
-      std::string all;
-      for (const auto& h : names) all += (all.empty() ? "" : ", ") + Shown(h);
-      throw DataError(fmt::format("{}:1: no column \"{}\" in the header (columns: {})", path, kColumns[c], all));
-    }
-    col[c] = *f;
-  }
-  const auto terrain = find("terrain");
+  // The recipe's source block reads the file: the same checks and messages as any recipe stream.
+  StreamSpec spec;
+  spec.name = "wheels";
+  spec.time_column = "time";
+  spec.channels = {"curL", "curR", "velL", "velR"};
+  const std::string terrain = "terrain";
+  bool has_terrain = false;
+  StreamTable t = ReadStreamTable(file, spec, &terrain, has_terrain);
   BorealRun run;
-  std::array<std::vector<double>*, 5> dest = {&run.time, &run.cur_l, &run.cur_r, &run.vel_l, &run.vel_r};
-  std::string_view line;
-  std::size_t line_no = 1;
-  while (next_line(line)) {
-    ++line_no;
-    if (line.empty()) continue;  // a trailing newline carries no sample
-    const auto fields = SplitFields(line);
-    if (fields.size() != names.size())
-      throw DataError(
-          fmt::format("{}:{}: {} fields where the header has {}", path, line_no, fields.size(), names.size()));
-    for (std::size_t c = 0; c < kColumns.size(); ++c) {
-      const std::string_view f = fields[col[c]];
-      double v = 0.0;
-      const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-      if (f.empty() || ec != std::errc() || ptr != f.data() + f.size())
-        throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not a number", path, line_no, kColumns[c], Shown(f)));
-      if (!std::isfinite(v))
-        throw DataError(
-            fmt::format("{}:{}: column {}: {} is not a finite value", path, line_no, kColumns[c], Shown(f)));
-      if (c == 0 && !run.time.empty() && !(v > run.time.back()))
-        throw DataError(fmt::format("{}:{}: column time: {} does not increase (previous row {})", path, line_no, v,
-                                    run.time.back()));
-      dest[c]->push_back(v);
-    }
-    if (terrain) {
-      const std::string_view f = fields[*terrain];
+  run.time = std::move(t.time);
+  run.cur_l = std::move(t.columns[0]);
+  run.cur_r = std::move(t.columns[1]);
+  run.vel_l = std::move(t.columns[2]);
+  run.vel_r = std::move(t.columns[3]);
+  if (has_terrain) {
+    run.sample_label.reserve(t.labels.size());
+    for (std::size_t i = 0; i < t.labels.size(); ++i) {
       std::int32_t label = -1;
-      if (!f.empty()) {
-        const auto it = std::find(classes.begin(), classes.end(), f);
+      if (!t.labels[i].empty()) {
+        const auto it = std::find(classes.begin(), classes.end(), t.labels[i]);
         if (it == classes.end())
-          throw DataError(
-              fmt::format("{}:{}: column terrain: \"{}\" is not one of the classes", path, line_no, Shown(f)));
+          throw DataError(fmt::format("{}:{}: column terrain: \"{}\" is not one of the classes", file.string(),
+                                      t.lines[i], Shown(t.labels[i])));
         label = static_cast<std::int32_t>(it - classes.begin());
       }
       run.sample_label.push_back(label);
     }
   }
-  if (run.time.size() < 2) throw DataError(fmt::format("{}: fewer than 2 samples", path));
   return run;
 }
 

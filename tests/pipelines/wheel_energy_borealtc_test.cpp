@@ -342,8 +342,9 @@ TEST(WheelEnergyBorealtc, BadInputNamesFileAndLine) {
   EXPECT_NE(ErrorOf(missing).find(missing.string() + ":1: no column \"velR\""), std::string::npos) << ErrorOf(missing);
 
   const auto twice = d.Write("twice.csv", "time,curL,curR,velL,curL,velR\n0.0,1,1,0.1,2,0.1\n0.15,1,1,0.1,2,0.1\n");
-  EXPECT_NE(ErrorOf(twice).find(twice.string() + ":1:21: column 'curL' appears twice in the header (first as field 2)"),
-            std::string::npos)
+  EXPECT_NE(
+      ErrorOf(twice).find(twice.string() + ":1:21: column 'curL' appears twice in the header (first at column 6)"),
+      std::string::npos)
       << ErrorOf(twice);
 
   const auto nan = d.Write("nan.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,nan,1,0.1,0.1\n");
@@ -355,7 +356,7 @@ TEST(WheelEnergyBorealtc, BadInputNamesFileAndLine) {
 
   const auto back =
       d.Write("back.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,0.1,0.1\n0.10,1,1,0.1,0.1\n");
-  EXPECT_NE(ErrorOf(back).find(back.string() + ":4: column time: 0.1 does not increase"), std::string::npos)
+  EXPECT_NE(ErrorOf(back).find(back.string() + ":4: column time: time 0.1 does not increase"), std::string::npos)
       << ErrorOf(back);
 
   const auto fields = d.Write("fields.csv", "time,curL,curR,velL,velR\n0.0,1,1,0.1,0.1\n0.15,1,1,0.1\n");

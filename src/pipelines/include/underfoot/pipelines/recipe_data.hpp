@@ -30,6 +30,22 @@ struct RunInfo {
   [[nodiscard]] std::uint32_t StreamsPresent() const;
 };
 
+/// One stream file as read, by header name: its rows in file order, times in seconds.
+struct StreamTable {
+  std::vector<double> time;
+  std::vector<std::vector<double>> columns;  ///< one per channel of the stream, in its order
+  std::vector<std::string> labels;           ///< per row, the label column's text (when it has one)
+  std::vector<std::size_t> lines;            ///< the file line of each row
+};
+
+/// The source block: reads one stream file of a recipe (spec's time column, unit and channels;
+/// `label_column`, when given and present, read as text and `has_label` set). Throws DataError
+/// naming file:line(:column) for an empty file, a header of numbers, a name twice in the header, a
+/// missing column, a field that is not a finite number, a time that does not increase, a wrong
+/// field count (with the trailing-delimiter hint), or fewer than 2 samples.
+StreamTable ReadStreamTable(const std::filesystem::path& path, const StreamSpec& spec, const std::string* label_column,
+                            bool& has_label);
+
 /// Every run of the recipe's class folders under `data_dir`, sorted by class then id. Throws
 /// DataError when `data_dir` or a class folder is missing or a class has no run.
 std::vector<RunInfo> DiscoverRuns(const Recipe& recipe, const std::filesystem::path& data_dir);

@@ -100,9 +100,9 @@ struct BorealRun {
   std::vector<std::int32_t> sample_label;
 };
 
-/// Reads a pro_XX.csv by header name (time, curL, curR, velL, velR; optional terrain). Throws
-/// DataError (recipe_data.hpp) naming file:line for a missing column, a field that is not a finite
-/// number, a time that does not increase, a wrong field count, or fewer than 2 samples.
+/// Reads a pro_XX.csv by header name (time, curL, curR, velL, velR; optional terrain) with the
+/// recipe's source block (ReadStreamTable, recipe_data.hpp: its checks and DataError messages), and
+/// a terrain cell that is not one of `classes` refused naming file:line.
 BorealRun ReadBorealRun(const std::filesystem::path& file, const std::vector<std::string>& classes);
 
 /// Per sample: K_e, the model variable, and whether the robot moves (the standstill rule).
