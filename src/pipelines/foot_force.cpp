@@ -62,6 +62,22 @@ T Get(const json& j, const char* key, const std::string& name, const std::string
   }
 }
 
+// The features' values per pattern, after the checks every model passes: ADC counts fit the
+// recordings' 16-bit values, and the host extractor's capacities (N <= 512, strides <= 1024
+// samples, d <= 64) bound every allocation the model causes (the microcontroller's extractor takes
+// at least as much).
+std::size_t CheckedFeatureDim(const features::StrideFeatureConfig& c, const std::string& name) {
+  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0))
+    Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
+  auto probe = FootForceExtractor::Make(c);
+  if (!probe)
+    Bad(name, "features",
+        fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
+                    "1024 samples)",
+                    probe.error().message));
+  return probe->dim();
+}
+
 }  // namespace
 
 features::StrideFeatureConfig DefaultFootForceFeatures(std::size_t stride_samples) {
@@ -207,19 +223,7 @@ void ValidateFootForceModel(const FootForceModel& m, const std::string& name) {
     if (!seen.insert(m.classes[k]).second)
       Bad(name, field, fmt::format("the surface '{}' appears twice", m.classes[k]));
   }
-  const auto& c = m.features;
-  // The reader of the recordings holds ADC counts as 16-bit values.
-  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0))
-    Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
-  // The host extractor's capacities (N <= 512, strides <= 1024 samples, d <= 64) bound every
-  // allocation the model causes; the microcontroller's extractor takes at least as much.
-  auto probe = FootForceExtractor::Make(c);
-  if (!probe)
-    Bad(name, "features",
-        fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
-                    "1024 samples)",
-                    probe.error().message));
-  const std::size_t dim = probe->dim();
+  const std::size_t dim = CheckedFeatureDim(m.features, name);
   if (m.descriptors.empty()) Bad(name, "recognizer.descriptors", "is empty");
   if (m.descriptors.size() != m.references.size()) {
     Bad(name, "references",
@@ -327,15 +331,7 @@ FootForceModel FootForceModelFromJson(const json& j, const std::string& name) {
   c.segmenter.fixed_stride_samples = Get<std::size_t>(s, "fixed_stride_samples", name, "features.segmenter");
   c.segmenter.warmup_strides = Get<std::uint32_t>(s, "warmup_strides", name, "features.segmenter");
   c.segmenter.steady_tolerance = Get<double>(s, "steady_tolerance", name, "features.segmenter");
-  if (!(c.adc_max > 0.0 && c.adc_max <= 65535.0))
-    Bad(name, "features.adc_max", fmt::format("{} is not in (0, 65535]", c.adc_max));
-  auto probe = FootForceExtractor::Make(c);
-  if (!probe)
-    Bad(name, "features",
-        fmt::format("{} (this build takes windows of 2..512 samples, 2..64 points and strides of up to "
-                    "1024 samples)",
-                    probe.error().message));
-  const std::size_t dim = probe->dim();
+  const std::size_t dim = CheckedFeatureDim(c, name);
   if (!j.contains("recognizer")) Bad(name, "recognizer", "missing");
   const json& r = j.at("recognizer");
   if (Get<int>(r, "k", name, "recognizer") != 1)

@@ -6,13 +6,11 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
-#include <functional>
 #include <new>
 #include <sstream>
 #include <system_error>
 #include <unordered_map>
 
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/names.hpp"
 #include "underfoot/io/shown_text.hpp"
@@ -634,15 +632,6 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
   LoadOptions options;
   options.label_column = label_column;
   return LoadRun(recipe, run, options);
-}
-
-std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
-                                 const std::function<void(std::size_t, std::size_t)>& progress) {
-  std::vector<RunSignals> out(runs.size());
-  const std::string* label_column = recipe.label == LabelSource::kColumn ? &recipe.label_column : nullptr;
-  eval::ParallelFor(
-      runs.size(), threads, [&](std::size_t i) { out[i] = LoadRun(recipe, runs[i], label_column); }, progress);
-  return out;
 }
 
 }  // namespace underfoot::pipelines

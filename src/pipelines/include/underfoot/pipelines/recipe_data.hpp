@@ -115,8 +115,4 @@ RunSignals LoadRun(const Recipe& recipe, const RunInfo& run, const std::string* 
 /// when a window holds fewer than 2 samples at that rate.
 double CheckedStreamRate(const Recipe& recipe, std::size_t stream, const std::filesystem::path& file, double rate_hz);
 
-/// Reads many runs on `threads` threads, in order; `progress(done, total)` after each.
-std::vector<RunSignals> LoadRuns(const Recipe& recipe, const std::vector<RunInfo>& runs, std::size_t threads,
-                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
-
 }  // namespace underfoot::pipelines
