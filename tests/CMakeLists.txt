@@ -132,7 +132,7 @@ set_tests_properties(cli.commands cli.stream_pty cli.report_chromium cli.borealt
 add_test(NAME cli.recipe_flow COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_flow_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.recipe_flow PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 # Strides and contacts ([segments]) through evaluate, train, predict and stream on a simulated walk.
-add_test(NAME cli.segments COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/segments_test.sh $<TARGET_FILE:underfoot>)
+add_test(NAME cli.segments COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/segments_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 # Exit code 77 from the BorealTC tests: ../shared/data is not beside the clone.
 set_tests_properties(cli.borealtc cli.borealtc_sklearn_parity PROPERTIES SKIP_RETURN_CODE 77)
 # Exit code 77: a tool the test needs (socat, Chromium) is missing; the script prints why.

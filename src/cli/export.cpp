@@ -17,14 +17,18 @@ class ExportCommand final : public Command {
             app.add_subcommand("export",
                                "A trained model as a constexpr C++ header for the microcontroller (docs/mcu.md), with "
                                "the exact RAM its state needs; optionally a test input and the host's outputs on it")) {
-    app_->add_option("-m,--model", model_, "Model file (foot_force, impact_pad or wheel_energy)")->required();
+    app_->add_option("-m,--model", model_,
+                     "Model file: a recipe model (train --recipe), or a foot_force, impact_pad or wheel_energy model")
+        ->required();
     app_->add_option("--target", target_, "cortex-m4 (float FPU) or cortex-m0plus (no FPU)")
         ->check(CLI::IsMember({"cortex-m4", "cortex-m0plus"}));
     app_->add_option("-o,--out", out_, "Model header to write")->required();
     app_->add_flag("--fixed-point", fixed_point_,
                    "impact_pad: int16 thresholds and features (the label loss on --input is printed)");
-    app_->add_option("--input", input_,
-                     "Test input: a foot-force recording CSV, an impact-pad or a wheel-energy frame recording");
+    app_->add_option(
+        "--input", input_,
+        "Test input: a recipe model's run (a run folder, or STREAM=FILE pairs separated by commas), a foot-force "
+        "recording CSV, an impact-pad or a wheel-energy frame recording");
     app_->add_option("--input-out", input_out_, "With --input: the input buffer header to write");
     app_->add_option("--host-out", host_out_,
                      "With --input: the host's output lines on the input (the firmware prints the same format)");

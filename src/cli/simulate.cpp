@@ -60,12 +60,22 @@ int RunImpactPadSimulate(const std::string& out, const std::string& terrain_list
   return 0;
 }
 
-int RunFootForceSimulate(const std::string& out, const SimOptions& sim, Progress& progress) {
-  EnsureParent(out);
+int RunFootForceSimulate(const std::string& out, const std::string& dataset, const SimOptions& sim,
+                         Progress& progress) {
   const auto rec = pipelines::SimulateFootForceRecording(sim.Plan(), progress.Fn());
-  io::WriteFootForceCsv(out, rec);
   std::size_t rows = 0;
   for (const auto& t : rec.trials) rows += t.rows.size();
+  if (!dataset.empty()) {
+    // The recipe layout: a folder per surface, a file per walk (the simulator as a data source).
+    const auto files = io::WriteFootForceDataset(dataset, rec);
+    std::cout << fmt::format(
+        "wrote {} walks ({} samples) in {}, a folder per surface; evaluate them with\n"
+        "  underfoot evaluate --recipe foot_force_strides --data {}\n",
+        files.size(), rows, dataset, dataset);
+    return 0;
+  }
+  EnsureParent(out);
+  io::WriteFootForceCsv(out, rec);
   std::cout << fmt::format("wrote {} ({} walks, {} samples)\n", out, rec.trials.size(), rows);
   return 0;
 }
@@ -76,7 +86,13 @@ class SimulateCommand final : public Command {
       : Command(app.add_subcommand("simulate", "Simulate a recording of one sensing setup")) {
     app_->add_option("setup", setup_, "Sensing setup")
         ->check(CLI::IsMember({"foot_force", "impact_pad", "wheel_energy"}));
-    app_->add_option("-o,--out", out_, "Output CSV")->required();
+    auto* out = app_->add_option("-o,--out", out_, "Output CSV (one file)");
+    auto* dataset = app_->add_option(
+        "--dataset", dataset_,
+        "foot_force: write the walks as a dataset instead, a folder per surface and a file per walk under this "
+        "folder (the layout recipes read, recipes/foot_force_strides.toml)");
+    out->excludes(dataset);
+    dataset->excludes(out);
     sim_.Add(app_);
     app_->add_option("--terrains", terrains_,
                      "impact_pad: comma list of terrains, one run each, in this order (default all ten)");
@@ -87,7 +103,12 @@ class SimulateCommand final : public Command {
   }
 
   void DeclarePaths(CommandPaths& paths) const override {
-    paths.Out("-o", out_);
+    if (out_.empty() && dataset_.empty()) throw std::invalid_argument("simulate: give -o FILE or --dataset DIR");
+    if (!dataset_.empty() && setup_ != "foot_force") {
+      throw std::invalid_argument(fmt::format(
+          "simulate --dataset: only foot_force writes a dataset layout; {} writes one recording (-o)", setup_));
+    }
+    if (!out_.empty()) paths.Out("-o", out_);
     if (setup_ == "impact_pad" && !out_.empty())
       paths.Out("(ground truth beside -o)", ImpactPadTruthPath(out_).string());
   }
@@ -95,12 +116,12 @@ class SimulateCommand final : public Command {
   int Run(const RunContext& ctx) override {
     if (setup_ == "wheel_energy") return RunWheelEnergySimulate(out_, trial_, sim_.seed);
     if (setup_ == "impact_pad") return RunImpactPadSimulate(out_, terrains_, impacts_, sim_.seed, *ctx.progress);
-    return RunFootForceSimulate(out_, sim_, *ctx.progress);
+    return RunFootForceSimulate(out_, dataset_, sim_, *ctx.progress);
   }
 
  private:
   std::string setup_ = "foot_force";
-  std::string out_;
+  std::string out_, dataset_;
   SimOptions sim_;
   std::string terrains_ =
       "wood_board,foam_mat,gravel,rug,metal_plate,concrete_block,dry_mulch,wet_mulch,dry_poppy_seeds,wet_poppy_seeds";

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <iterator>
+#include <set>
 #include <unordered_map>
 
 #include "underfoot/io/input_file.hpp"
@@ -181,6 +182,38 @@ void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecordi
     }
   }
   file.Commit();
+}
+
+std::vector<std::filesystem::path> WriteFootForceDataset(const std::filesystem::path& dir,
+                                                         const FootForceRecording& recording, double sample_rate_hz) {
+  // Every walk's file is named, and every name checked, before anything is written.
+  std::vector<std::filesystem::path> files;
+  std::set<std::filesystem::path> seen;
+  for (std::size_t t = 0; t < recording.trials.size(); ++t) {
+    const auto& tr = recording.trials[t];
+    const std::string where =
+        fmt::format("{}: walk {} (surface '{}', trial {})", dir.string(), t + 1, ShownText(tr.label), tr.trial);
+    if (NameProblem(tr.label) || tr.label == ".") throw CsvError(where + ": the surface name cannot be a folder name");
+    if (tr.trial < 0) throw CsvError(where + ": a negative trial number");
+    files.push_back(dir / tr.label / fmt::format("walk_{:02}.csv", tr.trial));
+    if (!seen.insert(files.back()).second) throw CsvError(where + ": a second walk of this surface with this trial");
+  }
+  const int decimals = sample_rate_hz <= 1000.0 ? 3 : 6;
+  for (std::size_t t = 0; t < files.size(); ++t) {
+    std::error_code ec;
+    std::filesystem::create_directories(files[t].parent_path(), ec);
+    if (ec) {
+      throw OutputFileError(
+          fmt::format("{}: cannot create the folder: {}", files[t].parent_path().string(), ec.message()));
+    }
+    AtomicOutputFile file(files[t]);
+    std::string buf = "time_s,left,right\n";
+    for (const auto& r : recording.trials[t].rows)
+      fmt::format_to(std::back_inserter(buf), "{:.{}f},{},{}\n", r.time_s, decimals, r.left, r.right);
+    file.Write(buf);
+    file.Commit();
+  }
+  return files;
 }
 
 FootForceStreamLine ParseFootForceStreamLine(std::string_view line, double adc_max) {

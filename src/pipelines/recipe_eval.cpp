@@ -846,12 +846,16 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
                      p.runs_in_train_and_test);
     }
   }
+  // The class column as wide as the longest class name; "window by window", "stride by stride".
+  std::size_t class_width = 12;
+  for (const auto& c : e.classes) class_width = std::max(class_width, c.size());
+  const std::string one = e.segments.empty() ? std::string("window") : e.segments.substr(0, e.segments.size() - 1);
   for (const auto& v : e.views) {
     for (const auto& p : v.protocols) {
-      fmt::format_to(it, "\n{} view, {} (window by window, no smoothing)\n{:<12} {:>9} {:>9} {:>9} {:>8}\n", v.name,
-                     p.title, "class", "precision", "recall", "F1", "support");
+      fmt::format_to(it, "\n{} view, {} ({} by {}, no smoothing)\n{:<{}} {:>9} {:>9} {:>9} {:>8}\n", v.name, p.title,
+                     one, one, "class", class_width, "precision", "recall", "F1", "support");
       for (const auto& c : PerClass(p.confusion, e.classes)) {
-        fmt::format_to(it, "{:<12} {:>8.1f}% {:>8.1f}% {:>8.1f}% {:>8}\n", c["class"].get<std::string>(),
+        fmt::format_to(it, "{:<{}} {:>8.1f}% {:>8.1f}% {:>8.1f}% {:>8}\n", c["class"].get<std::string>(), class_width,
                        100 * c["precision"].get<double>(), 100 * c["recall"].get<double>(), 100 * c["f1"].get<double>(),
                        c["support"].get<std::size_t>());
       }

@@ -1,20 +1,28 @@
 #!/usr/bin/env bash
 # Strides and contacts ([segments], docs/recipes.md) through the whole recipe path: a simulated
-# foot-force walk laid out as a dataset (a folder per surface, a file per walk), evaluated, trained,
-# predicted and streamed with a strides recipe and a contacts recipe; prediction and the live
-# recognizer give the same segments and numbers; a recipe mixing [segments] and [windows] is refused.
+# foot-force walk written as a dataset (`simulate foot_force --dataset`: a folder per surface, a file
+# per walk), evaluated, trained, predicted and streamed with a strides recipe and a contacts recipe;
+# prediction and the live recognizer give the same segments and numbers; the shipped preset
+# foot_force_strides evaluated, trained, predicted and exported; a recipe mixing [segments] and
+# [windows] is refused.
 set -euo pipefail
 U="$1"
+ROOT="$(cd "$2" && pwd)"
+PY=/usr/bin/python3
+py=$PY
+source "$ROOT/tests/cli/lib.sh"  # golden
 work=$(mktemp -d)
+W="$work"
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-py=/usr/bin/python3
 
-"$U" -q simulate foot_force -o walks.csv --seed 5 --train-strides 24 --test-strides 16 >/dev/null
-# label and trial columns -> <label>/walk<trial>.csv with time_s,left,right
-awk -F, 'NR > 1 { f = $4 "/walk" $5 ".csv"; if (!(f in seen)) { seen[f] = 1; system("mkdir -p " $4); print "time_s,left,right" > f }
-                  print $1 "," $2 "," $3 > f }' walks.csv
+# The simulator as a data source: the walks in the recipe layout, a folder per surface and a file
+# per walk (walk_00.csv: the training walk, walk_01.csv: the test walk).
+"$U" -q simulate foot_force --dataset . --seed 5 --train-strides 24 --test-strides 16 >/dev/null
 [[ $(ls -d */ | wc -l) -eq 5 ]] || { echo "expected 5 surface folders" >&2; exit 1; }
+[[ $(head -1 soft_rough_foam/walk_01.csv) == "time_s,left,right" ]] || { echo "bad walk header" >&2; exit 1; }
+if "$U" -q simulate impact_pad --dataset pad 2> pad.err; then echo "impact_pad --dataset was accepted" >&2; exit 1; fi
+grep -q "only foot_force writes a dataset layout" pad.err || { cat pad.err >&2; exit 1; }
 
 segments_recipe() {  # $1 = the [segments] table
   cat <<TOML
@@ -24,7 +32,7 @@ name = "walks"
 label = "folder"
 classes = ["hard_smooth_wood", "soft_rough_carpet", "soft_rough_foam", "soft_smooth_foam", "soft_smooth_thin_carpet"]
 [streams.feet]
-file = "walk{run}.csv"
+file = "walk_{run}.csv"
 time_column = "time_s"
 channels = ["left", "right"]
 rate_hz = 20
@@ -85,8 +93,8 @@ print(f"{kind}: {full['windows']} segments, grouped by run {100 * b:.1f} %, part
 PY
   grep -q "$kind dropped over gaps or invalid values" $kind.txt
   "$U" -q train --recipe $kind.toml --data . -o $kind.model >/dev/null
-  "$U" -q predict -m $kind.model -i soft_rough_foam --run 1 --json $kind.pred.json >/dev/null
-  "$U" stream -m $kind.model -i feet=soft_rough_foam/walk1.csv > $kind.live.jsonl 2>/dev/null
+  "$U" -q predict -m $kind.model -i soft_rough_foam --run 01 --json $kind.pred.json >/dev/null
+  "$U" stream -m $kind.model -i feet=soft_rough_foam/walk_01.csv > $kind.live.jsonl 2>/dev/null
   $py - "$kind" <<'PY'
 import json, sys
 kind = sys.argv[1]
@@ -99,6 +107,25 @@ for a, b in zip(batch, live):
 print(f"{kind}: predict and stream give the same {len(batch)} segments")
 PY
 done
+
+# The shipped preset, recipes/foot_force_strides.toml (the foot-force method as a dataset recipe):
+# evaluated, trained, predicted, and exported for the microcontroller.
+"$U" -q evaluate --recipe foot_force_strides --data . --json preset.json --html "" > preset.txt
+$py - <<'PY'
+import json
+j = json.load(open("preset.json"))
+assert j["segments"] == "strides" and j["recipe"]["name"] == "foot_force_strides", (j["segments"], j["recipe"])
+full = j["views"]["full"]
+assert full["features"] == 160, full["features"]  # 2 feet x 4 descriptors x 20 points
+b = full["protocols"]["b"]["accuracy"]
+assert b > 0.6, f"preset: grouped-by-walk accuracy {b} (chance is 0.2)"
+print(f"foot_force_strides: {full['windows']} strides, grouped by walk {100 * b:.1f} %")
+PY
+golden json foot_force_strides_walks preset.json
+"$U" -q train --recipe foot_force_strides --data . -o preset.model >/dev/null
+"$U" -q predict -m preset.model -i hard_smooth_wood --run 01 --json preset.pred.json >/dev/null
+"$U" -q export -m preset.model --target cortex-m4 -o preset_model.hpp >/dev/null
+grep -q "\.curves = {kCurves, 4}" preset_model.hpp || { echo "the exported header has no curve block" >&2; exit 1; }
 
 # [windows] beside strides is refused, naming the file, the line and the key.
 { cat strides.toml; printf '[windows]\nlength_s = 1.0\nhop_s = 0.5\n'; } > both.toml

@@ -4,6 +4,11 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "support/scratch_dir.hpp"
 
 namespace underfoot::io {
 namespace {
@@ -74,6 +79,50 @@ TEST(FootForceCsv, WriteThenReadIsIdentical) {
   ASSERT_EQ(back.trials[0].rows.size(), 3U);
   EXPECT_EQ(back.trials[0].rows[1].left, 1023);
   EXPECT_DOUBLE_EQ(back.trials[0].rows[2].time_s, 0.1);
+}
+
+TEST(FootForceCsv, DatasetLayoutIsAFolderPerSurfaceAndAFilePerWalk) {
+  FootForceRecording rec;
+  rec.classes = {"wood", "foam"};
+  rec.trials.push_back({"wood", 0, {{0.0, 1, 2}, {0.05, 1023, 0}}, 0});
+  rec.trials.push_back({"foam", 0, {{0.0, 3, 4}, {0.05, 5, 6}}, 0});
+  rec.trials.push_back({"wood", 12, {{0.0, 7, 8}, {0.05, 9, 10}, {0.1, 11, 12}}, 0});
+  const auto dir = test_support::ScratchDir("uf_foot_force_dataset") / "walks";
+  const auto files = WriteFootForceDataset(dir, rec);
+  ASSERT_EQ(files.size(), 3U);
+  EXPECT_EQ(files[0], dir / "wood" / "walk_00.csv");
+  EXPECT_EQ(files[1], dir / "foam" / "walk_00.csv");
+  EXPECT_EQ(files[2], dir / "wood" / "walk_12.csv");
+  std::ifstream in(files[2]);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "time_s,left,right\n0.000,7,8\n0.050,9,10\n0.100,11,12\n");
+  // A surface name that cannot be a folder, or a second walk with the same trial, is refused by name.
+  for (const std::string bad : {"a/b", "..", ".", ""}) {
+    FootForceRecording r = rec;
+    r.trials[1].label = bad;
+    try {
+      (void)WriteFootForceDataset(dir, r);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const CsvError& e) {
+      EXPECT_NE(std::string(e.what()).find("walk 2 (surface '"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("cannot be a folder name"), std::string::npos) << e.what();
+    }
+  }
+  // Nothing was written for the refused recordings (checked before the first file).
+  const auto fresh = test_support::ScratchDir("uf_foot_force_dataset") / "refused";
+  FootForceRecording late = rec;
+  late.trials[2].label = "a/b";
+  EXPECT_THROW((void)WriteFootForceDataset(fresh, late), CsvError);
+  EXPECT_FALSE(std::filesystem::exists(fresh));
+  FootForceRecording twice = rec;
+  twice.trials[2].trial = 0;
+  try {
+    (void)WriteFootForceDataset(dir, twice);
+    ADD_FAILURE() << "two walks of one surface and trial were accepted";
+  } catch (const CsvError& e) {
+    EXPECT_NE(std::string(e.what()).find("walk 3 (surface 'wood', trial 0): a second walk"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(FootForceStreamLine, ParsesBothForms) {

@@ -145,7 +145,7 @@ TEST(MethodRecipe, NamesResolveToTheShippedRecipes) {
   } catch (const RecipeError& e) {
     EXPECT_EQ(std::string(e.what()),
               "--recipe impact-pad: no such file, and not the name of a shipped recipe (borealtc, foot_force, "
-              "hapmat, impact_pad, skin_vibration, wheel_energy)");
+              "foot_force_strides, hapmat, impact_pad, skin_vibration, wheel_energy)");
   }
 }
 

@@ -60,6 +60,17 @@ FootForceRecording ParseFootForceCsv(std::string_view text, const std::string& n
 void WriteFootForceCsv(const std::filesystem::path& path, const FootForceRecording& recording,
                        double sample_rate_hz = 20.0);
 
+/// The recording in a recipe's dataset layout (docs/recipes.md, `label = "folder"`): one folder
+/// per surface, one file per walk, `dir/<label>/walk_<trial>.csv` (trial as two digits at least)
+/// with the columns time_s,left,right. Creates the folders; each file is written atomically.
+/// Throws CsvError naming the walk for a label that cannot be a folder name (io::CheckName's rule,
+/// or ".") or for two walks of one surface with the same trial, before anything is written;
+/// OutputFileError when a write fails.
+/// Returns the files, in the recording's order.
+std::vector<std::filesystem::path> WriteFootForceDataset(const std::filesystem::path& dir,
+                                                         const FootForceRecording& recording,
+                                                         double sample_rate_hz = 20.0);
+
 /// One line of the foot-force stream's text protocol (docs/stream.md): "left,right" or
 /// "seq,left,right" (seq: the sample's sequence number, 0..2^32-1, wrapping), integers, optional
 /// spaces and '\r'.
