@@ -229,69 +229,21 @@ def test_data_and_part_errors(hapmat, boreal, tmp_path):
     assert parts[0].run != "Fabric/1" and parts[0].run == recipes.discover_runs(*hapmat)[0]
 
 
-STRIDES_RECIPE = """recipe_version = 1
-name = "walks"
-[dataset]
-label = "folder"
-classes = ["hard_smooth_wood", "soft_rough_carpet", "soft_rough_foam", "soft_smooth_foam", "soft_smooth_thin_carpet"]
-[streams.feet]
-file = "walk{run}.csv"
-time_column = "time_s"
-channels = ["left", "right"]
-rate_hz = 20
-[clock]
-rate_hz = 20
-[segments]
-type = "strides"
-channel = "left"
-on = 150
-off = 80
-min_s = 2.0
-max_s = 7.6
-[[features]]
-channels = ["left", "right"]
-stats = ["mean", "std", "wl"]
-[[features]]
-channels = ["left", "right"]
-curves = ["rms", "wl"]
-window_s = 1.9
-points = 5
-[model]
-type = "knn"
-k = 5
-[evaluation]
-folds = 2
-partition_s = 40.0
-"""
-
-
 @pytest.fixture(scope="module")
-def walks(cli, tmp_path_factory):
-    """(recipe, data folder): a simulated foot-force walk laid out a folder per surface, a file per walk."""
+def walks(cli, tmp_path_factory, source_dir):
+    """(recipe, data folder): the shipped foot-force preset and simulated walks in its layout
+    (`simulate foot_force --dataset`: a folder per surface, a file per walk)."""
     root = tmp_path_factory.mktemp("walks")
-    r = run_cli(cli, "simulate", "foot_force", "-o", root / "walks.csv", "--seed", "5", "--train-strides", "16",
+    r = run_cli(cli, "simulate", "foot_force", "--dataset", root, "--seed", "5", "--train-strides", "16",
                 "--test-strides", "12")
     assert r.returncode == 0, r.stderr
-    files = {}
-    with open(root / "walks.csv", newline="") as f:
-        for row in csv.DictReader(f):
-            key = (row["label"], row["trial"])
-            if key not in files:
-                (root / row["label"]).mkdir(exist_ok=True)
-                files[key] = open(root / row["label"] / f"walk{row['trial']}.csv", "w")
-                files[key].write("time_s,left,right\n")
-            files[key].write(f"{row['time_s']},{row['left']},{row['right']}\n")
-    for fh in files.values():
-        fh.close()
-    (root / "walks.csv").unlink()
-    recipe = root / "strides.toml"
-    recipe.write_text(STRIDES_RECIPE)
-    return str(recipe), str(root)
+    return str(source_dir / "recipes" / "foot_force_strides.toml"), str(root)
 
 
-def test_strides_recipe_equals_the_cli(cli, tmp_path_factory, walks):
-    """A strides recipe ([segments]) with descriptor curves: the bindings give the CLI's numbers, each
-    extracted segment is one stride (lengths vary, within min_s..max_s), and pickled parts evaluate the same."""
+def test_foot_force_preset_equals_the_cli(cli, tmp_path_factory, walks):
+    """The foot-force preset, a strides recipe ([segments]) with descriptor curves: the bindings give the
+    CLI's numbers, each extracted segment is one stride (lengths vary, within min_s..max_s = 1.9..7.6 s),
+    and pickled parts evaluate the same."""
     want = cli_evaluate(cli, tmp_path_factory, *walks)
     assert want["segments"] == "strides"
     assert_same_numbers(recipes.evaluate(*walks, quick=True), want)
@@ -301,13 +253,14 @@ def test_strides_recipe_equals_the_cli(cli, tmp_path_factory, walks):
     assert len(runs) == 10  # 5 surfaces x 2 walks
     parts = [recipes.extract_run(*walks, run) for run in runs]
     lengths = np.concatenate([p.lengths for p in parts])
-    assert lengths.min() >= 2.0 * 20 and lengths.max() <= 7.6 * 20
+    assert lengths.min() >= 1.9 * 20 and lengths.max() <= 7.6 * 20
     assert len(set(lengths.tolist())) > 3  # strides, not a fixed grid
     copies = pickle.loads(pickle.dumps(parts, protocol=pickle.HIGHEST_PROTOCOL))
     assert all(np.array_equal(a.lengths, b.lengths) for a, b in zip(parts, copies))
     assert_same_numbers(recipes.evaluate_extracted(*walks, copies, quick=True, threads=1), want)
     w = recipes.windows(*walks, view="all")
-    assert "left.rms_curve_0" in w["feature_names"] and "right.wl_curve_4" in w["feature_names"]
+    assert len(w["feature_names"]) == 160  # 2 feet x 4 descriptors x 20 points
+    assert "left.rms_curve_0" in w["feature_names"] and "right.wl_curve_19" in w["feature_names"]
 
 
 def test_a_bad_data_file_names_the_file_and_line(hapmat, tmp_path):
