@@ -10,6 +10,7 @@ import os
 import pytest
 
 pytest.importorskip("distributed")
+import dask  # noqa: E402
 from distributed import Client, LocalCluster, get_task_stream  # noqa: E402
 
 import underfoot  # noqa: E402
@@ -24,11 +25,16 @@ pytestmark = [pytest.mark.heavy, pytest.mark.filterwarnings("ignore:make_current
 
 
 @pytest.fixture(scope="module")
-def client():
-    # The workers inherit this process's environment, so they import the same underfoot build.
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
-        with Client(cluster) as c:
-            yield c
+def client(tmp_path_factory):
+    # The workers inherit this process's environment, so they import the same underfoot build. Their
+    # scratch folder (dask-worker-space) goes in pytest's folder, not in TMPDIR (scripts/test.sh
+    # fails when the suite leaves anything there).
+    scratch = str(tmp_path_factory.mktemp("dask"))
+    with dask.config.set({"temporary-directory": scratch}):
+        with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
+                          local_directory=scratch) as cluster:
+            with Client(cluster) as c:
+                yield c
 
 
 def test_dask_equals_single_process_borealtc(client, boreal):
