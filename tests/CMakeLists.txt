@@ -46,6 +46,7 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/surface_identification_test.cpp
   models/knn_sklearn_parity_test.cpp
   models/descriptor_fusion_test.cpp
+  models/knn_vote_test.cpp
   models/random_forest_test.cpp
   models/gaussian_nb_test.cpp
   models/svm_test.cpp

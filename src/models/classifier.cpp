@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "underfoot/models/descriptor_fusion.hpp"
 #include "underfoot/models/train/fit_input.hpp"
 
 namespace underfoot::models::train {
@@ -201,6 +203,16 @@ void Describe(GaussianNbParams& p, ConfigVisitor& v) {
 void Describe(KnnParams& p, ConfigVisitor& v) {
   v.Count("k", p.k, 1, 1000, "neighbours that vote");
   v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+}
+void Describe(KnnVoteParams& p, ConfigVisitor& v) {
+  static constexpr std::array<std::string_view, 3> kVoteBy = {"descriptor", "channel", "given"};
+  v.Count("k", p.k, 1, 1000, "neighbours that vote in each group's kNN");
+  v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+  v.Choice("vote_by", p.vote_by, kVoteBy,
+           "one kNN per descriptor or statistic, per channel, or per group as `groups` gives them");
+  v.Counts("groups", p.groups, 0, kMaxVoteGroups - 1,
+           "vote_by = \"given\": the group of each feature column (a recipe fills it otherwise)");
+  v.Seed("seed", p.seed, "seeds the choice among classes the fusion rule leaves tied");
 }
 void Describe(SvmParams& p, ConfigVisitor& v) {
   v.Positive("C", p.C, 1e12, "penalty of the C-SVC");
@@ -575,8 +587,8 @@ void PayloadFields(Io& io, Data<Io, GaussianNbModel>& m, Data<Io, GaussianNbPara
 
 // kNN keeps its training rows as a LabelledSet and its standardisation beside it: the payload's
 // pieces are passed one by one (FromJson builds the set from them).
-template <class Io>
-void KnnFields(Io& io, Data<Io, KnnParams>& p, Data<Io, std::size_t>& dim, Data<Io, std::size_t>& num_classes,
+template <class Io, class P>
+void KnnFields(Io& io, Data<Io, P>& p, Data<Io, std::size_t>& dim, Data<Io, std::size_t>& num_classes,
                Data<Io, std::vector<std::int32_t>>& labels, Data<Io, std::vector<double>>& features,
                Data<Io, std::vector<double>>& mean, Data<Io, std::vector<double>>& scale) {
   io.Params(p);
@@ -882,7 +894,8 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
 
 json KnnClassifier::ToJson() const {
   PayloadWriter io(Kind());
-  KnnFields(io, params_, set_.dim(), set_.num_classes(), set_.labels(), set_.features(), mean_, scale_);
+  KnnFields<PayloadWriter, KnnParams>(io, params_, set_.dim(), set_.num_classes(), set_.labels(), set_.features(),
+                                      mean_, scale_);
   return std::move(io).Take();
 }
 
@@ -892,7 +905,7 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
   std::size_t dim = 0, k = 0;
   std::vector<std::int32_t> labels;
   std::vector<double> features;
-  KnnFields(io, c->params_, dim, k, labels, features, c->mean_, c->scale_);
+  KnnFields<PayloadReader, KnnParams>(io, c->params_, dim, k, labels, features, c->mean_, c->scale_);
   LabelledSet set(dim, k);
   for (std::size_t r = 0; r < labels.size(); ++r) {
     if (labels[r] < 0 || static_cast<std::size_t>(labels[r]) >= k) {
@@ -901,6 +914,132 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
     set.Add(std::span<const double>(features.data() + r * dim, dim), labels[r]);
   }
   c->set_ = std::move(set);
+  return c;
+}
+
+// ---- kNN vote over column groups (the foot-force method's fused descriptors)
+
+std::vector<std::vector<std::size_t>> VoteGroupColumns(std::span<const std::size_t> groups, std::size_t dim) {
+  if (groups.empty()) {
+    std::vector<std::size_t> all(dim);
+    for (std::size_t j = 0; j < dim; ++j) all[j] = j;
+    return {all};
+  }
+  if (groups.size() != dim)
+    throw std::invalid_argument(fmt::format("groups has {} entries for {} feature columns", groups.size(), dim));
+  std::vector<std::vector<std::size_t>> columns;
+  for (std::size_t j = 0; j < dim; ++j) {
+    if (groups[j] >= kMaxVoteGroups)
+      throw std::invalid_argument(
+          fmt::format("groups[{}] = {} is not below kMaxVoteGroups = {}", j, groups[j], kMaxVoteGroups));
+    if (groups[j] >= columns.size()) columns.resize(groups[j] + 1);
+    columns[groups[j]].push_back(j);
+  }
+  for (std::size_t g = 0; g < columns.size(); ++g) {
+    if (columns[g].empty())
+      throw std::invalid_argument(
+          fmt::format("group {} holds no column (groups are numbered 0..{} without gaps)", g, columns.size() - 1));
+  }
+  return columns;
+}
+
+void KnnVoteClassifier::Build(std::span<const double> z_rows, std::span<const std::int32_t> labels) {
+  group_columns_ = VoteGroupColumns(params_.groups, dim_);
+  sets_.clear();
+  const std::size_t rows = labels.size();
+  for (const auto& cols : group_columns_) {
+    LabelledSet set(cols.size(), num_classes_);
+    std::vector<double> x(cols.size());
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t i = 0; i < cols.size(); ++i) x[i] = z_rows[r * dim_ + cols[i]];
+      set.Add(x, labels[r]);
+    }
+    sets_.push_back(std::move(set));
+  }
+}
+
+void KnnVoteClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
+                            std::span<const std::int32_t> y, std::size_t num_classes) {
+  constexpr std::string_view kWhere = "KnnVoteClassifier::Fit";
+  ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
+  if (params_.k < 1 || params_.k > kMaxK || params_.k > rows) {
+    throw std::invalid_argument(
+        fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
+  }
+  if (num_classes > kMaxClasses) {
+    throw std::invalid_argument(
+        fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
+  }
+  try {
+    (void)VoteGroupColumns(params_.groups, dim);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("{}: {}", kWhere, e.what()));
+  }
+  std::vector<double> mean, scale;
+  if (params_.standardize) {
+    mean.assign(dim, 0.0);
+    scale.assign(dim, 1.0);
+    for (std::size_t j = 0; j < dim; ++j) ColumnStandardisation(X_row_major, rows, dim, j, mean[j], scale[j]);
+  }
+  std::vector<double> z(rows * dim);
+  for (std::size_t i = 0; i < rows * dim; ++i) {
+    const std::size_t j = i % dim;
+    z[i] = params_.standardize ? (X_row_major[i] - mean[j]) / scale[j] : X_row_major[i];
+  }
+  dim_ = dim;
+  num_classes_ = num_classes;
+  mean_ = std::move(mean);
+  scale_ = std::move(scale);
+  labels_.assign(y.begin(), y.end());
+  Build(z, labels_);
+  rows_ = std::move(z);
+  if (progress_) progress_(1, 1);
+}
+
+std::int32_t KnnVoteClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
+  CheckQuery("KnnVoteClassifier::PredictProba", x, out);
+  std::vector<double> z(dim_);
+  for (std::size_t j = 0; j < dim_; ++j) z[j] = params_.standardize ? (x[j] - mean_[j]) / scale_[j] : x[j];
+  std::vector<double> shares(sets_.size() * num_classes_), xg;
+  for (std::size_t g = 0; g < sets_.size(); ++g) {
+    const auto& cols = group_columns_[g];
+    xg.resize(cols.size());
+    for (std::size_t i = 0; i < cols.size(); ++i) xg[i] = z[cols[i]];
+    (void)KnnPredictProba(sets_[g].View(), params_.k, std::span<const double>(xg),
+                          std::span<double>(shares.data() + g * num_classes_, num_classes_));
+  }
+  // The tie-break draw: seeded by the parameters' seed and the query's bits (FNV-1a), so that one
+  // row always gets one label, whatever was asked before.
+  std::uint64_t h = 1469598103934665603ULL ^ params_.seed;
+  for (const double v : x) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xffU)) * 1099511628211ULL;
+  }
+  core::SplitMix64 rng(h);
+  return FuseDescriptorVotes<double>(shares, num_classes_, rng, out.first(num_classes_));
+}
+
+json KnnVoteClassifier::ToJson() const {
+  PayloadWriter io(Kind());
+  KnnFields<PayloadWriter, KnnVoteParams>(io, params_, dim_, num_classes_, labels_, rows_, mean_, scale_);
+  return std::move(io).Take();
+}
+
+std::unique_ptr<KnnVoteClassifier> KnnVoteClassifier::FromJson(const json& j) {
+  auto c = std::make_unique<KnnVoteClassifier>();
+  PayloadReader io(j, c->Kind());
+  KnnFields<PayloadReader, KnnVoteParams>(io, c->params_, c->dim_, c->num_classes_, c->labels_, c->rows_, c->mean_,
+                                          c->scale_);
+  for (std::size_t r = 0; r < c->labels_.size(); ++r) {
+    if (c->labels_[r] < 0 || static_cast<std::size_t>(c->labels_[r]) >= c->num_classes_)
+      io.Fail(fmt::format("labels[{}] = {} is not a class in 0..{}", r, c->labels_[r], c->num_classes_ - 1));
+  }
+  try {
+    c->Build(c->rows_, c->labels_);
+  } catch (const std::invalid_argument& e) {
+    io.Fail(fmt::format("params.{}", e.what()));
+  }
   return c;
 }
 
@@ -1036,8 +1175,9 @@ std::unique_ptr<XgboostClassifier> XgboostClassifier::FromJson(const json& j) {
 namespace {
 
 // The classifier of each ModelSpec alternative, in the order of kClassifierKinds.
-using Classifiers = std::tuple<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier,
-                               MlpClassifier, LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
+using Classifiers =
+    std::tuple<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier, MlpClassifier,
+               LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier, KnnVoteClassifier>;
 
 template <std::size_t... I>
 constexpr bool MadeFromTheirSpecs(std::index_sequence<I...> /*alternatives*/) {

@@ -115,6 +115,31 @@ struct Traits<XgboostClassifier> {
   static constexpr const char* kTamperedField = "field 'booster' is not a valid xgboost model";
 };
 
+template <>
+struct Traits<KnnVoteClassifier> {
+  // The columns in three groups of consecutive columns (the contract's problem has dim 5).
+  static ModelSpec SpecForDim(std::size_t dim) {
+    KnnVoteParams p{.k = 3, .vote_by = "given", .groups = {}, .seed = 2};
+    for (std::size_t j = 0; j < dim; ++j) p.groups.push_back(j * 3 / dim);
+    return p;
+  }
+  static ModelSpec Spec() { return SpecForDim(5); }
+  static constexpr std::string_view kKind = "knn_vote";
+  static constexpr bool kHasImportances = false;
+  static void Tamper(nlohmann::json& j) { j["params"]["groups"] = {0, 2, 2, 2, 2}; }
+  static constexpr const char* kTamperedField = "group 1 holds no column";
+};
+
+// The spec of C for rows of `dim` features (a kNN vote's groups name the columns).
+template <class C>
+ModelSpec SpecForDim(std::size_t dim) {
+  if constexpr (requires { Traits<C>::SpecForDim(dim); }) {
+    return Traits<C>::SpecForDim(dim);
+  } else {
+    return Traits<C>::Spec();
+  }
+}
+
 template <class C>
 class ClassifierContract : public ::testing::Test {
  protected:
@@ -162,7 +187,7 @@ class ClassifierContract : public ::testing::Test {
 
 using AllClassifiers =
     ::testing::Types<RandomForestClassifier, GaussianNbClassifier, KnnClassifier, SvmClassifier, MlpClassifier,
-                     LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier>;
+                     LogisticRegressionClassifier, DecisionTreeClassifier, XgboostClassifier, KnnVoteClassifier>;
 TYPED_TEST_SUITE(ClassifierContract, AllClassifiers);
 
 TYPED_TEST(ClassifierContract, FitsAndPredictsConsistently) {
@@ -291,7 +316,7 @@ TYPED_TEST(ClassifierContract, FitRefusesBadInputNamingRowAndColumn) {
 
 TYPED_TEST(ClassifierContract, ClassWithoutRowsIsNeverPredicted) {
   const Problem p = MakeProblem(200, 3, 3, 4, 5);  // classes 0..2 have rows, class 3 none
-  auto c = MakeClassifier(Traits<TypeParam>::Spec());
+  auto c = MakeClassifier(SpecForDim<TypeParam>(p.dim));
   c->Fit(p.x, p.rows, p.dim, p.y, p.num_classes);
   EXPECT_EQ(c->NumClasses(), 4U);
   for (std::size_t r = 0; r < p.rows; ++r) {

@@ -37,8 +37,8 @@ namespace underfoot::models::train {
 
 /// Every kind of classifier, by the name a recipe's [model] type, `--model`, a model file's
 /// payload "type" and the bindings use: the one list (Classifier::Kind returns one of these).
-inline constexpr std::array<std::string_view, 8> kClassifierKinds = {
-    "random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost"};
+inline constexpr std::array<std::string_view, 9> kClassifierKinds = {
+    "random_forest", "gaussian_nb", "knn", "svm", "mlp", "logistic_regression", "decision_tree", "xgboost", "knn_vote"};
 
 /// Bounds of a classifier model file (docs/formats.md, "classifier"), checked by the loader
 /// (ClassifierFromJson) before anything is allocated, and by SaveClassifier before a file is
@@ -61,9 +61,32 @@ struct KnnParams {
   bool operator==(const KnnParams&) const = default;
 };
 
+/// Groups a descriptor vote may have (kMaxVoteGroups kNN per model).
+inline constexpr std::size_t kMaxVoteGroups = 64;
+
+struct KnnVoteParams {
+  /// Neighbours voting in each group's kNN, 1..kMaxK and at most the number of training rows.
+  std::size_t k = 3;
+  /// z-score every feature as KnnParams::standardize does (before the columns are split).
+  bool standardize = true;
+  /// How a recipe fills `groups` from its feature names (pipelines, recipe_model.cpp):
+  /// "descriptor": one group per descriptor or statistic (`left.rms_curve_3` and `right.rms_curve_0`
+  /// are both "rms", `left.std` is "std"); "channel": one group per channel (the name before the
+  /// first '.'); "given": `groups` as written.
+  std::string vote_by = "descriptor";
+  /// The group, 0..G-1, of each feature column (every group holds a column); empty: one group of
+  /// every column. Fit refuses a list whose length is not the number of columns.
+  std::vector<std::size_t> groups;
+  /// Seeds the choice among classes the rule leaves tied. The draw is seeded by this and the
+  /// query's values, so a row always gets the same label.
+  std::uint64_t seed = 1;
+
+  bool operator==(const KnnVoteParams&) const = default;
+};
+
 /// The model a recipe asks for, with its parameters.
 using ModelSpec = std::variant<RandomForestParams, GaussianNbParams, KnnParams, SvmParams, MlpParams,
-                               LogisticRegressionParams, DecisionTreeParams, XgboostParams>;
+                               LogisticRegressionParams, DecisionTreeParams, XgboostParams, KnnVoteParams>;
 // The alternatives are in the order of kClassifierKinds: spec.index() names its kind.
 static_assert(std::variant_size_v<ModelSpec> == kClassifierKinds.size());
 
@@ -176,6 +199,48 @@ class KnnClassifier final : public Classifier {
   std::vector<double> mean_;
   std::vector<double> scale_;
 };
+
+/// The foot-force method's fused decision as a classifier: one kNN per group of feature columns (the
+/// method: one per descriptor, k = 3), each giving its vote shares, fused per query by
+/// models::FuseDescriptorVotes (descriptor_fusion.hpp: "the class that any classifier confirms as
+/// positive, else the majority class, else a random choice among the tied classes"). The
+/// probabilities are the mean vote shares over the groups; the label is the rule's, which can
+/// differ from their argmax (a class confirmed by one group beats a class predicted by more).
+class KnnVoteClassifier final : public Classifier {
+ public:
+  explicit KnnVoteClassifier(const KnnVoteParams& params = {}) : params_(params) {}
+  void Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+           std::size_t num_classes) override;
+  std::int32_t PredictProba(std::span<const double> x, std::span<double> out) const override;
+  [[nodiscard]] std::size_t NumClasses() const override { return num_classes_; }
+  [[nodiscard]] std::size_t Dim() const override { return dim_; }
+  [[nodiscard]] std::string_view Kind() const override { return "knn_vote"; }
+  [[nodiscard]] nlohmann::json ToJson() const override;
+  [[nodiscard]] ModelSpec Spec() const override { return params_; }
+  /// Each group's columns, in order (after Fit or FromJson).
+  [[nodiscard]] const std::vector<std::vector<std::size_t>>& group_columns() const { return group_columns_; }
+  /// Each group's (standardised) training rows.
+  [[nodiscard]] const std::vector<LabelledSet>& sets() const { return sets_; }
+  static std::unique_ptr<KnnVoteClassifier> FromJson(const nlohmann::json& payload);
+
+ private:
+  /// Splits the standardised rows (rows x dim_) into the groups' sets; group_columns_ from params_.
+  void Build(std::span<const double> z_rows, std::span<const std::int32_t> labels);
+  KnnVoteParams params_;
+  std::size_t dim_ = 0, num_classes_ = 0;
+  std::vector<std::vector<std::size_t>> group_columns_;
+  std::vector<LabelledSet> sets_;
+  std::vector<double> mean_, scale_;
+  /// The standardised training rows as given (what the payload stores).
+  std::vector<double> rows_;
+  std::vector<std::int32_t> labels_;
+};
+
+/// The groups of `groups` (one id per column) as column lists; empty `groups`: one group of every
+/// column. Throws std::invalid_argument saying what is wrong (no prefix: callers add theirs) when
+/// its length is not `dim`, an id is kMaxVoteGroups or more, or an id below the largest holds no
+/// column.
+std::vector<std::vector<std::size_t>> VoteGroupColumns(std::span<const std::size_t> groups, std::size_t dim);
 
 /// RBF C-SVC trained by libsvm (svm_train, one-vs-one; svm_train.hpp has the maths and the
 /// references), on z-scored features when params.standardize.
