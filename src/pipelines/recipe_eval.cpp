@@ -93,6 +93,11 @@ std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
     return fmt::format("xgboost (libxgboost), {} rounds, max_depth {}, eta {:g}, subsample {:g}, colsample {:g}",
                        xgb->num_rounds, xgb->max_depth, xgb->eta, xgb->subsample, xgb->colsample);
   }
+  if (const auto* vote = std::get_if<models::train::KnnVoteParams>(&spec)) {
+    return fmt::format("kNN vote (one kNN per {}, fused as the foot-force method), k = {}{}",
+                       vote->vote_by == "given" ? std::string("given group") : vote->vote_by, vote->k,
+                       vote->standardize ? ", standardised" : "");
+  }
   const auto& k = std::get<models::train::KnnParams>(spec);
   return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");
 }
@@ -116,10 +121,20 @@ std::int32_t Argmax(std::span<const double> p) {
 }
 
 struct ViewData {
-  std::vector<std::size_t> rows;     // window rows of the view
-  std::vector<std::size_t> columns;  // feature columns of the view
-  std::vector<std::uint32_t> runs;   // runs of the view
+  std::vector<std::size_t> rows;         // window rows of the view
+  std::vector<std::size_t> columns;      // feature columns of the view
+  std::vector<std::uint32_t> runs;       // runs of the view
+  std::vector<std::size_t> vote_groups;  // a knn_vote's groups of the columns (FeaturePlan::VoteGroups)
 };
+
+// The model spec of one fit of view v: RecipeModelSpec, a knn_vote given the view's groups.
+models::train::ModelSpec ViewModelSpec(const Recipe& recipe, const RecipeEvalOptions& o, std::uint64_t seed_offset,
+                                       const ViewData& v) {
+  models::train::ModelSpec spec = RecipeModelSpec(recipe, o, seed_offset);
+  if (auto* vote = std::get_if<models::train::KnnVoteParams>(&spec); vote != nullptr && vote->vote_by != "given")
+    vote->groups = v.vote_groups;
+  return spec;
+}
 
 /// Row-major copy of rows x columns.
 std::vector<double> Gather(const WindowSet& ws, const std::vector<std::size_t>& rows,
@@ -231,7 +246,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       const auto x = Gather(ws, train_rows, v.columns);
       std::vector<std::int32_t> y;
       for (const auto row : train_rows) y.push_back(ws.label[row]);
-      auto model = models::train::MakeClassifier(RecipeModelSpec(recipe, o, rep * 1000 + k));
+      auto model = models::train::MakeClassifier(ViewModelSpec(recipe, o, rep * 1000 + k, v));
       const auto t0 = std::chrono::steady_clock::now();
       model->Fit(x, train_rows.size(), D, y, C);
       r.fit_seconds += Seconds(t0);
@@ -356,7 +371,7 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
   const auto x = Gather(ws, vd.rows, vd.columns);
   std::vector<std::int32_t> y;
   for (const auto row : vd.rows) y.push_back(ws.label[row]);
-  auto model = models::train::MakeClassifier(RecipeModelSpec(recipe, o, 777));
+  auto model = models::train::MakeClassifier(ViewModelSpec(recipe, o, 777, vd));
   if (o.progress) o.progress("(c) train on all runs", 0, 1);
   model->Fit(x, vd.rows.size(), D, y, C);
   if (o.progress) o.progress("(c) train on all runs", 1, 1);
@@ -623,6 +638,11 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
   const auto add_view = [&](const std::string& name, std::uint32_t need) {
     ViewData v;
     v.columns = plan.Columns(need);
+    {
+      models::train::ModelSpec spec = RecipeModelSpec(recipe, o, 0);
+      plan.ResolveModelSpec(spec, v.columns);  // refuses more groups than a vote takes, before any fit
+      if (const auto* vote = std::get_if<models::train::KnnVoteParams>(&spec)) v.vote_groups = vote->groups;
+    }
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
       if ((runs[ri].summary.streams_present & need) == need) v.runs.push_back(static_cast<std::uint32_t>(ri));
     }

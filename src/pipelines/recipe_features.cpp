@@ -38,6 +38,7 @@ FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
           for (const auto s : b.stats) {
             names_.push_back(fmt::format("{}.{}", recipe.channel_names[c], features::WindowStatName(s)));
             streams_.push_back(recipe.channel_streams[c]);
+            keys_.push_back({recipe.channel_names[c], std::string(features::WindowStatName(s))});
           }
           if (std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end()) {
             max_nfft_ = std::max(max_nfft_, features::ResolveNfft(0, recipe.window_samples));
@@ -50,6 +51,7 @@ FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
           for (const auto& [lo, hi] : b.bands_hz) {
             names_.push_back(fmt::format("{}.band_{}_{}", recipe.channel_names[c], BandName(lo), BandName(hi)));
             streams_.push_back(recipe.channel_streams[c]);
+            keys_.push_back({recipe.channel_names[c], fmt::format("band_{}_{}", BandName(lo), BandName(hi))});
           }
         }
         max_nfft_ = std::max(max_nfft_, b.nfft);
@@ -58,6 +60,7 @@ FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
         for (const auto& [a, c] : b.pairs) {
           names_.push_back(fmt::format("corr.{}.{}", recipe.channel_names[a], recipe.channel_names[c]));
           streams_.push_back(recipe.channel_streams[a] | recipe.channel_streams[c]);
+          keys_.push_back({"corr", "corr"});
         }
         break;
       case FeatureBlock::Kind::kCurves:
@@ -66,6 +69,7 @@ FeaturePlan::FeaturePlan(const Recipe& recipe) : recipe_(&recipe) {
             for (std::size_t i = 0; i < b.curve_points; ++i) {
               names_.push_back(fmt::format("{}.{}_curve_{}", recipe.channel_names[c], features::DescriptorName(d), i));
               streams_.push_back(recipe.channel_streams[c]);
+              keys_.push_back({recipe.channel_names[c], std::string(features::DescriptorName(d))});
             }
           }
         }
@@ -356,6 +360,30 @@ bool WindowStreamer::Step(std::span<const double> sample, bool valid, std::span<
   }
   plan_.Compute(window_, features_out, scratch_);
   return true;
+}
+
+std::vector<std::size_t> FeaturePlan::VoteGroups(std::span<const std::size_t> columns, std::string_view vote_by) const {
+  const bool by_channel = vote_by == "channel";
+  std::vector<std::string> seen;
+  std::vector<std::size_t> groups;
+  for (const std::size_t c : columns) {
+    const std::string& key = by_channel ? keys_[c].channel : keys_[c].descriptor;
+    auto it = std::find(seen.begin(), seen.end(), key);
+    if (it == seen.end()) it = seen.insert(seen.end(), key);
+    groups.push_back(static_cast<std::size_t>(it - seen.begin()));
+  }
+  return groups;
+}
+
+void FeaturePlan::ResolveModelSpec(models::train::ModelSpec& spec, std::span<const std::size_t> columns) const {
+  auto* vote = std::get_if<models::train::KnnVoteParams>(&spec);
+  if (vote == nullptr || vote->vote_by == "given") return;
+  vote->groups = VoteGroups(columns, vote->vote_by);
+  const std::size_t g = vote->groups.empty() ? 0 : *std::max_element(vote->groups.begin(), vote->groups.end()) + 1;
+  if (g > models::train::kMaxVoteGroups) {
+    throw std::invalid_argument(fmt::format("model.vote_by = \"{}\": the features make {} groups, at most {} vote",
+                                            vote->vote_by, g, models::train::kMaxVoteGroups));
+  }
 }
 
 }  // namespace underfoot::pipelines

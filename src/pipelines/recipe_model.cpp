@@ -196,7 +196,9 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
     v.priors.assign(C, 0.0);
     for (const auto l : y) v.priors[static_cast<std::size_t>(l)] += 1.0;
     for (double& p : v.priors) p /= static_cast<double>(y.size());
-    v.classifier = models::train::MakeClassifier(spec);
+    models::train::ModelSpec view_spec = spec;
+    plan.ResolveModelSpec(view_spec, v.columns);  // a knn_vote's groups of this view's features
+    v.classifier = models::train::MakeClassifier(view_spec);
     v.classifier->SetFitProgress(
         [&o, label = fmt::format("fit the {} view", name)](std::size_t done, std::size_t total) {
           if (o.progress) o.progress(label, done, total);

@@ -127,6 +127,34 @@ golden json foot_force_strides_walks preset.json
 "$U" -q export -m preset.model --target cortex-m4 -o preset_model.hpp >/dev/null
 grep -q "\.curves = {kCurves, 4}" preset_model.hpp || { echo "the exported header has no curve block" >&2; exit 1; }
 
+# The method's fused vote (model type knn_vote: one kNN per descriptor, fused by the method's rule)
+# on the same preset: evaluated, trained, predicted and streamed the same; no microcontroller
+# export yet, refused by name.
+"$U" -q evaluate --recipe foot_force_strides --data . --model knn_vote --json vote.json --html "" > vote.txt
+grep -q "kNN vote (one kNN per descriptor, fused as the foot-force method), k = 3" vote.txt || { cat vote.txt >&2; exit 1; }
+$py - <<'PY'
+import json
+j = json.load(open("vote.json"))
+b = j["views"]["full"]["protocols"]["b"]["accuracy"]
+assert b > 0.5, f"fused vote: grouped-by-walk accuracy {b} (chance is 0.2)"
+print(f"foot_force_strides, fused vote: grouped by walk {100 * b:.1f} %")
+PY
+"$U" -q train --recipe foot_force_strides --data . --model knn_vote -o vote.model >/dev/null
+$py - <<'PY'
+import json
+text = open("vote.model").read()
+payload = json.loads(text[text.index("\n") + 1:])
+groups = payload["views"][0]["classifier"]["params"]["groups"]
+# 2 feet x 4 descriptors x 20 points; one group per descriptor, both feet in it.
+assert len(groups) == 160 and sorted(set(groups)) == [0, 1, 2, 3], groups[:45]
+assert groups[:20] == [0] * 20 and groups[80:100] == [0] * 20, "left.rms and right.rms are one group"
+PY
+"$U" -q predict -m vote.model -i hard_smooth_wood --run 01 --json vote.pred.json >/dev/null
+if "$U" -q export -m vote.model --target cortex-m4 -o vote.hpp 2> vote.err; then
+  echo "a knn_vote model was exported" >&2; exit 1
+fi
+grep -q "a recipe model with a knn_vote classifier has no microcontroller export" vote.err || { cat vote.err >&2; exit 1; }
+
 # [windows] beside strides is refused, naming the file, the line and the key.
 { cat strides.toml; printf '[windows]\nlength_s = 1.0\nhop_s = 0.5\n'; } > both.toml
 if "$U" -q evaluate --recipe both.toml --data . --json both.json 2> both.err; then

@@ -8,6 +8,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "underfoot/core/segmenter.hpp"
@@ -27,6 +28,15 @@ class FeaturePlan {
   [[nodiscard]] const std::vector<std::uint32_t>& streams() const { return streams_; }
   /// The features computable from the streams in `present`, in plan order.
   [[nodiscard]] std::vector<std::size_t> Columns(std::uint32_t present) const;
+  /// A knn_vote's group of each of `columns`, numbered in order of first appearance: by
+  /// "descriptor" (the statistic, the band, the descriptor of a curve; every correlation is one
+  /// group), or by "channel" (the channel; every correlation is one group).
+  [[nodiscard]] std::vector<std::size_t> VoteGroups(std::span<const std::size_t> columns,
+                                                    std::string_view vote_by) const;
+  /// Makes `spec` the model of a view of `columns`: a knn_vote (vote_by other than "given") gets its
+  /// groups from VoteGroups; other kinds are left as they are. Throws std::invalid_argument when
+  /// the features make more than kMaxVoteGroups groups.
+  void ResolveModelSpec(models::train::ModelSpec& spec, std::span<const std::size_t> columns) const;
 
   /// Reusable buffers of one thread. Not copyable: `spectral` points into `fft`.
   struct Scratch {
@@ -54,6 +64,10 @@ class FeaturePlan {
   const Recipe* recipe_;
   std::vector<std::string> names_;
   std::vector<std::uint32_t> streams_;
+  struct VoteKey {
+    std::string channel, descriptor;
+  };
+  std::vector<VoteKey> keys_;                                // per feature
   std::vector<std::vector<features::FrequencyBand>> bands_;  // per block
   std::size_t max_nfft_ = 0;
   std::vector<std::size_t> spectral_slot_;  // per channel: its entry of Scratch::spectral
