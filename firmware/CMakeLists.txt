@@ -58,8 +58,9 @@ foreach(kind foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest
   underfoot_firmware(fw_${kind} ${CMAKE_CURRENT_SOURCE_DIR}/${main} ${kind} 0)
   underfoot_firmware(fw_${kind}_empty ${CMAKE_CURRENT_SOURCE_DIR}/${main} ${kind} 1)
 endforeach()
-# A recipe model (issue 21): exported only when the BorealTC recordings are there to train it on.
-foreach(kind recipe recipe_mixed)
+# Recipe models: the BorealTC ones (issue 21) exported only when the recordings are there to train
+# them on; recipe_feet, the foot-force preset with the fused vote, from simulated walks.
+foreach(kind recipe recipe_mixed recipe_feet)
   if(EXISTS "${UNDERFOOT_MCU_GEN_DIR}/${kind}/model.h")
     underfoot_firmware(fw_${kind} ${CMAKE_CURRENT_SOURCE_DIR}/recipe_main.cpp ${kind} 0)
     underfoot_firmware(fw_${kind}_empty ${CMAKE_CURRENT_SOURCE_DIR}/recipe_main.cpp ${kind} 1)

@@ -27,6 +27,7 @@ extern "C" std::int32_t underfoot_svm_predict(const float* features, float* prob
 extern "C" std::int32_t underfoot_wheel_energy_step(const float* frame, double* memberships);
 
 /// recipe_main.cpp: one sample of one stream into the recipe front end, and one window's
-/// classification (features -> the view's classifier -> the smoothing).
+/// classification (features -> the view's classifier -> the smoothing; returns the classifier's label).
 extern "C" void underfoot_recipe_push(std::uint8_t stream, double time_s, const double* values);
-extern "C" void underfoot_recipe_classify(std::size_t view, const double* features, double* x, double* p, double* s);
+extern "C" std::int32_t underfoot_recipe_classify(std::size_t view, const double* features, double* x, double* p,
+                                                  double* s);

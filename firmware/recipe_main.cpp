@@ -37,10 +37,9 @@ void OnWindow(const underfoot::features::RecipeWindow& w) {
   if (view == m::kNumViews) return;
   double x[m::kNumFeatures];
   double p[m::kNumClasses], s[m::kNumClasses];
-  underfoot_recipe_classify(view, w.features.data(), x, p, s);
-  std::int32_t label = 0, smoothed = 0;
+  const std::int32_t label = underfoot_recipe_classify(view, w.features.data(), x, p, s);
+  std::int32_t smoothed = 0;
   for (std::size_t c = 1; c < m::kNumClasses; ++c) {
-    if (p[c] > p[label]) label = static_cast<std::int32_t>(c);
     if (s[c] > s[smoothed]) smoothed = static_cast<std::int32_t>(c);
   }
   ++g_windows;
@@ -60,13 +59,13 @@ void OnWindow(const underfoot::features::RecipeWindow& w) {
 }  // namespace
 
 /// One window's classification: the view's features gathered from every feature (x is scratch of
-/// kNumFeatures values), its probabilities into p, and the smoothed ones into s.
-extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t view, const double* features, double* x,
-                                                                    double* p, double* s) {
+/// kNumFeatures values), its probabilities into p, and the smoothed ones into s; returns the
+/// classifier's label (the argmax of p, but for a fused vote, whose rule can choose another).
+extern "C" __attribute__((noinline)) std::int32_t underfoot_recipe_classify(std::size_t view, const double* features,
+                                                                            double* x, double* p, double* s) {
   const std::uint16_t* columns = m::kViewColumns[view];
   for (std::size_t j = 0; j < m::kViewDims[view]; ++j) x[j] = features[columns[j]];
   const std::int32_t label = m::PredictView(view, x, p);
-  (void)label;
   if constexpr (m::kSmoothing == 1) {
     g_state->ema.Step(std::span<const double>(p, m::kNumClasses), std::span<double>(s, m::kNumClasses));
   } else if constexpr (m::kSmoothing == 2) {
@@ -74,6 +73,7 @@ extern "C" __attribute__((noinline)) void underfoot_recipe_classify(std::size_t 
   } else {
     for (std::size_t c = 0; c < m::kNumClasses; ++c) s[c] = p[c];
   }
+  return label;
 }
 
 /// One sample of one stream into the front end (windows it completes are classified and printed).

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
       {"logistic_regression", LogisticRegressionParams{.max_iter = 50}},
       {"decision_tree", DecisionTreeParams{.max_depth = 3}},
       {"xgboost", XgboostParams{.num_rounds = 2, .max_depth = 2}},
+      {"knn_vote", KnnVoteParams{.k = 3, .vote_by = "given", .groups = {0, 1, 0}}},
   };
   try {
     for (const auto& [name, spec] : specs) {

@@ -59,7 +59,23 @@ done
 # with the STM32F4-class budget; and the wheel-only view over the whole MIXED run on the M4,
 # whose labels must be predict's.
 D=../shared/data/borealtc_husky
-kinds=(foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest10_int16 svm)
+kinds=(foot_force impact_pad impact_pad_int16 wheel_energy forest10 forest10_int16 svm recipe_feet)
+# The foot-force preset (recipes/foot_force_strides.toml: strides, descriptor curves) with the
+# method's online recognizer: the fused vote of one kNN per descriptor (knn_vote), k = 1 against
+# one mean pattern per surface (references = "class_means"), float32 (precision = "float"),
+# trained on the simulated walks; one walk through both targets.
+"$U" -q simulate foot_force --dataset "$work/walks"
+"$U" recipes --show foot_force_strides | tail -n +3 |
+  sed 's/^type = "knn"$/type = "knn_vote"/; s/^k = 3$/k = 1\nreferences = "class_means"/' >"$work/feet_vote.toml"
+grep -q '^type = "knn_vote"$' "$work/feet_vote.toml" && grep -q '^precision = "float"' "$work/feet_vote.toml" &&
+  grep -q '^references = "class_means"$' "$work/feet_vote.toml" ||
+  { echo "mcu_check: the preset's [model] is not a float32 knn_vote against class means" >&2; exit 1; }
+"$U" -q train --recipe "$work/feet_vote.toml" --data "$work/walks" -o "$work/recipe_feet.model" >/dev/null
+for target in cortex-m4 cortex-m0plus; do
+  "$U" export -m "$work/recipe_feet.model" --target "$target" -o "$gen/$target/recipe_feet/model.h" \
+    --input "feet=$work/walks/soft_rough_foam/walk_01.csv" --input-out "$gen/$target/recipe_feet/input.h" \
+    --host-out "$gen/$target/recipe_feet/host.txt"
+done
 if [[ -d $D ]]; then
   "$U" -q train --recipe recipes/borealtc.toml --data "$D" --quick --view full -o "$work/recipe_full.model" >/dev/null
   "$U" -q train --recipe recipes/borealtc.toml --data "$D" --quick --view required -o "$work/recipe_required.model" >/dev/null

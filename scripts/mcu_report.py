@@ -22,7 +22,10 @@ import sys
 TARGETS = ("cortex-m4", "cortex-m0plus")
 BUDGETS = {("foot_force", "cortex-m4"): (8 * 1024, 1024),
            # The BorealTC full-view recipe model (20 trees) on an STM32F4-class part (issue 21).
-           ("recipe", "cortex-m4"): (256 * 1024, 64 * 1024)}
+           ("recipe", "cortex-m4"): (256 * 1024, 64 * 1024),
+           # The foot-force preset with the method's online recognizer (fused vote against one
+           # float32 mean pattern per surface) on a small Cortex-M4 part (64 KB flash, 16 KB RAM).
+           ("recipe_feet", "cortex-m4"): (64 * 1024, 16 * 1024)}
 # emlearn's published figure for 10 trees of depth 10 on 60 features on a Cortex-M4F (bytes).
 EMLEARN = {"forest10": 4.6 * 1024, "forest10_int16": 2.2 * 1024}
 # Entry points counted per call, and where the number of calls comes from.
@@ -35,6 +38,7 @@ ENTRY = {
     "forest10_int16": [("underfoot_forest_predict", "done", "per prediction")],
     "svm": [("underfoot_svm_predict", "done", "per prediction")],
     "recipe": [("underfoot_recipe_push", "num_samples", "per sample (windows included)"), ("underfoot_recipe_classify", "done", "per window")],
+    "recipe_feet": [("underfoot_recipe_push", "num_samples", "per sample (strides included)"), ("underfoot_recipe_classify", "done", "per stride")],
 }
 MHZ = 168.0
 

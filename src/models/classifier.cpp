@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -203,6 +204,10 @@ void Describe(GaussianNbParams& p, ConfigVisitor& v) {
 void Describe(KnnParams& p, ConfigVisitor& v) {
   v.Count("k", p.k, 1, 1000, "neighbours that vote");
   v.Flag("standardize", p.standardize, "z-score the features with the training mean and deviation");
+  v.Choice("precision", p.precision, kKnnPrecisions,
+           "the rows and distances in double, or float32 (half the exported flash; the export answers as the host)");
+  v.Choice("references", p.references, kKnnReferences,
+           "keep every training row, or one mean pattern per class (the foot-force method's references)");
 }
 void Describe(KnnVoteParams& p, ConfigVisitor& v) {
   static constexpr std::array<std::string_view, 3> kVoteBy = {"descriptor", "channel", "given"};
@@ -213,6 +218,10 @@ void Describe(KnnVoteParams& p, ConfigVisitor& v) {
   v.Counts("groups", p.groups, 0, kMaxVoteGroups - 1,
            "vote_by = \"given\": the group of each feature column (a recipe fills it otherwise)");
   v.Seed("seed", p.seed, "seeds the choice among classes the fusion rule leaves tied");
+  v.Choice("precision", p.precision, kKnnPrecisions,
+           "the rows and distances in double, or float32 (half the exported flash; the export answers as the host)");
+  v.Choice("references", p.references, kKnnReferences,
+           "keep every training row, or one mean pattern per class (the foot-force method's references)");
 }
 void Describe(SvmParams& p, ConfigVisitor& v) {
   v.Positive("C", p.C, 1e12, "penalty of the C-SVC");
@@ -327,8 +336,11 @@ class ParamsReader final : public ConfigVisitor {
     v = GetDouble(j_, type_, Name(key));
   }
   void Flag(std::string_view key, bool& v, std::string_view) override { v = GetBool(j_, type_, Name(key)); }
-  void Choice(std::string_view key, std::string& v, std::span<const std::string_view>, std::string_view) override {
+  void Choice(std::string_view key, std::string& v, std::span<const std::string_view> choices,
+              std::string_view) override {
     v = GetString(j_, type_, Name(key));
+    if (std::find(choices.begin(), choices.end(), v) == choices.end())
+      Bad(type_, fmt::format("field '{}' = \"{}\" is not one of {}", key, v, fmt::join(choices, ", ")));
   }
   void Choices(std::string_view key, std::vector<std::string>& v, std::span<const std::string_view>, bool,
                std::string_view) override {
@@ -844,6 +856,52 @@ std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json&
 
 // ---- kNN
 
+namespace {
+
+// The rows of a kNN in precision "float": each value rounded once to float32 (the export writes
+// these very values); empty for "double".
+std::vector<float> KnnRowsF32(std::string_view precision, std::span<const double> rows) {
+  if (precision != "float") return {};
+  std::vector<float> f(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) f[i] = static_cast<float>(rows[i]);
+  return f;
+}
+
+// The references a kNN keeps of its (standardised) training set: every row, or one mean per class
+// (references = "class_means"; k must then be at most the number of classes, and every class needs
+// a row).
+LabelledSet KnnReferenceRows(std::string_view where, std::string_view references, std::size_t k, LabelledSet set) {
+  if (references != "class_means") return set;
+  if (k > set.num_classes()) {
+    throw std::invalid_argument(fmt::format(
+        "{}: k = {} must be at most the {} class means (references = \"class_means\")", where, k, set.num_classes()));
+  }
+  try {
+    return ReferencePatterns(set);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("{}: {}", where, e.what()));
+  }
+}
+
+// One kNN query of the standardised z (dim values): in double over `set`, or, when `rows_f32`
+// holds the rows, in float32 with z rounded to float32 (as the exported model computes it).
+std::int32_t KnnQuery(const LabelledSet& set, std::span<const float> rows_f32, std::size_t k, std::span<const double> z,
+                      std::span<double> out) {
+  if (rows_f32.empty()) return KnnPredictProba(set.View(), k, z, out);
+  std::array<float, 256> small{};
+  std::vector<float> large;
+  float* zf = small.data();
+  if (z.size() > small.size()) {
+    large.resize(z.size());
+    zf = large.data();
+  }
+  for (std::size_t j = 0; j < z.size(); ++j) zf[j] = static_cast<float>(z[j]);
+  const KnnModelViewF32 view{rows_f32, set.labels(), set.dim(), set.num_classes()};
+  return KnnPredictProba<float, double>(view, k, std::span<const float>(zf, z.size()), out);
+}
+
+}  // namespace
+
 void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                         std::span<const std::int32_t> y, std::size_t num_classes) {
   constexpr std::string_view kWhere = "KnnClassifier::Fit";
@@ -871,7 +929,8 @@ void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, s
     }
     set.Add(z, y[i]);
   }
-  set_ = std::move(set);
+  set_ = KnnReferenceRows(kWhere, params_.references, params_.k, std::move(set));
+  rows_f32_ = KnnRowsF32(params_.precision, set_.features());
   mean_ = std::move(mean);
   scale_ = std::move(scale);
   if (progress_) progress_(1, 1);
@@ -879,7 +938,7 @@ void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, s
 
 std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
   CheckQuery("KnnClassifier::PredictProba", x, out);
-  if (!params_.standardize) return KnnPredictProba(set_.View(), params_.k, x, out);
+  if (!params_.standardize) return KnnQuery(set_, rows_f32_, params_.k, x, out);
   const std::size_t dim = set_.dim();
   std::array<double, 256> small{};
   std::vector<double> large;
@@ -889,7 +948,7 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
     z = large.data();
   }
   for (std::size_t j = 0; j < dim; ++j) z[j] = (x[j] - mean_[j]) / scale_[j];
-  return KnnPredictProba(set_.View(), params_.k, std::span<const double>(z, dim), out);
+  return KnnQuery(set_, rows_f32_, params_.k, std::span<const double>(z, dim), out);
 }
 
 json KnnClassifier::ToJson() const {
@@ -914,6 +973,7 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
     set.Add(std::span<const double>(features.data() + r * dim, dim), labels[r]);
   }
   c->set_ = std::move(set);
+  c->rows_f32_ = KnnRowsF32(c->params_.precision, c->set_.features());
   return c;
 }
 
@@ -946,6 +1006,7 @@ std::vector<std::vector<std::size_t>> VoteGroupColumns(std::span<const std::size
 void KnnVoteClassifier::Build(std::span<const double> z_rows, std::span<const std::int32_t> labels) {
   group_columns_ = VoteGroupColumns(params_.groups, dim_);
   sets_.clear();
+  sets_f32_.clear();
   const std::size_t rows = labels.size();
   for (const auto& cols : group_columns_) {
     LabelledSet set(cols.size(), num_classes_);
@@ -954,6 +1015,7 @@ void KnnVoteClassifier::Build(std::span<const double> z_rows, std::span<const st
       for (std::size_t i = 0; i < cols.size(); ++i) x[i] = z_rows[r * dim_ + cols[i]];
       set.Add(x, labels[r]);
     }
+    sets_f32_.push_back(KnnRowsF32(params_.precision, set.features()));
     sets_.push_back(std::move(set));
   }
 }
@@ -990,7 +1052,16 @@ void KnnVoteClassifier::Fit(std::span<const double> X_row_major, std::size_t row
   num_classes_ = num_classes;
   mean_ = std::move(mean);
   scale_ = std::move(scale);
-  labels_.assign(y.begin(), y.end());
+  if (params_.references == "class_means") {
+    // The class means over every column: each group's references are its columns of them.
+    LabelledSet all(dim, num_classes);
+    for (std::size_t i = 0; i < rows; ++i) all.Add(std::span<const double>(z.data() + i * dim, dim), y[i]);
+    const LabelledSet means = KnnReferenceRows(kWhere, params_.references, params_.k, std::move(all));
+    z = means.features();
+    labels_ = means.labels();
+  } else {
+    labels_.assign(y.begin(), y.end());
+  }
   Build(z, labels_);
   rows_ = std::move(z);
   if (progress_) progress_(1, 1);
@@ -1005,18 +1076,11 @@ std::int32_t KnnVoteClassifier::PredictProba(std::span<const double> x, std::spa
     const auto& cols = group_columns_[g];
     xg.resize(cols.size());
     for (std::size_t i = 0; i < cols.size(); ++i) xg[i] = z[cols[i]];
-    (void)KnnPredictProba(sets_[g].View(), params_.k, std::span<const double>(xg),
-                          std::span<double>(shares.data() + g * num_classes_, num_classes_));
+    (void)KnnQuery(sets_[g], sets_f32_[g], params_.k, std::span<const double>(xg),
+                   std::span<double>(shares.data() + g * num_classes_, num_classes_));
   }
-  // The tie-break draw: seeded by the parameters' seed and the query's bits (FNV-1a), so that one
-  // row always gets one label, whatever was asked before.
-  std::uint64_t h = 1469598103934665603ULL ^ params_.seed;
-  for (const double v : x) {
-    std::uint64_t bits = 0;
-    std::memcpy(&bits, &v, sizeof bits);
-    for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xffU)) * 1099511628211ULL;
-  }
-  core::SplitMix64 rng(h);
+  // The tie-break draw: seeded by the parameters' seed and the query's bits (QueryDrawSeed).
+  core::SplitMix64 rng(QueryDrawSeed(params_.seed, x));
   return FuseDescriptorVotes<double>(shares, num_classes_, rng, out.first(num_classes_));
 }
 

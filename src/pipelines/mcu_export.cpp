@@ -664,10 +664,10 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   // Which classifier: one kind for every view (the recipe's model). MLP, logistic regression, the
   // decision tree and xgboost have no microcontroller form here yet.
   const std::string kind = std::string(m.views.front().classifier->Kind());
-  if (kind != "random_forest" && kind != "gaussian_nb" && kind != "svm" && kind != "knn") {
+  if (kind != "random_forest" && kind != "gaussian_nb" && kind != "svm" && kind != "knn" && kind != "knn_vote") {
     throw std::invalid_argument(
         fmt::format("{}: a recipe model with a {} classifier has no microcontroller export (random_forest, "
-                    "gaussian_nb, knn and svm have one; train with --model to change it)",
+                    "gaussian_nb, knn, knn_vote and svm have one; train with --model to change it)",
                     path.string(), kind));
   }
   OwnedRecipeFrontEndSpec fe;
@@ -693,12 +693,13 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
   e.kind = kRecipeModelKind;
   const std::size_t front_end_bytes = features::RecipeFrontEndBytes(S, W, CH, buffered, L, N, NF);
   e.state_ram_bytes = front_end_bytes + AffineBytes<models::EmaSmoother>(C) + AffineBytes<models::HmmForwardFilter>(C);
-  std::string h = Preamble(
-      e.kind, path, o.target,
-      "#include \"underfoot/features/recipe_front_end.hpp\"\n#include \"underfoot/models/compact_forest.hpp\"\n"
-      "#include \"underfoot/models/gaussian_nb.hpp\"\n#include \"underfoot/models/knn.hpp\"\n#include "
-      "\"underfoot/models/svm_rbf.hpp\"\n"
-      "#include \"underfoot/models/temporal_smoothing.hpp\"\n");
+  std::string h =
+      Preamble(e.kind, path, o.target,
+               "#include \"underfoot/core/random.hpp\"\n#include \"underfoot/features/recipe_front_end.hpp\"\n"
+               "#include \"underfoot/models/compact_forest.hpp\"\n#include \"underfoot/models/descriptor_fusion.hpp\"\n"
+               "#include \"underfoot/models/gaussian_nb.hpp\"\n#include \"underfoot/models/knn.hpp\"\n#include "
+               "\"underfoot/models/svm_rbf.hpp\"\n"
+               "#include \"underfoot/models/temporal_smoothing.hpp\"\n");
   h += "namespace uf = underfoot;\nnamespace ufe = underfoot::features;\n";
   h += ClassNames(m.classes());
   const auto u = [](auto v) { return std::to_string(v); };
@@ -834,42 +835,117 @@ McuExport ExportRecipe(const fs::path& path, const McuExportOptions& o) {
           "kNumClasses}});\n",
           vi, vi, vi);
       view_report.push_back(fmt::format("{} view: {} features, Gaussian naive Bayes (double)", v.name, D_));
-    } else if (kind == "knn") {
+    } else if (kind == "knn" || kind == "knn_vote") {
+      // One kNN per group (a plain kNN is one group of every column), in the model's precision: the
+      // rows as the host keeps them (doubles, or its float32 copies), the same summation order.
       const auto* knn = dynamic_cast<const models::train::KnnClassifier*>(v.classifier.get());
-      const auto& set = knn->set();
-      const std::size_t k = std::get<models::train::KnnParams>(knn->Spec()).k;
-      const bool standardize = !knn->mean().empty();
-      h += fmt::format("inline constexpr std::size_t kRows{} = {}, kK{} = {};\n", vi, set.rows(), vi, k);
-      h += fmt::format(
-          "/// The training rows{}, row-major.\ninline constexpr double kKnnRows{}[kRows{} * kDim{}] = {{\n    {}}};\n",
-          standardize ? " (standardised)" : "", vi, vi, vi,
-          List(
-              set.features(), [](double x) { return D(x); }, 6));
-      h += fmt::format("inline constexpr std::int32_t kKnnLabels{}[kRows{}] = {{\n    {}}};\n", vi, vi,
-                       List(set.labels(), u, 30));
+      const auto* vote = dynamic_cast<const models::train::KnnVoteClassifier*>(v.classifier.get());
+      std::vector<const models::train::LabelledSet*> sets;
+      std::vector<const std::vector<float>*> sets_f32;
+      std::vector<std::vector<std::size_t>> groups;
+      if (knn != nullptr) {
+        sets.push_back(&knn->set());
+        sets_f32.push_back(&knn->rows_f32());
+        groups.emplace_back();
+        for (std::size_t j = 0; j < D_; ++j) groups.back().push_back(j);
+      } else {
+        for (std::size_t g = 0; g < vote->sets().size(); ++g) {
+          sets.push_back(&vote->sets()[g]);
+          sets_f32.push_back(&vote->sets_f32()[g]);
+        }
+        groups = vote->group_columns();
+      }
+      const auto& mean = knn != nullptr ? knn->mean() : vote->mean();
+      const auto& scale = knn != nullptr ? knn->scale() : vote->scale();
+      const std::size_t k = knn != nullptr ? std::get<models::train::KnnParams>(knn->Spec()).k
+                                           : std::get<models::train::KnnVoteParams>(vote->Spec()).k;
+      const bool f32 = !sets_f32.front()->empty();
+      const char* T = f32 ? "float" : "double";
+      const bool standardize = !mean.empty();
+      h += fmt::format("inline constexpr std::size_t kK{} = {};\n", vi, k);
+      std::size_t rows_total = 0;
+      std::string queries;
+      for (std::size_t g = 0; g < sets.size(); ++g) {
+        const auto& set = *sets[g];
+        const std::string tag = fmt::format("{}_{}", vi, g);
+        rows_total += set.rows();
+        h += fmt::format("inline constexpr std::size_t kRows{} = {}, kGroupDim{} = {};\n", tag, set.rows(), tag,
+                         set.dim());
+        h +=
+            fmt::format("/// Group {}'s training rows{} ({}), row-major.\n", g, standardize ? ", standardised" : "", T);
+        if (f32) {
+          h += fmt::format("inline constexpr float kKnnRows{}[kRows{} * kGroupDim{}] = {{\n    {}}};\n", tag, tag, tag,
+                           List(*sets_f32[g], F, 6));
+        } else {
+          h += fmt::format("inline constexpr double kKnnRows{}[kRows{} * kGroupDim{}] = {{\n    {}}};\n", tag, tag, tag,
+                           List(
+                               set.features(), [](double x) { return D(x); }, 6));
+        }
+        h += fmt::format("inline constexpr std::int32_t kKnnLabels{}[kRows{}] = {{\n    {}}};\n", tag, tag,
+                         List(set.labels(), u, 30));
+        h += fmt::format("inline constexpr std::uint16_t kGroupColumns{}[kGroupDim{}] = {{\n    {}}};\n", tag, tag,
+                         List(groups[g], u, 20));
+        data += (f32 ? 4 : 8) * set.features().size() + 4 * set.rows() + 2 * set.dim();
+        queries += fmt::format(
+            "  {{\n    {0} q[kGroupDim{1}];\n"
+            "    for (std::size_t i = 0; i < kGroupDim{1}; ++i) q[i] = static_cast<{0}>(z[kGroupColumns{1}[i]]);\n"
+            "    (void)uf::models::KnnPredictProba<{0}, double>({{kKnnRows{1}, kKnnLabels{1}, kGroupDim{1}, "
+            "kNumClasses}}, kK{2},\n"
+            "                                              {{q, kGroupDim{1}}}, {{shares + {3} * kNumClasses, "
+            "kNumClasses}});\n  }}\n",
+            T, tag, vi, g);
+      }
       h += fmt::format(
           "inline constexpr double kKnnMean{}[kDim{}] = {{{}}};\ninline constexpr double kKnnScale{}[kDim{}] = "
           "{{{}}};\n",
           vi, vi,
           standardize ? List(
-                            knn->mean(), [](double x) { return D(x); }, 6)
+                            mean, [](double x) { return D(x); }, 6)
                       : std::string(),
           vi, vi,
           standardize ? List(
-                            knn->scale(), [](double x) { return D(x); }, 6)
+                            scale, [](double x) { return D(x); }, 6)
                       : std::string());
-      h += fmt::format(
-          "inline std::int32_t Knn{0}(const double* x, double* proba) {{\n"
-          "  double z[kDim{0}];\n"
-          "  for (std::size_t j = 0; j < kDim{0}; ++j) z[j] = {1};\n"
-          "  return uf::models::KnnPredictProba<double, double>({{kKnnRows{0}, kKnnLabels{0}, kDim{0}, kNumClasses}}, "
-          "kK{0}, {{z, kDim{0}}}, {{proba, kNumClasses}});\n"
-          "}}\n",
-          vi, standardize ? fmt::format("(x[j] - kKnnMean{}[j]) / kKnnScale{}[j]", vi, vi) : std::string("x[j]"));
-      data += 8 * set.features().size() + 4 * set.rows() + (standardize ? 16 * D_ : 0);
+      data += standardize ? 16 * D_ : 0;
+      const std::string z = standardize ? fmt::format("(x[j] - kKnnMean{}[j]) / kKnnScale{}[j]", vi, vi) : "x[j]";
+      if (knn != nullptr) {
+        // The plain kNN: its one group's vote shares are the probabilities.
+        h += fmt::format(
+            "inline std::int32_t Knn{0}(const double* x, double* proba) {{\n"
+            "  double z[kDim{0}];\n"
+            "  for (std::size_t j = 0; j < kDim{0}; ++j) z[j] = {1};\n"
+            "  {2} q[kDim{0}];\n"
+            "  for (std::size_t j = 0; j < kDim{0}; ++j) q[j] = static_cast<{2}>(z[j]);\n"
+            "  return uf::models::KnnPredictProba<{2}, double>({{kKnnRows{0}_0, kKnnLabels{0}_0, kDim{0}, "
+            "kNumClasses}}, kK{0}, {{q, kDim{0}}},\n"
+            "                                             {{proba, kNumClasses}});\n"
+            "}}\n",
+            vi, z, T);
+        view_report.push_back(
+            fmt::format("{} view: {} features, kNN (k = {}) over {} training rows ({})", v.name, D_, k, rows_total, T));
+      } else {
+        h += fmt::format(
+            "inline constexpr std::size_t kGroups{} = {};\ninline constexpr std::uint64_t kVoteSeed{} = "
+            "{}ULL;\n",
+            vi, sets.size(), vi, std::get<models::train::KnnVoteParams>(vote->Spec()).seed);
+        h += fmt::format(
+            "/// The fused vote (models/descriptor_fusion.hpp): each group's kNN vote shares, fused by the method's "
+            "rule\n"
+            "/// with the tie-break draw seeded by the query (QueryDrawSeed), as on the host.\n"
+            "inline std::int32_t Knn{0}(const double* x, double* proba) {{\n"
+            "  double z[kDim{0}];\n"
+            "  for (std::size_t j = 0; j < kDim{0}; ++j) z[j] = {1};\n"
+            "  double shares[kGroups{0} * kNumClasses];\n"
+            "{2}"
+            "  uf::core::SplitMix64 rng(uf::models::QueryDrawSeed(kVoteSeed{0}, {{x, kDim{0}}}));\n"
+            "  return uf::models::FuseDescriptorVotes<double>({{shares, kGroups{0} * kNumClasses}}, kNumClasses, rng,\n"
+            "                                                 {{proba, kNumClasses}});\n"
+            "}}\n",
+            vi, z, queries);
+        view_report.push_back(fmt::format("{} view: {} features, fused vote of {} kNN (k = {}) over {} rows each ({})",
+                                          v.name, D_, sets.size(), k, sets.front()->rows(), T));
+      }
       predict_cases += fmt::format("    case {}: return Knn{}(x, proba);\n", vi, vi);
-      view_report.push_back(
-          fmt::format("{} view: {} features, kNN (k = {}) over {} training rows (double)", v.name, D_, k, set.rows()));
     } else {
       const auto* svm = dynamic_cast<const models::train::SvmClassifier*>(v.classifier.get());
       const auto a = models::train::BuildSvmRbfArrays<double>(svm->model());

@@ -94,12 +94,15 @@ std::string DescribeModelSpec(const models::train::ModelSpec& spec) {
                        xgb->num_rounds, xgb->max_depth, xgb->eta, xgb->subsample, xgb->colsample);
   }
   if (const auto* vote = std::get_if<models::train::KnnVoteParams>(&spec)) {
-    return fmt::format("kNN vote (one kNN per {}, fused as the foot-force method), k = {}{}",
+    return fmt::format("kNN vote (one kNN per {}, fused as the foot-force method), k = {}{}{}{}",
                        vote->vote_by == "given" ? std::string("given group") : vote->vote_by, vote->k,
-                       vote->standardize ? ", standardised" : "");
+                       vote->standardize ? ", standardised" : "", vote->precision == "float" ? ", float32" : "",
+                       vote->references == "class_means" ? ", against class means" : "");
   }
   const auto& k = std::get<models::train::KnnParams>(spec);
-  return fmt::format("kNN, k = {}{}", k.k, k.standardize ? ", standardised" : "");
+  return fmt::format("kNN, k = {}{}{}{}", k.k, k.standardize ? ", standardised" : "",
+                     k.precision == "float" ? ", float32" : "",
+                     k.references == "class_means" ? ", against class means" : "");
 }
 
 std::string DescribeSmoothing(const SmoothingSpec& s) {
@@ -223,6 +226,9 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
     if (rep == 0) folds_rep0 = row_fold;
 
     std::vector<double> proba(v.rows.size() * C, 0.0);
+    // Each test window's label as its classifier gives it (a knn_vote's fusion rule can differ
+    // from the argmax of its probabilities; every other kind's label is that argmax).
+    std::vector<std::int32_t> labels(v.rows.size(), 0);
     std::size_t correct = 0, correct_s = 0, scored = 0;
     for (std::size_t k = 0; k < K; ++k) {
       std::vector<std::size_t> train_rows, test_idx;
@@ -261,7 +267,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
       for (const std::size_t i : test_idx) {
         const double* src = ws.features.data() + v.rows[i] * ws.num_features;
         for (std::size_t j = 0; j < D; ++j) q[j] = src[v.columns[j]];
-        model->PredictProba(q, std::span<double>(proba.data() + i * C, C));
+        labels[i] = model->PredictProba(q, std::span<double>(proba.data() + i * C, C));
       }
       // Smoothing over consecutive test windows of one run (reset when they are further apart
       // than one partition: a jump over training data in (a)). Priors from the training labels.
@@ -280,7 +286,7 @@ void CrossValidate(const Recipe& recipe, const RecipeEvalOptions& o, const Windo
         const std::span<const double> p(proba.data() + i * C, C);
         smoother.Step(p, s);
         const std::int32_t truth = ws.label[row];
-        const std::int32_t raw = Argmax(p), sm = Argmax(s);
+        const std::int32_t raw = labels[i], sm = Argmax(s);
         r.confusion.Add(truth, raw);
         r.smoothed_confusion.Add(truth, sm);
         correct += raw == truth ? 1 : 0;
@@ -385,11 +391,11 @@ MixedResult RunMixed(const Recipe& recipe, const fs::path& data_dir, const Recip
     for (std::size_t c = 0; c < sample.size(); ++c) sample[c] = run.channels[c].empty() ? 0.0 : run.channels[c][k];
     if (!streamer.Step(sample, run.valid[k] != 0, feats)) continue;
     for (std::size_t j = 0; j < D; ++j) q[j] = feats[vd.columns[j]];
-    model->PredictProba(q, p);
+    const std::int32_t raw = model->PredictProba(q, p);
     smoother.Step(p, s);
     m.time_s.push_back(run.Time(k));
     m.truth.push_back(run.labels[k]);
-    m.raw.push_back(Argmax(p));
+    m.raw.push_back(raw);
     m.smoothed.push_back(Argmax(s));
   }
   std::size_t cr = 0, cs = 0;

@@ -126,10 +126,13 @@ golden json foot_force_strides_walks preset.json
 "$U" -q predict -m preset.model -i hard_smooth_wood --run 01 --json preset.pred.json >/dev/null
 "$U" -q export -m preset.model --target cortex-m4 -o preset_model.hpp >/dev/null
 grep -q "\.curves = {kCurves, 4}" preset_model.hpp || { echo "the exported header has no curve block" >&2; exit 1; }
+# The preset's kNN keeps float32 rows (precision = "float"): the header holds them as floats.
+grep -q "inline constexpr float kKnnRows0_0\[kRows0_0 \* kGroupDim0_0\]" preset_model.hpp ||
+  { echo "the preset's exported kNN rows are not float32" >&2; exit 1; }
 
 # The method's fused vote (model type knn_vote: one kNN per descriptor, fused by the method's rule)
-# on the same preset: evaluated, trained, predicted and streamed the same; no microcontroller
-# export yet, refused by name.
+# on the same preset: evaluated, trained, predicted and exported the same (scripts/mcu_check.sh
+# runs its firmware under qemu against the host).
 "$U" -q evaluate --recipe foot_force_strides --data . --model knn_vote --json vote.json --html "" > vote.txt
 grep -q "kNN vote (one kNN per descriptor, fused as the foot-force method), k = 3" vote.txt || { cat vote.txt >&2; exit 1; }
 $py - <<'PY'
@@ -150,10 +153,9 @@ assert len(groups) == 160 and sorted(set(groups)) == [0, 1, 2, 3], groups[:45]
 assert groups[:20] == [0] * 20 and groups[80:100] == [0] * 20, "left.rms and right.rms are one group"
 PY
 "$U" -q predict -m vote.model -i hard_smooth_wood --run 01 --json vote.pred.json >/dev/null
-if "$U" -q export -m vote.model --target cortex-m4 -o vote.hpp 2> vote.err; then
-  echo "a knn_vote model was exported" >&2; exit 1
-fi
-grep -q "a recipe model with a knn_vote classifier has no microcontroller export" vote.err || { cat vote.err >&2; exit 1; }
+"$U" -q export -m vote.model --target cortex-m4 -o vote.hpp >/dev/null
+grep -q "inline constexpr std::size_t kGroups0 = 4;" vote.hpp || { echo "the exported vote has not 4 groups" >&2; exit 1; }
+grep -q "uf::models::FuseDescriptorVotes<double>" vote.hpp || { echo "the exported vote does not fuse" >&2; exit 1; }
 
 # [windows] beside strides is refused, naming the file, the line and the key.
 { cat strides.toml; printf '[windows]\nlength_s = 1.0\nhop_s = 0.5\n'; } > both.toml

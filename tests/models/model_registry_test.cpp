@@ -10,7 +10,7 @@ namespace underfoot::models::train {
 namespace {
 
 TEST(ModelRegistry, EveryKindMakesAClassifierOfThatKind) {
-  ASSERT_EQ(kClassifierKinds.size(), 8U);
+  ASSERT_EQ(kClassifierKinds.size(), 9U);
   for (std::size_t i = 0; i < kClassifierKinds.size(); ++i) {
     const auto spec = DefaultModelSpec(kClassifierKinds[i]);
     ASSERT_TRUE(spec.has_value()) << kClassifierKinds[i];

@@ -229,6 +229,8 @@ std::vector<models::train::ModelSpec> EdgeSpecs() {
   specs.push_back(GaussianNbParams{.var_smoothing = 0.0});
   specs.push_back(KnnParams{.k = 1, .standardize = false});
   specs.push_back(KnnParams{.k = 64, .standardize = true});
+  specs.push_back(KnnParams{.k = 3, .standardize = true, .precision = "float"});
+  specs.push_back(KnnParams{.k = 2, .standardize = true, .references = "class_means"});
   specs.push_back(SvmParams{.C = 1e-6, .probability = false});
   specs.push_back(SvmParams{.C = 1e6, .gamma = 1e3, .probability = true});
   MlpParams mlp;
@@ -291,12 +293,22 @@ TEST(ModelValidation, ClassifierCountsAreBoundedBeforeAllocating) {
   refused({{"type", "knn"},
            {"dim", 1ULL << 62},
            {"num_classes", 2},
-           {"params", {{"k", 1}, {"standardize", false}}},
+           {"params", {{"k", 1}, {"standardize", false}, {"precision", "double"}, {"references", "rows"}}},
            {"labels", {0, 1}},
            {"features", json::array()},
            {"mean", json::array()},
            {"scale", json::array()}},
           "field 'dim'");
+  // A choice that is none of its key's (a kNN's precision): refused, the choices named.
+  refused({{"type", "knn"},
+           {"dim", 1},
+           {"num_classes", 2},
+           {"params", {{"k", 1}, {"standardize", false}, {"precision", "quad"}, {"references", "rows"}}},
+           {"labels", {0, 1}},
+           {"features", {0.0, 1.0}},
+           {"mean", json::array()},
+           {"scale", json::array()}},
+          "field 'precision' = \"quad\" is not one of double, float");
   // MLP: a hidden layer of 2^32 - 1 units (weights of 2^64 doubles) with no weights in the file.
   std::vector<double> X(20);
   std::vector<std::int32_t> y(10);

@@ -134,7 +134,18 @@ TEST(Recipe, EveryModelParameterIsARecipeKey) {
       } else if (value.is_number()) {
         value = value.get<double>() == 0.0 ? 0.5 : value.get<double>() / 2;
       } else if (value.is_string()) {
-        value = value.get<std::string>() == "exact" ? "hist" : "exact";
+        // Another of the key's choices (xgboost's tree_method, knn_vote's vote_by, a kNN's precision and references).
+        const std::string v = value.get<std::string>();
+        if (key == "tree_method") {
+          value = v == "exact" ? "hist" : "exact";
+        } else if (key == "vote_by") {
+          value = v == "channel" ? "descriptor" : "channel";
+        } else if (key == "references") {
+          value = v == "rows" ? "class_means" : "rows";
+        } else {
+          ASSERT_EQ(key, "precision");
+          value = v == "float" ? "double" : "float";
+        }
       } else {
         ASSERT_TRUE(value.is_array()) << key;
         value = nlohmann::json::array({8});

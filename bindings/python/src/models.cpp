@@ -202,6 +202,10 @@ void RegisterModels(py::module_& m) {
       py::arg("model_table"), py::arg("name") = "model",
       "The parameters a [model] table's text gives, defaults filled in, as a fitted model stores them (raises "
       "underfoot.RecipeError naming the key that is unknown or out of range).");
+
+  py::list kinds;
+  for (const std::string_view kind : models::train::kClassifierKinds) kinds.append(std::string(kind));
+  m.attr("classifier_kinds") = py::tuple(kinds);
 }
 
 }  // namespace underfoot::python

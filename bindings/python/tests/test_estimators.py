@@ -37,6 +37,7 @@ ESTIMATORS = [
     underfoot.LogisticRegressionClassifier(),
     underfoot.DecisionTreeClassifier(max_depth=5),
     underfoot.XGBoostClassifier(num_rounds=20, max_depth=3),
+    underfoot.KNNVoteClassifier(k=5),
 ]
 IDS = [type(e).__name__ for e in ESTIMATORS]
 
@@ -120,6 +121,53 @@ def test_knn_equals_sklearn_without_standardisation():
         ref = KNeighborsClassifier(n_neighbors=k).fit(X, y)
         np.testing.assert_allclose(ours.predict_proba(Xq), ref.predict_proba(Xq), atol=1e-12)
         assert (ours.predict(Xq) == ref.predict(Xq)).mean() > 0.97  # ties of the vote may break differently
+
+
+def test_every_classifier_kind_has_an_estimator():
+    """One estimator per C++ classifier kind (kClassifierKinds), each tested here, and load knows them all."""
+    from underfoot._loading import _ESTIMATORS
+
+    kinds = set(underfoot._underfoot.classifier_kinds)
+    assert len(kinds) == len(underfoot._underfoot.classifier_kinds) >= 9
+    assert set(_ESTIMATORS) == kinds
+    assert {type(e)._type for e in ESTIMATORS} == kinds
+
+
+def test_knn_vote_is_the_method_rule_over_sklearn_knns():
+    """KNNVoteClassifier: predict_proba is the mean of each group's scikit-learn kNN shares; predict is the
+    method's rule on those shares (the class confirmed by most groups, then the most predicted) wherever the
+    rule leaves no tie to draw."""
+    from sklearn.neighbors import KNeighborsClassifier
+
+    rng = np.random.default_rng(11)
+    X = rng.normal(size=(300, 6))
+    y = (X[:, 0] > 0).astype(int) + (X[:, 2] + X[:, 4] > 0.5) + (X[:, 5] > 1)
+    Xq = rng.normal(size=(250, 6))
+    groups = (0, 1, 0, 2, 1, 2)
+    ours = underfoot.KNNVoteClassifier(k=3, standardize=False, groups=groups).fit(X, y)
+    classes = np.unique(y)
+    shares = np.stack([KNeighborsClassifier(n_neighbors=3).fit(X[:, cols], y).predict_proba(Xq[:, cols])
+                       for cols in ([0, 2], [1, 4], [3, 5])])  # groups x rows x classes
+    np.testing.assert_allclose(ours.predict_proba(Xq), shares.mean(axis=0), atol=1e-12)
+    got = ours.predict(Xq)
+    unique = 0
+    for r in range(len(Xq)):
+        confirmed = (shares[:, r, :] >= 1.0).sum(axis=0)
+        predicted = np.bincount(shares[:, r, :].argmax(axis=1), minlength=len(classes))
+        candidates = confirmed == confirmed.max()
+        best = predicted[candidates].max()
+        winners = np.flatnonzero(candidates & (predicted == best))
+        if len(winners) == 1:
+            unique += 1
+            assert got[r] == classes[winners[0]], r
+        else:
+            assert got[r] in classes[winners], r
+    assert unique > 200
+    # The same rows give the same labels every time (the draw is seeded by the row), and a saved model too.
+    assert (ours.predict(Xq) == got).all()
+    # Groups that do not fit the columns are refused by name.
+    with pytest.raises(ValueError, match="groups"):
+        underfoot.KNNVoteClassifier(groups=(0, 1)).fit(X, y)
 
 
 def test_logistic_regression_close_to_sklearn(iris):

@@ -50,6 +50,7 @@ __all__ = [
     "LogisticRegressionClassifier",
     "DecisionTreeClassifier",
     "XGBoostClassifier",
+    "KNNVoteClassifier",
     "model_table",
 ]
 
@@ -114,6 +115,7 @@ class _UnderfootClassifier(ClassifierMixin, BaseEstimator):
     _no_effect = ()  # scikit-learn parameters accepted that change nothing here
     _none_means = {}  # parameter -> the value None stands for (``max_depth``: 0 = unlimited)
     _alias_values = {"n_jobs": _n_jobs, "random_state": _seed}
+    _fixed = {}  # [model] keys this estimator always writes (a recipe's choice that has no meaning here)
 
     @classmethod
     def _native_param_names(cls):
@@ -151,7 +153,7 @@ class _UnderfootClassifier(ClassifierMixin, BaseEstimator):
 
     def _table(self, n_samples=0, n_features=0):
         params = {self._rename.get(k, k): v for k, v in self._model_params(n_samples, n_features).items()}
-        return model_table(self._type, params)
+        return model_table(self._type, {**params, **self._fixed})
 
     def _finite(self, X):
         """Refuses NaN and Inf in X with sklearn's wording and the C++ code's place (row, column)."""
@@ -315,7 +317,9 @@ class GaussianNBClassifier(_UnderfootClassifier):
 
 
 class KNNClassifier(_UnderfootClassifier):
-    """k nearest neighbours (Euclidean; ties to the earlier row), optionally on z-scored features.
+    """k nearest neighbours (Euclidean; ties to the earlier row), optionally on z-scored features;
+    ``precision="float"`` keeps the rows in float32 and measures in float32, as an exported model does;
+    ``references="class_means"`` keeps one mean pattern per class instead of every row.
 
     scikit-learn names: n_neighbors (k); n_jobs is accepted and changes nothing (one thread)."""
 
@@ -323,11 +327,44 @@ class KNNClassifier(_UnderfootClassifier):
     _aliases = {"n_neighbors": "k"}
     _no_effect = ("n_jobs",)
 
-    def __init__(self, k=3, standardize=True, n_neighbors=None, n_jobs=None):
+    def __init__(self, k=3, standardize=True, precision="double", references="rows", n_neighbors=None, n_jobs=None):
         self.k = k
         self.standardize = standardize
+        self.precision = precision
+        self.references = references
         self.n_neighbors = n_neighbors
         self.n_jobs = n_jobs
+
+
+class KNNVoteClassifier(_UnderfootClassifier):
+    """The foot-force method's fused vote: one kNN per group of feature columns (``groups``: the
+    group 0..G-1 of each column; empty: one group of every column, the plain kNN), fused per row by
+    the method's rule (the class one group confirms, else the most predicted class, else a draw
+    seeded by ``seed`` and the row). predict_proba gives the groups' mean vote shares, so predict
+    can differ from its argmax. A recipe fills the groups from its feature names (``vote_by``,
+    docs/recipes.md); here they are given."""
+
+    _type = "knn_vote"
+    _aliases = {"n_neighbors": "k", "random_state": "seed"}
+    _no_effect = ("n_jobs",)
+    _fixed = {"vote_by": "given"}
+
+    def __init__(self, k=3, standardize=True, groups=(), seed=1, precision="double", references="rows", n_neighbors=None,
+                 random_state=None, n_jobs=None):
+        self.k = k
+        self.standardize = standardize
+        self.groups = groups
+        self.seed = seed
+        self.precision = precision
+        self.references = references
+        self.n_neighbors = n_neighbors
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    def _resolve(self, params, n_samples, n_features):
+        if len(params["groups"]) == 0:
+            del params["groups"]  # a [model] table writes no empty list: the default, one group
+        return params
 
 
 class SVMClassifier(_UnderfootClassifier):

@@ -9,19 +9,8 @@ from . import _underfoot as _core
 
 __all__ = ["load"]
 
-_ESTIMATORS = {
-    cls._type: cls
-    for cls in (
-        _estimators.RandomForestClassifier,
-        _estimators.GaussianNBClassifier,
-        _estimators.KNNClassifier,
-        _estimators.SVMClassifier,
-        _estimators.MLPClassifier,
-        _estimators.LogisticRegressionClassifier,
-        _estimators.DecisionTreeClassifier,
-        _estimators.XGBoostClassifier,
-    )
-}
+# Every estimator class by its model type (one per C++ classifier kind: test_estimators checks).
+_ESTIMATORS = {cls._type: cls for cls in _estimators._UnderfootClassifier.__subclasses__()}
 
 
 def load(path, classes=None):

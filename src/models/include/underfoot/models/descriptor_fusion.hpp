@@ -12,6 +12,7 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <type_traits>
 
@@ -19,6 +20,19 @@
 #include "underfoot/models/knn.hpp"
 
 namespace underfoot::models {
+
+/// The seed of a fused vote's tie-break draw for the query x: FNV-1a over the bytes of x's values
+/// (least significant first, whatever the machine's byte order), started from `seed`, so that one
+/// row always gets one label, on the host as on a microcontroller, whatever was asked before.
+inline std::uint64_t QueryDrawSeed(std::uint64_t seed, std::span<const double> x) {
+  std::uint64_t h = 1469598103934665603ULL ^ seed;
+  for (const double v : x) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xffU)) * 1099511628211ULL;
+  }
+  return h;
+}
 
 /// vote_shares: `classifiers` rows of num_classes vote shares (each row sums to 1).
 /// fused_proba (num_classes values) receives the mean vote share over the classifiers.

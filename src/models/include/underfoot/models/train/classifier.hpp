@@ -50,6 +50,19 @@ inline constexpr std::array<std::string_view, 9> kClassifierKinds = {
 inline constexpr std::size_t kMaxClassifierDim = std::size_t{1} << 20;
 inline constexpr std::size_t kMaxClassifierClasses = 1024;
 
+/// How a kNN keeps its training rows and measures distances (KnnParams::precision):
+/// "double": as given, distances in double (scikit-learn's neighbours, bit for bit);
+/// "float": every row rounded once to float32 and the standardised query too, distances summed in
+/// float32 (models/knn.hpp: one summation order on every machine, no contraction). The exported
+/// model stores those float rows (half the flash) and answers exactly as the host does.
+inline constexpr std::array<std::string_view, 2> kKnnPrecisions = {"double", "float"};
+
+/// Which rows a kNN keeps as its references (KnnParams::references): "rows", every training row
+/// (standardised, if so configured); "class_means", one pattern per class, the mean of that
+/// class's rows (ReferencePatterns, knn_train.hpp): the foot-force method's online recognizer
+/// ("kNN against reference patterns", k = 1), classes x features values instead of rows x features.
+inline constexpr std::array<std::string_view, 2> kKnnReferences = {"rows", "class_means"};
+
 struct KnnParams {
   /// Neighbours voting, 1..kMaxK and at most the number of training rows.
   std::size_t k = 3;
@@ -57,6 +70,10 @@ struct KnnParams {
   /// feature is divided by 1, as sklearn's StandardScaler); stored in the model and applied to
   /// every query.
   bool standardize = true;
+  /// One of kKnnPrecisions.
+  std::string precision = "double";
+  /// One of kKnnReferences; with "class_means", k is at most the number of classes.
+  std::string references = "rows";
 
   bool operator==(const KnnParams&) const = default;
 };
@@ -80,6 +97,10 @@ struct KnnVoteParams {
   /// Seeds the choice among classes the rule leaves tied. The draw is seeded by this and the
   /// query's values, so a row always gets the same label.
   std::uint64_t seed = 1;
+  /// One of kKnnPrecisions, for every group's kNN.
+  std::string precision = "double";
+  /// One of kKnnReferences, for every group's kNN (class means of the group's columns).
+  std::string references = "rows";
 
   bool operator==(const KnnVoteParams&) const = default;
 };
@@ -191,11 +212,14 @@ class KnnClassifier final : public Classifier {
   /// Per-feature mean and scale of the standardisation (empty when standardize is false).
   [[nodiscard]] const std::vector<double>& mean() const { return mean_; }
   [[nodiscard]] const std::vector<double>& scale() const { return scale_; }
+  /// precision "float": the rows as float32 (what the distances use); empty for "double".
+  [[nodiscard]] const std::vector<float>& rows_f32() const { return rows_f32_; }
   static std::unique_ptr<KnnClassifier> FromJson(const nlohmann::json& payload);
 
  private:
   KnnParams params_;
   LabelledSet set_;
+  std::vector<float> rows_f32_;
   std::vector<double> mean_;
   std::vector<double> scale_;
 };
@@ -221,6 +245,11 @@ class KnnVoteClassifier final : public Classifier {
   [[nodiscard]] const std::vector<std::vector<std::size_t>>& group_columns() const { return group_columns_; }
   /// Each group's (standardised) training rows.
   [[nodiscard]] const std::vector<LabelledSet>& sets() const { return sets_; }
+  /// precision "float": each group's rows as float32 (what its distances use); empty for "double".
+  [[nodiscard]] const std::vector<std::vector<float>>& sets_f32() const { return sets_f32_; }
+  /// The standardisation (empty when standardize is false).
+  [[nodiscard]] const std::vector<double>& mean() const { return mean_; }
+  [[nodiscard]] const std::vector<double>& scale() const { return scale_; }
   static std::unique_ptr<KnnVoteClassifier> FromJson(const nlohmann::json& payload);
 
  private:
@@ -230,6 +259,7 @@ class KnnVoteClassifier final : public Classifier {
   std::size_t dim_ = 0, num_classes_ = 0;
   std::vector<std::vector<std::size_t>> group_columns_;
   std::vector<LabelledSet> sets_;
+  std::vector<std::vector<float>> sets_f32_;
   std::vector<double> mean_, scale_;
   /// The standardised training rows as given (what the payload stores).
   std::vector<double> rows_;
