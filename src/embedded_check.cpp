@@ -13,6 +13,7 @@
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/compact_forest.hpp"
 #include "underfoot/models/descriptor_fusion.hpp"
+#include "underfoot/models/fast_forest.hpp"
 #include "underfoot/models/gaussian_nb.hpp"
 #include "underfoot/models/knn.hpp"
 #include "underfoot/models/random_forest.hpp"
@@ -87,6 +88,10 @@ template std::int32_t models::ForestPredictProba<float>(const models::ForestView
 template std::int32_t models::ForestPredictProba<double>(const models::ForestView&, std::span<const double>,
                                                          std::span<double>);
 template core::Expected<models::ForestViewF32> models::ValidateForest<float>(const models::ForestViewF32&);
+template std::int32_t models::FastForestPredictProba<double>(const models::FastForestView&, std::span<const double>,
+                                                             std::span<double>);
+template std::int32_t models::FastForestPredictProba<float>(const models::FastForestView&, std::span<const float>,
+                                                            std::span<float>);
 template core::Expected<models::ForestView> models::ValidateForest<double>(const models::ForestView&);
 template std::int32_t models::GaussianNbPredictProba<float>(const models::GaussianNbViewF32&, std::span<const float>,
                                                             std::span<double>);

@@ -57,6 +57,7 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/gaussian_mixture_test.cpp
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
+  models/fast_forest_test.cpp
   models/model_registry_test.cpp
   models/class_map_test.cpp)
 

@@ -793,11 +793,23 @@ void Classifier::CheckQuery(std::string_view where, std::span<const double> x, s
 
 void RandomForestClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                                  std::span<const std::int32_t> y, std::size_t num_classes) {
+  fast_.reset();
   model_ = TrainRandomForest(X_row_major, rows, dim, y, num_classes, params_, progress_);
+  BuildFast();
+}
+
+void RandomForestClassifier::BuildFast() {
+  fast_.reset();
+  try {
+    fast_ = BuildFastForest(model_.View());
+  } catch (const std::invalid_argument&) {
+    // Outside the fast layout's bounds, or a threshold that is not a float32 value: the plain walk.
+  }
 }
 
 std::int32_t RandomForestClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
   CheckQuery("RandomForestClassifier::PredictProba", x, out);
+  if (fast_) return FastForestPredictProba(fast_->View(), x, out);
   return ForestPredictProba(model_.View(), x, out);
 }
 
@@ -806,6 +818,7 @@ json RandomForestClassifier::ToJson() const { return WritePayload(Kind(), model_
 std::unique_ptr<RandomForestClassifier> RandomForestClassifier::FromJson(const json& j) {
   auto c = std::make_unique<RandomForestClassifier>();
   ReadPayload(j, c->Kind(), c->model_, c->params_);
+  c->BuildFast();
   return c;
 }
 

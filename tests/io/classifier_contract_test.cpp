@@ -315,6 +315,56 @@ TYPED_TEST(ClassifierContract, FittingIsDeterministicAndReportsProgress) {
   EXPECT_EQ(a->ToJson(), this->Fitted()->ToJson());
 }
 
+// The forest predicts on the fast layout (models/fast_forest.hpp): its labels and probabilities are
+// ForestPredictProba's on the forest itself, bit for bit, fitted and loaded, on the training rows,
+// fresh rows and every threshold (at it and one double above); a forest whose thresholds are not
+// float32 values (a hand-edited file) runs the plain walk.
+TEST(ClassifierContractForest, FastLayoutGivesForestPredictProbaBitForBit) {
+  const Problem p = MakeProblem(300, 5, 4, 4, 21);
+  const Problem fresh = MakeProblem(200, 5, 4, 4, 22);
+  RandomForestClassifier rf(RandomForestParams{.num_trees = 40, .seed = 9});
+  rf.Fit(p.x, p.rows, p.dim, p.y, p.num_classes);
+  ASSERT_TRUE(rf.UsesFastForest());
+  const auto loaded = ClassifierFromJson(rf.ToJson());
+  const auto* loaded_rf = dynamic_cast<const RandomForestClassifier*>(loaded.get());
+  ASSERT_NE(loaded_rf, nullptr);
+  EXPECT_TRUE(loaded_rf->UsesFastForest());
+  std::vector<double> queries = p.x;
+  queries.insert(queries.end(), fresh.x.begin(), fresh.x.end());
+  for (const ForestNode& n : rf.model().nodes) {
+    if (n.IsLeaf()) continue;
+    for (const double v : {n.threshold, std::nextafter(n.threshold, 1e300)}) {
+      for (std::size_t j = 0; j < p.dim; ++j) queries.push_back(j == static_cast<std::size_t>(n.feature) ? v : 0.5);
+    }
+  }
+  const std::size_t rows = queries.size() / p.dim;
+  std::size_t right_of_threshold = 0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::span<const double> x(queries.data() + r * p.dim, p.dim);
+    std::vector<double> want(4), got(4), got_loaded(4);
+    const std::int32_t label = ForestPredictProba(rf.model().View(), x, want);
+    EXPECT_EQ(rf.PredictProba(x, got), label) << "row " << r;
+    EXPECT_EQ(loaded->PredictProba(x, got_loaded), label) << "row " << r;
+    EXPECT_EQ(std::memcmp(want.data(), got.data(), 4 * sizeof(double)), 0) << "row " << r;
+    EXPECT_EQ(std::memcmp(want.data(), got_loaded.data(), 4 * sizeof(double)), 0) << "row " << r;
+    right_of_threshold += r >= p.rows + fresh.rows && (r - p.rows - fresh.rows) % 2 == 1 ? 1 : 0;
+  }
+  EXPECT_GT(right_of_threshold, 0U);
+  // A threshold that is not a float32 value: loaded, it predicts with the plain walk.
+  nlohmann::json j = rf.ToJson();
+  std::size_t internal = 0;
+  while (j["feature"][internal].get<std::int64_t>() < 0) ++internal;
+  j["threshold"][internal] = j["threshold"][internal].get<double>() + 1e-12;
+  const auto edited = ClassifierFromJson(j);
+  const auto* edited_rf = dynamic_cast<const RandomForestClassifier*>(edited.get());
+  ASSERT_NE(edited_rf, nullptr);
+  EXPECT_FALSE(edited_rf->UsesFastForest());
+  std::vector<double> a(4), b(4);
+  const std::span<const double> x0(p.x.data(), p.dim);
+  EXPECT_EQ(edited->PredictProba(x0, a), ForestPredictProba(edited_rf->model().View(), x0, b));
+  EXPECT_EQ(a, b);
+}
+
 // Forest-specific tampering: every index the loader must check.
 TEST(ClassifierLoad, ForestIndicesAreChecked) {
   const Problem p = MakeProblem(120, 3, 3, 3, 8);

@@ -25,6 +25,7 @@
 
 #include "underfoot/models/train/config_visitor.hpp"
 #include "underfoot/models/train/decision_tree_train.hpp"
+#include "underfoot/models/train/fast_forest_build.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
 #include "underfoot/models/train/knn_train.hpp"
 #include "underfoot/models/train/logistic_regression_train.hpp"
@@ -123,12 +124,18 @@ class RandomForestClassifier final : public Classifier {
   [[nodiscard]] std::vector<double> FeatureImportances() const override { return model_.feature_importances; }
   [[nodiscard]] ModelSpec Spec() const override { return params_; }
   [[nodiscard]] const RandomForestModel& model() const { return model_; }
+  /// Whether predictions run on the fast layout (models/fast_forest.hpp: the same labels and
+  /// probabilities, bit for bit): every fitted forest, and a loaded one whose thresholds are float32
+  /// values (the trainer's always are); otherwise they run on ForestPredictProba.
+  [[nodiscard]] bool UsesFastForest() const { return fast_.has_value(); }
   /// Rebuilds a fitted forest from ToJson(); throws std::invalid_argument naming the field.
   static std::unique_ptr<RandomForestClassifier> FromJson(const nlohmann::json& payload);
 
  private:
+  void BuildFast();
   RandomForestParams params_;
   RandomForestModel model_;
+  std::optional<FastForestStorage> fast_;
 };
 
 class GaussianNbClassifier final : public Classifier {
