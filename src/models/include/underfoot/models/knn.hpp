@@ -172,40 +172,81 @@ UNDERFOOT_ALWAYS_INLINE inline T SquaredDistance(const T* a, const T* b, std::si
   return detail::FinishDistance<T>(acc0, acc1, a, b, j, dim);
 }
 
+namespace detail {
+/// 64-byte vectors of T: the two accumulators acc0 and acc1 of the one summation order side by side
+/// (elements 2L i .. 2L i + 2L - 1 of a row, L lanes each), so one AVX-512 operation does the work of
+/// two 32-byte ones on the same lanes: the same operations on the same numbers, bit for bit (on a
+/// target without 64-byte registers the compiler splits them back into the 32-byte or smaller ones).
+template <class T>
+struct WideLanesOf;
+template <>
+struct WideLanesOf<double> {
+  typedef double type __attribute__((vector_size(64)));  // NOLINT(modernize-use-using): attribute placement
+};
+template <>
+struct WideLanesOf<float> {
+  typedef float type __attribute__((vector_size(64)));  // NOLINT(modernize-use-using): attribute placement
+};
+template <class T>
+using WideLanes = typename WideLanesOf<T>::type;
+
+template <class T>
+UNDERFOOT_ALWAYS_INLINE inline void AccumulateWide(WideLanes<T>& acc, const T* a, const WideLanes<T>& vb) {
+  WideLanes<T> va;
+  std::memcpy(&va, a, sizeof va);
+  const WideLanes<T> d = va - vb;
+  acc += d * d;
+}
+
+/// acc0 + acc1 of a wide accumulator, after `extra` (the one more vector of FinishDistance, or zero
+/// lanes) has gone into acc0: FinishDistance's order.
+UNDERFOOT_ALWAYS_INLINE inline void FoldWide(const WideLanes<double>& w, const Lanes<double>& extra,
+                                             Lanes<double>& out) {
+  const Lanes<double> lo = __builtin_shufflevector(w, w, 0, 1, 2, 3) + extra;
+  out = lo + __builtin_shufflevector(w, w, 4, 5, 6, 7);
+}
+UNDERFOOT_ALWAYS_INLINE inline void FoldWide(const WideLanes<float>& w, const Lanes<float>& extra, Lanes<float>& out) {
+  const Lanes<float> lo = __builtin_shufflevector(w, w, 0, 1, 2, 3, 4, 5, 6, 7) + extra;
+  out = lo + __builtin_shufflevector(w, w, 8, 9, 10, 11, 12, 13, 14, 15);
+}
+}  // namespace detail
+
 /// SquaredDistance of four rows at once (rows a, a + stride, ...) against b, each summed exactly as
-/// SquaredDistance sums it; four independent chains keep the floating-point units busy.
+/// SquaredDistance sums it (acc0 and acc1 side by side in one 64-byte vector); four independent
+/// chains keep the floating-point units busy.
 template <class T>
 UNDERFOOT_ALWAYS_INLINE inline void SquaredDistance4(const T* a, std::size_t stride, const T* b, std::size_t dim,
                                                      T* out) {
   constexpr std::size_t kL = detail::LanesOf<T>::kCount;
-  detail::Lanes<T> p0 = {}, q0 = {}, p1 = {}, q1 = {}, p2 = {}, q2 = {}, p3 = {}, q3 = {};
+  detail::WideLanes<T> w0 = {}, w1 = {}, w2 = {}, w3 = {};
   const T* a1 = a + stride;
   const T* a2 = a1 + stride;
   const T* a3 = a2 + stride;
   std::size_t j = 0;
   for (; j + 2 * kL <= dim; j += 2 * kL) {
-    detail::Lanes<T> b0, b1;
-    std::memcpy(&b0, b + j, sizeof b0);
-    std::memcpy(&b1, b + j + kL, sizeof b1);
-    detail::AccumulateLoaded<T>(p0, a + j, b0);
-    detail::AccumulateLoaded<T>(q0, a + j + kL, b1);
-    detail::AccumulateLoaded<T>(p1, a1 + j, b0);
-    detail::AccumulateLoaded<T>(q1, a1 + j + kL, b1);
-    detail::AccumulateLoaded<T>(p2, a2 + j, b0);
-    detail::AccumulateLoaded<T>(q2, a2 + j + kL, b1);
-    detail::AccumulateLoaded<T>(p3, a3 + j, b0);
-    detail::AccumulateLoaded<T>(q3, a3 + j + kL, b1);
+    detail::WideLanes<T> vb;
+    std::memcpy(&vb, b + j, sizeof vb);
+    detail::AccumulateWide<T>(w0, a + j, vb);
+    detail::AccumulateWide<T>(w1, a1 + j, vb);
+    detail::AccumulateWide<T>(w2, a2 + j, vb);
+    detail::AccumulateWide<T>(w3, a3 + j, vb);
   }
-  // The rest exactly as FinishDistance does it: one more vector if it fits, reduce, scalar tail.
+  // The rest exactly as FinishDistance does it: one more vector into acc0 if it fits, acc0 + acc1,
+  // the pairwise reduction, the scalar tail.
+  detail::Lanes<T> e0 = {}, e1 = {}, e2 = {}, e3 = {};
   if (j + kL <= dim) {
-    detail::AccumulateOne<T>(p0, a + j, b + j);
-    detail::AccumulateOne<T>(p1, a1 + j, b + j);
-    detail::AccumulateOne<T>(p2, a2 + j, b + j);
-    detail::AccumulateOne<T>(p3, a3 + j, b + j);
+    detail::AccumulateOne<T>(e0, a + j, b + j);
+    detail::AccumulateOne<T>(e1, a1 + j, b + j);
+    detail::AccumulateOne<T>(e2, a2 + j, b + j);
+    detail::AccumulateOne<T>(e3, a3 + j, b + j);
     j += kL;
   }
-  detail::Lanes<T> sums;
-  detail::ReduceFourRows(p0 + q0, p1 + q1, p2 + q2, p3 + q3, sums);
+  detail::Lanes<T> s0, s1, s2, s3, sums;
+  detail::FoldWide(w0, e0, s0);
+  detail::FoldWide(w1, e1, s1);
+  detail::FoldWide(w2, e2, s2);
+  detail::FoldWide(w3, e3, s3);
+  detail::ReduceFourRows(s0, s1, s2, s3, sums);
   const T* rows[4] = {a, a1, a2, a3};
   for (std::size_t r = 0; r < 4; ++r) {
     T s = sums[r];
