@@ -1,8 +1,7 @@
-// FastForest (models/fast_forest.hpp): the rounding towards +infinity on hand-checked values, a
-// hand-built forest's layout and votes, bit-identical labels and probabilities to ForestPredictProba
-// over trained forests of every shape (full depth, max_depth, min_samples_leaf, one-leaf trees) on
-// queries at, just above and just below every threshold and on NaN / infinite / huge values, batch
-// equal to single rows, and the checks of the builder and of ValidateFastForest.
+// FastForest (models/fast_forest.hpp): a hand-built forest's layout and votes, bit-identical labels and probabilities
+// to ForestPredictProba over trained forests of every shape (full depth, max_depth, min_samples_leaf, one-leaf trees)
+// on queries at, just above and just below every threshold and on NaN / infinite / huge values, batch equal to single
+// rows, and the checks of the builder and of ValidateFastForest.
 #include "underfoot/models/fast_forest.hpp"
 
 #include <gtest/gtest.h>
@@ -27,30 +26,6 @@ using train::FastForestStorage;
 using train::RandomForestModel;
 using train::RandomForestParams;
 using train::TrainRandomForest;
-
-constexpr float kInf = std::numeric_limits<float>::infinity();
-
-TEST(FastForestRounding, RoundsTowardsPlusInfinity) {
-  using detail::RoundUpToFloat;
-  // 0.1 is not a float: the float above it (0.100000001490116...), not the nearest one below.
-  EXPECT_EQ(RoundUpToFloat(0.1), 0x1.99999ap-4F);
-  EXPECT_GE(static_cast<double>(RoundUpToFloat(0.1)), 0.1);
-  // -0.1: the nearest float (-0.100000001490116) is below, so the next one up (-0.0999999940395355).
-  EXPECT_EQ(RoundUpToFloat(-0.1), -0x1.999998p-4F);
-  EXPECT_EQ(RoundUpToFloat(1.5), 1.5F);  // exact values stay
-  EXPECT_EQ(RoundUpToFloat(1e-50), std::numeric_limits<float>::denorm_min());
-  EXPECT_EQ(RoundUpToFloat(-1e-50), 0.0F);
-  EXPECT_TRUE(std::signbit(RoundUpToFloat(-1e-50)));
-  EXPECT_EQ(RoundUpToFloat(1e300), kInf);
-  EXPECT_EQ(RoundUpToFloat(-1e300), -std::numeric_limits<float>::max());
-  EXPECT_EQ(RoundUpToFloat(-std::numeric_limits<double>::infinity()), -kInf);
-  EXPECT_TRUE(std::isnan(RoundUpToFloat(std::nan(""))));
-  // x <= t iff up(x) <= t, for t a float: just above a float t, up(x) is the next float.
-  const float t = 0.3F;
-  const double above = std::nextafter(static_cast<double>(t), 1.0);
-  EXPECT_GT(RoundUpToFloat(above), t);
-  EXPECT_EQ(RoundUpToFloat(static_cast<double>(t)), t);
-}
 
 // Tree 0: x0 <= 0.5 ? (class 2) : (x1 <= 0 ? class 1 : class 0). Tree 1: a leaf of class 0.
 TEST(FastForestHandBuilt, LayoutAndVotes) {
@@ -159,7 +134,7 @@ void ExpectIdentical(const RandomForestModel& m, const Problem& p) {
   EXPECT_EQ(std::memcmp(want.data(), got.data(), want.size() * sizeof(double)), 0);
   EXPECT_EQ(std::memcmp(want.data(), batch.data(), want.size() * sizeof(double)), 0);
   // The queries just above a threshold are rounded to the threshold in float: the double forest's
-  // votes differ there, so the double path's identity is not trivially the float path's.
+  // votes differ there, so the double path is checked on what only double decisions give.
   EXPECT_GT(differ, 0U);
 }
 

@@ -3,15 +3,14 @@
 /// same trees, the same decisions, the same hard vote and so the same labels and probabilities, bit for
 /// bit, as ForestPredictProba (models/random_forest.hpp; Breiman 2001, CART trees), heap-free.
 ///
-/// Decisions in float32. Every threshold of an Underfoot forest is a float32 value (the trainer puts
-/// it there, models/train/random_forest_train.hpp; BuildFastForest refuses a forest where one is
-/// not). For such a threshold t and any double x,
-///   x <= t  exactly when  up(x) <= t,
-/// where up(x) is x rounded to float32 towards +infinity: rounding is monotone and t is a float32
-/// value, so x <= t gives up(x) <= t (up(x) is the smallest float32 >= x, and t is one), and x > t
-/// gives up(x) >= x > t (IEEE 754-2008, 4.3: directed rounding; a NaN compares false on both sides).
-/// So the query is rounded upwards once, and every node compares float32 values: half the bytes of a
-/// double node.
+/// Thresholds in float32. Every threshold of an Underfoot forest is a float32 value (the trainer puts
+/// it there, models/train/random_forest_train.hpp; bench/sklearn_forest.py does the same for a
+/// scikit-learn forest; BuildFastForest refuses a forest where one is not), so a node keeps it in 4
+/// bytes, and the walk widens it to the query's type: on double queries each decision x <= t is the
+/// double forest's exactly, on float queries the float32 forest's (a conversion float -> double is
+/// exact). (Rounding the query to float32 instead, towards +infinity, would keep the decisions too,
+/// but cost more per query than the widening on the nodes one walk visits: measured slower for 10
+/// trees.)
 ///
 /// Layout. Each tree's nodes in depth-first order (a node's left child is the next node), 8 bytes a
 /// node: the float32 threshold, the feature (uint16) and the right child (uint16, counted from the
@@ -26,7 +25,6 @@
 /// walk over this layout faster.
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
@@ -48,7 +46,7 @@
 
 namespace underfoot::models {
 
-/// Largest number of features (a double query is rounded into a stack array of kFastForestMaxDim floats).
+/// Largest number of features.
 inline constexpr std::size_t kFastForestMaxDim = 1024;
 /// Largest number of classes (a leaf's class is one byte).
 inline constexpr std::size_t kFastForestMaxClasses = 256;
@@ -133,21 +131,12 @@ inline core::Expected<FastForestView> ValidateFastForest(const FastForestView& f
 
 namespace detail {
 
-/// x rounded to float32 towards +infinity (see the file comment); NaN stays NaN.
-inline float RoundUpToFloat(double x) {
-  const float f = static_cast<float>(x);
-  if (!(static_cast<double>(f) < x)) return f;
-  // f < x: the next float32 above f (f is finite or -infinity here, never +infinity or NaN).
-  if (f == 0.0F) return std::numeric_limits<float>::denorm_min();
-  const auto b = std::bit_cast<std::uint32_t>(f);
-  return std::bit_cast<float>((b >> 31) != 0 ? b - 1 : b + 1);
-}
-
-/// Adds the vote of every tree for the rounded query q (dim values) to votes. The direction is a
+/// Adds the vote of every tree for the query q (dim values, double or float) to votes; a node's float
+/// threshold is widened to the query's type, exactly. The direction is a
 /// branch, not a select (if-conversion is off here): on rows that follow each other, as a robot's
 /// do, the branches are predicted and the walk runs ahead of its loads (docs/models.md).
-template <class P>
-UNDERFOOT_FOREST_BRANCHES inline void FastForestVote(const FastForestView& f, const float* q, P* votes) {
+template <class Q, class P>
+UNDERFOOT_FOREST_BRANCHES inline void FastForestVote(const FastForestView& f, const Q* q, P* votes) {
   const FastForestNode* nodes = f.nodes.data();
   const std::uint8_t* cls = f.node_class.data();
   const std::uint32_t* offset = f.tree_offset.data();
@@ -159,7 +148,7 @@ UNDERFOOT_FOREST_BRANCHES inline void FastForestVote(const FastForestView& f, co
     for (;;) {
       const FastForestNode n = tree[at];
       if (n.feature == leaf) break;
-      if (q[n.feature] <= n.threshold)
+      if (q[n.feature] <= static_cast<Q>(n.threshold))
         at = at + 1;
       else
         at = n.right;
@@ -187,14 +176,13 @@ template <class P = double>
 std::int32_t FastForestPredictProba(const FastForestView& f, std::span<const double> x,
                                     std::type_identity_t<std::span<P>> proba) {
   assert(x.size() == f.dim && proba.size() >= f.num_classes);
-  float q[kFastForestMaxDim];
-  for (std::size_t j = 0; j < f.dim; ++j) q[j] = detail::RoundUpToFloat(x[j]);
   for (std::size_t c = 0; c < f.num_classes; ++c) proba[c] = 0;
-  detail::FastForestVote(f, q, proba.data());
+  detail::FastForestVote(f, x.data(), proba.data());
   return detail::FinishVotes(f.num_classes, f.num_trees(), proba.data());
 }
 
-/// The same on float features (a microcontroller's, or the host's float32 path): no rounding needed.
+/// The same on float features (a microcontroller's, or the host's float32 path): the labels and
+/// probabilities of ForestPredictProba on the forest's float32 copy (ForestViewF32).
 template <class P = double>
 std::int32_t FastForestPredictProba(const FastForestView& f, std::span<const float> x,
                                     std::type_identity_t<std::span<P>> proba) {
