@@ -4,7 +4,7 @@
 // optionally single-sample predict latency).
 //
 //   underfoot_forest_bench_driver DATA.bin [--folds 5 | --train-rows N] [--trees 100] [--threads 2]
-//       [--max-bins 256] [--seed 1] [--repeats 1] [--latency-calls 0]
+//       [--max-bins 256] [--max-depth 0] [--min-samples-leaf 1] [--seed 1] [--repeats 1] [--latency-calls 0]
 //
 // DATA.bin: "UFDS" magic, then uint64 rows, dim, num_classes (little endian), then rows x dim
 // float64 row-major features and rows int32 labels (written by bench/ufds.py).
@@ -26,7 +26,11 @@
 // its own with steady_clock (median, p99, mean, min; the clock's own cost is given as
 // clock_overhead_ns and included in the per-call figures), and once as a plain loop of C calls
 // (loop_mean_us, no clock inside); for the double model (ForestView) and its float32 copy
-// (ForestViewF32 over NodesF32(), queries rounded to float).
+// (ForestViewF32 over NodesF32(), queries rounded to float), and for the same forest in the fast
+// layout (FastForestPredictProba, models/fast_forest.hpp, double queries; its labels must equal the
+// double model's, "agrees_with_double").
+//
+// --max-depth D (0 = unlimited) and --min-samples-leaf L set the trees' size (RandomForestParams).
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -38,10 +42,13 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
+#include "underfoot/models/fast_forest.hpp"
 #include "underfoot/models/random_forest.hpp"
+#include "underfoot/models/train/fast_forest_build.hpp"
 #include "underfoot/models/train/random_forest_train.hpp"
 
 namespace {
@@ -124,26 +131,32 @@ double ClockOverheadNs() {
 
 /// Single-sample latency of ForestPredictProba over `queries` (rows x dim, row-major), and the
 /// labels it predicts for each query row.
-template <class T>
-nlohmann::json Latency(const BasicForestView<T>& view, const std::vector<T>& queries, std::size_t calls,
+template <class View, class T>
+nlohmann::json Latency(const View& view, const std::vector<T>& queries, std::size_t calls,
                        std::vector<std::int32_t>& labels) {
   const std::size_t dim = view.dim;
   const std::size_t q = queries.size() / dim;
   std::vector<double> proba(view.num_classes);
   const auto row = [&](std::size_t i) { return std::span<const T>(queries.data() + (i % q) * dim, dim); };
   labels.resize(q);
-  for (std::size_t i = 0; i < q; ++i) labels[i] = ForestPredictProba(view, row(i), proba);  // warm-up
+  const auto predict = [&](std::span<const T> x) {
+    if constexpr (std::is_same_v<View, FastForestView>)
+      return FastForestPredictProba(view, x, proba);
+    else
+      return ForestPredictProba(view, x, proba);
+  };
+  for (std::size_t i = 0; i < q; ++i) labels[i] = predict(row(i));  // warm-up
   std::vector<double> ns(calls);
   for (std::size_t i = 0; i < calls; ++i) {
     const auto t0 = Clock::now();
-    const std::int32_t label = ForestPredictProba(view, row(i), proba);
+    const std::int32_t label = predict(row(i));
     KeepAlive(label);
     const auto t1 = Clock::now();
     ns[i] = Nanoseconds(t0, t1);
   }
   const auto t0 = Clock::now();
   for (std::size_t i = 0; i < calls; ++i) {
-    const std::int32_t label = ForestPredictProba(view, row(i), proba);
+    const std::int32_t label = predict(row(i));
     KeepAlive(label);
   }
   const double loop_ns = Nanoseconds(t0, Clock::now());
@@ -176,6 +189,11 @@ nlohmann::json LatencyReport(const train::RandomForestModel& model, const Data& 
   const auto nq = static_cast<double>(hi - lo);
   out["float32"]["agrees_with_double"] = static_cast<double>(agree) / nq;
   out["float32"]["accuracy"] = static_cast<double>(correct32) / nq;
+  const train::FastForestStorage fast = train::BuildFastForest(model.View());
+  std::vector<std::int32_t> labels_fast;
+  out["fast_forest"] = Latency(fast.View(), q64, calls, labels_fast);
+  out["fast_forest"]["agrees_with_double"] = labels_fast == labels64;
+  out["fast_forest"]["bytes"] = fast.Bytes();
   return out;
 }
 
@@ -185,7 +203,7 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: %s DATA.bin [--folds F | --train-rows N] [--trees N] [--threads T] [--max-bins B] [--seed S] "
-                 "[--repeats R] [--latency-calls C]\n",
+                 "[--max-depth D] [--min-samples-leaf L] [--repeats R] [--latency-calls C]\n",
                  argv[0]);
     return 2;
   }
@@ -212,6 +230,10 @@ int main(int argc, char** argv) {
       params.threads = v;
     else if (flag == "--max-bins")
       params.max_bins = v;
+    else if (flag == "--max-depth")
+      params.max_depth = v;
+    else if (flag == "--min-samples-leaf")
+      params.min_samples_leaf = v;
     else if (flag == "--seed")
       params.seed = v;
     else {
@@ -242,6 +264,8 @@ int main(int argc, char** argv) {
                         {"trees", params.num_trees},
                         {"threads", params.threads},
                         {"max_bins", params.max_bins},
+                        {"max_depth", params.max_depth},
+                        {"min_samples_leaf", params.min_samples_leaf},
                         {"seed", params.seed},
                         {"repeats", repeats},
                         {"compiler", __VERSION__}};
