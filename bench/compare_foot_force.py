@@ -17,6 +17,7 @@ import math
 import os
 import pathlib
 import platform
+import shutil
 import struct
 import subprocess
 import sys
@@ -35,6 +36,7 @@ DIM = 40
 TRAIN_ROWS = 750
 NUM_CLASSES = 5
 DESCRIPTOR_TARGET = 5.0
+DESCRIPTOR_KERNEL_TARGET = 20.0  # issue 26: FootForceDescriptorBlock against numpy's cumsum
 KNN_TARGET = 100.0
 REL_TOL = 1e-9
 OPENBLAS_VARS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
@@ -185,6 +187,8 @@ def CheckDescriptors(peer_checks, reference, check_indices):
         problems.append("a descriptor computed alone differs from the joint loop")
     if not peer_checks["streaming_totals_match_joint"]:
         problems.append("the block-streaming pass's totals differ from the materialised pass")
+    if not peer_checks["kernel_matches_joint"]:
+        problems.append("FootForceDescriptorBlock's output differs from the materialised pass (bit for bit)")
     for j, name in enumerate(NAMES):
         ours = peer_checks["values"][name]
         ref = reference[j][check_indices]
@@ -211,6 +215,26 @@ def TimeSklearn(train_x, train_y, queries, k, repeats):
     best, median = BestOf(Loop, repeats)
     n = len(rows)
     return preds, {"us_per_query": best / n * 1e6, "median_us_per_query": median / n * 1e6}
+
+
+def CallgrindInstructions(peer, data_file, kernel, function, num_samples, tmp):
+    """Instructions per sample of one streaming pass (callgrind, counting only `function` and what it
+    calls): independent of the machine's load. None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    out = pathlib.Path(tmp) / f"callgrind.{kernel}.out"
+    run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={function}",
+                          str(peer), "--only", kernel, str(data_file)], capture_output=True, text=True, check=False)
+    if run.returncode != 0 or not out.is_file():
+        sys.exit(f"error: callgrind run of {kernel} failed: {run.stderr[-2000:]}")
+    total = None
+    for line in out.read_text().splitlines():
+        if line.startswith("summary:") or line.startswith("totals:"):
+            total = int(line.split()[1])
+    if total is None:
+        sys.exit(f"error: no instruction total in {out}")
+    return {"instructions": total, "per_sample": total / num_samples, "function": function,
+            "note": "valgrind reports no AVX-512, so the AVX2 (x86-64-v3) clone runs under callgrind"}
 
 
 def Ratio(slow, fast, target, what):
@@ -270,6 +294,12 @@ def Main():
         if run.returncode != 0:
             sys.exit(f"error: peer failed ({run.returncode}): {run.stderr}")
         ours = json.loads(run.stdout)
+        print("counting instructions (callgrind) ...", file=sys.stderr)
+        ours["descriptors"]["callgrind"] = {
+            "all_four_kernel": CallgrindInstructions(peer, data_file, "descriptor_kernel", "*StreamAllFourKernel*",
+                                                     num_samples, tmp),
+            "all_four_streaming": CallgrindInstructions(peer, data_file, "step_block", "*StreamAllFourBlocked*",
+                                                        num_samples, tmp)}
 
         # numpy, in a subprocess whose environment has the OpenBLAS tuning variables unset.
         npy = pathlib.Path(tmp) / "samples.npy"
@@ -306,6 +336,7 @@ def Main():
     # (all four output arrays of the whole stream written to memory, as numpy must) is reported too.
     ours_ns = ours["descriptors"]["all_four_streaming"]["ns_per_sample"]
     ours_materialised_ns = ours["descriptors"]["all_four"]["ns_per_sample"]
+    ours_kernel_ns = ours["descriptors"]["all_four_kernel"]["ns_per_sample"]
     ours_k3 = ours["knn"]["k3_train"]["timing"]["us_per_query"]
     ours_k3_f32 = ours["knn"]["k3_train_f32"]["timing"]["us_per_query"]
     ours_k1_f32 = ours["knn"]["k1_reference_f32"]["timing"]["us_per_query"]
@@ -314,6 +345,10 @@ def Main():
         "descriptors_speedup_vs_numpy": Ratio(
             numpy_ns, ours_ns, DESCRIPTOR_TARGET,
             f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors"),
+        "descriptors_kernel_speedup_vs_numpy": Ratio(
+            numpy_ns, ours_kernel_ns, DESCRIPTOR_KERNEL_TARGET,
+            f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors through "
+            "FootForceDescriptorBlock (blocks of 4096 samples into four reused arrays), bit-identical to Step"),
         "descriptors_materialised_speedup_vs_numpy": Ratio(
             numpy_ns, ours_materialised_ns, DESCRIPTOR_TARGET,
             f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors written to four "
@@ -386,6 +421,10 @@ def Main():
 
     print(f"descriptors (all four): Underfoot {ours_ns:.2f} ns/sample, numpy ({best_numpy_name}) "
           f"{numpy_ns:.2f} ns/sample")
+    print(f"descriptors (all four, FootForceDescriptorBlock): Underfoot {ours_kernel_ns:.2f} ns/sample")
+    for name, cg in ours["descriptors"]["callgrind"].items():
+        if cg:
+            print(f"instructions per sample ({name}, callgrind): {cg['per_sample']:.2f}")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}: Underfoot {ours_k3:.3f} us/query, sklearn {sk_k3['us_per_query']:.1f} us/query")
     print(f"kNN k=1 {NUM_CLASSES} refs: Underfoot {ours_k1:.3f} us/query, sklearn {sk_k1['us_per_query']:.1f} us/query")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, float32 model: Underfoot {ours_k3_f32:.3f} us/query")

@@ -4,6 +4,9 @@
 // scikit-learn.
 //
 // Usage: underfoot_bench_peer <data file>
+//        underfoot_bench_peer --only KERNEL <data file>   (KERNEL: descriptor_kernel or step_block; runs
+//        that one streaming pass once and prints nothing: for callgrind's instruction counts,
+//        --toggle-collect=*StreamAllFourKernel* or *StreamAllFourBlocked*)
 // Data file (little-endian, written by compare_foot_force.py):
 //   char[8] "UFBENCH1"
 //   uint64  num_samples, window_length, train_rows, dim, num_classes, num_queries, ref_rows,
@@ -28,6 +31,7 @@
 
 #include "underfoot/core/compensated_sum.hpp"
 #include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/features/foot_force_descriptor_block.hpp"
 #include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/models/knn.hpp"
 
@@ -162,7 +166,8 @@ void StreamAllFour(const std::vector<std::int32_t>& samples, std::size_t window_
 constexpr std::size_t kBlock = 4096;
 std::array<double, 4 * kBlock> g_block{};
 
-std::size_t StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::size_t window_length) {
+__attribute__((noinline)) std::size_t StreamAllFourBlocked(const std::vector<std::int32_t>& samples,
+                                                           std::size_t window_length) {
   Stats stats = Stats::Make({.window_length = window_length}).value();
   std::size_t done = 0;
   while (done < samples.size()) {
@@ -179,6 +184,32 @@ std::size_t StreamAllFourBlocked(const std::vector<std::int32_t>& samples, std::
     done += len;
   }
   return samples.size() % kBlock == 0 ? kBlock : samples.size() % kBlock;
+}
+
+/// The same streaming pass through FootForceDescriptorBlock (issue 26: changes, prefix sums and
+/// descriptors in vectorised passes), blocks of 4096 samples, the four descriptors written to four
+/// reused arrays (cache resident). out_whole: if given, the four whole-stream arrays written instead
+/// (for the check against the materialised pass).
+std::array<double, kBlock> g_rms{}, g_mav{}, g_var{}, g_wl{};
+
+__attribute__((noinline)) void StreamAllFourKernel(const std::vector<std::int32_t>& samples, std::size_t window_length,
+                                                   std::array<std::vector<double>, 4>* out_whole) {
+  auto block =
+      underfoot::features::FootForceDescriptorBlock<kMaxWindow>::Make({.window_length = window_length}).value();
+  std::size_t done = 0;
+  while (done < samples.size()) {
+    const std::size_t len = std::min(kBlock, samples.size() - done);
+    const std::span<const std::int32_t> part(samples.data() + done, len);
+    if (out_whole != nullptr) {
+      auto& w = *out_whole;
+      block.StepBlock(part, {std::span<double>(w[0].data() + done, len), std::span<double>(w[1].data() + done, len),
+                             std::span<double>(w[2].data() + done, len), std::span<double>(w[3].data() + done, len)});
+    } else {
+      block.StepBlock(part, {std::span<double>(g_rms.data(), len), std::span<double>(g_mav.data(), len),
+                             std::span<double>(g_var.data(), len), std::span<double>(g_wl.data(), len)});
+    }
+    done += len;
+  }
 }
 
 /// One streaming pass computing a single descriptor per sample.
@@ -234,13 +265,15 @@ nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features_f6
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::cerr << "usage: underfoot_bench_peer <data file written by bench/compare_foot_force.py>\n";
+  const bool only = argc == 4 && std::string(argv[1]) == "--only";
+  if (argc != 2 && !only) {
+    std::cerr << "usage: underfoot_bench_peer [--only descriptor_kernel|step_block] <data file written by "
+                 "bench/compare_foot_force.py>\n";
     return 2;
   }
   BenchData d;
   std::string error;
-  if (!LoadData(argv[1], d, error)) {
+  if (!LoadData(argv[only ? 3 : 1], d, error)) {
     std::cerr << "underfoot_bench_peer: " << error << "\n";
     return 2;
   }
@@ -271,6 +304,18 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  if (only) {
+    const std::string kernel = argv[2];
+    if (kernel == "descriptor_kernel")
+      StreamAllFourKernel(counts, window, nullptr);
+    else if (kernel == "step_block")
+      StreamAllFourBlocked(counts, window);
+    else {
+      std::cerr << "underfoot_bench_peer: --only descriptor_kernel or step_block\n";
+      return 2;
+    }
+    return 0;
+  }
   StreamAllFour(counts, window, all_out);  // warm-up, also the checked output
   const Timing all_t = TimeRepetitions(d.repetitions, [&] { StreamAllFour(counts, window, all_out); });
   nlohmann::json desc;
@@ -286,6 +331,17 @@ int main(int argc, char** argv) {
     for (std::size_t j = 0; j < 4; ++j)
       blocked_matches = blocked_matches && g_block[4 * slot + j] == all_out[j][sample];
   }
+
+  // FootForceDescriptorBlock: its whole-stream output must equal the materialised pass bit for bit.
+  std::array<std::vector<double>, 4> kernel_out;
+  for (auto& v : kernel_out) v.assign(n, 0.0);
+  StreamAllFourKernel(counts, window, &kernel_out);
+  bool kernel_matches = true;
+  for (std::size_t j = 0; j < 4; ++j)
+    kernel_matches = kernel_matches && std::memcmp(kernel_out[j].data(), all_out[j].data(), n * sizeof(double)) == 0;
+  StreamAllFourKernel(counts, window, nullptr);
+  const Timing kernel_t = TimeRepetitions(d.repetitions, [&] { StreamAllFourKernel(counts, window, nullptr); });
+  desc["all_four_kernel"] = TimingJson(kernel_t, per_sample, 1e9, "ns_per_sample");
 
   // Each descriptor alone (Step plus that one descriptor); its output must equal the joint loop's.
   std::vector<double> one_out(n, 0.0);
@@ -303,6 +359,7 @@ int main(int argc, char** argv) {
   checks["indices"] = d.check_indices;
   checks["alone_matches_joint"] = alone_matches_joint;
   checks["streaming_totals_match_joint"] = blocked_matches;
+  checks["kernel_matches_joint"] = kernel_matches;
   for (std::size_t j = 0; j < kPublishedDescriptors.size(); ++j) {
     const std::string name(DescriptorName(kPublishedDescriptors[j]));
     std::vector<double> values;

@@ -34,6 +34,7 @@ underfoot_layer_tests(sim LINK underfoot_sim SOURCES
 underfoot_layer_tests(features LINK underfoot_features underfoot_impact_pad underfoot_sim SOURCES
   features/energy_coefficient_test.cpp
   features/foot_force_descriptors_test.cpp
+  features/foot_force_descriptor_block_test.cpp
   features/stride_features_test.cpp
   features/window_descriptors_test.cpp
   features/impact_pad_features_test.cpp
