@@ -78,6 +78,7 @@ set_target_properties(underfoot_xgboost PROPERTIES IMPORTED_LOCATION "${XGBOOST_
 # ---- Host layers
 add_library(underfoot_models_train STATIC
   src/models/knn_train.cpp
+  src/models/knn_filter_build.cpp
   src/models/fit_input.cpp
   src/models/class_map.cpp
   src/models/random_forest_train.cpp

@@ -11,12 +11,12 @@ endif()
 
 add_executable(underfoot_bench foot_force_bench.cpp)
 target_link_libraries(underfoot_bench PRIVATE
-  underfoot_features underfoot_models underfoot_warnings benchmark::benchmark)
+  underfoot_features underfoot_models underfoot_models_train underfoot_warnings benchmark::benchmark)
 target_compile_options(underfoot_bench PRIVATE ${_underfoot_bench_opt})
 
 add_executable(underfoot_bench_peer foot_force_peer.cpp)
 target_link_libraries(underfoot_bench_peer PRIVATE
-  underfoot_features underfoot_models underfoot_warnings nlohmann_json::nlohmann_json)
+  underfoot_features underfoot_models underfoot_models_train underfoot_warnings nlohmann_json::nlohmann_json)
 target_compile_options(underfoot_bench_peer PRIVATE ${_underfoot_bench_opt})
 
 # Random forest against scikit-learn's RandomForestClassifier: a synthetic K-fold problem

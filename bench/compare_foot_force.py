@@ -324,7 +324,8 @@ def Main():
     sk_k3_pred, sk_k3 = TimeSklearn(train_x, train_y, queries, 3, sklearn_reps)
     sk_k1_pred, sk_k1 = TimeSklearn(ref_x, ref_y, queries, 1, sklearn_reps)
     for key, ref_pred in (("k3_train", sk_k3_pred), ("k1_reference", sk_k1_pred),
-                          ("k3_train_f32", sk_k3_pred), ("k1_reference_f32", sk_k1_pred)):
+                          ("k3_train_f32", sk_k3_pred), ("k1_reference_f32", sk_k1_pred),
+                          ("k3_train_filtered", sk_k3_pred), ("k3_train_f32_filtered", sk_k3_pred)):
         got = np.array(ours["knn"][key]["predictions"])
         bad = np.flatnonzero(got != ref_pred)
         if bad.size:
@@ -341,6 +342,8 @@ def Main():
     ours_k3_f32 = ours["knn"]["k3_train_f32"]["timing"]["us_per_query"]
     ours_k1_f32 = ours["knn"]["k1_reference_f32"]["timing"]["us_per_query"]
     ours_k1 = ours["knn"]["k1_reference"]["timing"]["us_per_query"]
+    ours_k3_filtered = ours["knn"]["k3_train_filtered"]["timing"]["us_per_query"]
+    ours_k3_f32_filtered = ours["knn"]["k3_train_f32_filtered"]["timing"]["us_per_query"]
     ratios = {
         "descriptors_speedup_vs_numpy": Ratio(
             numpy_ns, ours_ns, DESCRIPTOR_TARGET,
@@ -412,6 +415,11 @@ def Main():
         "numpy": {"formulations": numpy_t, "used": best_numpy_name},
         "sklearn": {"k3_train": sk_k3, "k1_reference": sk_k1},
         "ratios": ratios,
+        "issue26_targets": {
+            "knn_float64_filtered_under_1us": bool(ours_k3_filtered < 1.0),
+            "knn_float32_filtered_under_1us": bool(ours_k3_f32_filtered < 1.0),
+            "descriptors_kernel_20x_numpy": ratios["descriptors_kernel_speedup_vs_numpy"]["meets_target"],
+        },
         "outputs_match": not problems,
         "problems": problems,
     }
@@ -428,6 +436,12 @@ def Main():
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}: Underfoot {ours_k3:.3f} us/query, sklearn {sk_k3['us_per_query']:.1f} us/query")
     print(f"kNN k=1 {NUM_CLASSES} refs: Underfoot {ours_k1:.3f} us/query, sklearn {sk_k1['us_per_query']:.1f} us/query")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, float32 model: Underfoot {ours_k3_f32:.3f} us/query")
+    for key, us in (("float64", ours_k3_filtered), ("float32", ours_k3_f32_filtered)):
+        name = "k3_train_filtered" if key == "float64" else "k3_train_f32_filtered"
+        exact = ours["knn"][name]["exact_distances_per_query"]
+        flag = "" if us < 1.0 else "   WARNING: not under 1 us (issue 26)"
+        print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, {key}, KNearestFiltered: Underfoot {us:.3f} us/query "
+              f"({exact:.1f} exact distances a query){flag}")
     for name, r in ratios.items():
         flag = "" if r["meets_target"] else "   WARNING: below target"
         print(f"{name}: {r['value']:.1f}x (target {r['target']:g}x){flag}")

@@ -34,6 +34,8 @@
 #include "underfoot/features/foot_force_descriptor_block.hpp"
 #include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/models/knn.hpp"
+#include "underfoot/models/knn_filter.hpp"
+#include "underfoot/models/train/knn_filter_build.hpp"
 
 namespace {
 
@@ -238,7 +240,7 @@ nlohmann::json TimingJson(const Timing& t, double per, double unit_scale, const 
 /// model path); the float64 inputs are converted once, outside the timing.
 template <class T>
 nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features_f64,
-                      const std::vector<std::int32_t>& labels, std::size_t k) {
+                      const std::vector<std::int32_t>& labels, std::size_t k, bool filtered = false) {
   const std::vector<T> features(features_f64.begin(), features_f64.end());
   const std::vector<T> queries(d.queries.begin(), d.queries.end());
   const underfoot::models::BasicKnnModelView<T> view{features, labels, d.dim, d.num_classes};
@@ -246,14 +248,29 @@ nlohmann::json RunKnn(const BenchData& d, const std::vector<double>& features_f6
   if (!valid.has_value()) return {{"error", valid.error().message}};
   const std::size_t num_queries = queries.size() / d.dim;
   std::vector<std::int32_t> predictions(num_queries, -1);
+  // KnnPredictProbaFiltered (models/knn_filter.hpp): the filter is built once, outside the timing.
+  const auto storage = underfoot::models::train::BuildKnnFilter(view);
+  if (filtered && !storage) return {{"error", "no kNN filter for this model"}};
+  const underfoot::models::KnnFilterView filter = storage ? storage->View() : underfoot::models::KnnFilterView{};
+  std::size_t exact = 0;
+  if (filtered) {
+    std::array<underfoot::models::BasicNeighbour<T>, underfoot::models::kMaxK> nn{};
+    for (std::size_t q = 0; q < num_queries; ++q)
+      exact += underfoot::models::KNearestFiltered<T>(view, filter, k,
+                                                      std::span<const T>(queries.data() + q * d.dim, d.dim), nn);
+  }
   const Timing t = TimeRepetitions(d.repetitions, [&] {
     std::array<double, kMaxClasses> proba{};
     for (std::size_t q = 0; q < num_queries; ++q) {
       const std::span<const T> x(queries.data() + q * d.dim, d.dim);
-      predictions[q] = KnnPredictProba(view, k, x, proba);
+      predictions[q] = filtered ? underfoot::models::KnnPredictProbaFiltered(view, filter, k, x, proba)
+                                : KnnPredictProba(view, k, x, proba);
     }
   });
   return {{"k", k},
+          {"filtered", filtered},
+          {"exact_distances_per_query", filtered ? static_cast<double>(exact) / static_cast<double>(num_queries)
+                                                 : static_cast<double>(labels.size())},
           {"scalar", sizeof(T) == 4 ? "float32" : "float64"},
           {"train_rows", labels.size()},
           {"dim", d.dim},
@@ -374,6 +391,8 @@ int main(int argc, char** argv) {
   result["knn"]["k1_reference"] = RunKnn<double>(d, d.ref_features, d.ref_labels, 1);
   result["knn"]["k3_train_f32"] = RunKnn<float>(d, d.train_features, d.train_labels, 3);
   result["knn"]["k1_reference_f32"] = RunKnn<float>(d, d.ref_features, d.ref_labels, 1);
+  result["knn"]["k3_train_filtered"] = RunKnn<double>(d, d.train_features, d.train_labels, 3, true);
+  result["knn"]["k3_train_f32_filtered"] = RunKnn<float>(d, d.train_features, d.train_labels, 3, true);
 
   std::cout << result.dump(1) << "\n";
   return 0;

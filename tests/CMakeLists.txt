@@ -59,6 +59,7 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
   models/fast_forest_test.cpp
+  models/knn_filter_test.cpp
   models/model_registry_test.cpp
   models/class_map_test.cpp)
 
