@@ -875,12 +875,25 @@ void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, s
   set_ = std::move(set);
   mean_ = std::move(mean);
   scale_ = std::move(scale);
+  BuildFilter();
   if (progress_) progress_(1, 1);
+}
+
+void KnnClassifier::BuildFilter() {
+  filter_.reset();
+  if (set_.rows() == 0) return;
+  auto f = BuildKnnFilter(set_.View());
+  if (f && ValidateKnnFilter(set_.View(), f->View()).has_value()) filter_ = std::move(f);
+}
+
+std::int32_t KnnClassifier::PredictStandardised(std::span<const double> z, std::span<double> out) const {
+  if (filter_) return KnnPredictProbaFiltered(set_.View(), filter_->View(), params_.k, z, out);
+  return KnnPredictProba(set_.View(), params_.k, z, out);
 }
 
 std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
   CheckQuery("KnnClassifier::PredictProba", x, out);
-  if (!params_.standardize) return KnnPredictProba(set_.View(), params_.k, x, out);
+  if (!params_.standardize) return PredictStandardised(x, out);
   const std::size_t dim = set_.dim();
   std::array<double, 256> small{};
   std::vector<double> large;
@@ -890,7 +903,7 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
     z = large.data();
   }
   for (std::size_t j = 0; j < dim; ++j) z[j] = (x[j] - mean_[j]) / scale_[j];
-  return KnnPredictProba(set_.View(), params_.k, std::span<const double>(z, dim), out);
+  return PredictStandardised(std::span<const double>(z, dim), out);
 }
 
 json KnnClassifier::ToJson() const {
@@ -914,6 +927,7 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
     set.Add(std::span<const double>(features.data() + r * dim, dim), labels[r]);
   }
   c->set_ = std::move(set);
+  c->BuildFilter();
   return c;
 }
 

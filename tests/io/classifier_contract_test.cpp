@@ -365,6 +365,35 @@ TEST(ClassifierContractForest, FastLayoutGivesForestPredictProbaBitForBit) {
   EXPECT_EQ(a, b);
 }
 
+// kNN queries skip the rows proven too far (models/knn_filter.hpp): the labels and probabilities are
+// KnnPredictProba's on the stored rows, bit for bit, fitted and loaded, standardised or not, on the
+// training rows (a query at distance 0 from its row), fresh rows and a query far outside.
+TEST(ClassifierContractKnn, FilterGivesKnnPredictProbaBitForBit) {
+  const Problem p = MakeProblem(400, 5, 4, 4, 31);
+  const Problem fresh = MakeProblem(150, 5, 4, 4, 32);
+  for (const bool standardize : {false, true}) {
+    KnnClassifier knn(KnnParams{.k = 5, .standardize = standardize});
+    knn.Fit(p.x, p.rows, p.dim, p.y, p.num_classes);
+    ASSERT_TRUE(knn.UsesFilter());
+    const auto loaded = ClassifierFromJson(knn.ToJson());
+    std::vector<double> queries = p.x;
+    queries.insert(queries.end(), fresh.x.begin(), fresh.x.end());
+    for (std::size_t j = 0; j < p.dim; ++j) queries.push_back(1e6 * static_cast<double>(j + 1));
+    for (std::size_t r = 0; r < queries.size() / p.dim; ++r) {
+      const std::span<const double> x(queries.data() + r * p.dim, p.dim);
+      std::vector<double> z(x.begin(), x.end());
+      if (standardize)
+        for (std::size_t j = 0; j < p.dim; ++j) z[j] = (x[j] - knn.mean()[j]) / knn.scale()[j];
+      std::vector<double> want(4), got(4), got_loaded(4);
+      const std::int32_t label = KnnPredictProba(knn.set().View(), 5, std::span<const double>(z), want);
+      EXPECT_EQ(knn.PredictProba(x, got), label) << "row " << r;
+      EXPECT_EQ(loaded->PredictProba(x, got_loaded), label) << "row " << r;
+      EXPECT_EQ(want, got) << "row " << r;
+      EXPECT_EQ(want, got_loaded) << "row " << r;
+    }
+  }
+}
+
 // Forest-specific tampering: every index the loader must check.
 TEST(ClassifierLoad, ForestIndicesAreChecked) {
   const Problem p = MakeProblem(120, 3, 3, 3, 8);

@@ -27,6 +27,7 @@
 #include "underfoot/models/train/decision_tree_train.hpp"
 #include "underfoot/models/train/fast_forest_build.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
+#include "underfoot/models/train/knn_filter_build.hpp"
 #include "underfoot/models/train/knn_train.hpp"
 #include "underfoot/models/train/logistic_regression_train.hpp"
 #include "underfoot/models/train/mlp_train.hpp"
@@ -175,13 +176,19 @@ class KnnClassifier final : public Classifier {
   /// Per-feature mean and scale of the standardisation (empty when standardize is false).
   [[nodiscard]] const std::vector<double>& mean() const { return mean_; }
   [[nodiscard]] const std::vector<double>& scale() const { return scale_; }
+  /// Whether queries skip the rows proven too far (models/knn_filter.hpp: the same neighbours, bit for
+  /// bit): whenever the filter can be built (finite rows within kKnnFilterMaxValue).
+  [[nodiscard]] bool UsesFilter() const { return filter_.has_value(); }
   static std::unique_ptr<KnnClassifier> FromJson(const nlohmann::json& payload);
 
  private:
+  void BuildFilter();
+  [[nodiscard]] std::int32_t PredictStandardised(std::span<const double> z, std::span<double> out) const;
   KnnParams params_;
   LabelledSet set_;
   std::vector<double> mean_;
   std::vector<double> scale_;
+  std::optional<KnnFilterStorage> filter_;
 };
 
 /// RBF C-SVC trained by libsvm (svm_train, one-vs-one; svm_train.hpp has the maths and the
