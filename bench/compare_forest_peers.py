@@ -61,6 +61,96 @@ FULL_FORESTS = (("100 trees, full depth", 100, None), ("10 trees, depth 10", 10,
 QUICK_FORESTS = (("10 trees, full depth", 10, None), ("5 trees, depth 5", 5, 5))
 TARGET = 0.5  # Underfoot's median single-row latency / emlearn inline float's, at most
 CFLAGS = ["-O3", "-march=native", "-fno-math-errno", "-ffp-contract=off"]
+# The instruction counts: a build without -march=native (valgrind has no AVX-512), as the firmware's
+# host build (preset firmware-host: Release, the project's flags).
+HOST_FLAGS = ["-O3", "-fno-math-errno", "-ffp-contract=off"]
+M4_FLAGS = ["-Os", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-ffunction-sections",
+            "-fdata-sections"]
+VARIANTS = ("underfoot_forest", "underfoot_fast_forest", "emlearn_inline_float", "emlearn_inline_int16",
+            "emlearn_loadable_int16")
+
+
+def Callgrind(exe, forest, test, rows, tmp):
+    """Instructions per prediction of each variant: callgrind's total for one prediction of every test
+    row, less the total of a run that predicts nothing, over the rows. None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    totals = {}
+    for name in ("none",) + VARIANTS:
+        out = tmp / f"callgrind.{name}.out"
+        p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), str(forest),
+                            str(test), "--only", name], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise InputError(f"callgrind run of {name} failed: {p.stderr[-2000:]}")
+        totals[name] = next(int(ln.split()[1]) for ln in out.read_text().splitlines()
+                            if ln.startswith("summary:") or ln.startswith("totals:"))
+    return {name: (totals[name] - totals["none"]) / rows for name in VARIANTS}
+
+
+def FastForestSource(forest):
+    """The forest's FastForest arrays as a C++ source for the Cortex-M4 (scikit-learn's node order is
+    already FastForest's: depth first, left child next), with the predict function a firmware calls."""
+    thr, feat, right, value, roots = (forest["threshold"], forest["feature"], forest["right"], forest["value"],
+                                      forest["tree_roots"])
+    dim = forest["dim"]
+    nodes, offsets = [], []
+    for t, root in enumerate(roots):
+        end = roots[t + 1] if t + 1 < len(roots) else thr.size
+        offsets.append(int(root))
+        for i in range(int(root), int(end)):
+            local = i - int(root)
+            if feat[i] < 0:
+                nodes.append(f"{{0.0f, {dim}, {local}}}")
+            else:
+                nodes.append(f"{{{float(np.float32(thr[i])).hex()}f, {int(feat[i])}, {int(right[i]) - int(root)}}}")
+    return ("#include \"underfoot/models/fast_forest.hpp\"\nusing namespace underfoot::models;\n"
+            f"static const FastForestNode kNodes[] = {{{','.join(nodes)}}};\n"
+            f"static const std::uint8_t kClass[] = {{{','.join(str(int(v)) for v in value)}}};\n"
+            f"static const std::uint32_t kOffset[] = {{{','.join(map(str, offsets))}}};\n"
+            "extern \"C\" int uf_fast_forest_predict(const float* x, float* proba) {\n"
+            f"  const FastForestView f{{kNodes, kClass, kOffset, {dim}, {forest['num_classes']}}};\n"
+            f"  return FastForestPredictProba<float>(f, std::span<const float>(x, {dim}), "
+            f"std::span<float>(proba, {forest['num_classes']}));\n}}\n")
+
+
+def CortexM4Flash(peers, forest, emlearn_sources, tmp):
+    """Flash (text + data + rodata, arm-none-eabi-size) of each forest for a Cortex-M4F (-Os), code and
+    tables: emlearn's three generated files, and Underfoot's FastForest as a constexpr-table source.
+    The bytes of the tables alone for Underfoot's layouts are given too. None without the toolchain."""
+    if shutil.which("arm-none-eabi-gcc") is None:
+        return None
+    out = {}
+
+    def Size(obj):
+        p = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True, check=True)
+        total = 0
+        for ln in p.stdout.splitlines():
+            parts = ln.split()
+            if len(parts) >= 2 and (parts[0].startswith(".text") or parts[0].startswith(".rodata")
+                                    or parts[0].startswith(".data")):
+                total += int(parts[1])
+        return total
+
+    for src, name in zip(emlearn_sources, ("emlearn_inline_float", "emlearn_inline_int16", "emlearn_loadable_int16")):
+        obj = tmp / (src.stem + ".m4.o")
+        subprocess.run(["arm-none-eabi-gcc", "-std=c99", *M4_FLAGS, "-I", str(peers / "emlearn"), "-c", str(src),
+                        "-o", str(obj)], check=True, capture_output=True)
+        out[name] = Size(obj)
+    src = tmp / "uf_fast_forest.cpp"
+    src.write_text(FastForestSource(forest))
+    obj = tmp / "uf_fast_forest.m4.o"
+    p = subprocess.run(["arm-none-eabi-g++", "-std=c++20", *M4_FLAGS, "-fno-exceptions", "-fno-rtti", "-DNDEBUG",
+                        f"-I{ROOT / 'src' / 'core' / 'include'}", f"-I{ROOT / 'src' / 'models' / 'include'}", "-c",
+                        str(src), "-o", str(obj)], capture_output=True, text=True)
+    if p.returncode != 0:
+        raise InputError(f"Cortex-M4 build of the FastForest source failed: {p.stderr[-2000:]}")
+    out["underfoot_fast_forest"] = Size(obj)
+    n = int(forest["threshold"].size)
+    internal = int(np.sum(forest["feature"] >= 0))
+    trees = int(forest["tree_roots"].size)
+    out["tables_only"] = {"underfoot_forest_f32": n * 20 + trees * 4, "underfoot_compact_forest_f32": internal * 12
+                          + trees * 6, "underfoot_fast_forest": n * 9 + trees * 4}
+    return out
 
 
 def Quantise(xtr, x):
@@ -89,19 +179,20 @@ def WriteEmlearnSources(emlearn, clf, tmp):
     return files
 
 
-def Compile(peers, build_dir, sources, tmp):
-    exe = tmp / "forest_peers_harness"
+def Compile(peers, build_dir, sources, tmp, flags=None, name="forest_peers_harness"):
+    flags = CFLAGS if flags is None else flags
+    exe = tmp / name
     objs = []
     for src in sources:
-        obj = tmp / (src.stem + ".o")
-        cmd = ["gcc", "-std=c99", *CFLAGS, "-I", str(peers / "emlearn"), "-c", str(src), "-o", str(obj)]
+        obj = tmp / (src.stem + f".{name}.o")
+        cmd = ["gcc", "-std=c99", *flags, "-I", str(peers / "emlearn"), "-c", str(src), "-o", str(obj)]
         subprocess.run(cmd, check=True, capture_output=True, text=True)
         objs.append(obj)
     includes = [f"-I{ROOT / 'src' / layer / 'include'}" for layer in ("core", "models")]
     lib = pathlib.Path(build_dir) / "libunderfoot_models_train.a"
     if not lib.is_file():
         raise InputError(f"{lib} not found (build {build_dir} first)")
-    cmd = ["g++", "-std=c++20", *CFLAGS, "-DNDEBUG", "-DUNDERFOOT_WITH_EMLEARN", *includes,
+    cmd = ["g++", "-std=c++20", *flags, "-DNDEBUG", "-DUNDERFOOT_WITH_EMLEARN", *includes,
            str(ROOT / "bench" / "forest_peers_harness.cpp"), *map(str, objs), str(lib), "-lfmt", "-o", str(exe)]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
@@ -131,7 +222,8 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
     WriteUfrf(sub / "forest.ufrf", forest)
     WriteUfds(sub / "test.ufds", xte, yte, forest["num_classes"])
     Log(f"{title}: emlearn C and the harness")
-    exe = Compile(peers, args.build_dir, WriteEmlearnSources(emlearn, clf, sub), sub)
+    emlearn_sources = WriteEmlearnSources(emlearn, clf, sub)
+    exe = Compile(peers, args.build_dir, emlearn_sources, sub)
     p = subprocess.run([str(exe), str(sub / "forest.ufrf"), str(sub / "test.ufds"), str(args.calls)],
                        capture_output=True, text=True)
     if p.returncode != 0:
@@ -166,6 +258,11 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
         r["accuracy"] = float(np.mean(labels == yte))
         result["variants"][name] = r
     if not args.quick:
+        Log(f"{title}: instructions per prediction (callgrind) and Cortex-M4 flash")
+        host_exe = Compile(peers, args.build_dir, emlearn_sources, sub, HOST_FLAGS, "forest_peers_harness_host")
+        result["instructions_per_prediction"] = Callgrind(host_exe, sub / "forest.ufrf", sub / "test.ufds",
+                                                          len(yte), sub)
+        result["cortex_m4_flash_bytes"] = CortexM4Flash(peers, forest, emlearn_sources, sub)
         Log(f"{title}: scikit-learn latency")
         sk = SklearnLatency(clf, xte, args.sklearn_calls)
         sk["agrees_with_underfoot"] = float(np.mean(sk_pred == ours))
@@ -190,6 +287,14 @@ def PrintTable(res):
             print(f"{name:28s} {r['median_us']:10.4f} {r.get('median_net_us', r['median_us']):8.4f} "
                   f"{r['p99_us']:8.4f} {r.get('loop_mean_us', float('nan')):8.4f} "
                   f"{r['agrees_with_underfoot']:10.4f} {r['agrees_with_sklearn_predict']:9.4f}")
+        if f.get("instructions_per_prediction"):
+            print("instructions per prediction (callgrind, host build): " + ", ".join(
+                f"{k} {v:.0f}" for k, v in f["instructions_per_prediction"].items()))
+        if f.get("cortex_m4_flash_bytes"):
+            m4 = dict(f["cortex_m4_flash_bytes"])
+            tables = m4.pop("tables_only")
+            print("Cortex-M4 flash, code + tables (B): " + ", ".join(f"{k} {v}" for k, v in m4.items()))
+            print("tables only (B): " + ", ".join(f"{k} {v}" for k, v in tables.items()))
         if "fast_forest_over_emlearn_inline_float" in f:
             print(f"FastForest / emlearn inline float (net medians): {f['fast_forest_over_emlearn_inline_float']:.3f} "
                   f"(target <= {TARGET}: {'met' if f['target_met'] else 'NOT met'})")

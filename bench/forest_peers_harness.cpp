@@ -3,6 +3,8 @@
 // from its own translation units, never part of the repository), and run on the test rows:
 //
 //   forest_peers_harness FOREST.ufrf TEST.ufds CALLS
+//   forest_peers_harness FOREST.ufrf TEST.ufds --only VARIANT   (one prediction of every test row by
+//       that variant, or by none: for callgrind's instruction counts, the difference per row)
 //
 // FOREST.ufrf: bench/sklearn_forest.py; TEST.ufds: bench/ufds.py (the test rows; integer-valued
 // features, as emlearn's int16 path needs). Prints one JSON object: per variant the labels it gives on
@@ -160,14 +162,15 @@ nlohmann::json Time(std::size_t rows, std::size_t calls, double overhead_ns, Pre
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: %s FOREST.ufrf TEST.ufds CALLS\n", argv[0]);
+  const bool only = argc == 5 && std::string(argv[3]) == "--only";
+  if (argc != 4 && !only) {
+    std::fprintf(stderr, "usage: %s FOREST.ufrf TEST.ufds CALLS | --only VARIANT\n", argv[0]);
     return 2;
   }
   try {
     const Forest f = ReadForest(argv[1]);
     const Rows r = ReadRows(argv[2]);
-    const std::size_t calls = std::stoull(argv[3]);
+    const std::size_t calls = only ? 1 : std::stoull(argv[3]);
     if (r.dim != f.dim || r.rows == 0 || calls == 0) throw std::runtime_error("test rows do not fit the forest");
     const std::size_t dim = f.dim, rows = r.rows, nc = f.num_classes;
     const auto view = ValidateForest(ForestView{f.nodes, f.roots, dim, nc});
@@ -178,6 +181,26 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < r.x.size(); ++i)
       xi[i] = static_cast<std::int16_t>(std::clamp(r.x[i], -32768.0, 32767.0));
 
+    if (only) {
+      const std::string name = argv[4];
+      std::vector<double> p(f.num_classes);
+      const train::FastForestStorage fs = train::BuildFastForest(*view);
+      const FastForestView fv = fs.View();
+      std::int64_t sum = 0;
+      for (std::size_t i = 0; i < rows; ++i) {
+        const std::span<const double> x(r.x.data() + i * dim, dim);
+        if (name == "underfoot_forest") sum += ForestPredictProba(*view, x, p);
+        if (name == "underfoot_fast_forest") sum += FastForestPredictProba(fv, x, p);
+#ifdef UNDERFOOT_WITH_EMLEARN
+        const auto d32 = static_cast<std::int32_t>(dim);
+        if (name == "emlearn_inline_float") sum += eml_inline_float_predict(xf.data() + i * dim, d32);
+        if (name == "emlearn_inline_int16") sum += eml_inline_int16_predict(xi.data() + i * dim, d32);
+        if (name == "emlearn_loadable_int16") sum += eml_loadable_predict(xi.data() + i * dim, d32);
+#endif
+      }
+      KeepAlive(sum);
+      return 0;
+    }
     const double overhead = ClockOverheadNs();
     nlohmann::json out = {{"rows", rows},
                           {"dim", dim},

@@ -63,6 +63,14 @@ if [[ -d ../shared/data/borealtc_husky ]]; then
 else
   echo "(../shared/data/borealtc_husky is missing: BorealTC benchmark skipped)"
 fi
+# Forests beside emlearn's generated C on the very same scikit-learn forest (issue 26): a quick run
+# (~15 s) that checks agreement, not speed: Underfoot equals scikit-learn's own leaves, FastForest
+# equals ForestPredictProba bit for bit.
+if [[ -f ../shared/peers/emlearn/eml_trees.h ]]; then
+  /usr/bin/python3 bench/compare_forest_peers.py --quick --build-dir build/release --peers ../shared/peers
+else
+  echo "(../shared/peers/emlearn is missing: forest peer benchmark skipped)"
+fi
 # The stream soak: 10^8 samples through `underfoot stream` at full speed; the running statistics
 # must equal the feeder's exact sums within 1e-9 relative and memory must stay flat (docs/stream.md).
 echo "== stream soak: 10^8 samples =="
