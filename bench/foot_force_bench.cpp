@@ -1,9 +1,12 @@
 // underfoot_bench: Google Benchmark suite for the foot-force hot paths.
 //   * Per-sample cost of each published descriptor (Step + one ComputeDescriptor) and of all four
 //     together, on a long stream of 10-bit ADC-like values, N = 38. Reported as ns/sample.
-//   * kNN single-query time: k = 3 over 750 rows x 40 dims, and k = 1 over 5 reference rows.
+//   * The four together through FootForceDescriptorBlock (issue 26), blocks of 4096 samples.
+//   * kNN single-query time: k = 3 over 750 rows x 40 dims, and k = 1 over 5 reference rows; k = 3
+//     through KNearestFiltered (issue 26) in float64 and float32.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -13,8 +16,11 @@
 #include <vector>
 
 #include "underfoot/core/sliding_window_stats.hpp"
+#include "underfoot/features/foot_force_descriptor_block.hpp"
 #include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/models/knn.hpp"
+#include "underfoot/models/knn_filter.hpp"
+#include "underfoot/models/train/knn_filter_build.hpp"
 
 namespace {
 
@@ -120,12 +126,30 @@ void BmAllFourDescriptorsBlock(benchmark::State& state) {
   SetPerSampleCounter(state);
 }
 
+// The same four through FootForceDescriptorBlock: the same bits, in vectorised passes.
+void BmAllFourDescriptorsKernel(benchmark::State& state) {
+  const std::vector<std::int32_t>& stream = AdcStream();
+  constexpr std::size_t kBlock = 4096;
+  std::vector<double> rms(kBlock), mav(kBlock), var(kBlock), wl(kBlock);
+  for (auto _ : state) {
+    auto block = underfoot::features::FootForceDescriptorBlock<64>::Make({.window_length = kWindow}).value();
+    for (std::size_t start = 0; start < stream.size(); start += kBlock) {
+      const std::size_t len = std::min(kBlock, stream.size() - start);
+      block.StepBlock(std::span<const std::int32_t>(stream.data() + start, len), {rms, mav, var, wl});
+      benchmark::DoNotOptimize(rms.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  SetPerSampleCounter(state);
+}
+
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kRms)->Name("Descriptor/rms")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kMav)->Name("Descriptor/mav")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kVar)->Name("Descriptor/var")->Unit(benchmark::kMillisecond);
 BENCHMARK_TEMPLATE(BmDescriptor, Descriptor::kWaveformLength)->Name("Descriptor/wl")->Unit(benchmark::kMillisecond);
 BENCHMARK(BmAllFourDescriptors)->Name("Descriptor/all_four")->Unit(benchmark::kMillisecond);
 BENCHMARK(BmAllFourDescriptorsBlock)->Name("Descriptor/all_four_block")->Unit(benchmark::kMillisecond);
+BENCHMARK(BmAllFourDescriptorsKernel)->Name("Descriptor/all_four_kernel")->Unit(benchmark::kMillisecond);
 
 struct KnnData {
   std::vector<double> train;
@@ -201,7 +225,36 @@ void BmKnnK3TrainF32(benchmark::State& state) {
   RunKnnQueries<float>(state, {train, d.labels, kDim, kClasses}, queries, 3);
 }
 
+template <class T>
+void RunKnnQueriesFiltered(benchmark::State& state, const underfoot::models::BasicKnnModelView<T>& view,
+                           const std::vector<T>& queries, std::size_t k) {
+  const auto filter = underfoot::models::train::BuildKnnFilter(view).value();
+  std::array<double, underfoot::models::kMaxClasses> proba{};
+  std::size_t q = 0;
+  for (auto _ : state) {
+    const std::span<const T> x(queries.data() + q * kDim, kDim);
+    std::int32_t label = underfoot::models::KnnPredictProbaFiltered(view, filter.View(), k, x, proba);
+    benchmark::DoNotOptimize(label);
+    benchmark::ClobberMemory();
+    q = (q + 1 == kQueries) ? 0 : q + 1;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+void BmKnnK3TrainFiltered(benchmark::State& state) {
+  const KnnData& d = MakeKnnData();
+  RunKnnQueriesFiltered<double>(state, {d.train, d.labels, kDim, kClasses}, d.queries, 3);
+}
+
+void BmKnnK3TrainFilteredF32(benchmark::State& state) {
+  const KnnData& d = MakeKnnData();
+  const std::vector<float> train(d.train.begin(), d.train.end()), queries(d.queries.begin(), d.queries.end());
+  RunKnnQueriesFiltered<float>(state, {train, d.labels, kDim, kClasses}, queries, 3);
+}
+
 BENCHMARK(BmKnnK3Train)->Name("Knn/k3_750x40")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BmKnnK3TrainFiltered)->Name("Knn/k3_750x40_filtered")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BmKnnK3TrainFilteredF32)->Name("Knn/k3_750x40_f32_filtered")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BmKnnK1Reference)->Name("Knn/k1_5ref_x40")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BmKnnK3TrainF32)->Name("Knn/k3_750x40_f32")->Unit(benchmark::kMicrosecond);
 
