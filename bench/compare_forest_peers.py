@@ -333,7 +333,7 @@ def Main():
                 per_label = 4
             else:
                 csv_path = tmp / "impact_pad_quick.csv"
-                cli = pathlib.Path(args.build_dir) / "underfoot"
+                cli = pathlib.Path(args.build_dir).resolve() / "underfoot"
                 Log(f"exporting the impact-pad quick features with {cli}")
                 subprocess.run([str(cli), "evaluate", "--recipe", "impact_pad", "--quick", "--export-features",
                                 str(csv_path), "--json", str(tmp / "eval.json"), "--html", str(tmp / "eval.html")],
