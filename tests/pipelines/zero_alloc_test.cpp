@@ -6,11 +6,19 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <span>
+#include <vector>
 
 #include "underfoot/core/motor_kalman.hpp"
 #include "underfoot/core/sliding_window_stats.hpp"
 #include "underfoot/features/energy_coefficient.hpp"
+#include "underfoot/features/foot_force_descriptor_block.hpp"
+#include "underfoot/models/fast_forest.hpp"
+#include "underfoot/models/knn_filter.hpp"
 #include "underfoot/models/surface_membership.hpp"
+#include "underfoot/models/train/fast_forest_build.hpp"
+#include "underfoot/models/train/knn_filter_build.hpp"
+#include "underfoot/models/train/random_forest_train.hpp"
 #include "underfoot/models/wheel_surface_model.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 
@@ -69,6 +77,37 @@ TEST(ZeroAllocation, SlidingWindowStepAllocatesNothing) {
   for (int i = 0; i < 100000; ++i) s.Step(i % 1024);
   EXPECT_EQ(g_allocations.load() - before, 0U);
   EXPECT_GT(s.Sum(), 0.0);
+}
+
+// Issue 26's fast paths: FastForest single row and batch, KNearestFiltered, FootForceDescriptorBlock.
+TEST(ZeroAllocation, FastForestFilteredKnnAndDescriptorBlockAllocateNothing) {
+  std::vector<double> x;
+  std::vector<std::int32_t> y;
+  for (int r = 0; r < 300; ++r) {
+    y.push_back(r % 3);
+    for (int j = 0; j < 8; ++j) x.push_back(static_cast<double>((r * 37 + j * 11) % 97) * 0.1 + (r % 3));
+  }
+  const auto forest = models::train::TrainRandomForest(x, 300, 8, y, 3, {.num_trees = 10});
+  const auto fast = models::train::BuildFastForest(forest.View());
+  const models::KnnModelView knn{x, y, 8, 3};
+  const auto filter = models::train::BuildKnnFilter(knn).value();
+  auto block = features::FootForceDescriptorBlock<64>::Make({.window_length = 38}).value();
+  std::vector<std::int32_t> adc(5000);
+  for (std::size_t i = 0; i < adc.size(); ++i) adc[i] = static_cast<std::int32_t>((i * 7) % 1024);
+  std::vector<double> rms(adc.size()), mav(adc.size()), var(adc.size()), wl(adc.size()), batch(300 * 3);
+  std::array<double, 3> p{};
+  std::int64_t labels = 0;
+  const std::size_t before = g_allocations.load();
+  for (int r = 0; r < 300; ++r) {
+    const std::span<const double> row(x.data() + r * 8, 8);
+    labels += models::FastForestPredictProba(fast.View(), row, p);
+    labels += models::KnnPredictProbaFiltered(knn, filter.View(), 3, row, p);
+  }
+  models::FastForestPredictProbaBatch(fast.View(), x, 300, batch);
+  block.StepBlock(adc, {rms, mav, var, wl});
+  EXPECT_EQ(g_allocations.load() - before, 0U);
+  EXPECT_GT(labels, 0);
+  EXPECT_GT(wl.back(), 0.0);
 }
 
 TEST(ZeroAllocation, WheelEnergyStepsAllocateNothing) {
