@@ -16,7 +16,8 @@
 /// node: the float32 threshold, the feature (uint16) and the right child (uint16, counted from the
 /// tree's first node); a leaf's feature is dim (and its right child itself). The nodes' classes are a
 /// separate byte-wide array, read once a tree. 8 bytes instead of the 24 of a ForestNode<double>:
-/// 100 full-depth trees of the impact-pad features (11432 nodes) take 91 KiB instead of 268 KiB.
+/// 100 full-depth trees of the impact-pad features (11432 nodes) take 89 KiB of nodes (101 KiB with the
+/// classes and tree offsets) instead of 268 KiB.
 ///
 /// Walk. One tree after the other, and the direction is a branch, not a select: going left needs no
 /// load (the next node), and on rows that follow each other, as a robot's impacts do, the branches are
