@@ -93,6 +93,7 @@ add_library(underfoot_models_train STATIC
   src/models/gaussian_mixture.cpp
   src/models/compact_forest_build.cpp
   src/models/fast_forest_build.cpp
+  src/models/forest_code.cpp
   src/models/classifier.cpp)
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)

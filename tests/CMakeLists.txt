@@ -59,9 +59,19 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/temporal_smoothing_test.cpp
   models/compact_forest_test.cpp
   models/fast_forest_test.cpp
+  models/forest_code_test.cpp
   models/knn_filter_test.cpp
   models/model_registry_test.cpp
   models/class_map_test.cpp)
+# forest_code_test compiles the code train::ForestCode writes for its fixture's forests.
+add_executable(underfoot_forest_code_gen models/forest_code_gen.cpp)
+target_link_libraries(underfoot_forest_code_gen PRIVATE underfoot_models_train underfoot_warnings)
+target_include_directories(underfoot_forest_code_gen PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/forest_code_fixture_generated.hpp
+  COMMAND underfoot_forest_code_gen ${CMAKE_CURRENT_BINARY_DIR}/forest_code_fixture_generated.hpp
+  DEPENDS underfoot_forest_code_gen COMMENT "forest code of the forest_code_test fixture")
+target_sources(underfoot_tests_models PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/forest_code_fixture_generated.hpp)
+target_include_directories(underfoot_tests_models PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 
 underfoot_layer_tests(io LINK underfoot_io underfoot_sim SOURCES
   io/model_file_test.cpp
