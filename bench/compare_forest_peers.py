@@ -1,6 +1,9 @@
 #!/usr/bin/python3
 """Forest inference side by side with the peer an embedded user would pick (issue 26): the very same
-scikit-learn forest run by Underfoot (ForestPredictProba and FastForest), emlearn 0.23.2's generated C
+scikit-learn forest run by Underfoot (ForestPredictProba, FastForest and the forest as code written by
+train::ForestCode: underfoot_code is its label of a float query, as emlearn inline float returns,
+underfoot_code_proba the label and probabilities, underfoot_code_double the same on double queries),
+emlearn 0.23.2's generated C
 (inline float, inline int16, loadable int16) and scikit-learn itself, single-row latency in one run,
 with the agreement of the labels.
 
@@ -21,13 +24,14 @@ integer values (as float64, float32 or int16).
 Forests (scikit-learn RandomForestClassifier, max_features sqrt, seed 1): 100 trees at full depth,
 and 10 trees of depth 10. bench/sklearn_forest.py converts each into an Underfoot forest (the same
 splits; a check below proves it), and bench/forest_peers_harness.cpp, compiled here with the C emlearn
-generates for that forest, times every C/C++ variant in one process with one timing loop (each call
+generates for that forest (and, built once before, writing Underfoot's code for it), times every C/C++ variant in one process with one timing loop (each call
 timed on its own with steady_clock; the clock's cost is subtracted in "median_net_us"; all translation
 units built with the same flags, printed in the JSON).
 
 Checks (exit status 1 on a failure): Underfoot's forest gives exactly the hard vote of scikit-learn's
 own leaves (clf.apply) on every test row (labels and probabilities), FastForest gives exactly
-ForestPredictProba's labels and probabilities. Reported, not checked: the agreement of each peer's
+ForestPredictProba's labels and probabilities, and so does the forest code (double queries; float
+queries: the float32 forest's, every entry point). Reported, not checked: the agreement of each peer's
 labels with Underfoot's and with scikit-learn's predict (emlearn writes float thresholds with 6
 decimals and tests `<`, its int16 code truncates thresholds; scikit-learn's predict is a soft vote,
 equal to the hard vote when leaves are pure, i.e. at full depth).
@@ -66,8 +70,8 @@ CFLAGS = ["-O3", "-march=native", "-fno-math-errno", "-ffp-contract=off"]
 HOST_FLAGS = ["-O3", "-fno-math-errno", "-ffp-contract=off"]
 M4_FLAGS = ["-Os", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-ffunction-sections",
             "-fdata-sections"]
-VARIANTS = ("underfoot_forest", "underfoot_fast_forest", "emlearn_inline_float", "emlearn_inline_int16",
-            "emlearn_loadable_int16")
+VARIANTS = ("underfoot_forest", "underfoot_fast_forest", "underfoot_code", "underfoot_code_proba",
+            "emlearn_inline_float", "emlearn_inline_int16", "emlearn_loadable_int16")
 
 
 def Callgrind(exe, forest, test, rows, tmp):
@@ -145,6 +149,16 @@ def CortexM4Flash(peers, forest, emlearn_sources, tmp):
     if p.returncode != 0:
         raise InputError(f"Cortex-M4 build of the FastForest source failed: {p.stderr[-2000:]}")
     out["underfoot_fast_forest"] = Size(obj)
+    src = tmp / "uf_code_m4.cpp"
+    src.write_text(f'#include "{tmp / "uf_code.hpp"}"\n'
+                   'extern "C" int uf_code_predict(const float* x, float* proba) {\n'
+                   '  return uf_code::PredictProba(x, proba);\n}\n')
+    obj = tmp / "uf_code.m4.o"
+    p = subprocess.run(["arm-none-eabi-g++", "-std=c++20", *M4_FLAGS, "-fno-exceptions", "-fno-rtti", "-DNDEBUG", "-c",
+                        str(src), "-o", str(obj)], capture_output=True, text=True)
+    if p.returncode != 0:
+        raise InputError(f"Cortex-M4 build of the forest code failed: {p.stderr[-2000:]}")
+    out["underfoot_code"] = Size(obj)
     n = int(forest["threshold"].size)
     internal = int(np.sum(forest["feature"] >= 0))
     trees = int(forest["tree_roots"].size)
@@ -179,7 +193,8 @@ def WriteEmlearnSources(emlearn, clf, tmp):
     return files
 
 
-def Compile(peers, build_dir, sources, tmp, flags=None, name="forest_peers_harness"):
+def Compile(peers, build_dir, sources, tmp, flags=None, name="forest_peers_harness", code=None):
+    """The harness with emlearn's sources and, if given, the forest code header (train::ForestCode)."""
     flags = CFLAGS if flags is None else flags
     exe = tmp / name
     objs = []
@@ -192,7 +207,8 @@ def Compile(peers, build_dir, sources, tmp, flags=None, name="forest_peers_harne
     lib = pathlib.Path(build_dir) / "libunderfoot_models_train.a"
     if not lib.is_file():
         raise InputError(f"{lib} not found (build {build_dir} first)")
-    cmd = ["g++", "-std=c++20", *flags, "-DNDEBUG", "-DUNDERFOOT_WITH_EMLEARN", *includes,
+    with_code = [f'-DUNDERFOOT_FOREST_CODE="{code}"'] if code is not None else []
+    cmd = ["g++", "-std=c++20", *flags, "-DNDEBUG", "-DUNDERFOOT_WITH_EMLEARN", *with_code, *includes,
            str(ROOT / "bench" / "forest_peers_harness.cpp"), *map(str, objs), str(lib), "-lfmt", "-o", str(exe)]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
@@ -223,7 +239,11 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
     WriteUfds(sub / "test.ufds", xte, yte, forest["num_classes"])
     Log(f"{title}: emlearn C and the harness")
     emlearn_sources = WriteEmlearnSources(emlearn, clf, sub)
-    exe = Compile(peers, args.build_dir, emlearn_sources, sub)
+    # Underfoot's forest as code: the harness writes it (train::ForestCode), then is built again with it.
+    writer = Compile(peers, args.build_dir, emlearn_sources, sub, name="forest_code_writer")
+    code = sub / "uf_code.hpp"
+    subprocess.run([str(writer), str(sub / "forest.ufrf"), "--write-code", str(code)], check=True, capture_output=True)
+    exe = Compile(peers, args.build_dir, emlearn_sources, sub, code=code)
     p = subprocess.run([str(exe), str(sub / "forest.ufrf"), str(sub / "test.ufds"), str(args.calls)],
                        capture_output=True, text=True)
     if p.returncode != 0:
@@ -240,7 +260,15 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
     ff = np.array(v["underfoot_fast_forest"]["proba"]).reshape(want_proba.shape)
     if not np.array_equal(ff, uf) or v["underfoot_fast_forest"]["labels"] != v["underfoot_forest"]["labels"]:
         problems.append(f"{title}: FastForest differs from ForestPredictProba")
-    for name in ("underfoot_forest", "underfoot_fast_forest"):
+    cd = np.array(v["underfoot_code_double"]["proba"]).reshape(want_proba.shape)
+    if not np.array_equal(cd, uf):
+        problems.append(f"{title}: the forest code's probabilities (double queries) differ from ForestPredictProba's")
+    cf = np.array(v["underfoot_code"]["proba"]).reshape(want_proba.shape)
+    if not np.array_equal(cf, np.array(v["underfoot_code"].pop("proba_float32_forest")).reshape(want_proba.shape)):
+        problems.append(f"{title}: the forest code's probabilities (float queries) differ from the float32 forest's")
+    if not v["underfoot_code"].pop("entry_points_agree"):
+        problems.append(f"{title}: the forest code's entry points disagree with ForestPredictProba")
+    for name in ("underfoot_forest", "underfoot_fast_forest", "underfoot_code", "underfoot_code_double"):
         v[name].pop("proba")
 
     sk_pred = clf.predict(xte)
@@ -259,7 +287,7 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
         result["variants"][name] = r
     if not args.quick:
         Log(f"{title}: instructions per prediction (callgrind) and Cortex-M4 flash")
-        host_exe = Compile(peers, args.build_dir, emlearn_sources, sub, HOST_FLAGS, "forest_peers_harness_host")
+        host_exe = Compile(peers, args.build_dir, emlearn_sources, sub, HOST_FLAGS, "forest_peers_harness_host", code)
         result["instructions_per_prediction"] = Callgrind(host_exe, sub / "forest.ufrf", sub / "test.ufds",
                                                           len(yte), sub)
         result["cortex_m4_flash_bytes"] = CortexM4Flash(peers, forest, emlearn_sources, sub)
@@ -273,7 +301,14 @@ def RunForest(args, emlearn, peers, title, trees, depth, xtr, ytr, xte, yte, tmp
         ref = v["emlearn_inline_float"]["median_net_us"]
         fast = v["underfoot_fast_forest"]["median_net_us"]
         result["fast_forest_over_emlearn_inline_float"] = fast / ref if ref > 0 else None
-        result["target_met"] = bool(ref > 0 and fast <= TARGET * ref)
+        # Like with like: emlearn inline float returns the hard vote's label of a float query; so does
+        # underfoot_code (Predict). The medians are quantised by the clock (about 10 ns steps here), so
+        # the plain loop's mean (back-to-back calls) is given beside them.
+        code = v["underfoot_code"]["median_net_us"]
+        result["code_over_emlearn_inline_float"] = code / ref if ref > 0 else None
+        result["code_over_emlearn_inline_float_loop_mean"] = (v["underfoot_code"]["loop_mean_us"] /
+                                                              v["emlearn_inline_float"]["loop_mean_us"])
+        result["target_met"] = bool(ref > 0 and min(fast, code) <= TARGET * ref)
     return result
 
 
@@ -296,7 +331,9 @@ def PrintTable(res):
             print("Cortex-M4 flash, code + tables (B): " + ", ".join(f"{k} {v}" for k, v in m4.items()))
             print("tables only (B): " + ", ".join(f"{k} {v}" for k, v in tables.items()))
         if "fast_forest_over_emlearn_inline_float" in f:
-            print(f"FastForest / emlearn inline float (net medians): {f['fast_forest_over_emlearn_inline_float']:.3f} "
+            print(f"FastForest / emlearn inline float (net medians): {f['fast_forest_over_emlearn_inline_float']:.3f}; "
+                  f"forest code / emlearn inline float: {f['code_over_emlearn_inline_float']:.3f} (net medians), "
+                  f"{f['code_over_emlearn_inline_float_loop_mean']:.3f} (loop means) "
                   f"(target <= {TARGET}: {'met' if f['target_met'] else 'NOT met'})")
 
 

@@ -34,6 +34,11 @@
 #include "underfoot/models/fast_forest.hpp"
 #include "underfoot/models/random_forest.hpp"
 #include "underfoot/models/train/fast_forest_build.hpp"
+#include "underfoot/models/train/forest_code.hpp"
+
+#ifdef UNDERFOOT_FOREST_CODE  // the header ForestCode wrote for this forest (--write-code), namespace uf_code
+#include UNDERFOOT_FOREST_CODE
+#endif
 
 #ifdef UNDERFOOT_WITH_EMLEARN
 extern "C" {
@@ -163,6 +168,18 @@ nlohmann::json Time(std::size_t rows, std::size_t calls, double overhead_ns, Pre
 
 int main(int argc, char** argv) {
   const bool only = argc == 5 && std::string(argv[3]) == "--only";
+  if (argc == 4 && std::string(argv[2]) == "--write-code") {  // FOREST.ufrf --write-code OUT.hpp
+    try {
+      const Forest f = ReadForest(argv[1]);
+      const auto view = ValidateForest(ForestView{f.nodes, f.roots, f.dim, f.num_classes});
+      if (!view) throw std::runtime_error(view.error().message);
+      std::ofstream(argv[3]) << train::ForestCode(*view, "uf_code");
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "forest_peers_harness: %s\n", e.what());
+      return 2;
+    }
+  }
   if (argc != 4 && !only) {
     std::fprintf(stderr, "usage: %s FOREST.ufrf TEST.ufds CALLS | --only VARIANT\n", argv[0]);
     return 2;
@@ -191,6 +208,10 @@ int main(int argc, char** argv) {
         const std::span<const double> x(r.x.data() + i * dim, dim);
         if (name == "underfoot_forest") sum += ForestPredictProba(*view, x, p);
         if (name == "underfoot_fast_forest") sum += FastForestPredictProba(fv, x, p);
+#ifdef UNDERFOOT_FOREST_CODE
+        if (name == "underfoot_code") sum += uf_code::Predict(xf.data() + i * dim);
+        if (name == "underfoot_code_proba") sum += uf_code::PredictProba(xf.data() + i * dim, p.data());
+#endif
 #ifdef UNDERFOOT_WITH_EMLEARN
         const auto d32 = static_cast<std::int32_t>(dim);
         if (name == "emlearn_inline_float") sum += eml_inline_float_predict(xf.data() + i * dim, d32);
@@ -234,6 +255,45 @@ int main(int argc, char** argv) {
       out["variants"]["underfoot_fast_forest"]["bytes"] = fast.Bytes();
     }
 
+#ifdef UNDERFOOT_FOREST_CODE
+    if (uf_code::kDim != dim || uf_code::kClasses != nc)
+      throw std::runtime_error("the forest code is another forest's");
+    const auto rowf = [&](std::size_t i) { return xf.data() + i * dim; };
+    // Float queries, as emlearn's: the label only (as emlearn returns), and the label with probabilities.
+    out["variants"]["underfoot_code"] =
+        Time(rows, calls, overhead, [&](std::size_t i) { return uf_code::Predict(rowf(i)); });
+    out["variants"]["underfoot_code_proba"] =
+        Time(rows, calls, overhead, [&](std::size_t i) { return uf_code::PredictProba(rowf(i), proba.data()); });
+    out["variants"]["underfoot_code_double"] =
+        Time(rows, calls, overhead, [&](std::size_t i) { return uf_code::PredictProba(row(i).data(), proba.data()); });
+    {
+      // The probabilities of each entry point, to be checked against ForestPredictProba's (double
+      // queries) and the float32 forest's (float queries).
+      std::vector<double> all(rows * nc), all_f(rows * nc), want_f(rows * nc);
+      std::vector<float> proba_f(nc);
+      std::vector<ForestNodeF32> nodes_f(f.nodes.size());
+      for (std::size_t i = 0; i < f.nodes.size(); ++i) {
+        const ForestNode& n = f.nodes[i];
+        nodes_f[i] = {static_cast<float>(n.threshold), n.feature, n.left, n.right, n.value};
+      }
+      const ForestViewF32 view_f{nodes_f, f.roots, dim, nc};
+      bool agree = true;
+      for (std::size_t i = 0; i < rows; ++i) {
+        const std::int32_t a = uf_code::PredictProba(row(i).data(), all.data() + i * nc);
+        const std::int32_t b = uf_code::PredictProba(rowf(i), all_f.data() + i * nc);
+        const std::int32_t c = ForestPredictProba(view_f, std::span<const float>(rowf(i), dim),
+                                                  std::span<double>(want_f.data() + i * nc, nc));
+        const std::int32_t d = uf_code::Predict(rowf(i));
+        const std::int32_t e = uf_code::PredictProba(rowf(i), proba_f.data());
+        for (std::size_t k = 0; k < nc; ++k) agree = agree && proba_f[k] == static_cast<float>(want_f[i * nc + k]);
+        agree = agree && b == c && d == c && e == c && a == ForestPredictProba(*view, row(i), proba);
+      }
+      out["variants"]["underfoot_code_double"]["proba"] = all;
+      out["variants"]["underfoot_code"]["proba"] = all_f;
+      out["variants"]["underfoot_code"]["proba_float32_forest"] = want_f;
+      out["variants"]["underfoot_code"]["entry_points_agree"] = agree;
+    }
+#endif
 #ifdef UNDERFOOT_WITH_EMLEARN
     const auto d32 = static_cast<std::int32_t>(dim);
     out["variants"]["emlearn_inline_float"] =

@@ -64,8 +64,8 @@ else
   echo "(../shared/data/borealtc_husky is missing: BorealTC benchmark skipped)"
 fi
 # Forests beside emlearn's generated C on the very same scikit-learn forest (issue 26): a quick run
-# (~15 s) that checks agreement, not speed: Underfoot equals scikit-learn's own leaves, FastForest
-# equals ForestPredictProba bit for bit.
+# (~30 s) that checks agreement, not speed: Underfoot equals scikit-learn's own leaves, FastForest
+# and the forest as code (train::ForestCode) equal ForestPredictProba bit for bit.
 if [[ -f ../shared/peers/emlearn/eml_trees.h ]]; then
   /usr/bin/python3 bench/compare_forest_peers.py --quick --build-dir build/release --peers ../shared/peers
 else
