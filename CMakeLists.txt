@@ -78,6 +78,7 @@ set_target_properties(underfoot_xgboost PROPERTIES IMPORTED_LOCATION "${XGBOOST_
 # ---- Host layers
 add_library(underfoot_models_train STATIC
   src/models/knn_train.cpp
+  src/models/knn_filter_build.cpp
   src/models/fit_input.cpp
   src/models/class_map.cpp
   src/models/random_forest_train.cpp
@@ -91,6 +92,8 @@ add_library(underfoot_models_train STATIC
   src/models/xgboost_model_check.cpp
   src/models/gaussian_mixture.cpp
   src/models/compact_forest_build.cpp
+  src/models/fast_forest_build.cpp
+  src/models/forest_code.cpp
   src/models/classifier.cpp)
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)

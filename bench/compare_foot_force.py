@@ -17,6 +17,7 @@ import math
 import os
 import pathlib
 import platform
+import shutil
 import struct
 import subprocess
 import sys
@@ -35,6 +36,7 @@ DIM = 40
 TRAIN_ROWS = 750
 NUM_CLASSES = 5
 DESCRIPTOR_TARGET = 5.0
+DESCRIPTOR_KERNEL_TARGET = 20.0  # issue 26: FootForceDescriptorBlock against numpy's cumsum
 KNN_TARGET = 100.0
 REL_TOL = 1e-9
 OPENBLAS_VARS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
@@ -185,6 +187,8 @@ def CheckDescriptors(peer_checks, reference, check_indices):
         problems.append("a descriptor computed alone differs from the joint loop")
     if not peer_checks["streaming_totals_match_joint"]:
         problems.append("the block-streaming pass's totals differ from the materialised pass")
+    if not peer_checks["kernel_matches_joint"]:
+        problems.append("FootForceDescriptorBlock's output differs from the materialised pass (bit for bit)")
     for j, name in enumerate(NAMES):
         ours = peer_checks["values"][name]
         ref = reference[j][check_indices]
@@ -211,6 +215,26 @@ def TimeSklearn(train_x, train_y, queries, k, repeats):
     best, median = BestOf(Loop, repeats)
     n = len(rows)
     return preds, {"us_per_query": best / n * 1e6, "median_us_per_query": median / n * 1e6}
+
+
+def CallgrindInstructions(peer, data_file, kernel, function, num_samples, tmp):
+    """Instructions per sample of one streaming pass (callgrind, counting only `function` and what it
+    calls): independent of the machine's load. None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    out = pathlib.Path(tmp) / f"callgrind.{kernel}.out"
+    run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={function}",
+                          str(peer), "--only", kernel, str(data_file)], capture_output=True, text=True, check=False)
+    if run.returncode != 0 or not out.is_file():
+        sys.exit(f"error: callgrind run of {kernel} failed: {run.stderr[-2000:]}")
+    total = None
+    for line in out.read_text().splitlines():
+        if line.startswith("summary:") or line.startswith("totals:"):
+            total = int(line.split()[1])
+    if total is None:
+        sys.exit(f"error: no instruction total in {out}")
+    return {"instructions": total, "per_sample": total / num_samples, "function": function,
+            "note": "valgrind reports no AVX-512, so the AVX2 (x86-64-v3) clone runs under callgrind"}
 
 
 def Ratio(slow, fast, target, what):
@@ -270,6 +294,12 @@ def Main():
         if run.returncode != 0:
             sys.exit(f"error: peer failed ({run.returncode}): {run.stderr}")
         ours = json.loads(run.stdout)
+        print("counting instructions (callgrind) ...", file=sys.stderr)
+        ours["descriptors"]["callgrind"] = {
+            "all_four_kernel": CallgrindInstructions(peer, data_file, "descriptor_kernel", "*StreamAllFourKernel*",
+                                                     num_samples, tmp),
+            "all_four_streaming": CallgrindInstructions(peer, data_file, "step_block", "*StreamAllFourBlocked*",
+                                                        num_samples, tmp)}
 
         # numpy, in a subprocess whose environment has the OpenBLAS tuning variables unset.
         npy = pathlib.Path(tmp) / "samples.npy"
@@ -294,7 +324,8 @@ def Main():
     sk_k3_pred, sk_k3 = TimeSklearn(train_x, train_y, queries, 3, sklearn_reps)
     sk_k1_pred, sk_k1 = TimeSklearn(ref_x, ref_y, queries, 1, sklearn_reps)
     for key, ref_pred in (("k3_train", sk_k3_pred), ("k1_reference", sk_k1_pred),
-                          ("k3_train_f32", sk_k3_pred), ("k1_reference_f32", sk_k1_pred)):
+                          ("k3_train_f32", sk_k3_pred), ("k1_reference_f32", sk_k1_pred),
+                          ("k3_train_filtered", sk_k3_pred), ("k3_train_f32_filtered", sk_k3_pred)):
         got = np.array(ours["knn"][key]["predictions"])
         bad = np.flatnonzero(got != ref_pred)
         if bad.size:
@@ -306,14 +337,21 @@ def Main():
     # (all four output arrays of the whole stream written to memory, as numpy must) is reported too.
     ours_ns = ours["descriptors"]["all_four_streaming"]["ns_per_sample"]
     ours_materialised_ns = ours["descriptors"]["all_four"]["ns_per_sample"]
+    ours_kernel_ns = ours["descriptors"]["all_four_kernel"]["ns_per_sample"]
     ours_k3 = ours["knn"]["k3_train"]["timing"]["us_per_query"]
     ours_k3_f32 = ours["knn"]["k3_train_f32"]["timing"]["us_per_query"]
     ours_k1_f32 = ours["knn"]["k1_reference_f32"]["timing"]["us_per_query"]
     ours_k1 = ours["knn"]["k1_reference"]["timing"]["us_per_query"]
+    ours_k3_filtered = ours["knn"]["k3_train_filtered"]["timing"]["us_per_query"]
+    ours_k3_f32_filtered = ours["knn"]["k3_train_f32_filtered"]["timing"]["us_per_query"]
     ratios = {
         "descriptors_speedup_vs_numpy": Ratio(
             numpy_ns, ours_ns, DESCRIPTOR_TARGET,
             f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors"),
+        "descriptors_kernel_speedup_vs_numpy": Ratio(
+            numpy_ns, ours_kernel_ns, DESCRIPTOR_KERNEL_TARGET,
+            f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors through "
+            "FootForceDescriptorBlock (blocks of 4096 samples into four reused arrays), bit-identical to Step"),
         "descriptors_materialised_speedup_vs_numpy": Ratio(
             numpy_ns, ours_materialised_ns, DESCRIPTOR_TARGET,
             f"numpy ({best_numpy_name}) ns/sample / Underfoot ns/sample, all four descriptors written to four "
@@ -377,6 +415,11 @@ def Main():
         "numpy": {"formulations": numpy_t, "used": best_numpy_name},
         "sklearn": {"k3_train": sk_k3, "k1_reference": sk_k1},
         "ratios": ratios,
+        "issue26_targets": {
+            "knn_float64_filtered_under_1us": bool(ours_k3_filtered < 1.0),
+            "knn_float32_filtered_under_1us": bool(ours_k3_f32_filtered < 1.0),
+            "descriptors_kernel_20x_numpy": ratios["descriptors_kernel_speedup_vs_numpy"]["meets_target"],
+        },
         "outputs_match": not problems,
         "problems": problems,
     }
@@ -386,9 +429,19 @@ def Main():
 
     print(f"descriptors (all four): Underfoot {ours_ns:.2f} ns/sample, numpy ({best_numpy_name}) "
           f"{numpy_ns:.2f} ns/sample")
+    print(f"descriptors (all four, FootForceDescriptorBlock): Underfoot {ours_kernel_ns:.2f} ns/sample")
+    for name, cg in ours["descriptors"]["callgrind"].items():
+        if cg:
+            print(f"instructions per sample ({name}, callgrind): {cg['per_sample']:.2f}")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}: Underfoot {ours_k3:.3f} us/query, sklearn {sk_k3['us_per_query']:.1f} us/query")
     print(f"kNN k=1 {NUM_CLASSES} refs: Underfoot {ours_k1:.3f} us/query, sklearn {sk_k1['us_per_query']:.1f} us/query")
     print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, float32 model: Underfoot {ours_k3_f32:.3f} us/query")
+    for key, us in (("float64", ours_k3_filtered), ("float32", ours_k3_f32_filtered)):
+        name = "k3_train_filtered" if key == "float64" else "k3_train_f32_filtered"
+        exact = ours["knn"][name]["exact_distances_per_query"]
+        flag = "" if us < 1.0 else "   WARNING: not under 1 us (issue 26)"
+        print(f"kNN k=3 {TRAIN_ROWS}x{DIM}, {key}, KNearestFiltered: Underfoot {us:.3f} us/query "
+              f"({exact:.1f} exact distances a query){flag}")
     for name, r in ratios.items():
         flag = "" if r["meets_target"] else "   WARNING: below target"
         print(f"{name}: {r['value']:.1f}x (target {r['target']:g}x){flag}")

@@ -817,11 +817,23 @@ void Classifier::CheckQuery(std::string_view where, std::span<const double> x, s
 
 void RandomForestClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                                  std::span<const std::int32_t> y, std::size_t num_classes) {
+  fast_.reset();
   model_ = TrainRandomForest(X_row_major, rows, dim, y, num_classes, params_, progress_);
+  BuildFast();
+}
+
+void RandomForestClassifier::BuildFast() {
+  fast_.reset();
+  try {
+    fast_ = BuildFastForest(model_.View());
+  } catch (const std::invalid_argument&) {
+    // Outside the fast layout's bounds, or a threshold that is not a float32 value: the plain walk.
+  }
 }
 
 std::int32_t RandomForestClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
   CheckQuery("RandomForestClassifier::PredictProba", x, out);
+  if (fast_) return FastForestPredictProba(fast_->View(), x, out);
   return ForestPredictProba(model_.View(), x, out);
 }
 
@@ -830,6 +842,7 @@ json RandomForestClassifier::ToJson() const { return WritePayload(Kind(), model_
 std::unique_ptr<RandomForestClassifier> RandomForestClassifier::FromJson(const json& j) {
   auto c = std::make_unique<RandomForestClassifier>();
   ReadPayload(j, c->Kind(), c->model_, c->params_);
+  c->BuildFast();
   return c;
 }
 
@@ -933,12 +946,26 @@ void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, s
   rows_f32_ = KnnRowsF32(params_.precision, set_.features());
   mean_ = std::move(mean);
   scale_ = std::move(scale);
+  BuildFilter();
   if (progress_) progress_(1, 1);
+}
+
+void KnnClassifier::BuildFilter() {
+  filter_.reset();
+  if (set_.rows() == 0 || !rows_f32_.empty()) return;  // the filter bounds double distances
+  auto f = BuildKnnFilter(set_.View());
+  if (f && ValidateKnnFilter(set_.View(), f->View()).has_value()) filter_ = std::move(f);
+}
+
+std::int32_t KnnClassifier::PredictStandardised(std::span<const double> z, std::span<double> out) const {
+  if (!rows_f32_.empty()) return KnnQuery(set_, rows_f32_, params_.k, z, out);  // precision "float"
+  if (filter_) return KnnPredictProbaFiltered(set_.View(), filter_->View(), params_.k, z, out);
+  return KnnPredictProba(set_.View(), params_.k, z, out);
 }
 
 std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<double> out) const {
   CheckQuery("KnnClassifier::PredictProba", x, out);
-  if (!params_.standardize) return KnnQuery(set_, rows_f32_, params_.k, x, out);
+  if (!params_.standardize) return PredictStandardised(x, out);
   const std::size_t dim = set_.dim();
   std::array<double, 256> small{};
   std::vector<double> large;
@@ -948,7 +975,7 @@ std::int32_t KnnClassifier::PredictProba(std::span<const double> x, std::span<do
     z = large.data();
   }
   for (std::size_t j = 0; j < dim; ++j) z[j] = (x[j] - mean_[j]) / scale_[j];
-  return KnnQuery(set_, rows_f32_, params_.k, std::span<const double>(z, dim), out);
+  return PredictStandardised(std::span<const double>(z, dim), out);
 }
 
 json KnnClassifier::ToJson() const {
@@ -974,6 +1001,7 @@ std::unique_ptr<KnnClassifier> KnnClassifier::FromJson(const json& j) {
   }
   c->set_ = std::move(set);
   c->rows_f32_ = KnnRowsF32(c->params_.precision, c->set_.features());
+  c->BuildFilter();
   return c;
 }
 

@@ -25,7 +25,9 @@
 
 #include "underfoot/models/train/config_visitor.hpp"
 #include "underfoot/models/train/decision_tree_train.hpp"
+#include "underfoot/models/train/fast_forest_build.hpp"
 #include "underfoot/models/train/gaussian_nb_train.hpp"
+#include "underfoot/models/train/knn_filter_build.hpp"
 #include "underfoot/models/train/knn_train.hpp"
 #include "underfoot/models/train/logistic_regression_train.hpp"
 #include "underfoot/models/train/mlp_train.hpp"
@@ -167,12 +169,18 @@ class RandomForestClassifier final : public Classifier {
   [[nodiscard]] std::vector<double> FeatureImportances() const override { return model_.feature_importances; }
   [[nodiscard]] ModelSpec Spec() const override { return params_; }
   [[nodiscard]] const RandomForestModel& model() const { return model_; }
+  /// Whether predictions run on the fast layout (models/fast_forest.hpp: the same labels and
+  /// probabilities, bit for bit): every fitted forest, and a loaded one whose thresholds are float32
+  /// values (the trainer's always are); otherwise they run on ForestPredictProba.
+  [[nodiscard]] bool UsesFastForest() const { return fast_.has_value(); }
   /// Rebuilds a fitted forest from ToJson(); throws std::invalid_argument naming the field.
   static std::unique_ptr<RandomForestClassifier> FromJson(const nlohmann::json& payload);
 
  private:
+  void BuildFast();
   RandomForestParams params_;
   RandomForestModel model_;
+  std::optional<FastForestStorage> fast_;
 };
 
 class GaussianNbClassifier final : public Classifier {
@@ -214,14 +222,20 @@ class KnnClassifier final : public Classifier {
   [[nodiscard]] const std::vector<double>& scale() const { return scale_; }
   /// precision "float": the rows as float32 (what the distances use); empty for "double".
   [[nodiscard]] const std::vector<float>& rows_f32() const { return rows_f32_; }
+  /// Whether queries skip the rows proven too far (models/knn_filter.hpp: the same neighbours, bit for
+  /// bit): precision "double" whenever the filter can be built (finite rows within kKnnFilterMaxValue).
+  [[nodiscard]] bool UsesFilter() const { return filter_.has_value(); }
   static std::unique_ptr<KnnClassifier> FromJson(const nlohmann::json& payload);
 
  private:
+  void BuildFilter();
+  [[nodiscard]] std::int32_t PredictStandardised(std::span<const double> z, std::span<double> out) const;
   KnnParams params_;
   LabelledSet set_;
   std::vector<float> rows_f32_;
   std::vector<double> mean_;
   std::vector<double> scale_;
+  std::optional<KnnFilterStorage> filter_;
 };
 
 /// The foot-force method's fused decision as a classifier: one kNN per group of feature columns (the
