@@ -274,7 +274,7 @@ def _max_features(value, n_features):
 
 
 class RandomForestClassifier(_UnderfootClassifier):
-    """Random forest (Breiman 2001; the trainer of docs/models.md), probabilities = mean leaf fractions.
+    """Random forest (Breiman 2001; the trainer of docs/models.md), probabilities = hard vote shares (votes / trees).
 
     scikit-learn names: n_estimators (num_trees), random_state (seed), n_jobs (threads),
     max_depth=None (unlimited), max_features='sqrt' | 'log2' | None | a fraction."""
