@@ -339,7 +339,7 @@ class KNNClassifier(_UnderfootClassifier):
 class KNNVoteClassifier(_UnderfootClassifier):
     """The foot-force method's fused vote: one kNN per group of feature columns (``groups``: the
     group 0..G-1 of each column; empty: one group of every column, the plain kNN), fused per row by
-    the method's rule (the class one group confirms, else the most predicted class, else a draw
+    the method's rule (the class most groups confirm, else the most predicted class, else a draw
     seeded by ``seed`` and the row). predict_proba gives the groups' mean vote shares, so predict
     can differ from its argmax. A recipe fills the groups from its feature names (``vote_by``,
     docs/recipes.md); here they are given."""
