@@ -913,20 +913,25 @@ std::int32_t KnnQuery(const LabelledSet& set, std::span<const float> rows_f32, s
   return KnnPredictProba<float, double>(view, k, std::span<const float>(zf, z.size()), out);
 }
 
+// The bounds a kNN's fit shares (kNN and the vote): k in 1..min(kMaxK, rows), classes <= kMaxClasses.
+void CheckKnnFit(std::string_view where, std::size_t k, std::size_t rows, std::size_t num_classes) {
+  if (k < 1 || k > kMaxK || k > rows) {
+    throw std::invalid_argument(
+        fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", where, k, kMaxK, rows));
+  }
+  if (num_classes > kMaxClasses) {
+    throw std::invalid_argument(
+        fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", where, num_classes, kMaxClasses));
+  }
+}
+
 }  // namespace
 
 void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, std::size_t dim,
                         std::span<const std::int32_t> y, std::size_t num_classes) {
   constexpr std::string_view kWhere = "KnnClassifier::Fit";
   ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
-  if (params_.k < 1 || params_.k > kMaxK || params_.k > rows) {
-    throw std::invalid_argument(
-        fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
-  }
-  if (num_classes > kMaxClasses) {
-    throw std::invalid_argument(
-        fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
-  }
+  CheckKnnFit(kWhere, params_.k, rows, num_classes);
   std::vector<double> mean, scale;
   if (params_.standardize) {
     mean.assign(dim, 0.0);
@@ -1052,14 +1057,7 @@ void KnnVoteClassifier::Fit(std::span<const double> X_row_major, std::size_t row
                             std::span<const std::int32_t> y, std::size_t num_classes) {
   constexpr std::string_view kWhere = "KnnVoteClassifier::Fit";
   ValidateFitInput(kWhere, X_row_major, rows, dim, y, num_classes);
-  if (params_.k < 1 || params_.k > kMaxK || params_.k > rows) {
-    throw std::invalid_argument(
-        fmt::format("{}: k = {} must be in 1..min(kMaxK = {}, rows = {})", kWhere, params_.k, kMaxK, rows));
-  }
-  if (num_classes > kMaxClasses) {
-    throw std::invalid_argument(
-        fmt::format("{}: num_classes = {} exceeds kMaxClasses = {}", kWhere, num_classes, kMaxClasses));
-  }
+  CheckKnnFit(kWhere, params_.k, rows, num_classes);
   try {
     (void)VoteGroupColumns(params_.groups, dim);
   } catch (const std::invalid_argument& e) {
