@@ -166,6 +166,16 @@ add_test(NAME cli.recipe_stream COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_
 add_test(NAME cli.recipe_stream_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_stream_fault_test.sh $<TARGET_FILE:underfoot>
   ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.recipe_stream cli.recipe_stream_faults PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+# A recipe model's one stream as binary frames (docs/stream.md, "Binary frames for a recipe model"): the
+# windows of the same samples as text, and exact counters under garbage, gaps, repeats, late frames and a
+# restarted sender (~10 s in a Debug build; simulated walks, no ../shared needed).
+add_test(NAME cli.recipe_binary_stream COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/recipe_binary_stream_test.py
+  $<TARGET_FILE:underfoot>)
+set_tests_properties(cli.recipe_binary_stream PROPERTIES TIMEOUT 300)
+# The README's main job: `underfoot demo` writes what it names, its evaluation is `evaluate`'s and its
+# stream is `train --recipe foot_force_strides` + `stream -m` on the test walks (~15 s in a Debug build).
+add_test(NAME cli.demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.demo PROPERTIES TIMEOUT 300)
 
 # Heavy end-to-end runs (the simulated impact-pad protocol): label "heavy", run by the release
 # test preset only (CMakePresets.json), since Debug and ASan builds would take many minutes.

@@ -30,7 +30,8 @@ class StreamCommand final : public Command {
                      "Recipe models: a time jump (s) that restarts the clock (default max(10 s, 10 windows))")
         ->check(CLI::Range(0.0, 1e9));
     app_->add_option("--framing", so_.framing,
-                     "text (lines) or binary (checksummed frames with sequence numbers; foot_force)")
+                     "text (lines) or binary (checksummed frames of int16 rows with sequence numbers; foot_force, and "
+                     "recipe models: one stream's rows)")
         ->check(CLI::IsMember({"text", "binary"}));
     app_->add_option("--baud", so_.baud, "Serial line speed for a terminal device (default 115200)");
     app_->add_option("--reconnect-ms", so_.reconnect_ms,

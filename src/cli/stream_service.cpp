@@ -518,19 +518,43 @@ struct RecipeInput {
   std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0,
                 bad_headers = 0;
   std::uint64_t skipped = 0;  // empty and comment lines: lines == samples + headers + bad_lines() + skipped
+  // --framing binary (one input, one stream): frames of int16 rows, timed by their sequence numbers
+  // (docs/stream.md, "Binary frames for a recipe model"): frame_rows == samples + dropped_rows.
+  std::unique_ptr<core::SampleFrameDecoder> frames;
+  core::SequenceTracker sequence;
+  core::SequenceCounters sequence_before{};  // the trackers' counters before the last restart
+  std::uint64_t next_row = 0;  // the row index of the next in-order row: its time is time_base_s + row / rate
+  double time_base_s = 0.0, last_time_s = 0.0;
+  std::uint32_t late_run = 0;  // consecutive late frames: kLateFramesToRestart of them are a restarted sender
+  std::uint64_t frame_rows = 0, wrong_channels = 0, dropped_rows = 0, sequence_restarts = 0;
   [[nodiscard]] bool replay() const {
     return source->kind() == io::ByteSourceKind::kFile || source->kind() == io::ByteSourceKind::kStandardInput;
+  }
+  [[nodiscard]] core::SequenceCounters SequenceTotals() const {
+    core::SequenceCounters t = sequence_before;
+    const auto& c = sequence.counters();
+    t.accepted_rows += c.accepted_rows;
+    t.missed_rows += c.missed_rows;
+    t.gaps += c.gaps;
+    t.repeated += c.repeated;
+    t.late += c.late;
+    return t;
   }
   [[nodiscard]] std::uint64_t bad_lines() const {
     return wrong_fields + not_numbers + non_finite + unknown_streams + bad_headers;
   }
 };
 
+/// A sender whose sequence numbers fall behind for this many frames in a row has restarted (its
+/// counter began again): the tracker follows it, on a new time base (docs/stream.md).
+constexpr std::uint32_t kLateFramesToRestart = 8;
+
 int RunRecipeStreamService(const StreamServiceOptions& o) {
   const pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
   const auto& recipe = model.recipe();
-  if (o.framing != "text")
-    throw std::invalid_argument(fmt::format("{}: a recipe model reads text lines (--framing text)", o.model));
+  if (o.framing != "text" && o.framing != "binary")
+    throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
+  const bool binary = o.framing == "binary";
   if (!o.surface_db.empty()) throw std::invalid_argument("--surface-db is for wheel_energy models");
   pipelines::RecipeLiveConfig lo;
   lo.optional_timeout_s = o.optional_timeout_s;
@@ -559,6 +583,9 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
                         io::ShownText(spec.substr(0, eq)), fmt::join(names, ", ")));
       }
       in.spec = spec;
+      // A recipe of one stream: its one input is that stream's own (time,v1,...,vn lines, or a
+      // recorded file with its header), as `-i walk.csv` means.
+      if (recipe.streams.size() == 1 && specs.size() == 1) in.stream = 0;
       if (specs.size() != 1) {
         throw std::invalid_argument(
             fmt::format("--input {}: with several inputs each one is STREAM=SPEC (--input wheel=... --input imu=...)",
@@ -576,6 +603,21 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     in.parser = std::make_unique<pipelines::RecipeLineParser>(recipe, in.stream);
     in.bad = std::make_unique<BadLineReporter>(in.source->name(), o.quiet);
     inputs.push_back(std::move(in));
+  }
+  if (binary) {
+    // A frame carries rows of one stream's channels, timed by its sequence numbers: one input, one
+    // stream (the others optional and not given).
+    std::vector<std::string> names;
+    for (const auto& st : recipe.streams) names.push_back(st.name);
+    if (inputs.size() != 1)
+      throw std::invalid_argument(fmt::format(
+          "--framing binary: one --input (a frame carries one stream's rows, timed by its sequence numbers), not {}",
+          inputs.size()));
+    if (!inputs.front().stream)
+      throw std::invalid_argument(fmt::format(
+          "--framing binary: the recipe has {} streams ({}); give the one the frames carry as --input STREAM=SPEC",
+          recipe.streams.size(), fmt::join(names, ", ")));
+    inputs.front().frames = std::make_unique<core::SampleFrameDecoder>();
   }
   if (inputs.front().stream) {
     for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
@@ -675,6 +717,68 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       push(r.stream, r.time_s, r.values);
     }
   };
+  // A binary frame: its rows are the stream's samples at consecutive sequence numbers, so row r of
+  // the sender is at time_base_s + r / rate (the rate the model checks the stream against). A gap
+  // leaves its rows' times empty, and the front end's gap rule decides, as for a gap in a file.
+  const auto on_frame = [&](RecipeInput& in, const core::SampleFrame& f) {
+    const std::size_t st = *in.stream;
+    const std::size_t width = recipe.streams[st].channels.size();
+    in.frame_rows += f.rows;
+    if (f.channels != width) {
+      ++in.wrong_channels;
+      in.dropped_rows += f.rows;
+      in.bad->Report(fmt::format("frame {}: {} channels, stream {} has {} ({}); frame dropped",
+                                 in.frames->counters().frames, f.channels, recipe.streams[st].name, width,
+                                 fmt::join(recipe.streams[st].channels, ", ")));
+      return;
+    }
+    auto verdict = in.sequence.Offer(f.sequence, f.rows);
+    if (verdict == core::SequenceVerdict::kLate && ++in.late_run >= kLateFramesToRestart) {
+      // The sender restarted: follow its new numbers after a clock jump (a clock_reset line).
+      in.bad->Report(
+          fmt::format("seq {}: {} frames in a row behind the expected {}; the sender restarted, "
+                      "following its new sequence numbers on a new time base",
+                      f.sequence, in.late_run, in.sequence.Expected()));
+      ++in.sequence_restarts;
+      const auto& c = in.sequence.counters();
+      in.sequence_before.accepted_rows += c.accepted_rows;
+      in.sequence_before.missed_rows += c.missed_rows;
+      in.sequence_before.gaps += c.gaps;
+      in.sequence_before.repeated += c.repeated;
+      in.sequence_before.late += c.late;  // this frame included: it was behind, and it restarts the numbering
+      in.sequence = core::SequenceTracker{};
+      verdict = in.sequence.Offer(f.sequence, f.rows);
+      in.time_base_s = in.last_time_s + recognizer.clock_jump_s() + 1.0 / model.stream_rate_hz[st];
+      in.next_row = 0;
+    }
+    switch (verdict) {
+      case core::SequenceVerdict::kRepeated:
+        in.dropped_rows += f.rows;
+        in.bad->Report(fmt::format("seq {}: repeated; dropped", f.sequence));
+        return;
+      case core::SequenceVerdict::kLate:
+        in.dropped_rows += f.rows;
+        in.bad->Report(fmt::format("seq {}: older than the expected {} (out of order); dropped", f.sequence,
+                                   in.sequence.Expected()));
+        return;
+      case core::SequenceVerdict::kGap:
+        in.bad->Report(fmt::format("seq {}: {} row(s) missing before it", f.sequence, in.sequence.Missed()));
+        in.next_row += in.sequence.Missed();
+        break;
+      case core::SequenceVerdict::kInOrder:
+        break;
+    }
+    in.late_run = 0;
+    double values[core::kMaxFrameChannels];
+    for (std::size_t row = 0; row < f.rows; ++row) {
+      for (std::size_t c = 0; c < width; ++c) values[c] = f.Sample(row, c);
+      const double t = in.time_base_s + static_cast<double>(in.next_row++) / model.stream_rate_hz[st];
+      in.last_time_s = t;
+      ++in.samples;
+      push(st, t, std::span<const double>(values, width));
+      if (!output_open || enough) return;
+    }
+  };
   std::string stop_reason;
   const auto health = [&]() {
     Json h;
@@ -706,6 +810,29 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
              {"non_finite", in.non_finite},
              {"unknown_stream", in.unknown_streams},
              {"bad_header", in.bad_headers}};
+      j["framing"] = in.frames ? "binary" : "text";
+      if (in.frames) {
+        const auto& f = in.frames->counters();
+        const auto q = in.SequenceTotals();
+        for (const char* key : {"lines", "overlong_lines", "cut", "header_lines", "skipped_lines", "bad_lines",
+                                "wrong_field_count", "not_a_number", "non_finite", "unknown_stream", "bad_header"})
+          j.erase(key);
+        j["pending_bytes"] = in.frames->Pending();
+        j["frames"] = f.frames;
+        j["frame_bytes"] = f.frame_bytes;
+        j["discarded_bytes"] = f.discarded_bytes;
+        j["bad_headers"] = f.bad_headers;
+        j["bad_checksums"] = f.bad_checksums;
+        j["cut"] = f.cut_frames;
+        j["frame_rows"] = in.frame_rows;
+        j["wrong_channels"] = in.wrong_channels;
+        j["dropped_rows"] = in.dropped_rows;
+        j["gaps"] = q.gaps;
+        j["missed_rows"] = q.missed_rows;
+        j["repeated"] = q.repeated;
+        j["late"] = q.late;
+        j["sequence_restarts"] = in.sequence_restarts;
+      }
       if (in.source->kind() == io::ByteSourceKind::kUdp) {
         j["datagrams"] = sc.datagrams;
         j["empty_datagrams"] = sc.empty_datagrams;
@@ -774,18 +901,23 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       // A replayed input is read only while the merge needs its samples.
       if (in.replay() && merging && !in.pending.empty()) continue;
       const auto r = in.source->Read(buffer, in.replay() && live > 0 ? std::chrono::milliseconds(0) : wait);
-      if (r.event == io::ReadEvent::kData) {
+      if (r.event == io::ReadEvent::kData && in.frames) {
+        in.frames->Push(std::span<const std::uint8_t>(buffer.data(), r.bytes), [&](const core::SampleFrame& f) {
+          if (output_open && !enough) on_frame(in, f);
+        });
+      } else if (r.event == io::ReadEvent::kData) {
         in.lines->Push(std::span<const std::uint8_t>(buffer.data(), r.bytes),
                        [&](std::string_view line) { on_line(in, line); });
       } else if (r.event == io::ReadEvent::kDisconnected) {
         in.lines->Reset();
+        if (in.frames) in.frames->Reset();  // the next frame's sequence number tells what was lost
         if (!o.quiet)
           std::fprintf(stderr, "%s: the device went away; reopening it every %d ms\n", in.source->name().c_str(),
                        o.reconnect_ms);
       } else if (r.event == io::ReadEvent::kReconnected) {
         if (!o.quiet) std::fprintf(stderr, "%s: reconnected\n", in.source->name().c_str());
       } else if (r.event == io::ReadEvent::kEnd) {
-        in.lines->Flush([&](std::string_view line) { on_line(in, line); });
+        if (!in.frames) in.lines->Flush([&](std::string_view line) { on_line(in, line); });
         in.ended = true;
       }
       if (!output_open || enough || g_stop.load()) break;
@@ -855,6 +987,21 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     }
     std::uint64_t bad = 0;
     for (const auto& in : inputs) bad += in.bad_lines();
+    for (const auto& in : inputs) {
+      if (!in.frames) continue;
+      const auto& f = in.frames->counters();
+      const auto q = in.SequenceTotals();
+      std::fprintf(stderr,
+                   "stream: %s: %llu frames (%llu bad checksums, %llu bad headers, %llu bytes discarded), %llu rows "
+                   "(%llu dropped: wrong channels, repeated or late); sequence: %llu gaps (%llu rows missed), %llu "
+                   "restart(s)\n",
+                   in.source->name().c_str(), static_cast<unsigned long long>(f.frames),
+                   static_cast<unsigned long long>(f.bad_checksums), static_cast<unsigned long long>(f.bad_headers),
+                   static_cast<unsigned long long>(f.discarded_bytes), static_cast<unsigned long long>(in.frame_rows),
+                   static_cast<unsigned long long>(in.dropped_rows), static_cast<unsigned long long>(q.gaps),
+                   static_cast<unsigned long long>(q.missed_rows),
+                   static_cast<unsigned long long>(in.sequence_restarts));
+    }
     std::string views;
     for (std::size_t v = 0; v < model.views.size(); ++v)
       views += fmt::format("{}{} {}", v == 0 ? "" : ", ", c.view_windows[v], model.views[v].name);
