@@ -121,7 +121,14 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
     o.max_stats = std::max({o.max_stats, b.stats.size(), b.bands_hz.size()});
     o.blocks.push_back(info);
   }
-  o.max_nfft = std::max(o.max_nfft, features::ResolveNfft(0, r.window_samples));
+  // The spectral centroid takes the window's own FFT; no other statistic takes one.
+  bool window_fft = false;
+  for (const auto& b : r.features) {
+    window_fft = window_fft ||
+                 (b.kind == FeatureBlock::Kind::kStats &&
+                  std::find(b.stats.begin(), b.stats.end(), features::WindowStat::kSpectralCentroid) != b.stats.end());
+  }
+  if (window_fft) o.max_nfft = std::max(o.max_nfft, features::ResolveNfft(0, r.window_samples));
   o.feature_streams = model.plan().streams();
   auto& s = o.spec;
   s.streams = o.streams;
@@ -142,7 +149,7 @@ void MakeRecipeFrontEndSpec(const RecipeModel& model, const RecipeLiveConfig& op
     s.segments = r.segments.config;
     s.segment_key = U16(r.segments.key, "segments' key channel");
     s.window = segmenter->max_length() + segmenter->max_lag();
-    o.max_nfft = std::max(o.max_nfft, features::ResolveNfft(0, s.window));
+    if (window_fft) o.max_nfft = std::max(o.max_nfft, features::ResolveNfft(0, s.window));
   }
   s.blocks = o.blocks;
   s.block_channels = o.block_channels;

@@ -208,9 +208,23 @@ class RecipeFrontEnd {
     }
     if (features != s.num_features())
       return core::Error{"recipe front end: the blocks' features are not the feature list's"};
-    if (ResolveNfft(0, s.window) > kNfft) return core::Error{"recipe front end: the window's FFT is longer than kNfft"};
+    if (NeedsWindowFft(s) && ResolveNfft(0, s.window) > kNfft)
+      return core::Error{"recipe front end: the window's FFT is longer than kNfft"};
     if (!(s.clock_rate_hz > 0.0)) return core::Error{"recipe front end: the clock rate must be > 0"};
     return true;
+  }
+
+  /// Whether a statistics block asks for the spectral centroid, the one statistic that takes the
+  /// window's FFT (its length the smallest power of two >= the window): without one, the FFT
+  /// scratch needs only the band blocks' own lengths (kNfft = 1 when there are none).
+  static constexpr bool NeedsWindowFft(const RecipeFrontEndSpec& s) {
+    for (const auto& b : s.blocks) {
+      if (b.kind != RecipeBlockKind::kStats || std::size_t{b.first_stat} + b.stats > s.stats.size()) continue;
+      for (std::size_t i = 0; i < b.stats; ++i) {
+        if (s.stats[b.first_stat + i] == WindowStat::kSpectralCentroid) return true;
+      }
+    }
+    return false;
   }
 
   /// Whether derived program `d` (channel `self`) reads only earlier channels, never pops an empty
