@@ -3,7 +3,8 @@
 // pipelines::RecipeLiveRecognizer fed every sample that parses, as `underfoot stream` drives them.
 //
 // The model is built here, once, in memory: a two-stream recipe (a required stream "w" in seconds,
-// an optional stream "i" in milliseconds with a trailing delimiter, derived channels) and a Gaussian
+// an optional stream "i" in milliseconds with a trailing delimiter whose rows with a missing cell
+// are skipped, derived channels) and a Gaussian
 // naive Bayes per view fitted on synthetic feature rows. Nothing is read or written.
 //
 // Input: byte 0 is the configuration (bit 0: one shared input, else one input per stream; bits 1-2:
@@ -39,6 +40,7 @@
 #include "underfoot/core/random.hpp"
 #include "underfoot/core/sample_frames.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
@@ -64,6 +66,7 @@ file = "i_{run}.csv"
 time_column = "t"
 time_unit = "ms"
 trailing_delimiter = true
+missing = "skip_row"
 channels = ["ax", "ay"]
 rate_hz = 40
 required = false
@@ -183,6 +186,7 @@ class Harness {
     const auto r = parser.Parse(line);
     std::string_view body = line;
     if (!body.empty() && body.back() == '\r') body.remove_suffix(1);
+    body = pipelines::WithoutByteOrderMark(body);
     const bool skipped = body.empty() || body.front() == '#';
     UNDERFOOT_FUZZ_CHECK((r.status == RecipeLineParser::Status::kSkipped) == skipped);
     if (skipped) return;
@@ -210,6 +214,10 @@ class Harness {
         UNDERFOOT_FUZZ_CHECK(r.problem != RecipeLineParser::Result::Problem::kNone && !r.error.empty());
         UNDERFOOT_FUZZ_CHECK(r.column >= 1 && r.column <= FieldCount(body));
         if (r.problem == RecipeLineParser::Result::Problem::kHeader) UNDERFOOT_FUZZ_CHECK(first_line);
+        break;
+      case RecipeLineParser::Status::kMissing:
+        // Only stream i skips rows with a missing cell (missing = "skip_row"); the cell is in the line.
+        UNDERFOOT_FUZZ_CHECK(named == std::optional<std::size_t>(1) && r.column >= 1 && r.column <= FieldCount(body));
         break;
       case RecipeLineParser::Status::kSample:
         Sample(r, *named);

@@ -517,7 +517,8 @@ struct RecipeInput {
   bool ended = false;
   std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0,
                 bad_headers = 0;
-  std::uint64_t skipped = 0;  // empty and comment lines: lines == samples + headers + bad_lines() + skipped
+  std::uint64_t skipped = 0;  // empty and comment lines: lines == samples + headers + bad_lines() + skipped + missing
+  std::uint64_t missing = 0;  // lines with a missing cell under streams.*.missing = "skip_row" (dropped)
   // --framing binary (one input, one stream): frames of int16 rows, timed by their sequence numbers
   // (docs/stream.md, "Binary frames for a recipe model"): frame_rows == samples + dropped_rows.
   std::unique_ptr<core::SampleFrameDecoder> frames;
@@ -687,6 +688,9 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       case pipelines::RecipeLineParser::Status::kHeader:
         ++in.headers;
         return;
+      case pipelines::RecipeLineParser::Status::kMissing:
+        ++in.missing;
+        return;
       case pipelines::RecipeLineParser::Status::kBad:
         switch (r.problem) {
           case Problem::kFieldCount:
@@ -804,6 +808,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
              {"samples", in.samples},
              {"header_lines", in.headers},
              {"skipped_lines", in.skipped},
+             {"missing_value_lines", in.missing},
              {"bad_lines", in.bad_lines()},
              {"wrong_field_count", in.wrong_fields},
              {"not_a_number", in.not_numbers},
@@ -814,8 +819,9 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (in.frames) {
         const auto& f = in.frames->counters();
         const auto q = in.SequenceTotals();
-        for (const char* key : {"lines", "overlong_lines", "cut", "header_lines", "skipped_lines", "bad_lines",
-                                "wrong_field_count", "not_a_number", "non_finite", "unknown_stream", "bad_header"})
+        for (const char* key :
+             {"lines", "overlong_lines", "cut", "header_lines", "skipped_lines", "missing_value_lines", "bad_lines",
+              "wrong_field_count", "not_a_number", "non_finite", "unknown_stream", "bad_header"})
           j.erase(key);
         j["pending_bytes"] = in.frames->Pending();
         j["frames"] = f.frames;

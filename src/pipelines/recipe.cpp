@@ -325,7 +325,9 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     const std::string path = "streams." + std::string(key.str());
     if (!node.is_table()) r.Fail(node, path, "must be a table");
     const auto& t = *node.as_table();
-    r.CheckKeys(t, path, {"file", "time_column", "time_unit", "channels", "rate_hz", "required", "trailing_delimiter"});
+    r.CheckKeys(t, path,
+                {"file", "time_column", "time_unit", "channels", "rate_hz", "required", "trailing_delimiter",
+                 "delimiter", "columns", "missing"});
     StreamSpec s;
     s.name = std::string(key.str());
     s.line = static_cast<int>(key.source().begin.line);
@@ -362,6 +364,27 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     s.time_unit = r.Choice(t, "time_unit", path, {"s", "ms", "us", "ns"}, "s");
     s.time_scale = s.time_unit == "ms" ? 1e-3 : s.time_unit == "us" ? 1e-6 : s.time_unit == "ns" ? 1e-9 : 1.0;
     s.trailing_delimiter = r.Bool(t, "trailing_delimiter", path, false);
+    {
+      const std::string d = r.Choice(t, "delimiter", path, {",", ";", "\t", "|", "whitespace"}, ",");
+      s.delimiter = d == "whitespace" ? ' ' : d.front();
+      if (s.trailing_delimiter && s.delimiter == ' ')
+        r.Fail(*t.get("trailing_delimiter"), path + ".trailing_delimiter",
+               "has no meaning with delimiter = \"whitespace\" (blanks at the end of a row are ignored)");
+    }
+    s.skip_missing_rows = r.Choice(t, "missing", path, {"refuse", "skip_row"}, "refuse") == "skip_row";
+    if (t.get("columns") != nullptr) {
+      s.columns = r.Strings(t, "columns", path);
+      for (std::size_t i = 0; i < s.columns.size(); ++i) {
+        const toml::node& at = (*t.get("columns")->as_array())[i];
+        r.Name(at, fmt::format("{}.columns[{}]", path, i), s.columns[i], "column name");
+        for (std::size_t j = 0; j < i; ++j) {
+          if (s.columns[j] == s.columns[i])
+            r.Fail(at, fmt::format("{}.columns[{}]", path, i),
+                   fmt::format("\"{}\" is already columns[{}]", s.columns[i], j));
+        }
+      }
+      if (s.columns.empty()) r.Fail(*t.get("columns"), path + ".columns", "must name at least the time column");
+    }
     s.channels = r.Strings(t, "channels", path);
     for (std::size_t i = 0; i < s.channels.size(); ++i) {
       const toml::node& at = (*t.get("channels")->as_array())[i];
@@ -372,6 +395,17 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       }
     }
     r.Bound(s.line, path + ".channels", s.channels.size(), kMaxRecipeChannels, "channels");
+    if (!s.columns.empty()) {
+      // The columns stand for the header the files lack: every column read must be one of them.
+      std::vector<std::string> read{s.time_column};
+      read.insert(read.end(), s.channels.begin(), s.channels.end());
+      for (const auto& column : read) {
+        if (std::find(s.columns.begin(), s.columns.end(), column) == s.columns.end())
+          r.Fail(*t.get("columns"), path + ".columns",
+                 fmt::format("does not name \"{}\" ({} of the stream), so it could not be read", column,
+                             column == s.time_column ? "the time column" : "a channel"));
+      }
+    }
     const toml::node* rate = t.get("rate_hz");
     s.rate_line = rate != nullptr ? static_cast<int>(rate->source().begin.line) : s.line;
     if (rate != nullptr && rate->is_string()) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -133,19 +134,6 @@ RunInfo MakeRun(const Recipe& recipe, const fs::path& data_dir, const fs::path& 
   return run;
 }
 
-std::string_view NextField(std::string_view line, std::size_t& pos) {
-  const std::size_t end = line.find(',', pos);
-  std::string_view f;
-  if (end == std::string_view::npos) {
-    f = line.substr(pos);
-    pos = line.size() + 1;
-  } else {
-    f = line.substr(pos, end - pos);
-    pos = end + 1;
-  }
-  return f;
-}
-
 std::string Shown(std::string_view s) {
   std::string out;
   for (const char c : s.substr(0, 40)) {
@@ -157,12 +145,6 @@ std::string Shown(std::string_view s) {
   }
   if (s.size() > 40) out += "...";
   return out;
-}
-
-/// A line without the trailing delimiter the recipe allows (streams.*.trailing_delimiter).
-std::string_view WithoutTrailingDelimiter(std::string_view line, bool allowed) {
-  if (allowed && !line.empty() && line.back() == ',') line.remove_suffix(1);
-  return line;
 }
 
 double MedianInterval(const std::vector<double>& time) {
@@ -177,50 +159,128 @@ double MedianInterval(const std::vector<double>& time) {
 
 }  // namespace
 
+void SplitFields(std::string_view line, char delimiter, std::vector<std::string_view>& out) {
+  out.clear();
+  if (delimiter == ' ') {
+    // Runs of blanks separate fields; blanks at either end do not make a field.
+    const auto blank = [](char c) { return c == ' ' || c == '\t'; };
+    std::size_t pos = 0;
+    for (;;) {
+      while (pos < line.size() && blank(line[pos])) ++pos;
+      if (pos == line.size()) break;
+      std::size_t end = pos;
+      while (end < line.size() && !blank(line[end])) ++end;
+      out.push_back(line.substr(pos, end - pos));
+      pos = end;
+    }
+    if (out.empty()) out.emplace_back();  // a blank line: one empty field, as "" splits at ','
+    return;
+  }
+  for (std::size_t pos = 0;;) {
+    const std::size_t end = line.find(delimiter, pos);
+    out.push_back(line.substr(pos, end == std::string_view::npos ? std::string_view::npos : end - pos));
+    if (end == std::string_view::npos) return;
+    pos = end + 1;
+  }
+}
+
+bool IsMissingCell(std::string_view f) {
+  if (f.empty()) return true;
+  std::string lower;
+  for (const char c : f.substr(0, 5)) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return f.size() <= 4 && (lower == "nan" || lower == "na" || lower == "n/a" || lower == "null" || lower == "none");
+}
+
+std::string_view WithoutByteOrderMark(std::string_view text) {
+  return text.substr(0, 3) == "\xEF\xBB\xBF" ? text.substr(3) : text;
+}
+
+namespace {
+std::string DelimiterName(char delimiter) {
+  switch (delimiter) {
+    case '\t':
+      return "a tab";
+    case ' ':
+      return "blanks";
+    default:
+      return fmt::format("'{}'", delimiter);
+  }
+}
+}  // namespace
+
 StreamTable ReadStreamTable(const fs::path& path, const StreamSpec& spec, const std::string* label_column,
                             bool& has_label) {
   const std::string& time_column = spec.time_column;
   const std::vector<std::string>& channels = spec.channels;
   const std::string text = io::ReadInputFileAs<DataError>(path, io::kRecordingCsvLimits);
-  std::string_view rest(text);
+  std::string_view rest = WithoutByteOrderMark(text);  // a UTF-8 byte-order mark is not part of the header
+  const char delim = spec.delimiter;
+  std::size_t line_no = 0;
   const auto next_line = [&](std::string_view& line) {
     if (rest.empty()) return false;
     const std::size_t nl = rest.find('\n');
     line = rest.substr(0, nl);
     rest = nl == std::string_view::npos ? std::string_view{} : rest.substr(nl + 1);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    ++line_no;
     return true;
   };
-  std::string_view header;
-  if (!next_line(header)) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path.string()));
-  header = WithoutTrailingDelimiter(header, spec.trailing_delimiter);
+  // Empty lines and '#' comments carry no sample and no header, as on a live input.
+  const auto skipped = [](std::string_view line) { return line.empty() || line.front() == '#'; };
+  const auto trim_trailing = [&](std::string_view line) {
+    if (spec.trailing_delimiter && !line.empty() && line.back() == delim) line.remove_suffix(1);
+    return line;
+  };
   std::vector<std::string> names;
-  for (std::size_t pos = 0; pos <= header.size();) names.emplace_back(NextField(header, pos));
-  {
-    // A first line of numbers is data: read as a header, its row would be lost.
-    const bool numbers = std::all_of(names.begin(), names.end(), [](const std::string& h) {
-      double v = 0.0;
-      const auto [ptr, ec] = std::from_chars(h.data(), h.data() + h.size(), v);
-      return !h.empty() && ptr == h.data() + h.size() && ec == std::errc();
-    });
-    if (numbers) {
-      throw DataError(fmt::format(
-          "{}:1: the first line holds numbers, not column names: a file without a header row is refused (it "
-          "would lose its first row); the recipe finds columns by name (\"{}\" is stream {}'s time column)",
-          path.string(), time_column, spec.name));
-    }
-  }
-  {
-    // A column is found by its name: a name twice in the header is ambiguous, refused.
-    std::unordered_map<std::string_view, std::size_t> seen;  // name -> column of its first character
-    std::size_t column = 1;                                  // of the field's first character in the header line
-    for (const auto& name : names) {
-      const auto [at, fresh] = seen.emplace(name, column);
-      if (!fresh) {
-        throw DataError(fmt::format("{}:1:{}: column '{}' appears twice in the header (first at column {})",
-                                    path.string(), column, Shown(name), at->second));
+  std::vector<std::string_view> fields;
+  std::size_t header_line = 0;  // 0: the recipe's columns stand for the header
+  if (!spec.columns.empty()) {
+    names = spec.columns;
+  } else {
+    std::string_view header;
+    if (rest.empty()) throw DataError(fmt::format("{}:1: empty file (a header line was expected)", path.string()));
+    do {
+      if (!next_line(header))
+        throw DataError(fmt::format("{}:{}: no header line (the file holds no line that is not empty or a # comment)",
+                                    path.string(), line_no + 1));
+    } while (skipped(header));
+    header_line = line_no;
+    SplitFields(trim_trailing(header), delim, fields);
+    for (const auto f : fields) names.emplace_back(f);
+    {
+      // A first line of numbers is data: read as a header, its row would be lost.
+      const bool numbers = std::all_of(names.begin(), names.end(), [](const std::string& h) {
+        double v = 0.0;
+        const auto [ptr, ec] = std::from_chars(h.data(), h.data() + h.size(), v);
+        return !h.empty() && ptr == h.data() + h.size() && ec == std::errc();
+      });
+      if (numbers) {
+        throw DataError(fmt::format(
+            "{}:{}: the first line holds numbers, not column names: a file without a header row needs its columns "
+            "named in the recipe (streams.{}.columns = [\"{}\", ...], in the file's order)",
+            path.string(), header_line, spec.name, time_column));
       }
-      column += name.size() + 1;
+    }
+    if (names.size() == 1 && delim != ' ' && header.find(delim) == std::string_view::npos) {
+      for (const char other : {',', ';', '\t', '|'}) {
+        if (other != delim && header.find(other) != std::string_view::npos)
+          throw DataError(
+              fmt::format("{}:{}: one column in the header, which holds {}: set streams.{}.delimiter to "
+                          "the file's separator (it is {})",
+                          path.string(), header_line, DelimiterName(other), spec.name, DelimiterName(delim)));
+      }
+    }
+    {
+      // A column is found by its name: a name twice in the header is ambiguous, refused.
+      std::unordered_map<std::string_view, std::size_t> seen;  // name -> line column of its first character
+      for (const auto f : fields) {
+        const std::size_t column = static_cast<std::size_t>(f.data() - header.data()) + 1;
+        const auto [at, fresh] = seen.emplace(f, column);
+        if (!fresh) {
+          throw DataError(fmt::format("{}:{}:{}: column '{}' appears twice in the header (first at column {})",
+                                      path.string(), header_line, column, Shown(f), at->second));
+        }
+      }
     }
   }
   const auto find = [&](const std::string& n) -> std::optional<std::size_t> {
@@ -233,7 +293,8 @@ StreamTable ReadStreamTable(const fs::path& path, const StreamSpec& spec, const 
     if (!c) {
       std::string all;
       for (const auto& h : names) all += (all.empty() ? "" : ", ") + Shown(h);
-      throw DataError(fmt::format("{}:1: no column \"{}\" in the header (columns: {})", path.string(), n, all));
+      throw DataError(
+          fmt::format("{}:{}: no column \"{}\" in the header (columns: {})", path.string(), header_line, n, all));
     }
     return *c;
   };
@@ -251,59 +312,82 @@ StreamTable ReadStreamTable(const fs::path& path, const StreamSpec& spec, const 
   }
   StreamTable t;
   t.columns.resize(channels.size());
+  std::vector<double> row(channels.size());
   std::string_view line;
-  std::size_t line_no = 1;
   while (next_line(line)) {
-    ++line_no;
-    if (line.empty()) continue;  // a trailing newline; an empty line carries no sample
-    line = WithoutTrailingDelimiter(line, spec.trailing_delimiter);
-    std::size_t field = 0;
-    for (std::size_t pos = 0; pos <= line.size(); ++field) {
-      const std::string_view f = NextField(line, pos);
-      if (field >= names.size()) {
-        throw DataError(fmt::format(
-            "{}:{}: {} fields where the header has {}{}", path.string(), line_no,
-            std::count(line.begin(), line.end(), ',') + 1, names.size(),
-            !spec.trailing_delimiter && !line.empty() && line.back() == ','
-                ? fmt::format(" (the row ends in a delimiter: if the logger writes one after every row, set "
-                              "streams.{}.trailing_delimiter = true)",
-                              spec.name)
-                : std::string()));
-      }
+    if (skipped(line)) continue;
+    line = trim_trailing(line);
+    SplitFields(line, delim, fields);
+    if (fields.size() != names.size()) {
+      const bool ends_in_delimiter = delim != ' ' && !spec.trailing_delimiter && !line.empty() && line.back() == delim;
+      throw DataError(fmt::format(
+          "{}:{}: {} fields where the {} has {}{}", path.string(), line_no, fields.size(),
+          spec.columns.empty() ? "header" : fmt::format("recipe's streams.{}.columns", spec.name), names.size(),
+          ends_in_delimiter && fields.size() == names.size() + 1
+              ? fmt::format(" (the row ends in a delimiter: if the logger writes one after every row, set "
+                            "streams.{}.trailing_delimiter = true)",
+                            spec.name)
+              : std::string()));
+    }
+    double time = 0.0;
+    bool missing = false;
+    std::string_view label;
+    for (std::size_t field = 0; field < fields.size() && !missing; ++field) {
       const int r = role[field];
       if (r == -2) continue;
+      const std::string_view f = fields[field];
       if (r == kLabel) {
-        t.labels.emplace_back(f);
+        label = f;
         continue;
       }
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-      if (ec != std::errc() || ptr != f.data() + f.size() || f.empty()) {
-        throw DataError(
-            fmt::format("{}:{}: column {}: \"{}\" is not a number", path.string(), line_no, names[field], Shown(f)));
+      const bool number = ec == std::errc() && ptr == f.data() + f.size() && !f.empty();
+      if (spec.skip_missing_rows && ((!number && IsMissingCell(f)) || (number && !std::isfinite(v)))) {
+        missing = true;  // the row is dropped whole: one missing cell leaves no sample of the stream
+        break;
+      }
+      if (!number) {
+        throw DataError(fmt::format("{}:{}: column {}: \"{}\" is not a number{}", path.string(), line_no, names[field],
+                                    Shown(f),
+                                    !spec.columns.empty() && t.time.empty() && f == names[field]
+                                        ? fmt::format(" (the file has a header row: without streams.{}.columns its "
+                                                      "columns are found by name)",
+                                                      spec.name)
+                                    : IsMissingCell(f) ? fmt::format(" (a missing value: with streams.{}.missing = "
+                                                                     "\"skip_row\" such rows are dropped and counted)",
+                                                                     spec.name)
+                                                       : std::string()));
       }
       if (!std::isfinite(v)) {
         throw DataError(
-            fmt::format("{}:{}: column {}: {} is not a finite value", path.string(), line_no, names[field], Shown(f)));
+            fmt::format("{}:{}: column {}: {} is not a finite value (a missing value: with streams.{}.missing "
+                        "= \"skip_row\" such rows are dropped and counted)",
+                        path.string(), line_no, names[field], Shown(f), spec.name));
       }
       if (r == -1) {
-        v *= spec.time_scale;  // seconds (streams.*.time_unit)
-        if (!t.time.empty() && !(v > t.time.back())) {
-          throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(),
-                                      line_no, names[field], v, t.time.back()));
-        }
-        t.time.push_back(v);
+        time = v * spec.time_scale;  // seconds (streams.*.time_unit)
       } else {
-        t.columns[static_cast<std::size_t>(r)].push_back(v);
+        row[static_cast<std::size_t>(r)] = v;
       }
     }
-    if (field != names.size()) {
-      throw DataError(
-          fmt::format("{}:{}: {} fields where the header has {}", path.string(), line_no, field, names.size()));
+    if (missing) {
+      if (t.skipped_rows++ == 0) t.first_skipped_line = line_no;
+      continue;
     }
+    if (!t.time.empty() && !(time > t.time.back())) {
+      throw DataError(fmt::format("{}:{}: column {}: time {} does not increase (previous row {})", path.string(),
+                                  line_no, time_column, time, t.time.back()));
+    }
+    t.time.push_back(time);
+    for (std::size_t c = 0; c < channels.size(); ++c) t.columns[c].push_back(row[c]);
+    if (has_label) t.labels.emplace_back(label);
     t.lines.push_back(line_no);
   }
-  if (t.time.size() < 2) throw DataError(fmt::format("{}: fewer than 2 samples", path.string()));
+  if (t.time.size() < 2)
+    throw DataError(fmt::format(
+        "{}: fewer than 2 samples{}", path.string(),
+        t.skipped_rows > 0 ? fmt::format(" ({} rows skipped for a missing value)", t.skipped_rows) : std::string()));
   return t;
 }
 
@@ -487,6 +571,7 @@ RunSignals LoadRunUnguarded(const Recipe& recipe, const RunInfo& run, const Load
     l.period = 1.0 / CheckedStreamRate(recipe, s, *run.files[s], expected);
     out.streams[s].measured_rate_hz = measured;
     out.streams[s].samples = l.table.time.size();
+    out.streams[s].skipped_rows = l.table.skipped_rows;
     if (!options.required_clock || spec.required) {
       t0 = std::max(t0, l.table.time.front());
       t1 = std::min(t1, l.table.time.back());

@@ -517,6 +517,9 @@ std::uint32_t ExtractionFingerprint(const Recipe& recipe) {
     // Added only when not the default, so that recipes written before these keys keep their fingerprint.
     if (st.time_unit != "s") fmt::format_to(it, "time_unit {}\n", st.time_unit);
     if (st.trailing_delimiter) fmt::format_to(it, "trailing_delimiter\n");
+    if (st.delimiter != ',') fmt::format_to(it, "delimiter {:d}\n", static_cast<int>(st.delimiter));
+    if (!st.columns.empty()) fmt::format_to(it, "columns [{}]\n", fmt::join(st.columns, "|"));
+    if (st.skip_missing_rows) fmt::format_to(it, "missing skip_row\n");
   }
   fmt::format_to(it, "clock {:.17g} {}\n", recipe.clock_rate_hz, static_cast<int>(recipe.clock_method));
   for (const auto& d : recipe.derived) fmt::format_to(it, "derived {} = {}\n", d.name, d.text);
@@ -587,6 +590,7 @@ ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const Run
   for (const auto& st : signals.streams) {
     s.measured_rate_hz.push_back(st.measured_rate_hz);
     out.gaps += st.gaps;
+    out.skipped_rows += st.skipped_rows;
   }
   s.windows = out.windows.rows();
   return out;
@@ -634,6 +638,7 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
     r.windows = WindowSet{};  // merged into ws
     e.runs.push_back(r.summary);
     e.gaps += r.gaps;
+    e.skipped_rows += r.skipped_rows;
     e.timing.read_s += r.read_s;
     e.timing.features_s += r.features_s;
   }
@@ -797,6 +802,7 @@ nlohmann::json ToJson(const RecipeEvaluation& e) {
                              {"truncated", e.segmenter.truncated}};
   }
   j["stream_gaps"] = e.gaps;
+  j["stream_rows_skipped"] = e.skipped_rows;
   nlohmann::json runs = nlohmann::json::array();
   for (const auto& r : e.runs) {
     nlohmann::json streams = nlohmann::json::array();
@@ -853,6 +859,8 @@ std::string FormatRecipeTables(const RecipeEvaluation& e) {
   fmt::format_to(it, "Recipe {} on {}\nmodel: {}; smoothing: {}; {} folds x {} repetition{}\n", e.recipe_name,
                  e.data_dir, e.model, e.smoothing, e.folds, e.repetitions, e.repetitions == 1 ? "" : "s");
   if (!e.reference.empty()) fmt::format_to(it, "reference: {}\n", e.reference);
+  if (e.skipped_rows > 0)
+    fmt::format_to(it, "{} file rows skipped for a missing value (streams.*.missing = \"skip_row\")\n", e.skipped_rows);
   fmt::format_to(
       it, "{} dropped over gaps or invalid values: {}{}{}\n\n", e.segments, e.dropped_invalid,
       e.dropped_unlabelled == 0 ? std::string() : fmt::format(", unlabelled: {}", e.dropped_unlabelled),

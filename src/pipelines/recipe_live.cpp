@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/recipe_data.hpp"
 
 namespace underfoot::pipelines {
 
@@ -364,9 +365,23 @@ RecipeLineParser::RecipeLineParser(const Recipe& recipe, std::optional<std::size
       first_line_seen_(recipe.streams.size(), false) {
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
     auto& l = layouts_[s];
-    l.fields = 1 + recipe.streams[s].channels.size();
+    const auto& spec = recipe.streams[s];
+    if (!spec.columns.empty()) {
+      // The files have no header and the recipe names their columns: a replayed file's lines are
+      // in that order (a header line, if one comes, still maps the columns by name).
+      const auto at = [&](const std::string& name) {
+        return static_cast<std::size_t>(std::find(spec.columns.begin(), spec.columns.end(), name) -
+                                        spec.columns.begin());
+      };
+      l.header = true;
+      l.fields = spec.columns.size();
+      l.time_field = at(spec.time_column);
+      for (const auto& c : spec.channels) l.channel_field.push_back(at(c));
+      continue;
+    }
+    l.fields = 1 + spec.channels.size();
     l.time_field = 0;
-    for (std::size_t c = 0; c < recipe.streams[s].channels.size(); ++c) l.channel_field.push_back(1 + c);
+    for (std::size_t c = 0; c < spec.channels.size(); ++c) l.channel_field.push_back(1 + c);
   }
 }
 
@@ -374,14 +389,11 @@ RecipeLineParser::Result RecipeLineParser::Parse(std::string_view line) {
   Result r;
   using Problem = Result::Problem;
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  line = WithoutByteOrderMark(line);  // a replayed file may begin with one
   if (line.empty() || line.front() == '#') return r;
-  fields_.clear();
-  for (std::size_t pos = 0;;) {
-    const std::size_t end = line.find(',', pos);
-    fields_.push_back(line.substr(pos, end == std::string_view::npos ? std::string_view::npos : end - pos));
-    if (end == std::string_view::npos) break;
-    pos = end + 1;
-  }
+  // A stream's own input is split at its delimiter (streams.*.delimiter); a shared input's lines
+  // are comma-separated, the stream name first.
+  SplitFields(line, stream_ ? recipe_.streams[*stream_].delimiter : ',', fields_);
   std::size_t first = 0;  // first field after the stream name
   std::size_t s = 0;
   if (stream_) {
@@ -404,10 +416,11 @@ RecipeLineParser::Result RecipeLineParser::Parse(std::string_view line) {
   const std::size_t n = fields_.size() - first;
   // A first line whose time field is not a number is a header: columns by name from here on. (A
   // shared-input line with nothing after the stream name has no time field: a field count error.)
+  // With the recipe's columns the time field is where they put it.
   if (!first_line_seen_[s] && n > 0) {
     first_line_seen_[s] = true;
     double probe = 0.0;
-    const auto f = fields_[first];
+    const auto f = fields_[first + (layout.time_field < n ? layout.time_field : 0)];
     const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), probe);
     if (ec != std::errc() || ptr != f.data() + f.size()) {
       Layout l;
@@ -449,15 +462,22 @@ RecipeLineParser::Result RecipeLineParser::Parse(std::string_view line) {
     r.status = Status::kBad;
     r.problem = Problem::kFieldCount;
     r.column = fields_.size();
-    r.error =
-        fmt::format("{} fields where stream {} has {}{}", n, spec.name, layout.fields,
-                    layout.header ? " (its header)" : fmt::format(" (time and {} channels)", spec.channels.size()));
+    r.error = fmt::format("{} fields where stream {} has {}{}", n, spec.name, layout.fields,
+                          layout.header ? (spec.columns.empty() ? " (its header)" : " (its recipe columns)")
+                                        : fmt::format(" (time and {} channels)", spec.channels.size()));
     return r;
   }
   const auto number = [&](std::size_t field, double& v) {
     const auto f = fields_[first + field];
     const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-    if (ec != std::errc() || ptr != f.data() + f.size() || f.empty()) {
+    const bool is_number = ec == std::errc() && ptr == f.data() + f.size() && !f.empty();
+    if (spec.skip_missing_rows && ((!is_number && IsMissingCell(f)) || (is_number && !std::isfinite(v)))) {
+      // streams.*.missing = "skip_row": the line is dropped as the batch reader drops the row.
+      r.status = Status::kMissing;
+      r.column = first + field + 1;
+      return false;
+    }
+    if (!is_number) {
       r.status = Status::kBad;
       r.problem = Problem::kNotANumber;
       r.column = first + field + 1;

@@ -238,6 +238,11 @@ Json DescribeRecipe(const Recipe& r, const FeaturePlan& plan) {
                            {"rate_hz", s.rate_hz ? Json(*s.rate_hz) : Json("measure")},
                            {"required", s.required},
                            {"trailing_delimiter", s.trailing_delimiter}});
+    // Only when not the default, so that the description of recipes written before these keys stays.
+    if (s.delimiter != ',')
+      streams.back()["delimiter"] = s.delimiter == ' ' ? std::string("whitespace") : std::string(1, s.delimiter);
+    if (!s.columns.empty()) streams.back()["columns"] = s.columns;
+    if (s.skip_missing_rows) streams.back()["missing"] = "skip_row";
   }
   Json derived = Json::array();
   for (const auto& d : r.derived) derived.push_back(Json{{"name", d.name}, {"expression", d.text}});
@@ -553,7 +558,10 @@ RecordingPrediction PredictRecording(const RecipeModel& model, const RunInfo& ru
   p.rate_hz = sig.rate_hz;
   p.clock_samples = sig.length;
   p.view_windows.assign(model.views.size(), 0);
-  for (const auto& st : sig.streams) p.measured_rate_hz.push_back(st.measured_rate_hz);
+  for (const auto& st : sig.streams) {
+    p.measured_rate_hz.push_back(st.measured_rate_hz);
+    p.skipped_rows += st.skipped_rows;
+  }
   const std::size_t n = sig.length;
   // Prefix counts of invalid samples per view's validity.
   std::vector<std::size_t> bad_full(n + 1, 0), bad_required(n + 1, 0);

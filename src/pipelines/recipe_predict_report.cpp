@@ -70,6 +70,7 @@ nlohmann::ordered_json ToJson(const RecipeModel& model, const RecordingPredictio
             {"clock", {{"t0_s", p.t0}, {"rate_hz", p.rate_hz}, {"samples", p.clock_samples}}},
             {"windows_classified", p.windows.size()},
             {"windows_skipped_invalid", p.skipped_invalid},
+            {"file_rows_skipped", p.skipped_rows},
             {"view_windows", views},
             {"labelled_windows", p.labelled},
             {"accuracy", p.labelled == 0 ? Json(nullptr) : Json(Share(p.correct, p.labelled))},
@@ -107,6 +108,8 @@ std::string FormatPrediction(const RecipeModel& model, const RecordingPrediction
   for (std::size_t v = 0; v < model.views.size(); ++v)
     fmt::format_to(it, "{}{} by the {} view", v == 0 ? " (" : ", ", p.view_windows[v], model.views[v].name);
   fmt::format_to(it, "), {} skipped (a gap or missing data)\n", p.skipped_invalid);
+  if (p.skipped_rows > 0)
+    fmt::format_to(it, "{} file rows skipped for a missing value (streams.*.missing = \"skip_row\")\n", p.skipped_rows);
   // Time per predicted class (smoothed), largest first.
   std::vector<std::size_t> count(classes.size(), 0);
   for (const auto& w : p.windows) ++count[static_cast<std::size_t>(w.smoothed_label)];

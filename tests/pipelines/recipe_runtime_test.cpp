@@ -3,6 +3,7 @@
 // and the live recognizer giving bit for bit the batch windows: on a synthetic dataset whose
 // optional stream starts late, has a gap and ends early, and on BorealTC runs (MIXED included).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -501,13 +502,187 @@ TEST_F(RecipeRuntime, RecordingLayoutsTimeUnitsFoldersPerRunTrailingDelimiters) 
       (void)LoadRun(plain_units, FindRunsIn(plain_units, dir_ / "B" / "session_09").at(0));
       ADD_FAILURE() << "a file without a header was read";
     } catch (const DataError& e) {
-      EXPECT_NE(std::string(e.what()).find("without a header row is refused"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("without a header row needs its columns named in the recipe"),
+                std::string::npos)
+          << e.what();
     }
     fs::remove_all(dir_ / "B" / "session_09");
   }
   EXPECT_THROW((void)ParseRecipe(RecipeText("{run}/../w.csv", ""), "bad.toml"), RecipeError);
   EXPECT_THROW((void)ParseRecipe(RecipeText("a/b/{run}.csv", ""), "bad.toml"), RecipeError);
   EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "time_unit = \"min\""), "bad.toml"), RecipeError);
+}
+
+/// `text` (a comma-separated file with a header) as another logger writes it.
+std::string Rewritten(const std::string& text, const std::string& delimiter, bool bom, bool comments,
+                      bool drop_header) {
+  std::string out = bom ? "\xEF\xBB\xBF" : "";
+  if (comments) out += "# logger v2.1, robot 7\n\n";
+  std::size_t pos = 0;
+  bool first = true;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    std::string line = text.substr(pos, nl - pos);
+    pos = nl == std::string::npos ? text.size() : nl + 1;
+    if (first && drop_header) {
+      first = false;
+      continue;
+    }
+    first = false;
+    std::string row;
+    for (const char c : line) row += c == ',' ? delimiter : std::string(1, c);
+    out += (delimiter == " " ? "  " : "") + row + "\n";
+  }
+  return out;
+}
+
+TEST_F(RecipeRuntime, OtherLoggersLayoutsReadAsTheSameSamples) {
+  // The same samples as a comma-separated file with a header, and as other loggers write them: a
+  // byte-order mark, '#' comments and blank lines, ';' / tab / runs-of-blanks separators, no
+  // header row (the recipe names the columns). Each layout loads exactly the same signals, and its
+  // files replayed through the live parser give exactly predict's windows.
+  struct Layout {
+    std::string name, delimiter, keys;
+    bool bom, comments, drop_header;
+  };
+  const std::vector<Layout> layouts = {
+      {"semicolon, BOM, comments", ";", "delimiter = \";\"", true, true, false},
+      {"tab", "\t", "delimiter = \"\\t\"", false, false, false},
+      {"blanks", " ", "delimiter = \"whitespace\"", false, true, false},
+      {"no header", ",", "columns = [\"time\", \"c\", \"v\"]", false, false, true},
+  };
+  WriteDataset();
+  const std::string plain_text = RecipeText("w_{run}.csv", "");
+  const Recipe plain = ParseRecipe(plain_text, "plain.toml");
+  const auto plain_runs = DiscoverRuns(plain, dir_);
+  std::vector<RunSignals> expected;
+  for (const auto& run : plain_runs) expected.push_back(LoadRun(plain, run));
+  for (const auto& layout : layouts) {
+    SCOPED_TRACE(layout.name);
+    const fs::path copy = dir_ / "layout";
+    fs::remove_all(copy);
+    for (const auto& run : plain_runs) {
+      for (std::size_t s = 0; s < run.files.size(); ++s) {
+        if (!run.files[s]) continue;
+        std::ifstream in(*run.files[s]);
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        fs::create_directories(copy / run.folder);
+        // Only the wheel stream changes layout; the IMU stays as it is.
+        std::ofstream(copy / run.folder / run.files[s]->filename())
+            << (s == 0 ? Rewritten(text, layout.delimiter, layout.bom, layout.comments, layout.drop_header) : text);
+      }
+    }
+    const std::string text = RecipeText("w_{run}.csv", layout.keys);
+    const Recipe recipe = ParseRecipe(text, "layout.toml");
+    const auto runs = DiscoverRuns(recipe, copy);
+    ASSERT_EQ(runs.size(), plain_runs.size());
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      const RunSignals sig = LoadRun(recipe, runs[r]);
+      EXPECT_EQ(sig.channels, expected[r].channels) << runs[r].name;
+      EXPECT_EQ(sig.valid, expected[r].valid) << runs[r].name;
+    }
+    const RecipeModel model = TrainRecipeModel(text, "layout.toml", copy, {});
+    const auto p = PredictRecording(model, runs[1], true);
+    EXPECT_GT(p.windows.size(), 20U);
+    ExpectSameWindows(p.windows, Replay(model, runs[1]), layout.name);
+  }
+  // The wrong separator is named: a semicolon file read at ','.
+  {
+    const fs::path semi = dir_ / "semi";
+    fs::create_directories(semi / "A");
+    std::ofstream(semi / "A" / "w_00.csv") << Rewritten(Wheel(0, 0, 4), ";", false, false, false);
+    try {
+      (void)LoadRun(plain, FindRunsIn(plain, semi / "A").at(0));
+      ADD_FAILURE() << "a ';' file was read at ','";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("set streams.w.delimiter"), std::string::npos) << e.what();
+    }
+  }
+  // A recipe's columns over a file that has a header: the header row is named as the cause.
+  {
+    const Recipe named = ParseRecipe(RecipeText("w_{run}.csv", "columns = [\"time\", \"c\", \"v\"]"), "n.toml");
+    try {
+      (void)LoadRun(named, plain_runs.at(0));
+      ADD_FAILURE() << "a header row was read as data";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("the file has a header row"), std::string::npos) << e.what();
+    }
+  }
+  // Recipe mistakes are refused where they are written.
+  EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "delimiter = \":\""), "d.toml"), RecipeError);
+  EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "columns = [\"time\", \"c\"]"), "c.toml"), RecipeError);
+  EXPECT_THROW((void)ParseRecipe(RecipeText("w_{run}.csv", "columns = [\"time\", \"c\", \"c\", \"v\"]"), "c.toml"),
+               RecipeError);
+  EXPECT_THROW(
+      (void)ParseRecipe(RecipeText("w_{run}.csv", "delimiter = \"whitespace\"\ntrailing_delimiter = true"), "w.toml"),
+      RecipeError);
+}
+
+TEST_F(RecipeRuntime, MissingCellsAreRefusedOrTheirRowsSkippedAndCounted) {
+  // A logger that writes NaN, an empty cell or "NA" where a sample was lost. By default the file is
+  // refused naming the cell and the key; with missing = "skip_row" the row is dropped, counted, and
+  // the clock samples across the hole follow the gap rule; predict and the live replay agree.
+  WriteDataset();
+  std::string wheel = Wheel(1, 2, 20);
+  std::vector<std::string> lines;
+  for (std::size_t pos = 0; pos < wheel.size();) {
+    const std::size_t nl = wheel.find('\n', pos);
+    lines.push_back(wheel.substr(pos, nl - pos));
+    pos = nl + 1;
+  }
+  // Row k is line k + 1 (the header is line 1).
+  const auto blank_cell = [&](std::size_t line, std::size_t field, const std::string& with) {
+    std::vector<std::string> f;
+    std::size_t pos = 0;
+    for (;;) {
+      const std::size_t c = lines[line - 1].find(',', pos);
+      f.push_back(lines[line - 1].substr(pos, c - pos));
+      if (c == std::string::npos) break;
+      pos = c + 1;
+    }
+    f[field] = with;
+    lines[line - 1] = fmt::format("{}", fmt::join(f, ","));
+  };
+  blank_cell(11, 1, "NaN");  // one row: inside the gap rule, interpolated over
+  blank_cell(41, 2, "");     // four rows in a row: a gap of 5 periods, its clock samples invalid
+  blank_cell(42, 1, "NA");
+  blank_cell(43, 2, "nan");
+  blank_cell(44, 0, "null");
+  std::string damaged;
+  for (const auto& l : lines) damaged += l + "\n";
+  Write("B/w_02.csv", damaged);
+  const std::string refuse_text = RecipeText("w_{run}.csv", "");
+  const Recipe refuse = ParseRecipe(refuse_text, "r.toml");
+  const RunInfo run = FindRunsIn(refuse, dir_ / "B").at(2);
+  try {
+    (void)LoadRun(refuse, run);
+    ADD_FAILURE() << "a NaN cell was read";
+  } catch (const DataError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("w_02.csv:11: column c: NaN is not a finite value"), std::string::npos) << m;
+    EXPECT_NE(m.find("missing = \"skip_row\""), std::string::npos) << m;
+  }
+  const std::string text = RecipeText("w_{run}.csv", "missing = \"skip_row\"");
+  const Recipe skip = ParseRecipe(text, "s.toml");
+  const RunSignals sig = LoadRun(skip, run);
+  EXPECT_EQ(sig.streams[0].skipped_rows, 5U);
+  EXPECT_EQ(sig.streams[0].gaps, 1U);  // the four rows in a row; the single row is one interval of 2 periods
+  const RecipeModel model = TrainRecipeModel(text, "s.toml", dir_, {});
+  const auto p = PredictRecording(model, run, true);
+  EXPECT_EQ(p.skipped_rows, 5U);
+  EXPECT_GT(p.skipped_invalid, 0U);
+  ExpectSameWindows(p.windows, Replay(model, run), "rows with missing cells");
+  // Garbage is still garbage: a cell that is neither a number nor a missing value refuses the file.
+  blank_cell(60, 1, "12..5");
+  damaged.clear();
+  for (const auto& l : lines) damaged += l + "\n";
+  Write("B/w_02.csv", damaged);
+  try {
+    (void)LoadRun(skip, run);
+    ADD_FAILURE() << "garbage was skipped as a missing value";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(":60: column c: \"12..5\" is not a number"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(RecipeRuntime, LiveInputPolicyCountsEveryDroppedSample) {

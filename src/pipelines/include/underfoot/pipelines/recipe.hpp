@@ -64,6 +64,16 @@ struct StreamSpec {
   /// Rows (and the header) may end in one extra delimiter, as some loggers write them: an empty
   /// last field is then not a column.
   bool trailing_delimiter = false;
+  /// The field separator: ',' (default), ';', '\t', '|', or ' ' for runs of spaces and tabs
+  /// (delimiter = "whitespace": leading and trailing blanks ignored).
+  char delimiter = ',';
+  /// The names of the file's columns, in order, when it has no header row (empty: its first line
+  /// that is not a '#' comment is the header).
+  std::vector<std::string> columns;
+  /// missing = "skip_row": a row whose used cell is missing (empty, nan, na, n/a, null, none, or a
+  /// non-finite number) is dropped and counted, and the gap rule sees the hole; "refuse" (false,
+  /// the default) refuses the file naming the cell.
+  bool skip_missing_rows = false;
   std::vector<std::string> channels;
   std::optional<double> rate_hz;  ///< nullopt = measure from the time column
   bool required = true;

@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "underfoot/pipelines/recipe.hpp"
@@ -36,12 +37,25 @@ struct StreamTable {
   std::vector<std::vector<double>> columns;  ///< one per channel of the stream, in its order
   std::vector<std::string> labels;           ///< per row, the label column's text (when it has one)
   std::vector<std::size_t> lines;            ///< the file line of each row
+  /// Rows dropped for a missing value (streams.*.missing = "skip_row"), and the first one's line.
+  std::size_t skipped_rows = 0, first_skipped_line = 0;
 };
 
-/// The source block: reads one stream file of a recipe (spec's time column, unit and channels;
-/// `label_column`, when given and present, read as text and `has_label` set). Throws DataError
-/// naming file:line(:column) for an empty file, a header of numbers, a name twice in the header, a
-/// missing column, a field that is not a finite number, a time that does not increase, a wrong
+/// The fields of one line, split at `delimiter` (StreamSpec::delimiter; ' ' = runs of blanks, none
+/// at either end). The one splitter of the batch reader and the live line parser.
+void SplitFields(std::string_view line, char delimiter, std::vector<std::string_view>& out);
+/// A cell that stands for a missing value: empty, or nan, na, n/a, null, none in any case.
+bool IsMissingCell(std::string_view cell);
+/// `text` without a leading UTF-8 byte-order mark.
+std::string_view WithoutByteOrderMark(std::string_view text);
+
+/// The source block: reads one stream file of a recipe (spec's time column, unit, delimiter,
+/// columns and channels; `label_column`, when given and present, read as text and `has_label`
+/// set). A leading byte-order mark, empty lines and '#' comment lines are skipped. Throws DataError
+/// naming file:line(:column) for a file without a header (unless spec.columns names the columns),
+/// a header of numbers, a header of one column that holds another separator, a name twice in the
+/// header, a missing column, a field that is not a finite number (unless missing = "skip_row" and
+/// it is a missing cell: the row is dropped and counted), a time that does not increase, a wrong
 /// field count (with the trailing-delimiter hint), or fewer than 2 samples.
 StreamTable ReadStreamTable(const std::filesystem::path& path, const StreamSpec& spec, const std::string* label_column,
                             bool& has_label);
@@ -64,7 +78,8 @@ std::vector<RunInfo> FindRunsIn(const Recipe& recipe, const std::filesystem::pat
 struct StreamStats {
   double measured_rate_hz = 0.0;
   std::size_t samples = 0;
-  std::size_t gaps = 0;  ///< sample intervals longer than 3 nominal periods
+  std::size_t gaps = 0;          ///< sample intervals longer than 3 nominal periods
+  std::size_t skipped_rows = 0;  ///< rows dropped for a missing value (streams.*.missing = "skip_row")
 };
 
 /// A run on the common clock.

@@ -91,6 +91,7 @@ struct RecipeEvaluation {
   std::vector<ViewResult> views;
   MixedResult mixed;
   std::size_t dropped_invalid = 0, dropped_unlabelled = 0, gaps = 0;
+  std::size_t skipped_rows = 0;         ///< file rows dropped for a missing value (streams.*.missing = "skip_row")
   std::size_t dropped_across = 0;       ///< strides or contacts across a partition boundary
   core::SegmenterCounters segmenter{};  ///< strides or contacts the segmenter dropped, all runs
   std::size_t folds = 0, repetitions = 0;
@@ -106,8 +107,9 @@ struct RecipeEvaluation {
 /// in run order by EvaluateExtracted.
 struct ExtractedRun {
   RunInfo info;
-  RunSummary summary;    ///< its row of RecipeEvaluation::runs (windows = windows.rows())
-  std::size_t gaps = 0;  ///< stream gaps (StreamStats::gaps), summed over its streams
+  RunSummary summary;            ///< its row of RecipeEvaluation::runs (windows = windows.rows())
+  std::size_t gaps = 0;          ///< stream gaps (StreamStats::gaps), summed over its streams
+  std::size_t skipped_rows = 0;  ///< rows dropped for a missing value (StreamStats::skipped_rows), summed
   /// Its clock (RunSignals::t0, rate_hz, length): clock sample k is at Time(k), run time, seconds.
   double t0 = 0.0, rate_hz = 0.0;
   std::size_t length = 0;

@@ -136,14 +136,17 @@ std::string FormatRecipeRecord(const RecipeModel& model, const LiveRecord& recor
 
 /// Reads the text lines of a live recipe input (docs/stream.md, "Recipe lines"): `time,v1,...,vn` in
 /// the recipe's column order for one stream's own input, or `stream,time,v1,...` on a shared input;
-/// a header line first (names, as in the stream's files) maps the columns by name instead. Empty
-/// lines and lines starting with '#' are skipped.
+/// a header line first (names, as in the stream's files) maps the columns by name instead, as the
+/// stream's `columns` do from the start. A stream's own input is split at its `delimiter`; a leading
+/// byte-order mark, empty lines and lines starting with '#' are skipped.
 class RecipeLineParser {
  public:
   /// `stream` = the stream of an input of its own; nullopt = a shared input.
   RecipeLineParser(const Recipe& recipe, std::optional<std::size_t> stream);
 
-  enum class Status { kSample, kHeader, kSkipped, kBad };
+  /// kMissing: a line with a missing cell under streams.*.missing = "skip_row" (dropped, counted,
+  /// as the batch reader drops the row).
+  enum class Status { kSample, kHeader, kSkipped, kBad, kMissing };
   struct Result {
     Status status = Status::kSkipped;
     std::size_t stream = 0;

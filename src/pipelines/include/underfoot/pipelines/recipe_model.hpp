@@ -162,6 +162,7 @@ struct RecordingPrediction {
   std::vector<std::size_t> view_windows;  ///< per model view
   std::size_t labelled = 0, correct = 0, correct_smoothed = 0;
   std::vector<double> measured_rate_hz;
+  std::size_t skipped_rows = 0;  ///< file rows dropped for a missing value (streams.*.missing = "skip_row")
 };
 
 /// Batch prediction: LoadRun on the prediction clock with the model's rates, then every window
