@@ -744,12 +744,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
                       "following its new sequence numbers on a new time base",
                       f.sequence, in.late_run, in.sequence.Expected()));
       ++in.sequence_restarts;
-      const auto& c = in.sequence.counters();
-      in.sequence_before.accepted_rows += c.accepted_rows;
-      in.sequence_before.missed_rows += c.missed_rows;
-      in.sequence_before.gaps += c.gaps;
-      in.sequence_before.repeated += c.repeated;
-      in.sequence_before.late += c.late;  // this frame included: it was behind, and it restarts the numbering
+      in.sequence_before = in.SequenceTotals();  // this frame counted late: it was behind, and restarts the numbering
       in.sequence = core::SequenceTracker{};
       verdict = in.sequence.Offer(f.sequence, f.rows);
       in.time_base_s = in.last_time_s + recognizer.clock_jump_s() + 1.0 / model.stream_rate_hz[st];
