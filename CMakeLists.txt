@@ -94,7 +94,8 @@ add_library(underfoot_models_train STATIC
   src/models/compact_forest_build.cpp
   src/models/fast_forest_build.cpp
   src/models/forest_code.cpp
-  src/models/classifier.cpp)
+  src/models/classifier.cpp
+  src/models/unknown_detector.cpp)
 target_link_libraries(underfoot_models_train PUBLIC underfoot_models nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt Threads::Threads underfoot_libsvm underfoot_xgboost Eigen3::Eigen underfoot_warnings)
 
@@ -159,6 +160,8 @@ add_library(underfoot_pipelines STATIC
   src/pipelines/recipe_data.cpp
   src/pipelines/recipe_features.cpp
   src/pipelines/recipe_eval.cpp
+  src/pipelines/recipe_open_set.cpp
+  src/pipelines/recipe_learn.cpp
   src/pipelines/recipe_report.cpp
   src/pipelines/recipe_model.cpp
   src/pipelines/recipe_predict_report.cpp
@@ -182,7 +185,7 @@ target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io und
 target_include_directories(underfoot_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/pipelines/include)
 
 add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
-  src/cli/evaluate.cpp src/cli/predict.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
+  src/cli/evaluate.cpp src/cli/predict.cpp src/cli/learn.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
   src/cli/wheel_energy_cli.cpp src/cli/recipes.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 target_compile_definitions(underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")

@@ -63,7 +63,8 @@ underfoot_layer_tests(models LINK underfoot_models_train underfoot_sim SOURCES
   models/forest_code_test.cpp
   models/knn_filter_test.cpp
   models/model_registry_test.cpp
-  models/class_map_test.cpp)
+  models/class_map_test.cpp
+  models/unknown_detector_test.cpp)
 # forest_code_test compiles the code train::ForestCode writes for its fixture's forests.
 add_executable(underfoot_forest_code_gen models/forest_code_gen.cpp)
 target_link_libraries(underfoot_forest_code_gen PRIVATE underfoot_models_train underfoot_warnings)
@@ -176,6 +177,17 @@ set_tests_properties(cli.recipe_binary_stream PROPERTIES TIMEOUT 300)
 # stream is `train --recipe foot_force_strides` + `stream -m` on the test walks (~15 s in a Debug build).
 add_test(NAME cli.demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.demo PROPERTIES TIMEOUT 300)
+
+# `underfoot learn` on the simulated walks (docs/open_set.md, "Learning a new terrain"): a surface left out of
+# training learned from one walk and recognised on another, streamed, forgotten; the in-place rewrite killed at
+# every write step leaves the old or the new model; refusals (~10 s in a Debug build).
+add_test(NAME cli.learn COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/learn_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.learn PROPERTIES TIMEOUT 300)
+# The open-set study on BorealTC (docs/open_set.md): each terrain in turn never seen, the calibration of the
+# unknown score and its AUROC (~30 s in a release build, minutes in Debug: heavy); exit 77 without ../shared/data.
+add_test(NAME cli.open_set COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/open_set_test.py $<TARGET_FILE:underfoot>
+  ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.open_set PROPERTIES TIMEOUT 900 LABELS heavy SKIP_RETURN_CODE 77)
 
 # Heavy end-to-end runs (the simulated impact-pad protocol): label "heavy", run by the release
 # test preset only (CMakePresets.json), since Debug and ASan builds would take many minutes.

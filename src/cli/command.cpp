@@ -46,8 +46,9 @@ void CommandPaths::Refuse() const { io::RefuseOutputsThatAreInputs(inputs, outpu
 
 std::vector<std::unique_ptr<Command>> MakeCommands(CLI::App& app) {
   std::vector<std::unique_ptr<Command>> c;
-  for (const auto make : {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand,
-                          MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand, MakeRecipesCommand}) {
+  for (const auto make :
+       {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand, MakeLearnCommand,
+        MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand, MakeRecipesCommand}) {
     c.push_back(make(app));
   }
   return c;

@@ -70,6 +70,7 @@ std::unique_ptr<Command> MakeSimulateCommand(CLI::App& app);
 std::unique_ptr<Command> MakeTrainCommand(CLI::App& app);
 std::unique_ptr<Command> MakeEvaluateCommand(CLI::App& app);
 std::unique_ptr<Command> MakePredictCommand(CLI::App& app);
+std::unique_ptr<Command> MakeLearnCommand(CLI::App& app);
 std::unique_ptr<Command> MakeStreamCommand(CLI::App& app);
 std::unique_ptr<Command> MakeSealCommand(CLI::App& app);
 std::unique_ptr<Command> MakeExportCommand(CLI::App& app);

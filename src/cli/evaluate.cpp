@@ -17,6 +17,7 @@
 #include "underfoot/pipelines/recipe.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
+#include "underfoot/pipelines/recipe_open_set.hpp"
 
 namespace underfoot::cli {
 namespace {
@@ -55,6 +56,10 @@ class EvaluateCommand final : public Command {
                    "its [quick] table)");
     app_->add_option("--threads", threads_, "With --recipe: threads for reading, features and training")
         ->check(CLI::Range(1, 256));
+    app_->add_flag("--open-set", open_set_,
+                   "With a dataset recipe: the open-set study (docs/open_set.md): each class in turn never seen in "
+                   "training, the AUROC and false alarms of the calibrated unknown score (outputs "
+                   "out/<name>_open_set.json and .html)");
     app_->add_option("--json", out_.json, "JSON result path ('' for none)");
     app_->add_option("--html", out_.html, "HTML report path ('' for none)");
     features_.Add(app_);
@@ -164,6 +169,7 @@ class EvaluateCommand final : public Command {
       options.export_windows = windows_out_;
     }
     options.progress = progress.Fn();
+    if (open_set_) return RunOpenSet(recipe, progress);
     const auto e = pipelines::EvaluateRecipe(recipe, data_, options);
     std::cout << pipelines::FormatRecipeTables(e);
     const ResultFiles out = OutputsOr(recipe.name);
@@ -196,6 +202,34 @@ class EvaluateCommand final : public Command {
     return 0;
   }
 
+  /// `--recipe FILE --data FOLDER --open-set` (docs/open_set.md).
+  int RunOpenSet(const pipelines::Recipe& recipe, Progress& progress) {
+    if (!windows_out_.empty()) throw std::invalid_argument("--export-windows is for the evaluation, not --open-set");
+    pipelines::OpenSetOptions options;
+    options.quick = quick_;
+    options.threads = threads_;
+    if (!model_.empty()) options.model_type = model_;
+    options.progress = progress.Fn();
+    const ResultFiles out = OutputsOr(recipe.name + "_open_set");
+    CommandPaths paths;
+    DeclarePaths(paths);
+    for (const auto& run : pipelines::DiscoverRuns(recipe, data_)) {
+      for (const auto& file : run.files) {
+        if (file) paths.inputs.push_back({"--data (run " + run.name + ")", *file});
+      }
+    }
+    paths.outputs.clear();
+    paths.Out("--json", out.json);
+    paths.Out("--html", out.html);
+    paths.Refuse();
+    const auto study = pipelines::RunOpenSetStudy(recipe, data_, options);
+    std::cout << pipelines::FormatOpenSet(study);
+    out.WriteJson(pipelines::ToJson(study).dump(2) + "\n");
+    out.WriteHtml([&](const std::string& path) { pipelines::WriteOpenSetReport(path, study); });
+    return 0;
+  }
+
+  bool open_set_ = false;
   std::string setup_ = "foot_force", input_;
   ResultFiles out_{"out/evaluation.json", "out/report.html"};
   FeatureOptions features_;

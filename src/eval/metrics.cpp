@@ -1,5 +1,8 @@
 #include "underfoot/eval/metrics.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -101,6 +104,65 @@ nlohmann::json ConfusionJson(const ConfusionMatrix& m) {
     rows.push_back(row);
   }
   return rows;
+}
+
+namespace {
+
+/// Scores with their side, sorted by score descending (ties: any order).
+std::vector<std::pair<double, bool>> Ranked(std::span<const double> negative, std::span<const double> positive) {
+  std::vector<std::pair<double, bool>> v;
+  v.reserve(negative.size() + positive.size());
+  for (const double s : negative) v.emplace_back(s, false);
+  for (const double s : positive) v.emplace_back(s, true);
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  return v;
+}
+
+}  // namespace
+
+double Auroc(std::span<const double> negative, std::span<const double> positive) {
+  if (negative.empty() || positive.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto v = Ranked(negative, positive);
+  // Walk down the thresholds; a block of tied scores adds its positives x the negatives above it
+  // plus half its positives x its negatives.
+  double pairs = 0.0, negatives_above = 0.0;
+  for (std::size_t i = 0; i < v.size();) {
+    std::size_t j = i;
+    double pos = 0.0, neg = 0.0;
+    while (j < v.size() && v[j].first == v[i].first) {
+      (v[j].second ? pos : neg) += 1.0;
+      ++j;
+    }
+    // The block's positives beat the negatives below it and tie with its own.
+    pairs += pos * (static_cast<double>(negative.size()) - negatives_above - neg) + 0.5 * pos * neg;
+    negatives_above += neg;
+    i = j;
+  }
+  return pairs / (static_cast<double>(negative.size()) * static_cast<double>(positive.size()));
+}
+
+std::vector<std::pair<double, double>> RocCurve(std::span<const double> negative, std::span<const double> positive,
+                                                std::size_t max_points) {
+  std::vector<std::pair<double, double>> curve;
+  if (negative.empty() || positive.empty()) return curve;
+  const auto v = Ranked(negative, positive);
+  curve.emplace_back(0.0, 0.0);
+  double tp = 0.0, fp = 0.0;
+  for (std::size_t i = 0; i < v.size();) {
+    std::size_t j = i;
+    while (j < v.size() && v[j].first == v[i].first) {
+      (v[j].second ? tp : fp) += 1.0;
+      ++j;
+    }
+    curve.emplace_back(fp / static_cast<double>(negative.size()), tp / static_cast<double>(positive.size()));
+    i = j;
+  }
+  if (max_points >= 2 && curve.size() > max_points) {
+    std::vector<std::pair<double, double>> thin;
+    for (std::size_t k = 0; k < max_points; ++k) thin.push_back(curve[k * (curve.size() - 1) / (max_points - 1)]);
+    curve = std::move(thin);
+  }
+  return curve;
 }
 
 }  // namespace underfoot::eval

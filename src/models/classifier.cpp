@@ -861,6 +861,69 @@ std::int32_t GaussianNbClassifier::PredictProba(std::span<const double> x, std::
 
 json GaussianNbClassifier::ToJson() const { return WritePayload(Kind(), model_, params_); }
 
+bool GaussianNbClassifier::AddClass(std::span<const double> X, std::size_t rows, std::size_t fitted_rows) {
+  const std::size_t D = model_.dim;
+  if (D == 0) throw std::logic_error("GaussianNbClassifier::AddClass: not fitted");
+  if (X.size() != rows * D)
+    throw std::invalid_argument("GaussianNbClassifier::AddClass: the rows do not match the model's features");
+  if (rows == 0) {
+    // A class without rows, as TrainGaussianNb makes one: prior 0, mean 0, variance 1, never predicted.
+    model_.prior.push_back(0.0);
+    model_.mean.insert(model_.mean.end(), D, 0.0);
+    model_.var.insert(model_.var.end(), D, 1.0);
+    return true;
+  }
+  std::vector<double> mean(D, 0.0), var(D, 0.0);
+  for (std::size_t i = 0; i < rows; ++i) {
+    for (std::size_t j = 0; j < D; ++j) {
+      if (!std::isfinite(X[i * D + j]))
+        throw std::invalid_argument(
+            fmt::format("GaussianNbClassifier::AddClass: row {} feature {} is not finite", i, j));
+      mean[j] += X[i * D + j];
+    }
+  }
+  for (double& m : mean) m /= static_cast<double>(rows);
+  double max_var = 0.0;
+  for (std::size_t j = 0; j < D; ++j) {
+    for (std::size_t i = 0; i < rows; ++i) {
+      const double e = X[i * D + j] - mean[j];
+      var[j] += e * e;
+    }
+    var[j] /= static_cast<double>(rows);
+    max_var = std::max(max_var, var[j]);
+  }
+  const double epsilon = params_.var_smoothing * max_var;
+  for (std::size_t j = 0; j < D; ++j) {
+    var[j] += epsilon;
+    if (!(var[j] > 0.0))
+      throw std::invalid_argument(fmt::format(
+          "GaussianNbClassifier::AddClass: feature {} is constant over the new class's rows and var_smoothing cannot "
+          "make its variance positive",
+          j));
+  }
+  const double n = static_cast<double>(fitted_rows), total = n + static_cast<double>(rows);
+  for (double& p : model_.prior) p = p * n / total;
+  model_.prior.push_back(static_cast<double>(rows) / total);
+  model_.mean.insert(model_.mean.end(), mean.begin(), mean.end());
+  model_.var.insert(model_.var.end(), var.begin(), var.end());
+  return true;
+}
+
+bool GaussianNbClassifier::RemoveClass(std::size_t c, std::size_t fitted_rows) {
+  const std::size_t D = model_.dim, C = model_.num_classes();
+  (void)fitted_rows;  // the priors are shares: the others' renormalised are their counts' shares
+  if (c >= C || C < 2) throw std::invalid_argument("GaussianNbClassifier::RemoveClass: no such class, or the last one");
+  model_.prior.erase(model_.prior.begin() + static_cast<std::ptrdiff_t>(c));
+  const auto first = static_cast<std::ptrdiff_t>(c * D), last = static_cast<std::ptrdiff_t>((c + 1) * D);
+  model_.mean.erase(model_.mean.begin() + first, model_.mean.begin() + last);
+  model_.var.erase(model_.var.begin() + first, model_.var.begin() + last);
+  double sum = 0.0;
+  for (const double p : model_.prior) sum += p;
+  if (!(sum > 0.0)) throw std::invalid_argument("GaussianNbClassifier::RemoveClass: no class with rows would remain");
+  for (double& p : model_.prior) p /= sum;
+  return true;
+}
+
 std::unique_ptr<GaussianNbClassifier> GaussianNbClassifier::FromJson(const json& j) {
   auto c = std::make_unique<GaussianNbClassifier>();
   ReadPayload(j, c->Kind(), c->model_, c->params_);
@@ -953,6 +1016,52 @@ void KnnClassifier::Fit(std::span<const double> X_row_major, std::size_t rows, s
   scale_ = std::move(scale);
   BuildFilter();
   if (progress_) progress_(1, 1);
+}
+
+bool KnnClassifier::AddClass(std::span<const double> X, std::size_t rows, std::size_t fitted_rows) {
+  (void)fitted_rows;
+  const std::size_t D = set_.dim(), C = set_.num_classes();
+  if (D == 0) throw std::logic_error("KnnClassifier::AddClass: not fitted");
+  if (X.size() != rows * D)
+    throw std::invalid_argument("KnnClassifier::AddClass: the rows do not match the model's features");
+  if (C + 1 > kMaxClasses)
+    throw std::invalid_argument(
+        fmt::format("KnnClassifier::AddClass: more than kMaxClasses = {} classes", kMaxClasses));
+  LabelledSet fresh(D, 1);
+  std::vector<double> z(D);
+  for (std::size_t i = 0; i < rows; ++i) {
+    for (std::size_t j = 0; j < D; ++j) {
+      const double v = X[i * D + j];
+      z[j] = params_.standardize ? (v - mean_[j]) / scale_[j] : v;
+    }
+    fresh.Add(z, 0);  // throws naming a non-finite value
+  }
+  if (params_.references == "class_means" && rows > 0) fresh = ReferencePatterns(fresh);
+  LabelledSet grown(D, C + 1);
+  for (std::size_t r = 0; r < set_.rows(); ++r) grown.Add(set_.Row(r), set_.Label(r));
+  for (std::size_t r = 0; r < fresh.rows(); ++r) grown.Add(fresh.Row(r), static_cast<std::int32_t>(C));
+  set_ = std::move(grown);
+  rows_f32_ = KnnRowsF32(params_.precision, set_.features());
+  BuildFilter();
+  return true;
+}
+
+bool KnnClassifier::RemoveClass(std::size_t c, std::size_t fitted_rows) {
+  (void)fitted_rows;
+  const std::size_t D = set_.dim(), C = set_.num_classes();
+  if (c >= C || C < 2) throw std::invalid_argument("KnnClassifier::RemoveClass: no such class, or the last one");
+  LabelledSet kept(D, C - 1);
+  for (std::size_t r = 0; r < set_.rows(); ++r) {
+    const auto l = static_cast<std::size_t>(set_.Label(r));
+    if (l != c) kept.Add(set_.Row(r), static_cast<std::int32_t>(l > c ? l - 1 : l));
+  }
+  if (kept.rows() < params_.k)
+    throw std::invalid_argument(
+        fmt::format("KnnClassifier::RemoveClass: {} rows would remain, fewer than k = {}", kept.rows(), params_.k));
+  set_ = std::move(kept);
+  rows_f32_ = KnnRowsF32(params_.precision, set_.features());
+  BuildFilter();
+  return true;
 }
 
 void KnnClassifier::BuildFilter() {

@@ -274,7 +274,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
   }
   r.CheckKeys(root, "",
               {"recipe_version", "sealed", "name", "dataset", "streams", "clock", "derived", "segments", "windows",
-               "features", "model", "smoothing", "evaluation"});
+               "features", "model", "smoothing", "unknown", "evaluation"});
   if (const auto* key = root.get("sealed")) {
     if (!key->is_boolean()) r.Fail(*key, "sealed", "expected true or false");
     if (key->as_boolean()->get() && !sealed) {
@@ -619,6 +619,24 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     rec.smoothing.alpha = r.Number(t, "alpha", "smoothing", rec.smoothing.alpha, 0.0, 1.0, true);
     rec.smoothing.switch_probability =
         r.Number(t, "switch_probability", "smoothing", rec.smoothing.switch_probability, 0.0, 1.0);
+  }
+
+  // [unknown]
+  if (const toml::node* un = root.get("unknown")) {
+    if (!un->is_table()) r.Fail(*un, "unknown", "must be a table");
+    const auto& t = *un->as_table();
+    r.CheckKeys(t, "unknown", {"enabled", "alpha", "smoothing_windows", "reference_windows", "neighbours"});
+    auto& u = rec.unknown;
+    u.given = true;
+    u.line = static_cast<int>(un->source().begin.line);
+    if (const auto* en = t.get("enabled")) {
+      if (!en->is_boolean()) r.Fail(*en, "unknown.enabled", "expected true or false");
+      u.enabled = en->as_boolean()->get();
+    }
+    u.params.alpha = r.Number(t, "alpha", "unknown", u.params.alpha, 0.0, 0.5, true);
+    u.params.smoothing_windows = static_cast<std::size_t>(r.Integer(t, "smoothing_windows", "unknown", 10, 1, 1000));
+    u.params.reference_windows = static_cast<std::size_t>(r.Integer(t, "reference_windows", "unknown", 512, 1, 4096));
+    u.params.neighbours = static_cast<std::size_t>(r.Integer(t, "neighbours", "unknown", 5, 1, 100));
   }
 
   // [evaluation]

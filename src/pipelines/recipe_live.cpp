@@ -336,6 +336,8 @@ std::string FormatRecipeRecord(const pipelines::RecipeModel& model, const pipeli
     AppendName(s, classes[static_cast<std::size_t>(w.smoothed_label)]);
     s += ',';
     AppendExactProbabilities(s, "smoothed", classes, w.smoothed);
+    if (!std::isnan(w.p_value))
+      fmt::format_to(std::back_inserter(s), ",\"p_value\":{:.17g},\"unknown\":{}", w.p_value, w.unknown);
     fmt::format_to(std::back_inserter(s), ",\"latency_us\":{:.2f}}}\n", w.latency_us);
     return s;
   }

@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 
+#include "underfoot/eval/folds.hpp"
 #include "underfoot/eval/parallel.hpp"
 #include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
@@ -59,7 +62,8 @@ void RecipeSmoother::Step(std::span<const double> p, std::span<double> out) {
 RecipeModel::RecipeModel(const std::string& recipe_text, const std::string& name)
     : recipe_text_(recipe_text),
       recipe_(std::make_unique<Recipe>(ParseRecipe(recipe_text, name))),
-      plan_(std::make_unique<FeaturePlan>(*recipe_)) {}
+      plan_(std::make_unique<FeaturePlan>(*recipe_)),
+      classes_(recipe_->classes) {}
 
 const RecipeModelView* RecipeModel::ViewFor(std::uint32_t valid) const {
   for (const auto& v : views) {
@@ -92,6 +96,105 @@ std::vector<std::string> StreamNames(const Recipe& r, std::uint32_t bits) {
 }
 
 }  // namespace
+
+void CheckClassName(const std::string& name, const std::vector<std::string>& existing) {
+  if (name.empty() || name.size() > 64)
+    throw std::invalid_argument(fmt::format("class name \"{}\": must be 1 to 64 characters", io::ShownText(name)));
+  for (const unsigned char ch : name) {
+    if (!(std::isalnum(ch) != 0 || ch == '_' || ch == '-' || ch == '.'))
+      throw std::invalid_argument(fmt::format(
+          "class name \"{}\": only letters, digits, '_', '-' and '.' (a name goes into CSV, JSON and file names)",
+          io::ShownText(name)));
+  }
+  if (std::find(existing.begin(), existing.end(), name) != existing.end())
+    throw std::invalid_argument(fmt::format("class name \"{}\": the model has that class already", name));
+  if (existing.size() + 1 > kMaxRecipeClasses)
+    throw std::invalid_argument(
+        fmt::format("class name \"{}\": the model has {} classes, the most a model takes", name, existing.size()));
+}
+
+models::train::UnknownDetector FitUnknownDetector(const models::train::ModelSpec& spec,
+                                                  const models::train::UnknownParams& params, std::span<const double> x,
+                                                  std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+                                                  std::size_t num_classes, std::span<const std::uint32_t> group,
+                                                  std::size_t folds, std::uint64_t seed,
+                                                  const std::function<void(std::size_t, std::size_t)>& progress) {
+  if (x.size() != rows * dim || y.size() != rows || group.size() != rows)
+    throw std::invalid_argument("unknown detector: rows, labels and groups of different lengths");
+  // The groups in order of first appearance, each with its class (that of most of its rows).
+  std::vector<std::uint32_t> ids;
+  std::vector<std::size_t> index(rows);
+  {
+    std::map<std::uint32_t, std::size_t> seen;
+    for (std::size_t r = 0; r < rows; ++r) {
+      const auto [it, fresh] = seen.try_emplace(group[r], ids.size());
+      if (fresh) ids.push_back(group[r]);
+      index[r] = it->second;
+    }
+  }
+  const std::size_t G = ids.size();
+  if (G < 2) {
+    throw DataError(fmt::format("the unknown score needs windows of at least 2 runs to calibrate on, there {} {}",
+                                G == 1 ? "is" : "are", G));
+  }
+  std::vector<std::size_t> votes(G * num_classes, 0), sizes(G, 0);
+  for (std::size_t r = 0; r < rows; ++r) {
+    ++votes[index[r] * num_classes + static_cast<std::size_t>(y[r])];
+    ++sizes[index[r]];
+  }
+  std::vector<std::int32_t> labels(G);
+  for (std::size_t g = 0; g < G; ++g) {
+    const auto first = votes.begin() + static_cast<std::ptrdiff_t>(g * num_classes);
+    labels[g] =
+        static_cast<std::int32_t>(std::max_element(first, first + static_cast<std::ptrdiff_t>(num_classes)) - first);
+  }
+  const std::size_t K = std::min(std::max<std::size_t>(folds, 2), G);
+  const auto group_fold = eval::BalancedGroupFolds(labels, sizes, K, seed);
+  std::vector<double> doubt(rows, 0.0), distance(rows, 0.0);
+  std::vector<char> scored(rows, 0);
+  std::vector<double> p(num_classes), q(dim), xt;
+  std::vector<std::int32_t> yt;
+  for (std::size_t k = 0; k < K; ++k) {
+    xt.clear();
+    yt.clear();
+    std::size_t tested = 0;
+    for (std::size_t r = 0; r < rows; ++r) {
+      if (group_fold[index[r]] == k) {
+        ++tested;
+        continue;
+      }
+      xt.insert(xt.end(), x.begin() + static_cast<std::ptrdiff_t>(r * dim),
+                x.begin() + static_cast<std::ptrdiff_t>((r + 1) * dim));
+      yt.push_back(y[r]);
+    }
+    if (tested > 0 && !yt.empty()) {
+      auto model = models::train::MakeClassifier(spec);
+      model->Fit(xt, yt.size(), dim, yt, num_classes);
+      const auto ref =
+          models::train::UnknownDetector::Reference(params, xt, yt.size(), dim, yt, num_classes, seed + 7919 * (k + 1));
+      for (std::size_t r = 0; r < rows; ++r) {
+        if (group_fold[index[r]] != k) continue;
+        const std::span<const double> row(x.data() + r * dim, dim);
+        const std::int32_t label = model->PredictProba(row, p);
+        doubt[r] = 1.0 - *std::max_element(p.begin(), p.end());
+        distance[r] = ref.Distance(row, label);
+        scored[r] = 1;
+      }
+    }
+    if (progress) progress(k + 1, K);
+  }
+  std::vector<double> cd, cx;
+  std::vector<std::uint32_t> cg;
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (scored[r] == 0) continue;
+    cd.push_back(doubt[r]);
+    cx.push_back(distance[r]);
+    cg.push_back(group[r]);
+  }
+  auto detector = models::train::UnknownDetector::Reference(params, x, rows, dim, y, num_classes, seed);
+  detector.Calibrate(cd, cx, cg);
+  return detector;
+}
 
 RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& recipe_file, const fs::path& data_dir,
                              const RecipeTrainOptions& o) {
@@ -205,6 +308,24 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
         });
     v.classifier->Fit(x, y.size(), D, y, C);
     v.classifier->SetFitProgress({});
+    if (!recipe.unknown.enabled) {
+      v.unknown_note = "turned off by the recipe (unknown.enabled = false)";
+    } else {
+      std::vector<std::uint32_t> groups;
+      for (std::size_t row = 0; row < ws.rows(); ++row) {
+        if (in_view[ws.run[row]] != 0) groups.push_back(ws.run[row]);
+      }
+      try {
+        v.unknown = FitUnknownDetector(view_spec, recipe.unknown.params, x, y.size(), D, y, C, groups,
+                                       recipe.evaluation.folds, recipe.evaluation.seed,
+                                       [&o, label = fmt::format("calibrate the {} view's unknown score", name)](
+                                           std::size_t done, std::size_t total) {
+                                         if (o.progress) o.progress(label, done, total);
+                                       });
+      } catch (const DataError& e) {
+        v.unknown_note = e.what();
+      }
+    }
     model.views.push_back(std::move(v));
   }
   return model;
@@ -246,7 +367,7 @@ Json DescribeRecipe(const Recipe& r, const FeaturePlan& plan) {
   }
   Json derived = Json::array();
   for (const auto& d : r.derived) derived.push_back(Json{{"name", d.name}, {"expression", d.text}});
-  return Json{
+  Json d{
       {"name", r.name},
       {"classes", r.classes},
       {"streams", streams},
@@ -259,6 +380,15 @@ Json DescribeRecipe(const Recipe& r, const FeaturePlan& plan) {
         {"hop_samples", r.hop_samples}}},
       {"features", plan.names()},
       {"smoothing", SmoothingJson(r.smoothing)}};
+  // Only when the recipe has the table, so that the description of recipes written before it stays.
+  if (r.unknown.given) {
+    d["unknown"] = Json{{"enabled", r.unknown.enabled},
+                        {"alpha", r.unknown.params.alpha},
+                        {"smoothing_windows", r.unknown.params.smoothing_windows},
+                        {"reference_windows", r.unknown.params.reference_windows},
+                        {"neighbours", r.unknown.params.neighbours}};
+  }
+  return d;
 }
 
 [[noreturn]] void Refuse(const std::string& name, const std::string& what) {
@@ -314,11 +444,18 @@ Json RecipeModelToJson(const RecipeModel& m) {
                          {"feature_min", v.feature_min},
                          {"feature_max", v.feature_max},
                          {"classifier", v.classifier->ToJson()}});
+    if (v.unknown)
+      views.back()["unknown"] = v.unknown->ToJson();
+    else
+      views.back()["unknown_note"] = v.unknown_note;
   }
   return Json{
       {"recipe_model_version", kRecipeModelVersion},
       {"recipe_text", m.recipe_text()},
       {"recipe", DescribeRecipe(m.recipe(), m.plan())},
+      {"learned_classes",
+       std::vector<std::string>(m.classes().begin() + static_cast<std::ptrdiff_t>(m.recipe().classes.size()),
+                                m.classes().end())},
       {"stream_rate_hz", m.stream_rate_hz},
       {"trained_on",
        {{"recipe_file", m.recipe_file}, {"data", m.data_dir}, {"runs", m.runs}, {"model", m.model_description}}},
@@ -345,7 +482,22 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
     if (Field(j, "recipe", name, "payload") != DescribeRecipe(r, m.plan())) {
       Refuse(name, "recipe: the description does not match the recipe text it was written from");
     }
-    const std::size_t S = r.streams.size(), C = r.classes.size();
+    // Classes learned in the field (absent in files written before learning existed).
+    if (j.contains("learned_classes")) {
+      const Json& learned = j.at("learned_classes");
+      if (!learned.is_array()) Refuse(name, "learned_classes: must be an array of class names");
+      for (std::size_t i = 0; i < learned.size(); ++i) {
+        if (!learned[i].is_string()) Refuse(name, fmt::format("learned_classes[{}]: not a string", i));
+        const std::string c = learned[i].get<std::string>();
+        try {
+          CheckClassName(c, m.classes());
+        } catch (const std::invalid_argument& e) {
+          Refuse(name, fmt::format("learned_classes[{}]: {}", i, e.what()));
+        }
+        m.AddClassName(c);
+      }
+    }
+    const std::size_t S = r.streams.size(), C = m.classes().size();
     m.stream_rate_hz = Doubles(j, "stream_rate_hz", name, "payload", S);
     for (std::size_t s = 0; s < S; ++s) {
       if (!(m.stream_rate_hz[s] > 0.0 && m.stream_rate_hz[s] <= 1e7)) {
@@ -407,6 +559,23 @@ RecipeModel RecipeModelFromJson(const Json& j, const std::string& name) {
         Refuse(name, fmt::format("{}.classifier: {} features and {} classes where the view has {} and the recipe {}",
                                  where, v.classifier->Dim(), v.classifier->NumClasses(), D, C));
       }
+      if (vj.contains("unknown")) {
+        try {
+          v.unknown = models::train::UnknownDetector::FromJson(vj.at("unknown"), D, C, where + ".unknown");
+        } catch (const std::invalid_argument& e) {
+          Refuse(name, e.what());
+        }
+        if (!v.unknown->calibrated()) Refuse(name, fmt::format("{}.unknown: not calibrated", where));
+        const auto& got = v.unknown->params();
+        const auto& want = r.unknown.params;
+        if (!r.unknown.enabled || got.alpha != want.alpha || got.smoothing_windows != want.smoothing_windows ||
+            got.reference_windows != want.reference_windows || got.neighbours != want.neighbours)
+          Refuse(name, fmt::format("{}.unknown: its parameters are not the recipe's [unknown]", where));
+      } else {
+        v.unknown_note = vj.contains("unknown_note") && vj["unknown_note"].is_string()
+                             ? vj["unknown_note"].get<std::string>()
+                             : std::string("the model file was written before the unknown score existed");
+      }
       m.views.push_back(std::move(v));
     }
     return m;
@@ -440,7 +609,10 @@ RecipeWindowClassifier::RecipeWindowClassifier(const RecipeModel& model)
       query_(model.plan().size()),
       p_(model.classes().size()),
       s_(model.classes().size()),
-      smoother_(model.recipe().smoothing, model.views.front().priors) {}
+      smoother_(model.recipe().smoothing, model.views.front().priors) {
+  for (const auto& v : model.views)
+    unknown_.emplace_back(v.unknown ? v.unknown->params().smoothing_windows : std::size_t{1});
+}
 
 void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> window, std::size_t view,
                                       WindowPrediction& out, bool keep_features) {
@@ -449,7 +621,14 @@ void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> w
   const std::size_t D = v.columns.size();
   for (std::size_t j = 0; j < D; ++j) query_[j] = features_[v.columns[j]];
   out.view = view;
-  out.label = v.classifier->PredictProba(std::span<const double>(query_.data(), D), p_);
+  const std::span<const double> query(query_.data(), D);
+  out.label = v.classifier->PredictProba(query, p_);
+  if (v.unknown) {
+    const double doubt = 1.0 - *std::max_element(p_.begin(), p_.end());
+    out.unknown_score = unknown_[view].Step(v.unknown->Combine(doubt, v.unknown->Distance(query, out.label)));
+    out.p_value = v.unknown->PValue(out.unknown_score);
+    out.unknown = out.p_value < v.unknown->params().alpha;
+  }
   smoother_.Step(p_, s_);
   out.smoothed_label = static_cast<std::int32_t>(std::max_element(s_.begin(), s_.end()) - s_.begin());
   out.probabilities.assign(p_.begin(), p_.end());
@@ -525,8 +704,10 @@ RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& 
   }
   run.folder = lead_file.parent_path().filename().string();
   if (r.label == LabelSource::kFolder) {
-    const auto it = std::find(r.classes.begin(), r.classes.end(), run.folder);
-    if (it != r.classes.end()) run.label = static_cast<std::int32_t>(it - r.classes.begin());
+    // A learned class's folder names its truth too (the recipe's classes come first, same indices).
+    const auto& classes = model.classes();
+    const auto it = std::find(classes.begin(), classes.end(), run.folder);
+    if (it != classes.end()) run.label = static_cast<std::int32_t>(it - classes.begin());
   }
   run.name = run.folder + "/" + run.id;
   return run;

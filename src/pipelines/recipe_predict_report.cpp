@@ -26,12 +26,34 @@ std::string StreamList(const Recipe& r, std::uint32_t bits) {
 double Share(std::size_t a, std::size_t b) { return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b); }
 
 // Strip colours: a class's categorical colour; unlabelled; the two views.
-constexpr int kFullView = -2, kRequiredView = -3;
+constexpr int kFullView = -2, kRequiredView = -3, kUnknown = -4, kKnown = -5;
 std::string ColourOf(int key) {
   if (key == kFullView) return "#3b5b92";
   if (key == kRequiredView) return "#9db4d6";
+  if (key == kUnknown) return "#d62728";
+  if (key == kKnown) return "#8c8c8c";
   if (key < 0) return "#dddddd";
   return eval::CategoryColour(static_cast<std::size_t>(key));
+}
+
+std::size_t UnknownCount(const RecordingPrediction& p) {
+  return static_cast<std::size_t>(
+      std::count_if(p.windows.begin(), p.windows.end(), [](const WindowPrediction& w) { return w.unknown; }));
+}
+
+/// Per view: the unknown score's alpha, smoothing and calibration, or why the view has none.
+Json UnknownJson(const RecipeModel& model) {
+  Json j = Json::object();
+  for (const auto& v : model.views) {
+    if (v.unknown) {
+      j[v.name] = {{"alpha", v.unknown->params().alpha},
+                   {"smoothing_windows", v.unknown->params().smoothing_windows},
+                   {"calibration_windows", v.unknown->calibration_windows()}};
+    } else {
+      j[v.name] = {{"none", v.unknown_note}};
+    }
+  }
+  return j;
 }
 
 }  // namespace
@@ -53,6 +75,8 @@ nlohmann::ordered_json ToJson(const RecipeModel& model, const RecordingPredictio
                 {"probabilities", probs},
                 {"smoothed_label", classes[static_cast<std::size_t>(w.smoothed_label)]},
                 {"smoothed", smoothed},
+                {"p_value", std::isnan(w.p_value) ? Json(nullptr) : Json(w.p_value)},
+                {"unknown", std::isnan(w.p_value) ? Json(nullptr) : Json(w.unknown)},
                 {"truth", w.truth < 0 ? Json(nullptr) : Json(classes[static_cast<std::size_t>(w.truth)])}};
     windows.push_back(std::move(row));
   }
@@ -72,6 +96,8 @@ nlohmann::ordered_json ToJson(const RecipeModel& model, const RecordingPredictio
             {"windows_skipped_invalid", p.skipped_invalid},
             {"file_rows_skipped", p.skipped_rows},
             {"view_windows", views},
+            {"unknown_windows", UnknownCount(p)},
+            {"unknown_score", UnknownJson(model)},
             {"labelled_windows", p.labelled},
             {"accuracy", p.labelled == 0 ? Json(nullptr) : Json(Share(p.correct, p.labelled))},
             {"smoothed_accuracy", p.labelled == 0 ? Json(nullptr) : Json(Share(p.correct_smoothed, p.labelled))},
@@ -84,7 +110,7 @@ std::string PredictionCsv(const RecipeModel& model, const RecordingPrediction& p
   std::string s = "window,start_s,end_s,view,label,smoothed_label,truth";
   for (const auto& c : classes) s += ",p_" + io::CsvField(c);
   for (const auto& c : classes) s += ",smoothed_" + io::CsvField(c);
-  s += '\n';
+  s += ",p_value,unknown\n";
   auto it = std::back_inserter(s);
   for (const auto& w : p.windows) {
     fmt::format_to(it, "{},{:.17g},{:.17g},{},{},{},{}", w.window, w.start_s, w.end_s, model.views[w.view].name,
@@ -93,6 +119,10 @@ std::string PredictionCsv(const RecipeModel& model, const RecordingPrediction& p
                    w.truth < 0 ? std::string() : io::CsvField(classes[static_cast<std::size_t>(w.truth)]));
     for (const double v : w.probabilities) fmt::format_to(it, ",{:.17g}", v);
     for (const double v : w.smoothed) fmt::format_to(it, ",{:.17g}", v);
+    if (std::isnan(w.p_value))
+      s += ",,";
+    else
+      fmt::format_to(it, ",{:.17g},{}", w.p_value, w.unknown ? 1 : 0);
     s += '\n';
   }
   return s;
@@ -128,6 +158,16 @@ std::string FormatPrediction(const RecipeModel& model, const RecordingPrediction
   } else {
     fmt::format_to(it, "no truth (no class folder, no label column): no accuracy\n");
   }
+  if (std::any_of(model.views.begin(), model.views.end(), [](const RecipeModelView& v) { return v.unknown; })) {
+    const auto& u = std::find_if(model.views.begin(), model.views.end(), [](const RecipeModelView& v) {
+                      return v.unknown;
+                    })->unknown->params();
+    const std::size_t n = UnknownCount(p);
+    fmt::format_to(it,
+                   "unknown ground: {} of {} windows ({:.1f} %) flagged (p-value below alpha = {:g}, score smoothed "
+                   "over {} windows; known ground is flagged about alpha of the time)\n",
+                   n, p.windows.size(), 100 * Share(n, p.windows.size()), u.alpha, u.smoothing_windows);
+  }
   return s;
 }
 
@@ -159,7 +199,9 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
     return left + static_cast<int>(std::lround(plot * (t - t0) / std::max(t1 - t0 + hop, 1e-9)));
   };
   const bool has_truth = p.labelled > 0;
-  const int rows = has_truth ? 4 : 3;
+  const bool has_unknown =
+      std::any_of(p.windows.begin(), p.windows.end(), [](const WindowPrediction& w) { return !std::isnan(w.p_value); });
+  const int rows = (has_truth ? 4 : 3) + (has_unknown ? 1 : 0);
   const int height = top + rows * (band + 10) + 40;
   fmt::format_to(
       it,
@@ -218,6 +260,17 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
         return fmt::format("smoothed {}, probability about {:.0f} %", class_name(w.smoothed_label),
                            100 * w.smoothed[static_cast<std::size_t>(w.smoothed_label)]);
       });
+  if (has_unknown) {
+    // Red where the window is flagged unknown; grey where it is not; opacity: 1 - p-value.
+    strip(
+        "unknown?", [](const WindowPrediction& w) { return w.unknown ? kUnknown : kKnown; },
+        [](const WindowPrediction& w) { return std::isnan(w.p_value) ? 0.0 : 0.15 + 0.85 * (1.0 - w.p_value); },
+        [](const WindowPrediction& w) {
+          return std::isnan(w.p_value)
+                     ? std::string("no unknown score (this view has none)")
+                     : fmt::format("{}, p-value {:.3f}", w.unknown ? "unknown ground" : "known ground", w.p_value);
+        });
+  }
   strip(
       "view", [](const WindowPrediction& w) { return w.view == 0 ? kFullView : kRequiredView; },
       [](const WindowPrediction&) { return 1.0; },
@@ -237,8 +290,15 @@ void WritePredictionReport(const std::filesystem::path& path, const RecipeModel&
   fmt::format_to(
       it,
       "<span><i style=\"background:{}\"></i>unlabelled</span> view: <span><i style=\"background:{}\"></i>full (every "
-      "stream)</span><span><i style=\"background:{}\"></i>required streams only</span></figcaption></figure>\n",
+      "stream)</span><span><i style=\"background:{}\"></i>required streams only</span>",
       ColourOf(-1), ColourOf(kFullView), ColourOf(kRequiredView));
+  if (has_unknown) {
+    fmt::format_to(it,
+                   " unknown?: <span><i style=\"background:{}\"></i>never-seen ground (p-value below alpha)</span>"
+                   "<span><i style=\"background:{}\"></i>known ground (darker: lower p-value)</span>",
+                   ColourOf(kUnknown), ColourOf(kKnown));
+  }
+  fmt::format_to(it, "</figcaption></figure>\n");
   // Time per class.
   std::vector<double> share(classes.size(), 0.0), share_smoothed(classes.size(), 0.0), truth_share(classes.size(), 0.0);
   // Over the labelled windows when the truth is known (so that the three compare), else all.

@@ -67,9 +67,11 @@ s = [json.loads(l) for l in open(sys.argv[2]) if l.startswith('{"window"')]
 assert len(p) == len(s), (len(p), len(s))
 for a, b in zip(p, s):
     for ka, kb in (("window", "window"), ("end_s", "time_s"), ("start_s", "start_s"), ("view", "view"), ("label", "label"),
-                   ("probabilities", "probabilities"), ("smoothed_label", "smoothed_label"), ("smoothed", "smoothed")):
+                   ("probabilities", "probabilities"), ("smoothed_label", "smoothed_label"), ("smoothed", "smoothed"),
+                   ("p_value", "p_value"), ("unknown", "unknown")):
         assert a[ka] == b[kb], (a["window"], ka, a[ka], b[kb])
-print(f"   ok: {len(s)} windows identical (labels, probabilities, smoothing, times, views)")
+    assert 0 < a["p_value"] <= 1, a
+print(f"   ok: {len(s)} windows identical (labels, probabilities, smoothing, unknown score, times, views)")
 EOF
 }
 "$U" -q stream -m m.model --input "wheel=$D/MIXED/pro_00.csv" >s.jsonl

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <utility>
+#include <vector>
+
 namespace underfoot::eval {
 namespace {
 
@@ -56,5 +60,35 @@ TEST(ConfusionMatrixPerClass, RecallF1AndSupportByHand) {
   ConfusionMatrix empty(2);
   EXPECT_EQ(empty.F1(0), 0.0);
 }
+
+TEST(Auroc, EqualsScikitLearnWithTies) {
+  // sklearn.metrics.roc_auc_score([0]*5 + [1]*4, neg + pos) = 0.65; roc_curve(..., drop_intermediate=False).
+  const std::vector<double> neg = {0.1, 0.4, 0.35, 0.8, 0.4}, pos = {0.4, 0.9, 0.65, 0.2};
+  EXPECT_DOUBLE_EQ(Auroc(neg, pos), 0.65);
+  const std::vector<std::pair<double, double>> expected = {{0.0, 0.0},  {0.0, 0.25}, {0.2, 0.25}, {0.2, 0.5},
+                                                           {0.6, 0.75}, {0.8, 0.75}, {0.8, 1.0},  {1.0, 1.0}};
+  const auto roc = RocCurve(neg, pos);
+  ASSERT_EQ(roc.size(), expected.size());
+  for (std::size_t i = 0; i < roc.size(); ++i) {
+    EXPECT_DOUBLE_EQ(roc[i].first, expected[i].first) << i;
+    EXPECT_DOUBLE_EQ(roc[i].second, expected[i].second) << i;
+  }
+  // Perfect separation, perfect inversion, and no data.
+  EXPECT_DOUBLE_EQ(Auroc(std::vector<double>{0.0, 0.1}, std::vector<double>{0.5}), 1.0);
+  EXPECT_DOUBLE_EQ(Auroc(std::vector<double>{0.5}, std::vector<double>{0.0, 0.1}), 0.0);
+  EXPECT_TRUE(std::isnan(Auroc(std::vector<double>{}, pos)));
+  EXPECT_TRUE(RocCurve(neg, std::vector<double>{}).empty());
+  // Thinning keeps both ends.
+  std::vector<double> many_neg, many_pos;
+  for (int i = 0; i < 1000; ++i) {
+    many_neg.push_back(i);
+    many_pos.push_back(i + 0.5);
+  }
+  const auto thin = RocCurve(many_neg, many_pos, 50);
+  ASSERT_EQ(thin.size(), 50U);
+  EXPECT_EQ(thin.front(), (std::pair<double, double>{0.0, 0.0}));
+  EXPECT_EQ(thin.back(), (std::pair<double, double>{1.0, 1.0}));
+}
+
 }  // namespace
 }  // namespace underfoot::eval

@@ -19,6 +19,7 @@
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/pipelines/mcu_export.hpp"
 #include "underfoot/pipelines/recipe_front_end_spec.hpp"
+#include "underfoot/pipelines/recipe_learn.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
@@ -184,6 +185,10 @@ void ExpectSameWindows(const std::vector<WindowPrediction>& batch, const std::ve
           << what << " window " << a.window << " feature " << f << ": " << a.features[f] << " vs " << b.features[f];
     }
     ASSERT_EQ(a.label, b.label);
+    // The unknown score (docs/open_set.md) too: the same smoothing state in both paths.
+    ASSERT_TRUE(SameBits(a.p_value, b.p_value) || (std::isnan(a.p_value) && std::isnan(b.p_value)))
+        << what << " window " << a.window << ": p " << a.p_value << " vs " << b.p_value;
+    ASSERT_EQ(a.unknown, b.unknown) << what << " window " << a.window;
     for (std::size_t c = 0; c < a.probabilities.size(); ++c) {
       ASSERT_TRUE(SameBits(a.probabilities[c], b.probabilities[c])) << what << " window " << a.window;
       ASSERT_TRUE(SameBits(a.smoothed[c], b.smoothed[c])) << what << " window " << a.window;
@@ -274,11 +279,133 @@ TEST_F(RecipeRuntime, TrainsSavesLoadsAndPredictsTheSame) {
   EXPECT_FALSE(pairs.files[1].has_value());
 }
 
+TEST_F(RecipeRuntime, EveryWindowHasACalibratedPValueAndFarGroundIsFlagged) {
+  WriteDataset();
+  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
+  for (const auto& v : model.views) {
+    ASSERT_TRUE(v.unknown.has_value()) << v.name << ": " << v.unknown_note;
+    // Cross-conformal: every training window of the view scored once, by a model without its run.
+    EXPECT_EQ(v.unknown->calibration_windows(), v.training_windows) << v.name;
+  }
+  // Known ground (class A, a new run): p-values spread over (0, 1]; ground far from both classes
+  // (a current 20 times larger): every window below alpha once the smoothing has filled.
+  Write("new/A/w_07.csv", Wheel(0, 7, 15));
+  Write("new/A/i_07.csv", Imu(0, 0, 15));
+  const auto known = PredictRecording(model, FindRecording(model, {(dir_ / "new" / "A").string()}));
+  std::string far = "time,c,v\n";
+  for (int i = 0; i * 0.125 <= 15.0; ++i) far += fmt::format("{},{},{}\n", i * 0.125, 20.0 * std::sin(9.0 * i), 3.0);
+  Write("new/x/w_08.csv", far);
+  Write("new/x/i_08.csv", Imu(0, 0, 15));
+  const auto unknown = PredictRecording(model, FindRecording(model, {(dir_ / "new" / "x").string()}));
+  std::size_t flagged_known = 0;
+  for (const auto& w : known.windows) {
+    ASSERT_GT(w.p_value, 0.0);
+    ASSERT_LE(w.p_value, 1.0);
+    EXPECT_EQ(w.unknown, w.p_value < 0.01);
+    flagged_known += w.unknown ? 1 : 0;
+  }
+  EXPECT_LT(flagged_known, known.windows.size() / 4);
+  const double floor_p = 1.0 / static_cast<double>(model.views[0].unknown->calibration_windows() + 1);
+  for (const auto& w : unknown.windows) {
+    EXPECT_TRUE(w.unknown) << "window " << w.window << " p " << w.p_value;
+    EXPECT_DOUBLE_EQ(w.p_value, floor_p);  // beyond every calibration score
+  }
+  // Off in the recipe: no score, and the reason is kept.
+  const RecipeModel off =
+      TrainRecipeModel(RecipeText("w_{run}.csv", "") + "\n[unknown]\nenabled = false\n", "rt.toml", dir_, {});
+  EXPECT_FALSE(off.views[0].unknown.has_value());
+  EXPECT_NE(off.views[0].unknown_note.find("unknown.enabled = false"), std::string::npos);
+  EXPECT_TRUE(
+      std::isnan(PredictRecording(off, FindRecording(off, {(dir_ / "new" / "A").string()})).windows[0].p_value));
+}
+
+TEST_F(RecipeRuntime, ANewTerrainIsLearnedFromARecordingAndForgottenAgain) {
+  WriteDataset();
+  RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, {});
+  // Terrain C: a current of its own (label 2 of the fixture's signal), two runs.
+  for (int run = 0; run < 2; ++run) {
+    Write(fmt::format("field/C/w_{:02}.csv", run), Wheel(2, run, 20));
+    Write(fmt::format("field/C/i_{:02}.csv", run), Imu(2, 0, 20));
+  }
+  const auto c0 = FindRunsIn(model.recipe(), dir_ / "field" / "C");
+  ASSERT_EQ(c0.size(), 2U);
+  EXPECT_EQ(FindRecording(model, {"w=" + (dir_ / "field/C/w_01.csv").string()}).label, -1);  // no class C yet
+  Write("new/A/w_07.csv", Wheel(0, 7, 15));
+  Write("new/A/i_07.csv", Imu(0, 0, 15));
+  const RunInfo a_run = FindRecording(model, {(dir_ / "new" / "A").string()});
+  const auto a_before = PredictRecording(model, a_run);
+
+  const LearnReport rep = LearnClass(model, "C", c0[0], 10.0);
+  EXPECT_EQ(model.classes(), (std::vector<std::string>{"A", "B", "C"}));
+  EXPECT_EQ(model.learned_classes(), 1U);
+  ASSERT_EQ(rep.view_windows.size(), 2U);
+  EXPECT_GT(rep.view_windows[0], 20U);  // 10 s at a 0.25 s hop
+  EXPECT_LE(rep.view_windows[0], 40U);
+  for (const auto& v : model.views) {
+    EXPECT_EQ(v.classifier->NumClasses(), 3U);
+    EXPECT_EQ(v.priors.size(), 3U);
+    EXPECT_EQ(v.unknown->num_classes(), 3U);
+  }
+  // Its other run is recognised as C; known ground stays known.
+  const auto c1 = PredictRecording(model, c0[1]);
+  std::size_t as_c = 0;
+  for (const auto& w : c1.windows) as_c += w.label == 2 ? 1 : 0;
+  EXPECT_GT(as_c, c1.windows.size() * 8 / 10) << as_c << " of " << c1.windows.size();
+  const auto a_after = PredictRecording(model, a_run);
+  EXPECT_GE(a_after.correct + 2, a_before.correct);
+  // The file keeps it: the same windows, bit for bit, after a save and a load; the folder C is truth.
+  const fs::path path = dir_ / "learned.model";
+  SaveRecipeModel(path, model);
+  const RecipeModel loaded = LoadRecipeModel(path);
+  EXPECT_EQ(loaded.classes(), model.classes());
+  EXPECT_EQ(RecipeModelToJson(loaded)["learned_classes"], nlohmann::json::array({"C"}));
+  ExpectSameWindows(PredictRecording(model, c0[1], true).windows, PredictRecording(loaded, c0[1], true).windows,
+                    "learned, saved and loaded");
+  EXPECT_EQ(FindRecording(loaded, {"w=" + (dir_ / "field/C/w_01.csv").string()}).label, 2);
+
+  // Refusals name the problem.
+  EXPECT_THROW(LearnClass(model, "C", c0[0], std::nullopt), std::invalid_argument);    // has it already
+  EXPECT_THROW(LearnClass(model, "a b", c0[0], std::nullopt), std::invalid_argument);  // not a name
+  EXPECT_THROW(ForgetClass(model, "A"), std::invalid_argument);                        // the recipe's own
+  EXPECT_THROW(ForgetClass(model, "Z"), std::invalid_argument);                        // no such class
+
+  const LearnReport gone = ForgetClass(model, "C");
+  EXPECT_TRUE(gone.forgot);
+  EXPECT_EQ(model.classes(), (std::vector<std::string>{"A", "B"}));
+  for (const auto& v : model.views) {
+    EXPECT_EQ(v.classifier->NumClasses(), 2U);
+    EXPECT_EQ(v.unknown->num_classes(), 2U);
+  }
+  for (const auto& w : PredictRecording(model, c0[1]).windows) EXPECT_LT(w.label, 2);
+  SaveRecipeModel(path, model);
+  EXPECT_EQ(LoadRecipeModel(path).classes(), model.classes());
+
+  // kNN and naive Bayes take the class without refitting the others.
+  for (const std::string kind : {"knn", "gaussian_nb"}) {
+    RecipeTrainOptions o;
+    o.model_type = kind;
+    RecipeModel m = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, o);
+    const auto r = LearnClass(m, "C", c0[0], std::nullopt);
+    EXPECT_NE(r.how[0].find("incrementally"), std::string::npos) << kind << ": " << r.how[0];
+  }
+  // Without the reservoir (the unknown score off) there is nothing to refit from: refused.
+  RecipeModel off =
+      TrainRecipeModel(RecipeText("w_{run}.csv", "") + "\n[unknown]\nenabled = false\n", "rt.toml", dir_, {});
+  try {
+    (void)LearnClass(off, "C", c0[0], std::nullopt);
+    ADD_FAILURE() << "learned without a reservoir";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown.enabled"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(RecipeRuntime, EveryDamagedByteOfTheModelFileIsRefusedNamingIt) {
   WriteDataset();
   RecipeTrainOptions o;
-  o.model_type = "gaussian_nb";  // a small file: every byte is flipped
-  const RecipeModel model = TrainRecipeModel(RecipeText("w_{run}.csv", ""), "rt.toml", dir_, o);
+  o.model_type = "gaussian_nb";  // a small file (few reference windows): every byte is flipped
+  const RecipeModel model =
+      TrainRecipeModel(RecipeText("w_{run}.csv", "") + "\n[unknown]\nreference_windows = 4\n", "rt.toml", dir_, o);
+  ASSERT_TRUE(model.views[0].unknown.has_value());
   const fs::path path = dir_ / "m.model";
   SaveRecipeModel(path, model);
   std::ifstream in(path, std::ios::binary);

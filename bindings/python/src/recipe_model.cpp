@@ -187,6 +187,18 @@ class PyRecipeModel {
       vd["feature_max"] = v.feature_max;
       vd["training_windows"] = v.training_windows;
       vd["training_runs"] = v.training_runs;
+      // The calibrated unknown score (docs/open_set.md), or why the view has none.
+      if (v.unknown) {
+        py::dict ud;
+        ud["alpha"] = v.unknown->params().alpha;
+        ud["smoothing_windows"] = v.unknown->params().smoothing_windows;
+        ud["reference_windows"] = v.unknown->reference_rows();
+        ud["calibration_windows"] = v.unknown->calibration_windows();
+        vd["unknown"] = ud;
+      } else {
+        vd["unknown"] = py::none();
+        vd["unknown_note"] = v.unknown_note;
+      }
       d[py::str(v.name)] = vd;
     }
     return d;

@@ -146,7 +146,11 @@ def test_predict_run_is_the_cli_json(trained, saved, shared_data, cli, tmp_path)
     assert got["type"] == "recipe_prediction" and got["windows_classified"] == len(got["windows"]) > 100
     assert got["labelled_windows"] > 0 and got["accuracy"] is not None
     w = got["windows"][0]
-    assert set(w) == {"window", "start_s", "end_s", "view", "label", "probabilities", "smoothed_label", "smoothed", "truth"}
+    assert set(w) == {"window", "start_s", "end_s", "view", "label", "probabilities", "smoothed_label", "smoothed",
+                      "p_value", "unknown", "truth"}
+    # The unknown score (docs/open_set.md): a p-value per window, flagged exactly below the view's alpha.
+    alpha = trained.views[w["view"]]["unknown"]["alpha"]
+    assert all(0 < x["p_value"] <= 1 and x["unknown"] == (x["p_value"] < alpha) for x in got["windows"])
     assert w["view"] == "required"  # the mixed run has no IMU
     # the same run given as stream files (-i wheel=FILE), and the CSV
     assert trained.predict_run({"wheel": mixed / "pro_00.csv", "imu": None})["windows"] == want["windows"]

@@ -2,6 +2,8 @@
 /// Classification metrics in the shapes of the foot-force method.
 #include <cstddef>
 #include <cstdint>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace underfoot::eval {
@@ -52,5 +54,16 @@ class ConfusionMatrix {
   std::size_t n_;
   std::vector<std::size_t> counts_;
 };
+
+/// Area under the ROC curve of a score where higher means "positive": the Mann-Whitney U statistic
+/// over n_neg x n_pos pairs, P(pos > neg) + P(pos == neg) / 2 (Hanley & McNeil, Radiology 1982,
+/// eq. 1; scikit-learn's roc_auc_score). NaN when either set is empty.
+double Auroc(std::span<const double> negative, std::span<const double> positive);
+
+/// The ROC curve of the same: (false positive rate, true positive rate) from (0, 0) to (1, 1),
+/// a point at every distinct threshold (ties move together), thinned to at most `max_points`
+/// evenly spaced in index (the ends kept). Empty when either set is empty.
+std::vector<std::pair<double, double>> RocCurve(std::span<const double> negative, std::span<const double> positive,
+                                                std::size_t max_points = 200);
 
 }  // namespace underfoot::eval

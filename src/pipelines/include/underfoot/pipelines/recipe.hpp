@@ -14,6 +14,7 @@
 #include "underfoot/features/foot_force_descriptors.hpp"
 #include "underfoot/features/window_descriptors.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/models/train/unknown_detector.hpp"
 #include "underfoot/pipelines/expression.hpp"
 
 namespace underfoot::pipelines {
@@ -123,6 +124,16 @@ struct SegmentSpec {
   [[nodiscard]] bool windows() const { return config.type == core::SegmentType::kWindows; }
 };
 
+/// [unknown] (docs/open_set.md): the calibrated "never seen this ground" of every model trained
+/// from the recipe. `given` is whether the recipe has the table (its keys then enter the model
+/// file's description of the recipe).
+struct UnknownSpec {
+  bool given = false;
+  bool enabled = true;
+  models::train::UnknownParams params;
+  int line = 0;
+};
+
 enum class MissingStreams { kFallback, kSkip };
 
 struct MixedSpec {
@@ -171,6 +182,7 @@ struct Recipe {
   std::vector<FeatureBlock> features;
   models::train::ModelSpec model;
   SmoothingSpec smoothing;
+  UnknownSpec unknown;
   EvaluationSpec evaluation;
 
   [[nodiscard]] std::optional<std::size_t> FindChannel(std::string_view channel) const;

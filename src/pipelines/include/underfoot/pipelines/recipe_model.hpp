@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -55,6 +56,10 @@ struct RecipeModelView {
   std::vector<double> priors;                    ///< class shares of the training windows
   std::vector<double> feature_min, feature_max;  ///< per column, over the training windows
   std::size_t training_windows = 0, training_runs = 0;
+  /// The calibrated unknown score (docs/open_set.md); absent when the recipe turns it off, when
+  /// the view had fewer than 2 runs to calibrate on, or in a file written before it existed.
+  std::optional<models::train::UnknownDetector> unknown;
+  std::string unknown_note;  ///< why `unknown` is absent ("" when present)
 };
 
 class RecipeModel {
@@ -67,7 +72,12 @@ class RecipeModel {
   [[nodiscard]] const Recipe& recipe() const { return *recipe_; }
   [[nodiscard]] const FeaturePlan& plan() const { return *plan_; }
   [[nodiscard]] const std::string& recipe_text() const { return recipe_text_; }
-  [[nodiscard]] const std::vector<std::string>& classes() const { return recipe_->classes; }
+  /// The recipe's classes, then those learned in the field (LearnClass, docs/open_set.md).
+  [[nodiscard]] const std::vector<std::string>& classes() const { return classes_; }
+  [[nodiscard]] std::size_t learned_classes() const { return classes_.size() - recipe_->classes.size(); }
+  /// Appends a learned class name / removes learned class c (the views are LearnClass's to change).
+  void AddClassName(const std::string& name) { classes_.push_back(name); }
+  void RemoveClassName(std::size_t c) { classes_.erase(classes_.begin() + static_cast<std::ptrdiff_t>(c)); }
   /// The view for windows where the streams in `valid` have data: the full view when it exists and
   /// every stream is there, else the required view when it exists and the required streams are;
   /// nullptr when neither.
@@ -86,6 +96,7 @@ class RecipeModel {
   std::string recipe_text_;
   std::unique_ptr<Recipe> recipe_;
   std::unique_ptr<FeaturePlan> plan_;
+  std::vector<std::string> classes_;
 };
 
 struct RecipeTrainOptions {
@@ -98,6 +109,24 @@ struct RecipeTrainOptions {
   std::size_t threads = 2;
   std::function<void(const std::string&, std::size_t, std::size_t)> progress;
 };
+
+/// Throws std::invalid_argument unless `name` can be a new class next to `existing`: 1 to 64
+/// letters, digits, '_', '-' or '.', not one of them, and at most kMaxRecipeClasses in all.
+void CheckClassName(const std::string& name, const std::vector<std::string>& existing);
+
+/// Split-conformal calibration of the unknown score of a model of `spec` over rows x dim features
+/// `x` with labels `y` (0..num_classes-1) from recordings `group` (rows of one group in time order):
+/// cross-conformal over `folds` folds of whole groups (eval::BalancedGroupFolds, seeded): for each
+/// fold, a model of `spec` and the reference windows of the other folds' rows score the fold's
+/// windows, so that no calibration score comes from a model fitted on its own recording; the
+/// returned detector's reference windows are those of all rows, its tables those scores'.
+/// `progress(done, total)` after each fold. Throws DataError when fewer than 2 groups have rows.
+models::train::UnknownDetector FitUnknownDetector(const models::train::ModelSpec& spec,
+                                                  const models::train::UnknownParams& params, std::span<const double> x,
+                                                  std::size_t rows, std::size_t dim, std::span<const std::int32_t> y,
+                                                  std::size_t num_classes, std::span<const std::uint32_t> group,
+                                                  std::size_t folds, std::uint64_t seed,
+                                                  const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 /// Trains on every window of the view(s), over the runs DiscoverRuns finds in `data_dir`. The
 /// recipe is `recipe_text` (read from `recipe_file`, named in messages). Throws RecipeError,
@@ -126,7 +155,10 @@ struct WindowPrediction {
   std::vector<double> probabilities, smoothed;
   std::int32_t truth = -1;       ///< from the folder or the label column; -1 when unknown
   std::vector<double> features;  ///< every plan feature (NaN for those of streams the view lacks); only when asked for
-  double latency_us = 0.0;       ///< live only: from the sample that completed the window to its record
+  /// The unknown score (docs/open_set.md): p_value NaN when the view has no detector.
+  double unknown_score = 0.0, p_value = std::numeric_limits<double>::quiet_NaN();
+  bool unknown = false;
+  double latency_us = 0.0;  ///< live only: from the sample that completed the window to its record
 };
 
 /// Features, classifier and smoothing of one window: the one code path of batch and live
@@ -138,10 +170,14 @@ class RecipeWindowClassifier {
   void Classify(std::span<const std::span<const double>> window, std::size_t view, WindowPrediction& out,
                 bool keep_features);
   /// Starts the smoothing over (a new recording, a clock reset).
-  void Reset() { smoother_.Reset(); }
+  void Reset() {
+    smoother_.Reset();
+    for (auto& u : unknown_) u.Reset();
+  }
 
  private:
   const RecipeModel& model_;
+  std::vector<models::train::UnknownSmoother> unknown_;  ///< per view
   FeaturePlan::Scratch scratch_;
   std::vector<double> features_, query_, p_, s_;
   RecipeSmoother smoother_;

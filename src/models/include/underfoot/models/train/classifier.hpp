@@ -147,6 +147,24 @@ class Classifier {
   /// The spec this model was made from.
   [[nodiscard]] virtual ModelSpec Spec() const = 0;
 
+  /// Adds class NumClasses() from its rows (rows x Dim(), row-major) without refitting the other
+  /// classes (docs/open_set.md, "Learning a new terrain"); returns false, changing nothing, for a
+  /// kind that cannot (its caller refits it). `fitted_rows` is how many rows the model was fitted
+  /// on (naive Bayes' priors are counts). Throws std::invalid_argument on a non-finite value.
+  virtual bool AddClass(std::span<const double> X_row_major, std::size_t rows, std::size_t fitted_rows) {
+    (void)X_row_major;
+    (void)rows;
+    (void)fitted_rows;
+    return false;
+  }
+  /// Removes class c, the classes above it moving down by one; false, changing nothing, for a kind
+  /// that cannot.
+  virtual bool RemoveClass(std::size_t c, std::size_t fitted_rows) {
+    (void)c;
+    (void)fitted_rows;
+    return false;
+  }
+
   /// Progress of the next Fit calls (random forest: trees done / total; others: (1, 1) at the end).
   void SetFitProgress(FitProgress progress) { progress_ = std::move(progress); }
 
@@ -195,6 +213,12 @@ class GaussianNbClassifier final : public Classifier {
   [[nodiscard]] nlohmann::json ToJson() const override;
   [[nodiscard]] ModelSpec Spec() const override { return params_; }
   [[nodiscard]] const GaussianNbModel& model() const { return model_; }
+  /// The class's prior, mean and variance as sklearn's GaussianNB.partial_fit would give a class
+  /// first seen in this batch (sklearn/naive_bayes.py `_update_mean_variance` from empty), its
+  /// variance smoothed by var_smoothing x the largest variance of its own rows; the priors
+  /// become counts over fitted_rows + rows.
+  bool AddClass(std::span<const double> X_row_major, std::size_t rows, std::size_t fitted_rows) override;
+  bool RemoveClass(std::size_t c, std::size_t fitted_rows) override;
   static std::unique_ptr<GaussianNbClassifier> FromJson(const nlohmann::json& payload);
 
  private:
@@ -225,6 +249,10 @@ class KnnClassifier final : public Classifier {
   /// Whether queries skip the rows proven too far (models/knn_filter.hpp: the same neighbours, bit for
   /// bit): precision "double" whenever the filter can be built (finite rows within kKnnFilterMaxValue).
   [[nodiscard]] bool UsesFilter() const { return filter_.has_value(); }
+  /// Stores the class's rows, standardised with the existing mean and scale (references =
+  /// "class_means": their mean, one row).
+  bool AddClass(std::span<const double> X_row_major, std::size_t rows, std::size_t fitted_rows) override;
+  bool RemoveClass(std::size_t c, std::size_t fitted_rows) override;
   static std::unique_ptr<KnnClassifier> FromJson(const nlohmann::json& payload);
 
  private:

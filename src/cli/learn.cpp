@@ -1,0 +1,102 @@
+// `underfoot learn -m M --label NAME -i RUN` and `learn -m M --forget NAME`: a recipe model takes a
+// terrain it was never trained on, or drops one it learned (docs/open_set.md, "Learning a new terrain").
+#include <fmt/format.h>
+
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+
+#include "command.hpp"
+#include "underfoot/io/model_file.hpp"
+#include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/recipe_data.hpp"
+#include "underfoot/pipelines/recipe_learn.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
+
+namespace underfoot::cli {
+namespace {
+
+class LearnCommand final : public Command {
+ public:
+  explicit LearnCommand(CLI::App& app)
+      : Command(app.add_subcommand(
+            "learn",
+            "Teach a recipe model a new terrain from a recording (--label NAME -i RUN), or make it forget one it "
+            "learned (--forget NAME); the model file is rewritten atomically (docs/open_set.md)")) {
+    app_->add_option("-m,--model", model_, "Recipe model file (train --recipe)")->required();
+    app_->add_option("--label", label_, "The new terrain's name (letters, digits, '_', '-', '.')");
+    app_->add_option("-i,--input", inputs_, "A run folder, or STREAM=FILE for each stream (repeat -i)");
+    app_->add_option("--run", run_id_, "With a folder of several runs: the run id to learn from");
+    app_->add_option("--seconds", seconds_, "Learn from the recording's first this many seconds only")
+        ->check(CLI::PositiveNumber);
+    app_->add_option("--forget", forget_, "Drop a class learned in the field");
+    app_->add_option("-o,--out", out_, "Write the new model here (default: rewrite -m in place)");
+  }
+
+  void DeclarePaths(CommandPaths& paths) const override {
+    paths.In("-m", model_);
+    for (const auto& p : inputs_)
+      paths.In("-i", p.find('=') != std::string::npos && !fs::exists(p) ? p.substr(p.find('=') + 1) : p);
+    if (!out_.empty() && out_ != model_) paths.Out("-o", out_);
+  }
+
+  int Run(const RunContext& /*ctx*/) override {
+    if (label_.empty() == forget_.empty())
+      throw std::invalid_argument("learn: give either --label NAME with -i RUN, or --forget NAME");
+    if (!forget_.empty() && (!inputs_.empty() || seconds_ || !run_id_.empty()))
+      throw std::invalid_argument("learn --forget takes no recording (-i, --run, --seconds)");
+    if (!label_.empty() && inputs_.empty()) throw std::invalid_argument("learn --label needs the recording (-i RUN)");
+    const std::string kind = io::ReadModelFileKind(model_);
+    if (kind != pipelines::kRecipeModelKind) {
+      throw io::ModelFileError(
+          fmt::format("{}: a '{}' model; learn takes recipe models (train --recipe)", model_, io::ShownText(kind)));
+    }
+    auto model = pipelines::LoadRecipeModel(model_);
+    pipelines::LearnReport report;
+    if (!forget_.empty()) {
+      report = pipelines::ForgetClass(model, forget_);
+    } else {
+      pipelines::RunInfo run;
+      if (!run_id_.empty()) {
+        if (inputs_.size() != 1 || inputs_[0].find('=') != std::string::npos)
+          throw std::invalid_argument("--run goes with one run folder (-i FOLDER)");
+        bool found = false;
+        for (const auto& r : pipelines::FindRunsIn(model.recipe(), inputs_[0])) {
+          if (r.id == run_id_) {
+            run = r;
+            found = true;
+          }
+        }
+        if (!found)
+          throw pipelines::DataError(
+              fmt::format("{}: no run {} of the recipe's streams here", inputs_[0], io::ShownText(run_id_)));
+      } else {
+        run = pipelines::FindRecording(model, inputs_);
+      }
+      CommandPaths paths;
+      paths.In("-m", model_);
+      for (const auto& f : run.files) {
+        if (f) paths.In("-i", *f);
+      }
+      if (!out_.empty() && out_ != model_) paths.Out("-o", out_);
+      paths.Refuse();
+      report = pipelines::LearnClass(model, label_, run, seconds_);
+    }
+    const std::string target = out_.empty() ? model_ : out_;
+    EnsureParent(target);
+    pipelines::SaveRecipeModel(target, model);
+    std::cout << pipelines::FormatLearn(model, report) << "wrote " << target << "\n";
+    return 0;
+  }
+
+ private:
+  std::string model_, label_, run_id_, forget_, out_;
+  std::vector<std::string> inputs_;
+  std::optional<double> seconds_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> MakeLearnCommand(CLI::App& app) { return std::make_unique<LearnCommand>(app); }
+
+}  // namespace underfoot::cli
