@@ -323,10 +323,12 @@ OpenSetStudy RunOpenSetStudy(const Recipe& recipe, const fs::path& data_dir, con
     }
     std::size_t step = 0;
     const std::size_t total = classes_here.size() * recipe.evaluation.folds;
+    // A copy of the stage's name: a lambda may not capture a structured binding (clang, C++20).
+    const std::string stage = fmt::format("open set, {} view", name);
     for (const std::size_t u : classes_here) {
       v.held_out.push_back(HoldOut(recipe, o, ws, rows, columns, view_spec, u, [&](std::size_t, std::size_t) {
         ++step;
-        if (o.progress) o.progress(fmt::format("open set, {} view", name), step, total);
+        if (o.progress) o.progress(stage, step, total);
       }));
     }
     v.mean_false_alarm.assign(o.alphas.size(), 0.0);
