@@ -12,6 +12,7 @@ import platform
 import subprocess
 import sys
 import tempfile
+import zlib
 
 import numpy as np
 
@@ -35,6 +36,20 @@ def RunDriver(driver, args):
         return json.loads(p.stdout)
     except json.JSONDecodeError as e:
         raise InputError(f"{driver} {args[0] if args else ''}: output is not JSON ({e})")
+
+
+def ReadModelFile(path, kind="recipe_model"):
+    """The JSON payload of an Underfoot model file (docs/formats.md, "Model file"), envelope checked
+    (magic, kind, size, CRC-32); ValueError naming the file otherwise."""
+    raw = pathlib.Path(path).read_bytes()
+    nl = raw.index(b"\n")
+    magic, _version, got_kind, size, crc = raw[:nl].decode().split(" ")
+    payload = raw[nl + 1:nl + 1 + int(size)]
+    if magic != "UNDERFOOT-MODEL" or got_kind != kind or len(payload) != int(size):
+        raise ValueError(f"{path}: not a {kind} file ({raw[:nl]!r})")
+    if f"{zlib.crc32(payload):08x}" != crc:
+        raise ValueError(f"{path}: checksum mismatch")
+    return json.loads(payload)
 
 
 def LatencyStats(ns):

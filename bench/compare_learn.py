@@ -23,7 +23,6 @@ Steps:
 """
 import argparse
 import datetime
-import json
 import os
 import pathlib
 import re
@@ -33,23 +32,11 @@ import subprocess
 import sys
 import tempfile
 import time
-import zlib
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import bench_common as bc  # noqa: E402
 
-
-def ReadModelFile(path):
-    raw = pathlib.Path(path).read_bytes()
-    nl = raw.index(b"\n")
-    magic, _version, kind, size, crc = raw[:nl].decode().split(" ")
-    payload = raw[nl + 1:nl + 1 + int(size)]
-    if magic != "UNDERFOOT-MODEL" or kind != "recipe_model" or len(payload) != int(size):
-        raise ValueError(f"{path}: not a recipe_model file")
-    if f"{zlib.crc32(payload):08x}" != crc:
-        raise ValueError(f"{path}: checksum mismatch")
-    return json.loads(payload)
 
 
 def main():
@@ -116,7 +103,7 @@ def main():
             t0 = time.perf_counter()
             subprocess.run(learn, check=True, capture_output=True)
             ours.append(time.perf_counter() - t0)
-        payload = ReadModelFile(learned)
+        payload = bc.ReadModelFile(learned)
         views, peer = [], []
         fits = []
         for v in payload["views"]:

@@ -60,7 +60,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import zlib
 
 SKIP = 77
 try:
@@ -73,6 +72,7 @@ try:
 
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
     import compare_borealtc as cb  # noqa: E402  (its numpy features: the peer of ours)
+    import bench_common as bc  # noqa: E402  (the model file's envelope)
 except ImportError as e:  # pragma: no cover
     print(f"compare_recipe_live.py: {e} (use /usr/bin/python3)", file=sys.stderr)
     sys.exit(SKIP if "--skip-missing" in sys.argv else 2)
@@ -103,18 +103,6 @@ def Run(cmd, what, accept=(0,)):
 
 
 # ---------------------------------------------------------------- the model file
-def ReadModelFile(path):
-    """The JSON payload of an Underfoot model file (docs/formats.md, "Model file"), envelope checked."""
-    raw = pathlib.Path(path).read_bytes()
-    nl = raw.index(b"\n")
-    magic, version, kind, size, crc = raw[:nl].decode().split(" ")
-    payload = raw[nl + 1:nl + 1 + int(size)]
-    if magic != "UNDERFOOT-MODEL" or kind != "recipe_model" or len(payload) != int(size):
-        raise ValueError(f"{path}: not a recipe_model file ({raw[:nl]!r})")
-    if f"{zlib.crc32(payload):08x}" != crc:
-        raise ValueError(f"{path}: checksum mismatch")
-    return json.loads(payload)
-
 
 class OurForest:
     """Our random-forest payload (src/models/classifier.cpp, RandomForestClassifier::ToJson): one
@@ -508,7 +496,7 @@ def Compare(args, exe, driver, runs, passes, work):
     Xc, Pc, Sc = out[:, :F], out[:, F:F + C], out[:, F + C:]
 
     # ---- 3. the model and its recipe, on the Python side
-    payload = ReadModelFile(model_path)
+    payload = bc.ReadModelFile(model_path)
     recipe_file = work / "model_recipe.toml"
     recipe_file.write_text(payload["recipe_text"])
     recipe = cb.Recipe(recipe_file)

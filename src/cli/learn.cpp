@@ -56,23 +56,7 @@ class LearnCommand final : public Command {
     if (!forget_.empty()) {
       report = pipelines::ForgetClass(model, forget_);
     } else {
-      pipelines::RunInfo run;
-      if (!run_id_.empty()) {
-        if (inputs_.size() != 1 || inputs_[0].find('=') != std::string::npos)
-          throw std::invalid_argument("--run goes with one run folder (-i FOLDER)");
-        bool found = false;
-        for (const auto& r : pipelines::FindRunsIn(model.recipe(), inputs_[0])) {
-          if (r.id == run_id_) {
-            run = r;
-            found = true;
-          }
-        }
-        if (!found)
-          throw pipelines::DataError(
-              fmt::format("{}: no run {} of the recipe's streams here", inputs_[0], io::ShownText(run_id_)));
-      } else {
-        run = pipelines::FindRecording(model, inputs_);
-      }
+      const pipelines::RunInfo run = pipelines::FindRecording(model, inputs_, run_id_);
       CommandPaths paths;
       paths.In("-m", model_);
       for (const auto& f : run.files) {

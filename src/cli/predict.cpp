@@ -47,23 +47,7 @@ class PredictCommand final : public Command {
                       model_, io::ShownText(kind)));
     }
     const auto model = pipelines::LoadRecipeModel(model_);
-    pipelines::RunInfo run;
-    if (!run_id_.empty()) {
-      if (inputs_.size() != 1 || inputs_[0].find('=') != std::string::npos)
-        throw std::invalid_argument("--run goes with one run folder (-i FOLDER)");
-      bool found = false;
-      for (const auto& r : pipelines::FindRunsIn(model.recipe(), inputs_[0])) {
-        if (r.id == run_id_) {
-          run = r;
-          found = true;
-        }
-      }
-      if (!found)
-        throw pipelines::DataError(
-            fmt::format("{}: no run {} of the recipe's streams here", inputs_[0], io::ShownText(run_id_)));
-    } else {
-      run = pipelines::FindRecording(model, inputs_);
-    }
+    const pipelines::RunInfo run = pipelines::FindRecording(model, inputs_, run_id_);
     // The run's files, found only now, are inputs too.
     CommandPaths paths;
     paths.In("-m", model_);

@@ -707,14 +707,13 @@ RecipeEvaluation EvaluateExtracted(const Recipe& recipe, const fs::path& data_di
   return e;
 }
 
-RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o) {
-  const auto t_start = std::chrono::steady_clock::now();
-  const auto infos = DiscoverRuns(recipe, data_dir);
-  const FeaturePlan plan(recipe);
+std::vector<ExtractedRun> ExtractRuns(
+    const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunInfo>& infos, std::size_t threads,
+    const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
   std::vector<ExtractedRun> runs(infos.size());
   std::atomic<std::size_t> values{0};  // feature values of the runs extracted so far (kMaxWindowFeatureValues)
   eval::ParallelFor(
-      infos.size(), o.threads,
+      infos.size(), std::max<std::size_t>(threads, 1),
       [&](std::size_t i) {
         runs[i] = ExtractRun(recipe, plan, infos[i]);
         const std::size_t so_far = values += runs[i].windows.features.size();
@@ -723,9 +722,16 @@ RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, 
           TooManyWindowValues(recipe, infos[i].name, so_far);
         }
       },
-      [&o](std::size_t done, std::size_t total) {
-        if (o.progress) o.progress("read runs and features", done, total);
+      [&progress](std::size_t done, std::size_t total) {
+        if (progress) progress("read runs and features", done, total);
       });
+  return runs;
+}
+
+RecipeEvaluation EvaluateRecipe(const Recipe& recipe, const fs::path& data_dir, const RecipeEvalOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const FeaturePlan plan(recipe);
+  std::vector<ExtractedRun> runs = ExtractRuns(recipe, plan, DiscoverRuns(recipe, data_dir), o.threads, o.progress);
   const double extract_s = Seconds(t_start);
   double read_s = 0, features_s = 0;
   for (const auto& r : runs) {

@@ -11,7 +11,6 @@
 #include <numeric>
 
 #include "underfoot/eval/folds.hpp"
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/names.hpp"
@@ -212,13 +211,7 @@ RecipeModel TrainRecipeModel(const std::string& recipe_text, const std::string& 
     view = "full";
   }
   const auto runs = DiscoverRuns(recipe, data_dir);
-  std::vector<ExtractedRun> parts(runs.size());
-  eval::ParallelFor(
-      runs.size(), std::max<std::size_t>(o.threads, 1),
-      [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
-      [&](std::size_t done, std::size_t total) {
-        if (o.progress) o.progress("read runs and features", done, total);
-      });
+  const std::vector<ExtractedRun> parts = ExtractRuns(recipe, plan, runs, o.threads, o.progress);
   const WindowSet ws = MergeExtracted(recipe, parts);
   // Per stream: the stated rate, or the median of the rates measured over the runs that have it.
   for (std::size_t s = 0; s < recipe.streams.size(); ++s) {
@@ -711,6 +704,16 @@ RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& 
   }
   run.name = run.folder + "/" + run.id;
   return run;
+}
+
+RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& inputs, const std::string& run_id) {
+  if (run_id.empty()) return FindRecording(model, inputs);
+  if (inputs.size() != 1 || inputs[0].find('=') != std::string::npos)
+    throw std::invalid_argument("--run goes with one run folder (-i FOLDER)");
+  for (const auto& r : FindRunsIn(model.recipe(), inputs[0])) {
+    if (r.id == run_id) return r;
+  }
+  throw DataError(fmt::format("{}: no run {} of the recipe's streams here", inputs[0], io::ShownText(run_id)));
 }
 
 namespace {

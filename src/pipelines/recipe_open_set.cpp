@@ -12,7 +12,6 @@
 
 #include "underfoot/eval/folds.hpp"
 #include "underfoot/eval/metrics.hpp"
-#include "underfoot/eval/parallel.hpp"
 #include "underfoot/eval/svg.hpp"
 #include "underfoot/io/classifier_file.hpp"
 #include "underfoot/pipelines/recipe_eval.hpp"
@@ -246,13 +245,7 @@ OpenSetStudy RunOpenSetStudy(const Recipe& recipe, const fs::path& data_dir, con
   }
   const FeaturePlan plan(recipe);
   const auto runs = DiscoverRuns(recipe, data_dir);
-  std::vector<ExtractedRun> parts(runs.size());
-  eval::ParallelFor(
-      runs.size(), std::max<std::size_t>(o.threads, 1),
-      [&](std::size_t i) { parts[i] = ExtractRun(recipe, plan, runs[i]); },
-      [&](std::size_t done, std::size_t total) {
-        if (o.progress) o.progress("read runs and features", done, total);
-      });
+  const std::vector<ExtractedRun> parts = ExtractRuns(recipe, plan, runs, o.threads, o.progress);
   const WindowSet ws = MergeExtracted(recipe, parts);
   RecipeEvalOptions eo;
   eo.quick = o.quick;

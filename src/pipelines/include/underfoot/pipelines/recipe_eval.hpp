@@ -133,6 +133,13 @@ ExtractedRun ExtractRun(const Recipe& recipe, const RunInfo& run);
 /// The same with the recipe's feature plan already built (FeaturePlan(recipe)).
 ExtractedRun ExtractRun(const Recipe& recipe, const FeaturePlan& plan, const RunInfo& run);
 
+/// ExtractRun of every run of `infos` on `threads` threads (progress stage "read runs and features",
+/// one step per run), in their order; throws DataError naming the run once the windows' feature
+/// values pass kMaxWindowFeatureValues. The one extraction of evaluate, train and the open-set study.
+std::vector<ExtractedRun> ExtractRuns(
+    const Recipe& recipe, const FeaturePlan& plan, const std::vector<RunInfo>& infos, std::size_t threads,
+    const std::function<void(const std::string&, std::size_t, std::size_t)>& progress);
+
 /// Phase 2: views, cross-validation (a) and (b), the exported windows and (c), over parts made by
 /// ExtractRun with this recipe. `runs` must be in the order DiscoverRuns gives (class, then id; a
 /// subset is allowed): their position is their run index, and their partitions are numbered in this

@@ -187,6 +187,10 @@ class RecipeWindowClassifier {
 /// file patterns, in any class or none; its name gives the truth when it is a class name) or
 /// "stream=file" pairs. Throws DataError naming what is missing or ambiguous.
 RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& inputs);
+/// The same, or with `run_id` given, run `run_id` of the one run folder `inputs` names (`--run`:
+/// a folder holding several runs). Throws std::invalid_argument for --run with anything but one
+/// folder, DataError when the folder has no such run.
+RunInfo FindRecording(const RecipeModel& model, const std::vector<std::string>& inputs, const std::string& run_id);
 
 struct RecordingPrediction {
   std::string run;
