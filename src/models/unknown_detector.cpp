@@ -209,13 +209,16 @@ double UnknownDetector::Distance(std::span<const double> x, std::int32_t cls) co
   }
   if (rows->empty()) return std::numeric_limits<double>::infinity();
   const std::size_t k = std::min(params_.neighbours, rows->size());
-  // The k smallest squared distances, kept sorted (k is small).
+  // The query z-scaled once (the same values as scaled per row), then the k smallest squared
+  // distances, kept sorted (k is small).
+  std::vector<double> zq(D);
+  for (std::size_t j = 0; j < D; ++j) zq[j] = (x[j] - mean_[j]) / scale_[j];
   std::vector<double> best(k, std::numeric_limits<double>::infinity());
   for (const std::size_t r : *rows) {
     const double* z = z_.data() + r * D;
     double s = 0.0;
     for (std::size_t j = 0; j < D; ++j) {
-      const double e = (x[j] - mean_[j]) / scale_[j] - z[j];
+      const double e = zq[j] - z[j];
       s += e * e;
     }
     if (s < best.back()) {
