@@ -12,6 +12,7 @@ option(UNDERFOOT_FIRMWARE "Build the microcontroller firmware example (cross bui
 option(UNDERFOOT_BENCH "Build the Google Benchmark suite" ON)
 option(UNDERFOOT_FUZZ "Build the libFuzzer targets in fuzz/ (clang; preset fuzz, scripts/fuzz.sh)" OFF)
 option(UNDERFOOT_PYTHON "Build the Python package (bindings/python: pybind11, /usr/bin/python3)" ON)
+option(UNDERFOOT_ROS "Build the ROS 1 parts (bags as recordings, `underfoot ros`; docs/ros.md) when Debian's roscpp is found" ON)
 
 include(cmake/warnings.cmake)
 
@@ -110,6 +111,62 @@ pkg_check_modules(KISSFFT REQUIRED IMPORTED_TARGET kissfft-float)
 add_library(underfoot_impact_pad STATIC src/features/impact_pad_features.cpp src/features/impact_pad_stream.cpp)
 target_link_libraries(underfoot_impact_pad PUBLIC underfoot_features underfoot_core PRIVATE PkgConfig::KISSFFT fmt::fmt underfoot_warnings)
 
+# ROS 1 (Debian 12: roscpp and rosbag 1.15, docs/ros.md): optional. Found, the io layer reads bags
+# as recordings and the CLI has `underfoot ros`; not found, both say so when asked and nothing else
+# changes.
+set(UNDERFOOT_HAVE_ROS OFF)
+if(UNDERFOOT_ROS)
+  pkg_check_modules(ROSCPP IMPORTED_TARGET roscpp)
+  find_library(ROSBAG_STORAGE_LIBRARY NAMES rosbag_storage)
+  find_library(ROSLZ4_LIBRARY NAMES roslz4)
+  find_library(ROS_CONSOLE_BRIDGE_LIBRARY NAMES console_bridge)
+  find_path(ROS_SENSOR_MSGS_INCLUDE_DIR NAMES sensor_msgs/Imu.h)
+  find_path(ROS_GEOMETRY_MSGS_INCLUDE_DIR NAMES geometry_msgs/WrenchStamped.h)
+  # rosbag/bag.h includes pluginlib and class_loader, which (with what they include) Debian
+  # installs one folder deeper, as /usr/include/<package>/<package>/.
+  set(_ros_nested_includes "")
+  foreach(pkg pluginlib class_loader ament_index_cpp rcpputils rcutils)
+    find_path(ROS_${pkg}_INCLUDE_DIR NAMES ${pkg} PATH_SUFFIXES ${pkg} NO_CACHE)
+    if(NOT ROS_${pkg}_INCLUDE_DIR OR ROS_${pkg}_INCLUDE_DIR STREQUAL "/usr/include")
+      list(APPEND _ros_missing_nested ${pkg})
+    else()
+      list(APPEND _ros_nested_includes ${ROS_${pkg}_INCLUDE_DIR})
+    endif()
+  endforeach()
+  find_file(ROS_GENCPP NAMES gen_cpp.py PATHS /usr/lib/gencpp NO_DEFAULT_PATH)
+  find_path(ROS_STD_MSGS_DIR NAMES Header.msg PATHS /usr/share/std_msgs/msg NO_DEFAULT_PATH)
+  set(_ros_missing "")
+  foreach(v ROSCPP_FOUND ROSBAG_STORAGE_LIBRARY ROSLZ4_LIBRARY ROS_CONSOLE_BRIDGE_LIBRARY ROS_SENSOR_MSGS_INCLUDE_DIR ROS_GEOMETRY_MSGS_INCLUDE_DIR
+      ROS_GENCPP ROS_STD_MSGS_DIR)
+    if(NOT ${v})
+      list(APPEND _ros_missing ${v})
+    endif()
+  endforeach()
+  list(APPEND _ros_missing ${_ros_missing_nested})
+  if(_ros_missing)
+    message(STATUS "ROS parts skipped (not found: ${_ros_missing}); scripts/install_deps.sh installs them")
+  else()
+    set(UNDERFOOT_HAVE_ROS ON)
+    message(STATUS "ROS parts: built (roscpp ${ROSCPP_VERSION})")
+    add_library(ros1_client_libs INTERFACE)
+    target_link_libraries(ros1_client_libs INTERFACE PkgConfig::ROSCPP ${ROSBAG_STORAGE_LIBRARY} ${ROSLZ4_LIBRARY}
+      ${ROS_CONSOLE_BRIDGE_LIBRARY})
+    target_include_directories(ros1_client_libs SYSTEM INTERFACE ${_ros_nested_includes})
+    # The project's message (msg/Terrain.msg) through gencpp, as catkin would generate it.
+    set(_ros_gen ${CMAKE_CURRENT_BINARY_DIR}/ros_gen)
+    add_custom_command(OUTPUT ${_ros_gen}/underfoot/Terrain.h
+      COMMAND /usr/bin/python3 ${ROS_GENCPP} ${CMAKE_CURRENT_SOURCE_DIR}/msg/Terrain.msg -p underfoot
+        -o ${_ros_gen}/underfoot -e /usr/share/gencpp -I underfoot:${CMAKE_CURRENT_SOURCE_DIR}/msg
+        -I std_msgs:${ROS_STD_MSGS_DIR}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/msg/Terrain.msg
+      COMMENT "gencpp: msg/Terrain.msg")
+    add_custom_target(ros1_terrain_msg_gen DEPENDS ${_ros_gen}/underfoot/Terrain.h)
+    add_library(ros1_terrain_msg INTERFACE)
+    add_dependencies(ros1_terrain_msg ros1_terrain_msg_gen)
+    target_include_directories(ros1_terrain_msg SYSTEM INTERFACE ${_ros_gen})
+  endif()
+endif()
+
 add_library(underfoot_io STATIC
   src/io/crc32.cpp
   src/io/foot_force_csv.cpp
@@ -126,6 +183,12 @@ add_library(underfoot_io STATIC
   src/io/input_file.cpp)
 target_link_libraries(underfoot_io PUBLIC underfoot_models_train underfoot_features nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE underfoot_warnings)
+if(UNDERFOOT_HAVE_ROS)
+  target_sources(underfoot_io PRIVATE src/io/ros_bag.cpp)
+  target_link_libraries(underfoot_io PUBLIC ros1_client_libs)
+else()
+  target_sources(underfoot_io PRIVATE src/io/ros_bag_absent.cpp)
+endif()
 target_include_directories(underfoot_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/io/include)
 
 add_library(underfoot_eval STATIC
@@ -186,8 +249,16 @@ target_include_directories(underfoot_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 
 add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
   src/cli/evaluate.cpp src/cli/predict.cpp src/cli/learn.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
-  src/cli/wheel_energy_cli.cpp src/cli/recipes.cpp)
+  src/cli/wheel_energy_cli.cpp src/cli/recipes.cpp src/cli/ros.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
+if(UNDERFOOT_HAVE_ROS)
+  find_library(ROS_TOPIC_TOOLS_LIBRARY NAMES topic_tools REQUIRED)
+  target_sources(underfoot PRIVATE src/cli/ros_node.cpp)
+  target_link_libraries(underfoot PRIVATE ros1_terrain_msg ${ROS_TOPIC_TOOLS_LIBRARY})
+  target_compile_definitions(underfoot PRIVATE UNDERFOOT_HAVE_ROS=1)
+else()
+  target_compile_definitions(underfoot PRIVATE UNDERFOOT_HAVE_ROS=0)
+endif()
 target_compile_definitions(underfoot PRIVATE UNDERFOOT_VERSION="${PROJECT_VERSION}")
 
 include(CTest)

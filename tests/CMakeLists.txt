@@ -85,6 +85,9 @@ underfoot_layer_tests(io LINK underfoot_io underfoot_sim SOURCES
   io/names_test.cpp
   io/input_file_test.cpp
   io/classifier_contract_test.cpp)
+if(UNDERFOOT_HAVE_ROS)
+  target_sources(underfoot_tests_io PRIVATE io/ros_bag_test.cpp)
+endif()
 
 underfoot_layer_tests(eval LINK underfoot_eval underfoot_sim SOURCES
   eval/metrics_test.cpp

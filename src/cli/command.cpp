@@ -48,7 +48,7 @@ std::vector<std::unique_ptr<Command>> MakeCommands(CLI::App& app) {
   std::vector<std::unique_ptr<Command>> c;
   for (const auto make :
        {MakeSimulateCommand, MakeTrainCommand, MakeEvaluateCommand, MakePredictCommand, MakeLearnCommand,
-        MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand, MakeRecipesCommand}) {
+        MakeStreamCommand, MakeSealCommand, MakeExportCommand, MakeDemoCommand, MakeRecipesCommand, MakeRosCommand}) {
     c.push_back(make(app));
   }
   return c;

@@ -76,6 +76,7 @@ std::unique_ptr<Command> MakeSealCommand(CLI::App& app);
 std::unique_ptr<Command> MakeExportCommand(CLI::App& app);
 std::unique_ptr<Command> MakeDemoCommand(CLI::App& app);
 std::unique_ptr<Command> MakeRecipesCommand(CLI::App& app);
+std::unique_ptr<Command> MakeRosCommand(CLI::App& app);
 
 /// The shipped recipes' names ("borealtc, foot_force, ..."), for the options' help.
 std::string ShippedRecipeNames();

@@ -327,12 +327,27 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     const auto& t = *node.as_table();
     r.CheckKeys(t, path,
                 {"file", "time_column", "time_unit", "channels", "rate_hz", "required", "trailing_delimiter",
-                 "delimiter", "columns", "missing"});
+                 "delimiter", "columns", "missing", "bag", "topic", "stamp", "fields"});
     StreamSpec s;
     s.name = std::string(key.str());
     s.line = static_cast<int>(key.source().begin.line);
     r.Name(s.line, path, s.name, "stream name");
-    s.file_pattern = r.String(t, "file", path);
+    // A CSV file per run ("file"), or a topic of a ROS bag per run ("bag", docs/ros.md).
+    const bool bag = t.get("bag") != nullptr;
+    const char* file_key = bag ? "bag" : "file";
+    if (bag) {
+      for (const char* csv_only : {"file", "time_column", "time_unit", "trailing_delimiter", "delimiter", "columns"}) {
+        if (t.get(csv_only) != nullptr)
+          r.Fail(*t.get(csv_only), path + "." + csv_only,
+                 "is a key of a CSV stream; a bag stream (bag = ...) reads its times from the messages (stamp)");
+      }
+    } else {
+      for (const char* bag_only : {"topic", "stamp", "fields"}) {
+        if (t.get(bag_only) != nullptr)
+          r.Fail(*t.get(bag_only), path + "." + bag_only, "is a key of a bag stream: it needs bag = \"{run}.bag\"");
+      }
+    }
+    s.file_pattern = r.String(t, file_key, path);
     {
       // A file name, or "<folder>/<file>" (one folder per run): {run} once, in one part; no empty,
       // "." or ".." part (CheckInside also keeps every path inside --data).
@@ -348,7 +363,7 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       const auto bad_part = [](const std::string& part) { return part.empty() || part == "." || part == ".."; };
       if (count(s.file_pattern, "{run}") != 1 || !one_slash || bad_part(file) ||
           (slash != std::string::npos && bad_part(folder)) || s.file_pattern.find('\\') != std::string::npos) {
-        r.Fail(*t.get("file"), path + ".file",
+        r.Fail(*t.get(file_key), path + "." + file_key,
                "must be a file name containing {run} once (\"pro_{run}.csv\"), or a folder and a file name with {run} "
                "in one of them "
                "(\"{run}/wheels.csv\", one folder per run)");
@@ -356,11 +371,12 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
     }
     const bool has_class = s.file_pattern.find("{class}") != std::string::npos;
     if (has_class != (rec.label == LabelSource::kFileName)) {
-      r.Fail(*t.get("file"), path + ".file",
+      r.Fail(*t.get(file_key), path + "." + file_key,
              has_class ? "contains {class}, which needs dataset.label = \"file_name\""
                        : "needs {class} where the class name stands (dataset.label = \"file_name\")");
     }
-    s.time_column = r.String(t, "time_column", path);
+    // A bag stream's live lines (`underfoot stream`) are "time,<channels>", as a CSV stream's.
+    s.time_column = bag ? std::string("time") : r.String(t, "time_column", path);
     s.time_unit = r.Choice(t, "time_unit", path, {"s", "ms", "us", "ns"}, "s");
     s.time_scale = s.time_unit == "ms" ? 1e-3 : s.time_unit == "us" ? 1e-6 : s.time_unit == "ns" ? 1e-9 : 1.0;
     s.trailing_delimiter = r.Bool(t, "trailing_delimiter", path, false);
@@ -395,6 +411,27 @@ Recipe ParseRecipe(const std::string& text, const std::string& name) {
       }
     }
     r.Bound(s.line, path + ".channels", s.channels.size(), kMaxRecipeChannels, "channels");
+    if (bag) {
+      s.topic = r.String(t, "topic", path);
+      if (s.topic.empty() || s.topic.find_first_of(" \t\r\n") != std::string::npos)
+        r.Fail(*t.get("topic"), path + ".topic", "must be a topic name (\"/imu/data\")");
+      s.stamp_from_header = r.Choice(t, "stamp", path, {"header", "receive"}, "header") == "header";
+      const auto& fields = r.Table(t, "fields", path);
+      for (const auto& [field_key, field_node] : fields) {
+        if (std::find(s.channels.begin(), s.channels.end(), std::string(field_key.str())) == s.channels.end())
+          r.Fail(field_node, path + ".fields." + std::string(field_key.str()),
+                 fmt::format("is not a channel of the stream (channels: {})", fmt::join(s.channels, ", ")));
+      }
+      for (const auto& c : s.channels) {
+        const toml::node* f = fields.get(c);
+        if (f == nullptr)
+          r.Fail(
+              static_cast<int>(fields.source().begin.line), path + ".fields." + c,
+              "missing: every channel needs the message field it is read from (\"angular_velocity.x\", docs/ros.md)");
+        s.fields.push_back(r.String(fields, c, path + ".fields"));
+        if (s.fields.back().empty()) r.Fail(*f, path + ".fields." + c, "must name a message field");
+      }
+    }
     if (!s.columns.empty()) {
       // The columns stand for the header the files lack: every column read must be one of them.
       std::vector<std::string> read{s.time_column};

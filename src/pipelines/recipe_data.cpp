@@ -14,6 +14,7 @@
 
 #include "underfoot/io/input_file.hpp"
 #include "underfoot/io/names.hpp"
+#include "underfoot/io/ros_bag.hpp"
 #include "underfoot/io/shown_text.hpp"
 
 namespace underfoot::pipelines {
@@ -208,8 +209,70 @@ std::string DelimiterName(char delimiter) {
 }
 }  // namespace
 
+namespace {
+/// A bag stream (docs/ros.md): the topic's messages as rows, under the CSV reader's rules (a
+/// value that is not finite refuses the bag, or with missing = "skip_row" drops the message and is
+/// counted; times must increase; at least 2 samples). A row's `line` is the message's index.
+StreamTable ReadBagStreamTable(const fs::path& path, const StreamSpec& spec) {
+  io::BagTopic bag;
+  try {
+    bag = io::ReadBagTopic(path, spec.topic, spec.fields,
+                           spec.stamp_from_header ? io::RosStamp::kHeader : io::RosStamp::kReceive);
+  } catch (const io::RosError& e) {
+    throw DataError(fmt::format("{} (stream {})", e.what(), spec.name));
+  }
+  StreamTable t;
+  t.columns.assign(spec.channels.size(), {});
+  const std::string where = fmt::format("{}: topic {}", path.string(), io::ShownText(spec.topic));
+  for (std::size_t row = 0; row < bag.time.size(); ++row) {
+    const std::size_t message = bag.index[row];
+    bool finite = std::isfinite(bag.time[row]);
+    std::size_t bad = 0;
+    for (std::size_t c = 0; c < spec.channels.size() && finite; ++c) {
+      if (!std::isfinite(bag.columns[c][row])) {
+        finite = false;
+        bad = c;
+      }
+    }
+    if (!finite) {
+      if (spec.skip_missing_rows) {
+        if (t.skipped_rows++ == 0) t.first_skipped_line = message;
+        continue;
+      }
+      throw DataError(fmt::format(
+          "{}, message {}: {} is not a finite number (missing = \"skip_row\" drops such "
+          "messages)",
+          where, message,
+          std::isfinite(bag.time[row]) ? fmt::format("field {} (channel {})", spec.fields[bad], spec.channels[bad])
+                                       : std::string("its time")));
+    }
+    if (!t.time.empty() && !(bag.time[row] > t.time.back())) {
+      throw DataError(fmt::format("{}, message {}: time {:.9f} does not increase (previous message {:.9f}){}", where,
+                                  message, bag.time[row], t.time.back(),
+                                  spec.stamp_from_header
+                                      ? "; stamp = \"receive\" reads the bag's receive times instead of header stamps"
+                                      : ""));
+    }
+    t.time.push_back(bag.time[row]);
+    for (std::size_t c = 0; c < spec.channels.size(); ++c) t.columns[c].push_back(bag.columns[c][row]);
+    t.lines.push_back(message);
+  }
+  if (t.time.size() < 2) {
+    throw DataError(fmt::format("{}: fewer than 2 samples{}", where,
+                                t.skipped_rows > 0
+                                    ? fmt::format(" ({} messages skipped for a missing value)", t.skipped_rows)
+                                    : std::string()));
+  }
+  return t;
+}
+}  // namespace
+
 StreamTable ReadStreamTable(const fs::path& path, const StreamSpec& spec, const std::string* label_column,
                             bool& has_label) {
+  if (spec.IsBag()) {
+    has_label = false;  // a bag's topics carry no label column
+    return ReadBagStreamTable(path, spec);
+  }
   const std::string& time_column = spec.time_column;
   const std::vector<std::string>& channels = spec.channels;
   const std::string text = io::ReadInputFileAs<DataError>(path, io::kRecordingCsvLimits);

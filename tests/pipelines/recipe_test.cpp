@@ -247,6 +247,33 @@ TEST(Recipe, UnknownKeyNamesLineAndKey) {
   EXPECT_NE(e.find("r.toml:24: windows.hopp_s: unknown key"), std::string::npos) << e;
 }
 
+TEST(Recipe, ABagStreamNamesItsTopicAndAFieldPerChannel) {
+  const std::string bag = Replace(kBase, "file = \"w_{run}.csv\"\ntime_column = \"time\"\nchannels = [\"c\", \"v\"]",
+                                  "bag = \"{run}.bag\"\ntopic = \"/joints\"\nstamp = \"receive\"\n"
+                                  "channels = [\"c\", \"v\"]\nfields = { c = \"effort.left\", v = \"velocity.left\" }");
+  const Recipe r = ParseRecipe(bag, "r.toml");
+  ASSERT_TRUE(r.streams[0].IsBag());
+  EXPECT_EQ(r.streams[0].file_pattern, "{run}.bag");
+  EXPECT_EQ(r.streams[0].topic, "/joints");
+  EXPECT_FALSE(r.streams[0].stamp_from_header);
+  EXPECT_EQ(r.streams[0].fields, (std::vector<std::string>{"effort.left", "velocity.left"}));
+  EXPECT_EQ(r.streams[0].time_column, "time");  // live lines: time,c,v
+  EXPECT_FALSE(r.streams[1].IsBag());
+
+  const auto missing = ErrorOf(Replace(bag, ", v = \"velocity.left\" ", " "));
+  EXPECT_NE(missing.find("streams.w.fields.v: missing: every channel needs the message field"), std::string::npos)
+      << missing;
+  const auto extra = ErrorOf(Replace(bag, "v = \"velocity.left\" ", "v = \"velocity.left\", x = \"effort.right\" "));
+  EXPECT_NE(extra.find("streams.w.fields.x: is not a channel of the stream (channels: c, v)"), std::string::npos)
+      << extra;
+  const auto both = ErrorOf(Replace(bag, "topic = ", "time_column = \"t\"\ntopic = "));
+  EXPECT_NE(both.find("streams.w.time_column: is a key of a CSV stream"), std::string::npos) << both;
+  const auto csv_topic = ErrorOf(Replace(kBase, "time_column = \"t\"", "time_column = \"t\"\ntopic = \"/imu\""));
+  EXPECT_NE(csv_topic.find("streams.i.topic: is a key of a bag stream"), std::string::npos) << csv_topic;
+  const auto stamp = ErrorOf(Replace(bag, "stamp = \"receive\"", "stamp = \"arrival\""));
+  EXPECT_NE(stamp.find("streams.w.stamp"), std::string::npos) << stamp;
+}
+
 TEST(Recipe, UnknownDescriptorNamesTheKnownOnes) {
   const auto e = ErrorOf(Replace(kBase, "stats = [\"mean\", \"std\"]", "stats = [\"mean\", \"medain\"]"));
   EXPECT_NE(e.find("r.toml:26: features[0].stats[1]: unknown descriptor \"medain\""), std::string::npos) << e;

@@ -76,6 +76,13 @@ struct StreamSpec {
   /// the default) refuses the file naming the cell.
   bool skip_missing_rows = false;
   std::vector<std::string> channels;
+  /// A bag stream (docs/ros.md; key `bag` in place of `file`, whose pattern file_pattern holds):
+  /// the topic, per channel the message field, and whether times are header stamps (else the
+  /// bag's receive times). An empty topic = a CSV stream.
+  std::string topic;
+  std::vector<std::string> fields;
+  bool stamp_from_header = true;
+  [[nodiscard]] bool IsBag() const { return !topic.empty(); }
   std::optional<double> rate_hz;  ///< nullopt = measure from the time column
   bool required = true;
   int line = 0;       ///< of the [streams.<name>] table
