@@ -254,6 +254,9 @@ target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fm
 if(UNDERFOOT_HAVE_ROS)
   find_library(ROS_TOPIC_TOOLS_LIBRARY NAMES topic_tools REQUIRED)
   target_sources(underfoot PRIVATE src/cli/ros_node.cpp)
+  # GCC 12 at -O3 reports a false -Wrestrict inside roscpp's SubscribeOptions (a std::string
+  # assigned a literal, inlined into NodeHandle::subscribe; GCC bug 105329): this file only.
+  set_source_files_properties(src/cli/ros_node.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
   target_link_libraries(underfoot PRIVATE ros1_terrain_msg ${ROS_TOPIC_TOOLS_LIBRARY})
   target_compile_definitions(underfoot PRIVATE UNDERFOOT_HAVE_ROS=1)
 else()

@@ -11,6 +11,11 @@ packages=(
   socat chromium
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
   qemu-system-arm valgrind
+  # ROS 1 (docs/ros.md): bags as recordings, `underfoot ros`, and the tools its test runs
+  # (roscore, rosbag play, rospy).
+  ros-core libroscpp-dev librosbag-dev libtopic-tools-dev libsensor-msgs-dev libgeometry-msgs-dev libstd-msgs-dev
+  ros-std-msgs python3-gencpp python3-genmsg python3-rosbag python3-rospy python3-sensor-msgs python3-geometry-msgs
+  python3-std-msgs
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -191,6 +191,14 @@ set_tests_properties(cli.learn PROPERTIES TIMEOUT 300)
 add_test(NAME cli.open_set COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/open_set_test.py $<TARGET_FILE:underfoot>
   ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.open_set PROPERTIES TIMEOUT 900 LABELS heavy SKIP_RETURN_CODE 77)
+# ROS 1 end to end (docs/ros.md): bags from BorealTC runs, evaluate on bags = on their CSV twins, the node
+# under rosbag play and a roscore restart = underfoot stream window for window (~60 s; a roscore of its
+# own on a free port); exit 77 without ../shared/data or ROS.
+if(UNDERFOOT_HAVE_ROS)
+  add_test(NAME cli.ros COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/ros_test.py $<TARGET_FILE:underfoot>
+    ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.ros PROPERTIES TIMEOUT 600 LABELS heavy SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+endif()
 
 # Heavy end-to-end runs (the simulated impact-pad protocol): label "heavy", run by the release
 # test preset only (CMakePresets.json), since Debug and ASan builds would take many minutes.

@@ -31,7 +31,9 @@ class RosCommand final : public Command {
         ->check(CLI::Range(0.0, 1e9));
     app_->add_option("--max-windows", o_.max_windows, "Stop after this many windows (0 = until SIGINT/SIGTERM)");
     app_->add_option("--health", o_.health_path, "Write the counters, latency and CPU share (JSON) here at exit");
-    app_->allow_extras();  // ROS arguments: FROM:=TO, __name:=NAME, _param:=VALUE
+    app_->add_option("ros_arguments", ros_args_,
+                     "ROS arguments, passed to ros::init: remappings FROM:=TO, __name:=NAME, __ns:=NS, private "
+                     "parameters _NAME:=VALUE (_wheel_topic:=/husky/joints)");
   }
 
   void DeclarePaths(CommandPaths& paths) const override {
@@ -53,7 +55,7 @@ class RosCommand final : public Command {
           "scripts/install_deps.sh installs them, then configure again)");
     }
 #if UNDERFOOT_HAVE_ROS
-    return RunRosNode(o_, app_->remaining());
+    return RunRosNode(o_, ros_args_);
 #else
     return 1;
 #endif
@@ -62,6 +64,7 @@ class RosCommand final : public Command {
  private:
   RosNodeOptions o_;
   std::vector<std::string> topics_;
+  std::vector<std::string> ros_args_;
 };
 
 }  // namespace

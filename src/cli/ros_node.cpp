@@ -118,9 +118,14 @@ class Node {
         master_up = up;
       }
     }
+    // The windows only the end of input completes (as `underfoot stream` at the end of its files:
+    // every stream ended, then the rest): published, and given half a second to reach the
+    // subscribers before the node leaves.
     std::vector<pipelines::LiveRecord> out;
+    for (std::size_t s = 0; s < states_.size(); ++s) recognizer_.EndStream(s, out);
     recognizer_.Finish(out);
     Publish(out, ros::Time::now());
+    if (!out.empty()) ros::WallDuration(0.5).sleep();
     wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
