@@ -12,7 +12,9 @@
    p-value: every field but the latency), and ~terrain (underfoot/Terrain) carries as many;
 4. stamps out of order are dropped and counted, a message type the node does not read stops it
    naming the topic and the type;
-5. the node's health report: latency from receipt to publication (median, p99) and CPU share.
+5. the node's health report: latency from receipt to publication (median, p99) and CPU share;
+6. the IMU is played on another topic than the recipe's (/sensors/imu): the parameter
+   _imu_topic:=/sensors/imu must move the node's subscription.
 
 Usage: /usr/bin/python3 tests/cli/ros_test.py <path-to-underfoot> <repository root>
 Exit 77 (skip) without ../shared/data/borealtc_husky or without ROS (roscore, rosbag, rospy).
@@ -190,7 +192,9 @@ try:
     # 3. The node on two runs, a roscore restart between them.
     run('train', '--recipe', bag_recipe, '--data', 'bags', '-o', 'model.json')
     core = roscore()
-    node = start([U, 'ros', '-m', 'model.json', '--health', 'health.json', '_imu_topic:=/imu'], 'node')
+    # The IMU is played on another topic than the recipe's: the ROS parameter ~imu_topic must win (without
+    # it the node would see no IMU and classify with the wheel-only view, and differ from stream).
+    node = start([U, 'ros', '-m', 'model.json', '--health', 'health.json', '_imu_topic:=/sensors/imu'], 'node')
     wait_for('the node', lambda: 'publishing' in read('node.err'))
     lis = listener('a')
     played = [runs[0], runs[-1]]
@@ -212,8 +216,8 @@ try:
             open(lines[name], 'w').write('\n'.join([rows[0]] + body) + '\n')
         s = run('stream', '-m', 'model.json', '-i', f'wheel={lines[f"pro_{i}"]}', '-i', f'imu={lines[f"imu_{i}"]}')
         expected += windows(s.stdout.splitlines())
-        subprocess.run(['rosbag', 'play', '-q', '-r', '4', os.path.join(W, 'bags', c, f'{i}.bag')], env=ENV,
-                       check=True, capture_output=True)
+        subprocess.run(['rosbag', 'play', '-q', '-r', '4', os.path.join(W, 'bags', c, f'{i}.bag'),
+                        '/imu:=/sensors/imu'], env=ENV, check=True, capture_output=True)
         # Live, a run's last windows wait for samples that never come (the optional IMU ended before
         # the wheels: the node cannot know it will not come back); `stream` completes them at the end
         # of its files, the node when the next run restarts the clock or when it stops. So: at most
@@ -262,6 +266,8 @@ rospy.sleep(1.0)
     wheel = next(s for s in health['streams'] if s['name'] == 'wheel')
     assert wheel['dropped_not_increasing'] == 5, wheel
     assert health['windows_published'] == len(got) and health['master_restarts'] == 1, health
+    imu = next(s for s in health['streams'] if s['name'] == 'imu')
+    assert imu['topic'] == '/sensors/imu' and imu['accepted'] > 0, imu
     lat = health['latency_us']
     print(f"node: {health['windows_published']} windows, latency receipt -> publication median {lat['median']:.0f} us, "
           f"p99 {lat['p99']:.0f} us; CPU {health['cpu_s']:.2f} s over {health['wall_s']:.1f} s "
