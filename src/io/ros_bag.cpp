@@ -343,6 +343,12 @@ BagTopic ReadBagTopic(const std::filesystem::path& path, const std::string& topi
     out.type = type;
     out.columns.assign(fields.size(), {});
     rosbag::View view(bag, rosbag::TopicQuery(topic));
+    if (view.size() > kMaxBagTopicMessages) {
+      throw RosError(
+          fmt::format("{}: topic {} holds {} messages, more than {}, the bound for one topic (a fixed "
+                      "bound, docs/formats.md \"Bounds\")",
+                      where, ShownText(topic), view.size(), kMaxBagTopicMessages));
+    }
     std::vector<std::uint8_t> bytes;
     std::vector<double> values(fields.size());
     std::size_t index = 0;

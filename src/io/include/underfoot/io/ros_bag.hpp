@@ -72,6 +72,11 @@ class RosFieldReader {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The most messages one topic of a bag may hold (docs/formats.md, "Bounds"): as many samples as
+/// the largest recording CSV can hold (134 M: a 256 MiB file of 2-byte lines); a bag is not read
+/// into memory, only the topic's fields, 8 bytes each.
+inline constexpr std::size_t kMaxBagTopicMessages = std::size_t{134} * 1000 * 1000;
+
 /// One topic of a bag, read whole: a row per message in the bag's order.
 struct BagTopic {
   std::string type;  ///< its message type
@@ -82,8 +87,9 @@ struct BagTopic {
 
 /// Reads `topic` of the bag at `path` with a RosFieldReader over `fields`. Throws RosError naming
 /// the bag for a file that is not a readable bag (truncated, unindexed: `rosbag reindex`), a
-/// topic it lacks (listing the topics it has), two types on the topic, and a message that does
-/// not read (its index on the topic and why).
+/// topic it lacks (listing the topics it has), two types on the topic, more than
+/// kMaxBagTopicMessages messages on it, and a message that does not read (its index on the topic
+/// and why).
 BagTopic ReadBagTopic(const std::filesystem::path& path, const std::string& topic,
                       const std::vector<std::string>& fields, RosStamp stamp);
 
