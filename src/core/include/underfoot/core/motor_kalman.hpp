@@ -55,9 +55,12 @@ struct MotorParameters {
   /// k_t, N m/A. Absent: k_t = C_e (in SI units the torque and back-EMF constants of a DC motor
   /// are the same number).
   std::optional<double> torque_constant{};
-  /// k_p, V s/rad: the speed controller's proportional gain. Not published; our default 1.0 V per
-  /// rad/s leaves a 13.5 % steady speed error without load ((R b / k_t + C_e) / (R b / k_t + C_e +
-  /// k_p)) and poles at about 958 rad/s with damping 0.39, so a 30 Hz filter sees a settled motor.
+  /// k_p, V s/rad: the speed controller's proportional gain. Not published. This struct's default,
+  /// 1.0 V per rad/s, leaves a 13.5 % steady speed error without load ((R b / k_t + C_e) /
+  /// (R b / k_t + C_e + k_p)) and poles at about 958 rad/s with damping 0.39; it is what a
+  /// default-constructed filter (the unit tests) uses. The wheel-energy pipeline does not use it:
+  /// OmniWheelFrontEndConfig (pipelines/wheel_energy_core.hpp) sets 20 V s/rad, the simulated
+  /// drive's gain (sim::OmniWheelSimConfig::speed_gain_v_s), and a model file carries its own.
   double controller_gain = 1.0;
 
   [[nodiscard]] double TorqueConstant() const { return torque_constant.value_or(back_emf_constant); }

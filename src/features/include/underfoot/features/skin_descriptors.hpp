@@ -10,8 +10,9 @@
 ///   complexity C_ca = M(s') / M(s)                             (eq. 3)
 /// with s' the first difference and population variances (features/window_descriptors.hpp), and
 /// the linear correlation of each pair of axes (x,y), (x,z), (y,z) of the cell     (eq. 4, np.corrcoef).
-/// Each is averaged over the cells of an arm (Kaboli 2015: "the total descriptors of the skin patch
-/// are the mean over its cells"), giving per arm 3 values of A, M, C and 3 correlations. Arms are
+/// Each is averaged over the cells of an arm (our choice, not a sentence of the method, which an
+/// earlier version of this comment quoted wrongly: the mean keeps the vector's length independent
+/// of the number of cells), giving per arm 3 values of A, M, C and 3 correlations. Arms are
 /// concatenated (our choice: the two forearms touch opposite faces of the object, so averaging them
 /// would hide a one-sided contact). The full vector of one record is, for arms r = 0..R-1,
 ///   [A_r0 A_r1 A_r2 ...] [M_r...] [C_r...] [Corr_r(xy) Corr_r(xz) Corr_r(yz) ...]
