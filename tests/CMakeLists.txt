@@ -186,6 +186,11 @@ set_tests_properties(cli.demo PROPERTIES TIMEOUT 300)
 # every write step leaves the old or the new model; refusals (~10 s in a Debug build).
 add_test(NAME cli.learn COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/learn_test.sh $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.learn PROPERTIES TIMEOUT 300)
+# Learning live: `stream`'s !learn / !forget control lines on the simulated walks (docs/open_set.md,
+# "Learning live"): from the start the same model file as `learn --seconds`, then recognised and forgotten.
+add_test(NAME cli.live_learn COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/live_learn_test.py
+  $<TARGET_FILE:underfoot> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.live_learn PROPERTIES TIMEOUT 300)
 # The open-set study on BorealTC (docs/open_set.md): each terrain in turn never seen, the calibration of the
 # unknown score and its AUROC (~30 s in a release build, minutes in Debug: heavy); exit 77 without ../shared/data.
 add_test(NAME cli.open_set COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/open_set_test.py $<TARGET_FILE:underfoot>

@@ -49,6 +49,9 @@ class StreamCommand final : public Command {
     app_->add_option("--surface-db", so_.surface_db,
                      "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after "
                      "every identification");
+    app_->add_option("--model-out", so_.model_out,
+                     "Recipe models: write the model here (atomically) after each !learn NAME [SECONDS] / !forget NAME "
+                     "control line (docs/open_set.md, \"Learning live\")");
     app_->add_option("--max-strides,--max-impacts,--max-recognitions", so_.max_events,
                      "Stop after this many recognitions (0 = until end of input, or SIGINT/SIGTERM)");
   }
@@ -61,7 +64,8 @@ class StreamCommand final : public Command {
       if (path != "-" && path.rfind("udp:", 0) != 0) paths.In("-i", path);
     }
     paths.Out("--health", so_.health_path);
-    paths.Out("--surface-db", so_.surface_db);  // written after identifications: never the model or the input
+    paths.Out("--surface-db", so_.surface_db);
+    paths.Out("--model-out", so_.model_out);  // written after identifications: never the model or the input
   }
 
   int Run(const RunContext& ctx) override {

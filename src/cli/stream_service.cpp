@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -30,6 +31,7 @@
 #include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/foot_force.hpp"
 #include "underfoot/pipelines/impact_pad_model.hpp"
+#include "underfoot/pipelines/recipe_learn.hpp"
 #include "underfoot/pipelines/recipe_live.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 #include "underfoot/pipelines/wheel_energy_model.hpp"
@@ -512,7 +514,10 @@ struct RecipeInput {
     std::size_t stream;
     double time_s;
     std::vector<double> values;
+    std::string command;  // a control line (!learn ...), run in its place among the input's samples
   };
+  double last_line_time_s = -std::numeric_limits<double>::infinity();  // the input's latest sample (text)
+  std::uint64_t commands = 0;
   std::deque<Sample> pending;
   bool ended = false;
   std::uint64_t samples = 0, headers = 0, wrong_fields = 0, not_numbers = 0, non_finite = 0, unknown_streams = 0,
@@ -550,8 +555,155 @@ struct RecipeInput {
 /// counter began again): the tracker follows it, on a new time base (docs/stream.md).
 constexpr std::uint32_t kLateFramesToRestart = 8;
 
+/// Learning a terrain live (docs/open_set.md, "Learning live"): `!learn NAME [SECONDS]` gathers the
+/// windows that start at or after the command and end within SECONDS (10 by default) of it, then
+/// adds the class to the model (LearnClassFromWindows, what `underfoot learn` does with a
+/// recording's first seconds); `!learn-end` learns from what was gathered so far, `!learn-cancel`
+/// drops it, `!forget NAME` removes a learned class. Each command answers with an event line.
+class LiveLearning {
+ public:
+  LiveLearning(pipelines::RecipeModel& model, pipelines::RecipeLiveRecognizer& recognizer, std::string model_out)
+      : model_(model), recognizer_(recognizer), model_out_(std::move(model_out)) {}
+
+  /// A control line (it starts with '!'): its event line, or lines.
+  void Command(std::string_view line, std::vector<std::string>& events) {
+    std::vector<std::string> words;
+    for (std::size_t i = 1; i < line.size();) {
+      const auto next = line.find_first_of(" \t\r", i);
+      const auto end = next == std::string_view::npos ? line.size() : next;
+      if (end > i) words.emplace_back(line.substr(i, end - i));
+      i = end + 1;
+    }
+    const std::string verb = words.empty() ? std::string() : words.front();
+    try {
+      if (verb == "learn" && (words.size() == 2 || words.size() == 3)) {
+        if (active_)
+          throw std::invalid_argument(
+              fmt::format("already learning {}: !learn-end or !learn-cancel first", active_->name));
+        pipelines::CheckClassName(words[1], model_.classes());
+        double seconds = 10.0;
+        if (words.size() == 3) {
+          const char* first = words[2].data();
+          const char* last = first + words[2].size();
+          const auto r = std::from_chars(first, last, seconds);
+          if (r.ec != std::errc() || r.ptr != last || !(seconds > 0.0) || seconds > 3600.0)
+            throw std::invalid_argument(
+                fmt::format("!learn {} {}: the seconds must be a number in (0, 3600]", words[1], words[2]));
+        }
+        // From the next clock sample on (before the clock starts: from its start, as `learn
+        // --seconds` counts from a recording's start).
+        active_ = Active{words[1], seconds, recognizer_.clock_time_s(), {}};
+        recognizer_.KeepFeatures(true);
+        events.push_back(
+            fmt::format("{{\"event\":\"learning\",\"class\":\"{}\",\"seconds\":{},\"from_s\":{}}}\n", words[1], seconds,
+                        std::isnan(active_->from_s) ? std::string("null") : fmt::format("{:.17g}", active_->from_s)));
+      } else if (verb == "learn-end" && words.size() == 1) {
+        if (!active_) throw std::invalid_argument("!learn-end: nothing is being learned");
+        Finish(events);
+      } else if (verb == "learn-cancel" && words.size() == 1) {
+        if (!active_) throw std::invalid_argument("!learn-cancel: nothing is being learned");
+        events.push_back(fmt::format("{{\"event\":\"learn_cancelled\",\"class\":\"{}\",\"windows\":{}}}\n",
+                                     active_->name, active_->windows.size()));
+        Stop();
+      } else if (verb == "forget" && words.size() == 2) {
+        if (active_) throw std::invalid_argument(fmt::format("!forget while learning {}", active_->name));
+        const auto rep = pipelines::ForgetClass(model_, words[1]);
+        recognizer_.ModelChanged();
+        ++forgotten_;
+        events.push_back(fmt::format("{{\"event\":\"forgot\",\"class\":\"{}\",\"classes\":{}{}}}\n", words[1],
+                                     model_.classes().size(), Save()));
+      } else {
+        throw std::invalid_argument(
+            fmt::format("'{}' is not a command (!learn NAME [SECONDS], !learn-end, !learn-cancel, !forget NAME)",
+                        io::ShownText(std::string(line))));
+      }
+    } catch (const std::exception& e) {
+      ++errors_;
+      events.push_back(fmt::format("{{\"event\":\"error\",\"command\":{},\"message\":{}}}\n",
+                                   nlohmann::json(io::ShownText(std::string(line))).dump(),
+                                   nlohmann::json(e.what()).dump()));
+    }
+  }
+
+  /// Every window record, after it was delivered: gathered while learning; the first window past
+  /// the seconds ends the learning.
+  void OnWindow(const pipelines::WindowPrediction& w, std::vector<std::string>& events) {
+    if (!active_) return;
+    if (std::isnan(active_->from_s)) active_->from_s = recognizer_.clock_start_s();  // from the clock's start
+    if (w.start_s < active_->from_s) return;                                         // began before the command
+    if (w.end_s > active_->from_s + active_->seconds) {
+      Finish(events);
+      return;
+    }
+    active_->windows.push_back(w);
+  }
+
+  /// End of input (or a clock reset): a learning under way learns from what it gathered.
+  void Flush(std::vector<std::string>& events) {
+    if (active_) Finish(events);
+  }
+
+  [[nodiscard]] nlohmann::ordered_json Health() const {
+    return {{"learned", learned_},
+            {"forgotten", forgotten_},
+            {"command_errors", errors_},
+            {"learning", active_ ? nlohmann::ordered_json(active_->name) : nlohmann::ordered_json(nullptr)},
+            {"classes", model_.classes()}};
+  }
+
+ private:
+  struct Active {
+    std::string name;
+    double seconds = 10.0;
+    double from_s = std::numeric_limits<double>::quiet_NaN();
+    std::vector<pipelines::WindowPrediction> windows;
+  };
+
+  void Stop() {
+    active_.reset();
+    recognizer_.KeepFeatures(false);
+  }
+
+  void Finish(std::vector<std::string>& events) {
+    Active a = std::move(*active_);
+    Stop();
+    try {
+      const auto rep = pipelines::LearnClassFromWindows(
+          model_, a.name, a.windows,
+          fmt::format("the {} s since !learn {} (no window ended in them)", a.seconds, a.name));
+      recognizer_.ModelChanged();
+      ++learned_;
+      std::string views;
+      for (std::size_t v = 0; v < model_.views.size(); ++v)
+        views += fmt::format("{}{{\"view\":\"{}\",\"windows\":{},\"how\":{}}}", v == 0 ? "" : ",", model_.views[v].name,
+                             rep.view_windows[v], nlohmann::json(rep.how[v]).dump());
+      events.push_back(
+          fmt::format("{{\"event\":\"learned\",\"class\":\"{}\",\"from_s\":{:.17g},\"windows\":{},\"views\":[{}],"
+                      "\"seconds\":{:.3f}{}}}\n",
+                      a.name, a.from_s, a.windows.size(), views, rep.seconds, Save()));
+    } catch (const std::exception& e) {
+      ++errors_;
+      events.push_back(fmt::format("{{\"event\":\"error\",\"command\":\"!learn {}\",\"message\":{}}}\n", a.name,
+                                   nlohmann::json(e.what()).dump()));
+    }
+  }
+
+  /// Writes the model to --model-out (atomically), when given: `,"saved":"PATH"` for the event.
+  std::string Save() {
+    if (model_out_.empty()) return {};
+    pipelines::SaveRecipeModel(model_out_, model_);
+    return fmt::format(",\"saved\":{}", nlohmann::json(model_out_).dump());
+  }
+
+  pipelines::RecipeModel& model_;
+  pipelines::RecipeLiveRecognizer& recognizer_;
+  std::string model_out_;
+  std::optional<Active> active_;
+  std::uint64_t learned_ = 0, forgotten_ = 0, errors_ = 0;
+};
+
 int RunRecipeStreamService(const StreamServiceOptions& o) {
-  const pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
+  pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
   const auto& recipe = model.recipe();
   if (o.framing != "text" && o.framing != "binary")
     throw std::invalid_argument("--framing must be 'text' or 'binary', not '" + o.framing + "'");
@@ -561,6 +713,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   lo.optional_timeout_s = o.optional_timeout_s;
   lo.clock_jump_s = o.clock_jump_s;
   pipelines::RecipeLiveRecognizer recognizer(model, lo);
+  LiveLearning learning(model, recognizer, o.model_out);
   // The inputs: stream=SPEC each, or one shared SPEC.
   std::vector<RecipeInput> inputs;
   const std::vector<std::string> specs = o.inputs.empty() ? std::vector<std::string>{o.input} : o.inputs;
@@ -643,6 +796,13 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   bool output_open = true, enough = false;
   std::uint64_t windows_out = 0;
+  std::vector<std::string> events;
+  const auto publish_events = [&]() {
+    for (const auto& e : events) {
+      if (output_open && !outlet.Publish(e)) output_open = false;
+    }
+    events.clear();
+  };
   const auto deliver = [&]() {
     for (const auto& r : records) {
       if (!output_open || enough) break;
@@ -650,13 +810,21 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (r.kind == pipelines::LiveRecord::Kind::kWindow) {
         ++windows_out;
         if (o.max_events != 0 && windows_out >= o.max_events) enough = true;
+        learning.OnWindow(r.window, events);
+      } else if (r.kind == pipelines::LiveRecord::Kind::kClockReset) {
+        learning.Flush(events);  // the time base changed: learn from what was gathered
       }
+      publish_events();
     }
     records.clear();
   };
   const auto push = [&](std::size_t stream, double t, std::span<const double> v) {
     recognizer.Step(stream, t, v, records);
     deliver();
+  };
+  const auto command = [&](std::string_view line) {
+    learning.Command(line, events);
+    publish_events();
   };
   // Replayed inputs (files, stdin) are merged in time order, sample by sample, as the robot would
   // have sent them; live inputs (devices, UDP) are handled as they arrive.
@@ -675,10 +843,23 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (next == nullptr || !output_open || enough) return;
       const auto sample = std::move(next->pending.front());
       next->pending.pop_front();
-      push(sample.stream, sample.time_s, sample.values);
+      if (!sample.command.empty())
+        command(sample.command);
+      else
+        push(sample.stream, sample.time_s, sample.values);
     }
   };
   const auto on_line = [&](RecipeInput& in, std::string_view line) {
+    if (!line.empty() && line.front() == '!') {
+      // A control line: in a merged replay it keeps its place among the input's samples (it runs
+      // after the sample before it), live it runs as it arrives.
+      ++in.commands;
+      if (in.replay() && merging)
+        in.pending.push_back({0, in.last_line_time_s, {}, std::string(line)});
+      else
+        command(line);
+      return;
+    }
     const auto r = in.parser->Parse(line);
     using Problem = pipelines::RecipeLineParser::Result::Problem;
     switch (r.status) {
@@ -715,8 +896,9 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
         break;
     }
     ++in.samples;
+    in.last_line_time_s = r.time_s;
     if (in.replay() && merging) {
-      in.pending.push_back({r.stream, r.time_s, std::vector<double>(r.values.begin(), r.values.end())});
+      in.pending.push_back({r.stream, r.time_s, std::vector<double>(r.values.begin(), r.values.end()), {}});
     } else {
       push(r.stream, r.time_s, r.values);
     }
@@ -809,7 +991,8 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
              {"not_a_number", in.not_numbers},
              {"non_finite", in.non_finite},
              {"unknown_stream", in.unknown_streams},
-             {"bad_header", in.bad_headers}};
+             {"bad_header", in.bad_headers},
+             {"command_lines", in.commands}};
       j["framing"] = in.frames ? "binary" : "text";
       if (in.frames) {
         const auto& f = in.frames->counters();
@@ -842,6 +1025,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       ins.push_back(std::move(j));
     }
     h["inputs"] = std::move(ins);
+    h["learning"] = learning.Health();
     Json streams = Json::array();
     for (std::size_t st = 0; st < recipe.streams.size(); ++st) {
       const auto& c = recognizer.stream_counters()[st];
@@ -941,6 +1125,8 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
     merge();
     recognizer.Finish(records);
     deliver();
+    learning.Flush(events);
+    publish_events();
   }
   const int stdout_error = outlet.stdout_error();
   if (stdout_error == EPIPE)
@@ -1022,6 +1208,9 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
 
 int RunStreamService(const StreamServiceOptions& o) {
   if (io::ReadModelFileKind(o.model) == pipelines::kRecipeModelKind) return RunRecipeStreamService(o);
+  if (!o.model_out.empty())
+    throw std::invalid_argument(
+        fmt::format("{}: --model-out is for recipe models (their !learn and !forget)", o.model));
   if (o.inputs.size() > 1)
     throw std::invalid_argument(
         fmt::format("{}: one --input for this model kind (several are for recipe models)", o.model));

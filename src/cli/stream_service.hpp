@@ -38,6 +38,8 @@ struct StreamServiceOptions {
   std::string health_path;
   std::size_t max_events = 0;  ///< stop after this many recognitions (0 = never)
   std::string surface_db;      ///< wheel_energy only
+  /// Recipe models: after each !learn / !forget, the model is written here (atomically).
+  std::string model_out;
   /// foot_force: the longest run of missing samples bridged by interpolation (docs/stream.md).
   std::uint32_t max_fill = 8;
   bool quiet = false;

@@ -62,23 +62,21 @@ void AddClassToView(RecipeModelView& v, std::span<const double> rows, std::size_
   }
 }
 
-LearnReport LearnClass(RecipeModel& model, const std::string& name, const RunInfo& recording,
-                       std::optional<double> first_seconds, std::uint64_t seed) {
+LearnReport LearnClassFromWindows(RecipeModel& model, const std::string& name,
+                                  std::span<const WindowPrediction> windows, const std::string& source,
+                                  std::uint64_t seed) {
   const auto start = std::chrono::steady_clock::now();
   CheckClassName(name, model.classes());
   for (const auto& v : model.views) {
     if (!v.unknown) NoReservoir(v);
   }
-  if (first_seconds && !(*first_seconds > 0.0))
-    throw std::invalid_argument(fmt::format("learn: --seconds {} must be positive", *first_seconds));
-  const auto p = PredictRecording(model, recording, /*keep_features=*/true);
   LearnReport rep;
   rep.name = name;
   std::vector<std::vector<double>> rows(model.views.size());
   std::vector<std::size_t> n(model.views.size(), 0);
-  const double limit = first_seconds ? p.t0 + *first_seconds : std::numeric_limits<double>::infinity();
-  for (const auto& w : p.windows) {
-    if (w.end_s > limit) break;
+  for (const auto& w : windows) {
+    if (w.features.size() != model.plan().size())
+      throw std::invalid_argument("learn: a window without its features (keep_features was off)");
     for (std::size_t v = 0; v < model.views.size(); ++v) {
       const auto& view = model.views[v];
       // A window has the features of every view whose streams the view that classified it has
@@ -91,17 +89,34 @@ LearnReport LearnClass(RecipeModel& model, const std::string& name, const RunInf
       ++n[v];
     }
   }
-  if (std::all_of(n.begin(), n.end(), [](std::size_t k) { return k == 0; })) {
-    throw std::invalid_argument(fmt::format(
-        "learn: {} has no window to learn {} from{}", recording.name, name,
-        first_seconds ? fmt::format(" in its first {:g} s", *first_seconds) : std::string(" (too short, or gaps)")));
-  }
+  if (std::all_of(n.begin(), n.end(), [](std::size_t k) { return k == 0; }))
+    throw std::invalid_argument(fmt::format("learn: no window to learn {} from in {}", name, source));
   rep.how.resize(model.views.size());
   for (std::size_t v = 0; v < model.views.size(); ++v) {
     AddClassToView(model.views[v], rows[v], n[v], seed + 104729 * (model.classes().size() + 1) + v, rep.how[v]);
     rep.view_windows.push_back(n[v]);
   }
   model.AddClassName(name);
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return rep;
+}
+
+LearnReport LearnClass(RecipeModel& model, const std::string& name, const RunInfo& recording,
+                       std::optional<double> first_seconds, std::uint64_t seed) {
+  const auto start = std::chrono::steady_clock::now();
+  CheckClassName(name, model.classes());
+  for (const auto& v : model.views) {
+    if (!v.unknown) NoReservoir(v);
+  }
+  if (first_seconds && !(*first_seconds > 0.0))
+    throw std::invalid_argument(fmt::format("learn: --seconds {} must be positive", *first_seconds));
+  const auto p = PredictRecording(model, recording, /*keep_features=*/true);
+  const double limit = first_seconds ? p.t0 + *first_seconds : std::numeric_limits<double>::infinity();
+  std::size_t used = 0;
+  while (used < p.windows.size() && !(p.windows[used].end_s > limit)) ++used;
+  const std::string source = first_seconds ? fmt::format("the first {:g} s of {}", *first_seconds, recording.name)
+                                           : fmt::format("{} (too short, or gaps)", recording.name);
+  LearnReport rep = LearnClassFromWindows(model, name, std::span(p.windows).first(used), source, seed);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return rep;
 }

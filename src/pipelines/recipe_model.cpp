@@ -607,6 +607,15 @@ RecipeWindowClassifier::RecipeWindowClassifier(const RecipeModel& model)
     unknown_.emplace_back(v.unknown ? v.unknown->params().smoothing_windows : std::size_t{1});
 }
 
+void RecipeWindowClassifier::ModelChanged() {
+  p_.assign(model_.classes().size(), 0.0);
+  s_.assign(model_.classes().size(), 0.0);
+  smoother_ = RecipeSmoother(model_.recipe().smoothing, model_.views.front().priors);
+  unknown_.clear();
+  for (const auto& v : model_.views)
+    unknown_.emplace_back(v.unknown ? v.unknown->params().smoothing_windows : std::size_t{1});
+}
+
 void RecipeWindowClassifier::Classify(std::span<const std::span<const double>> window, std::size_t view,
                                       WindowPrediction& out, bool keep_features) {
   const auto& v = model_.views[view];

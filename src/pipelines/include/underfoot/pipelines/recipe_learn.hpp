@@ -38,6 +38,15 @@ struct LearnReport {
 LearnReport LearnClass(RecipeModel& model, const std::string& name, const RunInfo& recording,
                        std::optional<double> first_seconds, std::uint64_t seed = 1);
 
+/// The same from windows already classified with their features kept (`underfoot stream`'s
+/// `!learn`, which gathers them live): every window of `windows` is used. LearnClass is
+/// PredictRecording, the windows of the first `first_seconds`, then this. `source` names where
+/// the windows came from, for the error of an empty set ("learn: no window to learn NAME from in
+/// SOURCE").
+LearnReport LearnClassFromWindows(RecipeModel& model, const std::string& name,
+                                  std::span<const WindowPrediction> windows, const std::string& source,
+                                  std::uint64_t seed = 1);
+
 /// The same from feature rows already computed: per view, `rows[v]` holds n[v] windows of that
 /// view's columns (row-major). The block LearnClass and the open-set study's learning curve share.
 void AddClassToView(RecipeModelView& view, std::span<const double> rows, std::size_t n, std::uint64_t seed,

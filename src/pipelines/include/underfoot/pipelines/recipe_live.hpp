@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -78,6 +79,23 @@ class RecipeLiveRecognizer {
   void EndStream(std::size_t stream, std::vector<LiveRecord>& out);
   /// Every input ended: completes what can be completed.
   void Finish(std::vector<LiveRecord>& out);
+
+  /// The model took or dropped a class (live learning, docs/open_set.md): the windows from now on
+  /// are classified and smoothed over its classes (the smoothing starts over; the clock goes on).
+  void ModelChanged() { classifier_.ModelChanged(); }
+  /// Whether each window keeps its features (WindowPrediction::features): on while a class is
+  /// being learned from the windows.
+  void KeepFeatures(bool keep) { options_.keep_features = keep; }
+
+  /// The time of the next clock sample (the recording's time, seconds), the clock's start before
+  /// its first sample; NaN while the clock has not started.
+  [[nodiscard]] double clock_time_s() const {
+    return clock_started_ ? t0_ + static_cast<double>(k_) / recipe_.clock_rate_hz
+                          : std::numeric_limits<double>::quiet_NaN();
+  }
+
+  /// The time of the clock's first sample; NaN while the clock has not started.
+  [[nodiscard]] double clock_start_s() const { return clock_started_ ? t0_ : std::numeric_limits<double>::quiet_NaN(); }
 
   [[nodiscard]] const LiveCounters& counters() const { return counters_; }
   [[nodiscard]] const std::vector<LiveStreamCounters>& stream_counters() const { return streams_; }

@@ -174,6 +174,9 @@ class RecipeWindowClassifier {
     smoother_.Reset();
     for (auto& u : unknown_) u.Reset();
   }
+  /// The model took or dropped a class (LearnClassFromWindows, ForgetClass): the probability
+  /// vectors and the smoothing are sized to its classes again, and start over.
+  void ModelChanged();
 
  private:
   const RecipeModel& model_;
