@@ -581,6 +581,13 @@ class LiveLearning {
           throw std::invalid_argument(
               fmt::format("already learning {}: !learn-end or !learn-cancel first", active_->name));
         pipelines::CheckClassName(words[1], model_.classes());
+        for (const auto& v : model_.views) {
+          if (!v.unknown)
+            throw std::invalid_argument(fmt::format(
+                "the {} view has no reservoir of training windows to learn from ({}); train with the unknown score "
+                "on (unknown.enabled = true, the default)",
+                v.name, v.unknown_note.empty() ? std::string("no unknown score") : v.unknown_note));
+        }
         double seconds = 10.0;
         if (words.size() == 3) {
           const char* first = words[2].data();

@@ -18,11 +18,12 @@ pair, read by `underfoot stream -m M --input wheel=<pty> --input imu=<pty> --hea
 
 The expected input counters come from this script's own model of the documented line rules
 (docs/stream.md: lines at '\\n', a '\\r' before it removed, at most 4096 bytes; a recipe line is
-`time,v1..vn` or named by a header line; empty and '#' lines skipped; numbers as C++ from_chars),
+`time,v1..vn` or named by a header line; empty and '#' lines skipped; '!' lines control lines;
+numbers as C++ from_chars),
 run on the exact bytes sent, damage included. Checked exactly, per input: bytes, lines, the lines
 cut by the unplug, overlong lines, samples, header lines, skipped lines and each bad-line counter
 (every damaged line lands in exactly one of them, or is still a sample), pending bytes, connects
-and disconnects; lines sent == samples + header + skipped + bad lines + cut (+ overlong). Per
+and disconnects; lines sent == samples + header + skipped + bad lines + control lines + cut (+ overlong). Per
 stream: the parsed samples == accepted + dropped (not increasing, duplicate, non-finite, after the
 end). The windows and notices on stdout match the health counters, windows come before and after
 the unplug, thousands of them; SIGUSR1 health lines, SIGTERM exit 0 with the health file written.
@@ -94,6 +95,8 @@ class RefLineParser:
             line = line[:-1]
         if not line or line[:1] == b'#':
             return ('skipped_lines',)
+        if line[:1] == b'!':   # a control line (!learn ...; docs/open_set.md): a damaged one is refused by an event
+            return ('command_lines',)
         f = line.split(b',')
         if not self.first_seen:
             self.first_seen = True
@@ -123,7 +126,7 @@ class RefInput:
     parser of one input, fed the exact bytes the service gets."""
 
     KEYS = ('bytes', 'lines', 'overlong_lines', 'cut', 'samples', 'header_lines', 'skipped_lines', 'wrong_field_count',
-            'not_a_number', 'non_finite', 'unknown_stream', 'bad_header')
+            'not_a_number', 'non_finite', 'unknown_stream', 'bad_header', 'command_lines')
 
     def __init__(self, header):
         self.parser = RefLineParser(header)
@@ -543,11 +546,12 @@ def run(args):
                   ', '.join(f'{x} {got[x]}' for x in ('bytes', 'lines', 'samples', 'header_lines', 'skipped_lines', 'bad_lines',
                                                       'wrong_field_count', 'not_a_number', 'non_finite', 'cut', 'overlong_lines')) +
                   (f'; DIFFERENT (service, model): {diff}' if diff else ''))
-            check(f'{s} input: lines sent == samples + header + skipped + bad lines + cut (+ overlong)',
+            check(f'{s} input: lines sent == samples + header + skipped + bad lines + command lines + cut (+ overlong)',
                   sent_lines[s] + (1 if s == 'wheel' else 0) ==
-                  i['samples'] + i['header_lines'] + i['skipped_lines'] + i['bad_lines'] + i['cut'] + i['overlong_lines'],
+                  i['samples'] + i['header_lines'] + i['skipped_lines'] + i['bad_lines'] + i['command_lines'] + i['cut'] +
+                  i['overlong_lines'],
                   f"{sent_lines[s]} complete lines sent{' + 1 cut' if s == 'wheel' else ''}: {i['samples']} + {i['header_lines']} + "
-                  f"{i['skipped_lines']} + {i['bad_lines']} + {i['cut']} + {i['overlong_lines']}")
+                  f"{i['skipped_lines']} + {i['bad_lines']} + {i['command_lines']} + {i['cut']} + {i['overlong_lines']}")
             st = hf['recognizer']['streams'][k]
             dropped = st['not_increasing'] + st['duplicate'] + st['non_finite'] + st['after_end']
             check(f'{s} stream: parsed samples == accepted + dropped (not increasing, duplicate, non-finite, after end)',
