@@ -45,7 +45,7 @@ struct StreamState {
   std::string topic;
   std::optional<io::RosFieldReader> reader;  // made from the first message's type
   ros::Subscriber subscriber;
-  std::uint64_t messages = 0, unreadable = 0, dropped = 0, publishers_seen = 0;
+  std::uint64_t messages = 0, unreadable = 0;
   std::string last_error;
 };
 
