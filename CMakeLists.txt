@@ -248,7 +248,7 @@ target_link_libraries(underfoot_pipelines PUBLIC underfoot_eval underfoot_io und
 target_include_directories(underfoot_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/pipelines/include)
 
 add_executable(underfoot src/cli/main.cpp src/cli/command.cpp src/cli/foot_force_cli.cpp src/cli/simulate.cpp src/cli/train.cpp
-  src/cli/evaluate.cpp src/cli/predict.cpp src/cli/learn.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp
+  src/cli/evaluate.cpp src/cli/predict.cpp src/cli/learn.cpp src/cli/stream.cpp src/cli/seal.cpp src/cli/export.cpp src/cli/demo.cpp src/cli/stream_service.cpp src/cli/live_learning.cpp
   src/cli/wheel_energy_cli.cpp src/cli/recipes.cpp src/cli/ros.cpp)
 target_link_libraries(underfoot PRIVATE underfoot_pipelines CLI11::CLI11 fmt::fmt underfoot_warnings)
 if(UNDERFOOT_HAVE_ROS)

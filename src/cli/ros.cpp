@@ -31,6 +31,9 @@ class RosCommand final : public Command {
         ->check(CLI::Range(0.0, 1e9));
     app_->add_option("--max-windows", o_.max_windows, "Stop after this many windows (0 = until SIGINT/SIGTERM)");
     app_->add_option("--health", o_.health_path, "Write the counters, latency and CPU share (JSON) here at exit");
+    app_->add_option("--model-out", o_.model_out,
+                     "Write the model here (atomically) after each !learn NAME [SECONDS] / !forget NAME on ~control "
+                     "(docs/open_set.md, \"Learning live\")");
     app_->add_option("ros_arguments", ros_args_,
                      "ROS arguments, passed to ros::init: remappings FROM:=TO, __name:=NAME, __ns:=NS, private "
                      "parameters _NAME:=VALUE (_wheel_topic:=/husky/joints)");
@@ -39,6 +42,7 @@ class RosCommand final : public Command {
   void DeclarePaths(CommandPaths& paths) const override {
     paths.In("-m", o_.model);
     paths.Out("--health", o_.health_path);
+    paths.Out("--model-out", o_.model_out);
   }
 
   int Run(const RunContext& ctx) override {

@@ -3,8 +3,11 @@
 // the recipe's fields from each message (io::RosFieldReader, the bag reader's table), steps the
 // same live recognizer as `underfoot stream` (pipelines::RecipeLiveRecognizer) and publishes each
 // window on ~terrain (underfoot/Terrain) and ~terrain_json (std_msgs/String: the window line of
-// `underfoot stream`). A roscore that restarts is noticed (ros::master::check each second) and the
-// node registers again; a publisher that stops and restarts is the recognizer's clock rule.
+// `underfoot stream`). ~control (std_msgs/String) takes `underfoot stream`'s control lines
+// (!learn NAME [SECONDS], !learn-end, !learn-cancel, !forget NAME: live_learning.hpp), their
+// answers published on ~events (and ~terrain_json, where `stream` writes them among the windows). A roscore that
+// restarts is noticed (ros::master::check each second) and the node registers again; a publisher that stops and
+// restarts is the recognizer's clock rule.
 #include "ros_node.hpp"
 
 #include <fmt/format.h>
@@ -26,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "live_learning.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/io/ros_bag.hpp"
 #include "underfoot/io/ros_messages.hpp"
@@ -51,11 +55,12 @@ struct StreamState {
 
 class Node {
  public:
-  Node(const RosNodeOptions& o, const pipelines::RecipeModel& model)
+  Node(const RosNodeOptions& o, pipelines::RecipeModel& model)
       : o_(o),
         model_(model),
         recipe_(model.recipe()),
         recognizer_(model, LiveConfig(o)),
+        learning_(model, recognizer_, o.model_out),
         states_(recipe_.streams.size()) {
     ros::NodeHandle private_nh("~");
     for (std::size_t s = 0; s < recipe_.streams.size(); ++s) {
@@ -91,10 +96,17 @@ class Node {
           boost::function<void(const ros::MessageEvent<topic_tools::ShapeShifter const>&)>(
               [this, s](const ros::MessageEvent<topic_tools::ShapeShifter const>& e) { OnMessage(s, e); }));
     }
+    control_.shutdown();
+    control_ = private_nh.subscribe<io::ros_msgs::String>(
+        "control", 100,
+        boost::function<void(const boost::shared_ptr<io::ros_msgs::String const>&)>(
+            [this](const boost::shared_ptr<io::ros_msgs::String const>& m) { OnControl(*m); }));
     terrain_.shutdown();
     json_.shutdown();
+    events_.shutdown();
     terrain_ = private_nh.advertise<Terrain>("terrain", 100);
     json_ = private_nh.advertise<io::ros_msgs::String>("terrain_json", 100);
+    events_ = private_nh.advertise<io::ros_msgs::String>("events", 100);
   }
 
   void Spin() {
@@ -125,7 +137,10 @@ class Node {
     for (std::size_t s = 0; s < states_.size(); ++s) recognizer_.EndStream(s, out);
     recognizer_.Finish(out);
     Publish(out, ros::Time::now());
-    if (!out.empty()) ros::WallDuration(0.5).sleep();
+    learning_.Flush(events_out_);  // a learning under way learns from what it gathered
+    const bool answered = !events_out_.empty();
+    PublishEvents();
+    if (!out.empty() || answered) ros::WallDuration(0.5).sleep();
     wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
@@ -167,6 +182,8 @@ class Node {
                 {"clock_resets", c.clock_resets},
                 {"skipped_invalid", c.skipped_invalid},
                 {"master_restarts", master_restarts_},
+                {"control_messages", control_messages_},
+                {"learning", learning_.Health()},
                 {"latency_us", Json{{"from", "message receipt (transport thread) to publication of its window"},
                                     {"windows", lat.size()},
                                     {"median", quantile(0.5)},
@@ -198,6 +215,30 @@ class Node {
       fatal_ = ex.what();
       g_stop = true;
     }
+  }
+
+  /// A control message: one of `stream`'s control lines, the leading '!' optional (YAML reads an
+  /// unquoted `data: !learn` as a tag), a trailing newline ignored.
+  void OnControl(const io::ros_msgs::String& m) {
+    ++control_messages_;
+    std::string line(m.data.begin(), m.data.end());
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+    if (line.empty() || line.front() != '!') line.insert(line.begin(), '!');
+    learning_.Command(line, events_out_);
+    PublishEvents();
+  }
+
+  /// The learning's answers: on ~events, and on ~terrain_json among the windows; on stderr unless -q.
+  void PublishEvents() {
+    for (auto& e : events_out_) {
+      if (!e.empty() && e.back() == '\n') e.pop_back();
+      if (!o_.quiet) std::fprintf(stderr, "underfoot ros: %s\n", e.c_str());
+      io::ros_msgs::String msg;
+      msg.data.assign(e.begin(), e.end());
+      events_.publish(msg);
+      json_.publish(msg);
+    }
+    events_out_.clear();
   }
 
   void Handle(std::size_t s, const ros::MessageEvent<topic_tools::ShapeShifter const>& e) {
@@ -245,6 +286,10 @@ class Node {
       if (r.kind != pipelines::LiveRecord::Kind::kWindow) {
         json_.publish(json);
         ++notices_;
+        if (r.kind == pipelines::LiveRecord::Kind::kClockReset) {
+          learning_.Flush(events_out_);  // the time base changed: learn from what was gathered
+          PublishEvents();
+        }
         continue;
       }
       const auto& w = r.window;
@@ -275,20 +320,25 @@ class Node {
       // The publication's latency, measured after both publish calls returned.
       latency_us_.push_back(static_cast<double>((ros::Time::now() - receipt).toNSec()) * 1e-3);
       ++windows_;
+      learning_.OnWindow(w, events_out_);  // after the window: it was classified before any learning it ends
+      PublishEvents();
     }
   }
 
   const RosNodeOptions& o_;
-  const pipelines::RecipeModel& model_;
+  pipelines::RecipeModel& model_;
   const pipelines::Recipe& recipe_;
   pipelines::RecipeLiveRecognizer recognizer_;
+  LiveLearning learning_;
   std::vector<StreamState> states_;
-  ros::Publisher terrain_, json_;
+  ros::Subscriber control_;
+  ros::Publisher terrain_, json_, events_;
+  std::vector<std::string> events_out_;
   std::vector<std::uint8_t> bytes_;
   std::vector<double> values_;
   std::vector<pipelines::LiveRecord> records_;
   std::vector<double> latency_us_;
-  std::uint64_t windows_ = 0, notices_ = 0, master_restarts_ = 0;
+  std::uint64_t windows_ = 0, notices_ = 0, master_restarts_ = 0, control_messages_ = 0;
   double wall_s_ = 0.0;
   std::string fatal_;
 };
@@ -296,8 +346,10 @@ class Node {
 }  // namespace
 
 int RunRosNode(const RosNodeOptions& o, std::vector<std::string> ros_args) {
-  const pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
-  if (!o.health_path.empty()) io::AtomicOutputFile probe(o.health_path);  // refused before anything runs
+  pipelines::RecipeModel model = pipelines::LoadRecipeModel(o.model);
+  // Refused before anything runs.
+  if (!o.health_path.empty()) io::AtomicOutputFile probe(o.health_path);
+  if (!o.model_out.empty()) io::AtomicOutputFile probe(o.model_out);
   std::vector<char*> argv;
   std::string program = "underfoot";
   argv.push_back(program.data());
@@ -317,8 +369,10 @@ int RunRosNode(const RosNodeOptions& o, std::vector<std::string> ros_args) {
   ros::start();
   Node node(o, model);
   if (!o.quiet) {
-    std::fprintf(stderr, "underfoot ros: %s: publishing %s and %s\n", ros::this_node::getName().c_str(),
-                 ros::names::resolve("~terrain").c_str(), ros::names::resolve("~terrain_json").c_str());
+    std::fprintf(stderr, "underfoot ros: %s: publishing %s and %s; control lines on %s, answered on %s\n",
+                 ros::this_node::getName().c_str(), ros::names::resolve("~terrain").c_str(),
+                 ros::names::resolve("~terrain_json").c_str(), ros::names::resolve("~control").c_str(),
+                 ros::names::resolve("~events").c_str());
   }
   node.Spin();
   const auto health = node.Health();

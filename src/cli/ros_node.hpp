@@ -16,6 +16,7 @@ struct RosNodeOptions {
   double optional_timeout_s = 0.0, clock_jump_s = 0.0;  ///< as `underfoot stream` (0 = default)
   std::uint64_t max_windows = 0;                        ///< stop after this many windows (0 = never)
   std::string health_path;
+  std::string model_out;  ///< written (atomically) after each !learn / !forget; empty: never
   bool quiet = false;
 };
 

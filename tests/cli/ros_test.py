@@ -14,7 +14,10 @@
    naming the topic and the type;
 5. the node's health report: latency from receipt to publication (median, p99) and CPU share;
 6. the IMU is played on another topic than the recipe's (/sensors/imu): the parameter
-   _imu_topic:=/sensors/imu must move the node's subscription.
+   _imu_topic:=/sensors/imu must move the node's subscription;
+7. learning live: `learn SNOW_AGAIN 20` on ~control before a SNOW run is played makes the node's
+   --model-out the same file, byte for byte, as `underfoot learn --seconds 20` on that bag; !forget
+   and two bad commands are answered on ~events; the health report counts them.
 
 Usage: /usr/bin/python3 tests/cli/ros_test.py <path-to-underfoot> <repository root>
 Exit 77 (skip) without ../shared/data/borealtc_husky or without ROS (roscore, rosbag, rospy).
@@ -281,6 +284,65 @@ rospy.sleep(1.0)
     bad.wait(30)
     err = read('bad.err')
     assert bad.returncode == 1 and 'topic /chatter: messages of type std_msgs/String are not read' in err, err
+
+    # 7. Learning live through ~control, answered on ~events.
+    learner = start([U, 'ros', '-m', 'model.json', '--name', 'learner', '--model-out', 'learned_live.json',
+                     '--health', 'learner_health.json'], 'learner')
+    wait_for('the learner node', lambda: 'publishing' in read('learner.err'))
+    events_py = os.path.join(W, 'events.py')
+    open(events_py, 'w').write(r'''
+import sys, rospy
+from std_msgs.msg import String
+rospy.init_node('events', anonymous=True)
+out = open(sys.argv[1], 'a')
+def on_event(m):
+    out.write(m.data + '\n'); out.flush()
+rospy.Subscriber('/learner/events', String, on_event, queue_size=1000)
+rospy.spin()
+''')
+    control_py = os.path.join(W, 'control.py')
+    open(control_py, 'w').write(r'''
+import sys, rospy
+from std_msgs.msg import String
+rospy.init_node('control', anonymous=True)
+pub = rospy.Publisher('/learner/control', String, queue_size=100)
+while pub.get_num_connections() == 0:
+    rospy.sleep(0.05)
+for line in sys.argv[1:]:
+    pub.publish(String(data=line))
+    rospy.sleep(0.2)
+rospy.sleep(0.5)
+''')
+    start([PY, events_py, os.path.join(W, 'events.jsonl')], 'events')
+    wait_for('the events listener', lambda: 'to: /events' in subprocess.run(
+        ['rosnode', 'info', '/learner'], env=ENV, capture_output=True, text=True).stdout)
+    events = lambda: [json.loads(l) for l in read('events.jsonl').splitlines()]
+    # Without the '!': YAML would read an unquoted `data: !learn` as a tag, so the node adds it.
+    subprocess.run([PY, control_py, 'learn SNOW_AGAIN 20'], env=ENV, check=True, capture_output=True, timeout=60)
+    wait_for('the learning event', lambda: any(e['event'] == 'learning' for e in events()))
+    snow = next(i for c, i in reversed(runs) if c == 'SNOW')
+    subprocess.run(['rosbag', 'play', '-q', '-r', '4', os.path.join(W, 'bags', 'SNOW', f'{snow}.bag')], env=ENV,
+                   check=True, capture_output=True)
+    wait_for('the learned event', lambda: any(e['event'] == 'learned' for e in events()))
+    learned = next(e for e in events() if e['event'] == 'learned')
+    run('learn', '-m', 'model.json', '--label', 'SNOW_AGAIN', '-i', 'bags/SNOW', '--run', snow, '--seconds', '20', '-o',
+        'learned_batch.json')
+    assert open(os.path.join(W, 'learned_live.json'), 'rb').read() == \
+        open(os.path.join(W, 'learned_batch.json'), 'rb').read(), 'the node learned another model than learn --seconds 20'
+    print(f"node: learn SNOW_AGAIN 20 on ~control = underfoot learn --seconds 20 on SNOW/{snow}.bag "
+          f"({learned['windows']} windows), the same file")
+    subprocess.run([PY, control_py, '!forget SNOW_AGAIN', '!learn-end', '!learn ASPHALT'], env=ENV, check=True,
+                   capture_output=True, timeout=60)
+    wait_for('three answers', lambda: len(events()) >= 5)
+    stop(learner)
+    ev = events()
+    assert [e['event'] for e in ev] == ['learning', 'learned', 'forgot', 'error', 'error'], ev
+    assert ev[2]['classes'] == 5 and 'nothing is being learned' in ev[3]['message'], ev
+    assert ev[4]['command'] == '!learn ASPHALT', ev
+    h = json.load(open(os.path.join(W, 'learner_health.json')))
+    assert h['control_messages'] == 4 and h['learning']['learned'] == 1 and h['learning']['forgotten'] == 1 and \
+        h['learning']['command_errors'] == 2 and len(h['learning']['classes']) == 5, h
+    print('node: !forget and two bad commands answered on ~events, counted in the health report')
     print('PASS')
 finally:
     for p in reversed(procs):
