@@ -107,6 +107,7 @@ underfoot_layer_tests(pipelines LINK underfoot_pipelines SOURCES
   pipelines/recipe_detector_models_test.cpp
   pipelines/recipe_data_test.cpp
   pipelines/recipe_eval_test.cpp
+  pipelines/recipe_open_set_test.cpp
   pipelines/recipe_runtime_test.cpp
   pipelines/wheel_energy_borealtc_test.cpp
   pipelines/impact_pad_test.cpp

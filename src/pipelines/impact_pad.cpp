@@ -708,6 +708,50 @@ ImpactPadResults RunImpactPadStudies(const ImpactPadDataset& d, const ImpactPadS
     res.pca_dims = o.pca_dims;
     res.studies_run.push_back("pca");
   }
+
+  if (Wants(o, "open_set")) {
+    // Never-seen terrain (docs/open_set.md): each terrain in turn left out of training, the unknown
+    // score of every recipe model (calibrated on training runs only, smoothed over 10 consecutive
+    // impacts) on the method's random forest; an impact is a window, a run its group, its onset its time.
+    WindowSet ws;
+    ws.num_features = kDim;
+    ws.features = d.X;
+    ws.label = d.y;
+    constexpr double kRateHz = 1000.0;  // the onset's clock: ms
+    for (const auto& pt : d.points) {
+      ws.run.push_back(static_cast<std::uint32_t>(pt.group));
+      ws.partition.push_back(static_cast<std::uint32_t>(pt.group));
+      ws.partition_label.push_back(pt.terrain);
+      ws.start.push_back(static_cast<std::size_t>(std::llround(std::max(0.0, pt.onset_s) * kRateHz)));
+      ws.length.push_back(1);
+    }
+    // The rig's cadence, for the learning curve's seconds: the mean time between consecutive impacts of a run.
+    double interval_sum = 0.0;
+    std::size_t intervals = 0;
+    for (std::size_t i = 1; i < d.points.size(); ++i) {
+      if (d.points[i].group != d.points[i - 1].group) continue;
+      interval_sum += d.points[i].onset_s - d.points[i - 1].onset_s;
+      ++intervals;
+    }
+    const double mean_interval_s = intervals == 0 ? 0.0 : interval_sum / static_cast<double>(intervals);
+    Recipe recipe;
+    recipe.name = "impact_pad";
+    recipe.source = "recipes/impact_pad.toml";
+    recipe.classes = d.classes;
+    recipe.clock_rate_hz = kRateHz;
+    recipe.evaluation.seed = o.seed;
+    OpenSetOptions so;
+    so.threads = o.threads;
+    so.progress = o.progress;
+    auto forest = ForestParams(o, Mix(o.seed + 7, 0));
+    forest.threads = o.threads;  // the folds run one after the other
+    res.open_set = RunOpenSetOnWindows(
+        recipe, ws, forest,
+        fmt::format("the simulated impact-pad protocol ({} impacts, {} runs, an impact every {:.2f} s)", d.rows(),
+                    d.num_groups, mean_interval_s),
+        "impacts (81 features)", so);
+    res.studies_run.push_back("open_set");
+  }
   res.studies_s = Seconds(t_all);
   return res;
 }

@@ -79,6 +79,7 @@ nlohmann::json ToJson(const ImpactPadResults& r) {
                    {"studies", r.studies_s},
                    {"forest_fit_mean", r.rf_fit_s}};
   j["extraction_us_per_impact"] = r.rows > 0 ? 1e6 * r.extract_s / static_cast<double>(r.rows) : 0.0;
+  if (r.open_set) j["open_set"] = nlohmann::json::parse(ToJson(*r.open_set).dump());
   return j;
 }
 
@@ -137,6 +138,7 @@ std::string FormatImpactPadTables(const ImpactPadResults& r) {
                    "PCA to {} dimensions ({:.1f} % of the standardised variance): random forest {} (all 81 features, "
                    "same splits: {})\n",
                    r.pca_dims, 100 * r.pca_explained, Pm(r.pca_accuracy), Pm(r.full_accuracy_same_splits));
+  if (r.open_set) s += "\nNever-seen terrain (open set, docs/open_set.md):\n" + FormatOpenSet(*r.open_set);
   return s;
 }
 
@@ -248,6 +250,7 @@ void WriteImpactPadReport(const std::filesystem::path& path, const ImpactPadResu
                    "the variance): "
                    "random forest {} against {} with all 81 features on the same splits.</p>\n",
                    r.pca_dims, 100 * r.pca_explained, Pm(r.pca_accuracy), Pm(r.full_accuracy_same_splits));
+  if (r.open_set) h += "<h2>Never-seen terrain (open set)</h2>\n" + OpenSetHtml(*r.open_set);
   h += "<p>Definitions, references and what the simulator does: docs/impact_pad.md and "
        "docs/sim_impact_pad.md.</p></body></html>\n";
   eval::WriteTextFile(path, h);

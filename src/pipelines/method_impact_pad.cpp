@@ -14,8 +14,8 @@
 namespace underfoot::pipelines {
 namespace {
 
-constexpr std::array<std::string_view, 6> kStudyBlocks = {"compare",    "changes", "sensors",
-                                                          "corruption", "pca",     "trials"};
+constexpr std::array<std::string_view, 7> kStudyBlocks = {"compare", "changes", "sensors", "corruption",
+                                                          "pca",     "trials",  "open_set"};
 constexpr std::array<std::string_view, 3> kMemoryForms = {"linear", "polynomial", "exponential"};
 
 class ImpactPadMethod final : public Method {
@@ -74,7 +74,7 @@ class ImpactPadMethod final : public Method {
       options.study_repetitions = std::min(options.study_repetitions, env.repetitions);
     }
     const std::vector<std::string>& selected = env.studies.empty() ? blocks_ : env.studies;
-    // All six blocks, in their order, is "every study" (the study code's empty list).
+    // Every block, in their order, is "every study" (the study code's empty list).
     const bool all = selected.size() == kStudyBlocks.size();
     if (!all) options.studies = selected;
     const bool corruption = std::find(selected.begin(), selected.end(), "corruption") != selected.end();

@@ -15,7 +15,8 @@
 namespace underfoot::pipelines {
 namespace {
 
-constexpr std::array<std::string_view, 5> kStudyBlocks = {"texture", "weight", "categories", "hardness", "pairs"};
+constexpr std::array<std::string_view, 6> kStudyBlocks = {"texture",  "weight", "categories",
+                                                          "hardness", "pairs",  "open_set"};
 constexpr std::array<std::string_view, 2> kCovariances = {"diagonal", "full"};
 constexpr auto kDescriptorSets = [] {
   std::array<std::string_view, features::kSkinDescriptorSets.size()> names{};
@@ -54,6 +55,7 @@ class SkinVibrationMethod final : public Method {
     v.Count("cv_folds", study_.cv_folds, 2, 100, "folds of the grid search's cross-validation");
     v.Count("cv_repeats", study_.cv_repeats, 1, 1000, "repeats of the grid search's cross-validation");
     v.Count("split_repeats", study_.split_repeats, 1, 1000, "independent splits of the texture and weight studies");
+    v.Count("open_set_trees", study_.open_set_trees, 1, 10000, "trees of the open_set block's random forest");
     v.Choice("weight_descriptor", study_.weight_descriptor, kDescriptorSets,
              "the descriptor set of the weight, category and unseen-weight studies");
     v.Reals("unseen_weights_kg", study_.unseen_weights_kg, 0.01, 100.0,

@@ -117,6 +117,7 @@ HeldOutResult HoldOut(const Recipe& recipe, const OpenSetOptions& o, const Windo
     model->Fit(x, y.size(), D, y, C - 1);
     const auto detector = FitUnknownDetector(spec, recipe.unknown.params, x, y.size(), D, y, C - 1, groups, K,
                                              recipe.evaluation.seed + k + 1);
+    h.smallest_p_value = std::max(h.smallest_p_value, detector.PValue(std::numeric_limits<double>::infinity()));
     // Score test rows in order, smoothing over each run's consecutive windows as live prediction does.
     const auto score = [&](const std::vector<std::size_t>& set, std::vector<double>& out, bool count_correct) {
       std::map<std::uint32_t, models::train::UnknownSmoother> smoothers;
@@ -233,6 +234,77 @@ HeldOutResult HoldOut(const Recipe& recipe, const OpenSetOptions& o, const Windo
   return h;
 }
 
+/// The study of one view (its rows of `ws` and its feature columns) into `v` (name, streams, runs
+/// and windows set): every class with windows in it held out in turn, the means over them.
+void StudyView(const Recipe& recipe, const OpenSetOptions& o, const WindowSet& ws, const std::vector<std::size_t>& rows,
+               const std::vector<std::size_t>& columns, const models::train::ModelSpec& view_spec, OpenSetView& v) {
+  const std::size_t C = recipe.classes.size();
+  std::vector<std::size_t> classes_here;
+  for (std::size_t c = 0; c < C; ++c) {
+    if (std::any_of(rows.begin(), rows.end(), [&](std::size_t r) { return ws.label[r] == static_cast<int>(c); }))
+      classes_here.push_back(c);
+  }
+  if (classes_here.size() < 3) {
+    v.skipped = fmt::format("{} classes have windows in this view; the study needs at least 3", classes_here.size());
+    return;
+  }
+  // Folds grouped by run need 2 runs of every class (each is a known class in some turn), as
+  // protocol (b) does; one run per class would test every known window on a class not trained on.
+  {
+    std::vector<std::map<std::uint32_t, int>> class_runs(C);
+    for (const std::size_t row : rows) class_runs[static_cast<std::size_t>(ws.label[row])][ws.run[row]] = 1;
+    std::vector<std::string> short_of;
+    for (const std::size_t c : classes_here) {
+      if (class_runs[c].size() < 2)
+        short_of.push_back(fmt::format("{} has {}", recipe.classes[c], class_runs[c].size()));
+    }
+    if (!short_of.empty()) {
+      v.skipped =
+          fmt::format("folds grouped by run need at least 2 runs of every class: {}", fmt::join(short_of, ", "));
+      return;
+    }
+  }
+  std::size_t step = 0;
+  const std::size_t total = classes_here.size() * recipe.evaluation.folds;
+  // A copy of the stage's name: a lambda may not capture a structured binding (clang, C++20).
+  const std::string stage = fmt::format("open set, {} view", v.name);
+  for (const std::size_t u : classes_here) {
+    v.held_out.push_back(HoldOut(recipe, o, ws, rows, columns, view_spec, u, [&](std::size_t, std::size_t) {
+      ++step;
+      if (o.progress) o.progress(stage, step, total);
+    }));
+  }
+  v.mean_false_alarm.assign(o.alphas.size(), 0.0);
+  v.mean_flagged.assign(o.alphas.size(), 0.0);
+  for (std::size_t t = 0; t < o.learn_s.size(); ++t) {
+    double r = 0.0, b = 0.0, a = 0.0, same = 0.0;
+    std::size_t n = 0, n_same = 0;
+    for (const auto& h : v.held_out) {
+      if (!std::isnan(h.learned_recall_same_run[t])) {
+        same += h.learned_recall_same_run[t];
+        ++n_same;
+      }
+      if (std::isnan(h.learned_recall[t])) continue;
+      r += h.learned_recall[t];
+      b += h.known_accuracy_before[t];
+      a += h.known_accuracy_after[t];
+      ++n;
+    }
+    const double d = n == 0 ? std::nan("") : static_cast<double>(n);
+    v.mean_learned_recall.push_back(r / d);
+    v.mean_learned_recall_same_run.push_back(n_same == 0 ? std::nan("") : same / static_cast<double>(n_same));
+    v.mean_known_accuracy_before.push_back(b / d);
+    v.mean_known_accuracy_after.push_back(a / d);
+  }
+  for (const auto& h : v.held_out) {
+    v.mean_auroc += h.auroc / static_cast<double>(v.held_out.size());
+    for (std::size_t a = 0; a < o.alphas.size(); ++a) {
+      v.mean_false_alarm[a] += h.false_alarm[a] / static_cast<double>(v.held_out.size());
+      v.mean_flagged[a] += h.flagged[a] / static_cast<double>(v.held_out.size());
+    }
+  }
+}
+
 }  // namespace
 
 OpenSetStudy RunOpenSetStudy(const Recipe& recipe, const fs::path& data_dir, const OpenSetOptions& o) {
@@ -287,74 +359,45 @@ OpenSetStudy RunOpenSetStudy(const Recipe& recipe, const fs::path& data_dir, con
     v.windows = rows.size();
     models::train::ModelSpec view_spec = spec;
     plan.ResolveModelSpec(view_spec, columns);
-    std::vector<std::size_t> classes_here;
-    for (std::size_t c = 0; c < C; ++c) {
-      if (std::any_of(rows.begin(), rows.end(), [&](std::size_t r) { return ws.label[r] == static_cast<int>(c); }))
-        classes_here.push_back(c);
-    }
-    if (classes_here.size() < 3) {
-      v.skipped = fmt::format("{} classes have windows in this view; the study needs at least 3", classes_here.size());
-      s.views.push_back(std::move(v));
-      continue;
-    }
-    // Folds grouped by run need 2 runs of every class (each is a known class in some turn), as
-    // protocol (b) does; one run per class would test every known window on a class not trained on.
-    {
-      std::vector<std::map<std::uint32_t, int>> class_runs(C);
-      for (const std::size_t row : rows) class_runs[static_cast<std::size_t>(ws.label[row])][ws.run[row]] = 1;
-      std::vector<std::string> short_of;
-      for (const std::size_t c : classes_here) {
-        if (class_runs[c].size() < 2)
-          short_of.push_back(fmt::format("{} has {}", recipe.classes[c], class_runs[c].size()));
-      }
-      if (!short_of.empty()) {
-        v.skipped =
-            fmt::format("folds grouped by run need at least 2 runs of every class: {}", fmt::join(short_of, ", "));
-        s.views.push_back(std::move(v));
-        continue;
-      }
-    }
-    std::size_t step = 0;
-    const std::size_t total = classes_here.size() * recipe.evaluation.folds;
-    // A copy of the stage's name: a lambda may not capture a structured binding (clang, C++20).
-    const std::string stage = fmt::format("open set, {} view", name);
-    for (const std::size_t u : classes_here) {
-      v.held_out.push_back(HoldOut(recipe, o, ws, rows, columns, view_spec, u, [&](std::size_t, std::size_t) {
-        ++step;
-        if (o.progress) o.progress(stage, step, total);
-      }));
-    }
-    v.mean_false_alarm.assign(o.alphas.size(), 0.0);
-    v.mean_flagged.assign(o.alphas.size(), 0.0);
-    for (std::size_t t = 0; t < o.learn_s.size(); ++t) {
-      double r = 0.0, b = 0.0, a = 0.0, same = 0.0;
-      std::size_t n = 0, n_same = 0;
-      for (const auto& h : v.held_out) {
-        if (!std::isnan(h.learned_recall_same_run[t])) {
-          same += h.learned_recall_same_run[t];
-          ++n_same;
-        }
-        if (std::isnan(h.learned_recall[t])) continue;
-        r += h.learned_recall[t];
-        b += h.known_accuracy_before[t];
-        a += h.known_accuracy_after[t];
-        ++n;
-      }
-      const double d = n == 0 ? std::nan("") : static_cast<double>(n);
-      v.mean_learned_recall.push_back(r / d);
-      v.mean_learned_recall_same_run.push_back(n_same == 0 ? std::nan("") : same / static_cast<double>(n_same));
-      v.mean_known_accuracy_before.push_back(b / d);
-      v.mean_known_accuracy_after.push_back(a / d);
-    }
-    for (const auto& h : v.held_out) {
-      v.mean_auroc += h.auroc / static_cast<double>(v.held_out.size());
-      for (std::size_t a = 0; a < o.alphas.size(); ++a) {
-        v.mean_false_alarm[a] += h.false_alarm[a] / static_cast<double>(v.held_out.size());
-        v.mean_flagged[a] += h.flagged[a] / static_cast<double>(v.held_out.size());
-      }
-    }
+    StudyView(recipe, o, ws, rows, columns, view_spec, v);
     s.views.push_back(std::move(v));
   }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+OpenSetStudy RunOpenSetOnWindows(const Recipe& recipe, const WindowSet& ws, const models::train::ModelSpec& spec,
+                                 const std::string& source, const std::string& view_name, const OpenSetOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  if (recipe.classes.size() < 3) {
+    throw std::invalid_argument(
+        fmt::format("{}: the open-set study holds out one class and needs at least 2 known ones: it has {} classes",
+                    source, recipe.classes.size()));
+  }
+  OpenSetStudy s;
+  s.recipe_name = recipe.name;
+  s.recipe_path = recipe.source.string();
+  s.data_dir = source;
+  s.model = DescribeModelSpec(spec);
+  s.classes = recipe.classes;
+  s.alphas = o.alphas;
+  s.learn_s = o.learn_s;
+  s.folds = recipe.evaluation.folds;
+  s.smoothing_windows = recipe.unknown.params.smoothing_windows;
+  s.reference_windows = recipe.unknown.params.reference_windows;
+  s.alpha = recipe.unknown.params.alpha;
+  s.quick = o.quick;
+  OpenSetView v;
+  v.name = view_name;
+  std::vector<std::size_t> rows(ws.rows()), columns(ws.num_features);
+  std::iota(rows.begin(), rows.end(), std::size_t{0});
+  std::iota(columns.begin(), columns.end(), std::size_t{0});
+  std::map<std::uint32_t, int> runs;
+  for (const auto r : ws.run) runs[r] = 1;
+  v.runs = runs.size();
+  v.windows = rows.size();
+  StudyView(recipe, o, ws, rows, columns, spec, v);
+  s.views.push_back(std::move(v));
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return s;
 }
@@ -386,6 +429,7 @@ Json ToJson(const OpenSetStudy& s) {
                           {"false_alarm", h.false_alarm},
                           {"flagged", h.flagged},
                           {"known_accuracy", h.known_accuracy},
+                          {"smallest_p_value", h.smallest_p_value},
                           {"learning",
                            {{"runs", h.learning_runs},
                             {"recall", Numbers(h.learned_recall)},
@@ -426,6 +470,26 @@ Json ToJson(const OpenSetStudy& s) {
       {"seconds", s.seconds}};
 }
 
+namespace {
+
+/// When the calibration is too small for an alpha: no window can get a p-value below
+/// 1 / (calibration windows + 1), so that alpha flags nothing.
+std::string SmallestPNote(const OpenSetStudy& s, const OpenSetView& v) {
+  double smallest = 0.0;
+  for (const auto& h : v.held_out) smallest = std::max(smallest, h.smallest_p_value);
+  std::vector<std::string> below;
+  for (const double a : s.alphas) {
+    if (a < smallest) below.push_back(fmt::format("{:g} %", 100 * a));
+  }
+  if (below.empty()) return {};
+  return fmt::format(
+      "note: the calibration holds so few windows that the smallest p-value a window can get is {:.4f}: at alpha = {} "
+      "nothing can be flagged (more calibration windows, or a larger alpha)\n",
+      smallest, fmt::join(below, ", "));
+}
+
+}  // namespace
+
 std::string FormatOpenSet(const OpenSetStudy& s) {
   std::string out;
   auto it = std::back_inserter(out);
@@ -434,7 +498,11 @@ std::string FormatOpenSet(const OpenSetStudy& s) {
                  "run over the known classes; unknown score smoothed over {} windows\n",
                  s.recipe_name, s.data_dir, s.model, s.folds, s.smoothing_windows);
   for (const auto& v : s.views) {
-    fmt::format_to(it, "\n{} view ({}): {} runs, {} windows\n", v.name, fmt::join(v.streams, " + "), v.runs, v.windows);
+    if (v.streams.empty())
+      fmt::format_to(it, "\n{}: {} runs, {} windows\n", v.name, v.runs, v.windows);
+    else
+      fmt::format_to(it, "\n{} view ({}): {} runs, {} windows\n", v.name, fmt::join(v.streams, " + "), v.runs,
+                     v.windows);
     if (!v.skipped.empty()) {
       fmt::format_to(it, "  not studied: {}\n", v.skipped);
       continue;
@@ -452,6 +520,7 @@ std::string FormatOpenSet(const OpenSetStudy& s) {
     for (std::size_t a = 0; a < s.alphas.size(); ++a)
       fmt::format_to(it, "  {:>8.1f}% {:>8.1f}%", 100 * v.mean_false_alarm[a], 100 * v.mean_flagged[a]);
     out += '\n';
+    out += SmallestPNote(s, v);
     if (s.learn_s.empty()) continue;
     fmt::format_to(it,
                    "learning it from T s of one of its runs: its other runs' recall; known accuracy before -> after\n");
@@ -487,8 +556,13 @@ std::string FormatOpenSet(const OpenSetStudy& s) {
 }
 
 void WriteOpenSetReport(const fs::path& path, const OpenSetStudy& s) {
+  eval::WriteTextFile(path, eval::ReportHead(fmt::format("Underfoot open set: {}", s.recipe_name)) + OpenSetHtml(s) +
+                                "</body></html>\n");
+}
+
+std::string OpenSetHtml(const OpenSetStudy& s) {
   using eval::HtmlEscape;
-  std::string h = eval::ReportHead(fmt::format("Underfoot open set: {}", s.recipe_name));
+  std::string h;
   auto it = std::back_inserter(h);
   fmt::format_to(it,
                  "<p>Recipe <b>{}</b> on {}; model {}. Each class in turn is ground the model never saw: its runs are "
@@ -497,8 +571,11 @@ void WriteOpenSetReport(const fs::path& path, const OpenSetStudy& s) {
                  "windows.</p>\n",
                  HtmlEscape(s.recipe_name), HtmlEscape(s.data_dir), HtmlEscape(s.model), s.folds, s.smoothing_windows);
   for (const auto& v : s.views) {
-    fmt::format_to(it, "<h2>{} view ({})</h2>\n", HtmlEscape(v.name),
-                   HtmlEscape(fmt::format("{}", fmt::join(v.streams, " + "))));
+    if (v.streams.empty())
+      fmt::format_to(it, "<h3>{}</h3>\n", HtmlEscape(v.name));
+    else
+      fmt::format_to(it, "<h3>{} view ({})</h3>\n", HtmlEscape(v.name),
+                     HtmlEscape(fmt::format("{}", fmt::join(v.streams, " + "))));
     if (!v.skipped.empty()) {
       fmt::format_to(it, "<p>Not studied: {}.</p>\n", HtmlEscape(v.skipped));
       continue;
@@ -535,6 +612,7 @@ void WriteOpenSetReport(const fs::path& path, const OpenSetStudy& s) {
                      r.unknown_runs);
     }
     fmt::format_to(it, "</table>\n");
+    if (const auto note = SmallestPNote(s, v); !note.empty()) fmt::format_to(it, "<p>{}</p>\n", HtmlEscape(note));
     if (s.learn_s.empty()) continue;
     fmt::format_to(it,
                    "<p>Learning the never-seen terrain from T seconds of one of its runs (up to 3 runs in turn, every "
@@ -557,8 +635,7 @@ void WriteOpenSetReport(const fs::path& path, const OpenSetStudy& s) {
     row("mean", v.mean_learned_recall, v.mean_known_accuracy_before, v.mean_known_accuracy_after);
     fmt::format_to(it, "</table>\n");
   }
-  h += "</body></html>\n";
-  eval::WriteTextFile(path, h);
+  return h;
 }
 
 }  // namespace underfoot::pipelines

@@ -528,6 +528,44 @@ SkinVibrationResults RunSkinVibrationStudies(const SkinVibrationOptions& o) {
     }
     Report(o, "pairwise clustering: EM", 1, 1);
   }
+
+  if (RunsStudy(o.studies, "open_set")) {
+    // Never-seen texture (docs/open_set.md): each texture in turn left out of training, the unknown
+    // score of every recipe model, calibrated on training records only. A sliding record (its full
+    // 24 descriptors) is a window and its own run (one slide; nothing to smooth over, nothing to
+    // learn a curve from). A random forest, not the tuned SVM: a grid search inside every fold of
+    // every held-out texture (and of its calibration folds) would cost hundreds of searches.
+    WindowSet ws;
+    ws.num_features = features::SkinDescriptorLength(kArms);
+    for (std::size_t r = 0; r < d.sliding.size(); ++r) {
+      ws.features.insert(ws.features.end(), d.sliding[r].begin(), d.sliding[r].end());
+      ws.label.push_back(d.sliding_texture[r]);
+      ws.run.push_back(static_cast<std::uint32_t>(r));
+      ws.partition.push_back(static_cast<std::uint32_t>(r));
+      ws.partition_label.push_back(d.sliding_texture[r]);
+      ws.start.push_back(0);
+      ws.length.push_back(1);
+    }
+    Recipe recipe;
+    recipe.name = "skin_vibration";
+    recipe.source = "recipes/skin_vibration.toml";
+    recipe.classes = res.textures;
+    recipe.evaluation.seed = o.seed;
+    recipe.unknown.params.smoothing_windows = 1;
+    OpenSetOptions so;
+    so.threads = o.threads;
+    so.learn_s.clear();
+    so.progress = o.progress;
+    models::train::RandomForestParams forest;
+    forest.num_trees = o.open_set_trees;
+    forest.seed = o.seed;
+    forest.threads = o.threads;
+    res.open_set = RunOpenSetOnWindows(
+        recipe, ws, forest,
+        fmt::format("the simulated skin protocol ({} sliding records, {} textures x {} weights x {} trials)",
+                    d.sliding.size(), num_textures, sim::kSkinWeightsKg.size(), o.trials),
+        "sliding records (24 descriptors)", so);
+  }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

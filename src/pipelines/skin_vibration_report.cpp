@@ -146,6 +146,7 @@ json ToJson(const SkinVibrationResults& r) {
     grid.push_back({{"C", c.C}, {"gamma", c.gamma}, {"cv_accuracy", c.mean_accuracy}});
   j["texture_grid_first_split"] = grid;
   j["seconds"] = r.seconds;
+  if (r.open_set) j["open_set"] = json::parse(ToJson(*r.open_set).dump());
   return j;
 }
 
@@ -248,6 +249,7 @@ std::string FormatSkinVibrationTables(const SkinVibrationResults& r) {
     s += "(published: glass vs sponge 100 %, sand_paper vs bubble_plastic 56 %)\n";
   }
   fmt::format_to(it, "\ntotal {:.1f} s\n", r.seconds);
+  if (r.open_set) s += "\nNever-seen texture (open set, docs/open_set.md):\n" + FormatOpenSet(*r.open_set);
   return s;
 }
 
@@ -402,6 +404,7 @@ void WriteSkinVibrationHtml(const SkinVibrationResults& r, const std::filesystem
     }
     h += "</table>\n";
   }
+  if (r.open_set) h += "<h2>Never-seen texture (open set)</h2>\n" + OpenSetHtml(*r.open_set);
   fmt::format_to(it,
                  "<p>Total {:.1f} s. Simulator: docs/sim_skin_slide.md; method and choices: "
                  "docs/skin_vibration.md.</p></body></html>\n",

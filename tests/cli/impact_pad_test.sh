@@ -38,6 +38,15 @@ assert len(ch) == 17 and ch[0]["changes_per_1000"] == 10 and ch[11]["changes_per
 # Memory helps on long stretches of one terrain and costs when the terrain changes at every step.
 assert ch[-1]["memory"]["mean"] < ch[-1]["random_forest"]["mean"], ch[-1]
 assert j["memory_crossover_changes_per_1000"] > 0, j["memory_crossover_changes_per_1000"]
+# Never-seen terrain (docs/open_set.md): every terrain held out in turn; the calibration holds
+# (false alarms within 2 points of alpha, mean over the held-out terrains) and the score finds
+# unseen ground better than chance on each (quick mode: about 0.88 on average).
+o = j["open_set"]["views"][0]
+assert len(o["held_out"]) == 10, len(o["held_out"])
+for a, fa in zip(j["open_set"]["alphas"], o["mean_false_alarm"]):
+    assert abs(fa - a) <= 0.02, (a, fa)
+assert o["mean_auroc"] >= 0.80 and all(h["auroc"] > 0.6 for h in o["held_out"]), [h["auroc"] for h in o["held_out"]]
+print(f"  open set: mean AUROC {o['mean_auroc']:.3f}, false alarms {o['mean_false_alarm']} at {j['open_set']['alphas']}")
 assert len(j["sensor_subsets"]) == 9 and j["sensor_subsets"][-1]["sensors"] == "all four"
 for kind in ("white noise", "zeros", "both"):
     rows = j["corruption"][kind]
@@ -54,7 +63,7 @@ grep -q "memory stops paying\|memory pays at every" tables.txt || fail "tables l
 grep -q "PCA to 18 dimensions" tables.txt || fail "tables lack the PCA result"
 grep -q "whole trials held out" tables.txt || fail "tables lack the held-out trial result"
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 2 ]] || fail "report: expected 2 confusion heatmaps"
-[[ $(grep -c '<svg class="lines"' report.html) -eq 3 ]] || fail "report: expected the change-frequency, gain and corruption curves"
+[[ $(grep -c '<svg class="lines"' report.html) -eq 4 ]] || fail "report: expected the change-frequency, gain, corruption and open-set ROC curves"
 [[ $(grep -c '<svg class="bars"' report.html) -eq 3 ]] || fail "report: expected 3 bar charts (models, importances, sensors)"
 check_rendered report.html \
     --expect-selector 'svg.heatmap rect' --min-count 200 --expect-selector 'svg.lines polyline' --min-count 6 \

@@ -52,7 +52,19 @@ assert 45 < h["accuracy_mean"] < 90 and sum(map(sum, h["confusion"])) == 150 * h
 assert h["confusion"][2][2] > 0.75 * sum(h["confusion"][2]), "sponge (the softest) must be recognised by force"
 p = {(x["a"], x["b"]): x for x in j["pairwise_clustering"]}
 assert len(p) == 10 and p[("glass", "sponge")]["accuracy"] > 75, p[("glass", "sponge")]
+# Never-seen texture (docs/open_set.md): each texture held out in turn. 96 calibration records per
+# fold: the smallest p-value is 1/97, so alpha = 1 % can flag nothing (the report says so); at 5 %
+# known records are flagged at most 2 points above alpha (quick mode: 2.7 %, conservative: the fold
+# models that calibrate saw fewer records than the model they calibrate), and every texture scores
+# above chance.
+o = j["open_set"]["views"][0]
+assert len(o["held_out"]) == 5 and o["runs"] == 150, o["runs"]
+assert all(h["smallest_p_value"] > 0.01 for h in o["held_out"]) and o["mean_flagged"][0] == 0.0, o
+assert o["mean_false_alarm"][1] <= 0.05 + 0.02, o["mean_false_alarm"]
+assert o["mean_auroc"] >= 0.75 and all(h["auroc"] > 0.6 for h in o["held_out"]), [h["auroc"] for h in o["held_out"]]
+print(f"  open set: mean AUROC {o['mean_auroc']:.3f}, false alarms at 5 %: {o['mean_false_alarm'][1]:.3f}")
 PY
+grep -q "at alpha = 1 % nothing can be flagged" tables.txt || fail "tables lack the open set's note on the smallest p-value"
 grep -q "hardness: SVM on the grip's total normal force" tables.txt || fail "tables lack the hardness study"
 grep -q "pairwise clustering" tables.txt || fail "tables lack the pairwise clustering"
 [[ $(grep -c '<svg class="heatmap"' report.html) -eq 4 ]] || fail "report: expected 4 confusion heatmaps (3 texture, hardness)"

@@ -10,12 +10,14 @@
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/features/impact_pad_features.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
+#include "underfoot/pipelines/recipe_open_set.hpp"
 #include "underfoot/sim/impact_pad_sim.hpp"
 
 namespace underfoot::pipelines {
@@ -95,8 +97,8 @@ struct ImpactPadStudyOptions {
                                        400, 450, 500, 600, 700, 800, 900, 999};
   std::vector<double> corruption_ratios = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0};
   std::size_t pca_dims = 18;
-  /// Which studies to run: "compare", "changes", "sensors", "corruption", "pca", "trials"
-  /// (empty = all).
+  /// Which studies to run: "compare", "changes", "sensors", "corruption", "pca", "trials",
+  /// "open_set" (empty = all).
   std::vector<std::string> studies;
   ImpactPadProgress progress;
 };
@@ -148,6 +150,8 @@ struct ImpactPadResults {
   MeanSd pca_accuracy, full_accuracy_same_splits;
   double pca_explained = 0;  ///< share of the variance the pca_dims components keep (mean)
   std::size_t pca_dims = 0;
+  /// The open_set block: each terrain never seen in turn (docs/open_set.md).
+  std::optional<OpenSetStudy> open_set;
   std::vector<std::string> studies_run;
   double studies_s = 0;
 };

@@ -15,7 +15,9 @@
 #include <utility>
 #include <vector>
 
+#include "underfoot/models/train/classifier.hpp"
 #include "underfoot/pipelines/recipe.hpp"
+#include "underfoot/pipelines/recipe_features.hpp"
 
 namespace underfoot::pipelines {
 
@@ -41,6 +43,9 @@ struct HeldOutResult {
   double auroc = 0.0;
   std::vector<double> false_alarm, flagged;  ///< per OpenSetOptions::alphas
   double known_accuracy = 0.0;               ///< the known runs' windows classified right
+  /// The smallest p-value a window could get, 1 / (calibration windows + 1), largest over the
+  /// folds: an alpha below it flags nothing, however unlike the window is.
+  double smallest_p_value = 0.0;
   std::vector<std::pair<double, double>> roc;
   /// The learning curve (docs/open_set.md, "Learning a new terrain"): per OpenSetOptions::learn_s,
   /// after the class was learned (LearnClass's AddClassToView) from that many seconds of one of its
@@ -82,10 +87,21 @@ struct OpenSetStudy {
 OpenSetStudy RunOpenSetStudy(const Recipe& recipe, const std::filesystem::path& data_dir,
                              const OpenSetOptions& options);
 
+/// The same study on windows made elsewhere (a setup's own features: the impact pad's impacts,
+/// the skin's slides), as one view named `view_name` over every feature of `ws`. `recipe` gives the
+/// classes (ws.label indexes them), clock_rate_hz (ws.start and ws.length count its samples: the
+/// learning curve's seconds), evaluation.folds and .seed, and [unknown]; `spec` is the model;
+/// `source` says where the windows come from (the report's "data").
+OpenSetStudy RunOpenSetOnWindows(const Recipe& recipe, const WindowSet& ws, const models::train::ModelSpec& spec,
+                                 const std::string& source, const std::string& view_name, const OpenSetOptions& o);
+
 nlohmann::ordered_json ToJson(const OpenSetStudy& s);
 /// The printed table: per view and held-out class, AUROC, false alarms and flagged share per alpha.
 std::string FormatOpenSet(const OpenSetStudy& s);
 /// The HTML report: the table and a ROC-curve figure per view.
 void WriteOpenSetReport(const std::filesystem::path& path, const OpenSetStudy& s);
+/// Its body (the paragraph, then per view a heading, the ROC figure and the tables), for a
+/// setup's own report.
+std::string OpenSetHtml(const OpenSetStudy& s);
 
 }  // namespace underfoot::pipelines

@@ -24,12 +24,14 @@
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "underfoot/eval/metrics.hpp"
 #include "underfoot/eval/svm_grid_search.hpp"
 #include "underfoot/models/train/gaussian_mixture.hpp"
+#include "underfoot/pipelines/recipe_open_set.hpp"
 #include "underfoot/sim/skin_slide_sim.hpp"
 
 namespace underfoot::pipelines {
@@ -65,7 +67,10 @@ struct SkinVibrationOptions {
   /// Inner folds of the grid search inside each hardness training fold.
   std::size_t hardness_inner_folds = 3;
 
-  /// The study blocks to run (texture, weight, categories, hardness, pairs; empty = all).
+  /// Trees of the open_set block's random forest.
+  std::size_t open_set_trees = 100;
+
+  /// The study blocks to run (texture, weight, categories, hardness, pairs, open_set; empty = all).
   std::vector<std::string> studies;
 
   std::size_t threads = 2;
@@ -157,6 +162,8 @@ struct SkinVibrationResults {
   /// The CV accuracy grid (%) of the first split's search for the weight descriptor set
   /// (C-major), for the report's heatmap.
   std::vector<eval::SvmGridCell> texture_grid;
+  /// The open_set block: each texture never seen in turn (docs/open_set.md).
+  std::optional<OpenSetStudy> open_set;
   double seconds = 0.0;
 };
 
