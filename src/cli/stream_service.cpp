@@ -402,6 +402,12 @@ class ImpactPadHandler final : public StreamHandler {
     json += ',';
     AppendProbabilities(json, "memory_probabilities", classes,
                         std::span<const double>(r.memory_probabilities.data(), n));
+    // The unknown score (docs/open_set.md): null for a model file written before it existed.
+    if (std::isnan(r.p_value))
+      json += ",\"p_value\":null,\"unknown\":false";
+    else
+      json += fmt::format(",\"p_value\":{:.6g},\"unknown\":{}", r.p_value, r.unknown ? "true" : "false");
+    flagged_ += r.unknown ? 1 : 0;
     json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
     emit(json);
   }
@@ -419,6 +425,7 @@ class ImpactPadHandler final : public StreamHandler {
     h["recognizer"] =
         Json{{"kind", "impact_pad"},     {"impacts", c.impacts},   {"sessions", c.sessions},  {"contacts", s.contacts},
              {"too_short", s.too_short}, {"too_long", s.too_long}, {"truncated", s.truncated}};
+    h["recognizer"]["unknown_impacts"] = model_.unknown ? Json(flagged_) : Json(nullptr);
   }
 
   [[nodiscard]] std::string Summary(double /*wall_s*/) const override {
@@ -427,14 +434,17 @@ class ImpactPadHandler final : public StreamHandler {
     return fmt::format(
         "stream: {} lines ({} slow frames, {} fast frames, {} comment lines), {} impacts recognised, {} bad lines "
         "skipped, "
-        "{} session(s); segmentation: {} contacts, {} too short, {} too long, {} truncated\n",
+        "{} session(s); segmentation: {} contacts, {} too short, {} too long, {} truncated; {}\n",
         c.lines, c.slow_frames, c.fast_frames, c.comment_lines, c.impacts, c.bad_lines, c.sessions, s.contacts,
-        s.too_short, s.too_long, s.truncated);
+        s.too_short, s.too_long, s.truncated,
+        model_.unknown ? fmt::format("unknown ground: {} of {} impacts flagged", flagged_, c.impacts)
+                       : "no unknown score (" + model_.unknown_note + ")");
   }
   [[nodiscard]] std::uint64_t Recognitions() const override { return recognizer_.counters().impacts; }
 
  private:
   pipelines::ImpactPadModel model_;
+  std::uint64_t flagged_ = 0;  // impacts flagged unknown
   pipelines::ImpactPadRecognizer recognizer_;
   BadLineReporter bad_;
 };

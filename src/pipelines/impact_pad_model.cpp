@@ -17,6 +17,7 @@
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/output_file.hpp"
 #include "underfoot/pipelines/model_names.hpp"
+#include "underfoot/pipelines/recipe_model.hpp"
 
 namespace underfoot::pipelines {
 namespace {
@@ -154,6 +155,25 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
   }
   classifier->Fit(data.X, data.rows(), features::kImpactPadFeatureCount, data.y, data.classes.size());
   ImpactPadModel m;
+  if (options.unknown_enabled && data.points.size() != data.rows()) {
+    m.unknown_note = "the impacts' runs are not known (a feature matrix without them): nothing to calibrate on";
+  } else if (options.unknown_enabled) {
+    // Every impact's run (its group) keeps calibration windows away from the fold models that saw their run.
+    std::vector<std::uint32_t> groups(data.rows());
+    for (std::size_t i = 0; i < data.rows(); ++i) groups[i] = static_cast<std::uint32_t>(data.points[i].group);
+    try {
+      m.unknown =
+          FitUnknownDetector(options.model, options.unknown, data.X, data.rows(), features::kImpactPadFeatureCount,
+                             data.y, data.classes.size(), groups, options.unknown_folds, options.unknown_seed,
+                             [&](std::size_t done, std::size_t total) {
+                               if (options.progress) options.progress("calibrate the unknown score", done, total);
+                             });
+    } catch (const std::exception& e) {
+      m.unknown_note = e.what();  // too few runs to calibrate on: a model without the score, said so
+    }
+  } else {
+    m.unknown_note = "turned off (unknown_enabled = false)";
+  }
   m.classes = data.classes;
   m.features = features;
   m.memory = options.memory;
@@ -175,7 +195,8 @@ json ImpactPadModelToJson(const ImpactPadModel& m) {
       {"feature_names", std::move(names)},
       {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
       {"classifier", m.classifier->ToJson()},
-      {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}}};
+      {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}},
+      {m.unknown ? "unknown" : "unknown_note", m.unknown ? m.unknown->ToJson() : json(m.unknown_note)}};
 }
 
 ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
@@ -234,6 +255,20 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
     if (t.contains("source") && t["source"].is_string()) m.training_source = t["source"].get<std::string>();
   }
   ValidateImpactPadModel(m, name);
+  // After the classes and the classifier are known good: the score's shape is checked against them.
+  if (j.contains("unknown")) {
+    try {
+      m.unknown = models::train::UnknownDetector::FromJson(j.at("unknown"), features::kImpactPadFeatureCount,
+                                                           m.classes.size(), "unknown");
+    } catch (const std::invalid_argument& e) {
+      Bad(name, "unknown", e.what());
+    }
+    if (!m.unknown->calibrated()) Bad(name, "unknown", "not calibrated");
+  } else {
+    m.unknown_note = j.contains("unknown_note") && j["unknown_note"].is_string()
+                         ? j["unknown_note"].get<std::string>()
+                         : std::string("the model file was written before the unknown score existed");
+  }
   return m;
 }
 
@@ -336,7 +371,8 @@ ImpactPadRecognizer::ImpactPadRecognizer(const ImpactPadModel& model, const Impa
     : model_(model),
       options_(options),
       stream_(model.features, options.history_s),
-      memory_(MakeMemory(model.classes.size(), model.memory)) {
+      memory_(MakeMemory(model.classes.size(), model.memory)),
+      unknown_smoother_(model.unknown ? model.unknown->params().smoothing_windows : std::size_t{1}) {
   if (!model_.classifier || model_.classifier->Dim() != features::kImpactPadFeatureCount ||
       model_.classifier->NumClasses() != model_.classes.size())
     throw std::invalid_argument(
@@ -363,6 +399,7 @@ void ImpactPadRecognizer::CheckGap(double time_s) {
   }
   session_open_ = true;
   ++counters_.sessions;
+  unknown_smoother_.Reset();
   last_time_s_ = time_s;
 }
 
@@ -422,6 +459,13 @@ ImpactPadLineOutcome ImpactPadRecognizer::Step(std::string_view line) {
   r.memory_probabilities.fill(0.0);
   const std::span<double> p(r.probabilities.data(), n), s(r.memory_probabilities.data(), n);
   r.label = model_.classifier->PredictProba(impact->features, p);
+  if (model_.unknown) {
+    const double doubt = 1.0 - *std::max_element(p.begin(), p.end());
+    const double score =
+        unknown_smoother_.Step(model_.unknown->Combine(doubt, model_.unknown->Distance(impact->features, r.label)));
+    r.p_value = model_.unknown->PValue(score);
+    r.unknown = r.p_value < model_.unknown->params().alpha;
+  }
   memory_.Step(p, s);
   r.memory_label = Argmax(s);
   r.latency_us = ElapsedUs(t0);

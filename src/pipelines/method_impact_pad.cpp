@@ -126,6 +126,7 @@ class ImpactPadMethod final : public Method {
     const ImpactPadTrainOptions options{
         .model = models::train::RandomForestParams{.num_trees = study_.trees, .threads = 2},
         .memory = Memory(),
+        .unknown_seed = study_.seed,
         .progress = env.progress};
     auto model = TrainImpactPadModel(data, data_options.features, options);
     const auto t2 = std::chrono::steady_clock::now();
@@ -135,9 +136,12 @@ class ImpactPadMethod final : public Method {
                     data_options.sim.impacts_per_run);
     SaveImpactPadModel(out, model);
     return fmt::format(
-        "wrote {}: {} terrains, {} training impacts from {} runs, random forest of {} trees "
+        "wrote {}: {} terrains, {} training impacts from {} runs, random forest of {} trees, {} "
         "(simulate + extract {:.1f} s, fit {:.1f} s)\n",
         out.string(), model.classes.size(), data.rows(), data.num_groups, study_.trees,
+        model.unknown ? fmt::format("unknown score at alpha {:g} calibrated on its runs, {} folds",
+                                    model.unknown->params().alpha, ImpactPadTrainOptions{}.unknown_folds)
+                      : "no unknown score (" + model.unknown_note + ")",
         std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count());
   }
 

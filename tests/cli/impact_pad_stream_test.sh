@@ -48,6 +48,7 @@ t=$SECONDS
 "$U" train --setup impact_pad --quick -o "$W/m.model" >train.out 2>train.err || { FAIL_SHOW=(train.out train.err); fail "train exited non-zero"; }
 cat train.out
 contains train.out "wrote $W/m.model: 10 terrains, " "train summary"
+contains train.out "unknown score at alpha 0.01 calibrated on its runs" "train summary: the unknown score"
 contains train.err "[fit the classifier] 20/20 done" "train progress on stderr"
 header=$(head -n 1 m.model)
 [[ $header =~ ^UNDERFOOT-MODEL\ 1\ impact_pad\ ([0-9]+)\ [0-9a-f]{8}$ ]] || fail "model header '$header'"
@@ -77,6 +78,7 @@ t=$SECONDS
 cat clean.err
 contains clean.err "stream: $nlines lines ($nslow slow frames, $nfast fast frames, " "stream summary"
 contains clean.err ", 0 bad lines skipped, 3 session(s)" "stream summary"
+contains clean.err "unknown ground: " "stream summary: the unknown score"
 # The accuracy floor: 0.6 of the impacts labelled with their run's terrain (chance: 0.1). The
 # stream equals batch extraction exactly (tests/pipelines/impact_pad_stream_test.cpp), so this only
 # checks that the model file carries a working classifier to the live path. On held-out runs the
@@ -89,7 +91,7 @@ FLOOR=0.6
 import csv, json, math, sys
 path, truth_path, floor = sys.argv[1], sys.argv[2], float(sys.argv[3])
 truth = list(csv.DictReader(open(truth_path)))
-keys = {"impact", "line", "session", "onset_s", "offset_s", "label", "probabilities", "memory_label", "memory_probabilities", "latency_us"}
+keys = {"impact", "line", "session", "onset_s", "offset_s", "label", "probabilities", "memory_label", "memory_probabilities", "p_value", "unknown", "latency_us"}
 recs = []
 for n, text in enumerate(open(path, encoding="utf-8"), start=1):
     r = json.loads(text)
@@ -122,6 +124,8 @@ for i, r in enumerate(recs, start=1):
     correct += r["label"] == truth[j]["terrain"]
     memory_correct += r["memory_label"] == truth[j]["terrain"]
     latencies.append(r["latency_us"])
+    # The unknown score (docs/open_set.md): a p-value per impact, flagged below alpha = 1 %.
+    assert 0.0 < r["p_value"] <= 1.0 and r["unknown"] == (r["p_value"] < 0.01), f"impact {i}: {r['p_value']} {r['unknown']}"
 n = len(recs)
 latencies.sort()
 print(f"   {n} impacts, each matched to its own simulated impact (onset within 0.2 s)")
@@ -129,6 +133,11 @@ print(f"   accuracy: forest {correct}/{n} = {correct / n:.3f}, with memory {memo
 print(f"   latency (features + predict + memory): median {latencies[n // 2] / 1000:.1f} ms, max {latencies[-1] / 1000:.1f} ms")
 assert correct >= floor * n, f"forest accuracy {correct}/{n} below the floor {floor}"
 assert memory_correct >= floor * n, f"memory accuracy {memory_correct}/{n} below the floor {floor}"
+# Known terrains (runs of a trial training never saw): flagged about alpha of the time. 30 impacts
+# in 3 runs cannot measure 1 %; more than 5 of them (17 %) would mean the score is not calibrated.
+flagged = sum(r["unknown"] for r in recs)
+print(f"   unknown ground: {flagged} of {n} impacts of known terrains flagged (alpha 1 %)")
+assert flagged <= 5, f"{flagged} of {n} impacts of known terrains flagged unknown"
 EOF
 cat score.txt
 ok "one JSON line per impact, accuracy above $FLOOR ($((SECONDS - t)) s)"

@@ -45,7 +45,8 @@ struct Shared {
   fs::path csv;
   std::vector<std::string> lines;  // the file, line by line
   std::vector<BatchImpact> batch;
-  ImpactPadModel model;
+  ImpactPadModel model;    // loaded from model_path
+  ImpactPadModel trained;  // as TrainImpactPadModel returned it
   fs::path model_path;
 };
 
@@ -108,6 +109,7 @@ class ImpactPadStreamTest : public ::testing::Test {
     for (const auto& b : s.batch) {
       data.X.insert(data.X.end(), b.impact.features.begin(), b.impact.features.end());
       data.y.push_back(s.plan.terrains[b.run]);
+      data.points.push_back({.terrain = s.plan.terrains[b.run], .group = static_cast<int>(b.run)});
     }
     ImpactPadTrainOptions options;
     options.model = models::train::RandomForestParams{.num_trees = 15, .seed = 3, .threads = 2};
@@ -115,6 +117,7 @@ class ImpactPadStreamTest : public ::testing::Test {
     model.training_source = "impact_pad_stream_test";
     s.model_path = ScratchDir() / "m.model";
     SaveImpactPadModel(s.model_path, model);
+    s.trained = model;
     s.model = LoadImpactPadModel(s.model_path);
   }
   static void TearDownTestSuite() {
@@ -263,6 +266,24 @@ TEST_F(ImpactPadStreamTest, ModelFileRoundTripGivesIdenticalPredictions) {
   EXPECT_EQ(m.memory.b, 8.0);
   EXPECT_EQ(m.features.nfft, features::ImpactPadFeatureConfig{}.nfft);
   EXPECT_EQ(m.features.on_score, features::ImpactPadFeatureConfig{}.on_score);
+  // The unknown score (docs/open_set.md), calibrated over the 3 runs: every impact gets a p-value,
+  // and the loaded model gives the same ones as the trained model it was saved from.
+  ASSERT_TRUE(m.unknown.has_value());
+  const auto loaded = Stream(shared->lines);
+  ASSERT_FALSE(loaded.empty());
+  std::vector<ImpactPadRecognition> trained;
+  {
+    ImpactPadRecognizer r(shared->trained);
+    for (const auto& l : shared->lines)
+      if (r.Step(l) == ImpactPadLineOutcome::kImpact) trained.push_back(r.recognition());
+  }
+  ASSERT_EQ(trained.size(), loaded.size());
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    EXPECT_GT(loaded[i].p_value, 0.0);
+    EXPECT_LE(loaded[i].p_value, 1.0);
+    EXPECT_EQ(loaded[i].p_value, trained[i].p_value) << i;
+    EXPECT_EQ(loaded[i].unknown, loaded[i].p_value < m.unknown->params().alpha);
+  }
   // Saving the loaded model writes the same payload.
   const auto again = ScratchDir() / "again.model";
   SaveImpactPadModel(again, m);
@@ -317,6 +338,29 @@ TEST_F(ImpactPadStreamTest, DamagedPayloadFieldsAreNamed) {
   j = good;
   j["classes"].erase(9);
   ExpectRefused(j, "classifier", "has 10 classes, 'classes' names 9");
+  j = good;
+  j["unknown"]["alpha"] = "often";
+  ExpectRefused(j, "unknown", "alpha");
+  j = good;
+  j["unknown"].erase("alpha");
+  ExpectRefused(j, "unknown", "alpha");
+  // A model file written before the unknown score: loads, without it, and says why.
+  j = good;
+  j.erase("unknown");
+  {
+    const auto old = ImpactPadModelFromJson(j, "m.model");
+    EXPECT_FALSE(old.unknown.has_value());
+    EXPECT_NE(old.unknown_note.find("written before the unknown score existed"), std::string::npos);
+    ImpactPadRecognizer r(old);
+    std::size_t impacts = 0;
+    for (const auto& l : shared->lines) {
+      if (r.Step(l) != ImpactPadLineOutcome::kImpact) continue;
+      ++impacts;
+      EXPECT_TRUE(std::isnan(r.recognition().p_value));
+      EXPECT_FALSE(r.recognition().unknown);
+    }
+    EXPECT_GT(impacts, 0U);
+  }
   j = good;
   j["classes"][2] = 7;
   ExpectRefused(j, "classes[2]", "expected a terrain name");

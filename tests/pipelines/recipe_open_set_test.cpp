@@ -4,6 +4,7 @@
 // classes are refused.
 #include "underfoot/pipelines/recipe_open_set.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,7 +49,7 @@ WindowSet Synthetic(std::size_t classes, std::size_t runs, std::size_t per_run, 
 Recipe SyntheticRecipe(std::size_t classes) {
   Recipe r;
   r.name = "synthetic";
-  for (std::size_t c = 0; c < classes; ++c) r.classes.push_back("c" + std::to_string(c));
+  for (std::size_t c = 0; c < classes; ++c) r.classes.push_back(fmt::format("c{}", c));
   r.clock_rate_hz = 10.0;
   return r;
 }

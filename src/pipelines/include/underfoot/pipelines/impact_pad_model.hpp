@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -23,6 +24,7 @@
 #include "underfoot/models/knn.hpp"
 #include "underfoot/models/temporal_smoothing.hpp"
 #include "underfoot/models/train/classifier.hpp"
+#include "underfoot/models/train/unknown_detector.hpp"
 #include "underfoot/pipelines/impact_pad.hpp"
 #include "underfoot/sim/impact_pad_sim.hpp"
 
@@ -40,12 +42,23 @@ struct ImpactPadModel {
   std::shared_ptr<const models::train::Classifier> classifier;
   std::size_t training_rows = 0;
   std::string training_source;
+  /// The calibrated unknown score of every recipe model (docs/open_set.md), on the 81 features:
+  /// calibrated cross-conformally over the training runs, smoothed over consecutive impacts of a
+  /// session. Absent in a model file written before it existed (unknown_note says so).
+  std::optional<models::train::UnknownDetector> unknown;
+  std::string unknown_note;
 };
 
 struct ImpactPadTrainOptions {
   /// The published method: a random forest of 100 trees.
   models::train::ModelSpec model = models::train::RandomForestParams{.num_trees = 100, .threads = 2};
   models::MemoryFunctionConfig memory{};
+  /// The unknown score's parameters (the recipe pipeline's defaults: alpha 1 %, 10 impacts), its
+  /// calibration folds (grouped by run) and seed; enabled = false: none (no extra fits).
+  models::train::UnknownParams unknown{};
+  std::size_t unknown_folds = 5;
+  std::uint64_t unknown_seed = 1;
+  bool unknown_enabled = true;
   ImpactPadProgress progress;
 };
 
@@ -131,6 +144,9 @@ struct ImpactPadRecognition {
   /// The classifier's probabilities (random forest: vote shares) and the memory function's
   /// smoothed ones; the first classes.size() entries are used.
   std::array<double, models::kMaxClasses> probabilities{}, memory_probabilities{};
+  /// The unknown score's p-value (NaN when the model has none) and whether it is below alpha.
+  double p_value = std::numeric_limits<double>::quiet_NaN();
+  bool unknown = false;
   /// Wall time of the segmentation step that emitted the impact (its features) + predict + memory.
   double latency_us = 0;
 };
@@ -176,6 +192,7 @@ class ImpactPadRecognizer {
   io::ImpactPadLineParser parser_;
   features::ImpactPadStream stream_;
   models::MemoryFunction<models::kMaxClasses> memory_;
+  models::train::UnknownSmoother unknown_smoother_;  ///< restarted at each session, as per run in calibration
   ImpactPadLiveCounters counters_;
   features::ImpactPadStreamCounters closed_sessions_{};
   bool session_open_ = false;
