@@ -82,7 +82,8 @@ TEST(MethodRecipe, ErrorsNameTheFileTheLineAndTheKey) {
   EXPECT_EQ(ErrorOf(kHead + "[study]\ntres = 5\n").substr(0, 41), "r.toml:5: study.tres: unknown key (known ");
   EXPECT_EQ(ErrorOf(kHead + "[stduy]\ntrees = 5\n").substr(0, 36), "r.toml:4: stduy: unknown key (known ");
   EXPECT_EQ(ErrorOf(kHead + "[study]\nblocks = [\"compare\", \"bogus\"]\n"),
-            "r.toml:5: study.blocks[1]: \"bogus\" is not one of: compare, changes, sensors, corruption, pca, trials");
+            "r.toml:5: study.blocks[1]: \"bogus\" is not one of: compare, changes, sensors, corruption, pca, trials, "
+            "open_set");
   EXPECT_EQ(ErrorOf(kHead + "[study]\nblocks = [\"pca\", \"pca\"]\n"),
             "r.toml:5: study.blocks[1]: \"pca\" is listed twice");
   EXPECT_EQ(ErrorOf(kHead + "[study]\nblocks = []\n"), "r.toml:5: study.blocks: must not be empty");
