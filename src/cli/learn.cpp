@@ -9,6 +9,7 @@
 #include "command.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/shown_text.hpp"
+#include "underfoot/pipelines/impact_pad_model.hpp"
 #include "underfoot/pipelines/recipe_data.hpp"
 #include "underfoot/pipelines/recipe_learn.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
@@ -47,9 +48,12 @@ class LearnCommand final : public Command {
       throw std::invalid_argument("learn --forget takes no recording (-i, --run, --seconds)");
     if (!label_.empty() && inputs_.empty()) throw std::invalid_argument("learn --label needs the recording (-i RUN)");
     const std::string kind = io::ReadModelFileKind(model_);
+    if (kind == pipelines::kImpactPadModelKind) return RunImpactPad();
     if (kind != pipelines::kRecipeModelKind) {
-      throw io::ModelFileError(
-          fmt::format("{}: a '{}' model; learn takes recipe models (train --recipe)", model_, io::ShownText(kind)));
+      throw io::ModelFileError(fmt::format(
+          "{}: a '{}' model; learn takes recipe models (train --recipe) and impact-pad models (train --recipe "
+          "impact_pad)",
+          model_, io::ShownText(kind)));
     }
     auto model = pipelines::LoadRecipeModel(model_);
     pipelines::LearnReport report;
@@ -74,6 +78,31 @@ class LearnCommand final : public Command {
   }
 
  private:
+  /// An impact-pad model: the recording is a frame file (`simulate impact_pad`'s format).
+  int RunImpactPad() {
+    auto model = pipelines::LoadImpactPadModel(model_);
+    std::string what;
+    if (!forget_.empty()) {
+      const std::string how = pipelines::ForgetImpactPadClass(model, forget_);
+      what = fmt::format("forgot {}: {}", forget_, how);
+    } else {
+      if (inputs_.size() != 1 || !run_id_.empty())
+        throw std::invalid_argument("learn: an impact-pad model learns from one frame recording (-i FILE), no --run");
+      std::size_t n = 0;
+      const auto rows = pipelines::ImpactPadRecordingFeatures(model, inputs_[0], seconds_, n);
+      if (n == 0)
+        throw std::invalid_argument(fmt::format("learn: no impact to learn {} from in {}{}", label_, inputs_[0],
+                                                seconds_ ? fmt::format(" (its first {} s)", *seconds_) : ""));
+      const std::string how = pipelines::LearnImpactPadClass(model, label_, rows, n);
+      what = fmt::format("learned {} from {} impacts of {}: {}", label_, n, inputs_[0], how);
+    }
+    const std::string target = out_.empty() ? model_ : out_;
+    EnsureParent(target);
+    pipelines::SaveImpactPadModel(target, model);
+    std::cout << what << "; the model has " << model.classes.size() << " terrains\nwrote " << target << "\n";
+    return 0;
+  }
+
   std::string model_, label_, run_id_, forget_, out_;
   std::vector<std::string> inputs_;
   std::optional<double> seconds_;

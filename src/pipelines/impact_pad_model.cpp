@@ -3,10 +3,12 @@
 #include "underfoot/pipelines/impact_pad_model.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iterator>
 #include <limits>
 #include <set>
@@ -16,6 +18,7 @@
 #include "underfoot/io/classifier_file.hpp"
 #include "underfoot/io/model_file.hpp"
 #include "underfoot/io/output_file.hpp"
+#include "underfoot/io/shown_text.hpp"
 #include "underfoot/pipelines/model_names.hpp"
 #include "underfoot/pipelines/recipe_model.hpp"
 
@@ -179,6 +182,7 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
   m.memory = options.memory;
   m.classifier = std::move(classifier);
   m.training_rows = data.rows();
+  m.trained_classes = m.classes.size();
   ValidateImpactPadModel(m, "impact-pad training");
   return m;
 }
@@ -195,7 +199,8 @@ json ImpactPadModelToJson(const ImpactPadModel& m) {
       {"feature_names", std::move(names)},
       {"memory", {{"form", std::string(models::MemoryFormName(m.memory.form))}, {"a", m.memory.a}, {"b", m.memory.b}}},
       {"classifier", m.classifier->ToJson()},
-      {"training", {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}}},
+      {"training",
+       {{"rows", m.training_rows}, {"source", ValidUtf8Text(m.training_source)}, {"classes", m.trained_classes}}},
       {m.unknown ? "unknown" : "unknown_note", m.unknown ? m.unknown->ToJson() : json(m.unknown_note)}};
 }
 
@@ -253,8 +258,17 @@ ImpactPadModel ImpactPadModelFromJson(const json& j, const std::string& name) {
     const json& t = j["training"];
     if (t.contains("rows") && t["rows"].is_number_unsigned()) m.training_rows = t["rows"].get<std::size_t>();
     if (t.contains("source") && t["source"].is_string()) m.training_source = t["source"].get<std::string>();
+    if (t.contains("classes")) m.trained_classes = GetUnsigned(t, "classes", name, "training");
   }
+  // A file written before terrains could be learned: every terrain was trained.
+  if (!(j.contains("training") && j["training"].is_object() && j["training"].contains("classes")))
+    m.trained_classes = m.classes.size();
   ValidateImpactPadModel(m, name);
+  if (m.trained_classes < 2 || m.trained_classes > m.classes.size()) {
+    Bad(name, "training.classes",
+        fmt::format("{} trained terrains, expected 2..{} (the terrains in 'classes')", m.trained_classes,
+                    m.classes.size()));
+  }
   // After the classes and the classifier are known good: the score's shape is checked against them.
   if (j.contains("unknown")) {
     try {
@@ -297,6 +311,95 @@ void ValidateImpactPadModel(const ImpactPadModel& m, const std::string& name) {
                     features::kImpactPadFeatureCount));
   if (m.classifier->NumClasses() != nc)
     Bad(name, "classifier", fmt::format("has {} classes, 'classes' names {}", m.classifier->NumClasses(), nc));
+}
+
+std::string LearnImpactPadClass(ImpactPadModel& m, const std::string& name, std::span<const double> rows, std::size_t n,
+                                std::uint64_t seed) {
+  CheckClassName(name, m.classes);
+  if (m.classes.size() + 1 > models::kMaxClasses)
+    throw std::invalid_argument(
+        fmt::format("learn: the model has {} terrains, the most an impact-pad model takes", m.classes.size()));
+  if (!m.unknown)
+    throw std::invalid_argument(fmt::format(
+        "learn: the model has no reservoir of training impacts to learn from ({}); train it again", m.unknown_note));
+  constexpr std::size_t D = features::kImpactPadFeatureCount;
+  if (n == 0) throw std::invalid_argument(fmt::format("learn: no impact to learn {} from", name));
+  if (rows.size() != n * D) throw std::invalid_argument("learn: the rows are not impacts of 81 features");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (!std::isfinite(rows[i]))
+      throw std::invalid_argument(fmt::format("learn: impact {} feature {} is not finite", i / D, i % D));
+  }
+  const std::size_t C = m.classes.size();
+  m.unknown->AddClass(rows, n, seed + 104729 * (C + 1));
+  auto c = io::ClassifierFromPayload(m.classifier->ToJson(), "learn");
+  std::string how;
+  if (c->AddClass(rows, n, m.training_rows)) {
+    how = fmt::format("added incrementally ({})", c->Kind());
+  } else {
+    const auto& det = *m.unknown;
+    c = models::train::MakeClassifier(c->Spec());
+    c->Fit(det.reference(), det.reference_rows(), det.dim(), det.reference_labels(), C + 1);
+    how = fmt::format("refitted on the reservoir of {} impacts", det.reference_rows());
+  }
+  m.classifier = std::move(c);
+  m.classes.push_back(name);
+  m.training_rows += n;
+  ValidateImpactPadModel(m, "learn");
+  return how;
+}
+
+std::string ForgetImpactPadClass(ImpactPadModel& m, const std::string& name) {
+  const auto it = std::find(m.classes.begin(), m.classes.end(), name);
+  if (it == m.classes.end())
+    throw std::invalid_argument(fmt::format("forget: the model has no terrain \"{}\" (terrains: {})",
+                                            io::ShownText(name), fmt::join(m.classes, ", ")));
+  const auto k = static_cast<std::size_t>(it - m.classes.begin());
+  if (k < m.trained_classes)
+    throw std::invalid_argument(fmt::format(
+        "forget: {} is one of the terrains the model was trained on, not one learned in the field: retrain without it",
+        name));
+  if (!m.unknown) throw std::invalid_argument("forget: the model has no reservoir of training impacts");
+  m.unknown->RemoveClass(k);
+  auto c = io::ClassifierFromPayload(m.classifier->ToJson(), "forget");
+  std::string how;
+  if (c->RemoveClass(k, m.training_rows)) {
+    how = fmt::format("removed incrementally ({})", c->Kind());
+  } else {
+    const auto& det = *m.unknown;
+    c = models::train::MakeClassifier(c->Spec());
+    c->Fit(det.reference(), det.reference_rows(), det.dim(), det.reference_labels(), m.classes.size() - 1);
+    how = fmt::format("refitted on the reservoir of {} impacts", det.reference_rows());
+  }
+  m.classifier = std::move(c);
+  m.classes.erase(it);
+  ValidateImpactPadModel(m, "forget");
+  return how;
+}
+
+std::vector<double> ImpactPadRecordingFeatures(const ImpactPadModel& model, const std::filesystem::path& csv,
+                                               std::optional<double> first_seconds, std::size_t& n) {
+  std::ifstream in(csv, std::ios::binary);
+  if (!in) throw std::invalid_argument(fmt::format("{}: cannot open the recording", csv.string()));
+  ImpactPadRecognizer r(model);
+  std::vector<double> rows;
+  n = 0;
+  std::optional<double> start_s;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto outcome = r.Step(line);
+    if (outcome == ImpactPadLineOutcome::kBad)
+      throw std::invalid_argument(fmt::format("{}:{} (learn refuses a recording with a bad line; stream skips them)",
+                                              csv.string(), r.error().Describe()));
+    if (!start_s && (outcome == ImpactPadLineOutcome::kFrame || outcome == ImpactPadLineOutcome::kImpact))
+      start_s = r.first_frame_s();  // the recording's start, as `learn --seconds` counts for recipes
+    if (outcome != ImpactPadLineOutcome::kImpact) continue;
+    const auto& impact = r.recognition().data;
+    if (first_seconds && impact.onset_s - *start_s > *first_seconds) break;
+    rows.insert(rows.end(), impact.features.begin(), impact.features.end());
+    ++n;
+  }
+  return rows;
 }
 
 void SaveImpactPadModel(const std::filesystem::path& path, const ImpactPadModel& model) {
@@ -397,6 +500,7 @@ void ImpactPadRecognizer::CheckGap(double time_s) {
     closed_sessions_.truncated += c.truncated;
     stream_.Reset();
   }
+  if (!session_open_ && counters_.sessions == 0) first_frame_s_ = time_s;
   session_open_ = true;
   ++counters_.sessions;
   unknown_smoother_.Reset();

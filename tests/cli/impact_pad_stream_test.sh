@@ -186,6 +186,33 @@ cmp -s <(strip max5.jsonl) <(head -n 5 clean.jsonl | sed -e 's/"line":[0-9]*,//'
 ok "--max-impacts 5: the first 5 recognitions"
 
 # ---------------------------------------------------------------------------------------------
+step "5b. learn a terrain from a recording's first seconds, then forget it (docs/open_set.md)"
+"$U" learn -m m.model --label new_ground -i rec.csv --seconds 15 -o learned.model >learn.out 2>learn.err ||
+  { FAIL_SHOW=(learn.out learn.err); fail "learn exited non-zero"; }
+cat learn.out
+contains learn.out "learned new_ground from " "learn summary"
+contains learn.out " impacts of rec.csv: refitted on the reservoir of " "learn summary"
+contains learn.out "; the model has 11 terrains" "learn summary"
+"$U" stream -m learned.model -i rec.csv >learned.jsonl 2>/dev/null || fail "stream on the learned model exited non-zero"
+"$PY" - learned.jsonl <<'EOF' || fail "the learned model's stream"
+import json, sys
+recs = [json.loads(l) for l in open(sys.argv[1])]
+assert len(recs) == 30 and all(len(r["probabilities"]) == 11 and "new_ground" in r["probabilities"] for r in recs)
+# The impacts of the first 15 s (the learned ones, the first run's) are mostly the new terrain now.
+first = [r for r in recs if r["onset_s"] <= recs[0]["onset_s"] + 15]
+assert sum(r["label"] == "new_ground" for r in first) >= len(first) // 2, [r["label"] for r in first]
+print(f"   {sum(r['label'] == 'new_ground' for r in first)} of the {len(first)} learned impacts now new_ground")
+EOF
+expect_error "forget a trained terrain" "forget: foam_mat is one of the terrains the model was trained on" \
+  "$U" learn -m learned.model --forget foam_mat
+expect_error "learn from a damaged recording" "garbage.csv:101:1: field 1 'clock'" \
+  "$U" learn -m m.model --label other -i garbage.csv -o "$W/x.model"
+expect_error "learn a name it has" "foam_mat" "$U" learn -m m.model --label foam_mat -i rec.csv -o "$W/x.model"
+"$U" learn -m learned.model --forget new_ground >forget.out 2>&1 || { FAIL_SHOW=(forget.out); fail "forget exited non-zero"; }
+contains forget.out "forgot new_ground: refitted on the reservoir of " "forget summary"
+contains forget.out "; the model has 10 terrains" "forget summary"
+ok "learn --seconds 15 adds a terrain (11), stream uses it, --forget drops it (10); a trained one is kept"
+
 step "6. damaged models and bad options"
 "$PY" - m.model flipped.model <<'EOF' || fail "test setup: flipping a payload byte"
 import sys

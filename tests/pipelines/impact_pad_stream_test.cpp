@@ -339,6 +339,9 @@ TEST_F(ImpactPadStreamTest, DamagedPayloadFieldsAreNamed) {
   j["classes"].erase(9);
   ExpectRefused(j, "classifier", "has 10 classes, 'classes' names 9");
   j = good;
+  j["training"]["classes"] = 11;
+  ExpectRefused(j, "training.classes", "11 trained terrains, expected 2..10");
+  j = good;
   j["unknown"]["alpha"] = "often";
   ExpectRefused(j, "unknown", "alpha");
   j = good;
@@ -411,6 +414,81 @@ TEST_F(ImpactPadStreamTest, DamagedFilesAreRefused) {
   std::ofstream(junk, std::ios::binary) << "hello\n";
   EXPECT_THROW(io::ReadModelFileKind(junk), io::ModelFileError);
   EXPECT_THROW(io::ReadModelFileKind(ScratchDir() / "does_not_exist.model"), io::ModelFileError);
+}
+
+// Learning a terrain in the field (docs/open_set.md): a model trained on two of the recording's
+// three terrains learns the third from its impacts in the recording, recognises them as it, keeps
+// it through its file, and forgets it again; a trained terrain cannot be forgotten.
+TEST_F(ImpactPadStreamTest, LearnsAndForgetsATerrain) {
+  const auto& s = *shared;
+  ImpactPadDataset data;
+  data.classes = {"wood_board", "metal_plate"};
+  std::vector<double> third;
+  std::size_t n_third = 0;
+  for (const auto& b : s.batch) {
+    if (b.run == 2) {  // dry mulch
+      third.insert(third.end(), b.impact.features.begin(), b.impact.features.end());
+      ++n_third;
+      continue;
+    }
+    data.X.insert(data.X.end(), b.impact.features.begin(), b.impact.features.end());
+    data.y.push_back(static_cast<std::int32_t>(b.run));
+    data.points.push_back({.terrain = s.plan.terrains[b.run], .group = static_cast<int>(b.run)});
+  }
+  ASSERT_GT(n_third, 0U);
+  ImpactPadTrainOptions options;
+  options.model = models::train::RandomForestParams{.num_trees = 15, .seed = 3, .threads = 2};
+  auto m = TrainImpactPadModel(data, features::ImpactPadFeatureConfig{}, options);
+  ASSERT_TRUE(m.unknown.has_value());
+  EXPECT_EQ(m.trained_classes, 2U);
+  const std::size_t reservoir = m.unknown->reference_rows();
+  const std::string how = LearnImpactPadClass(m, "dry_mulch", third, n_third);
+  EXPECT_NE(how.find("refitted on the reservoir of " + std::to_string(reservoir + n_third) + " impacts"),
+            std::string::npos)
+      << how;
+  ASSERT_EQ(m.classes.size(), 3U);
+  EXPECT_EQ(m.classifier->NumClasses(), 3U);
+  // Through the file: the learned terrain and the trained count survive; the stream labels the
+  // learned impacts as the new terrain (they are its reservoir: a check of the plumbing, the
+  // recall on other runs is the open-set study's learning curve).
+  const auto path = ScratchDir() / "learned.model";
+  SaveImpactPadModel(path, m);
+  const auto loaded = LoadImpactPadModel(path);
+  EXPECT_EQ(loaded.classes, (std::vector<std::string>{"wood_board", "metal_plate", "dry_mulch"}));
+  EXPECT_EQ(loaded.trained_classes, 2U);
+  ImpactPadRecognizer r(loaded);
+  std::size_t third_seen = 0, third_right = 0;
+  for (const auto& l : s.lines) {
+    if (r.Step(l) != ImpactPadLineOutcome::kImpact) continue;
+    if (r.recognition().session != 3) continue;
+    ++third_seen;
+    third_right += r.recognition().label == 2 ? 1 : 0;
+  }
+  EXPECT_EQ(third_seen, n_third);
+  EXPECT_EQ(third_right, n_third);
+  // The recording's features, as learn reads them: the same impacts.
+  std::size_t n_all = 0;
+  const auto all = ImpactPadRecordingFeatures(loaded, s.csv, std::nullopt, n_all);
+  EXPECT_EQ(n_all, s.batch.size());
+  EXPECT_EQ(all.size(), n_all * features::kImpactPadFeatureCount);
+  std::size_t n_first = 0;
+  (void)ImpactPadRecordingFeatures(loaded, s.csv, 1.0, n_first);
+  EXPECT_LT(n_first, n_all);
+  // Refusals name the problem.
+  EXPECT_THROW(LearnImpactPadClass(m, "dry_mulch", third, n_third), std::invalid_argument);
+  EXPECT_THROW(LearnImpactPadClass(m, "bad name!", third, n_third), std::invalid_argument);
+  EXPECT_THROW(LearnImpactPadClass(m, "empty", {}, 0), std::invalid_argument);
+  try {
+    ForgetImpactPadClass(m, "wood_board");
+    FAIL() << "a trained terrain was forgotten";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("one of the terrains the model was trained on"), std::string::npos)
+        << e.what();
+  }
+  ForgetImpactPadClass(m, "dry_mulch");
+  EXPECT_EQ(m.classes.size(), 2U);
+  EXPECT_EQ(m.classifier->NumClasses(), 2U);
+  EXPECT_EQ(m.unknown->reference_rows(), reservoir);
 }
 
 TEST(ImpactPadSession, UnknownTerrainAndEmptyPlanAreRefused) {

@@ -15,6 +15,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,6 +48,8 @@ struct ImpactPadModel {
   /// session. Absent in a model file written before it existed (unknown_note says so).
   std::optional<models::train::UnknownDetector> unknown;
   std::string unknown_note;
+  /// Classes trained on the protocol; those after them were learned in the field (LearnImpactPadClass).
+  std::size_t trained_classes = 0;
 };
 
 struct ImpactPadTrainOptions {
@@ -74,6 +77,23 @@ ImpactPadModel TrainImpactPadModel(const ImpactPadDataset& data, const features:
 /// fitted classifier over the 81 features and the classes. The classifier itself is checked by
 /// its loader (io::ClassifierFromPayload, with its bounds) when read or saved.
 void ValidateImpactPadModel(const ImpactPadModel& model, const std::string& name);
+
+// ---- Learning a terrain in the field (docs/open_set.md, "Learning a new terrain")
+
+/// Adds terrain `name` (CheckClassName: a new name, at most models::kMaxClasses in all) from `n`
+/// impacts (rows x 81 features, row-major): they join the unknown score's reservoir of reference
+/// impacts, and the classifier takes the class, incrementally (kNN, naive Bayes) or refitted on the
+/// reservoir (the forest). Returns how. Throws std::invalid_argument for a bad name, a model
+/// without the reservoir (written before the unknown score), no impact or a non-finite feature.
+std::string LearnImpactPadClass(ImpactPadModel& model, const std::string& name, std::span<const double> rows,
+                                std::size_t n, std::uint64_t seed = 1);
+/// Drops a learned terrain (a trained one is refused: retrain without it). Returns how.
+std::string ForgetImpactPadClass(ImpactPadModel& model, const std::string& name);
+/// The impacts of a frame recording (`simulate impact_pad`'s format), found as `stream` finds them,
+/// those starting within `first_seconds` of its first frame when given: rows x 81 features; `n`
+/// receives their count. Throws std::invalid_argument naming the file and line of a bad line.
+std::vector<double> ImpactPadRecordingFeatures(const ImpactPadModel& model, const std::filesystem::path& csv,
+                                               std::optional<double> first_seconds, std::size_t& n);
 
 /// The payload (docs/formats.md, "impact_pad model").
 nlohmann::json ImpactPadModelToJson(const ImpactPadModel& model);
@@ -183,6 +203,8 @@ class ImpactPadRecognizer {
   void Finish();
   [[nodiscard]] ImpactPadLiveCounters counters() const;
   [[nodiscard]] const ImpactPadModel& model() const { return model_; }
+  /// The time of the first frame (either clock), NaN before it.
+  [[nodiscard]] double first_frame_s() const { return first_frame_s_; }
 
  private:
   void CheckGap(double time_s);
@@ -197,6 +219,7 @@ class ImpactPadRecognizer {
   features::ImpactPadStreamCounters closed_sessions_{};
   bool session_open_ = false;
   double last_time_s_ = 0;
+  double first_frame_s_ = std::numeric_limits<double>::quiet_NaN();
   ImpactPadRecognition recognition_;
   io::ImpactPadLineError error_;
 };
