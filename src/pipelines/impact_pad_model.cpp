@@ -329,22 +329,26 @@ std::string LearnImpactPadClass(ImpactPadModel& m, const std::string& name, std:
     if (!std::isfinite(rows[i]))
       throw std::invalid_argument(fmt::format("learn: impact {} feature {} is not finite", i / D, i % D));
   }
+  // Built aside and committed at the end: an exception leaves the model as it was.
   const std::size_t C = m.classes.size();
-  m.unknown->AddClass(rows, n, seed + 104729 * (C + 1));
+  models::train::UnknownDetector det = *m.unknown;
+  det.AddClass(rows, n, seed + 104729 * (C + 1));
   auto c = io::ClassifierFromPayload(m.classifier->ToJson(), "learn");
   std::string how;
   if (c->AddClass(rows, n, m.training_rows)) {
     how = fmt::format("added incrementally ({})", c->Kind());
   } else {
-    const auto& det = *m.unknown;
     c = models::train::MakeClassifier(c->Spec());
     c->Fit(det.reference(), det.reference_rows(), det.dim(), det.reference_labels(), C + 1);
     how = fmt::format("refitted on the reservoir of {} impacts", det.reference_rows());
   }
-  m.classifier = std::move(c);
-  m.classes.push_back(name);
-  m.training_rows += n;
-  ValidateImpactPadModel(m, "learn");
+  ImpactPadModel next = m;
+  next.unknown = std::move(det);
+  next.classifier = std::move(c);
+  next.classes.push_back(name);
+  next.training_rows += n;
+  ValidateImpactPadModel(next, "learn");
+  m = std::move(next);
   return how;
 }
 
@@ -359,20 +363,23 @@ std::string ForgetImpactPadClass(ImpactPadModel& m, const std::string& name) {
         "forget: {} is one of the terrains the model was trained on, not one learned in the field: retrain without it",
         name));
   if (!m.unknown) throw std::invalid_argument("forget: the model has no reservoir of training impacts");
-  m.unknown->RemoveClass(k);
+  models::train::UnknownDetector det = *m.unknown;  // committed at the end, as in LearnImpactPadClass
+  det.RemoveClass(k);
   auto c = io::ClassifierFromPayload(m.classifier->ToJson(), "forget");
   std::string how;
   if (c->RemoveClass(k, m.training_rows)) {
     how = fmt::format("removed incrementally ({})", c->Kind());
   } else {
-    const auto& det = *m.unknown;
     c = models::train::MakeClassifier(c->Spec());
     c->Fit(det.reference(), det.reference_rows(), det.dim(), det.reference_labels(), m.classes.size() - 1);
     how = fmt::format("refitted on the reservoir of {} impacts", det.reference_rows());
   }
-  m.classifier = std::move(c);
-  m.classes.erase(it);
-  ValidateImpactPadModel(m, "forget");
+  ImpactPadModel next = m;
+  next.unknown = std::move(det);
+  next.classifier = std::move(c);
+  next.classes.erase(next.classes.begin() + static_cast<std::ptrdiff_t>(k));
+  ValidateImpactPadModel(next, "forget");
+  m = std::move(next);
   return how;
 }
 

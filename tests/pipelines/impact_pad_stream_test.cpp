@@ -478,6 +478,8 @@ TEST_F(ImpactPadStreamTest, LearnsAndForgetsATerrain) {
   EXPECT_THROW(LearnImpactPadClass(m, "dry_mulch", third, n_third), std::invalid_argument);
   EXPECT_THROW(LearnImpactPadClass(m, "bad name!", third, n_third), std::invalid_argument);
   EXPECT_THROW(LearnImpactPadClass(m, "empty", {}, 0), std::invalid_argument);
+  EXPECT_EQ(m.classes.size(), 3U);  // a refused learn changes nothing
+  EXPECT_EQ(m.unknown->reference_rows(), reservoir + n_third);
   try {
     ForgetImpactPadClass(m, "wood_board");
     FAIL() << "a trained terrain was forgotten";
