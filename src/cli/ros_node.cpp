@@ -60,7 +60,8 @@ class Node {
         model_(model),
         recipe_(model.recipe()),
         recognizer_(model, LiveConfig(o)),
-        learning_(model, recognizer_, o.model_out),
+        learning_target_(model, recognizer_),
+        learning_(learning_target_, o.model_out),
         states_(recipe_.streams.size()) {
     ros::NodeHandle private_nh("~");
     for (std::size_t s = 0; s < recipe_.streams.size(); ++s) {
@@ -320,7 +321,8 @@ class Node {
       // The publication's latency, measured after both publish calls returned.
       latency_us_.push_back(static_cast<double>((ros::Time::now() - receipt).toNSec()) * 1e-3);
       ++windows_;
-      learning_.OnWindow(w, events_out_);  // after the window: it was classified before any learning it ends
+      // After the window: it was classified before any learning it ends.
+      if (learning_.OnExample(w.start_s, w.end_s, events_out_)) learning_target_.Add(w);
       PublishEvents();
     }
   }
@@ -329,6 +331,7 @@ class Node {
   pipelines::RecipeModel& model_;
   const pipelines::Recipe& recipe_;
   pipelines::RecipeLiveRecognizer recognizer_;
+  RecipeLearningTarget learning_target_;
   LiveLearning learning_;
   std::vector<StreamState> states_;
   ros::Subscriber control_;

@@ -49,9 +49,10 @@ class StreamCommand final : public Command {
     app_->add_option("--surface-db", so_.surface_db,
                      "wheel_energy: surface database file, loaded if it exists (else the model's) and saved after "
                      "every identification");
-    app_->add_option("--model-out", so_.model_out,
-                     "Recipe models: write the model here (atomically) after each !learn NAME [SECONDS] / !forget NAME "
-                     "control line (docs/open_set.md, \"Learning live\")");
+    app_->add_option(
+        "--model-out", so_.model_out,
+        "Recipe and impact-pad models: write the model here (atomically) after each !learn NAME [SECONDS] / "
+        "!forget NAME control line (docs/open_set.md, \"Learning live\")");
     app_->add_option("--max-strides,--max-impacts,--max-recognitions", so_.max_events,
                      "Stop after this many recognitions (0 = until end of input, or SIGINT/SIGTERM)");
   }

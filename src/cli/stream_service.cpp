@@ -378,10 +378,20 @@ void AppendProbabilities(std::string& s, const char* name, const std::vector<std
 /// The impact-pad stream: multi-rate frame lines (docs/formats.md, "Impact-pad frames").
 class ImpactPadHandler final : public StreamHandler {
  public:
-  ImpactPadHandler(const std::string& model_path, const std::string& source, bool quiet)
-      : model_(pipelines::LoadImpactPadModel(model_path)), recognizer_(model_), bad_(source, quiet) {}
+  ImpactPadHandler(const std::string& model_path, const std::string& source, bool quiet, const std::string& model_out)
+      : model_(pipelines::LoadImpactPadModel(model_path)),
+        recognizer_(model_),
+        bad_(source, quiet),
+        target_(*this),
+        learning_(target_, model_out) {}
 
   void OnLine(std::string_view line, std::uint64_t /*line_no*/, const EmitLine& emit) override {
+    if (!line.empty() && line.front() == '!') {  // a control line (docs/open_set.md, "Learning live")
+      ++command_lines_;
+      learning_.Command(line, events_);
+      Publish(emit);
+      return;
+    }
     const auto outcome = recognizer_.Step(line);
     if (outcome == pipelines::ImpactPadLineOutcome::kBad) {
       bad_.Report(fmt::format("{}; line skipped", recognizer_.error().Describe()));
@@ -389,6 +399,11 @@ class ImpactPadHandler final : public StreamHandler {
     }
     if (outcome != pipelines::ImpactPadLineOutcome::kImpact) return;
     const auto& r = recognizer_.recognition();
+    // A new session (the sender restarted after a gap) ends a learning under way, as a clock reset
+    // does for a recipe model.
+    if (session_ != 0 && r.session != session_ && learning_.learning()) learning_.Flush(events_);
+    session_ = r.session;
+    Publish(emit);
     const auto& classes = model_.classes;
     const std::size_t n = classes.size();
     std::string json = fmt::format(
@@ -410,9 +425,17 @@ class ImpactPadHandler final : public StreamHandler {
     flagged_ += r.unknown ? 1 : 0;
     json += fmt::format(",\"latency_us\":{:.1f}}}\n", r.latency_us);
     emit(json);
+    // After the impact: it was classified before any learning it ends.
+    if (learning_.OnExample(r.data.onset_s, r.data.offset_s, events_))
+      gathered_.insert(gathered_.end(), r.data.features.begin(), r.data.features.end());
+    Publish(emit);
   }
 
-  void Finish(const EmitLine& /*emit*/) override { recognizer_.Finish(); }
+  void Finish(const EmitLine& emit) override {
+    recognizer_.Finish();
+    learning_.Flush(events_);  // the end of input: learn from what was gathered
+    Publish(emit);
+  }
 
   void AppendHealth(Json& h) const override {
     const auto c = recognizer_.counters();
@@ -422,10 +445,12 @@ class ImpactPadHandler final : public StreamHandler {
     in["slow_frames"] = c.slow_frames;
     in["fast_frames"] = c.fast_frames;
     in["comment_lines"] = c.comment_lines;
+    in["command_lines"] = command_lines_;  // `in` refers into h: set before h grows (ordered_json is a vector)
     h["recognizer"] =
         Json{{"kind", "impact_pad"},     {"impacts", c.impacts},   {"sessions", c.sessions},  {"contacts", s.contacts},
              {"too_short", s.too_short}, {"too_long", s.too_long}, {"truncated", s.truncated}};
     h["recognizer"]["unknown_impacts"] = model_.unknown ? Json(flagged_) : Json(nullptr);
+    h["learning"] = learning_.Health();
   }
 
   [[nodiscard]] std::string Summary(double /*wall_s*/) const override {
@@ -443,10 +468,62 @@ class ImpactPadHandler final : public StreamHandler {
   [[nodiscard]] std::uint64_t Recognitions() const override { return recognizer_.counters().impacts; }
 
  private:
+  /// The impact pad's part of learning live: its impacts, LearnImpactPadClass / ForgetImpactPadClass.
+  class Target final : public LearningTarget {
+   public:
+    explicit Target(ImpactPadHandler& h) : h_(h) {}
+    [[nodiscard]] const std::vector<std::string>& Classes() const override { return h_.model_.classes; }
+    void CheckCanLearn() const override {
+      if (!h_.model_.unknown)
+        throw std::invalid_argument(
+            fmt::format("the model has no reservoir of training impacts to learn from ({}); train it again",
+                        h_.model_.unknown_note));
+    }
+    [[nodiscard]] double ClockTime() const override { return h_.recognizer_.last_frame_s(); }
+    [[nodiscard]] double ClockStart() const override { return h_.recognizer_.first_frame_s(); }
+    void Gathering(bool /*on*/) override { h_.gathered_.clear(); }
+    [[nodiscard]] std::size_t Gathered() const override {
+      return h_.gathered_.size() / features::kImpactPadFeatureCount;
+    }
+    [[nodiscard]] const char* Unit() const override { return "impacts"; }
+    std::string Learn(const std::string& name, double seconds) override {
+      const std::vector<double> rows = std::move(h_.gathered_);
+      h_.gathered_.clear();
+      const std::size_t n = rows.size() / features::kImpactPadFeatureCount;
+      if (n == 0)
+        throw std::invalid_argument(
+            fmt::format("learn: no impact to learn {} from in the {} s since !learn {}", name, seconds, name));
+      const auto start = std::chrono::steady_clock::now();
+      const std::string how = pipelines::LearnImpactPadClass(h_.model_, name, rows, n);
+      h_.recognizer_.ModelChanged(h_.model_);
+      return fmt::format("\"impacts\":{},\"how\":{},\"seconds\":{:.3f}", n, nlohmann::json(how).dump(),
+                         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    void Forget(const std::string& name) override {
+      (void)pipelines::ForgetImpactPadClass(h_.model_, name);
+      h_.recognizer_.ModelChanged(h_.model_);
+    }
+    void Save(const std::string& path) const override { pipelines::SaveImpactPadModel(path, h_.model_); }
+
+   private:
+    ImpactPadHandler& h_;
+  };
+
+  void Publish(const EmitLine& emit) {
+    for (const auto& e : events_) emit(e);
+    events_.clear();
+  }
+
   pipelines::ImpactPadModel model_;
   std::uint64_t flagged_ = 0;  // impacts flagged unknown
   pipelines::ImpactPadRecognizer recognizer_;
   BadLineReporter bad_;
+  Target target_;
+  LiveLearning learning_;
+  std::vector<std::string> events_;
+  std::vector<double> gathered_;  // impacts x 81 features, while learning
+  std::size_t session_ = 0;
+  std::uint64_t command_lines_ = 0;
 };
 
 std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const std::string& source_name) {
@@ -454,7 +531,8 @@ std::unique_ptr<StreamHandler> MakeHandler(const StreamServiceOptions& o, const 
   if (kind != pipelines::kWheelEnergyModelKind && !o.surface_db.empty()) {
     throw std::invalid_argument("--surface-db is for wheel_energy models");
   }
-  if (kind == pipelines::kImpactPadModelKind) return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet);
+  if (kind == pipelines::kImpactPadModelKind)
+    return std::make_unique<ImpactPadHandler>(o.model, source_name, o.quiet, o.model_out);
   if (kind == pipelines::kWheelEnergyModelKind)
     return MakeWheelEnergyStreamHandler(o.model, o.surface_db, source_name, o.quiet);
   if (kind != pipelines::kFootForceModelKind) {
@@ -576,7 +654,8 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
   lo.optional_timeout_s = o.optional_timeout_s;
   lo.clock_jump_s = o.clock_jump_s;
   pipelines::RecipeLiveRecognizer recognizer(model, lo);
-  LiveLearning learning(model, recognizer, o.model_out);
+  RecipeLearningTarget learning_target(model, recognizer);
+  LiveLearning learning(learning_target, o.model_out);
   // The inputs: stream=SPEC each, or one shared SPEC.
   std::vector<RecipeInput> inputs;
   const std::vector<std::string> specs = o.inputs.empty() ? std::vector<std::string>{o.input} : o.inputs;
@@ -673,7 +752,7 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
       if (r.kind == pipelines::LiveRecord::Kind::kWindow) {
         ++windows_out;
         if (o.max_events != 0 && windows_out >= o.max_events) enough = true;
-        learning.OnWindow(r.window, events);
+        if (learning.OnExample(r.window.start_s, r.window.end_s, events)) learning_target.Add(r.window);
       } else if (r.kind == pipelines::LiveRecord::Kind::kClockReset) {
         learning.Flush(events);  // the time base changed: learn from what was gathered
       }
@@ -1070,10 +1149,11 @@ int RunRecipeStreamService(const StreamServiceOptions& o) {
 }  // namespace
 
 int RunStreamService(const StreamServiceOptions& o) {
-  if (io::ReadModelFileKind(o.model) == pipelines::kRecipeModelKind) return RunRecipeStreamService(o);
-  if (!o.model_out.empty())
+  const std::string model_kind = io::ReadModelFileKind(o.model);
+  if (model_kind == pipelines::kRecipeModelKind) return RunRecipeStreamService(o);
+  if (!o.model_out.empty() && model_kind != pipelines::kImpactPadModelKind)
     throw std::invalid_argument(
-        fmt::format("{}: --model-out is for recipe models (their !learn and !forget)", o.model));
+        fmt::format("{}: --model-out is for recipe and impact-pad models (their !learn and !forget)", o.model));
   if (o.inputs.size() > 1)
     throw std::invalid_argument(
         fmt::format("{}: one --input for this model kind (several are for recipe models)", o.model));

@@ -402,7 +402,8 @@ std::vector<double> ImpactPadRecordingFeatures(const ImpactPadModel& model, cons
       start_s = r.first_frame_s();  // the recording's start, as `learn --seconds` counts for recipes
     if (outcome != ImpactPadLineOutcome::kImpact) continue;
     const auto& impact = r.recognition().data;
-    if (first_seconds && impact.onset_s - *start_s > *first_seconds) break;
+    // Those that end within the first seconds, as `!learn NAME SECONDS` before the first frame takes them.
+    if (first_seconds && impact.offset_s > *start_s + *first_seconds) break;
     rows.insert(rows.end(), impact.features.begin(), impact.features.end());
     ++n;
   }
@@ -488,6 +489,14 @@ ImpactPadRecognizer::ImpactPadRecognizer(const ImpactPadModel& model, const Impa
     throw std::invalid_argument(
         "impact-pad recognizer: the model has no fitted classifier over the 81 features and its classes");
   if (!(options.max_gap_s > 0.0)) throw std::invalid_argument("impact-pad recognizer: max_gap_s must be > 0");
+}
+
+void ImpactPadRecognizer::ModelChanged(const ImpactPadModel& model) {
+  if (FeaturesToJson(model.features) != FeaturesToJson(model_.features))
+    throw std::invalid_argument("impact-pad recognizer: the new model computes other features");
+  auto memory = MakeMemory(model.classes.size(), model.memory);
+  model_ = model;
+  memory_ = std::move(memory);
 }
 
 void ImpactPadRecognizer::CheckGap(double time_s) {

@@ -190,19 +190,34 @@ step "5b. learn a terrain from a recording's first seconds, then forget it (docs
 "$U" learn -m m.model --label new_ground -i rec.csv --seconds 15 -o learned.model >learn.out 2>learn.err ||
   { FAIL_SHOW=(learn.out learn.err); fail "learn exited non-zero"; }
 cat learn.out
-contains learn.out "learned new_ground from " "learn summary"
+contains learn.out "learned new_ground from 7 impacts of rec.csv" "learn summary"
 contains learn.out " impacts of rec.csv: refitted on the reservoir of " "learn summary"
 contains learn.out "; the model has 11 terrains" "learn summary"
 "$U" stream -m learned.model -i rec.csv >learned.jsonl 2>/dev/null || fail "stream on the learned model exited non-zero"
-"$PY" - learned.jsonl <<'EOF' || fail "the learned model's stream"
+"$PY" - learned.jsonl rec.csv <<'EOF' || fail "the learned model's stream"
 import json, sys
 recs = [json.loads(l) for l in open(sys.argv[1])]
 assert len(recs) == 30 and all(len(r["probabilities"]) == 11 and "new_ground" in r["probabilities"] for r in recs)
-# The impacts of the first 15 s (the learned ones, the first run's) are mostly the new terrain now.
-first = [r for r in recs if r["onset_s"] <= recs[0]["onset_s"] + 15]
+# The impacts that end within 15 s of the first frame (the learned ones, of the first run) are
+# mostly the new terrain now.
+t0 = next(float(l.split(",")[1]) for l in open(sys.argv[2]) if l[:2] in ("s,", "f,"))
+first = [r for r in recs if r["offset_s"] <= t0 + 15]
 assert sum(r["label"] == "new_ground" for r in first) >= len(first) // 2, [r["label"] for r in first]
 print(f"   {sum(r['label'] == 'new_ground' for r in first)} of the {len(first)} learned impacts now new_ground")
 EOF
+# Live: `!learn new_ground 15` before the first frame takes the impacts `learn --seconds 15` takes:
+# the same model file, byte for byte (--model-out is written after the learn).
+{ echo '!learn new_ground 15'; cat rec.csv; } >rec_learn.csv
+"$U" stream -m m.model -i rec_learn.csv --model-out live.model --health live_health.json >live.jsonl 2>live.err ||
+  { FAIL_SHOW=(live.err); fail "stream with !learn exited non-zero"; }
+grep -q '"event":"learned","class":"new_ground"' live.jsonl || { FAIL_SHOW=(live.jsonl); fail "no learned event"; }
+cmp -s live.model learned.model || fail "!learn new_ground 15 on the stream wrote another model than learn --seconds 15"
+"$PY" - live_health.json <<'EOF' || fail "the health report's learning part"
+import json, sys
+h = json.load(open(sys.argv[1]))
+assert h["learning"]["learned"] == 1 and len(h["learning"]["classes"]) == 11 and h["input"]["command_lines"] == 1, h
+EOF
+ok "!learn new_ground 15 before the first frame = learn --seconds 15, the same file; the health report counts it"
 expect_error "forget a trained terrain" "forget: foam_mat is one of the terrains the model was trained on" \
   "$U" learn -m learned.model --forget foam_mat
 expect_error "learn from a damaged recording" "garbage.csv:101:1: field 1 'clock'" \

@@ -90,7 +90,7 @@ std::string LearnImpactPadClass(ImpactPadModel& model, const std::string& name, 
 /// Drops a learned terrain (a trained one is refused: retrain without it). Returns how.
 std::string ForgetImpactPadClass(ImpactPadModel& model, const std::string& name);
 /// The impacts of a frame recording (`simulate impact_pad`'s format), found as `stream` finds them,
-/// those starting within `first_seconds` of its first frame when given: rows x 81 features; `n`
+/// those ending within `first_seconds` of its first frame when given: rows x 81 features; `n`
 /// receives their count. Throws std::invalid_argument naming the file and line of a bad line.
 std::vector<double> ImpactPadRecordingFeatures(const ImpactPadModel& model, const std::filesystem::path& csv,
                                                std::optional<double> first_seconds, std::size_t& n);
@@ -205,6 +205,14 @@ class ImpactPadRecognizer {
   [[nodiscard]] const ImpactPadModel& model() const { return model_; }
   /// The time of the first frame (either clock), NaN before it.
   [[nodiscard]] double first_frame_s() const { return first_frame_s_; }
+  /// The time of the last frame, NaN before the first.
+  [[nodiscard]] double last_frame_s() const {
+    return counters_.sessions == 0 ? std::numeric_limits<double>::quiet_NaN() : last_time_s_;
+  }
+  /// The model learned or forgot a terrain (LearnImpactPadClass, ForgetImpactPadClass): the next
+  /// impacts are classified over its classes; the segmentation goes on, the memory function starts
+  /// again (its classes changed). Throws std::invalid_argument for a model with other features.
+  void ModelChanged(const ImpactPadModel& model);
 
  private:
   void CheckGap(double time_s);
